@@ -1,0 +1,55 @@
+cmake_minimum_required(VERSION 3.25)
+project(ibrac VERSION 0.1.0 LANGUAGES CXX)
+
+# Layers (docs/architecture.md). The decoder side, base/ and decoder/, builds with the C++
+# standard library alone: under emscripten only those two folders and the wasm bindings are
+# configured, so a dependency that runs the wrong way fails the WebAssembly build; the
+# layering test (tests/layering_test.sh) also rejects includes that cross layers natively.
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo)
+endif()
+set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O2 -g1")
+
+# Determinism (NOTES.md): no FMA contraction, no fast-math, anywhere.
+add_compile_options(-ffp-contract=off -fno-fast-math -Wall -Wextra)
+
+add_subdirectory(src/base)
+add_subdirectory(src/decoder)
+
+if(EMSCRIPTEN)
+  add_subdirectory(web/wasm)
+  return()
+endif()
+
+find_package(Threads REQUIRED)
+find_package(TBB REQUIRED)
+find_package(embree 3 REQUIRED)
+find_package(assimp REQUIRED)
+find_package(PNG REQUIRED)
+find_package(ZLIB REQUIRED)
+find_package(zstd REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(Boost 1.81 REQUIRED CONFIG)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(DEFLATE REQUIRED IMPORTED_TARGET libdeflate)
+find_package(GTest CONFIG REQUIRED)
+find_package(benchmark REQUIRED)
+
+enable_testing()
+include(GoogleTest)
+
+add_subdirectory(src/render)
+add_subdirectory(src/imageio)
+add_subdirectory(src/volume)
+add_subdirectory(src/mesh)
+add_subdirectory(src/scene)
+add_subdirectory(src/encoder)
+add_subdirectory(src/server)
+add_subdirectory(src/cli)
+add_subdirectory(bench)
+add_subdirectory(tests)

@@ -1,0 +1,264 @@
+#include "cli/cli_scene_options.h"
+
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <sstream>
+
+#include "scene/camera_path.h"
+#include "scene/render_settings.h"
+
+namespace ibrac::cli {
+namespace {
+
+// Parses a whole decimal integer; false on garbage, signs other than '-', or overflow.
+bool parse_int(const std::string& text, long long* out) {
+  if (text.empty() || text.size() > 18) return false;
+  for (size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (!(c >= '0' && c <= '9') && !(i == 0 && c == '-')) return false;
+  }
+  if (text == "-") return false;
+  errno = 0;
+  *out = std::strtoll(text.c_str(), nullptr, 10);
+  return errno == 0;
+}
+
+std::vector<std::string> split_x(const std::string& text) {
+  std::vector<std::string> parts;
+  size_t start = 0;
+  for (size_t i = 0; i <= text.size(); ++i) {
+    if (i == text.size() || text[i] == 'x' || text[i] == 'X') {
+      parts.push_back(text.substr(start, i - start));
+      start = i + 1;
+    }
+  }
+  return parts;
+}
+
+std::string fmt(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
+}  // namespace
+
+std::string wrap_help(const std::string& text, size_t width) {
+  std::string out, line;
+  std::istringstream words(text);
+  std::string word;
+  while (words >> word) {
+    if (!line.empty() && line.size() + 1 + word.size() > width) {
+      out += line + "\n";
+      line.clear();
+    }
+    line += (line.empty() ? "" : " ") + word;
+  }
+  return out + line;
+}
+
+void add_scene_options(CLI::App* app, SceneCli* s) {
+  const char* scene_group = "Scene";
+  app->add_option("--scene", s->scene,
+                  wrap_help("What to render: builtin:volume (a procedural volume), builtin:mesh "
+                            "(a procedural mesh scene), or a data file: volumes .den .nii "
+                            ".nii.gz .nrrd .raw, meshes .obj .ply .stl .gltf .glb (optionally "
+                            ".gz). Default: builtin:volume"))
+      ->type_name("SCENE")
+      ->group(scene_group);
+  app->add_option("--size", s->size,
+                  wrap_help("Image size WIDTHxHEIGHT in pixels, each 1..8192. Default: 512x512"))
+      ->type_name("WxH")
+      ->group(scene_group);
+  const char* quality_group = "Rendering quality (the cost per pixel)";
+  app->add_option("--quality", s->quality,
+                  wrap_help("Preset: 'fast' (volume step 1 voxel; meshes without ambient "
+                            "occlusion or reflections) or 'high' (volume step 0.5 voxel; meshes "
+                            "with 16 ambient-occlusion rays and one mirror bounce). The options "
+                            "below override single knobs of the preset. Default: high"))
+      ->type_name("fast|high")
+      ->group(quality_group);
+  app->add_option_function<double>(
+         "--sample-step", [s](double v) { s->step = v; },
+         wrap_help("Volumes: ray-marching step in voxels, 0.05..8. Default: from --quality "
+                   "(0.5 high, 1 fast)"))
+      ->type_name("VOXELS")
+      ->group(quality_group);
+  app->add_option_function<int>(
+         "--ao", [s](int v) { s->ao = v; },
+         wrap_help("Meshes: ambient-occlusion rays per pixel, 0..1024, 0 is off. Default: "
+                   "from --quality (16 high, 0 fast)"))
+      ->type_name("N")
+      ->group(quality_group);
+  app->add_option_function<int>(
+         "--bounces", [s](int v) { s->bounces = v; },
+         wrap_help("Meshes: mirror reflection depth, 0..16, 0 is off. Default: from --quality "
+                   "(1 high, 0 fast)"))
+      ->type_name("N")
+      ->group(quality_group);
+  app->add_flag_callback(
+         "--no-shadows", [s] { s->shadows = false; },
+         wrap_help("Meshes: no shadow rays towards the lights. Default: shadows on"))
+      ->group(quality_group);
+  app->add_flag_callback(
+         "--no-shading", [s] { s->shading = false; },
+         wrap_help("Volumes: no gradient (Blinn-Phong) shading, emission and absorption only. "
+                   "Default: shading on"))
+      ->group(quality_group);
+  app->add_flag_callback(
+         "--no-skipping", [s] { s->skipping = false; },
+         wrap_help("Volumes: no empty-space skipping; the same image, slower. Default: "
+                   "skipping on"))
+      ->group(quality_group);
+  app->add_option("--tf", s->tf,
+                  wrap_help("Volumes: transfer function, a preset name or a .tf file. Default: "
+                            "auto (chosen from the data)"))
+      ->type_name("NAME|FILE")
+      ->group(quality_group);
+  const char* raw_group = "Raw volumes (.raw files carry no header)";
+  app->add_option("--dims", s->dims,
+                  wrap_help("Grid size WxHxD of a .raw volume, x varies fastest. Required for "
+                            ".raw files"))
+      ->type_name("WxHxD")
+      ->group(raw_group);
+  app->add_option("--type", s->type,
+                  wrap_help("Voxel type of a .raw volume: uint8, uint16 or float32. Default: "
+                            "uint8"))
+      ->type_name("TYPE")
+      ->group(raw_group);
+  app->add_flag("--big-endian", s->big_endian,
+                wrap_help("A .raw volume's multi-byte voxels are big-endian. Default: "
+                          "little-endian"))
+      ->group(raw_group);
+}
+
+void add_path_options(CLI::App* app, PathCli* p) {
+  const char* group = "Camera (docs/camera-paths.md)";
+  app->add_option("--path", p->path,
+                  wrap_help("Render a camera path instead of one frame: 'orbit' (turn around the "
+                            "vertical axis through the scene's center), 'zoom' (turn while "
+                            "moving in to 55% of the distance), 'swing' (sway 30 degrees left "
+                            "and right), or a key-frame FILE.json. Default: none, one frame "
+                            "from the default viewpoint"))
+      ->type_name("orbit|zoom|swing|FILE.json")
+      ->group(group);
+  app->add_option_function<int>(
+         "--frames",
+         [p](int v) {
+           p->frames = v;
+           p->frames_given = true;
+         },
+         wrap_help("Number of frames of the --path, 1..100000. Default: 60 (a key-frame file: "
+                   "its last key frame + 1)"))
+      ->type_name("N")
+      ->group(group);
+  app->add_option("--step", p->step,
+                  wrap_help("Degrees the camera turns per frame on orbit and zoom, and near the "
+                            "middle of the arc on swing. Default: 2"))
+      ->type_name("DEG")
+      ->group(group);
+  app->add_option("--camera", p->camera,
+                  wrap_help("Render one frame from this camera: "
+                            "\"eye=X,Y,Z;target=X,Y,Z[;up=X,Y,Z][;fov=DEG]\" in world units; up "
+                            "defaults to 0,1,0, fov is the vertical field of view in degrees, "
+                            "default 40. Excludes --path. Default: the default viewpoint (front, "
+                            "15 degrees above, whole scene in view)"))
+      ->type_name("SPEC")
+      ->group(group);
+}
+
+StatusOr<std::pair<int, int>> parse_size(const std::string& text) {
+  const std::vector<std::string> parts = split_x(text);
+  long long w = 0, h = 0;
+  if (parts.size() != 2 || !parse_int(parts[0], &w) || !parse_int(parts[1], &h))
+    return invalid_argument("--size: expected WIDTHxHEIGHT such as 512x512, got '" + text + "'");
+  if (w < 1 || h < 1 || w > kMaxImageSide || h > kMaxImageSide)
+    return invalid_argument("--size: width and height must be 1.." +
+                            std::to_string(kMaxImageSide) + ", got '" + text + "'");
+  return std::pair<int, int>{static_cast<int>(w), static_cast<int>(h)};
+}
+
+StatusOr<SceneOptions> scene_options_from_cli(const SceneCli& s) {
+  SceneOptions options;
+  if (s.quality == "fast") {
+    options.render = settings_for_quality(Quality::kFast);
+  } else if (s.quality == "high") {
+    options.render = settings_for_quality(Quality::kHigh);
+  } else {
+    return invalid_argument("--quality: expected fast or high, got '" + s.quality + "'");
+  }
+  if (s.step) {
+    if (!(*s.step >= 0.05 && *s.step <= 8.0))
+      return invalid_argument("--sample-step: must be 0.05..8 voxels, got " + fmt(*s.step));
+    options.render.volume.step_voxels = *s.step;
+  }
+  if (s.ao) {
+    if (*s.ao < 0 || *s.ao > 1024)
+      return invalid_argument("--ao: must be 0..1024 rays per pixel, got " +
+                              std::to_string(*s.ao));
+    options.render.mesh.ao_samples = *s.ao;
+  }
+  if (s.bounces) {
+    if (*s.bounces < 0 || *s.bounces > 16)
+      return invalid_argument("--bounces: must be 0..16, got " + std::to_string(*s.bounces));
+    options.render.mesh.max_bounces = *s.bounces;
+  }
+  if (s.shadows) options.render.mesh.shadows = *s.shadows;
+  if (s.shading) options.render.volume.shading = *s.shading;
+  if (s.skipping) options.render.volume.empty_space_skipping = *s.skipping;
+  if (!s.tf.empty()) options.render.volume.transfer_function = s.tf;
+
+  if (!s.dims.empty()) {
+    const std::vector<std::string> parts = split_x(s.dims);
+    if (parts.size() != 3)
+      return invalid_argument("--dims: expected WxHxD such as 256x256x128, got '" + s.dims + "'");
+    for (int i = 0; i < 3; ++i) {
+      long long v = 0;
+      if (!parse_int(parts[i], &v) || v < 1 || v > 65535)
+        return invalid_argument("--dims: each size must be an integer 1..65535, got '" +
+                                s.dims + "'");
+      options.raw.dims[i] = static_cast<int>(v);
+    }
+    options.raw.given = true;
+  }
+  if (s.type == "uint8") {
+    options.raw.type = RawType::kUint8;
+  } else if (s.type == "uint16") {
+    options.raw.type = RawType::kUint16;
+  } else if (s.type == "float32") {
+    options.raw.type = RawType::kFloat32;
+  } else {
+    return invalid_argument("--type: expected uint8, uint16 or float32, got '" + s.type + "'");
+  }
+  options.raw.big_endian = s.big_endian;
+  return options;
+}
+
+StatusOr<Scene> load_scene_from_cli(const SceneCli& s) {
+  IBRAC_ASSIGN_OR_RETURN(SceneOptions options, scene_options_from_cli(s));
+  return load_scene(s.scene, options);
+}
+
+StatusOr<std::vector<Camera>> cameras_from_cli(const PathCli& p, const Aabb& bounds, int width,
+                                               int height) {
+  if (!p.camera.empty() && !p.path.empty())
+    return invalid_argument("--camera: renders one frame and cannot be combined with --path");
+  if (p.path.empty() && p.frames_given)
+    return invalid_argument("--frames: needs --path (without it one frame is rendered)");
+  if (!p.camera.empty()) {
+    IBRAC_ASSIGN_OR_RETURN(Camera c, parse_camera(p.camera, width, height));
+    return std::vector<Camera>{c};
+  }
+  if (!p.path.empty()) {
+    PathSpec spec;
+    spec.kind = p.path;
+    spec.frames = p.frames;
+    spec.frames_given = p.frames_given;
+    spec.step_degrees = p.step;
+    return make_camera_path(spec, bounds, width, height);
+  }
+  return std::vector<Camera>{default_camera(bounds, width, height)};
+}
+
+}  // namespace ibrac::cli

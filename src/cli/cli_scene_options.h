@@ -1,0 +1,72 @@
+// The command-line options shared by every subcommand that renders (render, encode, serve):
+// which scene, at what size and quality, and which cameras. One place defines them, so the
+// options are spelled, documented and validated the same way everywhere.
+//
+// Options are only stored while CLI11 parses; all validation happens in the functions below,
+// which return one-line invalid_argument Statuses starting with the option's name
+// ("--size: ..."), so cli::report() prints them as "ibrac: --size: ..." and exits 2.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "base/camera.h"
+#include "base/status.h"
+#include "base/vec3.h"
+#include "scene/scene.h"
+
+namespace ibrac::cli {
+
+// Largest width or height --size accepts.
+inline constexpr int kMaxImageSide = 8192;
+
+struct SceneCli {
+  std::string scene = "builtin:volume";
+  std::string size = "512x512";
+  std::string quality = "high";
+  // Individual knobs on top of the --quality preset; unset means "as the preset says".
+  std::optional<double> step;  // --sample-step, volume ray step in voxels
+  std::optional<int> ao;       // --ao, ambient-occlusion rays per pixel (meshes)
+  std::optional<int> bounces;  // --bounces, mirror reflection depth (meshes)
+  std::optional<bool> shadows;
+  std::optional<bool> shading;
+  std::optional<bool> skipping;
+  std::string tf;    // --tf, transfer function preset or file; empty: "auto"
+  std::string dims;  // --dims WxHxD for raw volumes; empty: not given
+  std::string type = "uint8";
+  bool big_endian = false;
+};
+
+struct PathCli {
+  std::string path;    // --path; empty: no path
+  std::string camera;  // --camera; empty: none
+  int frames = 60;
+  bool frames_given = false;  // key-frame files take their own length unless --frames is given
+  double step = 2.0;          // --step, degrees per frame
+};
+
+// Breaks a help text into lines of at most `width` characters for CLI11, which indents
+// continuation lines but does not wrap.
+std::string wrap_help(const std::string& text, size_t width = 66);
+
+void add_scene_options(CLI::App* app, SceneCli* s);
+void add_path_options(CLI::App* app, PathCli* p);
+
+// "512x512" -> {512, 512}; rejects 0, negative, more than kMaxImageSide and garbage.
+StatusOr<std::pair<int, int>> parse_size(const std::string& text);
+
+// The SceneOptions the options describe (preset plus knobs), validated.
+StatusOr<SceneOptions> scene_options_from_cli(const SceneCli& s);
+
+// Builds the SceneOptions and loads the scene.
+StatusOr<Scene> load_scene_from_cli(const SceneCli& s);
+
+// The cameras to render: --camera (one), --path (its frames), neither: default_camera.
+StatusOr<std::vector<Camera>> cameras_from_cli(const PathCli& p, const Aabb& bounds, int width,
+                                               int height);
+
+}  // namespace ibrac::cli

@@ -1,0 +1,84 @@
+// The .ibrac bitstream, version 1: record layouts and their parsers (docs/bitstream.md is the
+// normative text; section numbers below refer to it). A stream is a sequence header followed by
+// frame records; the WebSocket protocol carries the same records, one per message.
+//
+// Parsers take untrusted bytes. They check every field against the limits of section 7 before
+// anything is allocated, and return a Status naming the field and its byte offset.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "base/camera.h"
+#include "base/image.h"
+#include "base/status.h"
+#include "base/vec3.h"
+
+namespace ibrac {
+
+inline constexpr uint8_t kMagic[4] = {'I', 'B', 'R', 'C'};
+inline constexpr uint16_t kBitstreamVersion = 1;
+inline constexpr size_t kSequenceHeaderSize = 80;  // section 2
+inline constexpr size_t kFrameFixedSize = 120;     // section 3.1, body without refs/payload/crc
+inline constexpr int kMaxDimension = 8192;         // section 7
+inline constexpr int kMaxReferences = 8;
+inline constexpr uint8_t kNoSlot = 0xFF;
+
+enum class FrameType : uint8_t { kIntra = 1, kPredicted = 2 };
+
+// Section 2.
+struct SequenceHeader {
+  int width = 0, height = 0;
+  Aabb bounds;
+  Rgb8 background;
+  double tolerance = 0.0;
+  int max_references = 1;
+};
+
+// Section 3.2: a frame names a reference by slot and by the frame number it expects there.
+struct ReferenceName {
+  uint8_t slot = 0;
+  uint32_t frame_number = 0;
+};
+
+// Section 3.
+struct FrameHeader {
+  FrameType type = FrameType::kIntra;
+  bool store = false;  // the decoded frame becomes the reference in store_slot
+  uint8_t store_slot = kNoSlot;
+  uint32_t frame_number = 0;
+  Camera camera;  // width and height from the sequence header
+  std::vector<ReferenceName> references;
+  std::span<const uint8_t> payload;
+};
+
+std::vector<uint8_t> write_sequence_header(const SequenceHeader& h);
+Status parse_sequence_header(std::span<const uint8_t> bytes, SequenceHeader* out);
+
+// `record` is one whole frame record (its 4-byte size field included); `offset` is where it
+// starts in the stream. out->payload points into `record`.
+Status parse_frame_record(std::span<const uint8_t> record, uint64_t offset,
+                          const SequenceHeader& seq, FrameHeader* out);
+// Builds a frame record around `payload`.
+std::vector<uint8_t> write_frame_record(const FrameHeader& h, std::span<const uint8_t> payload);
+
+// The largest frame record a conforming encoder can produce for this header (section 7).
+uint64_t max_frame_record_size(const SequenceHeader& seq);
+
+// Splits a whole .ibrac file into frame records without trusting it (section 8). A size field
+// that runs past the end or past max_frame_record_size is reported, and the split resumes at the
+// next offset where a record with a valid checksum starts.
+struct RecordSpan {
+  uint64_t offset;
+  std::span<const uint8_t> bytes;
+};
+struct StreamIndex {
+  SequenceHeader header;
+  std::vector<RecordSpan> frames;
+  std::vector<Status> damage;  // what was skipped, with offsets
+};
+Status index_stream(std::span<const uint8_t> file, StreamIndex* out);
+
+}  // namespace ibrac

@@ -1,0 +1,74 @@
+#include "decoder/decoder.h"
+
+#include <string>
+
+#include "decoder/intra_codec.h"
+#include "decoder/predicted_frame.h"
+#include "decoder/range_coder.h"
+
+namespace ibrac {
+
+Status Decoder::set_sequence_header(std::span<const uint8_t> bytes) {
+  SequenceHeader h;
+  IBRAC_RETURN_IF_ERROR(parse_sequence_header(bytes, &h));
+  header_ = h;
+  slots_.assign(static_cast<size_t>(h.max_references), std::nullopt);
+  return Status::Ok();
+}
+
+Status Decoder::decode_frame(std::span<const uint8_t> record, uint64_t offset, DecodedFrame* out) {
+  if (!header_) return invalid_argument("frame before the sequence header");
+  const SequenceHeader& seq = *header_;
+  FrameHeader fh;
+  IBRAC_RETURN_IF_ERROR(parse_frame_record(record, offset, seq, &fh));
+  const std::string where =
+      "frame " + std::to_string(fh.frame_number) + " at byte " + std::to_string(offset);
+  const size_t n = static_cast<size_t>(seq.width) * seq.height;
+  out->frame_number = fh.frame_number;
+  out->type = fh.type;
+  out->camera = fh.camera;
+  out->record_bytes = record.size();
+  out->residual_pixels = 0;
+
+  if (fh.type == FrameType::kIntra) {
+    // Section 4.1.
+    Reference ref;
+    ref.frame_number = fh.frame_number;
+    ref.camera = fh.camera;
+    ref.color = ColorImage(seq.width, seq.height);
+    ref.depth_code.assign(n, 0);
+    RangeDecoder rc(fh.payload.data(), fh.payload.size());
+    if (!code_intra(rc, seq.width, seq.height, ref.depth_code.data(), ref.color.pixels.data()) ||
+        rc.failed())
+      return corrupt(where + ": I-frame payload is damaged or truncated");
+    out->color = ref.color;
+    if (fh.store) {
+      finish_reference(seq.bounds, &ref);
+      slots_[fh.store_slot] = std::move(ref);
+    }
+    return Status::Ok();
+  }
+
+  // Section 4.2.
+  const ReferenceName name = fh.references[0];
+  const std::optional<Reference>& slot = slots_[name.slot];
+  if (!slot || slot->frame_number != name.frame_number)
+    return corrupt(where + ": references frame " + std::to_string(name.frame_number) +
+                   " in slot " + std::to_string(name.slot) + ", which " +
+                   (slot ? "holds frame " + std::to_string(slot->frame_number) : std::string("is empty")) +
+                   " (a lost or damaged reference)");
+  const WalkParams params{seq.bounds, seq.tolerance, seq.background};
+  PredictedFrame pf;
+  prepare_predicted_frame(*slot, params, fh.camera, fh.store, options_.threads, &pf);
+  ResidualFrame rf = pf.residual_frame(seq.background);
+  RangeDecoder rc(fh.payload.data(), fh.payload.size());
+  if (!code_residual(rc, rf, pf.extraction.possible_hits, {}, {}) || rc.failed())
+    return corrupt(where + ": residual payload is damaged or truncated");
+  out->residual_pixels = static_cast<uint32_t>(pf.extraction.possible_hits.size());
+  out->color = pf.extraction.color;
+  if (fh.store)
+    slots_[fh.store_slot] = reference_from_predicted(pf, fh.frame_number, fh.camera, seq.bounds);
+  return Status::Ok();
+}
+
+}  // namespace ibrac

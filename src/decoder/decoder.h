@@ -1,0 +1,52 @@
+// Decoder: turns sequence headers and frame records into derived frames, with no 3D data. The
+// same class runs natively (`ibrac decode`) and as WebAssembly in the browser.
+//
+// Every input byte is untrusted: errors are Statuses naming the frame and byte offset. After a
+// damaged frame the decoder refuses P-frames whose reference it does not hold, and recovers at
+// the next I-frame (docs/bitstream.md section 8).
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <vector>
+
+#include "base/image.h"
+#include "base/status.h"
+#include "decoder/bitstream.h"
+#include "decoder/reference.h"
+
+namespace ibrac {
+
+struct DecodedFrame {
+  uint32_t frame_number = 0;
+  FrameType type = FrameType::kIntra;
+  Camera camera;
+  ColorImage color;
+  uint32_t residual_pixels = 0;  // P-frames: possible hits read from the stream
+  size_t record_bytes = 0;
+};
+
+struct DecoderOptions {
+  int threads = 0;  // R_I threads; 0: all cores
+};
+
+class Decoder {
+ public:
+  explicit Decoder(DecoderOptions options = {}) : options_(options) {}
+
+  // Section 2. Resets all references.
+  Status set_sequence_header(std::span<const uint8_t> bytes);
+  bool has_header() const { return header_.has_value(); }
+  const SequenceHeader& header() const { return *header_; }
+
+  // Section 3: one whole frame record; `offset` is its position in the stream (for messages).
+  Status decode_frame(std::span<const uint8_t> record, uint64_t offset, DecodedFrame* out);
+
+ private:
+  DecoderOptions options_;
+  std::optional<SequenceHeader> header_;
+  std::vector<std::optional<Reference>> slots_;
+};
+
+}  // namespace ibrac

@@ -1,0 +1,82 @@
+// The image-based renderer R_I (paper section 2.2; NOTES.md "Geometry" and "Classification").
+//
+// For each pixel of a new camera, its view ray is clipped to the scene's bounds and projected
+// into the reference image, where it is a straight segment along which inverse depth is affine.
+// walk_pixel() steps along the segment one pixel at a time on its major axis and compares the
+// ray's inverse depth with the reference's, which classifies the pixel:
+//   definite hit  - in front, then behind, and the reference depths at the crossing agree
+//                   within the tolerance: color interpolated from the reference;
+//   definite miss - in front all the way until the ray leaves the bounds inside the image;
+//   possible hit  - anything else: the encoder renders it, the decoder reads it from the stream.
+// The exact rules, including which samples are taken, are normative: docs/bitstream.md section
+// 6 restates them, since the decoder must reproduce them bit for bit. walk_pixel() is the plain
+// walk, the oracle that every faster traversal is tested against.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "base/camera.h"
+#include "base/image.h"
+#include "base/vec3.h"
+#include "decoder/reference.h"
+
+namespace ibrac {
+
+enum class PixelClass : uint8_t { kDefiniteMiss = 0, kDefiniteHit = 1, kPossibleHit = 2 };
+
+// Why a pixel is a possible hit; for statistics and tests only, not in the stream.
+enum class PossibleReason : uint8_t {
+  kNone = 0,
+  kBehindAtStart,   // the first sample is already behind the reference surface
+  kDepthJump,       // the crossing is at a depth discontinuity larger than the tolerance
+  kLeftReference,   // the ray leaves the reference image or frustum inside the bounds
+  kUnseenStart,     // the ray's first part inside the bounds is outside the reference view
+};
+
+struct WalkParams {
+  Aabb bounds;       // as in the sequence header
+  double tolerance;  // relative inverse-depth jump allowed at a crossing (section 6.4)
+  Rgb8 background;
+};
+
+struct WalkResult {
+  PixelClass cls = PixelClass::kDefiniteMiss;
+  PossibleReason reason = PossibleReason::kNone;
+  bool has_estimate = false;  // color/depth hold R_I's estimate (hits, and depth-jump crossings)
+  Rgb8 color;                 // background for misses
+  double depth = 0;           // view depth in the new camera, when has_estimate
+};
+
+// Precomputed projection of the reference camera: h = (hx, hy, hw) = rows . (X - position),
+// u = hx / hw, v = hy / hw, hw = reference view depth.
+struct ReferenceProjection {
+  Vec3 position, row_x, row_y, row_w;
+  explicit ReferenceProjection(const Camera& c)
+      : position(c.position),
+        row_x(c.right * c.focal + c.forward * (0.5 * c.width)),
+        row_y(c.up * (-c.focal) + c.forward * (0.5 * c.height)),
+        row_w(c.forward) {}
+};
+
+// The plain pixel-by-pixel walk for pixel (x, y) of `camera`.
+WalkResult walk_pixel(const Reference& ref, const ReferenceProjection& proj, const WalkParams& p,
+                      const Camera& camera, int x, int y);
+
+// R_I over a whole frame: the extracted image I_E and the list of possible-hit pixels.
+struct Extraction {
+  int width = 0, height = 0;
+  std::vector<PixelClass> cls;
+  std::vector<PossibleReason> reason;
+  ColorImage color;                 // hits: interpolated; misses: background; possible: estimate
+  std::vector<uint8_t> has_estimate;
+  std::vector<double> depth;        // view depth where has_estimate, else +inf
+  std::vector<uint32_t> possible_hits;  // row-major indices, scan order
+};
+
+// Runs walk_pixel on every pixel, split over `threads` threads by rows (results do not depend
+// on the split).
+void extract(const Reference& ref, const WalkParams& params, const Camera& camera, int threads,
+             Extraction* out);
+
+}  // namespace ibrac

@@ -1,0 +1,97 @@
+// The I-frame model (bitstream.md section 5.3): a reference image's depth codes and RGB8 color,
+// coded without loss in scan order. Depth first per pixel (a background flag, then a MED
+// prediction error over non-background neighbours), then green with MED and red and blue
+// predicted by MED plus green's error (inter-channel decorrelation), each error in a context of
+// local activity. Written once for both directions (range_coder.h).
+#pragma once
+
+#include <cstdint>
+#include <cstdlib>
+#include <memory>
+#include <vector>
+
+#include "base/image.h"
+#include "decoder/pixel_predict.h"
+#include "decoder/value_model.h"
+
+namespace ibrac {
+
+struct IntraModels {
+  Prob background[3];
+  SignedModel depth[kActivityBuckets];
+  SignedModel green[2][kActivityBuckets];
+  SignedModel red[2][kActivityBuckets][3];
+  SignedModel blue[2][kActivityBuckets][3];
+};
+
+inline int green_error_bucket(int e) {
+  e = e < 0 ? -e : e;
+  return e == 0 ? 0 : (e <= 4 ? 1 : 2);
+}
+
+// Codes (encoder) or fills (decoder) `depth` and `color`, both width * height. Returns false
+// when the decoder met an impossible value (the payload is corrupt).
+template <class C>
+bool code_intra(C& c, int width, int height, uint16_t* depth, Rgb8* color) {
+  auto models = std::make_unique<IntraModels>();
+  IntraModels& m = *models;
+  bool corrupt = false;
+  int last_depth = 32768;
+  for (int y = 0; y < height; ++y) {
+    for (int x = 0; x < width; ++x) {
+      const size_t i = static_cast<size_t>(y) * width + x;
+      const bool has_w = x > 0, has_n = y > 0, has_nw = x > 0 && y > 0;
+      const bool has_ne = y > 0 && x + 1 < width;
+      // Depth.
+      const uint16_t dw = has_w ? depth[i - 1] : 0, dn = has_n ? depth[i - width] : 0;
+      const uint16_t dnw = has_nw ? depth[i - width - 1] : 0;
+      const int bg_ctx = (has_w && dw == 0) + (has_n && dn == 0);
+      const int is_bg = c.bit(m.background[bg_ctx], depth[i] == 0 ? 1 : 0);
+      if (is_bg) {
+        depth[i] = 0;
+      } else {
+        int pred;
+        int act = 0;
+        if (dw && dn && dnw) {
+          pred = med_predict(dw, dn, dnw);
+          act = std::abs(dw - dnw) + std::abs(dn - dnw);
+        } else if (dw) {
+          pred = dw;
+        } else if (dn) {
+          pred = dn;
+        } else {
+          pred = last_depth;
+        }
+        const int e = code_signed(c, m.depth[depth_activity_bucket(act)],
+                                  static_cast<int>(depth[i]) - pred, &corrupt);
+        const int v = pred + e;
+        if (v < 1 || v > 65535) return false;
+        depth[i] = static_cast<uint16_t>(v);
+        last_depth = v;
+      }
+      // Color.
+      const Rgb8 cw = has_w ? color[i - 1] : Rgb8{};
+      const Rgb8 cn = has_n ? color[i - width] : cw;
+      const Rgb8 cnw = has_nw ? color[i - width - 1] : cn;
+      const Rgb8 cne = has_ne ? color[i - width + 1] : cn;
+      const Rgb8 wv = has_w ? cw : cn;
+      const int act = std::abs(wv.g - cnw.g) + std::abs(cn.g - cnw.g) + std::abs(cne.g - cn.g);
+      const int a = activity_bucket(act);
+      const int bgc = depth[i] == 0 ? 1 : 0;
+      const int pg = med_predict(wv.g, cn.g, cnw.g);
+      const int eg = code_signed(c, m.green[bgc][a], wrap8(color[i].g - pg), &corrupt);
+      const int g = (pg + eg) & 255;
+      const int gb = green_error_bucket(eg);
+      const int pr = clamp8(med_predict(wv.r, cn.r, cnw.r) + eg);
+      const int er = code_signed(c, m.red[bgc][a][gb], wrap8(color[i].r - pr), &corrupt);
+      const int pb = clamp8(med_predict(wv.b, cn.b, cnw.b) + eg);
+      const int eb = code_signed(c, m.blue[bgc][a][gb], wrap8(color[i].b - pb), &corrupt);
+      color[i] = Rgb8{static_cast<uint8_t>((pr + er) & 255), static_cast<uint8_t>(g),
+                      static_cast<uint8_t>((pb + eb) & 255)};
+      if (corrupt) return false;
+    }
+  }
+  return !corrupt;
+}
+
+}  // namespace ibrac

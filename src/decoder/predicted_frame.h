@@ -1,0 +1,72 @@
+// PredictedFrame: the state both sides build for a P-frame before its residual is coded: R_I's
+// extraction, which pixels are known, and (for a frame kept as a reference) the depth codes of
+// the extracted pixels. Encoder and decoder call the same prepare_predicted_frame() so that the
+// residual models see identical inputs (paper Eqs. 4-6: I_D = I_E u I_R).
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "decoder/depth_mapping.h"
+#include "decoder/epipolar_walk.h"
+#include "decoder/reference.h"
+#include "decoder/residual_codec.h"
+
+namespace ibrac {
+
+struct PredictedFrame {
+  Extraction extraction;
+  std::vector<uint8_t> known;
+  std::vector<uint16_t> depth_code;     // derived depth codes (only when with_depth)
+  std::vector<uint16_t> estimate_code;  // quantized R_I estimate at possible hits
+  bool with_depth = false;
+  DepthMapping mapping;
+
+  ResidualFrame residual_frame(const Rgb8& background) {
+    ResidualFrame f;
+    f.width = extraction.width;
+    f.height = extraction.height;
+    f.background = background;
+    f.color = &extraction.color.pixels;
+    f.known = &known;
+    f.has_estimate = &extraction.has_estimate;
+    f.estimate_depth_code = &estimate_code;
+    f.depth_code = with_depth ? &depth_code : nullptr;
+    return f;
+  }
+};
+
+inline void prepare_predicted_frame(const Reference& ref, const WalkParams& params,
+                                    const Camera& camera, bool with_depth, int threads,
+                                    PredictedFrame* out) {
+  extract(ref, params, camera, threads, &out->extraction);
+  const Extraction& ex = out->extraction;
+  const size_t n = ex.cls.size();
+  out->known.assign(n, 0);
+  for (size_t i = 0; i < n; ++i) out->known[i] = ex.cls[i] != PixelClass::kPossibleHit;
+  out->with_depth = with_depth;
+  out->mapping = depth_mapping_for(camera, params.bounds);
+  out->depth_code.assign(n, 0);
+  out->estimate_code.assign(n, 0);
+  if (!with_depth) return;
+  for (size_t i = 0; i < n; ++i) {
+    if (!ex.has_estimate[i]) continue;
+    const uint16_t q = quantize_depth(out->mapping, ex.depth[i]);
+    if (ex.cls[i] == PixelClass::kDefiniteHit) out->depth_code[i] = q;
+    else out->estimate_code[i] = q;
+  }
+}
+
+// The derived frame as a reference for later frames.
+inline Reference reference_from_predicted(const PredictedFrame& f, uint32_t frame_number,
+                                          const Camera& camera, const Aabb& bounds) {
+  Reference r;
+  r.frame_number = frame_number;
+  r.camera = camera;
+  r.color = f.extraction.color;
+  r.depth_code = f.depth_code;
+  finish_reference(bounds, &r);
+  return r;
+}
+
+}  // namespace ibrac

@@ -1,0 +1,152 @@
+// The P-frame residual model (bitstream.md section 5.4): the colors, and when the frame is kept
+// as a reference its depth codes, of the possible-hit pixels in scan order, with no addresses.
+//
+// The decoder knows far more than a general-purpose compressor (NOTES.md): the extracted pixels
+// all around each residual pixel (definite hits and misses are known for the whole frame before
+// the residual is read), the residual pixels already decoded, and R_I's own estimate at a
+// crossing with a depth jump. The prediction is the per-channel median of the known
+// 8-neighbours plus that estimate; the error is coded as in intra_codec.h, in a context of how
+// many neighbours are known, how much they disagree, and whether an estimate exists.
+#pragma once
+
+#include <algorithm>
+#include <cstdint>
+#include <cstdlib>
+#include <memory>
+#include <vector>
+
+#include "base/image.h"
+#include "decoder/pixel_predict.h"
+#include "decoder/value_model.h"
+
+namespace ibrac {
+
+struct ResidualModels {
+  static constexpr int kKnown = 3;
+  SignedModel green[2][kKnown][kActivityBuckets];
+  SignedModel red[2][kKnown][kActivityBuckets][3];
+  SignedModel blue[2][kKnown][kActivityBuckets][3];
+  Prob depth_background[4];
+  SignedModel depth[2][kActivityBuckets];
+};
+
+// Everything both sides know before the residual: the frame as extracted, with per pixel
+// whether it is known, R_I's estimate, and (for references) the depth codes of known pixels.
+struct ResidualFrame {
+  int width = 0, height = 0;
+  Rgb8 background;
+  std::vector<Rgb8>* color;          // extracted image; residual pixels get filled in
+  std::vector<uint8_t>* known;       // 1 for definite hits and misses, set for coded pixels
+  const std::vector<uint8_t>* has_estimate;
+  const std::vector<uint16_t>* estimate_depth_code;  // quantized estimate where has_estimate
+  std::vector<uint16_t>* depth_code;  // null when depth is not coded
+};
+
+inline int median_of(int* v, int n) {
+  std::sort(v, v + n);
+  return (n & 1) ? v[n / 2] : (v[n / 2 - 1] + v[n / 2] + 1) / 2;
+}
+
+// Codes (encoder: `values` holds the true colors/depths of the residual pixels, in order) or
+// decodes into f.color / f.depth_code. `pixels` are the possible-hit indices in scan order.
+template <class C>
+bool code_residual(C& c, ResidualFrame& f, const std::vector<uint32_t>& pixels,
+                   const std::vector<Rgb8>& true_color, const std::vector<uint16_t>& true_depth) {
+  auto models = std::make_unique<ResidualModels>();
+  ResidualModels& m = *models;
+  bool corrupt = false;
+  const int w = f.width, h = f.height;
+  std::vector<Rgb8>& color = *f.color;
+  std::vector<uint8_t>& known = *f.known;
+  Rgb8 last = f.background;
+  int last_depth = 32768;
+  for (size_t k = 0; k < pixels.size(); ++k) {
+    const uint32_t i = pixels[k];
+    const int x = static_cast<int>(i % static_cast<uint32_t>(w));
+    const int y = static_cast<int>(i / static_cast<uint32_t>(w));
+    int rs[9], gs[9], bs[9], n = 0;
+    int bg_neighbours = 0, depth_neighbours[9], nd = 0;
+    for (int dy = -1; dy <= 1; ++dy) {
+      const int yy = y + dy;
+      if (yy < 0 || yy >= h) continue;
+      for (int dx = -1; dx <= 1; ++dx) {
+        const int xx = x + dx;
+        if ((dx == 0 && dy == 0) || xx < 0 || xx >= w) continue;
+        const size_t q = static_cast<size_t>(yy) * w + xx;
+        if (!known[q]) continue;
+        rs[n] = color[q].r;
+        gs[n] = color[q].g;
+        bs[n] = color[q].b;
+        ++n;
+        if (f.depth_code) {
+          const uint16_t dq = (*f.depth_code)[q];
+          if (dq == 0) ++bg_neighbours;
+          else depth_neighbours[nd++] = dq;
+        }
+      }
+    }
+    const int has_est = (*f.has_estimate)[i] ? 1 : 0;
+    if (has_est) {
+      rs[n] = color[i].r;  // the extracted image holds the estimate at possible hits
+      gs[n] = color[i].g;
+      bs[n] = color[i].b;
+      ++n;
+    }
+    int pr, pg, pb, spread = 0;
+    if (n == 0) {
+      pr = last.r;
+      pg = last.g;
+      pb = last.b;
+    } else {
+      const int gmax = *std::max_element(gs, gs + n), gmin = *std::min_element(gs, gs + n);
+      spread = gmax - gmin;
+      pr = median_of(rs, n);
+      pg = median_of(gs, n);
+      pb = median_of(bs, n);
+    }
+    const int kn = n == 0 ? 0 : (n <= 3 ? 1 : 2);
+    const int a = activity_bucket(spread);
+    const Rgb8 t = k < true_color.size() ? true_color[k] : Rgb8{};
+    const int eg = code_signed(c, m.green[has_est][kn][a], wrap8(t.g - pg), &corrupt);
+    const int g = (pg + eg) & 255;
+    const int gb = eg == 0 ? 0 : (std::abs(eg) <= 4 ? 1 : 2);
+    const int pr2 = clamp8(pr + eg), pb2 = clamp8(pb + eg);
+    const int er = code_signed(c, m.red[has_est][kn][a][gb], wrap8(t.r - pr2), &corrupt);
+    const int eb = code_signed(c, m.blue[has_est][kn][a][gb], wrap8(t.b - pb2), &corrupt);
+    const Rgb8 out{static_cast<uint8_t>((pr2 + er) & 255), static_cast<uint8_t>(g),
+                   static_cast<uint8_t>((pb2 + eb) & 255)};
+    color[i] = out;
+    last = out;
+    if (f.depth_code) {
+      const uint16_t td = k < true_depth.size() ? true_depth[k] : 0;
+      const int bctx = std::min(3, bg_neighbours > 0 ? 1 + (nd == 0) + (bg_neighbours > 4) : 0);
+      if (c.bit(m.depth_background[bctx], td == 0 ? 1 : 0)) {
+        (*f.depth_code)[i] = 0;
+      } else {
+        int pred;
+        int act = 0;
+        if (has_est && (*f.estimate_depth_code)[i] != 0) {
+          pred = (*f.estimate_depth_code)[i];
+        } else if (nd > 0) {
+          const int dmax = *std::max_element(depth_neighbours, depth_neighbours + nd);
+          const int dmin = *std::min_element(depth_neighbours, depth_neighbours + nd);
+          act = dmax - dmin;
+          pred = median_of(depth_neighbours, nd);
+        } else {
+          pred = last_depth;
+        }
+        const int e = code_signed(c, m.depth[has_est][depth_activity_bucket(act)],
+                                  static_cast<int>(td) - pred, &corrupt);
+        const int v = pred + e;
+        if (v < 1 || v > 65535) return false;
+        (*f.depth_code)[i] = static_cast<uint16_t>(v);
+        last_depth = v;
+      }
+    }
+    known[i] = 1;
+    if (corrupt) return false;
+  }
+  return !corrupt;
+}
+
+}  // namespace ibrac

@@ -1,0 +1,180 @@
+#include "encoder/encoder.h"
+
+#include <chrono>
+#include <cmath>
+
+#include "decoder/intra_codec.h"
+#include "decoder/predicted_frame.h"
+#include "encoder/range_encoder.h"
+
+namespace ibrac {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point t) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
+}
+
+}  // namespace
+
+StatusOr<std::unique_ptr<Encoder>> Encoder::create(std::shared_ptr<const ModelRenderer> renderer,
+                                                   int width, int height, EncoderConfig config) {
+  if (width < 1 || height < 1 || width > kMaxDimension || height > kMaxDimension)
+    return invalid_argument("image size " + std::to_string(width) + "x" + std::to_string(height) + " is outside 1..8192");
+  if (!(config.tolerance > 0 && config.tolerance <= 1))
+    return invalid_argument("--tolerance must be in (0, 1]");
+  if (!(config.max_residual > 0 && config.max_residual <= 1))
+    return invalid_argument("--max-residual must be in (0, 1]");
+  if (config.iframe_interval < 0) return invalid_argument("--iframe-interval must be >= 0");
+  SequenceHeader h;
+  h.width = width;
+  h.height = height;
+  // Surfaces on the box's faces (a ground plane) must lie strictly inside the walked segment,
+  // so the bounds in the stream are the renderer's grown by a thousandth of their diagonal.
+  const Aabb b = renderer->bounds();
+  if (b.empty()) return invalid_argument("the scene's bounds are empty");
+  const double pad = 1e-3 * length(b.hi - b.lo) + 1e-9;
+  h.bounds.lo = b.lo - Vec3{pad, pad, pad};
+  h.bounds.hi = b.hi + Vec3{pad, pad, pad};
+  h.background = renderer->background();
+  h.tolerance = config.tolerance;
+  h.max_references = 1;
+  return std::unique_ptr<Encoder>(new Encoder(std::move(renderer), h, config));
+}
+
+StatusOr<EncodedFrame> Encoder::encode_intra(const Camera& camera) {
+  const auto start = Clock::now();
+  EncodedFrame out;
+  FrameStats& st = out.stats;
+  st.frame = next_frame_;
+  st.type = FrameType::kIntra;
+  const int w = header_.width, h = header_.height;
+  const size_t n = static_cast<size_t>(w) * h;
+
+  const auto rm_start = Clock::now();
+  Reference ref;
+  ref.frame_number = next_frame_;
+  ref.camera = camera;
+  DepthImage depth;
+  render_frame(*renderer_, camera, &ref.color, &depth);
+  st.rm_ms = ms_since(rm_start);
+
+  // Section 4.1: quantized depth, the same values on both sides.
+  const DepthMapping mapping = depth_mapping_for(camera, header_.bounds);
+  ref.depth_code.resize(n);
+  for (size_t i = 0; i < n; ++i) ref.depth_code[i] = quantize_depth(mapping, depth.pixels[i]);
+
+  const auto ec_start = Clock::now();
+  RangeEncoder rc;
+  std::vector<uint16_t> codes = ref.depth_code;
+  ColorImage color = ref.color;
+  (void)code_intra(rc, w, h, codes.data(), color.pixels.data());
+  const std::vector<uint8_t> payload = rc.finish();
+  st.entropy_ms = ms_since(ec_start);
+
+  FrameHeader fh;
+  fh.type = FrameType::kIntra;
+  fh.store = true;
+  fh.store_slot = 0;
+  fh.frame_number = next_frame_;
+  fh.camera = camera;
+  out.record = write_frame_record(fh, payload);
+  out.derived = ref.color;
+  finish_reference(header_.bounds, &ref);
+  reference_ = std::move(ref);
+  frames_since_intra_ = 0;
+  st.residual_fraction = 1.0;
+  st.residual_pixels = static_cast<uint32_t>(n);
+  st.bytes = out.record.size();
+  st.bpp = 8.0 * static_cast<double>(st.bytes) / static_cast<double>(n);
+  st.encode_ms = ms_since(start);
+  ++next_frame_;
+  return out;
+}
+
+StatusOr<EncodedFrame> Encoder::encode(const Camera& camera, bool force_intra) {
+  if (camera.width != header_.width || camera.height != header_.height)
+    return invalid_argument("camera size does not match the stream");
+  const bool interval_due =
+      config_.iframe_interval > 0 && frames_since_intra_ + 1 >= static_cast<uint32_t>(config_.iframe_interval);
+  if (force_intra || !reference_ || interval_due) return encode_intra(camera);
+
+  const auto start = Clock::now();
+  const int w = header_.width, h = header_.height;
+  const size_t n = static_cast<size_t>(w) * h;
+  const bool store = config_.derived_references;
+  const WalkParams params{header_.bounds, header_.tolerance, header_.background};
+
+  const auto ri_start = Clock::now();
+  PredictedFrame pf;
+  prepare_predicted_frame(*reference_, params, camera, store, config_.threads, &pf);
+  const double ri_ms = ms_since(ri_start);
+  const std::vector<uint32_t>& residual = pf.extraction.possible_hits;
+  const double fraction = static_cast<double>(residual.size()) / static_cast<double>(n);
+  if (fraction > config_.max_residual) {
+    // Reference policy: R_I has drifted too far from the reference; start a new one.
+    StatusOr<EncodedFrame> intra = encode_intra(camera);
+    if (intra.ok()) intra->stats.ri_ms = ri_ms;
+    return intra;
+  }
+
+  EncodedFrame out;
+  FrameStats& st = out.stats;
+  st.frame = next_frame_;
+  st.type = FrameType::kPredicted;
+  st.ri_ms = ri_ms;
+  for (uint32_t i : residual) {
+    switch (pf.extraction.reason[i]) {
+      case PossibleReason::kBehindAtStart: ++st.behind_at_start; break;
+      case PossibleReason::kDepthJump: ++st.depth_jump; break;
+      case PossibleReason::kLeftReference: ++st.left_reference; break;
+      case PossibleReason::kUnseenStart: ++st.unseen_start; break;
+      case PossibleReason::kNone: break;
+    }
+  }
+
+  // R_M on the possible hits only (paper Eq. 5).
+  const auto rm_start = Clock::now();
+  std::vector<RenderSample> samples(residual.size());
+  render_pixels(*renderer_, camera, residual, samples);
+  st.rm_ms = ms_since(rm_start);
+
+  const auto ec_start = Clock::now();
+  std::vector<Rgb8> true_color(residual.size());
+  std::vector<uint16_t> true_depth(store ? residual.size() : 0);
+  last_raw_residual_.resize(residual.size() * 3);
+  for (size_t k = 0; k < residual.size(); ++k) {
+    true_color[k] = samples[k].color;
+    last_raw_residual_[3 * k] = samples[k].color.r;
+    last_raw_residual_[3 * k + 1] = samples[k].color.g;
+    last_raw_residual_[3 * k + 2] = samples[k].color.b;
+    if (store) true_depth[k] = quantize_depth(pf.mapping, samples[k].depth);
+  }
+  ResidualFrame rf = pf.residual_frame(header_.background);
+  RangeEncoder rc;
+  (void)code_residual(rc, rf, residual, true_color, true_depth);
+  const std::vector<uint8_t> payload = rc.finish();
+  st.entropy_ms = ms_since(ec_start);
+
+  FrameHeader fh;
+  fh.type = FrameType::kPredicted;
+  fh.store = store;
+  fh.store_slot = store ? 0 : kNoSlot;
+  fh.frame_number = next_frame_;
+  fh.camera = camera;
+  fh.references.push_back({0, reference_->frame_number});
+  out.record = write_frame_record(fh, payload);
+  out.derived = pf.extraction.color;
+  if (store) reference_ = reference_from_predicted(pf, next_frame_, camera, header_.bounds);
+
+  st.residual_pixels = static_cast<uint32_t>(residual.size());
+  st.residual_fraction = fraction;
+  st.bytes = out.record.size();
+  st.bpp = 8.0 * static_cast<double>(st.bytes) / static_cast<double>(n);
+  st.encode_ms = ms_since(start);
+  ++frames_since_intra_;
+  ++next_frame_;
+  return out;
+}
+
+}  // namespace ibrac

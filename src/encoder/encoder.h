@@ -1,0 +1,79 @@
+// Encoder: the server side of IBRAC (paper section 2.3). For each camera it runs R_I against the
+// current reference, renders only the possible-hit pixels with R_M, and codes them; or, when the
+// reference policy says so, renders and codes a whole I-frame. Its derived frames are bit for
+// bit those the decoder makes from the stream (the decoder's own code computes them here).
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "base/status.h"
+#include "decoder/bitstream.h"
+#include "decoder/reference.h"
+#include "render/model_renderer.h"
+
+namespace ibrac {
+
+// The default smoothness threshold: a relative jump in inverse depth between two neighbouring
+// samples of the walk (docs/bitstream.md 6.5). Scale-free, so one value serves every scene;
+// chosen from the tolerance sweep in docs/results.md.
+inline constexpr double kDefaultTolerance = 0.02;
+
+struct EncoderConfig {
+  double tolerance = kDefaultTolerance;
+  double max_residual = 0.15;   // a new I-frame when R_I leaves more than this fraction
+  int iframe_interval = 0;      // and every K frames; 0: never by count
+  bool derived_references = false;  // each P-frame's derived image becomes the reference
+  int threads = 0;              // R_I threads; 0: all cores (R_M always uses all, via TBB)
+};
+
+struct FrameStats {
+  uint32_t frame = 0;
+  FrameType type = FrameType::kIntra;
+  size_t bytes = 0;
+  double bpp = 0;
+  double residual_fraction = 0;  // the paper's b; 1 for I-frames
+  uint32_t residual_pixels = 0;
+  double encode_ms = 0, ri_ms = 0, rm_ms = 0, entropy_ms = 0;
+  // Possible-hit reasons (epipolar_walk.h), P-frames only.
+  uint32_t behind_at_start = 0, depth_jump = 0, left_reference = 0, unseen_start = 0;
+};
+
+struct EncodedFrame {
+  std::vector<uint8_t> record;  // one frame record (bitstream.md section 3)
+  FrameStats stats;
+  ColorImage derived;           // the frame as every decoder will show it
+};
+
+class Encoder {
+ public:
+  static StatusOr<std::unique_ptr<Encoder>> create(std::shared_ptr<const ModelRenderer> renderer,
+                                                   int width, int height, EncoderConfig config);
+
+  const SequenceHeader& header() const { return header_; }
+  std::vector<uint8_t> sequence_header() const { return write_sequence_header(header_); }
+
+  // Encodes the next frame for `camera` (its width and height must be the stream's).
+  StatusOr<EncodedFrame> encode(const Camera& camera, bool force_intra = false);
+
+  // For the raw-residual baselines of the benchmark: the possible-hit colors of the last
+  // P-frame, RGB8 in scan order, which is what the paper compressed with gzip.
+  const std::vector<uint8_t>& last_raw_residual() const { return last_raw_residual_; }
+
+ private:
+  Encoder(std::shared_ptr<const ModelRenderer> renderer, SequenceHeader header, EncoderConfig config)
+      : renderer_(std::move(renderer)), header_(header), config_(config) {}
+  StatusOr<EncodedFrame> encode_intra(const Camera& camera);
+
+  std::shared_ptr<const ModelRenderer> renderer_;
+  SequenceHeader header_;
+  EncoderConfig config_;
+  std::optional<Reference> reference_;  // slot 0
+  uint32_t next_frame_ = 0;
+  uint32_t frames_since_intra_ = 0;
+  std::vector<uint8_t> last_raw_residual_;
+};
+
+}  // namespace ibrac

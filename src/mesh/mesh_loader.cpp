@@ -1,0 +1,383 @@
+// Mesh files through assimp (mesh_loader.h).
+#include "mesh/mesh_loader.h"
+
+#include <assimp/Importer.hpp>
+#include <assimp/material.h>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+#include <zlib.h>
+
+#include <algorithm>
+#include <array>
+#include <climits>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <unordered_map>
+#include <utility>
+
+namespace ibrac {
+namespace {
+
+constexpr const char* kMeshExtensions[] = {".obj", ".ply", ".stl", ".gltf", ".glb", ".off"};
+constexpr size_t kMaxNodes = size_t{1} << 20;
+constexpr size_t kMaxMaterials = 60000;  // leaves room for the ground's two in uint16_t
+
+std::string lower(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+struct Extension {
+  std::string inner;  // ".ply" for "dragon.PLY.gz"
+  bool gzipped = false;
+};
+
+Extension extension_of(const std::string& path) {
+  std::string name = lower(std::filesystem::path(path).filename().string());
+  Extension e;
+  if (name.size() > 3 && name.ends_with(".gz")) {
+    e.gzipped = true;
+    name.resize(name.size() - 3);
+  }
+  const size_t dot = name.rfind('.');
+  if (dot != std::string::npos && dot > 0) e.inner = name.substr(dot);
+  return e;
+}
+
+bool known_extension(const std::string& ext) {
+  return std::find(std::begin(kMeshExtensions), std::end(kMeshExtensions), ext) !=
+         std::end(kMeshExtensions);
+}
+
+// Assimp's messages may span lines; a Status is one line.
+std::string one_line(std::string s) {
+  for (char& c : s) {
+    if (c == '\n' || c == '\r' || c == '\t') c = ' ';
+  }
+  while (!s.empty() && s.back() == ' ') s.pop_back();
+  return s.empty() ? "assimp gave no reason" : s;
+}
+
+Status check_regular_file(const std::string& path) {
+  std::error_code ec;
+  const auto st = std::filesystem::status(path, ec);
+  if (ec || !std::filesystem::exists(st)) return not_found(path + ": no such file");
+  if (!std::filesystem::is_regular_file(st)) return invalid_argument(path + ": not a regular file");
+  return Status::Ok();
+}
+
+// Welds vertices by exact position: STL stores every corner on its own, and assimp's
+// JoinIdenticalVertices also compares attributes, so equal points can survive it.
+struct PositionKey {
+  uint64_t x, y, z;
+  bool operator==(const PositionKey& o) const { return x == o.x && y == o.y && z == o.z; }
+};
+struct PositionKeyHash {
+  size_t operator()(const PositionKey& k) const {
+    uint64_t h = k.x * 0x9e3779b97f4a7c15ull;
+    h = (h ^ (h >> 29) ^ k.y) * 0xbf58476d1ce4e5b9ull;
+    h = (h ^ (h >> 32) ^ k.z) * 0x94d049bb133111ebull;
+    return static_cast<size_t>(h ^ (h >> 31));
+  }
+};
+PositionKey key_of(const Vec3& p) {
+  // +0.0 and -0.0 are the same point.
+  auto bits = [](double v) {
+    if (v == 0) v = 0;
+    uint64_t u;
+    std::memcpy(&u, &v, sizeof u);
+    return u;
+  };
+  return {bits(p.x), bits(p.y), bits(p.z)};
+}
+
+// Row-major 4x4 in double, as aiMatrix4x4 (column vectors: p' = M p).
+using Matrix = std::array<double, 16>;
+constexpr Matrix kIdentity = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+
+Matrix to_matrix(const aiMatrix4x4& m) {
+  return {m.a1, m.a2, m.a3, m.a4, m.b1, m.b2, m.b3, m.b4,
+          m.c1, m.c2, m.c3, m.c4, m.d1, m.d2, m.d3, m.d4};
+}
+Matrix multiply(const Matrix& a, const Matrix& b) {
+  Matrix c{};
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 4; ++j)
+      for (int k = 0; k < 4; ++k) c[4 * i + j] += a[4 * i + k] * b[4 * k + j];
+  return c;
+}
+Vec3 transform(const Matrix& m, const aiVector3D& v) {
+  const double x = v.x, y = v.y, z = v.z;
+  const double w = m[12] * x + m[13] * y + m[14] * z + m[15];
+  Vec3 p(m[0] * x + m[1] * y + m[2] * z + m[3], m[4] * x + m[5] * y + m[6] * z + m[7],
+         m[8] * x + m[9] * y + m[10] * z + m[11]);
+  return (w == 1.0) ? p : p / w;
+}
+
+// The model's own color when the file gives one; assimp's placeholder gets a warm clay.
+Material material_from(const aiMaterial* am) {
+  Material m;
+  m.albedo = Vec3(0.80, 0.66, 0.52);
+  m.specular = 0.25;
+  m.shininess = 48;
+  if (!am) return m;
+  aiString name;
+  if (am->Get(AI_MATKEY_NAME, name) == AI_SUCCESS &&
+      std::strcmp(name.C_Str(), AI_DEFAULT_MATERIAL_NAME) == 0)
+    return m;
+  aiColor4D c;
+  if (am->Get(AI_MATKEY_BASE_COLOR, c) == AI_SUCCESS ||
+      am->Get(AI_MATKEY_COLOR_DIFFUSE, c) == AI_SUCCESS) {
+    const Vec3 a(c.r, c.g, c.b);
+    if (std::isfinite(a.x) && std::isfinite(a.y) && std::isfinite(a.z))
+      m.albedo = vmin(vmax(a, Vec3(0, 0, 0)), Vec3(1, 1, 1));
+  }
+  return m;
+}
+
+class MeshCollector {
+ public:
+  MeshCollector(const std::string& path, const aiScene* scene) : path_(path), scene_(scene) {}
+
+  Status collect() {
+    if (!scene_->mRootNode) return corrupt(path_ + ": the file has no scene graph");
+    // Iterative walk: a hostile file's node depth must not reach the call stack.
+    std::vector<std::pair<const aiNode*, Matrix>> stack;
+    stack.emplace_back(scene_->mRootNode, to_matrix(scene_->mRootNode->mTransformation));
+    size_t visited = 0;
+    while (!stack.empty()) {
+      const auto [node, m] = stack.back();
+      stack.pop_back();
+      if (++visited > kMaxNodes)
+        return limit_exceeded(path_ + ": more than " + std::to_string(kMaxNodes) + " scene nodes");
+      for (unsigned i = 0; i < node->mNumMeshes; ++i) {
+        const unsigned index = node->mMeshes[i];
+        if (index >= scene_->mNumMeshes || !scene_->mMeshes[index])
+          return corrupt(path_ + ": a node refers to mesh " + std::to_string(index) + " of " +
+                         std::to_string(scene_->mNumMeshes));
+        IBRAC_RETURN_IF_ERROR(add_mesh(*scene_->mMeshes[index], m));
+      }
+      for (unsigned i = 0; i < node->mNumChildren; ++i) {
+        const aiNode* child = node->mChildren[i];
+        if (child) stack.emplace_back(child, multiply(m, to_matrix(child->mTransformation)));
+      }
+    }
+    if (mesh_.triangles.empty()) return corrupt(path_ + ": the file holds no triangles");
+    if (!uses_material_) mesh_.material_of_triangle.clear();
+    return Status::Ok();
+  }
+
+  TriangleMesh take() { return std::move(mesh_); }
+
+ private:
+  Status add_mesh(const aiMesh& am, const Matrix& m) {
+    if (!am.mVertices && am.mNumVertices > 0) return corrupt(path_ + ": a mesh has no vertices");
+    const uint16_t material = material_index(am.mMaterialIndex);
+    std::vector<uint32_t> remap(am.mNumVertices, UINT32_MAX);
+    for (unsigned f = 0; f < am.mNumFaces; ++f) {
+      const aiFace& face = am.mFaces[f];
+      if (face.mNumIndices != 3 || !face.mIndices) continue;  // points and lines
+      std::array<uint32_t, 3> tri;
+      for (int k = 0; k < 3; ++k) {
+        const unsigned v = face.mIndices[k];
+        if (v >= am.mNumVertices)
+          return corrupt(path_ + ": a face refers to vertex " + std::to_string(v) + " of " +
+                         std::to_string(am.mNumVertices));
+        if (remap[v] == UINT32_MAX) {
+          const Vec3 p = transform(m, am.mVertices[v]);
+          if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
+            return corrupt(path_ + ": vertex " + std::to_string(v) +
+                           " has a non-finite coordinate");
+          const auto [it, inserted] =
+              weld_.try_emplace(key_of(p), static_cast<uint32_t>(mesh_.positions.size()));
+          if (inserted) mesh_.positions.push_back(p);
+          remap[v] = it->second;
+        }
+        tri[k] = remap[v];
+      }
+      if (tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2]) continue;
+      if (mesh_.triangles.size() >= kMaxFileTriangles)
+        return limit_exceeded(path_ + ": more than " + std::to_string(kMaxFileTriangles) +
+                              " triangles");
+      mesh_.triangles.push_back(tri);
+      mesh_.material_of_triangle.push_back(material);
+      if (material != 0) uses_material_ = true;
+    }
+    return Status::Ok();
+  }
+
+  uint16_t material_index(unsigned file_index) {
+    const auto it = material_map_.find(file_index);
+    if (it != material_map_.end()) return it->second;
+    if (mesh_.materials.size() >= kMaxMaterials) return 0;
+    const aiMaterial* am = (file_index < scene_->mNumMaterials && scene_->mMaterials)
+                               ? scene_->mMaterials[file_index]
+                               : nullptr;
+    const uint16_t index = static_cast<uint16_t>(mesh_.materials.size());
+    mesh_.materials.push_back(material_from(am));
+    material_map_.emplace(file_index, index);
+    return index;
+  }
+
+  const std::string& path_;
+  const aiScene* scene_;
+  TriangleMesh mesh_;
+  std::unordered_map<PositionKey, uint32_t, PositionKeyHash> weld_;
+  std::unordered_map<unsigned, uint16_t> material_map_;
+  bool uses_material_ = false;
+};
+
+}  // namespace
+
+bool is_mesh_file(const std::string& path) { return known_extension(extension_of(path).inner); }
+
+StatusOr<std::string> read_gzip_file(const std::string& path, size_t max_bytes) {
+  IBRAC_RETURN_IF_ERROR(check_regular_file(path));
+  std::error_code ec;
+  const uintmax_t size = std::filesystem::file_size(path, ec);
+  if (ec) return io_error(path + ": cannot get the file size: " + ec.message());
+  if (size > max_bytes || size > UINT_MAX)
+    return limit_exceeded(path + ": compressed file larger than the limit");
+  std::string in(static_cast<size_t>(size), '\0');
+  {
+    std::ifstream f(path, std::ios::binary);
+    if (!f.read(in.data(), static_cast<std::streamsize>(in.size())))
+      return io_error(path + ": read failed");
+  }
+  z_stream zs{};
+  if (inflateInit2(&zs, 15 + 32) != Z_OK) return io_error(path + ": zlib init failed");
+  zs.next_in = reinterpret_cast<Bytef*>(in.data());
+  zs.avail_in = static_cast<uInt>(in.size());
+  std::string out;
+  size_t produced = 0;
+  Status status;
+  // Capacity one past the limit: an output that fills it is over the limit.
+  const size_t capacity = max_bytes + 1;
+  for (;;) {
+    if (produced == out.size()) {
+      if (out.size() >= capacity) {
+        status = limit_exceeded(path + ": inflates to more than " + std::to_string(max_bytes) +
+                                " bytes");
+        break;
+      }
+      out.resize(std::min(capacity, std::max<size_t>(out.size() * 2, size_t{1} << 20)));
+    }
+    const size_t room = std::min<size_t>(out.size() - produced, UINT_MAX);
+    zs.next_out = reinterpret_cast<Bytef*>(out.data() + produced);
+    zs.avail_out = static_cast<uInt>(room);
+    const int r = inflate(&zs, Z_NO_FLUSH);
+    produced += room - zs.avail_out;
+    if (r == Z_STREAM_END) {
+      // A further gzip member continues the data (as gzip -d does); other bytes are ignored.
+      if (zs.avail_in >= 2 && zs.next_in[0] == 0x1f && zs.next_in[1] == 0x8b) {
+        inflateReset(&zs);
+        continue;
+      }
+      break;
+    }
+    if (r == Z_OK) continue;
+    if (r == Z_BUF_ERROR && zs.avail_out == 0) continue;
+    if (r == Z_BUF_ERROR && zs.avail_in == 0) {
+      status = corrupt(path + ": gzip data is truncated");
+      break;
+    }
+    status = corrupt(path + ": gzip: " + (zs.msg ? zs.msg : "inflate failed"));
+    break;
+  }
+  inflateEnd(&zs);
+  if (!status.ok()) return status;
+  if (produced > max_bytes)
+    return limit_exceeded(path + ": inflates to more than " + std::to_string(max_bytes) + " bytes");
+  out.resize(produced);
+  return out;
+}
+
+StatusOr<TriangleMesh> read_mesh_file(const std::string& path) {
+  const Extension ext = extension_of(path);
+  if (!known_extension(ext.inner))
+    return unsupported(path + ": unknown mesh format '" + ext.inner +
+                       "' (expected .obj .ply .stl .gltf .glb .off, optionally .gz)");
+  IBRAC_RETURN_IF_ERROR(check_regular_file(path));
+  std::string inflated;
+  if (ext.gzipped) {
+    IBRAC_ASSIGN_OR_RETURN(inflated, read_gzip_file(path));
+    if (inflated.empty()) return corrupt(path + ": the file holds no triangles (empty)");
+  }
+  Assimp::Importer importer;
+  // Positions are all we use: dropping the rest lets JoinIdenticalVertices merge by position.
+  importer.SetPropertyInteger(AI_CONFIG_PP_RVC_FLAGS,
+                              aiComponent_NORMALS | aiComponent_TANGENTS_AND_BITANGENTS |
+                                  aiComponent_COLORS | aiComponent_TEXCOORDS |
+                                  aiComponent_BONEWEIGHTS | aiComponent_ANIMATIONS |
+                                  aiComponent_TEXTURES | aiComponent_LIGHTS |
+                                  aiComponent_CAMERAS);
+  importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
+  importer.SetPropertyBool(AI_CONFIG_IMPORT_NO_SKELETON_MESHES, true);
+  const unsigned flags = aiProcess_ValidateDataStructure | aiProcess_RemoveComponent |
+                         aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
+                         aiProcess_SortByPType;
+  const aiScene* scene = nullptr;
+  try {
+    if (ext.gzipped) {
+      scene = importer.ReadFileFromMemory(inflated.data(), inflated.size(), flags,
+                                          ext.inner.substr(1).c_str());
+    } else {
+      scene = importer.ReadFile(path, flags);
+    }
+  } catch (const std::exception& e) {
+    return corrupt(path + ": assimp: " + one_line(e.what()));
+  } catch (...) {
+    return corrupt(path + ": assimp failed");
+  }
+  if (!scene) return corrupt(path + ": assimp: " + one_line(importer.GetErrorString()));
+  MeshCollector collector(path, scene);
+  IBRAC_RETURN_IF_ERROR(collector.collect());
+  return collector.take();
+}
+
+void place_on_ground(TriangleMesh* mesh, double size) {
+  const Aabb box = triangle_bounds(*mesh);
+  if (box.empty()) return;
+  const Vec3 e = box.extent();
+  const double largest = std::max({e.x, e.y, e.z});
+  const double scale = largest > 0 ? size / largest : 1.0;
+  const Vec3 anchor(box.center().x, box.lo.y, box.center().z);
+  for (Vec3& p : mesh->positions) p = (p - anchor) * scale;
+}
+
+void add_ground_plane(TriangleMesh* mesh) {
+  const Aabb box = triangle_bounds(*mesh);
+  const Vec3 c = box.empty() ? Vec3(0, 0, 0) : box.center();
+  const Vec3 e = box.empty() ? Vec3(2, 2, 2) : box.extent();
+  const double footprint = std::max({e.x, e.z, 0.5 * e.y, 1e-9});
+  const double half = 1.25 * footprint;
+  const double y = (box.empty() ? 0.0 : box.lo.y) - 1e-3 * std::max({e.x, e.y, e.z});
+  if (mesh->materials.empty()) mesh->materials.push_back(Material{});
+  const uint16_t light = static_cast<uint16_t>(mesh->materials.size());
+  mesh->materials.push_back(Material{Vec3(0.62, 0.62, 0.60), 0.15, 60, 0.18});
+  mesh->materials.push_back(Material{Vec3(0.36, 0.37, 0.40), 0.15, 60, 0.18});
+  // Corner and edges chosen so that the quads face +y: cross(edge_u, edge_v) = +y.
+  append_checker_quad(mesh, Vec3(c.x - half, y, c.z + half), Vec3(2 * half, 0, 0),
+                      Vec3(0, 0, -2 * half), 10, 10, light, light + 1);
+}
+
+StatusOr<MeshScene> load_mesh_file_scene(const std::string& path) {
+  MeshScene scene;
+  IBRAC_ASSIGN_OR_RETURN(scene.mesh, read_mesh_file(path));
+  place_on_ground(&scene.mesh);
+  add_ground_plane(&scene.mesh);
+  scene.ambient = Vec3(0.20, 0.21, 0.24);
+  return scene;
+}
+
+StatusOr<std::shared_ptr<const ModelRenderer>> load_mesh_scene(const std::string& path,
+                                                               const SceneOptions& options) {
+  IBRAC_ASSIGN_OR_RETURN(MeshScene scene, load_mesh_file_scene(path));
+  auto renderer = make_mesh_renderer(std::move(scene), options.render);
+  if (!renderer.ok()) return renderer.status().with_context(path);
+  return renderer;
+}
+
+}  // namespace ibrac

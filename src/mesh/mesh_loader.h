@@ -1,0 +1,39 @@
+// Reading mesh files into TriangleMesh, and placing a model in the frame mesh scenes share.
+//
+// Files are untrusted: every failure is a one-line Status that names the file and says what is
+// wrong (missing, unknown format, assimp's own message, gzip damage, no triangles, non-finite
+// coordinates, limits). Gzipped files are inflated into memory, never beyond a fixed limit,
+// and handed to assimp with the inner extension as the format hint. Assimp's logger is never
+// created, so it stays silent.
+#pragma once
+
+#include <cstddef>
+#include <string>
+
+#include "base/status.h"
+#include "mesh/mesh_scene.h"
+
+namespace ibrac {
+
+inline constexpr size_t kMaxInflatedBytes = size_t{2} << 30;  // 2 GiB
+inline constexpr size_t kMaxFileTriangles = size_t{50} << 20;  // after instancing
+
+// The bytes of a gzip file (several members allowed), at most max_bytes of them.
+StatusOr<std::string> read_gzip_file(const std::string& path, size_t max_bytes = kMaxInflatedBytes);
+
+// The file's triangles in its own coordinates, node transforms applied, vertices with equal
+// positions joined, degenerate triangles dropped; materials from the file's diffuse colors.
+StatusOr<TriangleMesh> read_mesh_file(const std::string& path);
+
+// Scales and moves the mesh so that its largest side is `size`, it is centered at x = z = 0 and
+// its lowest point is at y = 0.
+void place_on_ground(TriangleMesh* mesh, double size = 2.0);
+
+// Adds a checkered, slightly reflective square under a placed model (its top at y = 0 minus a
+// hair, so the model's base does not fight with it), about 3 times the model's footprint.
+void add_ground_plane(TriangleMesh* mesh);
+
+// read_mesh_file + place_on_ground + add_ground_plane, with the lighting of file scenes.
+StatusOr<MeshScene> load_mesh_file_scene(const std::string& path);
+
+}  // namespace ibrac

@@ -1,0 +1,483 @@
+// The mesh model renderer: Embree 3 BVH, Whitted-style shading (mesh_scene.h).
+//
+// Thread safety: after create() the device, the scene and every array are only read.
+// rtcIntersect1/rtcOccluded1 on a committed scene may run from any number of threads, each with
+// its own RTCIntersectContext. No per-thread or per-call state exists, so render_pixel gives the
+// same bits whichever thread runs it and in whatever order.
+#include <embree3/rtcore.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <numbers>
+#include <sstream>
+
+#include "base/check.h"
+#include "mesh/mesh_scene.h"
+
+namespace ibrac {
+namespace {
+
+constexpr int kMaxBounces = 8;       // caps a user's --max-bounces; each level adds rays
+constexpr double kCreaseCos = 0.5;   // faces more than 60 degrees apart do not share a normal
+constexpr size_t kMaxSmoothedDegree = 1024;  // beyond this a vertex's corners stay flat
+
+uint64_t mix64(uint64_t z) {
+  z += 0x9e3779b97f4a7c15ull;
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+  return z ^ (z >> 31);
+}
+
+uint64_t bits_of(double v) {
+  uint64_t u;
+  std::memcpy(&u, &v, sizeof u);
+  return u;
+}
+
+// The camera's exact numbers, so that two cameras that differ anywhere get unrelated samples.
+uint64_t camera_hash(const Camera& c) {
+  uint64_t h = mix64((static_cast<uint64_t>(static_cast<uint32_t>(c.width)) << 32) |
+                     static_cast<uint32_t>(c.height));
+  const double values[] = {c.position.x, c.position.y, c.position.z, c.right.x,   c.right.y,
+                           c.right.z,    c.up.x,       c.up.y,       c.up.z,      c.forward.x,
+                           c.forward.y,  c.forward.z,  c.focal};
+  for (double v : values) h = mix64(h ^ bits_of(v));
+  return h;
+}
+
+double unit_from_bits(uint64_t u) { return static_cast<double>(u >> 11) * 0x1.0p-53; }
+
+double radical_inverse2(uint32_t i) {
+  i = (i << 16) | (i >> 16);
+  i = ((i & 0x00ff00ffu) << 8) | ((i & 0xff00ff00u) >> 8);
+  i = ((i & 0x0f0f0f0fu) << 4) | ((i & 0xf0f0f0f0u) >> 4);
+  i = ((i & 0x33333333u) << 2) | ((i & 0xccccccccu) >> 2);
+  i = ((i & 0x55555555u) << 1) | ((i & 0xaaaaaaaau) >> 1);
+  return static_cast<double>(i) * 0x1.0p-32;
+}
+
+// Orthonormal tangents of a unit vector (Duff et al. 2017, branch on the sign only).
+void tangent_frame(const Vec3& n, Vec3* t, Vec3* b) {
+  const double s = n.z >= 0 ? 1.0 : -1.0;
+  const double a = -1.0 / (s + n.z);
+  const double c = n.x * n.y * a;
+  *t = Vec3(1 + s * n.x * n.x * a, s * c, -s * n.x);
+  *b = Vec3(c, s + n.y * n.y * a, -n.y);
+}
+
+double srgb_to_linear(uint8_t v) {
+  const double c = v / 255.0;
+  return c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4);
+}
+
+// Linear up to 0.8, then an exponential shoulder towards 1 with matching slope: mid tones keep
+// their color, highlights compress instead of clipping. Then the sRGB curve.
+uint8_t encode_channel(double x) {
+  if (!(x > 0)) return 0;  // also NaN
+  if (x > 0.8) x = 0.8 + 0.2 * (1 - std::exp(-(x - 0.8) / 0.2));
+  const double s = x <= 0.0031308 ? 12.92 * x : 1.055 * std::pow(x, 1 / 2.4) - 0.055;
+  return static_cast<uint8_t>(std::clamp(std::floor(s * 255 + 0.5), 0.0, 255.0));
+}
+
+Rgb8 encode_color(const Vec3& c) {
+  return {encode_channel(c.x), encode_channel(c.y), encode_channel(c.z)};
+}
+
+struct Hit {
+  bool found = false;
+  double t = 0;
+  uint32_t prim = 0;
+  float u = 0, v = 0;
+};
+
+// The per-pixel ambient-occlusion pattern: a Hammersley set rotated per pixel
+// (Cranley-Patterson), the rotation drawn from the pixel's seed.
+struct AoPattern {
+  double shift_u = 0, shift_v = 0;
+};
+
+class EmbreeMeshRenderer final : public ModelRenderer {
+ public:
+  EmbreeMeshRenderer() = default;
+  EmbreeMeshRenderer(const EmbreeMeshRenderer&) = delete;
+  EmbreeMeshRenderer& operator=(const EmbreeMeshRenderer&) = delete;
+  ~EmbreeMeshRenderer() override {
+    if (scene_) rtcReleaseScene(scene_);
+    if (device_) rtcReleaseDevice(device_);
+  }
+
+  Status init(MeshScene scene, const RenderSettings& settings);
+
+  Aabb bounds() const override { return bounds_; }
+  Rgb8 background() const override { return background_; }
+  RenderSample render_pixel(const Camera& camera, int x, int y) const override;
+  std::string describe() const override;
+
+ private:
+  Status build_arrays(const MeshScene& scene);
+  void build_normals();
+  Status build_bvh();
+
+  Hit intersect(const Vec3& o, const Vec3& d, double t_far) const;
+  bool occluded(const Vec3& o, const Vec3& d, double t_far) const;
+  Vec3 vertex(uint32_t i) const {
+    return {vertices_[3 * i], vertices_[3 * i + 1], vertices_[3 * i + 2]};
+  }
+  // Radiance arriving along the ray o + t*d from the surface `hit`.
+  Vec3 shade(const Vec3& o, const Vec3& d, const Hit& hit, int bounces_left,
+             const AoPattern* ao) const;
+  Vec3 trace(const Vec3& o, const Vec3& d, int bounces_left) const;
+  double ambient_visibility(const Vec3& p, const Vec3& ng, const Vec3& ns,
+                            const AoPattern& ao) const;
+
+  MeshSettings settings_;
+  RTCDevice device_ = nullptr;
+  RTCScene scene_ = nullptr;
+  std::vector<float> vertices_;        // xyz per vertex, plus the padding Embree reads
+  std::vector<uint32_t> indices_;      // 3 per triangle
+  std::vector<float> corner_normals_;  // 9 per triangle: unit shading normal per corner
+  std::vector<uint16_t> material_of_triangle_;
+  std::vector<Material> materials_;
+  std::vector<PointLight> lights_;
+  Vec3 ambient_;
+  Rgb8 background_;
+  Vec3 background_linear_;
+  Aabb bounds_;
+  double offset_ = 0;     // secondary rays start this far off the surface
+  double ao_length_ = 0;  // world length of ambient-occlusion rays
+};
+
+Status EmbreeMeshRenderer::init(MeshScene scene, const RenderSettings& settings) {
+  settings_ = settings.mesh;
+  settings_.max_bounces = std::clamp(settings_.max_bounces, 0, kMaxBounces);
+  settings_.ao_samples = std::clamp(settings_.ao_samples, 0, 4096);
+  IBRAC_RETURN_IF_ERROR(build_arrays(scene));
+  build_normals();
+  IBRAC_RETURN_IF_ERROR(build_bvh());
+  lights_ = scene.lights.empty() ? default_lights(bounds_) : std::move(scene.lights);
+  ambient_ = scene.ambient;
+  background_ = scene.background;
+  background_linear_ = {srgb_to_linear(background_.r), srgb_to_linear(background_.g),
+                        srgb_to_linear(background_.b)};
+  // Embree stores floats: a hit point is off its plane by a few ulps of the coordinates'
+  // magnitude, so the offset scales with the largest coordinate, not with the scene size.
+  const Vec3 far = vmax(vmax(bounds_.lo * -1.0, bounds_.hi), Vec3(0, 0, 0));
+  offset_ = 1e-5 * (std::max({far.x, far.y, far.z}) + bounds_.radius());
+  ao_length_ = std::max(0.0, settings_.ao_radius) * bounds_.radius();
+  return Status::Ok();
+}
+
+Status EmbreeMeshRenderer::build_arrays(const MeshScene& scene) {
+  const TriangleMesh& mesh = scene.mesh;
+  if (mesh.triangles.empty()) return invalid_argument("mesh has no triangles");
+  if (mesh.positions.size() >= 0xffffffffu || mesh.triangles.size() >= 0x7fffffffu)
+    return limit_exceeded("mesh has too many vertices or triangles for Embree");
+  if (!mesh.material_of_triangle.empty() &&
+      mesh.material_of_triangle.size() != mesh.triangles.size())
+    return invalid_argument("material_of_triangle has " +
+                            std::to_string(mesh.material_of_triangle.size()) +
+                            " entries for " + std::to_string(mesh.triangles.size()) +
+                            " triangles");
+  materials_ = mesh.materials.empty() ? std::vector<Material>{Material{}} : mesh.materials;
+  for (size_t i = 0; i < materials_.size(); ++i) {
+    const Material& m = materials_[i];
+    if (!std::isfinite(m.albedo.x) || !std::isfinite(m.albedo.y) ||
+        !std::isfinite(m.albedo.z) || !std::isfinite(m.specular) ||
+        !std::isfinite(m.shininess) || !std::isfinite(m.mirror))
+      return invalid_argument("material " + std::to_string(i) + " has a non-finite value");
+    materials_[i].mirror = std::clamp(m.mirror, 0.0, 1.0);
+  }
+  vertices_.assign(3 * mesh.positions.size() + 1, 0.0f);
+  for (size_t i = 0; i < mesh.positions.size(); ++i) {
+    const Vec3& p = mesh.positions[i];
+    for (int a = 0; a < 3; ++a) {
+      const float f = static_cast<float>(p[a]);
+      if (!std::isfinite(p[a]) || !std::isfinite(f))
+        return invalid_argument("vertex " + std::to_string(i) + " has a non-finite coordinate");
+      vertices_[3 * i + a] = f;
+    }
+  }
+  indices_.resize(3 * mesh.triangles.size());
+  for (size_t t = 0; t < mesh.triangles.size(); ++t) {
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t v = mesh.triangles[t][k];
+      if (v >= mesh.positions.size())
+        return invalid_argument("triangle " + std::to_string(t) + " uses vertex " +
+                                std::to_string(v) + " of " +
+                                std::to_string(mesh.positions.size()));
+      indices_[3 * t + k] = v;
+    }
+  }
+  material_of_triangle_ = mesh.material_of_triangle;
+  for (size_t t = 0; t < material_of_triangle_.size(); ++t) {
+    if (material_of_triangle_[t] >= materials_.size())
+      return invalid_argument("triangle " + std::to_string(t) + " uses material " +
+                              std::to_string(material_of_triangle_[t]) + " of " +
+                              std::to_string(materials_.size()));
+  }
+  // Bounds of the float vertices Embree intersects, so that every hit lies inside them.
+  for (uint32_t v : indices_) bounds_.extend(vertex(v));
+  return Status::Ok();
+}
+
+// Per-corner shading normals: a corner averages, weighted by their angle at the vertex, the
+// normals of the faces around its vertex that lie within the crease angle of its own face.
+// Smooth surfaces shade smoothly, CAD edges stay sharp, and inconsistently wound neighbours
+// (normals about 180 degrees apart) do not cancel each other.
+void EmbreeMeshRenderer::build_normals() {
+  const size_t nt = indices_.size() / 3;
+  const size_t nv = (vertices_.size() - 1) / 3;
+  std::vector<Vec3> face(nt);
+  std::vector<double> angle(3 * nt, 0.0);
+  for (size_t t = 0; t < nt; ++t) {
+    const Vec3 p[3] = {vertex(indices_[3 * t]), vertex(indices_[3 * t + 1]),
+                       vertex(indices_[3 * t + 2])};
+    const Vec3 n = cross(p[1] - p[0], p[2] - p[0]);
+    const double len = length(n);
+    face[t] = len > 0 ? n / len : Vec3(0, 0, 0);
+    for (int k = 0; k < 3; ++k) {
+      const Vec3 e1 = p[(k + 1) % 3] - p[k], e2 = p[(k + 2) % 3] - p[k];
+      const double l1 = length(e1), l2 = length(e2);
+      if (l1 > 0 && l2 > 0) angle[3 * t + k] = std::acos(std::clamp(dot(e1, e2) / (l1 * l2), -1.0, 1.0));
+    }
+  }
+  std::vector<uint32_t> start(nv + 1, 0);
+  for (uint32_t v : indices_) ++start[v + 1];
+  for (size_t i = 0; i < nv; ++i) start[i + 1] += start[i];
+  std::vector<uint32_t> corners(indices_.size());
+  {
+    std::vector<uint32_t> fill(start.begin(), start.end() - 1);
+    for (size_t c = 0; c < indices_.size(); ++c) corners[fill[indices_[c]]++] = static_cast<uint32_t>(c);
+  }
+  corner_normals_.assign(9 * nt, 0.0f);
+  for (size_t c = 0; c < indices_.size(); ++c) {
+    const size_t t = c / 3;
+    const uint32_t v = indices_[c];
+    Vec3 n = face[t];
+    if (start[v + 1] - start[v] <= kMaxSmoothedDegree) {
+      Vec3 sum(0, 0, 0);
+      for (uint32_t i = start[v]; i < start[v + 1]; ++i) {
+        const uint32_t other = corners[i];
+        const Vec3& fo = face[other / 3];
+        if (dot(fo, face[t]) >= kCreaseCos) sum += fo * angle[other];
+      }
+      const double len = length(sum);
+      if (len > 0) n = sum / len;
+    }
+    corner_normals_[3 * c] = static_cast<float>(n.x);
+    corner_normals_[3 * c + 1] = static_cast<float>(n.y);
+    corner_normals_[3 * c + 2] = static_cast<float>(n.z);
+  }
+}
+
+Status EmbreeMeshRenderer::build_bvh() {
+  device_ = rtcNewDevice("verbose=0");
+  if (!device_) return Status(StatusCode::kInternal, "Embree: cannot create a device");
+  scene_ = rtcNewScene(device_);
+  rtcSetSceneFlags(scene_, RTC_SCENE_FLAG_ROBUST);  // no cracks between neighbouring triangles
+  rtcSetSceneBuildQuality(scene_, RTC_BUILD_QUALITY_HIGH);
+  RTCGeometry geom = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
+  rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, vertices_.data(),
+                             0, 3 * sizeof(float), (vertices_.size() - 1) / 3);
+  rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, indices_.data(), 0,
+                             3 * sizeof(uint32_t), indices_.size() / 3);
+  rtcSetGeometryBuildQuality(geom, RTC_BUILD_QUALITY_HIGH);
+  rtcCommitGeometry(geom);
+  rtcAttachGeometry(scene_, geom);
+  rtcReleaseGeometry(geom);
+  rtcCommitScene(scene_);
+  const RTCError err = rtcGetDeviceError(device_);
+  if (err != RTC_ERROR_NONE)
+    return Status(StatusCode::kInternal,
+                  "Embree: building the BVH failed (error " + std::to_string(err) + ")");
+  return Status::Ok();
+}
+
+Hit EmbreeMeshRenderer::intersect(const Vec3& o, const Vec3& d, double t_far) const {
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  RTCRayHit rh;
+  rh.ray.org_x = static_cast<float>(o.x);
+  rh.ray.org_y = static_cast<float>(o.y);
+  rh.ray.org_z = static_cast<float>(o.z);
+  rh.ray.dir_x = static_cast<float>(d.x);
+  rh.ray.dir_y = static_cast<float>(d.y);
+  rh.ray.dir_z = static_cast<float>(d.z);
+  rh.ray.tnear = 0.0f;
+  rh.ray.tfar = static_cast<float>(t_far);
+  rh.ray.time = 0.0f;
+  rh.ray.mask = 0xffffffffu;
+  rh.ray.id = 0;
+  rh.ray.flags = 0;
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  rtcIntersect1(scene_, &context, &rh);
+  Hit hit;
+  if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return hit;
+  hit.found = true;
+  hit.prim = rh.hit.primID;
+  hit.u = rh.hit.u;
+  hit.v = rh.hit.v;
+  hit.t = rh.ray.tfar;
+  // Embree's t carries the float rounding of the ray's origin; the same plane intersected in
+  // double from the exact origin gives the depth to ~1e-12. Grazing hits keep Embree's value.
+  const Vec3 p0 = vertex(indices_[3 * hit.prim]);
+  const Vec3 n = cross(vertex(indices_[3 * hit.prim + 1]) - p0, vertex(indices_[3 * hit.prim + 2]) - p0);
+  const double denom = dot(d, n);
+  if (denom != 0) {
+    const double t = dot(p0 - o, n) / denom;
+    if (std::isfinite(t) && std::abs(t - hit.t) <= 1e-3 * hit.t + 1e-6 * offset_) hit.t = t;
+  }
+  return hit;
+}
+
+bool EmbreeMeshRenderer::occluded(const Vec3& o, const Vec3& d, double t_far) const {
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  RTCRay ray;
+  ray.org_x = static_cast<float>(o.x);
+  ray.org_y = static_cast<float>(o.y);
+  ray.org_z = static_cast<float>(o.z);
+  ray.dir_x = static_cast<float>(d.x);
+  ray.dir_y = static_cast<float>(d.y);
+  ray.dir_z = static_cast<float>(d.z);
+  ray.tnear = 0.0f;
+  ray.tfar = static_cast<float>(t_far);
+  ray.time = 0.0f;
+  ray.mask = 0xffffffffu;
+  ray.id = 0;
+  ray.flags = 0;
+  rtcOccluded1(scene_, &context, &ray);
+  return ray.tfar < 0;  // Embree sets tfar to -inf on a hit
+}
+
+double EmbreeMeshRenderer::ambient_visibility(const Vec3& p, const Vec3& ng, const Vec3& ns,
+                                              const AoPattern& ao) const {
+  Vec3 t, b;
+  tangent_frame(ns, &t, &b);
+  const int n = settings_.ao_samples;
+  int open = 0;
+  for (int i = 0; i < n; ++i) {
+    double u = (i + 0.5) / n + ao.shift_u;
+    double v = radical_inverse2(static_cast<uint32_t>(i)) + ao.shift_v;
+    u -= std::floor(u);
+    v -= std::floor(v);
+    // Cosine-weighted hemisphere around the shading normal (Malley's method).
+    const double r = std::sqrt(u), phi = 2 * std::numbers::pi * v;
+    Vec3 dir = t * (r * std::cos(phi)) + b * (r * std::sin(phi)) + ns * std::sqrt(std::max(0.0, 1 - u));
+    // A direction below the true surface would hit the triangle it starts on: mirror it up.
+    const double below = dot(dir, ng);
+    if (below <= 0) dir = dir - ng * (2 * below);
+    if (!occluded(p, dir, ao_length_)) ++open;
+  }
+  return static_cast<double>(open) / n;
+}
+
+Vec3 EmbreeMeshRenderer::trace(const Vec3& o, const Vec3& d, int bounces_left) const {
+  const Hit hit = intersect(o, d, std::numeric_limits<double>::infinity());
+  if (!hit.found) return background_linear_;
+  return shade(o, d, hit, bounces_left, nullptr);
+}
+
+Vec3 EmbreeMeshRenderer::shade(const Vec3& o, const Vec3& d, const Hit& hit, int bounces_left,
+                               const AoPattern* ao) const {
+  const uint32_t* tri = &indices_[3 * hit.prim];
+  const Vec3 p0 = vertex(tri[0]);
+  Vec3 ng = normalize(cross(vertex(tri[1]) - p0, vertex(tri[2]) - p0));
+  const double w1 = hit.u, w2 = hit.v, w0 = 1 - w1 - w2;
+  const float* cn = &corner_normals_[9 * hit.prim];
+  Vec3 ns = Vec3(cn[0], cn[1], cn[2]) * w0 + Vec3(cn[3], cn[4], cn[5]) * w1 +
+            Vec3(cn[6], cn[7], cn[8]) * w2;
+  const double ns_len = length(ns);
+  ns = ns_len > 0 ? ns / ns_len : ng;
+  const Vec3 dn = normalize(d);
+  // Two-sided: both normals face the viewer. A shading normal that still faces away (at a
+  // silhouette of a coarse mesh) would light the back side: fall back to the true normal.
+  if (dot(ng, dn) > 0) {
+    ng = -ng;
+    ns = -ns;
+  }
+  if (dot(ns, dn) >= 0) ns = ng;
+
+  const Material& m = materials_[material_of_triangle_.empty() ? 0 : material_of_triangle_[hit.prim]];
+  const Vec3 hit_point = o + d * hit.t;
+  const Vec3 p = hit_point + ng * offset_;  // origin of secondary rays
+  const Vec3 view = -dn;
+
+  double visibility = 1.0;
+  if (ao && settings_.ao_samples > 0 && ao_length_ > 0)
+    visibility = ambient_visibility(p, ng, ns, *ao);
+  Vec3 color = mul(m.albedo, ambient_) * visibility;
+  for (const PointLight& light : lights_) {
+    const Vec3 to_light = light.position - hit_point;
+    const double dist = length(to_light);
+    if (!(dist > 0)) continue;
+    const Vec3 l = to_light / dist;
+    const double ndotl = dot(ns, l);
+    if (ndotl <= 0 || dot(ng, l) <= 0) continue;
+    if (settings_.shadows && occluded(p, l, dist)) continue;
+    const Vec3 h = normalize(l + view);
+    const double spec = m.specular * std::pow(std::max(0.0, dot(ns, h)), m.shininess);
+    color += mul(light.intensity, m.albedo * ndotl + Vec3(spec, spec, spec));
+  }
+  if (m.mirror > 0 && bounces_left > 0) {
+    Vec3 r = dn - ns * (2 * dot(dn, ns));
+    if (dot(r, ng) <= 0) r = dn - ng * (2 * dot(dn, ng));
+    color = color * (1 - m.mirror) + trace(p, r, bounces_left - 1) * m.mirror;
+  }
+  return color;
+}
+
+RenderSample EmbreeMeshRenderer::render_pixel(const Camera& camera, int x, int y) const {
+  RenderSample sample;
+  const Vec3 d = camera.pixel_ray(x, y);  // unnormalized: Embree's t is then the view depth
+  const Hit hit = intersect(camera.position, d, std::numeric_limits<double>::infinity());
+  if (!hit.found) {
+    sample.color = background_;
+    sample.depth = kBackgroundDepth;
+    return sample;
+  }
+  AoPattern ao;
+  if (settings_.ao_samples > 0) {
+    const uint64_t seed =
+        mix64(camera_hash(camera) ^ mix64((static_cast<uint64_t>(static_cast<uint32_t>(y)) << 32) |
+                                          static_cast<uint32_t>(x)));
+    ao.shift_u = unit_from_bits(seed);
+    ao.shift_v = unit_from_bits(mix64(seed));
+  }
+  sample.color = encode_color(shade(camera.position, d, hit, settings_.max_bounces, &ao));
+  sample.depth = static_cast<float>(hit.t);
+  return sample;
+}
+
+std::string EmbreeMeshRenderer::describe() const {
+  std::ostringstream s;
+  s << "mesh " << indices_.size() / 3 << " triangles, " << (vertices_.size() - 1) / 3
+    << " vertices, " << materials_.size() << " materials, " << lights_.size() << " lights, shadows "
+    << (settings_.shadows ? "on" : "off") << ", bounces " << settings_.max_bounces << ", ao "
+    << settings_.ao_samples;
+  if (settings_.ao_samples > 0) s << " (radius " << settings_.ao_radius << ")";
+  return s.str();
+}
+
+}  // namespace
+
+std::vector<PointLight> default_lights(const Aabb& bounds) {
+  const Vec3 c = bounds.empty() ? Vec3(0, 0, 0) : bounds.center();
+  const double r = bounds.empty() ? 1.0 : std::max(bounds.radius(), 1e-9);
+  // Key light high at the front left, fill lower at the right: shadows fall back and right,
+  // where a camera in front sees them.
+  return {PointLight{c + Vec3(-0.9, 1.9, 1.1) * r, Vec3(0.92, 0.86, 0.78)},
+          PointLight{c + Vec3(1.6, 1.0, 0.6) * r, Vec3(0.22, 0.25, 0.32)}};
+}
+
+StatusOr<std::shared_ptr<const ModelRenderer>> make_mesh_renderer(MeshScene scene,
+                                                                  const RenderSettings& settings) {
+  auto renderer = std::make_shared<EmbreeMeshRenderer>();
+  IBRAC_RETURN_IF_ERROR(renderer->init(std::move(scene), settings));
+  return std::shared_ptr<const ModelRenderer>(std::move(renderer));
+}
+
+}  // namespace ibrac

@@ -1,0 +1,193 @@
+// The mesh renderer against closed-form values: a plane's depth, a sphere's silhouette, a
+// shadow's darkness; and render_pixels against render_frame, bit for bit.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <random>
+#include <cstring>
+#include <numbers>
+
+#include "base/camera.h"
+#include "base/hash.h"
+#include "mesh/mesh_scene.h"
+
+namespace ibrac {
+namespace {
+
+RenderSettings plain_settings() {
+  RenderSettings s;
+  s.mesh.shadows = true;
+  s.mesh.max_bounces = 0;
+  s.mesh.ao_samples = 0;
+  return s;
+}
+
+std::shared_ptr<const ModelRenderer> must(StatusOr<std::shared_ptr<const ModelRenderer>> r) {
+  EXPECT_TRUE(r.ok()) << r.status().message();
+  return r.ok() ? std::move(r).value() : nullptr;
+}
+
+// A fronto-parallel plane at distance 5: the view depth is 5 at every pixel, corners included.
+TEST(MeshRenderer, FrontoParallelPlaneHasConstantViewDepth) {
+  MeshScene scene;
+  append_quad(&scene.mesh, Vec3(-40, -40, -5), Vec3(80, 0, 0), Vec3(0, 80, 0));
+  auto r = must(make_mesh_renderer(scene, plain_settings()));
+  ASSERT_TRUE(r);
+  const Camera cam = look_at(Vec3(0, 0, 0), Vec3(0, 0, -1), Vec3(0, 1, 0), 40, 64, 48);
+  DepthImage depth;
+  ColorImage color;
+  render_frame(*r, cam, &color, &depth);
+  for (int y = 0; y < cam.height; ++y)
+    for (int x = 0; x < cam.width; ++x) ASSERT_NEAR(depth.at(x, y), 5.0, 5e-4) << x << "," << y;
+}
+
+// A tilted camera over the same kind of plane: depth t = (z_plane - C.z) / d.z per pixel.
+TEST(MeshRenderer, TiltedCameraDepthMatchesRayPlaneIntersection) {
+  MeshScene scene;
+  append_quad(&scene.mesh, Vec3(-60, -60, -7), Vec3(120, 0, 0), Vec3(0, 120, 0));
+  auto r = must(make_mesh_renderer(scene, plain_settings()));
+  ASSERT_TRUE(r);
+  const Camera cam = look_at(Vec3(0.3, -0.2, 1.0), Vec3(2, 1, -7), Vec3(0, 1, 0), 50, 40, 30);
+  DepthImage depth;
+  render_frame(*r, cam, nullptr, &depth);
+  for (int y = 0; y < cam.height; ++y) {
+    for (int x = 0; x < cam.width; ++x) {
+      const Vec3 d = cam.pixel_ray(x, y);
+      const double expected = (-7 - cam.position.z) / d.z;
+      ASSERT_NEAR(depth.at(x, y), expected, 1e-4 * expected) << x << "," << y;
+    }
+  }
+}
+
+// A sphere of radius r at distance D on the optical axis covers a disc of radius
+// f * r / sqrt(D^2 - r^2) pixels around the image center.
+TEST(MeshRenderer, SphereSilhouetteMatchesProjectedDisc) {
+  MeshScene scene;
+  append_uv_sphere(&scene.mesh, Vec3(0, 0, 0), 1.0, 512);
+  auto r = must(make_mesh_renderer(scene, plain_settings()));
+  ASSERT_TRUE(r);
+  const double dist = 6.0, focal = 600.0;
+  const Camera cam = look_at(Vec3(0.0, 0.0, dist), Vec3(0, 0, 0), Vec3(0, 1, 0), focal, 256, 256);
+  DepthImage depth;
+  ColorImage color;
+  render_frame(*r, cam, &color, &depth);
+  double count = 0, sx = 0, sy = 0;
+  for (int y = 0; y < cam.height; ++y) {
+    for (int x = 0; x < cam.width; ++x) {
+      if (depth.at(x, y) == kBackgroundDepth) {
+        EXPECT_EQ(color.at(x, y), r->background());
+        continue;
+      }
+      EXPECT_GE(depth.at(x, y), dist - 1.0 - 1e-6);
+      count += 1;
+      sx += x + 0.5;
+      sy += y + 0.5;
+    }
+  }
+  const double rho = focal / std::sqrt(dist * dist - 1.0);
+  const double area = std::numbers::pi * rho * rho;
+  EXPECT_NEAR(count, area, 0.01 * area);
+  EXPECT_NEAR(sx / count, 128.0, 0.25);
+  EXPECT_NEAR(sy / count, 128.0, 0.25);
+  // The nearest point's depth is D - r (the pole facing the camera is a vertex).
+  EXPECT_NEAR(depth.at(128, 128), dist - 1.0, 2e-3);
+}
+
+double srgb(double x) { return x <= 0.0031308 ? 12.92 * x : 1.055 * std::pow(x, 1 / 2.4) - 0.055; }
+
+// A square occluder between a light and the ground: the ground under it gets only the
+// ambient term; with shadows off it gets the direct light too.
+TEST(MeshRenderer, ShadowedGroundGetsOnlyAmbientLight) {
+  MeshScene scene;
+  append_quad(&scene.mesh, Vec3(-10, 0, 10), Vec3(20, 0, 0), Vec3(0, 0, -20));
+  append_quad(&scene.mesh, Vec3(-0.5, 1, 0.5), Vec3(1, 0, 0), Vec3(0, 0, -1));
+  scene.lights = {PointLight{Vec3(0, 10, 0), Vec3(0.6, 0.6, 0.6)}};
+  const Camera cam = look_at(Vec3(3, 0.5, 0), Vec3(0, 0, 0), Vec3(0, 1, 0), 100, 33, 33);
+  RenderSettings on = plain_settings(), off = plain_settings();
+  off.mesh.shadows = false;
+  auto shadowed = must(make_mesh_renderer(scene, on));
+  auto lit = must(make_mesh_renderer(scene, off));
+  ASSERT_TRUE(shadowed && lit);
+  const RenderSample s = shadowed->render_pixel(cam, 16, 16);
+  const RenderSample l = lit->render_pixel(cam, 16, 16);
+  EXPECT_NEAR(s.depth, length(cam.position), 1e-4);
+  const double ambient = 255 * srgb(0.8 * 0.08);
+  EXPECT_NEAR(s.color.r, ambient, 1.0);
+  EXPECT_NEAR(s.color.g, ambient, 1.0);
+  EXPECT_GT(l.color.r, s.color.r + 60);
+}
+
+// What the codec relies on: a scattered pixel list, in any order, gives exactly the values of
+// the full frame, with ambient occlusion and reflections on.
+TEST(MeshRenderer, PixelListEqualsFullFrameBitForBit) {
+  RenderSettings settings;
+  settings.mesh.shadows = true;
+  settings.mesh.max_bounces = 2;
+  settings.mesh.ao_samples = 8;
+  auto r = make_builtin_mesh(settings);
+  const Camera cam =
+      look_at(Vec3(1.5, 2.8, 6.5), Vec3(0, 0.6, 0), Vec3(0, 1, 0), 90, 96, 72);
+  ColorImage color;
+  DepthImage depth;
+  render_frame(*r, cam, &color, &depth);
+  std::vector<uint32_t> indices;
+  for (uint32_t i = 0; i < color.size(); i += 3) indices.push_back(i);
+  std::shuffle(indices.begin(), indices.end(), std::mt19937(7));
+  std::vector<RenderSample> out(indices.size());
+  render_pixels(*r, cam, indices, out);
+  int background = 0;
+  for (size_t k = 0; k < indices.size(); ++k) {
+    ASSERT_EQ(out[k].color, color[indices[k]]) << "pixel " << indices[k];
+    ASSERT_EQ(std::memcmp(&out[k].depth, &depth[indices[k]], sizeof(float)), 0);
+    background += out[k].depth == kBackgroundDepth;
+  }
+  EXPECT_LT(background, static_cast<int>(indices.size()) / 2);  // the scene fills the view
+  ColorImage again;
+  render_frame(*r, cam, &again, nullptr);
+  EXPECT_EQ(frame_hash(again), frame_hash(color));
+}
+
+TEST(MeshRenderer, BuiltinSceneIsLargeAndOnTheGround) {
+  const MeshScene scene = builtin_mesh_scene();
+  EXPECT_GE(scene.mesh.triangles.size(), 100000u);
+  const Aabb box = triangle_bounds(scene.mesh);
+  EXPECT_EQ(box.lo.y, 0.0);
+  auto r = make_builtin_mesh(RenderSettings{});
+  EXPECT_NE(r->describe().find("triangles"), std::string::npos);
+  EXPECT_LE(r->bounds().lo.y, 0.0);
+}
+
+TEST(MeshRenderer, RejectsUnusableScenes) {
+  EXPECT_FALSE(make_mesh_renderer(MeshScene{}, plain_settings()).ok());
+  MeshScene nan_scene;
+  append_quad(&nan_scene.mesh, Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0, 1, 0));
+  nan_scene.mesh.positions[2].y = std::nan("");
+  auto nan_result = make_mesh_renderer(nan_scene, plain_settings());
+  ASSERT_FALSE(nan_result.ok());
+  EXPECT_NE(nan_result.status().message().find("non-finite"), std::string::npos);
+  MeshScene bad_index;
+  append_quad(&bad_index.mesh, Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0, 1, 0));
+  bad_index.mesh.triangles[1][2] = 99;
+  EXPECT_FALSE(make_mesh_renderer(bad_index, plain_settings()).ok());
+  MeshScene bad_material;
+  append_quad(&bad_material.mesh, Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0, 1, 0), 3);
+  EXPECT_FALSE(make_mesh_renderer(bad_material, plain_settings()).ok());
+}
+
+TEST(MeshScene, RecognizesMeshFileNames) {
+  EXPECT_TRUE(is_mesh_file("a/bunny.obj"));
+  EXPECT_TRUE(is_mesh_file("DRAGON.PLY.GZ"));
+  EXPECT_TRUE(is_mesh_file("x.stl"));
+  EXPECT_TRUE(is_mesh_file("x.glb"));
+  EXPECT_TRUE(is_mesh_file("x.gltf.gz"));
+  EXPECT_TRUE(is_mesh_file("x.off"));
+  EXPECT_FALSE(is_mesh_file("brainsmall.den"));
+  EXPECT_FALSE(is_mesh_file("head.nii.gz"));
+  EXPECT_FALSE(is_mesh_file("obj"));
+  EXPECT_FALSE(is_mesh_file(".gz"));
+}
+
+}  // namespace
+}  // namespace ibrac

@@ -1,0 +1,41 @@
+#include "render/model_renderer.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include "base/check.h"
+
+namespace ibrac {
+
+void render_pixels(const ModelRenderer& renderer, const Camera& camera,
+                   std::span<const uint32_t> indices, std::span<RenderSample> out) {
+  IBRAC_CHECK_EQ(indices.size(), out.size());
+  const uint32_t w = static_cast<uint32_t>(camera.width);
+  // Small grains: pixel costs vary a lot (empty space against dense tissue).
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, indices.size(), 64),
+                    [&](const tbb::blocked_range<size_t>& r) {
+                      for (size_t i = r.begin(); i != r.end(); ++i) {
+                        const uint32_t idx = indices[i];
+                        out[i] = renderer.render_pixel(camera, static_cast<int>(idx % w),
+                                                       static_cast<int>(idx / w));
+                      }
+                    });
+}
+
+void render_frame(const ModelRenderer& renderer, const Camera& camera, ColorImage* color,
+                  DepthImage* depth) {
+  const int w = camera.width, h = camera.height;
+  if (color) *color = ColorImage(w, h);
+  if (depth) *depth = DepthImage(w, h, kBackgroundDepth);
+  tbb::parallel_for(tbb::blocked_range<int>(0, h, 1), [&](const tbb::blocked_range<int>& r) {
+    for (int y = r.begin(); y != r.end(); ++y) {
+      for (int x = 0; x < w; ++x) {
+        const RenderSample s = renderer.render_pixel(camera, x, y);
+        if (color) color->at(x, y) = s.color;
+        if (depth) depth->at(x, y) = s.depth;
+      }
+    }
+  });
+}
+
+}  // namespace ibrac

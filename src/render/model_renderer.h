@@ -1,0 +1,45 @@
+// ModelRenderer: R_M of the paper, the ray caster only the server has.
+//
+// A model renderer is a pure function of (data set, settings, camera, pixel): render_pixel()
+// for one pixel gives exactly the value that pixel has in a full frame, whatever thread or order
+// computes it (NOTES.md, "What the model renderer must be"). Random sampling is seeded by pixel
+// and camera only. The encoder relies on this to render only the residual pixels.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <string>
+
+#include "base/camera.h"
+#include "base/image.h"
+#include "base/vec3.h"
+
+namespace ibrac {
+
+struct RenderSample {
+  Rgb8 color;
+  float depth = kBackgroundDepth;  // view depth (base/camera.h); kBackgroundDepth if nothing
+};
+
+class ModelRenderer {
+ public:
+  virtual ~ModelRenderer() = default;
+  // Everything the renderer can show lies inside this box (it travels in the stream header).
+  virtual Aabb bounds() const = 0;
+  virtual Rgb8 background() const = 0;
+  // Renders pixel (x, y) of `camera`'s image. Thread-safe and deterministic.
+  virtual RenderSample render_pixel(const Camera& camera, int x, int y) const = 0;
+  // One line for logs: "volume 128x128x84 uint8, tf=ct-bone, step 0.5".
+  virtual std::string describe() const = 0;
+};
+
+// Renders the listed pixels (row-major indices) on all cores; out.size() == indices.size().
+void render_pixels(const ModelRenderer& renderer, const Camera& camera,
+                   std::span<const uint32_t> indices, std::span<RenderSample> out);
+
+// Renders every pixel of the camera's image on all cores.
+void render_frame(const ModelRenderer& renderer, const Camera& camera, ColorImage* color,
+                  DepthImage* depth);
+
+}  // namespace ibrac

@@ -1,0 +1,371 @@
+#include "scene/camera_path.h"
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <system_error>
+
+#include "base/check.h"
+
+namespace ibrac {
+namespace {
+
+constexpr double kDegree = std::numbers::pi / 180.0;
+// Fraction of the field of view the bounding sphere may fill: 5% margin.
+constexpr double kFramingMargin = 1.05;
+// swing: amplitude of the arc, degrees.
+constexpr double kSwingAmplitudeDegrees = 30.0;
+// zoom: the distance at the last frame, relative to the default distance.
+constexpr double kZoomFinalScale = 0.55;
+// Key-frame files larger than this are refused before reading.
+constexpr uintmax_t kMaxKeyframeFileBytes = 16u << 20;
+
+std::string num(double v) {
+  std::ostringstream s;
+  s.precision(17);
+  s << v;
+  return s.str();
+}
+
+double focal_for_fov(double fov_degrees, int height) {
+  return 0.5 * height / std::tan(0.5 * fov_degrees * kDegree);
+}
+
+// The scene's center and bounding radius; an empty or degenerate box is treated as the unit
+// sphere at its center (or the origin) so that a camera always exists.
+void sphere_of(const Aabb& bounds, Vec3* center, double* radius) {
+  if (bounds.empty()) {
+    *center = Vec3{};
+    *radius = 1.0;
+    return;
+  }
+  *center = bounds.center();
+  *radius = bounds.radius();
+  if (!(*radius > 0.0) || !std::isfinite(*radius)) *radius = 1.0;
+}
+
+// The distance at which a sphere of `radius` fits both fields of view with the margin.
+double framing_distance(double radius, double focal, int width, int height) {
+  const double half_v = std::atan(0.5 * height / focal);
+  const double half_h = std::atan(0.5 * width / focal);
+  return kFramingMargin * radius / std::sin(std::min(half_v, half_h));
+}
+
+// A camera on the sphere of `distance` around `center`, azimuth measured from +z towards +x.
+Camera orbit_camera(const Vec3& center, double distance, double azimuth_degrees,
+                    double elevation_degrees, double focal, int width, int height) {
+  const double az = azimuth_degrees * kDegree, el = elevation_degrees * kDegree;
+  const Vec3 dir{std::cos(el) * std::sin(az), std::sin(el), std::cos(el) * std::cos(az)};
+  return look_at(center + dir * distance, center, Vec3{0, 1, 0}, focal, width, height);
+}
+
+struct Framing {
+  Vec3 center;
+  double distance;
+  double focal;
+};
+
+Framing default_framing(const Aabb& bounds, int width, int height) {
+  Framing f;
+  double radius;
+  sphere_of(bounds, &f.center, &radius);
+  f.focal = focal_for_fov(kDefaultFovDegrees, height);
+  f.distance = framing_distance(radius, f.focal, width, height);
+  return f;
+}
+
+bool parse_double(const std::string& text, double* out) {
+  if (text.empty()) return false;
+  errno = 0;
+  char* end = nullptr;
+  const double v = std::strtod(text.c_str(), &end);
+  if (end != text.c_str() + text.size() || errno == ERANGE || !std::isfinite(v)) return false;
+  *out = v;
+  return true;
+}
+
+std::string trim(const std::string& s) {
+  const size_t a = s.find_first_not_of(" \t");
+  if (a == std::string::npos) return "";
+  const size_t b = s.find_last_not_of(" \t");
+  return s.substr(a, b - a + 1);
+}
+
+std::vector<std::string> split(const std::string& s, char sep) {
+  std::vector<std::string> parts;
+  size_t start = 0;
+  while (true) {
+    const size_t p = s.find(sep, start);
+    parts.push_back(s.substr(start, p == std::string::npos ? std::string::npos : p - start));
+    if (p == std::string::npos) break;
+    start = p + 1;
+  }
+  return parts;
+}
+
+// ---- key-frame files (docs/camera-paths.md, "Key-frame files") ----
+
+struct Keyframe {
+  int frame;
+  Vec3 eye, target, up;
+};
+
+Status read_vec3(const nlohmann::json& j, const char* key, const std::string& where, Vec3* out) {
+  if (!j.is_array() || j.size() != 3)
+    return invalid_argument(where + ": \"" + key + "\" must be an array of three numbers");
+  double v[3];
+  for (int i = 0; i < 3; ++i) {
+    if (!j[i].is_number())
+      return invalid_argument(where + ": \"" + key + "\" must be an array of three numbers");
+    v[i] = j[i].get<double>();
+    if (!std::isfinite(v[i]))
+      return invalid_argument(where + ": \"" + key + "\" has a value that is not finite");
+  }
+  *out = Vec3{v[0], v[1], v[2]};
+  return Status::Ok();
+}
+
+StatusOr<std::vector<Camera>> keyframe_path(const PathSpec& spec, int width, int height) {
+  const std::string& file = spec.kind;
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(file, ec)) return not_found(file + ": no such file");
+  const uintmax_t size = std::filesystem::file_size(file, ec);
+  if (ec) return io_error(file + ": " + ec.message());
+  if (size > kMaxKeyframeFileBytes)
+    return limit_exceeded(file + ": key-frame file of " + std::to_string(size) +
+                          " bytes is larger than the limit of 16 MiB");
+  std::ifstream in(file, std::ios::binary);
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (!in && !in.eof()) return io_error(file + ": cannot read");
+
+  nlohmann::json root;
+  try {
+    root = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::exception& e) {
+    std::string what = e.what();
+    const size_t close = what.find("] ");
+    if (close != std::string::npos) what = what.substr(close + 2);
+    return invalid_argument(file + ": not valid JSON: " + what);
+  }
+  if (!root.is_object())
+    return invalid_argument(file + ": expected a JSON object with \"keyframes\"");
+  double fov = kDefaultFovDegrees;
+  for (auto it = root.begin(); it != root.end(); ++it) {
+    if (it.key() != "fov" && it.key() != "keyframes")
+      return invalid_argument(file + ": unknown key \"" + it.key() +
+                              "\" (expected \"fov\", \"keyframes\")");
+  }
+  if (root.contains("fov")) {
+    const nlohmann::json& f = root["fov"];
+    if (!f.is_number()) return invalid_argument(file + ": \"fov\" must be a number (degrees)");
+    fov = f.get<double>();
+    if (!(fov > 1.0 && fov < 179.0))
+      return invalid_argument(file + ": \"fov\" must be in (1, 179) degrees, got " + num(fov));
+  }
+  if (!root.contains("keyframes") || !root["keyframes"].is_array() ||
+      root["keyframes"].empty())
+    return invalid_argument(file + ": \"keyframes\" must be a non-empty array");
+  const nlohmann::json& keys = root["keyframes"];
+  if (keys.size() > static_cast<size_t>(kMaxPathFrames))
+    return limit_exceeded(file + ": more than " + std::to_string(kMaxPathFrames) + " key frames");
+
+  std::vector<Keyframe> frames;
+  for (size_t k = 0; k < keys.size(); ++k) {
+    const std::string where = file + ": key frame " + std::to_string(k);
+    const nlohmann::json& j = keys[k];
+    if (!j.is_object()) return invalid_argument(where + ": must be an object");
+    for (auto it = j.begin(); it != j.end(); ++it) {
+      const std::string& key = it.key();
+      if (key != "frame" && key != "eye" && key != "target" && key != "up")
+        return invalid_argument(where + ": unknown key \"" + key +
+                                "\" (expected \"frame\", \"eye\", \"target\", \"up\")");
+    }
+    for (const char* required : {"frame", "eye", "target"}) {
+      if (!j.contains(required))
+        return invalid_argument(where + ": missing \"" + required + "\"");
+    }
+    Keyframe kf;
+    const nlohmann::json& f = j["frame"];
+    if (!f.is_number_integer() || f.get<int64_t>() < 0 || f.get<int64_t>() >= kMaxPathFrames)
+      return invalid_argument(where + ": \"frame\" must be an integer in 0.." +
+                              std::to_string(kMaxPathFrames - 1));
+    kf.frame = static_cast<int>(f.get<int64_t>());
+    IBRAC_RETURN_IF_ERROR(read_vec3(j["eye"], "eye", where, &kf.eye));
+    IBRAC_RETURN_IF_ERROR(read_vec3(j["target"], "target", where, &kf.target));
+    kf.up = Vec3{0, 1, 0};
+    if (j.contains("up")) IBRAC_RETURN_IF_ERROR(read_vec3(j["up"], "up", where, &kf.up));
+    if (!frames.empty() && kf.frame <= frames.back().frame)
+      return invalid_argument(where + ": frame " + std::to_string(kf.frame) +
+                              " does not come after the previous key frame's " +
+                              std::to_string(frames.back().frame));
+    // Reject a degenerate key frame here, where its index is known.
+    IBRAC_ASSIGN_OR_RETURN(Camera unused,
+                           make_camera(kf.eye, kf.target, kf.up, fov, width, height, where));
+    (void)unused;
+    frames.push_back(kf);
+  }
+
+  int count = frames.back().frame + 1;
+  if (spec.frames_given) {
+    if (spec.frames < 1 || spec.frames > kMaxPathFrames)
+      return invalid_argument("--frames: must be in 1.." + std::to_string(kMaxPathFrames) +
+                              ", got " + std::to_string(spec.frames));
+    count = spec.frames;
+  }
+  std::vector<Camera> cameras;
+  cameras.reserve(count);
+  size_t k = 0;  // frames[k].frame <= i < frames[k+1].frame, once i reaches the first key
+  for (int i = 0; i < count; ++i) {
+    while (k + 1 < frames.size() && frames[k + 1].frame <= i) ++k;
+    Vec3 eye = frames[k].eye, target = frames[k].target, up = frames[k].up;
+    // Before the first key frame and after the last one the camera holds still.
+    if (i > frames[k].frame && k + 1 < frames.size()) {
+      const Keyframe& a = frames[k];
+      const Keyframe& b = frames[k + 1];
+      const double s = double(i - a.frame) / double(b.frame - a.frame);
+      eye = a.eye + (b.eye - a.eye) * s;
+      target = a.target + (b.target - a.target) * s;
+      up = a.up + (b.up - a.up) * s;
+    }
+    IBRAC_ASSIGN_OR_RETURN(
+        Camera c, make_camera(eye, target, up, fov, width, height,
+                              file + ": frame " + std::to_string(i) + " (interpolated)"));
+    cameras.push_back(c);
+  }
+  return cameras;
+}
+
+}  // namespace
+
+Camera default_camera(const Aabb& bounds, int width, int height) {
+  IBRAC_CHECK(width > 0 && height > 0);
+  const Framing f = default_framing(bounds, width, height);
+  return orbit_camera(f.center, f.distance, 0.0, kDefaultElevationDegrees, f.focal, width,
+                      height);
+}
+
+StatusOr<Camera> make_camera(const Vec3& eye, const Vec3& target, const Vec3& up,
+                             double fov_degrees, int width, int height, const std::string& what) {
+  IBRAC_CHECK(width > 0 && height > 0);
+  for (const Vec3* v : {&eye, &target, &up}) {
+    if (!std::isfinite(v->x) || !std::isfinite(v->y) || !std::isfinite(v->z))
+      return invalid_argument(what + ": a coordinate is not a finite number");
+  }
+  if (!(fov_degrees > 1.0 && fov_degrees < 179.0))
+    return invalid_argument(what + ": fov must be in (1, 179) degrees, got " + num(fov_degrees));
+  const Vec3 d = target - eye;
+  const double scale = std::max({1.0, length(eye), length(target)});
+  if (!(length(d) > 1e-12 * scale))
+    return invalid_argument(what + ": eye and target are the same point");
+  if (!(length(up) > 0.0)) return invalid_argument(what + ": up is the zero vector");
+  if (!(length(cross(normalize(d), normalize(up))) > 1e-9))
+    return invalid_argument(what + ": up is parallel to the view direction");
+  return look_at(eye, target, up, focal_for_fov(fov_degrees, height), width, height);
+}
+
+StatusOr<std::vector<Camera>> make_camera_path(const PathSpec& spec, const Aabb& bounds,
+                                               int width, int height) {
+  IBRAC_CHECK(width > 0 && height > 0);
+  const bool builtin = spec.kind == "orbit" || spec.kind == "zoom" || spec.kind == "swing";
+  if (!builtin) {
+    const std::string& k = spec.kind;
+    if (k.size() > 5 && k.compare(k.size() - 5, 5, ".json") == 0)
+      return keyframe_path(spec, width, height);
+    return invalid_argument("--path: unknown path '" + k +
+                            "' (expected orbit, zoom, swing or a key-frame FILE.json)");
+  }
+  if (spec.frames < 1 || spec.frames > kMaxPathFrames)
+    return invalid_argument("--frames: must be in 1.." + std::to_string(kMaxPathFrames) +
+                            ", got " + std::to_string(spec.frames));
+  if (!std::isfinite(spec.step_degrees) || std::abs(spec.step_degrees) > 360.0)
+    return invalid_argument("--step: degrees per frame must be in [-360, 360], got " +
+                            num(spec.step_degrees));
+
+  const Framing f = default_framing(bounds, width, height);
+  std::vector<Camera> cameras;
+  cameras.reserve(spec.frames);
+  // swing: the period (frames) that makes the step at the middle of the arc, where the
+  // azimuth moves fastest (A * 2 pi / P per frame), about step_degrees.
+  double swing_period = 0.0;
+  if (spec.kind == "swing" && spec.step_degrees != 0.0) {
+    swing_period = std::round(2.0 * std::numbers::pi * kSwingAmplitudeDegrees /
+                              std::abs(spec.step_degrees));
+    swing_period = std::max(swing_period, 4.0);
+  }
+  for (int i = 0; i < spec.frames; ++i) {
+    double azimuth = i * spec.step_degrees;
+    double distance = f.distance;
+    if (spec.kind == "zoom" && spec.frames > 1) {
+      distance = f.distance * (1.0 - (1.0 - kZoomFinalScale) * double(i) / (spec.frames - 1));
+    } else if (spec.kind == "swing") {
+      azimuth = 0.0;
+      if (swing_period > 0.0) {
+        const double sign = spec.step_degrees < 0 ? -1.0 : 1.0;
+        azimuth = sign * kSwingAmplitudeDegrees *
+                  std::sin(2.0 * std::numbers::pi * double(i) / swing_period);
+      }
+    }
+    cameras.push_back(orbit_camera(f.center, distance, azimuth, kDefaultElevationDegrees,
+                                   f.focal, width, height));
+  }
+  return cameras;
+}
+
+StatusOr<Camera> parse_camera(const std::string& text, int width, int height) {
+  const std::string what = "--camera";
+  bool has_eye = false, has_target = false, has_up = false, has_fov = false;
+  Vec3 eye, target, up{0, 1, 0};
+  double fov = kDefaultFovDegrees;
+  for (const std::string& raw : split(text, ';')) {
+    const std::string part = trim(raw);
+    if (part.empty()) continue;
+    const size_t eq = part.find('=');
+    if (eq == std::string::npos)
+      return invalid_argument(what + ": '" + part + "' is not KEY=VALUE (expected " +
+                              "\"eye=X,Y,Z;target=X,Y,Z[;up=X,Y,Z][;fov=DEG]\")");
+    const std::string key = trim(part.substr(0, eq)), value = trim(part.substr(eq + 1));
+    if (key == "fov") {
+      if (has_fov) return invalid_argument(what + ": fov given twice");
+      has_fov = true;
+      if (!parse_double(value, &fov))
+        return invalid_argument(what + ": fov '" + value + "' is not a finite number");
+      continue;
+    }
+    Vec3* target_vec = nullptr;
+    bool* seen = nullptr;
+    if (key == "eye") {
+      target_vec = &eye, seen = &has_eye;
+    } else if (key == "target") {
+      target_vec = &target, seen = &has_target;
+    } else if (key == "up") {
+      target_vec = &up, seen = &has_up;
+    } else {
+      return invalid_argument(what + ": unknown key '" + key +
+                              "' (expected eye, target, up, fov)");
+    }
+    if (*seen) return invalid_argument(what + ": " + key + " given twice");
+    *seen = true;
+    const std::vector<std::string> xyz = split(value, ',');
+    double v[3];
+    if (xyz.size() != 3)
+      return invalid_argument(what + ": " + key + " needs three numbers X,Y,Z, got '" + value +
+                              "'");
+    for (int i = 0; i < 3; ++i) {
+      if (!parse_double(trim(xyz[i]), &v[i]))
+        return invalid_argument(what + ": " + key + " has '" + trim(xyz[i]) +
+                                "', which is not a finite number");
+    }
+    *target_vec = Vec3{v[0], v[1], v[2]};
+  }
+  if (!has_eye) return invalid_argument(what + ": missing eye=X,Y,Z");
+  if (!has_target) return invalid_argument(what + ": missing target=X,Y,Z");
+  return make_camera(eye, target, up, fov, width, height, what);
+}
+
+}  // namespace ibrac

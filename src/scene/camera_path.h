@@ -1,0 +1,55 @@
+// Camera paths: the deterministic camera sequences that `ibrac render`, `encode` and the
+// benchmarks fly through a scene, and the --camera text format for a single viewpoint.
+//
+// docs/camera-paths.md is the normative description: the same spec, bounds and image size
+// always give the same cameras, bit for bit, on any machine with IEEE doubles and the same
+// libm. sin/cos are used here; that is fine because this runs on the server only and the
+// stream carries the resulting cameras as exact numbers (NOTES.md, determinism rules).
+// Errors from user input (a --camera string, a key-frame file) are one-line Statuses naming
+// the option or file and what is wrong.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "base/camera.h"
+#include "base/status.h"
+#include "base/vec3.h"
+
+namespace ibrac {
+
+// The default vertical field of view of every generated camera, degrees.
+inline constexpr double kDefaultFovDegrees = 40.0;
+// Elevation of the default viewpoint above the horizontal plane through the center, degrees.
+inline constexpr double kDefaultElevationDegrees = 15.0;
+// Limits on what a path may ask for.
+inline constexpr int kMaxPathFrames = 100000;
+
+struct PathSpec {
+  std::string kind = "orbit";  // orbit | zoom | swing | path of a key-frame .json file
+  int frames = 60;             // number of frames (key-frame files: see frames_given)
+  bool frames_given = false;   // key-frame files: use `frames` instead of last key frame + 1
+  double step_degrees = 2.0;   // azimuth step per frame (swing: near the middle of the arc)
+};
+
+// The default viewpoint: looks at the bounds' center from the +z side, 15 degrees above the
+// horizontal, at the distance where the bounding sphere fits both the vertical and the
+// horizontal field of view with 5% margin; vertical field of view 40 degrees; up is +y.
+Camera default_camera(const Aabb& bounds, int width, int height);
+
+// The cameras of a path (docs/camera-paths.md). Fails on an unknown kind, a frame count
+// outside 1..kMaxPathFrames, a non-finite step, or a broken key-frame file.
+StatusOr<std::vector<Camera>> make_camera_path(const PathSpec& spec, const Aabb& bounds,
+                                               int width, int height);
+
+// Parses --camera "eye=X,Y,Z;target=X,Y,Z[;up=X,Y,Z][;fov=DEG]" (fov: vertical, degrees,
+// default 40; up default 0,1,0). Errors start with "--camera: ".
+StatusOr<Camera> parse_camera(const std::string& text, int width, int height);
+
+// A camera at `eye` looking at `target` with a vertical field of view in degrees. Fails (with
+// `what` in front of the message) when eye == target, up is parallel to the view direction,
+// or a value is not finite.
+StatusOr<Camera> make_camera(const Vec3& eye, const Vec3& target, const Vec3& up,
+                             double fov_degrees, int width, int height, const std::string& what);
+
+}  // namespace ibrac

@@ -1,0 +1,45 @@
+#include "scene/scene.h"
+
+#include <filesystem>
+#include <system_error>
+
+#include "mesh/mesh_scene.h"
+#include "volume/volume_scene.h"
+
+namespace ibrac {
+
+StatusOr<Scene> load_scene(const std::string& spec, const SceneOptions& options) {
+  Scene scene;
+  scene.name = spec;
+  if (spec == "builtin:volume") {
+    scene.renderer = make_builtin_volume(options.render);
+    return scene;
+  }
+  if (spec == "builtin:mesh") {
+    scene.renderer = make_builtin_mesh(options.render);
+    return scene;
+  }
+  if (spec.rfind("builtin:", 0) == 0)
+    return invalid_argument(spec + ": unknown built-in scene (expected builtin:volume or " +
+                            "builtin:mesh)");
+  if (spec.empty()) return invalid_argument("--scene: empty scene name");
+
+  std::error_code ec;
+  const std::filesystem::file_status st = std::filesystem::status(spec, ec);
+  if (!std::filesystem::exists(st)) return not_found(spec + ": no such file");
+  if (std::filesystem::is_directory(st)) return invalid_argument(spec + ": is a directory");
+
+  if (is_volume_file(spec, options.raw)) {
+    IBRAC_ASSIGN_OR_RETURN(scene.renderer, load_volume_scene(spec, options));
+    return scene;
+  }
+  if (is_mesh_file(spec)) {
+    IBRAC_ASSIGN_OR_RETURN(scene.renderer, load_mesh_scene(spec, options));
+    return scene;
+  }
+  return unsupported(spec +
+                     ": unknown format (expected .den .nii .nii.gz .nrrd .raw or .obj .ply .stl "
+                     ".gltf .glb, optionally .gz)");
+}
+
+}  // namespace ibrac

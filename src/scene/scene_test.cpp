@@ -1,0 +1,322 @@
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+#include <string>
+
+#include "scene/camera_path.h"
+#include "scene/render_settings.h"
+#include "scene/scene.h"
+
+namespace ibrac {
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+Aabb test_box() {
+  Aabb b;
+  b.extend(Vec3{-1, 0, 2});
+  b.extend(Vec3{3, 1.5, 4});
+  return b;
+}
+
+std::string temp_file(const std::string& name, const std::string& text) {
+  const std::string path = (std::filesystem::temp_directory_path() /
+                            ("ibrac_scene_test_" + std::to_string(::getpid()) + "_" + name))
+                               .string();
+  std::ofstream(path) << text;
+  return path;
+}
+
+// Horizontal angle (degrees) of the eye around the vertical axis through c, from +z to +x.
+double azimuth_of(const Camera& cam, const Vec3& c) {
+  const Vec3 d = cam.position - c;
+  return std::atan2(d.x, d.z) / kDeg;
+}
+
+TEST(RenderSettings, Presets) {
+  const RenderSettings fast = settings_for_quality(Quality::kFast);
+  EXPECT_EQ(fast.quality, Quality::kFast);
+  EXPECT_EQ(fast.volume.step_voxels, 1.0);
+  EXPECT_TRUE(fast.volume.shading);
+  EXPECT_EQ(fast.mesh.ao_samples, 0);
+  EXPECT_EQ(fast.mesh.max_bounces, 0);
+  EXPECT_TRUE(fast.mesh.shadows);
+  const RenderSettings high = settings_for_quality(Quality::kHigh);
+  EXPECT_EQ(high.volume.step_voxels, 0.5);
+  EXPECT_EQ(high.mesh.ao_samples, 16);
+  EXPECT_EQ(high.mesh.max_bounces, 1);
+  EXPECT_TRUE(high.mesh.shadows);
+}
+
+TEST(DefaultCamera, LooksAtTheCenterFromTheFrontAndAbove) {
+  const Aabb box = test_box();
+  const Camera c = default_camera(box, 320, 200);
+  const Vec3 to_center = box.center() - c.position;
+  EXPECT_NEAR(dot(normalize(to_center), c.forward), 1.0, 1e-12);
+  EXPECT_GT(c.position.z, box.center().z);
+  EXPECT_NEAR(std::asin((c.position.y - box.center().y) / length(to_center)) / kDeg, 15.0,
+              1e-9);
+  EXPECT_NEAR(dot(c.up, Vec3(0, 1, 0)), std::cos(15 * kDeg), 1e-12);
+  EXPECT_NEAR(dot(c.right, c.forward), 0.0, 1e-12);
+  // Vertical field of view 40 degrees.
+  EXPECT_NEAR(2 * std::atan(0.5 * c.height / c.focal) / kDeg, 40.0, 1e-9);
+  // The bounding sphere fills the narrower (here vertical) field of view up to 5% margin.
+  EXPECT_NEAR(length(to_center) * std::sin(20 * kDeg), 1.05 * box.radius(), 1e-9);
+}
+
+TEST(DefaultCamera, EveryCornerIsInsideTheImage) {
+  const Aabb box = test_box();
+  for (auto [w, h] : {std::pair{320, 200}, std::pair{100, 400}, std::pair{64, 64}}) {
+    const Camera c = default_camera(box, w, h);
+    for (int i = 0; i < 8; ++i) {
+      const Vec3 p{(i & 1) ? box.hi.x : box.lo.x, (i & 2) ? box.hi.y : box.lo.y,
+                   (i & 4) ? box.hi.z : box.lo.z};
+      const Vec3 v = c.to_view(p);
+      const double u = 0.5 * w + c.focal * v.x / v.z, vv = 0.5 * h - c.focal * v.y / v.z;
+      EXPECT_GT(v.z, 0);
+      EXPECT_GE(u, 0);
+      EXPECT_LE(u, w);
+      EXPECT_GE(vv, 0);
+      EXPECT_LE(vv, h);
+    }
+  }
+}
+
+TEST(DefaultCamera, EmptyBoundsStillGiveACamera) {
+  const Camera c = default_camera(Aabb{}, 16, 16);
+  EXPECT_TRUE(std::isfinite(c.position.z));
+  EXPECT_GT(c.position.z, 0);
+}
+
+TEST(CameraPath, OrbitStartsAtTheDefaultCamera) {
+  const Aabb box = test_box();
+  auto path = make_camera_path(PathSpec{}, box, 96, 64);
+  ASSERT_TRUE(path.ok()) << path.status().message();
+  ASSERT_EQ(path->size(), 60u);
+  EXPECT_TRUE((*path)[0] == default_camera(box, 96, 64));
+}
+
+TEST(CameraPath, OrbitKeepsDistanceAndTurnsByTheStep) {
+  const Aabb box = test_box();
+  PathSpec spec;
+  spec.frames = 40;
+  spec.step_degrees = 3.5;
+  auto path = make_camera_path(spec, box, 64, 64);
+  ASSERT_TRUE(path.ok());
+  const Vec3 c = box.center();
+  const double d0 = length((*path)[0].position - c);
+  for (size_t i = 1; i < path->size(); ++i) {
+    const Camera& a = (*path)[i - 1];
+    const Camera& b = (*path)[i];
+    EXPECT_NEAR(length(b.position - c), d0, 1e-9 * d0);
+    EXPECT_NEAR(b.position.y, a.position.y, 1e-9 * d0);  // same elevation
+    // Angle between successive eye vectors projected onto the horizontal plane.
+    Vec3 ea = a.position - c, eb = b.position - c;
+    ea.y = eb.y = 0;
+    const double angle = std::acos(std::min(1.0, dot(normalize(ea), normalize(eb)))) / kDeg;
+    EXPECT_NEAR(angle, 3.5, 1e-6);
+    EXPECT_GT(cross(ea, eb).y, 0);  // always the same way round: from +z towards +x
+    EXPECT_NEAR(dot(normalize(c - b.position), b.forward), 1.0, 1e-12);
+  }
+}
+
+TEST(CameraPath, ZoomMovesInMonotonically) {
+  const Aabb box = test_box();
+  PathSpec spec;
+  spec.kind = "zoom";
+  spec.frames = 25;
+  auto path = make_camera_path(spec, box, 64, 64);
+  ASSERT_TRUE(path.ok());
+  const Vec3 c = box.center();
+  const double d0 = length((*path)[0].position - c);
+  EXPECT_TRUE((*path)[0] == default_camera(box, 64, 64));
+  for (size_t i = 1; i < path->size(); ++i)
+    EXPECT_LT(length((*path)[i].position - c), length((*path)[i - 1].position - c));
+  EXPECT_NEAR(length(path->back().position - c), 0.55 * d0, 1e-9 * d0);
+  EXPECT_NEAR(azimuth_of((*path)[10], c), 20.0, 1e-9);
+}
+
+TEST(CameraPath, SwingStaysWithinTheArc) {
+  const Aabb box = test_box();
+  PathSpec spec;
+  spec.kind = "swing";
+  spec.frames = 200;
+  auto path = make_camera_path(spec, box, 64, 64);
+  ASSERT_TRUE(path.ok());
+  const Vec3 c = box.center();
+  double lo = 0, hi = 0;
+  for (const Camera& cam : *path) {
+    lo = std::min(lo, azimuth_of(cam, c));
+    hi = std::max(hi, azimuth_of(cam, c));
+  }
+  EXPECT_NEAR(hi, 30.0, 0.1);
+  EXPECT_NEAR(lo, -30.0, 0.1);
+  const double middle_step = azimuth_of((*path)[1], c) - azimuth_of((*path)[0], c);
+  EXPECT_NEAR(middle_step, 2.0, 0.05);
+}
+
+TEST(CameraPath, RejectsBadSpecs) {
+  const Aabb box = test_box();
+  PathSpec spec;
+  spec.kind = "spiral";
+  auto r = make_camera_path(spec, box, 8, 8);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().message().rfind("--path: unknown path 'spiral'", 0), 0u);
+  spec.kind = "orbit";
+  spec.frames = 0;
+  EXPECT_FALSE(make_camera_path(spec, box, 8, 8).ok());
+  spec.frames = 3;
+  spec.step_degrees = std::nan("");
+  r = make_camera_path(spec, box, 8, 8);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().message().rfind("--step:", 0), 0u);
+  spec.kind = "/nonexistent/path.json";
+  r = make_camera_path(spec, box, 8, 8);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().message(), "/nonexistent/path.json: no such file");
+}
+
+TEST(KeyframePath, InterpolatesLinearly) {
+  const std::string file = temp_file("good.json", R"({"fov": 30, "keyframes": [
+    {"frame": 0, "eye": [0, 0, 10], "target": [0, 0, 0]},
+    {"frame": 4, "eye": [4, 0, 10], "target": [4, 0, 0], "up": [0, 1, 0]}]})");
+  PathSpec spec;
+  spec.kind = file;
+  auto path = make_camera_path(spec, Aabb{}, 64, 48);
+  ASSERT_TRUE(path.ok()) << path.status().message();
+  ASSERT_EQ(path->size(), 5u);
+  EXPECT_EQ((*path)[0].position, Vec3(0, 0, 10));
+  EXPECT_EQ((*path)[1].position, Vec3(1, 0, 10));
+  EXPECT_EQ((*path)[4].position, Vec3(4, 0, 10));
+  EXPECT_EQ((*path)[2].forward, Vec3(0, 0, -1));
+  EXPECT_NEAR(2 * std::atan(0.5 * 48 / (*path)[0].focal) / kDeg, 30.0, 1e-9);
+  // --frames overrides the count; after the last key frame the camera holds still.
+  spec.frames = 7;
+  spec.frames_given = true;
+  path = make_camera_path(spec, Aabb{}, 64, 48);
+  ASSERT_TRUE(path.ok());
+  ASSERT_EQ(path->size(), 7u);
+  EXPECT_EQ((*path)[6].position, Vec3(4, 0, 10));
+  std::filesystem::remove(file);
+}
+
+TEST(KeyframePath, BrokenFilesNameTheFileAndKeyFrame) {
+  const struct {
+    const char* name;
+    const char* text;
+    const char* expect;  // after "FILE: "
+  } cases[] = {
+      {"syntax", R"({"keyframes": [)", "not valid JSON"},
+      {"nan", R"({"keyframes": [{"frame": 0, "eye": [NaN, 0, 1], "target": [0, 0, 0]}]})",
+       "not valid JSON"},
+      {"notobject", R"([1, 2])", "expected a JSON object"},
+      {"empty", R"({"keyframes": []})", "\"keyframes\" must be a non-empty array"},
+      {"unknown", R"({"fovv": 3, "keyframes": []})", "unknown key \"fovv\""},
+      {"fov", R"({"fov": 200, "keyframes": [{"frame": 0, "eye": [0, 0, 1], "target": [0, 0, 0]}]})",
+       "\"fov\" must be in (1, 179)"},
+      {"missing", R"({"keyframes": [{"frame": 0, "eye": [0, 0, 1], "target": [0, 0, 0]},
+                                    {"frame": 3, "target": [0, 0, 0]}]})",
+       "key frame 1: missing \"eye\""},
+      {"string", R"({"keyframes": [{"frame": 0, "eye": [0, "a", 1], "target": [0, 0, 0]}]})",
+       "key frame 0: \"eye\" must be an array of three numbers"},
+      {"short", R"({"keyframes": [{"frame": 0, "eye": [0, 1], "target": [0, 0, 0]}]})",
+       "key frame 0: \"eye\" must be an array of three numbers"},
+      {"fraction", R"({"keyframes": [{"frame": 0.5, "eye": [0, 0, 1], "target": [0, 0, 0]}]})",
+       "key frame 0: \"frame\" must be an integer"},
+      {"unsorted", R"({"keyframes": [{"frame": 5, "eye": [0, 0, 1], "target": [0, 0, 0]},
+                                     {"frame": 2, "eye": [0, 0, 1], "target": [0, 0, 0]}]})",
+       "key frame 1: frame 2 does not come after the previous key frame's 5"},
+      {"same", R"({"keyframes": [{"frame": 0, "eye": [1, 2, 3], "target": [1, 2, 3]}]})",
+       "key frame 0: eye and target are the same point"},
+      {"upparallel",
+       R"({"keyframes": [{"frame": 0, "eye": [0, 5, 0], "target": [0, 0, 0], "up": [0, 1, 0]}]})",
+       "key frame 0: up is parallel to the view direction"},
+  };
+  for (const auto& c : cases) {
+    const std::string file = temp_file(std::string(c.name) + ".json", c.text);
+    PathSpec spec;
+    spec.kind = file;
+    auto r = make_camera_path(spec, Aabb{}, 8, 8);
+    ASSERT_FALSE(r.ok()) << c.name;
+    EXPECT_EQ(r.status().message().rfind(file + ": " + c.expect, 0), 0u)
+        << c.name << ": " << r.status().message();
+    std::filesystem::remove(file);
+  }
+}
+
+TEST(ParseCamera, ParsesAllFields) {
+  auto c = parse_camera(" eye=0,0,5 ; target=0,0,0;up=0,1,0;fov=60", 100, 50);
+  ASSERT_TRUE(c.ok()) << c.status().message();
+  EXPECT_EQ(c->position, Vec3(0, 0, 5));
+  EXPECT_EQ(c->forward, Vec3(0, 0, -1));
+  EXPECT_EQ(c->up, Vec3(0, 1, 0));
+  EXPECT_EQ(c->width, 100);
+  EXPECT_NEAR(c->focal, 25.0 / std::tan(30 * kDeg), 1e-9);
+  auto d = parse_camera("target=1,2,3;eye=1,2,13", 10, 10);
+  ASSERT_TRUE(d.ok());
+  EXPECT_NEAR(2 * std::atan(5 / d->focal) / kDeg, 40.0, 1e-9);
+}
+
+TEST(ParseCamera, ErrorsNameTheOptionAndTheProblem) {
+  const std::pair<const char*, const char*> cases[] = {
+      {"eye=nan,0,1;target=0,0,0", "--camera: eye has 'nan', which is not a finite number"},
+      {"eye=1e999,0,1;target=0,0,0", "--camera: eye has '1e999', which is not a finite number"},
+      {"eye=1,2,3;target=1,2,3", "--camera: eye and target are the same point"},
+      {"eye=0,0,1;target=0,0,0;fov=179", "--camera: fov must be in (1, 179) degrees, got 179"},
+      {"eye=0,0,1;target=0,0,0;fov=0.5", "--camera: fov must be in (1, 179) degrees, got 0.5"},
+      {"eye=0,0,1;target=0,0,0;fov=wide", "--camera: fov 'wide' is not a finite number"},
+      {"eye=0,0,1", "--camera: missing target=X,Y,Z"},
+      {"target=0,0,1", "--camera: missing eye=X,Y,Z"},
+      {"eye=0,0;target=0,0,0", "--camera: eye needs three numbers X,Y,Z, got '0,0'"},
+      {"eye=0,0,1;target=0,0,0;zoom=2",
+       "--camera: unknown key 'zoom' (expected eye, target, up, fov)"},
+      {"eye=0,0,1;eye=0,0,2;target=0,0,0", "--camera: eye given twice"},
+      {"eye=0,3,0;target=0,0,0", "--camera: up is parallel to the view direction"},
+      {"eye=0,0,1;target=0,0,0;up=0,0,0", "--camera: up is the zero vector"},
+      {"garbage", "--camera: 'garbage' is not KEY=VALUE"},
+  };
+  for (const auto& [text, expect] : cases) {
+    auto r = parse_camera(text, 8, 8);
+    ASSERT_FALSE(r.ok()) << text;
+    EXPECT_EQ(r.status().code(), StatusCode::kInvalidArgument);
+    EXPECT_EQ(r.status().message().rfind(expect, 0), 0u) << text << ": " << r.status().message();
+  }
+}
+
+TEST(LoadScene, ErrorsNameTheFile) {
+  const SceneOptions options;
+  auto r = load_scene("/nonexistent/brain.den", options);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().code(), StatusCode::kNotFound);
+  EXPECT_EQ(r.status().message(), "/nonexistent/brain.den: no such file");
+
+  const std::string file = temp_file("scene.xyz", "hello");
+  r = load_scene(file, options);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().message(),
+            file + ": unknown format (expected .den .nii .nii.gz .nrrd .raw or .obj .ply .stl "
+                   ".gltf .glb, optionally .gz)");
+  std::filesystem::remove(file);
+
+  r = load_scene("builtin:teapot", options);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find("builtin:teapot"), std::string::npos);
+}
+
+TEST(LoadScene, BuiltinsHaveRenderersWithBounds) {
+  for (const char* spec : {"builtin:volume", "builtin:mesh"}) {
+    auto r = load_scene(spec, SceneOptions{});
+    ASSERT_TRUE(r.ok()) << spec << ": " << r.status().message();
+    ASSERT_NE(r->renderer, nullptr);
+    EXPECT_EQ(r->name, spec);
+    EXPECT_FALSE(r->renderer->bounds().empty());
+  }
+}
+
+}  // namespace
+}  // namespace ibrac

@@ -1,0 +1,1 @@
+# volume layer: see docs/architecture.md

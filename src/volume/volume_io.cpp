@@ -1,0 +1,208 @@
+// Format dispatch, the VolPack .den loader and the raw loader. NIfTI and NRRD live in
+// volume_io_nifti.cpp and volume_io_nrrd.cpp.
+#include "volume/volume_io.h"
+
+#include <bit>
+#include <cstring>
+#include <utility>
+
+#include "volume/volume_io_util.h"
+
+namespace ibrac {
+
+using volume_internal::check_dims;
+using volume_internal::dims_string;
+using volume_internal::ends_with_ci;
+using volume_internal::file_size;
+using volume_internal::normalize_samples;
+using volume_internal::read_file_range;
+using volume_internal::read_gzip_capped;
+using volume_internal::SampleType;
+
+VolumeFormat volume_format_from_path(const std::string& path) {
+  if (ends_with_ci(path, ".den")) return VolumeFormat::kDen;
+  if (ends_with_ci(path, ".nii") || ends_with_ci(path, ".nii.gz")) return VolumeFormat::kNifti;
+  if (ends_with_ci(path, ".nrrd") || ends_with_ci(path, ".nhdr")) return VolumeFormat::kNrrd;
+  if (ends_with_ci(path, ".raw") || ends_with_ci(path, ".raw.gz")) return VolumeFormat::kRaw;
+  return VolumeFormat::kUnknown;
+}
+
+StatusOr<VolumeData> load_volume_file(const std::string& path, const RawVolumeOptions& raw) {
+  IBRAC_ASSIGN_OR_RETURN(const uint64_t size, file_size(path));
+  (void)size;
+  switch (volume_format_from_path(path)) {
+    case VolumeFormat::kDen: return load_den(path);
+    case VolumeFormat::kNifti: return load_nifti(path);
+    case VolumeFormat::kNrrd: return load_nrrd(path);
+    case VolumeFormat::kRaw: return load_raw(path, raw);
+    case VolumeFormat::kUnknown: break;
+  }
+  if (raw.given) return load_raw(path, raw);
+  return unsupported(path +
+                     ": unknown volume format (expected .den, .nii, .nii.gz, .nrrd, .nhdr, "
+                     ".raw or .raw.gz, or raw voxels with --dims)");
+}
+
+VolumeOrientation orientation_from_ras(const int signed_ras_axis[3]) {
+  // World axis w shows the anatomical axis world_ras[w] (1 = R, 2 = A, 3 = S) in direction
+  // world_sign[w]: +x = left (-R), +y = superior, +z = anterior. That is a rotation of RAS
+  // (x = -R, z = A, y = S has determinant +1), so no data set is ever shown mirrored.
+  static constexpr int world_ras[3] = {1, 3, 2};
+  static constexpr int world_sign[3] = {-1, 1, 1};
+  VolumeOrientation o;
+  bool used[3] = {false, false, false};
+  for (int w = 0; w < 3; ++w) {
+    int found = -1;
+    for (int a = 0; a < 3; ++a) {
+      const int s = signed_ras_axis[a];
+      if ((s == world_ras[w] || s == -world_ras[w]) && !used[a]) found = a;
+    }
+    if (found < 0) return VolumeOrientation{};  // degenerate: show the index axes as they are
+    used[found] = true;
+    o.axis[w] = found;
+    const int sign = signed_ras_axis[found] > 0 ? 1 : -1;
+    o.flip[w] = sign != world_sign[w];
+  }
+  return o;
+}
+
+namespace {
+
+constexpr uint64_t kDenHeaderBytes = 62;
+
+int16_t get_i16(const uint8_t* p, bool big) {
+  const uint16_t v = big ? static_cast<uint16_t>((p[0] << 8) | p[1])
+                         : static_cast<uint16_t>(p[0] | (p[1] << 8));
+  return static_cast<int16_t>(v);
+}
+
+int32_t get_i32(const uint8_t* p, bool big) {
+  const uint32_t v = big ? (uint32_t{p[0]} << 24) | (uint32_t{p[1]} << 16) |
+                               (uint32_t{p[2]} << 8) | uint32_t{p[3]}
+                         : uint32_t{p[0]} | (uint32_t{p[1]} << 8) | (uint32_t{p[2]} << 16) |
+                               (uint32_t{p[3]} << 24);
+  return static_cast<int32_t>(v);
+}
+
+// brainsmall.den, the one .den data set in circulation, is stored with x = patient
+// right-to-left... see docs/volume-rendering.md ("Orientation of .den files"): its volume z
+// axis runs from the top of the head down and volume y from the face to the back.
+VolumeOrientation den_orientation() {
+  VolumeOrientation o;
+  o.axis[0] = 0;
+  o.axis[1] = 2;
+  o.axis[2] = 1;
+  o.flip[0] = false;
+  o.flip[1] = true;
+  o.flip[2] = true;
+  return o;
+}
+
+}  // namespace
+
+StatusOr<VolumeData> load_den(const std::string& path) {
+  IBRAC_ASSIGN_OR_RETURN(const uint64_t size, file_size(path));
+  if (size < kDenHeaderBytes) {
+    return corrupt(path + ": file holds " + std::to_string(size) +
+                   " bytes, less than the 62-byte .den header");
+  }
+  IBRAC_ASSIGN_OR_RETURN(const std::vector<uint8_t> head,
+                         read_file_range(path, 0, kDenHeaderBytes));
+  // VolPack writes the header in the writer's byte order; version 1 tells which it is.
+  bool big = false;
+  const int16_t version = get_i16(head.data(), false);
+  if (version == 0x0100) {
+    big = true;
+  } else if (version != 1) {
+    return corrupt(path + ": not a VolPack .den file (version field is " +
+                   std::to_string(version) + ", expected 1)");
+  }
+  // Fields after the version: nine int16[3] arrays, map_len is the last of them.
+  int64_t extr_len[3], map_len[3];
+  for (int i = 0; i < 3; ++i) {
+    extr_len[i] = get_i16(head.data() + 2 + 2 * (15 + i), big);
+    map_len[i] = get_i16(head.data() + 2 + 2 * (24 + i), big);
+  }
+  const int64_t map_length = get_i32(head.data() + 58, big);
+  const Status dims_ok = check_dims(map_len);
+  if (!dims_ok.ok()) return dims_ok.with_context(path);
+  const int64_t n = map_len[0] * map_len[1] * map_len[2];
+  if (map_length != n) {
+    return corrupt(path + ": header is inconsistent: map_len " + dims_string(map_len) + " = " +
+                   std::to_string(n) + " voxels but map_length is " + std::to_string(map_length));
+  }
+  const uint64_t payload = size - kDenHeaderBytes;
+  if (payload != static_cast<uint64_t>(n)) {
+    return corrupt(path + ": header claims " + dims_string(map_len) + " = " + std::to_string(n) +
+                   " voxels but the file holds " + std::to_string(payload) +
+                   " bytes after the header");
+  }
+  IBRAC_ASSIGN_OR_RETURN(const std::vector<uint8_t> bytes,
+                         read_file_range(path, kDenHeaderBytes, payload));
+  VolumeData out;
+  for (int i = 0; i < 3; ++i) out.grid.dims[i] = static_cast<int>(map_len[i]);
+  // .den has no voxel size. The map is a resampling of an extracted region of extr_len
+  // voxels; if those were cubic, map voxels measure extr_len / map_len. brainsmall.den gives
+  // (2, 2, 1.3), which shows the head in its real proportions (docs/volume-rendering.md).
+  double sp[3];
+  for (int i = 0; i < 3; ++i) {
+    sp[i] = extr_len[i] > 0 ? static_cast<double>(extr_len[i]) / static_cast<double>(map_len[i])
+                            : 1.0;
+    if (sp[i] < 0.01 || sp[i] > 100) sp[i] = 1.0;
+  }
+  out.grid.spacing = Vec3(sp[0], sp[1], sp[2]);
+  out.grid.values = normalize_samples(bytes.data(), n, SampleType::kUint8, false);
+  out.orientation = den_orientation();
+  out.format = "den";
+  out.sample_type = "uint8";
+  return out;
+}
+
+StatusOr<VolumeData> load_raw(const std::string& path, const RawVolumeOptions& raw) {
+  if (!raw.given) {
+    return invalid_argument(path + ": raw voxels need their dimensions (--dims X,Y,Z, and "
+                                   "--type, --endian unless uint8)");
+  }
+  const int64_t dims[3] = {raw.dims[0], raw.dims[1], raw.dims[2]};
+  {
+    const Status s = check_dims(dims);
+    if (!s.ok()) {
+      return Status(s.code(), path + ": --dims " + dims_string(dims) + " is not a volume (" +
+                                  s.message() + ")");
+    }
+  }
+  SampleType type = SampleType::kUint8;
+  switch (raw.type) {
+    case RawType::kUint8: type = SampleType::kUint8; break;
+    case RawType::kUint16: type = SampleType::kUint16; break;
+    case RawType::kFloat32: type = SampleType::kFloat32; break;
+  }
+  const int64_t n = dims[0] * dims[1] * dims[2];
+  const uint64_t need = static_cast<uint64_t>(n) * volume_internal::sample_size(type);
+  const std::string what = dims_string(dims) + " " + volume_internal::sample_type_name(type);
+  std::vector<uint8_t> bytes;
+  if (ends_with_ci(path, ".gz")) {
+    IBRAC_ASSIGN_OR_RETURN(bytes, read_gzip_capped(path, need));
+    if (bytes.size() != need) {
+      return corrupt(path + ": " + what + " needs " + std::to_string(need) +
+                     " bytes but the file decompresses to " +
+                     (bytes.size() > need ? "more" : std::to_string(bytes.size())));
+    }
+  } else {
+    IBRAC_ASSIGN_OR_RETURN(const uint64_t size, file_size(path));
+    if (size != need) {
+      return corrupt(path + ": " + what + " needs " + std::to_string(need) +
+                     " bytes but the file holds " + std::to_string(size));
+    }
+    IBRAC_ASSIGN_OR_RETURN(bytes, read_file_range(path, 0, need));
+  }
+  const bool host_big = std::endian::native == std::endian::big;
+  VolumeData out;
+  for (int i = 0; i < 3; ++i) out.grid.dims[i] = raw.dims[i];
+  out.grid.values = normalize_samples(bytes.data(), n, type, raw.big_endian != host_big);
+  out.format = "raw";
+  out.sample_type = volume_internal::sample_type_name(type);
+  return out;
+}
+
+}  // namespace ibrac
