@@ -174,8 +174,8 @@ StatusOr<std::pair<int, int>> parse_size(const std::string& text) {
   if (parts.size() != 2 || !parse_int(parts[0], &w) || !parse_int(parts[1], &h))
     return invalid_argument("--size: expected WIDTHxHEIGHT such as 512x512, got '" + text + "'");
   if (w < 1 || h < 1 || w > kMaxImageSide || h > kMaxImageSide)
-    return invalid_argument("--size: width and height must be 1.." +
-                            std::to_string(kMaxImageSide) + ", got '" + text + "'");
+    return invalid_argument("--size: width and height must be 1.." + std::to_string(kMaxImageSide) +
+                            ", got '" + text + "'");
   return std::pair<int, int>{static_cast<int>(w), static_cast<int>(h)};
 }
 
@@ -195,8 +195,7 @@ StatusOr<SceneOptions> scene_options_from_cli(const SceneCli& s) {
   }
   if (s.ao) {
     if (*s.ao < 0 || *s.ao > 1024)
-      return invalid_argument("--ao: must be 0..1024 rays per pixel, got " +
-                              std::to_string(*s.ao));
+      return invalid_argument("--ao: must be 0..1024 rays per pixel, got " + std::to_string(*s.ao));
     options.render.mesh.ao_samples = *s.ao;
   }
   if (s.bounces) {
@@ -216,8 +215,8 @@ StatusOr<SceneOptions> scene_options_from_cli(const SceneCli& s) {
     for (int i = 0; i < 3; ++i) {
       long long v = 0;
       if (!parse_int(parts[i], &v) || v < 1 || v > 65535)
-        return invalid_argument("--dims: each size must be an integer 1..65535, got '" +
-                                s.dims + "'");
+        return invalid_argument("--dims: each size must be an integer 1..65535, got '" + s.dims +
+                                "'");
       options.raw.dims[i] = static_cast<int>(v);
     }
     options.raw.given = true;

@@ -81,8 +81,10 @@ Status run_render(const RenderCli& cli) {
   const size_t n = sorted.size();
   const double median = n % 2 ? sorted[n / 2] : 0.5 * (sorted[n / 2 - 1] + sorted[n / 2]);
   if (is_path) {
-    if (tty) std::fprintf(stderr, "\n");
-    else std::printf("rendered %zu frames  %.2f s/frame\n", n, mean);
+    if (tty)
+      std::fprintf(stderr, "\n");
+    else
+      std::printf("rendered %zu frames  %.3g s/frame\n", n, mean);
     std::printf("wrote %zu frames %dx%d to %s/ (%s .. %s)\n", n, width, height,
                 dir.string().c_str(), frame_name(0).c_str(), frame_name(n - 1).c_str());
   } else {
@@ -92,24 +94,26 @@ Status run_render(const RenderCli& cli) {
   return Status::Ok();
 }
 
-const bool registered = register_command({10, [](CLI::App& app) -> std::function<int()> {
-  auto cli = std::make_shared<RenderCli>();
-  CLI::App* sub = app.add_subcommand(
-      "render", "Render frames with the model renderer alone (no IBRAC) into PNG files");
-  sub->footer(
-      "One frame from the default viewpoint or from --camera, or every frame of a --path.\n"
-      "Prints the time per frame. Examples:\n"
-      "  ibrac render --scene data/brainsmall.den -o brain.png\n"
-      "  ibrac render --scene data/bunny.obj --size 512x512 --path orbit --frames 60 -o frames/");
-  add_scene_options(sub, &cli->scene);
-  add_path_options(sub, &cli->path);
-  sub->add_option("-o,--output", cli->output,
-                  wrap_help("Where to write: a FILE.png for one frame (default: render.png), "
-                            "or a directory for a path, which gets frame_0000.png, "
-                            "frame_0001.png, ... (default: frames/)"))
-      ->type_name("FILE|DIR");
-  return [cli] { return report(run_render(*cli)); };
-}});
+const bool registered = register_command(
+    {10, [](CLI::App& app) -> std::function<int()> {
+       auto cli = std::make_shared<RenderCli>();
+       CLI::App* sub = app.add_subcommand(
+           "render", "Render frames with the model renderer alone (no IBRAC) into PNG files");
+       sub->footer(
+           "One frame from the default viewpoint or from --camera, or every frame of a --path.\n"
+           "Prints the time per frame. Examples:\n"
+           "  ibrac render --scene data/brainsmall.den -o brain.png\n"
+           "  ibrac render --scene data/bunny.obj --size 512x512 --path orbit --frames 60 -o "
+           "frames/");
+       add_scene_options(sub, &cli->scene);
+       add_path_options(sub, &cli->path);
+       sub->add_option("-o,--output", cli->output,
+                       wrap_help("Where to write: a FILE.png for one frame (default: render.png), "
+                                 "or a directory for a path, which gets frame_0000.png, "
+                                 "frame_0001.png, ... (default: frames/)"))
+           ->type_name("FILE|DIR");
+       return [cli] { return report(run_render(*cli)); };
+     }});
 
 }  // namespace
 }  // namespace ibrac::cli

@@ -45,6 +45,7 @@ Status Decoder::decode_frame(std::span<const uint8_t> record, uint64_t offset, D
     if (fh.store) {
       finish_reference(seq.bounds, &ref);
       slots_[fh.store_slot] = std::move(ref);
+      newest_slot_ = fh.store_slot;
     }
     return Status::Ok();
   }
@@ -66,8 +67,40 @@ Status Decoder::decode_frame(std::span<const uint8_t> record, uint64_t offset, D
     return corrupt(where + ": residual payload is damaged or truncated");
   out->residual_pixels = static_cast<uint32_t>(pf.extraction.possible_hits.size());
   out->color = pf.extraction.color;
-  if (fh.store)
+  if (fh.store) {
     slots_[fh.store_slot] = reference_from_predicted(pf, fh.frame_number, fh.camera, seq.bounds);
+    newest_slot_ = fh.store_slot;
+  }
+  return Status::Ok();
+}
+
+Status Decoder::preview(const Camera& camera, ColorImage* out) const {
+  if (!header_) return invalid_argument("preview before the sequence header");
+  if (newest_slot_ < 0 || !slots_[static_cast<size_t>(newest_slot_)])
+    return invalid_argument("preview before the first reference");
+  const SequenceHeader& seq = *header_;
+  if (camera.width != seq.width || camera.height != seq.height)
+    return invalid_argument("preview camera size differs from the stream's");
+  Extraction ex;
+  extract(*slots_[static_cast<size_t>(newest_slot_)], {seq.bounds, seq.tolerance, seq.background},
+          camera, options_.threads, &ex);
+  // Holes without an estimate take the nearest filled pixel to their left, else above: cheap,
+  // and the view settles to the exact frame a moment later anyway.
+  const int w = seq.width, h = seq.height;
+  std::vector<uint8_t> filled(ex.cls.size());
+  for (size_t i = 0; i < filled.size(); ++i)
+    filled[i] = ex.cls[i] != PixelClass::kPossibleHit || ex.has_estimate[i];
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const size_t i = static_cast<size_t>(y) * w + x;
+      if (filled[i]) continue;
+      if (x > 0 && filled[i - 1]) ex.color.pixels[i] = ex.color.pixels[i - 1];
+      else if (y > 0 && filled[i - w]) ex.color.pixels[i] = ex.color.pixels[i - w];
+      else continue;
+      filled[i] = 1;
+    }
+  }
+  *out = std::move(ex.color);
   return Status::Ok();
 }
 

@@ -43,10 +43,17 @@ class Decoder {
   // Section 3: one whole frame record; `offset` is its position in the stream (for messages).
   Status decode_frame(std::span<const uint8_t> record, uint64_t offset, DecodedFrame* out);
 
+  // An immediate estimate for a camera no frame has arrived for yet (the web client shows it
+  // while the user drags): R_I against the newest reference, possible hits filled from R_I's
+  // estimate or their nearest extracted neighbour. Not part of the bitstream; the derived frame
+  // that arrives later replaces it. `camera` must have the stream's width and height.
+  Status preview(const Camera& camera, ColorImage* out) const;
+
  private:
   DecoderOptions options_;
   std::optional<SequenceHeader> header_;
   std::vector<std::optional<Reference>> slots_;
+  int newest_slot_ = -1;
 };
 
 }  // namespace ibrac

@@ -17,6 +17,29 @@ double ms_since(Clock::time_point t) {
 
 }  // namespace
 
+Aabb stream_bounds(const Aabb& b) {
+  const double pad = 1e-3 * length(b.hi - b.lo) + 1e-9;
+  Aabb out;
+  out.lo = b.lo - Vec3{pad, pad, pad};
+  out.hi = b.hi + Vec3{pad, pad, pad};
+  return out;
+}
+
+Reference render_reference(const ModelRenderer& renderer, const Camera& camera,
+                           const Aabb& bounds, uint32_t frame_number) {
+  Reference ref;
+  ref.frame_number = frame_number;
+  ref.camera = camera;
+  DepthImage depth;
+  render_frame(renderer, camera, &ref.color, &depth);
+  const DepthMapping mapping = depth_mapping_for(camera, bounds);
+  ref.depth_code.resize(depth.pixels.size());
+  for (size_t i = 0; i < depth.pixels.size(); ++i)
+    ref.depth_code[i] = quantize_depth(mapping, depth.pixels[i]);
+  finish_reference(bounds, &ref);
+  return ref;
+}
+
 StatusOr<std::unique_ptr<Encoder>> Encoder::create(std::shared_ptr<const ModelRenderer> renderer,
                                                    int width, int height, EncoderConfig config) {
   if (width < 1 || height < 1 || width > kMaxDimension || height > kMaxDimension)
@@ -29,13 +52,8 @@ StatusOr<std::unique_ptr<Encoder>> Encoder::create(std::shared_ptr<const ModelRe
   SequenceHeader h;
   h.width = width;
   h.height = height;
-  // Surfaces on the box's faces (a ground plane) must lie strictly inside the walked segment,
-  // so the bounds in the stream are the renderer's grown by a thousandth of their diagonal.
-  const Aabb b = renderer->bounds();
-  if (b.empty()) return invalid_argument("the scene's bounds are empty");
-  const double pad = 1e-3 * length(b.hi - b.lo) + 1e-9;
-  h.bounds.lo = b.lo - Vec3{pad, pad, pad};
-  h.bounds.hi = b.hi + Vec3{pad, pad, pad};
+  if (renderer->bounds().empty()) return invalid_argument("the scene's bounds are empty");
+  h.bounds = stream_bounds(renderer->bounds());
   h.background = renderer->background();
   h.tolerance = config.tolerance;
   h.max_references = 1;
@@ -52,17 +70,8 @@ StatusOr<EncodedFrame> Encoder::encode_intra(const Camera& camera) {
   const size_t n = static_cast<size_t>(w) * h;
 
   const auto rm_start = Clock::now();
-  Reference ref;
-  ref.frame_number = next_frame_;
-  ref.camera = camera;
-  DepthImage depth;
-  render_frame(*renderer_, camera, &ref.color, &depth);
+  Reference ref = render_reference(*renderer_, camera, header_.bounds, next_frame_);
   st.rm_ms = ms_since(rm_start);
-
-  // Section 4.1: quantized depth, the same values on both sides.
-  const DepthMapping mapping = depth_mapping_for(camera, header_.bounds);
-  ref.depth_code.resize(n);
-  for (size_t i = 0; i < n; ++i) ref.depth_code[i] = quantize_depth(mapping, depth.pixels[i]);
 
   const auto ec_start = Clock::now();
   RangeEncoder rc;
@@ -80,7 +89,6 @@ StatusOr<EncodedFrame> Encoder::encode_intra(const Camera& camera) {
   fh.camera = camera;
   out.record = write_frame_record(fh, payload);
   out.derived = ref.color;
-  finish_reference(header_.bounds, &ref);
   reference_ = std::move(ref);
   frames_since_intra_ = 0;
   st.residual_fraction = 1.0;

@@ -47,6 +47,15 @@ struct EncodedFrame {
   ColorImage derived;           // the frame as every decoder will show it
 };
 
+// The bounds a stream carries for a renderer: its own, grown by a thousandth of the diagonal so
+// that surfaces on the box's faces (a ground plane) lie strictly inside every walked segment.
+Aabb stream_bounds(const Aabb& renderer_bounds);
+
+// Renders a full reference image with R_M, depth quantized as an I-frame carries it
+// (bitstream.md 4.1): exactly the reference the decoder will hold.
+Reference render_reference(const ModelRenderer& renderer, const Camera& camera,
+                           const Aabb& stream_bounds, uint32_t frame_number);
+
 class Encoder {
  public:
   static StatusOr<std::unique_ptr<Encoder>> create(std::shared_ptr<const ModelRenderer> renderer,

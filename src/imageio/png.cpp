@@ -31,8 +31,8 @@ Status write_png(const std::string& path, const ColorImage& img) {
   image.width = static_cast<png_uint_32>(img.width);
   image.height = static_cast<png_uint_32>(img.height);
   image.format = PNG_FORMAT_RGB;
-  const int ok = png_image_write_to_file(&image, path.c_str(), 0, img.pixels.data(),
-                                         img.width * 3, nullptr);
+  const int ok =
+      png_image_write_to_file(&image, path.c_str(), 0, img.pixels.data(), img.width * 3, nullptr);
   std::string message = image.message;
   png_image_free(&image);
   if (!ok) return io_error(path + ": cannot write PNG: " + message);

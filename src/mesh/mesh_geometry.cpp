@@ -70,8 +70,8 @@ void append_quad(TriangleMesh* mesh, Vec3 corner, Vec3 edge_u, Vec3 edge_v, uint
   assign_material(mesh, first_tri, material);
 }
 
-void append_checker_quad(TriangleMesh* mesh, Vec3 corner, Vec3 edge_u, Vec3 edge_v, int nu,
-                         int nv, uint16_t material_a, uint16_t material_b) {
+void append_checker_quad(TriangleMesh* mesh, Vec3 corner, Vec3 edge_u, Vec3 edge_v, int nu, int nv,
+                         uint16_t material_a, uint16_t material_b) {
   IBRAC_CHECK_LE(1, nu);
   IBRAC_CHECK_LE(1, nv);
   const size_t first_tri = mesh->triangles.size();

@@ -1,11 +1,11 @@
 // Mesh files through assimp (mesh_loader.h).
 #include "mesh/mesh_loader.h"
 
-#include <assimp/Importer.hpp>
 #include <assimp/material.h>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 #include <zlib.h>
+#include <assimp/Importer.hpp>
 
 #include <algorithm>
 #include <array>
@@ -68,8 +68,7 @@ Status check_regular_file(const std::string& path) {
   return Status::Ok();
 }
 
-// Welds vertices by exact position: STL stores every corner on its own, and assimp's
-// JoinIdenticalVertices also compares attributes, so equal points can survive it.
+// Welds vertices by exact position: STL and assimp's OBJ reader store every corner on its own.
 struct PositionKey {
   uint64_t x, y, z;
   bool operator==(const PositionKey& o) const { return x == o.x && y == o.y && z == o.z; }
@@ -124,7 +123,8 @@ Material material_from(const aiMaterial* am) {
   m.shininess = 48;
   if (!am) return m;
   aiString name;
-  if (am->Get(AI_MATKEY_NAME, name) == AI_SUCCESS &&
+  // Assimp's placeholder: "DefaultMaterial" (OBJ without .mtl, STL) or unnamed white (PLY).
+  if (am->Get(AI_MATKEY_NAME, name) != AI_SUCCESS || name.length == 0 ||
       std::strcmp(name.C_Str(), AI_DEFAULT_MATERIAL_NAME) == 0)
     return m;
   aiColor4D c;
@@ -231,7 +231,9 @@ class MeshCollector {
 
 }  // namespace
 
-bool is_mesh_file(const std::string& path) { return known_extension(extension_of(path).inner); }
+bool is_mesh_file(const std::string& path) {
+  return known_extension(extension_of(path).inner);
+}
 
 StatusOr<std::string> read_gzip_file(const std::string& path, size_t max_bytes) {
   IBRAC_RETURN_IF_ERROR(check_regular_file(path));
@@ -306,18 +308,19 @@ StatusOr<TriangleMesh> read_mesh_file(const std::string& path) {
     if (inflated.empty()) return corrupt(path + ": the file holds no triangles (empty)");
   }
   Assimp::Importer importer;
-  // Positions are all we use: dropping the rest lets JoinIdenticalVertices merge by position.
+  // Positions are all we use; the rest would only cost memory. Vertices are joined by
+  // MeshCollector, by exact position: assimp's JoinIdenticalVertices compares attributes too
+  // and merges a NaN vertex into a neighbour, hiding the damage.
   importer.SetPropertyInteger(AI_CONFIG_PP_RVC_FLAGS,
                               aiComponent_NORMALS | aiComponent_TANGENTS_AND_BITANGENTS |
                                   aiComponent_COLORS | aiComponent_TEXCOORDS |
                                   aiComponent_BONEWEIGHTS | aiComponent_ANIMATIONS |
-                                  aiComponent_TEXTURES | aiComponent_LIGHTS |
-                                  aiComponent_CAMERAS);
-  importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
+                                  aiComponent_TEXTURES | aiComponent_LIGHTS | aiComponent_CAMERAS);
+  importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE,
+                              aiPrimitiveType_POINT | aiPrimitiveType_LINE);
   importer.SetPropertyBool(AI_CONFIG_IMPORT_NO_SKELETON_MESHES, true);
   const unsigned flags = aiProcess_ValidateDataStructure | aiProcess_RemoveComponent |
-                         aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
-                         aiProcess_SortByPType;
+                         aiProcess_Triangulate | aiProcess_SortByPType;
   const aiScene* scene = nullptr;
   try {
     if (ext.gzipped) {
@@ -352,7 +355,7 @@ void add_ground_plane(TriangleMesh* mesh) {
   const Vec3 c = box.empty() ? Vec3(0, 0, 0) : box.center();
   const Vec3 e = box.empty() ? Vec3(2, 2, 2) : box.extent();
   const double footprint = std::max({e.x, e.z, 0.5 * e.y, 1e-9});
-  const double half = 1.25 * footprint;
+  const double half = 1.1 * footprint;
   const double y = (box.empty() ? 0.0 : box.lo.y) - 1e-3 * std::max({e.x, e.y, e.z});
   if (mesh->materials.empty()) mesh->materials.push_back(Material{});
   const uint16_t light = static_cast<uint16_t>(mesh->materials.size());

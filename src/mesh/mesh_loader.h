@@ -15,7 +15,7 @@
 
 namespace ibrac {
 
-inline constexpr size_t kMaxInflatedBytes = size_t{2} << 30;  // 2 GiB
+inline constexpr size_t kMaxInflatedBytes = size_t{2} << 30;   // 2 GiB
 inline constexpr size_t kMaxFileTriangles = size_t{50} << 20;  // after instancing
 
 // The bytes of a gzip file (several members allowed), at most max_bytes of them.
@@ -30,7 +30,7 @@ StatusOr<TriangleMesh> read_mesh_file(const std::string& path);
 void place_on_ground(TriangleMesh* mesh, double size = 2.0);
 
 // Adds a checkered, slightly reflective square under a placed model (its top at y = 0 minus a
-// hair, so the model's base does not fight with it), about 3 times the model's footprint.
+// hair, so the model's base does not fight with it), about 2.2 times the model's footprint.
 void add_ground_plane(TriangleMesh* mesh);
 
 // read_mesh_file + place_on_ground + add_ground_plane, with the lighting of file scenes.

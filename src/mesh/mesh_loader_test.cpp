@@ -3,10 +3,10 @@
 #include <gtest/gtest.h>
 #include <zlib.h>
 
+#include <unistd.h>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <unistd.h>
 
 #include "mesh/mesh_loader.h"
 #include "mesh/mesh_scene.h"
@@ -28,7 +28,8 @@ class MeshLoaderTest : public ::testing::Test {
 
   std::string write(const std::string& name, const std::string& bytes) {
     const std::string path = (dir_ / name).string();
-    std::ofstream(path, std::ios::binary).write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    std::ofstream(path, std::ios::binary)
+        .write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
     return path;
   }
   std::string write_gz(const std::string& name, const std::string& bytes) {
@@ -51,7 +52,8 @@ const int kTetraFaces[4][3] = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
 std::string tetra_obj() {
   std::string s = "# tetrahedron\n";
   for (auto& v : kTetra)
-    s += "v " + std::to_string(v[0]) + " " + std::to_string(v[1]) + " " + std::to_string(v[2]) + "\n";
+    s += "v " + std::to_string(v[0]) + " " + std::to_string(v[1]) + " " + std::to_string(v[2]) +
+         "\n";
   for (auto& f : kTetraFaces)
     s += "f " + std::to_string(f[0] + 1) + " " + std::to_string(f[1] + 1) + " " +
          std::to_string(f[2] + 1) + "\n";
@@ -65,7 +67,8 @@ std::string tetra_ply() {
   for (auto& v : kTetra)
     s += std::to_string(v[0]) + " " + std::to_string(v[1]) + " " + std::to_string(v[2]) + "\n";
   for (auto& f : kTetraFaces)
-    s += "3 " + std::to_string(f[0]) + " " + std::to_string(f[1]) + " " + std::to_string(f[2]) + "\n";
+    s += "3 " + std::to_string(f[0]) + " " + std::to_string(f[1]) + " " + std::to_string(f[2]) +
+         "\n";
   return s;
 }
 
@@ -99,7 +102,7 @@ void expect_tetra(const StatusOr<TriangleMesh>& mesh) {
   ASSERT_TRUE(mesh.ok()) << mesh.status().message();
   EXPECT_EQ(mesh->positions.size(), 4u);  // corners joined
   EXPECT_EQ(mesh->triangles.size(), 4u);
-  const Aabb box = triangle_bounds(*mesh);
+  const Aabb box = triangle_bounds(mesh.value());
   EXPECT_EQ(box.lo.x, 0.0);
   EXPECT_EQ(box.hi.y, 1.0);
   EXPECT_EQ(box.hi.z, 1.0);
@@ -111,8 +114,12 @@ void expect_error_naming(const Status& status, const std::string& path) {
   EXPECT_EQ(status.message().find('\n'), std::string::npos) << status.message();
 }
 
-TEST_F(MeshLoaderTest, ReadsObj) { expect_tetra(read_mesh_file(write("t.obj", tetra_obj()))); }
-TEST_F(MeshLoaderTest, ReadsPly) { expect_tetra(read_mesh_file(write("t.ply", tetra_ply()))); }
+TEST_F(MeshLoaderTest, ReadsObj) {
+  expect_tetra(read_mesh_file(write("t.obj", tetra_obj())));
+}
+TEST_F(MeshLoaderTest, ReadsPly) {
+  expect_tetra(read_mesh_file(write("t.ply", tetra_ply())));
+}
 TEST_F(MeshLoaderTest, ReadsBinaryStl) {
   expect_tetra(read_mesh_file(write("t.stl", tetra_binary_stl())));
 }
@@ -122,6 +129,48 @@ TEST_F(MeshLoaderTest, ReadsAsciiStl) {
 TEST_F(MeshLoaderTest, ReadsGzippedObjAndPly) {
   expect_tetra(read_mesh_file(write_gz("t.obj.gz", tetra_obj())));
   expect_tetra(read_mesh_file(write_gz("t.ply.gz", tetra_ply())));
+}
+
+std::string base64(const std::string& bytes) {
+  static const char* table = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  for (size_t i = 0; i < bytes.size(); i += 3) {
+    uint32_t v = static_cast<uint8_t>(bytes[i]) << 16;
+    if (i + 1 < bytes.size()) v |= static_cast<uint8_t>(bytes[i + 1]) << 8;
+    if (i + 2 < bytes.size()) v |= static_cast<uint8_t>(bytes[i + 2]);
+    out += table[(v >> 18) & 63];
+    out += table[(v >> 12) & 63];
+    out += i + 1 < bytes.size() ? table[(v >> 6) & 63] : '=';
+    out += i + 2 < bytes.size() ? table[v & 63] : '=';
+  }
+  return out;
+}
+
+// glTF: the node hierarchy's transforms apply (parent translation, child translation * scale).
+TEST_F(MeshLoaderTest, ReadsGltfWithNodeTransforms) {
+  const float positions[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+  const uint16_t indices[4] = {0, 1, 2, 0};  // the last entry pads to 4 bytes
+  std::string buffer(reinterpret_cast<const char*>(positions), sizeof positions);
+  buffer.append(reinterpret_cast<const char*>(indices), sizeof indices);
+  const std::string gltf = R"({"asset":{"version":"2.0"},"scene":0,"scenes":[{"nodes":[0]}],
+    "nodes":[{"children":[1],"translation":[0,5,0]},
+             {"mesh":0,"translation":[10,0,0],"scale":[2,2,2]}],
+    "meshes":[{"primitives":[{"attributes":{"POSITION":0},"indices":1}]}],
+    "buffers":[{"byteLength":44,"uri":"data:application/octet-stream;base64,)" +
+                           base64(buffer) + R"("}],
+    "bufferViews":[{"buffer":0,"byteOffset":0,"byteLength":36},
+                   {"buffer":0,"byteOffset":36,"byteLength":6}],
+    "accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3",
+                  "min":[0,0,0],"max":[1,1,0]},
+                 {"bufferView":1,"componentType":5123,"count":3,"type":"SCALAR"}]})";
+  auto mesh = read_mesh_file(write("t.gltf", gltf));
+  ASSERT_TRUE(mesh.ok()) << mesh.status().message();
+  ASSERT_EQ(mesh->triangles.size(), 1u);
+  const Aabb box = triangle_bounds(mesh.value());
+  EXPECT_NEAR(box.lo.x, 10, 1e-9);
+  EXPECT_NEAR(box.hi.x, 12, 1e-9);
+  EXPECT_NEAR(box.lo.y, 5, 1e-9);
+  EXPECT_NEAR(box.hi.y, 7, 1e-9);
 }
 
 TEST_F(MeshLoaderTest, TriangulatesPolygons) {
@@ -191,6 +240,7 @@ TEST_F(MeshLoaderTest, BrokenFilesFailNamingTheFile) {
 
   const std::string nan = write("nan.obj", "v 0 0 0\nv 1 0 0\nv nan 1 0\nf 1 2 3\n");
   expect_error_naming(read_mesh_file(nan).status(), nan);
+  EXPECT_NE(read_mesh_file(nan).status().message().find("non-finite"), std::string::npos);
   const std::string inf = write("inf.obj", "v 0 0 0\nv 1 0 0\nv 1e999 1 0\nf 1 2 3\n");
   expect_error_naming(read_mesh_file(inf).status(), inf);
 

@@ -1,6 +1,6 @@
 // The mesh model renderer: Embree 3 BVH, Whitted-style shading (mesh_scene.h).
 //
-// Thread safety: after create() the device, the scene and every array are only read.
+// Thread safety: after init() the device, the scene and every array are only read.
 // rtcIntersect1/rtcOccluded1 on a committed scene may run from any number of threads, each with
 // its own RTCIntersectContext. No per-thread or per-call state exists, so render_pixel gives the
 // same bits whichever thread runs it and in whatever order.
@@ -19,8 +19,9 @@
 namespace ibrac {
 namespace {
 
-constexpr int kMaxBounces = 8;       // caps a user's --max-bounces; each level adds rays
-constexpr double kCreaseCos = 0.5;   // faces more than 60 degrees apart do not share a normal
+constexpr Vec3 kHorizonGlow{0.30, 0.32, 0.36};
+constexpr int kMaxBounces = 8;      // caps a user's --max-bounces; each level adds rays
+constexpr double kCreaseCos = 0.5;  // faces more than 60 degrees apart do not share a normal
 constexpr size_t kMaxSmoothedDegree = 1024;  // beyond this a vertex's corners stay flat
 
 uint64_t mix64(uint64_t z) {
@@ -40,14 +41,16 @@ uint64_t bits_of(double v) {
 uint64_t camera_hash(const Camera& c) {
   uint64_t h = mix64((static_cast<uint64_t>(static_cast<uint32_t>(c.width)) << 32) |
                      static_cast<uint32_t>(c.height));
-  const double values[] = {c.position.x, c.position.y, c.position.z, c.right.x,   c.right.y,
-                           c.right.z,    c.up.x,       c.up.y,       c.up.z,      c.forward.x,
+  const double values[] = {c.position.x, c.position.y, c.position.z, c.right.x, c.right.y,
+                           c.right.z,    c.up.x,       c.up.y,       c.up.z,    c.forward.x,
                            c.forward.y,  c.forward.z,  c.focal};
   for (double v : values) h = mix64(h ^ bits_of(v));
   return h;
 }
 
-double unit_from_bits(uint64_t u) { return static_cast<double>(u >> 11) * 0x1.0p-53; }
+double unit_from_bits(uint64_t u) {
+  return static_cast<double>(u >> 11) * 0x1.0p-53;
+}
 
 double radical_inverse2(uint32_t i) {
   i = (i << 16) | (i >> 16);
@@ -129,6 +132,15 @@ class EmbreeMeshRenderer final : public ModelRenderer {
   Vec3 shade(const Vec3& o, const Vec3& d, const Hit& hit, int bounces_left,
              const AoPattern* ao) const;
   Vec3 trace(const Vec3& o, const Vec3& d, int bounces_left) const;
+  // What a reflected ray that leaves the scene sees: a sky brighter towards the horizon over
+  // the background color, so that mirrors show shape instead of a flat dark color. Primary
+  // rays that miss still get exactly the background color.
+  Vec3 environment(const Vec3& d) const {
+    const double up = d.y / length(d);
+    if (up <= 0) return background_linear_ * 0.8;
+    const double w = 1 - std::sqrt(up);
+    return background_linear_ + kHorizonGlow * (0.3 + 0.7 * w * w);
+  }
   double ambient_visibility(const Vec3& p, const Vec3& ng, const Vec3& ns,
                             const AoPattern& ao) const;
 
@@ -177,15 +189,13 @@ Status EmbreeMeshRenderer::build_arrays(const MeshScene& scene) {
   if (!mesh.material_of_triangle.empty() &&
       mesh.material_of_triangle.size() != mesh.triangles.size())
     return invalid_argument("material_of_triangle has " +
-                            std::to_string(mesh.material_of_triangle.size()) +
-                            " entries for " + std::to_string(mesh.triangles.size()) +
-                            " triangles");
+                            std::to_string(mesh.material_of_triangle.size()) + " entries for " +
+                            std::to_string(mesh.triangles.size()) + " triangles");
   materials_ = mesh.materials.empty() ? std::vector<Material>{Material{}} : mesh.materials;
   for (size_t i = 0; i < materials_.size(); ++i) {
     const Material& m = materials_[i];
-    if (!std::isfinite(m.albedo.x) || !std::isfinite(m.albedo.y) ||
-        !std::isfinite(m.albedo.z) || !std::isfinite(m.specular) ||
-        !std::isfinite(m.shininess) || !std::isfinite(m.mirror))
+    if (!std::isfinite(m.albedo.x) || !std::isfinite(m.albedo.y) || !std::isfinite(m.albedo.z) ||
+        !std::isfinite(m.specular) || !std::isfinite(m.shininess) || !std::isfinite(m.mirror))
       return invalid_argument("material " + std::to_string(i) + " has a non-finite value");
     materials_[i].mirror = std::clamp(m.mirror, 0.0, 1.0);
   }
@@ -205,8 +215,7 @@ Status EmbreeMeshRenderer::build_arrays(const MeshScene& scene) {
       const uint32_t v = mesh.triangles[t][k];
       if (v >= mesh.positions.size())
         return invalid_argument("triangle " + std::to_string(t) + " uses vertex " +
-                                std::to_string(v) + " of " +
-                                std::to_string(mesh.positions.size()));
+                                std::to_string(v) + " of " + std::to_string(mesh.positions.size()));
       indices_[3 * t + k] = v;
     }
   }
@@ -240,7 +249,8 @@ void EmbreeMeshRenderer::build_normals() {
     for (int k = 0; k < 3; ++k) {
       const Vec3 e1 = p[(k + 1) % 3] - p[k], e2 = p[(k + 2) % 3] - p[k];
       const double l1 = length(e1), l2 = length(e2);
-      if (l1 > 0 && l2 > 0) angle[3 * t + k] = std::acos(std::clamp(dot(e1, e2) / (l1 * l2), -1.0, 1.0));
+      if (l1 > 0 && l2 > 0)
+        angle[3 * t + k] = std::acos(std::clamp(dot(e1, e2) / (l1 * l2), -1.0, 1.0));
     }
   }
   std::vector<uint32_t> start(nv + 1, 0);
@@ -249,7 +259,8 @@ void EmbreeMeshRenderer::build_normals() {
   std::vector<uint32_t> corners(indices_.size());
   {
     std::vector<uint32_t> fill(start.begin(), start.end() - 1);
-    for (size_t c = 0; c < indices_.size(); ++c) corners[fill[indices_[c]]++] = static_cast<uint32_t>(c);
+    for (size_t c = 0; c < indices_.size(); ++c)
+      corners[fill[indices_[c]]++] = static_cast<uint32_t>(c);
   }
   corner_normals_.assign(9 * nt, 0.0f);
   for (size_t c = 0; c < indices_.size(); ++c) {
@@ -324,7 +335,8 @@ Hit EmbreeMeshRenderer::intersect(const Vec3& o, const Vec3& d, double t_far) co
   // Embree's t carries the float rounding of the ray's origin; the same plane intersected in
   // double from the exact origin gives the depth to ~1e-12. Grazing hits keep Embree's value.
   const Vec3 p0 = vertex(indices_[3 * hit.prim]);
-  const Vec3 n = cross(vertex(indices_[3 * hit.prim + 1]) - p0, vertex(indices_[3 * hit.prim + 2]) - p0);
+  const Vec3 n =
+      cross(vertex(indices_[3 * hit.prim + 1]) - p0, vertex(indices_[3 * hit.prim + 2]) - p0);
   const double denom = dot(d, n);
   if (denom != 0) {
     const double t = dot(p0 - o, n) / denom;
@@ -366,7 +378,8 @@ double EmbreeMeshRenderer::ambient_visibility(const Vec3& p, const Vec3& ng, con
     v -= std::floor(v);
     // Cosine-weighted hemisphere around the shading normal (Malley's method).
     const double r = std::sqrt(u), phi = 2 * std::numbers::pi * v;
-    Vec3 dir = t * (r * std::cos(phi)) + b * (r * std::sin(phi)) + ns * std::sqrt(std::max(0.0, 1 - u));
+    Vec3 dir =
+        t * (r * std::cos(phi)) + b * (r * std::sin(phi)) + ns * std::sqrt(std::max(0.0, 1 - u));
     // A direction below the true surface would hit the triangle it starts on: mirror it up.
     const double below = dot(dir, ng);
     if (below <= 0) dir = dir - ng * (2 * below);
@@ -377,7 +390,7 @@ double EmbreeMeshRenderer::ambient_visibility(const Vec3& p, const Vec3& ng, con
 
 Vec3 EmbreeMeshRenderer::trace(const Vec3& o, const Vec3& d, int bounces_left) const {
   const Hit hit = intersect(o, d, std::numeric_limits<double>::infinity());
-  if (!hit.found) return background_linear_;
+  if (!hit.found) return environment(d);
   return shade(o, d, hit, bounces_left, nullptr);
 }
 
@@ -401,7 +414,8 @@ Vec3 EmbreeMeshRenderer::shade(const Vec3& o, const Vec3& d, const Hit& hit, int
   }
   if (dot(ns, dn) >= 0) ns = ng;
 
-  const Material& m = materials_[material_of_triangle_.empty() ? 0 : material_of_triangle_[hit.prim]];
+  const Material& m =
+      materials_[material_of_triangle_.empty() ? 0 : material_of_triangle_[hit.prim]];
   const Vec3 hit_point = o + d * hit.t;
   const Vec3 p = hit_point + ng * offset_;  // origin of secondary rays
   const Vec3 view = -dn;
@@ -469,7 +483,7 @@ std::vector<PointLight> default_lights(const Aabb& bounds) {
   const double r = bounds.empty() ? 1.0 : std::max(bounds.radius(), 1e-9);
   // Key light high at the front left, fill lower at the right: shadows fall back and right,
   // where a camera in front sees them.
-  return {PointLight{c + Vec3(-0.9, 1.9, 1.1) * r, Vec3(0.92, 0.86, 0.78)},
+  return {PointLight{c + Vec3(-1.0, 1.45, 0.9) * r, Vec3(0.92, 0.86, 0.78)},
           PointLight{c + Vec3(1.6, 1.0, 0.6) * r, Vec3(0.22, 0.25, 0.32)}};
 }
 

@@ -4,10 +4,10 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numeric>
-#include <random>
 #include <cstring>
 #include <numbers>
+#include <numeric>
+#include <random>
 
 #include "base/camera.h"
 #include "base/hash.h"
@@ -95,7 +95,9 @@ TEST(MeshRenderer, SphereSilhouetteMatchesProjectedDisc) {
   EXPECT_NEAR(depth.at(128, 128), dist - 1.0, 2e-3);
 }
 
-double srgb(double x) { return x <= 0.0031308 ? 12.92 * x : 1.055 * std::pow(x, 1 / 2.4) - 0.055; }
+double srgb(double x) {
+  return x <= 0.0031308 ? 12.92 * x : 1.055 * std::pow(x, 1 / 2.4) - 0.055;
+}
 
 // A square occluder between a light and the ground: the ground under it gets only the
 // ambient term; with shadows off it gets the direct light too.
@@ -119,6 +121,42 @@ TEST(MeshRenderer, ShadowedGroundGetsOnlyAmbientLight) {
   EXPECT_GT(l.color.r, s.color.r + 60);
 }
 
+// A perfect mirror at z = -5 in front of the camera and a matte wall at z = +5 behind it: the
+// mirror shows what a camera mirrored through z = -5 sees of the wall alone, pixel by pixel.
+TEST(MeshRenderer, MirrorShowsTheMirroredView) {
+  MeshScene wall;
+  wall.mesh.materials = {Material{Vec3(0.5, 0.6, 0.7), 0.0, 1, 0.0}};
+  append_quad(&wall.mesh, Vec3(-40, -40, 5), Vec3(0, 80, 0), Vec3(80, 0, 0));
+  wall.lights = {PointLight{Vec3(1, 3, 2), Vec3(1, 1, 1)}};
+  MeshScene both = wall;
+  both.mesh.materials.push_back(Material{Vec3(0, 0, 0), 0.0, 1, 1.0});
+  append_quad(&both.mesh, Vec3(-40, -40, -5), Vec3(80, 0, 0), Vec3(0, 80, 0), 1);
+  RenderSettings one_bounce = plain_settings();
+  one_bounce.mesh.max_bounces = 1;
+  auto mirror = must(make_mesh_renderer(both, one_bounce));
+  auto no_bounce = must(make_mesh_renderer(both, plain_settings()));
+  auto direct = must(make_mesh_renderer(wall, plain_settings()));
+  ASSERT_TRUE(mirror && no_bounce && direct);
+  const Camera cam = look_at(Vec3(0, 0, 0), Vec3(0, 0, -1), Vec3(0, 1, 0), 30, 32, 24);
+  Camera mirrored = cam;  // reflected through z = -5: a left-handed camera
+  mirrored.position = Vec3(0, 0, -10);
+  mirrored.forward = Vec3(0, 0, 1);
+  int lit = 0;
+  for (int y = 0; y < cam.height; ++y) {
+    for (int x = 0; x < cam.width; ++x) {
+      const RenderSample m = mirror->render_pixel(cam, x, y);
+      const RenderSample d = direct->render_pixel(mirrored, x, y);
+      EXPECT_NEAR(m.depth, 5.0, 1e-4);
+      EXPECT_NEAR(m.color.r, d.color.r, 1);
+      EXPECT_NEAR(m.color.g, d.color.g, 1);
+      EXPECT_NEAR(m.color.b, d.color.b, 1);
+      EXPECT_EQ(no_bounce->render_pixel(cam, x, y).color, Rgb8{});  // black without bounces
+      lit += d.color.b > 60;
+    }
+  }
+  EXPECT_GT(lit, cam.width * cam.height / 2);
+}
+
 // What the codec relies on: a scattered pixel list, in any order, gives exactly the values of
 // the full frame, with ambient occlusion and reflections on.
 TEST(MeshRenderer, PixelListEqualsFullFrameBitForBit) {
@@ -127,8 +165,7 @@ TEST(MeshRenderer, PixelListEqualsFullFrameBitForBit) {
   settings.mesh.max_bounces = 2;
   settings.mesh.ao_samples = 8;
   auto r = make_builtin_mesh(settings);
-  const Camera cam =
-      look_at(Vec3(1.5, 2.8, 6.5), Vec3(0, 0.6, 0), Vec3(0, 1, 0), 90, 96, 72);
+  const Camera cam = look_at(Vec3(1.5, 2.2, 4.5), Vec3(0, 0.6, 0), Vec3(0, 1, 0), 90, 96, 72);
   ColorImage color;
   DepthImage depth;
   render_frame(*r, cam, &color, &depth);

@@ -41,8 +41,8 @@ struct Material {
 struct TriangleMesh {
   std::vector<Vec3> positions;
   std::vector<std::array<uint32_t, 3>> triangles;  // counter-clockwise seen from the front
-  std::vector<uint16_t> material_of_triangle;  // empty: all material 0
-  std::vector<Material> materials;             // empty: one default material
+  std::vector<uint16_t> material_of_triangle;      // empty: all material 0
+  std::vector<Material> materials;                 // empty: one default material
 };
 
 // Intensity is linear RGB radiance scale; no distance falloff (scenes are normalized).
@@ -65,7 +65,7 @@ bool is_mesh_file(const std::string& path);
 StatusOr<std::shared_ptr<const ModelRenderer>> load_mesh_scene(const std::string& path,
                                                                const SceneOptions& options);
 
-// builtin:mesh: a procedural scene of about 130k triangles on a mirror-ish checkered ground.
+// builtin:mesh: a procedural scene of about 160k triangles on a mirror-ish checkered ground.
 std::shared_ptr<const ModelRenderer> make_builtin_mesh(const RenderSettings& settings);
 // The scene behind make_builtin_mesh().
 MeshScene builtin_mesh_scene();
@@ -83,12 +83,11 @@ std::vector<PointLight> default_lights(const Aabb& bounds);
 // along cross(edge_u, edge_v) (quad).
 void append_uv_sphere(TriangleMesh* mesh, Vec3 center, double radius, int segments,
                       uint16_t material = 0);
-void append_quad(TriangleMesh* mesh, Vec3 corner, Vec3 edge_u, Vec3 edge_v,
-                 uint16_t material = 0);
+void append_quad(TriangleMesh* mesh, Vec3 corner, Vec3 edge_u, Vec3 edge_v, uint16_t material = 0);
 // A quad split into nu x nv cells whose materials alternate between material_a and
 // material_b like a checkerboard.
-void append_checker_quad(TriangleMesh* mesh, Vec3 corner, Vec3 edge_u, Vec3 edge_v, int nu,
-                         int nv, uint16_t material_a, uint16_t material_b);
+void append_checker_quad(TriangleMesh* mesh, Vec3 corner, Vec3 edge_u, Vec3 edge_v, int nu, int nv,
+                         uint16_t material_a, uint16_t material_b);
 
 // The box around every vertex that some triangle uses.
 Aabb triangle_bounds(const TriangleMesh& mesh);

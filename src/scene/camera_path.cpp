@@ -6,8 +6,8 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <numbers>
 #include <nlohmann/json.hpp>
+#include <numbers>
 #include <sstream>
 #include <system_error>
 
@@ -168,8 +168,7 @@ StatusOr<std::vector<Camera>> keyframe_path(const PathSpec& spec, int width, int
     if (!(fov > 1.0 && fov < 179.0))
       return invalid_argument(file + ": \"fov\" must be in (1, 179) degrees, got " + num(fov));
   }
-  if (!root.contains("keyframes") || !root["keyframes"].is_array() ||
-      root["keyframes"].empty())
+  if (!root.contains("keyframes") || !root["keyframes"].is_array() || root["keyframes"].empty())
     return invalid_argument(file + ": \"keyframes\" must be a non-empty array");
   const nlohmann::json& keys = root["keyframes"];
   if (keys.size() > static_cast<size_t>(kMaxPathFrames))
@@ -187,8 +186,7 @@ StatusOr<std::vector<Camera>> keyframe_path(const PathSpec& spec, int width, int
                                 "\" (expected \"frame\", \"eye\", \"target\", \"up\")");
     }
     for (const char* required : {"frame", "eye", "target"}) {
-      if (!j.contains(required))
-        return invalid_argument(where + ": missing \"" + required + "\"");
+      if (!j.contains(required)) return invalid_argument(where + ": missing \"" + required + "\"");
     }
     Keyframe kf;
     const nlohmann::json& f = j["frame"];
@@ -233,9 +231,9 @@ StatusOr<std::vector<Camera>> keyframe_path(const PathSpec& spec, int width, int
       target = a.target + (b.target - a.target) * s;
       up = a.up + (b.up - a.up) * s;
     }
-    IBRAC_ASSIGN_OR_RETURN(
-        Camera c, make_camera(eye, target, up, fov, width, height,
-                              file + ": frame " + std::to_string(i) + " (interpolated)"));
+    IBRAC_ASSIGN_OR_RETURN(Camera c,
+                           make_camera(eye, target, up, fov, width, height,
+                                       file + ": frame " + std::to_string(i) + " (interpolated)"));
     cameras.push_back(c);
   }
   return cameras;
@@ -246,8 +244,7 @@ StatusOr<std::vector<Camera>> keyframe_path(const PathSpec& spec, int width, int
 Camera default_camera(const Aabb& bounds, int width, int height) {
   IBRAC_CHECK(width > 0 && height > 0);
   const Framing f = default_framing(bounds, width, height);
-  return orbit_camera(f.center, f.distance, 0.0, kDefaultElevationDegrees, f.focal, width,
-                      height);
+  return orbit_camera(f.center, f.distance, 0.0, kDefaultElevationDegrees, f.focal, width, height);
 }
 
 StatusOr<Camera> make_camera(const Vec3& eye, const Vec3& target, const Vec3& up,
@@ -269,8 +266,8 @@ StatusOr<Camera> make_camera(const Vec3& eye, const Vec3& target, const Vec3& up
   return look_at(eye, target, up, focal_for_fov(fov_degrees, height), width, height);
 }
 
-StatusOr<std::vector<Camera>> make_camera_path(const PathSpec& spec, const Aabb& bounds,
-                                               int width, int height) {
+StatusOr<std::vector<Camera>> make_camera_path(const PathSpec& spec, const Aabb& bounds, int width,
+                                               int height) {
   IBRAC_CHECK(width > 0 && height > 0);
   const bool builtin = spec.kind == "orbit" || spec.kind == "zoom" || spec.kind == "swing";
   if (!builtin) {
@@ -281,8 +278,8 @@ StatusOr<std::vector<Camera>> make_camera_path(const PathSpec& spec, const Aabb&
                             "' (expected orbit, zoom, swing or a key-frame FILE.json)");
   }
   if (spec.frames < 1 || spec.frames > kMaxPathFrames)
-    return invalid_argument("--frames: must be in 1.." + std::to_string(kMaxPathFrames) +
-                            ", got " + std::to_string(spec.frames));
+    return invalid_argument("--frames: must be in 1.." + std::to_string(kMaxPathFrames) + ", got " +
+                            std::to_string(spec.frames));
   if (!std::isfinite(spec.step_degrees) || std::abs(spec.step_degrees) > 360.0)
     return invalid_argument("--step: degrees per frame must be in [-360, 360], got " +
                             num(spec.step_degrees));
@@ -294,8 +291,8 @@ StatusOr<std::vector<Camera>> make_camera_path(const PathSpec& spec, const Aabb&
   // azimuth moves fastest (A * 2 pi / P per frame), about step_degrees.
   double swing_period = 0.0;
   if (spec.kind == "swing" && spec.step_degrees != 0.0) {
-    swing_period = std::round(2.0 * std::numbers::pi * kSwingAmplitudeDegrees /
-                              std::abs(spec.step_degrees));
+    swing_period =
+        std::round(2.0 * std::numbers::pi * kSwingAmplitudeDegrees / std::abs(spec.step_degrees));
     swing_period = std::max(swing_period, 4.0);
   }
   for (int i = 0; i < spec.frames; ++i) {
@@ -311,8 +308,8 @@ StatusOr<std::vector<Camera>> make_camera_path(const PathSpec& spec, const Aabb&
                   std::sin(2.0 * std::numbers::pi * double(i) / swing_period);
       }
     }
-    cameras.push_back(orbit_camera(f.center, distance, azimuth, kDefaultElevationDegrees,
-                                   f.focal, width, height));
+    cameras.push_back(orbit_camera(f.center, distance, azimuth, kDefaultElevationDegrees, f.focal,
+                                   width, height));
   }
   return cameras;
 }
@@ -346,8 +343,7 @@ StatusOr<Camera> parse_camera(const std::string& text, int width, int height) {
     } else if (key == "up") {
       target_vec = &up, seen = &has_up;
     } else {
-      return invalid_argument(what + ": unknown key '" + key +
-                              "' (expected eye, target, up, fov)");
+      return invalid_argument(what + ": unknown key '" + key + "' (expected eye, target, up, fov)");
     }
     if (*seen) return invalid_argument(what + ": " + key + " given twice");
     *seen = true;

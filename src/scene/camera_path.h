@@ -39,8 +39,8 @@ Camera default_camera(const Aabb& bounds, int width, int height);
 
 // The cameras of a path (docs/camera-paths.md). Fails on an unknown kind, a frame count
 // outside 1..kMaxPathFrames, a non-finite step, or a broken key-frame file.
-StatusOr<std::vector<Camera>> make_camera_path(const PathSpec& spec, const Aabb& bounds,
-                                               int width, int height);
+StatusOr<std::vector<Camera>> make_camera_path(const PathSpec& spec, const Aabb& bounds, int width,
+                                               int height);
 
 // Parses --camera "eye=X,Y,Z;target=X,Y,Z[;up=X,Y,Z][;fov=DEG]" (fov: vertical, degrees,
 // default 40; up default 0,1,0). Errors start with "--camera: ".

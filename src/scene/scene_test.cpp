@@ -59,8 +59,7 @@ TEST(DefaultCamera, LooksAtTheCenterFromTheFrontAndAbove) {
   const Vec3 to_center = box.center() - c.position;
   EXPECT_NEAR(dot(normalize(to_center), c.forward), 1.0, 1e-12);
   EXPECT_GT(c.position.z, box.center().z);
-  EXPECT_NEAR(std::asin((c.position.y - box.center().y) / length(to_center)) / kDeg, 15.0,
-              1e-9);
+  EXPECT_NEAR(std::asin((c.position.y - box.center().y) / length(to_center)) / kDeg, 15.0, 1e-9);
   EXPECT_NEAR(dot(c.up, Vec3(0, 1, 0)), std::cos(15 * kDeg), 1e-12);
   EXPECT_NEAR(dot(c.right, c.forward), 0.0, 1e-12);
   // Vertical field of view 40 degrees.
@@ -299,8 +298,9 @@ TEST(LoadScene, ErrorsNameTheFile) {
   r = load_scene(file, options);
   ASSERT_FALSE(r.ok());
   EXPECT_EQ(r.status().message(),
-            file + ": unknown format (expected .den .nii .nii.gz .nrrd .raw or .obj .ply .stl "
-                   ".gltf .glb, optionally .gz)");
+            file +
+                ": unknown format (expected .den .nii .nii.gz .nrrd .raw or .obj .ply .stl "
+                ".gltf .glb, optionally .gz)");
   std::filesystem::remove(file);
 
   r = load_scene("builtin:teapot", options);

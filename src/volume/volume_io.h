@@ -54,6 +54,9 @@ StatusOr<VolumeData> load_nifti(const std::string& path);
 StatusOr<VolumeData> load_nrrd(const std::string& path);
 StatusOr<VolumeData> load_raw(const std::string& path, const RawVolumeOptions& raw);
 
+// The procedural volume behind builtin:volume (builtin_volume.cpp), n^3 voxels.
+VolumeData make_builtin_volume_data(int n);
+
 // Maps the voxel axes of a medical data set to world axes, given for each voxel axis the
 // anatomical direction its index increases towards, in RAS terms (+1/-1 times 1 = R, 2 = A,
 // 3 = S). World +x is patient left, +y superior, +z anterior: the face looks at the default

@@ -1,0 +1,31 @@
+// Options shared by the subcommands that encode (encode, and serve): the tolerance and the
+// reference policy of EncoderConfig, spelled and validated the same way everywhere.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include "encoder/encoder.h"
+
+namespace ibrac::cli {
+
+inline void add_codec_options(CLI::App* app, EncoderConfig* c) {
+  app->add_option("--tolerance", c->tolerance,
+                  "Smoothness threshold of the image-based renderer: the relative jump in "
+                  "inverse depth between neighbouring reference pixels that still counts as "
+                  "one surface. Larger: fewer residual pixels, lower PSNR.")
+      ->capture_default_str()
+      ->check(CLI::Range(1e-6, 1.0));
+  app->add_option("--max-residual", c->max_residual,
+                  "Send a new I-frame when the residual fraction of a frame would exceed this.")
+      ->capture_default_str()
+      ->check(CLI::Range(1e-6, 1.0));
+  app->add_option("--iframe-interval", c->iframe_interval,
+                  "Also send an I-frame every K frames (0: only when --max-residual says so).")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  app->add_flag("--derived-references", c->derived_references,
+                "Keep each derived frame as the reference for the next (its residual then also "
+                "carries depth); default: predict every P-frame from the last I-frame.");
+}
+
+}  // namespace ibrac::cli

@@ -1,0 +1,106 @@
+// `ibrac decode`: turns a .ibrac stream back into PNG frames with the decoder alone (no data
+// set, no model renderer). A damaged frame is reported and skipped; decoding resumes with the
+// next frame whose reference is intact, usually the next I-frame.
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "base/hash.h"
+#include "cli/cli_stream_file.h"
+#include "cli/command.h"
+#include "decoder/decoder.h"
+#include "imageio/png.h"
+
+namespace ibrac::cli {
+namespace {
+
+struct DecodeCli {
+  std::string input;
+  std::string output = "decoded";
+  std::string hashes;
+  std::string stats;
+  int threads = 0;
+};
+
+Status run_decode(const DecodeCli& cli, int* exit_code) {
+  IBRAC_ASSIGN_OR_RETURN(std::vector<uint8_t> file, read_stream_file(cli.input));
+  StreamIndex index;
+  IBRAC_RETURN_IF_ERROR(index_stream(file, &index).with_context(cli.input));
+  std::error_code ec;
+  std::filesystem::create_directories(cli.output, ec);
+  if (ec) return io_error(cli.output + ": cannot create directory: " + ec.message());
+  std::ofstream hashes, stats;
+  if (!cli.hashes.empty()) {
+    hashes.open(cli.hashes);
+    if (!hashes) return io_error(cli.hashes + ": cannot open for writing");
+  }
+  if (!cli.stats.empty()) {
+    stats.open(cli.stats);
+    if (!stats) return io_error(cli.stats + ": cannot open for writing");
+  }
+  Decoder decoder(DecoderOptions{cli.threads});
+  IBRAC_RETURN_IF_ERROR(decoder.set_sequence_header(file));
+  size_t damaged = index.damage.size(), written = 0;
+  for (const Status& s : index.damage) std::fprintf(stderr, "ibrac: %s: %s\n", cli.input.c_str(), s.message().c_str());
+  const bool tty = isatty(fileno(stderr));
+  DecodedFrame frame;
+  for (size_t k = 0; k < index.frames.size(); ++k) {
+    const RecordSpan& r = index.frames[k];
+    const auto t0 = std::chrono::steady_clock::now();
+    const Status s = decoder.decode_frame(r.bytes, r.offset, &frame);
+    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    if (!s.ok()) {
+      std::fprintf(stderr, "%sibrac: %s: %s\n", tty ? "\n" : "", cli.input.c_str(), s.message().c_str());
+      ++damaged;
+      continue;
+    }
+    char name[32];
+    std::snprintf(name, sizeof name, "frame_%04u.png", frame.frame_number);
+    IBRAC_RETURN_IF_ERROR(write_png((std::filesystem::path(cli.output) / name).string(), frame.color));
+    ++written;
+    if (hashes) hashes << frame.frame_number << " " << hex64(frame_hash(frame.color)) << "\n";
+    if (stats) {
+      char line[256];
+      std::snprintf(line, sizeof line,
+                    "{\"frame\":%u,\"type\":\"%s\",\"bytes\":%zu,\"residual_pixels\":%u,\"decode_ms\":%.3f}",
+                    frame.frame_number, frame.type == FrameType::kIntra ? "I" : "P",
+                    frame.record_bytes, frame.residual_pixels, ms);
+      stats << line << "\n";
+    }
+    if (tty) {
+      std::fprintf(stderr, "\rframe %zu/%zu  %.1f ms   ", k + 1, index.frames.size(), ms);
+      std::fflush(stderr);
+    }
+  }
+  if (tty) std::fprintf(stderr, "\n");
+  std::printf("%s: %zu frames written to %s/", cli.input.c_str(), written, cli.output.c_str());
+  if (damaged) std::printf(", %zu damaged or undecodable", damaged);
+  std::printf("\n");
+  *exit_code = damaged ? kExitFailure : kExitOk;
+  return Status::Ok();
+}
+
+const bool registered = register_command({30, [](CLI::App& app) -> std::function<int()> {
+  auto cli = std::make_shared<DecodeCli>();
+  CLI::App* sub = app.add_subcommand(
+      "decode",
+      "Decode a .ibrac stream into PNG frames, with no access to the data set. Damaged frames "
+      "are reported and skipped; exit code 1 if any were.");
+  sub->add_option("input", cli->input, "The .ibrac stream.")->required();
+  sub->add_option("-o,--output", cli->output, "Directory for frame_NNNN.png.")->capture_default_str();
+  sub->add_option("--hashes", cli->hashes, "Write '<frame> <hash>' per decoded frame (as encode --hashes).");
+  sub->add_option("--stats", cli->stats, "Write one JSON object per frame: frame, type, bytes, decode_ms (decoding alone, without the PNG).");
+  sub->add_option("--threads", cli->threads, "Threads for R_I (0: all cores).")->capture_default_str();
+  return [cli] {
+    int code = kExitOk;
+    const Status s = run_decode(*cli, &code);
+    return s.ok() ? code : report(s);
+  };
+}});
+
+}  // namespace
+}  // namespace ibrac::cli

@@ -1,0 +1,145 @@
+// `ibrac encode`: renders a camera path through the IBRAC encoder into a .ibrac stream.
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "base/hash.h"
+#include "cli/cli_codec_options.h"
+#include "cli/cli_scene_options.h"
+#include "cli/cli_stats.h"
+#include "cli/command.h"
+#include "encoder/encoder.h"
+#include "imageio/png.h"
+#include "imageio/psnr.h"
+
+namespace ibrac::cli {
+namespace {
+
+struct EncodeCli {
+  SceneCli scene;
+  PathCli path;
+  EncoderConfig codec;
+  std::string output = "seq.ibrac";
+  std::string stats;
+  std::string hashes;
+  std::string frames_dir;
+  bool psnr = false;
+};
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const size_t m = v.size() / 2;
+  return (v.size() % 2) ? v[m] : 0.5 * (v[m - 1] + v[m]);
+}
+
+Status run_encode(const EncodeCli& cli) {
+  IBRAC_ASSIGN_OR_RETURN(auto size, parse_size(cli.scene.size));
+  const auto [width, height] = size;
+  IBRAC_ASSIGN_OR_RETURN(Scene scene, load_scene_from_cli(cli.scene));
+  PathCli path = cli.path;
+  if (path.path.empty() && path.camera.empty()) path.path = "orbit";
+  IBRAC_ASSIGN_OR_RETURN(std::vector<Camera> cameras,
+                         cameras_from_cli(path, scene.renderer->bounds(), width, height));
+  IBRAC_ASSIGN_OR_RETURN(auto encoder, Encoder::create(scene.renderer, width, height, cli.codec));
+
+  std::ofstream out(cli.output, std::ios::binary);
+  if (!out) return io_error(cli.output + ": cannot open for writing");
+  std::ofstream stats, hashes;
+  if (!cli.stats.empty()) {
+    stats.open(cli.stats);
+    if (!stats) return io_error(cli.stats + ": cannot open for writing");
+  }
+  if (!cli.hashes.empty()) {
+    hashes.open(cli.hashes);
+    if (!hashes) return io_error(cli.hashes + ": cannot open for writing");
+  }
+  const std::vector<uint8_t> header = encoder->sequence_header();
+  out.write(reinterpret_cast<const char*>(header.data()), static_cast<std::streamsize>(header.size()));
+
+  const bool tty = isatty(fileno(stderr));
+  std::vector<double> p_bpp, p_psnr, p_fraction, p_encode_ms, full_ms;
+  size_t total_bytes = header.size(), i_frames = 0;
+  for (size_t f = 0; f < cameras.size(); ++f) {
+    IBRAC_ASSIGN_OR_RETURN(EncodedFrame frame, encoder->encode(cameras[f]));
+    out.write(reinterpret_cast<const char*>(frame.record.data()),
+              static_cast<std::streamsize>(frame.record.size()));
+    total_bytes += frame.record.size();
+    double psnr = 0, full_render_ms = 0;
+    if (cli.psnr) {
+      const auto t0 = std::chrono::steady_clock::now();
+      ColorImage full;
+      render_frame(*scene.renderer, cameras[f], &full, nullptr);
+      full_render_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      psnr = psnr_rgb(frame.derived, full);
+      full_ms.push_back(full_render_ms);
+    }
+    const FrameStats& s = frame.stats;
+    if (s.type == FrameType::kPredicted) {
+      p_bpp.push_back(s.bpp);
+      p_fraction.push_back(s.residual_fraction);
+      p_encode_ms.push_back(s.encode_ms);
+      if (cli.psnr) p_psnr.push_back(psnr);
+    } else {
+      ++i_frames;
+    }
+    if (stats) stats << encode_stats_json(s, cli.psnr, psnr, full_render_ms) << "\n";
+    if (hashes) hashes << s.frame << " " << hex64(frame_hash(frame.derived)) << "\n";
+    if (!cli.frames_dir.empty()) {
+      char name[32];
+      std::snprintf(name, sizeof name, "/frame_%04u.png", s.frame);
+      IBRAC_RETURN_IF_ERROR(write_png(cli.frames_dir + name, frame.derived));
+    }
+    if (tty) {
+      std::fprintf(stderr, "\rframe %zu/%zu  %s  %.4f bpp  b=%.4f  %.0f ms   ", f + 1,
+                   cameras.size(), frame_type_name(s.type), s.bpp, s.residual_fraction, s.encode_ms);
+      std::fflush(stderr);
+    }
+  }
+  if (tty) std::fprintf(stderr, "\n");
+  if (!out.good()) return io_error(cli.output + ": write failed");
+  std::printf("%s: %zu frames (%zu I, %zu P), %zu bytes\n", cli.output.c_str(), cameras.size(),
+              i_frames, p_bpp.size(), total_bytes);
+  if (!p_bpp.empty()) {
+    std::printf("P-frames: median %.4f bits/pixel, median residual fraction %.4f, median encode %.1f ms",
+                median(p_bpp), median(p_fraction), median(p_encode_ms));
+    if (cli.psnr) std::printf(", median PSNR %.2f dB, median full render %.1f ms", median(p_psnr), median(full_ms));
+    std::printf("\n");
+  }
+  return Status::Ok();
+}
+
+const bool registered = register_command({20, [](CLI::App& app) -> std::function<int()> {
+  auto cli = std::make_shared<EncodeCli>();
+  CLI::App* sub = app.add_subcommand(
+      "encode",
+      "Encode a camera path into a .ibrac stream: R_I predicts each frame from the reference, "
+      "R_M renders only the possible hits, and the residual is entropy coded.");
+  add_scene_options(sub, &cli->scene);
+  add_path_options(sub, &cli->path);
+  add_codec_options(sub, &cli->codec);
+  sub->add_option("-o,--output", cli->output, "The stream to write.")->capture_default_str();
+  sub->add_option("--stats", cli->stats,
+                  "Write one JSON object per frame: frame, type, bytes, bpp, residual_fraction, "
+                  "encode_ms, ri_ms, rm_ms (and psnr_db, full_render_ms with --psnr).");
+  sub->add_option("--hashes", cli->hashes,
+                  "Write '<frame> <hash>' per frame: FNV-1a 64 of the derived frame's RGB8 "
+                  "pixels, the same function as 'ibrac decode --hashes'.");
+  sub->add_option("--frames-dir", cli->frames_dir,
+                  "Also write each derived frame as DIR/frame_NNNN.png (DIR must exist).");
+  sub->add_flag("--psnr", cli->psnr,
+                "Also render every full frame with R_M and report the derived frame's PSNR "
+                "against it (slow: this is the cost IBRAC saves).");
+  sub->add_option("--threads", cli->codec.threads, "Threads for R_I (0: all cores).")
+      ->capture_default_str();
+  return [cli] { return report(run_encode(*cli)); };
+}});
+
+}  // namespace
+}  // namespace ibrac::cli

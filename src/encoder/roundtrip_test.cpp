@@ -1,0 +1,77 @@
+// Encoder and decoder agree bit for bit (issue 3): every derived frame the encoder reports is
+// the frame the decoder makes from the stream alone, on orbit, zoom and swing paths of both
+// built-in scenes, with and without derived frames as references.
+#include <gtest/gtest.h>
+
+#include "base/hash.h"
+#include "decoder/decoder.h"
+#include "encoder/codec_test_util.h"
+#include "encoder/encoder.h"
+#include "scene/camera_path.h"
+#include "volume/volume_scene.h"
+
+namespace ibrac {
+namespace {
+
+struct Case {
+  const char* scene;
+  const char* path;
+  bool derived;
+};
+
+std::shared_ptr<const ModelRenderer> builtin(const std::string& name) {
+  RenderSettings s = testing::fast_settings();
+  s.volume.step_voxels = 1.5;
+  return name == "mesh" ? make_builtin_mesh(s) : make_builtin_volume(s);
+}
+
+class RoundTrip : public ::testing::TestWithParam<Case> {};
+
+TEST_P(RoundTrip, DecoderReproducesEveryDerivedFrame) {
+  const Case c = GetParam();
+  auto renderer = builtin(c.scene);
+  constexpr int kW = 80, kH = 64;
+  PathSpec spec;
+  spec.kind = c.path;
+  spec.frames = 7;
+  spec.step_degrees = 3;
+  auto cameras = make_camera_path(spec, renderer->bounds(), kW, kH);
+  ASSERT_TRUE(cameras.ok()) << cameras.status().message();
+  EncoderConfig cfg;
+  cfg.derived_references = c.derived;
+  cfg.max_residual = 0.5;
+  cfg.iframe_interval = 5;
+  auto enc = Encoder::create(renderer, kW, kH, cfg);
+  ASSERT_TRUE(enc.ok()) << enc.status().message();
+  Decoder dec(DecoderOptions{3});  // a different thread count than the encoder's
+  ASSERT_TRUE(dec.set_sequence_header((*enc)->sequence_header()).ok());
+  int predicted = 0;
+  for (const Camera& cam : *cameras) {
+    auto frame = (*enc)->encode(cam);
+    ASSERT_TRUE(frame.ok()) << frame.status().message();
+    DecodedFrame out;
+    const Status s = dec.decode_frame(frame->record, 0, &out);
+    ASSERT_TRUE(s.ok()) << s.message();
+    predicted += out.type == FrameType::kPredicted;
+    ASSERT_EQ(out.frame_number, frame->stats.frame);
+    ASSERT_EQ(hex64(frame_hash(out.color)), hex64(frame_hash(frame->derived)))
+        << c.scene << " " << c.path << " frame " << out.frame_number;
+    ASSERT_TRUE(out.color.pixels == frame->derived.pixels);
+  }
+  EXPECT_GE(predicted, 4);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    BuiltinScenes, RoundTrip,
+    ::testing::Values(Case{"mesh", "orbit", false}, Case{"mesh", "zoom", false},
+                      Case{"mesh", "swing", false}, Case{"mesh", "orbit", true},
+                      Case{"mesh", "zoom", true}, Case{"mesh", "swing", true},
+                      Case{"volume", "orbit", false}, Case{"volume", "zoom", false},
+                      Case{"volume", "swing", false}, Case{"volume", "orbit", true},
+                      Case{"volume", "zoom", true}, Case{"volume", "swing", true}),
+    [](const ::testing::TestParamInfo<Case>& i) {
+      return std::string(i.param.scene) + "_" + i.param.path + (i.param.derived ? "_derived" : "");
+    });
+
+}  // namespace
+}  // namespace ibrac

@@ -1,0 +1,282 @@
+#include "volume/transfer_function.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_reduce.h>
+
+#include <algorithm>
+#include <array>
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+namespace ibrac {
+
+namespace {
+
+std::string number_text(double v) {
+  std::ostringstream s;
+  s.precision(6);
+  s << v;
+  return s.str();
+}
+
+Status check_point(const TfPoint& p) {
+  const double f[5] = {p.value, p.r, p.g, p.b, p.a};
+  static const char* names[5] = {"value", "r", "g", "b", "a"};
+  for (int i = 0; i < 5; ++i) {
+    if (!(f[i] >= 0.0 && f[i] <= 1.0)) {
+      return invalid_argument(std::string(names[i]) + " " + number_text(f[i]) +
+                              " is outside [0, 1]");
+    }
+  }
+  return Status::Ok();
+}
+
+// A band: transparent outside [lo, hi], ramping up to (r, g, b, a) over `ramp` at each side.
+void add_band(std::vector<TfPoint>* pts, double lo, double hi, double ramp, double r, double g,
+              double b, double a) {
+  const double start = std::max(pts->empty() ? 0.0 : pts->back().value, lo - ramp);
+  pts->push_back({std::max(0.0, start), r, g, b, 0});
+  pts->push_back({lo, r, g, b, a});
+  pts->push_back({hi, r, g, b, a});
+  pts->push_back({std::min(1.0, hi + ramp), r, g, b, 0});
+}
+
+std::vector<TfPoint> preset_points(const std::string& name) {
+  std::vector<TfPoint> p;
+  if (name == "grayscale") {
+    p = {{0.0, 0, 0, 0, 0}, {0.1, 0.1, 0.1, 0.1, 0}, {1.0, 1, 1, 1, 0.35}};
+  } else if (name == "ct-bone") {
+    // Normalized CT: air 0, soft tissue around 0.3 to 0.45, bone above about 0.55.
+    p = {{0.0, 0, 0, 0, 0},          {0.28, 0.75, 0.45, 0.35, 0},
+         {0.35, 0.8, 0.5, 0.4, 0.004}, {0.45, 0.85, 0.55, 0.45, 0.004},
+         {0.52, 0.9, 0.85, 0.7, 0},  {0.58, 0.95, 0.92, 0.82, 0.5},
+         {1.0, 1, 1, 0.95, 0.8}};
+  } else if (name == "mri-brain") {
+    // 8-bit T1 MRI (values /255): skin a faint veil, brighter tissue warmer and denser.
+    p = {{0.0, 0, 0, 0, 0},           {0.08, 0.85, 0.62, 0.5, 0},
+         {0.12, 0.9, 0.68, 0.55, 0.012}, {0.2, 0.9, 0.7, 0.6, 0.012},
+         {0.24, 0.95, 0.82, 0.72, 0.06}, {0.32, 1.0, 0.9, 0.82, 0.25},
+         {0.5, 1.0, 0.95, 0.9, 0.5},   {1.0, 1, 1, 1, 0.6}};
+  } else if (name == "builtin") {
+    // Iso-bands of the built-in volume (builtin_volume.cpp sets its features to these values).
+    add_band(&p, 0.20, 0.30, 0.04, 0.35, 0.55, 0.95, 0.035);  // outer shell: translucent blue
+    add_band(&p, 0.40, 0.50, 0.04, 0.3, 0.85, 0.4, 0.15);     // gyroid sheets: green
+    add_band(&p, 0.57, 0.67, 0.03, 0.95, 0.85, 0.55, 0.9);    // tubes: gold, opaque
+    add_band(&p, 0.73, 0.83, 0.03, 1.0, 0.55, 0.2, 0.12);     // blob mantle: orange
+    add_band(&p, 0.89, 1.00, 0.03, 0.9, 0.12, 0.15, 0.9);     // blob cores: red, opaque
+  }
+  return p;
+}
+
+}  // namespace
+
+StatusOr<TransferFunction> TransferFunction::from_points(std::string name,
+                                                         std::vector<TfPoint> points) {
+  if (points.empty()) return invalid_argument(name + ": no control points");
+  for (size_t i = 0; i < points.size(); ++i) {
+    const Status s = check_point(points[i]);
+    if (!s.ok()) return s.with_context(name + ": point " + std::to_string(i + 1));
+    if (i > 0 && points[i].value < points[i - 1].value) {
+      return invalid_argument(name + ": point " + std::to_string(i + 1) + ": value " +
+                              number_text(points[i].value) + " is below the previous " +
+                              number_text(points[i - 1].value) + " (values must not decrease)");
+    }
+  }
+  TransferFunction tf;
+  tf.name_ = std::move(name);
+  tf.points_ = std::move(points);
+  return tf;
+}
+
+StatusOr<TransferFunction> TransferFunction::parse(std::string_view text,
+                                                   const std::string& source) {
+  std::vector<TfPoint> points;
+  int line_no = 0;
+  size_t pos = 0;
+  while (pos <= text.size()) {
+    size_t eol = text.find('\n', pos);
+    if (eol == std::string_view::npos) eol = text.size();
+    std::string_view line = text.substr(pos, eol - pos);
+    pos = eol + 1;
+    ++line_no;
+    if (const size_t hash = line.find('#'); hash != std::string_view::npos) {
+      line = line.substr(0, hash);
+    }
+    double f[5];
+    int count = 0;
+    size_t i = 0;
+    const std::string where = source + ":" + std::to_string(line_no);
+    while (true) {
+      while (i < line.size() && (line[i] == ' ' || line[i] == '\t' || line[i] == '\r' ||
+                                 line[i] == ',')) {
+        ++i;
+      }
+      if (i >= line.size()) break;
+      size_t j = i;
+      while (j < line.size() && line[j] != ' ' && line[j] != '\t' && line[j] != '\r' &&
+             line[j] != ',') {
+        ++j;
+      }
+      double v = 0;
+      const auto res = std::from_chars(line.data() + i, line.data() + j, v);
+      if (res.ec != std::errc() || res.ptr != line.data() + j) {
+        return invalid_argument(where + ": \"" + std::string(line.substr(i, j - i)) +
+                                "\" is not a number");
+      }
+      if (count < 5) f[count] = v;
+      ++count;
+      i = j;
+    }
+    if (count == 0) continue;
+    if (count != 5) {
+      return invalid_argument(where + ": expected 5 numbers (value r g b a), got " +
+                              std::to_string(count));
+    }
+    const TfPoint p{f[0], f[1], f[2], f[3], f[4]};
+    const Status s = check_point(p);
+    if (!s.ok()) return s.with_context(where);
+    if (!points.empty() && p.value < points.back().value) {
+      return invalid_argument(where + ": value " + number_text(p.value) +
+                              " is below the previous " + number_text(points.back().value) +
+                              " (values must not decrease)");
+    }
+    points.push_back(p);
+    if (eol == text.size()) break;
+  }
+  if (points.empty()) return invalid_argument(source + ": no control points");
+  return from_points(source, std::move(points));
+}
+
+StatusOr<TransferFunction> TransferFunction::load(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return not_found(path + ": no such transfer function file (or preset name)");
+  std::string text;
+  char buf[4096];
+  while (in.read(buf, sizeof buf) || in.gcount() > 0) {
+    text.append(buf, static_cast<size_t>(in.gcount()));
+    if (text.size() > (1u << 20)) return invalid_argument(path + ": larger than 1 MB");
+  }
+  return parse(text, path);
+}
+
+const std::vector<std::string>& TransferFunction::preset_names() {
+  static const std::vector<std::string> names = {"grayscale", "ct-bone", "mri-brain", "builtin"};
+  return names;
+}
+
+StatusOr<TransferFunction> TransferFunction::preset(const std::string& name) {
+  std::vector<TfPoint> p = preset_points(name);
+  if (p.empty()) return not_found("unknown transfer function preset \"" + name + "\"");
+  return from_points(name, std::move(p));
+}
+
+TfPoint TransferFunction::evaluate(double v) const {
+  if (points_.empty()) return {};
+  v = std::clamp(v, 0.0, 1.0);
+  // First point with value > v; the segment before it holds v (steps are right-continuous).
+  const auto it = std::upper_bound(points_.begin(), points_.end(), v,
+                                   [](double x, const TfPoint& p) { return x < p.value; });
+  if (it == points_.begin()) return {v, it->r, it->g, it->b, it->a};
+  if (it == points_.end()) {
+    const TfPoint& q = points_.back();
+    return {v, q.r, q.g, q.b, q.a};
+  }
+  const TfPoint& p0 = *(it - 1);
+  const TfPoint& p1 = *it;
+  const double f = (v - p0.value) / (p1.value - p0.value);  // p1.value > v >= p0.value
+  const auto mix = [f](double a, double b) { return a + (b - a) * f; };
+  return {v, mix(p0.r, p1.r), mix(p0.g, p1.g), mix(p0.b, p1.b), mix(p0.a, p1.a)};
+}
+
+std::string TransferFunction::to_text() const {
+  std::ostringstream s;
+  s << "# ibrac transfer function \"" << name_ << "\": value r g b a\n";
+  s.precision(9);
+  for (const TfPoint& p : points_) {
+    s << p.value << ' ' << p.r << ' ' << p.g << ' ' << p.b << ' ' << p.a << '\n';
+  }
+  return s.str();
+}
+
+TransferFunction TransferFunction::automatic(const VolumeGrid& grid) {
+  constexpr int kBins = 256;
+  using Hist = std::array<double, kBins>;
+  const std::vector<float>& v = grid.values;
+  const Hist hist = tbb::parallel_reduce(
+      tbb::blocked_range<size_t>(0, v.size(), 1 << 16), Hist{},
+      [&](const tbb::blocked_range<size_t>& r, Hist h) {
+        for (size_t i = r.begin(); i != r.end(); ++i) {
+          h[std::clamp(static_cast<int>(v[i] * (kBins - 1) + 0.5f), 0, kBins - 1)] += 1;
+        }
+        return h;
+      },
+      [](Hist a, const Hist& b) {
+        for (int i = 0; i < kBins; ++i) a[i] += b[i];
+        return a;
+      });
+  // Otsu's threshold: the split that maximizes the between-class variance (air vs. object).
+  double total = 0, sum = 0;
+  for (int i = 0; i < kBins; ++i) {
+    total += hist[i];
+    sum += i * hist[i];
+  }
+  int otsu = 1;
+  double best = -1, w0 = 0, s0 = 0;
+  for (int t = 0; t < kBins - 1; ++t) {
+    w0 += hist[t];
+    s0 += t * hist[t];
+    const double w1 = total - w0;
+    if (w0 <= 0 || w1 <= 0) continue;
+    const double m0 = s0 / w0, m1 = (sum - s0) / w1;
+    const double between = w0 * w1 * (m0 - m1) * (m0 - m1);
+    if (between > best) {
+      best = between;
+      otsu = t + 1;
+    }
+  }
+  // Percentiles of the object (above the threshold) place the bands.
+  double above = 0;
+  for (int i = otsu; i < kBins; ++i) above += hist[i];
+  const auto percentile = [&](double q) {
+    double acc = 0;
+    for (int i = otsu; i < kBins; ++i) {
+      acc += hist[i];
+      if (acc >= q * above) return static_cast<double>(i) / (kBins - 1);
+    }
+    return 1.0;
+  };
+  const double t0 = std::max(1.0, otsu * 0.6) / (kBins - 1);
+  const double t1 = static_cast<double>(otsu) / (kBins - 1);
+  double p60 = std::max(percentile(0.6), t1 + 0.02);
+  double p97 = std::max(percentile(0.97), p60 + 0.02);
+  p60 = std::min(p60, 0.97);
+  p97 = std::min(p97, 0.99);
+  std::vector<TfPoint> pts = {{0.0, 0, 0, 0, 0},
+                              {t0, 0.85, 0.62, 0.5, 0},
+                              {t1, 0.9, 0.7, 0.58, 0.012},
+                              {p60, 0.95, 0.8, 0.68, 0.04},
+                              {p97, 1.0, 0.95, 0.88, 0.45},
+                              {1.0, 1.0, 1.0, 1.0, 0.6}};
+  // Thresholds computed above are increasing by construction; from_points cannot fail.
+  StatusOr<TransferFunction> tf = from_points("auto", std::move(pts));
+  return tf.ok() ? std::move(tf).value() : TransferFunction{};
+}
+
+StatusOr<TransferFunction> resolve_transfer_function(const std::string& spec,
+                                                     const VolumeGrid& grid,
+                                                     const std::string& auto_hint) {
+  if (spec == "auto" || spec.empty()) {
+    if (!auto_hint.empty()) return TransferFunction::preset(auto_hint);
+    return TransferFunction::automatic(grid);
+  }
+  const auto& names = TransferFunction::preset_names();
+  if (std::find(names.begin(), names.end(), spec) != names.end()) {
+    return TransferFunction::preset(spec);
+  }
+  return TransferFunction::load(spec);
+}
+
+}  // namespace ibrac

@@ -1,0 +1,351 @@
+#include "volume/volume_renderer.h"
+
+#include <tbb/blocked_range3d.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include "base/check.h"
+
+namespace ibrac {
+
+namespace {
+
+constexpr int kTableSize = 4096;
+
+// Blinn-Phong constants. The light sits above and to the left of the camera, fixed in view
+// space, so every frame is lit the same way relative to the viewer.
+constexpr double kLightRight = -0.35, kLightUp = 0.45;
+constexpr float kAmbient = 0.28f, kDiffuse = 0.72f, kSpecular = 0.3f;
+// Gradient magnitude (value change per kTfReferenceLength) at which shading is fully applied;
+// weaker gradients (homogeneous tissue, noise) fade towards the unshaded color, since their
+// direction means nothing.
+constexpr float kShadeGradient = 0.015f;
+
+inline int table_index(float v) {
+  const int i = static_cast<int>(v * static_cast<float>(kTableSize - 1) + 0.5f);
+  return std::clamp(i, 0, kTableSize - 1);
+}
+
+inline uint8_t to_byte(float v) {
+  const float c = std::clamp(v, 0.0f, 1.0f);
+  return static_cast<uint8_t>(c * 255.0f + 0.5f);
+}
+
+}  // namespace
+
+StatusOr<std::shared_ptr<const VolumeRenderer>> VolumeRenderer::create(
+    std::shared_ptr<const VolumeData> data, TransferFunction tf, const VolumeSettings& settings,
+    Rgb8 background) {
+  IBRAC_CHECK(data != nullptr);
+  const VolumeGrid& g = data->grid;
+  if (!(settings.step_voxels >= 0.01 && settings.step_voxels <= 16)) {
+    return invalid_argument("volume step " + std::to_string(settings.step_voxels) +
+                            " voxels is outside [0.01, 16]");
+  }
+  if (!(settings.depth_opacity > 0 && settings.depth_opacity <= 1)) {
+    return invalid_argument("depth opacity " + std::to_string(settings.depth_opacity) +
+                            " is outside (0, 1]");
+  }
+  if (!(settings.termination_opacity > 0 && settings.termination_opacity <= 1)) {
+    return invalid_argument("termination opacity " +
+                            std::to_string(settings.termination_opacity) + " is outside (0, 1]");
+  }
+  if (tf.points().empty()) return invalid_argument("transfer function has no points");
+  int64_t count = 1;
+  for (int i = 0; i < 3; ++i) {
+    if (g.dims[i] <= 0) return invalid_argument("volume grid has a size <= 0");
+    count *= g.dims[i];
+    if (!(g.spacing[i] > 0) || !std::isfinite(g.spacing[i])) {
+      return invalid_argument("volume grid spacing must be positive and finite");
+    }
+  }
+  if (static_cast<int64_t>(g.values.size()) != count) {
+    return invalid_argument("volume grid holds " + std::to_string(g.values.size()) +
+                            " values, its dims need " + std::to_string(count));
+  }
+  const VolumeOrientation& o = data->orientation;
+  {
+    bool seen[3] = {false, false, false};
+    for (int w = 0; w < 3; ++w) {
+      if (o.axis[w] < 0 || o.axis[w] > 2 || seen[o.axis[w]]) {
+        return invalid_argument("volume orientation is not a permutation of the axes");
+      }
+      seen[o.axis[w]] = true;
+    }
+  }
+
+  auto r = std::shared_ptr<VolumeRenderer>(new VolumeRenderer());
+  r->data_ = std::move(data);
+  r->voxels_ = r->data_->grid.values.data();
+  r->tf_ = std::move(tf);
+  r->settings_ = settings;
+  r->background_ = background;
+  for (int a = 0; a < 3; ++a) r->n_[a] = g.dims[a];
+  r->stride_[0] = 1;
+  r->stride_[1] = g.dims[0];
+  r->stride_[2] = int64_t{g.dims[0]} * g.dims[1];
+  for (int a = 0; a < 3; ++a) {
+    r->next_[a] = g.dims[a] > 1 ? r->stride_[a] : 0;
+    r->last_cell_index_[a] = std::max(g.dims[a] - 2, 0);
+  }
+  // World box: dims * spacing, scaled so that the largest side is 2, centered at the origin.
+  double extent[3], largest = 0;
+  for (int w = 0; w < 3; ++w) {
+    r->axis_[w] = o.axis[w];
+    r->flip_[w] = o.flip[w];
+    extent[w] = g.dims[o.axis[w]] * g.spacing[o.axis[w]];
+    largest = std::max(largest, extent[w]);
+  }
+  r->voxel_world_ = std::numeric_limits<double>::infinity();
+  for (int w = 0; w < 3; ++w) {
+    extent[w] *= 2.0 / largest;
+    r->scale_[w] = g.dims[o.axis[w]] / extent[w];
+    r->voxel_world_ = std::min(r->voxel_world_, 1.0 / r->scale_[w]);
+  }
+  r->box_.lo = Vec3(-0.5 * extent[0], -0.5 * extent[1], -0.5 * extent[2]);
+  r->box_.hi = Vec3(0.5 * extent[0], 0.5 * extent[1], 0.5 * extent[2]);
+  r->step_world_ = settings.step_voxels * r->voxel_world_;
+
+  r->table_.resize(kTableSize);
+  for (int i = 0; i < kTableSize; ++i) {
+    const TfPoint p = r->tf_.evaluate(static_cast<double>(i) / (kTableSize - 1));
+    r->table_[i] = {static_cast<float>(p.r), static_cast<float>(p.g), static_cast<float>(p.b),
+                    static_cast<float>(r->sample_alpha(p.a))};
+  }
+  r->build_macro_cells();
+  return std::shared_ptr<const VolumeRenderer>(std::move(r));
+}
+
+double VolumeRenderer::sample_alpha(double a) const {
+  if (a <= 0) return 0;
+  if (a >= 1) return 1;
+  // Opacity correction: a layer of kTfReferenceLength has opacity a, so one of step_world_
+  // has 1 - (1 - a)^(step / reference), the Beer-Lambert law in discrete form.
+  return 1.0 - std::pow(1.0 - a, step_world_ / kTfReferenceLength);
+}
+
+void VolumeRenderer::build_macro_cells() {
+  // Prefix counts of non-zero opacities, to ask "is any entry in [i0, i1] non-zero?" in O(1).
+  std::vector<int> nonzero(kTableSize + 1, 0);
+  for (int i = 0; i < kTableSize; ++i) nonzero[i + 1] = nonzero[i] + (table_[i].a > 0 ? 1 : 0);
+  for (int a = 0; a < 3; ++a) cells_[a] = (n_[a] + kCell - 1) / kCell;
+  empty_.assign(static_cast<size_t>(cells_[0]) * cells_[1] * cells_[2], 0);
+  tbb::parallel_for(
+      tbb::blocked_range3d<int>(0, cells_[2], 0, cells_[1], 0, cells_[0]),
+      [&](const tbb::blocked_range3d<int>& br) {
+        for (int cz = br.pages().begin(); cz != br.pages().end(); ++cz) {
+          for (int cy = br.rows().begin(); cy != br.rows().end(); ++cy) {
+            for (int cx = br.cols().begin(); cx != br.cols().end(); ++cx) {
+              // Trilinear samples within one voxel of the cell read voxels two beyond it.
+              const int c[3] = {cx, cy, cz};
+              int lo[3], hi[3];
+              for (int a = 0; a < 3; ++a) {
+                lo[a] = std::max(0, c[a] * kCell - 2);
+                hi[a] = std::min(n_[a] - 1, (c[a] + 1) * kCell + 1);
+              }
+              float vmin = 1, vmax = 0;
+              for (int z = lo[2]; z <= hi[2]; ++z) {
+                for (int y = lo[1]; y <= hi[1]; ++y) {
+                  const float* row = voxels_ + z * stride_[2] + y * stride_[1];
+                  for (int x = lo[0]; x <= hi[0]; ++x) {
+                    vmin = std::min(vmin, row[x]);
+                    vmax = std::max(vmax, row[x]);
+                  }
+                }
+              }
+              // One table entry of margin either side absorbs float rounding in the lerps.
+              const int i0 = std::max(0, table_index(vmin) - 1);
+              const int i1 = std::min(kTableSize - 1, table_index(vmax) + 1);
+              const size_t idx = (static_cast<size_t>(cz) * cells_[1] + cy) * cells_[0] + cx;
+              empty_[idx] = nonzero[i1 + 1] - nonzero[i0] == 0 ? 1 : 0;
+            }
+          }
+        }
+      });
+}
+
+double VolumeRenderer::empty_cell_fraction() const {
+  if (empty_.empty()) return 0;
+  size_t n = 0;
+  for (uint8_t e : empty_) n += e;
+  return static_cast<double>(n) / static_cast<double>(empty_.size());
+}
+
+inline float VolumeRenderer::sample(double ux, double uy, double uz) const {
+  // Voxel centers sit at index + 0.5; outside the centers the edge value is held.
+  const double p[3] = {ux - 0.5, uy - 0.5, uz - 0.5};
+  int i[3];
+  float f[3];
+  for (int a = 0; a < 3; ++a) {
+    const double c = std::clamp(p[a], 0.0, static_cast<double>(n_[a] - 1));
+    i[a] = std::min(static_cast<int>(c), last_cell_index_[a]);
+    f[a] = static_cast<float>(c - i[a]);
+  }
+  const float* v = voxels_ + i[0] + i[1] * stride_[1] + i[2] * stride_[2];
+  const int64_t dx = next_[0], dy = next_[1], dz = next_[2];
+  const float c00 = v[0] + (v[dx] - v[0]) * f[0];
+  const float c10 = v[dy] + (v[dy + dx] - v[dy]) * f[0];
+  const float c01 = v[dz] + (v[dz + dx] - v[dz]) * f[0];
+  const float c11 = v[dz + dy] + (v[dz + dy + dx] - v[dz + dy]) * f[0];
+  const float c0 = c00 + (c10 - c00) * f[1];
+  const float c1 = c01 + (c11 - c01) * f[1];
+  return c0 + (c1 - c0) * f[2];
+}
+
+Vec3 VolumeRenderer::gradient(double ux, double uy, double uz) const {
+  const double gu[3] = {
+      0.5 * (sample(ux + 1, uy, uz) - sample(ux - 1, uy, uz)),
+      0.5 * (sample(ux, uy + 1, uz) - sample(ux, uy - 1, uz)),
+      0.5 * (sample(ux, uy, uz + 1) - sample(ux, uy, uz - 1)),
+  };
+  double gw[3];
+  for (int w = 0; w < 3; ++w) {
+    const double v = gu[axis_[w]] * scale_[w];
+    gw[w] = flip_[w] ? -v : v;
+  }
+  return {gw[0], gw[1], gw[2]};
+}
+
+VolumeTrace VolumeRenderer::trace(const Camera& camera, int x, int y) const {
+  VolumeTrace out;
+  const Vec3 d = camera.pixel_ray(x, y);
+  const Vec3& o = camera.position;
+  double t_in = 0, t_out = 0;
+  if (!clip_ray_to_box(box_, o, d, 0.0, std::numeric_limits<double>::infinity(), &t_in,
+                       &t_out)) {
+    return out;
+  }
+  const double dlen = length(d);
+  const double dt = step_world_ / dlen;
+  // The t-grid t_k = k * dt depends on the ray alone; the first sample is the first k*dt in
+  // the box, the last the last one.
+  int64_t k = static_cast<int64_t>(std::ceil(t_in / dt));
+  if (static_cast<double>(k) * dt < t_in) ++k;
+  int64_t k_end = static_cast<int64_t>(std::floor(t_out / dt));
+  if (static_cast<double>(k_end) * dt > t_out) --k_end;
+  if (k > k_end) return out;
+
+  // The ray in voxel index coordinates (the box maps affinely, so t is unchanged).
+  double ou[3], du[3];
+  for (int w = 0; w < 3; ++w) {
+    const int a = axis_[w];
+    if (flip_[w]) {
+      ou[a] = (box_.hi[w] - o[w]) * scale_[w];
+      du[a] = -d[w] * scale_[w];
+    } else {
+      ou[a] = (o[w] - box_.lo[w]) * scale_[w];
+      du[a] = d[w] * scale_[w];
+    }
+  }
+  const bool shading = settings_.shading;
+  Vec3 light, half;
+  if (shading) {
+    light = normalize(camera.forward * -1.0 + camera.up * kLightUp + camera.right * kLightRight);
+    half = normalize(light + d * (-1.0 / dlen));
+  }
+  const Vec3 view = d * (-1.0 / dlen);
+  const bool skipping = settings_.empty_space_skipping;
+  const float depth_level = static_cast<float>(settings_.depth_opacity);
+  const float stop_level = static_cast<float>(settings_.termination_opacity);
+  const float ref_over_world = static_cast<float>(kTfReferenceLength);
+
+  float cr = 0, cg = 0, cb = 0, alpha = 0;
+  int samples = 0;
+  bool have_depth = false;
+  while (k <= k_end) {
+    const double t = static_cast<double>(k) * dt;
+    const double ux = ou[0] + t * du[0], uy = ou[1] + t * du[1], uz = ou[2] + t * du[2];
+    if (skipping) {
+      const int cx = std::clamp(static_cast<int>(std::floor(ux)) >> kCellShift, 0, cells_[0] - 1);
+      const int cy = std::clamp(static_cast<int>(std::floor(uy)) >> kCellShift, 0, cells_[1] - 1);
+      const int cz = std::clamp(static_cast<int>(std::floor(uz)) >> kCellShift, 0, cells_[2] - 1);
+      if (empty_[(static_cast<size_t>(cz) * cells_[1] + cy) * cells_[0] + cx]) {
+        // Leave the cell: the samples strictly before floor(t_exit / dt) are inside it (with
+        // a whole step to spare), so they can be skipped; that sample itself is looked up.
+        const int c[3] = {cx, cy, cz};
+        double t_exit = std::numeric_limits<double>::infinity();
+        for (int a = 0; a < 3; ++a) {
+          if (du[a] > 0) {
+            t_exit = std::min(t_exit, ((c[a] + 1) * kCell - ou[a]) / du[a]);
+          } else if (du[a] < 0) {
+            t_exit = std::min(t_exit, (c[a] * kCell - ou[a]) / du[a]);
+          }
+        }
+        const double kn = std::floor(t_exit / dt);
+        k = kn > static_cast<double>(k + 1) ? static_cast<int64_t>(kn) : k + 1;
+        continue;
+      }
+    }
+    ++k;
+    const float v = sample(ux, uy, uz);
+    const TableEntry& e = table_[table_index(v)];
+    ++samples;
+    if (e.a <= 0) continue;
+    float sr = e.r, sg = e.g, sb = e.b;
+    if (shading) {
+      const Vec3 g = gradient(ux, uy, uz);
+      const double gm = length(g);
+      if (gm > 0) {
+        Vec3 n = g * (-1.0 / gm);  // from dense to less dense: the outward normal
+        if (dot(n, view) < 0) n = n * -1.0;
+        const float diffuse = static_cast<float>(std::max(0.0, dot(n, light)));
+        float spec = static_cast<float>(std::max(0.0, dot(n, half)));
+        for (int i = 0; i < 5; ++i) spec *= spec;  // exponent 32
+        const float w = std::min(1.0f, static_cast<float>(gm) * ref_over_world / kShadeGradient);
+        const float lit = kAmbient + kDiffuse * diffuse;
+        const float hi = kSpecular * spec;
+        sr += w * (sr * lit + hi - sr);
+        sg += w * (sg * lit + hi - sg);
+        sb += w * (sb * lit + hi - sb);
+      }
+    }
+    const float weight = (1.0f - alpha) * e.a;
+    cr += weight * sr;
+    cg += weight * sg;
+    cb += weight * sb;
+    const float before = alpha;
+    alpha += weight;
+    if (!have_depth && alpha >= depth_level) {
+      // Opacity crossed the level between the previous grid point and this one.
+      const double f = (depth_level - before) / (alpha - before);
+      const double td = std::clamp(t - dt + f * dt, t_in, t);
+      out.depth = static_cast<float>(td);
+      have_depth = true;
+    }
+    if (alpha >= stop_level) break;
+  }
+  out.r = cr;
+  out.g = cg;
+  out.b = cb;
+  out.alpha = alpha;
+  out.samples = samples;
+  return out;
+}
+
+RenderSample VolumeRenderer::render_pixel(const Camera& camera, int x, int y) const {
+  const VolumeTrace t = trace(camera, x, y);
+  const float rest = 1.0f - t.alpha;
+  RenderSample s;
+  s.color.r = to_byte(t.r + rest * (background_.r / 255.0f));
+  s.color.g = to_byte(t.g + rest * (background_.g / 255.0f));
+  s.color.b = to_byte(t.b + rest * (background_.b / 255.0f));
+  s.depth = t.depth;
+  return s;
+}
+
+std::string VolumeRenderer::describe() const {
+  std::ostringstream s;
+  const VolumeData& d = *data_;
+  s << "volume " << n_[0] << "x" << n_[1] << "x" << n_[2] << " " << d.sample_type << " ("
+    << d.format << "), tf=" << tf_.name() << ", step " << settings_.step_voxels
+    << (settings_.shading ? ", shaded" : ", unshaded")
+    << (settings_.empty_space_skipping ? ", skipping" : "") << ", ert "
+    << settings_.termination_opacity;
+  return s.str();
+}
+
+}  // namespace ibrac

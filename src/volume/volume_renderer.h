@@ -1,0 +1,101 @@
+// VolumeRenderer: the ray caster of volume scenes (R_M for volumes, NOTES.md "What the model
+// renderer must be").
+//
+// Per pixel: the view ray is clipped to the world box; samples lie at t_k = k * dt, k integer,
+// measured from the camera (dt = step / |d|, so samples are a constant world distance apart),
+// which makes every sample position a function of the ray alone. Each sample is a trilinear
+// value, looked up in the transfer function (opacity corrected for the step), optionally
+// shaded with Blinn-Phong on the central-difference gradient under a light fixed in view
+// space (above and left of the camera), and composited front to back until the opacity
+// reaches termination_opacity. The pixel's depth is the view depth where opacity first
+// crosses depth_opacity, interpolated between the two samples around the crossing; the final
+// color is composited over the background. Empty-space skipping jumps over macro cells where
+// the transfer function is zero for every value the cell can interpolate, landing on the same
+// t-grid: it skips exactly the samples that would have added nothing, so the result is bit
+// for bit the same as without skipping.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "base/status.h"
+#include "render/model_renderer.h"
+#include "scene/render_settings.h"
+#include "volume/transfer_function.h"
+#include "volume/volume_io.h"
+
+namespace ibrac {
+
+// Default background of volume scenes: a dark blue-gray.
+inline constexpr Rgb8 kVolumeBackground{14, 16, 22};
+
+// The unquantized result of one ray, for tests and tools.
+struct VolumeTrace {
+  float r = 0, g = 0, b = 0;  // accumulated color, premultiplied by opacity, before background
+  float alpha = 0;            // accumulated opacity
+  float depth = kBackgroundDepth;
+  int samples = 0;            // samples evaluated (skipped ones not counted)
+};
+
+class VolumeRenderer final : public ModelRenderer {
+ public:
+  // Fails on settings out of range (step_voxels outside [0.01, 16], opacities outside (0, 1]).
+  static StatusOr<std::shared_ptr<const VolumeRenderer>> create(
+      std::shared_ptr<const VolumeData> data, TransferFunction tf, const VolumeSettings& settings,
+      Rgb8 background = kVolumeBackground);
+
+  Aabb bounds() const override { return box_; }
+  Rgb8 background() const override { return background_; }
+  RenderSample render_pixel(const Camera& camera, int x, int y) const override;
+  std::string describe() const override;
+
+  VolumeTrace trace(const Camera& camera, int x, int y) const;
+  // World distance between samples along a ray.
+  double step_world() const { return step_world_; }
+  // World size of one voxel along the finest axis.
+  double voxel_world() const { return voxel_world_; }
+  // Opacity of one sample for transfer-function opacity `a` (kTfReferenceLength correction).
+  double sample_alpha(double a) const;
+  const TransferFunction& transfer_function() const { return tf_; }
+  // Fraction of macro cells that skipping jumps over (for logs and benchmarks).
+  double empty_cell_fraction() const;
+
+ private:
+  struct TableEntry {
+    float r, g, b, a;
+  };
+  VolumeRenderer() = default;
+
+  float sample(double ux, double uy, double uz) const;
+  // Gradient in world units (value per world unit), by central differences one voxel apart.
+  Vec3 gradient(double ux, double uy, double uz) const;
+  void build_macro_cells();
+
+  std::shared_ptr<const VolumeData> data_;
+  const float* voxels_ = nullptr;
+  TransferFunction tf_;
+  VolumeSettings settings_;
+  Rgb8 background_;
+  Aabb box_;
+  int n_[3] = {0, 0, 0};
+  int64_t stride_[3] = {0, 0, 0};     // index step per axis
+  int64_t next_[3] = {0, 0, 0};       // stride, or 0 on a one-voxel axis
+  int last_cell_index_[3] = {0, 0, 0};  // largest lower corner of a trilinear cell
+  // World axis w shows volume axis axis_[w], mirrored when flip_[w]; scale_[w] voxels per unit.
+  int axis_[3] = {0, 1, 2};
+  bool flip_[3] = {false, false, false};
+  double scale_[3] = {1, 1, 1};
+  double voxel_world_ = 1;
+  double step_world_ = 1;
+  std::vector<TableEntry> table_;
+  // Macro cells of kCell^3 voxels; empty_[c] != 0 when the transfer function is zero over
+  // every value trilinear interpolation can produce within one voxel of the cell.
+  static constexpr int kCellShift = 3;
+  static constexpr int kCell = 1 << kCellShift;
+  int cells_[3] = {0, 0, 0};
+  std::vector<uint8_t> empty_;
+};
+
+}  // namespace ibrac

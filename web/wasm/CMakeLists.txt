@@ -1,0 +1,23 @@
+# The WebAssembly decoder (configured only under emscripten; web/CMakeLists.txt drives this build
+# from the native one). The project's decoder sources, unchanged, plus the C bindings of
+# wasm_api.cpp; the output ibrac_decoder.js + ibrac_decoder.wasm is what the server serves.
+# Flags: ../shared/TOOLCHAIN.md (MODULARIZE so node can pass wasmBinary; no exceptions).
+add_executable(ibrac_decoder_wasm wasm_api.cpp)
+target_link_libraries(ibrac_decoder_wasm PRIVATE ibrac_decoder)
+set_target_properties(ibrac_decoder_wasm PROPERTIES OUTPUT_NAME ibrac_decoder SUFFIX ".js")
+set(IBRAC_WASM_EXPORTS
+  _malloc _free _ibrac_create _ibrac_destroy _ibrac_input _ibrac_set_header _ibrac_decode
+  _ibrac_preview _ibrac_error _ibrac_width _ibrac_height _ibrac_tolerance _ibrac_rgba
+  _ibrac_frame_hash _ibrac_frame_number _ibrac_frame_type _ibrac_residual_pixels
+  _ibrac_frame_camera)
+list(JOIN IBRAC_WASM_EXPORTS "," IBRAC_WASM_EXPORTS_CSV)
+target_compile_options(ibrac_decoder_wasm PRIVATE -O2)
+target_compile_options(ibrac_decoder PRIVATE -O2)
+target_link_options(ibrac_decoder_wasm PRIVATE
+  -O2
+  -sMODULARIZE=1
+  -sEXPORT_NAME=IbracDecoder
+  -sALLOW_MEMORY_GROWTH=1
+  -sENVIRONMENT=web,node
+  -sEXPORTED_FUNCTIONS=[${IBRAC_WASM_EXPORTS_CSV}]
+  -sEXPORTED_RUNTIME_METHODS=[UTF8ToString])
