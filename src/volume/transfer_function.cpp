@@ -64,7 +64,7 @@ std::vector<TfPoint> preset_points(const std::string& name) {
     // Iso-bands of the built-in volume (builtin_volume.cpp sets its features to these values).
     add_band(&p, 0.20, 0.30, 0.04, 0.35, 0.55, 0.95, 0.035);  // outer shell: translucent blue
     add_band(&p, 0.40, 0.50, 0.04, 0.3, 0.85, 0.4, 0.15);     // gyroid sheets: green
-    add_band(&p, 0.57, 0.67, 0.03, 0.95, 0.85, 0.55, 0.9);    // tubes: gold, opaque
+    add_band(&p, 0.57, 0.67, 0.03, 0.95, 0.85, 0.55, 0.5);    // tubes: gold, nearly opaque
     add_band(&p, 0.73, 0.83, 0.03, 1.0, 0.55, 0.2, 0.12);     // blob mantle: orange
     add_band(&p, 0.89, 1.00, 0.03, 0.9, 0.12, 0.15, 0.9);     // blob cores: red, opaque
   }

@@ -14,7 +14,12 @@ namespace ibrac {
 
 namespace {
 
-constexpr int kTableSize = 4096;
+// The transfer function is integrated at kFine values; segments are tabulated between kBins
+// quantized sample values (8-bit data keeps all its levels).
+constexpr int kFine = 4096;
+constexpr int kBins = 256;
+// Opacities are capped just below 1 so that extinction stays finite.
+constexpr double kMaxOpacity = 1.0 - 1e-6;
 
 // Blinn-Phong constants. The light sits above and to the left of the camera, fixed in view
 // space, so every frame is lit the same way relative to the viewer.
@@ -25,9 +30,14 @@ constexpr float kAmbient = 0.28f, kDiffuse = 0.72f, kSpecular = 0.3f;
 // direction means nothing.
 constexpr float kShadeGradient = 0.015f;
 
-inline int table_index(float v) {
-  const int i = static_cast<int>(v * static_cast<float>(kTableSize - 1) + 0.5f);
-  return std::clamp(i, 0, kTableSize - 1);
+inline int bin_of(float v) {
+  const int i = static_cast<int>(v * static_cast<float>(kBins - 1) + 0.5f);
+  return std::clamp(i, 0, kBins - 1);
+}
+
+// The fine index of a bin's value: bins [b0, b1] integrate fine entries [fine_of(b0), fine_of(b1)].
+inline int fine_of(int bin) {
+  return static_cast<int>(static_cast<int64_t>(bin) * (kFine - 1) / (kBins - 1));
 }
 
 inline uint8_t to_byte(float v) {
@@ -110,12 +120,7 @@ StatusOr<std::shared_ptr<const VolumeRenderer>> VolumeRenderer::create(
   r->box_.hi = Vec3(0.5 * extent[0], 0.5 * extent[1], 0.5 * extent[2]);
   r->step_world_ = settings.step_voxels * r->voxel_world_;
 
-  r->table_.resize(kTableSize);
-  for (int i = 0; i < kTableSize; ++i) {
-    const TfPoint p = r->tf_.evaluate(static_cast<double>(i) / (kTableSize - 1));
-    r->table_[i] = {static_cast<float>(p.r), static_cast<float>(p.g), static_cast<float>(p.b),
-                    static_cast<float>(r->sample_alpha(p.a))};
-  }
+  r->build_tables();
   r->build_macro_cells();
   return std::shared_ptr<const VolumeRenderer>(std::move(r));
 }
@@ -128,24 +133,70 @@ double VolumeRenderer::sample_alpha(double a) const {
   return 1.0 - std::pow(1.0 - a, step_world_ / kTfReferenceLength);
 }
 
+void VolumeRenderer::build_tables() {
+  extinction_.resize(kFine);
+  for (auto& c : color_) c.resize(kFine);
+  for (int i = 0; i < kFine; ++i) {
+    const TfPoint p = tf_.evaluate(static_cast<double>(i) / (kFine - 1));
+    const double a = std::min(p.a, kMaxOpacity);
+    extinction_[i] = a > 0 ? -std::log1p(-a) / kTfReferenceLength : 0.0;
+    color_[0][i] = p.r;
+    color_[1][i] = p.g;
+    color_[2][i] = p.b;
+  }
+  // Prefix sums of extinction and extinction-weighted color over the fine entries.
+  std::vector<double> sum_e(kFine + 1, 0.0), sum_c[3];
+  for (auto& c : sum_c) c.assign(kFine + 1, 0.0);
+  for (int i = 0; i < kFine; ++i) {
+    sum_e[i + 1] = sum_e[i] + extinction_[i];
+    for (int c = 0; c < 3; ++c) sum_c[c][i + 1] = sum_c[c][i] + extinction_[i] * color_[c][i];
+  }
+  // A segment whose value runs from bin i to bin j sees the mean extinction of the values in
+  // between over one step: opacity 1 - exp(-mean * step), the Beer-Lambert law. Its color is
+  // the extinction-weighted mean color (self-attenuation inside one step is neglected, the
+  // usual pre-integration approximation). For i == j this is the plain opacity correction
+  // 1 - (1 - a)^(step / reference).
+  segment_.resize(static_cast<size_t>(kBins) * kBins);
+  for (int i = 0; i < kBins; ++i) {
+    for (int j = 0; j < kBins; ++j) {
+      const int lo = fine_of(std::min(i, j)), hi = fine_of(std::max(i, j));
+      const double count = hi - lo + 1;
+      const double e = sum_e[hi + 1] - sum_e[lo];  // exactly 0 when every entry is 0
+      Rgba& out = segment_[static_cast<size_t>(i) * kBins + j];
+      if (!(e > 0)) {
+        out = {0, 0, 0, 0};
+        continue;
+      }
+      const double alpha = -std::expm1(-e / count * step_world_);
+      out.a = static_cast<float>(alpha);
+      out.r = static_cast<float>(alpha * (sum_c[0][hi + 1] - sum_c[0][lo]) / e);
+      out.g = static_cast<float>(alpha * (sum_c[1][hi + 1] - sum_c[1][lo]) / e);
+      out.b = static_cast<float>(alpha * (sum_c[2][hi + 1] - sum_c[2][lo]) / e);
+    }
+  }
+}
+
 void VolumeRenderer::build_macro_cells() {
-  // Prefix counts of non-zero opacities, to ask "is any entry in [i0, i1] non-zero?" in O(1).
-  std::vector<int> nonzero(kTableSize + 1, 0);
-  for (int i = 0; i < kTableSize; ++i) nonzero[i + 1] = nonzero[i] + (table_[i].a > 0 ? 1 : 0);
+  // Prefix counts of non-zero extinction, to ask "is any fine entry in [i0, i1] non-zero?".
+  std::vector<int> nonzero(kFine + 1, 0);
+  for (int i = 0; i < kFine; ++i) nonzero[i + 1] = nonzero[i] + (extinction_[i] > 0 ? 1 : 0);
   for (int a = 0; a < 3; ++a) cells_[a] = (n_[a] + kCell - 1) / kCell;
   empty_.assign(static_cast<size_t>(cells_[0]) * cells_[1] * cells_[2], 0);
+  // A segment ending in the cell starts at most one step away (at most step_voxels index
+  // units on every axis, the step being measured in voxels of the finest axis); trilinear
+  // reads one voxel further. The margin covers both, plus one voxel for rounding.
+  const int margin = static_cast<int>(std::ceil(settings_.step_voxels)) + 2;
   tbb::parallel_for(
       tbb::blocked_range3d<int>(0, cells_[2], 0, cells_[1], 0, cells_[0]),
       [&](const tbb::blocked_range3d<int>& br) {
         for (int cz = br.pages().begin(); cz != br.pages().end(); ++cz) {
           for (int cy = br.rows().begin(); cy != br.rows().end(); ++cy) {
             for (int cx = br.cols().begin(); cx != br.cols().end(); ++cx) {
-              // Trilinear samples within one voxel of the cell read voxels two beyond it.
               const int c[3] = {cx, cy, cz};
               int lo[3], hi[3];
               for (int a = 0; a < 3; ++a) {
-                lo[a] = std::max(0, c[a] * kCell - 2);
-                hi[a] = std::min(n_[a] - 1, (c[a] + 1) * kCell + 1);
+                lo[a] = std::max(0, c[a] * kCell - margin);
+                hi[a] = std::min(n_[a] - 1, (c[a] + 1) * kCell - 1 + margin);
               }
               float vmin = 1, vmax = 0;
               for (int z = lo[2]; z <= hi[2]; ++z) {
@@ -157,11 +208,12 @@ void VolumeRenderer::build_macro_cells() {
                   }
                 }
               }
-              // One table entry of margin either side absorbs float rounding in the lerps.
-              const int i0 = std::max(0, table_index(vmin) - 1);
-              const int i1 = std::min(kTableSize - 1, table_index(vmax) + 1);
+              // One bin of margin either side absorbs float rounding in the lerps.
+              const int b0 = std::max(0, bin_of(vmin) - 1);
+              const int b1 = std::min(kBins - 1, bin_of(vmax) + 1);
+              const int f0 = fine_of(b0), f1 = fine_of(b1);
               const size_t idx = (static_cast<size_t>(cz) * cells_[1] + cy) * cells_[0] + cx;
-              empty_[idx] = nonzero[i1 + 1] - nonzero[i0] == 0 ? 1 : 0;
+              empty_[idx] = nonzero[f1 + 1] - nonzero[f0] == 0 ? 1 : 0;
             }
           }
         }
@@ -253,9 +305,16 @@ VolumeTrace VolumeRenderer::trace(const Camera& camera, int x, int y) const {
   const float stop_level = static_cast<float>(settings_.termination_opacity);
   const float ref_over_world = static_cast<float>(kTfReferenceLength);
 
+  const auto value_at = [&](int64_t i) {
+    const double t = static_cast<double>(i) * dt;
+    return sample(ou[0] + t * du[0], ou[1] + t * du[1], ou[2] + t * du[2]);
+  };
+
   float cr = 0, cg = 0, cb = 0, alpha = 0;
   int samples = 0;
   bool have_depth = false;
+  bool have_front = false;  // front_bin holds the value bin of sample k - 1
+  int front_bin = 0;
   while (k <= k_end) {
     const double t = static_cast<double>(k) * dt;
     const double ux = ou[0] + t * du[0], uy = ou[1] + t * du[1], uz = ou[2] + t * du[2];
@@ -277,13 +336,22 @@ VolumeTrace VolumeRenderer::trace(const Camera& camera, int x, int y) const {
         }
         const double kn = std::floor(t_exit / dt);
         k = kn > static_cast<double>(k + 1) ? static_cast<int64_t>(kn) : k + 1;
+        have_front = false;
         continue;
       }
     }
-    ++k;
-    const float v = sample(ux, uy, uz);
-    const TableEntry& e = table_[table_index(v)];
+    // The segment from sample k - 1 to sample k; after a skip (or at the first sample) the
+    // front value is read again at t_{k-1}, exactly as the plain march computed it.
+    if (!have_front) {
+      front_bin = bin_of(value_at(k - 1));
+      ++samples;
+    }
+    const int back_bin = bin_of(sample(ux, uy, uz));
     ++samples;
+    const Rgba& e = segment_[static_cast<size_t>(front_bin) * kBins + back_bin];
+    front_bin = back_bin;
+    have_front = true;
+    ++k;
     if (e.a <= 0) continue;
     float sr = e.r, sg = e.g, sb = e.b;
     if (shading) {
@@ -297,18 +365,18 @@ VolumeTrace VolumeRenderer::trace(const Camera& camera, int x, int y) const {
         for (int i = 0; i < 5; ++i) spec *= spec;  // exponent 32
         const float w = std::min(1.0f, static_cast<float>(gm) * ref_over_world / kShadeGradient);
         const float lit = kAmbient + kDiffuse * diffuse;
-        const float hi = kSpecular * spec;
+        const float hi = kSpecular * spec * e.a;  // colors are premultiplied by opacity
         sr += w * (sr * lit + hi - sr);
         sg += w * (sg * lit + hi - sg);
         sb += w * (sb * lit + hi - sb);
       }
     }
-    const float weight = (1.0f - alpha) * e.a;
-    cr += weight * sr;
-    cg += weight * sg;
-    cb += weight * sb;
+    const float rest = 1.0f - alpha;
+    cr += rest * sr;
+    cg += rest * sg;
+    cb += rest * sb;
     const float before = alpha;
-    alpha += weight;
+    alpha += rest * e.a;
     if (!have_depth && alpha >= depth_level) {
       // Opacity crossed the level between the previous grid point and this one.
       const double f = (depth_level - before) / (alpha - before);

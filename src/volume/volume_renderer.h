@@ -4,15 +4,18 @@
 // Per pixel: the view ray is clipped to the world box; samples lie at t_k = k * dt, k integer,
 // measured from the camera (dt = step / |d|, so samples are a constant world distance apart),
 // which makes every sample position a function of the ray alone. Each sample is a trilinear
-// value, looked up in the transfer function (opacity corrected for the step), optionally
-// shaded with Blinn-Phong on the central-difference gradient under a light fixed in view
-// space (above and left of the camera), and composited front to back until the opacity
-// reaches termination_opacity. The pixel's depth is the view depth where opacity first
-// crosses depth_opacity, interpolated between the two samples around the crossing; the final
-// color is composited over the background. Empty-space skipping jumps over macro cells where
-// the transfer function is zero for every value the cell can interpolate, landing on the same
-// t-grid: it skips exactly the samples that would have added nothing, so the result is bit
-// for bit the same as without skipping.
+// value; the segment between two neighbouring samples is classified with a pre-integrated
+// transfer function (its color and opacity integrated over the value ramp between the two
+// samples, corrected for the step length), so thin iso-bands show at any step without
+// wood-grain rings. Segments are optionally shaded with Blinn-Phong on the central-difference
+// gradient under a light fixed in view space (above and left of the camera), and composited
+// front to back until the opacity reaches termination_opacity. The pixel's depth is the view
+// depth where opacity first crosses depth_opacity, interpolated between the two samples around
+// the crossing; the final color is composited over the background. Empty-space skipping jumps
+// over macro cells where the transfer function is zero for every value that any segment
+// ending in the cell can cover, landing on the same t-grid and re-reading the sample before the
+// landing point: it skips exactly the segments that would have added nothing, so the result is
+// bit for bit the same as without skipping.
 #pragma once
 
 #include <cstdint>
@@ -63,7 +66,7 @@ class VolumeRenderer final : public ModelRenderer {
   double empty_cell_fraction() const;
 
  private:
-  struct TableEntry {
+  struct Rgba {
     float r, g, b, a;
   };
   VolumeRenderer() = default;
@@ -71,6 +74,7 @@ class VolumeRenderer final : public ModelRenderer {
   float sample(double ux, double uy, double uz) const;
   // Gradient in world units (value per world unit), by central differences one voxel apart.
   Vec3 gradient(double ux, double uy, double uz) const;
+  void build_tables();
   void build_macro_cells();
 
   std::shared_ptr<const VolumeData> data_;
@@ -89,9 +93,13 @@ class VolumeRenderer final : public ModelRenderer {
   double scale_[3] = {1, 1, 1};
   double voxel_world_ = 1;
   double step_world_ = 1;
-  std::vector<TableEntry> table_;
-  // Macro cells of kCell^3 voxels; empty_[c] != 0 when the transfer function is zero over
-  // every value trilinear interpolation can produce within one voxel of the cell.
+  // Transfer function at kFine values: extinction per world unit and color (build time only).
+  std::vector<double> extinction_, color_[3];
+  // Pre-integrated segments, kBins x kBins, indexed [front bin * kBins + back bin]: opacity
+  // and opacity-weighted color of one step whose value runs linearly from front to back.
+  std::vector<Rgba> segment_;
+  // Macro cells of kCell^3 voxels; empty_[c] != 0 when the pre-integrated table is zero for
+  // every segment whose end sample lies in the cell (its start lies within one step of it).
   static constexpr int kCellShift = 3;
   static constexpr int kCell = 1 << kCellShift;
   int cells_[3] = {0, 0, 0};

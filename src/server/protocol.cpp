@@ -1,0 +1,233 @@
+#include "server/protocol.h"
+
+#include <cmath>
+#include <exception>
+#include <nlohmann/json.hpp>
+#include <numbers>
+#include <sstream>
+
+#include "scene/camera_path.h"
+
+namespace ibrac::server {
+namespace {
+
+using nlohmann::json;
+
+constexpr double kDegree = std::numbers::pi / 180.0;
+// Ids are integers a JavaScript number holds exactly.
+constexpr int64_t kMaxId = (int64_t{1} << 53) - 1;
+
+std::string num(double v) {
+  std::ostringstream s;
+  s.precision(6);
+  s << v;
+  return s.str();
+}
+
+// Scene radius as camera_path.cpp frames it: a degenerate box counts as the unit sphere.
+double radius_of(const Aabb& bounds) {
+  const double r = bounds.empty() ? 1.0 : bounds.radius();
+  return r > 0 && std::isfinite(r) ? r : 1.0;
+}
+
+Vec3 center_of(const Aabb& bounds) { return bounds.empty() ? Vec3{} : bounds.center(); }
+
+// Reads a required finite number; JSON strings, booleans, null or overflowing literals are
+// errors (nlohmann already refuses 1e400 at parse time).
+Status get_number(const json& obj, const char* key, double* out) {
+  const auto it = obj.find(key);
+  if (it == obj.end()) return invalid_argument(std::string("'") + key + "' is missing");
+  if (!it->is_number()) return invalid_argument(std::string("'") + key + "' must be a number");
+  const double v = it->get<double>();
+  if (!std::isfinite(v)) return invalid_argument(std::string("'") + key + "' is not finite");
+  *out = v;
+  return Status::Ok();
+}
+
+Status get_optional_number(const json& obj, const char* key, double* out) {
+  if (!obj.contains(key)) return Status::Ok();
+  return get_number(obj, key, out);
+}
+
+Status parse_id(const json& obj, std::optional<int64_t>* out) {
+  out->reset();
+  const auto it = obj.find("id");
+  if (it == obj.end() || it->is_null()) return Status::Ok();
+  if (!it->is_number_integer())
+    return invalid_argument("'id' must be an integer 0.." + std::to_string(kMaxId));
+  // is_number_integer covers signed and unsigned; both fit int64 only when in range.
+  if (it->is_number_unsigned() ? it->get<uint64_t>() > static_cast<uint64_t>(kMaxId)
+                               : (it->get<int64_t>() < 0 || it->get<int64_t>() > kMaxId))
+    return invalid_argument("'id' must be an integer 0.." + std::to_string(kMaxId));
+  *out = it->get<int64_t>();
+  return Status::Ok();
+}
+
+Status parse_view(const json& obj, OrbitView* v) {
+  IBRAC_RETURN_IF_ERROR(get_number(obj, "azimuth", &v->azimuth));
+  IBRAC_RETURN_IF_ERROR(get_number(obj, "elevation", &v->elevation));
+  IBRAC_RETURN_IF_ERROR(get_number(obj, "distance", &v->distance));
+  const auto t = obj.find("target");
+  if (t == obj.end()) return invalid_argument("'target' is missing");
+  if (!t->is_array() || t->size() != 3)
+    return invalid_argument("'target' must be an array of 3 numbers");
+  double xyz[3];
+  for (size_t i = 0; i < 3; ++i) {
+    const json& e = (*t)[i];
+    if (!e.is_number()) return invalid_argument("'target' must be an array of 3 numbers");
+    xyz[i] = e.get<double>();
+    if (!std::isfinite(xyz[i])) return invalid_argument("'target' is not finite");
+  }
+  v->target = {xyz[0], xyz[1], xyz[2]};
+  v->fov = 40;
+  IBRAC_RETURN_IF_ERROR(get_optional_number(obj, "fov", &v->fov));
+  if (std::abs(v->azimuth) > kMaxAbsAzimuth)
+    return invalid_argument("'azimuth' must be within +-" + num(kMaxAbsAzimuth) + " degrees");
+  if (std::abs(v->elevation) > kMaxElevation)
+    return invalid_argument("'elevation' must be within +-" + num(kMaxElevation) + " degrees");
+  if (!(v->distance > 0)) return invalid_argument("'distance' must be positive");
+  if (!(v->fov >= kMinFov && v->fov <= kMaxFov))
+    return invalid_argument("'fov' must be " + num(kMinFov) + ".." + num(kMaxFov) + " degrees");
+  return Status::Ok();
+}
+
+json view_json(const OrbitView& v) {
+  return json{{"azimuth", v.azimuth},
+              {"elevation", v.elevation},
+              {"distance", v.distance},
+              {"target", {v.target.x, v.target.y, v.target.z}},
+              {"fov", v.fov}};
+}
+
+json id_json(std::optional<int64_t> id) { return id ? json(*id) : json(nullptr); }
+
+// Strings that came from the network or from files may be invalid UTF-8: replace, never throw.
+std::string dump(const json& j) { return j.dump(-1, ' ', false, json::error_handler_t::replace); }
+
+const char* type_name(FrameType t) { return t == FrameType::kIntra ? "I" : "P"; }
+
+}  // namespace
+
+OrbitView default_view(const Aabb& bounds, int width, int height) {
+  const Camera c = default_camera(bounds, width, height);
+  OrbitView v;
+  v.azimuth = 0;
+  v.elevation = kDefaultElevationDegrees;
+  v.target = center_of(bounds);
+  v.distance = length(c.position - v.target);
+  v.fov = kDefaultFovDegrees;
+  return v;
+}
+
+Status check_view(const OrbitView& view, const Aabb& bounds) {
+  const double r = radius_of(bounds);
+  if (!(view.distance >= 1e-3 * r && view.distance <= 1e3 * r))
+    return invalid_argument("'distance' must be within 0.001..1000 times the scene radius (" +
+                            num(r) + "), got " + num(view.distance));
+  if (!(length(view.target - center_of(bounds)) <= 100 * r))
+    return invalid_argument("'target' must lie within 100 scene radii of the scene's center");
+  return Status::Ok();
+}
+
+StatusOr<Camera> orbit_camera(const OrbitView& view, int width, int height) {
+  const double az = view.azimuth * kDegree, el = view.elevation * kDegree;
+  const Vec3 dir{std::cos(el) * std::sin(az), std::sin(el), std::cos(el) * std::cos(az)};
+  return make_camera(view.target + dir * view.distance, view.target, Vec3{0, 1, 0}, view.fov,
+                     width, height, "camera");
+}
+
+Status parse_client_message(std::string_view text, ClientMessage* out) {
+  *out = ClientMessage{};
+  if (text.size() > kMaxClientMessageBytes)
+    return invalid_argument("message of " + std::to_string(text.size()) +
+                            " bytes exceeds the limit of " +
+                            std::to_string(kMaxClientMessageBytes));
+  json j;
+  try {
+    j = json::parse(text.begin(), text.end());
+  } catch (const json::exception& e) {
+    // e.what() names the byte position ("parse error at line 1, column 7: ...").
+    return invalid_argument(std::string("malformed JSON: ") + e.what());
+  }
+  if (!j.is_object()) return invalid_argument("a message must be a JSON object");
+  IBRAC_RETURN_IF_ERROR(parse_id(j, &out->id));
+  const auto t = j.find("type");
+  if (t == j.end() || !t->is_string()) return invalid_argument("'type' must be a string");
+  const std::string& type = t->get_ref<const std::string&>();
+  if (type == "camera") {
+    out->type = ClientMessageType::kCamera;
+    return parse_view(j, &out->view).with_context("camera");
+  }
+  if (type == "tolerance") {
+    out->type = ClientMessageType::kTolerance;
+    IBRAC_RETURN_IF_ERROR(get_number(j, "value", &out->tolerance).with_context("tolerance"));
+    if (!(out->tolerance > 0 && out->tolerance <= 1))
+      return invalid_argument("tolerance: 'value' must be in (0, 1], got " + num(out->tolerance));
+    return Status::Ok();
+  }
+  if (type == "scene") {
+    out->type = ClientMessageType::kScene;
+    const auto n = j.find("name");
+    if (n == j.end() || !n->is_string()) return invalid_argument("scene: 'name' must be a string");
+    out->scene = n->get<std::string>();
+    return Status::Ok();
+  }
+  if (type == "reset") {
+    out->type = ClientMessageType::kReset;
+    return Status::Ok();
+  }
+  return invalid_argument("unknown message type (expected camera, tolerance, scene or reset)");
+}
+
+std::string hello_message(const std::vector<SceneInfo>& scenes, int width, int height) {
+  json list = json::array();
+  for (const SceneInfo& s : scenes) list.push_back({{"name", s.name}, {"description", s.description}});
+  return dump(json{{"type", "hello"},
+                   {"protocol", kProtocolVersion},
+                   {"server", "ibrac 0.1.0"},
+                   {"width", width},
+                   {"height", height},
+                   {"scenes", list},
+                   {"max_message_bytes", kMaxClientMessageBytes}});
+}
+
+std::string stream_message(const StreamInfo& s) {
+  return dump(json{{"type", "stream"},
+                   {"id", id_json(s.id)},
+                   {"scene", s.scene},
+                   {"scene_index", s.scene_index},
+                   {"width", s.width},
+                   {"height", s.height},
+                   {"tolerance", s.config.tolerance},
+                   {"max_residual", s.config.max_residual},
+                   {"iframe_interval", s.config.iframe_interval},
+                   {"derived_references", s.config.derived_references},
+                   {"bounds",
+                    {{"lo", {s.bounds.lo.x, s.bounds.lo.y, s.bounds.lo.z}},
+                     {"hi", {s.bounds.hi.x, s.bounds.hi.y, s.bounds.hi.z}}}},
+                   {"default_view", view_json(s.default_view)}});
+}
+
+std::string frame_message(std::optional<int64_t> id, const FrameStats& st, const std::string& hash,
+                          const OrbitView& view) {
+  return dump(json{{"type", "frame"},
+                   {"id", id_json(id)},
+                   {"frame", st.frame},
+                   {"frame_type", type_name(st.type)},
+                   {"bytes", st.bytes},
+                   {"bpp", st.bpp},
+                   {"residual_fraction", st.residual_fraction},
+                   {"residual_pixels", st.residual_pixels},
+                   {"encode_ms", st.encode_ms},
+                   {"ri_ms", st.ri_ms},
+                   {"rm_ms", st.rm_ms},
+                   {"entropy_ms", st.entropy_ms},
+                   {"hash", hash},
+                   {"view", view_json(view)}});
+}
+
+std::string error_message(std::optional<int64_t> id, const std::string& message) {
+  return dump(json{{"type", "error"}, {"id", id_json(id)}, {"message", message}});
+}
+
+}  // namespace ibrac::server

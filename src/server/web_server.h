@@ -1,0 +1,48 @@
+// The web server of `ibrac serve`: HTTP for the browser client's files and a WebSocket at /ws
+// that streams IBRAC frames (docs/protocol.md). Beast and Asio stay inside web_server.cpp; this
+// header is all that other code sees.
+//
+// Promises: one session per WebSocket connection, each with its own Encoder (camera and
+// references); the scenes' renderers are shared read-only. Encoding runs on a worker pool,
+// never on the I/O thread, and each session holds at most one pending request (the newest
+// camera wins) and at most one frame waiting for the socket, so a slow or vanished client
+// costs only its own session. Every frame a session sends is decodable from what it sent
+// before. Bad client input gets an error message or a close with a reason, never a crash.
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "base/status.h"
+#include "encoder/encoder.h"
+#include "render/model_renderer.h"
+
+namespace ibrac::server {
+
+struct ServedScene {
+  std::string name;  // as given on the command line; the client selects scenes by it
+  std::shared_ptr<const ModelRenderer> renderer;
+};
+
+struct ServeOptions {
+  std::string bind = "127.0.0.1";
+  int port = 8080;  // 0: any free port (on_listening tells which)
+  int width = 512, height = 512;
+  std::vector<ServedScene> scenes;  // at least one; the first is every session's start
+  EncoderConfig codec;              // tolerance is each session's start value
+  std::string web_root;             // empty: the client files embedded in the binary
+  int max_sessions = 16;            // WebSocket connections at once; more get HTTP 503
+  int encode_threads = 0;           // sessions encoded at the same time; 0: number of cores
+  // Called once the socket listens, with the URL to open ("http://127.0.0.1:8080/").
+  std::function<void(const std::string& url)> on_listening;
+  // Connection events and per-frame lines; null: silent.
+  std::function<void(const std::string& line)> log;
+};
+
+// Serves until SIGINT or SIGTERM, then closes every session and returns Ok. Fails when the
+// options are unusable or the address cannot be bound.
+Status serve(const ServeOptions& options);
+
+}  // namespace ibrac::server
