@@ -11,6 +11,10 @@ namespace ibrac {
 Status Decoder::set_sequence_header(std::span<const uint8_t> bytes) {
   SequenceHeader h;
   IBRAC_RETURN_IF_ERROR(parse_sequence_header(bytes, &h));
+  const uint64_t pixels = static_cast<uint64_t>(h.width) * static_cast<uint64_t>(h.height);
+  if (pixels > options_.max_pixels)
+    return limit_exceeded("sequence header: " + std::to_string(h.width) + "x" + std::to_string(h.height) +
+                          " is more pixels than this decoder's limit of " + std::to_string(options_.max_pixels));
   header_ = h;
   slots_.assign(static_cast<size_t>(h.max_references), std::nullopt);
   return Status::Ok();

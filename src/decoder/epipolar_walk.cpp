@@ -1,4 +1,4 @@
-// The plain epipolar walk: docs/bitstream.md section 6 is the normative description; the step
+// The epipolar walk: docs/bitstream.md section 6 is the normative description; the step
 // numbers below refer to it.
 #include "decoder/epipolar_walk.h"
 
@@ -40,7 +40,7 @@ inline bool depths_agree(double a, double b, double tolerance) {
 }
 
 // Section 6.6: bilinear interpolation of the reference color at (u, v) over the neighbours whose
-// inverse depth agrees with the crossing's surface; nearest sample pixel when none does.
+// inverse depth agrees with the crossing's surface; the nearer sample's pixel when none does.
 Rgb8 interpolate_color(const Reference& ref, double u, double v, double surface_inv,
                        double tolerance, int fallback_index) {
   const int w = ref.color.width, h = ref.color.height;
@@ -75,21 +75,63 @@ Rgb8 interpolate_color(const Reference& ref, double u, double v, double surface_
   return {to8(sum_r), to8(sum_g), to8(sum_b)};
 }
 
-}  // namespace
+// The projected segment A -> B of one ray (6.3) and its samples (6.4): sample 0 is A, samples
+// 1..interior are the pixel centers of the major axis strictly between A and B, and sample
+// interior + 1 is B. Inverse depth r is affine in the screen parameter s in [0, 1].
+struct Segment {
+  double ta, tb, t1;
+  double wa, wb;
+  double ua, va, ub, vb, du, dv, ra, rb;
+  double major_a, major_d, first_center, step;
+  int64_t interior;
+  int rw, rh;
 
-WalkResult walk_pixel(const Reference& ref, const ReferenceProjection& proj, const WalkParams& p,
-                      const Camera& camera, int x, int y) {
-  WalkResult res;
-  res.color = p.background;
+  struct Sample {
+    double s, r;
+    int index;  // reference pixel
+  };
+
+  Sample sample(int64_t k) const {
+    double s, u, v, r;
+    if (k == 0) {
+      s = 0.0, u = ua, v = va, r = ra;
+    } else if (k > interior) {
+      s = 1.0, u = ub, v = vb, r = rb;
+    } else {
+      const double center = first_center + static_cast<double>(k - 1) * step;
+      s = (center - major_a) / major_d;
+      u = ua + s * du;
+      v = va + s * dv;
+      r = ra + s * (rb - ra);
+    }
+    return {s, r, clamp_index(v, rh) * rw + clamp_index(u, rw)};
+  }
+};
+
+// Number of half-integer centers c1 + j * step (j >= 0) strictly before `b`: an estimate, then
+// corrected with the exact comparison so that every traversal sees the same count.
+int64_t count_centers(double c1, double step, double b) {
+  auto before = [&](int64_t j) {
+    const double c = c1 + static_cast<double>(j) * step;
+    return step > 0 ? c < b : c > b;
+  };
+  const double est = (b - c1) * step;
+  int64_t m = est > 0 ? static_cast<int64_t>(std::ceil(est)) : 0;
+  while (m > 0 && !before(m - 1)) --m;
+  while (before(m)) ++m;
+  return m;
+}
+
+// 6.1 and 6.2: clips the ray to the bounds and to the reference view. Returns false with `res`
+// final when no walk is needed.
+bool setup_segment(const Reference& ref, const ReferenceProjection& proj, const WalkParams& p,
+                   const Camera& camera, int x, int y, Segment* g, WalkResult* res) {
+  res->color = p.background;
   const int rw = ref.color.width, rh = ref.color.height;
-
-  // 6.1: the new ray, clipped to the bounds.
   const Vec3 d = camera.pixel_ray(x, y);
   double t0, t1;
-  if (!clip_ray_to_box(p.bounds, camera.position, d, 0.0, kInf, &t0, &t1)) return res;
+  if (!clip_ray_to_box(p.bounds, camera.position, d, 0.0, kInf, &t0, &t1)) return false;
 
-  // 6.2: h(t) = h0 + t * h1 in the reference image; the part of [t0, t1] in front of the
-  // reference camera and inside its image.
   const Vec3 c = camera.position - proj.position;
   const Homogeneous h0{dot(c, proj.row_x), dot(c, proj.row_y), dot(c, proj.row_w)};
   const Homogeneous h1{dot(d, proj.row_x), dot(d, proj.row_y), dot(d, proj.row_w)};
@@ -101,77 +143,129 @@ WalkResult walk_pixel(const Reference& ref, const ReferenceProjection& proj, con
   clip_linear(h0.y, h1.y, &ta, &tb);
   clip_linear(rh * h0.w - h0.y, rh * h1.w - h1.y, &ta, &tb);
   if (!(ta <= tb) || ta > t0) {
-    res.cls = PixelClass::kPossibleHit;
-    res.reason = PossibleReason::kUnseenStart;
-    return res;
+    res->cls = PixelClass::kPossibleHit;
+    res->reason = PossibleReason::kUnseenStart;
+    return false;
   }
 
-  // 6.3: the segment A -> B, inverse depth affine in the screen parameter s in [0, 1].
-  const double wa = h0.w + ta * h1.w, wb = h0.w + tb * h1.w;
-  const double ua = (h0.x + ta * h1.x) / wa, va = (h0.y + ta * h1.y) / wa;
-  const double ub = (h0.x + tb * h1.x) / wb, vb = (h0.y + tb * h1.y) / wb;
-  const double ra = 1.0 / wa, rb = 1.0 / wb;
-  const double du = ub - ua, dv = vb - va;
-  const bool x_major = std::fabs(du) >= std::fabs(dv);
-  const double major_a = x_major ? ua : va, major_d = x_major ? du : dv;
+  g->ta = ta;
+  g->tb = tb;
+  g->t1 = t1;
+  g->rw = rw;
+  g->rh = rh;
+  g->wa = h0.w + ta * h1.w;
+  g->wb = h0.w + tb * h1.w;
+  g->ua = (h0.x + ta * h1.x) / g->wa;
+  g->va = (h0.y + ta * h1.y) / g->wa;
+  g->ub = (h0.x + tb * h1.x) / g->wb;
+  g->vb = (h0.y + tb * h1.y) / g->wb;
+  g->ra = 1.0 / g->wa;
+  g->rb = 1.0 / g->wb;
+  g->du = g->ub - g->ua;
+  g->dv = g->vb - g->va;
+  const bool x_major = std::fabs(g->du) >= std::fabs(g->dv);
+  g->major_a = x_major ? g->ua : g->va;
+  g->major_d = x_major ? g->du : g->dv;
+  g->interior = 0;
+  g->step = g->major_d > 0 ? 1.0 : -1.0;
+  g->first_center = 0;
+  if (g->major_d != 0) {
+    g->first_center = g->major_d > 0 ? std::floor(g->major_a + 0.5) + 0.5
+                                     : std::ceil(g->major_a - 0.5) - 0.5;
+    g->interior = count_centers(g->first_center, g->step, g->major_a + g->major_d);
+  }
+  return true;
+}
 
-  // 6.4: the walk. Samples: A, the pixel centers of the major axis strictly inside the
-  // segment, B.
-  double prev_s = 0.0, prev_r = ra;
-  int prev_index = clamp_index(va, rh) * rw + clamp_index(ua, rw);
-  double prev_inv = ref.inv_depth[static_cast<size_t>(prev_index)];
-  if (prev_r < prev_inv) {
+// 6.5: the crossing between samples `a` (in front) and `b` (behind).
+void finish_crossing(const Reference& ref, const WalkParams& p, const Segment& g,
+                     const Segment::Sample& a, double inv_a, const Segment::Sample& b,
+                     double inv_b, WalkResult* res) {
+  const double front = a.r - inv_a;  // >= 0
+  const double behind = b.r - inv_b;  // < 0
+  const double alpha = front / (front - behind);
+  const double sc = a.s + alpha * (b.s - a.s);
+  const double uc = g.ua + sc * g.du, vc = g.va + sc * g.dv;
+  const double surface_inv = inv_a + alpha * (inv_b - inv_a);
+  const double lambda = sc * g.wa / (sc * g.wa + (1.0 - sc) * g.wb);
+  res->has_estimate = true;
+  res->depth = g.ta + lambda * (g.tb - g.ta);
+  res->color = interpolate_color(ref, uc, vc, surface_inv, p.tolerance, alpha < 0.5 ? a.index : b.index);
+  if (depths_agree(inv_a, inv_b, p.tolerance)) {
+    res->cls = PixelClass::kDefiniteHit;
+  } else {
+    res->cls = PixelClass::kPossibleHit;
+    res->reason = PossibleReason::kDepthJump;
+  }
+}
+
+// Largest reference inverse depth over pixel columns [x0, x1] and rows [y0, y1] (inclusive), an
+// upper bound read from the coarsest pyramid level that covers the box with 2x2 blocks.
+double max_inv_over(const Reference& ref, int x0, int x1, int y0, int y1) {
+  const int span = std::max(x1 - x0, y1 - y0) + 1;
+  int level = 0;
+  while (level + 1 < kMaxInvLevels && (2 << level) < span) ++level;
+  const int shift = level + 1;
+  const int bx0 = x0 >> shift, bx1 = x1 >> shift, by0 = y0 >> shift, by1 = y1 >> shift;
+  const std::vector<double>& m = ref.max_inv[static_cast<size_t>(level)];
+  const int mw = ref.max_inv_width[static_cast<size_t>(level)];
+  double best = 0;
+  for (int by = by0; by <= by1; ++by)
+    for (int bx = bx0; bx <= bx1; ++bx) best = std::max(best, m[static_cast<size_t>(by) * mw + bx]);
+  return best;
+}
+
+}  // namespace
+
+WalkResult walk_pixel(const Reference& ref, const ReferenceProjection& proj, const WalkParams& p,
+                      const Camera& camera, int x, int y, Traversal traversal) {
+  WalkResult res;
+  Segment g;
+  if (!setup_segment(ref, proj, p, camera, x, y, &g, &res)) return res;
+
+  // 6.4: the first sample must be in front.
+  Segment::Sample prev = g.sample(0);
+  double prev_inv = ref.inv_depth[static_cast<size_t>(prev.index)];
+  if (prev.r < prev_inv) {
     res.cls = PixelClass::kPossibleHit;
     res.reason = PossibleReason::kBehindAtStart;
     return res;
   }
-  const double step = major_d > 0 ? 1.0 : -1.0;
-  double center = major_d > 0 ? std::floor(major_a + 0.5) + 0.5 : std::ceil(major_a - 0.5) - 0.5;
-  const double major_b = major_a + major_d;
-  while (true) {
-    double s;
-    bool last = false;
-    if (major_d != 0 && (major_d > 0 ? center < major_b : center > major_b)) {
-      s = (center - major_a) / major_d;
-      center += step;
-    } else {
-      s = 1.0;
-      last = true;
-    }
-    const double u = last ? ub : ua + s * du;
-    const double v = last ? vb : va + s * dv;
-    const double r = last ? rb : ra + s * (rb - ra);
-    const int index = clamp_index(v, rh) * rw + clamp_index(u, rw);
-    const double inv = ref.inv_depth[static_cast<size_t>(index)];
-    if (r < inv) {
-      // 6.5: a crossing between the previous sample and this one.
-      const double front = prev_r - prev_inv;  // >= 0
-      const double behind = r - inv;           // < 0
-      const double alpha = front / (front - behind);
-      const double sc = prev_s + alpha * (s - prev_s);
-      const double uc = ua + sc * du, vc = va + sc * dv;
-      const double surface_inv = prev_inv + alpha * (inv - prev_inv);
-      const double lambda = sc * wa / (sc * wa + (1.0 - sc) * wb);
-      res.has_estimate = true;
-      res.depth = ta + lambda * (tb - ta);
-      const int nearest = alpha < 0.5 ? prev_index : index;
-      res.color = interpolate_color(ref, uc, vc, surface_inv, p.tolerance, nearest);
-      if (depths_agree(prev_inv, inv, p.tolerance)) {
-        res.cls = PixelClass::kDefiniteHit;
-      } else {
-        res.cls = PixelClass::kPossibleHit;
-        res.reason = PossibleReason::kDepthJump;
+  const int64_t last = g.interior + 1;
+  int64_t k = 1;
+  int64_t run = 8;  // hierarchical: how many samples to try to skip at once
+  while (k <= last) {
+    if (traversal == Traversal::kHierarchical && k + 1 < last) {
+      // Samples k .. k2 are all in front if the ray's nearest-to-far inverse depth over them
+      // (r is monotone along the segment) is at least the largest reference inverse depth of
+      // every pixel they can touch (pixel coordinates are monotone too).
+      const int64_t k2 = std::min(last, k + run - 1);
+      const Segment::Sample sa = g.sample(k), sb = g.sample(k2);
+      const int xa = sa.index % g.rw, xb = sb.index % g.rw;
+      const int ya = sa.index / g.rw, yb = sb.index / g.rw;
+      const double bound = max_inv_over(ref, std::min(xa, xb), std::max(xa, xb),
+                                        std::min(ya, yb), std::max(ya, yb));
+      if (std::min(sa.r, sb.r) >= bound) {
+        prev = sb;
+        prev_inv = ref.inv_depth[static_cast<size_t>(sb.index)];
+        k = k2 + 1;
+        run = std::min<int64_t>(run * 2, 64);
+        continue;
       }
+      run = std::max<int64_t>(run / 2, 2);
+    }
+    const Segment::Sample cur = g.sample(k);
+    const double inv = ref.inv_depth[static_cast<size_t>(cur.index)];
+    if (cur.r < inv) {
+      finish_crossing(ref, p, g, prev, prev_inv, cur, inv, &res);
       return res;
     }
-    if (last) break;
-    prev_s = s;
-    prev_r = r;
-    prev_index = index;
+    prev = cur;
     prev_inv = inv;
+    ++k;
   }
   // 6.4, end: in front all the way.
-  if (tb < t1) {
+  if (g.tb < g.t1) {
     res.cls = PixelClass::kPossibleHit;
     res.reason = PossibleReason::kLeftReference;
   }
@@ -179,7 +273,7 @@ WalkResult walk_pixel(const Reference& ref, const ReferenceProjection& proj, con
 }
 
 void extract(const Reference& ref, const WalkParams& params, const Camera& camera, int threads,
-             Extraction* out) {
+             Extraction* out, Traversal traversal) {
   const int w = camera.width, h = camera.height;
   const size_t n = static_cast<size_t>(w) * h;
   out->width = w;
@@ -194,7 +288,7 @@ void extract(const Reference& ref, const WalkParams& params, const Camera& camer
     for (int y = y0; y < y1; ++y) {
       for (int x = 0; x < w; ++x) {
         const size_t i = static_cast<size_t>(y) * w + x;
-        const WalkResult r = walk_pixel(ref, proj, params, camera, x, y);
+        const WalkResult r = walk_pixel(ref, proj, params, camera, x, y, traversal);
         out->cls[i] = r.cls;
         out->reason[i] = r.reason;
         out->color.pixels[i] = r.color;

@@ -59,9 +59,13 @@ struct ReferenceProjection {
         row_w(c.forward) {}
 };
 
-// The plain pixel-by-pixel walk for pixel (x, y) of `camera`.
+// How the walk visits its samples. Both give the same result bit for bit (tested): the
+// hierarchical one only skips runs of samples that a max-depth pyramid proves to be in front.
+enum class Traversal : uint8_t { kPlain, kHierarchical };
+
+// The walk for pixel (x, y) of `camera`. kPlain is the oracle.
 WalkResult walk_pixel(const Reference& ref, const ReferenceProjection& proj, const WalkParams& p,
-                      const Camera& camera, int x, int y);
+                      const Camera& camera, int x, int y, Traversal traversal = Traversal::kPlain);
 
 // R_I over a whole frame: the extracted image I_E and the list of possible-hit pixels.
 struct Extraction {
@@ -77,6 +81,6 @@ struct Extraction {
 // Runs walk_pixel on every pixel, split over `threads` threads by rows (results do not depend
 // on the split).
 void extract(const Reference& ref, const WalkParams& params, const Camera& camera, int threads,
-             Extraction* out);
+             Extraction* out, Traversal traversal = Traversal::kHierarchical);
 
 }  // namespace ibrac

@@ -18,7 +18,37 @@ struct Reference {
   ColorImage color;
   std::vector<uint16_t> depth_code;  // row-major, 0 = background
   std::vector<double> inv_depth;     // code_to_inv_depth of each code
+  // max_inv[L] holds, for each block of 2^(L+1) x 2^(L+1) pixels, the largest inverse depth
+  // (the nearest surface) in it: the hierarchical walk skips blocks the ray is in front of.
+  std::vector<std::vector<double>> max_inv;
+  std::vector<int> max_inv_width;  // blocks per row at each level
 };
+
+inline constexpr int kMaxInvLevels = 5;  // blocks of 2 .. 32 pixels
+
+// Builds max_inv from inv_depth.
+inline void build_max_pyramid(Reference* ref) {
+  ref->max_inv.clear();
+  ref->max_inv.reserve(kMaxInvLevels);
+  ref->max_inv_width.clear();
+  const std::vector<double>* src = &ref->inv_depth;
+  int w = ref->color.width, h = ref->color.height;
+  for (int level = 0; level < kMaxInvLevels; ++level) {
+    const int nw = (w + 1) / 2, nh = (h + 1) / 2;
+    std::vector<double> dst(static_cast<size_t>(nw) * nh, 0.0);
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) {
+        double& m = dst[static_cast<size_t>(y / 2) * nw + x / 2];
+        const double v = (*src)[static_cast<size_t>(y) * w + x];
+        if (v > m) m = v;
+      }
+    ref->max_inv.push_back(std::move(dst));
+    ref->max_inv_width.push_back(nw);
+    src = &ref->max_inv.back();
+    w = nw;
+    h = nh;
+  }
+}
 
 // Fills inv_depth from depth_code with the mapping of the reference's camera and bounds.
 inline void finish_reference(const Aabb& bounds, Reference* ref) {
@@ -26,6 +56,7 @@ inline void finish_reference(const Aabb& bounds, Reference* ref) {
   ref->inv_depth.resize(ref->depth_code.size());
   for (size_t i = 0; i < ref->depth_code.size(); ++i)
     ref->inv_depth[i] = code_to_inv_depth(m, ref->depth_code[i]);
+  build_max_pyramid(ref);
 }
 
 }  // namespace ibrac

@@ -4,10 +4,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 
 #include "decoder/predicted_frame.h"
 #include "encoder/codec_test_util.h"
 #include "encoder/encoder.h"
+#include "volume/volume_scene.h"
 
 namespace ibrac {
 namespace {
@@ -183,6 +185,43 @@ TEST(Classification, LargerToleranceNeverGivesMoreResidual) {
     last = n;
   }
   EXPECT_LT(last, first);
+}
+
+}  // namespace
+}  // namespace ibrac
+
+namespace ibrac {
+namespace {
+
+// Every faster traversal equals the plain walk, pixel for pixel (the plain walk is the oracle).
+TEST(Traversal, HierarchicalEqualsPlainOnBothBuiltinScenes) {
+  RenderSettings settings = fast_settings();
+  settings.volume.step_voxels = 1.5;
+  for (auto scene : {make_builtin_mesh(settings), make_builtin_volume(settings)}) {
+    const Aabb b = scene->bounds();
+    const WalkParams params{stream_bounds(b), kDefaultTolerance, scene->background()};
+    const Camera ref_cam = orbit_camera(b.center(), 2.6 * b.radius(), 0, 96, 80, 100);
+    const Reference ref = render_reference(*scene, ref_cam, params.bounds, 0);
+    const ReferenceProjection proj(ref_cam);
+    int compared = 0;
+    for (double deg : {0.0, 1.0, 3.0, 9.0, 25.0, -40.0, 90.0, 180.0}) {
+      for (double dist : {2.6, 1.6, 0.7}) {
+        const Camera cam = orbit_camera(b.center(), dist * b.radius(), deg, 96, 80, 100);
+        for (int y = 0; y < cam.height; ++y)
+          for (int x = 0; x < cam.width; ++x) {
+            const WalkResult a = walk_pixel(ref, proj, params, cam, x, y, Traversal::kPlain);
+            const WalkResult h = walk_pixel(ref, proj, params, cam, x, y, Traversal::kHierarchical);
+            ASSERT_EQ(a.cls, h.cls) << deg << " " << dist << " (" << x << "," << y << ")";
+            ASSERT_EQ(a.reason, h.reason);
+            ASSERT_EQ(a.has_estimate, h.has_estimate);
+            ASSERT_EQ(a.color, h.color);
+            ASSERT_EQ(std::memcmp(&a.depth, &h.depth, sizeof(double)), 0);
+            ++compared;
+          }
+      }
+    }
+    EXPECT_EQ(compared, 24 * 96 * 80);
+  }
 }
 
 }  // namespace

@@ -1,1 +1,12 @@
-# server layer: see docs/architecture.md
+# server layer: see docs/architecture.md. `ibrac serve`'s HTTP + WebSocket server (Boost.Beast).
+# web_server.cpp is the only translation unit that sees Beast (it compiles for most of a
+# minute); the protocol and the file lookup are plain C++ and unit-tested on their own.
+add_library(ibrac_server STATIC web_server.cpp protocol.cpp static_files.cpp)
+target_link_libraries(ibrac_server
+  PUBLIC ibrac_encoder
+  PRIVATE ibrac_scene ibrac_web_assets Boost::headers Threads::Threads
+          nlohmann_json::nlohmann_json)
+
+add_executable(ibrac_server_test server_test.cpp)
+target_link_libraries(ibrac_server_test PRIVATE ibrac_server ibrac_scene GTest::gtest_main)
+gtest_discover_tests(ibrac_server_test)

@@ -91,9 +91,21 @@ StatusOr<TransferFunction> TransferFunction::from_points(std::string name,
   return tf;
 }
 
+Status TransferFunction::set_gradient_ramp(double lo, double hi) {
+  if (!(lo >= 0 && hi > lo && hi <= 1e6)) {
+    return invalid_argument("gradient ramp " + number_text(lo) + " " + number_text(hi) +
+                            " must satisfy 0 <= lo < hi");
+  }
+  gradient_lo_ = lo;
+  gradient_hi_ = hi;
+  return Status::Ok();
+}
+
 StatusOr<TransferFunction> TransferFunction::parse(std::string_view text,
                                                    const std::string& source) {
   std::vector<TfPoint> points;
+  bool has_ramp = false;
+  double ramp[2] = {0, 0};
   int line_no = 0;
   size_t pos = 0;
   while (pos <= text.size()) {
@@ -109,6 +121,15 @@ StatusOr<TransferFunction> TransferFunction::parse(std::string_view text,
     int count = 0;
     size_t i = 0;
     const std::string where = source + ":" + std::to_string(line_no);
+    // "gradient lo hi": the one keyword line.
+    bool gradient_line = false;
+    {
+      size_t b = line.find_first_not_of(" \t\r");
+      if (b != std::string_view::npos && line.substr(b, 8) == "gradient") {
+        gradient_line = true;
+        i = b + 8;
+      }
+    }
     while (true) {
       while (i < line.size() && (line[i] == ' ' || line[i] == '\t' || line[i] == '\r' ||
                                  line[i] == ',')) {
@@ -130,6 +151,18 @@ StatusOr<TransferFunction> TransferFunction::parse(std::string_view text,
       ++count;
       i = j;
     }
+    if (gradient_line) {
+      if (count != 2) {
+        return invalid_argument(where + ": expected \"gradient lo hi\", got " +
+                                std::to_string(count) + " numbers");
+      }
+      if (has_ramp) return invalid_argument(where + ": second gradient line");
+      has_ramp = true;
+      ramp[0] = f[0];
+      ramp[1] = f[1];
+      if (eol == text.size()) break;
+      continue;
+    }
     if (count == 0) continue;
     if (count != 5) {
       return invalid_argument(where + ": expected 5 numbers (value r g b a), got " +
@@ -147,7 +180,9 @@ StatusOr<TransferFunction> TransferFunction::parse(std::string_view text,
     if (eol == text.size()) break;
   }
   if (points.empty()) return invalid_argument(source + ": no control points");
-  return from_points(source, std::move(points));
+  IBRAC_ASSIGN_OR_RETURN(TransferFunction tf, from_points(source, std::move(points)));
+  if (has_ramp) IBRAC_RETURN_IF_ERROR(tf.set_gradient_ramp(ramp[0], ramp[1]).with_context(source));
+  return tf;
 }
 
 StatusOr<TransferFunction> TransferFunction::load(const std::string& path) {
@@ -198,6 +233,7 @@ std::string TransferFunction::to_text() const {
   for (const TfPoint& p : points_) {
     s << p.value << ' ' << p.r << ' ' << p.g << ' ' << p.b << ' ' << p.a << '\n';
   }
+  if (has_gradient_ramp()) s << "gradient " << gradient_lo_ << ' ' << gradient_hi_ << '\n';
   return s.str();
 }
 

@@ -6,7 +6,9 @@
 // world box), so a transfer function means the same at any step size and for the same data
 // at any resolution; the renderer corrects it for its step. It comes from a preset
 // ("grayscale", "ct-bone", "mri-brain", "builtin"), from a .tf text file
-// (docs/transfer-functions.md), or is derived from the data's histogram ("auto").
+// (docs/transfer-functions.md), or is derived from the data's histogram ("auto"). Optionally
+// the opacity is also scaled by a ramp over the gradient magnitude, which shows boundaries and
+// lets homogeneous tissue fade (Levoy's boundary emphasis).
 #pragma once
 
 #include <string>
@@ -43,6 +45,13 @@ class TransferFunction {
   // above it gets faint warm colors, the brightest percent becomes nearly opaque.
   static TransferFunction automatic(const VolumeGrid& grid);
 
+  // Opacity is scaled by a linear ramp from 0 at gradient magnitude lo to 1 at hi, measured as
+  // the value change over kTfReferenceLength; 0 <= lo < hi. Off by default (factor 1).
+  Status set_gradient_ramp(double lo, double hi);
+  bool has_gradient_ramp() const { return gradient_hi_ > 0; }
+  double gradient_lo() const { return gradient_lo_; }
+  double gradient_hi() const { return gradient_hi_; }
+
   // Linear interpolation between the control points around v (v clamped to [0, 1]).
   TfPoint evaluate(double v) const;
   const std::string& name() const { return name_; }
@@ -54,6 +63,7 @@ class TransferFunction {
  private:
   std::string name_;
   std::vector<TfPoint> points_;
+  double gradient_lo_ = 0, gradient_hi_ = 0;
 };
 
 // "auto" gives the preset named by auto_hint, or automatic(grid) when the hint is empty; a

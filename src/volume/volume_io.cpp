@@ -84,18 +84,14 @@ int32_t get_i32(const uint8_t* p, bool big) {
   return static_cast<int32_t>(v);
 }
 
-// brainsmall.den, the one .den data set in circulation, is stored with x = patient
-// right-to-left... see docs/volume-rendering.md ("Orientation of .den files"): its volume z
-// axis runs from the top of the head down and volume y from the face to the back.
+// .den files carry no orientation. brainsmall.den, the one .den data set in circulation,
+// holds sagittal slices: volume x runs from the face to the back of the head (anterior to
+// posterior), y from the top of the head down (superior to inferior) and z across (taken to be
+// towards the patient's right, which makes the index frame right-handed; nothing in the file
+// says otherwise). docs/volumes.md shows how this was read off the slices.
 VolumeOrientation den_orientation() {
-  VolumeOrientation o;
-  o.axis[0] = 0;
-  o.axis[1] = 2;
-  o.axis[2] = 1;
-  o.flip[0] = false;
-  o.flip[1] = true;
-  o.flip[2] = true;
-  return o;
+  const int ras[3] = {-2, -3, 1};
+  return orientation_from_ras(ras);
 }
 
 }  // namespace
@@ -141,16 +137,10 @@ StatusOr<VolumeData> load_den(const std::string& path) {
                          read_file_range(path, kDenHeaderBytes, payload));
   VolumeData out;
   for (int i = 0; i < 3; ++i) out.grid.dims[i] = static_cast<int>(map_len[i]);
-  // .den has no voxel size. The map is a resampling of an extracted region of extr_len
-  // voxels; if those were cubic, map voxels measure extr_len / map_len. brainsmall.den gives
-  // (2, 2, 1.3), which shows the head in its real proportions (docs/volume-rendering.md).
-  double sp[3];
-  for (int i = 0; i < 3; ++i) {
-    sp[i] = extr_len[i] > 0 ? static_cast<double>(extr_len[i]) / static_cast<double>(map_len[i])
-                            : 1.0;
-    if (sp[i] < 0.01 || sp[i] > 100) sp[i] = 1.0;
-  }
-  out.grid.spacing = Vec3(sp[0], sp[1], sp[2]);
+  // .den has no voxel size; VolPack renders its voxels as cubes, and so does ibrac. (The
+  // header's extr_len / map_len ratio would give brainsmall.den voxels of 2 x 2 x 1.3, a head
+  // only 0.65 as broad as long; cubes give 0.93, within the human range. docs/volumes.md.)
+  (void)extr_len;
   out.grid.values = normalize_samples(bytes.data(), n, SampleType::kUint8, false);
   out.orientation = den_orientation();
   out.format = "den";

@@ -304,6 +304,10 @@ VolumeTrace VolumeRenderer::trace(const Camera& camera, int x, int y) const {
   const float depth_level = static_cast<float>(settings_.depth_opacity);
   const float stop_level = static_cast<float>(settings_.termination_opacity);
   const float ref_over_world = static_cast<float>(kTfReferenceLength);
+  const bool ramp = tf_.has_gradient_ramp();
+  const float ramp_lo = static_cast<float>(tf_.gradient_lo());
+  const float ramp_scale =
+      ramp ? static_cast<float>(1.0 / (tf_.gradient_hi() - tf_.gradient_lo())) : 0.0f;
 
   const auto value_at = [&](int64_t i) {
     const double t = static_cast<double>(i) * dt;
@@ -353,11 +357,21 @@ VolumeTrace VolumeRenderer::trace(const Camera& camera, int x, int y) const {
     have_front = true;
     ++k;
     if (e.a <= 0) continue;
-    float sr = e.r, sg = e.g, sb = e.b;
-    if (shading) {
+    float sr = e.r, sg = e.g, sb = e.b, sa = e.a;
+    if (shading || ramp) {
       const Vec3 g = gradient(ux, uy, uz);
       const double gm = length(g);
-      if (gm > 0) {
+      if (ramp) {
+        // Boundary emphasis: opacity (and, premultiplied, color) scaled by the gradient ramp.
+        const float f = std::clamp(
+            (static_cast<float>(gm) * ref_over_world - ramp_lo) * ramp_scale, 0.0f, 1.0f);
+        if (f <= 0) continue;
+        sr *= f;
+        sg *= f;
+        sb *= f;
+        sa *= f;
+      }
+      if (shading && gm > 0) {
         Vec3 n = g * (-1.0 / gm);  // from dense to less dense: the outward normal
         if (dot(n, view) < 0) n = n * -1.0;
         const float diffuse = static_cast<float>(std::max(0.0, dot(n, light)));
@@ -365,7 +379,7 @@ VolumeTrace VolumeRenderer::trace(const Camera& camera, int x, int y) const {
         for (int i = 0; i < 5; ++i) spec *= spec;  // exponent 32
         const float w = std::min(1.0f, static_cast<float>(gm) * ref_over_world / kShadeGradient);
         const float lit = kAmbient + kDiffuse * diffuse;
-        const float hi = kSpecular * spec * e.a;  // colors are premultiplied by opacity
+        const float hi = kSpecular * spec * sa;  // colors are premultiplied by opacity
         sr += w * (sr * lit + hi - sr);
         sg += w * (sg * lit + hi - sg);
         sb += w * (sb * lit + hi - sb);
@@ -376,7 +390,7 @@ VolumeTrace VolumeRenderer::trace(const Camera& camera, int x, int y) const {
     cg += rest * sg;
     cb += rest * sb;
     const float before = alpha;
-    alpha += rest * e.a;
+    alpha += rest * sa;
     if (!have_depth && alpha >= depth_level) {
       // Opacity crossed the level between the previous grid point and this one.
       const double f = (depth_level - before) / (alpha - before);

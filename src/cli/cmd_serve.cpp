@@ -1,0 +1,139 @@
+// `ibrac serve`: the web remote-rendering server. Loads one or more scenes, then serves the
+// browser client and streams IBRAC frames over a WebSocket (docs/protocol.md) until Ctrl-C.
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "cli/cli_scene_options.h"
+#include "cli/command.h"
+#include "encoder/encoder.h"
+#include "server/web_server.h"
+
+namespace ibrac::cli {
+namespace {
+
+struct ServeCli {
+  SceneCli scene;
+  std::vector<std::string> scenes;  // --scene, repeatable
+  std::string bind = "127.0.0.1";
+  int port = 8080;
+  EncoderConfig codec;
+  std::string web_root;
+  int max_sessions = 16;
+  bool verbose = false;
+};
+
+std::string join(const std::vector<std::string>& v) {
+  std::string s;
+  for (const std::string& e : v) s += (s.empty() ? "" : ", ") + e;
+  return s;
+}
+
+Status run_serve(const ServeCli& cli) {
+  IBRAC_ASSIGN_OR_RETURN(auto size, parse_size(cli.scene.size));
+  server::ServeOptions options;
+  options.bind = cli.bind;
+  options.port = cli.port;
+  options.width = size.first;
+  options.height = size.second;
+  options.codec = cli.codec;
+  options.web_root = cli.web_root;
+  options.max_sessions = cli.max_sessions;
+  if (!(cli.codec.tolerance > 0 && cli.codec.tolerance <= 1))
+    return invalid_argument("--tolerance: must be in (0, 1]");
+  if (!(cli.codec.max_residual > 0 && cli.codec.max_residual <= 1))
+    return invalid_argument("--max-residual: must be in (0, 1]");
+  if (cli.codec.iframe_interval < 0) return invalid_argument("--iframe-interval: must be >= 0");
+
+  std::vector<std::string> names = cli.scenes;
+  if (names.empty()) names.push_back(SceneCli{}.scene);
+  for (const std::string& name : names) {
+    for (const server::ServedScene& s : options.scenes)
+      if (s.name == name) return invalid_argument("--scene: '" + name + "' is given twice");
+    SceneCli one = cli.scene;
+    one.scene = name;
+    IBRAC_ASSIGN_OR_RETURN(Scene scene, load_scene_from_cli(one));
+    options.scenes.push_back({name, scene.renderer});
+  }
+  const std::string what = (names.size() == 1 ? "scene " : "scenes ") + join(names) + ", " +
+                           std::to_string(size.first) + "x" + std::to_string(size.second);
+  options.on_listening = [what](const std::string& url) {
+    std::printf("ibrac: serving %s (%s); Ctrl-C to stop\n", url.c_str(), what.c_str());
+    std::fflush(stdout);
+  };
+  if (cli.verbose) {
+    options.log = [](const std::string& line) { std::fprintf(stderr, "ibrac: %s\n", line.c_str()); };
+  }
+  return server::serve(options);
+}
+
+const bool registered = register_command({60, [](CLI::App& app) -> std::function<int()> {
+  auto cli = std::make_shared<ServeCli>();
+  CLI::App* sub = app.add_subcommand(
+      "serve", "Serve the web client and stream IBRAC frames to browsers over a WebSocket");
+  sub->footer(
+      "Open the printed address in a browser: drag to orbit, wheel to zoom, right- or\n"
+      "shift-drag to pan, 'r' to reset. Each browser gets its own camera and references.\n"
+      "Examples:\n"
+      "  ibrac serve\n"
+      "  ibrac serve --scene data/brainsmall.den --scene builtin:mesh --port 8080\n"
+      "  ibrac serve --port 0      (any free port; the address is printed)");
+  add_scene_options(sub, &cli->scene);
+  // The shared --scene takes one scene; serve takes several, so it gets its own option.
+  sub->remove_option(sub->get_option("--scene"));
+  sub->add_option("--scene", cli->scenes,
+                  wrap_help("What to serve, repeatable: builtin:volume, builtin:mesh or a data "
+                            "file (see `ibrac render --help`). The page can switch between "
+                            "several. Default: builtin:volume"))
+      ->type_name("SCENE")
+      ->allow_extra_args(false)
+      ->group("Scene");
+  const char* net = "Network";
+  sub->add_option("--bind", cli->bind,
+                  wrap_help("Address to listen on; 0.0.0.0 or :: to accept other machines. "
+                            "Default: 127.0.0.1"))
+      ->type_name("ADDR")
+      ->group(net);
+  sub->add_option("--port", cli->port,
+                  wrap_help("TCP port, 0..65535; 0 picks a free one and prints it. Default: 8080"))
+      ->type_name("N")
+      ->group(net);
+  sub->add_option("--max-sessions", cli->max_sessions,
+                  wrap_help("Browsers connected at once; more are refused (HTTP 503). "
+                            "Default: 16"))
+      ->type_name("N")
+      ->group(net);
+  sub->add_option("--web-root", cli->web_root,
+                  wrap_help("Serve the client's files from this folder instead of the copies "
+                            "built into the binary (for working on the page). Default: built in"))
+      ->type_name("DIR")
+      ->group(net);
+  sub->add_flag("-v,--verbose", cli->verbose,
+                wrap_help("Log sessions and every frame sent to stderr"))
+      ->group(net);
+  const char* codec = "Codec (each session's start values)";
+  sub->add_option("--tolerance", cli->codec.tolerance,
+                  wrap_help("Smoothness threshold of R_I, a relative jump in inverse depth, "
+                            "in (0, 1]; the page can change it. Smaller: more pixels rendered "
+                            "and sent, closer to R_M. Default: 0.02"))
+      ->type_name("T")
+      ->group(codec);
+  sub->add_option("--max-residual", cli->codec.max_residual,
+                  wrap_help("A new I-frame when R_I leaves more than this fraction of the "
+                            "pixels to R_M, in (0, 1]. Default: 0.15"))
+      ->type_name("F")
+      ->group(codec);
+  sub->add_option("--iframe-interval", cli->codec.iframe_interval,
+                  wrap_help("Also a new I-frame every K frames; 0: never by count. Default: 0"))
+      ->type_name("K")
+      ->group(codec);
+  sub->add_flag("--derived-references", cli->codec.derived_references,
+                wrap_help("Each P-frame's derived image becomes the next reference (the "
+                          "paper's variant) instead of the last I-frame. Default: off"))
+      ->group(codec);
+  return [cli] { return report(run_serve(*cli)); };
+}});
+
+}  // namespace
+}  // namespace ibrac::cli

@@ -1,0 +1,559 @@
+// The only translation unit that includes Beast (it takes most of a minute to compile): the
+// listener, the HTTP file server and the WebSocket sessions. The protocol's messages are built
+// and parsed in protocol.cpp, the files found in static_files.cpp.
+//
+// Threads: one I/O thread runs every socket, each connection on its own strand. Encoding runs on
+// a worker pool; a session posts at most one job at a time and gets the result back on its
+// strand. Per session the state is a single pending request (`desired_`: the newest camera and
+// controls, merged), one job in flight, and a write queue that holds at most one frame: the
+// next job starts only when the previous frame has been handed to the socket. So nothing grows
+// without bound, a client that stops reading only stalls itself (and is dropped by the idle
+// timeout), and since no frame is ever dropped after encoding, every P-frame's reference has
+// been sent (docs/protocol.md section 5).
+#include "server/web_server.h"
+
+#include <atomic>
+#include <boost/asio/co_spawn.hpp>
+#include <boost/asio/detached.hpp>
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/post.hpp>
+#include <boost/asio/redirect_error.hpp>
+#include <boost/asio/signal_set.hpp>
+#include <boost/asio/steady_timer.hpp>
+#include <boost/asio/strand.hpp>
+#include <boost/asio/thread_pool.hpp>
+#include <boost/asio/use_awaitable.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
+#include <boost/beast/websocket.hpp>
+#include <chrono>
+#include <deque>
+#include <exception>
+#include <mutex>
+#include <thread>
+
+#include "base/hash.h"
+#include "server/protocol.h"
+#include "server/static_files.h"
+
+namespace ibrac::server {
+namespace {
+
+namespace asio = boost::asio;
+namespace beast = boost::beast;
+namespace http = beast::http;
+namespace websocket = beast::websocket;
+using tcp = asio::ip::tcp;
+using Executor = asio::strand<asio::io_context::executor_type>;
+using namespace std::chrono_literals;
+
+constexpr auto kHttpTimeout = 30s;
+// WebSocket: pings after half of this without traffic; closed when nothing comes back.
+constexpr auto kIdleTimeout = 60s;
+constexpr auto kHandshakeTimeout = 30s;
+// Unsent messages a session may accumulate (error replies to a client that is not reading)
+// before it is disconnected.
+constexpr size_t kMaxQueuedMessages = 64;
+// On SIGINT/SIGTERM: time the sessions get to send their close frames.
+constexpr auto kShutdownGrace = 500ms;
+
+class WsSession;
+
+struct Server {
+  explicit Server(const ServeOptions& o)
+      : opts(o),
+        workers(static_cast<size_t>(o.encode_threads > 0
+                                        ? o.encode_threads
+                                        : std::max(2u, std::thread::hardware_concurrency()))) {}
+
+  void log(const std::string& line) const {
+    if (opts.log) opts.log(line);
+  }
+
+  const ServeOptions& opts;
+  std::vector<SceneInfo> scene_infos;
+  std::vector<OrbitView> default_views;  // per scene
+  asio::io_context ioc{1};
+  asio::thread_pool workers;
+  tcp::acceptor acceptor{ioc};
+  std::atomic<int> sessions{0};
+  std::atomic<uint64_t> next_session_id{1};
+  std::mutex live_mu;
+  std::vector<std::weak_ptr<WsSession>> live;
+};
+
+// Completion of a detached coroutine: an exception costs that connection, never the server.
+auto log_exception(Server& s, const char* what) {
+  return [&s, what](std::exception_ptr e) {
+    if (!e) return;
+    try {
+      std::rethrow_exception(e);
+    } catch (const std::exception& ex) {
+      s.log(std::string(what) + ": " + ex.what());
+    }
+  };
+}
+
+struct Outgoing {
+  enum Kind { kText, kBinary, kClose } kind = kText;
+  std::string data;
+  bool ends_frame = false;  // the binary half of a frame (counts against the one-frame limit)
+  websocket::close_reason reason;
+};
+
+Outgoing text(std::string s) { return {Outgoing::kText, std::move(s), false, {}}; }
+Outgoing binary(const std::vector<uint8_t>& b, bool ends_frame) {
+  return {Outgoing::kBinary, std::string(b.begin(), b.end()), ends_frame, {}};
+}
+
+// What the session should show next: every client message updates it, the next job takes a
+// snapshot. This single slot is the whole request queue.
+struct Desired {
+  std::optional<int64_t> id;
+  int scene = 0;
+  double tolerance = 0;
+  OrbitView view;
+  bool restart = true;  // a new stream (sequence header, then an I-frame) is due
+  bool dirty = true;    // a frame is due
+};
+
+class WsSession : public std::enable_shared_from_this<WsSession> {
+ public:
+  WsSession(Server& server, beast::tcp_stream stream, std::string peer)
+      : server_(server),
+        ws_(std::move(stream)),
+        strand_(ws_.get_executor().target<Executor>() ? *ws_.get_executor().target<Executor>()
+                                                       : asio::make_strand(server.ioc)),
+        id_(server.next_session_id++),
+        peer_(std::move(peer)) {
+    ++server_.sessions;
+    desired_.tolerance = server_.opts.codec.tolerance;
+    desired_.view = server_.default_views[0];
+  }
+  ~WsSession() { --server_.sessions; }
+
+  static asio::awaitable<void> run(std::shared_ptr<WsSession> self,
+                                   http::request<http::string_body> req) {
+    co_await self->run_impl(std::move(req));
+  }
+
+  // SIGINT/SIGTERM: a close frame after whatever is being written.
+  void shutdown() {
+    if (!open_) return;
+    Outgoing m;
+    m.kind = Outgoing::kClose;
+    m.reason = websocket::close_reason(websocket::close_code::going_away, "server shutting down");
+    push(std::move(m));
+  }
+
+  const Executor& strand() const { return strand_; }
+
+ private:
+  asio::awaitable<void> run_impl(http::request<http::string_body> req) {
+    beast::error_code ec;
+    ws_.set_option(websocket::stream_base::timeout{kHandshakeTimeout, kIdleTimeout, true});
+    ws_.set_option(websocket::stream_base::decorator(
+        [](websocket::response_type& res) { res.set(http::field::server, "ibrac"); }));
+    ws_.read_message_max(kMaxClientMessageBytes);
+    ws_.auto_fragment(false);
+    co_await ws_.async_accept(req, asio::redirect_error(asio::use_awaitable, ec));
+    if (ec) co_return;
+    open_ = true;
+    {
+      std::lock_guard lock(server_.live_mu);
+      std::erase_if(server_.live, [](const std::weak_ptr<WsSession>& w) { return w.expired(); });
+      server_.live.push_back(weak_from_this());
+    }
+    server_.log("session " + std::to_string(id_) + " from " + peer_ + " opened");
+    push(text(hello_message(server_.scene_infos, server_.opts.width, server_.opts.height)));
+    maybe_encode();
+
+    beast::flat_buffer buffer;
+    for (;;) {
+      co_await ws_.async_read(buffer, asio::redirect_error(asio::use_awaitable, ec));
+      if (ec) break;
+      if (ws_.got_text()) {
+        on_text(beast::buffers_to_string(buffer.data()));
+      } else {
+        send_error(std::nullopt, "binary messages are not accepted: send JSON text");
+      }
+      buffer.consume(buffer.size());
+    }
+    open_ = false;
+    // The message being written (if any) stays: its buffer is in use until the write ends.
+    while (outq_.size() > (writing_ ? 1u : 0u)) outq_.pop_back();
+    const websocket::close_reason& r = ws_.reason();
+    std::string why = ec == websocket::error::closed
+                          ? "closed by the client (code " + std::to_string(r.code) + ")"
+                          : ec.message();
+    server_.log("session " + std::to_string(id_) + " ended: " + why);
+  }
+
+  void on_text(const std::string& message) {
+    ClientMessage m;
+    const Status st = parse_client_message(message, &m);
+    if (!st.ok()) return send_error(m.id, st.message());
+    const ServedScene& scene = server_.opts.scenes[static_cast<size_t>(desired_.scene)];
+    switch (m.type) {
+      case ClientMessageType::kCamera: {
+        const Status v = check_view(m.view, scene.renderer->bounds());
+        if (!v.ok()) return send_error(m.id, "camera: " + v.message());
+        desired_.view = m.view;
+        break;
+      }
+      case ClientMessageType::kTolerance:
+        desired_.tolerance = m.tolerance;
+        desired_.restart = true;
+        break;
+      case ClientMessageType::kScene: {
+        const auto& list = server_.opts.scenes;
+        size_t i = 0;
+        while (i < list.size() && list[i].name != m.scene) ++i;
+        if (i == list.size()) return send_error(m.id, "scene: no scene of that name is served");
+        desired_.scene = static_cast<int>(i);
+        desired_.view = server_.default_views[i];
+        desired_.restart = true;
+        break;
+      }
+      case ClientMessageType::kReset:
+        desired_.view = server_.default_views[static_cast<size_t>(desired_.scene)];
+        desired_.restart = true;
+        break;
+    }
+    desired_.id = m.id;
+    desired_.dirty = true;
+    maybe_encode();
+  }
+
+  void send_error(std::optional<int64_t> id, const std::string& message) {
+    if (outq_.size() >= kMaxQueuedMessages) {
+      // The client sends faster than it reads our replies: drop the connection (a graceful
+      // close would queue behind the very writes that do not drain).
+      server_.log("session " + std::to_string(id_) + ": too many unread replies, disconnecting");
+      beast::error_code ignored;
+      beast::get_lowest_layer(ws_).socket().close(ignored);
+      open_ = false;
+      return;
+    }
+    push(text(error_message(id, message)));
+  }
+
+  void maybe_encode() {
+    if (!open_ || encoding_ || !desired_.dirty || frames_unsent_ > 0) return;
+    Job job{desired_.id, desired_.scene, desired_.tolerance, desired_.view, desired_.restart};
+    desired_.dirty = false;
+    desired_.restart = false;
+    encoding_ = true;
+    asio::post(server_.workers, [self = shared_from_this(), job] {
+      std::vector<Outgoing> out;
+      try {
+        out = self->encode_job(job);
+      } catch (const std::exception& e) {
+        out = {text(error_message(job.id, std::string("server error: ") + e.what()))};
+      }
+      asio::post(self->strand_, [self, out = std::move(out)]() mutable {
+        self->on_job_done(std::move(out));
+      });
+    });
+  }
+
+  struct Job {
+    std::optional<int64_t> id;
+    int scene;
+    double tolerance;
+    OrbitView view;
+    bool restart;
+  };
+
+  // Worker thread. Only one job per session runs at a time, so encoder_ needs no lock.
+  std::vector<Outgoing> encode_job(const Job& job) {
+    const ServeOptions& o = server_.opts;
+    const ServedScene& scene = o.scenes[static_cast<size_t>(job.scene)];
+    std::vector<Outgoing> out;
+    if (job.restart || !encoder_ || job.scene != encoder_scene_ ||
+        job.tolerance != encoder_tolerance_) {
+      EncoderConfig config = o.codec;
+      config.tolerance = job.tolerance;
+      StatusOr<std::unique_ptr<Encoder>> enc = Encoder::create(scene.renderer, o.width, o.height, config);
+      if (!enc.ok()) return {text(error_message(job.id, enc.status().message()))};
+      encoder_ = std::move(enc.value());
+      encoder_scene_ = job.scene;
+      encoder_tolerance_ = job.tolerance;
+      StreamInfo info;
+      info.id = job.id;
+      info.scene_index = job.scene;
+      info.scene = scene.name;
+      info.width = o.width;
+      info.height = o.height;
+      info.config = config;
+      info.bounds = encoder_->header().bounds;
+      info.default_view = server_.default_views[static_cast<size_t>(job.scene)];
+      out.push_back(text(stream_message(info)));
+      out.push_back(binary(encoder_->sequence_header(), false));
+    }
+    StatusOr<Camera> camera = orbit_camera(job.view, o.width, o.height);
+    if (!camera.ok()) {
+      out.push_back(text(error_message(job.id, camera.status().message())));
+      return out;
+    }
+    StatusOr<EncodedFrame> frame = encoder_->encode(*camera);
+    if (!frame.ok()) {
+      out.push_back(text(error_message(job.id, frame.status().message())));
+      return out;
+    }
+    const std::string hash = hex64(frame_hash(frame->derived));
+    const FrameStats& st = frame->stats;
+    out.push_back(text(frame_message(job.id, st, hash, job.view)));
+    out.push_back(binary(frame->record, true));
+    if (o.log) {
+      char line[200];
+      std::snprintf(line, sizeof line, "session %llu frame %u %s %zu bytes residual %.3f encode %.1f ms hash %s",
+                    static_cast<unsigned long long>(id_), st.frame,
+                    st.type == FrameType::kIntra ? "I" : "P", st.bytes, st.residual_fraction,
+                    st.encode_ms, hash.c_str());
+      server_.log(line);
+    }
+    return out;
+  }
+
+  void on_job_done(std::vector<Outgoing> out) {
+    encoding_ = false;
+    if (!open_) return;
+    for (Outgoing& m : out) {
+      if (m.ends_frame) ++frames_unsent_;
+      push(std::move(m));
+    }
+    maybe_encode();
+  }
+
+  void push(Outgoing m) {
+    if (!open_) return;
+    outq_.push_back(std::move(m));
+    write_next();
+  }
+
+  void write_next() {
+    if (writing_ || outq_.empty()) return;
+    writing_ = true;
+    Outgoing& m = outq_.front();
+    auto self = shared_from_this();
+    if (m.kind == Outgoing::kClose) {
+      ws_.async_close(m.reason, [self](beast::error_code) {
+        self->writing_ = false;
+        self->open_ = false;
+        self->outq_.clear();
+      });
+      return;
+    }
+    ws_.text(m.kind == Outgoing::kText);
+    ws_.async_write(asio::buffer(m.data),
+                    [self](beast::error_code ec, size_t) { self->on_write(ec); });
+  }
+
+  void on_write(beast::error_code ec) {
+    writing_ = false;
+    if (ec) {
+      // The connection is gone; make sure the read loop ends too.
+      open_ = false;
+      outq_.clear();
+      beast::error_code ignored;
+      beast::get_lowest_layer(ws_).socket().close(ignored);
+      return;
+    }
+    if (outq_.front().ends_frame) --frames_unsent_;
+    outq_.pop_front();
+    write_next();
+    maybe_encode();
+  }
+
+  Server& server_;
+  websocket::stream<beast::tcp_stream> ws_;
+  Executor strand_;
+  const uint64_t id_;
+  const std::string peer_;
+  // Strand state.
+  Desired desired_;
+  bool open_ = false;  // handshake done, not closed
+  bool encoding_ = false;
+  bool writing_ = false;
+  std::deque<Outgoing> outq_;
+  int frames_unsent_ = 0;
+  // Worker state: touched only by the session's one job in flight.
+  std::unique_ptr<Encoder> encoder_;
+  int encoder_scene_ = -1;
+  double encoder_tolerance_ = 0;
+};
+
+http::response<http::string_body> plain_response(http::status status, unsigned version,
+                                                 bool keep_alive, const std::string& body) {
+  http::response<http::string_body> res{status, version};
+  res.set(http::field::server, "ibrac");
+  res.set(http::field::content_type, "text/plain; charset=utf-8");
+  res.keep_alive(keep_alive);
+  res.body() = body + "\n";
+  res.prepare_payload();
+  return res;
+}
+
+http::response<http::string_body> file_response(const Server& s,
+                                                const http::request<http::string_body>& req) {
+  const unsigned v = req.version();
+  const bool keep = req.keep_alive();
+  if (req.method() != http::verb::get && req.method() != http::verb::head) {
+    auto res = plain_response(http::status::method_not_allowed, v, keep, "only GET and HEAD");
+    res.set(http::field::allow, "GET, HEAD");
+    return res;
+  }
+  StatusOr<std::string> name = request_path_to_name(req.target());
+  if (!name.ok()) return plain_response(http::status::not_found, v, keep, "not found");
+  StatusOr<std::string> body = load_client_file(s.opts.web_root, *name);
+  if (!body.ok()) return plain_response(http::status::not_found, v, keep, "not found");
+  http::response<http::string_body> res{http::status::ok, v};
+  res.set(http::field::server, "ibrac");
+  res.set(http::field::content_type, content_type_for(*name));
+  res.set(http::field::cache_control, "no-cache");
+  res.set("X-Content-Type-Options", "nosniff");
+  res.set(http::field::content_security_policy,
+          "default-src 'self'; script-src 'self' 'wasm-unsafe-eval'; style-src 'self'; "
+          "img-src 'self' data: blob:; connect-src 'self'; frame-ancestors 'none'");
+  res.keep_alive(keep);
+  const size_t size = body->size();
+  if (req.method() == http::verb::get) res.body() = std::move(body.value());
+  res.content_length(size);
+  return res;
+}
+
+std::string peer_name(const tcp::socket& socket) {
+  beast::error_code ec;
+  const tcp::endpoint ep = socket.remote_endpoint(ec);
+  if (ec) return "?";
+  return ep.address().to_string() + ":" + std::to_string(ep.port());
+}
+
+asio::awaitable<void> http_session(Server& s, beast::tcp_stream stream) {
+  beast::flat_buffer buffer;
+  beast::error_code ec;
+  for (;;) {
+    http::request_parser<http::string_body> parser;
+    parser.header_limit(16 * 1024);
+    parser.body_limit(4 * 1024);
+    stream.expires_after(kHttpTimeout);
+    co_await http::async_read(stream, buffer, parser, asio::redirect_error(asio::use_awaitable, ec));
+    if (ec == http::error::end_of_stream || ec == beast::error::timeout ||
+        ec == asio::error::operation_aborted)
+      break;
+    if (ec) {
+      // Unparsable request: say so once and hang up.
+      auto res = plain_response(http::status::bad_request, 11, false, "bad request");
+      co_await http::async_write(stream, res, asio::redirect_error(asio::use_awaitable, ec));
+      break;
+    }
+    http::request<http::string_body> req = parser.release();
+    if (websocket::is_upgrade(req)) {
+      const unsigned v = req.version();
+      StatusOr<std::string> name = request_path_to_name(req.target());
+      const std::string origin(req[http::field::origin]);
+      std::optional<http::response<http::string_body>> refuse;
+      if (!name.ok() || *name != "ws") {
+        refuse = plain_response(http::status::not_found, v, false, "the WebSocket is at /ws");
+      } else if (!origin.empty() && origin != "http://" + std::string(req[http::field::host])) {
+        // A page from another site must not drive this server through the user's browser.
+        refuse = plain_response(http::status::forbidden, v, false, "cross-origin WebSocket refused");
+      } else if (s.sessions.load() >= s.opts.max_sessions) {
+        refuse = plain_response(http::status::service_unavailable, v, false,
+                                "too many sessions; try again later");
+      }
+      if (refuse) {
+        co_await http::async_write(stream, *refuse, asio::redirect_error(asio::use_awaitable, ec));
+        break;
+      }
+      stream.expires_never();
+      std::string peer = peer_name(stream.socket());
+      auto session = std::make_shared<WsSession>(s, std::move(stream), std::move(peer));
+      asio::co_spawn(session->strand(), WsSession::run(session, std::move(req)),
+                     log_exception(s, "session"));
+      co_return;
+    }
+    auto res = file_response(s, req);
+    const bool keep = res.keep_alive();
+    co_await http::async_write(stream, res, asio::redirect_error(asio::use_awaitable, ec));
+    if (ec || !keep) break;
+  }
+  stream.socket().shutdown(tcp::socket::shutdown_send, ec);
+}
+
+asio::awaitable<void> accept_loop(Server& s) {
+  for (;;) {
+    tcp::socket socket(asio::make_strand(s.ioc));
+    beast::error_code ec;
+    co_await s.acceptor.async_accept(socket, asio::redirect_error(asio::use_awaitable, ec));
+    if (!s.acceptor.is_open()) co_return;
+    if (ec) {
+      // Out of file descriptors and the like: back off instead of spinning.
+      asio::steady_timer pause(s.ioc, 50ms);
+      co_await pause.async_wait(asio::redirect_error(asio::use_awaitable, ec));
+      continue;
+    }
+    socket.set_option(tcp::no_delay(true), ec);
+    asio::co_spawn(socket.get_executor(), http_session(s, beast::tcp_stream(std::move(socket))),
+                   log_exception(s, "http"));
+  }
+}
+
+}  // namespace
+
+Status serve(const ServeOptions& options) {
+  if (options.scenes.empty()) return invalid_argument("serve: no scene to serve");
+  if (options.width < 1 || options.height < 1) return invalid_argument("serve: bad image size");
+  if (options.port < 0 || options.port > 65535)
+    return invalid_argument("--port: must be 0..65535, got " + std::to_string(options.port));
+  if (options.max_sessions < 1) return invalid_argument("--max-sessions: must be at least 1");
+  beast::error_code ec;
+  const asio::ip::address address = asio::ip::make_address(options.bind, ec);
+  if (ec) return invalid_argument("--bind: '" + options.bind + "' is not an IP address");
+
+  Server s(options);
+  for (const ServedScene& sc : options.scenes) {
+    s.scene_infos.push_back({sc.name, sc.renderer->describe()});
+    s.default_views.push_back(default_view(sc.renderer->bounds(), options.width, options.height));
+  }
+  const tcp::endpoint endpoint(address, static_cast<unsigned short>(options.port));
+  const std::string where = "--bind " + options.bind + " --port " + std::to_string(options.port);
+  s.acceptor.open(endpoint.protocol(), ec);
+  if (!ec) s.acceptor.set_option(asio::socket_base::reuse_address(true), ec);
+  if (!ec) s.acceptor.bind(endpoint, ec);
+  if (!ec) s.acceptor.listen(asio::socket_base::max_listen_connections, ec);
+  if (ec) return io_error(where + ": cannot listen: " + ec.message());
+  const unsigned short port = s.acceptor.local_endpoint(ec).port();
+
+  asio::signal_set signals(s.ioc, SIGINT, SIGTERM);
+  asio::steady_timer grace(s.ioc);
+  signals.async_wait([&](const beast::error_code& e, int) {
+    if (e) return;
+    s.log("stopping");
+    s.acceptor.close();
+    std::vector<std::shared_ptr<WsSession>> live;
+    {
+      std::lock_guard lock(s.live_mu);
+      for (auto& w : s.live)
+        if (auto p = w.lock()) live.push_back(std::move(p));
+    }
+    for (auto& p : live) asio::post(p->strand(), [p] { p->shutdown(); });
+    grace.expires_after(kShutdownGrace);
+    grace.async_wait([&](const beast::error_code&) { s.ioc.stop(); });
+  });
+  asio::co_spawn(s.ioc, accept_loop(s), log_exception(s, "listener"));
+
+  if (options.on_listening) {
+    const std::string host =
+        address.is_v6() ? "[" + address.to_string() + "]" : address.to_string();
+    options.on_listening("http://" + host + ":" + std::to_string(port) + "/");
+  }
+  s.ioc.run();
+  // Encodes in flight finish (their results go nowhere); then everything is torn down.
+  s.workers.join();
+  return Status::Ok();
+}
+
+}  // namespace ibrac::server
