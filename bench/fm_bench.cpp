@@ -1,15 +1,17 @@
 // f(M), the model renderer's cost per pixel (paper Eq. 1 and Table 2): full frames rendered
 // from default_camera, reported as the counter `us_per_pixel` (microseconds of wall-clock time
-// per pixel).
+// per pixel), and `us_per_covered_pixel` (the same time over the pixels that show the scene).
 //
-// By default the renderer runs on ONE thread (IBRAC_THREADS=N to change), so that f(M) is a
-// per-core cost, comparable with the image-based renderer's per-pixel cost a*sqrt(n) however
-// many cores the machine has. Scenes: builtin:volume and builtin:mesh always; brainsmall.den
-// and the dragon's four levels of detail when they are in the data folder ($IBRAC_DATA, else
-// the repository's data/, filled by scripts/get-data); missing files are skipped silently.
+// By default the renderer runs on ONE thread (IBRAC_THREADS=N to change) and is timed by CPU
+// time, so that f(M) is a per-core cost that other processes do not inflate, comparable with the
+// image-based renderer's per-pixel cost a*sqrt(n) however many cores the machine has. Scenes:
+// builtin:volume and builtin:mesh always; brainsmall.den and the dragon's four levels of detail
+// when they are in the data folder ($IBRAC_DATA, else the repository's data/, filled by
+// scripts/get-data); missing files are skipped silently.
 #include <benchmark/benchmark.h>
 #include <tbb/global_control.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -74,13 +76,22 @@ void render_full_frame(benchmark::State& state, const std::string& spec, Quality
   // time / (iterations * pixels * 1e-6) = microseconds per pixel.
   state.counters["us_per_pixel"] = benchmark::Counter(
       pixels * 1e-6, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  // Most pixels an encoder sends back to R_M show the scene; background pixels are cheap (the
+  // ray misses the box). So also report the cost per pixel that shows something.
   size_t hits = 0;
   for (float d : depth.pixels) hits += d != kBackgroundDepth;
-  state.counters["covered"] = double(hits) / pixels;  // fraction of pixels showing the scene
-  state.SetLabel(scene->renderer->describe());
+  state.counters["covered"] = double(hits) / pixels;
+  state.counters["us_per_covered_pixel"] = benchmark::Counter(
+      std::max<double>(hits, 1) * 1e-6,
+      benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  // The CSV that bench/run_fm.sh parses splits on commas.
+  std::string label = scene->renderer->describe();
+  for (char& c : label)
+    if (c == ',') c = ';';
+  state.SetLabel(label);
 }
 
-void register_all() {
+void register_all(int threads) {
   std::vector<std::string> specs = {"builtin:volume", "builtin:mesh"};
   const std::string dir = data_dir();
   for (const char* file : {"brainsmall.den", "dragon_res4.ply.gz", "dragon_res3.ply.gz",
@@ -113,7 +124,7 @@ int main(int argc, char** argv) {
   benchmark::AddCustomContext("threads", std::to_string(threads));
   benchmark::AddCustomContext("frame",
                               std::to_string(ibrac::kWidth) + "x" + std::to_string(ibrac::kHeight));
-  ibrac::register_all();
+  ibrac::register_all(threads);
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::RunSpecifiedBenchmarks();

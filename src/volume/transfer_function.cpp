@@ -55,11 +55,11 @@ std::vector<TfPoint> preset_points(const std::string& name) {
          {0.52, 0.9, 0.85, 0.7, 0},  {0.58, 0.95, 0.92, 0.82, 0.5},
          {1.0, 1, 1, 0.95, 0.8}};
   } else if (name == "mri-brain") {
-    // 8-bit T1 MRI (values /255): skin a faint veil, brighter tissue warmer and denser.
-    p = {{0.0, 0, 0, 0, 0},           {0.08, 0.85, 0.62, 0.5, 0},
-         {0.12, 0.9, 0.68, 0.55, 0.012}, {0.2, 0.9, 0.7, 0.6, 0.012},
-         {0.24, 0.95, 0.82, 0.72, 0.06}, {0.32, 1.0, 0.9, 0.82, 0.25},
-         {0.5, 1.0, 0.95, 0.9, 0.5},   {1.0, 1, 1, 1, 0.6}};
+    // 8-bit T1 MRI (values /255), tuned on brainsmall.den: air below 0.06, skin and brain
+    // surfaces from 0.12, brighter tissue (fat, white matter) denser and paler; the gradient
+    // ramp keeps boundaries and lets homogeneous tissue fade.
+    p = {{0.0, 0, 0, 0, 0},          {0.06, 0.9, 0.7, 0.6, 0},   {0.12, 0.92, 0.72, 0.62, 0.15},
+         {0.25, 0.95, 0.8, 0.7, 0.3}, {0.45, 1.0, 0.95, 0.9, 0.5}, {1.0, 1, 1, 1, 0.6}};
   } else if (name == "builtin") {
     // Iso-bands of the built-in volume (builtin_volume.cpp sets its features to these values).
     add_band(&p, 0.20, 0.30, 0.04, 0.35, 0.55, 0.95, 0.035);  // outer shell: translucent blue
@@ -205,7 +205,9 @@ const std::vector<std::string>& TransferFunction::preset_names() {
 StatusOr<TransferFunction> TransferFunction::preset(const std::string& name) {
   std::vector<TfPoint> p = preset_points(name);
   if (p.empty()) return not_found("unknown transfer function preset \"" + name + "\"");
-  return from_points(name, std::move(p));
+  IBRAC_ASSIGN_OR_RETURN(TransferFunction tf, from_points(name, std::move(p)));
+  if (name == "mri-brain") IBRAC_RETURN_IF_ERROR(tf.set_gradient_ramp(0.01, 0.08));
+  return tf;
 }
 
 TfPoint TransferFunction::evaluate(double v) const {
@@ -284,21 +286,26 @@ TransferFunction TransferFunction::automatic(const VolumeGrid& grid) {
     }
     return 1.0;
   };
-  const double t0 = std::max(1.0, otsu * 0.6) / (kBins - 1);
   const double t1 = static_cast<double>(otsu) / (kBins - 1);
-  double p60 = std::max(percentile(0.6), t1 + 0.02);
-  double p97 = std::max(percentile(0.97), p60 + 0.02);
-  p60 = std::min(p60, 0.97);
-  p97 = std::min(p97, 0.99);
+  const double t0 = 0.45 * t1;
+  const double p60 = std::max(percentile(0.6), t1 + 0.02);
+  const double p97 = std::max(percentile(0.97), p60 + 0.02);
+  // The shape of mri-brain, placed by the data: transparent air below 0.45 x the threshold,
+  // surfaces from the threshold on, denser and paler towards the brightest 3 percent.
   std::vector<TfPoint> pts = {{0.0, 0, 0, 0, 0},
-                              {t0, 0.85, 0.62, 0.5, 0},
-                              {t1, 0.9, 0.7, 0.58, 0.012},
-                              {p60, 0.95, 0.8, 0.68, 0.04},
-                              {p97, 1.0, 0.95, 0.88, 0.45},
+                              {t0, 0.9, 0.7, 0.6, 0},
+                              {t1, 0.92, 0.72, 0.62, 0.15},
+                              {std::min(p60, 1.0), 0.95, 0.8, 0.7, 0.3},
+                              {std::min(p97, 1.0), 1.0, 0.95, 0.9, 0.5},
                               {1.0, 1.0, 1.0, 1.0, 0.6}};
-  // Thresholds computed above are increasing by construction; from_points cannot fail.
   StatusOr<TransferFunction> tf = from_points("auto", std::move(pts));
-  return tf.ok() ? std::move(tf).value() : TransferFunction{};
+  if (!tf.ok()) {  // only for data whose threshold sits at the very top: fall back
+    tf = preset("grayscale");
+  }
+  TransferFunction out = std::move(tf).value();
+  out.name_ = "auto";
+  (void)out.set_gradient_ramp(0.01, 0.08);
+  return out;
 }
 
 StatusOr<TransferFunction> resolve_transfer_function(const std::string& spec,

@@ -1,0 +1,218 @@
+// The parts of the server that need no socket: client message parsing and validation
+// (docs/protocol.md section 4), orbit cameras, and the mapping of request paths to the client's
+// files. The network itself is tested end to end by tests/web/.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "scene/camera_path.h"
+#include "server/protocol.h"
+#include "server/static_files.h"
+
+namespace ibrac::server {
+namespace {
+
+Aabb unit_box() {
+  Aabb b;
+  b.lo = {-1, -1, -1};
+  b.hi = {1, 1, 1};
+  return b;
+}
+
+TEST(ClientMessage, ParsesCamera) {
+  ClientMessage m;
+  ASSERT_TRUE(parse_client_message(
+                  R"({"type":"camera","id":7,"azimuth":30,"elevation":-10,"distance":4.5,)"
+                  R"("target":[0.5,-1,2],"fov":50})",
+                  &m)
+                  .ok());
+  EXPECT_EQ(m.type, ClientMessageType::kCamera);
+  ASSERT_TRUE(m.id.has_value());
+  EXPECT_EQ(*m.id, 7);
+  EXPECT_EQ(m.view.azimuth, 30);
+  EXPECT_EQ(m.view.elevation, -10);
+  EXPECT_EQ(m.view.distance, 4.5);
+  EXPECT_EQ(m.view.target, (Vec3{0.5, -1, 2}));
+  EXPECT_EQ(m.view.fov, 50);
+}
+
+TEST(ClientMessage, ParsesControls) {
+  ClientMessage m;
+  ASSERT_TRUE(parse_client_message(R"({"type":"tolerance","value":0.05})", &m).ok());
+  EXPECT_EQ(m.type, ClientMessageType::kTolerance);
+  EXPECT_FALSE(m.id.has_value());
+  EXPECT_EQ(m.tolerance, 0.05);
+  ASSERT_TRUE(parse_client_message(R"({"type":"scene","id":null,"name":"builtin:mesh"})", &m).ok());
+  EXPECT_EQ(m.type, ClientMessageType::kScene);
+  EXPECT_EQ(m.scene, "builtin:mesh");
+  ASSERT_TRUE(parse_client_message(R"({"type":"reset","id":3})", &m).ok());
+  EXPECT_EQ(m.type, ClientMessageType::kReset);
+  EXPECT_EQ(*m.id, 3);
+}
+
+// Each bad message is refused with a message naming what is wrong.
+TEST(ClientMessage, RejectsBadInput) {
+  struct Case {
+    const char* text;
+    const char* expect;
+  };
+  const Case cases[] = {
+      {"{\"type\":\"camera\"", "malformed JSON"},
+      {"", "malformed JSON"},
+      {"[1,2]", "JSON object"},
+      {R"({"id":1})", "'type'"},
+      {R"({"type":"fly"})", "unknown message type"},
+      {R"({"type":"camera","azimuth":"0","elevation":0,"distance":1,"target":[0,0,0]})",
+       "'azimuth' must be a number"},
+      {R"({"type":"camera","azimuth":0,"elevation":0,"distance":1e400,"target":[0,0,0]})",
+       "malformed JSON"},
+      {R"({"type":"camera","azimuth":0,"elevation":95,"distance":1,"target":[0,0,0]})",
+       "'elevation'"},
+      {R"({"type":"camera","azimuth":0,"elevation":0,"distance":-1,"target":[0,0,0]})",
+       "'distance' must be positive"},
+      {R"({"type":"camera","azimuth":0,"elevation":0,"distance":1,"target":[0,0]})", "'target'"},
+      {R"({"type":"camera","azimuth":0,"elevation":0,"distance":1,"target":[0,null,0]})",
+       "'target'"},
+      {R"({"type":"camera","azimuth":1e300,"elevation":0,"distance":1,"target":[0,0,0]})",
+       "'azimuth'"},
+      {R"({"type":"camera","azimuth":0,"elevation":0,"distance":1,"target":[0,0,0],"fov":0})",
+       "'fov'"},
+      {R"({"type":"tolerance","value":0})", "(0, 1]"},
+      {R"({"type":"tolerance","value":true})", "must be a number"},
+      {R"({"type":"scene","name":5})", "'name'"},
+      {R"({"type":"reset","id":-1})", "'id'"},
+      {R"({"type":"reset","id":1.5})", "'id'"},
+      {R"({"type":"reset","id":9007199254740992})", "'id'"},
+  };
+  for (const Case& c : cases) {
+    ClientMessage m;
+    const Status s = parse_client_message(c.text, &m);
+    EXPECT_FALSE(s.ok()) << c.text;
+    EXPECT_NE(s.message().find(c.expect), std::string::npos) << c.text << " -> " << s.message();
+    EXPECT_EQ(s.message().find('\n'), std::string::npos) << "one line: " << s.message();
+  }
+}
+
+TEST(ClientMessage, KeepsIdOfRejectedMessage) {
+  ClientMessage m;
+  EXPECT_FALSE(parse_client_message(R"({"type":"camera","id":42})", &m).ok());
+  ASSERT_TRUE(m.id.has_value());
+  EXPECT_EQ(*m.id, 42);
+}
+
+TEST(ClientMessage, RejectsOversizedAndDeeplyNested) {
+  ClientMessage m;
+  const std::string big(kMaxClientMessageBytes + 1, ' ');
+  EXPECT_NE(parse_client_message(big, &m).message().find("exceeds the limit"), std::string::npos);
+  const std::string deep = std::string(20000, '[') + std::string(20000, ']');
+  EXPECT_FALSE(parse_client_message(deep, &m).ok());
+}
+
+TEST(OrbitView, DefaultViewGivesTheDefaultCamera) {
+  const Aabb b = unit_box();
+  const OrbitView v = default_view(b, 320, 240);
+  StatusOr<Camera> c = orbit_camera(v, 320, 240);
+  ASSERT_TRUE(c.ok());
+  const Camera expect = default_camera(b, 320, 240);
+  EXPECT_NEAR(c->position.x, expect.position.x, 1e-12);
+  EXPECT_NEAR(c->position.y, expect.position.y, 1e-12);
+  EXPECT_NEAR(c->position.z, expect.position.z, 1e-12);
+  EXPECT_NEAR(c->focal, expect.focal, 1e-9);
+  EXPECT_TRUE(check_view(v, b).ok());
+}
+
+TEST(OrbitView, AzimuthNinetyLooksFromPlusX) {
+  OrbitView v;
+  v.azimuth = 90;
+  v.elevation = 0;
+  v.distance = 3;
+  v.target = {1, 2, 3};
+  StatusOr<Camera> c = orbit_camera(v, 64, 64);
+  ASSERT_TRUE(c.ok());
+  EXPECT_NEAR(c->position.x, 4, 1e-12);
+  EXPECT_NEAR(c->position.y, 2, 1e-12);
+  EXPECT_NEAR(c->position.z, 3, 1e-12);
+  EXPECT_NEAR(c->forward.x, -1, 1e-12);
+  EXPECT_NEAR(c->up.y, 1, 1e-12);
+  // fov 40 over 64 rows: focal = 32 / tan(20 degrees).
+  EXPECT_NEAR(c->focal, 32 / std::tan(20 * std::acos(-1.0) / 180), 1e-9);
+}
+
+TEST(OrbitView, SceneRelativeLimits) {
+  const Aabb b = unit_box();  // radius sqrt(3)
+  OrbitView v = default_view(b, 64, 64);
+  v.distance = 1e4;
+  EXPECT_NE(check_view(v, b).message().find("'distance'"), std::string::npos);
+  v.distance = 1e-4;
+  EXPECT_FALSE(check_view(v, b).ok());
+  v.distance = 5;
+  v.target = {500, 0, 0};
+  EXPECT_NE(check_view(v, b).message().find("'target'"), std::string::npos);
+}
+
+TEST(ServerMessages, FrameMessageIsOneJsonLineWithTheHash) {
+  FrameStats st;
+  st.frame = 4;
+  st.type = FrameType::kPredicted;
+  st.bytes = 1234;
+  const std::string s = frame_message(9, st, "0123456789abcdef", OrbitView{});
+  EXPECT_NE(s.find(R"("type":"frame")"), std::string::npos);
+  EXPECT_NE(s.find(R"("id":9)"), std::string::npos);
+  EXPECT_NE(s.find(R"("frame_type":"P")"), std::string::npos);
+  EXPECT_NE(s.find(R"("hash":"0123456789abcdef")"), std::string::npos);
+  EXPECT_EQ(s.find('\n'), std::string::npos);
+  // Invalid UTF-8 from a client never breaks the reply.
+  const std::string e = error_message(std::nullopt, "bad \xff byte");
+  EXPECT_NE(e.find(R"("id":null)"), std::string::npos);
+}
+
+TEST(StaticFiles, MapsRequestPathsToPlainNames) {
+  EXPECT_EQ(*request_path_to_name("/"), "index.html");
+  EXPECT_EQ(*request_path_to_name("/app.js"), "app.js");
+  EXPECT_EQ(*request_path_to_name("/app.js?v=3#x"), "app.js");
+  EXPECT_EQ(*request_path_to_name("/img/logo.svg"), "img/logo.svg");
+  for (const char* bad : {"", "app.js", "/../etc/passwd", "/..", "/a/../b", "/./app.js", "//etc",
+                          "/a//b", "/.hidden", "/%2e%2e/x", "/a\\b", "/C:/x", "/a/"}) {
+    EXPECT_FALSE(request_path_to_name(bad).ok()) << bad;
+  }
+  EXPECT_FALSE(request_path_to_name(std::string_view("/a\0b", 4)).ok());
+}
+
+TEST(StaticFiles, ContentTypes) {
+  EXPECT_EQ(content_type_for("ibrac_decoder.wasm"), "application/wasm");
+  EXPECT_EQ(content_type_for("app.js"), "text/javascript; charset=utf-8");
+  EXPECT_EQ(content_type_for("index.html"), "text/html; charset=utf-8");
+  EXPECT_EQ(content_type_for("x.bin"), "application/octet-stream");
+}
+
+TEST(StaticFiles, EmbeddedClientIsComplete) {
+  for (const char* name : {"index.html", "app.js", "style.css", "decoder.js"}) {
+    StatusOr<std::string> f = load_client_file("", name);
+    ASSERT_TRUE(f.ok()) << name;
+    EXPECT_GT(f->size(), 100u) << name;
+  }
+  EXPECT_FALSE(load_client_file("", "nope.js").ok());
+}
+
+TEST(StaticFiles, WebRootStaysInsideItsFolder) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::path(testing::TempDir()) / "ibrac_web_root_test";
+  fs::remove_all(dir);
+  fs::create_directories(dir / "root");
+  std::ofstream(dir / "root" / "page.html") << "<p>hi</p>";
+  std::ofstream(dir / "secret.txt") << "secret";
+  std::error_code ec;
+  fs::create_symlink(dir / "secret.txt", dir / "root" / "link.txt", ec);
+  const std::string root = (dir / "root").string();
+  StatusOr<std::string> page = load_client_file(root, "page.html");
+  ASSERT_TRUE(page.ok());
+  EXPECT_EQ(*page, "<p>hi</p>");
+  EXPECT_FALSE(load_client_file(root, "missing.html").ok());
+  if (!ec) EXPECT_FALSE(load_client_file(root, "link.txt").ok());
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace ibrac::server
