@@ -5,3 +5,9 @@
 add_executable(ibrac_fm_bench fm_bench.cpp)
 target_link_libraries(ibrac_fm_bench PRIVATE ibrac_scene benchmark::benchmark TBB::tbb)
 target_compile_definitions(ibrac_fm_bench PRIVATE IBRAC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# The codec on a camera path: bits, PSNR, speed, and ours against gzip -9 and zstd -19.
+add_executable(ibrac_codec_bench codec_bench.cpp)
+target_link_libraries(ibrac_codec_bench PRIVATE ibrac_scene ibrac_encoder ibrac_decoder ibrac_imageio
+  CLI11::CLI11 ZLIB::ZLIB zstd::libzstd_shared)
+set_target_properties(ibrac_codec_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

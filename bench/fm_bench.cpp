@@ -106,11 +106,13 @@ void register_all(int threads) {
     for (const auto& [quality, qname] :
          {std::pair{Quality::kFast, "fast"}, std::pair{Quality::kHigh, "high"}}) {
       const Quality q = quality;
-      benchmark::RegisterBenchmark(
+      auto* b = benchmark::RegisterBenchmark(
           ("fm/" + shown + "/" + qname).c_str(),
-          [spec, q](benchmark::State& s) { render_full_frame(s, spec, q); })
-          ->UseRealTime()
-          ->Unit(benchmark::kMillisecond);
+          [spec, q](benchmark::State& s) { render_full_frame(s, spec, q); });
+      b->Unit(benchmark::kMillisecond);
+      // One thread: the process's CPU time is the cost, and other processes on the machine
+      // do not inflate it. Several threads: only wall-clock time measures them.
+      if (threads > 1) b->UseRealTime();
     }
   }
 }

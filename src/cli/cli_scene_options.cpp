@@ -260,4 +260,12 @@ StatusOr<std::vector<Camera>> cameras_from_cli(const PathCli& p, const Aabb& bou
   return std::vector<Camera>{default_camera(bounds, width, height)};
 }
 
+Status validate_path_cli(const PathCli& p, int width, int height) {
+  // Paths depend on the bounds only through their center and scale, never in what they accept.
+  Aabb unit;
+  unit.extend(Vec3{-1, -1, -1});
+  unit.extend(Vec3{1, 1, 1});
+  return cameras_from_cli(p, unit, width, height).status();
+}
+
 }  // namespace ibrac::cli

@@ -65,6 +65,11 @@ StatusOr<SceneOptions> scene_options_from_cli(const SceneCli& s);
 // Builds the SceneOptions and loads the scene.
 StatusOr<Scene> load_scene_from_cli(const SceneCli& s);
 
+// Checks every camera option that does not depend on the scene (--camera syntax, the path
+// kind, a key-frame file, --frames, --step), so that a typo is reported before a large data
+// set is loaded. cameras_from_cli() gives the same errors.
+Status validate_path_cli(const PathCli& p, int width, int height);
+
 // The cameras to render: --camera (one), --path (its frames), neither: default_camera.
 StatusOr<std::vector<Camera>> cameras_from_cli(const PathCli& p, const Aabb& bounds, int width,
                                                int height);

@@ -7,6 +7,8 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
+#include <memory>
 #include <string>
 #include <system_error>
 #include <vector>
@@ -34,18 +36,23 @@ std::string frame_name(size_t i) {
 Status run_render(const RenderCli& cli) {
   IBRAC_ASSIGN_OR_RETURN(auto size, parse_size(cli.scene.size));
   const auto [width, height] = size;
-  IBRAC_ASSIGN_OR_RETURN(Scene scene, load_scene_from_cli(cli.scene));
-  IBRAC_ASSIGN_OR_RETURN(std::vector<Camera> cameras,
-                         cameras_from_cli(cli.path, scene.renderer->bounds(), width, height));
-
+  IBRAC_RETURN_IF_ERROR(scene_options_from_cli(cli.scene).status());
+  IBRAC_RETURN_IF_ERROR(validate_path_cli(cli.path, width, height));
   const bool is_path = !cli.path.path.empty();
   std::filesystem::path dir, single;
-  std::error_code ec;
   if (is_path) {
     dir = cli.output.empty() ? "frames" : cli.output;
     if (dir.extension() == ".png")
       return invalid_argument("-o: a path renders several frames; give a directory, not '" +
                               dir.string() + "'");
+  }
+  // Every option is checked; only now is the (possibly large) data set loaded.
+  IBRAC_ASSIGN_OR_RETURN(Scene scene, load_scene_from_cli(cli.scene));
+  IBRAC_ASSIGN_OR_RETURN(std::vector<Camera> cameras,
+                         cameras_from_cli(cli.path, scene.renderer->bounds(), width, height));
+
+  std::error_code ec;
+  if (is_path) {
     std::filesystem::create_directories(dir, ec);
     if (ec) return io_error(dir.string() + ": cannot create directory: " + ec.message());
   } else {

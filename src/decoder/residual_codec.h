@@ -23,6 +23,8 @@ namespace ibrac {
 
 struct ResidualModels {
   static constexpr int kKnown = 3;
+  Prob copy[4][2];        // [palette size - 1][previous residual pixel was a copy]
+  Prob copy_index[4][3];  // truncated unary over the palette
   SignedModel green[2][kKnown][kActivityBuckets];
   SignedModel red[2][kKnown][kActivityBuckets][3];
   SignedModel blue[2][kKnown][kActivityBuckets][3];
@@ -60,40 +62,66 @@ bool code_residual(C& c, ResidualFrame& f, const std::vector<uint32_t>& pixels,
   std::vector<uint8_t>& known = *f.known;
   Rgb8 last = f.background;
   int last_depth = 32768;
+  int last_copied = 0;
   for (size_t k = 0; k < pixels.size(); ++k) {
     const uint32_t i = pixels[k];
     const int x = static_cast<int>(i % static_cast<uint32_t>(w));
     const int y = static_cast<int>(i / static_cast<uint32_t>(w));
     int rs[9], gs[9], bs[9], n = 0;
     int bg_neighbours = 0, depth_neighbours[9], nd = 0;
-    for (int dy = -1; dy <= 1; ++dy) {
-      const int yy = y + dy;
-      if (yy < 0 || yy >= h) continue;
-      for (int dx = -1; dx <= 1; ++dx) {
-        const int xx = x + dx;
-        if ((dx == 0 && dy == 0) || xx < 0 || xx >= w) continue;
-        const size_t q = static_cast<size_t>(yy) * w + xx;
-        if (!known[q]) continue;
-        rs[n] = color[q].r;
-        gs[n] = color[q].g;
-        bs[n] = color[q].b;
-        ++n;
-        if (f.depth_code) {
-          const uint16_t dq = (*f.depth_code)[q];
-          if (dq == 0) ++bg_neighbours;
-          else depth_neighbours[nd++] = dq;
-        }
+    // Known neighbours in the order W, N, NW, NE, E, SW, S, SE: the causal ones first, so the
+    // palette below prefers them.
+    static constexpr int kOrder[8][2] = {{-1, 0}, {0, -1}, {-1, -1}, {1, -1}, {1, 0}, {-1, 1}, {0, 1}, {1, 1}};
+    Rgb8 palette[4];
+    int palette_size = 0;
+    for (const auto& o : kOrder) {
+      const int xx = x + o[0], yy = y + o[1];
+      if (xx < 0 || yy < 0 || xx >= w || yy >= h) continue;
+      const size_t q = static_cast<size_t>(yy) * w + xx;
+      if (!known[q]) continue;
+      const Rgb8 cq = color[q];
+      rs[n] = cq.r;
+      gs[n] = cq.g;
+      bs[n] = cq.b;
+      ++n;
+      bool seen = false;
+      for (int j = 0; j < palette_size; ++j) seen = seen || palette[j] == cq;
+      if (!seen && palette_size < 4) palette[palette_size++] = cq;
+      if (f.depth_code) {
+        const uint16_t dq = (*f.depth_code)[q];
+        if (dq == 0) ++bg_neighbours;
+        else depth_neighbours[nd++] = dq;
       }
     }
     const int has_est = (*f.has_estimate)[i] ? 1 : 0;
-    if (has_est) {
-      rs[n] = color[i].r;  // the extracted image holds the estimate at possible hits
-      gs[n] = color[i].g;
-      bs[n] = color[i].b;
-      ++n;
+    const Rgb8 t = k < true_color.size() ? true_color[k] : Rgb8{};
+
+    // Copy mode: synthetic images repeat exact colors (flat background, flat shading), so first
+    // say whether the pixel equals one of the distinct known neighbour colors, and which.
+    bool copied = false;
+    Rgb8 out;
+    if (palette_size > 0) {
+      int match = -1;
+      for (int j = 0; j < palette_size && match < 0; ++j)
+        if (palette[j] == t) match = j;
+      if (c.bit(m.copy[palette_size - 1][last_copied], match >= 0 ? 1 : 0)) {
+        int index = 0;
+        while (index + 1 < palette_size && c.bit(m.copy_index[palette_size - 1][index], index < match ? 1 : 0)) ++index;
+        out = palette[index];
+        copied = true;
+      }
     }
     int pr, pg, pb, spread = 0;
-    if (n == 0) {
+    const bool kw = x > 0 && known[i - 1], kn_ = y > 0 && known[i - w];
+    const bool knw = x > 0 && y > 0 && known[i - w - 1];
+    if (kw && kn_ && knw) {
+      // All three causal neighbours known: the median edge detector, as in smooth images.
+      const Rgb8 W = color[i - 1], N = color[i - w], NW = color[i - w - 1];
+      pr = med_predict(W.r, N.r, NW.r);
+      pg = med_predict(W.g, N.g, NW.g);
+      pb = med_predict(W.b, N.b, NW.b);
+      spread = std::abs(W.g - NW.g) + std::abs(N.g - NW.g);
+    } else if (n == 0) {
       pr = last.r;
       pg = last.g;
       pb = last.b;
@@ -104,17 +132,19 @@ bool code_residual(C& c, ResidualFrame& f, const std::vector<uint32_t>& pixels,
       pg = median_of(gs, n);
       pb = median_of(bs, n);
     }
-    const int kn = n == 0 ? 0 : (n <= 3 ? 1 : 2);
-    const int a = activity_bucket(spread);
-    const Rgb8 t = k < true_color.size() ? true_color[k] : Rgb8{};
-    const int eg = code_signed(c, m.green[has_est][kn][a], wrap8(t.g - pg), &corrupt);
-    const int g = (pg + eg) & 255;
-    const int gb = eg == 0 ? 0 : (std::abs(eg) <= 4 ? 1 : 2);
-    const int pr2 = clamp8(pr + eg), pb2 = clamp8(pb + eg);
-    const int er = code_signed(c, m.red[has_est][kn][a][gb], wrap8(t.r - pr2), &corrupt);
-    const int eb = code_signed(c, m.blue[has_est][kn][a][gb], wrap8(t.b - pb2), &corrupt);
-    const Rgb8 out{static_cast<uint8_t>((pr2 + er) & 255), static_cast<uint8_t>(g),
-                   static_cast<uint8_t>((pb2 + eb) & 255)};
+    if (!copied) {
+      const int kn = n == 0 ? 0 : (n <= 3 ? 1 : 2);
+      const int a = activity_bucket(spread);
+      const int eg = code_signed(c, m.green[has_est][kn][a], wrap8(t.g - pg), &corrupt);
+      const int g = (pg + eg) & 255;
+      const int gb = eg == 0 ? 0 : (std::abs(eg) <= 4 ? 1 : 2);
+      const int pr2 = clamp8(pr + eg), pb2 = clamp8(pb + eg);
+      const int er = code_signed(c, m.red[has_est][kn][a][gb], wrap8(t.r - pr2), &corrupt);
+      const int eb = code_signed(c, m.blue[has_est][kn][a][gb], wrap8(t.b - pb2), &corrupt);
+      out = Rgb8{static_cast<uint8_t>((pr2 + er) & 255), static_cast<uint8_t>(g),
+                     static_cast<uint8_t>((pb2 + eb) & 255)};
+    }
+    last_copied = copied ? 1 : 0;
     color[i] = out;
     last = out;
     if (f.depth_code) {

@@ -210,7 +210,9 @@ TEST(StaticFiles, WebRootStaysInsideItsFolder) {
   ASSERT_TRUE(page.ok());
   EXPECT_EQ(*page, "<p>hi</p>");
   EXPECT_FALSE(load_client_file(root, "missing.html").ok());
-  if (!ec) EXPECT_FALSE(load_client_file(root, "link.txt").ok());
+  if (!ec) {
+    EXPECT_FALSE(load_client_file(root, "link.txt").ok());
+  }
   fs::remove_all(dir);
 }
 

@@ -414,7 +414,7 @@ http::response<http::string_body> file_response(const Server& s,
   res.set(http::field::content_type, content_type_for(*name));
   res.set(http::field::cache_control, "no-cache");
   res.set("X-Content-Type-Options", "nosniff");
-  res.set(http::field::content_security_policy,
+  res.set("Content-Security-Policy",
           "default-src 'self'; script-src 'self' 'wasm-unsafe-eval'; style-src 'self'; "
           "img-src 'self' data: blob:; connect-src 'self'; frame-ancestors 'none'");
   res.keep_alive(keep);

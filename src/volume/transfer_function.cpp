@@ -261,20 +261,27 @@ TransferFunction TransferFunction::automatic(const VolumeGrid& grid) {
     total += hist[i];
     sum += i * hist[i];
   }
-  int otsu = 1;
+  // Across an empty gap between two modes the variance is flat; take the gap's middle.
+  std::array<double, kBins> between{};
   double best = -1, w0 = 0, s0 = 0;
   for (int t = 0; t < kBins - 1; ++t) {
     w0 += hist[t];
     s0 += t * hist[t];
     const double w1 = total - w0;
+    between[t] = -1;
     if (w0 <= 0 || w1 <= 0) continue;
     const double m0 = s0 / w0, m1 = (sum - s0) / w1;
-    const double between = w0 * w1 * (m0 - m1) * (m0 - m1);
-    if (between > best) {
-      best = between;
-      otsu = t + 1;
+    between[t] = w0 * w1 * (m0 - m1) * (m0 - m1);
+    best = std::max(best, between[t]);
+  }
+  int first = -1, last = -1;
+  for (int t = 0; t < kBins - 1; ++t) {
+    if (best >= 0 && between[t] >= best * (1 - 1e-9)) {
+      if (first < 0) first = t;
+      last = t;
     }
   }
+  const int otsu = first < 0 ? 1 : (first + last) / 2 + 1;
   // Percentiles of the object (above the threshold) place the bands.
   double above = 0;
   for (int i = otsu; i < kBins; ++i) above += hist[i];

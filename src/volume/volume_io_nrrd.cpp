@@ -65,7 +65,9 @@ struct NrrdClaim {
   SampleType type = SampleType::kUint8;
   std::string encoding = "raw";
   std::string data_file;  // resolved path of the payload
+  uint64_t payload_offset = 0;
   uint64_t payload_bytes = 0;
+  bool skips = false;  // "line skip" or "byte skip" given: the payload start is not known here
 };
 
 // Reads the header's dimension, sizes, type, encoding and data file, and measures the payload.
@@ -123,7 +125,8 @@ StatusOr<NrrdClaim> read_claim(const std::string& path, uint64_t size) {
   if (data_file.empty()) {
     if (!ended) return corrupt("header does not end with an empty line before the data");
     c.data_file = path;
-    c.payload_bytes = size - std::min<uint64_t>(size, pos);
+    c.payload_offset = std::min<uint64_t>(size, pos);
+    c.payload_bytes = size - c.payload_offset;
   } else {
     if (data_file.find(' ') != std::string::npos || data_file == "LIST") {
       return unsupported("data split over several files");
@@ -135,6 +138,7 @@ StatusOr<NrrdClaim> read_claim(const std::string& path, uint64_t size) {
     if (!dsize.ok()) return Status(dsize.status().code(), "data " + dsize.status().message());
     c.payload_bytes = *dsize;
   }
+  c.skips = !field("line skip", "lineskip").empty() || !field("byte skip", "byteskip").empty();
   return c;
 }
 
@@ -187,6 +191,16 @@ StatusOr<VolumeData> load_nrrd(const std::string& path) {
   }
   if (c.encoding == "gzip" && need / kMaxGzipRatio > c.payload_bytes) {
     return corrupt(path + ": " + claim + " but " + holds + " of gzip, which cannot expand that far");
+  }
+  if (c.encoding == "gzip" && !c.skips) {
+    // zlib would pass a payload that is not gzip through as if it were raw.
+    IBRAC_ASSIGN_OR_RETURN(
+        const std::vector<uint8_t> magic,
+        volume_internal::read_file_range(c.data_file, c.payload_offset,
+                                         std::min<uint64_t>(c.payload_bytes, 2)));
+    if (magic.size() < 2 || magic[0] != 0x1f || magic[1] != 0x8b) {
+      return corrupt(path + ": encoding is gzip but the data is not gzip (no gzip magic)");
+    }
   }
   if (c.encoding == "ascii" && static_cast<uint64_t>(n) > c.payload_bytes) {
     return corrupt(path + ": " + claim + " but " + holds + " of text");

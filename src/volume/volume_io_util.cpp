@@ -93,6 +93,13 @@ StatusOr<std::vector<uint8_t>> read_file_range(const std::string& path, uint64_t
 }
 
 StatusOr<std::vector<uint8_t>> read_gzip_capped(const std::string& path, uint64_t max_bytes) {
+  // zlib passes non-gzip files through unchanged; a .gz that is not gzip is an error here.
+  IBRAC_ASSIGN_OR_RETURN(const uint64_t size, file_size(path));
+  IBRAC_ASSIGN_OR_RETURN(const std::vector<uint8_t> magic,
+                         read_file_range(path, 0, std::min<uint64_t>(size, 2)));
+  if (magic.size() < 2 || magic[0] != 0x1f || magic[1] != 0x8b) {
+    return corrupt(path + ": not a gzip file (no gzip magic)");
+  }
   gzFile gz = gzopen(path.c_str(), "rb");
   if (!gz) return io_error(path + ": cannot open");
   gzbuffer(gz, 1 << 17);

@@ -275,10 +275,14 @@ VolumeTrace VolumeRenderer::trace(const Camera& camera, int x, int y) const {
   const double dt = step_world_ / dlen;
   // The t-grid t_k = k * dt depends on the ray alone; the first sample is the first k*dt in
   // the box, the last the last one.
+  // The divisions round, so the guesses are corrected to the exact set {k : t_k in box}.
+  const auto t_of = [dt](int64_t i) { return static_cast<double>(i) * dt; };
   int64_t k = static_cast<int64_t>(std::ceil(t_in / dt));
-  if (static_cast<double>(k) * dt < t_in) ++k;
+  while (t_of(k) < t_in) ++k;
+  while (t_of(k - 1) >= t_in) --k;
   int64_t k_end = static_cast<int64_t>(std::floor(t_out / dt));
-  if (static_cast<double>(k_end) * dt > t_out) --k_end;
+  while (t_of(k_end) > t_out) --k_end;
+  while (t_of(k_end + 1) <= t_out) ++k_end;
   if (k > k_end) return out;
 
   // The ray in voxel index coordinates (the box maps affinely, so t is unchanged).
@@ -310,7 +314,7 @@ VolumeTrace VolumeRenderer::trace(const Camera& camera, int x, int y) const {
       ramp ? static_cast<float>(1.0 / (tf_.gradient_hi() - tf_.gradient_lo())) : 0.0f;
 
   const auto value_at = [&](int64_t i) {
-    const double t = static_cast<double>(i) * dt;
+    const double t = t_of(i);
     return sample(ou[0] + t * du[0], ou[1] + t * du[1], ou[2] + t * du[2]);
   };
 
@@ -320,7 +324,7 @@ VolumeTrace VolumeRenderer::trace(const Camera& camera, int x, int y) const {
   bool have_front = false;  // front_bin holds the value bin of sample k - 1
   int front_bin = 0;
   while (k <= k_end) {
-    const double t = static_cast<double>(k) * dt;
+    const double t = t_of(k);
     const double ux = ou[0] + t * du[0], uy = ou[1] + t * du[1], uz = ou[2] + t * du[2];
     if (skipping) {
       const int cx = std::clamp(static_cast<int>(std::floor(ux)) >> kCellShift, 0, cells_[0] - 1);

@@ -1,1 +1,314 @@
+#include "volume/volume_renderer.h"
+
 #include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <memory>
+#include <vector>
+
+#include "render/model_renderer.h"
+#include "volume/transfer_function.h"
+#include "volume/volume_io.h"
+#include "volume/volume_scene.h"
+
+namespace ibrac {
+namespace {
+
+std::shared_ptr<const VolumeData> constant_volume(int n, float value) {
+  auto d = std::make_shared<VolumeData>();
+  d->grid.dims[0] = d->grid.dims[1] = d->grid.dims[2] = n;
+  d->grid.values.assign(static_cast<size_t>(n) * n * n, value);
+  d->format = "memory";
+  d->sample_type = "float32";
+  return d;
+}
+
+TransferFunction constant_tf(double a) {
+  return TransferFunction::from_points("const", {{0.0, 1, 1, 1, a}}).value();
+}
+
+VolumeSettings plain_settings(double step) {
+  VolumeSettings s;
+  s.step_voxels = step;
+  s.shading = false;
+  s.termination_opacity = 1.0;
+  s.empty_space_skipping = true;
+  return s;
+}
+
+// One pixel looking down -z through the center of the box [-1, 1]^3 from z = 5.
+Camera axis_camera() {
+  Camera c;
+  c.width = 1;
+  c.height = 1;
+  c.position = Vec3(0, 0, 5);
+  c.forward = Vec3(0, 0, -1);
+  c.right = Vec3(1, 0, 0);
+  c.up = Vec3(0, 1, 0);
+  c.focal = 1;
+  return c;
+}
+
+Camera orbit_camera(const Aabb& box, int size, double azimuth) {
+  const double r = box.radius();
+  const Vec3 eye = box.center() + Vec3(std::sin(azimuth) * 2.2, 0.5, std::cos(azimuth) * 2.2) * r;
+  return look_at(eye, box.center(), Vec3(0, 1, 0), 0.5 * size / std::tan(0.35), size, size);
+}
+
+bool same_bits(float a, float b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
+TEST(VolumeRenderer, ConstantSlabFollowsBeerLambert) {
+  for (const double step : {1.0, 0.5, 0.3}) {
+    const double a0 = 0.02;
+    auto r = VolumeRenderer::create(constant_volume(16, 0.5f), constant_tf(a0), plain_settings(step))
+                 .value();
+    const Camera cam = axis_camera();
+    const VolumeTrace t = r->trace(cam, 0, 0);
+    // Samples at k * dt inside [4, 6]; each one is a segment of one step.
+    const double dt = r->step_world();
+    int n = 0;
+    for (int64_t k = 0; k * dt <= 6.0; ++k) n += (k * dt >= 4.0) ? 1 : 0;
+    const double exact = 1 - std::pow(1 - a0, n * dt / kTfReferenceLength);
+    EXPECT_NEAR(t.alpha, exact, 2e-5) << "step " << step;
+    // The continuous law over the slab's thickness L = 2, within one step's worth.
+    const double sigma = -std::log(1 - a0) / kTfReferenceLength;
+    const double continuous = 1 - std::exp(-sigma * 2.0);
+    EXPECT_NEAR(t.alpha, continuous, sigma * dt * (1 - continuous) + 1e-6) << "step " << step;
+    // White medium over the renderer's background.
+    const RenderSample s = r->render_pixel(cam, 0, 0);
+    const double bg = kVolumeBackground.r / 255.0;
+    EXPECT_NEAR(s.color.r, 255.0 * (exact + (1 - exact) * bg), 0.51);
+  }
+}
+
+TEST(VolumeRenderer, DepthIsWhereOpacityCrossesTheLevel) {
+  const double a0 = 0.05;
+  const double sigma = -std::log(1 - a0) / kTfReferenceLength;  // extinction per world unit
+  for (const double step : {1.0, 0.5}) {
+    auto r = VolumeRenderer::create(constant_volume(32, 0.5f), constant_tf(a0), plain_settings(step))
+                 .value();
+    const Camera cam = axis_camera();
+    const VolumeTrace t = r->trace(cam, 0, 0);
+    const double expected = 4.0 + std::log(2.0) / sigma;
+    EXPECT_NEAR(t.depth, expected, r->step_world()) << "step " << step;
+
+    // An oblique ray: the view depth advances by 1/|d| per unit of path.
+    Camera wide = look_at(Vec3(0, 0, 5), Vec3(0, 0, 0), Vec3(0, 1, 0), 64, 64, 64);
+    const int x = 40, y = 26;
+    const Vec3 d = wide.pixel_ray(x, y);
+    const double oblique = 4.0 + std::log(2.0) / (sigma * length(d));
+    const VolumeTrace to = r->trace(wide, x, y);
+    EXPECT_NEAR(to.depth, oblique, r->step_world());
+    EXPECT_EQ(r->render_pixel(wide, x, y).depth, to.depth);
+  }
+}
+
+TEST(VolumeRenderer, TransparentRaysAndMissesShowTheBackground) {
+  auto r = VolumeRenderer::create(constant_volume(8, 0.0f),
+                                  TransferFunction::preset("grayscale").value(), VolumeSettings{})
+               .value();
+  Camera cam = axis_camera();
+  RenderSample s = r->render_pixel(cam, 0, 0);
+  EXPECT_EQ(s.color, r->background());
+  EXPECT_EQ(s.depth, kBackgroundDepth);
+  cam.position = Vec3(5, 0, 5);  // looking past the box
+  s = r->render_pixel(cam, 0, 0);
+  EXPECT_EQ(s.color, r->background());
+  EXPECT_EQ(s.depth, kBackgroundDepth);
+}
+
+TEST(VolumeRenderer, EarlyRayTerminationStopsJustPastTheLevel) {
+  VolumeSettings s = plain_settings(0.5);
+  s.termination_opacity = 0.9;
+  auto r = VolumeRenderer::create(constant_volume(16, 0.5f), constant_tf(0.05), s).value();
+  const VolumeTrace t = r->trace(axis_camera(), 0, 0);
+  const double per_sample = 1 - std::pow(0.95, r->step_world() / kTfReferenceLength);
+  EXPECT_GE(t.alpha, 0.9f);
+  EXPECT_LT(t.alpha, 0.9 + per_sample);
+}
+
+TEST(VolumeRenderer, BoundsAreTheScaledCenteredBox) {
+  VolumeGrid g;
+  g.dims[0] = 10;
+  g.dims[1] = 20;
+  g.dims[2] = 40;
+  g.spacing = Vec3(2, 1, 1);
+  g.values.assign(10 * 20 * 40, 0.25f);
+  RenderSettings rs;
+  auto r = make_volume_renderer(g, rs).value();
+  const Aabb b = r->bounds();
+  EXPECT_EQ(b.lo, Vec3(-0.5, -0.5, -1));
+  EXPECT_EQ(b.hi, Vec3(0.5, 0.5, 1));
+  EXPECT_NE(r->describe().find("10x20x40"), std::string::npos);
+}
+
+TEST(VolumeRenderer, OrientationMapsVolumeAxesToWorldAxes) {
+  // Dense where volume x is small; world +x shows volume x mirrored, so the dense half is at +x.
+  auto d = std::make_shared<VolumeData>();
+  const int n = 16;
+  d->grid.dims[0] = d->grid.dims[1] = d->grid.dims[2] = n;
+  d->grid.values.resize(n * n * n);
+  for (int z = 0; z < n; ++z)
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x) d->grid.values[(z * n + y) * n + x] = x < n / 2 ? 1.0f : 0.0f;
+  d->orientation.flip[0] = true;
+  auto tf = TransferFunction::from_points("step", {{0.0, 1, 1, 1, 0}, {0.5, 1, 1, 1, 0.3}}).value();
+  auto r = VolumeRenderer::create(d, tf, plain_settings(0.5)).value();
+  Camera cam = axis_camera();
+  cam.position = Vec3(0.5, 0, 5);
+  const float right = r->trace(cam, 0, 0).alpha;
+  cam.position = Vec3(-0.5, 0, 5);
+  const float left = r->trace(cam, 0, 0).alpha;
+  EXPECT_GT(right, 0.99f);
+  EXPECT_LT(left, 0.01f);
+}
+
+TEST(VolumeRenderer, ShadingLightsTheUpperLeftOfASphere) {
+  auto d = std::make_shared<VolumeData>();
+  const int n = 48;
+  d->grid.dims[0] = d->grid.dims[1] = d->grid.dims[2] = n;
+  d->grid.values.resize(n * n * n);
+  for (int z = 0; z < n; ++z)
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x) {
+        const double px = (x + 0.5) / n * 2 - 1, py = (y + 0.5) / n * 2 - 1,
+                     pz = (z + 0.5) / n * 2 - 1;
+        const double r = std::sqrt(px * px + py * py + pz * pz);
+        d->grid.values[(z * n + y) * n + x] = static_cast<float>(std::clamp((0.8 - r) * 10, 0.0, 1.0));
+      }
+  auto tf = TransferFunction::from_points("surface", {{0.0, 1, 1, 1, 0}, {0.5, 1, 1, 1, 1}}).value();
+  VolumeSettings s;
+  s.shading = true;
+  auto r = VolumeRenderer::create(d, tf, s).value();
+  const Camera cam = look_at(Vec3(0, 0, 4), Vec3(0, 0, 0), Vec3(0, 1, 0), 150, 64, 64);
+  const int upper_left = r->render_pixel(cam, 20, 20).color.g;
+  const int lower_right = r->render_pixel(cam, 44, 44).color.g;
+  EXPECT_GT(upper_left, lower_right + 40);
+}
+
+TEST(VolumeRenderer, PixelListMatchesFullFrameBitForBit) {
+  RenderSettings rs;
+  rs.volume.step_voxels = 1.0;
+  auto r = make_builtin_volume(rs);
+  const Camera cam = orbit_camera(r->bounds(), 64, 0.7);
+  ColorImage color;
+  DepthImage depth;
+  render_frame(*r, cam, &color, &depth);
+  std::vector<uint32_t> indices;
+  for (uint32_t i = 0; i < 64 * 64; i += 7) indices.push_back((i * 2654435761u) % (64 * 64));
+  indices.push_back(indices.front());  // a repeat
+  std::vector<RenderSample> out(indices.size());
+  render_pixels(*r, cam, indices, out);
+  int shown = 0;
+  for (size_t i = 0; i < indices.size(); ++i) {
+    EXPECT_EQ(out[i].color, color[indices[i]]) << "pixel " << indices[i];
+    EXPECT_TRUE(same_bits(out[i].depth, depth[indices[i]])) << "pixel " << indices[i];
+    shown += out[i].depth != kBackgroundDepth;
+  }
+  EXPECT_GT(shown, 50);  // the view really shows the volume
+}
+
+// Renders every pixel with skipping on and off; both traces must agree in every bit.
+void expect_skipping_exact(std::shared_ptr<const VolumeData> data, const TransferFunction& tf,
+                           double step, const Camera& cam, bool expect_savings = true) {
+  VolumeSettings on;
+  on.step_voxels = step;
+  VolumeSettings off = on;
+  off.empty_space_skipping = false;
+  auto a = VolumeRenderer::create(data, tf, on).value();
+  auto b = VolumeRenderer::create(data, tf, off).value();
+  ASSERT_GT(a->empty_cell_fraction(), 0.1);
+  int64_t samples_on = 0, samples_off = 0, differing = 0;
+  for (int y = 0; y < cam.height; ++y) {
+    for (int x = 0; x < cam.width; ++x) {
+      const VolumeTrace ta = a->trace(cam, x, y), tb = b->trace(cam, x, y);
+      samples_on += ta.samples;
+      samples_off += tb.samples;
+      differing += !(same_bits(ta.r, tb.r) && same_bits(ta.g, tb.g) && same_bits(ta.b, tb.b) &&
+                     same_bits(ta.alpha, tb.alpha) && same_bits(ta.depth, tb.depth));
+    }
+  }
+  EXPECT_EQ(differing, 0) << "step " << step;
+  if (expect_savings) EXPECT_LT(samples_on, samples_off * 0.8) << "step " << step;
+}
+
+TEST(VolumeRenderer, SkippingChangesNothing) {
+  auto data = std::make_shared<const VolumeData>(make_builtin_volume_data(96));
+  const TransferFunction tf = TransferFunction::preset("builtin").value();
+  VolumeSettings probe;
+  auto r = VolumeRenderer::create(data, tf, probe).value();
+  for (const double step : {1.0, 0.5, 0.37}) {
+    expect_skipping_exact(data, tf, step, orbit_camera(r->bounds(), 48, 0.3 + step));
+  }
+  // From inside the volume too (rays start at the camera; little there is empty).
+  const Camera inside = look_at(Vec3(0.1, 0.2, 0.5), Vec3(0, 0, 0), Vec3(0, 1, 0), 20, 40, 40);
+  expect_skipping_exact(data, tf, 0.5, inside, false);
+}
+
+TEST(VolumeRenderer, SkippingChangesNothingOnNoise) {
+  // Many small islands of non-zero opacity: the hardest case for the cell walk.
+  auto d = std::make_shared<VolumeData>();
+  const int n = 40;
+  d->grid.dims[0] = d->grid.dims[1] = d->grid.dims[2] = n;
+  d->grid.values.resize(n * n * n);
+  uint32_t h = 12345;
+  for (float& v : d->grid.values) {
+    h = h * 1664525u + 1013904223u;
+    v = (h >> 8) / 16777216.0f < 0.0003f ? 1.0f : 0.0f;
+  }
+  auto tf = TransferFunction::from_points("band", {{0.0, 0, 0, 0, 0}, {0.6, 0.2, 0.5, 1, 0}, {0.7, 0.2, 0.5, 1, 0.4}, {0.8, 1, 0.5, 0.2, 0}}).value();
+  auto data = std::shared_ptr<const VolumeData>(d);
+  VolumeSettings probe;
+  auto r = VolumeRenderer::create(data, tf, probe).value();
+  for (const double step : {0.5, 2.5}) {
+    expect_skipping_exact(data, tf, step, orbit_camera(r->bounds(), 40, 1.1));
+  }
+}
+
+TEST(VolumeRenderer, RejectsBadSettingsAndGrids) {
+  VolumeSettings s;
+  s.step_voxels = 0;
+  EXPECT_FALSE(VolumeRenderer::create(constant_volume(4, 0.5f), constant_tf(0.1), s).ok());
+  s = VolumeSettings{};
+  s.termination_opacity = 1.5;
+  EXPECT_FALSE(VolumeRenderer::create(constant_volume(4, 0.5f), constant_tf(0.1), s).ok());
+
+  RenderSettings rs;
+  VolumeGrid g;
+  g.dims[0] = g.dims[1] = g.dims[2] = 2;
+  g.values.assign(7, 0.5f);
+  EXPECT_EQ(make_volume_renderer(g, rs).status().code(), StatusCode::kInvalidArgument);
+  g.values.assign(8, 0.5f);
+  g.values[3] = 1.5f;
+  EXPECT_EQ(make_volume_renderer(g, rs).status().code(), StatusCode::kInvalidArgument);
+  g.values[3] = 0.5f;
+  g.dims[1] = 0;
+  EXPECT_EQ(make_volume_renderer(g, rs).status().code(), StatusCode::kInvalidArgument);
+  g.dims[1] = 2;
+  EXPECT_TRUE(make_volume_renderer(g, rs).ok());
+  rs.volume.transfer_function = "/nonexistent/skin.tf";
+  const Status bad_tf = make_volume_renderer(g, rs).status();
+  EXPECT_EQ(bad_tf.code(), StatusCode::kNotFound);
+  EXPECT_NE(bad_tf.message().find("skin.tf"), std::string::npos);
+}
+
+TEST(VolumeRenderer, BuiltinVolumeFillsTheUnitBox) {
+  RenderSettings rs;
+  auto r = make_builtin_volume(rs);
+  ASSERT_NE(r, nullptr);
+  EXPECT_EQ(r->bounds().lo, Vec3(-1, -1, -1));
+  EXPECT_EQ(r->bounds().hi, Vec3(1, 1, 1));
+  EXPECT_EQ(r->background(), kVolumeBackground);
+  EXPECT_NE(r->describe().find("tf=builtin"), std::string::npos);
+  // Several distinct features: all five iso-band values occur.
+  const VolumeData d = make_builtin_volume_data(64);
+  int near[5] = {0, 0, 0, 0, 0};
+  const float levels[5] = {0.25f, 0.45f, 0.62f, 0.78f, 0.95f};
+  for (float v : d.grid.values)
+    for (int i = 0; i < 5; ++i) near[i] += std::fabs(v - levels[i]) < 0.01f;
+  for (int i = 0; i < 5; ++i) EXPECT_GT(near[i], 20) << "level " << levels[i];
+}
+
+}  // namespace
+}  // namespace ibrac

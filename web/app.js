@@ -1,0 +1,413 @@
+// The ibrac page: input (mouse, wheel, touch, keys) turns the orbit view; every animation frame
+// the newest view goes to the server, and R_I's preview for it is drawn at once; the exact
+// derived frame replaces it when it arrives (docs/protocol.md section 6). The panel shows the
+// live numbers. Protocol and decoding live in session.js and decoder.js.
+//
+// window.ibrac exposes a small read-only view of the page for the end-to-end tests and the
+// benchmark (tests/web/, bench/web_latency.js).
+(function () {
+  'use strict';
+  const $ = (id) => document.getElementById(id);
+  const Orbit = IbracOrbit;
+  const canvas = $('view');
+  const ctx = canvas.getContext('2d', { alpha: false });
+  const plot = $('plot');
+  const stats = new IbracStats(10000, 2000);
+  const TOL_MIN = 0.001, TOL_MAX = 0.5;
+
+  const st = {
+    decoder: null,
+    session: null,
+    stream: null,         // the current "stream" message
+    view: null,           // what the user is looking at now
+    sentView: null,       // the view of the last camera message
+    lastSentId: 0,        // id of the newest message the drawn frame must answer
+    awaitStreamId: null,  // a scene switch or reset is on its way: no cameras until it starts
+    drawn: 'none',        // 'preview' | 'exact'
+    drawnView: null,
+    imageData: null,
+    pointers: new Map(),
+    log: [],              // per decoded frame, for tests
+    waiters: [],          // requestView() promises
+    lastFrame: null,
+    reconnectMs: 500,
+    lastPanel: 0,
+  };
+
+  // ---- drawing -------------------------------------------------------------------------
+
+  function ensureSize(w, h) {
+    if (canvas.width !== w || canvas.height !== h) {
+      canvas.width = w;
+      canvas.height = h;
+    }
+    if (!st.imageData || st.imageData.width !== w || st.imageData.height !== h)
+      st.imageData = new ImageData(w, h);
+  }
+
+  function blit() {
+    st.imageData.data.set(st.decoder.rgba());
+    ctx.putImageData(st.imageData, 0, 0);
+  }
+
+  function setBadge(kind) {
+    const b = $('badge');
+    b.hidden = false;
+    b.className = 'badge ' + kind;
+    b.textContent = kind === 'exact' ? 'exact' : 'preview';
+  }
+
+  function drawPreview(view) {
+    if (!st.stream || !st.lastFrame) return;
+    const cam = Orbit.orbitCamera(view, st.stream.width, st.stream.height);
+    try {
+      st.decoder.preview(cam);
+    } catch (e) {
+      return;  // no reference yet; the exact frame will come
+    }
+    blit();
+    st.drawn = 'preview';
+    st.drawnView = Orbit.copyView(view);
+    setBadge('preview');
+  }
+
+  function overlay(text) {
+    const o = $('overlay');
+    o.hidden = !text;
+    o.textContent = text || '';
+  }
+
+  function status(kind, text) {
+    $('status').className = 'status ' + kind;
+    $('status-text').textContent = text;
+  }
+
+  // ---- the panel -----------------------------------------------------------------------
+
+  const fmtMs = (ms) => (ms < 10 ? ms.toFixed(2) : ms < 100 ? ms.toFixed(1) : ms.toFixed(0)) + ' ms';
+
+  function showFrame(msg, info) {
+    const tag = msg.frame_type === 'I' ? 'tag-i' : 'tag-p';
+    $('s-type').innerHTML = '<span class="tag ' + tag + '">' + msg.frame_type + '</span> #' + msg.frame;
+    $('s-bytes').textContent = IbracStats.formatBytes(info.bytes);
+    $('s-bpp').textContent = msg.bpp.toFixed(msg.bpp < 1 ? 4 : 2);
+    $('s-residual').textContent = msg.frame_type === 'I' ? 'full frame'
+      : (100 * msg.residual_fraction).toFixed(2) + ' %';
+    $('s-encode').textContent = fmtMs(msg.encode_ms);
+    $('s-encode').title = 'R_I ' + msg.ri_ms.toFixed(1) + ' ms, R_M ' + msg.rm_ms.toFixed(1) +
+      ' ms, entropy coding ' + msg.entropy_ms.toFixed(1) + ' ms';
+    $('s-decode').textContent = fmtMs(info.decodeMs);
+    if (info.latencyMs !== null) $('s-latency').textContent = fmtMs(info.latencyMs);
+    const s = st.session;
+    const check = $('check');
+    if (s.hashMismatches === 0) {
+      check.className = 'check ok';
+      check.textContent = s.frames + ' frames decoded bit-exact with the server';
+    } else {
+      check.className = 'check bad';
+      check.textContent = s.hashMismatches + ' of ' + s.frames + ' frames differ from the server';
+    }
+  }
+
+  function showRates(now) {
+    $('s-fps').textContent = stats.fps(now).toFixed(1);
+    $('s-bw').textContent = IbracStats.formatBytes(stats.bytesPerSecond(now)) + '/s';
+    $('s-frames').textContent = st.session ? String(st.session.frames) : '–';
+    drawPlot(now);
+  }
+
+  // Bits per frame on a log axis, one bar per frame at its arrival time.
+  function drawPlot(now) {
+    const dpr = window.devicePixelRatio || 1;
+    const w = Math.round(plot.clientWidth * dpr), h = Math.round(plot.clientHeight * dpr);
+    if (w === 0 || h === 0) return;
+    if (plot.width !== w || plot.height !== h) { plot.width = w; plot.height = h; }
+    const g = plot.getContext('2d');
+    const css = getComputedStyle(document.documentElement);
+    g.clearRect(0, 0, w, h);
+    const lo = 2, hi = 7;  // 100 bits .. 10 Mbit
+    const pad = { l: 30 * dpr, r: 6 * dpr, t: 6 * dpr, b: 6 * dpr };
+    const y = (bits) => {
+      const v = Math.min(hi, Math.max(lo, Math.log10(Math.max(bits, 1))));
+      return pad.t + (h - pad.t - pad.b) * (1 - (v - lo) / (hi - lo));
+    };
+    g.font = 10 * dpr + 'px ui-monospace, monospace';
+    g.textBaseline = 'middle';
+    const labels = { 2: '100', 3: '1k', 4: '10k', 5: '100k', 6: '1M', 7: '10M' };
+    for (let d = lo; d <= hi; ++d) {
+      const yy = Math.round(y(Math.pow(10, d))) + 0.5;
+      g.strokeStyle = 'rgba(139,152,168,0.18)';
+      g.beginPath(); g.moveTo(pad.l, yy); g.lineTo(w - pad.r, yy); g.stroke();
+      g.fillStyle = 'rgba(139,152,168,0.8)';
+      g.fillText(labels[d], 2 * dpr, yy);
+    }
+    const span = stats.historyMs;
+    const bar = Math.max(2 * dpr, Math.round(dpr * 2));
+    const colors = { I: css.getPropertyValue('--i-frame').trim() || '#f5a14c',
+                     P: css.getPropertyValue('--p-frame').trim() || '#4c9aff' };
+    for (const f of stats.series(now)) {
+      const x = pad.l + (w - pad.l - pad.r - bar) * (1 - (now - f.t) / span);
+      const top = y(f.bits);
+      g.fillStyle = colors[f.type] || colors.P;
+      g.fillRect(Math.round(x), top, bar, h - pad.b - top);
+    }
+  }
+
+  // ---- tolerance slider (log scale) ----------------------------------------------------
+
+  const tolFromSlider = (s) => TOL_MIN * Math.pow(TOL_MAX / TOL_MIN, s / 1000);
+  const sliderFromTol = (t) => Math.round(1000 * Math.log(t / TOL_MIN) / Math.log(TOL_MAX / TOL_MIN));
+  const fmtTol = (t) => (t < 0.01 ? t.toFixed(4) : t.toFixed(3));
+
+  $('tol').addEventListener('input', () => { $('tol-value').textContent = fmtTol(tolFromSlider(+$('tol').value)); });
+  $('tol').addEventListener('change', () => {
+    if (!st.session) return;
+    st.lastSentId = st.session.sendTolerance(tolFromSlider(+$('tol').value));
+  });
+  $('scene-select').addEventListener('change', () => {
+    if (!st.session) return;
+    st.awaitStreamId = st.session.sendScene($('scene-select').value);
+    st.lastSentId = st.awaitStreamId;
+  });
+  $('reset').addEventListener('click', resetView);
+
+  function resetView() {
+    if (st.stream) setView(Orbit.copyView(st.stream.default_view));
+  }
+
+  // ---- input ---------------------------------------------------------------------------
+
+  function setView(v) {
+    if (!st.stream) return;
+    const d0 = st.stream.default_view.distance;
+    v.distance = Orbit.clamp(v.distance, 0.05 * d0, 20 * d0);
+    const b = st.stream.bounds;
+    for (let i = 0; i < 3; ++i) {
+      const ext = b.hi[i] - b.lo[i];
+      v.target[i] = Orbit.clamp(v.target[i], b.lo[i] - ext, b.hi[i] + ext);
+    }
+    st.view = v;
+  }
+
+  function cssHeight() { return canvas.getBoundingClientRect().height || canvas.height; }
+
+  canvas.addEventListener('contextmenu', (e) => e.preventDefault());
+  canvas.addEventListener('pointerdown', (e) => {
+    canvas.setPointerCapture(e.pointerId);
+    canvas.focus();
+    st.pointers.set(e.pointerId, { x: e.clientX, y: e.clientY, pan: e.button === 2 || e.button === 1 || e.shiftKey });
+    e.preventDefault();
+  });
+  canvas.addEventListener('pointermove', (e) => {
+    const p = st.pointers.get(e.pointerId);
+    if (!p || !st.view) return;
+    const dx = e.clientX - p.x, dy = e.clientY - p.y;
+    if (st.pointers.size === 1) {
+      if (p.pan || e.shiftKey) setView(Orbit.pan(st.view, dx, dy, cssHeight()));
+      else setView(Orbit.orbit(st.view, dx, dy, 180 / cssHeight()));
+    } else if (st.pointers.size === 2) {
+      // Pinch: the change of the two fingers' distance zooms, their midpoint's motion pans.
+      const [a, b] = [...st.pointers.entries()].map(([id, q]) => (id === e.pointerId ? { x: e.clientX, y: e.clientY } : q));
+      const [a0, b0] = [...st.pointers.values()];
+      const d0 = Math.hypot(a0.x - b0.x, a0.y - b0.y), d1 = Math.hypot(a.x - b.x, a.y - b.y);
+      let v = st.view;
+      if (d0 > 0 && d1 > 0) v = Orbit.zoom(v, d0 / d1, 0, Infinity);
+      v = Orbit.pan(v, (a.x + b.x - a0.x - b0.x) / 2, (a.y + b.y - a0.y - b0.y) / 2, cssHeight());
+      setView(v);
+    }
+    p.x = e.clientX;
+    p.y = e.clientY;
+  });
+  const release = (e) => st.pointers.delete(e.pointerId);
+  canvas.addEventListener('pointerup', release);
+  canvas.addEventListener('pointercancel', release);
+  canvas.addEventListener('wheel', (e) => {
+    if (!st.view) return;
+    e.preventDefault();
+    const unit = e.deltaMode === 1 ? 16 : e.deltaMode === 2 ? 400 : 1;
+    setView(Orbit.zoom(st.view, Math.exp(e.deltaY * unit * 0.0015), 0, Infinity));
+  }, { passive: false });
+  window.addEventListener('keydown', (e) => {
+    if (e.target instanceof HTMLInputElement || e.target instanceof HTMLSelectElement) return;
+    if ((e.key === 'r' || e.key === 'R') && !e.ctrlKey && !e.metaKey && !e.altKey) resetView();
+  });
+
+  // ---- the loop: send the newest view, preview it ----------------------------------------
+
+  function sendViewIfChanged() {
+    if (!st.session || !st.view || st.awaitStreamId !== null) return false;
+    if (Orbit.sameView(st.view, st.sentView)) return false;
+    st.sentView = Orbit.copyView(st.view);
+    st.lastSentId = st.session.sendCamera(st.view);
+    if (!Orbit.sameView(st.view, st.drawnView)) drawPreview(st.view);
+    return true;
+  }
+
+  function tick(now) {
+    requestAnimationFrame(tick);
+    sendViewIfChanged();
+    if (now - st.lastPanel > 200) {
+      st.lastPanel = now;
+      showRates(performance.now());
+    }
+  }
+
+  // ---- the session ---------------------------------------------------------------------
+
+  function onHello(msg) {
+    const sel = $('scene-select');
+    sel.innerHTML = '';
+    for (const s of msg.scenes) {
+      const o = document.createElement('option');
+      o.value = s.name;
+      o.textContent = s.name;
+      o.title = s.description;
+      sel.appendChild(o);
+    }
+    $('scene-control').hidden = msg.scenes.length < 2;
+    status('live', 'live');
+    st.reconnectMs = 500;
+  }
+
+  function onStream(msg) {
+    st.stream = msg;
+    ensureSize(msg.width, msg.height);
+    const adopt = st.view === null || (st.awaitStreamId !== null && msg.id !== null && msg.id >= st.awaitStreamId);
+    if (adopt) {
+      // A new scene or a reset: the server starts at the scene's default view.
+      st.view = Orbit.copyView(msg.default_view);
+      st.sentView = Orbit.copyView(msg.default_view);
+      st.awaitStreamId = null;
+    }
+    st.lastFrame = null;
+    $('scene-select').value = msg.scene;
+    const info = st.session.hello && st.session.hello.scenes[msg.scene_index];
+    $('scene-name').textContent = msg.scene + (info ? ' · ' + info.description : '') + ' · ' + msg.width + '×' + msg.height;
+    $('tol').value = sliderFromTol(Math.min(TOL_MAX, Math.max(TOL_MIN, msg.tolerance)));
+    $('tol-value').textContent = fmtTol(msg.tolerance);
+  }
+
+  function onFrame(msg, info) {
+    const t = performance.now();
+    stats.add(t, info.bytes, msg.frame_type);
+    st.lastFrame = msg;
+    const current = msg.id === null || msg.id >= st.lastSentId;
+    let drawMs = null;
+    if (current) {
+      blit();
+      st.drawn = 'exact';
+      st.drawnView = Orbit.copyView(msg.view);
+      setBadge('exact');
+      overlay(null);
+      drawMs = performance.now() - t;
+    } else if (msg.frame_type === 'I' && st.view) {
+      drawPreview(st.view);  // a new reference: a better preview of where the user is now
+    }
+    showFrame(msg, info);
+    const entry = {
+      id: msg.id, frame: msg.frame, type: msg.frame_type, hash: info.hash, serverHash: msg.hash,
+      hashOk: info.hashOk, bytes: info.bytes, decodeMs: info.decodeMs, latencyMs: info.latencyMs,
+      drawn: current, encodeMs: msg.encode_ms, residual: msg.residual_fraction,
+    };
+    if (st.log.length < 100000) st.log.push(entry);
+    if (current) {
+      const done = performance.now();
+      st.waiters = st.waiters.filter((w) => {
+        if (msg.id === null || msg.id < w.id) return true;
+        w.resolve({ id: msg.id, frame: msg.frame, type: msg.frame_type, latencyMs: done - w.sent,
+                    decodeMs: info.decodeMs, drawMs, bytes: info.bytes, encodeMs: msg.encode_ms });
+        return false;
+      });
+    }
+  }
+
+  function onError(msg) {
+    console.warn('ibrac:', msg.message);
+    if (msg.local && msg.message.indexOf('decoder:') >= 0 && st.session) {
+      // References are out of step: start the stream over.
+      st.awaitStreamId = st.session.sendReset();
+      st.lastSentId = st.awaitStreamId;
+    }
+  }
+
+  function connect() {
+    status('connecting', 'connecting');
+    const url = (location.protocol === 'https:' ? 'wss://' : 'ws://') + location.host + '/ws';
+    const socket = new WebSocket(url);
+    st.view = null;
+    st.sentView = null;
+    st.stream = null;
+    st.awaitStreamId = null;
+    st.session = new IbracSession(socket, st.decoder, {
+      hello: onHello, stream: onStream, frame: onFrame, error: onError,
+      close: (ev) => {
+        status('down', 'disconnected');
+        overlay('Disconnected from the server' + (ev.reason ? ' (' + ev.reason + ')' : '') + '. Reconnecting…');
+        setTimeout(connect, st.reconnectMs);
+        st.reconnectMs = Math.min(5000, st.reconnectMs * 2);
+      },
+    });
+  }
+
+  let readyResolve;
+  const ready = new Promise((r) => { readyResolve = r; });
+
+  async function main() {
+    try {
+      st.decoder = await IbracFrameDecoder.create(IbracDecoder, {});
+    } catch (e) {
+      overlay('The WebAssembly decoder failed to load: ' + e.message);
+      status('down', 'no decoder');
+      return;
+    }
+    overlay('Connecting…');
+    connect();
+    requestAnimationFrame(tick);
+    const wait = () => (st.log.some((f) => f.drawn) ? readyResolve() : setTimeout(wait, 20));
+    wait();
+  }
+
+  // ---- test and benchmark hooks --------------------------------------------------------
+
+  window.ibrac = {
+    ready,
+    log: st.log,
+    state: () => ({
+      view: st.view && Orbit.copyView(st.view), drawn: st.drawn, lastSentId: st.lastSentId,
+      frames: st.session ? st.session.frames : 0,
+      hashMismatches: st.session ? st.session.hashMismatches : 0,
+      stream: st.stream, pending: st.waiters.length,
+    }),
+    // Shows `view` and resolves when its exact frame is on the canvas, with the time from
+    // sending the camera message to drawing the frame.
+    requestView(view) {
+      setView(Orbit.copyView(view));
+      return new Promise((resolve) => {
+        if (!sendViewIfChanged()) {
+          resolve({ id: st.lastSentId, latencyMs: 0, unchanged: true });
+          return;
+        }
+        st.waiters.push({ id: st.lastSentId, sent: performance.now(), resolve });
+      });
+    },
+    // Resolves once the newest request has been answered and drawn.
+    settled() {
+      return new Promise((resolve) => {
+        const poll = () => {
+          const last = st.log[st.log.length - 1];
+          const done = !Orbit.sameView(st.view, st.sentView) ? false
+            : last && last.drawn && last.id !== null && last.id >= st.lastSentId;
+          if (done) resolve(st.log.length); else setTimeout(poll, 20);
+        };
+        poll();
+      });
+    },
+    // What the frame on the canvas would cost as JPEG (quality 75) and PNG.
+    async imageSizes() {
+      const blob = (type, q) => new Promise((r) => canvas.toBlob((b) => r(b ? b.size : -1), type, q));
+      return { jpeg75: await blob('image/jpeg', 0.75), png: await blob('image/png') };
+    },
+  };
+
+  main();
+})();

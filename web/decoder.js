@@ -1,0 +1,96 @@
+// IbracFrameDecoder: the project's C++ decoder, compiled to WebAssembly (web/wasm/wasm_api.cpp),
+// behind a small JavaScript class. Works in the browser (after ibrac_decoder.js is loaded, which
+// defines the IbracDecoder factory) and in node (the tests pass the factory and wasmBinary).
+//
+// Errors from the decoder (a damaged record, a missing reference) throw an Error carrying the
+// decoder's one-line message and its StatusCode in `.code`.
+(function (root, factory) {
+  if (typeof module === 'object' && module.exports) module.exports = factory();
+  else root.IbracFrameDecoder = factory();
+})(typeof self !== 'undefined' ? self : this, function () {
+  'use strict';
+  const TYPES = { 1: 'I', 2: 'P' };
+
+  class IbracFrameDecoder {
+    // `moduleFactory`: the emscripten factory (global IbracDecoder in the browser).
+    // `moduleOptions`: e.g. {wasmBinary} under node, {locateFile} in the browser.
+    static async create(moduleFactory, moduleOptions) {
+      const m = await moduleFactory(moduleOptions || {});
+      return new IbracFrameDecoder(m);
+    }
+
+    constructor(module) {
+      this.m = module;
+      this.h = module._ibrac_create();
+      this.width = 0;
+      this.height = 0;
+    }
+
+    destroy() {
+      if (this.h) this.m._ibrac_destroy(this.h);
+      this.h = 0;
+    }
+
+    _copyIn(bytes) {
+      const p = this.m._ibrac_input(this.h, bytes.length);
+      if (!p) throw this._error(6, 'message too large');
+      // HEAPU8 is re-read every time: memory growth replaces the buffer.
+      this.m.HEAPU8.set(bytes, p);
+    }
+
+    _error(code, message) {
+      const e = new Error(message || this.m.UTF8ToString(this.m._ibrac_error(this.h)));
+      e.code = code;
+      return e;
+    }
+
+    // A sequence header (80 bytes): starts a new stream, drops all references.
+    setHeader(bytes) {
+      this._copyIn(bytes);
+      const rc = this.m._ibrac_set_header(this.h, bytes.length);
+      if (rc !== 0) throw this._error(rc);
+      this.width = this.m._ibrac_width(this.h);
+      this.height = this.m._ibrac_height(this.h);
+      return { width: this.width, height: this.height, tolerance: this.m._ibrac_tolerance(this.h) };
+    }
+
+    // One frame record. Returns what the frame is; its pixels are in rgba() until the next call.
+    decode(bytes) {
+      this._copyIn(bytes);
+      const rc = this.m._ibrac_decode(this.h, bytes.length);
+      if (rc !== 0) throw this._error(rc);
+      return {
+        frame: this.m._ibrac_frame_number(this.h),
+        type: TYPES[this.m._ibrac_frame_type(this.h)] || '?',
+        hash: this.m.UTF8ToString(this.m._ibrac_frame_hash(this.h)),
+        residualPixels: this.m._ibrac_residual_pixels(this.h),
+        camera: this.camera(),
+      };
+    }
+
+    // The exact camera of the last decoded frame, as base/camera.h has it.
+    camera() {
+      const c = [];
+      for (let i = 0; i < 13; ++i) c.push(this.m._ibrac_frame_camera(this.h, i));
+      return { position: c.slice(0, 3), right: c.slice(3, 6), up: c.slice(6, 9),
+               forward: c.slice(9, 12), focal: c[12] };
+    }
+
+    // R_I's immediate estimate for a camera {position, right, up, forward, focal}.
+    preview(cam) {
+      const p = cam.position, r = cam.right, u = cam.up, f = cam.forward;
+      const rc = this.m._ibrac_preview(this.h, p[0], p[1], p[2], r[0], r[1], r[2], u[0], u[1], u[2],
+                                       f[0], f[1], f[2], cam.focal);
+      if (rc !== 0) throw this._error(rc);
+    }
+
+    // RGBA pixels of the last decode or preview: a view into wasm memory, valid until the next
+    // call on this decoder.
+    rgba() {
+      const n = this.width * this.height * 4;
+      return new Uint8ClampedArray(this.m.HEAPU8.buffer, this.m._ibrac_rgba(this.h), n);
+    }
+  }
+
+  return IbracFrameDecoder;
+});

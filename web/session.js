@@ -1,0 +1,131 @@
+// IbracSession: the client half of docs/protocol.md over one WebSocket, with no DOM, so the
+// page (app.js) and the node tests run the same code. It pairs each "stream"/"frame" text
+// message with the binary message that follows it, feeds the decoder, checks the decoded
+// frame's hash against the server's, and numbers the requests it sends.
+//
+// handlers: hello(msg), stream(msg), frame(msg, info), error(msg), close(event); all optional.
+// info = {frame, type, hash, residualPixels, camera, decodeMs, hashOk, latencyMs, bytes}.
+(function (root, factory) {
+  if (typeof module === 'object' && module.exports) module.exports = factory();
+  else root.IbracSession = factory();
+})(typeof self !== 'undefined' ? self : this, function () {
+  'use strict';
+  const now = () => (typeof performance !== 'undefined' ? performance.now() : Date.now());
+
+  class IbracSession {
+    constructor(socket, decoder, handlers) {
+      this.socket = socket;
+      this.decoder = decoder;
+      this.handlers = handlers || {};
+      this.nextId = 1;
+      this.sentAt = new Map();  // request id -> time sent, for latency
+      this.pending = null;      // the text message whose binary half is due
+      this.hello = null;
+      this.stream = null;
+      this.frames = 0;
+      this.hashMismatches = 0;
+      this.bytesIn = 0;
+      socket.binaryType = 'arraybuffer';
+      socket.onmessage = (ev) => this._onMessage(ev.data);
+      socket.onclose = (ev) => this._call('close', ev);
+    }
+
+    _call(name, ...args) {
+      const f = this.handlers[name];
+      if (f) f(...args);
+    }
+
+    _send(obj) {
+      obj.id = this.nextId++;
+      this.sentAt.set(obj.id, now());
+      this.socket.send(JSON.stringify(obj));
+      return obj.id;
+    }
+
+    sendCamera(view) {
+      return this._send({ type: 'camera', azimuth: view.azimuth, elevation: view.elevation,
+                          distance: view.distance, target: view.target, fov: view.fov });
+    }
+    sendTolerance(value) { return this._send({ type: 'tolerance', value }); }
+    sendScene(name) { return this._send({ type: 'scene', name }); }
+    sendReset() { return this._send({ type: 'reset' }); }
+    // Raw text, for tests of the server's input handling.
+    sendRaw(text) { this.socket.send(text); }
+
+    close() { this.socket.close(1000, 'bye'); }
+
+    _protocolError(message) {
+      this._call('error', { type: 'error', id: null, message: 'client: ' + message, local: true });
+    }
+
+    _onMessage(data) {
+      if (typeof data === 'string') {
+        this.bytesIn += data.length;
+        let msg;
+        try {
+          msg = JSON.parse(data);
+        } catch (e) {
+          return this._protocolError('server sent malformed JSON');
+        }
+        if (this.pending) this._protocolError('text message where a binary one was due');
+        this.pending = null;
+        switch (msg.type) {
+          case 'hello': this.hello = msg; return this._call('hello', msg);
+          case 'stream': case 'frame': this.pending = msg; return;
+          case 'error': return this._call('error', msg);
+          default: return;  // unknown types are for newer clients (section 3)
+        }
+      }
+      const bytes = new Uint8Array(data);
+      this.bytesIn += bytes.length;
+      const msg = this.pending;
+      this.pending = null;
+      if (!msg) return this._protocolError('binary message without its text header');
+      try {
+        if (msg.type === 'stream') {
+          this.decoder.setHeader(bytes);
+          this.stream = msg;
+          return this._call('stream', msg);
+        }
+        const t0 = now();
+        const info = this.decoder.decode(bytes);
+        info.decodeMs = now() - t0;
+        info.bytes = bytes.length;
+        info.hashOk = info.hash === msg.hash;
+        if (!info.hashOk) ++this.hashMismatches;
+        ++this.frames;
+        info.latencyMs = null;
+        if (msg.id !== null && this.sentAt.has(msg.id)) {
+          info.latencyMs = now() - this.sentAt.get(msg.id);
+          // Requests up to this id are answered or superseded.
+          for (const id of this.sentAt.keys()) if (id <= msg.id) this.sentAt.delete(id);
+        }
+        this._call('frame', msg, info);
+      } catch (e) {
+        this._protocolError('decoder: ' + e.message);
+      }
+    }
+  }
+
+  // Opens `url` and resolves with an IbracSession once the server's hello has arrived.
+  IbracSession.connect = function (WebSocketImpl, url, decoder, handlers) {
+    return new Promise((resolve, reject) => {
+      const socket = new WebSocketImpl(url);
+      let settled = false;
+      const h = Object.assign({}, handlers);
+      const userHello = h.hello, userClose = h.close;
+      h.hello = (msg) => {
+        if (userHello) userHello(msg);
+        if (!settled) { settled = true; resolve(session); }
+      };
+      h.close = (ev) => {
+        if (!settled) { settled = true; reject(new Error('closed before hello: ' + ev.code)); }
+        if (userClose) userClose(ev);
+      };
+      const session = new IbracSession(socket, decoder, h);
+      socket.onerror = () => { if (!settled) { settled = true; reject(new Error('WebSocket error')); } };
+    });
+  };
+
+  return IbracSession;
+});
