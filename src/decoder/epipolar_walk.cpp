@@ -264,10 +264,16 @@ WalkResult walk_pixel(const Reference& ref, const ReferenceProjection& proj, con
     prev_inv = inv;
     ++k;
   }
-  // 6.4, end: in front all the way.
+  // 6.4, end: in front all the way. A definite miss needs the ray to leave the bounds inside
+  // the reference image and clearly in front of what the last sample's pixel shows: the last
+  // sample is an exact point, the reference a pixel-center sample, and on a surface seen at a
+  // grazing angle the two differ by more than the ray's distance to it.
   if (g.tb < g.t1) {
     res.cls = PixelClass::kPossibleHit;
     res.reason = PossibleReason::kLeftReference;
+  } else if (prev_inv > 0 && depths_agree(prev.r, prev_inv, p.tolerance)) {
+    res.cls = PixelClass::kPossibleHit;
+    res.reason = PossibleReason::kGrazingExit;
   }
   return res;
 }

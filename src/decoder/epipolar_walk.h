@@ -32,6 +32,7 @@ enum class PossibleReason : uint8_t {
   kDepthJump,       // the crossing is at a depth discontinuity larger than the tolerance
   kLeftReference,   // the ray leaves the reference image or frustum inside the bounds
   kUnseenStart,     // the ray's first part inside the bounds is outside the reference view
+  kGrazingExit,     // in front all the way, but within the tolerance of a surface at the end
 };
 
 struct WalkParams {

@@ -18,7 +18,7 @@ double ms_since(Clock::time_point t) {
 }  // namespace
 
 Aabb stream_bounds(const Aabb& b) {
-  const double pad = 1e-3 * length(b.hi - b.lo) + 1e-9;
+  const double pad = kBoundsPadding * length(b.hi - b.lo) + 1e-9;
   Aabb out;
   out.lo = b.lo - Vec3{pad, pad, pad};
   out.hi = b.hi + Vec3{pad, pad, pad};
@@ -137,6 +137,7 @@ StatusOr<EncodedFrame> Encoder::encode(const Camera& camera, bool force_intra) {
       case PossibleReason::kDepthJump: ++st.depth_jump; break;
       case PossibleReason::kLeftReference: ++st.left_reference; break;
       case PossibleReason::kUnseenStart: ++st.unseen_start; break;
+      case PossibleReason::kGrazingExit: ++st.grazing_exit; break;
       case PossibleReason::kNone: break;
     }
   }

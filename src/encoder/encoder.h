@@ -38,7 +38,7 @@ struct FrameStats {
   uint32_t residual_pixels = 0;
   double encode_ms = 0, ri_ms = 0, rm_ms = 0, entropy_ms = 0;
   // Possible-hit reasons (epipolar_walk.h), P-frames only.
-  uint32_t behind_at_start = 0, depth_jump = 0, left_reference = 0, unseen_start = 0;
+  uint32_t behind_at_start = 0, depth_jump = 0, left_reference = 0, unseen_start = 0, grazing_exit = 0;
 };
 
 struct EncodedFrame {
@@ -47,8 +47,10 @@ struct EncodedFrame {
   ColorImage derived;           // the frame as every decoder will show it
 };
 
-// The bounds a stream carries for a renderer: its own, grown by a thousandth of the diagonal so
-// that surfaces on the box's faces (a ground plane) lie strictly inside every walked segment.
+// The bounds a stream carries for a renderer: its own, grown by kBoundsPadding of the diagonal,
+// so that a ray crossing a surface on the box's faces (a ground plane) runs on well behind it
+// before it leaves the bounds, and the walk sees it pass behind.
+inline constexpr double kBoundsPadding = 0.02;
 Aabb stream_bounds(const Aabb& renderer_bounds);
 
 // Renders a full reference image with R_M, depth quantized as an I-frame carries it

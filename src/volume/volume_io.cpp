@@ -113,12 +113,10 @@ StatusOr<VolumeData> load_den(const std::string& path) {
     return corrupt(path + ": not a VolPack .den file (version field is " +
                    std::to_string(version) + ", expected 1)");
   }
-  // Fields after the version: nine int16[3] arrays, map_len is the last of them.
-  int64_t extr_len[3], map_len[3];
-  for (int i = 0; i < 3; ++i) {
-    extr_len[i] = get_i16(head.data() + 2 + 2 * (15 + i), big);
-    map_len[i] = get_i16(head.data() + 2 + 2 * (24 + i), big);
-  }
+  // After the version: nine int16[3] arrays (orig_min, orig_max, orig_len, extr_min,
+  // extr_max, extr_len, map_min, map_max, map_len), int16 map_warps, int32 map_length.
+  int64_t map_len[3];
+  for (int i = 0; i < 3; ++i) map_len[i] = get_i16(head.data() + 2 + 2 * (24 + i), big);
   const int64_t map_length = get_i32(head.data() + 58, big);
   const Status dims_ok = check_dims(map_len);
   if (!dims_ok.ok()) return dims_ok.with_context(path);
@@ -140,7 +138,6 @@ StatusOr<VolumeData> load_den(const std::string& path) {
   // .den has no voxel size; VolPack renders its voxels as cubes, and so does ibrac. (The
   // header's extr_len / map_len ratio would give brainsmall.den voxels of 2 x 2 x 1.3, a head
   // only 0.65 as broad as long; cubes give 0.93, within the human range. docs/volumes.md.)
-  (void)extr_len;
   out.grid.values = normalize_samples(bytes.data(), n, SampleType::kUint8, false);
   out.orientation = den_orientation();
   out.format = "den";

@@ -230,7 +230,9 @@ void expect_skipping_exact(std::shared_ptr<const VolumeData> data, const Transfe
     }
   }
   EXPECT_EQ(differing, 0) << "step " << step;
-  if (expect_savings) EXPECT_LT(samples_on, samples_off * 0.8) << "step " << step;
+  if (expect_savings) {
+    EXPECT_LT(samples_on, samples_off * 0.8) << "step " << step;
+  }
 }
 
 TEST(VolumeRenderer, SkippingChangesNothing) {
@@ -301,6 +303,9 @@ TEST(VolumeRenderer, BuiltinVolumeFillsTheUnitBox) {
   EXPECT_EQ(r->bounds().hi, Vec3(1, 1, 1));
   EXPECT_EQ(r->background(), kVolumeBackground);
   EXPECT_NE(r->describe().find("tf=builtin"), std::string::npos);
+  rs.volume.transfer_function = "/nonexistent/x.tf";
+  EXPECT_EQ(load_builtin_volume(rs).status().code(), StatusCode::kNotFound);
+  EXPECT_NE(make_builtin_volume(rs), nullptr);  // falls back to the builtin preset
   // Several distinct features: all five iso-band values occur.
   const VolumeData d = make_builtin_volume_data(64);
   int near[5] = {0, 0, 0, 0, 0};

@@ -32,6 +32,9 @@ StatusOr<std::shared_ptr<const ModelRenderer>> load_volume_scene(const std::stri
 // The procedural built-in volume (no file needed): about 160^3 voxels with structure at
 // several scales, shown with the "builtin" transfer function when settings ask for "auto".
 std::shared_ptr<const ModelRenderer> make_builtin_volume(const RenderSettings& settings);
+// The same, but a transfer function that cannot be loaded or settings out of range are an
+// error instead of falling back to the defaults (make_builtin_volume cannot report them).
+StatusOr<std::shared_ptr<const ModelRenderer>> load_builtin_volume(const RenderSettings& settings);
 
 // For tests and other engineers: a renderer over an in-memory volume.
 struct VolumeGrid {
