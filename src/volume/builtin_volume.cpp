@@ -39,9 +39,13 @@ uint32_t hash3(int x, int y, int z) {
   return h;
 }
 
-float lattice(int x, int y, int z) { return static_cast<float>(hash3(x, y, z) >> 8) / 16777216.0f; }
+float lattice(int x, int y, int z) {
+  return static_cast<float>(hash3(x, y, z) >> 8) / 16777216.0f;
+}
 
-float fade(float t) { return t * t * t * (t * (t * 6 - 15) + 10); }
+float fade(float t) {
+  return t * t * t * (t * (t * 6 - 15) + 10);
+}
 
 // Value noise in [0, 1], smooth (C2) between lattice points.
 float value_noise(float x, float y, float z) {
@@ -158,8 +162,8 @@ VolumeData make_builtin_volume_data(int n) {
     float r;
   };
   std::vector<Hole> holes;
-  const double dirs[7][3] = {{0.2, 0.3, 1},  {-0.8, 0.5, 0.45}, {0.9, -0.2, 0.3}, {0, 1, -0.1},
-                             {-0.3, -1, 0.2}, {0.4, 0.35, -1},  {-0.7, -0.3, -0.7}};
+  const double dirs[7][3] = {{0.2, 0.3, 1},   {-0.8, 0.5, 0.45}, {0.9, -0.2, 0.3},  {0, 1, -0.1},
+                             {-0.3, -1, 0.2}, {0.4, 0.35, -1},   {-0.7, -0.3, -0.7}};
   const float radii[7] = {0.55f, 0.38f, 0.32f, 0.45f, 0.28f, 0.36f, 0.22f};
   for (int i = 0; i < 7; ++i) {
     holes.push_back({normalize(Vec3(dirs[i][0], dirs[i][1], dirs[i][2])), radii[i]});

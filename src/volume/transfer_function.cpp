@@ -50,15 +50,18 @@ std::vector<TfPoint> preset_points(const std::string& name) {
     p = {{0.0, 0, 0, 0, 0}, {0.1, 0.1, 0.1, 0.1, 0}, {1.0, 1, 1, 1, 0.35}};
   } else if (name == "ct-bone") {
     // Normalized CT: air 0, soft tissue around 0.3 to 0.45, bone above about 0.55.
-    p = {{0.0, 0, 0, 0, 0},          {0.28, 0.75, 0.45, 0.35, 0},
-         {0.35, 0.8, 0.5, 0.4, 0.004}, {0.45, 0.85, 0.55, 0.45, 0.004},
-         {0.52, 0.9, 0.85, 0.7, 0},  {0.58, 0.95, 0.92, 0.82, 0.5},
+    p = {{0.0, 0, 0, 0, 0},
+         {0.28, 0.75, 0.45, 0.35, 0},
+         {0.35, 0.8, 0.5, 0.4, 0.004},
+         {0.45, 0.85, 0.55, 0.45, 0.004},
+         {0.52, 0.9, 0.85, 0.7, 0},
+         {0.58, 0.95, 0.92, 0.82, 0.5},
          {1.0, 1, 1, 0.95, 0.8}};
   } else if (name == "mri-brain") {
     // 8-bit T1 MRI (values /255), tuned on brainsmall.den: air below 0.06, skin and brain
     // surfaces from 0.12, brighter tissue (fat, white matter) denser and paler; the gradient
     // ramp keeps boundaries and lets homogeneous tissue fade.
-    p = {{0.0, 0, 0, 0, 0},          {0.06, 0.9, 0.7, 0.6, 0},   {0.12, 0.92, 0.72, 0.62, 0.15},
+    p = {{0.0, 0, 0, 0, 0},           {0.06, 0.9, 0.7, 0.6, 0},    {0.12, 0.92, 0.72, 0.62, 0.15},
          {0.25, 0.95, 0.8, 0.7, 0.3}, {0.45, 1.0, 0.95, 0.9, 0.5}, {1.0, 1, 1, 1, 0.6}};
   } else if (name == "builtin") {
     // Iso-bands of the built-in volume (builtin_volume.cpp sets its features to these values).
@@ -131,8 +134,8 @@ StatusOr<TransferFunction> TransferFunction::parse(std::string_view text,
       }
     }
     while (true) {
-      while (i < line.size() && (line[i] == ' ' || line[i] == '\t' || line[i] == '\r' ||
-                                 line[i] == ',')) {
+      while (i < line.size() &&
+             (line[i] == ' ' || line[i] == '\t' || line[i] == '\r' || line[i] == ',')) {
         ++i;
       }
       if (i >= line.size()) break;

@@ -31,11 +31,16 @@ StatusOr<VolumeData> load_volume_file(const std::string& path, const RawVolumeOp
   IBRAC_ASSIGN_OR_RETURN(const uint64_t size, file_size(path));
   (void)size;
   switch (volume_format_from_path(path)) {
-    case VolumeFormat::kDen: return load_den(path);
-    case VolumeFormat::kNifti: return load_nifti(path);
-    case VolumeFormat::kNrrd: return load_nrrd(path);
-    case VolumeFormat::kRaw: return load_raw(path, raw);
-    case VolumeFormat::kUnknown: break;
+    case VolumeFormat::kDen:
+      return load_den(path);
+    case VolumeFormat::kNifti:
+      return load_nifti(path);
+    case VolumeFormat::kNrrd:
+      return load_nrrd(path);
+    case VolumeFormat::kRaw:
+      return load_raw(path, raw);
+    case VolumeFormat::kUnknown:
+      break;
   }
   if (raw.given) return load_raw(path, raw);
   return unsupported(path +
@@ -71,16 +76,16 @@ namespace {
 constexpr uint64_t kDenHeaderBytes = 62;
 
 int16_t get_i16(const uint8_t* p, bool big) {
-  const uint16_t v = big ? static_cast<uint16_t>((p[0] << 8) | p[1])
-                         : static_cast<uint16_t>(p[0] | (p[1] << 8));
+  const uint16_t v =
+      big ? static_cast<uint16_t>((p[0] << 8) | p[1]) : static_cast<uint16_t>(p[0] | (p[1] << 8));
   return static_cast<int16_t>(v);
 }
 
 int32_t get_i32(const uint8_t* p, bool big) {
-  const uint32_t v = big ? (uint32_t{p[0]} << 24) | (uint32_t{p[1]} << 16) |
-                               (uint32_t{p[2]} << 8) | uint32_t{p[3]}
-                         : uint32_t{p[0]} | (uint32_t{p[1]} << 8) | (uint32_t{p[2]} << 16) |
-                               (uint32_t{p[3]} << 24);
+  const uint32_t v =
+      big ? (uint32_t{p[0]} << 24) | (uint32_t{p[1]} << 16) | (uint32_t{p[2]} << 8) | uint32_t{p[3]}
+          : uint32_t{p[0]} | (uint32_t{p[1]} << 8) | (uint32_t{p[2]} << 16) |
+                (uint32_t{p[3]} << 24);
   return static_cast<int32_t>(v);
 }
 
@@ -110,8 +115,8 @@ StatusOr<VolumeData> load_den(const std::string& path) {
   if (version == 0x0100) {
     big = true;
   } else if (version != 1) {
-    return corrupt(path + ": not a VolPack .den file (version field is " +
-                   std::to_string(version) + ", expected 1)");
+    return corrupt(path + ": not a VolPack .den file (version field is " + std::to_string(version) +
+                   ", expected 1)");
   }
   // After the version: nine int16[3] arrays (orig_min, orig_max, orig_len, extr_min,
   // extr_max, extr_len, map_min, map_max, map_len), int16 map_warps, int32 map_length.
@@ -147,8 +152,9 @@ StatusOr<VolumeData> load_den(const std::string& path) {
 
 StatusOr<VolumeData> load_raw(const std::string& path, const RawVolumeOptions& raw) {
   if (!raw.given) {
-    return invalid_argument(path + ": raw voxels need their dimensions (--dims X,Y,Z, and "
-                                   "--type, --endian unless uint8)");
+    return invalid_argument(path +
+                            ": raw voxels need their dimensions (--dims X,Y,Z, and "
+                            "--type, --endian unless uint8)");
   }
   const int64_t dims[3] = {raw.dims[0], raw.dims[1], raw.dims[2]};
   {
@@ -160,9 +166,15 @@ StatusOr<VolumeData> load_raw(const std::string& path, const RawVolumeOptions& r
   }
   SampleType type = SampleType::kUint8;
   switch (raw.type) {
-    case RawType::kUint8: type = SampleType::kUint8; break;
-    case RawType::kUint16: type = SampleType::kUint16; break;
-    case RawType::kFloat32: type = SampleType::kFloat32; break;
+    case RawType::kUint8:
+      type = SampleType::kUint8;
+      break;
+    case RawType::kUint16:
+      type = SampleType::kUint16;
+      break;
+    case RawType::kFloat32:
+      type = SampleType::kFloat32;
+      break;
   }
   const int64_t n = dims[0] * dims[1] * dims[2];
   const uint64_t need = static_cast<uint64_t>(n) * volume_internal::sample_size(type);

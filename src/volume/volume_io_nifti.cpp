@@ -95,14 +95,30 @@ StatusOr<NiftiHeader> parse_header(const std::vector<uint8_t>& h) {
   const int16_t datatype = get<int16_t>(h.data() + 70, swap);
   const int16_t bitpix = get<int16_t>(h.data() + 72, swap);
   switch (datatype) {
-    case 2: out.type = SampleType::kUint8; break;
-    case 4: out.type = SampleType::kInt16; break;
-    case 8: out.type = SampleType::kInt32; break;
-    case 16: out.type = SampleType::kFloat32; break;
-    case 64: out.type = SampleType::kFloat64; break;
-    case 256: out.type = SampleType::kInt8; break;
-    case 512: out.type = SampleType::kUint16; break;
-    case 768: out.type = SampleType::kUint32; break;
+    case 2:
+      out.type = SampleType::kUint8;
+      break;
+    case 4:
+      out.type = SampleType::kInt16;
+      break;
+    case 8:
+      out.type = SampleType::kInt32;
+      break;
+    case 16:
+      out.type = SampleType::kFloat32;
+      break;
+    case 64:
+      out.type = SampleType::kFloat64;
+      break;
+    case 256:
+      out.type = SampleType::kInt8;
+      break;
+    case 512:
+      out.type = SampleType::kUint16;
+      break;
+    case 768:
+      out.type = SampleType::kUint32;
+      break;
     default:
       return unsupported("datatype " + std::to_string(datatype) +
                          " is not a scalar type this loader reads");
@@ -125,13 +141,20 @@ StatusOr<NiftiHeader> parse_header(const std::vector<uint8_t>& h) {
 
 int signed_ras(int code) {
   switch (code) {
-    case NIFTI_L2R: return 1;
-    case NIFTI_R2L: return -1;
-    case NIFTI_P2A: return 2;
-    case NIFTI_A2P: return -2;
-    case NIFTI_I2S: return 3;
-    case NIFTI_S2I: return -3;
-    default: return 0;
+    case NIFTI_L2R:
+      return 1;
+    case NIFTI_R2L:
+      return -1;
+    case NIFTI_P2A:
+      return 2;
+    case NIFTI_A2P:
+      return -2;
+    case NIFTI_I2S:
+      return 3;
+    case NIFTI_S2I:
+      return -3;
+    default:
+      return 0;
   }
 }
 
@@ -185,8 +208,8 @@ StatusOr<VolumeData> load_nifti(const std::string& path) {
       return corrupt(path + ": " + claim + " but the file holds " + std::to_string(size) +
                      " bytes");
     }
-    IBRAC_ASSIGN_OR_RETURN(payload, volume_internal::read_file_range(path, hd.vox_offset,
-                                                                     bytes_needed));
+    IBRAC_ASSIGN_OR_RETURN(payload,
+                           volume_internal::read_file_range(path, hd.vox_offset, bytes_needed));
   }
   IBRAC_ASSIGN_OR_RETURN(const VolumeOrientation orientation, nifti_orientation(path));
   VolumeData out;
@@ -194,8 +217,8 @@ StatusOr<VolumeData> load_nifti(const std::string& path) {
   out.grid.spacing = Vec3(hd.spacing[0], hd.spacing[1], hd.spacing[2]);
   out.grid.values = volume_internal::normalize_samples(payload.data(), n, hd.type, hd.swap);
   out.orientation = orientation;
-  out.format = hd.volumes > 1 ? "nifti, first of " + std::to_string(hd.volumes) + " volumes"
-                              : "nifti";
+  out.format =
+      hd.volumes > 1 ? "nifti, first of " + std::to_string(hd.volumes) + " volumes" : "nifti";
   out.sample_type = volume_internal::sample_type_name(hd.type);
   return out;
 }

@@ -39,20 +39,34 @@ std::string lower(std::string s) {
 
 bool parse_type(const std::string& name, SampleType* t) {
   static const std::map<std::string, SampleType> kTypes = {
-      {"signed char", SampleType::kInt8},    {"int8", SampleType::kInt8},
-      {"int8_t", SampleType::kInt8},         {"uchar", SampleType::kUint8},
-      {"unsigned char", SampleType::kUint8}, {"uint8", SampleType::kUint8},
-      {"uint8_t", SampleType::kUint8},       {"short", SampleType::kInt16},
-      {"short int", SampleType::kInt16},     {"signed short", SampleType::kInt16},
-      {"signed short int", SampleType::kInt16}, {"int16", SampleType::kInt16},
-      {"int16_t", SampleType::kInt16},       {"ushort", SampleType::kUint16},
-      {"unsigned short", SampleType::kUint16}, {"unsigned short int", SampleType::kUint16},
-      {"uint16", SampleType::kUint16},       {"uint16_t", SampleType::kUint16},
-      {"int", SampleType::kInt32},           {"signed int", SampleType::kInt32},
-      {"int32", SampleType::kInt32},         {"int32_t", SampleType::kInt32},
-      {"uint", SampleType::kUint32},         {"unsigned int", SampleType::kUint32},
-      {"uint32", SampleType::kUint32},       {"uint32_t", SampleType::kUint32},
-      {"float", SampleType::kFloat32},       {"double", SampleType::kFloat64},
+      {"signed char", SampleType::kInt8},
+      {"int8", SampleType::kInt8},
+      {"int8_t", SampleType::kInt8},
+      {"uchar", SampleType::kUint8},
+      {"unsigned char", SampleType::kUint8},
+      {"uint8", SampleType::kUint8},
+      {"uint8_t", SampleType::kUint8},
+      {"short", SampleType::kInt16},
+      {"short int", SampleType::kInt16},
+      {"signed short", SampleType::kInt16},
+      {"signed short int", SampleType::kInt16},
+      {"int16", SampleType::kInt16},
+      {"int16_t", SampleType::kInt16},
+      {"ushort", SampleType::kUint16},
+      {"unsigned short", SampleType::kUint16},
+      {"unsigned short int", SampleType::kUint16},
+      {"uint16", SampleType::kUint16},
+      {"uint16_t", SampleType::kUint16},
+      {"int", SampleType::kInt32},
+      {"signed int", SampleType::kInt32},
+      {"int32", SampleType::kInt32},
+      {"int32_t", SampleType::kInt32},
+      {"uint", SampleType::kUint32},
+      {"unsigned int", SampleType::kUint32},
+      {"uint32", SampleType::kUint32},
+      {"uint32_t", SampleType::kUint32},
+      {"float", SampleType::kFloat32},
+      {"double", SampleType::kFloat64},
   };
   const auto it = kTypes.find(lower(name));
   if (it == kTypes.end()) return false;
@@ -72,8 +86,9 @@ struct NrrdClaim {
 
 // Reads the header's dimension, sizes, type, encoding and data file, and measures the payload.
 StatusOr<NrrdClaim> read_claim(const std::string& path, uint64_t size) {
-  IBRAC_ASSIGN_OR_RETURN(const std::vector<uint8_t> text,
-                         volume_internal::read_file_range(path, 0, std::min(size, kMaxHeaderBytes)));
+  IBRAC_ASSIGN_OR_RETURN(
+      const std::vector<uint8_t> text,
+      volume_internal::read_file_range(path, 0, std::min(size, kMaxHeaderBytes)));
   const std::string s(text.begin(), text.end());
   if (s.rfind("NRRD000", 0) != 0) return corrupt("not a NRRD file (no NRRD000x magic)");
   std::map<std::string, std::string> fields;
@@ -190,7 +205,8 @@ StatusOr<VolumeData> load_nrrd(const std::string& path) {
     return corrupt(path + ": " + claim + " but " + holds);
   }
   if (c.encoding == "gzip" && need / kMaxGzipRatio > c.payload_bytes) {
-    return corrupt(path + ": " + claim + " but " + holds + " of gzip, which cannot expand that far");
+    return corrupt(path + ": " + claim + " but " + holds +
+                   " of gzip, which cannot expand that far");
   }
   if (c.encoding == "gzip" && !c.skips) {
     // zlib would pass a payload that is not gzip through as if it were raw.
@@ -225,15 +241,32 @@ StatusOr<VolumeData> load_nrrd(const std::string& path) {
   for (int i = 0; same && i < 3; ++i) same = nrrd->axis[i].size == static_cast<size_t>(c.dims[i]);
   SampleType teem_type = c.type;
   switch (nrrd->type) {
-    case nrrdTypeChar: teem_type = SampleType::kInt8; break;
-    case nrrdTypeUChar: teem_type = SampleType::kUint8; break;
-    case nrrdTypeShort: teem_type = SampleType::kInt16; break;
-    case nrrdTypeUShort: teem_type = SampleType::kUint16; break;
-    case nrrdTypeInt: teem_type = SampleType::kInt32; break;
-    case nrrdTypeUInt: teem_type = SampleType::kUint32; break;
-    case nrrdTypeFloat: teem_type = SampleType::kFloat32; break;
-    case nrrdTypeDouble: teem_type = SampleType::kFloat64; break;
-    default: same = false;
+    case nrrdTypeChar:
+      teem_type = SampleType::kInt8;
+      break;
+    case nrrdTypeUChar:
+      teem_type = SampleType::kUint8;
+      break;
+    case nrrdTypeShort:
+      teem_type = SampleType::kInt16;
+      break;
+    case nrrdTypeUShort:
+      teem_type = SampleType::kUint16;
+      break;
+    case nrrdTypeInt:
+      teem_type = SampleType::kInt32;
+      break;
+    case nrrdTypeUInt:
+      teem_type = SampleType::kUint32;
+      break;
+    case nrrdTypeFloat:
+      teem_type = SampleType::kFloat32;
+      break;
+    case nrrdTypeDouble:
+      teem_type = SampleType::kFloat64;
+      break;
+    default:
+      same = false;
   }
   if (!same || teem_type != c.type) {
     nrrdNuke(nrrd);
@@ -257,8 +290,8 @@ StatusOr<VolumeData> load_nrrd(const std::string& path) {
   for (int i = 0; i < 3; ++i) out.grid.dims[i] = static_cast<int>(c.dims[i]);
   out.grid.spacing = Vec3(spacing[0], spacing[1], spacing[2]);
   // teem has already converted the samples to this machine's byte order.
-  out.grid.values = volume_internal::normalize_samples(static_cast<const uint8_t*>(nrrd->data),
-                                                       n, c.type, false);
+  out.grid.values =
+      volume_internal::normalize_samples(static_cast<const uint8_t*>(nrrd->data), n, c.type, false);
   nrrdNuke(nrrd);
   if (ras[0] != 0 && ras[1] != 0 && ras[2] != 0) out.orientation = orientation_from_ras(ras);
   out.format = "nrrd";

@@ -25,7 +25,8 @@ std::string temp_path(const std::string& name) {
 std::string write_file(const std::string& name, const Bytes& bytes) {
   const std::string path = temp_path(name);
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+  out.write(reinterpret_cast<const char*>(bytes.data()),
+            static_cast<std::streamsize>(bytes.size()));
   return path;
 }
 
@@ -130,8 +131,8 @@ TEST(VolumeIo, RejectsBrokenDen) {
   bad[0] = 7;
   expect_error(load_den(write_file("magic.den", bad)), StatusCode::kCorrupt, "magic.den",
                "not a VolPack .den file");
-  expect_error(load_den(write_file("short.den", Bytes(30, 0))), StatusCode::kCorrupt,
-               "short.den", "less than the 62-byte");
+  expect_error(load_den(write_file("short.den", Bytes(30, 0))), StatusCode::kCorrupt, "short.den",
+               "less than the 62-byte");
   expect_error(load_den(temp_path("missing.den")), StatusCode::kNotFound, "missing.den",
                "no such file");
 }
@@ -159,11 +160,11 @@ TEST(VolumeIo, LoadsRawOfEveryTypeAndByteOrder) {
     u8.push_back(static_cast<uint8_t>(i * 10));
   }
   for (const bool big : {false, true}) {
-    StatusOr<VolumeData> a =
-        load_raw(write_file("u16.raw", samples(u16, big)), raw_options(4, 3, 2, RawType::kUint16, big));
+    StatusOr<VolumeData> a = load_raw(write_file("u16.raw", samples(u16, big)),
+                                      raw_options(4, 3, 2, RawType::kUint16, big));
     ASSERT_TRUE(a.ok()) << a.status().message();
-    StatusOr<VolumeData> b =
-        load_raw(write_file("f32.raw", samples(f32, big)), raw_options(4, 3, 2, RawType::kFloat32, big));
+    StatusOr<VolumeData> b = load_raw(write_file("f32.raw", samples(f32, big)),
+                                      raw_options(4, 3, 2, RawType::kFloat32, big));
     ASSERT_TRUE(b.ok()) << b.status().message();
     for (int i = 0; i < 24; ++i) {
       EXPECT_NEAR(a->grid.values[i], i / 23.0, 1e-6) << "uint16 big=" << big;
@@ -171,7 +172,8 @@ TEST(VolumeIo, LoadsRawOfEveryTypeAndByteOrder) {
     }
     EXPECT_EQ(a->sample_type, "uint16");
   }
-  StatusOr<VolumeData> c = load_raw(write_file("u8.raw", u8), raw_options(4, 3, 2, RawType::kUint8, false));
+  StatusOr<VolumeData> c =
+      load_raw(write_file("u8.raw", u8), raw_options(4, 3, 2, RawType::kUint8, false));
   ASSERT_TRUE(c.ok()) << c.status().message();
   EXPECT_FLOAT_EQ(c->grid.values[23], 230.0f / 255.0f);
   StatusOr<VolumeData> gz =
@@ -200,8 +202,9 @@ TEST(VolumeIo, RejectsBrokenRaw) {
   expect_error(load_raw(write_file("nodims.raw", b), RawVolumeOptions{}),
                StatusCode::kInvalidArgument, "nodims.raw", "--dims");
   Bytes junk = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10};
-  expect_error(load_raw(write_file("junk.raw.gz", junk), raw_options(4, 3, 2, RawType::kUint8, false)),
-               StatusCode::kCorrupt, "junk.raw.gz", "not a gzip file");
+  expect_error(
+      load_raw(write_file("junk.raw.gz", junk), raw_options(4, 3, 2, RawType::kUint8, false)),
+      StatusCode::kCorrupt, "junk.raw.gz", "not a gzip file");
 }
 
 // --- NIfTI-1 ---
@@ -210,8 +213,8 @@ Bytes nifti_file(int x, int y, int z, int16_t datatype, int16_t bitpix, const By
                  float dz = 3.0f) {
   Bytes b(352, 0);
   put<int32_t>(&b, 0, 348);
-  const int16_t dim[8] = {3, static_cast<int16_t>(x), static_cast<int16_t>(y),
-                          static_cast<int16_t>(z), 1, 1, 1, 1};
+  const int16_t dim[8] = {
+      3, static_cast<int16_t>(x), static_cast<int16_t>(y), static_cast<int16_t>(z), 1, 1, 1, 1};
   for (int i = 0; i < 8; ++i) put<int16_t>(&b, 40 + 2 * i, dim[i]);
   put<int16_t>(&b, 70, datatype);
   put<int16_t>(&b, 72, bitpix);
@@ -272,13 +275,15 @@ TEST(VolumeIo, RejectsBrokenNifti) {
   put<int32_t>(&two, 0, 540);
   expect_error(load_nifti(write_file("two.nii", two)), StatusCode::kUnsupported, "two.nii",
                "NIfTI-2");
-  expect_error(load_nifti(write_file("tiny.nii", Bytes(100, 0))), StatusCode::kCorrupt,
-               "tiny.nii", "less than the 348-byte");
+  expect_error(load_nifti(write_file("tiny.nii", Bytes(100, 0))), StatusCode::kCorrupt, "tiny.nii",
+               "less than the 348-byte");
 }
 
 // --- NRRD ---
 
-Bytes text_bytes(const std::string& s) { return Bytes(s.begin(), s.end()); }
+Bytes text_bytes(const std::string& s) {
+  return Bytes(s.begin(), s.end());
+}
 
 TEST(VolumeIo, LoadsNrrd) {
   Bytes data;
@@ -350,7 +355,8 @@ TEST(VolumeIo, RejectsBrokenNrrd) {
   expect_error(load_nrrd(write_file("junk.nrrd", junk)), StatusCode::kCorrupt, "junk.nrrd",
                "the data is not gzip");
   // Gzip magic, then garbage: teem's own error, on one line.
-  Bytes bad_gz = text_bytes("NRRD0004\ntype: uint8\ndimension: 3\nsizes: 4 3 2\nencoding: gzip\n\n");
+  Bytes bad_gz =
+      text_bytes("NRRD0004\ntype: uint8\ndimension: 3\nsizes: 4 3 2\nencoding: gzip\n\n");
   const Bytes head_gz = {0x1f, 0x8b, 8, 0, 0, 0, 0, 0, 0, 3, 0xff, 0xff, 0xff, 0xff};
   bad_gz.insert(bad_gz.end(), head_gz.begin(), head_gz.end());
   expect_error(load_nrrd(write_file("badgz.nrrd", bad_gz)), StatusCode::kCorrupt, "badgz.nrrd",

@@ -39,14 +39,22 @@ int sample_size(SampleType t) {
 
 const char* sample_type_name(SampleType t) {
   switch (t) {
-    case SampleType::kUint8: return "uint8";
-    case SampleType::kInt8: return "int8";
-    case SampleType::kUint16: return "uint16";
-    case SampleType::kInt16: return "int16";
-    case SampleType::kUint32: return "uint32";
-    case SampleType::kInt32: return "int32";
-    case SampleType::kFloat32: return "float32";
-    case SampleType::kFloat64: return "float64";
+    case SampleType::kUint8:
+      return "uint8";
+    case SampleType::kInt8:
+      return "int8";
+    case SampleType::kUint16:
+      return "uint16";
+    case SampleType::kInt16:
+      return "int16";
+    case SampleType::kUint32:
+      return "uint32";
+    case SampleType::kInt32:
+      return "int32";
+    case SampleType::kFloat32:
+      return "float32";
+    case SampleType::kFloat64:
+      return "float64";
   }
   return "?";
 }
@@ -86,8 +94,7 @@ StatusOr<std::vector<uint8_t>> read_file_range(const std::string& path, uint64_t
   const size_t got = n ? std::fread(out.data(), 1, n, f) : 0;
   std::fclose(f);
   if (got != n) {
-    return io_error(path + ": read " + std::to_string(got) + " of " + std::to_string(n) +
-                    " bytes");
+    return io_error(path + ": read " + std::to_string(got) + " of " + std::to_string(n) + " bytes");
   }
   return out;
 }
@@ -200,8 +207,7 @@ std::vector<float> normalize_typed(const uint8_t* bytes, int64_t n, bool swap) {
                       for (int64_t i = br.begin(); i != br.end(); ++i) {
                         const double v = value(i);
                         const double u = std::isfinite(v) ? (v - lo) * inv : 0.0;
-                        out[static_cast<size_t>(i)] =
-                            static_cast<float>(std::clamp(u, 0.0, 1.0));
+                        out[static_cast<size_t>(i)] = static_cast<float>(std::clamp(u, 0.0, 1.0));
                       }
                     });
   return out;
@@ -220,13 +226,20 @@ std::vector<float> normalize_samples(const uint8_t* bytes, int64_t n, SampleType
                         });
       return out;
     }
-    case SampleType::kInt8: return normalize_typed<int8_t>(bytes, n, swap);
-    case SampleType::kUint16: return normalize_typed<uint16_t>(bytes, n, swap);
-    case SampleType::kInt16: return normalize_typed<int16_t>(bytes, n, swap);
-    case SampleType::kUint32: return normalize_typed<uint32_t>(bytes, n, swap);
-    case SampleType::kInt32: return normalize_typed<int32_t>(bytes, n, swap);
-    case SampleType::kFloat32: return normalize_typed<float>(bytes, n, swap);
-    case SampleType::kFloat64: return normalize_typed<double>(bytes, n, swap);
+    case SampleType::kInt8:
+      return normalize_typed<int8_t>(bytes, n, swap);
+    case SampleType::kUint16:
+      return normalize_typed<uint16_t>(bytes, n, swap);
+    case SampleType::kInt16:
+      return normalize_typed<int16_t>(bytes, n, swap);
+    case SampleType::kUint32:
+      return normalize_typed<uint32_t>(bytes, n, swap);
+    case SampleType::kInt32:
+      return normalize_typed<int32_t>(bytes, n, swap);
+    case SampleType::kFloat32:
+      return normalize_typed<float>(bytes, n, swap);
+    case SampleType::kFloat64:
+      return normalize_typed<double>(bytes, n, swap);
   }
   return {};
 }

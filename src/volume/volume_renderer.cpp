@@ -61,8 +61,8 @@ StatusOr<std::shared_ptr<const VolumeRenderer>> VolumeRenderer::create(
                             " is outside (0, 1]");
   }
   if (!(settings.termination_opacity > 0 && settings.termination_opacity <= 1)) {
-    return invalid_argument("termination opacity " +
-                            std::to_string(settings.termination_opacity) + " is outside (0, 1]");
+    return invalid_argument("termination opacity " + std::to_string(settings.termination_opacity) +
+                            " is outside (0, 1]");
   }
   if (tf.points().empty()) return invalid_argument("transfer function has no points");
   int64_t count = 1;
@@ -186,38 +186,38 @@ void VolumeRenderer::build_macro_cells() {
   // units on every axis, the step being measured in voxels of the finest axis); trilinear
   // reads one voxel further. The margin covers both, plus one voxel for rounding.
   const int margin = static_cast<int>(std::ceil(settings_.step_voxels)) + 2;
-  tbb::parallel_for(
-      tbb::blocked_range3d<int>(0, cells_[2], 0, cells_[1], 0, cells_[0]),
-      [&](const tbb::blocked_range3d<int>& br) {
-        for (int cz = br.pages().begin(); cz != br.pages().end(); ++cz) {
-          for (int cy = br.rows().begin(); cy != br.rows().end(); ++cy) {
-            for (int cx = br.cols().begin(); cx != br.cols().end(); ++cx) {
-              const int c[3] = {cx, cy, cz};
-              int lo[3], hi[3];
-              for (int a = 0; a < 3; ++a) {
-                lo[a] = std::max(0, c[a] * kCell - margin);
-                hi[a] = std::min(n_[a] - 1, (c[a] + 1) * kCell - 1 + margin);
-              }
-              float vmin = 1, vmax = 0;
-              for (int z = lo[2]; z <= hi[2]; ++z) {
-                for (int y = lo[1]; y <= hi[1]; ++y) {
-                  const float* row = voxels_ + z * stride_[2] + y * stride_[1];
-                  for (int x = lo[0]; x <= hi[0]; ++x) {
-                    vmin = std::min(vmin, row[x]);
-                    vmax = std::max(vmax, row[x]);
-                  }
-                }
-              }
-              // One bin of margin either side absorbs float rounding in the lerps.
-              const int b0 = std::max(0, bin_of(vmin) - 1);
-              const int b1 = std::min(kBins - 1, bin_of(vmax) + 1);
-              const int f0 = fine_of(b0), f1 = fine_of(b1);
-              const size_t idx = (static_cast<size_t>(cz) * cells_[1] + cy) * cells_[0] + cx;
-              empty_[idx] = nonzero[f1 + 1] - nonzero[f0] == 0 ? 1 : 0;
-            }
-          }
-        }
-      });
+  tbb::parallel_for(tbb::blocked_range3d<int>(0, cells_[2], 0, cells_[1], 0, cells_[0]),
+                    [&](const tbb::blocked_range3d<int>& br) {
+                      for (int cz = br.pages().begin(); cz != br.pages().end(); ++cz) {
+                        for (int cy = br.rows().begin(); cy != br.rows().end(); ++cy) {
+                          for (int cx = br.cols().begin(); cx != br.cols().end(); ++cx) {
+                            const int c[3] = {cx, cy, cz};
+                            int lo[3], hi[3];
+                            for (int a = 0; a < 3; ++a) {
+                              lo[a] = std::max(0, c[a] * kCell - margin);
+                              hi[a] = std::min(n_[a] - 1, (c[a] + 1) * kCell - 1 + margin);
+                            }
+                            float vmin = 1, vmax = 0;
+                            for (int z = lo[2]; z <= hi[2]; ++z) {
+                              for (int y = lo[1]; y <= hi[1]; ++y) {
+                                const float* row = voxels_ + z * stride_[2] + y * stride_[1];
+                                for (int x = lo[0]; x <= hi[0]; ++x) {
+                                  vmin = std::min(vmin, row[x]);
+                                  vmax = std::max(vmax, row[x]);
+                                }
+                              }
+                            }
+                            // One bin of margin either side absorbs float rounding in the lerps.
+                            const int b0 = std::max(0, bin_of(vmin) - 1);
+                            const int b1 = std::min(kBins - 1, bin_of(vmax) + 1);
+                            const int f0 = fine_of(b0), f1 = fine_of(b1);
+                            const size_t idx =
+                                (static_cast<size_t>(cz) * cells_[1] + cy) * cells_[0] + cx;
+                            empty_[idx] = nonzero[f1 + 1] - nonzero[f0] == 0 ? 1 : 0;
+                          }
+                        }
+                      }
+                    });
 }
 
 double VolumeRenderer::empty_cell_fraction() const {
@@ -267,8 +267,7 @@ VolumeTrace VolumeRenderer::trace(const Camera& camera, int x, int y) const {
   const Vec3 d = camera.pixel_ray(x, y);
   const Vec3& o = camera.position;
   double t_in = 0, t_out = 0;
-  if (!clip_ray_to_box(box_, o, d, 0.0, std::numeric_limits<double>::infinity(), &t_in,
-                       &t_out)) {
+  if (!clip_ray_to_box(box_, o, d, 0.0, std::numeric_limits<double>::infinity(), &t_in, &t_out)) {
     return out;
   }
   const double dlen = length(d);
@@ -367,8 +366,8 @@ VolumeTrace VolumeRenderer::trace(const Camera& camera, int x, int y) const {
       const double gm = length(g);
       if (ramp) {
         // Boundary emphasis: opacity (and, premultiplied, color) scaled by the gradient ramp.
-        const float f = std::clamp(
-            (static_cast<float>(gm) * ref_over_world - ramp_lo) * ramp_scale, 0.0f, 1.0f);
+        const float f = std::clamp((static_cast<float>(gm) * ref_over_world - ramp_lo) * ramp_scale,
+                                   0.0f, 1.0f);
         if (f <= 0) continue;
         sr *= f;
         sg *= f;

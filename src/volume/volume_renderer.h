@@ -39,7 +39,7 @@ struct VolumeTrace {
   float r = 0, g = 0, b = 0;  // accumulated color, premultiplied by opacity, before background
   float alpha = 0;            // accumulated opacity
   float depth = kBackgroundDepth;
-  int samples = 0;            // samples evaluated (skipped ones not counted)
+  int samples = 0;  // samples evaluated (skipped ones not counted)
 };
 
 class VolumeRenderer final : public ModelRenderer {
@@ -84,8 +84,8 @@ class VolumeRenderer final : public ModelRenderer {
   Rgb8 background_;
   Aabb box_;
   int n_[3] = {0, 0, 0};
-  int64_t stride_[3] = {0, 0, 0};     // index step per axis
-  int64_t next_[3] = {0, 0, 0};       // stride, or 0 on a one-voxel axis
+  int64_t stride_[3] = {0, 0, 0};       // index step per axis
+  int64_t next_[3] = {0, 0, 0};         // stride, or 0 on a one-voxel axis
   int last_cell_index_[3] = {0, 0, 0};  // largest lower corner of a trilinear cell
   // World axis w shows volume axis axis_[w], mirrored when flip_[w]; scale_[w] voxels per unit.
   int axis_[3] = {0, 1, 2};

@@ -56,13 +56,16 @@ Camera orbit_camera(const Aabb& box, int size, double azimuth) {
   return look_at(eye, box.center(), Vec3(0, 1, 0), 0.5 * size / std::tan(0.35), size, size);
 }
 
-bool same_bits(float a, float b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+bool same_bits(float a, float b) {
+  return std::memcmp(&a, &b, sizeof a) == 0;
+}
 
 TEST(VolumeRenderer, ConstantSlabFollowsBeerLambert) {
   for (const double step : {1.0, 0.5, 0.3}) {
     const double a0 = 0.02;
-    auto r = VolumeRenderer::create(constant_volume(16, 0.5f), constant_tf(a0), plain_settings(step))
-                 .value();
+    auto r =
+        VolumeRenderer::create(constant_volume(16, 0.5f), constant_tf(a0), plain_settings(step))
+            .value();
     const Camera cam = axis_camera();
     const VolumeTrace t = r->trace(cam, 0, 0);
     // Samples at k * dt inside [4, 6]; each one is a segment of one step.
@@ -86,8 +89,9 @@ TEST(VolumeRenderer, DepthIsWhereOpacityCrossesTheLevel) {
   const double a0 = 0.05;
   const double sigma = -std::log(1 - a0) / kTfReferenceLength;  // extinction per world unit
   for (const double step : {1.0, 0.5}) {
-    auto r = VolumeRenderer::create(constant_volume(32, 0.5f), constant_tf(a0), plain_settings(step))
-                 .value();
+    auto r =
+        VolumeRenderer::create(constant_volume(32, 0.5f), constant_tf(a0), plain_settings(step))
+            .value();
     const Camera cam = axis_camera();
     const VolumeTrace t = r->trace(cam, 0, 0);
     const double expected = 4.0 + std::log(2.0) / sigma;
@@ -175,9 +179,11 @@ TEST(VolumeRenderer, ShadingLightsTheUpperLeftOfASphere) {
         const double px = (x + 0.5) / n * 2 - 1, py = (y + 0.5) / n * 2 - 1,
                      pz = (z + 0.5) / n * 2 - 1;
         const double r = std::sqrt(px * px + py * py + pz * pz);
-        d->grid.values[(z * n + y) * n + x] = static_cast<float>(std::clamp((0.8 - r) * 10, 0.0, 1.0));
+        d->grid.values[(z * n + y) * n + x] =
+            static_cast<float>(std::clamp((0.8 - r) * 10, 0.0, 1.0));
       }
-  auto tf = TransferFunction::from_points("surface", {{0.0, 1, 1, 1, 0}, {0.5, 1, 1, 1, 1}}).value();
+  auto tf =
+      TransferFunction::from_points("surface", {{0.0, 1, 1, 1, 0}, {0.5, 1, 1, 1, 1}}).value();
   VolumeSettings s;
   s.shading = true;
   auto r = VolumeRenderer::create(d, tf, s).value();
@@ -259,7 +265,11 @@ TEST(VolumeRenderer, SkippingChangesNothingOnNoise) {
     h = h * 1664525u + 1013904223u;
     v = (h >> 8) / 16777216.0f < 0.0003f ? 1.0f : 0.0f;
   }
-  auto tf = TransferFunction::from_points("band", {{0.0, 0, 0, 0, 0}, {0.6, 0.2, 0.5, 1, 0}, {0.7, 0.2, 0.5, 1, 0.4}, {0.8, 1, 0.5, 0.2, 0}}).value();
+  auto tf = TransferFunction::from_points("band", {{0.0, 0, 0, 0, 0},
+                                                   {0.6, 0.2, 0.5, 1, 0},
+                                                   {0.7, 0.2, 0.5, 1, 0.4},
+                                                   {0.8, 1, 0.5, 0.2, 0}})
+                .value();
   auto data = std::shared_ptr<const VolumeData>(d);
   VolumeSettings probe;
   auto r = VolumeRenderer::create(data, tf, probe).value();

@@ -35,16 +35,16 @@ StatusOr<std::shared_ptr<const ModelRenderer>> load_volume_scene(const std::stri
   return make_renderer(std::move(data), options.render);
 }
 
-StatusOr<std::shared_ptr<const ModelRenderer>> make_volume_renderer(VolumeGrid grid,
-                                                                    const RenderSettings& settings) {
+StatusOr<std::shared_ptr<const ModelRenderer>> make_volume_renderer(
+    VolumeGrid grid, const RenderSettings& settings) {
   int64_t count = 1;
   for (int i = 0; i < 3; ++i) {
     if (grid.dims[i] <= 0) return invalid_argument("volume grid: every size must be >= 1");
     count *= grid.dims[i];
   }
   if (static_cast<int64_t>(grid.values.size()) != count) {
-    return invalid_argument("volume grid: " + std::to_string(grid.values.size()) +
-                            " values for " + std::to_string(count) + " voxels");
+    return invalid_argument("volume grid: " + std::to_string(grid.values.size()) + " values for " +
+                            std::to_string(count) + " voxels");
   }
   for (float v : grid.values) {
     if (!(v >= 0.0f && v <= 1.0f)) {

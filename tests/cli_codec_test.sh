@@ -1,0 +1,66 @@
+#!/usr/bin/env bash
+# `ibrac encode`, `decode` and `info` end to end, as a user runs them: the decoder's hashes
+# equal the encoder's, the stats files have the promised fields, a damaged stream is reported
+# and decoded around, and bad input gives one line and a meaningful exit code.
+set -u
+ibrac="$1"
+tmp="$(mktemp -d)"
+trap 'rm -rf "$tmp"' EXIT
+failures=0
+check() {  # check "what" command...
+  local what="$1"; shift
+  if "$@"; then echo "ok: $what"; else echo "FAIL: $what"; failures=$((failures + 1)); fi
+}
+
+"$ibrac" encode --help > "$tmp/help" 2>&1
+check "encode --help explains the options" grep -q -- "--tolerance" "$tmp/help"
+check "decode --help explains the options" bash -c "'$ibrac' decode --help | grep -q -- '--hashes'"
+
+for scene in builtin:volume builtin:mesh; do
+  name="${scene#builtin:}"
+  "$ibrac" encode --scene "$scene" --quality fast --size 64x48 --path orbit --frames 6 \
+    -o "$tmp/$name.ibrac" --stats "$tmp/$name.stats" --hashes "$tmp/$name.enc" --psnr > "$tmp/$name.out" 2>&1
+  check "$name: encode exits 0" test $? -eq 0
+  check "$name: encode stats have one line per frame" test "$(wc -l < "$tmp/$name.stats")" -eq 6
+  check "$name: encode stats carry the promised fields" \
+    grep -q '"frame":1,"type":"P","bytes":[0-9]*,"bpp":[0-9.]*,"residual_fraction":[0-9.]*.*"encode_ms".*"ri_ms".*"rm_ms".*"psnr_db".*"full_render_ms"' "$tmp/$name.stats"
+  "$ibrac" decode "$tmp/$name.ibrac" -o "$tmp/$name.frames" --hashes "$tmp/$name.dec" --stats "$tmp/$name.dstats" > /dev/null 2>&1
+  check "$name: decode exits 0" test $? -eq 0
+  check "$name: decoder hashes equal encoder hashes" cmp -s "$tmp/$name.enc" "$tmp/$name.dec"
+  check "$name: decode wrote 6 PNG files" test "$(ls "$tmp/$name.frames"/frame_*.png | wc -l)" -eq 6
+  check "$name: decode stats give decode_ms" grep -q '"frame":0,"type":"I".*"decode_ms"' "$tmp/$name.dstats"
+  "$ibrac" info "$tmp/$name.ibrac" > "$tmp/$name.info" 2>&1
+  check "$name: info lists the header and 6 frames" bash -c "grep -q '64x48, 6 frames' '$tmp/$name.info' && test \$(grep -cE '^ +[0-9]+ +[IP] ' '$tmp/$name.info') -eq 6"
+done
+
+# One damaged frame: reported with its offset, every other frame still written, exit 1.
+python3 - "$tmp/mesh.ibrac" "$tmp/damaged.ibrac" <<'PY'
+import struct, sys
+b = bytearray(open(sys.argv[1], 'rb').read())
+pos, offsets = 80, []
+while pos < len(b):
+    offsets.append(pos)
+    pos += 4 + struct.unpack_from('<I', b, pos)[0]
+b[offsets[2] + 130] ^= 0x40
+open(sys.argv[2], 'wb').write(b)
+PY
+"$ibrac" decode "$tmp/damaged.ibrac" -o "$tmp/damaged.frames" > "$tmp/damaged.out" 2> "$tmp/damaged.err"
+code=$?
+check "damaged stream: decode exits 1" test $code -eq 1
+check "damaged stream: the error names the byte offset" grep -q "at byte [0-9]*: checksum mismatch" "$tmp/damaged.err"
+check "damaged stream: the other 5 frames are written" test "$(ls "$tmp/damaged.frames"/frame_*.png | wc -l)" -eq 5
+
+# Bad input.
+head -c 50 "$tmp/mesh.ibrac" > "$tmp/short.ibrac"
+"$ibrac" decode "$tmp/short.ibrac" -o "$tmp/x" > /dev/null 2> "$tmp/short.err"
+check "truncated header: exit 1 with one line" bash -c "test $? -eq 1 && test \$(wc -l < '$tmp/short.err') -eq 1 && grep -q 'truncated' '$tmp/short.err'"
+echo "not a stream at all, just text" > "$tmp/text.ibrac"
+"$ibrac" info "$tmp/text.ibrac" > /dev/null 2> "$tmp/text.err"
+check "wrong magic: exit 1 naming the file" bash -c "test $? -eq 1 && grep -q 'text.ibrac: sequence header: wrong magic' '$tmp/text.err'"
+"$ibrac" decode "$tmp/missing.ibrac" > /dev/null 2> "$tmp/missing.err"
+check "missing stream: exit 1" bash -c "test $? -eq 1 && grep -q 'missing.ibrac' '$tmp/missing.err'"
+"$ibrac" encode --tolerance 7 -o "$tmp/t.ibrac" > /dev/null 2> "$tmp/tol.err"
+check "bad --tolerance: exit 2" test $? -eq 2
+
+if [ $failures -eq 0 ]; then echo "cli_codec: all checks passed"; else echo "cli_codec: $failures checks failed"; fi
+exit $failures

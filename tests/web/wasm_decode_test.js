@@ -1,0 +1,97 @@
+// The WebAssembly decoder under node decodes recorded .ibrac streams to the same frame hashes as
+// the native decoder (written by ibrac_web_record), rejects damaged records with a message
+// instead of crashing, recovers at the next I-frame, and previews after a reference exists.
+'use strict';
+const assert = require('assert');
+const { execFileSync } = require('child_process');
+const fs = require('fs');
+const path = require('path');
+const h = require('./harness');
+
+const a = h.args();
+
+function splitStream(bytes) {
+  const header = bytes.subarray(0, 80);
+  const records = [];
+  let pos = 80;
+  while (pos < bytes.length) {
+    const size = bytes.readUInt32LE(pos);
+    records.push(bytes.subarray(pos, pos + 4 + size));
+    pos += 4 + size;
+  }
+  assert.strictEqual(pos, bytes.length, 'records tile the file');
+  return { header, records };
+}
+
+function record(name, extra) {
+  const file = path.join(a.out, name + '.ibrac');
+  const hashes = path.join(a.out, name + '.hashes');
+  execFileSync(a.record, ['-o', file, '--hashes', hashes, ...extra], { stdio: ['ignore', 'ignore', 'inherit'] });
+  const expect = fs.readFileSync(hashes, 'utf8').trim().split('\n').map((l) => {
+    const [frame, hash] = l.split(' ');
+    return { frame: +frame, hash };
+  });
+  return { ...splitStream(fs.readFileSync(file)), expect };
+}
+
+h.run('web_wasm_decode', 60000, async () => {
+  fs.mkdirSync(a.out, { recursive: true });
+  const dec = await h.loadDecoder(a.site);
+  const streams = {
+    // One I-frame, then P-frames against it.
+    plain: record('plain', ['--frames', '10', '--step', '4']),
+    // Derived references, and I-frames forced by the residual limit and the interval.
+    derived: record('derived', ['--frames', '12', '--step', '9', '--derived-references',
+                                '--max-residual', '0.08', '--iframe-interval', '5']),
+    // The built-in mesh: another renderer, other possible-hit reasons.
+    mesh: record('mesh', ['--scene', 'builtin:mesh', '--frames', '6', '--step', '6', '--tolerance', '0.05']),
+  };
+  for (const [name, s] of Object.entries(streams)) {
+    const info = dec.setHeader(s.header);
+    assert.strictEqual(info.width, 96);
+    assert.strictEqual(info.height, 80);
+    const types = [];
+    s.records.forEach((r, i) => {
+      const f = dec.decode(r);
+      assert.strictEqual(f.frame, s.expect[i].frame, name + ' frame number');
+      assert.strictEqual(f.hash, s.expect[i].hash, name + ' frame ' + i + ' hash (wasm vs native)');
+      types.push(f.type);
+    });
+    assert.strictEqual(types[0], 'I');
+    assert.ok(types.includes('P'), name + ' has P-frames: ' + types.join(''));
+    if (name === 'derived') assert.ok(types.lastIndexOf('I') > 0, 'derived has a later I-frame: ' + types.join(''));
+    console.log(name + ': ' + s.records.length + ' frames ' + types.join('') + ' match the native decoder');
+  }
+
+  // Damage: a flipped payload byte fails the record's checksum; the next P-frame names its
+  // missing reference only if the reference was lost, and an I-frame always recovers.
+  const s = streams.derived;
+  dec.setHeader(s.header);
+  dec.decode(s.records[0]);
+  const bad = Buffer.from(s.records[1]);
+  bad[bad.length - 10] ^= 0x40;
+  assert.throws(() => dec.decode(bad), (e) => /frame record|checksum|crc|damaged/i.test(e.message) && e.code > 0);
+  assert.throws(() => dec.decode(s.records[1].subarray(0, 50)), (e) => e.message.length > 0);
+  assert.throws(() => dec.decode(new Uint8Array(0)), (e) => e.message.length > 0);
+  const nextI = s.records.findIndex((r, i) => i > 1 && streams.derived.expect[i] && typeOf(dec, s, i) === 'I');
+  assert.ok(nextI > 1, 'found a later I-frame');
+  const f = dec.decode(s.records[nextI]);
+  assert.strictEqual(f.hash, s.expect[nextI].hash, 'recovered at the I-frame');
+
+  // Preview: after a reference exists it fills the whole image.
+  const cam = f.camera;
+  dec.preview({ position: cam.position, right: cam.right, up: cam.up, forward: cam.forward, focal: cam.focal });
+  const rgba = dec.rgba();
+  assert.strictEqual(rgba.length, 96 * 80 * 4);
+  assert.throws(() => dec.preview({ ...cam, focal: NaN }), /finite/);
+  const fresh = await h.loadDecoder(a.site);
+  assert.throws(() => fresh.preview(cam), /header/);
+  assert.throws(() => fresh.decode(s.records[0]), /header/);
+});
+
+// Frame type of record i, read from its header (byte 8 of the body: docs/bitstream.md 3.1)
+// without decoding, by decoding a copy on a scratch decoder would be slower; the type byte
+// is the first body byte after the size field.
+function typeOf(dec, s, i) {
+  return s.records[i][4] === 1 ? 'I' : 'P';
+}
