@@ -11,3 +11,8 @@ add_executable(ibrac_codec_bench codec_bench.cpp)
 target_link_libraries(ibrac_codec_bench PRIVATE ibrac_scene ibrac_encoder ibrac_decoder ibrac_imageio
   CLI11::CLI11 ZLIB::ZLIB zstd::libzstd_shared)
 set_target_properties(ibrac_codec_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+
+# R_I: the plain walk against the hierarchical one, by the same harness.
+add_executable(ibrac_ri_bench ri_bench.cpp)
+target_link_libraries(ibrac_ri_bench PRIVATE ibrac_scene ibrac_encoder benchmark::benchmark)
+set_target_properties(ibrac_ri_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

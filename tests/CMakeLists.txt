@@ -8,3 +8,6 @@ add_test(NAME layering COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/layering_test.sh
 
 # `ibrac encode`, `decode`, `info` end to end.
 add_test(NAME cli_codec COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_codec_test.sh $<TARGET_FILE:ibrac>)
+
+# The web client and server (issue 4): tests/web/CMakeLists.txt.
+add_subdirectory(web)

@@ -28,11 +28,11 @@ inline void clip_linear(double a0, double a1, double* lo, double* hi) {
   }
 }
 
+// clamp(floor(v), 0, n - 1), without a libm call: for v in [0, n - 1) truncation is floor.
 inline int clamp_index(double v, int n) {
-  const double f = std::floor(v);
-  if (!(f >= 0)) return 0;
-  if (f >= n - 1) return n - 1;
-  return static_cast<int>(f);
+  if (!(v >= 0)) return 0;  // also NaN
+  if (v >= n - 1) return n - 1;
+  return static_cast<int>(v);
 }
 
 inline bool depths_agree(double a, double b, double tolerance) {

@@ -266,15 +266,22 @@ VolumeTrace VolumeRenderer::trace(const Camera& camera, int x, int y) const {
   VolumeTrace out;
   const Vec3 d = camera.pixel_ray(x, y);
   const Vec3& o = camera.position;
+  // Cameras come from clients: a non-finite or absurdly distant one sees nothing, rather than
+  // marching for ever or overflowing the sample index.
+  const auto finite = [](const Vec3& v) {
+    return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
+  };
+  if (!finite(o) || !finite(d)) return out;
   double t_in = 0, t_out = 0;
   if (!clip_ray_to_box(box_, o, d, 0.0, std::numeric_limits<double>::infinity(), &t_in, &t_out)) {
     return out;
   }
   const double dlen = length(d);
   const double dt = step_world_ / dlen;
-  // The t-grid t_k = k * dt depends on the ray alone; the first sample is the first k*dt in
-  // the box, the last the last one.
-  // The divisions round, so the guesses are corrected to the exact set {k : t_k in box}.
+  if (!(dt > 0) || !std::isfinite(t_out) || !(t_out / dt < 1e15)) return out;
+  // The t-grid t_k = k * dt depends on the ray alone; the first sample is the first t_k in the
+  // box, the last the last one. The divisions round, so the guesses are corrected to the exact
+  // set {k : t_k in [t_in, t_out]}.
   const auto t_of = [dt](int64_t i) { return static_cast<double>(i) * dt; };
   int64_t k = static_cast<int64_t>(std::ceil(t_in / dt));
   while (t_of(k) < t_in) ++k;

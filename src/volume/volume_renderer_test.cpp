@@ -122,6 +122,22 @@ TEST(VolumeRenderer, TransparentRaysAndMissesShowTheBackground) {
   EXPECT_EQ(s.depth, kBackgroundDepth);
 }
 
+TEST(VolumeRenderer, AbsurdCamerasSeeBackground) {
+  auto r =
+      VolumeRenderer::create(constant_volume(8, 0.5f), constant_tf(0.1), VolumeSettings{}).value();
+  Camera cam = axis_camera();
+  cam.position = Vec3(std::nan(""), 0, 5);
+  EXPECT_EQ(r->render_pixel(cam, 0, 0).depth, kBackgroundDepth);
+  cam = axis_camera();
+  cam.focal = 0;  // rays of infinite direction
+  EXPECT_EQ(r->render_pixel(cam, 0, 0).depth, kBackgroundDepth);
+  cam = axis_camera();
+  cam.position = Vec3(0, 0, 1e200);
+  EXPECT_EQ(r->render_pixel(cam, 0, 0).depth, kBackgroundDepth);
+  cam.position = Vec3(0, 0, 5);
+  EXPECT_NE(r->render_pixel(cam, 0, 0).depth, kBackgroundDepth);
+}
+
 TEST(VolumeRenderer, EarlyRayTerminationStopsJustPastTheLevel) {
   VolumeSettings s = plain_settings(0.5);
   s.termination_opacity = 0.9;

@@ -73,7 +73,7 @@ h.run('web_wasm_decode', 60000, async () => {
   assert.throws(() => dec.decode(bad), (e) => /frame record|checksum|crc|damaged/i.test(e.message) && e.code > 0);
   assert.throws(() => dec.decode(s.records[1].subarray(0, 50)), (e) => e.message.length > 0);
   assert.throws(() => dec.decode(new Uint8Array(0)), (e) => e.message.length > 0);
-  const nextI = s.records.findIndex((r, i) => i > 1 && streams.derived.expect[i] && typeOf(dec, s, i) === 'I');
+  const nextI = s.records.findIndex((r, i) => i > 1 && frameType(r) === 'I');
   assert.ok(nextI > 1, 'found a later I-frame');
   const f = dec.decode(s.records[nextI]);
   assert.strictEqual(f.hash, s.expect[nextI].hash, 'recovered at the I-frame');
@@ -89,9 +89,7 @@ h.run('web_wasm_decode', 60000, async () => {
   assert.throws(() => fresh.decode(s.records[0]), /header/);
 });
 
-// Frame type of record i, read from its header (byte 8 of the body: docs/bitstream.md 3.1)
-// without decoding, by decoding a copy on a scratch decoder would be slower; the type byte
-// is the first body byte after the size field.
-function typeOf(dec, s, i) {
-  return s.records[i][4] === 1 ? 'I' : 'P';
+// The frame type byte follows the record's size field (docs/bitstream.md section 3).
+function frameType(recordBytes) {
+  return recordBytes[4] === 1 ? 'I' : 'P';
 }

@@ -1,0 +1,26 @@
+# The web client and server (issue 4), end to end: node tests over the WebAssembly decoder and
+# the WebSocket protocol, and headless Chromium driven by playwright-core. Every test starts its
+# own `ibrac serve --port 0` on 127.0.0.1, has a hard time limit, and kills its server.
+# They need node and web/node_modules (scripts/setup runs `npm ci` in web/).
+find_program(IBRAC_NODE node REQUIRED)
+
+add_executable(ibrac_web_record record_stream.cpp)
+target_link_libraries(ibrac_web_record PRIVATE ibrac_encoder ibrac_scene CLI11::CLI11)
+
+set(web_args --ibrac $<TARGET_FILE:ibrac> --site ${IBRAC_WEB_SITE_DIR} --web ${PROJECT_SOURCE_DIR}/web)
+set(web_out ${CMAKE_CURRENT_BINARY_DIR})
+
+add_test(NAME web_client_unit
+  COMMAND ${IBRAC_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/client_unit_test.js --web ${PROJECT_SOURCE_DIR}/web)
+add_test(NAME web_wasm_decode
+  COMMAND ${IBRAC_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/wasm_decode_test.js
+          --record $<TARGET_FILE:ibrac_web_record> --site ${IBRAC_WEB_SITE_DIR} --out ${web_out}/wasm_decode)
+add_test(NAME web_two_clients
+  COMMAND ${IBRAC_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/two_clients_test.js ${web_args})
+add_test(NAME web_bad_input
+  COMMAND ${IBRAC_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/bad_input_test.js ${web_args})
+add_test(NAME web_browser_e2e
+  COMMAND ${IBRAC_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/browser_e2e_test.js ${web_args}
+          --out ${web_out}/browser_e2e)
+set_tests_properties(web_client_unit web_wasm_decode web_two_clients web_bad_input PROPERTIES TIMEOUT 90)
+set_tests_properties(web_browser_e2e PROPERTIES TIMEOUT 150)

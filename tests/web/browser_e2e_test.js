@@ -1,0 +1,111 @@
+// End to end in a real browser: headless Chromium (Debian's, driven by playwright-core) loads
+// the page from `ibrac serve`, the mouse drags to orbit for a number of steps, the wheel zooms,
+// a shift-drag pans, and 'r' resets. Every frame the browser decoded must have the hash the
+// server computed from its own derived frame, and the pixels left on the canvas must hash to
+// the server's last frame (so the check covers drawing too). A screenshot is saved under the
+// build directory; its canvas must not be blank.
+'use strict';
+const assert = require('assert');
+const fs = require('fs');
+const os = require('os');
+const path = require('path');
+const h = require('./harness');
+
+const a = h.args();
+const { chromium } = h.webRequire(a.web, 'playwright-core');
+const CHROMIUM_FLAGS = ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
+  '--disable-background-networking', '--disable-component-update', '--disable-sync'];
+
+// FNV-1a 64 over the canvas's RGB bytes, in the page (base/hash.h).
+function canvasHashInPage() {
+  const c = document.getElementById('view');
+  const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+  let hash = 0xcbf29ce484222325n;
+  const prime = 0x100000001b3n, mask = 0xffffffffffffffffn;
+  let sum = 0, sum2 = 0;
+  for (let i = 0; i < d.length; i += 4) {
+    for (let k = 0; k < 3; ++k) {
+      hash = ((hash ^ BigInt(d[i + k])) * prime) & mask;
+    }
+    const y = 0.299 * d[i] + 0.587 * d[i + 1] + 0.114 * d[i + 2];
+    sum += y;
+    sum2 += y * y;
+  }
+  const n = d.length / 4;
+  return { hash: hash.toString(16).padStart(16, '0'), variance: sum2 / n - (sum / n) * (sum / n) };
+}
+
+h.run('web_browser_e2e', 140000, async () => {
+  fs.mkdirSync(a.out, { recursive: true });
+  const server = await h.startServer(a.ibrac, ['--size', '256x256', '--quality', 'fast']);
+  const profile = fs.mkdtempSync(path.join(os.tmpdir(), 'ibrac-chromium-'));
+  const context = await chromium.launchPersistentContext(profile, {
+    executablePath: '/usr/bin/chromium', headless: true, args: CHROMIUM_FLAGS,
+    viewport: { width: 1200, height: 760 }, deviceScaleFactor: 1,
+  });
+  try {
+    const page = context.pages()[0] || (await context.newPage());
+    const problems = [];
+    page.on('pageerror', (e) => problems.push('page error: ' + e.message));
+    page.on('console', (m) => { if (m.type() === 'error') problems.push('console: ' + m.text()); });
+    await page.goto(server.url, { timeout: 20000 });
+    await page.evaluate(() => window.ibrac.ready);
+
+    const box = await page.locator('#view').boundingBox();
+    const cx = box.x + box.width / 2, cy = box.y + box.height / 2;
+    // Orbit: a drag of 12 steps, each step waiting for its frame to settle.
+    await page.mouse.move(cx, cy);
+    await page.mouse.down();
+    for (let i = 1; i <= 12; ++i) {
+      await page.mouse.move(cx + 12 * i, cy + 3 * i, { steps: 2 });
+      await h.sleep(60);
+    }
+    await page.mouse.up();
+    await page.evaluate(() => window.ibrac.settled());
+    const afterDrag = await page.evaluate(() => window.ibrac.state());
+    assert.notStrictEqual(afterDrag.view.azimuth, 0, 'the drag turned the camera');
+    // Zoom with the wheel, pan with shift-drag.
+    await page.mouse.move(cx, cy);
+    for (let i = 0; i < 4; ++i) { await page.mouse.wheel(0, -120); await h.sleep(50); }
+    await page.keyboard.down('Shift');
+    await page.mouse.down();
+    await page.mouse.move(cx - 30, cy + 20, { steps: 4 });
+    await page.mouse.up();
+    await page.keyboard.up('Shift');
+    await page.evaluate(() => window.ibrac.settled());
+    const moved = await page.evaluate(() => window.ibrac.state());
+    assert.ok(moved.view.distance < afterDrag.view.distance, 'the wheel zoomed in');
+    assert.ok(moved.view.target.some((t) => t !== 0), 'shift-drag panned');
+
+    const log = await page.evaluate(() => window.ibrac.log);
+    assert.ok(log.length >= 8, 'frames decoded: ' + log.length);
+    for (const f of log) assert.strictEqual(f.hash, f.serverHash, 'frame ' + f.frame + ': browser vs server hash');
+    assert.ok(log.some((f) => f.type === 'P'), 'P-frames decoded');
+    const state = await page.evaluate(() => window.ibrac.state());
+    assert.strictEqual(state.drawn, 'exact', 'the view settled to the exact frame');
+    assert.strictEqual(state.hashMismatches, 0);
+    const canvas = await page.evaluate(canvasHashInPage);
+    assert.strictEqual(canvas.hash, log[log.length - 1].serverHash, 'canvas pixels are the server\'s frame');
+    assert.ok(canvas.variance > 20, 'canvas is not blank: luminance variance ' + canvas.variance);
+
+    await page.locator('#view').screenshot({ path: path.join(a.out, 'canvas.png') });
+    await page.screenshot({ path: path.join(a.out, 'page.png') });
+
+    // 'r' goes back to the default view, exactly.
+    await page.locator('#view').focus();
+    await page.keyboard.press('r');
+    await page.evaluate(() => window.ibrac.settled());
+    const reset = await page.evaluate(() => window.ibrac.state());
+    assert.deepStrictEqual(reset.view, reset.stream.default_view);
+    const last = await page.evaluate(() => window.ibrac.log[window.ibrac.log.length - 1]);
+    assert.strictEqual((await page.evaluate(canvasHashInPage)).hash, last.serverHash);
+    assert.deepStrictEqual(problems, []);
+    const types = log.map((f) => f.type).join('');
+    console.log(log.length + ' frames (' + types + ') decoded bit-exact in Chromium; screenshot ' +
+                path.join(a.out, 'page.png'));
+  } finally {
+    await context.close();
+    fs.rmSync(profile, { recursive: true, force: true });
+    await server.stop();
+  }
+});
