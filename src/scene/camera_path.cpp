@@ -71,12 +71,50 @@ struct Framing {
   double focal;
 };
 
+// True when all eight corners of the box project inside the image, `margin` of the half-size
+// away from its border, for a camera at `azimuth` and the default elevation.
+bool box_fits(const Aabb& b, const Vec3& center, double distance, double azimuth, double focal,
+              int width, int height) {
+  const Camera c = orbit_camera(center, distance, azimuth, kDefaultElevationDegrees, focal, width, height);
+  for (int i = 0; i < 8; ++i) {
+    const Vec3 k{(i & 1) ? b.hi.x : b.lo.x, (i & 2) ? b.hi.y : b.lo.y, (i & 4) ? b.hi.z : b.lo.z};
+    const Vec3 v = c.to_view(k);
+    if (!(v.z > 0)) return false;
+    const double u = focal * v.x / v.z, w = focal * v.y / v.z;
+    if (std::fabs(u) > 0.5 * width / kFramingMargin || std::fabs(w) > 0.5 * height / kFramingMargin)
+      return false;
+  }
+  return true;
+}
+
+// The default distance: the smallest at which the whole box fits the view (with the margin)
+// from every azimuth of an orbit, found by bisection between the box's radius and the distance
+// at which its bounding sphere fits. A box fills the view far better than its bounding sphere.
 Framing default_framing(const Aabb& bounds, int width, int height) {
   Framing f;
   double radius;
   sphere_of(bounds, &f.center, &radius);
   f.focal = focal_for_fov(kDefaultFovDegrees, height);
-  f.distance = framing_distance(radius, f.focal, width, height);
+  const double sphere_distance = framing_distance(radius, f.focal, width, height);
+  if (bounds.empty()) {
+    f.distance = sphere_distance;
+    return f;
+  }
+  auto fits_all = [&](double d) {
+    for (int a = 0; a < 360; a += 5)
+      if (!box_fits(bounds, f.center, d, a, f.focal, width, height)) return false;
+    return true;
+  };
+  double lo = radius, hi = sphere_distance;
+  if (!fits_all(hi)) {
+    f.distance = sphere_distance;
+    return f;
+  }
+  for (int i = 0; i < 40; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (fits_all(mid) ? hi : lo) = mid;
+  }
+  f.distance = hi;
   return f;
 }
 

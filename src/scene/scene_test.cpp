@@ -64,8 +64,9 @@ TEST(DefaultCamera, LooksAtTheCenterFromTheFrontAndAbove) {
   EXPECT_NEAR(dot(c.right, c.forward), 0.0, 1e-12);
   // Vertical field of view 40 degrees.
   EXPECT_NEAR(2 * std::atan(0.5 * c.height / c.focal) / kDeg, 40.0, 1e-9);
-  // The bounding sphere fills the narrower (here vertical) field of view up to 5% margin.
-  EXPECT_NEAR(length(to_center) * std::sin(20 * kDeg), 1.05 * box.radius(), 1e-9);
+  // Closer than the distance at which the bounding sphere fits, yet the box fits (next test).
+  EXPECT_LT(length(to_center) * std::sin(20 * kDeg), 1.05 * box.radius());
+  EXPECT_GT(length(to_center), box.radius());
 }
 
 TEST(DefaultCamera, EveryCornerIsInsideTheImage) {
