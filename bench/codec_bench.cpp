@@ -85,6 +85,8 @@ int main(int argc, char** argv) {
   app.add_option("--step", step, "Degrees per frame")->capture_default_str();
   app.add_option("--quality", quality)->capture_default_str();
   app.add_option("--ao", ao, "Ambient-occlusion rays (meshes); -1: the preset's");
+  double depth_opacity = -1;
+  app.add_option("--depth-opacity", depth_opacity, "Volume depth level; -1: the preset's");
   app.add_option("--tolerance", cfg.tolerance)->capture_default_str();
   app.add_option("--max-residual", cfg.max_residual)->capture_default_str();
   app.add_option("--iframe-interval", cfg.iframe_interval)->capture_default_str();
@@ -96,6 +98,7 @@ int main(int argc, char** argv) {
   SceneOptions opts;
   opts.render = settings_for_quality(quality == "fast" ? Quality::kFast : Quality::kHigh);
   if (ao >= 0) opts.render.mesh.ao_samples = ao;
+  if (depth_opacity > 0) opts.render.volume.depth_opacity = depth_opacity;
   auto scene = load_scene(scene_spec, opts);
   if (!scene.ok()) {
     std::fprintf(stderr, "ibrac_codec_bench: %s\n", scene.status().message().c_str());

@@ -111,6 +111,12 @@ void add_scene_options(CLI::App* app, SceneCli* s) {
          wrap_help("Volumes: no empty-space skipping; the same image, slower. Default: "
                    "skipping on"))
       ->group(quality_group);
+  app->add_option_function<double>(
+         "--depth-opacity", [s](double v) { s->depth_opacity = v; },
+         wrap_help("Volumes: a pixel's depth is where accumulated opacity first crosses this "
+                   "level, in (0, 1); pixels that never reach it have no depth. Default: 0.05"))
+      ->type_name("LEVEL")
+      ->group(quality_group);
   app->add_option("--tf", s->tf,
                   wrap_help("Volumes: transfer function, a preset name or a .tf file. Default: "
                             "auto (chosen from the data)"))
@@ -206,6 +212,11 @@ StatusOr<SceneOptions> scene_options_from_cli(const SceneCli& s) {
   if (s.shadows) options.render.mesh.shadows = *s.shadows;
   if (s.shading) options.render.volume.shading = *s.shading;
   if (s.skipping) options.render.volume.empty_space_skipping = *s.skipping;
+  if (s.depth_opacity) {
+    if (!(*s.depth_opacity > 0 && *s.depth_opacity < 1))
+      return invalid_argument("--depth-opacity: must be in (0, 1), got " + std::to_string(*s.depth_opacity));
+    options.render.volume.depth_opacity = *s.depth_opacity;
+  }
   if (!s.tf.empty()) options.render.volume.transfer_function = s.tf;
 
   if (!s.dims.empty()) {

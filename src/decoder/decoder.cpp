@@ -47,7 +47,7 @@ Status Decoder::decode_frame(std::span<const uint8_t> record, uint64_t offset, D
       return corrupt(where + ": I-frame payload is damaged or truncated");
     out->color = ref.color;
     if (fh.store) {
-      finish_reference(seq.bounds, &ref);
+      finish_reference(seq.bounds, seq.background, &ref);
       slots_[fh.store_slot] = std::move(ref);
       newest_slot_ = fh.store_slot;
     }
@@ -72,7 +72,7 @@ Status Decoder::decode_frame(std::span<const uint8_t> record, uint64_t offset, D
   out->residual_pixels = static_cast<uint32_t>(pf.extraction.possible_hits.size());
   out->color = pf.extraction.color;
   if (fh.store) {
-    slots_[fh.store_slot] = reference_from_predicted(pf, fh.frame_number, fh.camera, seq.bounds);
+    slots_[fh.store_slot] = reference_from_predicted(pf, fh.frame_number, fh.camera, seq.bounds, seq.background);
     newest_slot_ = fh.store_slot;
   }
   return Status::Ok();

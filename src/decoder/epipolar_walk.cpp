@@ -220,12 +220,24 @@ double max_inv_over(const Reference& ref, int x0, int x1, int y0, int y1) {
 WalkResult walk_pixel(const Reference& ref, const ReferenceProjection& proj, const WalkParams& p,
                       const Camera& camera, int x, int y, Traversal traversal) {
   WalkResult res;
+  // 6.0: the reference's own camera sees the reference.
+  if (camera == ref.camera) {
+    const size_t i = static_cast<size_t>(y) * camera.width + x;
+    res.color = ref.color.pixels[i];
+    if (ref.depth_code[i] != 0 || ref.translucent[i]) {
+      res.cls = PixelClass::kDefiniteHit;
+      res.has_estimate = true;
+      res.depth = ref.inv_depth[i] > 0 ? 1.0 / ref.inv_depth[i] : kInf;
+    }
+    return res;
+  }
   Segment g;
   if (!setup_segment(ref, proj, p, camera, x, y, &g, &res)) return res;
 
   // 6.4: the first sample must be in front.
   Segment::Sample prev = g.sample(0);
   double prev_inv = ref.inv_depth[static_cast<size_t>(prev.index)];
+  bool translucent = ref.translucent[static_cast<size_t>(prev.index)];
   if (prev.r < prev_inv) {
     res.cls = PixelClass::kPossibleHit;
     res.reason = PossibleReason::kBehindAtStart;
@@ -256,6 +268,7 @@ WalkResult walk_pixel(const Reference& ref, const ReferenceProjection& proj, con
     }
     const Segment::Sample cur = g.sample(k);
     const double inv = ref.inv_depth[static_cast<size_t>(cur.index)];
+    translucent = translucent || ref.translucent[static_cast<size_t>(cur.index)];
     if (cur.r < inv) {
       finish_crossing(ref, p, g, prev, prev_inv, cur, inv, &res);
       return res;
@@ -274,6 +287,10 @@ WalkResult walk_pixel(const Reference& ref, const ReferenceProjection& proj, con
   } else if (prev_inv > 0 && depths_agree(prev.r, prev_inv, p.tolerance)) {
     res.cls = PixelClass::kPossibleHit;
     res.reason = PossibleReason::kGrazingExit;
+  } else if (translucent) {
+    // It passed over something the reference saw but could not place in depth.
+    res.cls = PixelClass::kPossibleHit;
+    res.reason = PossibleReason::kTranslucent;
   }
   return res;
 }

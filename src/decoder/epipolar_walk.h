@@ -33,6 +33,7 @@ enum class PossibleReason : uint8_t {
   kLeftReference,   // the ray leaves the reference image or frustum inside the bounds
   kUnseenStart,     // the ray's first part inside the bounds is outside the reference view
   kGrazingExit,     // in front all the way, but within the tolerance of a surface at the end
+  kTranslucent,     // in front all the way, over a pixel with color but no depth
 };
 
 struct WalkParams {

@@ -59,13 +59,14 @@ inline void prepare_predicted_frame(const Reference& ref, const WalkParams& para
 
 // The derived frame as a reference for later frames.
 inline Reference reference_from_predicted(const PredictedFrame& f, uint32_t frame_number,
-                                          const Camera& camera, const Aabb& bounds) {
+                                          const Camera& camera, const Aabb& bounds,
+                                          const Rgb8& background) {
   Reference r;
   r.frame_number = frame_number;
   r.camera = camera;
   r.color = f.extraction.color;
   r.depth_code = f.depth_code;
-  finish_reference(bounds, &r);
+  finish_reference(bounds, background, &r);
   return r;
 }
 

@@ -18,13 +18,19 @@ struct Reference {
   ColorImage color;
   std::vector<uint16_t> depth_code;  // row-major, 0 = background
   std::vector<double> inv_depth;     // code_to_inv_depth of each code
+  // Pixels with no depth (code 0) whose color is not the background: a volume's translucent
+  // parts, where opacity never reached the depth level. The reference saw something there but
+  // cannot place it in depth, so a ray over such a pixel is never a definite miss (6.4).
+  std::vector<uint8_t> translucent;
   // max_inv[L] holds, for each block of 2^(L+1) x 2^(L+1) pixels, the largest inverse depth
-  // (the nearest surface) in it: the hierarchical walk skips blocks the ray is in front of.
+  // (the nearest surface) in it, +inf where the block has a translucent pixel: the hierarchical
+  // walk skips blocks the ray is in front of and that hold nothing it must notice.
   std::vector<std::vector<double>> max_inv;
   std::vector<int> max_inv_width;  // blocks per row at each level
 };
 
 inline constexpr int kMaxInvLevels = 5;  // blocks of 2 .. 32 pixels
+inline constexpr double kTranslucentMark = 1e300;  // above every inverse depth
 
 // Builds max_inv from inv_depth.
 inline void build_max_pyramid(Reference* ref) {
@@ -39,7 +45,8 @@ inline void build_max_pyramid(Reference* ref) {
     for (int y = 0; y < h; ++y)
       for (int x = 0; x < w; ++x) {
         double& m = dst[static_cast<size_t>(y / 2) * nw + x / 2];
-        const double v = (*src)[static_cast<size_t>(y) * w + x];
+        const size_t i = static_cast<size_t>(y) * w + x;
+        const double v = level == 0 && ref->translucent[i] ? kTranslucentMark : (*src)[i];
         if (v > m) m = v;
       }
     ref->max_inv.push_back(std::move(dst));
@@ -50,12 +57,17 @@ inline void build_max_pyramid(Reference* ref) {
   }
 }
 
-// Fills inv_depth from depth_code with the mapping of the reference's camera and bounds.
-inline void finish_reference(const Aabb& bounds, Reference* ref) {
+// Fills inv_depth, translucent and the pyramid from depth_code and color, with the depth
+// mapping of the reference's camera and the stream's bounds and background.
+inline void finish_reference(const Aabb& bounds, const Rgb8& background, Reference* ref) {
   const DepthMapping m = depth_mapping_for(ref->camera, bounds);
-  ref->inv_depth.resize(ref->depth_code.size());
-  for (size_t i = 0; i < ref->depth_code.size(); ++i)
+  const size_t n = ref->depth_code.size();
+  ref->inv_depth.resize(n);
+  ref->translucent.resize(n);
+  for (size_t i = 0; i < n; ++i) {
     ref->inv_depth[i] = code_to_inv_depth(m, ref->depth_code[i]);
+    ref->translucent[i] = ref->depth_code[i] == 0 && ref->color.pixels[i] != background;
+  }
   build_max_pyramid(ref);
 }
 

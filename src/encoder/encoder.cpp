@@ -27,6 +27,7 @@ Aabb stream_bounds(const Aabb& b) {
 
 Reference render_reference(const ModelRenderer& renderer, const Camera& camera,
                            const Aabb& bounds, uint32_t frame_number) {
+  const Rgb8 background = renderer.background();
   Reference ref;
   ref.frame_number = frame_number;
   ref.camera = camera;
@@ -36,7 +37,7 @@ Reference render_reference(const ModelRenderer& renderer, const Camera& camera,
   ref.depth_code.resize(depth.pixels.size());
   for (size_t i = 0; i < depth.pixels.size(); ++i)
     ref.depth_code[i] = quantize_depth(mapping, depth.pixels[i]);
-  finish_reference(bounds, &ref);
+  finish_reference(bounds, background, &ref);
   return ref;
 }
 
@@ -138,6 +139,7 @@ StatusOr<EncodedFrame> Encoder::encode(const Camera& camera, bool force_intra) {
       case PossibleReason::kLeftReference: ++st.left_reference; break;
       case PossibleReason::kUnseenStart: ++st.unseen_start; break;
       case PossibleReason::kGrazingExit: ++st.grazing_exit; break;
+      case PossibleReason::kTranslucent: ++st.translucent; break;
       case PossibleReason::kNone: break;
     }
   }
@@ -174,7 +176,7 @@ StatusOr<EncodedFrame> Encoder::encode(const Camera& camera, bool force_intra) {
   fh.references.push_back({0, reference_->frame_number});
   out.record = write_frame_record(fh, payload);
   out.derived = pf.extraction.color;
-  if (store) reference_ = reference_from_predicted(pf, next_frame_, camera, header_.bounds);
+  if (store) reference_ = reference_from_predicted(pf, next_frame_, camera, header_.bounds, header_.background);
 
   st.residual_pixels = static_cast<uint32_t>(residual.size());
   st.residual_fraction = fraction;

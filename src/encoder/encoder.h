@@ -38,7 +38,8 @@ struct FrameStats {
   uint32_t residual_pixels = 0;
   double encode_ms = 0, ri_ms = 0, rm_ms = 0, entropy_ms = 0;
   // Possible-hit reasons (epipolar_walk.h), P-frames only.
-  uint32_t behind_at_start = 0, depth_jump = 0, left_reference = 0, unseen_start = 0, grazing_exit = 0;
+  uint32_t behind_at_start = 0, depth_jump = 0, left_reference = 0, unseen_start = 0, grazing_exit = 0,
+           translucent = 0;
 };
 
 struct EncodedFrame {

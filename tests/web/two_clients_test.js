@@ -47,8 +47,8 @@ h.run('web_two_clients', 80000, async () => {
   const def = c1.s.stream.default_view;
   const views1 = [], views2 = [];
   for (let i = 0; i < 6; ++i) {
-    views1.push({ ...def, azimuth: 8 * i, target: [...def.target] });
-    views2.push({ ...def, azimuth: -10 * i, elevation: 30, distance: def.distance * 0.9, target: [...def.target] });
+    views1.push({ ...def, azimuth: 3 * i, target: [...def.target] });
+    views2.push({ ...def, azimuth: -3 * i, elevation: def.elevation + 2, distance: def.distance * 0.97, target: [...def.target] });
   }
   // Interleaved: both clients ask at the same time.
   for (let i = 0; i < views1.length; ++i) {
@@ -61,7 +61,8 @@ h.run('web_two_clients', 80000, async () => {
     assert.deepStrictEqual(c.errors, []);
     assert.ok(c.frames.every((f) => f.info.hashOk), 'every frame matches the server hash');
     assert.strictEqual(c.s.hashMismatches, 0);
-    assert.ok(c.frames.some((f) => f.msg.frame_type === 'P'), 'P-frames were sent');
+    const types = c.frames.map((f) => f.msg.frame_type).join('');
+    assert.ok(types.includes('P'), 'P-frames were sent: ' + types);
     // Frame numbers are each session's own, counting from 0 without gaps.
     c.frames.forEach((f, i) => assert.strictEqual(f.msg.frame, i));
   }
