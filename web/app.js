@@ -282,7 +282,9 @@
     st.lastFrame = null;
     $('scene-select').value = msg.scene;
     const info = st.session.hello && st.session.hello.scenes[msg.scene_index];
-    $('scene-name').textContent = msg.scene + (info ? ' · ' + info.description : '') + ' · ' + msg.width + '×' + msg.height;
+    $('scene-name').textContent = msg.scene + ' · ' + msg.width + '×' + msg.height;
+    $('scene-name').title = info ? info.description : '';
+    document.documentElement.style.setProperty('--aspect', String(msg.width / msg.height));
     $('tol').value = sliderFromTol(Math.min(TOL_MAX, Math.max(TOL_MIN, msg.tolerance)));
     $('tol-value').textContent = fmtTol(msg.tolerance);
   }

@@ -19,13 +19,19 @@ inline void add_codec_options(CLI::App* app, EncoderConfig* c) {
                   "Send a new I-frame when the residual fraction of a frame would exceed this.")
       ->capture_default_str()
       ->check(CLI::Range(1e-6, 1.0));
+  app->add_option("--max-angle", c->max_angle,
+                  "Also send an I-frame when the view has turned more than this many degrees "
+                  "from the reference's (R_I's error grows with it); 0: off.")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 360.0));
   app->add_option("--iframe-interval", c->iframe_interval,
                   "Also send an I-frame every K frames (0: only when --max-residual says so).")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
   app->add_flag("--derived-references", c->derived_references,
                 "Keep each derived frame as the reference for the next (its residual then also "
-                "carries depth); default: predict every P-frame from the last I-frame.");
+                "carries depth); default: predict every P-frame from the last I-frame. Each "
+                "derived frame resamples the last, so detail blurs away over a long chain.");
 }
 
 }  // namespace ibrac::cli

@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "cli/cli_codec_options.h"
 #include "cli/cli_scene_options.h"
 #include "cli/command.h"
 #include "encoder/encoder.h"
@@ -40,11 +41,6 @@ Status run_serve(const ServeCli& cli) {
   options.codec = cli.codec;
   options.web_root = cli.web_root;
   options.max_sessions = cli.max_sessions;
-  if (!(cli.codec.tolerance > 0 && cli.codec.tolerance <= 1))
-    return invalid_argument("--tolerance: must be in (0, 1]");
-  if (!(cli.codec.max_residual > 0 && cli.codec.max_residual <= 1))
-    return invalid_argument("--max-residual: must be in (0, 1]");
-  if (cli.codec.iframe_interval < 0) return invalid_argument("--iframe-interval: must be >= 0");
 
   std::vector<std::string> names = cli.scenes;
   if (names.empty()) names.push_back(SceneCli{}.scene);
@@ -112,26 +108,11 @@ const bool registered = register_command({60, [](CLI::App& app) -> std::function
   sub->add_flag("-v,--verbose", cli->verbose,
                 wrap_help("Log sessions and every frame sent to stderr"))
       ->group(net);
-  const char* codec = "Codec (each session's start values)";
-  sub->add_option("--tolerance", cli->codec.tolerance,
-                  wrap_help("Smoothness threshold of R_I, a relative jump in inverse depth, "
-                            "in (0, 1]; the page can change it. Smaller: more pixels rendered "
-                            "and sent, closer to R_M. Default: 0.02"))
-      ->type_name("T")
-      ->group(codec);
-  sub->add_option("--max-residual", cli->codec.max_residual,
-                  wrap_help("A new I-frame when R_I leaves more than this fraction of the "
-                            "pixels to R_M, in (0, 1]. Default: 0.15"))
-      ->type_name("F")
-      ->group(codec);
-  sub->add_option("--iframe-interval", cli->codec.iframe_interval,
-                  wrap_help("Also a new I-frame every K frames; 0: never by count. Default: 0"))
-      ->type_name("K")
-      ->group(codec);
-  sub->add_flag("--derived-references", cli->codec.derived_references,
-                wrap_help("Each P-frame's derived image becomes the next reference (the "
-                          "paper's variant) instead of the last I-frame. Default: off"))
-      ->group(codec);
+  // The codec options of `ibrac encode`; here they are each session's start values (the page
+  // changes the tolerance).
+  add_codec_options(sub, &cli->codec);
+  for (const char* name : {"--tolerance", "--max-residual", "--iframe-interval", "--derived-references"})
+    sub->get_option(name)->group("Codec (each session's start values)");
   return [cli] { return report(run_serve(*cli)); };
 }});
 

@@ -33,6 +33,7 @@ Recorded record(bool derived, int frames = 9) {
   EncoderConfig cfg;
   cfg.iframe_interval = 4;
   cfg.max_residual = 0.5;
+  cfg.max_angle = 0;
   cfg.derived_references = derived;
   auto enc = Encoder::create(renderer, 64, 48, cfg);
   Recorded r;

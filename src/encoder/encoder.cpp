@@ -1,6 +1,7 @@
 #include "encoder/encoder.h"
 
 #include <chrono>
+#include <algorithm>
 #include <cmath>
 
 #include "decoder/intra_codec.h"
@@ -16,6 +17,19 @@ double ms_since(Clock::time_point t) {
 }
 
 }  // namespace
+
+double view_change_degrees(const Camera& reference, const Camera& camera, const Vec3& center) {
+  auto angle = [](const Vec3& a, const Vec3& b) {
+    const double la = length(a), lb = length(b);
+    if (!(la > 0) || !(lb > 0)) return 0.0;
+    return std::acos(std::clamp(dot(a, b) / (la * lb), -1.0, 1.0));
+  };
+  const Vec3 a = reference.position - center, b = camera.position - center;
+  const double turn = std::max(angle(a, b), angle(reference.forward, camera.forward));
+  const double la = length(a), lb = length(b);
+  const double zoom = la > 0 && lb > 0 ? std::fabs(std::log(lb / la)) : 0.0;
+  return (turn + zoom) * 180.0 / 3.14159265358979323846;
+}
 
 Aabb stream_bounds(const Aabb& b) {
   const double pad = kBoundsPadding * length(b.hi - b.lo) + 1e-9;
@@ -50,6 +64,7 @@ StatusOr<std::unique_ptr<Encoder>> Encoder::create(std::shared_ptr<const ModelRe
   if (!(config.max_residual > 0 && config.max_residual <= 1))
     return invalid_argument("--max-residual must be in (0, 1]");
   if (config.iframe_interval < 0) return invalid_argument("--iframe-interval must be >= 0");
+  if (!(config.max_angle >= 0 && config.max_angle <= 360)) return invalid_argument("--max-angle must be in [0, 360]");
   SequenceHeader h;
   h.width = width;
   h.height = height;
@@ -106,7 +121,10 @@ StatusOr<EncodedFrame> Encoder::encode(const Camera& camera, bool force_intra) {
     return invalid_argument("camera size does not match the stream");
   const bool interval_due =
       config_.iframe_interval > 0 && frames_since_intra_ + 1 >= static_cast<uint32_t>(config_.iframe_interval);
-  if (force_intra || !reference_ || interval_due) return encode_intra(camera);
+  const bool turned_away =
+      reference_ && config_.max_angle > 0 &&
+      view_change_degrees(reference_->camera, camera, header_.bounds.center()) > config_.max_angle;
+  if (force_intra || !reference_ || interval_due || turned_away) return encode_intra(camera);
 
   const auto start = Clock::now();
   const int w = header_.width, h = header_.height;

@@ -24,7 +24,8 @@ inline constexpr double kDefaultTolerance = 0.02;
 struct EncoderConfig {
   double tolerance = kDefaultTolerance;
   double max_residual = 0.15;   // a new I-frame when R_I leaves more than this fraction
-  int iframe_interval = 0;      // and every K frames; 0: never by count
+  double max_angle = 6.0;       // or when the view has turned more than this, degrees (0: off)
+  int iframe_interval = 0;      // or every K frames; 0: never by count
   bool derived_references = false;  // each P-frame's derived image becomes the reference
   int threads = 0;              // R_I threads; 0: all cores (R_M always uses all, via TBB)
 };
@@ -58,6 +59,12 @@ Aabb stream_bounds(const Aabb& renderer_bounds);
 // (bitstream.md 4.1): exactly the reference the decoder will hold.
 Reference render_reference(const ModelRenderer& renderer, const Camera& camera,
                            const Aabb& stream_bounds, uint32_t frame_number);
+
+// How far a camera has moved from the reference camera, in degrees: the larger of the angle
+// between the two viewpoints seen from the scene's center and the angle between the two view
+// directions, plus the change in distance to the center (ln of the ratio, as radians). R_I's
+// error grows with it, so it drives the reference policy (--max-angle).
+double view_change_degrees(const Camera& reference, const Camera& camera, const Vec3& center);
 
 class Encoder {
  public:

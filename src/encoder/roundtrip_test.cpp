@@ -40,6 +40,7 @@ TEST_P(RoundTrip, DecoderReproducesEveryDerivedFrame) {
   EncoderConfig cfg;
   cfg.derived_references = c.derived;
   cfg.max_residual = 0.5;
+  cfg.max_angle = 0;
   cfg.iframe_interval = 5;
   auto enc = Encoder::create(renderer, kW, kH, cfg);
   ASSERT_TRUE(enc.ok()) << enc.status().message();
