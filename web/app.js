@@ -32,6 +32,7 @@
     lastFrame: null,
     reconnectMs: 500,
     lastPanel: 0,
+    previews: 0,
   };
 
   // ---- drawing -------------------------------------------------------------------------
@@ -68,6 +69,7 @@
     blit();
     st.drawn = 'preview';
     st.drawnView = Orbit.copyView(view);
+    ++st.previews;
     setBadge('preview');
   }
 
@@ -99,14 +101,11 @@
     $('s-decode').textContent = fmtMs(info.decodeMs);
     if (info.latencyMs !== null) $('s-latency').textContent = fmtMs(info.latencyMs);
     const s = st.session;
-    const check = $('check');
-    if (s.hashMismatches === 0) {
-      check.className = 'check ok';
-      check.textContent = s.frames + ' frames decoded bit-exact with the server';
-    } else {
-      check.className = 'check bad';
-      check.textContent = s.hashMismatches + ' of ' + s.frames + ' frames differ from the server';
-    }
+    const check = $('s-check');
+    check.textContent = (s.frames - s.hashMismatches) + ' / ' + s.frames;
+    check.className = s.hashMismatches === 0 ? 'good' : 'bad';
+    check.title = s.hashMismatches === 0 ? 'Every decoded frame has the hash of the server\'s derived frame'
+      : s.hashMismatches + ' frames differ from the server\'s';
   }
 
   function showRates(now) {
@@ -193,7 +192,11 @@
 
   canvas.addEventListener('contextmenu', (e) => e.preventDefault());
   canvas.addEventListener('pointerdown', (e) => {
-    canvas.setPointerCapture(e.pointerId);
+    try {
+      canvas.setPointerCapture(e.pointerId);
+    } catch (err) {
+      // Synthetic or already released pointers cannot be captured; the drag still works.
+    }
     canvas.focus();
     st.pointers.set(e.pointerId, { x: e.clientX, y: e.clientY, pan: e.button === 2 || e.button === 1 || e.shiftKey });
     e.preventDefault();
@@ -291,7 +294,7 @@
 
   function onFrame(msg, info) {
     const t = performance.now();
-    stats.add(t, info.bytes, msg.frame_type);
+    stats.add(t, info.wireBytes, msg.frame_type);
     st.lastFrame = msg;
     const current = msg.id === null || msg.id >= st.lastSentId;
     let drawMs = null;
@@ -308,7 +311,7 @@
     showFrame(msg, info);
     const entry = {
       id: msg.id, frame: msg.frame, type: msg.frame_type, hash: info.hash, serverHash: msg.hash,
-      hashOk: info.hashOk, bytes: info.bytes, decodeMs: info.decodeMs, latencyMs: info.latencyMs,
+      hashOk: info.hashOk, bytes: info.bytes, wireBytes: info.wireBytes, decodeMs: info.decodeMs, latencyMs: info.latencyMs,
       drawn: current, encodeMs: msg.encode_ms, residual: msg.residual_fraction,
     };
     if (st.log.length < 100000) st.log.push(entry);
@@ -317,7 +320,8 @@
       st.waiters = st.waiters.filter((w) => {
         if (msg.id === null || msg.id < w.id) return true;
         w.resolve({ id: msg.id, frame: msg.frame, type: msg.frame_type, latencyMs: done - w.sent,
-                    decodeMs: info.decodeMs, drawMs, bytes: info.bytes, encodeMs: msg.encode_ms });
+                    decodeMs: info.decodeMs, drawMs, bytes: info.bytes, wireBytes: info.wireBytes,
+                    encodeMs: msg.encode_ms });
         return false;
       });
     }
@@ -376,7 +380,7 @@
     log: st.log,
     state: () => ({
       view: st.view && Orbit.copyView(st.view), drawn: st.drawn, lastSentId: st.lastSentId,
-      frames: st.session ? st.session.frames : 0,
+      frames: st.session ? st.session.frames : 0, previews: st.previews,
       hashMismatches: st.session ? st.session.hashMismatches : 0,
       stream: st.stream, pending: st.waiters.length,
     }),
@@ -385,11 +389,12 @@
     requestView(view) {
       setView(Orbit.copyView(view));
       return new Promise((resolve) => {
+        const sent = performance.now();  // before the preview, which the user waits for too
         if (!sendViewIfChanged()) {
           resolve({ id: st.lastSentId, latencyMs: 0, unchanged: true });
           return;
         }
-        st.waiters.push({ id: st.lastSentId, sent: performance.now(), resolve });
+        st.waiters.push({ id: st.lastSentId, sent, resolve });
       });
     },
     // Resolves once the newest request has been answered and drawn.

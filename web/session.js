@@ -4,7 +4,8 @@
 // frame's hash against the server's, and numbers the requests it sends.
 //
 // handlers: hello(msg), stream(msg), frame(msg, info), error(msg), close(event); all optional.
-// info = {frame, type, hash, residualPixels, camera, decodeMs, hashOk, latencyMs, bytes}.
+// info = {frame, type, hash, residualPixels, camera, decodeMs, hashOk, latencyMs, bytes (the
+// record), wireBytes (the record and its text header)}.
 (function (root, factory) {
   if (typeof module === 'object' && module.exports) module.exports = factory();
   else root.IbracSession = factory();
@@ -71,7 +72,7 @@
         this.pending = null;
         switch (msg.type) {
           case 'hello': this.hello = msg; return this._call('hello', msg);
-          case 'stream': case 'frame': this.pending = msg; return;
+          case 'stream': case 'frame': msg.textBytes = data.length; this.pending = msg; return;
           case 'error': return this._call('error', msg);
           default: return;  // unknown types are for newer clients (section 3)
         }
@@ -91,6 +92,7 @@
         const info = this.decoder.decode(bytes);
         info.decodeMs = now() - t0;
         info.bytes = bytes.length;
+        info.wireBytes = bytes.length + msg.textBytes;
         info.hashOk = info.hash === msg.hash;
         if (!info.hashOk) ++this.hashMismatches;
         ++this.frames;

@@ -122,20 +122,33 @@ int64_t count_centers(double c1, double step, double b) {
   return m;
 }
 
+// What every pixel of one frame shares: the new camera's center in the reference's homogeneous
+// coordinates (6.2) and the near limit w_min. Computed once per frame, with the same operations
+// a per-pixel computation would do.
+struct FrameConstants {
+  Homogeneous h0;
+  double w_min;
+  FrameConstants(const ReferenceProjection& proj, const WalkParams& p, const Camera& camera) {
+    const Vec3 c = camera.position - proj.position;
+    h0 = {dot(c, proj.row_x), dot(c, proj.row_y), dot(c, proj.row_w)};
+    w_min = 1e-9 * length(p.bounds.hi - p.bounds.lo);
+  }
+};
+
 // 6.1 and 6.2: clips the ray to the bounds and to the reference view. Returns false with `res`
 // final when no walk is needed.
 bool setup_segment(const Reference& ref, const ReferenceProjection& proj, const WalkParams& p,
-                   const Camera& camera, int x, int y, Segment* g, WalkResult* res) {
+                   const FrameConstants& fc, const Camera& camera, int x, int y, Segment* g,
+                   WalkResult* res) {
   res->color = p.background;
   const int rw = ref.color.width, rh = ref.color.height;
   const Vec3 d = camera.pixel_ray(x, y);
   double t0, t1;
   if (!clip_ray_to_box(p.bounds, camera.position, d, 0.0, kInf, &t0, &t1)) return false;
 
-  const Vec3 c = camera.position - proj.position;
-  const Homogeneous h0{dot(c, proj.row_x), dot(c, proj.row_y), dot(c, proj.row_w)};
+  const Homogeneous& h0 = fc.h0;
   const Homogeneous h1{dot(d, proj.row_x), dot(d, proj.row_y), dot(d, proj.row_w)};
-  const double w_min = 1e-9 * length(p.bounds.hi - p.bounds.lo);
+  const double w_min = fc.w_min;
   double ta = t0, tb = t1;
   clip_linear(h0.w - w_min, h1.w, &ta, &tb);
   clip_linear(h0.x, h1.x, &ta, &tb);
@@ -217,8 +230,10 @@ double max_inv_over(const Reference& ref, int x0, int x1, int y0, int y1) {
 
 }  // namespace
 
-WalkResult walk_pixel(const Reference& ref, const ReferenceProjection& proj, const WalkParams& p,
-                      const Camera& camera, int x, int y, Traversal traversal) {
+namespace {
+
+WalkResult walk(const Reference& ref, const ReferenceProjection& proj, const WalkParams& p,
+                const FrameConstants& fc, const Camera& camera, int x, int y, Traversal traversal) {
   WalkResult res;
   // 6.0: the reference's own camera sees the reference.
   if (camera == ref.camera) {
@@ -232,7 +247,7 @@ WalkResult walk_pixel(const Reference& ref, const ReferenceProjection& proj, con
     return res;
   }
   Segment g;
-  if (!setup_segment(ref, proj, p, camera, x, y, &g, &res)) return res;
+  if (!setup_segment(ref, proj, p, fc, camera, x, y, &g, &res)) return res;
 
   // 6.4: the first sample must be in front.
   Segment::Sample prev = g.sample(0);
@@ -245,9 +260,10 @@ WalkResult walk_pixel(const Reference& ref, const ReferenceProjection& proj, con
   }
   const int64_t last = g.interior + 1;
   int64_t k = 1;
-  int64_t run = 8;  // hierarchical: how many samples to try to skip at once
+  int64_t run = 16;      // hierarchical: how many samples to try to skip at once
+  int64_t next_try = 1;  // and the first sample to try at
   while (k <= last) {
-    if (traversal == Traversal::kHierarchical && k + 1 < last) {
+    if (traversal == Traversal::kHierarchical && k >= next_try && last - k >= 8) {
       // Samples k .. k2 are all in front if the ray's nearest-to-far inverse depth over them
       // (r is monotone along the segment) is at least the largest reference inverse depth of
       // every pixel they can touch (pixel coordinates are monotone too).
@@ -264,7 +280,9 @@ WalkResult walk_pixel(const Reference& ref, const ReferenceProjection& proj, con
         run = std::min<int64_t>(run * 2, 64);
         continue;
       }
-      run = std::max<int64_t>(run / 2, 2);
+      // Something is near: walk the next stretch plainly before trying again.
+      run = std::max<int64_t>(run / 2, 8);
+      next_try = k + run;
     }
     const Segment::Sample cur = g.sample(k);
     const double inv = ref.inv_depth[static_cast<size_t>(cur.index)];
@@ -295,6 +313,13 @@ WalkResult walk_pixel(const Reference& ref, const ReferenceProjection& proj, con
   return res;
 }
 
+}  // namespace
+
+WalkResult walk_pixel(const Reference& ref, const ReferenceProjection& proj, const WalkParams& p,
+                      const Camera& camera, int x, int y, Traversal traversal) {
+  return walk(ref, proj, p, FrameConstants(proj, p, camera), camera, x, y, traversal);
+}
+
 void extract(const Reference& ref, const WalkParams& params, const Camera& camera, int threads,
              Extraction* out, Traversal traversal) {
   const int w = camera.width, h = camera.height;
@@ -307,11 +332,12 @@ void extract(const Reference& ref, const WalkParams& params, const Camera& camer
   out->has_estimate.assign(n, 0);
   out->depth.assign(n, kInf);
   const ReferenceProjection proj(ref.camera);
+  const FrameConstants fc(proj, params, camera);
   parallel_rows(h, threads, [&](int y0, int y1) {
     for (int y = y0; y < y1; ++y) {
       for (int x = 0; x < w; ++x) {
         const size_t i = static_cast<size_t>(y) * w + x;
-        const WalkResult r = walk_pixel(ref, proj, params, camera, x, y, traversal);
+        const WalkResult r = walk(ref, proj, params, fc, camera, x, y, traversal);
         out->cls[i] = r.cls;
         out->reason[i] = r.reason;
         out->color.pixels[i] = r.color;

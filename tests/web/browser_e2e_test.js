@@ -77,6 +77,35 @@ h.run('web_browser_e2e', 140000, async () => {
     assert.ok(moved.view.distance < afterDrag.view.distance, 'the wheel zoomed in');
     assert.ok(moved.view.target.some((t) => t !== 0), 'shift-drag panned');
 
+    assert.ok(moved.previews > 0, 'previews were drawn while dragging');
+
+    // Touch, as pointer events: one finger orbits, two fingers moving apart zoom in.
+    await page.evaluate(({ x, y }) => {
+      const c = document.getElementById('view');
+      const ev = (type, id, px, py) => c.dispatchEvent(new PointerEvent(type, {
+        pointerId: id, pointerType: 'touch', clientX: px, clientY: py, bubbles: true, button: 0, buttons: 1 }));
+      ev('pointerdown', 21, x, y);
+      for (let i = 1; i <= 4; ++i) ev('pointermove', 21, x - 10 * i, y);
+      ev('pointerup', 21, x - 40, y);
+    }, { x: cx, y: cy });
+    await page.evaluate(() => window.ibrac.settled());
+    const touched = await page.evaluate(() => window.ibrac.state());
+    assert.ok(touched.view.azimuth > moved.view.azimuth, 'one finger orbits');
+    await page.evaluate(({ x, y }) => {
+      const c = document.getElementById('view');
+      const ev = (type, id, px, py) => c.dispatchEvent(new PointerEvent(type, {
+        pointerId: id, pointerType: 'touch', clientX: px, clientY: py, bubbles: true, button: 0, buttons: 1 }));
+      ev('pointerdown', 31, x - 20, y);
+      ev('pointerdown', 32, x + 20, y);
+      for (let i = 1; i <= 5; ++i) { ev('pointermove', 31, x - 20 - 8 * i, y); ev('pointermove', 32, x + 20 + 8 * i, y); }
+      ev('pointerup', 31, x - 60, y);
+      ev('pointerup', 32, x + 60, y);
+    }, { x: cx, y: cy });
+    await page.evaluate(() => window.ibrac.settled());
+    const pinched = await page.evaluate(() => window.ibrac.state());
+    assert.ok(pinched.view.distance < touched.view.distance * 0.6, 'pinching apart zooms in: ' +
+              touched.view.distance + ' -> ' + pinched.view.distance);
+
     const log = await page.evaluate(() => window.ibrac.log);
     assert.ok(log.length >= 8, 'frames decoded: ' + log.length);
     for (const f of log) assert.strictEqual(f.hash, f.serverHash, 'frame ' + f.frame + ': browser vs server hash');
@@ -89,6 +118,7 @@ h.run('web_browser_e2e', 140000, async () => {
     assert.ok(canvas.variance > 20, 'canvas is not blank: luminance variance ' + canvas.variance);
 
     await page.locator('#view').screenshot({ path: path.join(a.out, 'canvas.png') });
+    // The page as a user sees it, for looking at (not compared).
     await page.screenshot({ path: path.join(a.out, 'page.png') });
 
     // 'r' goes back to the default view, exactly.

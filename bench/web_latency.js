@@ -1,0 +1,112 @@
+// Web remote-rendering benchmark (issue 4): `ibrac serve` on loopback, the page in headless
+// Chromium, an interaction of N orbit steps. For each step the page sends one camera message
+// and waits until that camera's exact derived frame is on the canvas. Measured per step:
+//   latency  camera message sent -> derived frame drawn (performance.now() in the page)
+//   decode   the WebAssembly decoder's time for the frame (I and P separately)
+//   bytes    the frame record, and what canvas.toBlob makes of the same frame as JPEG (q 0.75)
+//            and PNG
+// Prints a table and appends one row per run to a CSV file.
+//
+//   node bench/web_latency.js --ibrac build/bin/ibrac [--scene builtin:volume] [--size 512x512]
+//        [--steps 40] [--step 2] [--quality high] [--csv bench/results/web_latency.csv]
+//        [--extra "--derived-references"]
+'use strict';
+const fs = require('fs');
+const os = require('os');
+const path = require('path');
+const h = require('../tests/web/harness');
+
+const opts = Object.assign({
+  scene: 'builtin:volume', size: '512x512', steps: '40', step: '2', quality: 'high',
+  csv: path.join(__dirname, 'results', 'web_latency.csv'), extra: '',
+}, h.args());
+if (!opts.ibrac) {
+  console.error('usage: node bench/web_latency.js --ibrac PATH [--scene S] [--size WxH] [--steps N] [--step DEG]');
+  process.exit(2);
+}
+const webDir = path.join(__dirname, '..', 'web');
+const { chromium } = h.webRequire(webDir, 'playwright-core');
+
+const median = (v) => {
+  if (!v.length) return NaN;
+  const s = [...v].sort((a, b) => a - b);
+  const m = s.length >> 1;
+  return s.length % 2 ? s[m] : 0.5 * (s[m - 1] + s[m]);
+};
+const mean = (v) => v.reduce((a, b) => a + b, 0) / v.length;
+const pct = (v, p) => [...v].sort((a, b) => a - b)[Math.min(v.length - 1, Math.floor(p * v.length))];
+
+h.run('web_latency', 30 * 60 * 1000, async () => {
+  const steps = +opts.steps, stepDeg = +opts.step;
+  const extra = opts.extra ? opts.extra.split(' ').filter(Boolean) : [];
+  const server = await h.startServer(opts.ibrac, ['--scene', opts.scene, '--size', opts.size,
+                                                  '--quality', opts.quality, ...extra]);
+  const profile = fs.mkdtempSync(path.join(os.tmpdir(), 'ibrac-bench-'));
+  const context = await chromium.launchPersistentContext(profile, {
+    executablePath: '/usr/bin/chromium', headless: true, viewport: { width: 1280, height: 900 },
+    args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
+           '--disable-background-networking', '--disable-component-update', '--disable-sync'],
+  });
+  const rows = [];
+  try {
+    const page = context.pages()[0] || (await context.newPage());
+    await page.goto(server.url);
+    await page.evaluate(() => window.ibrac.ready);
+    const start = await page.evaluate(() => window.ibrac.state().view);
+    for (let i = 1; i <= steps; ++i) {
+      const view = { ...start, azimuth: start.azimuth + stepDeg * i, target: [...start.target] };
+      const r = await page.evaluate((v) => window.ibrac.requestView(v), view);
+      const sizes = await page.evaluate(() => window.ibrac.imageSizes());
+      rows.push({ ...r, ...sizes });
+    }
+    const log = await page.evaluate(() => window.ibrac.log);
+    const bad = log.filter((f) => f.hash !== f.serverHash).length;
+    if (bad) throw new Error(bad + ' frames differ from the server');
+  } finally {
+    await context.close();
+    fs.rmSync(profile, { recursive: true, force: true });
+    await server.stop();
+  }
+
+  const P = rows.filter((r) => r.type === 'P'), I = rows.filter((r) => r.type === 'I');
+  const lat = rows.map((r) => r.latencyMs);
+  const latP = P.map((r) => r.latencyMs);
+  const decP = P.map((r) => r.decodeMs), decI = I.map((r) => r.decodeMs);
+  const dec = rows.map((r) => r.decodeMs);
+  const bytes = rows.map((r) => r.bytes), jpeg = rows.map((r) => r.jpeg75), png = rows.map((r) => r.png);
+  const [w, hgt] = opts.size.split('x').map(Number);
+  const bpp = (b) => (8 * b) / (w * hgt);
+  const summary = {
+    date: new Date().toISOString().slice(0, 10), scene: opts.scene, size: opts.size, quality: opts.quality,
+    extra: extra.join(' '), steps, step_deg: stepDeg, p_frames: P.length, i_frames: I.length,
+    latency_median_ms: median(lat), latency_p90_ms: pct(lat, 0.9), latency_p_median_ms: median(latP),
+    encode_p_median_ms: median(P.map((r) => r.encodeMs)), encode_i_median_ms: median(I.map((r) => r.encodeMs)),
+    decode_p_median_ms: median(decP), decode_i_median_ms: median(decI),
+    decode_fps: 1000 / mean(dec), decode_p_fps: 1000 / median(decP),
+    bytes_mean: mean(bytes), wire_bytes_mean: mean(rows.map((r) => r.wireBytes)), bytes_p_median: median(P.map((r) => r.bytes)), bytes_i_median: median(I.map((r) => r.bytes)),
+    jpeg75_mean: mean(jpeg), png_mean: mean(png),
+  };
+  summary.ratio_jpeg = summary.jpeg75_mean / summary.bytes_mean;
+  summary.ratio_png = summary.png_mean / summary.bytes_mean;
+
+  const f1 = (x) => (Number.isFinite(x) ? x.toFixed(1) : '-');
+  const kb = (x) => (x / 1000).toFixed(1) + ' kB';
+  console.log(`\n${opts.scene} ${opts.size} quality ${opts.quality} ${summary.extra}: ${steps} steps of ${stepDeg} deg, ` +
+              `${P.length} P-frames, ${I.length} I-frames`);
+  console.log(`camera -> frame on canvas   median ${f1(summary.latency_median_ms)} ms (P-frames ${f1(summary.latency_p_median_ms)} ms), p90 ${f1(summary.latency_p90_ms)} ms`);
+  console.log(`server encode               P median ${f1(summary.encode_p_median_ms)} ms, I median ${f1(summary.encode_i_median_ms)} ms`);
+  console.log(`wasm decode in Chromium     P median ${summary.decode_p_median_ms.toFixed(2)} ms (${f1(summary.decode_p_fps)} fps), ` +
+              `I median ${f1(summary.decode_i_median_ms)} ms; all frames ${f1(summary.decode_fps)} fps`);
+  console.log(`bytes per step              IBRAC ${kb(summary.bytes_mean)} (${bpp(summary.bytes_mean).toFixed(3)} bpp; P median ${kb(summary.bytes_p_median)}, I median ${kb(summary.bytes_i_median)})`);
+  console.log(`                            on the wire with the JSON headers ${kb(summary.wire_bytes_mean)}`);
+  console.log(`                            JPEG q75 ${kb(summary.jpeg75_mean)} (${f1(summary.ratio_jpeg)}x), PNG ${kb(summary.png_mean)} (${f1(summary.ratio_png)}x)`);
+
+  if (opts.csv && opts.csv !== 'none') {
+    const keys = Object.keys(summary);
+    const exists = fs.existsSync(opts.csv);
+    fs.mkdirSync(path.dirname(opts.csv), { recursive: true });
+    const fmt = (v) => (typeof v === 'number' ? (Number.isInteger(v) ? String(v) : v.toFixed(3)) : '"' + v + '"');
+    fs.appendFileSync(opts.csv, (exists ? '' : keys.join(',') + '\n') + keys.map((k) => fmt(summary[k])).join(',') + '\n');
+    console.log('appended to ' + opts.csv);
+  }
+});
