@@ -93,6 +93,8 @@ int main(int argc, char** argv) {
   app.add_option("--max-angle", cfg.max_angle)->capture_default_str();
   app.add_flag("--derived-references", cfg.derived_references);
   app.add_option("--csv", csv, "Write one row per frame to this file");
+  std::string summary_csv;
+  app.add_option("--summary-csv", summary_csv, "Append the summary as one row to this file");
   CLI11_PARSE(app, argc, argv);
   if (label.empty()) label = scene_spec;
 
@@ -192,6 +194,25 @@ int main(int argc, char** argv) {
               median(ri_ms), median(ri_us_px), 1000.0 * median(full_ms) / pixels);
   std::printf("  residual colors of all P-frames: raw %zu B, gzip -9 %zu B, zstd -19 %zu B, ibrac %zu B (%.2fx smaller than gzip)\n",
               raw, gz, zs, ours, ours ? static_cast<double>(gz) / ours : 0.0);
+  if (!summary_csv.empty()) {
+    std::ifstream probe(summary_csv);
+    const bool fresh = !probe.good() || probe.peek() == std::ifstream::traits_type::eof();
+    probe.close();
+    std::ofstream o(summary_csv, std::ios::app);
+    if (fresh)
+      o << "scene,size,path,frames,step_deg,tolerance,quality,derived_refs,i_frames,p_frames,stream_bpp,"
+           "p_bpp_median,p_psnr_median_db,b_median,full_render_ms,encode_ms,decode_ms,encode_speedup,"
+           "decode_speedup,ri_us_per_pixel,fm_us_per_pixel,raw_residual_bytes,gzip9_bytes,zstd19_bytes,ibrac_bytes\n";
+    char line[1024];
+    std::snprintf(line, sizeof line,
+                  "%s,%dx%d,%s,%d,%.2f,%g,%s,%d,%zu,%zu,%.5f,%.5f,%.3f,%.5f,%.2f,%.2f,%.2f,%.2f,%.2f,%.4f,%.4f,%zu,%zu,%zu,%zu\n",
+                  label.c_str(), width, height, path.c_str(), frames, step, cfg.tolerance, quality.c_str(),
+                  cfg.derived_references ? 1 : 0, iframes, bpp.size(), 8.0 * total_bytes / (pixels * rows.size()),
+                  median(bpp), median(psnr), median(frac), median(full_ms), median(enc_ms), median(dec_ms),
+                  median(speed_enc), median(speed_dec), median(ri_us_px), 1000.0 * median(full_ms) / pixels,
+                  raw, gz, zs, ours);
+    o << line;
+  }
   if (!csv.empty()) {
     std::ofstream o(csv);
     o << "frame,type,bytes,bpp,psnr_db,residual_fraction,encode_ms,ri_ms,rm_ms,decode_ms,full_render_ms,raw_residual,gzip9,zstd19,ibrac_payload\n";
