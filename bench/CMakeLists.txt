@@ -16,3 +16,6 @@ set_target_properties(ibrac_codec_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PR
 add_executable(ibrac_ri_bench ri_bench.cpp)
 target_link_libraries(ibrac_ri_bench PRIVATE ibrac_scene ibrac_encoder benchmark::benchmark)
 set_target_properties(ibrac_ri_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+
+# IBRAC against video codecs through ffmpeg (bench/video/run.sh).
+add_subdirectory(video)

@@ -91,6 +91,7 @@ int main(int argc, char** argv) {
   app.add_option("--max-residual", cfg.max_residual)->capture_default_str();
   app.add_option("--iframe-interval", cfg.iframe_interval)->capture_default_str();
   app.add_option("--max-angle", cfg.max_angle)->capture_default_str();
+  app.add_option("--depth-bits", cfg.depth_bits)->capture_default_str();
   app.add_flag("--derived-references", cfg.derived_references);
   app.add_option("--csv", csv, "Write one row per frame to this file");
   std::string summary_csv;

@@ -36,7 +36,7 @@ const Setup& setup(int scene, int degrees) {
   auto cams = make_camera_path(spec, r->bounds(), 512, 512);
   Setup st;
   st.params = {stream_bounds(r->bounds()), kDefaultTolerance, r->background()};
-  st.ref = render_reference(*r, (*cams)[0], st.params.bounds, 0);
+  st.ref = render_reference(*r, (*cams)[0], st.params, 0);
   st.cam = (*cams)[static_cast<size_t>(degrees)];
   return cache.emplace(key, std::move(st)).first->second;
 }

@@ -28,6 +28,10 @@ inline void add_codec_options(CLI::App* app, EncoderConfig* c) {
                   "Also send an I-frame every K frames (0: only when --max-residual says so).")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
+  app->add_option("--depth-bits", c->depth_bits,
+                  "Bits per reference depth code: inverse depth over the scene's depth range.")
+      ->capture_default_str()
+      ->check(CLI::Range(8, 16));
   app->add_flag("--derived-references", c->derived_references,
                 "Keep each derived frame as the reference for the next (its residual then also "
                 "carries depth); default: predict every P-frame from the last I-frame. Each "

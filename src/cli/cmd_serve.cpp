@@ -59,62 +59,69 @@ Status run_serve(const ServeCli& cli) {
     std::fflush(stdout);
   };
   if (cli.verbose) {
-    options.log = [](const std::string& line) { std::fprintf(stderr, "ibrac: %s\n", line.c_str()); };
+    options.log = [](const std::string& line) {
+      std::fprintf(stderr, "ibrac: %s\n", line.c_str());
+    };
   }
   return server::serve(options);
 }
 
-const bool registered = register_command({60, [](CLI::App& app) -> std::function<int()> {
-  auto cli = std::make_shared<ServeCli>();
-  CLI::App* sub = app.add_subcommand(
-      "serve", "Serve the web client and stream IBRAC frames to browsers over a WebSocket");
-  sub->footer(
-      "Open the printed address in a browser: drag to orbit, wheel to zoom, right- or\n"
-      "shift-drag to pan, 'r' to reset. Each browser gets its own camera and references.\n"
-      "Examples:\n"
-      "  ibrac serve\n"
-      "  ibrac serve --scene data/brainsmall.den --scene builtin:mesh --port 8080\n"
-      "  ibrac serve --port 0      (any free port; the address is printed)");
-  add_scene_options(sub, &cli->scene);
-  // The shared --scene takes one scene; serve takes several, so it gets its own option.
-  sub->remove_option(sub->get_option("--scene"));
-  sub->add_option("--scene", cli->scenes,
-                  wrap_help("What to serve, repeatable: builtin:volume, builtin:mesh or a data "
-                            "file (see `ibrac render --help`). The page can switch between "
-                            "several. Default: builtin:volume"))
-      ->type_name("SCENE")
-      ->allow_extra_args(false)
-      ->group("Scene");
-  const char* net = "Network";
-  sub->add_option("--bind", cli->bind,
-                  wrap_help("Address to listen on; 0.0.0.0 or :: to accept other machines. "
-                            "Default: 127.0.0.1"))
-      ->type_name("ADDR")
-      ->group(net);
-  sub->add_option("--port", cli->port,
-                  wrap_help("TCP port, 0..65535; 0 picks a free one and prints it. Default: 8080"))
-      ->type_name("N")
-      ->group(net);
-  sub->add_option("--max-sessions", cli->max_sessions,
-                  wrap_help("Browsers connected at once; more are refused (HTTP 503). "
-                            "Default: 16"))
-      ->type_name("N")
-      ->group(net);
-  sub->add_option("--web-root", cli->web_root,
-                  wrap_help("Serve the client's files from this folder instead of the copies "
-                            "built into the binary (for working on the page). Default: built in"))
-      ->type_name("DIR")
-      ->group(net);
-  sub->add_flag("-v,--verbose", cli->verbose,
-                wrap_help("Log sessions and every frame sent to stderr"))
-      ->group(net);
-  // The codec options of `ibrac encode`; here they are each session's start values (the page
-  // changes the tolerance).
-  add_codec_options(sub, &cli->codec);
-  for (const char* name : {"--tolerance", "--max-residual", "--iframe-interval", "--derived-references"})
-    sub->get_option(name)->group("Codec (each session's start values)");
-  return [cli] { return report(run_serve(*cli)); };
-}});
+const bool registered = register_command(
+    {60, [](CLI::App& app) -> std::function<int()> {
+       auto cli = std::make_shared<ServeCli>();
+       CLI::App* sub = app.add_subcommand(
+           "serve", "Serve the web client and stream IBRAC frames to browsers over a WebSocket");
+       sub->footer(
+           "Open the printed address in a browser: drag to orbit, wheel to zoom, right- or\n"
+           "shift-drag to pan, 'r' to reset. Each browser gets its own camera and references.\n"
+           "Examples:\n"
+           "  ibrac serve\n"
+           "  ibrac serve --scene data/brainsmall.den --scene builtin:mesh --port 8080\n"
+           "  ibrac serve --port 0      (any free port; the address is printed)");
+       add_scene_options(sub, &cli->scene);
+       // The shared --scene takes one scene; serve takes several, so it gets its own option.
+       sub->remove_option(sub->get_option("--scene"));
+       sub->add_option(
+              "--scene", cli->scenes,
+              wrap_help("What to serve, repeatable: builtin:volume, builtin:mesh or a data "
+                        "file (see `ibrac render --help`). The page can switch between "
+                        "several. Default: builtin:volume"))
+           ->type_name("SCENE")
+           ->allow_extra_args(false)
+           ->group("Scene");
+       const char* net = "Network";
+       sub->add_option("--bind", cli->bind,
+                       wrap_help("Address to listen on; 0.0.0.0 or :: to accept other machines. "
+                                 "Default: 127.0.0.1"))
+           ->type_name("ADDR")
+           ->group(net);
+       sub->add_option(
+              "--port", cli->port,
+              wrap_help("TCP port, 0..65535; 0 picks a free one and prints it. Default: 8080"))
+           ->type_name("N")
+           ->group(net);
+       sub->add_option("--max-sessions", cli->max_sessions,
+                       wrap_help("Browsers connected at once; more are refused (HTTP 503). "
+                                 "Default: 16"))
+           ->type_name("N")
+           ->group(net);
+       sub->add_option(
+              "--web-root", cli->web_root,
+              wrap_help("Serve the client's files from this folder instead of the copies "
+                        "built into the binary (for working on the page). Default: built in"))
+           ->type_name("DIR")
+           ->group(net);
+       sub->add_flag("-v,--verbose", cli->verbose,
+                     wrap_help("Log sessions and every frame sent to stderr"))
+           ->group(net);
+       // The codec options of `ibrac encode`; here they are each session's start values (the page
+       // changes the tolerance).
+       add_codec_options(sub, &cli->codec);
+       for (const char* name : {"--tolerance", "--max-residual", "--max-angle", "--iframe-interval",
+                                "--derived-references"})
+         sub->get_option(name)->group("Codec (each session's start values)");
+       return [cli] { return report(run_serve(*cli)); };
+     }});
 
 }  // namespace
 }  // namespace ibrac::cli

@@ -59,7 +59,7 @@ std::vector<uint8_t> write_sequence_header(const SequenceHeader& h) {
   put_u8(b, h.background.r);
   put_u8(b, h.background.g);
   put_u8(b, h.background.b);
-  put_u8(b, 16);  // depth_bits
+  put_u8(b, static_cast<uint8_t>(h.depth_bits));
   put_f64(b, h.tolerance);
   put_u8(b, static_cast<uint8_t>(h.max_references));
   put_u8(b, 0);   // flags
@@ -97,8 +97,8 @@ Status parse_sequence_header(std::span<const uint8_t> bytes, SequenceHeader* out
   h.background.r = r.u8();
   h.background.g = r.u8();
   h.background.b = r.u8();
-  const uint8_t depth_bits = r.u8();
-  if (depth_bits != 16) return unsupported("sequence header: depth_bits " + std::to_string(depth_bits) + " at byte 63; version 1 has 16");
+  h.depth_bits = r.u8();
+  if (h.depth_bits < 8 || h.depth_bits > 16) return corrupt("sequence header: depth_bits " + std::to_string(h.depth_bits) + " at byte 63 is outside 8..16");
   h.tolerance = r.f64();
   if (!(h.tolerance > 0 && h.tolerance <= 1)) return corrupt("sequence header: tolerance at byte 64 is not in (0, 1]");
   h.max_references = r.u8();

@@ -35,6 +35,7 @@ struct SequenceHeader {
   Rgb8 background;
   double tolerance = 0.0;
   int max_references = 1;
+  int depth_bits = 16;  // section 4.1
 };
 
 // Section 3.2: a frame names a reference by slot and by the frame number it expects there.

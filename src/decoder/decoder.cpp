@@ -42,12 +42,13 @@ Status Decoder::decode_frame(std::span<const uint8_t> record, uint64_t offset, D
     ref.color = ColorImage(seq.width, seq.height);
     ref.depth_code.assign(n, 0);
     RangeDecoder rc(fh.payload.data(), fh.payload.size());
-    if (!code_intra(rc, seq.width, seq.height, ref.depth_code.data(), ref.color.pixels.data()) ||
+    const uint32_t max_code = (1u << seq.depth_bits) - 1u;
+    if (!code_intra(rc, seq.width, seq.height, max_code, ref.depth_code.data(), ref.color.pixels.data()) ||
         rc.failed())
       return corrupt(where + ": I-frame payload is damaged or truncated");
     out->color = ref.color;
     if (fh.store) {
-      finish_reference(seq.bounds, seq.background, &ref);
+      finish_reference(seq.bounds, seq.background, seq.depth_bits, &ref);
       slots_[fh.store_slot] = std::move(ref);
       newest_slot_ = fh.store_slot;
     }
@@ -62,7 +63,7 @@ Status Decoder::decode_frame(std::span<const uint8_t> record, uint64_t offset, D
                    " in slot " + std::to_string(name.slot) + ", which " +
                    (slot ? "holds frame " + std::to_string(slot->frame_number) : std::string("is empty")) +
                    " (a lost or damaged reference)");
-  const WalkParams params{seq.bounds, seq.tolerance, seq.background};
+  const WalkParams params = walk_params_of(seq);
   PredictedFrame pf;
   prepare_predicted_frame(*slot, params, fh.camera, fh.store, options_.threads, &pf);
   ResidualFrame rf = pf.residual_frame(seq.background);
@@ -72,7 +73,7 @@ Status Decoder::decode_frame(std::span<const uint8_t> record, uint64_t offset, D
   out->residual_pixels = static_cast<uint32_t>(pf.extraction.possible_hits.size());
   out->color = pf.extraction.color;
   if (fh.store) {
-    slots_[fh.store_slot] = reference_from_predicted(pf, fh.frame_number, fh.camera, seq.bounds, seq.background);
+    slots_[fh.store_slot] = reference_from_predicted(pf, fh.frame_number, fh.camera, params);
     newest_slot_ = fh.store_slot;
   }
   return Status::Ok();
@@ -86,8 +87,8 @@ Status Decoder::preview(const Camera& camera, ColorImage* out) const {
   if (camera.width != seq.width || camera.height != seq.height)
     return invalid_argument("preview camera size differs from the stream's");
   Extraction ex;
-  extract(*slots_[static_cast<size_t>(newest_slot_)], {seq.bounds, seq.tolerance, seq.background},
-          camera, options_.threads, &ex);
+  extract(*slots_[static_cast<size_t>(newest_slot_)], walk_params_of(seq), camera,
+          options_.threads, &ex);
   // Holes without an estimate take the nearest filled pixel to their left, else above: cheap,
   // and the view settles to the exact frame a moment later anyway.
   const int w = seq.width, h = seq.height;

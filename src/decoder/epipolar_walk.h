@@ -36,10 +36,12 @@ enum class PossibleReason : uint8_t {
   kTranslucent,     // in front all the way, over a pixel with color but no depth
 };
 
+// What R_I takes from the sequence header.
 struct WalkParams {
-  Aabb bounds;       // as in the sequence header
-  double tolerance;  // relative inverse-depth jump allowed at a crossing (section 6.4)
+  Aabb bounds;
+  double tolerance;  // relative inverse-depth jump allowed at a crossing (section 6.5)
   Rgb8 background;
+  int depth_bits = 16;
 };
 
 struct WalkResult {

@@ -32,7 +32,7 @@ inline int green_error_bucket(int e) {
 // Codes (encoder) or fills (decoder) `depth` and `color`, both width * height. Returns false
 // when the decoder met an impossible value (the payload is corrupt).
 template <class C>
-bool code_intra(C& c, int width, int height, uint16_t* depth, Rgb8* color) {
+bool code_intra(C& c, int width, int height, uint32_t max_code, uint16_t* depth, Rgb8* color) {
   auto models = std::make_unique<IntraModels>();
   IntraModels& m = *models;
   bool corrupt = false;
@@ -65,7 +65,7 @@ bool code_intra(C& c, int width, int height, uint16_t* depth, Rgb8* color) {
         const int e = code_signed(c, m.depth[depth_activity_bucket(act)],
                                   static_cast<int>(depth[i]) - pred, &corrupt);
         const int v = pred + e;
-        if (v < 1 || v > 65535) return false;
+        if (v < 1 || v > static_cast<int>(max_code)) return false;
         depth[i] = static_cast<uint16_t>(v);
         last_depth = v;
       }

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "decoder/bitstream.h"
 #include "decoder/depth_mapping.h"
 #include "decoder/epipolar_walk.h"
 #include "decoder/reference.h"
@@ -32,6 +33,7 @@ struct PredictedFrame {
     f.has_estimate = &extraction.has_estimate;
     f.estimate_depth_code = &estimate_code;
     f.depth_code = with_depth ? &depth_code : nullptr;
+    f.max_depth_code = mapping.max_code;
     return f;
   }
 };
@@ -45,7 +47,7 @@ inline void prepare_predicted_frame(const Reference& ref, const WalkParams& para
   out->known.assign(n, 0);
   for (size_t i = 0; i < n; ++i) out->known[i] = ex.cls[i] != PixelClass::kPossibleHit;
   out->with_depth = with_depth;
-  out->mapping = depth_mapping_for(camera, params.bounds);
+  out->mapping = depth_mapping_for(camera, params.bounds, params.depth_bits);
   out->depth_code.assign(n, 0);
   out->estimate_code.assign(n, 0);
   if (!with_depth) return;
@@ -57,16 +59,19 @@ inline void prepare_predicted_frame(const Reference& ref, const WalkParams& para
   }
 }
 
+inline WalkParams walk_params_of(const SequenceHeader& h) {
+  return {h.bounds, h.tolerance, h.background, h.depth_bits};
+}
+
 // The derived frame as a reference for later frames.
 inline Reference reference_from_predicted(const PredictedFrame& f, uint32_t frame_number,
-                                          const Camera& camera, const Aabb& bounds,
-                                          const Rgb8& background) {
+                                          const Camera& camera, const WalkParams& params) {
   Reference r;
   r.frame_number = frame_number;
   r.camera = camera;
   r.color = f.extraction.color;
   r.depth_code = f.depth_code;
-  finish_reference(bounds, background, &r);
+  finish_reference(params.bounds, params.background, params.depth_bits, &r);
   return r;
 }
 

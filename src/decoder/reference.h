@@ -58,9 +58,10 @@ inline void build_max_pyramid(Reference* ref) {
 }
 
 // Fills inv_depth, translucent and the pyramid from depth_code and color, with the depth
-// mapping of the reference's camera and the stream's bounds and background.
-inline void finish_reference(const Aabb& bounds, const Rgb8& background, Reference* ref) {
-  const DepthMapping m = depth_mapping_for(ref->camera, bounds);
+// mapping of the reference's camera and the stream's bounds, background and depth bits.
+inline void finish_reference(const Aabb& bounds, const Rgb8& background, int depth_bits,
+                             Reference* ref) {
+  const DepthMapping m = depth_mapping_for(ref->camera, bounds, depth_bits);
   const size_t n = ref->depth_code.size();
   ref->inv_depth.resize(n);
   ref->translucent.resize(n);

@@ -42,6 +42,7 @@ struct ResidualFrame {
   const std::vector<uint8_t>* has_estimate;
   const std::vector<uint16_t>* estimate_depth_code;  // quantized estimate where has_estimate
   std::vector<uint16_t>* depth_code;  // null when depth is not coded
+  uint32_t max_depth_code = 65535;
 };
 
 inline int median_of(int* v, int n) {
@@ -168,7 +169,7 @@ bool code_residual(C& c, ResidualFrame& f, const std::vector<uint32_t>& pixels,
         const int e = code_signed(c, m.depth[has_est][depth_activity_bucket(act)],
                                   static_cast<int>(td) - pred, &corrupt);
         const int v = pred + e;
-        if (v < 1 || v > 65535) return false;
+        if (v < 1 || v > static_cast<int>(f.max_depth_code)) return false;
         (*f.depth_code)[i] = static_cast<uint16_t>(v);
         last_depth = v;
       }

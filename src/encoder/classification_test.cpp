@@ -31,7 +31,7 @@ Prepared predict(const ModelRenderer& r, const Camera& ref_cam, const Camera& ca
                  bool with_depth = false) {
   Prepared p;
   p.params = {stream_bounds(r.bounds()), tol, r.background()};
-  p.ref = render_reference(r, ref_cam, p.params.bounds, 0);
+  p.ref = render_reference(r, ref_cam, p.params, 0);
   prepare_predicted_frame(p.ref, p.params, cam, with_depth, 2, &p.frame);
   return p;
 }
@@ -201,7 +201,7 @@ TEST(Traversal, HierarchicalEqualsPlainOnBothBuiltinScenes) {
     const Aabb b = scene->bounds();
     const WalkParams params{stream_bounds(b), kDefaultTolerance, scene->background()};
     const Camera ref_cam = orbit_camera(b.center(), 2.6 * b.radius(), 0, 96, 80, 100);
-    const Reference ref = render_reference(*scene, ref_cam, params.bounds, 0);
+    const Reference ref = render_reference(*scene, ref_cam, params, 0);
     const ReferenceProjection proj(ref_cam);
     int compared = 0;
     for (double deg : {0.0, 1.0, 3.0, 9.0, 25.0, -40.0, 90.0, 180.0}) {

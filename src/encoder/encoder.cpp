@@ -40,18 +40,17 @@ Aabb stream_bounds(const Aabb& b) {
 }
 
 Reference render_reference(const ModelRenderer& renderer, const Camera& camera,
-                           const Aabb& bounds, uint32_t frame_number) {
-  const Rgb8 background = renderer.background();
+                           const WalkParams& stream, uint32_t frame_number) {
   Reference ref;
   ref.frame_number = frame_number;
   ref.camera = camera;
   DepthImage depth;
   render_frame(renderer, camera, &ref.color, &depth);
-  const DepthMapping mapping = depth_mapping_for(camera, bounds);
+  const DepthMapping mapping = depth_mapping_for(camera, stream.bounds, stream.depth_bits);
   ref.depth_code.resize(depth.pixels.size());
   for (size_t i = 0; i < depth.pixels.size(); ++i)
     ref.depth_code[i] = quantize_depth(mapping, depth.pixels[i]);
-  finish_reference(bounds, background, &ref);
+  finish_reference(stream.bounds, stream.background, stream.depth_bits, &ref);
   return ref;
 }
 
@@ -64,6 +63,8 @@ StatusOr<std::unique_ptr<Encoder>> Encoder::create(std::shared_ptr<const ModelRe
   if (!(config.max_residual > 0 && config.max_residual <= 1))
     return invalid_argument("--max-residual must be in (0, 1]");
   if (config.iframe_interval < 0) return invalid_argument("--iframe-interval must be >= 0");
+  if (config.depth_bits < kMinDepthBits || config.depth_bits > kMaxDepthBits)
+    return invalid_argument("--depth-bits must be in 8..16");
   if (!(config.max_angle >= 0 && config.max_angle <= 360)) return invalid_argument("--max-angle must be in [0, 360]");
   SequenceHeader h;
   h.width = width;
@@ -73,6 +74,7 @@ StatusOr<std::unique_ptr<Encoder>> Encoder::create(std::shared_ptr<const ModelRe
   h.background = renderer->background();
   h.tolerance = config.tolerance;
   h.max_references = 1;
+  h.depth_bits = config.depth_bits;
   return std::unique_ptr<Encoder>(new Encoder(std::move(renderer), h, config));
 }
 
@@ -86,14 +88,14 @@ StatusOr<EncodedFrame> Encoder::encode_intra(const Camera& camera) {
   const size_t n = static_cast<size_t>(w) * h;
 
   const auto rm_start = Clock::now();
-  Reference ref = render_reference(*renderer_, camera, header_.bounds, next_frame_);
+  Reference ref = render_reference(*renderer_, camera, walk_params_of(header_), next_frame_);
   st.rm_ms = ms_since(rm_start);
 
   const auto ec_start = Clock::now();
   RangeEncoder rc;
   std::vector<uint16_t> codes = ref.depth_code;
   ColorImage color = ref.color;
-  (void)code_intra(rc, w, h, codes.data(), color.pixels.data());
+  (void)code_intra(rc, w, h, (1u << header_.depth_bits) - 1u, codes.data(), color.pixels.data());
   const std::vector<uint8_t> payload = rc.finish();
   st.entropy_ms = ms_since(ec_start);
 
@@ -130,7 +132,7 @@ StatusOr<EncodedFrame> Encoder::encode(const Camera& camera, bool force_intra) {
   const int w = header_.width, h = header_.height;
   const size_t n = static_cast<size_t>(w) * h;
   const bool store = config_.derived_references;
-  const WalkParams params{header_.bounds, header_.tolerance, header_.background};
+  const WalkParams params = walk_params_of(header_);
 
   const auto ri_start = Clock::now();
   PredictedFrame pf;
@@ -194,7 +196,7 @@ StatusOr<EncodedFrame> Encoder::encode(const Camera& camera, bool force_intra) {
   fh.references.push_back({0, reference_->frame_number});
   out.record = write_frame_record(fh, payload);
   out.derived = pf.extraction.color;
-  if (store) reference_ = reference_from_predicted(pf, next_frame_, camera, header_.bounds, header_.background);
+  if (store) reference_ = reference_from_predicted(pf, next_frame_, camera, params);
 
   st.residual_pixels = static_cast<uint32_t>(residual.size());
   st.residual_fraction = fraction;

@@ -11,6 +11,7 @@
 
 #include "base/status.h"
 #include "decoder/bitstream.h"
+#include "decoder/epipolar_walk.h"
 #include "decoder/reference.h"
 #include "render/model_renderer.h"
 
@@ -20,6 +21,9 @@ namespace ibrac {
 // samples of the walk (docs/bitstream.md 6.5). Scale-free, so one value serves every scene;
 // chosen from the tolerance sweep in docs/results.md.
 inline constexpr double kDefaultTolerance = 0.02;
+// 12 bits of inverse depth resolve 1/4000 of the scene's depth range: far finer than the
+// tolerance needs, and 16 bits spend 4 more bits per pixel of every I-frame on noise.
+inline constexpr int kDefaultDepthBits = 12;
 
 struct EncoderConfig {
   double tolerance = kDefaultTolerance;
@@ -28,6 +32,7 @@ struct EncoderConfig {
   int iframe_interval = 0;      // or every K frames; 0: never by count
   bool derived_references = false;  // each P-frame's derived image becomes the reference
   int threads = 0;              // R_I threads; 0: all cores (R_M always uses all, via TBB)
+  int depth_bits = kDefaultDepthBits;  // reference depth precision (bitstream.md 4.1)
 };
 
 struct FrameStats {
@@ -58,7 +63,7 @@ Aabb stream_bounds(const Aabb& renderer_bounds);
 // Renders a full reference image with R_M, depth quantized as an I-frame carries it
 // (bitstream.md 4.1): exactly the reference the decoder will hold.
 Reference render_reference(const ModelRenderer& renderer, const Camera& camera,
-                           const Aabb& stream_bounds, uint32_t frame_number);
+                           const WalkParams& stream, uint32_t frame_number);
 
 // How far a camera has moved from the reference camera, in degrees: the larger of the angle
 // between the two viewpoints seen from the scene's center and the angle between the two view

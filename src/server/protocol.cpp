@@ -30,7 +30,9 @@ double radius_of(const Aabb& bounds) {
   return r > 0 && std::isfinite(r) ? r : 1.0;
 }
 
-Vec3 center_of(const Aabb& bounds) { return bounds.empty() ? Vec3{} : bounds.center(); }
+Vec3 center_of(const Aabb& bounds) {
+  return bounds.empty() ? Vec3{} : bounds.center();
+}
 
 // Reads a required finite number; JSON strings, booleans, null or overflowing literals are
 // errors (nlohmann already refuses 1e400 at parse time).
@@ -99,12 +101,18 @@ json view_json(const OrbitView& v) {
               {"fov", v.fov}};
 }
 
-json id_json(std::optional<int64_t> id) { return id ? json(*id) : json(nullptr); }
+json id_json(std::optional<int64_t> id) {
+  return id ? json(*id) : json(nullptr);
+}
 
 // Strings that came from the network or from files may be invalid UTF-8: replace, never throw.
-std::string dump(const json& j) { return j.dump(-1, ' ', false, json::error_handler_t::replace); }
+std::string dump(const json& j) {
+  return j.dump(-1, ' ', false, json::error_handler_t::replace);
+}
 
-const char* type_name(FrameType t) { return t == FrameType::kIntra ? "I" : "P"; }
+const char* type_name(FrameType t) {
+  return t == FrameType::kIntra ? "I" : "P";
+}
 
 }  // namespace
 
@@ -132,8 +140,8 @@ Status check_view(const OrbitView& view, const Aabb& bounds) {
 StatusOr<Camera> orbit_camera(const OrbitView& view, int width, int height) {
   const double az = view.azimuth * kDegree, el = view.elevation * kDegree;
   const Vec3 dir{std::cos(el) * std::sin(az), std::sin(el), std::cos(el) * std::cos(az)};
-  return make_camera(view.target + dir * view.distance, view.target, Vec3{0, 1, 0}, view.fov,
-                     width, height, "camera");
+  return make_camera(view.target + dir * view.distance, view.target, Vec3{0, 1, 0}, view.fov, width,
+                     height, "camera");
 }
 
 Status parse_client_message(std::string_view text, ClientMessage* out) {
@@ -181,7 +189,8 @@ Status parse_client_message(std::string_view text, ClientMessage* out) {
 
 std::string hello_message(const std::vector<SceneInfo>& scenes, int width, int height) {
   json list = json::array();
-  for (const SceneInfo& s : scenes) list.push_back({{"name", s.name}, {"description", s.description}});
+  for (const SceneInfo& s : scenes)
+    list.push_back({{"name", s.name}, {"description", s.description}});
   return dump(json{{"type", "hello"},
                    {"protocol", kProtocolVersion},
                    {"server", "ibrac 0.1.0"},
@@ -200,6 +209,7 @@ std::string stream_message(const StreamInfo& s) {
                    {"height", s.height},
                    {"tolerance", s.config.tolerance},
                    {"max_residual", s.config.max_residual},
+                   {"max_angle", s.config.max_angle},
                    {"iframe_interval", s.config.iframe_interval},
                    {"derived_references", s.config.derived_references},
                    {"bounds",

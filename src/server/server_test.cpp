@@ -23,11 +23,11 @@ Aabb unit_box() {
 
 TEST(ClientMessage, ParsesCamera) {
   ClientMessage m;
-  ASSERT_TRUE(parse_client_message(
-                  R"({"type":"camera","id":7,"azimuth":30,"elevation":-10,"distance":4.5,)"
-                  R"("target":[0.5,-1,2],"fov":50})",
-                  &m)
-                  .ok());
+  ASSERT_TRUE(
+      parse_client_message(R"({"type":"camera","id":7,"azimuth":30,"elevation":-10,"distance":4.5,)"
+                           R"("target":[0.5,-1,2],"fov":50})",
+                           &m)
+          .ok());
   EXPECT_EQ(m.type, ClientMessageType::kCamera);
   ASSERT_TRUE(m.id.has_value());
   EXPECT_EQ(*m.id, 7);

@@ -34,7 +34,8 @@ StatusOr<std::string> request_path_to_name(std::string_view target) {
   size_t start = 0;
   for (size_t i = 0; i <= path.size(); ++i) {
     if (i < path.size() && path[i] != '/') {
-      if (!name_char(path[i])) return not_found("request path has a character outside [A-Za-z0-9._-/]");
+      if (!name_char(path[i]))
+        return not_found("request path has a character outside [A-Za-z0-9._-/]");
       continue;
     }
     if (i == start) return not_found("request path has an empty segment");

@@ -102,7 +102,9 @@ struct Outgoing {
   websocket::close_reason reason;
 };
 
-Outgoing text(std::string s) { return {Outgoing::kText, std::move(s), false, {}}; }
+Outgoing text(std::string s) {
+  return {Outgoing::kText, std::move(s), false, {}};
+}
 Outgoing binary(const std::vector<uint8_t>& b, bool ends_frame) {
   return {Outgoing::kBinary, std::string(b.begin(), b.end()), ends_frame, {}};
 }
@@ -124,7 +126,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       : server_(server),
         ws_(std::move(stream)),
         strand_(ws_.get_executor().target<Executor>() ? *ws_.get_executor().target<Executor>()
-                                                       : asio::make_strand(server.ioc)),
+                                                      : asio::make_strand(server.ioc)),
         id_(server.next_session_id++),
         peer_(std::move(peer)) {
     ++server_.sessions;
@@ -252,9 +254,8 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       } catch (const std::exception& e) {
         out = {text(error_message(job.id, std::string("server error: ") + e.what()))};
       }
-      asio::post(self->strand_, [self, out = std::move(out)]() mutable {
-        self->on_job_done(std::move(out));
-      });
+      asio::post(self->strand_,
+                 [self, out = std::move(out)]() mutable { self->on_job_done(std::move(out)); });
     });
   }
 
@@ -275,7 +276,8 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
         job.tolerance != encoder_tolerance_) {
       EncoderConfig config = o.codec;
       config.tolerance = job.tolerance;
-      StatusOr<std::unique_ptr<Encoder>> enc = Encoder::create(scene.renderer, o.width, o.height, config);
+      StatusOr<std::unique_ptr<Encoder>> enc =
+          Encoder::create(scene.renderer, o.width, o.height, config);
       if (!enc.ok()) return {text(error_message(job.id, enc.status().message()))};
       encoder_ = std::move(enc.value());
       encoder_scene_ = job.scene;
@@ -308,7 +310,8 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     out.push_back(binary(frame->record, true));
     if (o.log) {
       char line[200];
-      std::snprintf(line, sizeof line, "session %llu frame %u %s %zu bytes residual %.3f encode %.1f ms hash %s",
+      std::snprintf(line, sizeof line,
+                    "session %llu frame %u %s %zu bytes residual %.3f encode %.1f ms hash %s",
                     static_cast<unsigned long long>(id_), st.frame,
                     st.type == FrameType::kIntra ? "I" : "P", st.bytes, st.residual_fraction,
                     st.encode_ms, hash.c_str());
@@ -439,7 +442,8 @@ asio::awaitable<void> http_session(Server& s, beast::tcp_stream stream) {
     parser.header_limit(16 * 1024);
     parser.body_limit(4 * 1024);
     stream.expires_after(kHttpTimeout);
-    co_await http::async_read(stream, buffer, parser, asio::redirect_error(asio::use_awaitable, ec));
+    co_await http::async_read(stream, buffer, parser,
+                              asio::redirect_error(asio::use_awaitable, ec));
     if (ec == http::error::end_of_stream || ec == beast::error::timeout ||
         ec == asio::error::operation_aborted)
       break;
@@ -459,7 +463,8 @@ asio::awaitable<void> http_session(Server& s, beast::tcp_stream stream) {
         refuse = plain_response(http::status::not_found, v, false, "the WebSocket is at /ws");
       } else if (!origin.empty() && origin != "http://" + std::string(req[http::field::host])) {
         // A page from another site must not drive this server through the user's browser.
-        refuse = plain_response(http::status::forbidden, v, false, "cross-origin WebSocket refused");
+        refuse =
+            plain_response(http::status::forbidden, v, false, "cross-origin WebSocket refused");
       } else if (s.sessions.load() >= s.opts.max_sessions) {
         refuse = plain_response(http::status::service_unavailable, v, false,
                                 "too many sessions; try again later");

@@ -4,7 +4,8 @@
 // are the ones both native sides agree on.
 //
 //   ibrac_web_record --scene builtin:volume --size 96x80 --frames 12 --step 7
-//                    [--tolerance T] [--max-residual F] [--derived-references]
+//                    [--tolerance T] [--max-residual F] [--max-angle DEG] [--iframe-interval K]
+//                    [--derived-references]
 //                    -o seq.ibrac --hashes seq.hashes
 //
 // Hash lines are "<frame number> <16 hex digits>", the format of `ibrac encode --hashes`.
@@ -45,6 +46,7 @@ int main(int argc, char** argv) {
   app.add_option("--step", step, "degrees of orbit per frame");
   app.add_option("--tolerance", config.tolerance);
   app.add_option("--max-residual", config.max_residual);
+  app.add_option("--max-angle", config.max_angle);
   app.add_option("--iframe-interval", config.iframe_interval);
   app.add_flag("--derived-references", config.derived_references);
   app.add_option("-o", output)->required();
@@ -62,7 +64,8 @@ int main(int argc, char** argv) {
   StatusOr<std::vector<Camera>> cameras =
       make_camera_path(path, scene->renderer->bounds(), width, height);
   if (!cameras.ok()) return fail(cameras.status().message());
-  StatusOr<std::unique_ptr<Encoder>> encoder = Encoder::create(scene->renderer, width, height, config);
+  StatusOr<std::unique_ptr<Encoder>> encoder =
+      Encoder::create(scene->renderer, width, height, config);
   if (!encoder.ok()) return fail(encoder.status().message());
 
   std::vector<uint8_t> stream = (*encoder)->sequence_header();
@@ -86,7 +89,8 @@ int main(int argc, char** argv) {
     intra += frame->stats.type == FrameType::kIntra;
   }
   std::ofstream out(output, std::ios::binary);
-  out.write(reinterpret_cast<const char*>(stream.data()), static_cast<std::streamsize>(stream.size()));
+  out.write(reinterpret_cast<const char*>(stream.data()),
+            static_cast<std::streamsize>(stream.size()));
   if (!out || !hashes) return fail("cannot write " + output + " or " + hashes_path);
   std::printf("wrote %s: %zu frames (%d I-frames), %zu bytes\n", output.c_str(), cameras->size(),
               intra, stream.size());

@@ -39,10 +39,10 @@ h.run('web_wasm_decode', 60000, async () => {
   const dec = await h.loadDecoder(a.site);
   const streams = {
     // One I-frame, then P-frames against it.
-    plain: record('plain', ['--frames', '10', '--step', '4']),
-    // Derived references, and I-frames forced by the residual limit and the interval.
-    derived: record('derived', ['--frames', '12', '--step', '9', '--derived-references',
-                                '--max-residual', '0.08', '--iframe-interval', '5']),
+    plain: record('plain', ['--frames', '10', '--step', '2', '--max-angle', '0']),
+    // Derived references, and I-frames forced by the angle and interval policies.
+    derived: record('derived', ['--frames', '12', '--step', '3', '--derived-references',
+                                '--max-angle', '7', '--iframe-interval', '5']),
     // The built-in mesh: another renderer, other possible-hit reasons.
     mesh: record('mesh', ['--scene', 'builtin:mesh', '--frames', '6', '--step', '6', '--tolerance', '0.05']),
   };

@@ -51,9 +51,13 @@ int fail(WasmDecoder* d, const ibrac::Status& s) {
 
 extern "C" {
 
-EMSCRIPTEN_KEEPALIVE WasmDecoder* ibrac_create() { return new WasmDecoder(); }
+EMSCRIPTEN_KEEPALIVE WasmDecoder* ibrac_create() {
+  return new WasmDecoder();
+}
 
-EMSCRIPTEN_KEEPALIVE void ibrac_destroy(WasmDecoder* d) { delete d; }
+EMSCRIPTEN_KEEPALIVE void ibrac_destroy(WasmDecoder* d) {
+  delete d;
+}
 
 // A buffer of at least n bytes for the next message; null if n exceeds what any frame may be.
 EMSCRIPTEN_KEEPALIVE uint8_t* ibrac_input(WasmDecoder* d, uint32_t n) {
@@ -64,7 +68,8 @@ EMSCRIPTEN_KEEPALIVE uint8_t* ibrac_input(WasmDecoder* d, uint32_t n) {
 }
 
 EMSCRIPTEN_KEEPALIVE int ibrac_set_header(WasmDecoder* d, uint32_t n) {
-  if (n > d->input.size()) return fail(d, ibrac::invalid_argument("header larger than the input buffer"));
+  if (n > d->input.size())
+    return fail(d, ibrac::invalid_argument("header larger than the input buffer"));
   d->error.clear();
   const ibrac::Status s = d->decoder.set_sequence_header({d->input.data(), n});
   if (!s.ok()) return fail(d, s.with_context("sequence header"));
@@ -74,7 +79,8 @@ EMSCRIPTEN_KEEPALIVE int ibrac_set_header(WasmDecoder* d, uint32_t n) {
 }
 
 EMSCRIPTEN_KEEPALIVE int ibrac_decode(WasmDecoder* d, uint32_t n) {
-  if (n > d->input.size()) return fail(d, ibrac::invalid_argument("record larger than the input buffer"));
+  if (n > d->input.size())
+    return fail(d, ibrac::invalid_argument("record larger than the input buffer"));
   d->error.clear();
   const uint64_t offset = d->offset;
   d->offset += n;
@@ -92,11 +98,14 @@ EMSCRIPTEN_KEEPALIVE int ibrac_preview(WasmDecoder* d, double px, double py, dou
                                        double ry, double rz, double ux, double uy, double uz,
                                        double fx, double fy, double fz, double focal) {
   d->error.clear();
-  if (!d->decoder.has_header()) return fail(d, ibrac::invalid_argument("preview before the sequence header"));
+  if (!d->decoder.has_header())
+    return fail(d, ibrac::invalid_argument("preview before the sequence header"));
   const double numbers[] = {px, py, pz, rx, ry, rz, ux, uy, uz, fx, fy, fz, focal};
   for (double v : numbers)
-    if (!std::isfinite(v)) return fail(d, ibrac::invalid_argument("preview camera has a non-finite number"));
-  if (!(focal > 0)) return fail(d, ibrac::invalid_argument("preview camera focal must be positive"));
+    if (!std::isfinite(v))
+      return fail(d, ibrac::invalid_argument("preview camera has a non-finite number"));
+  if (!(focal > 0))
+    return fail(d, ibrac::invalid_argument("preview camera focal must be positive"));
   ibrac::Camera c;
   c.width = d->decoder.header().width;
   c.height = d->decoder.header().height;
@@ -112,7 +121,9 @@ EMSCRIPTEN_KEEPALIVE int ibrac_preview(WasmDecoder* d, double px, double py, dou
   return 0;
 }
 
-EMSCRIPTEN_KEEPALIVE const char* ibrac_error(WasmDecoder* d) { return d->error.c_str(); }
+EMSCRIPTEN_KEEPALIVE const char* ibrac_error(WasmDecoder* d) {
+  return d->error.c_str();
+}
 EMSCRIPTEN_KEEPALIVE int ibrac_width(WasmDecoder* d) {
   return d->decoder.has_header() ? d->decoder.header().width : 0;
 }
@@ -122,11 +133,21 @@ EMSCRIPTEN_KEEPALIVE int ibrac_height(WasmDecoder* d) {
 EMSCRIPTEN_KEEPALIVE double ibrac_tolerance(WasmDecoder* d) {
   return d->decoder.has_header() ? d->decoder.header().tolerance : 0.0;
 }
-EMSCRIPTEN_KEEPALIVE uint8_t* ibrac_rgba(WasmDecoder* d) { return d->rgba.data(); }
-EMSCRIPTEN_KEEPALIVE const char* ibrac_frame_hash(WasmDecoder* d) { return d->hash.c_str(); }
-EMSCRIPTEN_KEEPALIVE uint32_t ibrac_frame_number(WasmDecoder* d) { return d->frame.frame_number; }
-EMSCRIPTEN_KEEPALIVE int ibrac_frame_type(WasmDecoder* d) { return static_cast<int>(d->frame.type); }
-EMSCRIPTEN_KEEPALIVE uint32_t ibrac_residual_pixels(WasmDecoder* d) { return d->frame.residual_pixels; }
+EMSCRIPTEN_KEEPALIVE uint8_t* ibrac_rgba(WasmDecoder* d) {
+  return d->rgba.data();
+}
+EMSCRIPTEN_KEEPALIVE const char* ibrac_frame_hash(WasmDecoder* d) {
+  return d->hash.c_str();
+}
+EMSCRIPTEN_KEEPALIVE uint32_t ibrac_frame_number(WasmDecoder* d) {
+  return d->frame.frame_number;
+}
+EMSCRIPTEN_KEEPALIVE int ibrac_frame_type(WasmDecoder* d) {
+  return static_cast<int>(d->frame.type);
+}
+EMSCRIPTEN_KEEPALIVE uint32_t ibrac_residual_pixels(WasmDecoder* d) {
+  return d->frame.residual_pixels;
+}
 
 // Camera of the last decoded frame: 0-2 position, 3-5 right, 6-8 up, 9-11 forward, 12 focal.
 EMSCRIPTEN_KEEPALIVE double ibrac_frame_camera(WasmDecoder* d, int i) {

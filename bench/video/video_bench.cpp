@@ -1,0 +1,269 @@
+// ibrac_video_bench: IBRAC against today's video codecs on one scene and camera path (the
+// paper's Fig. 6 compared per-frame compression with MPEG-2; here MPEG-2, H.264, H.265 and AV1
+// through ffmpeg). The source frames are R_M's full renders; every codec's decoded frames are
+// judged against them by the same code (psnr_rgb), and its size is its whole stream.
+//
+// Writes one summary row per codec setting (--csv), optionally one row per frame
+// (--frames-csv), and prints a table. Times are wall-clock on this machine and only indicative:
+// R_M and IBRAC use every core (TBB), ffmpeg gets --threads.
+#include <signal.h>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "imageio/psnr.h"
+#include "scene/camera_path.h"
+#include "scene/scene.h"
+#include "video_codec.h"
+
+namespace {
+
+using namespace ibrac;
+using namespace ibrac::video;
+using Clock = std::chrono::steady_clock;
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+double seconds_since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+// One codec setting's figures, computed from its report and the judge's per-frame MSE.
+struct Summary {
+  std::string codec, setting;
+  CodingReport rep;
+  std::vector<double> mse, psnr;
+  double bpp = 0, mean_psnr = kInf, min_psnr = kInf, sequence_psnr = kInf;
+  int lossless = 0, intra = -1;  // intra: -1 when frame types are unknown
+  double intra_bpp = NAN, inter_bpp = NAN, inter_psnr = NAN;
+};
+
+// Mean of the finite values (lossless frames have infinite PSNR); +inf when there are none.
+double finite_mean(const std::vector<double>& v) {
+  double s = 0;
+  int n = 0;
+  for (double x : v)
+    if (std::isfinite(x)) s += x, ++n;
+  return n ? s / n : kInf;
+}
+
+void summarize(Summary* s, double pixels) {
+  const size_t n = s->psnr.size();
+  s->bpp = 8.0 * static_cast<double>(s->rep.total_bytes) / (pixels * static_cast<double>(n));
+  s->mean_psnr = finite_mean(s->psnr);
+  double mse_sum = 0;
+  for (size_t i = 0; i < n; ++i) {
+    s->min_psnr = std::min(s->min_psnr, s->psnr[i]);
+    if (!std::isfinite(s->psnr[i])) ++s->lossless;
+    mse_sum += s->mse[i];
+  }
+  s->sequence_psnr = mse_sum > 0 ? 10.0 * std::log10(255.0 * 255.0 / (mse_sum / n)) : kInf;
+  if (s->rep.frame_types.size() != n || s->rep.frame_bytes.size() != n) return;
+  size_t intra_bytes = 0, inter_bytes = 0;
+  std::vector<double> inter_psnr;
+  s->intra = 0;
+  for (size_t i = 0; i < n; ++i) {
+    if (s->rep.frame_types[i] == 'I') {
+      ++s->intra;
+      intra_bytes += s->rep.frame_bytes[i];
+    } else {
+      inter_bytes += s->rep.frame_bytes[i];
+      inter_psnr.push_back(s->psnr[i]);
+    }
+  }
+  if (s->intra > 0) s->intra_bpp = 8.0 * intra_bytes / (pixels * s->intra);
+  if (!inter_psnr.empty()) {
+    s->inter_bpp = 8.0 * inter_bytes / (pixels * inter_psnr.size());
+    s->inter_psnr = finite_mean(inter_psnr);
+  }
+}
+
+std::string num(double v, int digits) {
+  if (std::isnan(v)) return "";
+  if (std::isinf(v)) return "inf";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
+  return buf;
+}
+
+void write_summary_csv(const std::string& path, const std::vector<Summary>& rows) {
+  std::ofstream o(path);
+  o << "codec,setting,bits_per_pixel_per_frame,mean_psnr_db,min_psnr_db,encode_seconds,frames,"
+       "lossless_frames,sequence_psnr_db,intra_frames,intra_bpp,inter_bpp,inter_mean_psnr_db,"
+       "total_bytes,server_seconds,decode_seconds\n";
+  for (const Summary& s : rows) {
+    o << s.codec << ',' << s.setting << ',' << num(s.bpp, 5) << ',' << num(s.mean_psnr, 3) << ','
+      << num(s.min_psnr, 3) << ',' << num(s.rep.encode_seconds, 3) << ',' << s.psnr.size() << ','
+      << s.lossless << ',' << num(s.sequence_psnr, 3) << ','
+      << (s.intra >= 0 ? std::to_string(s.intra) : std::string()) << ',' << num(s.intra_bpp, 5) << ','
+      << num(s.inter_bpp, 5) << ',' << num(s.inter_psnr, 3) << ',' << s.rep.total_bytes << ','
+      << num(s.rep.server_seconds, 3) << ',' << num(s.rep.decode_seconds, 3) << '\n';
+  }
+}
+
+void write_frames_csv(const std::string& path, const std::vector<Summary>& rows, double pixels) {
+  std::ofstream o(path);
+  o << "codec,setting,frame,type,bytes,bpp,psnr_db\n";
+  for (const Summary& s : rows) {
+    const bool known = s.rep.frame_bytes.size() == s.psnr.size();
+    for (size_t i = 0; i < s.psnr.size(); ++i) {
+      o << s.codec << ',' << s.setting << ',' << i << ',';
+      if (known) {
+        o << s.rep.frame_types[i] << ',' << s.rep.frame_bytes[i] << ','
+          << num(8.0 * s.rep.frame_bytes[i] / pixels, 5);
+      } else {
+        o << ",,";
+      }
+      o << ',' << num(s.psnr[i], 3) << '\n';
+    }
+  }
+}
+
+void print_table(const std::vector<Summary>& rows) {
+  std::printf("%-10s %-20s %8s %7s %7s %4s %8s %8s %7s %8s %8s %7s\n", "codec", "setting", "bpp",
+              "PSNR", "min", "I", "I bpp", "P/B bpp", "P/B dB", "encode s", "server s", "dec s");
+  for (const Summary& s : rows) {
+    std::printf("%-10s %-20s %8s %7s %7s %4s %8s %8s %7s %8s %8s %7s\n", s.codec.c_str(),
+                s.setting.c_str(), num(s.bpp, 4).c_str(), num(s.mean_psnr, 2).c_str(),
+                num(s.min_psnr, 2).c_str(), s.intra >= 0 ? std::to_string(s.intra).c_str() : "",
+                num(s.intra_bpp, 3).c_str(), num(s.inter_bpp, 4).c_str(), num(s.inter_psnr, 2).c_str(),
+                num(s.rep.encode_seconds, 2).c_str(), num(s.rep.server_seconds, 2).c_str(),
+                num(s.rep.decode_seconds, 2).c_str());
+  }
+}
+
+bool wanted(const std::string& filter, const std::string& name) {
+  if (filter.empty()) return true;
+  std::stringstream ss(filter);
+  std::string item;
+  while (std::getline(ss, item, ','))
+    if (!item.empty() && name.find(item) != std::string::npos) return true;
+  return false;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"IBRAC against video codecs (ffmpeg) on a camera path", "ibrac_video_bench"};
+  std::string scene_spec = "builtin:mesh", label, path = "orbit", quality = "high", csv, frames_csv;
+  std::string codecs, work_dir;
+  int width = 512, height = 512, frames = 120, threads = 2;
+  double step = 2.0;
+  bool keep = false;
+  app.add_option("--scene", scene_spec, "Scene spec, as for ibrac")->capture_default_str();
+  app.add_option("--label", label, "Name of the scene in the output (default: the spec)");
+  app.add_option("--width", width)->capture_default_str();
+  app.add_option("--height", height)->capture_default_str();
+  app.add_option("--path", path)->capture_default_str();
+  app.add_option("--frames", frames)->capture_default_str();
+  app.add_option("--step", step, "Degrees per frame")->capture_default_str();
+  app.add_option("--quality", quality, "Render quality: fast or high")->capture_default_str();
+  app.add_option("--codecs", codecs, "Comma-separated parts of codec names to run (default: all)");
+  app.add_option("--threads", threads, "ffmpeg threads")->capture_default_str();
+  app.add_option("--work-dir", work_dir, "Folder for coded files and ffmpeg logs (default: a temp folder)");
+  app.add_flag("--keep", keep, "Keep the coded files");
+  app.add_option("--csv", csv, "Write one row per codec setting to this file");
+  app.add_option("--frames-csv", frames_csv, "Write one row per codec setting and frame to this file");
+  CLI11_PARSE(app, argc, argv);
+  if (label.empty()) label = scene_spec;
+  signal(SIGPIPE, SIG_IGN);  // an encoder that dies must give an error, not kill the harness
+
+  if (work_dir.empty())
+    work_dir = (std::filesystem::temp_directory_path() / ("ibrac-video-" + std::to_string(getpid()))).string();
+  std::error_code ec;
+  std::filesystem::create_directories(work_dir, ec);
+  if (ec) {
+    std::fprintf(stderr, "ibrac_video_bench: %s: %s\n", work_dir.c_str(), ec.message().c_str());
+    return 1;
+  }
+
+  SceneOptions opts;
+  opts.render = settings_for_quality(quality == "fast" ? Quality::kFast : Quality::kHigh);
+  auto scene = load_scene(scene_spec, opts);
+  if (!scene.ok()) {
+    std::fprintf(stderr, "ibrac_video_bench: %s\n", scene.status().message().c_str());
+    return 1;
+  }
+  PathSpec spec;
+  spec.kind = path;
+  spec.frames = frames;
+  spec.step_degrees = step;
+  auto cams = make_camera_path(spec, scene->renderer->bounds(), width, height);
+  if (!cams.ok()) {
+    std::fprintf(stderr, "ibrac_video_bench: %s\n", cams.status().message().c_str());
+    return 1;
+  }
+
+  Sequence seq;
+  seq.renderer = scene->renderer;
+  seq.cameras = *cams;
+  seq.width = width;
+  seq.height = height;
+  const auto t0 = Clock::now();
+  for (const Camera& cam : seq.cameras) {
+    ColorImage full;
+    render_frame(*seq.renderer, cam, &full, nullptr);
+    seq.frames.push_back(std::move(full));
+    std::fprintf(stderr, "\r%s: ground truth %zu/%d", label.c_str(), seq.frames.size(), frames);
+  }
+  seq.render_seconds = seconds_since(t0);
+  std::fprintf(stderr, " (%.1f s)\n", seq.render_seconds);
+
+  std::vector<std::unique_ptr<VideoCodec>> all;
+  all.push_back(make_ibrac_codec());
+  for (auto& c : make_ffmpeg_codecs({work_dir, threads, keep})) all.push_back(std::move(c));
+  std::vector<VideoCodec*> run;
+  for (auto& c : all)
+    if (wanted(codecs, c->name())) run.push_back(c.get());
+
+  const double pixels = static_cast<double>(width) * height;
+  std::vector<Summary> rows;
+  bool failed = false;
+  for (size_t k = 0; k < run.size(); ++k) {
+    VideoCodec* c = run[k];
+    std::fprintf(stderr, "%s: [%zu/%zu] %s %s ... ", label.c_str(), k + 1, run.size(), c->name().c_str(),
+                 c->setting().c_str());
+    Summary s;
+    s.codec = c->name();
+    s.setting = c->setting();
+    s.mse.assign(seq.frames.size(), 0);
+    s.psnr.assign(seq.frames.size(), 0);
+    // The judge: the same code for every codec.
+    FrameSink judge = [&](size_t i, const ColorImage& decoded) -> Status {
+      if (decoded.width != width || decoded.height != height) return corrupt("decoded frame has the wrong size");
+      s.mse[i] = mse_rgb(decoded, seq.frames[i]);
+      s.psnr[i] = psnr_rgb(decoded, seq.frames[i]);
+      return Status::Ok();
+    };
+    const auto tc = Clock::now();
+    auto rep = c->run(seq, judge);
+    if (!rep.ok()) {
+      std::fprintf(stderr, "failed: %s\n", rep.status().message().c_str());
+      failed = true;
+      continue;
+    }
+    s.rep = std::move(*rep);
+    summarize(&s, pixels);
+    std::fprintf(stderr, "%.4f bpp, %.2f dB (%.1f s)\n", s.bpp, s.mean_psnr, seconds_since(tc));
+    rows.push_back(std::move(s));
+  }
+  if (!keep) std::filesystem::remove_all(work_dir, ec);
+
+  std::printf("scene %s, %dx%d, %s %d frames at %.1f deg, quality %s; ground truth rendered in %.1f s\n",
+              label.c_str(), width, height, path.c_str(), frames, step, quality.c_str(), seq.render_seconds);
+  print_table(rows);
+  if (!csv.empty()) write_summary_csv(csv, rows);
+  if (!frames_csv.empty()) write_frames_csv(frames_csv, rows, pixels);
+  return failed ? 1 : 0;
+}
