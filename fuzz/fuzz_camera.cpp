@@ -17,7 +17,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   static constexpr int kSizes[4][2] = {{64, 48}, {1, 1}, {8192, 8192}, {7, 4096}};
   const int w = kSizes[options & 3][0], h = kSizes[options & 3][1];
   const std::string text(reinterpret_cast<const char*>(in.data()), in.size());
-  const StatusOr<Camera> c = parse_camera(text, w, h);
+  StatusOr<Camera> c = parse_camera(text, w, h);
   fuzz::expect_one_line(c.status());
   if (!c.ok()) {
     IBRAC_FUZZ_EXPECT(c.status().message().rfind("--camera: ", 0) == 0,

@@ -25,7 +25,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   spec.frames = kFrames[(options >> 1) & 7];
   const int w = kSizes[(options >> 4) & 3][0], h = kSizes[(options >> 4) & 3][1];
   const Aabb bounds{Vec3(-1, -2, -3), Vec3(1, 2, 3)};
-  const StatusOr<std::vector<Camera>> cams = make_camera_path(spec, bounds, w, h);
+  StatusOr<std::vector<Camera>> cams = make_camera_path(spec, bounds, w, h);
   if (!cams.ok()) {
     // "--frames: ..." is about the option, every other error about the file.
     if (cams.status().message().rfind("--frames", 0) == 0) fuzz::expect_one_line(cams.status());

@@ -10,7 +10,7 @@ using namespace ibrac;
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   fuzz::Input in(data, size);
   const std::string path = fuzz::write_temp_file("in.png", in.span());
-  const StatusOr<ColorImage> img = read_png(path);
+  StatusOr<ColorImage> img = read_png(path);
   fuzz::expect_names_file(img.status(), path);
   if (!img.ok()) return 0;
   IBRAC_FUZZ_EXPECT(img->width >= 1 && img->height >= 1 && img->width <= kMaxPngSide &&
@@ -18,6 +18,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
                     "PNG of %dx%d", img->width, img->height);
   IBRAC_FUZZ_EXPECT(img->pixels.size() == static_cast<size_t>(img->width) * img->height,
                     "pixel count does not match the size");
+  // The round trip costs a PNG encode: small images only, to keep executions fast.
+  if (img->pixels.size() > (size_t{1} << 16)) return 0;
   const std::string again = fuzz::write_temp_file("again.png", {});
   IBRAC_FUZZ_EXPECT(write_png(again, *img).ok(), "cannot write back a PNG that was read");
   const StatusOr<ColorImage> back = read_png(again);

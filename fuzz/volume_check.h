@@ -40,7 +40,7 @@ namespace ibrac::fuzz {
 // `render`, also builds the whole scene (transfer function chosen from the data, renderer) with
 // load_scene and renders an 8 x 6 frame from the default camera, which must be finite.
 inline void check_volume_file(const std::string& path, const RawVolumeOptions& raw, bool render) {
-  const StatusOr<VolumeData> v = load_volume_file(path, raw);
+  StatusOr<VolumeData> v = load_volume_file(path, raw);
   expect_names_file(v.status(), path);
   if (!v.ok()) return;
   expect_valid_volume(*v);
@@ -48,7 +48,7 @@ inline void check_volume_file(const std::string& path, const RawVolumeOptions& r
   SceneOptions options;
   options.render = settings_for_quality(Quality::kFast);
   options.raw = raw;
-  const StatusOr<Scene> scene = load_scene(path, options);
+  StatusOr<Scene> scene = load_scene(path, options);
   expect_names_file(scene.status(), path);
   if (!scene.ok()) return;
   const ModelRenderer& r = *scene->renderer;

@@ -53,7 +53,11 @@ struct FfmpegSetting {
   std::string args;      // encoder options
   std::string pix_fmt;   // what the encoder is fed
   std::string muxer;     // a raw elementary-stream muxer
+  std::string demuxer;   // its reading side
   std::string ext;
+  // AV1 puts hidden frames (alt-refs) into the temporal unit of a shown frame and its decoder
+  // does not report packet sizes; there, a frame's bytes are its temporal unit's.
+  bool per_packet = false;
 };
 
 class FfmpegCodec : public VideoCodec {
@@ -94,7 +98,7 @@ class FfmpegCodec : public VideoCodec {
 
     // Decode back to rgb24, frame by frame, straight into the judge.
     const std::string dec_cmd = "ffmpeg -hide_banner -nostdin -loglevel error -threads " + threads +
-                                " -f " + s_.muxer + " -i " + quote(file) +
+                                " -f " + s_.demuxer + " -i " + quote(file) +
                                 " -fps_mode passthrough -f rawvideo -pix_fmt rgb24 - 2>>" + quote(log);
     const auto t1 = Clock::now();
     FILE* dec = popen(dec_cmd.c_str(), "r");
@@ -122,23 +126,32 @@ class FfmpegCodec : public VideoCodec {
   // Per displayed frame: the size of the packet it came from and its picture type.
   Status probe_frames(const std::string& file, const std::string& log, size_t frames,
                       CodingReport* rep) const {
-    const std::string cmd = "ffprobe -v error -f " + s_.muxer + " -select_streams v:0 -show_frames " +
-                            "-show_entries frame=pkt_size,pict_type -of csv=p=0 " + quote(file) +
-                            " 2>>" + quote(log);
+    const std::string what = s_.per_packet ? "-show_packets -show_entries packet=size,flags"
+                                           : "-show_frames -show_entries frame=pkt_size,pict_type";
+    const std::string cmd = "ffprobe -v error -f " + s_.demuxer + " -select_streams v:0 " + what +
+                            " -of csv=p=0 " + quote(file) + " 2>>" + quote(log);
     FILE* p = popen(cmd.c_str(), "r");
     if (!p) return io_error("cannot start ffprobe for " + file);
-    char buf[256];
+    char buf[512];
     while (std::fgets(buf, sizeof buf, p)) {
-      // Fields come in ffprobe's own order; tell them apart by what they look like.
+      // Fields come in ffprobe's own order, side data after them; tell them apart by their looks:
+      // a size is all digits, a picture type one letter, packet flags "K_" or "__".
       std::stringstream line(buf);
       std::string field;
       long bytes = -1;
       char type = '?';
       while (std::getline(line, field, ',')) {
         while (!field.empty() && std::isspace(static_cast<unsigned char>(field.back()))) field.pop_back();
-        if (field.size() == 1 && std::isalpha(static_cast<unsigned char>(field[0]))) type = field[0];
-        else if (!field.empty() && field.find_first_not_of("0123456789") == std::string::npos)
+        if (field.empty()) continue;
+        if (bytes < 0 && field.find_first_not_of("0123456789") == std::string::npos) {
           bytes = std::stol(field);
+        } else if (s_.per_packet && field.size() >= 2 && (field[0] == 'K' || field[0] == '_') &&
+                   field.find_first_not_of("KD_") == std::string::npos) {
+          type = field[0] == 'K' ? 'I' : 'P';
+        } else if (!s_.per_packet && field.size() == 1 &&
+                   std::isalpha(static_cast<unsigned char>(field[0]))) {
+          type = field[0];
+        }
       }
       if (bytes < 0) continue;
       rep->frame_bytes.push_back(static_cast<size_t>(bytes));
@@ -164,29 +177,29 @@ std::vector<std::unique_ptr<VideoCodec>> make_ffmpeg_codecs(const FfmpegOptions&
   // Each codec at its own defaults (GOP, B-frames) unless the label says otherwise.
   std::vector<FfmpegSetting> settings = {
       // MPEG-2, the paper's Fig. 6 baseline: fixed quantizer, GOP 12, no B-frames.
-      {"mpeg2video", "q2", "-q:v 2", y420, "mpeg2video", "m2v"},
-      {"mpeg2video", "q5", "-q:v 5", y420, "mpeg2video", "m2v"},
-      {"mpeg2video", "q10", "-q:v 10", y420, "mpeg2video", "m2v"},
+      {"mpeg2video", "q2", "-q:v 2", y420, "mpeg2video", "mpegvideo", "m2v"},
+      {"mpeg2video", "q5", "-q:v 5", y420, "mpeg2video", "mpegvideo", "m2v"},
+      {"mpeg2video", "q10", "-q:v 10", y420, "mpeg2video", "mpegvideo", "m2v"},
       // H.264: x264's defaults (GOP 250, 3 B-frames, lookahead) ...
-      {"libx264", "crf18 medium", "-preset medium -crf 18", y420, "h264", "h264"},
-      {"libx264", "crf23 medium", "-preset medium -crf 23", y420, "h264", "h264"},
-      {"libx264", "crf28 medium", "-preset medium -crf 28", y420, "h264", "h264"},
+      {"libx264", "crf18 medium", "-preset medium -crf 18", y420, "h264", "h264", "h264"},
+      {"libx264", "crf23 medium", "-preset medium -crf 23", y420, "h264", "h264", "h264"},
+      {"libx264", "crf28 medium", "-preset medium -crf 28", y420, "h264", "h264", "h264"},
       // ... and as interactive streaming runs it: no B-frames, no lookahead, no frame delay.
-      {"libx264", "crf18 zerolatency", "-preset medium -tune zerolatency -crf 18", y420, "h264", "h264"},
-      {"libx264", "crf23 zerolatency", "-preset medium -tune zerolatency -crf 23", y420, "h264", "h264"},
-      {"libx264", "crf28 zerolatency", "-preset medium -tune zerolatency -crf 28", y420, "h264", "h264"},
+      {"libx264", "crf18 zerolatency", "-preset medium -tune zerolatency -crf 18", y420, "h264", "h264", "h264"},
+      {"libx264", "crf23 zerolatency", "-preset medium -tune zerolatency -crf 23", y420, "h264", "h264", "h264"},
+      {"libx264", "crf28 zerolatency", "-preset medium -tune zerolatency -crf 28", y420, "h264", "h264", "h264"},
       // Ceilings: full chroma, and lossless coding of the 4:2:0 frames (the conversion alone).
-      {"libx264", "crf23 medium 4:4:4", "-preset medium -crf 23", "yuv444p", "h264", "h264"},
-      {"libx264", "qp0 lossless 4:2:0", "-preset medium -qp 0", y420, "h264", "h264"},
+      {"libx264", "crf23 medium 4:4:4", "-preset medium -crf 23", "yuv444p", "h264", "h264", "h264"},
+      {"libx264", "qp0 lossless 4:2:0", "-preset medium -qp 0", y420, "h264", "h264", "h264"},
       // H.265.
-      {"libx265", "crf18 medium", "-preset medium -crf 18 -x265-params log-level=error", y420, "hevc", "hevc"},
-      {"libx265", "crf23 medium", "-preset medium -crf 23 -x265-params log-level=error", y420, "hevc", "hevc"},
-      {"libx265", "crf28 medium", "-preset medium -crf 28 -x265-params log-level=error", y420, "hevc", "hevc"},
+      {"libx265", "crf18 medium", "-preset medium -crf 18 -x265-params log-level=error", y420, "hevc", "hevc", "hevc"},
+      {"libx265", "crf23 medium", "-preset medium -crf 23 -x265-params log-level=error", y420, "hevc", "hevc", "hevc"},
+      {"libx265", "crf28 medium", "-preset medium -crf 28 -x265-params log-level=error", y420, "hevc", "hevc", "hevc"},
       {"libx265", "crf23 zerolatency", "-preset medium -tune zerolatency -crf 23 -x265-params log-level=error",
-       y420, "hevc", "hevc"},
+       y420, "hevc", "hevc", "hevc"},
       // AV1 (SVT-AV1, preset 8: its speed for live coding on a CPU).
-      {"libsvtav1", "crf30 preset8", "-preset 8 -crf 30", y420, "obu", "obu"},
-      {"libsvtav1", "crf40 preset8", "-preset 8 -crf 40", y420, "obu", "obu"},
+      {"libsvtav1", "crf30 preset8", "-preset 8 -crf 30", y420, "obu", "obu", "obu", true},
+      {"libsvtav1", "crf40 preset8", "-preset 8 -crf 40", y420, "obu", "obu", "obu", true},
   };
   std::vector<std::unique_ptr<VideoCodec>> out;
   for (FfmpegSetting& s : settings) out.push_back(std::make_unique<FfmpegCodec>(std::move(s), options));

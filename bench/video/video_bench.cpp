@@ -12,6 +12,7 @@
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -22,6 +23,7 @@
 #include <string>
 #include <vector>
 
+#include "imageio/png.h"
 #include "imageio/psnr.h"
 #include "scene/camera_path.h"
 #include "scene/scene.h"
@@ -161,6 +163,8 @@ int main(int argc, char** argv) {
   int width = 512, height = 512, frames = 120, threads = 2;
   double step = 2.0;
   bool keep = false;
+  int dump_frame = -1;
+  std::string dump_dir;
   app.add_option("--scene", scene_spec, "Scene spec, as for ibrac")->capture_default_str();
   app.add_option("--label", label, "Name of the scene in the output (default: the spec)");
   app.add_option("--width", width)->capture_default_str();
@@ -175,6 +179,8 @@ int main(int argc, char** argv) {
   app.add_flag("--keep", keep, "Keep the coded files");
   app.add_option("--csv", csv, "Write one row per codec setting to this file");
   app.add_option("--frames-csv", frames_csv, "Write one row per codec setting and frame to this file");
+  app.add_option("--dump-frame", dump_frame, "Write this frame of the source and of every codec as PNG");
+  app.add_option("--dump-dir", dump_dir, "Folder for --dump-frame's PNGs (default: the current one)");
   CLI11_PARSE(app, argc, argv);
   if (label.empty()) label = scene_spec;
   signal(SIGPIPE, SIG_IGN);  // an encoder that dies must give an error, not kill the harness
@@ -219,6 +225,16 @@ int main(int argc, char** argv) {
   }
   seq.render_seconds = seconds_since(t0);
   std::fprintf(stderr, " (%.1f s)\n", seq.render_seconds);
+  const bool dumping = dump_frame >= 0 && dump_frame < frames;
+  std::string dump_stem = label;
+  for (char& c : dump_stem)
+    if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+  dump_stem = (dump_dir.empty() ? std::string(".") : dump_dir) + "/" + dump_stem + "_" +
+              std::to_string(dump_frame) + "_";
+  if (dumping) {
+    Status st = write_png(dump_stem + "source.png", seq.frames[dump_frame]);
+    if (!st.ok()) std::fprintf(stderr, "ibrac_video_bench: %s\n", st.message().c_str());
+  }
 
   std::vector<std::unique_ptr<VideoCodec>> all;
   all.push_back(make_ibrac_codec());
@@ -244,6 +260,12 @@ int main(int argc, char** argv) {
       if (decoded.width != width || decoded.height != height) return corrupt("decoded frame has the wrong size");
       s.mse[i] = mse_rgb(decoded, seq.frames[i]);
       s.psnr[i] = psnr_rgb(decoded, seq.frames[i]);
+      if (dumping && static_cast<int>(i) == dump_frame) {
+        std::string name = s.codec + "_" + s.setting;
+        for (char& ch : name)
+          if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
+        IBRAC_RETURN_IF_ERROR(write_png(dump_stem + name + ".png", decoded));
+      }
       return Status::Ok();
     };
     const auto tc = Clock::now();

@@ -1,7 +1,7 @@
 // Vec3: the double-precision 3-vector of all geometry, and Aabb, the scene's bounding box.
 //
 // Only +, -, *, / and sqrt are used, which IEEE 754 rounds exactly, so native and WebAssembly
-// builds agree bit for bit (docs/determinism.md). Standard library only.
+// builds agree bit for bit (docs/bitstream.md, section 9). Standard library only.
 #pragma once
 
 #include <algorithm>

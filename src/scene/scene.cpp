@@ -12,7 +12,8 @@ StatusOr<Scene> load_scene(const std::string& spec, const SceneOptions& options)
   Scene scene;
   scene.name = spec;
   if (spec == "builtin:volume") {
-    scene.renderer = make_builtin_volume(options.render);
+    // Not make_builtin_volume(), which falls back silently: a bad --tf must be an error.
+    IBRAC_ASSIGN_OR_RETURN(scene.renderer, load_builtin_volume(options.render));
     return scene;
   }
   if (spec == "builtin:mesh") {

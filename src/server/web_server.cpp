@@ -186,9 +186,10 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     // The message being written (if any) stays: its buffer is in use until the write ends.
     while (outq_.size() > (writing_ ? 1u : 0u)) outq_.pop_back();
     const websocket::close_reason& r = ws_.reason();
-    std::string why = ec == websocket::error::closed
-                          ? "closed by the client (code " + std::to_string(r.code) + ")"
-                          : ec.message();
+    std::string why = ec.message();
+    if (ec == websocket::error::closed)
+      why = r.code ? "closed by the client (code " + std::to_string(r.code) + ")"
+                   : "closed by the client";
     server_.log("session " + std::to_string(id_) + " ended: " + why);
   }
 

@@ -66,7 +66,7 @@ h.run('web_browser_e2e', 140000, async () => {
     assert.notStrictEqual(afterDrag.view.azimuth, 0, 'the drag turned the camera');
     // Zoom with the wheel, pan with shift-drag.
     await page.mouse.move(cx, cy);
-    for (let i = 0; i < 4; ++i) { await page.mouse.wheel(0, -120); await h.sleep(50); }
+    for (let i = 0; i < 2; ++i) { await page.mouse.wheel(0, -120); await h.sleep(50); }
     await page.keyboard.down('Shift');
     await page.mouse.down();
     await page.mouse.move(cx - 30, cy + 20, { steps: 4 });
@@ -76,8 +76,22 @@ h.run('web_browser_e2e', 140000, async () => {
     const moved = await page.evaluate(() => window.ibrac.state());
     assert.ok(moved.view.distance < afterDrag.view.distance, 'the wheel zoomed in');
     assert.ok(moved.view.target.some((t) => t !== 0), 'shift-drag panned');
-
     assert.ok(moved.previews > 0, 'previews were drawn while dragging');
+
+    const log = await page.evaluate(() => window.ibrac.log);
+    assert.ok(log.length >= 8, 'frames decoded: ' + log.length);
+    for (const f of log) assert.strictEqual(f.hash, f.serverHash, 'frame ' + f.frame + ': browser vs server hash');
+    assert.ok(log.some((f) => f.type === 'P'), 'P-frames decoded');
+    const state = await page.evaluate(() => window.ibrac.state());
+    assert.strictEqual(state.drawn, 'exact', 'the view settled to the exact frame');
+    assert.strictEqual(state.hashMismatches, 0);
+    const canvas = await page.evaluate(canvasHashInPage);
+    assert.strictEqual(canvas.hash, log[log.length - 1].serverHash, 'canvas pixels are the server\'s frame');
+    assert.ok(canvas.variance > 20, 'canvas is not blank: luminance variance ' + canvas.variance);
+
+    await page.locator('#view').screenshot({ path: path.join(a.out, 'canvas.png') });
+    // The page as a user sees it, for looking at (not compared).
+    await page.screenshot({ path: path.join(a.out, 'page.png') });
 
     // Touch, as pointer events: one finger orbits, two fingers moving apart zoom in.
     await page.evaluate(({ x, y }) => {
@@ -106,21 +120,6 @@ h.run('web_browser_e2e', 140000, async () => {
     assert.ok(pinched.view.distance < touched.view.distance * 0.6, 'pinching apart zooms in: ' +
               touched.view.distance + ' -> ' + pinched.view.distance);
 
-    const log = await page.evaluate(() => window.ibrac.log);
-    assert.ok(log.length >= 8, 'frames decoded: ' + log.length);
-    for (const f of log) assert.strictEqual(f.hash, f.serverHash, 'frame ' + f.frame + ': browser vs server hash');
-    assert.ok(log.some((f) => f.type === 'P'), 'P-frames decoded');
-    const state = await page.evaluate(() => window.ibrac.state());
-    assert.strictEqual(state.drawn, 'exact', 'the view settled to the exact frame');
-    assert.strictEqual(state.hashMismatches, 0);
-    const canvas = await page.evaluate(canvasHashInPage);
-    assert.strictEqual(canvas.hash, log[log.length - 1].serverHash, 'canvas pixels are the server\'s frame');
-    assert.ok(canvas.variance > 20, 'canvas is not blank: luminance variance ' + canvas.variance);
-
-    await page.locator('#view').screenshot({ path: path.join(a.out, 'canvas.png') });
-    // The page as a user sees it, for looking at (not compared).
-    await page.screenshot({ path: path.join(a.out, 'page.png') });
-
     // 'r' goes back to the default view, exactly.
     await page.locator('#view').focus();
     await page.keyboard.press('r');
@@ -129,9 +128,11 @@ h.run('web_browser_e2e', 140000, async () => {
     assert.deepStrictEqual(reset.view, reset.stream.default_view);
     const last = await page.evaluate(() => window.ibrac.log[window.ibrac.log.length - 1]);
     assert.strictEqual((await page.evaluate(canvasHashInPage)).hash, last.serverHash);
+    const all = await page.evaluate(() => window.ibrac.log);
+    for (const f of all) assert.strictEqual(f.hash, f.serverHash, 'frame ' + f.frame + ': browser vs server hash');
     assert.deepStrictEqual(problems, []);
-    const types = log.map((f) => f.type).join('');
-    console.log(log.length + ' frames (' + types + ') decoded bit-exact in Chromium; screenshot ' +
+    const types = all.map((f) => f.type).join('');
+    console.log(all.length + ' frames (' + types + ') decoded bit-exact in Chromium; screenshot ' +
                 path.join(a.out, 'page.png'));
   } finally {
     await context.close();
