@@ -62,9 +62,17 @@ class Input {
 // use, removed at exit) and returns its path. Loaders that only take paths read it back.
 std::string write_temp_file(const std::string& name, std::span<const uint8_t> bytes);
 
+// True when IBRAC_FUZZ_DEBUG is set: every checked status is printed, to see how far an input
+// gets (triage, and checking that seeds are valid).
+inline bool debug_enabled() {
+  static const bool on = std::getenv("IBRAC_FUZZ_DEBUG") != nullptr;
+  return on;
+}
+
 // The promise of status.h and of every loader's header: an error is one non-empty line, and an
 // error about a file names it first.
 inline void expect_one_line(const Status& s) {
+  if (debug_enabled()) std::fprintf(stderr, "  status: %s\n", s.ok() ? "ok" : s.message().c_str());
   if (s.ok()) return;
   IBRAC_FUZZ_EXPECT(!s.message().empty(), "empty error message");
   IBRAC_FUZZ_EXPECT(s.message().find('\n') == std::string::npos, "multi-line error: %s",

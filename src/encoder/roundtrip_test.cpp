@@ -19,6 +19,11 @@ struct Case {
   bool derived;
 };
 
+// For test names and failure messages (instead of the bytes of the struct).
+void PrintTo(const Case& c, std::ostream* os) {
+  *os << c.scene << " " << c.path << (c.derived ? " derived" : "");
+}
+
 std::shared_ptr<const ModelRenderer> builtin(const std::string& name) {
   RenderSettings s = testing::fast_settings();
   s.volume.step_voxels = 1.5;
