@@ -128,7 +128,10 @@ int64_t count_centers(double c1, double step, double b) {
 struct FrameConstants {
   Homogeneous h0;
   double w_min;
-  FrameConstants(const ReferenceProjection& proj, const WalkParams& p, const Camera& camera) {
+  bool same_camera;
+  FrameConstants(const Reference& ref, const ReferenceProjection& proj, const WalkParams& p,
+                 const Camera& camera) {
+    same_camera = camera == ref.camera;
     const Vec3 c = camera.position - proj.position;
     h0 = {dot(c, proj.row_x), dot(c, proj.row_y), dot(c, proj.row_w)};
     w_min = 1e-9 * length(p.bounds.hi - p.bounds.lo);
@@ -236,7 +239,7 @@ WalkResult walk(const Reference& ref, const ReferenceProjection& proj, const Wal
                 const FrameConstants& fc, const Camera& camera, int x, int y, Traversal traversal) {
   WalkResult res;
   // 6.0: the reference's own camera sees the reference.
-  if (camera == ref.camera) {
+  if (fc.same_camera) {
     const size_t i = static_cast<size_t>(y) * camera.width + x;
     res.color = ref.color.pixels[i];
     if (ref.depth_code[i] != 0 || ref.translucent[i]) {
@@ -317,7 +320,7 @@ WalkResult walk(const Reference& ref, const ReferenceProjection& proj, const Wal
 
 WalkResult walk_pixel(const Reference& ref, const ReferenceProjection& proj, const WalkParams& p,
                       const Camera& camera, int x, int y, Traversal traversal) {
-  return walk(ref, proj, p, FrameConstants(proj, p, camera), camera, x, y, traversal);
+  return walk(ref, proj, p, FrameConstants(ref, proj, p, camera), camera, x, y, traversal);
 }
 
 void extract(const Reference& ref, const WalkParams& params, const Camera& camera, int threads,
@@ -332,7 +335,7 @@ void extract(const Reference& ref, const WalkParams& params, const Camera& camer
   out->has_estimate.assign(n, 0);
   out->depth.assign(n, kInf);
   const ReferenceProjection proj(ref.camera);
-  const FrameConstants fc(proj, params, camera);
+  const FrameConstants fc(ref, proj, params, camera);
   parallel_rows(h, threads, [&](int y0, int y1) {
     for (int y = y0; y < y1; ++y) {
       for (int x = 0; x < w; ++x) {

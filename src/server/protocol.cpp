@@ -114,6 +114,13 @@ const char* type_name(FrameType t) {
   return t == FrameType::kIntra ? "I" : "P";
 }
 
+// Statistics need no 17 digits; short numbers keep the per-frame text small next to a P-frame
+// record of a kilobyte or two. Dividing by the power of ten (not multiplying by its inverse)
+// gives the double nearest to the decimal, which prints short.
+double rounded(double v, double scale) {
+  return std::round(v * scale) / scale;
+}
+
 }  // namespace
 
 OrbitView default_view(const Aabb& bounds, int width, int height) {
@@ -225,13 +232,13 @@ std::string frame_message(std::optional<int64_t> id, const FrameStats& st, const
                    {"frame", st.frame},
                    {"frame_type", type_name(st.type)},
                    {"bytes", st.bytes},
-                   {"bpp", st.bpp},
-                   {"residual_fraction", st.residual_fraction},
+                   {"bpp", rounded(st.bpp, 1e5)},
+                   {"residual_fraction", rounded(st.residual_fraction, 1e6)},
                    {"residual_pixels", st.residual_pixels},
-                   {"encode_ms", st.encode_ms},
-                   {"ri_ms", st.ri_ms},
-                   {"rm_ms", st.rm_ms},
-                   {"entropy_ms", st.entropy_ms},
+                   {"encode_ms", rounded(st.encode_ms, 100)},
+                   {"ri_ms", rounded(st.ri_ms, 100)},
+                   {"rm_ms", rounded(st.rm_ms, 100)},
+                   {"entropy_ms", rounded(st.entropy_ms, 100)},
                    {"hash", hash},
                    {"view", view_json(view)}});
 }

@@ -157,7 +157,9 @@ TEST(ServerMessages, FrameMessageIsOneJsonLineWithTheHash) {
   st.frame = 4;
   st.type = FrameType::kPredicted;
   st.bytes = 1234;
+  st.encode_ms = 12.3456789;
   const std::string s = frame_message(9, st, "0123456789abcdef", OrbitView{});
+  EXPECT_NE(s.find(R"("encode_ms":12.35,)"), std::string::npos) << s;
   EXPECT_NE(s.find(R"("type":"frame")"), std::string::npos);
   EXPECT_NE(s.find(R"("id":9)"), std::string::npos);
   EXPECT_NE(s.find(R"("frame_type":"P")"), std::string::npos);
