@@ -10,6 +10,7 @@
 #include <string>
 
 #include "base/hash.h"
+#include "cli/cli_scene_options.h"
 #include "cli/cli_stream_file.h"
 #include "cli/command.h"
 #include "decoder/decoder.h"
@@ -45,30 +46,35 @@ Status run_decode(const DecodeCli& cli, int* exit_code) {
   Decoder decoder(DecoderOptions{cli.threads});
   IBRAC_RETURN_IF_ERROR(decoder.set_sequence_header(file));
   size_t damaged = index.damage.size(), written = 0;
-  for (const Status& s : index.damage) std::fprintf(stderr, "ibrac: %s: %s\n", cli.input.c_str(), s.message().c_str());
+  for (const Status& s : index.damage)
+    std::fprintf(stderr, "ibrac: %s: %s\n", cli.input.c_str(), s.message().c_str());
   const bool tty = isatty(fileno(stderr));
   DecodedFrame frame;
   for (size_t k = 0; k < index.frames.size(); ++k) {
     const RecordSpan& r = index.frames[k];
     const auto t0 = std::chrono::steady_clock::now();
     const Status s = decoder.decode_frame(r.bytes, r.offset, &frame);
-    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    const double ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     if (!s.ok()) {
-      std::fprintf(stderr, "%sibrac: %s: %s\n", tty ? "\n" : "", cli.input.c_str(), s.message().c_str());
+      std::fprintf(stderr, "%sibrac: %s: %s\n", tty ? "\n" : "", cli.input.c_str(),
+                   s.message().c_str());
       ++damaged;
       continue;
     }
     char name[32];
     std::snprintf(name, sizeof name, "frame_%04u.png", frame.frame_number);
-    IBRAC_RETURN_IF_ERROR(write_png((std::filesystem::path(cli.output) / name).string(), frame.color));
+    IBRAC_RETURN_IF_ERROR(
+        write_png((std::filesystem::path(cli.output) / name).string(), frame.color));
     ++written;
     if (hashes) hashes << frame.frame_number << " " << hex64(frame_hash(frame.color)) << "\n";
     if (stats) {
       char line[256];
-      std::snprintf(line, sizeof line,
-                    "{\"frame\":%u,\"type\":\"%s\",\"bytes\":%zu,\"residual_pixels\":%u,\"decode_ms\":%.3f}",
-                    frame.frame_number, frame.type == FrameType::kIntra ? "I" : "P",
-                    frame.record_bytes, frame.residual_pixels, ms);
+      std::snprintf(
+          line, sizeof line,
+          "{\"frame\":%u,\"type\":\"%s\",\"bytes\":%zu,\"residual_pixels\":%u,\"decode_ms\":%.3f}",
+          frame.frame_number, frame.type == FrameType::kIntra ? "I" : "P", frame.record_bytes,
+          frame.residual_pixels, ms);
       stats << line << "\n";
     }
     if (tty) {
@@ -84,23 +90,29 @@ Status run_decode(const DecodeCli& cli, int* exit_code) {
   return Status::Ok();
 }
 
-const bool registered = register_command({30, [](CLI::App& app) -> std::function<int()> {
-  auto cli = std::make_shared<DecodeCli>();
-  CLI::App* sub = app.add_subcommand(
-      "decode",
-      "Decode a .ibrac stream into PNG frames, with no access to the data set. Damaged frames "
-      "are reported and skipped; exit code 1 if any were.");
-  sub->add_option("input", cli->input, "The .ibrac stream.")->required();
-  sub->add_option("-o,--output", cli->output, "Directory for frame_NNNN.png.")->capture_default_str();
-  sub->add_option("--hashes", cli->hashes, "Write '<frame> <hash>' per decoded frame (as encode --hashes).");
-  sub->add_option("--stats", cli->stats, "Write one JSON object per frame: frame, type, bytes, decode_ms (decoding alone, without the PNG).");
-  sub->add_option("--threads", cli->threads, "Threads for R_I (0: all cores).")->capture_default_str();
-  return [cli] {
-    int code = kExitOk;
-    const Status s = run_decode(*cli, &code);
-    return s.ok() ? code : report(s);
-  };
-}});
+const bool registered = register_command(
+    {30, [](CLI::App& app) -> std::function<int()> {
+       auto cli = std::make_shared<DecodeCli>();
+       CLI::App* sub = app.add_subcommand(
+           "decode",
+           "Decode a .ibrac stream into PNG frames, with no access to the data set. Damaged frames "
+           "are reported and skipped; exit code 1 if any were.");
+       sub->add_option("input", cli->input, wrap_help("The .ibrac stream."))->required();
+       sub->add_option("-o,--output", cli->output, wrap_help("Directory for frame_NNNN.png."))
+           ->capture_default_str();
+       sub->add_option("--hashes", cli->hashes,
+                       wrap_help("Write '<frame> <hash>' per decoded frame (as encode --hashes)."));
+       sub->add_option("--stats", cli->stats,
+                       wrap_help("Write one JSON object per frame: frame, type, bytes, decode_ms "
+                                 "(decoding alone, without the PNG)."));
+       sub->add_option("--threads", cli->threads, wrap_help("Threads for R_I (0: all cores)."))
+           ->capture_default_str();
+       return [cli] {
+         int code = kExitOk;
+         const Status s = run_decode(*cli, &code);
+         return s.ok() ? code : report(s);
+       };
+     }});
 
 }  // namespace
 }  // namespace ibrac::cli

@@ -61,7 +61,8 @@ Status run_encode(const EncodeCli& cli) {
     if (!hashes) return io_error(cli.hashes + ": cannot open for writing");
   }
   const std::vector<uint8_t> header = encoder->sequence_header();
-  out.write(reinterpret_cast<const char*>(header.data()), static_cast<std::streamsize>(header.size()));
+  out.write(reinterpret_cast<const char*>(header.data()),
+            static_cast<std::streamsize>(header.size()));
 
   const bool tty = isatty(fileno(stderr));
   std::vector<double> p_bpp, p_psnr, p_fraction, p_encode_ms, full_ms;
@@ -76,7 +77,8 @@ Status run_encode(const EncodeCli& cli) {
       const auto t0 = std::chrono::steady_clock::now();
       ColorImage full;
       render_frame(*scene.renderer, cameras[f], &full, nullptr);
-      full_render_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      full_render_ms =
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
       psnr = psnr_rgb(frame.derived, full);
       full_ms.push_back(full_render_ms);
     }
@@ -98,7 +100,8 @@ Status run_encode(const EncodeCli& cli) {
     }
     if (tty) {
       std::fprintf(stderr, "\rframe %zu/%zu  %s  %.4f bpp  b=%.4f  %.0f ms   ", f + 1,
-                   cameras.size(), frame_type_name(s.type), s.bpp, s.residual_fraction, s.encode_ms);
+                   cameras.size(), frame_type_name(s.type), s.bpp, s.residual_fraction,
+                   s.encode_ms);
       std::fflush(stderr);
     }
   }
@@ -107,39 +110,50 @@ Status run_encode(const EncodeCli& cli) {
   std::printf("%s: %zu frames (%zu I, %zu P), %zu bytes\n", cli.output.c_str(), cameras.size(),
               i_frames, p_bpp.size(), total_bytes);
   if (!p_bpp.empty()) {
-    std::printf("P-frames: median %.4f bits/pixel, median residual fraction %.4f, median encode %.1f ms",
-                median(p_bpp), median(p_fraction), median(p_encode_ms));
-    if (cli.psnr) std::printf(", median PSNR %.2f dB, median full render %.1f ms", median(p_psnr), median(full_ms));
+    std::printf(
+        "P-frames: median %.4f bits/pixel, median residual fraction %.4f, median encode %.1f ms",
+        median(p_bpp), median(p_fraction), median(p_encode_ms));
+    if (cli.psnr)
+      std::printf(", median PSNR %.2f dB, median full render %.1f ms", median(p_psnr),
+                  median(full_ms));
     std::printf("\n");
   }
   return Status::Ok();
 }
 
-const bool registered = register_command({20, [](CLI::App& app) -> std::function<int()> {
-  auto cli = std::make_shared<EncodeCli>();
-  CLI::App* sub = app.add_subcommand(
-      "encode",
-      "Encode a camera path into a .ibrac stream: R_I predicts each frame from the reference, "
-      "R_M renders only the possible hits, and the residual is entropy coded.");
-  add_scene_options(sub, &cli->scene);
-  add_path_options(sub, &cli->path);
-  add_codec_options(sub, &cli->codec);
-  sub->add_option("-o,--output", cli->output, "The stream to write.")->capture_default_str();
-  sub->add_option("--stats", cli->stats,
-                  "Write one JSON object per frame: frame, type, bytes, bpp, residual_fraction, "
-                  "encode_ms, ri_ms, rm_ms (and psnr_db, full_render_ms with --psnr).");
-  sub->add_option("--hashes", cli->hashes,
-                  "Write '<frame> <hash>' per frame: FNV-1a 64 of the derived frame's RGB8 "
-                  "pixels, the same function as 'ibrac decode --hashes'.");
-  sub->add_option("--frames-dir", cli->frames_dir,
-                  "Also write each derived frame as DIR/frame_NNNN.png (DIR must exist).");
-  sub->add_flag("--psnr", cli->psnr,
-                "Also render every full frame with R_M and report the derived frame's PSNR "
-                "against it (slow: this is the cost IBRAC saves).");
-  sub->add_option("--threads", cli->codec.threads, "Threads for R_I (0: all cores).")
-      ->capture_default_str();
-  return [cli] { return report(run_encode(*cli)); };
-}});
+const bool registered = register_command(
+    {20, [](CLI::App& app) -> std::function<int()> {
+       auto cli = std::make_shared<EncodeCli>();
+       CLI::App* sub = app.add_subcommand(
+           "encode",
+           "Encode a camera path into a .ibrac stream: R_I predicts each frame from the reference, "
+           "R_M renders only the possible hits, and the residual is entropy coded.");
+       add_scene_options(sub, &cli->scene);
+       add_path_options(sub, &cli->path);
+       add_codec_options(sub, &cli->codec);
+       sub->add_option("-o,--output", cli->output, wrap_help("The stream to write."))
+           ->type_name("FILE")
+           ->capture_default_str();
+       sub->add_option(
+           "--stats", cli->stats,
+           wrap_help("Write one JSON object per frame: frame, type, bytes, bpp, residual_fraction, "
+                     "encode_ms, ri_ms, rm_ms (and psnr_db, full_render_ms with --psnr)."));
+       sub->add_option(
+           "--hashes", cli->hashes,
+           wrap_help("Write '<frame> <hash>' per frame: FNV-1a 64 of the derived frame's RGB8 "
+                     "pixels, the same function as 'ibrac decode --hashes'."));
+       sub->add_option(
+           "--frames-dir", cli->frames_dir,
+           wrap_help("Also write each derived frame as DIR/frame_NNNN.png (DIR must exist)."));
+       sub->add_flag(
+           "--psnr", cli->psnr,
+           wrap_help("Also render every full frame with R_M and report the derived frame's PSNR "
+                     "against it (slow: this is the cost IBRAC saves)."));
+       sub->add_option("--threads", cli->codec.threads,
+                       wrap_help("Threads for R_I (0: all cores)."))
+           ->capture_default_str();
+       return [cli] { return report(run_encode(*cli)); };
+     }});
 
 }  // namespace
 }  // namespace ibrac::cli

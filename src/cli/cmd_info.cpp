@@ -16,15 +16,17 @@ Status run_info(const std::string& input, int* exit_code) {
   const SequenceHeader& h = index.header;
   std::printf("%s: ibrac stream version %u, %dx%d, %zu frames, %zu bytes\n", input.c_str(),
               kBitstreamVersion, h.width, h.height, index.frames.size(), file.size());
-  std::printf("bounds (%g, %g, %g) .. (%g, %g, %g), background #%02x%02x%02x, tolerance %g, "
-              "max references %d\n",
-              h.bounds.lo.x, h.bounds.lo.y, h.bounds.lo.z, h.bounds.hi.x, h.bounds.hi.y,
-              h.bounds.hi.z, h.background.r, h.background.g, h.background.b, h.tolerance,
-              h.max_references);
-  std::printf("%6s %4s %9s %8s %10s %6s  %s\n", "frame", "type", "bytes", "bpp", "offset", "ref", "camera position");
+  std::printf(
+      "bounds (%g, %g, %g) .. (%g, %g, %g), background #%02x%02x%02x, tolerance %g, "
+      "max references %d\n",
+      h.bounds.lo.x, h.bounds.lo.y, h.bounds.lo.z, h.bounds.hi.x, h.bounds.hi.y, h.bounds.hi.z,
+      h.background.r, h.background.g, h.background.b, h.tolerance, h.max_references);
+  std::printf("%6s %4s %9s %8s %10s %6s  %s\n", "frame", "type", "bytes", "bpp", "offset", "ref",
+              "camera position");
   const double pixels = static_cast<double>(h.width) * h.height;
   int damaged = static_cast<int>(index.damage.size());
-  for (const Status& s : index.damage) std::fprintf(stderr, "ibrac: %s: %s\n", input.c_str(), s.message().c_str());
+  for (const Status& s : index.damage)
+    std::fprintf(stderr, "ibrac: %s: %s\n", input.c_str(), s.message().c_str());
   for (const RecordSpan& r : index.frames) {
     FrameHeader f;
     const Status s = parse_frame_record(r.bytes, r.offset, h, &f);
@@ -33,26 +35,30 @@ Status run_info(const std::string& input, int* exit_code) {
       ++damaged;
       continue;
     }
-    const std::string ref = f.references.empty() ? "-" : std::to_string(f.references[0].frame_number);
+    const std::string ref =
+        f.references.empty() ? "-" : std::to_string(f.references[0].frame_number);
     std::printf("%6u %4s %9zu %8.4f %10llu %6s  (%.4f, %.4f, %.4f)%s\n", f.frame_number,
-                f.type == FrameType::kIntra ? "I" : "P", r.bytes.size(), 8.0 * r.bytes.size() / pixels,
-                static_cast<unsigned long long>(r.offset), ref.c_str(), f.camera.position.x,
-                f.camera.position.y, f.camera.position.z, f.store ? "  [reference]" : "");
+                f.type == FrameType::kIntra ? "I" : "P", r.bytes.size(),
+                8.0 * r.bytes.size() / pixels, static_cast<unsigned long long>(r.offset),
+                ref.c_str(), f.camera.position.x, f.camera.position.y, f.camera.position.z,
+                f.store ? "  [reference]" : "");
   }
   *exit_code = damaged ? kExitFailure : kExitOk;
   return Status::Ok();
 }
 
-const bool registered = register_command({40, [](CLI::App& app) -> std::function<int()> {
-  auto input = std::make_shared<std::string>();
-  CLI::App* sub = app.add_subcommand("info", "Print a .ibrac stream's header and one line per frame.");
-  sub->add_option("input", *input, "The .ibrac stream.")->required();
-  return [input] {
-    int code = kExitOk;
-    const Status s = run_info(*input, &code);
-    return s.ok() ? code : report(s);
-  };
-}});
+const bool registered =
+    register_command({40, [](CLI::App& app) -> std::function<int()> {
+                        auto input = std::make_shared<std::string>();
+                        CLI::App* sub = app.add_subcommand(
+                            "info", "Print a .ibrac stream's header and one line per frame.");
+                        sub->add_option("input", *input, "The .ibrac stream.")->required();
+                        return [input] {
+                          int code = kExitOk;
+                          const Status s = run_info(*input, &code);
+                          return s.ok() ? code : report(s);
+                        };
+                      }});
 
 }  // namespace
 }  // namespace ibrac::cli
