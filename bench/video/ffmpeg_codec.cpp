@@ -22,6 +22,9 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
+// Frames go through the pipes as their pixel arrays: rgb24 is exactly Rgb8 packed.
+static_assert(sizeof(Rgb8) == 3, "Rgb8 must be packed rgb24");
+
 double seconds_since(Clock::time_point t) {
   return std::chrono::duration<double>(Clock::now() - t).count();
 }
@@ -48,12 +51,12 @@ Status exit_status(int rc, const std::string& what, const std::string& log) {
 }
 
 struct FfmpegSetting {
-  std::string encoder;   // ffmpeg's encoder name
-  std::string label;     // the setting as the tables show it
-  std::string args;      // encoder options
-  std::string pix_fmt;   // what the encoder is fed
-  std::string muxer;     // a raw elementary-stream muxer
-  std::string demuxer;   // its reading side
+  std::string encoder;  // ffmpeg's encoder name
+  std::string label;    // the setting as the tables show it
+  std::string args;     // encoder options
+  std::string pix_fmt;  // what the encoder is fed
+  std::string muxer;    // a raw elementary-stream muxer
+  std::string demuxer;  // its reading side
   std::string ext;
   // AV1 puts hidden frames (alt-refs) into the temporal unit of a shown frame and its decoder
   // does not report packet sizes; there, a frame's bytes are its temporal unit's.
@@ -86,10 +89,12 @@ class FfmpegCodec : public VideoCodec {
     if (!enc) return io_error("cannot start ffmpeg for " + stem);
     bool wrote = true;
     for (const ColorImage& f : seq.frames)
-      if (wrote && std::fwrite(f.pixels.data(), sizeof(Rgb8), f.pixels.size(), enc) != f.pixels.size())
+      if (wrote &&
+          std::fwrite(f.pixels.data(), sizeof(Rgb8), f.pixels.size(), enc) != f.pixels.size())
         wrote = false;
     IBRAC_RETURN_IF_ERROR(exit_status(pclose(enc), "ffmpeg encode " + stem, log));
-    if (!wrote) return io_error("ffmpeg encode " + stem + ": the pipe closed early: " + last_line(log));
+    if (!wrote)
+      return io_error("ffmpeg encode " + stem + ": the pipe closed early: " + last_line(log));
     rep.encode_seconds = seconds_since(t0);
     rep.server_seconds = seq.render_seconds + rep.encode_seconds;
     std::error_code ec;
@@ -99,14 +104,16 @@ class FfmpegCodec : public VideoCodec {
     // Decode back to rgb24, frame by frame, straight into the judge.
     const std::string dec_cmd = "ffmpeg -hide_banner -nostdin -loglevel error -threads " + threads +
                                 " -f " + s_.demuxer + " -i " + quote(file) +
-                                " -fps_mode passthrough -f rawvideo -pix_fmt rgb24 - 2>>" + quote(log);
+                                " -fps_mode passthrough -f rawvideo -pix_fmt rgb24 - 2>>" +
+                                quote(log);
     const auto t1 = Clock::now();
     FILE* dec = popen(dec_cmd.c_str(), "r");
     if (!dec) return io_error("cannot start ffmpeg to decode " + file);
     ColorImage img(seq.width, seq.height);
     size_t n = 0;
     Status judged;
-    while (std::fread(img.pixels.data(), sizeof(Rgb8), img.pixels.size(), dec) == img.pixels.size()) {
+    while (std::fread(img.pixels.data(), sizeof(Rgb8), img.pixels.size(), dec) ==
+           img.pixels.size()) {
       if (n < seq.frames.size() && judged.ok()) judged = sink(n, img);
       ++n;
     }
@@ -141,7 +148,8 @@ class FfmpegCodec : public VideoCodec {
       long bytes = -1;
       char type = '?';
       while (std::getline(line, field, ',')) {
-        while (!field.empty() && std::isspace(static_cast<unsigned char>(field.back()))) field.pop_back();
+        while (!field.empty() && std::isspace(static_cast<unsigned char>(field.back())))
+          field.pop_back();
         if (field.empty()) continue;
         if (bytes < 0 && field.find_first_not_of("0123456789") == std::string::npos) {
           bytes = std::stol(field);
@@ -185,24 +193,33 @@ std::vector<std::unique_ptr<VideoCodec>> make_ffmpeg_codecs(const FfmpegOptions&
       {"libx264", "crf23 medium", "-preset medium -crf 23", y420, "h264", "h264", "h264"},
       {"libx264", "crf28 medium", "-preset medium -crf 28", y420, "h264", "h264", "h264"},
       // ... and as interactive streaming runs it: no B-frames, no lookahead, no frame delay.
-      {"libx264", "crf18 zerolatency", "-preset medium -tune zerolatency -crf 18", y420, "h264", "h264", "h264"},
-      {"libx264", "crf23 zerolatency", "-preset medium -tune zerolatency -crf 23", y420, "h264", "h264", "h264"},
-      {"libx264", "crf28 zerolatency", "-preset medium -tune zerolatency -crf 28", y420, "h264", "h264", "h264"},
+      {"libx264", "crf18 zerolatency", "-preset medium -tune zerolatency -crf 18", y420, "h264",
+       "h264", "h264"},
+      {"libx264", "crf23 zerolatency", "-preset medium -tune zerolatency -crf 23", y420, "h264",
+       "h264", "h264"},
+      {"libx264", "crf28 zerolatency", "-preset medium -tune zerolatency -crf 28", y420, "h264",
+       "h264", "h264"},
       // Ceilings: full chroma, and lossless coding of the 4:2:0 frames (the conversion alone).
-      {"libx264", "crf23 medium 4:4:4", "-preset medium -crf 23", "yuv444p", "h264", "h264", "h264"},
+      {"libx264", "crf23 medium 4:4:4", "-preset medium -crf 23", "yuv444p", "h264", "h264",
+       "h264"},
       {"libx264", "qp0 lossless 4:2:0", "-preset medium -qp 0", y420, "h264", "h264", "h264"},
       // H.265.
-      {"libx265", "crf18 medium", "-preset medium -crf 18 -x265-params log-level=error", y420, "hevc", "hevc", "hevc"},
-      {"libx265", "crf23 medium", "-preset medium -crf 23 -x265-params log-level=error", y420, "hevc", "hevc", "hevc"},
-      {"libx265", "crf28 medium", "-preset medium -crf 28 -x265-params log-level=error", y420, "hevc", "hevc", "hevc"},
-      {"libx265", "crf23 zerolatency", "-preset medium -tune zerolatency -crf 23 -x265-params log-level=error",
-       y420, "hevc", "hevc", "hevc"},
+      {"libx265", "crf18 medium", "-preset medium -crf 18 -x265-params log-level=error", y420,
+       "hevc", "hevc", "hevc"},
+      {"libx265", "crf23 medium", "-preset medium -crf 23 -x265-params log-level=error", y420,
+       "hevc", "hevc", "hevc"},
+      {"libx265", "crf28 medium", "-preset medium -crf 28 -x265-params log-level=error", y420,
+       "hevc", "hevc", "hevc"},
+      {"libx265", "crf23 zerolatency",
+       "-preset medium -tune zerolatency -crf 23 -x265-params log-level=error", y420, "hevc",
+       "hevc", "hevc"},
       // AV1 (SVT-AV1, preset 8: its speed for live coding on a CPU).
       {"libsvtav1", "crf30 preset8", "-preset 8 -crf 30", y420, "obu", "obu", "obu", true},
       {"libsvtav1", "crf40 preset8", "-preset 8 -crf 40", y420, "obu", "obu", "obu", true},
   };
   std::vector<std::unique_ptr<VideoCodec>> out;
-  for (FfmpegSetting& s : settings) out.push_back(std::make_unique<FfmpegCodec>(std::move(s), options));
+  for (FfmpegSetting& s : settings)
+    out.push_back(std::make_unique<FfmpegCodec>(std::move(s), options));
   return out;
 }
 

@@ -4,9 +4,9 @@
 // encoder's derived frames bit for bit, or the run fails.
 #include <chrono>
 
-#include "video_codec.h"
 #include "decoder/decoder.h"
 #include "encoder/encoder.h"
+#include "video_codec.h"
 
 namespace ibrac::video {
 namespace {
@@ -23,7 +23,8 @@ class IbracCodec : public VideoCodec {
   std::string setting() const override { return "default"; }
 
   StatusOr<CodingReport> run(const Sequence& seq, const FrameSink& sink) override {
-    IBRAC_ASSIGN_OR_RETURN(auto enc, Encoder::create(seq.renderer, seq.width, seq.height, EncoderConfig{}));
+    IBRAC_ASSIGN_OR_RETURN(auto enc,
+                           Encoder::create(seq.renderer, seq.width, seq.height, EncoderConfig{}));
     Decoder dec;
     const std::vector<uint8_t> header = enc->sequence_header();
     IBRAC_RETURN_IF_ERROR(dec.set_sequence_header(header));
@@ -42,7 +43,8 @@ class IbracCodec : public VideoCodec {
       IBRAC_RETURN_IF_ERROR(dec.decode_frame(f.record, offset, &out));
       rep.decode_seconds += seconds_since(t1);
       if (out.color.pixels != f.derived.pixels)
-        return corrupt("ibrac: the decoder's frame " + std::to_string(i) + " differs from the encoder's");
+        return corrupt("ibrac: the decoder's frame " + std::to_string(i) +
+                       " differs from the encoder's");
       IBRAC_RETURN_IF_ERROR(sink(i, out.color));
 
       offset += f.record.size();
@@ -56,6 +58,8 @@ class IbracCodec : public VideoCodec {
 
 }  // namespace
 
-std::unique_ptr<VideoCodec> make_ibrac_codec() { return std::make_unique<IbracCodec>(); }
+std::unique_ptr<VideoCodec> make_ibrac_codec() {
+  return std::make_unique<IbracCodec>();
+}
 
 }  // namespace ibrac::video

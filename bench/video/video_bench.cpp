@@ -108,9 +108,9 @@ void write_summary_csv(const std::string& path, const std::vector<Summary>& rows
     o << s.codec << ',' << s.setting << ',' << num(s.bpp, 5) << ',' << num(s.mean_psnr, 3) << ','
       << num(s.min_psnr, 3) << ',' << num(s.rep.encode_seconds, 3) << ',' << s.psnr.size() << ','
       << s.lossless << ',' << num(s.sequence_psnr, 3) << ','
-      << (s.intra >= 0 ? std::to_string(s.intra) : std::string()) << ',' << num(s.intra_bpp, 5) << ','
-      << num(s.inter_bpp, 5) << ',' << num(s.inter_psnr, 3) << ',' << s.rep.total_bytes << ','
-      << num(s.rep.server_seconds, 3) << ',' << num(s.rep.decode_seconds, 3) << '\n';
+      << (s.intra >= 0 ? std::to_string(s.intra) : std::string()) << ',' << num(s.intra_bpp, 5)
+      << ',' << num(s.inter_bpp, 5) << ',' << num(s.inter_psnr, 3) << ',' << s.rep.total_bytes
+      << ',' << num(s.rep.server_seconds, 3) << ',' << num(s.rep.decode_seconds, 3) << '\n';
   }
 }
 
@@ -139,9 +139,9 @@ void print_table(const std::vector<Summary>& rows) {
     std::printf("%-10s %-20s %8s %7s %7s %4s %8s %8s %7s %8s %8s %7s\n", s.codec.c_str(),
                 s.setting.c_str(), num(s.bpp, 4).c_str(), num(s.mean_psnr, 2).c_str(),
                 num(s.min_psnr, 2).c_str(), s.intra >= 0 ? std::to_string(s.intra).c_str() : "",
-                num(s.intra_bpp, 3).c_str(), num(s.inter_bpp, 4).c_str(), num(s.inter_psnr, 2).c_str(),
-                num(s.rep.encode_seconds, 2).c_str(), num(s.rep.server_seconds, 2).c_str(),
-                num(s.rep.decode_seconds, 2).c_str());
+                num(s.intra_bpp, 3).c_str(), num(s.inter_bpp, 4).c_str(),
+                num(s.inter_psnr, 2).c_str(), num(s.rep.encode_seconds, 2).c_str(),
+                num(s.rep.server_seconds, 2).c_str(), num(s.rep.decode_seconds, 2).c_str());
   }
 }
 
@@ -175,18 +175,24 @@ int main(int argc, char** argv) {
   app.add_option("--quality", quality, "Render quality: fast or high")->capture_default_str();
   app.add_option("--codecs", codecs, "Comma-separated parts of codec names to run (default: all)");
   app.add_option("--threads", threads, "ffmpeg threads")->capture_default_str();
-  app.add_option("--work-dir", work_dir, "Folder for coded files and ffmpeg logs (default: a temp folder)");
+  app.add_option("--work-dir", work_dir,
+                 "Folder for coded files and ffmpeg logs (default: a temp folder)");
   app.add_flag("--keep", keep, "Keep the coded files");
   app.add_option("--csv", csv, "Write one row per codec setting to this file");
-  app.add_option("--frames-csv", frames_csv, "Write one row per codec setting and frame to this file");
-  app.add_option("--dump-frame", dump_frame, "Write this frame of the source and of every codec as PNG");
-  app.add_option("--dump-dir", dump_dir, "Folder for --dump-frame's PNGs (default: the current one)");
+  app.add_option("--frames-csv", frames_csv,
+                 "Write one row per codec setting and frame to this file");
+  app.add_option("--dump-frame", dump_frame,
+                 "Write this frame of the source and of every codec as PNG");
+  app.add_option("--dump-dir", dump_dir,
+                 "Folder for --dump-frame's PNGs (default: the current one)");
   CLI11_PARSE(app, argc, argv);
   if (label.empty()) label = scene_spec;
   signal(SIGPIPE, SIG_IGN);  // an encoder that dies must give an error, not kill the harness
 
   if (work_dir.empty())
-    work_dir = (std::filesystem::temp_directory_path() / ("ibrac-video-" + std::to_string(getpid()))).string();
+    work_dir =
+        (std::filesystem::temp_directory_path() / ("ibrac-video-" + std::to_string(getpid())))
+            .string();
   std::error_code ec;
   std::filesystem::create_directories(work_dir, ec);
   if (ec) {
@@ -248,8 +254,8 @@ int main(int argc, char** argv) {
   bool failed = false;
   for (size_t k = 0; k < run.size(); ++k) {
     VideoCodec* c = run[k];
-    std::fprintf(stderr, "%s: [%zu/%zu] %s %s ... ", label.c_str(), k + 1, run.size(), c->name().c_str(),
-                 c->setting().c_str());
+    std::fprintf(stderr, "%s: [%zu/%zu] %s %s ... ", label.c_str(), k + 1, run.size(),
+                 c->name().c_str(), c->setting().c_str());
     Summary s;
     s.codec = c->name();
     s.setting = c->setting();
@@ -257,7 +263,8 @@ int main(int argc, char** argv) {
     s.psnr.assign(seq.frames.size(), 0);
     // The judge: the same code for every codec.
     FrameSink judge = [&](size_t i, const ColorImage& decoded) -> Status {
-      if (decoded.width != width || decoded.height != height) return corrupt("decoded frame has the wrong size");
+      if (decoded.width != width || decoded.height != height)
+        return corrupt("decoded frame has the wrong size");
       s.mse[i] = mse_rgb(decoded, seq.frames[i]);
       s.psnr[i] = psnr_rgb(decoded, seq.frames[i]);
       if (dumping && static_cast<int>(i) == dump_frame) {
@@ -282,8 +289,10 @@ int main(int argc, char** argv) {
   }
   if (!keep) std::filesystem::remove_all(work_dir, ec);
 
-  std::printf("scene %s, %dx%d, %s %d frames at %.1f deg, quality %s; ground truth rendered in %.1f s\n",
-              label.c_str(), width, height, path.c_str(), frames, step, quality.c_str(), seq.render_seconds);
+  std::printf(
+      "scene %s, %dx%d, %s %d frames at %.1f deg, quality %s; ground truth rendered in %.1f s\n",
+      label.c_str(), width, height, path.c_str(), frames, step, quality.c_str(),
+      seq.render_seconds);
   print_table(rows);
   if (!csv.empty()) write_summary_csv(csv, rows);
   if (!frames_csv.empty()) write_frames_csv(frames_csv, rows, pixels);

@@ -29,11 +29,11 @@ struct Sequence {
 };
 
 struct CodingReport {
-  size_t total_bytes = 0;            // the whole stream, headers included
-  std::vector<size_t> frame_bytes;   // per frame in display order; empty when unknown
-  std::vector<char> frame_types;     // 'I', 'P', 'B' ('?' when unknown); empty when unknown
-  double encode_seconds = 0;         // the codec's own work, rendering excluded
-  double server_seconds = 0;         // everything the server does, rendering included
+  size_t total_bytes = 0;           // the whole stream, headers included
+  std::vector<size_t> frame_bytes;  // per frame in display order; empty when unknown
+  std::vector<char> frame_types;    // 'I', 'P', 'B' ('?' when unknown); empty when unknown
+  double encode_seconds = 0;        // the codec's own work, rendering excluded
+  double server_seconds = 0;        // everything the server does, rendering included
   double decode_seconds = 0;
 };
 
