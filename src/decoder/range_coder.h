@@ -21,7 +21,7 @@ struct Prob {
 };
 
 inline constexpr int kProbBits = 11;
-inline constexpr int kProbAdaptShift = 5;
+inline constexpr int kProbAdaptShift = 4;
 inline constexpr uint32_t kRangeTop = 1u << 24;
 
 class RangeDecoder {

@@ -22,12 +22,13 @@
 namespace ibrac {
 
 struct ResidualModels {
-  static constexpr int kKnown = 3;
   Prob copy[4][2];        // [palette size - 1][previous residual pixel was a copy]
   Prob copy_index[4][3];  // truncated unary over the palette
-  SignedModel green[2][kKnown][kActivityBuckets];
-  SignedModel red[2][kKnown][kActivityBuckets][3];
-  SignedModel blue[2][kKnown][kActivityBuckets][3];
+  // Color errors by activity only: a P-frame holds a few thousand residual pixels, too few to
+  // fill finer contexts (splitting by neighbour count or estimate measured no gain).
+  SignedModel green[kActivityBuckets];
+  SignedModel red[kActivityBuckets][3];
+  SignedModel blue[kActivityBuckets][3];
   Prob depth_background[4];
   SignedModel depth[2][kActivityBuckets];
 };
@@ -134,14 +135,13 @@ bool code_residual(C& c, ResidualFrame& f, const std::vector<uint32_t>& pixels,
       pb = median_of(bs, n);
     }
     if (!copied) {
-      const int kn = n == 0 ? 0 : (n <= 3 ? 1 : 2);
       const int a = activity_bucket(spread);
-      const int eg = code_signed(c, m.green[has_est][kn][a], wrap8(t.g - pg), &corrupt);
+      const int eg = code_signed(c, m.green[a], wrap8(t.g - pg), &corrupt);
       const int g = (pg + eg) & 255;
       const int gb = eg == 0 ? 0 : (std::abs(eg) <= 4 ? 1 : 2);
       const int pr2 = clamp8(pr + eg), pb2 = clamp8(pb + eg);
-      const int er = code_signed(c, m.red[has_est][kn][a][gb], wrap8(t.r - pr2), &corrupt);
-      const int eb = code_signed(c, m.blue[has_est][kn][a][gb], wrap8(t.b - pb2), &corrupt);
+      const int er = code_signed(c, m.red[a][gb], wrap8(t.r - pr2), &corrupt);
+      const int eb = code_signed(c, m.blue[a][gb], wrap8(t.b - pb2), &corrupt);
       out = Rgb8{static_cast<uint8_t>((pr2 + er) & 255), static_cast<uint8_t>(g),
                      static_cast<uint8_t>((pb2 + eb) & 255)};
     }
