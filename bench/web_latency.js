@@ -90,12 +90,12 @@ h.run('web_latency', 30 * 60 * 1000, async () => {
   summary.ratio_png = summary.png_mean / summary.bytes_mean;
 
   const f1 = (x) => (Number.isFinite(x) ? x.toFixed(1) : '-');
-  const kb = (x) => (x / 1000).toFixed(1) + ' kB';
+  const kb = (x) => (Number.isFinite(x) ? (x / 1000).toFixed(1) + ' kB' : '-');
   console.log(`\n${opts.scene} ${opts.size} quality ${opts.quality} ${summary.extra}: ${steps} steps of ${stepDeg} deg, ` +
               `${P.length} P-frames, ${I.length} I-frames`);
   console.log(`camera -> frame on canvas   median ${f1(summary.latency_median_ms)} ms (P-frames ${f1(summary.latency_p_median_ms)} ms), p90 ${f1(summary.latency_p90_ms)} ms`);
   console.log(`server encode               P median ${f1(summary.encode_p_median_ms)} ms, I median ${f1(summary.encode_i_median_ms)} ms`);
-  console.log(`wasm decode in Chromium     P median ${summary.decode_p_median_ms.toFixed(2)} ms (${f1(summary.decode_p_fps)} fps), ` +
+  console.log(`wasm decode in Chromium     P median ${f1(summary.decode_p_median_ms)} ms (${f1(summary.decode_p_fps)} fps), ` +
               `I median ${f1(summary.decode_i_median_ms)} ms; all frames ${f1(summary.decode_fps)} fps`);
   console.log(`bytes per step              IBRAC ${kb(summary.bytes_mean)} (${bpp(summary.bytes_mean).toFixed(3)} bpp; P median ${kb(summary.bytes_p_median)}, I median ${kb(summary.bytes_i_median)})`);
   console.log(`                            on the wire with the JSON headers ${kb(summary.wire_bytes_mean)}`);
@@ -105,7 +105,8 @@ h.run('web_latency', 30 * 60 * 1000, async () => {
     const keys = Object.keys(summary);
     const exists = fs.existsSync(opts.csv);
     fs.mkdirSync(path.dirname(opts.csv), { recursive: true });
-    const fmt = (v) => (typeof v === 'number' ? (Number.isInteger(v) ? String(v) : v.toFixed(3)) : '"' + v + '"');
+    const fmt = (v) => (typeof v !== 'number' ? '"' + v + '"'
+      : !Number.isFinite(v) ? '' : Number.isInteger(v) ? String(v) : v.toFixed(3));
     fs.appendFileSync(opts.csv, (exists ? '' : keys.join(',') + '\n') + keys.map((k) => fmt(summary[k])).join(',') + '\n');
     console.log('appended to ' + opts.csv);
   }

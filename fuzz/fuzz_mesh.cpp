@@ -9,6 +9,7 @@
 // its largest side must be 2 with its lowest point at y = 0.
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 #include "fuzz_support.h"
 #include "gzip_util.h"
@@ -49,9 +50,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     } else {
       path = fuzz::write_temp_file(name, fuzz::gzip(in.span()));
       const StatusOr<std::string> back = read_gzip_file(path);
-      IBRAC_FUZZ_EXPECT(back.ok() && back->size() == in.size() &&
-                            std::equal(back->begin(), back->end(), in.data()),
-                        "gzip round trip failed: %s", back.status().message().c_str());
+      IBRAC_FUZZ_EXPECT(back.ok(), "gzip round trip failed: %s", back.status().message().c_str());
+      IBRAC_FUZZ_EXPECT(back->size() == in.size() && std::memcmp(back->data(), in.data(), in.size()) == 0,
+                        "gzip round trip gave %zu bytes for %zu", back->size(), in.size());
     }
   } else {
     path = fuzz::write_temp_file(name, in.span());

@@ -20,7 +20,7 @@ namespace ibrac {
 // The default smoothness threshold: a relative jump in inverse depth between two neighbouring
 // samples of the walk (docs/bitstream.md 6.5). Scale-free, so one value serves every scene;
 // chosen from the tolerance sweep in docs/results.md.
-inline constexpr double kDefaultTolerance = 0.02;
+inline constexpr double kDefaultTolerance = 0.05;
 // 12 bits of inverse depth resolve 1/4000 of the scene's depth range: far finer than the
 // tolerance needs, and 16 bits spend 4 more bits per pixel of every I-frame on noise.
 inline constexpr int kDefaultDepthBits = 12;

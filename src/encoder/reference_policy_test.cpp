@@ -45,9 +45,9 @@ TEST(ReferencePolicy, MaxResidualStartsANewReference) {
   cfg.max_residual = 1.0;
   const std::string never = types_of(cfg, 4.0, 8);
   EXPECT_EQ(never, "IPPPPPPP");
-  cfg.max_residual = 0.05;  // the residual grows as the camera turns away
+  cfg.max_residual = 0.04;  // the residual grows as the camera turns away
   const std::string often = types_of(cfg, 4.0, 8);
-  // 3%, 4%, then 5.9% > 5%: the fourth frame starts a new reference, and so on.
+  // 2.3%, 3.5%, then 4.8% > 4%: the fourth frame starts a new reference, and so on.
   EXPECT_EQ(often, "IPPIPPIP");
 }
 

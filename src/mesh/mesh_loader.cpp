@@ -14,6 +14,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <string_view>
 #include <unordered_map>
 #include <utility>
 
@@ -66,6 +67,37 @@ Status check_regular_file(const std::string& path) {
   if (ec || !std::filesystem::exists(st)) return not_found(path + ": no such file");
   if (!std::filesystem::is_regular_file(st)) return invalid_argument(path + ": not a regular file");
   return Status::Ok();
+}
+
+// Assimp 5.2's PLY reader loops forever on a header that never ends: a file without an
+// "end_header" line is refused before assimp sees it. Lines end at \n, \r, \f or NUL, as in
+// assimp's own line reader.
+constexpr size_t kMaxPlyHeaderBytes = size_t{1} << 20;
+
+bool ply_header_ends(std::string_view head) {
+  size_t pos = 0;
+  while (pos < head.size()) {
+    size_t end = head.find_first_of(std::string_view("\n\r\f\0", 4), pos);
+    if (end == std::string_view::npos) end = head.size();
+    std::string_view line = head.substr(pos, end - pos);
+    const size_t first = line.find_first_not_of(" \t");
+    if (first != std::string_view::npos) {
+      line.remove_prefix(first);
+      if (line.starts_with("end_header") &&
+          (line.size() == 10 || line[10] == ' ' || line[10] == '\t'))
+        return true;
+    }
+    pos = end + 1;
+  }
+  return false;
+}
+
+std::string read_head(const std::string& path, size_t max_bytes) {
+  std::string head(max_bytes, '\0');
+  std::ifstream f(path, std::ios::binary);
+  f.read(head.data(), static_cast<std::streamsize>(head.size()));
+  head.resize(static_cast<size_t>(f.gcount()));
+  return head;
 }
 
 // Welds vertices by exact position: STL and assimp's OBJ reader store every corner on its own.
@@ -306,6 +338,12 @@ StatusOr<TriangleMesh> read_mesh_file(const std::string& path) {
   if (ext.gzipped) {
     IBRAC_ASSIGN_OR_RETURN(inflated, read_gzip_file(path));
     if (inflated.empty()) return corrupt(path + ": the file holds no triangles (empty)");
+  }
+  if (ext.inner == ".ply") {
+    const std::string head = ext.gzipped ? inflated.substr(0, kMaxPlyHeaderBytes)
+                                         : read_head(path, kMaxPlyHeaderBytes);
+    if (!ply_header_ends(head))
+      return corrupt(path + ": PLY header has no end_header line in its first 1 MiB");
   }
   Assimp::Importer importer;
   // Positions are all we use; the rest would only cost memory. Vertices are joined by

@@ -90,7 +90,13 @@ StatusOr<NrrdClaim> read_claim(const std::string& path, uint64_t size) {
       const std::vector<uint8_t> text,
       volume_internal::read_file_range(path, 0, std::min(size, kMaxHeaderBytes)));
   const std::string s(text.begin(), text.end());
-  if (s.rfind("NRRD000", 0) != 0) return corrupt("not a NRRD file (no NRRD000x magic)");
+  // The first line must be exactly one of the magics teem knows (NRRD0001..NRRD0006): on any
+  // other line teem does not fail but reads the file as another format (plain text numbers),
+  // which these checks have not vetted and whose error paths leak.
+  std::string magic = s.substr(0, s.find('\n'));
+  if (!magic.empty() && magic.back() == '\r') magic.pop_back();
+  if (magic.size() != 8 || magic.rfind("NRRD000", 0) != 0 || magic[7] < '1' || magic[7] > '6')
+    return corrupt("not a NRRD file (no NRRD000x magic)");
   std::map<std::string, std::string> fields;
   size_t pos = s.find('\n');
   if (pos == std::string::npos) return corrupt("header has no line end");

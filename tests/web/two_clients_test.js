@@ -40,7 +40,8 @@ function checkCamera(frame, view) {
 }
 
 h.run('web_two_clients', 80000, async () => {
-  const server = await h.startServer(a.ibrac, ['--size', W + 'x' + H, '--quality', 'fast']);
+  const server = await h.startServer(a.ibrac, ['--size', W + 'x' + H, '--quality', 'fast',
+                                              '--scene', 'builtin:volume', '--scene', 'builtin:mesh']);
   const c1 = await client(server), c2 = await client(server);
   // Each gets its own first I-frame for the default view.
   await h.waitFor(() => (c1.frames.length && c2.frames.length) || undefined, 'first frames');
@@ -86,6 +87,19 @@ h.run('web_two_clients', 80000, async () => {
   assert.strictEqual(restarted.msg.frame, 0);
   assert.strictEqual(c2.s.stream.tolerance, 0.1);
   checkCamera(restarted, views2[views2.length - 1]);
+
+  // A scene switch: a new stream of the other scene, at its default view, for this client only.
+  assert.deepStrictEqual(c1.s.hello.scenes.map((x) => x.name), ['builtin:volume', 'builtin:mesh']);
+  const sceneId = c1.s.sendScene('builtin:mesh');
+  const switched = await h.waitFor(() => c1.frames.find((f) => f.msg.id === sceneId), 'scene answer');
+  assert.strictEqual(c1.s.stream.scene, 'builtin:mesh');
+  assert.strictEqual(c1.s.stream.scene_index, 1);
+  assert.strictEqual(switched.msg.frame_type, 'I');
+  assert.ok(switched.info.hashOk);
+  checkCamera(switched, c1.s.stream.default_view);
+  assert.strictEqual(c2.s.stream.scene, 'builtin:volume', 'the other session keeps its scene');
+  const after = await look(c2, views2[0]);
+  assert.ok(after.info.hashOk);
 
   c1.s.close();
   c2.s.close();
