@@ -69,27 +69,101 @@ Status check_regular_file(const std::string& path) {
   return Status::Ok();
 }
 
-// Assimp 5.2's PLY reader loops forever on a header that never ends: a file without an
-// "end_header" line is refused before assimp sees it. Lines end at \n, \r, \f or NUL, as in
-// assimp's own line reader.
-constexpr size_t kMaxPlyHeaderBytes = size_t{1} << 20;
+// Checks made before assimp sees a PLY or OFF file, for what assimp 5.2 itself gets wrong: its
+// PLY reader loops forever on a header with no "end_header" line, and both readers allocate
+// the element counts their headers claim before reading any data. A count larger than the
+// file's size in bytes (each element takes at least one) is refused. A header line starts
+// after a \n only (assimp's line reader skips from a \r, \f or NUL to the next \n), and
+// numbers are read as assimp's strtoul10 reads them (leading digits, 32 bits).
+constexpr size_t kMaxHeaderBytes = size_t{1} << 20;
 
-bool ply_header_ends(std::string_view head) {
+uint32_t leading_number(std::string_view s, size_t* pos) {
+  uint32_t v = 0;
+  while (*pos < s.size() && s[*pos] >= '0' && s[*pos] <= '9')
+    v = v * 10 + static_cast<uint32_t>(s[(*pos)++] - '0');
+  return v;
+}
+
+std::string count_too_large(const std::string& path, const char* what, uint32_t count,
+                            uint64_t file_bytes) {
+  return path + ": " + what + " header claims " + std::to_string(count) + " elements, more than a " +
+         std::to_string(file_bytes) + "-byte file can hold";
+}
+
+Status check_ply_header(const std::string& path, std::string_view head, uint64_t file_bytes) {
   size_t pos = 0;
   while (pos < head.size()) {
-    size_t end = head.find_first_of(std::string_view("\n\r\f\0", 4), pos);
+    size_t end = head.find('\n', pos);
     if (end == std::string_view::npos) end = head.size();
     std::string_view line = head.substr(pos, end - pos);
-    const size_t first = line.find_first_not_of(" \t");
-    if (first != std::string_view::npos) {
-      line.remove_prefix(first);
-      if (line.starts_with("end_header") &&
-          (line.size() == 10 || line[10] == ' ' || line[10] == '\t'))
-        return true;
-    }
     pos = end + 1;
+    const size_t first = line.find_first_not_of(" \t");
+    if (first == std::string_view::npos) continue;
+    line.remove_prefix(first);
+    auto keyword = [&](std::string_view k) {
+      return line.starts_with(k) && (line.size() == k.size() ||
+                                     std::string_view(" \t\r\f\0", 5).find(line[k.size()]) !=
+                                         std::string_view::npos);
+    };
+    if (keyword("end_header")) return Status::Ok();
+    if (keyword("element")) {
+      // "element NAME COUNT"
+      size_t p = line.find_first_not_of(" \t", 7);
+      if (p != std::string_view::npos) p = line.find_first_of(" \t", p);
+      if (p != std::string_view::npos) p = line.find_first_not_of(" \t", p);
+      if (p == std::string_view::npos) continue;
+      const uint32_t count = leading_number(line, &p);
+      if (count > file_bytes) return limit_exceeded(count_too_large(path, "PLY", count, file_bytes));
+    }
   }
-  return false;
+  return corrupt(path + ": PLY header has no end_header line in its first 1 MiB");
+}
+
+Status check_off_header(const std::string& path, std::string_view head, uint64_t file_bytes) {
+  size_t p = 0;
+  auto next_token = [&] {
+    while (p < head.size()) {
+      const char c = head[p];
+      if (c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\f') {
+        ++p;
+      } else if (c == '#') {
+        while (p < head.size() && head[p] != '\n') ++p;
+      } else {
+        break;
+      }
+    }
+  };
+  next_token();
+  // [ST][C][N][4][n]OFF, optional; "n" puts the dimension before the counts.
+  size_t q = p;
+  auto take = [&](std::string_view t) {
+    if (head.substr(q).starts_with(t)) {
+      q += t.size();
+      return true;
+    }
+    return false;
+  };
+  take("ST");
+  take("C");
+  take("N");
+  take("4");
+  const bool dimension = take("n");
+  if (take("OFF")) {
+    p = q;
+    next_token();
+    if (dimension) {
+      leading_number(head, &p);
+      next_token();
+    }
+  } else {
+    p = 0;
+  }
+  const uint32_t vertices = leading_number(head, &p);
+  next_token();
+  const uint32_t faces = leading_number(head, &p);
+  for (const uint32_t count : {vertices, faces})
+    if (count > file_bytes) return limit_exceeded(count_too_large(path, "OFF", count, file_bytes));
+  return Status::Ok();
 }
 
 std::string read_head(const std::string& path, size_t max_bytes) {
@@ -339,11 +413,17 @@ StatusOr<TriangleMesh> read_mesh_file(const std::string& path) {
     IBRAC_ASSIGN_OR_RETURN(inflated, read_gzip_file(path));
     if (inflated.empty()) return corrupt(path + ": the file holds no triangles (empty)");
   }
-  if (ext.inner == ".ply") {
-    const std::string head = ext.gzipped ? inflated.substr(0, kMaxPlyHeaderBytes)
-                                         : read_head(path, kMaxPlyHeaderBytes);
-    if (!ply_header_ends(head))
-      return corrupt(path + ": PLY header has no end_header line in its first 1 MiB");
+  if (ext.inner == ".ply" || ext.inner == ".off") {
+    uint64_t bytes = inflated.size();
+    if (!ext.gzipped) {
+      std::error_code ec;
+      bytes = std::filesystem::file_size(path, ec);
+      if (ec) return io_error(path + ": cannot get the file size: " + ec.message());
+    }
+    const std::string head =
+        ext.gzipped ? inflated.substr(0, kMaxHeaderBytes) : read_head(path, kMaxHeaderBytes);
+    IBRAC_RETURN_IF_ERROR(ext.inner == ".ply" ? check_ply_header(path, head, bytes)
+                                              : check_off_header(path, head, bytes));
   }
   Assimp::Importer importer;
   // Positions are all we use; the rest would only cost memory. Vertices are joined by
@@ -357,22 +437,43 @@ StatusOr<TriangleMesh> read_mesh_file(const std::string& path) {
   importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE,
                               aiPrimitiveType_POINT | aiPrimitiveType_LINE);
   importer.SetPropertyBool(AI_CONFIG_IMPORT_NO_SKELETON_MESHES, true);
-  const unsigned flags = aiProcess_ValidateDataStructure | aiProcess_RemoveComponent |
-                         aiProcess_Triangulate | aiProcess_SortByPType;
+  // Read and validate first, triangulate after: assimp 5.2's TriangulateProcess aborts the
+  // whole process on an assertion when a mesh has empty faces (its PLY reader makes them from a
+  // malformed file; validation lets them through) or when mPrimitiveTypes claims polygons the
+  // mesh does not have. Such files are refused, and the flags recomputed from the faces.
+  const unsigned read_flags = aiProcess_ValidateDataStructure | aiProcess_RemoveComponent;
   const aiScene* scene = nullptr;
+  bool empty_face = false;
   try {
     if (ext.gzipped) {
-      scene = importer.ReadFileFromMemory(inflated.data(), inflated.size(), flags,
+      scene = importer.ReadFileFromMemory(inflated.data(), inflated.size(), read_flags,
                                           ext.inner.substr(1).c_str());
     } else {
-      scene = importer.ReadFile(path, flags);
+      scene = importer.ReadFile(path, read_flags);
     }
+    for (unsigned i = 0; scene && i < scene->mNumMeshes; ++i) {
+      aiMesh* mesh = scene->mMeshes[i];  // the importer's own scene, not a copy
+      if (!mesh) continue;
+      unsigned types = 0;
+      for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
+        const unsigned n = mesh->mFaces[f].mNumIndices;
+        empty_face = empty_face || n == 0;
+        types |= n == 1   ? unsigned{aiPrimitiveType_POINT}
+                 : n == 2 ? unsigned{aiPrimitiveType_LINE}
+                 : n == 3 ? unsigned{aiPrimitiveType_TRIANGLE}
+                          : unsigned{aiPrimitiveType_POLYGON};
+      }
+      mesh->mPrimitiveTypes = types;
+    }
+    if (scene && !empty_face)
+      scene = importer.ApplyPostProcessing(aiProcess_Triangulate | aiProcess_SortByPType);
   } catch (const std::exception& e) {
     return corrupt(path + ": assimp: " + one_line(e.what()));
   } catch (...) {
     return corrupt(path + ": assimp failed");
   }
   if (!scene) return corrupt(path + ": assimp: " + one_line(importer.GetErrorString()));
+  if (empty_face) return corrupt(path + ": a face has no vertices");
   MeshCollector collector(path, scene);
   IBRAC_RETURN_IF_ERROR(collector.collect());
   return collector.take();

@@ -21,9 +21,12 @@ constexpr int kBins = 256;
 // Opacities are capped just below 1 so that extinction stays finite.
 constexpr double kMaxOpacity = 1.0 - 1e-6;
 
-// Blinn-Phong constants. The light sits above and to the left of the camera, fixed in view
-// space, so every frame is lit the same way relative to the viewer.
-constexpr double kLightRight = -0.35, kLightUp = 0.45;
+// Blinn-Phong constants. The light is fixed in the world, mostly overhead (+y), a little to the
+// left (-x) and front (+z), so that an orbit around the vertical axis sees every side lit
+// alike. Not a headlight: a light that turns with the camera changes every pixel's shade with
+// every view, which the image-based renderer cannot predict (on brainsmall.den a headlight
+// cost 1.2 dB of PSNR on the same path; docs/results.md).
+constexpr double kLightRight = -0.35, kLightUp = 0.45;  // world x and z components of the light
 constexpr float kAmbient = 0.28f, kDiffuse = 0.72f, kSpecular = 0.3f;
 // Gradient magnitude (value change per kTfReferenceLength) at which shading is fully applied;
 // weaker gradients (homogeneous tissue, noise) fade towards the unshaded color, since their
@@ -306,7 +309,7 @@ VolumeTrace VolumeRenderer::trace(const Camera& camera, int x, int y) const {
   const bool shading = settings_.shading;
   Vec3 light, half;
   if (shading) {
-    light = normalize(camera.forward * -1.0 + camera.up * kLightUp + camera.right * kLightRight);
+    light = normalize(Vec3{kLightRight, 1.0, kLightUp});  // world space, see kLightRight
     half = normalize(light + d * (-1.0 / dlen));
   }
   const Vec3 view = d * (-1.0 / dlen);
