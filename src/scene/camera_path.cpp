@@ -354,6 +354,13 @@ StatusOr<std::vector<Camera>> make_camera_path(const PathSpec& spec, const Aabb&
 
 StatusOr<Camera> parse_camera(const std::string& text, int width, int height) {
   const std::string what = "--camera";
+  // Parts of the text are quoted in error messages, which must stay one line.
+  for (const char ch : text) {
+    const unsigned char u = static_cast<unsigned char>(ch);
+    if ((u < 0x20 && u != '\t') || u == 0x7f)
+      return invalid_argument(what + ": contains a control character (expected " +
+                              "\"eye=X,Y,Z;target=X,Y,Z[;up=X,Y,Z][;fov=DEG]\")");
+  }
   bool has_eye = false, has_target = false, has_up = false, has_fov = false;
   Vec3 eye, target, up{0, 1, 0};
   double fov = kDefaultFovDegrees;
