@@ -53,6 +53,9 @@ if(IBRAC_FUZZ)
     # -runs=0: run every corpus file once, then stop.
     add_test(NAME fuzz_replay_${t}
              COMMAND ibrac_fuzz_${t} -runs=0 ${ibrac_fuzz_dir}/corpus/${t})
+    # Third-party leaks we cannot avoid, each explained in the file.
+    set_tests_properties(fuzz_replay_${t} PROPERTIES TIMEOUT 120
+                         ENVIRONMENT "LSAN_OPTIONS=suppressions=${ibrac_fuzz_dir}/lsan.supp")
   endforeach()
 else()
   foreach(t IN LISTS ibrac_fuzz_targets)
@@ -60,5 +63,7 @@ else()
     target_link_libraries(ibrac_fuzz_replay_${t} PRIVATE ibrac_fuzz_support ${ibrac_fuzz_libs_${t}})
     add_test(NAME fuzz_replay_${t}
              COMMAND ibrac_fuzz_replay_${t} ${ibrac_fuzz_dir}/corpus/${t})
+    # A hang reproducer must fail the test, not stall the suite.
+    set_tests_properties(fuzz_replay_${t} PROPERTIES TIMEOUT 60)
   endforeach()
 endif()

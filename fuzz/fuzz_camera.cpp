@@ -4,8 +4,8 @@
 // (camera_check.h).
 #include <string>
 
-#include "fuzz_support.h"
 #include "camera_check.h"
+#include "fuzz_support.h"
 #include "scene/camera_path.h"
 
 using namespace ibrac;

@@ -37,8 +37,8 @@ struct Result {
   DecodedFrame frame;
 };
 
-std::vector<Result> decode_all(std::span<const uint8_t> file, const std::vector<RecordSpan>& records,
-                               int threads, bool preview) {
+std::vector<Result> decode_all(std::span<const uint8_t> file,
+                               const std::vector<RecordSpan>& records, int threads, bool preview) {
   std::vector<Result> results;
   Decoder decoder(DecoderOptions{threads, kMaxPixels});
   const Status hs = decoder.set_sequence_header(file);

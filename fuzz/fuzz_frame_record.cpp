@@ -30,13 +30,14 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const Status s = parse_frame_record(in.span(), offset, seq, &h);
   fuzz::expect_one_line(s);
   if (!s.ok()) return 0;
-  IBRAC_FUZZ_EXPECT(h.payload.data() >= in.data() &&
-                        h.payload.data() + h.payload.size() <= in.data() + in.size(),
-                    "payload outside the record");
+  IBRAC_FUZZ_EXPECT(
+      h.payload.data() >= in.data() && h.payload.data() + h.payload.size() <= in.data() + in.size(),
+      "payload outside the record");
   IBRAC_FUZZ_EXPECT(h.camera.width == seq.width && h.camera.height == seq.height,
                     "camera size differs from the header's");
   const std::vector<uint8_t> again = write_frame_record(h, h.payload);
-  IBRAC_FUZZ_EXPECT(again.size() == in.size() && std::memcmp(again.data(), in.data(), in.size()) == 0,
-                    "a parsed record does not write back to the same bytes");
+  IBRAC_FUZZ_EXPECT(
+      again.size() == in.size() && std::memcmp(again.data(), in.data(), in.size()) == 0,
+      "a parsed record does not write back to the same bytes");
   return 0;
 }

@@ -14,8 +14,10 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   fuzz::Input raw(data, size);
   const uint8_t options = raw.take_last();
   fuzz::Input in = raw.exact();
-  if (options & 2) fuzz::repair_stream(in.mutable_data(), in.size());
-  else if (options & 1) fuzz::repair_sequence_header(in.mutable_data(), in.size());
+  if (options & 2)
+    fuzz::repair_stream(in.mutable_data(), in.size());
+  else if (options & 1)
+    fuzz::repair_sequence_header(in.mutable_data(), in.size());
 
   StreamIndex index;
   const Status s = index_stream(in.span(), &index);
@@ -26,9 +28,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     IBRAC_FUZZ_EXPECT(r.offset >= end, "record at %llu overlaps the previous one",
                       static_cast<unsigned long long>(r.offset));
     IBRAC_FUZZ_EXPECT(r.bytes.data() == in.data() + r.offset, "record span is not at its offset");
-    IBRAC_FUZZ_EXPECT(r.bytes.size() >= 4 + kFrameFixedSize && r.offset + r.bytes.size() <= in.size(),
-                      "record at %llu has an impossible size",
-                      static_cast<unsigned long long>(r.offset));
+    IBRAC_FUZZ_EXPECT(
+        r.bytes.size() >= 4 + kFrameFixedSize && r.offset + r.bytes.size() <= in.size(),
+        "record at %llu has an impossible size", static_cast<unsigned long long>(r.offset));
     end = r.offset + r.bytes.size();
     FrameHeader h;
     fuzz::expect_one_line(parse_frame_record(r.bytes, r.offset, index.header, &h));

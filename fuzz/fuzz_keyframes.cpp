@@ -28,14 +28,16 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   StatusOr<std::vector<Camera>> cams = make_camera_path(spec, bounds, w, h);
   if (!cams.ok()) {
     // "--frames: ..." is about the option, every other error about the file.
-    if (cams.status().message().rfind("--frames", 0) == 0) fuzz::expect_one_line(cams.status());
-    else fuzz::expect_names_file(cams.status(), path);
+    if (cams.status().message().rfind("--frames", 0) == 0)
+      fuzz::expect_one_line(cams.status());
+    else
+      fuzz::expect_names_file(cams.status(), path);
     return 0;
   }
   IBRAC_FUZZ_EXPECT(!cams->empty(), "a path without cameras");
   if (spec.frames_given)
-    IBRAC_FUZZ_EXPECT(cams->size() == static_cast<size_t>(spec.frames), "%zu cameras for --frames %d",
-                      cams->size(), spec.frames);
+    IBRAC_FUZZ_EXPECT(cams->size() == static_cast<size_t>(spec.frames),
+                      "%zu cameras for --frames %d", cams->size(), spec.frames);
   // Long paths: a sample of the interpolated cameras (and the last), to keep executions fast.
   const size_t stride = cams->size() > 1000 ? 97 : 1;
   for (size_t i = 0; i < cams->size(); i += stride) fuzz::expect_streamable((*cams)[i], path);

@@ -25,8 +25,9 @@ void expect_valid_mesh(const TriangleMesh& m) {
                       "a non-finite position");
   for (const auto& t : m.triangles)
     for (uint32_t v : t) IBRAC_FUZZ_EXPECT(v < m.positions.size(), "index %u out of range", v);
-  IBRAC_FUZZ_EXPECT(m.material_of_triangle.empty() || m.material_of_triangle.size() == m.triangles.size(),
-                    "material list does not match the triangles");
+  IBRAC_FUZZ_EXPECT(
+      m.material_of_triangle.empty() || m.material_of_triangle.size() == m.triangles.size(),
+      "material list does not match the triangles");
   for (uint16_t k : m.material_of_triangle)
     IBRAC_FUZZ_EXPECT(k < std::max<size_t>(1, m.materials.size()), "material %u out of range", k);
 }
@@ -51,8 +52,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       path = fuzz::write_temp_file(name, fuzz::gzip(in.span()));
       const StatusOr<std::string> back = read_gzip_file(path);
       IBRAC_FUZZ_EXPECT(back.ok(), "gzip round trip failed: %s", back.status().message().c_str());
-      IBRAC_FUZZ_EXPECT(back->size() == in.size() && std::memcmp(back->data(), in.data(), in.size()) == 0,
-                        "gzip round trip gave %zu bytes for %zu", back->size(), in.size());
+      IBRAC_FUZZ_EXPECT(
+          back->size() == in.size() && std::memcmp(back->data(), in.data(), in.size()) == 0,
+          "gzip round trip gave %zu bytes for %zu", back->size(), in.size());
     }
   } else {
     path = fuzz::write_temp_file(name, in.span());
@@ -69,7 +71,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const double largest = std::max({e.x, e.y, e.z});
   IBRAC_FUZZ_EXPECT(std::fabs(largest - 2.0) < 1e-9 || largest == 0,
                     "placed mesh's largest side is %.17g", largest);
-  IBRAC_FUZZ_EXPECT(std::fabs(box.lo.y) < 1e-9, "placed mesh's lowest point is at y = %.17g", box.lo.y);
+  IBRAC_FUZZ_EXPECT(std::fabs(box.lo.y) < 1e-9, "placed mesh's lowest point is at y = %.17g",
+                    box.lo.y);
   add_ground_plane(&*mesh);
   expect_valid_mesh(*mesh);
   return 0;

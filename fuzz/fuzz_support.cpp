@@ -35,7 +35,8 @@ std::string write_temp_file(const std::string& name, std::span<const uint8_t> by
   static TempFolder folder;
   const std::string path = (folder.path / name).string();
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+  out.write(reinterpret_cast<const char*>(bytes.data()),
+            static_cast<std::streamsize>(bytes.size()));
   out.close();
   if (!out) {
     std::fprintf(stderr, "ibrac fuzz: cannot write %s\n", path.c_str());

@@ -21,15 +21,14 @@
 namespace ibrac::fuzz {
 
 // Aborts with a message: a property the library promises does not hold for this input.
-#define IBRAC_FUZZ_EXPECT(cond, ...)                                          \
-  do {                                                                        \
-    if (!(cond)) {                                                            \
-      std::fprintf(stderr, "%s:%d: fuzz property failed: %s\n", __FILE__,     \
-                   __LINE__, #cond);                                          \
-      std::fprintf(stderr, "  " __VA_ARGS__);                                 \
-      std::fprintf(stderr, "\n");                                             \
-      std::abort();                                                           \
-    }                                                                         \
+#define IBRAC_FUZZ_EXPECT(cond, ...)                                                        \
+  do {                                                                                      \
+    if (!(cond)) {                                                                          \
+      std::fprintf(stderr, "%s:%d: fuzz property failed: %s\n", __FILE__, __LINE__, #cond); \
+      std::fprintf(stderr, "  " __VA_ARGS__);                                               \
+      std::fprintf(stderr, "\n");                                                           \
+      std::abort();                                                                         \
+    }                                                                                       \
   } while (0)
 
 // The input in a heap block of exactly its size (as dav1d's fuzzer does), so that AddressSanitizer

@@ -14,9 +14,12 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const uint8_t options = raw.take_last();
   fuzz::Input in = raw.exact();
   std::string path;
-  if (options & 2) path = fuzz::write_temp_file("in.nii.gz", fuzz::gzip(in.span()));
-  else if (options & 4) path = fuzz::write_temp_file("in.nii.gz", in.span());
-  else path = fuzz::write_temp_file("in.nii", in.span());
+  if (options & 2)
+    path = fuzz::write_temp_file("in.nii.gz", fuzz::gzip(in.span()));
+  else if (options & 4)
+    path = fuzz::write_temp_file("in.nii.gz", in.span());
+  else
+    path = fuzz::write_temp_file("in.nii", in.span());
   fuzz::check_volume_file(path, RawVolumeOptions{}, (options & 1) != 0);
   return 0;
 }

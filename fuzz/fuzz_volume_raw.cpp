@@ -26,7 +26,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   std::string path;
   if (bz & 128) {
     path = (bx & 128) ? fuzz::write_temp_file("in.raw.gz", in.span())
-                    : fuzz::write_temp_file("in.raw.gz", fuzz::gzip(in.span()));
+                      : fuzz::write_temp_file("in.raw.gz", fuzz::gzip(in.span()));
   } else {
     path = fuzz::write_temp_file("in.raw", in.span());
   }

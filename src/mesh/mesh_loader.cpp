@@ -86,8 +86,8 @@ uint32_t leading_number(std::string_view s, size_t* pos) {
 
 std::string count_too_large(const std::string& path, const char* what, uint32_t count,
                             uint64_t file_bytes) {
-  return path + ": " + what + " header claims " + std::to_string(count) + " elements, more than a " +
-         std::to_string(file_bytes) + "-byte file can hold";
+  return path + ": " + what + " header claims " + std::to_string(count) +
+         " elements, more than a " + std::to_string(file_bytes) + "-byte file can hold";
 }
 
 Status check_ply_header(const std::string& path, std::string_view head, uint64_t file_bytes) {
@@ -101,9 +101,9 @@ Status check_ply_header(const std::string& path, std::string_view head, uint64_t
     if (first == std::string_view::npos) continue;
     line.remove_prefix(first);
     auto keyword = [&](std::string_view k) {
-      return line.starts_with(k) && (line.size() == k.size() ||
-                                     std::string_view(" \t\r\f\0", 5).find(line[k.size()]) !=
-                                         std::string_view::npos);
+      return line.starts_with(k) &&
+             (line.size() == k.size() ||
+              std::string_view(" \t\r\f\0", 5).find(line[k.size()]) != std::string_view::npos);
     };
     if (keyword("end_header")) return Status::Ok();
     if (keyword("element")) {
@@ -113,7 +113,8 @@ Status check_ply_header(const std::string& path, std::string_view head, uint64_t
       if (p != std::string_view::npos) p = line.find_first_not_of(" \t", p);
       if (p == std::string_view::npos) continue;
       const uint32_t count = leading_number(line, &p);
-      if (count > file_bytes) return limit_exceeded(count_too_large(path, "PLY", count, file_bytes));
+      if (count > file_bytes)
+        return limit_exceeded(count_too_large(path, "PLY", count, file_bytes));
     }
   }
   return corrupt(path + ": PLY header has no end_header line in its first 1 MiB");

@@ -23,6 +23,8 @@ constexpr double kFramingMargin = 1.05;
 constexpr double kSwingAmplitudeDegrees = 30.0;
 // zoom: the distance at the last frame, relative to the default distance.
 constexpr double kZoomFinalScale = 0.55;
+// The farthest from the origin a camera may be and still travel in a stream (bitstream.md 3.3).
+constexpr double kMaxEyeDistance = 1e12;
 // Key-frame files larger than this are refused before reading.
 constexpr uintmax_t kMaxKeyframeFileBytes = 16u << 20;
 
@@ -294,6 +296,9 @@ StatusOr<Camera> make_camera(const Vec3& eye, const Vec3& target, const Vec3& up
   }
   if (!(fov_degrees > 1.0 && fov_degrees < 179.0))
     return invalid_argument(what + ": fov must be in (1, 179) degrees, got " + num(fov_degrees));
+  // docs/bitstream.md section 3.3: a stream carries only cameras within 10^12 of the origin.
+  if (!(length(eye) <= kMaxEyeDistance))
+    return invalid_argument(what + ": eye is farther than 1e12 from the origin");
   const Vec3 d = target - eye;
   const double scale = std::max({1.0, length(eye), length(target)});
   if (!(length(d) > 1e-12 * scale))
