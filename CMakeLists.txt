@@ -54,3 +54,6 @@ add_subdirectory(web)
 add_subdirectory(src/cli)
 add_subdirectory(bench)
 add_subdirectory(tests)
+
+# Fuzz targets; the corpus replays run as ordinary tests (fuzz/README.md).
+add_subdirectory(fuzz)
