@@ -208,7 +208,9 @@ TEST(DamagedStream, RandomMutationsNeverCrash) {
     std::vector<std::string> errors;
     auto frames = decode_all(bad, &errors);
     for (auto& [n, img] : frames) {
-      if (n < r.frames.size()) EXPECT_EQ(img.pixels.size(), r.frames[n].pixels.size());
+      if (n < r.frames.size()) {
+        EXPECT_EQ(img.pixels.size(), r.frames[n].pixels.size());
+      }
     }
   }
 }
