@@ -5,9 +5,9 @@
 //
 // Prints a summary and, with --csv, one row per frame. Timings are medians of what this run
 // measured on this machine; run it on an idle machine.
-#include <CLI/CLI.hpp>
 #include <zlib.h>
 #include <zstd.h>
+#include <CLI/CLI.hpp>
 
 #include <algorithm>
 #include <chrono>
@@ -71,7 +71,8 @@ struct Row {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"IBRAC codec benchmark: bits, quality and speed of a camera path", "ibrac_codec_bench"};
+  CLI::App app{"IBRAC codec benchmark: bits, quality and speed of a camera path",
+               "ibrac_codec_bench"};
   std::string scene_spec = "builtin:volume", path = "orbit", quality = "high", csv, label;
   int width = 512, height = 512, frames = 120, ao = -1;
   double step = 2.0;
@@ -138,7 +139,8 @@ int main(int argc, char** argv) {
     const auto t0 = Clock::now();
     DecodedFrame out;
     if (!dec.decode_frame(f->record, 0, &out).ok() || out.color.pixels != f->derived.pixels) {
-      std::fprintf(stderr, "ibrac_codec_bench: decoder disagrees with encoder at frame %u\n", r.frame);
+      std::fprintf(stderr, "ibrac_codec_bench: decoder disagrees with encoder at frame %u\n",
+                   r.frame);
       return 1;
     }
     r.decode_ms = ms_since(t0);
@@ -159,7 +161,8 @@ int main(int argc, char** argv) {
   }
   std::fprintf(stderr, "\n");
 
-  std::vector<double> bpp, psnr, frac, enc_ms, dec_ms, full_ms, ri_ms, ri_us_px, speed_enc, speed_dec;
+  std::vector<double> bpp, psnr, frac, enc_ms, dec_ms, full_ms, ri_ms, ri_us_px, speed_enc,
+      speed_dec;
   size_t raw = 0, gz = 0, zs = 0, ours = 0, iframes = 0;
   const double pixels = static_cast<double>(width) * height;
   for (const Row& r : rows) {
@@ -182,47 +185,58 @@ int main(int argc, char** argv) {
     zs += r.zstd;
     ours += r.ours;
   }
-  std::printf("scene %s, %dx%d, %s %d frames at %.1f deg, tolerance %g, quality %s%s\n", label.c_str(),
-              width, height, path.c_str(), frames, step, cfg.tolerance, quality.c_str(),
-              cfg.derived_references ? ", derived references" : "");
+  std::printf("scene %s, %dx%d, %s %d frames at %.1f deg, tolerance %g, quality %s%s\n",
+              label.c_str(), width, height, path.c_str(), frames, step, cfg.tolerance,
+              quality.c_str(), cfg.derived_references ? ", derived references" : "");
   std::printf("  frames: %zu I, %zu P; whole stream %zu bytes = %.4f bits/pixel/frame\n", iframes,
               bpp.size(), total_bytes, 8.0 * total_bytes / (pixels * rows.size()));
   std::printf("  P-frame medians: %.4f bits/pixel, PSNR %.2f dB, residual fraction b %.4f\n",
               median(bpp), median(psnr), median(frac));
-  std::printf("  P-frame medians: full render %.1f ms, encode %.1f ms (%.1fx faster), decode %.1f ms (%.1fx faster)\n",
-              median(full_ms), median(enc_ms), median(speed_enc), median(dec_ms), median(speed_dec));
+  std::printf(
+      "  P-frame medians: full render %.1f ms, encode %.1f ms (%.1fx faster), decode %.1f ms "
+      "(%.1fx faster)\n",
+      median(full_ms), median(enc_ms), median(speed_enc), median(dec_ms), median(speed_dec));
   std::printf("  R_I: %.1f ms per frame, %.3f us per pixel (a*sqrt(n)); f(M): %.3f us per pixel\n",
               median(ri_ms), median(ri_us_px), 1000.0 * median(full_ms) / pixels);
-  std::printf("  residual colors of all P-frames: raw %zu B, gzip -9 %zu B, zstd -19 %zu B, ibrac %zu B (%.2fx smaller than gzip)\n",
-              raw, gz, zs, ours, ours ? static_cast<double>(gz) / ours : 0.0);
+  std::printf(
+      "  residual colors of all P-frames: raw %zu B, gzip -9 %zu B, zstd -19 %zu B, ibrac %zu B "
+      "(%.2fx smaller than gzip)\n",
+      raw, gz, zs, ours, ours ? static_cast<double>(gz) / ours : 0.0);
   if (!summary_csv.empty()) {
     std::ifstream probe(summary_csv);
     const bool fresh = !probe.good() || probe.peek() == std::ifstream::traits_type::eof();
     probe.close();
     std::ofstream o(summary_csv, std::ios::app);
     if (fresh)
-      o << "scene,size,path,frames,step_deg,tolerance,quality,derived_refs,i_frames,p_frames,stream_bpp,"
-           "p_bpp_median,p_psnr_median_db,b_median,full_render_ms,encode_ms,decode_ms,encode_speedup,"
-           "decode_speedup,ri_us_per_pixel,fm_us_per_pixel,raw_residual_bytes,gzip9_bytes,zstd19_bytes,ibrac_bytes\n";
+      o << "scene,size,path,frames,step_deg,tolerance,quality,derived_refs,i_frames,p_frames,"
+           "stream_bpp,"
+           "p_bpp_median,p_psnr_median_db,b_median,full_render_ms,encode_ms,decode_ms,encode_"
+           "speedup,"
+           "decode_speedup,ri_us_per_pixel,fm_us_per_pixel,raw_residual_bytes,gzip9_bytes,zstd19_"
+           "bytes,ibrac_bytes\n";
     char line[1024];
     std::snprintf(line, sizeof line,
-                  "%s,%dx%d,%s,%d,%.2f,%g,%s,%d,%zu,%zu,%.5f,%.5f,%.3f,%.5f,%.2f,%.2f,%.2f,%.2f,%.2f,%.4f,%.4f,%zu,%zu,%zu,%zu\n",
-                  label.c_str(), width, height, path.c_str(), frames, step, cfg.tolerance, quality.c_str(),
-                  cfg.derived_references ? 1 : 0, iframes, bpp.size(), 8.0 * total_bytes / (pixels * rows.size()),
-                  median(bpp), median(psnr), median(frac), median(full_ms), median(enc_ms), median(dec_ms),
-                  median(speed_enc), median(speed_dec), median(ri_us_px), 1000.0 * median(full_ms) / pixels,
-                  raw, gz, zs, ours);
+                  "%s,%dx%d,%s,%d,%.2f,%g,%s,%d,%zu,%zu,%.5f,%.5f,%.3f,%.5f,%.2f,%.2f,%.2f,%.2f,%."
+                  "2f,%.4f,%.4f,%zu,%zu,%zu,%zu\n",
+                  label.c_str(), width, height, path.c_str(), frames, step, cfg.tolerance,
+                  quality.c_str(), cfg.derived_references ? 1 : 0, iframes, bpp.size(),
+                  8.0 * total_bytes / (pixels * rows.size()), median(bpp), median(psnr),
+                  median(frac), median(full_ms), median(enc_ms), median(dec_ms), median(speed_enc),
+                  median(speed_dec), median(ri_us_px), 1000.0 * median(full_ms) / pixels, raw, gz,
+                  zs, ours);
     o << line;
   }
   if (!csv.empty()) {
     std::ofstream o(csv);
-    o << "frame,type,bytes,bpp,psnr_db,residual_fraction,encode_ms,ri_ms,rm_ms,decode_ms,full_render_ms,raw_residual,gzip9,zstd19,ibrac_payload\n";
+    o << "frame,type,bytes,bpp,psnr_db,residual_fraction,encode_ms,ri_ms,rm_ms,decode_ms,full_"
+         "render_ms,raw_residual,gzip9,zstd19,ibrac_payload\n";
     for (const Row& r : rows) {
       char line[512];
-      std::snprintf(line, sizeof line, "%u,%s,%zu,%.5f,%.3f,%.5f,%.2f,%.2f,%.2f,%.2f,%.2f,%zu,%zu,%zu,%zu\n",
-                    r.frame, r.type == FrameType::kIntra ? "I" : "P", r.st.bytes, r.st.bpp,
-                    r.psnr > 1e9 ? 999.0 : r.psnr, r.st.residual_fraction, r.st.encode_ms, r.st.ri_ms,
-                    r.st.rm_ms, r.decode_ms, r.full_ms, r.raw, r.gzip, r.zstd, r.ours);
+      std::snprintf(line, sizeof line,
+                    "%u,%s,%zu,%.5f,%.3f,%.5f,%.2f,%.2f,%.2f,%.2f,%.2f,%zu,%zu,%zu,%zu\n", r.frame,
+                    r.type == FrameType::kIntra ? "I" : "P", r.st.bytes, r.st.bpp,
+                    r.psnr > 1e9 ? 999.0 : r.psnr, r.st.residual_fraction, r.st.encode_ms,
+                    r.st.ri_ms, r.st.rm_ms, r.decode_ms, r.full_ms, r.raw, r.gzip, r.zstd, r.ours);
       o << line;
     }
   }

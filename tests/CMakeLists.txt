@@ -11,3 +11,6 @@ add_test(NAME cli_codec COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_codec_test.
 
 # The web client and server (issue 4): tests/web/CMakeLists.txt.
 add_subdirectory(web)
+
+# Every C++ file is as clang-format writes it.
+add_test(NAME format COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/format_test.sh)

@@ -41,8 +41,8 @@ struct Camera {
   }
 
   bool operator==(const Camera& o) const {
-    return width == o.width && height == o.height && position == o.position &&
-           right == o.right && up == o.up && forward == o.forward && focal == o.focal;
+    return width == o.width && height == o.height && position == o.position && right == o.right &&
+           up == o.up && forward == o.forward && focal == o.focal;
   }
 };
 

@@ -26,12 +26,12 @@ std::string describe(const char* expr, const A& a, const B& b) {
 #define IBRAC_CHECK(cond) \
   ((cond) ? (void)0 : ::ibrac::detail::check_failed(__FILE__, __LINE__, #cond))
 
-#define IBRAC_CHECK_OP(a, op, b)                                                         \
-  do {                                                                                   \
-    const auto& ibrac_a_ = (a);                                                          \
-    const auto& ibrac_b_ = (b);                                                          \
-    if (!(ibrac_a_ op ibrac_b_))                                                         \
-      ::ibrac::detail::check_failed(                                                     \
+#define IBRAC_CHECK_OP(a, op, b)                                                                 \
+  do {                                                                                           \
+    const auto& ibrac_a_ = (a);                                                                  \
+    const auto& ibrac_b_ = (b);                                                                  \
+    if (!(ibrac_a_ op ibrac_b_))                                                                 \
+      ::ibrac::detail::check_failed(                                                             \
           __FILE__, __LINE__, ::ibrac::detail::describe(#a " " #op " " #b, ibrac_a_, ibrac_b_)); \
   } while (0)
 #define IBRAC_CHECK_EQ(a, b) IBRAC_CHECK_OP(a, ==, b)

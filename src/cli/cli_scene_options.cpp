@@ -214,7 +214,8 @@ StatusOr<SceneOptions> scene_options_from_cli(const SceneCli& s) {
   if (s.skipping) options.render.volume.empty_space_skipping = *s.skipping;
   if (s.depth_opacity) {
     if (!(*s.depth_opacity > 0 && *s.depth_opacity < 1))
-      return invalid_argument("--depth-opacity: must be in (0, 1), got " + std::to_string(*s.depth_opacity));
+      return invalid_argument("--depth-opacity: must be in (0, 1), got " +
+                              std::to_string(*s.depth_opacity));
     options.render.volume.depth_opacity = *s.depth_opacity;
   }
   if (!s.tf.empty()) options.render.volume.transfer_function = s.tf;

@@ -36,8 +36,8 @@ struct SceneCli {
   std::optional<bool> shading;
   std::optional<bool> skipping;
   std::optional<double> depth_opacity;  // --depth-opacity, volumes
-  std::string tf;    // --tf, transfer function preset or file; empty: "auto"
-  std::string dims;  // --dims WxHxD for raw volumes; empty: not given
+  std::string tf;                       // --tf, transfer function preset or file; empty: "auto"
+  std::string dims;                     // --dims WxHxD for raw volumes; empty: not given
   std::string type = "uint8";
   bool big_endian = false;
 };

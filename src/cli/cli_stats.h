@@ -8,7 +8,9 @@
 
 namespace ibrac::cli {
 
-inline const char* frame_type_name(FrameType t) { return t == FrameType::kIntra ? "I" : "P"; }
+inline const char* frame_type_name(FrameType t) {
+  return t == FrameType::kIntra ? "I" : "P";
+}
 
 inline std::string encode_stats_json(const FrameStats& s, bool with_psnr, double psnr_db,
                                      double full_render_ms) {
@@ -25,8 +27,12 @@ inline std::string encode_stats_json(const FrameStats& s, bool with_psnr, double
   std::string out(buf, static_cast<size_t>(n));
   if (with_psnr) {
     // JSON has no infinity: an exact frame (an I-frame) reports null.
-    if (psnr_db > 1e9) n = std::snprintf(buf, sizeof buf, ",\"psnr_db\":null,\"full_render_ms\":%.3f", full_render_ms);
-    else n = std::snprintf(buf, sizeof buf, ",\"psnr_db\":%.4f,\"full_render_ms\":%.3f", psnr_db, full_render_ms);
+    if (psnr_db > 1e9)
+      n = std::snprintf(buf, sizeof buf, ",\"psnr_db\":null,\"full_render_ms\":%.3f",
+                        full_render_ms);
+    else
+      n = std::snprintf(buf, sizeof buf, ",\"psnr_db\":%.4f,\"full_render_ms\":%.3f", psnr_db,
+                        full_render_ms);
     out.append(buf, static_cast<size_t>(n));
   }
   out += "}";

@@ -18,10 +18,12 @@ inline StatusOr<std::vector<uint8_t>> read_stream_file(const std::string& path) 
   if (!in) return not_found(path + ": cannot open");
   const std::streamoff size = in.tellg();
   if (size < 0) return io_error(path + ": cannot read its size");
-  if (static_cast<uint64_t>(size) > kMaxStreamFileBytes) return limit_exceeded(path + ": larger than 16 GiB");
+  if (static_cast<uint64_t>(size) > kMaxStreamFileBytes)
+    return limit_exceeded(path + ": larger than 16 GiB");
   std::vector<uint8_t> bytes(static_cast<size_t>(size));
   in.seekg(0);
-  if (size > 0 && !in.read(reinterpret_cast<char*>(bytes.data()), size)) return io_error(path + ": read failed");
+  if (size > 0 && !in.read(reinterpret_cast<char*>(bytes.data()), size))
+    return io_error(path + ": read failed");
   return bytes;
 }
 

@@ -13,8 +13,9 @@ Status Decoder::set_sequence_header(std::span<const uint8_t> bytes) {
   IBRAC_RETURN_IF_ERROR(parse_sequence_header(bytes, &h));
   const uint64_t pixels = static_cast<uint64_t>(h.width) * static_cast<uint64_t>(h.height);
   if (pixels > options_.max_pixels)
-    return limit_exceeded("sequence header: " + std::to_string(h.width) + "x" + std::to_string(h.height) +
-                          " is more pixels than this decoder's limit of " + std::to_string(options_.max_pixels));
+    return limit_exceeded(
+        "sequence header: " + std::to_string(h.width) + "x" + std::to_string(h.height) +
+        " is more pixels than this decoder's limit of " + std::to_string(options_.max_pixels));
   header_ = h;
   slots_.assign(static_cast<size_t>(h.max_references), std::nullopt);
   return Status::Ok();
@@ -43,7 +44,8 @@ Status Decoder::decode_frame(std::span<const uint8_t> record, uint64_t offset, D
     ref.depth_code.assign(n, 0);
     RangeDecoder rc(fh.payload.data(), fh.payload.size());
     const uint32_t max_code = (1u << seq.depth_bits) - 1u;
-    if (!code_intra(rc, seq.width, seq.height, max_code, ref.depth_code.data(), ref.color.pixels.data()) ||
+    if (!code_intra(rc, seq.width, seq.height, max_code, ref.depth_code.data(),
+                    ref.color.pixels.data()) ||
         rc.failed())
       return corrupt(where + ": I-frame payload is damaged or truncated");
     out->color = ref.color;
@@ -59,10 +61,11 @@ Status Decoder::decode_frame(std::span<const uint8_t> record, uint64_t offset, D
   const ReferenceName name = fh.references[0];
   const std::optional<Reference>& slot = slots_[name.slot];
   if (!slot || slot->frame_number != name.frame_number)
-    return corrupt(where + ": references frame " + std::to_string(name.frame_number) +
-                   " in slot " + std::to_string(name.slot) + ", which " +
-                   (slot ? "holds frame " + std::to_string(slot->frame_number) : std::string("is empty")) +
-                   " (a lost or damaged reference)");
+    return corrupt(
+        where + ": references frame " + std::to_string(name.frame_number) + " in slot " +
+        std::to_string(name.slot) + ", which " +
+        (slot ? "holds frame " + std::to_string(slot->frame_number) : std::string("is empty")) +
+        " (a lost or damaged reference)");
   const WalkParams params = walk_params_of(seq);
   PredictedFrame pf;
   prepare_predicted_frame(*slot, params, fh.camera, fh.store, options_.threads, &pf);
@@ -87,8 +90,8 @@ Status Decoder::preview(const Camera& camera, ColorImage* out) const {
   if (camera.width != seq.width || camera.height != seq.height)
     return invalid_argument("preview camera size differs from the stream's");
   Extraction ex;
-  extract(*slots_[static_cast<size_t>(newest_slot_)], walk_params_of(seq), camera,
-          options_.threads, &ex);
+  extract(*slots_[static_cast<size_t>(newest_slot_)], walk_params_of(seq), camera, options_.threads,
+          &ex);
   // Holes without an estimate take the nearest filled pixel to their left, else above: cheap,
   // and the view settles to the exact frame a moment later anyway.
   const int w = seq.width, h = seq.height;
@@ -99,9 +102,12 @@ Status Decoder::preview(const Camera& camera, ColorImage* out) const {
     for (int x = 0; x < w; ++x) {
       const size_t i = static_cast<size_t>(y) * w + x;
       if (filled[i]) continue;
-      if (x > 0 && filled[i - 1]) ex.color.pixels[i] = ex.color.pixels[i - 1];
-      else if (y > 0 && filled[i - w]) ex.color.pixels[i] = ex.color.pixels[i - w];
-      else continue;
+      if (x > 0 && filled[i - 1])
+        ex.color.pixels[i] = ex.color.pixels[i - 1];
+      else if (y > 0 && filled[i - w])
+        ex.color.pixels[i] = ex.color.pixels[i - w];
+      else
+        continue;
       filled[i] = 1;
     }
   }

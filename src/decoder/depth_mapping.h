@@ -2,9 +2,10 @@
 //
 // Reference depths travel as codes of `depth_bits` bits (sequence header): 0 is background,
 // 1..2^bits - 1 are inverse view depth, linear between the farthest and nearest corner of the
-// scene's bounds as seen by that frame's camera. Inverse depth is what the epipolar walk compares (it is affine along the line), so a
-// uniform step in it is the right quantizer. Both sides compute the mapping from the camera and
-// the header's bounds, and both use the quantized value, never the renderer's float.
+// scene's bounds as seen by that frame's camera. Inverse depth is what the epipolar walk compares
+// (it is affine along the line), so a uniform step in it is the right quantizer. Both sides compute
+// the mapping from the camera and the header's bounds, and both use the quantized value, never the
+// renderer's float.
 #pragma once
 
 #include <cmath>
@@ -19,8 +20,8 @@ inline constexpr int kMinDepthBits = 8;
 inline constexpr int kMaxDepthBits = 16;
 
 struct DepthMapping {
-  double inv_near = 1;      // code max_code
-  double inv_far = 0;       // code 1
+  double inv_near = 1;  // code max_code
+  double inv_far = 0;   // code 1
   uint32_t max_code = 65535;
 };
 

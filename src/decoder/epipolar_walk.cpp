@@ -186,8 +186,8 @@ bool setup_segment(const Reference& ref, const ReferenceProjection& proj, const 
   g->step = g->major_d > 0 ? 1.0 : -1.0;
   g->first_center = 0;
   if (g->major_d != 0) {
-    g->first_center = g->major_d > 0 ? std::floor(g->major_a + 0.5) + 0.5
-                                     : std::ceil(g->major_a - 0.5) - 0.5;
+    g->first_center =
+        g->major_d > 0 ? std::floor(g->major_a + 0.5) + 0.5 : std::ceil(g->major_a - 0.5) - 0.5;
     g->interior = count_centers(g->first_center, g->step, g->major_a + g->major_d);
   }
   return true;
@@ -195,9 +195,9 @@ bool setup_segment(const Reference& ref, const ReferenceProjection& proj, const 
 
 // 6.5: the crossing between samples `a` (in front) and `b` (behind).
 void finish_crossing(const Reference& ref, const WalkParams& p, const Segment& g,
-                     const Segment::Sample& a, double inv_a, const Segment::Sample& b,
-                     double inv_b, WalkResult* res) {
-  const double front = a.r - inv_a;  // >= 0
+                     const Segment::Sample& a, double inv_a, const Segment::Sample& b, double inv_b,
+                     WalkResult* res) {
+  const double front = a.r - inv_a;   // >= 0
   const double behind = b.r - inv_b;  // < 0
   const double alpha = front / (front - behind);
   const double sc = a.s + alpha * (b.s - a.s);
@@ -206,7 +206,8 @@ void finish_crossing(const Reference& ref, const WalkParams& p, const Segment& g
   const double lambda = sc * g.wa / (sc * g.wa + (1.0 - sc) * g.wb);
   res->has_estimate = true;
   res->depth = g.ta + lambda * (g.tb - g.ta);
-  res->color = interpolate_color(ref, uc, vc, surface_inv, p.tolerance, alpha < 0.5 ? a.index : b.index);
+  res->color =
+      interpolate_color(ref, uc, vc, surface_inv, p.tolerance, alpha < 0.5 ? a.index : b.index);
   if (depths_agree(inv_a, inv_b, p.tolerance)) {
     res->cls = PixelClass::kDefiniteHit;
   } else {
@@ -274,8 +275,8 @@ WalkResult walk(const Reference& ref, const ReferenceProjection& proj, const Wal
       const Segment::Sample sa = g.sample(k), sb = g.sample(k2);
       const int xa = sa.index % g.rw, xb = sb.index % g.rw;
       const int ya = sa.index / g.rw, yb = sb.index / g.rw;
-      const double bound = max_inv_over(ref, std::min(xa, xb), std::max(xa, xb),
-                                        std::min(ya, yb), std::max(ya, yb));
+      const double bound =
+          max_inv_over(ref, std::min(xa, xb), std::max(xa, xb), std::min(ya, yb), std::max(ya, yb));
       if (std::min(sa.r, sb.r) >= bound) {
         prev = sb;
         prev_inv = ref.inv_depth[static_cast<size_t>(sb.index)];
@@ -351,7 +352,8 @@ void extract(const Reference& ref, const WalkParams& params, const Camera& camer
   });
   out->possible_hits.clear();
   for (size_t i = 0; i < n; ++i)
-    if (out->cls[i] == PixelClass::kPossibleHit) out->possible_hits.push_back(static_cast<uint32_t>(i));
+    if (out->cls[i] == PixelClass::kPossibleHit)
+      out->possible_hits.push_back(static_cast<uint32_t>(i));
 }
 
 }  // namespace ibrac

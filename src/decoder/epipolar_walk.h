@@ -28,12 +28,12 @@ enum class PixelClass : uint8_t { kDefiniteMiss = 0, kDefiniteHit = 1, kPossible
 // Why a pixel is a possible hit; for statistics and tests only, not in the stream.
 enum class PossibleReason : uint8_t {
   kNone = 0,
-  kBehindAtStart,   // the first sample is already behind the reference surface
-  kDepthJump,       // the crossing is at a depth discontinuity larger than the tolerance
-  kLeftReference,   // the ray leaves the reference image or frustum inside the bounds
-  kUnseenStart,     // the ray's first part inside the bounds is outside the reference view
-  kGrazingExit,     // in front all the way, but within the tolerance of a surface at the end
-  kTranslucent,     // in front all the way, over a pixel with color but no depth
+  kBehindAtStart,  // the first sample is already behind the reference surface
+  kDepthJump,      // the crossing is at a depth discontinuity larger than the tolerance
+  kLeftReference,  // the ray leaves the reference image or frustum inside the bounds
+  kUnseenStart,    // the ray's first part inside the bounds is outside the reference view
+  kGrazingExit,    // in front all the way, but within the tolerance of a surface at the end
+  kTranslucent,    // in front all the way, over a pixel with color but no depth
 };
 
 // What R_I takes from the sequence header.
@@ -76,9 +76,9 @@ struct Extraction {
   int width = 0, height = 0;
   std::vector<PixelClass> cls;
   std::vector<PossibleReason> reason;
-  ColorImage color;                 // hits: interpolated; misses: background; possible: estimate
+  ColorImage color;  // hits: interpolated; misses: background; possible: estimate
   std::vector<uint8_t> has_estimate;
-  std::vector<double> depth;        // view depth where has_estimate, else +inf
+  std::vector<double> depth;            // view depth where has_estimate, else +inf
   std::vector<uint32_t> possible_hits;  // row-major indices, scan order
 };
 

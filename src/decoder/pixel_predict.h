@@ -22,7 +22,9 @@ inline int wrap8(int e) {
   return e >= 128 ? e - 256 : e;
 }
 
-inline int clamp8(int v) { return v < 0 ? 0 : (v > 255 ? 255 : v); }
+inline int clamp8(int v) {
+  return v < 0 ? 0 : (v > 255 ? 255 : v);
+}
 
 // Activity buckets: 0, 1-2, 3-6, 7-14, 15-30, 31+ -> 0..5.
 inline int activity_bucket(int a) {

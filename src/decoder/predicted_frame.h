@@ -54,8 +54,10 @@ inline void prepare_predicted_frame(const Reference& ref, const WalkParams& para
   for (size_t i = 0; i < n; ++i) {
     if (!ex.has_estimate[i]) continue;
     const uint16_t q = quantize_depth(out->mapping, ex.depth[i]);
-    if (ex.cls[i] == PixelClass::kDefiniteHit) out->depth_code[i] = q;
-    else out->estimate_code[i] = q;
+    if (ex.cls[i] == PixelClass::kDefiniteHit)
+      out->depth_code[i] = q;
+    else
+      out->estimate_code[i] = q;
   }
 }
 

@@ -29,7 +29,7 @@ struct Reference {
   std::vector<int> max_inv_width;  // blocks per row at each level
 };
 
-inline constexpr int kMaxInvLevels = 5;  // blocks of 2 .. 32 pixels
+inline constexpr int kMaxInvLevels = 5;            // blocks of 2 .. 32 pixels
 inline constexpr double kTranslucentMark = 1e300;  // above every inverse depth
 
 // Builds max_inv from inv_depth.

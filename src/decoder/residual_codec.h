@@ -38,11 +38,11 @@ struct ResidualModels {
 struct ResidualFrame {
   int width = 0, height = 0;
   Rgb8 background;
-  std::vector<Rgb8>* color;          // extracted image; residual pixels get filled in
-  std::vector<uint8_t>* known;       // 1 for definite hits and misses, set for coded pixels
+  std::vector<Rgb8>* color;     // extracted image; residual pixels get filled in
+  std::vector<uint8_t>* known;  // 1 for definite hits and misses, set for coded pixels
   const std::vector<uint8_t>* has_estimate;
   const std::vector<uint16_t>* estimate_depth_code;  // quantized estimate where has_estimate
-  std::vector<uint16_t>* depth_code;  // null when depth is not coded
+  std::vector<uint16_t>* depth_code;                 // null when depth is not coded
   uint32_t max_depth_code = 65535;
 };
 
@@ -73,7 +73,8 @@ bool code_residual(C& c, ResidualFrame& f, const std::vector<uint32_t>& pixels,
     int bg_neighbours = 0, depth_neighbours[9], nd = 0;
     // Known neighbours in the order W, N, NW, NE, E, SW, S, SE: the causal ones first, so the
     // palette below prefers them.
-    static constexpr int kOrder[8][2] = {{-1, 0}, {0, -1}, {-1, -1}, {1, -1}, {1, 0}, {-1, 1}, {0, 1}, {1, 1}};
+    static constexpr int kOrder[8][2] = {{-1, 0}, {0, -1}, {-1, -1}, {1, -1},
+                                         {1, 0},  {-1, 1}, {0, 1},   {1, 1}};
     Rgb8 palette[4];
     int palette_size = 0;
     for (const auto& o : kOrder) {
@@ -91,8 +92,10 @@ bool code_residual(C& c, ResidualFrame& f, const std::vector<uint32_t>& pixels,
       if (!seen && palette_size < 4) palette[palette_size++] = cq;
       if (f.depth_code) {
         const uint16_t dq = (*f.depth_code)[q];
-        if (dq == 0) ++bg_neighbours;
-        else depth_neighbours[nd++] = dq;
+        if (dq == 0)
+          ++bg_neighbours;
+        else
+          depth_neighbours[nd++] = dq;
       }
     }
     const int has_est = (*f.has_estimate)[i] ? 1 : 0;
@@ -108,7 +111,9 @@ bool code_residual(C& c, ResidualFrame& f, const std::vector<uint32_t>& pixels,
         if (palette[j] == t) match = j;
       if (c.bit(m.copy[palette_size - 1][last_copied], match >= 0 ? 1 : 0)) {
         int index = 0;
-        while (index + 1 < palette_size && c.bit(m.copy_index[palette_size - 1][index], index < match ? 1 : 0)) ++index;
+        while (index + 1 < palette_size &&
+               c.bit(m.copy_index[palette_size - 1][index], index < match ? 1 : 0))
+          ++index;
         out = palette[index];
         copied = true;
       }
@@ -143,7 +148,7 @@ bool code_residual(C& c, ResidualFrame& f, const std::vector<uint32_t>& pixels,
       const int er = code_signed(c, m.red[a][gb], wrap8(t.r - pr2), &corrupt);
       const int eb = code_signed(c, m.blue[a][gb], wrap8(t.b - pb2), &corrupt);
       out = Rgb8{static_cast<uint8_t>((pr2 + er) & 255), static_cast<uint8_t>(g),
-                     static_cast<uint8_t>((pb2 + eb) & 255)};
+                 static_cast<uint8_t>((pb2 + eb) & 255)};
     }
     last_copied = copied ? 1 : 0;
     color[i] = out;

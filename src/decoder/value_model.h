@@ -29,7 +29,7 @@ int code_signed(C& c, SignedModel& m, int value, bool* corrupt) {
   if (c.bit(m.zero, value == 0 ? 1 : 0)) return 0;
   const int negative = c.bit(m.sign, value < 0 ? 1 : 0);
   const uint32_t x = static_cast<uint32_t>(value < 0 ? -value : value);  // >= 1 when encoding
-  int n = 0;                              // x has n + 1 significant bits
+  int n = 0;  // x has n + 1 significant bits
   while ((x >> (n + 1)) != 0) ++n;
   // Unary prefix: n ones then a zero.
   int len = 0;

@@ -77,13 +77,15 @@ TEST(Classification, PlaneFromMovedCameraIsDefiniteHitWhereverTheReferenceSawIt)
         bool interior = true;
         for (int j = -2; j <= 2 && interior; ++j)
           for (int i = -2; i <= 2 && interior; ++i) {
-            const int px = static_cast<int>(std::floor(u)) + i, py = static_cast<int>(std::floor(v)) + j;
+            const int px = static_cast<int>(std::floor(u)) + i,
+                      py = static_cast<int>(std::floor(v)) + j;
             interior = px >= 0 && py >= 0 && px < kSize && py < kSize &&
                        p.ref.depth_code[static_cast<size_t>(py) * kSize + px] != 0;
           }
         if (!interior) continue;
         ++checked;
-        wrong += p.frame.extraction.cls[static_cast<size_t>(y) * kSize + x] != PixelClass::kDefiniteHit;
+        wrong +=
+            p.frame.extraction.cls[static_cast<size_t>(y) * kSize + x] != PixelClass::kDefiniteHit;
       }
     }
     EXPECT_GT(checked, kSize * kSize / 4);
@@ -136,15 +138,18 @@ TEST(Classification, SphereBeforePlaneLeavesPossibleHitsInTheDisoccludedBand) {
         const Vec3 X = cam.position + d * ts;
         const double facing = std::fabs(dot(normalize(X - sc), normalize(X - ref_cam.position)));
         t = facing < 0.35 ? 4 : 3;
-      }
-      else if (std::isfinite(tp) && std::fabs(X.x) < 1 && std::fabs(X.y) < 1)
+      } else if (std::isfinite(tp) && std::fabs(X.x) < 1 && std::fabs(X.y) < 1)
         t = sphere_t(ref_cam.position, X - ref_cam.position) < 1.0 ? 2 : 1;
     }
-  auto at = [&](int x, int y) { return truth[static_cast<size_t>(std::clamp(y, 0, kSize - 1)) * kSize + std::clamp(x, 0, kSize - 1)]; };
+  auto at = [&](int x, int y) {
+    return truth[static_cast<size_t>(std::clamp(y, 0, kSize - 1)) * kSize +
+                 std::clamp(x, 0, kSize - 1)];
+  };
   int disoccluded = 0, missed = 0, stray = 0, possible = 0;
   for (int y = 0; y < kSize; ++y)
     for (int x = 0; x < kSize; ++x) {
-      const bool is_possible = p.frame.extraction.cls[static_cast<size_t>(y) * kSize + x] == PixelClass::kPossibleHit;
+      const bool is_possible =
+          p.frame.extraction.cls[static_cast<size_t>(y) * kSize + x] == PixelClass::kPossibleHit;
       possible += is_possible;
       // Interior of the disoccluded band: must be possible hits.
       bool interior = true, near_band_or_edge = false;
@@ -153,7 +158,8 @@ TEST(Classification, SphereBeforePlaneLeavesPossibleHitsInTheDisoccludedBand) {
       for (int j = -2; j <= 2; ++j)
         for (int i = -2; i <= 2; ++i) {
           const int t = at(x + i, y + j);
-          near_band_or_edge = near_band_or_edge || t == 2 || t == 4 || (t != at(x, y) && t != 4 && at(x, y) != 4);
+          near_band_or_edge =
+              near_band_or_edge || t == 2 || t == 4 || (t != at(x, y) && t != 4 && at(x, y) != 4);
         }
       if (interior) {
         ++disoccluded;
@@ -162,7 +168,8 @@ TEST(Classification, SphereBeforePlaneLeavesPossibleHitsInTheDisoccludedBand) {
       // Elsewhere possible hits may only sit at the band's rim or at silhouettes.
       if (is_possible && !near_band_or_edge) {
         ++stray;
-        ADD_FAILURE() << "possible hit away from the band at (" << x << ", " << y << "), truth " << at(x, y);
+        ADD_FAILURE() << "possible hit away from the band at (" << x << ", " << y << "), truth "
+                      << at(x, y);
       }
     }
   EXPECT_GT(disoccluded, 20);

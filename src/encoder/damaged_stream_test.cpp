@@ -49,7 +49,8 @@ Recorded record(bool derived, int frames = 9) {
 }
 
 // Decodes a whole file the way `ibrac decode` does; returns the frames it could decode.
-std::map<uint32_t, ColorImage> decode_all(const std::vector<uint8_t>& file, std::vector<std::string>* errors) {
+std::map<uint32_t, ColorImage> decode_all(const std::vector<uint8_t>& file,
+                                          std::vector<std::string>* errors) {
   std::map<uint32_t, ColorImage> out;
   StreamIndex index;
   const Status s = index_stream(file, &index);
@@ -63,8 +64,10 @@ std::map<uint32_t, ColorImage> decode_all(const std::vector<uint8_t>& file, std:
   for (const RecordSpan& r : index.frames) {
     DecodedFrame f;
     const Status st = dec.decode_frame(r.bytes, r.offset, &f);
-    if (st.ok()) out[f.frame_number] = f.color;
-    else errors->push_back(st.message());
+    if (st.ok())
+      out[f.frame_number] = f.color;
+    else
+      errors->push_back(st.message());
   }
   return out;
 }
@@ -140,7 +143,8 @@ TEST(DamagedStream, DamagedPFrameIsReportedAndTheRestStillDecodes) {
   std::vector<std::string> errors;
   auto frames = decode_all(bad, &errors);
   ASSERT_EQ(errors.size(), 1u);
-  EXPECT_NE(errors[0].find("at byte " + std::to_string(r.offsets[2])), std::string::npos) << errors[0];
+  EXPECT_NE(errors[0].find("at byte " + std::to_string(r.offsets[2])), std::string::npos)
+      << errors[0];
   EXPECT_NE(errors[0].find("checksum"), std::string::npos) << errors[0];
   // Frame 2 is lost; the others predict from the intact I-frame and decode exactly.
   EXPECT_EQ(frames.count(2), 0u);
@@ -173,7 +177,8 @@ TEST(DamagedStream, FrameWithoutItsIFrameNamesTheMissingReference) {
   auto frames = decode_all(bad, &errors);
   EXPECT_TRUE(frames.empty());
   ASSERT_EQ(errors.size(), 2u);
-  EXPECT_NE(errors[0].find("references frame 0 in slot 0, which is empty"), std::string::npos) << errors[0];
+  EXPECT_NE(errors[0].find("references frame 0 in slot 0, which is empty"), std::string::npos)
+      << errors[0];
 }
 
 TEST(DamagedStream, ImpossibleSizeFieldIsSkippedByResynchronizing) {
@@ -183,7 +188,8 @@ TEST(DamagedStream, ImpossibleSizeFieldIsSkippedByResynchronizing) {
   std::vector<std::string> errors;
   auto frames = decode_all(bad, &errors);
   ASSERT_FALSE(errors.empty());
-  EXPECT_NE(errors[0].find("at byte " + std::to_string(r.offsets[3])), std::string::npos) << errors[0];
+  EXPECT_NE(errors[0].find("at byte " + std::to_string(r.offsets[3])), std::string::npos)
+      << errors[0];
   EXPECT_EQ(frames.count(3), 0u);
   EXPECT_EQ(frames.size(), r.frames.size() - 1);
 }
@@ -199,10 +205,18 @@ TEST(DamagedStream, RandomMutationsNeverCrash) {
     for (int e = 0; e < edits; ++e) {
       const size_t pos = rng() % bad.size();
       switch (rng() % 4) {
-        case 0: bad[pos] ^= static_cast<uint8_t>(1u << (rng() % 8)); break;
-        case 1: bad[pos] = static_cast<uint8_t>(rng()); break;
-        case 2: bad.resize(std::max<size_t>(1, pos)); break;
-        case 3: bad.insert(bad.begin() + static_cast<long>(pos), static_cast<uint8_t>(rng())); break;
+        case 0:
+          bad[pos] ^= static_cast<uint8_t>(1u << (rng() % 8));
+          break;
+        case 1:
+          bad[pos] = static_cast<uint8_t>(rng());
+          break;
+        case 2:
+          bad.resize(std::max<size_t>(1, pos));
+          break;
+        case 3:
+          bad.insert(bad.begin() + static_cast<long>(pos), static_cast<uint8_t>(rng()));
+          break;
       }
     }
     std::vector<std::string> errors;

@@ -1,7 +1,7 @@
 #include "encoder/encoder.h"
 
-#include <chrono>
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 
 #include "decoder/intra_codec.h"
@@ -57,7 +57,8 @@ Reference render_reference(const ModelRenderer& renderer, const Camera& camera,
 StatusOr<std::unique_ptr<Encoder>> Encoder::create(std::shared_ptr<const ModelRenderer> renderer,
                                                    int width, int height, EncoderConfig config) {
   if (width < 1 || height < 1 || width > kMaxDimension || height > kMaxDimension)
-    return invalid_argument("image size " + std::to_string(width) + "x" + std::to_string(height) + " is outside 1..8192");
+    return invalid_argument("image size " + std::to_string(width) + "x" + std::to_string(height) +
+                            " is outside 1..8192");
   if (!(config.tolerance > 0 && config.tolerance <= 1))
     return invalid_argument("--tolerance must be in (0, 1]");
   if (!(config.max_residual > 0 && config.max_residual <= 1))
@@ -65,7 +66,8 @@ StatusOr<std::unique_ptr<Encoder>> Encoder::create(std::shared_ptr<const ModelRe
   if (config.iframe_interval < 0) return invalid_argument("--iframe-interval must be >= 0");
   if (config.depth_bits < kMinDepthBits || config.depth_bits > kMaxDepthBits)
     return invalid_argument("--depth-bits must be in 8..16");
-  if (!(config.max_angle >= 0 && config.max_angle <= 360)) return invalid_argument("--max-angle must be in [0, 360]");
+  if (!(config.max_angle >= 0 && config.max_angle <= 360))
+    return invalid_argument("--max-angle must be in [0, 360]");
   SequenceHeader h;
   h.width = width;
   h.height = height;
@@ -122,7 +124,8 @@ StatusOr<EncodedFrame> Encoder::encode(const Camera& camera, bool force_intra) {
   if (camera.width != header_.width || camera.height != header_.height)
     return invalid_argument("camera size does not match the stream");
   const bool interval_due =
-      config_.iframe_interval > 0 && frames_since_intra_ + 1 >= static_cast<uint32_t>(config_.iframe_interval);
+      config_.iframe_interval > 0 &&
+      frames_since_intra_ + 1 >= static_cast<uint32_t>(config_.iframe_interval);
   const bool turned_away =
       reference_ && config_.max_angle > 0 &&
       view_change_degrees(reference_->camera, camera, header_.bounds.center()) > config_.max_angle;
@@ -154,13 +157,26 @@ StatusOr<EncodedFrame> Encoder::encode(const Camera& camera, bool force_intra) {
   st.ri_ms = ri_ms;
   for (uint32_t i : residual) {
     switch (pf.extraction.reason[i]) {
-      case PossibleReason::kBehindAtStart: ++st.behind_at_start; break;
-      case PossibleReason::kDepthJump: ++st.depth_jump; break;
-      case PossibleReason::kLeftReference: ++st.left_reference; break;
-      case PossibleReason::kUnseenStart: ++st.unseen_start; break;
-      case PossibleReason::kGrazingExit: ++st.grazing_exit; break;
-      case PossibleReason::kTranslucent: ++st.translucent; break;
-      case PossibleReason::kNone: break;
+      case PossibleReason::kBehindAtStart:
+        ++st.behind_at_start;
+        break;
+      case PossibleReason::kDepthJump:
+        ++st.depth_jump;
+        break;
+      case PossibleReason::kLeftReference:
+        ++st.left_reference;
+        break;
+      case PossibleReason::kUnseenStart:
+        ++st.unseen_start;
+        break;
+      case PossibleReason::kGrazingExit:
+        ++st.grazing_exit;
+        break;
+      case PossibleReason::kTranslucent:
+        ++st.translucent;
+        break;
+      case PossibleReason::kNone:
+        break;
     }
   }
 

@@ -27,11 +27,11 @@ inline constexpr int kDefaultDepthBits = 12;
 
 struct EncoderConfig {
   double tolerance = kDefaultTolerance;
-  double max_residual = 0.15;   // a new I-frame when R_I leaves more than this fraction
-  double max_angle = 6.0;       // or when the view has turned more than this, degrees (0: off)
-  int iframe_interval = 0;      // or every K frames; 0: never by count
+  double max_residual = 0.15;       // a new I-frame when R_I leaves more than this fraction
+  double max_angle = 6.0;           // or when the view has turned more than this, degrees (0: off)
+  int iframe_interval = 0;          // or every K frames; 0: never by count
   bool derived_references = false;  // each P-frame's derived image becomes the reference
-  int threads = 0;              // R_I threads; 0: all cores (R_M always uses all, via TBB)
+  int threads = 0;                  // R_I threads; 0: all cores (R_M always uses all, via TBB)
   int depth_bits = kDefaultDepthBits;  // reference depth precision (bitstream.md 4.1)
 };
 
@@ -44,14 +44,14 @@ struct FrameStats {
   uint32_t residual_pixels = 0;
   double encode_ms = 0, ri_ms = 0, rm_ms = 0, entropy_ms = 0;
   // Possible-hit reasons (epipolar_walk.h), P-frames only.
-  uint32_t behind_at_start = 0, depth_jump = 0, left_reference = 0, unseen_start = 0, grazing_exit = 0,
-           translucent = 0;
+  uint32_t behind_at_start = 0, depth_jump = 0, left_reference = 0, unseen_start = 0,
+           grazing_exit = 0, translucent = 0;
 };
 
 struct EncodedFrame {
   std::vector<uint8_t> record;  // one frame record (bitstream.md section 3)
   FrameStats stats;
-  ColorImage derived;           // the frame as every decoder will show it
+  ColorImage derived;  // the frame as every decoder will show it
 };
 
 // The bounds a stream carries for a renderer: its own, grown by kBoundsPadding of the diagonal,
@@ -87,7 +87,8 @@ class Encoder {
   const std::vector<uint8_t>& last_raw_residual() const { return last_raw_residual_; }
 
  private:
-  Encoder(std::shared_ptr<const ModelRenderer> renderer, SequenceHeader header, EncoderConfig config)
+  Encoder(std::shared_ptr<const ModelRenderer> renderer, SequenceHeader header,
+          EncoderConfig config)
       : renderer_(std::move(renderer)), header_(header), config_(config) {}
   StatusOr<EncodedFrame> encode_intra(const Camera& camera);
 

@@ -41,7 +41,8 @@ TEST(RangeCoder, SignedValuesRoundTripIncludingExtremes) {
   const std::vector<uint8_t> bytes = enc.finish();
   RangeDecoder dec(bytes.data(), bytes.size());
   SignedModel md;
-  for (size_t i = 0; i < values.size(); ++i) ASSERT_EQ(code_signed(dec, md, 0, &bad), values[i]) << i;
+  for (size_t i = 0; i < values.size(); ++i)
+    ASSERT_EQ(code_signed(dec, md, 0, &bad), values[i]) << i;
   EXPECT_FALSE(bad);
   EXPECT_FALSE(dec.failed());
 }

@@ -17,7 +17,8 @@ std::string types_of(EncoderConfig cfg, double step, int frames) {
   auto cams = make_camera_path(spec, renderer->bounds(), 64, 48);
   auto enc = Encoder::create(renderer, 64, 48, cfg);
   std::string types;
-  for (const Camera& c : *cams) types += (*enc)->encode(c)->stats.type == FrameType::kIntra ? 'I' : 'P';
+  for (const Camera& c : *cams)
+    types += (*enc)->encode(c)->stats.type == FrameType::kIntra ? 'I' : 'P';
   return types;
 }
 

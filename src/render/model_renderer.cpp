@@ -12,14 +12,14 @@ void render_pixels(const ModelRenderer& renderer, const Camera& camera,
   IBRAC_CHECK_EQ(indices.size(), out.size());
   const uint32_t w = static_cast<uint32_t>(camera.width);
   // Small grains: pixel costs vary a lot (empty space against dense tissue).
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, indices.size(), 64),
-                    [&](const tbb::blocked_range<size_t>& r) {
-                      for (size_t i = r.begin(); i != r.end(); ++i) {
-                        const uint32_t idx = indices[i];
-                        out[i] = renderer.render_pixel(camera, static_cast<int>(idx % w),
-                                                       static_cast<int>(idx / w));
-                      }
-                    });
+  tbb::parallel_for(
+      tbb::blocked_range<size_t>(0, indices.size(), 64), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t i = r.begin(); i != r.end(); ++i) {
+          const uint32_t idx = indices[i];
+          out[i] =
+              renderer.render_pixel(camera, static_cast<int>(idx % w), static_cast<int>(idx / w));
+        }
+      });
 }
 
 void render_frame(const ModelRenderer& renderer, const Camera& camera, ColorImage* color,

@@ -77,7 +77,8 @@ struct Framing {
 // away from its border, for a camera at `azimuth` and the default elevation.
 bool box_fits(const Aabb& b, const Vec3& center, double distance, double azimuth, double focal,
               int width, int height) {
-  const Camera c = orbit_camera(center, distance, azimuth, kDefaultElevationDegrees, focal, width, height);
+  const Camera c =
+      orbit_camera(center, distance, azimuth, kDefaultElevationDegrees, focal, width, height);
   for (int i = 0; i < 8; ++i) {
     const Vec3 k{(i & 1) ? b.hi.x : b.lo.x, (i & 2) ? b.hi.y : b.lo.y, (i & 4) ? b.hi.z : b.lo.z};
     const Vec3 v = c.to_view(k);

@@ -88,24 +88,25 @@ TEST(VolumeRenderer, ConstantSlabFollowsBeerLambert) {
 TEST(VolumeRenderer, DepthIsWhereOpacityCrossesTheLevel) {
   const double a0 = 0.05;
   const double sigma = -std::log(1 - a0) / kTfReferenceLength;  // extinction per world unit
-  for (const double level : {0.5, 0.3}) for (const double step : {1.0, 0.5}) {
-    VolumeSettings vs = plain_settings(step);
-    vs.depth_opacity = level;
-    auto r = VolumeRenderer::create(constant_volume(32, 0.5f), constant_tf(a0), vs).value();
-    const Camera cam = axis_camera();
-    const VolumeTrace t = r->trace(cam, 0, 0);
-    const double expected = 4.0 - std::log(1.0 - level) / sigma;
-    EXPECT_NEAR(t.depth, expected, r->step_world()) << "step " << step;
+  for (const double level : {0.5, 0.3})
+    for (const double step : {1.0, 0.5}) {
+      VolumeSettings vs = plain_settings(step);
+      vs.depth_opacity = level;
+      auto r = VolumeRenderer::create(constant_volume(32, 0.5f), constant_tf(a0), vs).value();
+      const Camera cam = axis_camera();
+      const VolumeTrace t = r->trace(cam, 0, 0);
+      const double expected = 4.0 - std::log(1.0 - level) / sigma;
+      EXPECT_NEAR(t.depth, expected, r->step_world()) << "step " << step;
 
-    // An oblique ray: the view depth advances by 1/|d| per unit of path.
-    Camera wide = look_at(Vec3(0, 0, 5), Vec3(0, 0, 0), Vec3(0, 1, 0), 64, 64, 64);
-    const int x = 40, y = 26;
-    const Vec3 d = wide.pixel_ray(x, y);
-    const double oblique = 4.0 - std::log(1.0 - level) / (sigma * length(d));
-    const VolumeTrace to = r->trace(wide, x, y);
-    EXPECT_NEAR(to.depth, oblique, r->step_world());
-    EXPECT_EQ(r->render_pixel(wide, x, y).depth, to.depth);
-  }
+      // An oblique ray: the view depth advances by 1/|d| per unit of path.
+      Camera wide = look_at(Vec3(0, 0, 5), Vec3(0, 0, 0), Vec3(0, 1, 0), 64, 64, 64);
+      const int x = 40, y = 26;
+      const Vec3 d = wide.pixel_ray(x, y);
+      const double oblique = 4.0 - std::log(1.0 - level) / (sigma * length(d));
+      const VolumeTrace to = r->trace(wide, x, y);
+      EXPECT_NEAR(to.depth, oblique, r->step_world());
+      EXPECT_EQ(r->render_pixel(wide, x, y).depth, to.depth);
+    }
 }
 
 TEST(VolumeRenderer, TransparentRaysAndMissesShowTheBackground) {
