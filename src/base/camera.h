@@ -1,7 +1,8 @@
 // Camera: the pinhole camera that encoder and decoder share, given as exact numbers.
 //
 // The stream carries position, an orthonormal basis and a focal scale in pixels, never angles,
-// so the decoder needs no sin/cos (NOTES.md, determinism rules). Conventions, used everywhere:
+// so the decoder needs no sin/cos (docs/paper-notes.md, determinism rules). Conventions, used
+// everywhere:
 // - pixel (x, y) has its center at (x + 0.5, y + 0.5); y grows downwards; row-major index
 //   y * width + x.
 // - a world point X has view coordinates (dot(X-C, right), dot(X-C, up), dot(X-C, forward)) and

@@ -44,7 +44,7 @@ Status run_decode(const DecodeCli& cli, int* exit_code) {
     if (!stats) return io_error(cli.stats + ": cannot open for writing");
   }
   Decoder decoder(DecoderOptions{cli.threads});
-  IBRAC_RETURN_IF_ERROR(decoder.set_sequence_header(file));
+  IBRAC_RETURN_IF_ERROR(decoder.set_sequence_header(file).with_context(cli.input));
   size_t damaged = index.damage.size(), written = 0;
   for (const Status& s : index.damage)
     std::fprintf(stderr, "ibrac: %s: %s\n", cli.input.c_str(), s.message().c_str());
@@ -107,6 +107,9 @@ const bool registered = register_command(
                                  "(decoding alone, without the PNG)."));
        sub->add_option("--threads", cli->threads, wrap_help("Threads for R_I (0: all cores)."))
            ->capture_default_str();
+       for (const char* name : {"--stats", "--hashes"}) sub->get_option(name)->type_name("FILE");
+       sub->get_option("--output")->type_name("DIR");
+       sub->get_option("input")->type_name("STREAM");
        return [cli] {
          int code = kExitOk;
          const Status s = run_decode(*cli, &code);

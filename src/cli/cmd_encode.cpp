@@ -130,14 +130,21 @@ const bool registered = register_command(
            "R_M renders only the possible hits, and the residual is entropy coded.");
        add_scene_options(sub, &cli->scene);
        add_path_options(sub, &cli->path);
+       sub->get_option("--path")->description(
+           wrap_help("Camera path: orbit, zoom, swing, or a key-frame .json file "
+                     "(docs/camera-paths.md). Default: orbit"));
        add_codec_options(sub, &cli->codec);
        sub->add_option("-o,--output", cli->output, wrap_help("The stream to write."))
            ->type_name("FILE")
            ->capture_default_str();
        sub->add_option(
            "--stats", cli->stats,
-           wrap_help("Write one JSON object per frame: frame, type, bytes, bpp, residual_fraction, "
-                     "encode_ms, ri_ms, rm_ms (and psnr_db, full_render_ms with --psnr)."));
+           wrap_help(
+               "Write one JSON object per frame: frame, type, bytes, bpp, residual_fraction, "
+               "encode_ms, ri_ms, rm_ms, entropy_ms, residual_pixels, the possible-hit reasons "
+               "(behind_at_start, depth_jump, left_reference, unseen_start, grazing_exit, "
+               "translucent), and with --psnr psnr_db (null for lossless I-frames) and "
+               "full_render_ms."));
        sub->add_option(
            "--hashes", cli->hashes,
            wrap_help("Write '<frame> <hash>' per frame: FNV-1a 64 of the derived frame's RGB8 "
@@ -152,6 +159,8 @@ const bool registered = register_command(
        sub->add_option("--threads", cli->codec.threads,
                        wrap_help("Threads for R_I (0: all cores)."))
            ->capture_default_str();
+       for (const char* name : {"--stats", "--hashes"}) sub->get_option(name)->type_name("FILE");
+       sub->get_option("--frames-dir")->type_name("DIR");
        return [cli] { return report(run_encode(*cli)); };
      }});
 

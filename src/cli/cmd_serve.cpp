@@ -116,6 +116,10 @@ const bool registered = register_command(
            ->group(net);
        // The codec options of `ibrac encode`; here they are each session's start values (the page
        // changes the tolerance).
+       // Interactive drags arrive far apart (the latest camera wins), so the 6-degree policy of
+       // recorded paths would make nearly every frame an I-frame: serve starts new references
+       // by residual fraction and a wider angle.
+       cli->codec.max_angle = 20.0;
        add_codec_options(sub, &cli->codec);
        for (const char* name : {"--tolerance", "--max-residual", "--max-angle", "--iframe-interval",
                                 "--derived-references"})

@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <exception>
+#include <string>
 #include <vector>
 
 #include "cli/command.h"
@@ -51,8 +52,20 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e);
-    return code == 0 ? kExitOk : kExitUsage;
+    if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
+    // One line in the house style, like every other error.
+    std::string message = e.what();
+    if (argc > 1 && argv[1][0] != '-') {
+      bool known = false;
+      std::string names;
+      for (CLI::App* sub : app.get_subcommands({})) {
+        known = known || sub->get_name() == argv[1];
+        names += (names.empty() ? "" : ", ") + sub->get_name();
+      }
+      if (!known) message = "unknown subcommand '" + std::string(argv[1]) + "' (" + names + ")";
+    }
+    std::fprintf(stderr, "ibrac: %s (see ibrac --help)\n", message.c_str());
+    return kExitUsage;
   }
   try {
     for (auto& [sub, run] : runners) {

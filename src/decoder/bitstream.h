@@ -23,6 +23,9 @@ inline constexpr uint16_t kBitstreamVersion = 1;
 inline constexpr size_t kSequenceHeaderSize = 80;  // section 2
 inline constexpr size_t kFrameFixedSize = 120;     // section 3.1, body without refs/payload/crc
 inline constexpr int kMaxDimension = 8192;         // section 7
+// The pixel count decoders hold by default (section 7); encoders refuse to write more, so that
+// every stream they write is one the project's decoders read.
+inline constexpr uint64_t kDefaultMaxDecodePixels = 4096ull * 4096ull;
 inline constexpr int kMaxReferences = 8;
 inline constexpr uint8_t kNoSlot = 0xFF;
 

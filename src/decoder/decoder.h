@@ -31,7 +31,7 @@ struct DecoderOptions {
   int threads = 0;  // R_I threads; 0: all cores
   // Section 7: a decoder may refuse streams larger than it wants to hold. About 40 bytes per
   // pixel are held while a P-frame decodes, so the default (4096 x 4096) bounds that at 640 MiB.
-  uint64_t max_pixels = 4096ull * 4096ull;
+  uint64_t max_pixels = kDefaultMaxDecodePixels;
 };
 
 class Decoder {

@@ -1,4 +1,5 @@
-// The image-based renderer R_I (paper section 2.2; NOTES.md "Geometry" and "Classification").
+// The image-based renderer R_I (paper section 2.2; docs/paper-notes.md "Geometry" and
+// "Classification").
 //
 // For each pixel of a new camera, its view ray is clipped to the scene's bounds and projected
 // into the reference image, where it is a straight segment along which inverse depth is affine.

@@ -1,7 +1,8 @@
 // parallel_rows(): runs fn(y_begin, y_end) over [0, height) on up to `threads` std::threads.
-// Work is split by rows only; each pixel's result must not depend on the split (NOTES.md:
-// threads may split work across pixels, never change the order of a floating-point sum). In a
-// WebAssembly build without pthreads everything runs on the calling thread.
+// Work is split by rows only; each pixel's result must not depend on the split
+// (docs/paper-notes.md: threads may split work across pixels, never change the order of a
+// floating-point sum). In a WebAssembly build without pthreads everything runs on the calling
+// thread.
 #pragma once
 
 #include <algorithm>

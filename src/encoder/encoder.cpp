@@ -59,6 +59,9 @@ StatusOr<std::unique_ptr<Encoder>> Encoder::create(std::shared_ptr<const ModelRe
   if (width < 1 || height < 1 || width > kMaxDimension || height > kMaxDimension)
     return invalid_argument("image size " + std::to_string(width) + "x" + std::to_string(height) +
                             " is outside 1..8192");
+  if (static_cast<uint64_t>(width) * static_cast<uint64_t>(height) > kDefaultMaxDecodePixels)
+    return invalid_argument("--size: " + std::to_string(width) + "x" + std::to_string(height) +
+                            " is more than 4096x4096 pixels, which decoders refuse by default");
   if (!(config.tolerance > 0 && config.tolerance <= 1))
     return invalid_argument("--tolerance must be in (0, 1]");
   if (!(config.max_residual > 0 && config.max_residual <= 1))

@@ -1,5 +1,5 @@
 // PSNR as the paper measures it: 10 * log10(255^2 / MSE), the MSE taken over the R, G and B
-// values of every pixel together (NOTES.md). Every quality figure of ibrac uses this one
+// values of every pixel together (docs/paper-notes.md). Every quality figure of ibrac uses this one
 // function, so all codecs are judged by the same code.
 #pragma once
 

@@ -2,8 +2,8 @@
 //
 // A model renderer is a pure function of (data set, settings, camera, pixel): render_pixel()
 // for one pixel gives exactly the value that pixel has in a full frame, whatever thread or order
-// computes it (NOTES.md, "What the model renderer must be"). Random sampling is seeded by pixel
-// and camera only. The encoder relies on this to render only the residual pixels.
+// computes it (docs/paper-notes.md, "What the model renderer must be"). Random sampling is seeded
+// by pixel and camera only. The encoder relies on this to render only the residual pixels.
 #pragma once
 
 #include <cstdint>

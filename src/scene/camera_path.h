@@ -4,7 +4,7 @@
 // docs/camera-paths.md is the normative description: the same spec, bounds and image size
 // always give the same cameras, bit for bit, on any machine with IEEE doubles and the same
 // libm. sin/cos are used here; that is fine because this runs on the server only and the
-// stream carries the resulting cameras as exact numbers (NOTES.md, determinism rules).
+// stream carries the resulting cameras as exact numbers (docs/paper-notes.md, determinism rules).
 // Errors from user input (a --camera string, a key-frame file) are one-line Statuses naming
 // the option or file and what is wrong.
 #pragma once

@@ -14,8 +14,8 @@ enum class Quality { kFast, kHigh };
 struct VolumeSettings {
   double step_voxels = 0.5;  // ray-marching step, in voxels of the finest axis
   // A pixel's depth is where accumulated opacity first crosses this level; pixels that never
-  // reach it have no depth. NOTES.md suggests 0.5; 0.05 gives the image-based renderer a depth
-  // for translucent tissue too, which on brainsmall.den costs 3.5x fewer bits for the same
+  // reach it have no depth. docs/paper-notes.md suggests 0.5; 0.05 gives the image-based renderer a
+  // depth for translucent tissue too, which on brainsmall.den costs 3.5x fewer bits for the same
   // camera path (docs/results.md, "Depth level").
   double depth_opacity = 0.05;
   double termination_opacity = 0.99;  // early ray termination

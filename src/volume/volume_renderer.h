@@ -1,5 +1,5 @@
-// VolumeRenderer: the ray caster of volume scenes (R_M for volumes, NOTES.md "What the model
-// renderer must be").
+// VolumeRenderer: the ray caster of volume scenes (R_M for volumes, docs/paper-notes.md "What the
+// model renderer must be").
 //
 // Per pixel: the view ray is clipped to the world box; samples lie at t_k = k * dt, k integer,
 // measured from the camera (dt = step / |d|, so samples are a constant world distance apart),
