@@ -83,7 +83,9 @@ Status run_decode(const DecodeCli& cli, int* exit_code) {
     }
   }
   if (tty) std::fprintf(stderr, "\n");
-  std::printf("%s: %zu frames written to %s/", cli.input.c_str(), written, cli.output.c_str());
+  const bool slash = !cli.output.empty() && cli.output.back() == '/';
+  std::printf("%s: %zu frame%s written to %s%s", cli.input.c_str(), written,
+              written == 1 ? "" : "s", cli.output.c_str(), slash ? "" : "/");
   if (damaged) std::printf(", %zu damaged or undecodable", damaged);
   std::printf("\n");
   *exit_code = damaged ? kExitFailure : kExitOk;

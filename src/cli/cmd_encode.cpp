@@ -107,8 +107,8 @@ Status run_encode(const EncodeCli& cli) {
   }
   if (tty) std::fprintf(stderr, "\n");
   if (!out.good()) return io_error(cli.output + ": write failed");
-  std::printf("%s: %zu frames (%zu I, %zu P), %zu bytes\n", cli.output.c_str(), cameras.size(),
-              i_frames, p_bpp.size(), total_bytes);
+  std::printf("%s: %zu frame%s (%zu I, %zu P), %zu bytes\n", cli.output.c_str(), cameras.size(),
+              cameras.size() == 1 ? "" : "s", i_frames, p_bpp.size(), total_bytes);
   if (!p_bpp.empty()) {
     std::printf(
         "P-frames: median %.4f bits/pixel, median residual fraction %.4f, median encode %.1f ms",
