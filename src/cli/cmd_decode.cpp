@@ -108,7 +108,8 @@ const bool registered = register_command(
                        wrap_help("Write one JSON object per frame: frame, type, bytes, decode_ms "
                                  "(decoding alone, without the PNG)."));
        sub->add_option("--threads", cli->threads, wrap_help("Threads for R_I (0: all cores)."))
-           ->capture_default_str();
+           ->capture_default_str()
+           ->check(CLI::Range(0, 256));
        for (const char* name : {"--stats", "--hashes"}) sub->get_option(name)->type_name("FILE");
        sub->get_option("--output")->type_name("DIR");
        sub->get_option("input")->type_name("STREAM");

@@ -5,8 +5,10 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <string>
+#include <system_error>
 #include <vector>
 
 #include "base/hash.h"
@@ -49,6 +51,11 @@ Status run_encode(const EncodeCli& cli) {
                          cameras_from_cli(path, scene.renderer->bounds(), width, height));
   IBRAC_ASSIGN_OR_RETURN(auto encoder, Encoder::create(scene.renderer, width, height, cli.codec));
 
+  if (!cli.frames_dir.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(cli.frames_dir, ec);
+    if (ec) return io_error(cli.frames_dir + ": cannot create directory: " + ec.message());
+  }
   std::ofstream out(cli.output, std::ios::binary);
   if (!out) return io_error(cli.output + ": cannot open for writing");
   std::ofstream stats, hashes;
@@ -149,16 +156,16 @@ const bool registered = register_command(
            "--hashes", cli->hashes,
            wrap_help("Write '<frame> <hash>' per frame: FNV-1a 64 of the derived frame's RGB8 "
                      "pixels, the same function as 'ibrac decode --hashes'."));
-       sub->add_option(
-           "--frames-dir", cli->frames_dir,
-           wrap_help("Also write each derived frame as DIR/frame_NNNN.png (DIR must exist)."));
+       sub->add_option("--frames-dir", cli->frames_dir,
+                       wrap_help("Also write each derived frame as DIR/frame_NNNN.png."));
        sub->add_flag(
            "--psnr", cli->psnr,
            wrap_help("Also render every full frame with R_M and report the derived frame's PSNR "
                      "against it (slow: this is the cost IBRAC saves)."));
        sub->add_option("--threads", cli->codec.threads,
                        wrap_help("Threads for R_I (0: all cores)."))
-           ->capture_default_str();
+           ->capture_default_str()
+           ->check(CLI::Range(0, 256));
        for (const char* name : {"--stats", "--hashes"}) sub->get_option(name)->type_name("FILE");
        sub->get_option("--frames-dir")->type_name("DIR");
        return [cli] { return report(run_encode(*cli)); };
