@@ -1,12 +1,15 @@
 // The P-frame residual model (bitstream.md section 5.4): the colors, and when the frame is kept
 // as a reference its depth codes, of the possible-hit pixels in scan order, with no addresses.
 //
-// The decoder knows far more than a general-purpose compressor (docs/paper-notes.md): the extracted
-// pixels all around each residual pixel (definite hits and misses are known for the whole frame
-// before the residual is read), the residual pixels already decoded, and R_I's own estimate at a
-// crossing with a depth jump. The prediction is the per-channel median of the known
-// 8-neighbours plus that estimate; the error is coded as in intra_codec.h, in a context of how
-// many neighbours are known, how much they disagree, and whether an estimate exists.
+// The decoder knows far more than a general-purpose compressor (docs/paper-notes.md): the
+// extracted pixels all around each residual pixel (definite hits and misses are known for the
+// whole frame before the residual is read) and the residual pixels already decoded. Each pixel
+// is first offered as a copy of one of its known neighbours' distinct colors (synthetic images
+// repeat exact colors); otherwise it is predicted by MED over its causal neighbours, or the
+// median of whatever neighbours are known, and the error is coded as in intra_codec.h in a
+// context of local activity. R_I's color estimate at a depth-jump crossing is not used for
+// color: measured, it is the occluding edge's color and made the residual larger
+// (docs/results.md); its depth estimate does predict the depth codes.
 #pragma once
 
 #include <algorithm>
