@@ -19,3 +19,6 @@ set_target_properties(ibrac_ri_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJE
 
 # IBRAC against video codecs through ffmpeg (bench/video/run.sh).
 add_subdirectory(video)
+
+# bench/bench_scene.h, shared by the codec benchmarks, is included from the source root.
+target_include_directories(ibrac_codec_bench PRIVATE ${PROJECT_SOURCE_DIR})

@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/bench_scene.h"
 #include "decoder/decoder.h"
 #include "decoder/epipolar_walk.h"
 #include "encoder/encoder.h"
@@ -100,25 +101,21 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   if (label.empty()) label = scene_spec;
 
-  SceneOptions opts;
-  opts.render = settings_for_quality(quality == "fast" ? Quality::kFast : Quality::kHigh);
-  if (ao >= 0) opts.render.mesh.ao_samples = ao;
-  if (depth_opacity > 0) opts.render.volume.depth_opacity = depth_opacity;
-  auto scene = load_scene(scene_spec, opts);
-  if (!scene.ok()) {
-    std::fprintf(stderr, "ibrac_codec_bench: %s\n", scene.status().message().c_str());
-    return 1;
-  }
   PathSpec spec;
   spec.kind = path;
   spec.frames = frames;
   spec.step_degrees = step;
-  auto cams = make_camera_path(spec, scene->renderer->bounds(), width, height);
-  if (!cams.ok()) {
-    std::fprintf(stderr, "ibrac_codec_bench: %s\n", cams.status().message().c_str());
+  auto loaded = load_bench_scene(scene_spec, quality, spec, width, height, [&](RenderSettings* r) {
+    if (ao >= 0) r->mesh.ao_samples = ao;
+    if (depth_opacity > 0) r->volume.depth_opacity = depth_opacity;
+  });
+  if (!loaded.ok()) {
+    std::fprintf(stderr, "ibrac_codec_bench: %s\n", loaded.status().message().c_str());
     return 1;
   }
-  auto enc = Encoder::create(scene->renderer, width, height, cfg);
+  const std::shared_ptr<const ModelRenderer>& renderer = loaded->renderer;
+  const std::vector<Camera>& cams = loaded->cameras;
+  auto enc = Encoder::create(renderer, width, height, cfg);
   if (!enc.ok()) {
     std::fprintf(stderr, "ibrac_codec_bench: %s\n", enc.status().message().c_str());
     return 1;
@@ -128,7 +125,7 @@ int main(int argc, char** argv) {
 
   std::vector<Row> rows;
   size_t total_bytes = 80;
-  for (const Camera& cam : *cams) {
+  for (const Camera& cam : cams) {
     auto f = (*enc)->encode(cam);
     if (!f.ok()) return 1;
     Row r{};
@@ -146,7 +143,7 @@ int main(int argc, char** argv) {
     r.decode_ms = ms_since(t0);
     const auto t1 = Clock::now();
     ColorImage full;
-    render_frame(*scene->renderer, cam, &full, nullptr);
+    render_frame(*renderer, cam, &full, nullptr);
     r.full_ms = ms_since(t1);
     r.psnr = psnr_rgb(f->derived, full);
     if (r.type == FrameType::kPredicted) {

@@ -5,3 +5,4 @@ add_executable(ibrac_video_bench video_bench.cpp ibrac_codec.cpp ffmpeg_codec.cp
 target_link_libraries(ibrac_video_bench PRIVATE ibrac_scene ibrac_encoder ibrac_decoder ibrac_imageio
   CLI11::CLI11)
 set_target_properties(ibrac_video_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+target_include_directories(ibrac_video_bench PRIVATE ${PROJECT_SOURCE_DIR})

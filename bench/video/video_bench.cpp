@@ -23,6 +23,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/bench_scene.h"
 #include "imageio/png.h"
 #include "imageio/psnr.h"
 #include "scene/camera_path.h"
@@ -200,26 +201,19 @@ int main(int argc, char** argv) {
     return 1;
   }
 
-  SceneOptions opts;
-  opts.render = settings_for_quality(quality == "fast" ? Quality::kFast : Quality::kHigh);
-  auto scene = load_scene(scene_spec, opts);
-  if (!scene.ok()) {
-    std::fprintf(stderr, "ibrac_video_bench: %s\n", scene.status().message().c_str());
-    return 1;
-  }
   PathSpec spec;
   spec.kind = path;
   spec.frames = frames;
   spec.step_degrees = step;
-  auto cams = make_camera_path(spec, scene->renderer->bounds(), width, height);
-  if (!cams.ok()) {
-    std::fprintf(stderr, "ibrac_video_bench: %s\n", cams.status().message().c_str());
+  auto loaded = load_bench_scene(scene_spec, quality, spec, width, height, [](RenderSettings*) {});
+  if (!loaded.ok()) {
+    std::fprintf(stderr, "ibrac_video_bench: %s\n", loaded.status().message().c_str());
     return 1;
   }
 
   Sequence seq;
-  seq.renderer = scene->renderer;
-  seq.cameras = *cams;
+  seq.renderer = loaded->renderer;
+  seq.cameras = loaded->cameras;
   seq.width = width;
   seq.height = height;
   const auto t0 = Clock::now();
