@@ -1,7 +1,8 @@
 // The ibrac page: input (mouse, wheel, touch, keys) turns the orbit view; every animation frame
 // the newest view goes to the server, and R_I's preview for it is drawn at once; the exact
 // derived frame replaces it when it arrives (docs/protocol.md section 6). The panel shows the
-// live numbers. Protocol and decoding live in session.js and decoder.js.
+// live numbers. Protocol and decoding live in session.js and decoder.js; how frames travel
+// (the IBRAC stream or a video codec) is chosen in transport.js alone.
 //
 // window.ibrac exposes a small read-only view of the page for the end-to-end tests and the
 // benchmark (tests/web/, bench/web_latency.js).
@@ -16,7 +17,9 @@
   const TOL_MIN = 0.001, TOL_MAX = 0.5;
 
   const st = {
-    decoder: null,
+    decoder: null,        // the WebAssembly decoder (the IBRAC transport)
+    video: null,          // the video transports' decoder, made on first use
+    decodable: [],        // video codecs this browser decodes (transport.js)
     session: null,
     stream: null,         // the current "stream" message
     view: null,           // what the user is looking at now
@@ -33,6 +36,7 @@
     reconnectMs: 500,
     lastPanel: 0,
     previews: 0,
+    errors: [],           // decoding errors the page recovered from
   };
 
   // ---- drawing -------------------------------------------------------------------------
@@ -46,23 +50,35 @@
       st.imageData = new ImageData(w, h);
   }
 
+  // The decoder of the current stream: the WebAssembly decoder or the video source.
+  const source = () => (st.session && st.session.decoder) || st.decoder;
+
   function blit() {
-    st.imageData.data.set(st.decoder.rgba());
-    ctx.putImageData(st.imageData, 0, 0);
+    source().draw(ctx, st.imageData);
   }
 
+  // What is on the canvas: 'preview' (the page's own R_I estimate), 'video' (a frame through
+  // the video codec), 'exact' (a lossless full render) or 'derived' (an IBRAC P-frame, exactly
+  // the server's).
+  const BADGE_TITLES = {
+    preview: 'The page\'s own estimate for the new view, until the server\'s frame arrives',
+    video: 'The server\'s frame, through the video codec',
+    exact: 'The exact full render, lossless',
+    derived: 'The server\'s IBRAC frame, bit for bit',
+  };
   function setBadge(kind) {
     const b = $('badge');
     b.hidden = false;
     b.className = 'badge ' + kind;
-    b.textContent = kind === 'exact' ? 'exact' : 'preview';
+    b.textContent = kind;
+    b.title = BADGE_TITLES[kind] || '';
   }
 
   function drawPreview(view) {
     if (!st.stream || !st.lastFrame) return;
     const cam = Orbit.orbitCamera(view, st.stream.width, st.stream.height);
     try {
-      st.decoder.preview(cam);
+      source().preview(cam);
     } catch (e) {
       return;  // no reference yet; the exact frame will come
     }
@@ -302,17 +318,21 @@
       blit();
       st.drawn = 'exact';
       st.drawnView = Orbit.copyView(msg.view);
-      setBadge('exact');
+      setBadge(msg.kind || (msg.frame_type === 'I' ? 'exact' : 'derived'));
       overlay(null);
       drawMs = performance.now() - t;
     } else if (msg.frame_type === 'I' && st.view) {
       drawPreview(st.view);  // a new reference: a better preview of where the user is now
     }
     showFrame(msg, info);
+    // A video frame that differs from the server's means the decoder is out of step.
+    if (!info.hashOk && IbracTransport.isVideo(st.stream)) IbracTransport.recover(st.session);
     const entry = {
       id: msg.id, frame: msg.frame, type: msg.frame_type, hash: info.hash, serverHash: msg.hash,
       hashOk: info.hashOk, bytes: info.bytes, wireBytes: info.wireBytes, decodeMs: info.decodeMs, latencyMs: info.latencyMs,
       drawn: current, encodeMs: msg.encode_ms, residual: msg.residual_fraction,
+      kind: msg.kind, key: !!msg.key, rendered: msg.rendered_fraction, depthBytes: msg.depth_bytes || 0,
+      format: info.format,
     };
     if (st.log.length < 100000) st.log.push(entry);
     if (current) {
@@ -330,22 +350,26 @@
   function onError(msg) {
     console.warn('ibrac:', msg.message);
     if (msg.local && msg.message.indexOf('decoder:') >= 0 && st.session) {
-      // References are out of step: start the stream over.
-      st.awaitStreamId = st.session.sendReset();
-      st.lastSentId = st.awaitStreamId;
+      st.errors.push(msg.message);
+      // Out of step: a video stream asks for a key frame, the IBRAC stream starts over.
+      const id = IbracTransport.recover(st.session);
+      if (id !== null) {
+        st.awaitStreamId = id;
+        st.lastSentId = id;
+      }
     }
   }
 
   function connect() {
     status('connecting', 'connecting');
-    const url = (location.protocol === 'https:' ? 'wss://' : 'ws://') + location.host + '/ws';
-    const socket = new WebSocket(url);
+    const socket = new WebSocket(IbracTransport.webSocketUrl(location, st.decodable));
     st.view = null;
     st.sentView = null;
     st.stream = null;
     st.awaitStreamId = null;
     st.session = new IbracSession(socket, st.decoder, {
       hello: onHello, stream: onStream, frame: onFrame, error: onError,
+      decoderFor: (msg) => IbracTransport.sourceFor(msg, { wasm: st.decoder, video: videoSource }),
       close: (ev) => {
         status('down', 'disconnected');
         overlay('Disconnected from the server' + (ev.reason ? ' (' + ev.reason + ')' : '') + '. Reconnecting…');
@@ -353,6 +377,19 @@
         st.reconnectMs = Math.min(5000, st.reconnectMs * 2);
       },
     });
+  }
+
+  function videoSource() {
+    if (!st.video) {
+      const makeCanvas = (w, h) => {
+        const c = document.createElement('canvas');
+        c.width = w;
+        c.height = h;
+        return c;
+      };
+      st.video = new IbracVideoSource(new IbracFrameDecoder(st.decoder.m), new Worker('video_worker.js'), makeCanvas);
+    }
+    return st.video;
   }
 
   let readyResolve;
@@ -366,6 +403,8 @@
       status('down', 'no decoder');
       return;
     }
+    const only = new URLSearchParams(location.search).get('transport');
+    st.decodable = await IbracTransport.decodableCodecs(window.VideoDecoder, only);
     overlay('Connecting…');
     connect();
     requestAnimationFrame(tick);
@@ -378,11 +417,15 @@
   window.ibrac = {
     ready,
     log: st.log,
+    errors: () => st.errors.slice(),
+    // Tests: the next video packet reaches the video decoder damaged.
+    damageNextPacket() { if (st.video) st.video.damageNext = true; },
     state: () => ({
       view: st.view && Orbit.copyView(st.view), drawn: st.drawn, lastSentId: st.lastSentId,
       frames: st.session ? st.session.frames : 0, previews: st.previews,
       hashMismatches: st.session ? st.session.hashMismatches : 0,
-      stream: st.stream, pending: st.waiters.length,
+      stream: st.stream, pending: st.waiters.length, decodable: st.decodable.slice(),
+      transport: st.stream ? st.stream.transport || 'ibrac' : null, badge: $('badge').textContent,
     }),
     // Shows `view` and resolves when its exact frame is on the canvas, with the time from
     // sending the camera message to drawing the frame.

@@ -90,6 +90,56 @@
       const n = this.width * this.height * 4;
       return new Uint8ClampedArray(this.m.HEAPU8.buffer, this.m._ibrac_rgba(this.h), n);
     }
+
+    // The page's face of a decoder (web/transport.js): put the last decode or preview on a 2D
+    // canvas through `imageData` (the stream's size).
+    draw(ctx, imageData) {
+      imageData.data.set(this.rgba());
+      ctx.putImageData(imageData, 0, 0);
+    }
+
+    // ---- the video transports (docs/video-stream.md; web/video_source.js) ----------------
+
+    // A video stream's sequence header ("IBRV"); `tolerance`: R_I's for previews.
+    setVideoHeader(bytes, tolerance) {
+      this._copyIn(bytes);
+      const rc = this.m._ibrac_video_set_header(this.h, bytes.length, tolerance || 0.05);
+      if (rc !== 0) throw this._error(rc);
+      this.width = this.m._ibrac_width(this.h);
+      this.height = this.m._ibrac_height(this.h);
+      return { width: this.width, height: this.height };
+    }
+
+    // One binary message of a video stream: its records checked and taken apart. An `exact`
+    // frame is decoded (rgba(), its hash); a `video` record's packet is returned as a copy.
+    videoMessage(bytes) {
+      this._copyIn(bytes);
+      const rc = this.m._ibrac_video_message(this.h, bytes.length);
+      if (rc !== 0) throw this._error(rc);
+      const exact = this.m._ibrac_video_kind(this.h) === 1;
+      const r = {
+        kind: exact ? 'exact' : 'video',
+        frame: this.m._ibrac_frame_number(this.h),
+        camera: this.camera(),
+        key: this.m._ibrac_video_key(this.h) !== 0,
+        hasDepth: this.m._ibrac_video_has_depth(this.h) !== 0,
+      };
+      if (exact) {
+        r.hash = this.m.UTF8ToString(this.m._ibrac_frame_hash(this.h));
+      } else {
+        const p = this.m._ibrac_video_payload(this.h), n = this.m._ibrac_video_payload_size(this.h);
+        r.payload = this.m.HEAPU8.slice(p, p + n);
+      }
+      return r;
+    }
+
+    // The RGBA of the decoded picture of `frame`, whose message carried a preview depth: with
+    // that depth it becomes the preview reference.
+    videoPicture(frame, rgba) {
+      this._copyIn(rgba);
+      const rc = this.m._ibrac_video_picture(this.h, frame, rgba.length);
+      if (rc !== 0) throw this._error(rc);
+    }
   }
 
   return IbracFrameDecoder;

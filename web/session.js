@@ -4,6 +4,10 @@
 // frame's hash against the server's, and numbers the requests it sends.
 //
 // handlers: hello(msg), stream(msg), frame(msg, info), error(msg), close(event); all optional.
+// handlers.decoderFor(streamMsg), optional: the decoder for a new stream (web/transport.js
+// picks it by the stream's transport); without it every stream goes to `decoder`.
+// A decoder's decode(bytes, msg) returns info, or a Promise of it (the video transports decode
+// in a Worker): frames are handed on in arrival order either way.
 // info = {frame, type, hash, residualPixels, camera, decodeMs, hashOk, latencyMs, bytes (the
 // record), wireBytes (the record and its text header)}.
 (function (root, factory) {
@@ -26,6 +30,9 @@
       this.frames = 0;
       this.hashMismatches = 0;
       this.bytesIn = 0;
+      this.queue = [];   // [text message, binary] pairs not yet decoded
+      this.busy = false; // an asynchronous decode is in flight
+      this.keyframeRequested = null;  // id of the unanswered keyframe request
       socket.binaryType = 'arraybuffer';
       socket.onmessage = (ev) => this._onMessage(ev.data);
       socket.onclose = (ev) => this._call('close', ev);
@@ -50,6 +57,12 @@
     sendTolerance(value) { return this._send({ type: 'tolerance', value }); }
     sendScene(name) { return this._send({ type: 'scene', name }); }
     sendReset() { return this._send({ type: 'reset' }); }
+    // Video transports: the next frame is a key frame (after a decoding error). Asked once: until
+    // the frame that answers it has arrived, further calls send nothing.
+    requestKeyframe() {
+      if (this.keyframeRequested === null) this.keyframeRequested = this._send({ type: 'keyframe' });
+      return this.keyframeRequested;
+    }
     // Raw text, for tests of the server's input handling.
     sendRaw(text) { this.socket.send(text); }
 
@@ -82,30 +95,62 @@
       const msg = this.pending;
       this.pending = null;
       if (!msg) return this._protocolError('binary message without its text header');
+      // While an asynchronous decode is in flight, later messages wait for it (arrival order).
+      this.queue.push([msg, bytes]);
+      if (!this.busy) this._drain();
+    }
+
+    _drain() {
+      while (this.queue.length) {
+        const [msg, bytes] = this.queue.shift();
+        const wait = this._onPair(msg, bytes);
+        if (wait) {
+          this.busy = true;
+          wait.then(() => { this.busy = false; this._drain(); });
+          return;
+        }
+      }
+    }
+
+    // Returns a Promise only when the decode is asynchronous.
+    _onPair(msg, bytes) {
       try {
         if (msg.type === 'stream') {
-          this.decoder.setHeader(bytes);
+          if (this.handlers.decoderFor) this.decoder = this.handlers.decoderFor(msg);
+          this.decoder.setHeader(bytes, msg);
           this.stream = msg;
           return this._call('stream', msg);
         }
+        if (this.keyframeRequested !== null && msg.id !== null && msg.id >= this.keyframeRequested)
+          this.keyframeRequested = null;  // answered (if it fails to decode, ask again)
         const t0 = now();
-        const info = this.decoder.decode(bytes);
-        info.decodeMs = now() - t0;
-        info.bytes = bytes.length;
-        info.wireBytes = bytes.length + msg.textBytes;
-        info.hashOk = info.hash === msg.hash;
-        if (!info.hashOk) ++this.hashMismatches;
-        ++this.frames;
-        info.latencyMs = null;
-        if (msg.id !== null && this.sentAt.has(msg.id)) {
-          info.latencyMs = now() - this.sentAt.get(msg.id);
-          // Requests up to this id are answered or superseded.
-          for (const id of this.sentAt.keys()) if (id <= msg.id) this.sentAt.delete(id);
+        const result = this.decoder.decode(bytes, msg);
+        if (result && typeof result.then === 'function') {
+          return result.then((info) => this._onDecoded(msg, bytes, info, t0),
+                             (e) => this._protocolError('decoder: ' + e.message))
+            .catch((e) => this._protocolError('page: ' + e.message));
         }
-        this._call('frame', msg, info);
+        this._onDecoded(msg, bytes, result, t0);
       } catch (e) {
         this._protocolError('decoder: ' + e.message);
       }
+      return undefined;
+    }
+
+    _onDecoded(msg, bytes, info, t0) {
+      if (info.decodeMs === undefined) info.decodeMs = now() - t0;
+      info.bytes = bytes.length;
+      info.wireBytes = bytes.length + msg.textBytes;
+      info.hashOk = info.hash === msg.hash;
+      if (!info.hashOk) ++this.hashMismatches;
+      ++this.frames;
+      info.latencyMs = null;
+      if (msg.id !== null && this.sentAt.has(msg.id)) {
+        info.latencyMs = now() - this.sentAt.get(msg.id);
+        // Requests up to this id are answered or superseded.
+        for (const id of this.sentAt.keys()) if (id <= msg.id) this.sentAt.delete(id);
+      }
+      this._call('frame', msg, info);
     }
   }
 

@@ -23,6 +23,10 @@ struct ServeCli {
   std::string web_root;
   int max_sessions = 16;
   bool verbose = false;
+  std::string transport = "auto";
+  int crf = -1;
+  int64_t max_bitrate = 0;
+  int rest_ms = 300;
 };
 
 std::string join(const std::vector<std::string>& v) {
@@ -41,6 +45,16 @@ Status run_serve(const ServeCli& cli) {
   options.codec = cli.codec;
   options.web_root = cli.web_root;
   options.max_sessions = cli.max_sessions;
+  IBRAC_ASSIGN_OR_RETURN(options.transports, server::parse_transport_option(cli.transport));
+  for (server::Transport t : options.transports) {
+    // Asked for by name (not by auto), a transport this build cannot stream is an error.
+    if (cli.transport != "auto" && !server::transport_available(t))
+      return invalid_argument(std::string("--transport: ") + server::transport_name(t) +
+                              " is not available in this build");
+  }
+  options.video.crf = cli.crf;
+  options.video.max_bitrate = cli.max_bitrate;
+  options.rest_ms = cli.rest_ms;
 
   std::vector<std::string> names = cli.scenes;
   if (names.empty()) names.push_back(SceneCli{}.scene);
@@ -111,6 +125,35 @@ const bool registered = register_command(
                         "built into the binary (for working on the page). Default: built in"))
            ->type_name("DIR")
            ->group(net);
+       const char* video = "Transport";
+       sub->add_option(
+              "--transport", cli->transport,
+              wrap_help("How frames reach the browser: av1, vp9 or h264 (IBRAC builds each "
+                        "frame, a video codec compresses it, the page decodes it with "
+                        "WebCodecs), ibrac (the IBRAC stream itself), or auto: the first of "
+                        "av1, vp9, h264 the browser decodes, else ibrac. Default: auto"))
+           ->type_name("T")
+           ->check(CLI::IsMember({"auto", "av1", "vp9", "h264", "ibrac"}))
+           ->group(video);
+       sub->add_option("--crf", cli->crf,
+                       wrap_help("Video transports: constant quality on the codec's own scale "
+                                 "(as ffmpeg names it: 0..63 for av1 and vp9, 0..51 for "
+                                 "h264; lower is better). Default: the codec's"))
+           ->type_name("N")
+           ->check(CLI::Range(0, 63))
+           ->group(video);
+       sub->add_option("--max-bitrate", cli->max_bitrate,
+                       wrap_help("Video transports: cap on the stream's bit rate, bits per "
+                                 "second (0: none). Default: 0"))
+           ->type_name("BPS")
+           ->check(CLI::NonNegativeNumber)
+           ->group(video);
+       sub->add_option("--rest-ms", cli->rest_ms,
+                       wrap_help("When the camera has not moved for this long, send the exact "
+                                 "full render of the view (lossless); 0: never. Default: 300"))
+           ->type_name("MS")
+           ->check(CLI::Range(0, 60000))
+           ->group(video);
        sub->add_flag("-v,--verbose", cli->verbose,
                      wrap_help("Log sessions and every frame sent to stderr"))
            ->group(net);

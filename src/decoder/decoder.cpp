@@ -82,19 +82,15 @@ Status Decoder::decode_frame(std::span<const uint8_t> record, uint64_t offset, D
   return Status::Ok();
 }
 
-Status Decoder::preview(const Camera& camera, ColorImage* out) const {
-  if (!header_) return invalid_argument("preview before the sequence header");
-  if (newest_slot_ < 0 || !slots_[static_cast<size_t>(newest_slot_)])
-    return invalid_argument("preview before the first reference");
-  const SequenceHeader& seq = *header_;
-  if (camera.width != seq.width || camera.height != seq.height)
+Status preview_from_reference(const Reference& ref, const WalkParams& params, const Camera& camera,
+                              int threads, ColorImage* out) {
+  if (camera.width != ref.color.width || camera.height != ref.color.height)
     return invalid_argument("preview camera size differs from the stream's");
   Extraction ex;
-  extract(*slots_[static_cast<size_t>(newest_slot_)], walk_params_of(seq), camera, options_.threads,
-          &ex);
+  extract(ref, params, camera, threads, &ex);
   // Holes without an estimate take the nearest filled pixel to their left, else above: cheap,
   // and the view settles to the exact frame a moment later anyway.
-  const int w = seq.width, h = seq.height;
+  const int w = camera.width, h = camera.height;
   std::vector<uint8_t> filled(ex.cls.size());
   for (size_t i = 0; i < filled.size(); ++i)
     filled[i] = ex.cls[i] != PixelClass::kPossibleHit || ex.has_estimate[i];
@@ -113,6 +109,17 @@ Status Decoder::preview(const Camera& camera, ColorImage* out) const {
   }
   *out = std::move(ex.color);
   return Status::Ok();
+}
+
+Status Decoder::preview(const Camera& camera, ColorImage* out) const {
+  if (!header_) return invalid_argument("preview before the sequence header");
+  if (newest_slot_ < 0 || !slots_[static_cast<size_t>(newest_slot_)])
+    return invalid_argument("preview before the first reference");
+  const SequenceHeader& seq = *header_;
+  if (camera.width != seq.width || camera.height != seq.height)
+    return invalid_argument("preview camera size differs from the stream's");
+  return preview_from_reference(*slots_[static_cast<size_t>(newest_slot_)], walk_params_of(seq),
+                                camera, options_.threads, out);
 }
 
 }  // namespace ibrac

@@ -14,6 +14,7 @@
 #include "base/image.h"
 #include "base/status.h"
 #include "decoder/bitstream.h"
+#include "decoder/epipolar_walk.h"
 #include "decoder/reference.h"
 
 namespace ibrac {
@@ -33,6 +34,12 @@ struct DecoderOptions {
   // pixel are held while a P-frame decodes, so the default (4096 x 4096) bounds that at 640 MiB.
   uint64_t max_pixels = kDefaultMaxDecodePixels;
 };
+
+// The preview of Decoder::preview() from a given reference: R_I for `camera`, possible hits
+// filled from R_I's estimate or their nearest extracted neighbour. The web client's video
+// transports keep their preview reference outside any Decoder (docs/video-stream.md 4.2).
+Status preview_from_reference(const Reference& ref, const WalkParams& params, const Camera& camera,
+                              int threads, ColorImage* out);
 
 class Decoder {
  public:

@@ -1,5 +1,6 @@
 #include "server/protocol.h"
 
+#include <algorithm>
 #include <cmath>
 #include <exception>
 #include <nlohmann/json.hpp>
@@ -114,6 +115,24 @@ const char* type_name(FrameType t) {
   return t == FrameType::kIntra ? "I" : "P";
 }
 
+const char* kind_name(FrameKind k) {
+  switch (k) {
+    case FrameKind::kDerived:
+      return "derived";
+    case FrameKind::kExact:
+      return "exact";
+    case FrameKind::kVideo:
+      return "video";
+  }
+  return "?";
+}
+
+std::optional<Transport> transport_by_name(std::string_view name) {
+  for (Transport t : {Transport::kIbrac, Transport::kAv1, Transport::kVp9, Transport::kH264})
+    if (name == transport_name(t)) return t;
+  return std::nullopt;
+}
+
 // Statistics need no 17 digits; short numbers keep the per-frame text small next to a P-frame
 // record of a kilobyte or two. Dividing by the power of ten (not multiplying by its inverse)
 // gives the double nearest to the decimal, which prints short.
@@ -122,6 +141,64 @@ double rounded(double v, double scale) {
 }
 
 }  // namespace
+
+const char* transport_name(Transport t) {
+  switch (t) {
+    case Transport::kIbrac:
+      return "ibrac";
+    case Transport::kAv1:
+      return "av1";
+    case Transport::kVp9:
+      return "vp9";
+    case Transport::kH264:
+      return "h264";
+  }
+  return "?";
+}
+
+StatusOr<std::vector<Transport>> parse_transport_option(std::string_view value) {
+  if (value == "auto")
+    return std::vector<Transport>{Transport::kAv1, Transport::kVp9, Transport::kH264};
+  const std::optional<Transport> t = transport_by_name(value);
+  if (!t)
+    return invalid_argument("--transport: expected auto, av1, vp9, h264 or ibrac, got '" +
+                            std::string(value) + "'");
+  if (*t == Transport::kIbrac) return std::vector<Transport>{};
+  return std::vector<Transport>{*t};
+}
+
+std::vector<Transport> client_decoders(std::string_view target) {
+  std::vector<Transport> out;
+  const size_t q = target.find('?');
+  if (q == std::string_view::npos) return out;
+  std::string_view query = target.substr(q + 1);
+  query = query.substr(0, query.find('#'));
+  // key=value pairs separated by '&'; only "decoders" means anything (section 2.1).
+  while (!query.empty()) {
+    const size_t amp = query.find('&');
+    const std::string_view pair = query.substr(0, amp);
+    query = amp == std::string_view::npos ? std::string_view{} : query.substr(amp + 1);
+    constexpr std::string_view kKey = "decoders=";
+    if (pair.substr(0, kKey.size()) != kKey) continue;
+    std::string_view list = pair.substr(kKey.size());
+    while (!list.empty() && out.size() < 8) {
+      const size_t comma = list.find(',');
+      const std::string_view name = list.substr(0, comma);
+      list = comma == std::string_view::npos ? std::string_view{} : list.substr(comma + 1);
+      const std::optional<Transport> t = transport_by_name(name);
+      if (t && *t != Transport::kIbrac && std::find(out.begin(), out.end(), *t) == out.end())
+        out.push_back(*t);
+    }
+  }
+  return out;
+}
+
+Transport choose_transport(const std::vector<Transport>& allowed,
+                           const std::vector<Transport>& decodable) {
+  for (Transport t : decodable)
+    if (std::find(allowed.begin(), allowed.end(), t) != allowed.end()) return t;
+  return Transport::kIbrac;
+}
 
 OrbitView default_view(const Aabb& bounds, int width, int height) {
   const Camera c = default_camera(bounds, width, height);
@@ -191,7 +268,12 @@ Status parse_client_message(std::string_view text, ClientMessage* out) {
     out->type = ClientMessageType::kReset;
     return Status::Ok();
   }
-  return invalid_argument("unknown message type (expected camera, tolerance, scene or reset)");
+  if (type == "keyframe") {
+    out->type = ClientMessageType::kKeyframe;
+    return Status::Ok();
+  }
+  return invalid_argument(
+      "unknown message type (expected camera, tolerance, scene, reset or keyframe)");
 }
 
 std::string hello_message(const std::vector<SceneInfo>& scenes, int width, int height) {
@@ -208,39 +290,54 @@ std::string hello_message(const std::vector<SceneInfo>& scenes, int width, int h
 }
 
 std::string stream_message(const StreamInfo& s) {
-  return dump(json{{"type", "stream"},
-                   {"id", id_json(s.id)},
-                   {"scene", s.scene},
-                   {"scene_index", s.scene_index},
-                   {"width", s.width},
-                   {"height", s.height},
-                   {"tolerance", s.config.tolerance},
-                   {"max_residual", s.config.max_residual},
-                   {"max_angle", s.config.max_angle},
-                   {"iframe_interval", s.config.iframe_interval},
-                   {"derived_references", s.config.derived_references},
-                   {"bounds",
-                    {{"lo", {s.bounds.lo.x, s.bounds.lo.y, s.bounds.lo.z}},
-                     {"hi", {s.bounds.hi.x, s.bounds.hi.y, s.bounds.hi.z}}}},
-                   {"default_view", view_json(s.default_view)}});
+  json j{{"type", "stream"},
+         {"id", id_json(s.id)},
+         {"transport", transport_name(s.transport)},
+         {"scene", s.scene},
+         {"scene_index", s.scene_index},
+         {"width", s.width},
+         {"height", s.height},
+         {"tolerance", s.config.tolerance},
+         {"max_residual", s.config.max_residual},
+         {"max_angle", s.config.max_angle},
+         {"iframe_interval", s.config.iframe_interval},
+         {"derived_references", s.config.derived_references},
+         {"bounds",
+          {{"lo", {s.bounds.lo.x, s.bounds.lo.y, s.bounds.lo.z}},
+           {"hi", {s.bounds.hi.x, s.bounds.hi.y, s.bounds.hi.z}}}},
+         {"default_view", view_json(s.default_view)}};
+  if (s.transport != Transport::kIbrac) {
+    j["codec"] = s.codec;
+    j["crf"] = s.crf;
+    j["max_bitrate"] = s.max_bitrate;
+  }
+  return dump(j);
 }
 
-std::string frame_message(std::optional<int64_t> id, const FrameStats& st, const std::string& hash,
-                          const OrbitView& view) {
-  return dump(json{{"type", "frame"},
-                   {"id", id_json(id)},
-                   {"frame", st.frame},
-                   {"frame_type", type_name(st.type)},
-                   {"bytes", st.bytes},
-                   {"bpp", rounded(st.bpp, 1e5)},
-                   {"residual_fraction", rounded(st.residual_fraction, 1e6)},
-                   {"residual_pixels", st.residual_pixels},
-                   {"encode_ms", rounded(st.encode_ms, 100)},
-                   {"ri_ms", rounded(st.ri_ms, 100)},
-                   {"rm_ms", rounded(st.rm_ms, 100)},
-                   {"entropy_ms", rounded(st.entropy_ms, 100)},
-                   {"hash", hash},
-                   {"view", view_json(view)}});
+std::string frame_message(const FrameInfo& f) {
+  const FrameStats& st = f.stats;
+  json j{{"type", "frame"},
+         {"id", id_json(f.id)},
+         {"frame", st.frame},
+         {"frame_type", type_name(st.type)},
+         {"bytes", st.bytes},
+         {"bpp", rounded(st.bpp, 1e5)},
+         {"residual_fraction", rounded(st.residual_fraction, 1e6)},
+         {"residual_pixels", st.residual_pixels},
+         {"encode_ms", rounded(st.encode_ms, 100)},
+         {"ri_ms", rounded(st.ri_ms, 100)},
+         {"rm_ms", rounded(st.rm_ms, 100)},
+         {"entropy_ms", rounded(st.entropy_ms, 100)},
+         {"hash", f.hash},
+         {"kind", kind_name(f.kind)},
+         {"rendered_fraction", rounded(f.rendered_fraction, 1e6)},
+         {"view", view_json(f.view)}};
+  if (f.kind == FrameKind::kVideo) {
+    j["key"] = f.key;
+    j["depth_bytes"] = f.depth_bytes;
+    j["video_encode_ms"] = rounded(f.video_encode_ms, 100);
+  }
+  return dump(j);
 }
 
 std::string error_message(std::optional<int64_t> id, const std::string& message) {

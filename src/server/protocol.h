@@ -20,7 +20,7 @@
 
 namespace ibrac::server {
 
-inline constexpr int kProtocolVersion = 1;
+inline constexpr int kProtocolVersion = 2;
 // Largest client message the server reads (section 4); a larger one closes the connection
 // with WebSocket close code 1009.
 inline constexpr size_t kMaxClientMessageBytes = 64 * 1024;
@@ -52,7 +52,25 @@ Status check_view(const OrbitView& view, const Aabb& bounds);
 // looking at the target with +y up.
 StatusOr<Camera> orbit_camera(const OrbitView& view, int width, int height);
 
-enum class ClientMessageType { kCamera, kTolerance, kScene, kReset };
+// Section 2.1: how frames travel. kIbrac is the IBRAC stream of bitstream.md (version 1's only
+// one); the others are the video streams of docs/video-stream.md.
+enum class Transport { kIbrac, kAv1, kVp9, kH264 };
+const char* transport_name(Transport t);  // "ibrac", "av1", "vp9", "h264"
+
+// `serve --transport`: "auto" allows av1, vp9 and h264 (the server takes the first of them the
+// client decodes), "av1", "vp9" or "h264" allows that one, "ibrac" none. The result is the list
+// of allowed video transports; the IBRAC stream is always the fallback.
+StatusOr<std::vector<Transport>> parse_transport_option(std::string_view value);
+
+// The codecs the client decodes, from its WebSocket request target ("/ws?decoders=av1,vp9"),
+// in its order of preference. Unknown names are skipped; no query: none (a version 1 client).
+std::vector<Transport> client_decoders(std::string_view target);
+
+// Section 2.1: the first of the client's decoders that the server allows, else kIbrac.
+Transport choose_transport(const std::vector<Transport>& allowed,
+                           const std::vector<Transport>& decodable);
+
+enum class ClientMessageType { kCamera, kTolerance, kScene, kReset, kKeyframe };
 
 // Section 4: one parsed client message.
 struct ClientMessage {
@@ -77,6 +95,10 @@ std::string hello_message(const std::vector<SceneInfo>& scenes, int width, int h
 
 struct StreamInfo {
   std::optional<int64_t> id;
+  Transport transport = Transport::kIbrac;
+  std::string codec;  // video transports: the WebCodecs codec string of the stream
+  int crf = -1;       // video transports: the encoder's quality setting (-1: its default)
+  int64_t max_bitrate = 0;
   int scene_index = 0;
   std::string scene;
   int width = 0, height = 0;
@@ -86,8 +108,22 @@ struct StreamInfo {
 };
 std::string stream_message(const StreamInfo& info);
 
-std::string frame_message(std::optional<int64_t> id, const FrameStats& stats,
-                          const std::string& hash, const OrbitView& view);
+// Section 3.3. What the page shows for a frame: kDerived an IBRAC P-frame's derived image, kExact
+// a lossless full render (an IBRAC I-frame, or the rest frame of a video transport), kVideo a
+// frame through the video codec.
+enum class FrameKind { kDerived, kExact, kVideo };
+struct FrameInfo {
+  std::optional<int64_t> id;
+  FrameStats stats;  // of the IBRAC build; bytes = the whole binary message
+  std::string hash;  // 16 hex digits (section 3.3)
+  OrbitView view;
+  FrameKind kind = FrameKind::kDerived;
+  bool key = false;              // video: the packet is a key frame
+  double rendered_fraction = 0;  // pixels R_M ray-cast for this frame / frame pixels
+  size_t depth_bytes = 0;        // video: bytes of the preview-depth record, 0 if none
+  double video_encode_ms = 0;    // video: the codec's part of encode_ms
+};
+std::string frame_message(const FrameInfo& frame);
 
 std::string error_message(std::optional<int64_t> id, const std::string& message);
 

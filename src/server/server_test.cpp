@@ -153,21 +153,85 @@ TEST(OrbitView, SceneRelativeLimits) {
 }
 
 TEST(ServerMessages, FrameMessageIsOneJsonLineWithTheHash) {
-  FrameStats st;
-  st.frame = 4;
-  st.type = FrameType::kPredicted;
-  st.bytes = 1234;
-  st.encode_ms = 12.3456789;
-  const std::string s = frame_message(9, st, "0123456789abcdef", OrbitView{});
+  FrameInfo f;
+  f.id = 9;
+  f.stats.frame = 4;
+  f.stats.type = FrameType::kPredicted;
+  f.stats.bytes = 1234;
+  f.stats.encode_ms = 12.3456789;
+  f.hash = "0123456789abcdef";
+  f.rendered_fraction = 0.25;
+  const std::string s = frame_message(f);
   EXPECT_NE(s.find(R"("encode_ms":12.35,)"), std::string::npos) << s;
   EXPECT_NE(s.find(R"("type":"frame")"), std::string::npos);
   EXPECT_NE(s.find(R"("id":9)"), std::string::npos);
   EXPECT_NE(s.find(R"("frame_type":"P")"), std::string::npos);
   EXPECT_NE(s.find(R"("hash":"0123456789abcdef")"), std::string::npos);
+  EXPECT_NE(s.find(R"("kind":"derived")"), std::string::npos);
+  EXPECT_NE(s.find(R"("rendered_fraction":0.25)"), std::string::npos);
+  EXPECT_EQ(s.find(R"("key")"), std::string::npos) << "IBRAC frames carry no video fields";
   EXPECT_EQ(s.find('\n'), std::string::npos);
+  f.kind = FrameKind::kVideo;
+  f.key = true;
+  f.depth_bytes = 321;
+  const std::string v = frame_message(f);
+  EXPECT_NE(v.find(R"("kind":"video")"), std::string::npos) << v;
+  EXPECT_NE(v.find(R"("key":true)"), std::string::npos) << v;
+  EXPECT_NE(v.find(R"("depth_bytes":321)"), std::string::npos) << v;
   // Invalid UTF-8 from a client never breaks the reply.
   const std::string e = error_message(std::nullopt, "bad \xff byte");
   EXPECT_NE(e.find(R"("id":null)"), std::string::npos);
+}
+
+TEST(ServerMessages, StreamMessageNamesTheTransport) {
+  StreamInfo info;
+  info.scene = "builtin:volume";
+  std::string s = stream_message(info);
+  EXPECT_NE(s.find(R"("transport":"ibrac")"), std::string::npos) << s;
+  EXPECT_EQ(s.find(R"("codec")"), std::string::npos) << s;
+  info.transport = Transport::kAv1;
+  info.codec = "av01.0.04M.08";
+  s = stream_message(info);
+  EXPECT_NE(s.find(R"("transport":"av1")"), std::string::npos) << s;
+  EXPECT_NE(s.find(R"("codec":"av01.0.04M.08")"), std::string::npos) << s;
+}
+
+TEST(Transport, OptionNamesTheAllowedVideoTransports) {
+  using T = Transport;
+  EXPECT_EQ(*parse_transport_option("auto"), (std::vector<T>{T::kAv1, T::kVp9, T::kH264}));
+  EXPECT_EQ(*parse_transport_option("vp9"), (std::vector<T>{T::kVp9}));
+  EXPECT_TRUE(parse_transport_option("ibrac")->empty());
+  const Status bad = parse_transport_option("hevc").status();
+  EXPECT_NE(bad.message().find("--transport"), std::string::npos) << bad.message();
+}
+
+TEST(Transport, ClientDecodersComeFromTheRequestQuery) {
+  using T = Transport;
+  EXPECT_TRUE(client_decoders("/ws").empty());
+  EXPECT_EQ(client_decoders("/ws?decoders=vp9,av1"), (std::vector<T>{T::kVp9, T::kAv1}));
+  // Unknown names, repeats, "ibrac" and other keys are ignored.
+  EXPECT_EQ(client_decoders("/ws?x=1&decoders=hevc,h264,h264,ibrac,&y=av1"),
+            (std::vector<T>{T::kH264}));
+  EXPECT_TRUE(client_decoders("/ws?decoders=").empty());
+  EXPECT_TRUE(client_decoders("/ws?decoders=%61v1").empty());
+}
+
+TEST(Transport, ServerTakesTheClientsFirstAllowedCodec) {
+  using T = Transport;
+  const std::vector<T> all{T::kAv1, T::kVp9, T::kH264};
+  EXPECT_EQ(choose_transport(all, {T::kAv1, T::kVp9, T::kH264}), T::kAv1);
+  EXPECT_EQ(choose_transport(all, {T::kH264}), T::kH264);
+  EXPECT_EQ(choose_transport({T::kVp9}, {T::kAv1, T::kVp9}), T::kVp9);
+  EXPECT_EQ(choose_transport({T::kVp9}, {T::kAv1}), T::kIbrac);
+  EXPECT_EQ(choose_transport({}, {T::kAv1}), T::kIbrac);
+  EXPECT_EQ(choose_transport(all, {}), T::kIbrac) << "a version 1 client gets the IBRAC stream";
+}
+
+TEST(ClientMessage, ParsesKeyframeRequest) {
+  ClientMessage m;
+  ASSERT_TRUE(parse_client_message(R"({"type":"keyframe","id":4})", &m).ok());
+  EXPECT_EQ(m.type, ClientMessageType::kKeyframe);
+  EXPECT_EQ(*m.id, 4);
 }
 
 TEST(StaticFiles, MapsRequestPathsToPlainNames) {
@@ -190,7 +254,8 @@ TEST(StaticFiles, ContentTypes) {
 }
 
 TEST(StaticFiles, EmbeddedClientIsComplete) {
-  for (const char* name : {"index.html", "app.js", "style.css", "decoder.js"}) {
+  for (const char* name : {"index.html", "app.js", "style.css", "decoder.js", "transport.js",
+                           "video_source.js", "video_worker.js"}) {
     StatusOr<std::string> f = load_client_file("", name);
     ASSERT_TRUE(f.ok()) << name;
     EXPECT_GT(f->size(), 100u) << name;

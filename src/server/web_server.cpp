@@ -33,7 +33,6 @@
 #include <mutex>
 #include <thread>
 
-#include "base/hash.h"
 #include "server/protocol.h"
 #include "server/static_files.h"
 
@@ -74,6 +73,7 @@ struct Server {
   const ServeOptions& opts;
   std::vector<SceneInfo> scene_infos;
   std::vector<OrbitView> default_views;  // per scene
+  std::vector<Transport> transports;     // the allowed video transports this build streams
   asio::io_context ioc{1};
   asio::thread_pool workers;
   tcp::acceptor acceptor{ioc};
@@ -118,17 +118,20 @@ struct Desired {
   OrbitView view;
   bool restart = true;  // a new stream (sequence header, then an I-frame) is due
   bool dirty = true;    // a frame is due
+  bool key = false;     // the client asked for a fresh decoding point (a key frame)
 };
 
 class WsSession : public std::enable_shared_from_this<WsSession> {
  public:
-  WsSession(Server& server, beast::tcp_stream stream, std::string peer)
+  WsSession(Server& server, beast::tcp_stream stream, std::string peer, Transport transport)
       : server_(server),
         ws_(std::move(stream)),
         strand_(ws_.get_executor().target<Executor>() ? *ws_.get_executor().target<Executor>()
                                                       : asio::make_strand(server.ioc)),
+        rest_timer_(strand_),
         id_(server.next_session_id++),
-        peer_(std::move(peer)) {
+        peer_(std::move(peer)),
+        transport_(transport) {
     ++server_.sessions;
     desired_.tolerance = server_.opts.codec.tolerance;
     desired_.view = server_.default_views[0];
@@ -167,9 +170,11 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       std::erase_if(server_.live, [](const std::weak_ptr<WsSession>& w) { return w.expired(); });
       server_.live.push_back(weak_from_this());
     }
-    server_.log("session " + std::to_string(id_) + " from " + peer_ + " opened");
+    server_.log("session " + std::to_string(id_) + " from " + peer_ + " opened, transport " +
+                transport_name(transport_));
     push(text(hello_message(server_.scene_infos, server_.opts.width, server_.opts.height)));
     maybe_encode();
+    arm_rest_timer();
 
     beast::flat_buffer buffer;
     for (;;) {
@@ -183,6 +188,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       buffer.consume(buffer.size());
     }
     open_ = false;
+    rest_timer_.cancel();
     // The message being written (if any) stays: its buffer is in use until the write ends.
     while (outq_.size() > (writing_ ? 1u : 0u)) outq_.pop_back();
     const websocket::close_reason& r = ws_.reason();
@@ -202,6 +208,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       case ClientMessageType::kCamera: {
         const Status v = check_view(m.view, scene.renderer->bounds());
         if (!v.ok()) return send_error(m.id, "camera: " + v.message());
+        if (!same_view(desired_.view, m.view)) arm_rest_timer();
         desired_.view = m.view;
         break;
       }
@@ -223,7 +230,11 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
         desired_.view = server_.default_views[static_cast<size_t>(desired_.scene)];
         desired_.restart = true;
         break;
+      case ClientMessageType::kKeyframe:
+        desired_.key = true;
+        break;
     }
+    if (m.type != ClientMessageType::kCamera) arm_rest_timer();
     desired_.id = m.id;
     desired_.dirty = true;
     maybe_encode();
@@ -242,11 +253,39 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     push(text(error_message(id, message)));
   }
 
+  static bool same_view(const OrbitView& a, const OrbitView& b) {
+    return a.azimuth == b.azimuth && a.elevation == b.elevation && a.distance == b.distance &&
+           a.target == b.target && a.fov == b.fov;
+  }
+
+  // --rest-ms after the last change of view, the session sends a lossless full render of the
+  // view it rests at, unless the frame on the client is one already.
+  void arm_rest_timer() {
+    rest_due_ = false;
+    if (server_.opts.rest_ms <= 0 || !open_) return;
+    rest_timer_.expires_after(std::chrono::milliseconds(server_.opts.rest_ms));
+    rest_timer_.async_wait([self = shared_from_this()](beast::error_code ec) {
+      if (ec) return;  // re-armed or closed
+      self->rest_due_ = true;
+      self->maybe_encode();
+    });
+  }
+
   void maybe_encode() {
-    if (!open_ || encoding_ || !desired_.dirty || frames_unsent_ > 0) return;
-    Job job{desired_.id, desired_.scene, desired_.tolerance, desired_.view, desired_.restart};
+    if (!open_ || encoding_ || frames_unsent_ > 0) return;
+    bool rest = false;
+    if (!desired_.dirty) {
+      // Idle: only a due rest frame, and only if what the client shows is not exact yet.
+      if (!rest_due_ || last_exact_) return;
+      rest = true;
+    }
+    rest_due_ = rest_due_ && !rest;
+    Job job{desired_.id,   desired_.scene,   desired_.tolerance,
+            desired_.view, desired_.restart, desired_.key,
+            rest};
     desired_.dirty = false;
     desired_.restart = false;
+    desired_.key = false;
     encoding_ = true;
     asio::post(server_.workers, [self = shared_from_this(), job] {
       std::vector<Outgoing> out;
@@ -266,56 +305,80 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     double tolerance;
     OrbitView view;
     bool restart;
+    bool key;   // a fresh decoding point was asked for
+    bool rest;  // the lossless rest frame of an unchanged view
   };
 
-  // Worker thread. Only one job per session runs at a time, so encoder_ needs no lock.
+  // Worker thread. Only one job per session runs at a time, so stream_ needs no lock.
   std::vector<Outgoing> encode_job(const Job& job) {
     const ServeOptions& o = server_.opts;
     const ServedScene& scene = o.scenes[static_cast<size_t>(job.scene)];
     std::vector<Outgoing> out;
-    if (job.restart || !encoder_ || job.scene != encoder_scene_ ||
-        job.tolerance != encoder_tolerance_) {
+    if (job.restart || !stream_ || job.scene != stream_scene_ ||
+        job.tolerance != stream_tolerance_) {
       EncoderConfig config = o.codec;
       config.tolerance = job.tolerance;
-      StatusOr<std::unique_ptr<Encoder>> enc =
-          Encoder::create(scene.renderer, o.width, o.height, config);
-      if (!enc.ok()) return {text(error_message(job.id, enc.status().message()))};
-      encoder_ = std::move(enc.value());
-      encoder_scene_ = job.scene;
-      encoder_tolerance_ = job.tolerance;
+      StatusOr<std::unique_ptr<SessionStream>> created =
+          create_session_stream(transport_, scene.renderer, o.width, o.height, config, o.video);
+      if (!created.ok()) return {text(error_message(job.id, created.status().message()))};
+      stream_ = std::move(created.value());
+      stream_scene_ = job.scene;
+      stream_tolerance_ = job.tolerance;
       StreamInfo info;
       info.id = job.id;
+      info.transport = transport_;
+      info.codec = stream_->codec_string();
+      info.crf = o.video.crf;
+      info.max_bitrate = o.video.max_bitrate;
       info.scene_index = job.scene;
       info.scene = scene.name;
       info.width = o.width;
       info.height = o.height;
       info.config = config;
-      info.bounds = encoder_->header().bounds;
+      info.bounds = stream_->bounds();
       info.default_view = server_.default_views[static_cast<size_t>(job.scene)];
       out.push_back(text(stream_message(info)));
-      out.push_back(binary(encoder_->sequence_header(), false));
+      out.push_back(binary(stream_->sequence_header(), false));
     }
     StatusOr<Camera> camera = orbit_camera(job.view, o.width, o.height);
     if (!camera.ok()) {
       out.push_back(text(error_message(job.id, camera.status().message())));
       return out;
     }
-    StatusOr<EncodedFrame> frame = encoder_->encode(*camera);
+    if (job.key) stream_->request_key_frame();
+    StatusOr<SessionFrame> frame =
+        job.rest ? stream_->encode_rest(*camera) : stream_->encode(*camera);
     if (!frame.ok()) {
       out.push_back(text(error_message(job.id, frame.status().message())));
       return out;
     }
-    const std::string hash = hex64(frame_hash(frame->derived));
-    const FrameStats& st = frame->stats;
-    out.push_back(text(frame_message(job.id, st, hash, job.view)));
-    out.push_back(binary(frame->record, true));
+    FrameInfo info;
+    info.id = job.id;
+    info.stats = frame->stats;
+    info.stats.bytes = frame->bytes.size();
+    info.stats.bpp =
+        8.0 * static_cast<double>(frame->bytes.size()) / (static_cast<double>(o.width) * o.height);
+    info.hash = frame->hash;
+    info.view = job.view;
+    info.kind = frame->kind;
+    info.key = frame->key;
+    info.rendered_fraction = frame->rendered_fraction;
+    info.depth_bytes = frame->depth_bytes;
+    info.video_encode_ms = frame->video_encode_ms;
+    out.push_back(text(frame_message(info)));
+    out.push_back(binary(frame->bytes, true));
+    exact_sent_ = frame->kind == FrameKind::kExact;
     if (o.log) {
-      char line[200];
+      const FrameStats& st = info.stats;
+      const char* kind = frame->kind == FrameKind::kExact   ? "exact"
+                         : frame->kind == FrameKind::kVideo ? (frame->key ? "video key" : "video")
+                                                            : "derived";
+      char line[240];
       std::snprintf(line, sizeof line,
-                    "session %llu frame %u %s %zu bytes residual %.3f encode %.1f ms hash %s",
+                    "session %llu frame %u %s %s %zu bytes rendered %.3f encode %.1f ms hash %s",
                     static_cast<unsigned long long>(id_), st.frame,
-                    st.type == FrameType::kIntra ? "I" : "P", st.bytes, st.residual_fraction,
-                    st.encode_ms, hash.c_str());
+                    st.type == FrameType::kIntra ? "I" : "P", kind, st.bytes,
+                    frame->rendered_fraction, st.encode_ms, frame->hash.c_str());
       server_.log(line);
     }
     return out;
@@ -323,6 +386,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
 
   void on_job_done(std::vector<Outgoing> out) {
     encoding_ = false;
+    last_exact_ = exact_sent_;  // exact_sent_ is the worker's; the job has ended
     if (!open_) return;
     for (Outgoing& m : out) {
       if (m.ends_frame) ++frames_unsent_;
@@ -374,8 +438,10 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   Server& server_;
   websocket::stream<beast::tcp_stream> ws_;
   Executor strand_;
+  asio::steady_timer rest_timer_;
   const uint64_t id_;
   const std::string peer_;
+  const Transport transport_;
   // Strand state.
   Desired desired_;
   bool open_ = false;  // handshake done, not closed
@@ -383,10 +449,13 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   bool writing_ = false;
   std::deque<Outgoing> outq_;
   int frames_unsent_ = 0;
+  bool rest_due_ = false;    // the view has not changed for --rest-ms
+  bool last_exact_ = false;  // the newest frame sent is a lossless full render
   // Worker state: touched only by the session's one job in flight.
-  std::unique_ptr<Encoder> encoder_;
-  int encoder_scene_ = -1;
-  double encoder_tolerance_ = 0;
+  std::unique_ptr<SessionStream> stream_;
+  int stream_scene_ = -1;
+  double stream_tolerance_ = 0;
+  bool exact_sent_ = false;
 };
 
 http::response<http::string_body> plain_response(http::status status, unsigned version,
@@ -476,7 +545,9 @@ asio::awaitable<void> http_session(Server& s, beast::tcp_stream stream) {
       }
       stream.expires_never();
       std::string peer = peer_name(stream.socket());
-      auto session = std::make_shared<WsSession>(s, std::move(stream), std::move(peer));
+      // Section 2.1: the client names what it decodes in its request; the server picks.
+      const Transport transport = choose_transport(s.transports, client_decoders(req.target()));
+      auto session = std::make_shared<WsSession>(s, std::move(stream), std::move(peer), transport);
       asio::co_spawn(session->strand(), WsSession::run(session, std::move(req)),
                      log_exception(s, "session"));
       co_return;
@@ -520,6 +591,8 @@ Status serve(const ServeOptions& options) {
   if (ec) return invalid_argument("--bind: '" + options.bind + "' is not an IP address");
 
   Server s(options);
+  for (Transport t : options.transports)
+    if (transport_available(t)) s.transports.push_back(t);
   for (const ServedScene& sc : options.scenes) {
     s.scene_infos.push_back({sc.name, sc.renderer->describe()});
     s.default_views.push_back(default_view(sc.renderer->bounds(), options.width, options.height));

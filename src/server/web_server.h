@@ -18,6 +18,8 @@
 #include "base/status.h"
 #include "encoder/encoder.h"
 #include "render/model_renderer.h"
+#include "server/protocol.h"
+#include "server/session_stream.h"
 
 namespace ibrac::server {
 
@@ -32,9 +34,15 @@ struct ServeOptions {
   int width = 512, height = 512;
   std::vector<ServedScene> scenes;  // at least one; the first is every session's start
   EncoderConfig codec;              // tolerance is each session's start value
-  std::string web_root;             // empty: the client files embedded in the binary
-  int max_sessions = 16;            // WebSocket connections at once; more get HTTP 503
-  int encode_threads = 0;           // sessions encoded at the same time; 0: number of cores
+  // Video transports a client may get, in the server's order (--transport; protocol.md 2.1);
+  // empty: the IBRAC stream for everyone.
+  std::vector<Transport> transports = {Transport::kAv1, Transport::kVp9, Transport::kH264};
+  VideoSettings video;
+  // A camera unchanged for this long gets a lossless full render (0: never).
+  int rest_ms = 300;
+  std::string web_root;    // empty: the client files embedded in the binary
+  int max_sessions = 16;   // WebSocket connections at once; more get HTTP 503
+  int encode_threads = 0;  // sessions encoded at the same time; 0: number of cores
   // Called once the socket listens, with the URL to open ("http://127.0.0.1:8080/").
   std::function<void(const std::string& url)> on_listening;
   // Connection events and per-frame lines; null: silent.

@@ -19,8 +19,11 @@ add_test(NAME web_two_clients
   COMMAND ${IBRAC_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/two_clients_test.js ${web_args})
 add_test(NAME web_bad_input
   COMMAND ${IBRAC_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/bad_input_test.js ${web_args})
+add_test(NAME web_transport
+  COMMAND ${IBRAC_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/transport_test.js ${web_args})
 add_test(NAME web_browser_e2e
   COMMAND ${IBRAC_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/browser_e2e_test.js ${web_args}
           --out ${web_out}/browser_e2e)
-set_tests_properties(web_client_unit web_wasm_decode web_two_clients web_bad_input PROPERTIES TIMEOUT 90)
+set_tests_properties(web_client_unit web_wasm_decode web_two_clients web_bad_input web_transport
+  PROPERTIES TIMEOUT 90)
 set_tests_properties(web_browser_e2e PROPERTIES TIMEOUT 150)

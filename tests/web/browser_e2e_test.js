@@ -16,7 +16,8 @@ const { chromium } = h.webRequire(a.web, 'playwright-core');
 const CHROMIUM_FLAGS = ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
   '--disable-background-networking', '--disable-component-update', '--disable-sync'];
 
-// FNV-1a 64 over the canvas's RGB bytes, in the page (base/hash.h).
+// FNV-1a 64 over the canvas's RGB bytes, in the page (base/hash.h), and the server's hash of
+// the newest frame at the same moment (a rest frame may arrive at any time).
 function canvasHashInPage() {
   const c = document.getElementById('view');
   const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
@@ -32,12 +33,15 @@ function canvasHashInPage() {
     sum2 += y * y;
   }
   const n = d.length / 4;
-  return { hash: hash.toString(16).padStart(16, '0'), variance: sum2 / n - (sum / n) * (sum / n) };
+  const log = window.ibrac.log;
+  return { hash: hash.toString(16).padStart(16, '0'), variance: sum2 / n - (sum / n) * (sum / n),
+           serverHash: log[log.length - 1].serverHash };
 }
 
 h.run('web_browser_e2e', 140000, async () => {
   fs.mkdirSync(a.out, { recursive: true });
-  const server = await h.startServer(a.ibrac, ['--size', '256x256', '--quality', 'fast']);
+  // The IBRAC transport (tests/web/browser_video_test.js runs the video ones).
+  const server = await h.startServer(a.ibrac, ['--size', '256x256', '--quality', 'fast', '--transport', 'ibrac']);
   const profile = fs.mkdtempSync(path.join(os.tmpdir(), 'ibrac-chromium-'));
   const context = await chromium.launchPersistentContext(profile, {
     executablePath: '/usr/bin/chromium', headless: true, args: CHROMIUM_FLAGS,
@@ -86,7 +90,7 @@ h.run('web_browser_e2e', 140000, async () => {
     assert.strictEqual(state.drawn, 'exact', 'the view settled to the exact frame');
     assert.strictEqual(state.hashMismatches, 0);
     const canvas = await page.evaluate(canvasHashInPage);
-    assert.strictEqual(canvas.hash, log[log.length - 1].serverHash, 'canvas pixels are the server\'s frame');
+    assert.strictEqual(canvas.hash, canvas.serverHash, 'canvas pixels are the server\'s frame');
     assert.ok(canvas.variance > 20, 'canvas is not blank: luminance variance ' + canvas.variance);
 
     await page.locator('#view').screenshot({ path: path.join(a.out, 'canvas.png') });
@@ -126,8 +130,8 @@ h.run('web_browser_e2e', 140000, async () => {
     await page.evaluate(() => window.ibrac.settled());
     const reset = await page.evaluate(() => window.ibrac.state());
     assert.deepStrictEqual(reset.view, reset.stream.default_view);
-    const last = await page.evaluate(() => window.ibrac.log[window.ibrac.log.length - 1]);
-    assert.strictEqual((await page.evaluate(canvasHashInPage)).hash, last.serverHash);
+    const settledCanvas = await page.evaluate(canvasHashInPage);
+    assert.strictEqual(settledCanvas.hash, settledCanvas.serverHash);
     const all = await page.evaluate(() => window.ibrac.log);
     for (const f of all) assert.strictEqual(f.hash, f.serverHash, 'frame ' + f.frame + ': browser vs server hash');
     assert.deepStrictEqual(problems, []);

@@ -10,6 +10,8 @@ const web = h.args().web;
 const Orbit = require(path.join(web, 'orbit.js'));
 const IbracStats = require(path.join(web, 'stats.js'));
 const IbracSession = require(path.join(web, 'session.js'));
+const IbracTransport = require(path.join(web, 'transport.js'));
+const VideoWorker = require(path.join(web, 'video_worker.js'));
 
 const near = (a, b, eps, what) => assert.ok(Math.abs(a - b) <= eps, what + ': ' + a + ' vs ' + b);
 
@@ -120,8 +122,86 @@ function testSession() {
   assert.strictEqual(got.errors.length, 0);
 }
 
+// FNV-1a 64 of the worker (32-bit halves) against base/hash.h's values: the empty input, one
+// byte, and a megabyte (carries through every bit of both halves).
+function testVideoHash() {
+  const hash = (bytes) => VideoWorker.i420Hash(Uint8Array.from(bytes));
+  assert.strictEqual(hash([]), 'cbf29ce484222325');
+  assert.strictEqual(hash([0x61]), 'af63dc4c8601ec8c');  // "a", the published FNV-1a 64 vector
+  assert.strictEqual(hash([...'foobar'].map((c) => c.charCodeAt(0))), '85944171f73967e8');
+  const big = new Uint8Array(1 << 20);
+  for (let i = 0; i < big.length; ++i) big[i] = (i * 2654435761) >>> 24;
+  let ref = 0xcbf29ce484222325n;
+  for (const b of big) ref = ((ref ^ BigInt(b)) * 0x100000001b3n) & 0xffffffffffffffffn;
+  assert.strictEqual(VideoWorker.i420Hash(big), ref.toString(16).padStart(16, '0'));
+}
+
+async function testTransportChoice() {
+  const url = (d) => IbracTransport.webSocketUrl({ protocol: 'http:', host: '127.0.0.1:8080' }, d);
+  assert.strictEqual(url([]), 'ws://127.0.0.1:8080/ws', 'no video: the protocol 1 request');
+  assert.strictEqual(url(['av1', 'h264']), 'ws://127.0.0.1:8080/ws?decoders=av1,h264');
+  global.Worker = function () {};
+  const fake = { isConfigSupported: async (c) => ({ supported: !c.codec.startsWith('vp09') }) };
+  assert.deepStrictEqual(await IbracTransport.decodableCodecs(fake), ['av1', 'h264']);
+  assert.deepStrictEqual(await IbracTransport.decodableCodecs(fake, 'h264'), ['h264']);
+  assert.deepStrictEqual(await IbracTransport.decodableCodecs(fake, 'ibrac'), []);
+  assert.deepStrictEqual(await IbracTransport.decodableCodecs(undefined), [], 'no WebCodecs');
+  delete global.Worker;
+  const env = { wasm: 'wasm', video: () => 'video' };
+  assert.strictEqual(IbracTransport.sourceFor({ transport: 'ibrac' }, env), 'wasm');
+  assert.strictEqual(IbracTransport.sourceFor({}, env), 'wasm', 'a protocol 1 server');
+  assert.strictEqual(IbracTransport.sourceFor({ transport: 'av1' }, env), 'video');
+}
+
+// Asynchronous decodes (the video transports) are handed on in arrival order, an exact frame
+// decoded at once waits for the video frames before it, a failed decode is an error, and a
+// keyframe request is sent once until the frame that answers it.
+async function testAsyncSession() {
+  const sent = [];
+  const socket = { send: (t) => sent.push(JSON.parse(t)), close() {} };
+  const resolvers = [];
+  const decoder = {
+    setHeader() {},
+    decode: (b) => {
+      if (b[0] === 9) return { frame: 9, type: 'I', hash: 'e' };  // exact: synchronous
+      return new Promise((resolve, reject) => resolvers.push({ resolve, reject, n: b[0] }));
+    },
+  };
+  const order = [], errors = [];
+  const s = new IbracSession(socket, decoder, {
+    frame: (msg) => order.push(msg.frame), error: (e) => errors.push(e.message),
+  });
+  const text = (o) => socket.onmessage({ data: JSON.stringify(o) });
+  const bin = (bytes) => socket.onmessage({ data: new Uint8Array(bytes).buffer });
+  text({ type: 'stream', id: null, transport: 'av1' });
+  bin(new Array(80).fill(0));
+  text({ type: 'frame', id: null, frame: 1, hash: 'h1' }); bin([1]);
+  text({ type: 'frame', id: null, frame: 2, hash: 'h2' }); bin([2]);
+  text({ type: 'frame', id: null, frame: 9, hash: 'e' }); bin([9]);
+  await new Promise((r) => setImmediate(r));
+  assert.strictEqual(resolvers.length, 1, 'the second decode waits for the first');
+  resolvers[0].resolve({ frame: 1, hash: 'h1' });
+  await new Promise((r) => setImmediate(r));
+  assert.strictEqual(resolvers.length, 2);
+  resolvers[1].reject(new Error('video decoder: Decoding error.'));
+  await new Promise((r) => setImmediate(r));
+  assert.deepStrictEqual(order, [1, 9]);
+  assert.deepStrictEqual(errors, ['client: decoder: video decoder: Decoding error.']);
+  const k1 = IbracTransport.recover(s);
+  assert.strictEqual(k1, null, 'a video stream is not restarted');
+  IbracTransport.recover(s);
+  assert.deepStrictEqual(sent.map((m) => m.type), ['keyframe'], 'asked once');
+  text({ type: 'frame', id: sent[0].id, frame: 3, hash: 'h3', key: true }); bin([3]);
+  await new Promise((r) => setImmediate(r));
+  IbracTransport.recover(s);
+  assert.deepStrictEqual(sent.map((m) => m.type), ['keyframe', 'keyframe'], 'answered: asked again');
+}
+
 h.run('web_client_unit', 20000, async () => {
   testOrbit();
   testStats();
   testSession();
+  testVideoHash();
+  await testTransportChoice();
+  await testAsyncSession();
 });

@@ -1,0 +1,58 @@
+// The IBRAC transport: the Encoder's records as they are (bitstream.md), so a version 1 client
+// decodes them unchanged. At rest and on a key-frame request it sends an I-frame: lossless,
+// exactly R_M's render, and the new reference.
+#include "base/hash.h"
+#include "server/session_stream.h"
+
+namespace ibrac::server {
+namespace {
+
+class IbracStream final : public SessionStream {
+ public:
+  explicit IbracStream(std::unique_ptr<Encoder> encoder) : encoder_(std::move(encoder)) {}
+
+  Transport transport() const override { return Transport::kIbrac; }
+  std::string codec_string() const override { return ""; }
+  std::vector<uint8_t> sequence_header() const override { return encoder_->sequence_header(); }
+  Aabb bounds() const override { return encoder_->header().bounds; }
+
+  StatusOr<SessionFrame> encode(const Camera& camera) override {
+    const bool intra = intra_due_;
+    intra_due_ = false;
+    return to_session_frame(encoder_->encode(camera, intra));
+  }
+  StatusOr<SessionFrame> encode_rest(const Camera& camera) override {
+    intra_due_ = false;
+    return to_session_frame(encoder_->encode(camera, true));
+  }
+  void request_key_frame() override { intra_due_ = true; }
+
+ private:
+  static StatusOr<SessionFrame> to_session_frame(StatusOr<EncodedFrame> frame) {
+    if (!frame.ok()) return frame.status();
+    SessionFrame f;
+    f.bytes = std::move(frame->record);
+    f.stats = frame->stats;
+    f.hash = hex64(frame_hash(frame->derived));
+    const bool intra = f.stats.type == FrameType::kIntra;
+    f.kind = intra ? FrameKind::kExact : FrameKind::kDerived;
+    f.key = intra;
+    f.rendered_fraction = intra ? 1.0 : f.stats.residual_fraction;
+    return f;
+  }
+
+  std::unique_ptr<Encoder> encoder_;
+  bool intra_due_ = false;
+};
+
+}  // namespace
+
+StatusOr<std::unique_ptr<SessionStream>> create_ibrac_stream(
+    std::shared_ptr<const ModelRenderer> renderer, int width, int height,
+    const EncoderConfig& config) {
+  IBRAC_ASSIGN_OR_RETURN(std::unique_ptr<Encoder> encoder,
+                         Encoder::create(std::move(renderer), width, height, config));
+  return std::unique_ptr<SessionStream>(new IbracStream(std::move(encoder)));
+}
+
+}  // namespace ibrac::server

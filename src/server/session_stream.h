@@ -1,0 +1,69 @@
+// One session's stream, whatever the transport (docs/protocol.md section 2.1): the IBRAC stream
+// of bitstream.md, or IBRAC-built frames through a video codec (docs/video-stream.md). The
+// WebSocket session (web_server.cpp) only sends what this gives it: a sequence header, then per
+// frame one binary message and the numbers of its `frame` text message.
+//
+// Not thread-safe: a session runs at most one job at a time on it.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "base/camera.h"
+#include "base/status.h"
+#include "encoder/encoder.h"
+#include "render/model_renderer.h"
+#include "server/protocol.h"
+
+namespace ibrac::server {
+
+// `serve --crf`, `--max-bitrate`: the video encoder's rate control.
+struct VideoSettings {
+  int crf = -1;             // the codec's own constant-quality scale; -1: its default
+  int64_t max_bitrate = 0;  // bits per second; 0: no cap
+};
+
+// One frame ready for the socket: the binary message and what its text message says.
+struct SessionFrame {
+  std::vector<uint8_t> bytes;  // the record(s), in stream order
+  FrameStats stats;            // of the IBRAC build; stats.bytes = bytes.size()
+  std::string hash;            // 16 hex digits: what a client that decodes `bytes` must get
+  FrameKind kind = FrameKind::kDerived;
+  bool key = false;  // video: the packet is a key frame
+  double rendered_fraction = 0;
+  size_t depth_bytes = 0;
+  double video_encode_ms = 0;
+};
+
+class SessionStream {
+ public:
+  virtual ~SessionStream() = default;
+  virtual Transport transport() const = 0;
+  virtual std::string codec_string() const = 0;  // WebCodecs codec string; "" for ibrac
+  virtual std::vector<uint8_t> sequence_header() const = 0;
+  virtual Aabb bounds() const = 0;  // what the sequence header carries
+  // The next frame for `camera`.
+  virtual StatusOr<SessionFrame> encode(const Camera& camera) = 0;
+  // The camera has rested (serve --rest-ms): a lossless full render of it, exact on the
+  // client. IBRAC: an I-frame (a new reference); video: an `exact` record.
+  virtual StatusOr<SessionFrame> encode_rest(const Camera& camera) = 0;
+  // The next encode() starts a fresh decoding point (video: a key frame; IBRAC: an I-frame),
+  // so that a client that failed to decode gets back in step.
+  virtual void request_key_frame() = 0;
+};
+
+// Whether this build can stream `t` (the video transports need the video encoder).
+bool transport_available(Transport t);
+
+StatusOr<std::unique_ptr<SessionStream>> create_session_stream(
+    Transport transport, std::shared_ptr<const ModelRenderer> renderer, int width, int height,
+    const EncoderConfig& config, const VideoSettings& video);
+
+// The IBRAC transport (the only one of protocol version 1), unchanged on the wire.
+StatusOr<std::unique_ptr<SessionStream>> create_ibrac_stream(
+    std::shared_ptr<const ModelRenderer> renderer, int width, int height,
+    const EncoderConfig& config);
+
+}  // namespace ibrac::server
