@@ -9,6 +9,11 @@ add_test(NAME layering COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/layering_test.sh
 # `ibrac encode`, `decode`, `info` end to end.
 add_test(NAME cli_codec COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_codec_test.sh $<TARGET_FILE:ibrac>)
 
+# The conformance vectors (tests/vectors/README.md): committed streams decode to committed hashes.
+add_test(NAME conformance_vectors
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/vectors/check_vectors.sh $<TARGET_FILE:ibrac>
+          ${CMAKE_CURRENT_SOURCE_DIR}/vectors)
+
 # The web client and server (issue 4): tests/web/CMakeLists.txt.
 add_subdirectory(web)
 

@@ -15,6 +15,9 @@ add_test(NAME web_client_unit
 add_test(NAME web_wasm_decode
   COMMAND ${IBRAC_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/wasm_decode_test.js
           --record $<TARGET_FILE:ibrac_web_record> --site ${IBRAC_WEB_SITE_DIR} --out ${web_out}/wasm_decode)
+add_test(NAME web_wasm_vectors
+  COMMAND ${IBRAC_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/wasm_vectors_test.js
+          --site ${IBRAC_WEB_SITE_DIR} --vectors ${PROJECT_SOURCE_DIR}/tests/vectors)
 add_test(NAME web_two_clients
   COMMAND ${IBRAC_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/two_clients_test.js ${web_args})
 add_test(NAME web_bad_input
@@ -24,6 +27,6 @@ add_test(NAME web_transport
 add_test(NAME web_browser_e2e
   COMMAND ${IBRAC_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/browser_e2e_test.js ${web_args}
           --out ${web_out}/browser_e2e)
-set_tests_properties(web_client_unit web_wasm_decode web_two_clients web_bad_input web_transport
-  PROPERTIES TIMEOUT 90)
+set_tests_properties(web_client_unit web_wasm_decode web_wasm_vectors web_two_clients web_bad_input
+  web_transport PROPERTIES TIMEOUT 90)
 set_tests_properties(web_browser_e2e PROPERTIES TIMEOUT 150)
