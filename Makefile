@@ -5,7 +5,7 @@ BUILD ?= build
 JOBS ?= $(shell nproc)
 IBRAC = $(BUILD)/bin/ibrac
 
-.PHONY: all setup build run test bench get-data format clean
+.PHONY: all setup build run test bench bench-video get-data format clean
 
 all: build
 
@@ -29,6 +29,11 @@ get-data:
 
 bench: build get-data
 	@bench/run_all.sh $(BUILD)
+
+# Rate-distortion curves of the video transports (bench/rd/run.sh; a subset with e.g.
+# RD_ARGS="--scenes brainsmall --paths orbit --frames 24").
+bench-video: build get-data
+	@bench/rd/run.sh --build $(BUILD) $(RD_ARGS)
 
 format:
 	@clang-format -i $$(git ls-files '*.cpp' '*.h')

@@ -17,8 +17,15 @@ add_executable(ibrac_ri_bench ri_bench.cpp)
 target_link_libraries(ibrac_ri_bench PRIVATE ibrac_scene ibrac_encoder benchmark::benchmark)
 set_target_properties(ibrac_ri_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 
-# IBRAC against video codecs through ffmpeg (bench/video/run.sh).
+# IBRAC against video codecs through ffmpeg (bench/video/run.sh), and the rate-distortion
+# curves of the video transports (bench/rd/run.sh) on the same harness.
 add_subdirectory(video)
+
+# The Bjontegaard-delta code of bench/rd/report.py, on synthetic curves with known answers.
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME bdrate COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/rd/bdrate_test.py)
+endif()
 
 # bench/bench_scene.h, shared by the codec benchmarks, is included from the source root.
 target_include_directories(ibrac_codec_bench PRIVATE ${PROJECT_SOURCE_DIR})

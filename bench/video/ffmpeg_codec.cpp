@@ -5,7 +5,9 @@
 //
 // Every codec is fed 4:2:0 YUV (what video streaming sends) unless its setting says otherwise;
 // the RGB to YUV conversion and back is ffmpeg's default (BT.601, limited range) on both sides,
-// and its loss is part of the codec's figure, as it is for a viewer.
+// and its loss is part of the codec's figure, as it is for a viewer. The low-delay codecs of
+// the rate-distortion benchmark use the video transports' colour instead (BT.709, limited
+// range), converted by the caller's functions when it gives them (FfmpegOptions).
 #include <sys/wait.h>
 
 #include <cctype>
@@ -61,12 +63,15 @@ struct FfmpegSetting {
   // AV1 puts hidden frames (alt-refs) into the temporal unit of a shown frame and its decoder
   // does not report packet sizes; there, a frame's bytes are its temporal unit's.
   bool per_packet = false;
+  // BT.709 limited range in and out (the video transports' colour), tagged in the stream.
+  bool bt709 = false;
 };
 
 class FfmpegCodec : public VideoCodec {
  public:
   FfmpegCodec(FfmpegSetting s, FfmpegOptions o) : s_(std::move(s)), o_(std::move(o)) {}
-  std::string name() const override { return s_.encoder; }
+  std::string name() const override { return name_.empty() ? s_.encoder : name_; }
+  void set_name(std::string name) { name_ = std::move(name); }
   std::string setting() const override { return s_.label; }
 
   StatusOr<CodingReport> run(const Sequence& seq, const FrameSink& sink) override {
@@ -78,20 +83,39 @@ class FfmpegCodec : public VideoCodec {
     const std::string size = std::to_string(seq.width) + "x" + std::to_string(seq.height);
     const std::string threads = std::to_string(o_.threads);
     CodingReport rep;
+    // The pipes carry rgb24, or yuv420p converted by the caller (FfmpegOptions).
+    const bool yuv_pipes = s_.bt709 && o_.to_yuv420 && o_.from_yuv420;
+    const std::string tags =
+        " -color_primaries bt709 -color_trc bt709 -colorspace bt709 -color_range tv";
+    std::string in_fmt = "rgb24", enc_filter, dec_filter, out_fmt = "rgb24";
+    if (yuv_pipes) {
+      in_fmt = "yuv420p" + tags;
+      out_fmt = "yuv420p";
+    } else if (s_.bt709) {
+      enc_filter = " -vf scale=out_color_matrix=bt709:out_range=tv" + tags;
+      dec_filter = " -vf scale=in_color_matrix=bt709:in_range=tv";
+    }
 
     // Encode: the frames come from memory, so the time is the encoder's alone.
-    const std::string enc_cmd =
-        "ffmpeg -hide_banner -loglevel error -y -f rawvideo -pix_fmt rgb24 -video_size " + size +
-        " -framerate 30 -i - -an -c:v " + s_.encoder + " " + s_.args + " -pix_fmt " + s_.pix_fmt +
-        " -threads " + threads + " -f " + s_.muxer + " " + quote(file) + " 2>" + quote(log);
+    const std::string enc_cmd = "ffmpeg -hide_banner -loglevel error -y -f rawvideo -pix_fmt " +
+                                in_fmt + " -video_size " + size + " -framerate 30 -i - -an -c:v " +
+                                s_.encoder + " " + s_.args + enc_filter + " -pix_fmt " +
+                                s_.pix_fmt + " -threads " + threads + " -f " + s_.muxer + " " +
+                                quote(file) + " 2>" + quote(log);
     const auto t0 = Clock::now();
     FILE* enc = popen(enc_cmd.c_str(), "w");
     if (!enc) return io_error("cannot start ffmpeg for " + stem);
     bool wrote = true;
-    for (const ColorImage& f : seq.frames)
-      if (wrote &&
-          std::fwrite(f.pixels.data(), sizeof(Rgb8), f.pixels.size(), enc) != f.pixels.size())
-        wrote = false;
+    std::vector<uint8_t> planes;
+    for (const ColorImage& f : seq.frames) {
+      if (!wrote) break;
+      if (yuv_pipes) {
+        o_.to_yuv420(f, &planes);
+        wrote = std::fwrite(planes.data(), 1, planes.size(), enc) == planes.size();
+      } else {
+        wrote = std::fwrite(f.pixels.data(), sizeof(Rgb8), f.pixels.size(), enc) == f.pixels.size();
+      }
+    }
     IBRAC_RETURN_IF_ERROR(exit_status(pclose(enc), "ffmpeg encode " + stem, log));
     if (!wrote)
       return io_error("ffmpeg encode " + stem + ": the pipe closed early: " + last_line(log));
@@ -100,25 +124,46 @@ class FfmpegCodec : public VideoCodec {
     std::error_code ec;
     rep.total_bytes = std::filesystem::file_size(file, ec);
     if (ec) return io_error(file + ": " + ec.message());
+    // VP9 has no raw stream format: IVF's 32-byte file header and 12 bytes per frame are
+    // container, counted in total_bytes and named here (framing_bytes).
+    if (s_.muxer == "ivf") rep.framing_bytes = 32 + 12 * seq.frames.size();
 
     // Decode back to rgb24, frame by frame, straight into the judge.
     const std::string dec_cmd = "ffmpeg -hide_banner -nostdin -loglevel error -threads " + threads +
-                                " -f " + s_.demuxer + " -i " + quote(file) +
-                                " -fps_mode passthrough -f rawvideo -pix_fmt rgb24 - 2>>" +
-                                quote(log);
+                                " -f " + s_.demuxer + " -i " + quote(file) + dec_filter +
+                                " -fps_mode passthrough -f rawvideo -pix_fmt " + out_fmt +
+                                " - 2>>" + quote(log);
     const auto t1 = Clock::now();
     FILE* dec = popen(dec_cmd.c_str(), "r");
     if (!dec) return io_error("cannot start ffmpeg to decode " + file);
     ColorImage img(seq.width, seq.height);
+    const size_t chroma = static_cast<size_t>((seq.width + 1) / 2) * ((seq.height + 1) / 2);
+    planes.resize(static_cast<size_t>(seq.width) * seq.height + 2 * chroma);
     size_t n = 0;
     Status judged;
-    while (std::fread(img.pixels.data(), sizeof(Rgb8), img.pixels.size(), dec) ==
-           img.pixels.size()) {
+    auto read_frame = [&] {
+      if (!yuv_pipes)
+        return std::fread(img.pixels.data(), sizeof(Rgb8), img.pixels.size(), dec) ==
+               img.pixels.size();
+      if (std::fread(planes.data(), 1, planes.size(), dec) != planes.size()) return false;
+      o_.from_yuv420(planes, &img);
+      return true;
+    };
+    // The decoder's steady rate: from the first frame out to the last, the judge's own time
+    // taken out, scaled to every frame; ffmpeg's start-up (a large share of a short run on a
+    // busy machine) is not what a client pays per frame.
+    Clock::time_point first = t1;
+    double judging = 0;
+    while (read_frame()) {
+      if (n == 0) first = Clock::now();
+      const auto tj = Clock::now();
       if (n < seq.frames.size() && judged.ok()) judged = sink(n, img);
+      if (n > 0) judging += seconds_since(tj);
       ++n;
     }
+    const double steady = seconds_since(first) - judging;
     IBRAC_RETURN_IF_ERROR(exit_status(pclose(dec), "ffmpeg decode " + stem, log));
-    rep.decode_seconds = seconds_since(t1);
+    rep.decode_seconds = n > 1 ? steady * n / (n - 1) : seconds_since(t1);
     IBRAC_RETURN_IF_ERROR(judged);
     if (n != seq.frames.size())
       return corrupt(file + ": decoded " + std::to_string(n) + " frames, expected " +
@@ -176,6 +221,7 @@ class FfmpegCodec : public VideoCodec {
 
   FfmpegSetting s_;
   FfmpegOptions o_;
+  std::string name_;
 };
 
 }  // namespace
@@ -221,6 +267,91 @@ std::vector<std::unique_ptr<VideoCodec>> make_ffmpeg_codecs(const FfmpegOptions&
   for (FfmpegSetting& s : settings)
     out.push_back(std::make_unique<FfmpegCodec>(std::move(s), options));
   return out;
+}
+
+std::unique_ptr<VideoCodec> make_lowdelay_ffmpeg_codec(const FfmpegOptions& options,
+                                                       LowDelayEncoder encoder, std::string name,
+                                                       int quality) {
+  const std::string q = std::to_string(quality);
+  // One key frame at the start and none after (the transports send one only on request), no
+  // B-frames: -g beyond any path's length, -bf 0.
+  const std::string low_delay = " -g 100000 -bf 0";
+  FfmpegSetting s;
+  s.pix_fmt = "yuv420p";
+  s.bt709 = true;
+  switch (encoder) {
+    case LowDelayEncoder::kSvtAv1:
+      s = {"libsvtav1",
+           "crf" + q + " preset10 low-delay",
+           "-preset 10 -crf " + q + " -svtav1-params pred-struct=1:lookahead=0" + low_delay,
+           s.pix_fmt,
+           "obu",
+           "obu",
+           "obu",
+           true,
+           true};
+      break;
+    case LowDelayEncoder::kX265:
+      s = {"libx265",
+           "crf" + q + " medium zerolatency",
+           "-preset medium -tune zerolatency -crf " + q + " -x265-params log-level=error" +
+               low_delay,
+           s.pix_fmt,
+           "hevc",
+           "hevc",
+           "hevc",
+           false,
+           true};
+      break;
+    case LowDelayEncoder::kMpeg2:
+      s = {"mpeg2video",
+           "q" + q + " no B",
+           "-q:v " + q + low_delay,
+           s.pix_fmt,
+           "mpeg2video",
+           "mpegvideo",
+           "m2v",
+           false,
+           true};
+      break;
+    case LowDelayEncoder::kLibaom:
+      s = {"libaom-av1",
+           "crf" + q + " realtime cpu8",
+           "-usage realtime -cpu-used 8 -lag-in-frames 0 -crf " + q + " -b:v 0" + low_delay,
+           s.pix_fmt,
+           "obu",
+           "obu",
+           "obu",
+           true,
+           true};
+      break;
+    case LowDelayEncoder::kLibvpx:
+      s = {"libvpx-vp9",
+           "crf" + q + " realtime cpu8",
+           "-deadline realtime -cpu-used 8 -lag-in-frames 0 -row-mt 1 -crf " + q + " -b:v 0" +
+               low_delay,
+           s.pix_fmt,
+           "ivf",
+           "ivf",
+           "ivf",
+           true,
+           true};
+      break;
+    case LowDelayEncoder::kX264:
+      s = {"libx264",
+           "crf" + q + " veryfast zerolatency",
+           "-preset veryfast -tune zerolatency -crf " + q + low_delay,
+           s.pix_fmt,
+           "h264",
+           "h264",
+           "h264",
+           false,
+           true};
+      break;
+  }
+  auto codec = std::make_unique<FfmpegCodec>(std::move(s), options);
+  codec->set_name(std::move(name));
+  return codec;
 }
 
 }  // namespace ibrac::video

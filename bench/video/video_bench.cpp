@@ -28,6 +28,7 @@
 #include "imageio/psnr.h"
 #include "scene/camera_path.h"
 #include "scene/scene.h"
+#include "truth_cache.h"
 #include "video_codec.h"
 
 namespace {
@@ -104,14 +105,19 @@ void write_summary_csv(const std::string& path, const std::vector<Summary>& rows
   std::ofstream o(path);
   o << "codec,setting,bits_per_pixel_per_frame,mean_psnr_db,min_psnr_db,encode_seconds,frames,"
        "lossless_frames,sequence_psnr_db,intra_frames,intra_bpp,inter_bpp,inter_mean_psnr_db,"
-       "total_bytes,server_seconds,decode_seconds\n";
+       "total_bytes,server_seconds,decode_seconds,rendered_fraction,server_ms_per_frame,"
+       "decode_ms_per_frame,framing_bytes,depth_bytes\n";
   for (const Summary& s : rows) {
+    const double n = std::max<size_t>(1, s.psnr.size());
     o << s.codec << ',' << s.setting << ',' << num(s.bpp, 5) << ',' << num(s.mean_psnr, 3) << ','
       << num(s.min_psnr, 3) << ',' << num(s.rep.encode_seconds, 3) << ',' << s.psnr.size() << ','
       << s.lossless << ',' << num(s.sequence_psnr, 3) << ','
       << (s.intra >= 0 ? std::to_string(s.intra) : std::string()) << ',' << num(s.intra_bpp, 5)
       << ',' << num(s.inter_bpp, 5) << ',' << num(s.inter_psnr, 3) << ',' << s.rep.total_bytes
-      << ',' << num(s.rep.server_seconds, 3) << ',' << num(s.rep.decode_seconds, 3) << '\n';
+      << ',' << num(s.rep.server_seconds, 3) << ',' << num(s.rep.decode_seconds, 3) << ','
+      << num(s.rep.rendered_fraction, 4) << ',' << num(1000 * s.rep.server_seconds / n, 2) << ','
+      << num(1000 * s.rep.decode_seconds / n, 3) << ',' << s.rep.framing_bytes << ','
+      << s.rep.depth_bytes << '\n';
   }
 }
 
@@ -155,6 +161,73 @@ bool wanted(const std::string& filter, const std::string& name) {
   return false;
 }
 
+std::vector<std::string> split(const std::string& list);
+
+// rd: --codecs names whole curves ("av1 full" is not "svt-av1 full").
+bool exact_match(const std::string& list, const std::string& name) {
+  for (const std::string& item : split(list))
+    if (item == name) return true;
+  return false;
+}
+
+std::vector<std::string> split(const std::string& list) {
+  std::vector<std::string> out;
+  std::stringstream ss(list);
+  std::string item;
+  while (std::getline(ss, item, ','))
+    if (!item.empty()) out.push_back(item);
+  return out;
+}
+
+std::vector<int> split_ints(const std::string& list) {
+  std::vector<int> out;
+  for (const std::string& s : split(list)) out.push_back(std::stoi(s));
+  return out;
+}
+
+// The rate-distortion set (bench/rd/run.sh): curves of points, a curve's name in the codec
+// column and its point in the setting column.
+struct RdOptions {
+  IbracProgram program;
+  FfmpegOptions ffmpeg;
+  std::vector<int> crf63, crf51, qscale;  // AV1 and VP9; H.264 and H.265; MPEG-2
+  std::vector<std::string> transports, angles, tolerances;
+};
+
+std::vector<std::unique_ptr<VideoCodec>> make_rd_codecs(const RdOptions& o) {
+  std::vector<std::unique_ptr<VideoCodec>> out;
+  auto crfs_of = [&](const std::string& codec) { return codec == "h264" ? o.crf51 : o.crf63; };
+  // The video transports on IBRAC's frames, one curve per transport and reference policy.
+  for (const std::string& t : o.transports)
+    for (const std::string& a : o.angles)
+      for (int crf : crfs_of(t))
+        out.push_back(make_ibrac_program_codec(
+            o.program, "ibrac-" + t + " a" + a, "crf" + std::to_string(crf),
+            {"--transport", t, "--crf", std::to_string(crf), "--max-angle", a}));
+  // The same encoders, same settings, on the full renders.
+  const struct {
+    const char* curve;
+    LowDelayEncoder encoder;
+    const std::vector<int>* values;
+  } full[] = {
+      {"av1 full", LowDelayEncoder::kLibaom, &o.crf63},
+      {"vp9 full", LowDelayEncoder::kLibvpx, &o.crf63},
+      {"h264 full", LowDelayEncoder::kX264, &o.crf51},
+      {"svt-av1 full", LowDelayEncoder::kSvtAv1, &o.crf63},
+      {"x265 full", LowDelayEncoder::kX265, &o.crf51},
+      {"mpeg2 full", LowDelayEncoder::kMpeg2, &o.qscale},
+  };
+  for (const auto& f : full)
+    for (int q : *f.values)
+      out.push_back(make_lowdelay_ffmpeg_codec(o.ffmpeg, f.encoder, f.curve, q));
+  // Today's IBRAC stream, its one quality knob the tolerance.
+  for (const std::string& a : o.angles)
+    for (const std::string& tol : o.tolerances)
+      out.push_back(make_ibrac_program_codec(o.program, "ibrac a" + a, "tol" + tol,
+                                             {"--tolerance", tol, "--max-angle", a}));
+  return out;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -186,7 +259,34 @@ int main(int argc, char** argv) {
                  "Write this frame of the source and of every codec as PNG");
   app.add_option("--dump-dir", dump_dir,
                  "Folder for --dump-frame's PNGs (default: the current one)");
+  std::string truth_dir, set = "classic", ibrac_binary, transports, angles = "6,20";
+  std::string tolerances = "0.02,0.05,0.1,0.3", crf63 = "20,28,36,44,52", crf51 = "16,22,28,34,40",
+              qscale = "2,4,7,12,20";
+  app.add_option("--truth-dir", truth_dir,
+                 "Keep R_M's full renders in this folder and take them from there next time");
+  app.add_option("--set", set,
+                 "classic: IBRAC against ffmpeg's codecs at their defaults (bench/video/run.sh); "
+                 "rd: the rate-distortion curves of bench/rd/run.sh")
+      ->capture_default_str();
+  app.add_option("--ibrac", ibrac_binary, "rd: the ibrac program (default: beside this one)");
+  app.add_option("--transports", transports,
+                 "rd: video transports of ibrac encode to run on IBRAC's frames (av1,vp9,h264)");
+  app.add_option("--max-angles", angles, "rd: reference policies (ibrac encode --max-angle)")
+      ->capture_default_str();
+  app.add_option("--tolerances", tolerances, "rd: tolerances of today's IBRAC stream")
+      ->capture_default_str();
+  app.add_option("--crf63", crf63, "rd: --crf values of AV1 and VP9 (0..63)")
+      ->capture_default_str();
+  app.add_option("--crf51", crf51, "rd: --crf values of H.264 and H.265 (0..51)")
+      ->capture_default_str();
+  app.add_option("--qscale", qscale, "rd: MPEG-2 quantizers (1..31)")->capture_default_str();
   CLI11_PARSE(app, argc, argv);
+  if (set != "classic" && set != "rd") {
+    std::fprintf(stderr, "ibrac_video_bench: --set must be classic or rd\n");
+    return 2;
+  }
+  if (ibrac_binary.empty())
+    ibrac_binary = (std::filesystem::path(argv[0]).parent_path() / "ibrac").string();
   if (label.empty()) label = scene_spec;
   signal(SIGPIPE, SIG_IGN);  // an encoder that dies must give an error, not kill the harness
 
@@ -216,15 +316,22 @@ int main(int argc, char** argv) {
   seq.cameras = loaded->cameras;
   seq.width = width;
   seq.height = height;
-  const auto t0 = Clock::now();
-  for (const Camera& cam : seq.cameras) {
-    ColorImage full;
-    render_frame(*seq.renderer, cam, &full, nullptr);
-    seq.frames.push_back(std::move(full));
-    std::fprintf(stderr, "\r%s: ground truth %zu/%d", label.c_str(), seq.frames.size(), frames);
+  const std::string size = std::to_string(width) + "x" + std::to_string(height);
+  std::ostringstream step_text;
+  step_text << step;
+  const std::vector<std::string> scene_args = {"--scene",   scene_spec,
+                                               "--size",    size,
+                                               "--path",    path,
+                                               "--frames",  std::to_string(frames),
+                                               "--step",    step_text.str(),
+                                               "--quality", quality};
+  std::string key;
+  for (const std::string& a : scene_args) key += (key.empty() ? "" : " ") + a;
+  Status truth = load_or_render_truth(truth_dir, key, label, &seq);
+  if (!truth.ok()) {
+    std::fprintf(stderr, "ibrac_video_bench: %s\n", truth.message().c_str());
+    return 1;
   }
-  seq.render_seconds = seconds_since(t0);
-  std::fprintf(stderr, " (%.1f s)\n", seq.render_seconds);
   const bool dumping = dump_frame >= 0 && dump_frame < frames;
   std::string dump_stem = label;
   for (char& c : dump_stem)
@@ -237,11 +344,26 @@ int main(int argc, char** argv) {
   }
 
   std::vector<std::unique_ptr<VideoCodec>> all;
-  all.push_back(make_ibrac_codec());
-  for (auto& c : make_ffmpeg_codecs({work_dir, threads, keep})) all.push_back(std::move(c));
+  FfmpegOptions ffmpeg{work_dir, threads, keep, {}, {}};
+  if (set == "classic") {
+    all.push_back(make_ibrac_codec());
+    for (auto& c : make_ffmpeg_codecs(ffmpeg)) all.push_back(std::move(c));
+  } else {
+    RdOptions rd;
+    rd.program = {ibrac_binary, scene_args, work_dir, keep};
+    rd.ffmpeg = ffmpeg;
+    rd.crf63 = split_ints(crf63);
+    rd.crf51 = split_ints(crf51);
+    rd.qscale = split_ints(qscale);
+    rd.transports = split(transports);
+    rd.angles = split(angles);
+    rd.tolerances = split(tolerances);
+    all = make_rd_codecs(rd);
+  }
   std::vector<VideoCodec*> run;
   for (auto& c : all)
-    if (wanted(codecs, c->name())) run.push_back(c.get());
+    if (set == "rd" ? codecs.empty() || exact_match(codecs, c->name()) : wanted(codecs, c->name()))
+      run.push_back(c.get());
 
   const double pixels = static_cast<double>(width) * height;
   std::vector<Summary> rows;
@@ -278,8 +400,10 @@ int main(int argc, char** argv) {
     }
     s.rep = std::move(*rep);
     summarize(&s, pixels);
-    std::fprintf(stderr, "%.4f bpp, %.2f dB (%.1f s)\n", s.bpp, s.mean_psnr, seconds_since(tc));
+    std::fprintf(stderr, "%.4f bpp, %.2f dB (%.1f s)\n", s.bpp, s.sequence_psnr, seconds_since(tc));
     rows.push_back(std::move(s));
+    // Written after every setting, so that a run cut short keeps what it measured.
+    if (!csv.empty()) write_summary_csv(csv, rows);
   }
   if (!keep) std::filesystem::remove_all(work_dir, ec);
 

@@ -1,0 +1,254 @@
+#!/usr/bin/env python3
+"""Tables and plots of the rate-distortion benchmark (bench/rd/run.sh).
+
+Reads bench/results/rd_<scene>_<path>.csv (ibrac_video_bench --set rd: one row per curve and
+point), writes a Markdown report (the points, the BD-rates of each pair, issue 8's targets) and
+one gnuplot plot per scene and path.
+
+Quality is the PSNR of the mean per-frame MSE over all frames (`sequence_psnr_db`: lossless
+frames count with MSE 0), the same for every codec; rate is bits per pixel per frame of the
+whole stream. "payload" figures leave out the project's record framing (sequence header, every
+record's fixed fields and CRC) and IVF's container, to show what the framing costs.
+
+Usage: bench/rd/report.py [--markdown FILE] [--figures DIR] CSV...
+"""
+
+import argparse
+import csv
+import math
+import os
+import re
+import subprocess
+import tempfile
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import bdrate  # noqa: E402
+
+SVT = "svt-av1 full"
+TODAY = "ibrac a6"  # today's stream at its default reference policy
+
+
+class Point:
+    def __init__(self, row):
+        self.curve = row["codec"]
+        self.setting = row["setting"]
+        self.bpp = float(row["bits_per_pixel_per_frame"])
+        self.psnr = float(row["sequence_psnr_db"])
+        total = int(row["total_bytes"])
+        framing = int(row.get("framing_bytes") or 0)
+        self.payload_bpp = self.bpp * (total - framing) / total if total else self.bpp
+        self.depth_share = int(row.get("depth_bytes") or 0) / total if total else 0
+        self.rendered = float(row.get("rendered_fraction") or 1)
+        self.server_ms = float(row["server_ms_per_frame"])
+        self.decode_ms = float(row["decode_ms_per_frame"])
+        self.frames = int(row["frames"])
+        self.intra = row.get("intra_frames") or ""
+
+
+def read_curves(path):
+    curves = {}
+    with open(path, newline="") as f:
+        for row in csv.DictReader(f):
+            p = Point(row)
+            curves.setdefault(p.curve, []).append(p)
+    for pts in curves.values():
+        pts.sort(key=lambda p: p.psnr)
+    return curves
+
+
+def bd(curves, a, b, payload=False):
+    """BD-rate of curve a against curve b (percent more bits a needs than b), or None."""
+    if a not in curves or b not in curves:
+        return None
+    pa, pb = curves[a], curves[b]
+    rate = (lambda p: p.payload_bpp) if payload else (lambda p: p.bpp)
+    try:
+        return bdrate.bd_rate([rate(p) for p in pb], [p.psnr for p in pb],
+                              [rate(p) for p in pa], [p.psnr for p in pa])
+    except ValueError:
+        return None
+
+
+def pct(v):
+    return "no overlap" if v is None else "%+.0f%%" % v
+
+
+def fewer_bits(curves, a, b):
+    """How many times fewer bits curve a needs than b at equal PSNR: the geometric mean over the
+    PSNR overlap (1 + BD-rate); without overlap, a's highest-PSNR point against b's lowest."""
+    if a not in curves or b not in curves:
+        return "", None
+    v = bd(curves, b, a)
+    if v is not None:
+        return "%.0fx (BD)" % (1 + v / 100), 1 + v / 100
+    hi = max(curves[a], key=lambda p: p.psnr)
+    lo = min(curves[b], key=lambda p: p.psnr)
+    ratio = lo.bpp / hi.bpp
+    return ("%.0fx (no overlap: %.2f dB against %.2f dB)" % (ratio, hi.psnr, lo.psnr), ratio)
+
+
+def speedup(curves, a, b):
+    """Server frames per second of curve a over curve b at equal PSNR: per point of a inside b's
+    PSNR range, b's server time interpolated at a's PSNR over a's. Returns (min, max) or None."""
+    if a not in curves or b not in curves:
+        return None
+    pb = curves[b]
+    ratios = []
+    for p in curves[a]:
+        t = bdrate.value_at([q.server_ms for q in pb], [q.psnr for q in pb], p.psnr)
+        if t is not None:
+            ratios.append(t / p.server_ms)
+    return (min(ratios), max(ratios)) if ratios else None
+
+
+def label_of(path):
+    m = re.match(r"rd_(.+)_([a-z]+)\.csv$", os.path.basename(path))
+    return (m.group(1), m.group(2)) if m else (os.path.basename(path), "")
+
+
+# Curve styles: colour by encoder, line by what it coded.
+COLOURS = {"av1": "#1f77b4", "vp9": "#2ca02c", "h264": "#d62728", "svt-av1": "#9467bd",
+           "x265": "#8c564b", "mpeg2": "#7f7f7f", "ibrac": "#000000"}
+
+
+def style(curve):
+    m = re.match(r"ibrac-(\w+) a(\d+)", curve)
+    if m:
+        dash = 2 if m.group(2) == "6" else 3
+        return COLOURS.get(m.group(1), "#000000"), dash, 7, "IBRAC frames, %s, max-angle %s" % (
+            m.group(1), m.group(2))
+    m = re.match(r"ibrac a(\d+)", curve)
+    if m:
+        return "#000000", 1 if m.group(1) == "6" else 4, 5, "today's IBRAC stream, max-angle " + \
+            m.group(1)
+    enc = curve.split(" ")[0]
+    return COLOURS.get(enc, "#17becf"), 1, 9, "%s on full renders" % enc
+
+
+def plot(curves, title, png, workdir):
+    names = sorted(curves, key=lambda c: (not c.startswith("ibrac-"), c))
+    plots = []
+    for i, name in enumerate(names):
+        dat = os.path.join(workdir, "curve%d.dat" % i)
+        with open(dat, "w") as f:
+            for p in sorted(curves[name], key=lambda p: p.bpp):
+                f.write("%.6f %.4f\n" % (p.bpp, p.psnr))
+        colour, dash, pt, text = style(name)
+        plots.append("'%s' using 1:2 with linespoints lw 2 dt %d pt %d ps 0.8 lc rgb '%s' "
+                     "title \"%s\"" % (dat, dash, pt, colour, text))
+    gp = "\n".join([
+        "set terminal pngcairo size 1000,700 font 'DejaVu Sans,11'",
+        "set output '%s'" % png,
+        "set title \"%s\"" % title,
+        "set logscale x",
+        "set xlabel 'bits per pixel per frame, whole stream (log scale)'",
+        "set ylabel 'PSNR of the mean MSE, RGB, against the full renders (dB)'",
+        "set grid xtics ytics mxtics",
+        "set key outside right top box",
+        "plot " + ", \\\n  ".join(plots),
+    ])
+    script = os.path.join(workdir, "plot.gp")
+    with open(script, "w") as f:
+        f.write(gp + "\n")
+    subprocess.run(["gnuplot", script], check=True)
+
+
+def report(paths, figures, md):
+    out = []
+    targets = []
+    for path in paths:
+        scene, camera_path = label_of(path)
+        curves = read_curves(path)
+        if not curves:
+            continue
+        frames = next(iter(curves.values()))[0].frames
+        title = "%s, %s, %d frames" % (scene, camera_path, frames)
+        out.append("### %s\n" % title)
+        if figures:
+            os.makedirs(figures, exist_ok=True)
+            png = os.path.join(figures, "rd_%s_%s.png" % (scene, camera_path))
+            with tempfile.TemporaryDirectory() as work:
+                plot(curves, title, png, work)
+            rel = os.path.relpath(png, os.path.dirname(os.path.abspath(md)) if md else ".")
+            out.append("![rate-distortion, %s](%s)\n" % (title, rel))
+
+        video = sorted(c for c in curves if c.startswith("ibrac-"))
+        out.append("| IBRAC frames as | BD-rate vs the same encoder on full renders "
+                   "(payload only) | vs SVT-AV1 low-delay on full renders (payload only) "
+                   "| fewer bits than today's IBRAC stream | pixels ray-cast | server fps "
+                   "vs full renders, same encoder, equal PSNR |")
+        out.append("| --- | --- | --- | --- | --- | --- |")
+        for c in video:
+            codec = re.match(r"ibrac-(\w+)", c).group(1)
+            same = codec + " full"
+            sp = speedup(curves, c, same)
+            fb, _ = fewer_bits(curves, c, TODAY)
+            rendered = sum(p.rendered for p in curves[c]) / len(curves[c])
+            out.append("| %s | %s (%s) | %s (%s) | %s | %.1f%% | %s |" % (
+                c, pct(bd(curves, c, same)), pct(bd(curves, c, same, True)),
+                pct(bd(curves, c, SVT)), pct(bd(curves, c, SVT, True)), fb, 100 * rendered,
+                "%.1f-%.1fx" % sp if sp else "no overlap"))
+        if not video:
+            out.append("| (no video transport run) | | | | | |")
+        others = [c for c in curves if not c.startswith("ibrac-") and c != SVT]
+        if SVT in curves and others:
+            out.append("\nOn the full renders, BD-rate against SVT-AV1 low-delay: " + ", ".join(
+                "%s %s" % (c, pct(bd(curves, c, SVT))) for c in sorted(others)) + ".\n")
+
+        out.append("<details><summary>every point</summary>\n")
+        out.append("| curve | point | bits/pixel/frame | payload | PSNR dB | I | ray-cast | "
+                   "depth bytes | server ms/frame | decode ms/frame |")
+        out.append("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+        for c in sorted(curves):
+            for p in sorted(curves[c], key=lambda p: -p.bpp):
+                out.append("| %s | %s | %.4f | %.4f | %.2f | %s | %.1f%% | %.1f%% | %.1f | %.2f |"
+                           % (c, p.setting, p.bpp, p.payload_bpp, p.psnr, p.intra,
+                              100 * p.rendered, 100 * p.depth_share, p.server_ms, p.decode_ms))
+        out.append("\n</details>\n")
+
+        if scene == "brainsmall" and camera_path == "orbit":
+            targets.append(target_rows(curves))
+
+    if targets:
+        out.insert(0, targets[0] + "\n")
+    text = "\n".join(out) + "\n"
+    if md:
+        with open(md, "w") as f:
+            f.write(text)
+    else:
+        sys.stdout.write(text)
+
+
+def target_rows(curves):
+    """Issue 8's targets on brainsmall.den orbit, for each AV1-on-IBRAC curve measured."""
+    rows = ["| target (issue 8, brainsmall.den orbit) | goal | measured |", "| --- | --- | --- |"]
+    av1 = sorted(c for c in curves if c.startswith("ibrac-av1"))
+    if not av1:
+        rows.append("| (ibrac-av1 not run) | | |")
+    for c in av1:
+        rendered = sum(p.rendered for p in curves[c]) / len(curves[c])
+        rows.append("| pixels R_M ray-casts, %s | at most 25%% | %.1f%% |" % (c, 100 * rendered))
+        rows.append("| BD-rate against SVT-AV1 low-delay on full renders, %s | at most +25%% "
+                    "| %s (payload only %s) |" % (c, pct(bd(curves, c, SVT)),
+                                                  pct(bd(curves, c, SVT, True))))
+        fb, _ = fewer_bits(curves, c, TODAY)
+        rows.append("| fewer bits than today's IBRAC stream at equal PSNR, %s | at least 30x | %s |"
+                    % (c, fb))
+        sp = speedup(curves, c, "av1 full")
+        rows.append("| server frames per second against full renders + libaom, equal PSNR, %s "
+                    "| (more) | %s |" % (c, "%.1f-%.1fx" % sp if sp else "no overlap"))
+    return "\n".join(rows)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--markdown", help="write the report here (default: stdout)")
+    ap.add_argument("--figures", help="write one PNG plot per scene and path here")
+    ap.add_argument("csv", nargs="+")
+    args = ap.parse_args()
+    report(args.csv, args.figures, args.markdown)
+
+
+if __name__ == "__main__":
+    main()
