@@ -9,7 +9,9 @@
 //
 //   node bench/web_latency.js --ibrac build/bin/ibrac [--scene builtin:volume] [--size 512x512]
 //        [--steps 40] [--step 2] [--quality high] [--csv bench/results/web_latency.csv]
-//        [--extra "--derived-references"]
+//        [--transport ibrac|av1|vp9|h264] [--extra "--derived-references"]
+// --transport (default ibrac, the figures before protocol 2) is serve's; a video transport's
+// decode time is the Worker's (WebCodecs and the plane hash), and its bytes count every record.
 'use strict';
 const fs = require('fs');
 const os = require('os');
@@ -18,7 +20,7 @@ const h = require('../tests/web/harness');
 
 const opts = Object.assign({
   scene: 'builtin:volume', size: '512x512', steps: '40', step: '2', quality: 'high',
-  csv: path.join(__dirname, 'results', 'web_latency.csv'), extra: '',
+  csv: path.join(__dirname, 'results', 'web_latency.csv'), extra: '', transport: 'ibrac',
 }, h.args());
 if (!opts.ibrac) {
   console.error('usage: node bench/web_latency.js --ibrac PATH [--scene S] [--size WxH] [--steps N] [--step DEG]');
@@ -39,8 +41,11 @@ const pct = (v, p) => [...v].sort((a, b) => a - b)[Math.min(v.length - 1, Math.f
 h.run('web_latency', 30 * 60 * 1000, async () => {
   const steps = +opts.steps, stepDeg = +opts.step;
   const extra = opts.extra ? opts.extra.split(' ').filter(Boolean) : [];
+  // The CSV's `extra` column names a video transport (ibrac rows stay as they were).
+  const label = (opts.transport !== 'ibrac' ? ['--transport', opts.transport] : []).concat(extra);
   const server = await h.startServer(opts.ibrac, ['--scene', opts.scene, '--size', opts.size,
-                                                  '--quality', opts.quality, ...extra]);
+                                                  '--quality', opts.quality, '--transport', opts.transport,
+                                                  ...extra]);
   const profile = fs.mkdtempSync(path.join(os.tmpdir(), 'ibrac-bench-'));
   const context = await chromium.launchPersistentContext(profile, {
     executablePath: '/usr/bin/chromium', headless: true, viewport: { width: 1280, height: 900 },
@@ -78,7 +83,7 @@ h.run('web_latency', 30 * 60 * 1000, async () => {
   const bpp = (b) => (8 * b) / (w * hgt);
   const summary = {
     date: new Date().toISOString().slice(0, 10), scene: opts.scene, size: opts.size, quality: opts.quality,
-    extra: extra.join(' '), steps, step_deg: stepDeg, p_frames: P.length, i_frames: I.length,
+    extra: label.join(' '), steps, step_deg: stepDeg, p_frames: P.length, i_frames: I.length,
     latency_median_ms: median(lat), latency_p90_ms: pct(lat, 0.9), latency_p_median_ms: median(latP),
     encode_p_median_ms: median(P.map((r) => r.encodeMs)), encode_i_median_ms: median(I.map((r) => r.encodeMs)),
     decode_p_median_ms: median(decP), decode_i_median_ms: median(decI),
@@ -95,9 +100,9 @@ h.run('web_latency', 30 * 60 * 1000, async () => {
               `${P.length} P-frames, ${I.length} I-frames`);
   console.log(`camera -> frame on canvas   median ${f1(summary.latency_median_ms)} ms (P-frames ${f1(summary.latency_p_median_ms)} ms), p90 ${f1(summary.latency_p90_ms)} ms`);
   console.log(`server encode               P median ${f1(summary.encode_p_median_ms)} ms, I median ${f1(summary.encode_i_median_ms)} ms`);
-  console.log(`wasm decode in Chromium     P median ${f1(summary.decode_p_median_ms)} ms (${f1(summary.decode_p_fps)} fps), ` +
+  console.log(`decode in Chromium          P median ${f1(summary.decode_p_median_ms)} ms (${f1(summary.decode_p_fps)} fps), ` +
               `I median ${f1(summary.decode_i_median_ms)} ms; all frames ${f1(summary.decode_fps)} fps`);
-  console.log(`bytes per step              IBRAC ${kb(summary.bytes_mean)} (${bpp(summary.bytes_mean).toFixed(3)} bpp; P median ${kb(summary.bytes_p_median)}, I median ${kb(summary.bytes_i_median)})`);
+  console.log(`bytes per step              ${opts.transport} ${kb(summary.bytes_mean)} (${bpp(summary.bytes_mean).toFixed(3)} bpp; P median ${kb(summary.bytes_p_median)}, I median ${kb(summary.bytes_i_median)})`);
   console.log(`                            on the wire with the JSON headers ${kb(summary.wire_bytes_mean)}`);
   console.log(`                            JPEG q75 ${kb(summary.jpeg75_mean)} (${f1(summary.ratio_jpeg)}x), PNG ${kb(summary.png_mean)} (${f1(summary.ratio_png)}x)`);
 
