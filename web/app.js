@@ -300,6 +300,10 @@
     }
     st.lastFrame = null;
     $('scene-select').value = msg.scene;
+    $('s-transport').textContent = IbracTransport.isVideo(msg) ? msg.transport.toUpperCase() + ' · WebCodecs' : 'IBRAC';
+    $('s-transport').title = IbracTransport.isVideo(msg)
+      ? 'IBRAC builds each frame, ' + msg.codec + ' compresses it; the browser decodes it in a Web Worker'
+      : 'The IBRAC stream, decoded by the WebAssembly decoder';
     const info = st.session.hello && st.session.hello.scenes[msg.scene_index];
     $('scene-name').textContent = msg.scene + ' · ' + msg.width + '×' + msg.height;
     $('scene-name').title = info ? info.description : '';
