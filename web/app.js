@@ -37,6 +37,7 @@
     lastPanel: 0,
     previews: 0,
     errors: [],           // decoding errors the page recovered from
+    quality: null,        // video transports: {max} of the CRF slider
   };
 
   // ---- drawing -------------------------------------------------------------------------
@@ -174,11 +175,33 @@
   const sliderFromTol = (t) => Math.round(1000 * Math.log(t / TOL_MIN) / Math.log(TOL_MAX / TOL_MIN));
   const fmtTol = (t) => (t < 0.01 ? t.toFixed(4) : t.toFixed(3));
 
-  $('tol').addEventListener('input', () => { $('tol-value').textContent = fmtTol(tolFromSlider(+$('tol').value)); });
+  // In a video transport the same slider sets the codec's constant quality (CRF, lower is
+  // sharper); the IBRAC tolerance stays at the server's.
+  const crfFromSlider = (s) => Math.round((s / 1000) * st.quality.max);
+  $('tol').addEventListener('input', () => {
+    $('tol-value').textContent = st.quality ? String(crfFromSlider(+$('tol').value)) : fmtTol(tolFromSlider(+$('tol').value));
+  });
   $('tol').addEventListener('change', () => {
     if (!st.session) return;
-    st.lastSentId = st.session.sendTolerance(tolFromSlider(+$('tol').value));
+    st.lastSentId = st.quality ? st.session.sendQuality(crfFromSlider(+$('tol').value))
+      : st.session.sendTolerance(tolFromSlider(+$('tol').value));
   });
+
+  function showControls(msg) {
+    st.quality = IbracTransport.isVideo(msg) && msg.crf >= 0 ? { max: msg.transport === 'h264' ? 51 : 63 } : null;
+    $('tol-name').textContent = st.quality ? 'Quality (CRF)' : 'Tolerance';
+    $('tol-left').textContent = st.quality ? 'sharper' : 'more exact';
+    $('tol').parentElement.title = st.quality
+      ? 'The video codec\'s constant quality on its own scale (CRF). Lower: sharper frames, more bits.'
+      : 'The smoothness threshold of the image-based renderer. Lower: more pixels rendered by the server, closer to a full render. Higher: fewer bits.';
+    if (st.quality) {
+      $('tol').value = Math.round((1000 * msg.crf) / st.quality.max);
+      $('tol-value').textContent = String(msg.crf);
+    } else {
+      $('tol').value = sliderFromTol(Math.min(TOL_MAX, Math.max(TOL_MIN, msg.tolerance)));
+      $('tol-value').textContent = fmtTol(msg.tolerance);
+    }
+  }
   $('scene-select').addEventListener('change', () => {
     if (!st.session) return;
     st.awaitStreamId = st.session.sendScene($('scene-select').value);
@@ -308,8 +331,7 @@
     $('scene-name').textContent = msg.scene + ' · ' + msg.width + '×' + msg.height;
     $('scene-name').title = info ? info.description : '';
     document.documentElement.style.setProperty('--aspect', String(msg.width / msg.height));
-    $('tol').value = sliderFromTol(Math.min(TOL_MAX, Math.max(TOL_MIN, msg.tolerance)));
-    $('tol-value').textContent = fmtTol(msg.tolerance);
+    showControls(msg);
   }
 
   function onFrame(msg, info) {

@@ -55,6 +55,8 @@
                           distance: view.distance, target: view.target, fov: view.fov });
     }
     sendTolerance(value) { return this._send({ type: 'tolerance', value }); }
+    // Video transports: a new stream at this constant quality (the codec's CRF scale).
+    sendQuality(crf) { return this._send({ type: 'quality', crf }); }
     sendScene(name) { return this._send({ type: 'scene', name }); }
     sendReset() { return this._send({ type: 'reset' }); }
     // Video transports: the next frame is a key frame (after a decoding error). Asked once: until

@@ -272,8 +272,16 @@ Status parse_client_message(std::string_view text, ClientMessage* out) {
     out->type = ClientMessageType::kKeyframe;
     return Status::Ok();
   }
+  if (type == "quality") {
+    out->type = ClientMessageType::kQuality;
+    const auto c = j.find("crf");
+    if (c == j.end() || !c->is_number_integer() || c->get<int64_t>() < 0 || c->get<int64_t>() > 63)
+      return invalid_argument("quality: 'crf' must be an integer 0..63");
+    out->crf = static_cast<int>(c->get<int64_t>());
+    return Status::Ok();
+  }
   return invalid_argument(
-      "unknown message type (expected camera, tolerance, scene, reset or keyframe)");
+      "unknown message type (expected camera, tolerance, scene, reset, keyframe or quality)");
 }
 
 std::string hello_message(const std::vector<SceneInfo>& scenes, int width, int height) {

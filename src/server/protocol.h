@@ -70,7 +70,7 @@ std::vector<Transport> client_decoders(std::string_view target);
 Transport choose_transport(const std::vector<Transport>& allowed,
                            const std::vector<Transport>& decodable);
 
-enum class ClientMessageType { kCamera, kTolerance, kScene, kReset, kKeyframe };
+enum class ClientMessageType { kCamera, kTolerance, kScene, kReset, kKeyframe, kQuality };
 
 // Section 4: one parsed client message.
 struct ClientMessage {
@@ -79,6 +79,7 @@ struct ClientMessage {
   OrbitView view;             // kCamera
   double tolerance = 0;       // kTolerance, in (0, 1]
   std::string scene;          // kScene, one of the names the hello message lists
+  int crf = 0;                // kQuality, 0..63 (the transport's codec may allow less)
 };
 
 // Parses and validates one text message. Scene-relative limits are check_view()'s job.

@@ -227,11 +227,20 @@ TEST(Transport, ServerTakesTheClientsFirstAllowedCodec) {
   EXPECT_EQ(choose_transport(all, {}), T::kIbrac) << "a version 1 client gets the IBRAC stream";
 }
 
-TEST(ClientMessage, ParsesKeyframeRequest) {
+TEST(ClientMessage, ParsesKeyframeAndQuality) {
   ClientMessage m;
   ASSERT_TRUE(parse_client_message(R"({"type":"keyframe","id":4})", &m).ok());
   EXPECT_EQ(m.type, ClientMessageType::kKeyframe);
   EXPECT_EQ(*m.id, 4);
+  ASSERT_TRUE(parse_client_message(R"({"type":"quality","crf":40})", &m).ok());
+  EXPECT_EQ(m.type, ClientMessageType::kQuality);
+  EXPECT_EQ(m.crf, 40);
+  for (const char* bad :
+       {R"({"type":"quality"})", R"({"type":"quality","crf":64})", R"({"type":"quality","crf":-1})",
+        R"({"type":"quality","crf":20.5})", R"({"type":"quality","crf":"20"})"}) {
+    const Status s = parse_client_message(bad, &m);
+    EXPECT_NE(s.message().find("'crf' must be an integer 0..63"), std::string::npos) << bad;
+  }
 }
 
 TEST(StaticFiles, MapsRequestPathsToPlainNames) {

@@ -44,6 +44,8 @@ class SessionStream {
   virtual std::string codec_string() const = 0;  // WebCodecs codec string; "" for ibrac
   virtual std::vector<uint8_t> sequence_header() const = 0;
   virtual Aabb bounds() const = 0;  // what the sequence header carries
+  // Video: the constant quality the codec runs at (its own scale); -1 for ibrac.
+  virtual int crf() const { return -1; }
   // The next frame for `camera`.
   virtual StatusOr<SessionFrame> encode(const Camera& camera) = 0;
   // The camera has rested (serve --rest-ms): a lossless full render of it, exact on the

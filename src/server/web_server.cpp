@@ -119,6 +119,7 @@ struct Desired {
   bool restart = true;  // a new stream (sequence header, then an I-frame) is due
   bool dirty = true;    // a frame is due
   bool key = false;     // the client asked for a fresh decoding point (a key frame)
+  int crf = -1;         // video transports: the codec's constant quality (-1: its default)
 };
 
 class WsSession : public std::enable_shared_from_this<WsSession> {
@@ -134,6 +135,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
         transport_(transport) {
     ++server_.sessions;
     desired_.tolerance = server_.opts.codec.tolerance;
+    desired_.crf = server_.opts.video.crf;
     desired_.view = server_.default_views[0];
   }
   ~WsSession() { --server_.sessions; }
@@ -233,6 +235,14 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       case ClientMessageType::kKeyframe:
         desired_.key = true;
         break;
+      case ClientMessageType::kQuality:
+        if (transport_ == Transport::kIbrac)
+          return send_error(m.id, "quality: only in a video transport (this session's is ibrac)");
+        if (transport_ == Transport::kH264 && m.crf > 51)
+          return send_error(m.id, "quality: 'crf' must be 0..51 for h264");
+        desired_.crf = m.crf;
+        desired_.restart = true;
+        break;
     }
     if (m.type != ClientMessageType::kCamera) arm_rest_timer();
     desired_.id = m.id;
@@ -280,9 +290,8 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       rest = true;
     }
     rest_due_ = rest_due_ && !rest;
-    Job job{desired_.id,   desired_.scene,   desired_.tolerance,
-            desired_.view, desired_.restart, desired_.key,
-            rest};
+    Job job{desired_.id,   desired_.scene,   desired_.tolerance, desired_.crf,
+            desired_.view, desired_.restart, desired_.key,       rest};
     desired_.dirty = false;
     desired_.restart = false;
     desired_.key = false;
@@ -303,6 +312,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     std::optional<int64_t> id;
     int scene;
     double tolerance;
+    int crf;
     OrbitView view;
     bool restart;
     bool key;   // a fresh decoding point was asked for
@@ -318,8 +328,10 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
         job.tolerance != stream_tolerance_) {
       EncoderConfig config = o.codec;
       config.tolerance = job.tolerance;
+      VideoSettings video = o.video;
+      video.crf = job.crf;
       StatusOr<std::unique_ptr<SessionStream>> created =
-          create_session_stream(transport_, scene.renderer, o.width, o.height, config, o.video);
+          create_session_stream(transport_, scene.renderer, o.width, o.height, config, video);
       if (!created.ok()) return {text(error_message(job.id, created.status().message()))};
       stream_ = std::move(created.value());
       stream_scene_ = job.scene;
@@ -328,7 +340,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       info.id = job.id;
       info.transport = transport_;
       info.codec = stream_->codec_string();
-      info.crf = o.video.crf;
+      info.crf = stream_->crf();
       info.max_bitrate = o.video.max_bitrate;
       info.scene_index = job.scene;
       info.scene = scene.name;

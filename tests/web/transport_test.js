@@ -38,9 +38,11 @@ const streamOf = (c) => c.msgs.find((m) => m.type === 'stream');
 
 async function ibracTransport(server) {
   // No query: a protocol 1 client, the IBRAC stream, decoded to the server's hashes.
-  const frames = [];
+  const frames = [], errors = [];
   const dec = await h.loadDecoder(a.site);
-  const s = await IbracSession.connect(WebSocket, server.wsUrl, dec, { frame: (msg, info) => frames.push({ msg, info }) });
+  const s = await IbracSession.connect(WebSocket, server.wsUrl, dec, {
+    frame: (msg, info) => frames.push({ msg, info }), error: (e) => errors.push(e),
+  });
   assert.strictEqual(s.hello.protocol, 2);
   await h.waitFor(() => frames[0], 'first frame');
   assert.strictEqual(s.stream.transport, 'ibrac');
@@ -63,6 +65,10 @@ async function ibracTransport(server) {
   const k = await h.waitFor(() => frames.find((f) => f.msg.id === kid), 'keyframe answer');
   assert.strictEqual(k.msg.frame_type, 'I');
   assert.ok(frames.every((f) => f.info.hashOk), 'every frame decodes to the server\'s hash');
+  // The video codec's quality means nothing to the IBRAC stream.
+  const qid = s.sendQuality(30);
+  const qe = await h.waitFor(() => errors.find((e) => e.id === qid), 'quality refused');
+  assert.match(qe.message, /only in a video transport/);
   s.close();
 }
 
