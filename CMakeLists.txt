@@ -18,6 +18,12 @@ set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O2 -g1")
 add_compile_options(-ffp-contract=off -fno-fast-math -Wall -Wextra)
 
 add_subdirectory(src/base)
+if(NOT EMSCRIPTEN)
+  # Before src/decoder: it has its own test binary.
+  find_package(GTest CONFIG REQUIRED)
+  enable_testing()
+  include(GoogleTest)
+endif()
 add_subdirectory(src/decoder)
 
 if(EMSCRIPTEN)
@@ -37,11 +43,7 @@ find_package(CLI11 REQUIRED)
 find_package(Boost 1.81 REQUIRED CONFIG)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(DEFLATE REQUIRED IMPORTED_TARGET libdeflate)
-find_package(GTest CONFIG REQUIRED)
 find_package(benchmark REQUIRED)
-
-enable_testing()
-include(GoogleTest)
 
 add_subdirectory(src/render)
 add_subdirectory(src/imageio)

@@ -1,10 +1,14 @@
 // Round trips of the range coder and the signed-value model, including the extremes the
-// models can see, and the decoder's behaviour on truncated or garbage payloads.
+// models can see, and the encoder's known answer: the fixed symbols of
+// decoder/range_coder_test_vectors.h code to exactly the committed bytes, which the decoder's own
+// test (src/decoder/range_decoder_test.cpp) decodes back. The decoder on garbage and truncated
+// payloads is tested there too.
 #include <gtest/gtest.h>
 
 #include <random>
 
 #include "decoder/range_coder.h"
+#include "decoder/range_coder_test_vectors.h"
 #include "decoder/value_model.h"
 #include "encoder/range_encoder.h"
 
@@ -47,40 +51,22 @@ TEST(RangeCoder, SignedValuesRoundTripIncludingExtremes) {
   EXPECT_FALSE(dec.failed());
 }
 
-TEST(RangeCoder, TruncatedPayloadIsReported) {
+TEST(RangeCoder, FixedSymbolsEncodeToTheCommittedBytes) {
+  using testing::CoderSymbol;
   RangeEncoder enc;
-  SignedModel me;
+  Prob probs[testing::kCoderTestContexts];
+  SignedModel models[2];
   bool bad = false;
-  for (int i = 0; i < 1000; ++i) code_signed(enc, me, (i * 37) % 200 - 100, &bad);
-  std::vector<uint8_t> bytes = enc.finish();
-  bytes.resize(bytes.size() / 2);
-  RangeDecoder dec(bytes.data(), bytes.size());
-  SignedModel md;
-  for (int i = 0; i < 1000; ++i) code_signed(dec, md, 0, &bad);
-  EXPECT_TRUE(dec.failed());
-}
-
-TEST(RangeCoder, GarbageNeverLoopsOrOverflowsThePrefix) {
-  std::mt19937 rng(11);
-  for (int trial = 0; trial < 200; ++trial) {
-    std::vector<uint8_t> bytes(64);
-    for (auto& b : bytes) b = static_cast<uint8_t>(rng());
-    bytes[0] = 0;
-    if (trial % 2) std::fill(bytes.begin() + 1, bytes.end(), 0xFF);  // all-ones: longest prefixes
-    RangeDecoder dec(bytes.data(), bytes.size());
-    SignedModel md;
-    bool bad = false;
-    for (int i = 0; i < 500 && !bad; ++i) {
-      const int v = code_signed(dec, md, 0, &bad);
-      ASSERT_LT(std::abs(v), 1 << kMaxPrefix);
-    }
+  for (const CoderSymbol& s : testing::coder_test_symbols()) {
+    if (s.kind == CoderSymbol::kBit)
+      enc.bit(probs[s.context], s.value);
+    else if (s.kind == CoderSymbol::kRawBit)
+      enc.raw_bit(s.value);
+    else
+      code_signed(enc, models[s.context], s.value, &bad);
   }
-}
-
-TEST(RangeCoder, NonZeroFirstByteIsRejected) {
-  const uint8_t bytes[8] = {1, 2, 3, 4, 5, 6, 7, 8};
-  RangeDecoder dec(bytes, sizeof bytes);
-  EXPECT_TRUE(dec.failed());
+  EXPECT_FALSE(bad);
+  EXPECT_EQ(enc.finish(), testing::kCoderTestBytes);
 }
 
 }  // namespace

@@ -1,0 +1,250 @@
+// R_I (bitstream.md section 6) on synthetic references whose answer is known in closed form: the
+// references are made here by intersecting each pixel's ray with planes, with no renderer, and
+// every pixel of a new view is checked against the same intersection: a plane is a definite hit
+// where the reference saw it (at the right depth, with the right color) and a definite miss
+// beside it; a step in depth leaves its unseen wall as possible hits.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "decoder/epipolar_walk.h"
+
+namespace ibrac {
+namespace {
+
+constexpr int kSize = 96;
+constexpr double kFocal = 96;
+constexpr int kDepthBits = 12;
+constexpr double kTolerance = 0.05;
+const Rgb8 kBackground{10, 10, 10};
+
+// kHidden: nothing, but the ray passes behind a surface the reference saw, so the reference
+// cannot know that there is nothing there; kNearHidden: within a reference pixel of that.
+enum Surface { kNothing = 0, kNear = 1, kFar = 2, kWall = 3, kHidden = 4, kNearHidden = 5 };
+
+struct Hit {
+  Surface surface = kNothing;
+  double t = INFINITY;  // view depth along the camera's ray (dot(d, forward) == 1)
+  Vec3 point;
+};
+
+// Rectangles: the plane z = near_z over x in [-1.2, split_x), a wall x = split_x between the two
+// heights, and the plane z = far_z over x in [split_x, 1.2]; all for |y| <= 1.2. With near_z ==
+// far_z it is one plane and the wall has no height.
+struct PlaneScene {
+  double near_z = 0, far_z = 0, split_x = 0;
+
+  Hit intersect(const Vec3& o, const Vec3& d) const {
+    Hit best;
+    auto consider = [&](Surface s, double t) {
+      if (!(t > 0) || t >= best.t) return;
+      const Vec3 p = o + d * t;
+      if (std::fabs(p.y) > 1.2) return;
+      const bool ok = s == kNear ? p.x >= -1.2 && p.x < split_x
+                      : s == kFar
+                          ? p.x >= split_x && p.x <= 1.2
+                          : p.z >= std::min(near_z, far_z) && p.z <= std::max(near_z, far_z);
+      if (ok) best = {s, t, p};
+    };
+    if (d.z != 0) {
+      consider(kNear, (near_z - o.z) / d.z);
+      consider(kFar, (far_z - o.z) / d.z);
+    }
+    if (d.x != 0 && near_z != far_z) consider(kWall, (split_x - o.x) / d.x);
+    return best;
+  }
+};
+
+// A color that changes linearly over the planes and is never the background.
+Rgb8 surface_color(const Vec3& p) {
+  auto channel = [](double v) {
+    return static_cast<uint8_t>(std::clamp(std::floor(v + 0.5), 0.0, 255.0));
+  };
+  return {channel(128 + 60 * p.x), channel(128 + 60 * p.y), channel(90 + 100 * p.z)};
+}
+
+WalkParams params() {
+  return {Aabb{{-1.5, -1.5, -0.5}, {1.5, 1.5, 0.5}}, kTolerance, kBackground, kDepthBits};
+}
+
+Camera reference_camera() {
+  return look_at({0, 0, 5}, {0, 0, 0}, {0, 1, 0}, kFocal, kSize, kSize);
+}
+
+// The reference a decoder would hold after an I-frame of this view of the scene.
+Reference make_reference(const PlaneScene& scene, const Camera& cam) {
+  const WalkParams p = params();
+  Reference ref;
+  ref.camera = cam;
+  ref.color = ColorImage(kSize, kSize, kBackground);
+  ref.depth_code.assign(static_cast<size_t>(kSize) * kSize, 0);
+  const DepthMapping m = depth_mapping_for(cam, p.bounds, kDepthBits);
+  for (int y = 0; y < kSize; ++y)
+    for (int x = 0; x < kSize; ++x) {
+      const Hit h = scene.intersect(cam.position, cam.pixel_ray(x, y));
+      if (h.surface == kNothing) continue;
+      ref.color.at(x, y) = surface_color(h.point);
+      ref.depth_code[static_cast<size_t>(y) * kSize + x] = quantize_depth(m, h.t);
+    }
+  finish_reference(p.bounds, kBackground, kDepthBits, &ref);
+  return ref;
+}
+
+// What each pixel of `cam` sees, and whether its 5x5 neighbourhood sees the same surface
+// (pixels at outlines may go either way: the reference's pixels are an area, the truth a point).
+struct Truth {
+  std::vector<Hit> hits;
+  std::vector<uint8_t> interior;
+};
+
+// Would the reference have seen something in front of point p? Exactly (kHidden), or at one of
+// the 3x3 reference pixels around p's projection (kNearHidden): the reference's pixels are areas,
+// so a ray passing within a pixel of an outline there may go either way.
+Surface hidden_from_reference(const PlaneScene& scene, const Vec3& p) {
+  const Camera ref = reference_camera();
+  if (scene.intersect(ref.position, p - ref.position).t < 1) return kHidden;
+  const Vec3 v = ref.to_view(p);
+  const double u = 0.5 * kSize + kFocal * v.x / v.z, w = 0.5 * kSize - kFocal * v.y / v.z;
+  for (int j = -1; j <= 1; ++j)
+    for (int i = -1; i <= 1; ++i) {
+      const int px = static_cast<int>(std::floor(u)) + i, py = static_cast<int>(std::floor(w)) + j;
+      if (px < 0 || py < 0 || px >= kSize || py >= kSize) continue;
+      if (scene.intersect(ref.position, ref.pixel_ray(px, py)).t < v.z) return kNearHidden;
+    }
+  return kNothing;
+}
+
+Truth truth_for(const PlaneScene& scene, const Camera& cam) {
+  Truth t;
+  const Aabb box = params().bounds;
+  for (int y = 0; y < kSize; ++y)
+    for (int x = 0; x < kSize; ++x) {
+      const Vec3 d = cam.pixel_ray(x, y);
+      Hit h = scene.intersect(cam.position, d);
+      // A ray that meets nothing, sampled densely inside the box (depths up to 12 cover it
+      // from every camera here).
+      for (int k = 1; k <= 1200 && h.surface == kNothing; ++k) {
+        const Vec3 p = cam.position + d * (0.01 * k);
+        if (box.contains(p)) h.surface = hidden_from_reference(scene, p);
+      }
+      t.hits.push_back(h);
+    }
+  t.interior.assign(t.hits.size(), 0);
+  for (int y = 2; y < kSize - 2; ++y)
+    for (int x = 2; x < kSize - 2; ++x) {
+      bool same = true;
+      const Surface s = t.hits[static_cast<size_t>(y) * kSize + x].surface;
+      for (int j = -2; j <= 2; ++j)
+        for (int i = -2; i <= 2; ++i)
+          same = same && t.hits[static_cast<size_t>(y + j) * kSize + x + i].surface == s;
+      t.interior[static_cast<size_t>(y) * kSize + x] = same;
+    }
+  return t;
+}
+
+// Checks every interior pixel of `cam` against the truth; returns how many of each surface.
+std::array<int, 6> check_view(const PlaneScene& scene, const Camera& cam) {
+  const Reference ref = make_reference(scene, reference_camera());
+  Extraction ex;
+  extract(ref, params(), cam, 2, &ex);
+  const Truth truth = truth_for(scene, cam);
+  std::array<int, 6> counted{};
+  for (size_t i = 0; i < truth.hits.size(); ++i) {
+    if (!truth.interior[i]) continue;
+    const Hit& h = truth.hits[i];
+    const std::string where =
+        "pixel (" + std::to_string(i % kSize) + ", " + std::to_string(i / kSize) + ")";
+    ++counted[h.surface];
+    switch (h.surface) {
+      case kNothing:
+        EXPECT_EQ(ex.cls[i], PixelClass::kDefiniteMiss) << where;
+        EXPECT_EQ(ex.color[i], kBackground) << where;
+        break;
+      case kNear:
+      case kFar: {
+        EXPECT_EQ(ex.cls[i], PixelClass::kDefiniteHit) << where;
+        // 12-bit codes over the box's depth range: far finer than 0.2% at these depths.
+        EXPECT_NEAR(ex.depth[i], h.t, 2e-3 * h.t) << where;
+        const Rgb8 want = surface_color(h.point), got = ex.color[i];
+        EXPECT_LE(std::abs(got.r - want.r), 1) << where;
+        EXPECT_LE(std::abs(got.g - want.g), 1) << where;
+        EXPECT_LE(std::abs(got.b - want.b), 1) << where;
+        break;
+      }
+      case kWall:
+        EXPECT_EQ(ex.cls[i], PixelClass::kPossibleHit) << where;
+        EXPECT_EQ(ex.reason[i], PossibleReason::kDepthJump) << where;
+        break;
+      case kHidden:
+        EXPECT_EQ(ex.cls[i], PixelClass::kPossibleHit) << where;
+        break;
+      case kNearHidden:
+        break;
+    }
+  }
+  return counted;
+}
+
+TEST(SyntheticReference, PlaneIsADefiniteHitWhereSeenAndAMissBeside) {
+  const PlaneScene plane;  // z = 0 over [-1.2, 1.2]^2
+  for (const Camera& cam :
+       {look_at({0.5, 0.3, 4.4}, {0.1, -0.1, 0}, {0, 1, 0}, kFocal, kSize, kSize),
+        look_at({-1.2, 0.8, 4.0}, {0, 0, 0}, {0.1, 1, 0}, kFocal * 0.9, kSize, kSize)}) {
+    const std::array<int, 6> n = check_view(plane, cam);
+    EXPECT_GT(n[kNear], 800);
+    EXPECT_GT(n[kNothing], 500);
+  }
+}
+
+TEST(SyntheticReference, StepLeavesItsUnseenWallAsPossibleHits) {
+  // The reference looks straight down at the step's edge, so it never saw the wall; a camera
+  // moved to +x sees the wall between the two levels, which R_I must leave to R_M.
+  const PlaneScene step{0.4, -0.4, 0.0};
+  const Camera cam = look_at({2.5, 0.2, 5}, {0.3, 0, 0}, {0, 1, 0}, kFocal, kSize, kSize);
+  const std::array<int, 6> n = check_view(step, cam);
+  EXPECT_GT(n[kNear], 500);
+  EXPECT_GT(n[kFar], 500);
+  EXPECT_GT(n[kWall], 40);
+}
+
+TEST(SyntheticReference, ReferenceCameraGivesTheReferenceItself) {
+  // Section 6.0: no walk, every pixel as the reference has it.
+  const Reference ref = make_reference({0.4, -0.4, 0.0}, reference_camera());
+  Extraction ex;
+  extract(ref, params(), reference_camera(), 1, &ex);
+  for (size_t i = 0; i < ref.depth_code.size(); ++i) {
+    ASSERT_EQ(ex.cls[i], ref.depth_code[i] ? PixelClass::kDefiniteHit : PixelClass::kDefiniteMiss)
+        << i;
+    ASSERT_EQ(ex.color[i], ref.color[i]) << i;
+  }
+  EXPECT_TRUE(ex.possible_hits.empty());
+}
+
+TEST(SyntheticReference, ThreadsAndTraversalNeverChangeTheResult) {
+  const Reference ref = make_reference({0.4, -0.4, 0.0}, reference_camera());
+  const Camera cam = look_at({2.5, 0.2, 5}, {0.3, 0, 0}, {0, 1, 0}, kFocal, kSize, kSize);
+  Extraction want;
+  extract(ref, params(), cam, 1, &want, Traversal::kPlain);
+  for (const Traversal traversal : {Traversal::kPlain, Traversal::kHierarchical})
+    for (const int threads : {1, 2, 5}) {
+      Extraction got;
+      extract(ref, params(), cam, threads, &got, traversal);
+      EXPECT_EQ(got.cls, want.cls) << threads;
+      EXPECT_EQ(got.reason, want.reason) << threads;
+      EXPECT_EQ(got.color.pixels, want.color.pixels) << threads;
+      EXPECT_EQ(got.has_estimate, want.has_estimate) << threads;
+      EXPECT_EQ(got.possible_hits, want.possible_hits) << threads;
+      ASSERT_EQ(got.depth.size(), want.depth.size());
+      EXPECT_EQ(std::memcmp(got.depth.data(), want.depth.data(), got.depth.size() * sizeof(double)),
+                0)
+          << threads;
+    }
+}
+
+}  // namespace
+}  // namespace ibrac
