@@ -11,6 +11,7 @@
 #include "encoder/encoder.h"
 #include "mesh/mesh_scene.h"
 #include "scene/camera_path.h"
+#include "scene/render_settings.h"
 #include "volume/volume_scene.h"
 
 namespace {
@@ -29,7 +30,7 @@ const Setup& setup(int scene, int degrees) {
   auto it = cache.find(key);
   if (it != cache.end()) return it->second;
   RenderSettings s = settings_for_quality(Quality::kFast);
-  auto r = scene == 0 ? make_builtin_volume(s) : make_builtin_mesh(s);
+  auto r = scene == 0 ? make_builtin_volume(s.volume) : make_builtin_mesh(s.mesh);
   PathSpec spec;
   spec.frames = degrees + 1;
   spec.step_degrees = 1.0;

@@ -5,6 +5,8 @@ add_test(NAME cli_render COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_render_tes
 
 # The decoder side includes only the standard library and its own layers.
 add_test(NAME layering COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/layering_test.sh)
+# ... and rejects the includes it exists for (volume/ or mesh/ including scene/, among others).
+add_test(NAME layering_selftest COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/layering_selftest.sh)
 
 # `ibrac encode`, `decode`, `info` end to end.
 add_test(NAME cli_codec COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_codec_test.sh $<TARGET_FILE:ibrac>)

@@ -2,17 +2,21 @@
 # The layers of docs/architecture (README "Layout") as a test: the decoder side includes only
 # the C++ standard library and its own layers, so it can be compiled to WebAssembly, and no
 # layer includes one above it. Prints every offending include and fails if there is one.
+# Usage: layering_test.sh [ROOT]   (ROOT holds src/; default: this repository;
+# tests/layering_selftest.sh runs it on small trees that must fail)
 set -u
-root="$(cd "$(dirname "$0")/.." && pwd)"
+root="${1:-$(cd "$(dirname "$0")/.." && pwd)}"
 fail=0
 
-# allowed project includes per layer (folders under src/)
+# allowed project includes per layer (folders under src/). volume/ and mesh/ take their own
+# settings (volume_options.h, mesh_settings.h); scene/ is the layer above that composes them,
+# so neither may include scene/.
 declare -A allowed=(
   [base]="base"
   [decoder]="base decoder"
   [render]="base render"
-  [volume]="base render scene volume"
-  [mesh]="base render scene mesh"
+  [volume]="base render volume"
+  [mesh]="base render mesh"
   [imageio]="base imageio"
   [scene]="base render scene volume mesh"
   [encoder]="base decoder render encoder scene mesh volume"
@@ -45,7 +49,7 @@ while IFS= read -r line; do
     echo "layering: ${file#$root/} includes <$inc>, but the decoder side builds with the C++ standard library alone"
     fail=1
   fi
-done < <(grep -rnH --include='*.h' --include='*.cpp' -E '^[[:space:]]*#include[[:space:]]*<' "$root/src/base" "$root/src/decoder" | grep -v '_test.cpp:' | sed -E 's/^([^:]+):[0-9]+:/\1:/')
+done < <(grep -rnH --include='*.h' --include='*.cpp' -E '^[[:space:]]*#include[[:space:]]*<' "$root/src/base" "$root/src/decoder" 2>/dev/null | grep -v '_test.cpp:' | sed -E 's/^([^:]+):[0-9]+:/\1:/')
 
 if [ $fail -eq 0 ]; then echo "layering: every include respects the layers"; fi
 exit $fail

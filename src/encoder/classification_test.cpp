@@ -39,11 +39,11 @@ Prepared predict(const ModelRenderer& r, const Camera& ref_cam, const Camera& ca
 std::shared_ptr<const ModelRenderer> plane_scene(double half) {
   MeshScene s;
   append_quad(&s.mesh, {-half, -half, 0}, {2 * half, 0, 0}, {0, 2 * half, 0});
-  return must(make_mesh_renderer(std::move(s), fast_settings()));
+  return must(make_mesh_renderer(std::move(s), fast_settings().mesh));
 }
 
 TEST(Classification, StillCameraGivesNoResidualAndTheReferenceItself) {
-  auto scene = make_builtin_mesh(fast_settings());
+  auto scene = make_builtin_mesh(fast_settings().mesh);
   const Aabb b = scene->bounds();
   const Camera cam = orbit_camera(b.center(), 2.6 * b.radius(), 20, kSize, kSize, kFocal);
   Prepared p = predict(*scene, cam, cam, kDefaultTolerance);
@@ -112,7 +112,7 @@ TEST(Classification, SphereBeforePlaneLeavesPossibleHitsInTheDisoccludedBand) {
   // The whole box stays inside both views, so every possible hit has to come from the sphere.
   append_quad(&s.mesh, {-1, -1, 0}, {2, 0, 0}, {0, 2, 0});
   append_uv_sphere(&s.mesh, sc, sr, 160);
-  auto scene = must(make_mesh_renderer(std::move(s), fast_settings()));
+  auto scene = must(make_mesh_renderer(std::move(s), fast_settings().mesh));
   const Camera ref_cam = orbit_camera({0, 0, 0}, 4.0, 0, kSize, kSize, kFocal);
   const Camera cam = orbit_camera({0, 0, 0}, 4.0, 8, kSize, kSize, kFocal);
   Prepared p = predict(*scene, ref_cam, cam, kDefaultTolerance);
@@ -179,7 +179,7 @@ TEST(Classification, SphereBeforePlaneLeavesPossibleHitsInTheDisoccludedBand) {
 }
 
 TEST(Classification, LargerToleranceNeverGivesMoreResidual) {
-  auto scene = make_builtin_mesh(fast_settings());
+  auto scene = make_builtin_mesh(fast_settings().mesh);
   const Aabb b = scene->bounds();
   const Camera ref_cam = orbit_camera(b.center(), 2.6 * b.radius(), 0, 96, 96, 110);
   const Camera cam = orbit_camera(b.center(), 2.5 * b.radius(), 6, 96, 96, 110);
@@ -204,7 +204,7 @@ namespace {
 TEST(Traversal, HierarchicalEqualsPlainOnBothBuiltinScenes) {
   RenderSettings settings = fast_settings();
   settings.volume.step_voxels = 1.5;
-  for (auto scene : {make_builtin_mesh(settings), make_builtin_volume(settings)}) {
+  for (auto scene : {make_builtin_mesh(settings.mesh), make_builtin_volume(settings.volume)}) {
     const Aabb b = scene->bounds();
     const WalkParams params{stream_bounds(b), kDefaultTolerance, scene->background()};
     const Camera ref_cam = orbit_camera(b.center(), 2.6 * b.radius(), 0, 96, 80, 100);

@@ -25,7 +25,7 @@ struct Recorded {
 };
 
 Recorded record(bool derived, int frames = 9) {
-  auto renderer = make_builtin_mesh(testing::fast_settings());
+  auto renderer = make_builtin_mesh(testing::fast_settings().mesh);
   PathSpec spec;
   spec.frames = frames;
   spec.step_degrees = 3;

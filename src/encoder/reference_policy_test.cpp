@@ -10,7 +10,7 @@ namespace ibrac {
 namespace {
 
 std::string types_of(EncoderConfig cfg, double step, int frames) {
-  auto renderer = make_builtin_mesh(testing::fast_settings());
+  auto renderer = make_builtin_mesh(testing::fast_settings().mesh);
   PathSpec spec;
   spec.frames = frames;
   spec.step_degrees = step;

@@ -27,7 +27,7 @@ void PrintTo(const Case& c, std::ostream* os) {
 std::shared_ptr<const ModelRenderer> builtin(const std::string& name) {
   RenderSettings s = testing::fast_settings();
   s.volume.step_voxels = 1.5;
-  return name == "mesh" ? make_builtin_mesh(s) : make_builtin_volume(s);
+  return name == "mesh" ? make_builtin_mesh(s.mesh) : make_builtin_volume(s.volume);
 }
 
 class RoundTrip : public ::testing::TestWithParam<Case> {};

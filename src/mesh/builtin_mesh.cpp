@@ -107,7 +107,7 @@ MeshScene builtin_mesh_scene() {
   return scene;
 }
 
-std::shared_ptr<const ModelRenderer> make_builtin_mesh(const RenderSettings& settings) {
+std::shared_ptr<const ModelRenderer> make_builtin_mesh(const MeshSettings& settings) {
   auto renderer = make_mesh_renderer(builtin_mesh_scene(), settings);
   IBRAC_CHECK(renderer.ok());
   return std::move(renderer).value();

@@ -516,9 +516,9 @@ StatusOr<MeshScene> load_mesh_file_scene(const std::string& path) {
 }
 
 StatusOr<std::shared_ptr<const ModelRenderer>> load_mesh_scene(const std::string& path,
-                                                               const SceneOptions& options) {
+                                                               const MeshSettings& settings) {
   IBRAC_ASSIGN_OR_RETURN(MeshScene scene, load_mesh_file_scene(path));
-  auto renderer = make_mesh_renderer(std::move(scene), options.render);
+  auto renderer = make_mesh_renderer(std::move(scene), settings);
   if (!renderer.ok()) return renderer.status().with_context(path);
   return renderer;
 }

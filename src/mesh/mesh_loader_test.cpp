@@ -203,8 +203,7 @@ TEST_F(MeshLoaderTest, PlacesModelOnGroundWithLargestSideTwo) {
 }
 
 TEST_F(MeshLoaderTest, LoadMeshSceneBuildsARenderer) {
-  SceneOptions options;
-  auto r = load_mesh_scene(write("t.obj", tetra_obj()), options);
+  auto r = load_mesh_scene(write("t.obj", tetra_obj()), MeshSettings{});
   ASSERT_TRUE(r.ok()) << r.status().message();
   const Aabb b = r.value()->bounds();
   EXPECT_LE(b.lo.y, 0.0);
@@ -249,8 +248,7 @@ TEST_F(MeshLoaderTest, BrokenFilesFailNamingTheFile) {
   const std::string plain_as_gz = write("plain.obj.gz", tetra_obj());
   expect_error_naming(read_mesh_file(plain_as_gz).status(), plain_as_gz);
 
-  SceneOptions options;
-  expect_error_naming(load_mesh_scene(empty, options).status(), empty);
+  expect_error_naming(load_mesh_scene(empty, MeshSettings{}).status(), empty);
 }
 
 TEST_F(MeshLoaderTest, GzipInflationIsBounded) {

@@ -111,7 +111,7 @@ class EmbreeMeshRenderer final : public ModelRenderer {
     if (device_) rtcReleaseDevice(device_);
   }
 
-  Status init(MeshScene scene, const RenderSettings& settings);
+  Status init(MeshScene scene, const MeshSettings& settings);
 
   Aabb bounds() const override { return bounds_; }
   Rgb8 background() const override { return background_; }
@@ -161,8 +161,8 @@ class EmbreeMeshRenderer final : public ModelRenderer {
   double ao_length_ = 0;  // world length of ambient-occlusion rays
 };
 
-Status EmbreeMeshRenderer::init(MeshScene scene, const RenderSettings& settings) {
-  settings_ = settings.mesh;
+Status EmbreeMeshRenderer::init(MeshScene scene, const MeshSettings& settings) {
+  settings_ = settings;
   settings_.max_bounces = std::clamp(settings_.max_bounces, 0, kMaxBounces);
   settings_.ao_samples = std::clamp(settings_.ao_samples, 0, 4096);
   IBRAC_RETURN_IF_ERROR(build_arrays(scene));
@@ -488,7 +488,7 @@ std::vector<PointLight> default_lights(const Aabb& bounds) {
 }
 
 StatusOr<std::shared_ptr<const ModelRenderer>> make_mesh_renderer(MeshScene scene,
-                                                                  const RenderSettings& settings) {
+                                                                  const MeshSettings& settings) {
   auto renderer = std::make_shared<EmbreeMeshRenderer>();
   IBRAC_RETURN_IF_ERROR(renderer->init(std::move(scene), settings));
   return std::shared_ptr<const ModelRenderer>(std::move(renderer));

@@ -16,11 +16,11 @@
 namespace ibrac {
 namespace {
 
-RenderSettings plain_settings() {
-  RenderSettings s;
-  s.mesh.shadows = true;
-  s.mesh.max_bounces = 0;
-  s.mesh.ao_samples = 0;
+MeshSettings plain_settings() {
+  MeshSettings s;
+  s.shadows = true;
+  s.max_bounces = 0;
+  s.ao_samples = 0;
   return s;
 }
 
@@ -107,8 +107,8 @@ TEST(MeshRenderer, ShadowedGroundGetsOnlyAmbientLight) {
   append_quad(&scene.mesh, Vec3(-0.5, 1, 0.5), Vec3(1, 0, 0), Vec3(0, 0, -1));
   scene.lights = {PointLight{Vec3(0, 10, 0), Vec3(0.6, 0.6, 0.6)}};
   const Camera cam = look_at(Vec3(3, 0.5, 0), Vec3(0, 0, 0), Vec3(0, 1, 0), 100, 33, 33);
-  RenderSettings on = plain_settings(), off = plain_settings();
-  off.mesh.shadows = false;
+  MeshSettings on = plain_settings(), off = plain_settings();
+  off.shadows = false;
   auto shadowed = must(make_mesh_renderer(scene, on));
   auto lit = must(make_mesh_renderer(scene, off));
   ASSERT_TRUE(shadowed && lit);
@@ -131,8 +131,8 @@ TEST(MeshRenderer, MirrorShowsTheMirroredView) {
   MeshScene both = wall;
   both.mesh.materials.push_back(Material{Vec3(0, 0, 0), 0.0, 1, 1.0});
   append_quad(&both.mesh, Vec3(-40, -40, -5), Vec3(80, 0, 0), Vec3(0, 80, 0), 1);
-  RenderSettings one_bounce = plain_settings();
-  one_bounce.mesh.max_bounces = 1;
+  MeshSettings one_bounce = plain_settings();
+  one_bounce.max_bounces = 1;
   auto mirror = must(make_mesh_renderer(both, one_bounce));
   auto no_bounce = must(make_mesh_renderer(both, plain_settings()));
   auto direct = must(make_mesh_renderer(wall, plain_settings()));
@@ -160,10 +160,10 @@ TEST(MeshRenderer, MirrorShowsTheMirroredView) {
 // What the codec relies on: a scattered pixel list, in any order, gives exactly the values of
 // the full frame, with ambient occlusion and reflections on.
 TEST(MeshRenderer, PixelListEqualsFullFrameBitForBit) {
-  RenderSettings settings;
-  settings.mesh.shadows = true;
-  settings.mesh.max_bounces = 2;
-  settings.mesh.ao_samples = 8;
+  MeshSettings settings;
+  settings.shadows = true;
+  settings.max_bounces = 2;
+  settings.ao_samples = 8;
   auto r = make_builtin_mesh(settings);
   const Camera cam = look_at(Vec3(1.5, 2.2, 4.5), Vec3(0, 0.6, 0), Vec3(0, 1, 0), 90, 96, 72);
   ColorImage color;
@@ -191,7 +191,7 @@ TEST(MeshRenderer, BuiltinSceneIsLargeAndOnTheGround) {
   EXPECT_GE(scene.mesh.triangles.size(), 100000u);
   const Aabb box = triangle_bounds(scene.mesh);
   EXPECT_EQ(box.lo.y, 0.0);
-  auto r = make_builtin_mesh(RenderSettings{});
+  auto r = make_builtin_mesh(MeshSettings{});
   EXPECT_NE(r->describe().find("triangles"), std::string::npos);
   EXPECT_LE(r->bounds().lo.y, 0.0);
 }

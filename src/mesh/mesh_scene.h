@@ -23,9 +23,8 @@
 #include "base/image.h"
 #include "base/status.h"
 #include "base/vec3.h"
+#include "mesh/mesh_settings.h"
 #include "render/model_renderer.h"
-#include "scene/render_settings.h"
-#include "scene/scene.h"
 
 namespace ibrac {
 
@@ -63,17 +62,17 @@ bool is_mesh_file(const std::string& path);
 
 // Reads a mesh file, places it on a ground plane, and builds its renderer.
 StatusOr<std::shared_ptr<const ModelRenderer>> load_mesh_scene(const std::string& path,
-                                                               const SceneOptions& options);
+                                                               const MeshSettings& settings);
 
 // builtin:mesh: a procedural scene of about 160k triangles on a mirror-ish checkered ground.
-std::shared_ptr<const ModelRenderer> make_builtin_mesh(const RenderSettings& settings);
+std::shared_ptr<const ModelRenderer> make_builtin_mesh(const MeshSettings& settings);
 // The scene behind make_builtin_mesh().
 MeshScene builtin_mesh_scene();
 
 // For tests: renderer over an in-memory scene; fails on an empty mesh or non-finite vertices
 // (also on out-of-range vertex or material indices).
 StatusOr<std::shared_ptr<const ModelRenderer>> make_mesh_renderer(MeshScene scene,
-                                                                  const RenderSettings& settings);
+                                                                  const MeshSettings& settings);
 
 // The lights a scene without lights gets: a warm key light and a cool fill light above the
 // box, both casting shadows.

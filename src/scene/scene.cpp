@@ -13,11 +13,11 @@ StatusOr<Scene> load_scene(const std::string& spec, const SceneOptions& options)
   scene.name = spec;
   if (spec == "builtin:volume") {
     // Not make_builtin_volume(), which falls back silently: a bad --tf must be an error.
-    IBRAC_ASSIGN_OR_RETURN(scene.renderer, load_builtin_volume(options.render));
+    IBRAC_ASSIGN_OR_RETURN(scene.renderer, load_builtin_volume(options.render.volume));
     return scene;
   }
   if (spec == "builtin:mesh") {
-    scene.renderer = make_builtin_mesh(options.render);
+    scene.renderer = make_builtin_mesh(options.render.mesh);
     return scene;
   }
   if (spec.rfind("builtin:", 0) == 0)
@@ -31,11 +31,12 @@ StatusOr<Scene> load_scene(const std::string& spec, const SceneOptions& options)
   if (std::filesystem::is_directory(st)) return invalid_argument(spec + ": is a directory");
 
   if (is_volume_file(spec, options.raw)) {
-    IBRAC_ASSIGN_OR_RETURN(scene.renderer, load_volume_scene(spec, options));
+    IBRAC_ASSIGN_OR_RETURN(scene.renderer,
+                           load_volume_scene(spec, options.raw, options.render.volume));
     return scene;
   }
   if (is_mesh_file(spec)) {
-    IBRAC_ASSIGN_OR_RETURN(scene.renderer, load_mesh_scene(spec, options));
+    IBRAC_ASSIGN_OR_RETURN(scene.renderer, load_mesh_scene(spec, options.render.mesh));
     return scene;
   }
   return unsupported(spec +

@@ -11,19 +11,12 @@
 #include "base/status.h"
 #include "render/model_renderer.h"
 #include "scene/render_settings.h"
+#include "volume/volume_options.h"
 
 namespace ibrac {
 
-enum class RawType { kUint8, kUint16, kFloat32 };
-
-// Options for data files that do not describe themselves (raw volumes).
-struct RawVolumeOptions {
-  bool given = false;  // --dims was given
-  int dims[3] = {0, 0, 0};
-  RawType type = RawType::kUint8;
-  bool big_endian = false;
-};
-
+// What load_scene() needs besides the spec: the settings of both renderers (only the one the
+// scene uses matters) and the layout of raw voxel files.
 struct SceneOptions {
   RenderSettings render;
   RawVolumeOptions raw;

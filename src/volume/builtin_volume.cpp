@@ -234,21 +234,20 @@ VolumeData make_builtin_volume_data(int n) {
   return out;
 }
 
-StatusOr<std::shared_ptr<const ModelRenderer>> load_builtin_volume(const RenderSettings& settings) {
+StatusOr<std::shared_ptr<const ModelRenderer>> load_builtin_volume(const VolumeSettings& settings) {
   auto data = std::make_shared<const VolumeData>(make_builtin_volume_data(160));
-  IBRAC_ASSIGN_OR_RETURN(
-      TransferFunction tf,
-      resolve_transfer_function(settings.volume.transfer_function, data->grid, data->tf_hint));
+  IBRAC_ASSIGN_OR_RETURN(TransferFunction tf, resolve_transfer_function(settings.transfer_function,
+                                                                        data->grid, data->tf_hint));
   IBRAC_ASSIGN_OR_RETURN(std::shared_ptr<const VolumeRenderer> r,
-                         VolumeRenderer::create(data, std::move(tf), settings.volume));
+                         VolumeRenderer::create(data, std::move(tf), settings));
   return std::shared_ptr<const ModelRenderer>(std::move(r));
 }
 
-std::shared_ptr<const ModelRenderer> make_builtin_volume(const RenderSettings& settings) {
+std::shared_ptr<const ModelRenderer> make_builtin_volume(const VolumeSettings& settings) {
   StatusOr<std::shared_ptr<const ModelRenderer>> r = load_builtin_volume(settings);
   if (r.ok()) return std::move(r).value();
   // A bad --tf or a step out of range: the built-in scene then shows itself as designed.
-  RenderSettings defaults;
+  const VolumeSettings defaults;
   return std::move(load_builtin_volume(defaults)).value();
 }
 

@@ -18,7 +18,7 @@
 #include <string>
 
 #include "base/status.h"
-#include "scene/scene.h"
+#include "volume/volume_options.h"
 #include "volume/volume_scene.h"
 
 namespace ibrac {

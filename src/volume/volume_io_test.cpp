@@ -386,13 +386,13 @@ TEST(VolumeIo, DispatchesOnExtensionAndRawOptions) {
   expect_error(load_volume_file(temp_path("gone.nii"), none), StatusCode::kNotFound, "gone.nii",
                "no such file");
 
-  SceneOptions so;
+  const VolumeSettings settings;
   StatusOr<std::shared_ptr<const ModelRenderer>> scene =
-      load_volume_scene(write_file("scene.den", den_file(4, 3, 2, 24, 24)), so);
+      load_volume_scene(write_file("scene.den", den_file(4, 3, 2, 24, 24)), none, settings);
   ASSERT_TRUE(scene.ok()) << scene.status().message();
   // World x shows volume z (2 voxels), y volume y (3), z volume x (4): largest side 2.
   EXPECT_EQ((*scene)->bounds().hi, Vec3(0.5, 0.75, 1.0));
-  const Status missing = load_volume_scene(temp_path("none.den"), so).status();
+  const Status missing = load_volume_scene(temp_path("none.den"), none, settings).status();
   EXPECT_EQ(missing.code(), StatusCode::kNotFound);
 }
 

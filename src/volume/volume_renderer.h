@@ -25,9 +25,9 @@
 
 #include "base/status.h"
 #include "render/model_renderer.h"
-#include "scene/render_settings.h"
 #include "volume/transfer_function.h"
 #include "volume/volume_io.h"
+#include "volume/volume_options.h"
 
 namespace ibrac {
 

@@ -156,7 +156,7 @@ TEST(VolumeRenderer, BoundsAreTheScaledCenteredBox) {
   g.dims[2] = 40;
   g.spacing = Vec3(2, 1, 1);
   g.values.assign(10 * 20 * 40, 0.25f);
-  RenderSettings rs;
+  VolumeSettings rs;
   auto r = make_volume_renderer(g, rs).value();
   const Aabb b = r->bounds();
   EXPECT_EQ(b.lo, Vec3(-0.5, -0.5, -1));
@@ -211,8 +211,8 @@ TEST(VolumeRenderer, ShadingLightsTheUpperLeftOfASphere) {
 }
 
 TEST(VolumeRenderer, PixelListMatchesFullFrameBitForBit) {
-  RenderSettings rs;
-  rs.volume.step_voxels = 1.0;
+  VolumeSettings rs;
+  rs.step_voxels = 1.0;
   auto r = make_builtin_volume(rs);
   const Camera cam = orbit_camera(r->bounds(), 64, 0.7);
   ColorImage color;
@@ -303,7 +303,7 @@ TEST(VolumeRenderer, RejectsBadSettingsAndGrids) {
   s.termination_opacity = 1.5;
   EXPECT_FALSE(VolumeRenderer::create(constant_volume(4, 0.5f), constant_tf(0.1), s).ok());
 
-  RenderSettings rs;
+  VolumeSettings rs;
   VolumeGrid g;
   g.dims[0] = g.dims[1] = g.dims[2] = 2;
   g.values.assign(7, 0.5f);
@@ -316,21 +316,21 @@ TEST(VolumeRenderer, RejectsBadSettingsAndGrids) {
   EXPECT_EQ(make_volume_renderer(g, rs).status().code(), StatusCode::kInvalidArgument);
   g.dims[1] = 2;
   EXPECT_TRUE(make_volume_renderer(g, rs).ok());
-  rs.volume.transfer_function = "/nonexistent/skin.tf";
+  rs.transfer_function = "/nonexistent/skin.tf";
   const Status bad_tf = make_volume_renderer(g, rs).status();
   EXPECT_EQ(bad_tf.code(), StatusCode::kNotFound);
   EXPECT_NE(bad_tf.message().find("skin.tf"), std::string::npos);
 }
 
 TEST(VolumeRenderer, BuiltinVolumeFillsTheUnitBox) {
-  RenderSettings rs;
+  VolumeSettings rs;
   auto r = make_builtin_volume(rs);
   ASSERT_NE(r, nullptr);
   EXPECT_EQ(r->bounds().lo, Vec3(-1, -1, -1));
   EXPECT_EQ(r->bounds().hi, Vec3(1, 1, 1));
   EXPECT_EQ(r->background(), kVolumeBackground);
   EXPECT_NE(r->describe().find("tf=builtin"), std::string::npos);
-  rs.volume.transfer_function = "/nonexistent/x.tf";
+  rs.transfer_function = "/nonexistent/x.tf";
   EXPECT_EQ(load_builtin_volume(rs).status().code(), StatusCode::kNotFound);
   EXPECT_NE(make_builtin_volume(rs), nullptr);  // falls back to the builtin preset
   // Several distinct features: all five iso-band values occur.

@@ -17,26 +17,27 @@ bool is_volume_file(const std::string& path, const RawVolumeOptions& raw) {
 namespace {
 
 StatusOr<std::shared_ptr<const ModelRenderer>> make_renderer(VolumeData data,
-                                                             const RenderSettings& settings) {
+                                                             const VolumeSettings& settings) {
   auto shared = std::make_shared<const VolumeData>(std::move(data));
   IBRAC_ASSIGN_OR_RETURN(
       TransferFunction tf,
-      resolve_transfer_function(settings.volume.transfer_function, shared->grid, shared->tf_hint));
+      resolve_transfer_function(settings.transfer_function, shared->grid, shared->tf_hint));
   IBRAC_ASSIGN_OR_RETURN(std::shared_ptr<const VolumeRenderer> r,
-                         VolumeRenderer::create(shared, std::move(tf), settings.volume));
+                         VolumeRenderer::create(shared, std::move(tf), settings));
   return std::shared_ptr<const ModelRenderer>(std::move(r));
 }
 
 }  // namespace
 
 StatusOr<std::shared_ptr<const ModelRenderer>> load_volume_scene(const std::string& path,
-                                                                 const SceneOptions& options) {
-  IBRAC_ASSIGN_OR_RETURN(VolumeData data, load_volume_file(path, options.raw));
-  return make_renderer(std::move(data), options.render);
+                                                                 const RawVolumeOptions& raw,
+                                                                 const VolumeSettings& settings) {
+  IBRAC_ASSIGN_OR_RETURN(VolumeData data, load_volume_file(path, raw));
+  return make_renderer(std::move(data), settings);
 }
 
 StatusOr<std::shared_ptr<const ModelRenderer>> make_volume_renderer(
-    VolumeGrid grid, const RenderSettings& settings) {
+    VolumeGrid grid, const VolumeSettings& settings) {
   int64_t count = 1;
   for (int i = 0; i < 3; ++i) {
     if (grid.dims[i] <= 0) return invalid_argument("volume grid: every size must be >= 1");

@@ -14,8 +14,7 @@
 #include "base/status.h"
 #include "base/vec3.h"
 #include "render/model_renderer.h"
-#include "scene/render_settings.h"
-#include "scene/scene.h"
+#include "volume/volume_options.h"
 
 namespace ibrac {
 
@@ -23,18 +22,19 @@ namespace ibrac {
 // when raw.given.
 bool is_volume_file(const std::string& path, const RawVolumeOptions& raw);
 
-// Loads the file and makes its renderer with options.render (volume settings). Self-describing
-// formats (.den, .nii, .nii.gz, .nrrd, .nhdr) use their own headers; any other path is read
-// as raw voxels with options.raw (which must then be given).
+// Loads the file and makes its renderer with `settings`. Self-describing formats (.den, .nii,
+// .nii.gz, .nrrd, .nhdr) use their own headers; any other path is read as raw voxels laid out
+// as `raw` says (which must then be given).
 StatusOr<std::shared_ptr<const ModelRenderer>> load_volume_scene(const std::string& path,
-                                                                 const SceneOptions& options);
+                                                                 const RawVolumeOptions& raw,
+                                                                 const VolumeSettings& settings);
 
 // The procedural built-in volume (no file needed): about 160^3 voxels with structure at
 // several scales, shown with the "builtin" transfer function when settings ask for "auto".
-std::shared_ptr<const ModelRenderer> make_builtin_volume(const RenderSettings& settings);
+std::shared_ptr<const ModelRenderer> make_builtin_volume(const VolumeSettings& settings);
 // The same, but a transfer function that cannot be loaded or settings out of range are an
 // error instead of falling back to the defaults (make_builtin_volume cannot report them).
-StatusOr<std::shared_ptr<const ModelRenderer>> load_builtin_volume(const RenderSettings& settings);
+StatusOr<std::shared_ptr<const ModelRenderer>> load_builtin_volume(const VolumeSettings& settings);
 
 // For tests and other engineers: a renderer over an in-memory volume.
 struct VolumeGrid {
@@ -46,6 +46,6 @@ struct VolumeGrid {
 // Volume axis i is world axis i (no reorientation). Fails on inconsistent grids
 // (dims <= 0, values.size() != product of dims, non-positive spacing, values outside [0, 1]).
 StatusOr<std::shared_ptr<const ModelRenderer>> make_volume_renderer(VolumeGrid grid,
-                                                                    const RenderSettings& settings);
+                                                                    const VolumeSettings& settings);
 
 }  // namespace ibrac
