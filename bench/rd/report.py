@@ -26,7 +26,9 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import bdrate  # noqa: E402
 
 SVT = "svt-av1 full"
-TODAY = "ibrac a6"  # today's stream at its default reference policy
+# Today's IBRAC stream at its best: the points of every reference policy and tolerance run
+# ("ibrac a6", "ibrac a20", ...) that no other point beats in both rate and PSNR.
+TODAY = "ibrac stream, best"
 
 
 class Point:
@@ -37,8 +39,10 @@ class Point:
         self.psnr = float(row["sequence_psnr_db"])
         total = int(row["total_bytes"])
         framing = int(row.get("framing_bytes") or 0)
+        depth = int(row.get("depth_bytes") or 0)
         self.payload_bpp = self.bpp * (total - framing) / total if total else self.bpp
-        self.depth_share = int(row.get("depth_bytes") or 0) / total if total else 0
+        self.video_bpp = self.bpp * (total - framing - depth) / total if total else self.bpp
+        self.depth_share = depth / total if total else 0
         self.rendered = float(row.get("rendered_fraction") or 1)
         self.server_ms = float(row["server_ms_per_frame"])
         self.decode_ms = float(row["decode_ms_per_frame"])
@@ -54,15 +58,25 @@ def read_curves(path):
             curves.setdefault(p.curve, []).append(p)
     for pts in curves.values():
         pts.sort(key=lambda p: p.psnr)
+    stream = [p for c, pts in curves.items() if re.match(r"ibrac a\d", c) for p in pts]
+    front = [p for p in stream
+             if not any(q.bpp <= p.bpp and q.psnr >= p.psnr and q is not p for q in stream)]
+    if front:
+        curves[TODAY] = sorted(front, key=lambda p: p.psnr)
     return curves
 
 
-def bd(curves, a, b, payload=False):
-    """BD-rate of curve a against curve b (percent more bits a needs than b), or None."""
+RATES = {"whole": lambda p: p.bpp, "payload": lambda p: p.payload_bpp,
+         "video": lambda p: p.video_bpp}
+
+
+def bd(curves, a, b, kind="whole"):
+    """BD-rate of curve a against curve b (percent more bits a needs than b), or None. kind:
+    "whole" stream, "payload" (no framing), "video" (no framing, no preview depth)."""
     if a not in curves or b not in curves:
         return None
     pa, pb = curves[a], curves[b]
-    rate = (lambda p: p.payload_bpp) if payload else (lambda p: p.bpp)
+    rate = RATES[kind]
     try:
         return bdrate.bd_rate([rate(p) for p in pb], [p.psnr for p in pb],
                               [rate(p) for p in pa], [p.psnr for p in pa])
@@ -72,6 +86,11 @@ def bd(curves, a, b, payload=False):
 
 def pct(v):
     return "no overlap" if v is None else "%+.0f%%" % v
+
+
+def three(curves, a, b):
+    """The BD-rate of a against b for the whole stream / without framing / video alone."""
+    return " / ".join(pct(bd(curves, a, b, k)) for k in ("whole", "payload", "video"))
 
 
 def fewer_bits(curves, a, b):
@@ -116,18 +135,18 @@ def style(curve):
     m = re.match(r"ibrac-(\w+) a(\d+)", curve)
     if m:
         dash = 2 if m.group(2) == "6" else 3
-        return COLOURS.get(m.group(1), "#000000"), dash, 7, "IBRAC frames, %s, max-angle %s" % (
+        return COLOURS.get(m.group(1), "#000000"), dash, 7, "%s on IBRAC frames, max-angle %s" % (
             m.group(1), m.group(2))
     m = re.match(r"ibrac a(\d+)", curve)
     if m:
-        return "#000000", 1 if m.group(1) == "6" else 4, 5, "today's IBRAC stream, max-angle " + \
+        return "#000000", 1 if m.group(1) == "6" else 4, 5, "IBRAC stream today, max-angle " + \
             m.group(1)
     enc = curve.split(" ")[0]
     return COLOURS.get(enc, "#17becf"), 1, 9, "%s on full renders" % enc
 
 
 def plot(curves, title, png, workdir):
-    names = sorted(curves, key=lambda c: (not c.startswith("ibrac-"), c))
+    names = sorted((c for c in curves if c != TODAY), key=lambda c: (not c.startswith("ibrac-"), c))
     plots = []
     for i, name in enumerate(names):
         dat = os.path.join(workdir, "curve%d.dat" % i)
@@ -137,15 +156,24 @@ def plot(curves, title, png, workdir):
         colour, dash, pt, text = style(name)
         plots.append("'%s' using 1:2 with linespoints lw 2 dt %d pt %d ps 0.8 lc rgb '%s' "
                      "title \"%s\"" % (dat, dash, pt, colour, text))
+        if name.startswith("ibrac-av1"):
+            # What the video packets alone cost: the gap to the whole stream is the preview
+            # depth and the record framing.
+            alone = os.path.join(workdir, "alone%d.dat" % i)
+            with open(alone, "w") as f:
+                for p in sorted(curves[name], key=lambda p: p.video_bpp):
+                    f.write("%.6f %.4f\n" % (p.video_bpp, p.psnr))
+            plots.append("'%s' using 1:2 with linespoints lw 1 dt %d pt 6 ps 0.8 lc rgb '%s' "
+                         "title \"%s, video alone\"" % (alone, dash, colour, text))
     gp = "\n".join([
-        "set terminal pngcairo size 1000,700 font 'DejaVu Sans,11'",
+        "set terminal pngcairo size 1000,800 font 'DejaVu Sans,11'",
         "set output '%s'" % png,
         "set title \"%s\"" % title,
         "set logscale x",
-        "set xlabel 'bits per pixel per frame, whole stream (log scale)'",
+        "set xlabel 'bits per pixel per frame, whole stream (log scale)' offset 0,0.4",
         "set ylabel 'PSNR of the mean MSE, RGB, against the full renders (dB)'",
         "set grid xtics ytics mxtics",
-        "set key outside right top box",
+        "set key outside bottom center horizontal Left reverse maxcols 2 height 2 box",
         "plot " + ", \\\n  ".join(plots),
     ])
     script = os.path.join(workdir, "plot.gp")
@@ -174,37 +202,41 @@ def report(paths, figures, md):
             out.append("![rate-distortion, %s](%s)\n" % (title, rel))
 
         video = sorted(c for c in curves if c.startswith("ibrac-"))
-        out.append("| IBRAC frames as | BD-rate vs the same encoder on full renders "
-                   "(payload only) | vs SVT-AV1 low-delay on full renders (payload only) "
-                   "| fewer bits than today's IBRAC stream | pixels ray-cast | server fps "
-                   "vs full renders, same encoder, equal PSNR |")
-        out.append("| --- | --- | --- | --- | --- | --- |")
+        out.append("| IBRAC frames as | BD-rate vs the same encoder on full renders: whole "
+                   "stream / no framing / video alone | the same vs SVT-AV1 low-delay on full "
+                   "renders | fewer bits than today's IBRAC stream | preview depth, share of "
+                   "the stream | pixels ray-cast | server fps vs full renders, same encoder, "
+                   "equal PSNR |")
+        out.append("| --- | --- | --- | --- | --- | --- | --- |")
         for c in video:
             codec = re.match(r"ibrac-(\w+)", c).group(1)
             same = codec + " full"
             sp = speedup(curves, c, same)
             fb, _ = fewer_bits(curves, c, TODAY)
             rendered = sum(p.rendered for p in curves[c]) / len(curves[c])
-            out.append("| %s | %s (%s) | %s (%s) | %s | %.1f%% | %s |" % (
-                c, pct(bd(curves, c, same)), pct(bd(curves, c, same, True)),
-                pct(bd(curves, c, SVT)), pct(bd(curves, c, SVT, True)), fb, 100 * rendered,
-                "%.1f-%.1fx" % sp if sp else "no overlap"))
+            depth = [p.depth_share for p in curves[c]]
+            out.append("| %s | %s | %s | %s | %.0f-%.0f%% | %.1f%% | %s |" % (
+                c, three(curves, c, same), three(curves, c, SVT), fb, 100 * min(depth),
+                100 * max(depth), 100 * rendered, "%.1f-%.1fx" % sp if sp else "no overlap"))
         if not video:
-            out.append("| (no video transport run) | | | | | |")
-        others = [c for c in curves if not c.startswith("ibrac-") and c != SVT]
+            out.append("| (no video transport run) | | | | | | |")
+        others = [c for c in curves if c.endswith(" full") and c != SVT]
         if SVT in curves and others:
             out.append("\nOn the full renders, BD-rate against SVT-AV1 low-delay: " + ", ".join(
                 "%s %s" % (c, pct(bd(curves, c, SVT))) for c in sorted(others)) + ".\n")
 
         out.append("<details><summary>every point</summary>\n")
-        out.append("| curve | point | bits/pixel/frame | payload | PSNR dB | I | ray-cast | "
-                   "depth bytes | server ms/frame | decode ms/frame |")
+        out.append("| curve | point | bits/pixel/frame | no framing | video alone | PSNR dB | "
+                   "IBRAC I-frames | ray-cast | server ms/frame | decode ms/frame |")
         out.append("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
         for c in sorted(curves):
+            if c == TODAY:
+                continue
             for p in sorted(curves[c], key=lambda p: -p.bpp):
-                out.append("| %s | %s | %.4f | %.4f | %.2f | %s | %.1f%% | %.1f%% | %.1f | %.2f |"
-                           % (c, p.setting, p.bpp, p.payload_bpp, p.psnr, p.intra,
-                              100 * p.rendered, 100 * p.depth_share, p.server_ms, p.decode_ms))
+                out.append("| %s | %s | %.4f | %.4f | %.4f | %.2f | %s | %.1f%% | %.1f | %.2f |"
+                           % (c, p.setting, p.bpp, p.payload_bpp, p.video_bpp, p.psnr,
+                              p.intra if c.startswith("ibrac") else "", 100 * p.rendered,
+                              p.server_ms, p.decode_ms))
         out.append("\n</details>\n")
 
         if scene == "brainsmall" and camera_path == "orbit":
@@ -230,8 +262,7 @@ def target_rows(curves):
         rendered = sum(p.rendered for p in curves[c]) / len(curves[c])
         rows.append("| pixels R_M ray-casts, %s | at most 25%% | %.1f%% |" % (c, 100 * rendered))
         rows.append("| BD-rate against SVT-AV1 low-delay on full renders, %s | at most +25%% "
-                    "| %s (payload only %s) |" % (c, pct(bd(curves, c, SVT)),
-                                                  pct(bd(curves, c, SVT, True))))
+                    "| %s (whole stream / no framing / video alone) |" % (c, three(curves, c, SVT)))
         fb, _ = fewer_bits(curves, c, TODAY)
         rows.append("| fewer bits than today's IBRAC stream at equal PSNR, %s | at least 30x | %s |"
                     % (c, fb))

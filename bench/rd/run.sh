@@ -11,20 +11,24 @@
 #
 # Usage: bench/rd/run.sh [--build DIR] [--scenes brainsmall,volume,mesh,bunny,dragon]
 #          [--paths orbit,zoom] [--frames 120] [--size 512x512] [--crf63 LIST] [--crf51 LIST]
-#          [--qscale LIST] [--max-angles 6,20] [--tolerances LIST] [--transports av1,vp9,h264]
-#          [--curves LIST] [--out DIR] [--figures DIR] [--cache DIR] [--report-only]
+#          [--qscale LIST] [--max-angles 6,20] [--stream-angles 6,12,20] [--tolerances LIST]
+#          [--transports av1,vp9,h264]
+#          [--curves LIST] [--out DIR] [--figures DIR] [--cache DIR] [--ibrac BIN] [--merge] [--report-only]
 # Defaults: everything, 120 frames, 512x512, OUT=bench/results, FIGURES=docs/figures; the
 # transports default to av1,vp9,h264 when `ibrac encode --help` offers --transport, else none.
+# --curves runs only the named curves (e.g. "ibrac-av1 a6,svt-av1 full"); with --merge the rows
+# of the curves not run stay in the CSV (same scene, path, size and frames only).
 # A development run: bench/rd/run.sh --scenes brainsmall --paths orbit --frames 16 --size 256x256 --out /tmp/rd --figures /tmp/rd
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 build="$root/build" scenes="brainsmall,volume,mesh,bunny,dragon" paths="orbit,zoom"
 frames=120 size=512x512 out="$root/bench/results" figures="$root/docs/figures"
-cache="${XDG_CACHE_HOME:-$HOME/.cache}/ibrac/full-renders" report_only=0
+cache="${XDG_CACHE_HOME:-$HOME/.cache}/ibrac/full-renders" report_only=0 ibrac="" failed=0
 bench_args=() transports="" transports_given=0
 while [ $# -gt 0 ]; do
   case "$1" in
     --build) build="$2"; shift 2 ;;
+    --ibrac) ibrac="$2"; shift 2 ;;
     --scenes) scenes="$2"; shift 2 ;;
     --paths) paths="$2"; shift 2 ;;
     --frames) frames="$2"; shift 2 ;;
@@ -34,15 +38,16 @@ while [ $# -gt 0 ]; do
     --cache) cache="$2"; shift 2 ;;
     --transports) transports="$2"; transports_given=1; shift 2 ;;
     --curves) bench_args+=(--codecs "$2"); shift 2 ;;
-    --crf63|--crf51|--qscale|--max-angles|--tolerances) bench_args+=("$1" "$2"); shift 2 ;;
+    --crf63|--crf51|--qscale|--max-angles|--stream-angles|--tolerances) bench_args+=("$1" "$2"); shift 2 ;;
+    --merge) bench_args+=(--merge); shift ;;
     --report-only) report_only=1; shift ;;
-    -h|--help) sed -n '2,19p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,/^set -euo/p' "$0" | sed '$d; s/^# \{0,1\}//'; exit 0 ;;
     *) echo "run.sh: unknown option $1 (--help lists them)" >&2; exit 2 ;;
   esac
 done
 [[ "$size" =~ ^([0-9]+)x([0-9]+)$ ]] || { echo "run.sh: --size must be WxH" >&2; exit 2; }
 width="${BASH_REMATCH[1]}" height="${BASH_REMATCH[2]}"
-bench="$build/bin/ibrac_video_bench" ibrac="$build/bin/ibrac"
+bench="$build/bin/ibrac_video_bench" ibrac="${ibrac:-$build/bin/ibrac}"
 data="${IBRAC_DATA:-$root/data}"
 mkdir -p "$out" "$figures"
 
@@ -77,7 +82,7 @@ if [ "$report_only" = 0 ]; then
         --width "$width" --height "$height" --threads 2 --ibrac "$ibrac" \
         --transports "$transports" "${bench_args[@]}" \
         --truth-dir "$cache/${scene}_${path}_${size}_${frames}" --work-dir "$work/${scene}_$path" \
-        --csv "$out/rd_${scene}_${path}.csv" > "$out/rd_${scene}_${path}.txt"
+        --csv "$out/rd_${scene}_${path}.csv" > "$out/rd_${scene}_${path}.txt" || failed=1
       echo "run.sh: $scene $path done in $((SECONDS - start)) s" >&2
     done
   done
@@ -88,3 +93,4 @@ csvs=("$out"/rd_*.csv)
 [ ${#csvs[@]} -gt 0 ] || { echo "run.sh: no $out/rd_*.csv to report" >&2; exit 1; }
 python3 "$root/bench/rd/report.py" --markdown "$out/rd_report.md" --figures "$figures" "${csvs[@]}"
 echo "run.sh: wrote $out/rd_report.md and $figures/rd_*.png" >&2
+[ "$failed" = 0 ] || { echo "run.sh: some settings failed (see the lines above)" >&2; exit 1; }

@@ -7,3 +7,8 @@ target_link_libraries(ibrac_video_bench PRIVATE ibrac_scene ibrac_encoder ibrac_
   CLI11::CLI11 nlohmann_json::nlohmann_json)
 set_target_properties(ibrac_video_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 target_include_directories(ibrac_video_bench PRIVATE ${PROJECT_SOURCE_DIR})
+# The video transports' colour conversion for the rd set's ffmpeg codecs (src/video/i420.h).
+if(TARGET ibrac_video)
+  target_link_libraries(ibrac_video_bench PRIVATE ibrac_video)
+  target_compile_definitions(ibrac_video_bench PRIVATE IBRAC_BENCH_VIDEO_COLOUR)
+endif()

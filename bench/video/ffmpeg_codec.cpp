@@ -90,6 +90,7 @@ class FfmpegCodec : public VideoCodec {
     std::string in_fmt = "rgb24", enc_filter, dec_filter, out_fmt = "rgb24";
     if (yuv_pipes) {
       in_fmt = "yuv420p" + tags;
+      enc_filter = tags;
       out_fmt = "yuv420p";
     } else if (s_.bt709) {
       enc_filter = " -vf scale=out_color_matrix=bt709:out_range=tv" + tags;

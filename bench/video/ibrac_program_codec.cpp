@@ -136,6 +136,9 @@ class IbracProgramCodec : public VideoCodec {
       // The stream's own figure when it states one; today's stream: its I-frames are full
       // renders (residual fraction 1) and its P-frames render the residual pixels.
       rendered += number(j, "rendered_fraction", number(j, "residual_fraction"));
+      // A video stream's encode_ms is IBRAC's part (R_I, R_M, its entropy coder);
+      // video_encode_ms the video encoder's. The server's own decode of each packet (for the
+      // frame hash) is left out, as a full-render streamer does not do it either.
       const double server_ms = number(j, "encode_ms") + number(j, "video_encode_ms");
       rep.server_seconds += server_ms / 1000.0;
       rep.encode_seconds += (server_ms - number(j, "rm_ms")) / 1000.0;
@@ -143,7 +146,10 @@ class IbracProgramCodec : public VideoCodec {
     rep.rendered_fraction = rendered / static_cast<double>(enc_rows.size());
 
     IBRAC_ASSIGN_OR_RETURN(auto dec_rows, read_jsonl(dec_stats));
-    for (const nlohmann::json& j : dec_rows) rep.decode_seconds += number(j, "decode_ms") / 1000.0;
+    // Today's stream states decode_ms per frame, a video stream video_decode_ms per packet (its
+    // preview depth, decoded by the page for its preview only, is not timed).
+    for (const nlohmann::json& j : dec_rows)
+      rep.decode_seconds += (number(j, "decode_ms") + number(j, "video_decode_ms")) / 1000.0;
 
     for (size_t i = 0; i < seq.frames.size(); ++i) {
       char name[32];

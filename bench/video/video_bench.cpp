@@ -30,6 +30,9 @@
 #include "scene/scene.h"
 #include "truth_cache.h"
 #include "video_codec.h"
+#ifdef IBRAC_BENCH_VIDEO_COLOUR
+#include "video/i420.h"
+#endif
 
 namespace {
 
@@ -101,12 +104,41 @@ std::string num(double v, int digits) {
   return buf;
 }
 
-void write_summary_csv(const std::string& path, const std::vector<Summary>& rows) {
+constexpr const char* kSummaryHeader =
+    "codec,setting,bits_per_pixel_per_frame,mean_psnr_db,min_psnr_db,encode_seconds,frames,"
+    "lossless_frames,sequence_psnr_db,intra_frames,intra_bpp,inter_bpp,inter_mean_psnr_db,"
+    "total_bytes,server_seconds,decode_seconds,rendered_fraction,server_ms_per_frame,"
+    "decode_ms_per_frame,framing_bytes,depth_bytes";
+
+// The rows of an earlier run's CSV (same columns), for --merge; empty when there is none.
+std::vector<std::string> read_summary_rows(const std::string& path) {
+  std::ifstream in(path);
+  std::string line;
+  std::vector<std::string> rows;
+  if (!std::getline(in, line) || line != kSummaryHeader) return rows;
+  while (std::getline(in, line))
+    if (!line.empty()) rows.push_back(line);
+  return rows;
+}
+
+// "codec,setting" of a CSV row: the key --merge replaces rows by.
+std::string row_key(const std::string& row) {
+  const size_t a = row.find(',');
+  const size_t b = a == std::string::npos ? a : row.find(',', a + 1);
+  return row.substr(0, b);
+}
+
+// `earlier`: rows of a previous run kept unless this run measured the same codec and setting.
+void write_summary_csv(const std::string& path, const std::vector<Summary>& rows,
+                       const std::vector<std::string>& earlier = {}) {
   std::ofstream o(path);
-  o << "codec,setting,bits_per_pixel_per_frame,mean_psnr_db,min_psnr_db,encode_seconds,frames,"
-       "lossless_frames,sequence_psnr_db,intra_frames,intra_bpp,inter_bpp,inter_mean_psnr_db,"
-       "total_bytes,server_seconds,decode_seconds,rendered_fraction,server_ms_per_frame,"
-       "decode_ms_per_frame,framing_bytes,depth_bytes\n";
+  o << kSummaryHeader << '\n';
+  for (const std::string& old : earlier) {
+    const std::string key = row_key(old);
+    if (std::none_of(rows.begin(), rows.end(),
+                     [&](const Summary& s) { return s.codec + "," + s.setting == key; }))
+      o << old << '\n';
+  }
   for (const Summary& s : rows) {
     const double n = std::max<size_t>(1, s.psnr.size());
     o << s.codec << ',' << s.setting << ',' << num(s.bpp, 5) << ',' << num(s.mean_psnr, 3) << ','
@@ -191,40 +223,61 @@ struct RdOptions {
   IbracProgram program;
   FfmpegOptions ffmpeg;
   std::vector<int> crf63, crf51, qscale;  // AV1 and VP9; H.264 and H.265; MPEG-2
-  std::vector<std::string> transports, angles, tolerances;
+  std::vector<std::string> transports, angles, stream_angles, tolerances;
 };
 
 std::vector<std::unique_ptr<VideoCodec>> make_rd_codecs(const RdOptions& o) {
   std::vector<std::unique_ptr<VideoCodec>> out;
   auto crfs_of = [&](const std::string& codec) { return codec == "h264" ? o.crf51 : o.crf63; };
-  // The video transports on IBRAC's frames, one curve per transport and reference policy.
-  for (const std::string& t : o.transports)
-    for (const std::string& a : o.angles)
-      for (int crf : crfs_of(t))
-        out.push_back(make_ibrac_program_codec(
-            o.program, "ibrac-" + t + " a" + a, "crf" + std::to_string(crf),
-            {"--transport", t, "--crf", std::to_string(crf), "--max-angle", a}));
-  // The same encoders, same settings, on the full renders.
-  const struct {
-    const char* curve;
-    LowDelayEncoder encoder;
-    const std::vector<int>* values;
-  } full[] = {
-      {"av1 full", LowDelayEncoder::kLibaom, &o.crf63},
-      {"vp9 full", LowDelayEncoder::kLibvpx, &o.crf63},
-      {"h264 full", LowDelayEncoder::kX264, &o.crf51},
-      {"svt-av1 full", LowDelayEncoder::kSvtAv1, &o.crf63},
-      {"x265 full", LowDelayEncoder::kX265, &o.crf51},
-      {"mpeg2 full", LowDelayEncoder::kMpeg2, &o.qscale},
+  // A video transport on IBRAC's frames: one curve per transport and reference policy.
+  auto transport = [&](const std::string& t, const std::string& a) {
+    for (int crf : crfs_of(t))
+      out.push_back(make_ibrac_program_codec(
+          o.program, "ibrac-" + t + " a" + a, "crf" + std::to_string(crf),
+          {"--transport", t, "--crf", std::to_string(crf), "--max-angle", a}));
   };
-  for (const auto& f : full)
-    for (int q : *f.values)
-      out.push_back(make_lowdelay_ffmpeg_codec(o.ffmpeg, f.encoder, f.curve, q));
-  // Today's IBRAC stream, its one quality knob the tolerance.
-  for (const std::string& a : o.angles)
+  // An encoder on the full renders, with the settings of the transport of the same name.
+  auto full = [&](const std::string& curve) {
+    const struct {
+      const char* curve;
+      LowDelayEncoder encoder;
+      const std::vector<int>* values;
+    } encoders[] = {
+        {"av1 full", LowDelayEncoder::kLibaom, &o.crf63},
+        {"vp9 full", LowDelayEncoder::kLibvpx, &o.crf63},
+        {"h264 full", LowDelayEncoder::kX264, &o.crf51},
+        {"svt-av1 full", LowDelayEncoder::kSvtAv1, &o.crf63},
+        {"x265 full", LowDelayEncoder::kX265, &o.crf51},
+        {"mpeg2 full", LowDelayEncoder::kMpeg2, &o.qscale},
+    };
+    for (const auto& e : encoders)
+      if (curve == e.curve)
+        for (int q : *e.values)
+          out.push_back(make_lowdelay_ffmpeg_codec(o.ffmpeg, e.encoder, e.curve, q));
+  };
+  // In the order of what the targets need, so that a run cut short keeps the figures that
+  // matter most (the CSV is written after every point): the first transport at the first
+  // policy, its encoder and SVT-AV1 on the full renders, today's stream, then the rest.
+  const std::string first = o.transports.empty() ? "av1" : o.transports[0];
+  if (!o.transports.empty() && !o.angles.empty()) transport(first, o.angles[0]);
+  full(first + " full");
+  full("svt-av1 full");
+  for (const std::string& a : o.stream_angles)
     for (const std::string& tol : o.tolerances)
       out.push_back(make_ibrac_program_codec(o.program, "ibrac a" + a, "tol" + tol,
                                              {"--tolerance", tol, "--max-angle", a}));
+  for (size_t i = 1; i < o.angles.size() && !o.transports.empty(); ++i)
+    transport(first, o.angles[i]);
+  for (size_t k = 1; k < o.transports.size(); ++k) {
+    for (const std::string& a : o.angles) transport(o.transports[k], a);
+    full(o.transports[k] + " full");
+  }
+  for (const char* codec : {"av1", "vp9", "h264"})
+    if (codec != first &&
+        std::find(o.transports.begin(), o.transports.end(), codec) == o.transports.end())
+      full(std::string(codec) + " full");
+  full("x265 full");
+  full("mpeg2 full");
   return out;
 }
 
@@ -253,6 +306,9 @@ int main(int argc, char** argv) {
                  "Folder for coded files and ffmpeg logs (default: a temp folder)");
   app.add_flag("--keep", keep, "Keep the coded files");
   app.add_option("--csv", csv, "Write one row per codec setting to this file");
+  bool merge = false;
+  app.add_flag("--merge", merge,
+               "Keep the rows --csv already holds, except those this run measures again");
   app.add_option("--frames-csv", frames_csv,
                  "Write one row per codec setting and frame to this file");
   app.add_option("--dump-frame", dump_frame,
@@ -260,8 +316,8 @@ int main(int argc, char** argv) {
   app.add_option("--dump-dir", dump_dir,
                  "Folder for --dump-frame's PNGs (default: the current one)");
   std::string truth_dir, set = "classic", ibrac_binary, transports, angles = "6,20";
-  std::string tolerances = "0.02,0.05,0.1,0.3", crf63 = "20,28,36,44,52", crf51 = "16,22,28,34,40",
-              qscale = "2,4,7,12,20";
+  std::string stream_angles = "6,12,20", tolerances = "0.02,0.05,0.3", crf63 = "20,28,36,44,52",
+              crf51 = "16,22,28,34,40", qscale = "2,4,7,12,20";
   app.add_option("--truth-dir", truth_dir,
                  "Keep R_M's full renders in this folder and take them from there next time");
   app.add_option("--set", set,
@@ -272,6 +328,9 @@ int main(int argc, char** argv) {
   app.add_option("--transports", transports,
                  "rd: video transports of ibrac encode to run on IBRAC's frames (av1,vp9,h264)");
   app.add_option("--max-angles", angles, "rd: reference policies (ibrac encode --max-angle)")
+      ->capture_default_str();
+  app.add_option("--stream-angles", stream_angles,
+                 "rd: reference policies (--max-angle) of today's IBRAC stream")
       ->capture_default_str();
   app.add_option("--tolerances", tolerances, "rd: tolerances of today's IBRAC stream")
       ->capture_default_str();
@@ -345,6 +404,28 @@ int main(int argc, char** argv) {
 
   std::vector<std::unique_ptr<VideoCodec>> all;
   FfmpegOptions ffmpeg{work_dir, threads, keep, {}, {}};
+#ifdef IBRAC_BENCH_VIDEO_COLOUR
+  // The rd set's ffmpeg codecs see the video transports' own conversion (src/video/i420.h),
+  // so that a difference between two curves is the codecs', not the colour conversions'.
+  ffmpeg.to_yuv420 = [](const ColorImage& rgb, std::vector<uint8_t>* planes) {
+    I420Image yuv;
+    rgb_to_i420(rgb, &yuv);
+    planes->assign(yuv.y.begin(), yuv.y.end());
+    planes->insert(planes->end(), yuv.u.begin(), yuv.u.end());
+    planes->insert(planes->end(), yuv.v.begin(), yuv.v.end());
+  };
+  ffmpeg.from_yuv420 = [width, height](const std::vector<uint8_t>& planes, ColorImage* rgb) {
+    I420Image yuv;
+    yuv.width = width;
+    yuv.height = height;
+    const size_t luma = static_cast<size_t>(width) * height;
+    const size_t chroma = static_cast<size_t>(yuv.chroma_width()) * yuv.chroma_height();
+    yuv.y.assign(planes.begin(), planes.begin() + luma);
+    yuv.u.assign(planes.begin() + luma, planes.begin() + luma + chroma);
+    yuv.v.assign(planes.begin() + luma + chroma, planes.begin() + luma + 2 * chroma);
+    i420_to_rgb(yuv, rgb);
+  };
+#endif
   if (set == "classic") {
     all.push_back(make_ibrac_codec());
     for (auto& c : make_ffmpeg_codecs(ffmpeg)) all.push_back(std::move(c));
@@ -357,6 +438,7 @@ int main(int argc, char** argv) {
     rd.qscale = split_ints(qscale);
     rd.transports = split(transports);
     rd.angles = split(angles);
+    rd.stream_angles = split(stream_angles);
     rd.tolerances = split(tolerances);
     all = make_rd_codecs(rd);
   }
@@ -366,6 +448,8 @@ int main(int argc, char** argv) {
       run.push_back(c.get());
 
   const double pixels = static_cast<double>(width) * height;
+  const std::vector<std::string> earlier =
+      merge && !csv.empty() ? read_summary_rows(csv) : std::vector<std::string>{};
   std::vector<Summary> rows;
   bool failed = false;
   for (size_t k = 0; k < run.size(); ++k) {
@@ -403,7 +487,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "%.4f bpp, %.2f dB (%.1f s)\n", s.bpp, s.sequence_psnr, seconds_since(tc));
     rows.push_back(std::move(s));
     // Written after every setting, so that a run cut short keeps what it measured.
-    if (!csv.empty()) write_summary_csv(csv, rows);
+    if (!csv.empty()) write_summary_csv(csv, rows, earlier);
   }
   if (!keep) std::filesystem::remove_all(work_dir, ec);
 
@@ -412,7 +496,7 @@ int main(int argc, char** argv) {
       label.c_str(), width, height, path.c_str(), frames, step, quality.c_str(),
       seq.render_seconds);
   print_table(rows);
-  if (!csv.empty()) write_summary_csv(csv, rows);
+  if (!csv.empty()) write_summary_csv(csv, rows, earlier);
   if (!frames_csv.empty()) write_frames_csv(frames_csv, rows, pixels);
   return failed ? 1 : 0;
 }
