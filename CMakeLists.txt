@@ -47,6 +47,7 @@ find_package(benchmark REQUIRED)
 
 add_subdirectory(src/render)
 add_subdirectory(src/imageio)
+add_subdirectory(src/fileio)
 add_subdirectory(src/volume)
 add_subdirectory(src/mesh)
 add_subdirectory(src/scene)

@@ -1,6 +1,6 @@
-// Fuzz target: mesh files (mesh/mesh_loader.h): our gzip wrapper, the scene-graph walk that
-// collects and welds triangles, and the placement on the ground. Assimp parses the formats; it
-// is not ours, so this target is about what we do around it.
+// Fuzz target: mesh files (mesh/mesh_loader.h): the gzip reader (fileio/file_reader.h), the
+// scene-graph walk that collects and welds triangles, and the placement on the ground. Assimp
+// parses the formats; it is not ours, so this target is about what we do around it.
 //
 // Last input byte: bits 0..1 the format (.obj, .ply, .stl, .off); bit 2 gzips the input and
 // loads FILE.EXT.gz; bit 3 (with bit 2) writes the input as it is to FILE.EXT.gz instead, so
@@ -11,8 +11,8 @@
 #include <cmath>
 #include <cstring>
 
+#include "fileio/file_reader.h"
 #include "fuzz_support.h"
-#include "gzip_util.h"
 #include "mesh/mesh_loader.h"
 
 using namespace ibrac;
@@ -45,12 +45,12 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     name += ".gz";
     if (options & 8) {
       path = fuzz::write_temp_file(name, in.span());
-      const StatusOr<std::string> small = read_gzip_file(path, 4096);
+      const StatusOr<std::vector<uint8_t>> small = read_gzip_file(path, 4096);
       fuzz::expect_names_file(small.status(), path);
       if (small.ok()) IBRAC_FUZZ_EXPECT(small->size() <= 4096, "inflated past the limit");
     } else {
-      path = fuzz::write_temp_file(name, fuzz::gzip(in.span()));
-      const StatusOr<std::string> back = read_gzip_file(path);
+      path = fuzz::write_temp_file(name, gzip_bytes(in.data(), in.size()));
+      const StatusOr<std::vector<uint8_t>> back = read_gzip_file(path, kMaxInflatedBytes);
       IBRAC_FUZZ_EXPECT(back.ok(), "gzip round trip failed: %s", back.status().message().c_str());
       IBRAC_FUZZ_EXPECT(
           back->size() == in.size() && std::memcmp(back->data(), in.data(), in.size()) == 0,

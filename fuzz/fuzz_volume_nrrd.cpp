@@ -7,8 +7,8 @@
 // "data file: data.raw" (or data.raw.gz with encoding gzip) finds a detached payload.
 #include <cstring>
 
+#include "fileio/file_reader.h"
 #include "fuzz_support.h"
-#include "gzip_util.h"
 #include "volume_check.h"
 
 using namespace ibrac;
@@ -26,7 +26,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     }
   }
   fuzz::write_temp_file("data.raw", all.subspan(body));
-  fuzz::write_temp_file("data.raw.gz", fuzz::gzip(all.subspan(body)));
+  fuzz::write_temp_file("data.raw.gz", gzip_bytes(all.data() + body, all.size() - body));
   const std::string path = fuzz::write_temp_file((options & 2) ? "in.nhdr" : "in.nrrd", all);
   fuzz::check_volume_file(path, RawVolumeOptions{}, (options & 1) != 0);
   return 0;

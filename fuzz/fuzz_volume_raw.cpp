@@ -5,8 +5,8 @@
 // .raw.gz as the input is (damaged gzip) instead of gzipping it. Byte -2: bits 0..5 the y size
 // - 1. Byte -3: bits 0..3 the z size - 1, bits 4..5 the type (uint8, uint16, float32; 3: no
 // --dims given at all), bit 6 big-endian, bit 7 a .raw.gz file instead of .raw.
+#include "fileio/file_reader.h"
 #include "fuzz_support.h"
-#include "gzip_util.h"
 #include "volume_check.h"
 
 using namespace ibrac;
@@ -26,7 +26,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   std::string path;
   if (bz & 128) {
     path = (bx & 128) ? fuzz::write_temp_file("in.raw.gz", in.span())
-                      : fuzz::write_temp_file("in.raw.gz", fuzz::gzip(in.span()));
+                      : fuzz::write_temp_file("in.raw.gz", gzip_bytes(in.data(), in.size()));
   } else {
     path = fuzz::write_temp_file("in.raw", in.span());
   }

@@ -82,6 +82,15 @@ expect_error "eye == target" --camera "$ibrac" render --size 16x16 --camera "eye
 expect_error "--camera and --path" --camera "$ibrac" render --size 16x16 --path orbit --camera "eye=0,0,1;target=0,0,0"
 expect_error "bad --quality" --quality "$ibrac" render --quality best -o "$tmp/x.png"
 expect_error "unknown --path" --path "$ibrac" render --size 16x16 --path spiral -o "$tmp/d"
+# Raw volumes: the loader names the fields it was given, the CLI adds the flags they came from.
+for i in $(seq 0 23); do printf "\\$(printf '%03o' $((i * 10)))"; done >"$tmp/tiny.raw"
+expect_ok "raw volume" "$ibrac" render --scene "$tmp/tiny.raw" --dims 4x3x2 --size 16x16 \
+  --quality fast -o "$tmp/raw.png" && { is_png "$tmp/raw.png" 16 16 || fail "raw volume: no PNG"; }
+expect_error "raw without --dims" --dims "$ibrac" render --scene "$tmp/tiny.raw" -o "$tmp/x.png"
+expect_error "raw of another size" "needs 36 bytes but the file holds 24 (read as --dims 4x3x3" \
+  "$ibrac" render --scene "$tmp/tiny.raw" --dims 4x3x3 -o "$tmp/x.png"
+expect_error "raw of another type" "--type uint16" \
+  "$ibrac" render --scene "$tmp/tiny.raw" --dims 4x3x2 --type uint16 -o "$tmp/x.png"
 [ -e "$tmp/x.png" ] && fail "a failed render left $tmp/x.png behind"
 
 if [ "$failures" -ne 0 ]; then

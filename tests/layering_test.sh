@@ -15,10 +15,11 @@ declare -A allowed=(
   [base]="base"
   [decoder]="base decoder"
   [render]="base render"
-  [volume]="base render volume"
-  [mesh]="base render mesh"
+  [fileio]="base fileio"
+  [volume]="base render fileio volume"
+  [mesh]="base render fileio mesh"
   [imageio]="base imageio"
-  [scene]="base render scene volume mesh"
+  [scene]="base render fileio scene volume mesh"
   [encoder]="base decoder render encoder scene mesh volume"
 )
 

@@ -7,6 +7,7 @@
 
 #include "scene/camera_path.h"
 #include "scene/render_settings.h"
+#include "volume/volume_io.h"
 
 namespace ibrac::cli {
 namespace {
@@ -34,6 +35,13 @@ std::vector<std::string> split_x(const std::string& text) {
     }
   }
   return parts;
+}
+
+// Whether load_scene() reads the file as raw voxels (volume_scene.h: a .raw name, or any name
+// no loader claims once --dims is given).
+bool reads_as_raw(const std::string& spec, const RawVolumeOptions& raw) {
+  const VolumeFormat format = volume_format_from_path(spec);
+  return format == VolumeFormat::kRaw || (raw.given && format == VolumeFormat::kUnknown);
 }
 
 std::string fmt(double v) {
@@ -248,7 +256,18 @@ StatusOr<SceneOptions> scene_options_from_cli(const SceneCli& s) {
 
 StatusOr<Scene> load_scene_from_cli(const SceneCli& s) {
   IBRAC_ASSIGN_OR_RETURN(SceneOptions options, scene_options_from_cli(s));
-  return load_scene(s.scene, options);
+  if (s.scene.empty()) return invalid_argument("--scene: empty scene name");
+  StatusOr<Scene> scene = load_scene(s.scene, options);
+  if (scene.ok() || !reads_as_raw(s.scene, options.raw)) return scene;
+  // The library names the fields of RawVolumeOptions ("raw volume: dims ..."); here they get
+  // the flags they came from. A missing or unreadable file needs no flag.
+  const Status& error = scene.status();
+  if (error.code() == StatusCode::kNotFound || error.code() == StatusCode::kIo) return error;
+  if (!options.raw.given)
+    return invalid_argument(s.scene + ": a raw volume needs --dims WxHxD (and --type, " +
+                            "--big-endian unless its voxels are uint8)");
+  return Status(error.code(), error.message() + " (read as --dims " + s.dims + " --type " + s.type +
+                                  (s.big_endian ? " --big-endian" : "") + ")");
 }
 
 StatusOr<std::vector<Camera>> cameras_from_cli(const PathCli& p, const Aabb& bounds, int width,

@@ -4,19 +4,19 @@
 #include <assimp/material.h>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
-#include <zlib.h>
 #include <assimp/Importer.hpp>
 
 #include <algorithm>
 #include <array>
-#include <climits>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <string_view>
 #include <unordered_map>
 #include <utility>
+#include <vector>
+
+#include "fileio/file_reader.h"
 
 namespace ibrac {
 namespace {
@@ -59,14 +59,6 @@ std::string one_line(std::string s) {
   }
   while (!s.empty() && s.back() == ' ') s.pop_back();
   return s.empty() ? "assimp gave no reason" : s;
-}
-
-Status check_regular_file(const std::string& path) {
-  std::error_code ec;
-  const auto st = std::filesystem::status(path, ec);
-  if (ec || !std::filesystem::exists(st)) return not_found(path + ": no such file");
-  if (!std::filesystem::is_regular_file(st)) return invalid_argument(path + ": not a regular file");
-  return Status::Ok();
 }
 
 // Checks made before assimp sees a PLY or OFF file, for what assimp 5.2 itself gets wrong: its
@@ -165,14 +157,6 @@ Status check_off_header(const std::string& path, std::string_view head, uint64_t
   for (const uint32_t count : {vertices, faces})
     if (count > file_bytes) return limit_exceeded(count_too_large(path, "OFF", count, file_bytes));
   return Status::Ok();
-}
-
-std::string read_head(const std::string& path, size_t max_bytes) {
-  std::string head(max_bytes, '\0');
-  std::ifstream f(path, std::ios::binary);
-  f.read(head.data(), static_cast<std::streamsize>(head.size()));
-  head.resize(static_cast<size_t>(f.gcount()));
-  return head;
 }
 
 // Welds vertices by exact position: STL and assimp's OBJ reader store every corner on its own.
@@ -342,87 +326,27 @@ bool is_mesh_file(const std::string& path) {
   return known_extension(extension_of(path).inner);
 }
 
-StatusOr<std::string> read_gzip_file(const std::string& path, size_t max_bytes) {
-  IBRAC_RETURN_IF_ERROR(check_regular_file(path));
-  std::error_code ec;
-  const uintmax_t size = std::filesystem::file_size(path, ec);
-  if (ec) return io_error(path + ": cannot get the file size: " + ec.message());
-  if (size > max_bytes || size > UINT_MAX)
-    return limit_exceeded(path + ": compressed file larger than the limit");
-  std::string in(static_cast<size_t>(size), '\0');
-  {
-    std::ifstream f(path, std::ios::binary);
-    if (!f.read(in.data(), static_cast<std::streamsize>(in.size())))
-      return io_error(path + ": read failed");
-  }
-  z_stream zs{};
-  if (inflateInit2(&zs, 15 + 32) != Z_OK) return io_error(path + ": zlib init failed");
-  zs.next_in = reinterpret_cast<Bytef*>(in.data());
-  zs.avail_in = static_cast<uInt>(in.size());
-  std::string out;
-  size_t produced = 0;
-  Status status;
-  // Capacity one past the limit: an output that fills it is over the limit.
-  const size_t capacity = max_bytes + 1;
-  for (;;) {
-    if (produced == out.size()) {
-      if (out.size() >= capacity) {
-        status = limit_exceeded(path + ": inflates to more than " + std::to_string(max_bytes) +
-                                " bytes");
-        break;
-      }
-      out.resize(std::min(capacity, std::max<size_t>(out.size() * 2, size_t{1} << 20)));
-    }
-    const size_t room = std::min<size_t>(out.size() - produced, UINT_MAX);
-    zs.next_out = reinterpret_cast<Bytef*>(out.data() + produced);
-    zs.avail_out = static_cast<uInt>(room);
-    const int r = inflate(&zs, Z_NO_FLUSH);
-    produced += room - zs.avail_out;
-    if (r == Z_STREAM_END) {
-      // A further gzip member continues the data (as gzip -d does); other bytes are ignored.
-      if (zs.avail_in >= 2 && zs.next_in[0] == 0x1f && zs.next_in[1] == 0x8b) {
-        inflateReset(&zs);
-        continue;
-      }
-      break;
-    }
-    if (r == Z_OK) continue;
-    if (r == Z_BUF_ERROR && zs.avail_out == 0) continue;
-    if (r == Z_BUF_ERROR && zs.avail_in == 0) {
-      status = corrupt(path + ": gzip data is truncated");
-      break;
-    }
-    status = corrupt(path + ": gzip: " + (zs.msg ? zs.msg : "inflate failed"));
-    break;
-  }
-  inflateEnd(&zs);
-  if (!status.ok()) return status;
-  if (produced > max_bytes)
-    return limit_exceeded(path + ": inflates to more than " + std::to_string(max_bytes) + " bytes");
-  out.resize(produced);
-  return out;
-}
-
 StatusOr<TriangleMesh> read_mesh_file(const std::string& path) {
   const Extension ext = extension_of(path);
   if (!known_extension(ext.inner))
     return unsupported(path + ": unknown mesh format '" + ext.inner +
                        "' (expected .obj .ply .stl .gltf .glb .off, optionally .gz)");
-  IBRAC_RETURN_IF_ERROR(check_regular_file(path));
-  std::string inflated;
+  IBRAC_ASSIGN_OR_RETURN(const uint64_t file_bytes, regular_file_size(path));
+  std::vector<uint8_t> inflated;
   if (ext.gzipped) {
-    IBRAC_ASSIGN_OR_RETURN(inflated, read_gzip_file(path));
+    IBRAC_ASSIGN_OR_RETURN(inflated, read_gzip_file(path, kMaxInflatedBytes));
     if (inflated.empty()) return corrupt(path + ": the file holds no triangles (empty)");
   }
   if (ext.inner == ".ply" || ext.inner == ".off") {
-    uint64_t bytes = inflated.size();
+    const uint64_t bytes = ext.gzipped ? inflated.size() : file_bytes;
+    std::vector<uint8_t> plain_head;
     if (!ext.gzipped) {
-      std::error_code ec;
-      bytes = std::filesystem::file_size(path, ec);
-      if (ec) return io_error(path + ": cannot get the file size: " + ec.message());
+      IBRAC_ASSIGN_OR_RETURN(plain_head,
+                             read_file_range(path, 0, std::min<uint64_t>(bytes, kMaxHeaderBytes)));
     }
-    const std::string head =
-        ext.gzipped ? inflated.substr(0, kMaxHeaderBytes) : read_head(path, kMaxHeaderBytes);
+    const std::vector<uint8_t>& source = ext.gzipped ? inflated : plain_head;
+    const std::string_view head(reinterpret_cast<const char*>(source.data()),
+                                std::min<size_t>(source.size(), kMaxHeaderBytes));
     IBRAC_RETURN_IF_ERROR(ext.inner == ".ply" ? check_ply_header(path, head, bytes)
                                               : check_off_header(path, head, bytes));
   }

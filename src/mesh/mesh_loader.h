@@ -2,9 +2,9 @@
 //
 // Files are untrusted: every failure is a one-line Status that names the file and says what is
 // wrong (missing, unknown format, assimp's own message, gzip damage, no triangles, non-finite
-// coordinates, limits). Gzipped files are inflated into memory, never beyond a fixed limit,
-// and handed to assimp with the inner extension as the format hint. Assimp's logger is never
-// created, so it stays silent.
+// coordinates, limits). Gzipped files are inflated into memory (fileio/file_reader.h), never
+// beyond kMaxInflatedBytes, and handed to assimp with the inner extension as the format hint.
+// Assimp's logger is never created, so it stays silent.
 #pragma once
 
 #include <cstddef>
@@ -15,11 +15,8 @@
 
 namespace ibrac {
 
-inline constexpr size_t kMaxInflatedBytes = size_t{2} << 30;   // 2 GiB
+inline constexpr size_t kMaxInflatedBytes = size_t{2} << 30;   // 2 GiB, a gzipped mesh file
 inline constexpr size_t kMaxFileTriangles = size_t{50} << 20;  // after instancing
-
-// The bytes of a gzip file (several members allowed), at most max_bytes of them.
-StatusOr<std::string> read_gzip_file(const std::string& path, size_t max_bytes = kMaxInflatedBytes);
 
 // The file's triangles in its own coordinates, node transforms applied, vertices with equal
 // positions joined, degenerate triangles dropped; materials from the file's diffuse colors.

@@ -1,13 +1,14 @@
 // Mesh files: tiny files of every format, written here, read back; broken files fail with a
 // one-line message naming the file.
 #include <gtest/gtest.h>
-#include <zlib.h>
 
 #include <unistd.h>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <vector>
 
+#include "fileio/file_reader.h"
 #include "mesh/mesh_loader.h"
 #include "mesh/mesh_scene.h"
 
@@ -33,13 +34,9 @@ class MeshLoaderTest : public ::testing::Test {
     return path;
   }
   std::string write_gz(const std::string& name, const std::string& bytes) {
-    const std::string path = (dir_ / name).string();
-    gzFile f = gzopen(path.c_str(), "wb");
-    EXPECT_NE(f, nullptr);
-    EXPECT_EQ(gzwrite(f, bytes.data(), static_cast<unsigned>(bytes.size())),
-              static_cast<int>(bytes.size()));
-    gzclose(f);
-    return path;
+    const std::vector<uint8_t> packed =
+        gzip_bytes(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size());
+    return write(name, std::string(packed.begin(), packed.end()));
   }
 
   fs::path dir_;
@@ -249,19 +246,6 @@ TEST_F(MeshLoaderTest, BrokenFilesFailNamingTheFile) {
   expect_error_naming(read_mesh_file(plain_as_gz).status(), plain_as_gz);
 
   expect_error_naming(load_mesh_scene(empty, MeshSettings{}).status(), empty);
-}
-
-TEST_F(MeshLoaderTest, GzipInflationIsBounded) {
-  const std::string zeros(1 << 20, '\0');
-  const std::string path = write_gz("zeros.obj.gz", zeros);
-  auto small = read_gzip_file(path, 1000);
-  ASSERT_FALSE(small.ok());
-  EXPECT_EQ(small.status().code(), StatusCode::kLimit);
-  EXPECT_NE(small.status().message().find(path), std::string::npos);
-  auto exact = read_gzip_file(path, zeros.size());
-  ASSERT_TRUE(exact.ok()) << exact.status().message();
-  EXPECT_EQ(exact->size(), zeros.size());
-  EXPECT_FALSE(read_gzip_file(path, zeros.size() - 1).ok());
 }
 
 }  // namespace

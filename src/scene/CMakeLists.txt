@@ -3,7 +3,7 @@
 add_library(ibrac_scene STATIC render_settings.cpp scene.cpp camera_path.cpp)
 target_link_libraries(ibrac_scene
   PUBLIC ibrac_render ibrac_volume ibrac_mesh
-  PRIVATE nlohmann_json::nlohmann_json)
+  PRIVATE ibrac_fileio nlohmann_json::nlohmann_json)
 
 add_executable(ibrac_scene_test scene_test.cpp)
 target_link_libraries(ibrac_scene_test PRIVATE ibrac_scene GTest::gtest_main)

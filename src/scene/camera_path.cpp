@@ -4,14 +4,12 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
-#include <filesystem>
-#include <fstream>
 #include <nlohmann/json.hpp>
 #include <numbers>
 #include <sstream>
-#include <system_error>
 
 #include "base/check.h"
+#include "fileio/file_reader.h"
 
 namespace ibrac {
 namespace {
@@ -26,7 +24,7 @@ constexpr double kZoomFinalScale = 0.55;
 // The farthest from the origin a camera may be and still travel in a stream (bitstream.md 3.3).
 constexpr double kMaxEyeDistance = 1e12;
 // Key-frame files larger than this are refused before reading.
-constexpr uintmax_t kMaxKeyframeFileBytes = 16u << 20;
+constexpr uint64_t kMaxKeyframeFileBytes = uint64_t{16} << 20;
 
 std::string num(double v) {
   std::ostringstream s;
@@ -174,16 +172,7 @@ Status read_vec3(const nlohmann::json& j, const char* key, const std::string& wh
 
 StatusOr<std::vector<Camera>> keyframe_path(const PathSpec& spec, int width, int height) {
   const std::string& file = spec.kind;
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(file, ec)) return not_found(file + ": no such file");
-  const uintmax_t size = std::filesystem::file_size(file, ec);
-  if (ec) return io_error(file + ": " + ec.message());
-  if (size > kMaxKeyframeFileBytes)
-    return limit_exceeded(file + ": key-frame file of " + std::to_string(size) +
-                          " bytes is larger than the limit of 16 MiB");
-  std::ifstream in(file, std::ios::binary);
-  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (!in && !in.eof()) return io_error(file + ": cannot read");
+  IBRAC_ASSIGN_OR_RETURN(const std::vector<uint8_t> text, read_file(file, kMaxKeyframeFileBytes));
 
   nlohmann::json root;
   try {

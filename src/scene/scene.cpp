@@ -23,7 +23,8 @@ StatusOr<Scene> load_scene(const std::string& spec, const SceneOptions& options)
   if (spec.rfind("builtin:", 0) == 0)
     return invalid_argument(spec + ": unknown built-in scene (expected builtin:volume or " +
                             "builtin:mesh)");
-  if (spec.empty()) return invalid_argument("--scene: empty scene name");
+  if (spec.empty())
+    return invalid_argument("empty scene spec (expected builtin:volume, builtin:mesh or a file)");
 
   std::error_code ec;
   const std::filesystem::file_status st = std::filesystem::status(spec, ec);

@@ -20,12 +20,12 @@ add_library(ibrac_volume STATIC
   volume_scene.cpp)
 target_link_libraries(ibrac_volume
   PUBLIC ibrac_render ibrac_base
-  PRIVATE TBB::tbb ${NIFTI_IO_LIBRARY} ${NIFTI_ZNZ_LIBRARY} ZLIB::ZLIB ${TEEM_LIBRARY} m)
+  PRIVATE ibrac_fileio TBB::tbb ${NIFTI_IO_LIBRARY} ${NIFTI_ZNZ_LIBRARY} ZLIB::ZLIB ${TEEM_LIBRARY} m)
 target_include_directories(ibrac_volume PRIVATE ${NIFTI_INCLUDE_DIR} ${TEEM_INCLUDE_DIR})
 
 add_executable(ibrac_volume_test
   transfer_function_test.cpp
   volume_io_test.cpp
   volume_renderer_test.cpp)
-target_link_libraries(ibrac_volume_test PRIVATE ibrac_volume TBB::tbb ZLIB::ZLIB GTest::gtest_main)
+target_link_libraries(ibrac_volume_test PRIVATE ibrac_volume ibrac_fileio TBB::tbb GTest::gtest_main)
 gtest_discover_tests(ibrac_volume_test)

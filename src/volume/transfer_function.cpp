@@ -7,9 +7,10 @@
 #include <array>
 #include <charconv>
 #include <cmath>
-#include <fstream>
 #include <map>
 #include <sstream>
+
+#include "fileio/file_reader.h"
 
 namespace ibrac {
 
@@ -189,15 +190,12 @@ StatusOr<TransferFunction> TransferFunction::parse(std::string_view text,
 }
 
 StatusOr<TransferFunction> TransferFunction::load(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return not_found(path + ": no such transfer function file (or preset name)");
-  std::string text;
-  char buf[4096];
-  while (in.read(buf, sizeof buf) || in.gcount() > 0) {
-    text.append(buf, static_cast<size_t>(in.gcount()));
-    if (text.size() > (1u << 20)) return invalid_argument(path + ": larger than 1 MB");
-  }
-  return parse(text, path);
+  constexpr uint64_t kMaxTfFileBytes = uint64_t{1} << 20;  // a few hundred points take 10 KiB
+  StatusOr<std::vector<uint8_t>> bytes = read_file(path, kMaxTfFileBytes);
+  if (bytes.status().code() == StatusCode::kNotFound)
+    return not_found(path + ": no such transfer function file (or preset name)");
+  if (!bytes.ok()) return bytes.status();
+  return parse(std::string_view(reinterpret_cast<const char*>(bytes->data()), bytes->size()), path);
 }
 
 const std::vector<std::string>& TransferFunction::preset_names() {

@@ -6,6 +6,7 @@
 #include <cstring>
 #include <utility>
 
+#include "fileio/file_reader.h"
 #include "volume/volume_io_util.h"
 
 namespace ibrac {
@@ -13,10 +14,7 @@ namespace ibrac {
 using volume_internal::check_dims;
 using volume_internal::dims_string;
 using volume_internal::ends_with_ci;
-using volume_internal::file_size;
 using volume_internal::normalize_samples;
-using volume_internal::read_file_range;
-using volume_internal::read_gzip_capped;
 using volume_internal::SampleType;
 
 VolumeFormat volume_format_from_path(const std::string& path) {
@@ -28,8 +26,7 @@ VolumeFormat volume_format_from_path(const std::string& path) {
 }
 
 StatusOr<VolumeData> load_volume_file(const std::string& path, const RawVolumeOptions& raw) {
-  IBRAC_ASSIGN_OR_RETURN(const uint64_t size, file_size(path));
-  (void)size;
+  IBRAC_RETURN_IF_ERROR(regular_file_size(path).status());
   switch (volume_format_from_path(path)) {
     case VolumeFormat::kDen:
       return load_den(path);
@@ -45,7 +42,7 @@ StatusOr<VolumeData> load_volume_file(const std::string& path, const RawVolumeOp
   if (raw.given) return load_raw(path, raw);
   return unsupported(path +
                      ": unknown volume format (expected .den, .nii, .nii.gz, .nrrd, .nhdr, "
-                     ".raw or .raw.gz, or raw voxels with --dims)");
+                     ".raw or .raw.gz, or raw voxels with their dims given)");
 }
 
 VolumeOrientation orientation_from_ras(const int signed_ras_axis[3]) {
@@ -102,7 +99,7 @@ VolumeOrientation den_orientation() {
 }  // namespace
 
 StatusOr<VolumeData> load_den(const std::string& path) {
-  IBRAC_ASSIGN_OR_RETURN(const uint64_t size, file_size(path));
+  IBRAC_ASSIGN_OR_RETURN(const uint64_t size, regular_file_size(path));
   if (size < kDenHeaderBytes) {
     return corrupt(path + ": file holds " + std::to_string(size) +
                    " bytes, less than the 62-byte .den header");
@@ -151,19 +148,15 @@ StatusOr<VolumeData> load_den(const std::string& path) {
 }
 
 StatusOr<VolumeData> load_raw(const std::string& path, const RawVolumeOptions& raw) {
+  // The messages name the fields of RawVolumeOptions; the CLI adds its flags (--dims, --type,
+  // --big-endian) where it maps them.
   if (!raw.given) {
     return invalid_argument(path +
-                            ": raw voxels need their dimensions (--dims X,Y,Z, and "
-                            "--type, --endian unless uint8)");
+                            ": raw volume: dims not given (a raw file holds voxels only: its "
+                            "dims, sample type and byte order must be given)");
   }
   const int64_t dims[3] = {raw.dims[0], raw.dims[1], raw.dims[2]};
-  {
-    const Status s = check_dims(dims);
-    if (!s.ok()) {
-      return Status(s.code(), path + ": --dims " + dims_string(dims) + " is not a volume (" +
-                                  s.message() + ")");
-    }
-  }
+  IBRAC_RETURN_IF_ERROR(check_dims(dims, "raw volume: dims").with_context(path));
   SampleType type = SampleType::kUint8;
   switch (raw.type) {
     case RawType::kUint8:
@@ -178,20 +171,21 @@ StatusOr<VolumeData> load_raw(const std::string& path, const RawVolumeOptions& r
   }
   const int64_t n = dims[0] * dims[1] * dims[2];
   const uint64_t need = static_cast<uint64_t>(n) * volume_internal::sample_size(type);
-  const std::string what = dims_string(dims) + " " + volume_internal::sample_type_name(type);
+  // "raw volume: 4x3x2 uint16 needs 48 bytes but the file holds 47"
+  const std::string claim = "raw volume: " + dims_string(dims) + " " +
+                            volume_internal::sample_type_name(type) + " needs " +
+                            std::to_string(need) + " bytes but ";
   std::vector<uint8_t> bytes;
   if (ends_with_ci(path, ".gz")) {
-    IBRAC_ASSIGN_OR_RETURN(bytes, read_gzip_capped(path, need));
+    IBRAC_ASSIGN_OR_RETURN(bytes, read_gzip_prefix(path, need));
     if (bytes.size() != need) {
-      return corrupt(path + ": " + what + " needs " + std::to_string(need) +
-                     " bytes but the file decompresses to " +
+      return corrupt(path + ": " + claim + "the file decompresses to " +
                      (bytes.size() > need ? "more" : std::to_string(bytes.size())));
     }
   } else {
-    IBRAC_ASSIGN_OR_RETURN(const uint64_t size, file_size(path));
+    IBRAC_ASSIGN_OR_RETURN(const uint64_t size, regular_file_size(path));
     if (size != need) {
-      return corrupt(path + ": " + what + " needs " + std::to_string(need) +
-                     " bytes but the file holds " + std::to_string(size));
+      return corrupt(path + ": " + claim + "the file holds " + std::to_string(size));
     }
     IBRAC_ASSIGN_OR_RETURN(bytes, read_file_range(path, 0, need));
   }

@@ -2,17 +2,18 @@
 // itself (sizes, sample type, payload size against the real bytes), then asks libnifti only
 // for what it does well: the qform/sform orientation. The voxels are converted here.
 #include <nifti1_io.h>
-#include <zlib.h>
 
 #include <cmath>
 #include <cstring>
 #include <mutex>
 
+#include "fileio/file_reader.h"
 #include "volume/volume_io.h"
 #include "volume/volume_io_util.h"
 
 namespace ibrac {
 
+using volume_internal::load_sample;
 using volume_internal::SampleType;
 
 namespace {
@@ -28,29 +29,16 @@ struct NiftiHeader {
   uint64_t vox_offset = 352;
 };
 
-template <typename T>
-T get(const uint8_t* p, bool swap) {
-  uint8_t b[sizeof(T)];
-  std::memcpy(b, p, sizeof(T));
-  if (swap) {
-    for (size_t i = 0; i < sizeof(T) / 2; ++i) std::swap(b[i], b[sizeof(T) - 1 - i]);
-  }
-  T v;
-  std::memcpy(&v, b, sizeof(T));
-  return v;
-}
-
 StatusOr<std::vector<uint8_t>> read_head(const std::string& path, bool gz) {
   if (!gz) {
-    IBRAC_ASSIGN_OR_RETURN(const uint64_t size, volume_internal::file_size(path));
+    IBRAC_ASSIGN_OR_RETURN(const uint64_t size, regular_file_size(path));
     if (size < kHeaderBytes) {
       return corrupt(path + ": file holds " + std::to_string(size) +
                      " bytes, less than the 348-byte NIfTI-1 header");
     }
-    return volume_internal::read_file_range(path, 0, kHeaderBytes);
+    return read_file_range(path, 0, kHeaderBytes);
   }
-  IBRAC_ASSIGN_OR_RETURN(std::vector<uint8_t> head,
-                         volume_internal::read_gzip_capped(path, kHeaderBytes));
+  IBRAC_ASSIGN_OR_RETURN(std::vector<uint8_t> head, read_gzip_prefix(path, kHeaderBytes));
   if (head.size() < static_cast<size_t>(kHeaderBytes)) {
     return corrupt(path + ": decompresses to " + std::to_string(head.size()) +
                    " bytes, less than the 348-byte NIfTI-1 header");
@@ -62,8 +50,8 @@ StatusOr<std::vector<uint8_t>> read_head(const std::string& path, bool gz) {
 // Checks every field the payload size depends on; the message says what was wrong.
 StatusOr<NiftiHeader> parse_header(const std::vector<uint8_t>& h) {
   NiftiHeader out;
-  const int32_t le = get<int32_t>(h.data(), false);
-  const int32_t be = get<int32_t>(h.data(), true);
+  const int32_t le = load_sample<int32_t>(h.data(), false);
+  const int32_t be = load_sample<int32_t>(h.data(), true);
   if (le == 540 || be == 540) return unsupported("NIfTI-2 files are not supported (NIfTI-1 only)");
   if (le == kHeaderBytes) {
     out.swap = false;
@@ -79,7 +67,7 @@ StatusOr<NiftiHeader> parse_header(const std::vector<uint8_t>& h) {
   if (std::memcmp(magic, "n+1\0", 4) != 0) return corrupt("bad NIfTI-1 magic (expected \"n+1\")");
   const bool swap = out.swap;
   int16_t dim[8];
-  for (int i = 0; i < 8; ++i) dim[i] = get<int16_t>(h.data() + 40 + 2 * i, swap);
+  for (int i = 0; i < 8; ++i) dim[i] = load_sample<int16_t>(h.data() + 40 + 2 * i, swap);
   if (dim[0] < 1 || dim[0] > 7) {
     return corrupt("dim[0] is " + std::to_string(dim[0]) + " (must be 1 to 7)");
   }
@@ -92,8 +80,8 @@ StatusOr<NiftiHeader> parse_header(const std::vector<uint8_t>& h) {
   for (int i = 0; i < 3; ++i) out.dims[i] = i + 1 <= dim[0] ? dim[i + 1] : 1;
   for (int i = 4; i <= dim[0]; ++i) out.volumes *= dim[i];
   IBRAC_RETURN_IF_ERROR(volume_internal::check_dims(out.dims));
-  const int16_t datatype = get<int16_t>(h.data() + 70, swap);
-  const int16_t bitpix = get<int16_t>(h.data() + 72, swap);
+  const int16_t datatype = load_sample<int16_t>(h.data() + 70, swap);
+  const int16_t bitpix = load_sample<int16_t>(h.data() + 72, swap);
   switch (datatype) {
     case 2:
       out.type = SampleType::kUint8;
@@ -128,10 +116,11 @@ StatusOr<NiftiHeader> parse_header(const std::vector<uint8_t>& h) {
                    std::to_string(datatype));
   }
   for (int i = 0; i < 3; ++i) {
-    const double p = std::fabs(static_cast<double>(get<float>(h.data() + 76 + 4 * (i + 1), swap)));
+    const double p =
+        std::fabs(static_cast<double>(load_sample<float>(h.data() + 76 + 4 * (i + 1), swap)));
     out.spacing[i] = (std::isfinite(p) && p > 1e-6 && p < 1e6) ? p : 1.0;
   }
-  const double off = get<float>(h.data() + 108, swap);
+  const double off = load_sample<float>(h.data() + 108, swap);
   if (!std::isfinite(off) || off < kHeaderBytes || off > 1e12) {
     return corrupt("vox_offset " + std::to_string(off) + " is not a valid byte offset");
   }
@@ -189,13 +178,11 @@ StatusOr<VolumeData> load_nifti(const std::string& path) {
   const int64_t n = hd.dims[0] * hd.dims[1] * hd.dims[2];
   const uint64_t bytes_needed = static_cast<uint64_t>(n) * volume_internal::sample_size(hd.type);
   const uint64_t need = hd.vox_offset + bytes_needed;
-  const std::string claim = "header claims " + volume_internal::dims_string(hd.dims) + " " +
-                            volume_internal::sample_type_name(hd.type) + " = " +
-                            std::to_string(bytes_needed) + " bytes at offset " +
-                            std::to_string(hd.vox_offset);
+  const std::string claim = "header claims " + volume_internal::payload_text(hd.dims, hd.type) +
+                            " at offset " + std::to_string(hd.vox_offset);
   std::vector<uint8_t> payload;
   if (gz) {
-    IBRAC_ASSIGN_OR_RETURN(std::vector<uint8_t> all, volume_internal::read_gzip_capped(path, need));
+    IBRAC_ASSIGN_OR_RETURN(std::vector<uint8_t> all, read_gzip_prefix(path, need));
     if (all.size() < need) {
       return corrupt(path + ": " + claim + " but the file decompresses to " +
                      std::to_string(all.size()) + " bytes");
@@ -203,13 +190,12 @@ StatusOr<VolumeData> load_nifti(const std::string& path) {
     payload.assign(all.begin() + static_cast<std::ptrdiff_t>(hd.vox_offset),
                    all.begin() + static_cast<std::ptrdiff_t>(need));
   } else {
-    IBRAC_ASSIGN_OR_RETURN(const uint64_t size, volume_internal::file_size(path));
+    IBRAC_ASSIGN_OR_RETURN(const uint64_t size, regular_file_size(path));
     if (size < need) {
       return corrupt(path + ": " + claim + " but the file holds " + std::to_string(size) +
                      " bytes");
     }
-    IBRAC_ASSIGN_OR_RETURN(payload,
-                           volume_internal::read_file_range(path, hd.vox_offset, bytes_needed));
+    IBRAC_ASSIGN_OR_RETURN(payload, read_file_range(path, hd.vox_offset, bytes_needed));
   }
   IBRAC_ASSIGN_OR_RETURN(const VolumeOrientation orientation, nifti_orientation(path));
   VolumeData out;

@@ -12,6 +12,7 @@
 #include <mutex>
 #include <sstream>
 
+#include "fileio/file_reader.h"
 #include "volume/volume_io.h"
 #include "volume/volume_io_util.h"
 
@@ -86,9 +87,8 @@ struct NrrdClaim {
 
 // Reads the header's dimension, sizes, type, encoding and data file, and measures the payload.
 StatusOr<NrrdClaim> read_claim(const std::string& path, uint64_t size) {
-  IBRAC_ASSIGN_OR_RETURN(
-      const std::vector<uint8_t> text,
-      volume_internal::read_file_range(path, 0, std::min(size, kMaxHeaderBytes)));
+  IBRAC_ASSIGN_OR_RETURN(const std::vector<uint8_t> text,
+                         read_file_range(path, 0, std::min(size, kMaxHeaderBytes)));
   const std::string s(text.begin(), text.end());
   // The first line must be exactly one of the magics teem knows (NRRD0001..NRRD0006): on any
   // other line teem does not fail but reads the file as another format (plain text numbers),
@@ -155,7 +155,7 @@ StatusOr<NrrdClaim> read_claim(const std::string& path, uint64_t size) {
     std::filesystem::path p(data_file);
     if (p.is_relative()) p = std::filesystem::path(path).parent_path() / p;
     c.data_file = p.string();
-    StatusOr<uint64_t> dsize = volume_internal::file_size(c.data_file);
+    StatusOr<uint64_t> dsize = regular_file_size(c.data_file);
     if (!dsize.ok()) return Status(dsize.status().code(), "data " + dsize.status().message());
     c.payload_bytes = *dsize;
   }
@@ -197,15 +197,13 @@ int signed_ras_from_direction(int space, const double* v) {
 }  // namespace
 
 StatusOr<VolumeData> load_nrrd(const std::string& path) {
-  IBRAC_ASSIGN_OR_RETURN(const uint64_t size, volume_internal::file_size(path));
+  IBRAC_ASSIGN_OR_RETURN(const uint64_t size, regular_file_size(path));
   StatusOr<NrrdClaim> claim_or = read_claim(path, size);
   if (!claim_or.ok()) return claim_or.status().with_context(path);
   const NrrdClaim& c = *claim_or;
   const int64_t n = c.dims[0] * c.dims[1] * c.dims[2];
   const uint64_t need = static_cast<uint64_t>(n) * volume_internal::sample_size(c.type);
-  const std::string claim = "header claims " + volume_internal::dims_string(c.dims) + " " +
-                            volume_internal::sample_type_name(c.type) + " = " +
-                            std::to_string(need) + " bytes";
+  const std::string claim = "header claims " + volume_internal::payload_text(c.dims, c.type);
   const std::string holds = "the data holds " + std::to_string(c.payload_bytes) + " bytes";
   if (c.encoding == "raw" && c.payload_bytes < need) {
     return corrupt(path + ": " + claim + " but " + holds);
@@ -218,8 +216,7 @@ StatusOr<VolumeData> load_nrrd(const std::string& path) {
     // zlib would pass a payload that is not gzip through as if it were raw.
     IBRAC_ASSIGN_OR_RETURN(
         const std::vector<uint8_t> magic,
-        volume_internal::read_file_range(c.data_file, c.payload_offset,
-                                         std::min<uint64_t>(c.payload_bytes, 2)));
+        read_file_range(c.data_file, c.payload_offset, std::min<uint64_t>(c.payload_bytes, 2)));
     if (magic.size() < 2 || magic[0] != 0x1f || magic[1] != 0x8b) {
       return corrupt(path + ": encoding is gzip but the data is not gzip (no gzip magic)");
     }

@@ -1,7 +1,6 @@
 #include "volume/volume_io.h"
 
 #include <gtest/gtest.h>
-#include <zlib.h>
 
 #include <bit>
 #include <cmath>
@@ -11,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "fileio/file_reader.h"
 #include "volume/volume_scene.h"
 
 namespace ibrac {
@@ -30,26 +30,12 @@ std::string write_file(const std::string& name, const Bytes& bytes) {
   return path;
 }
 
-std::string write_gz(const std::string& name, const Bytes& bytes) {
-  const std::string path = temp_path(name);
-  gzFile f = gzopen(path.c_str(), "wb");
-  gzwrite(f, bytes.data(), static_cast<unsigned>(bytes.size()));
-  gzclose(f);
-  return path;
+Bytes gzipped(const Bytes& in) {
+  return gzip_bytes(in.data(), in.size());
 }
 
-Bytes gzip_bytes(const Bytes& in) {
-  z_stream zs{};
-  deflateInit2(&zs, 6, Z_DEFLATED, 15 + 16, 8, Z_DEFAULT_STRATEGY);
-  Bytes out(in.size() + 1024);
-  zs.next_in = const_cast<Bytef*>(in.data());
-  zs.avail_in = static_cast<uInt>(in.size());
-  zs.next_out = out.data();
-  zs.avail_out = static_cast<uInt>(out.size());
-  deflate(&zs, Z_FINISH);
-  out.resize(zs.total_out);
-  deflateEnd(&zs);
-  return out;
+std::string write_gz(const std::string& name, const Bytes& bytes) {
+  return write_file(name, gzipped(bytes));
 }
 
 template <typename T>
@@ -200,7 +186,7 @@ TEST(VolumeIo, RejectsBrokenRaw) {
   expect_error(load_raw(write_file("zero.raw", b), raw_options(4, 0, 2, RawType::kUint8, false)),
                StatusCode::kCorrupt, "zero.raw", "4x0x2");
   expect_error(load_raw(write_file("nodims.raw", b), RawVolumeOptions{}),
-               StatusCode::kInvalidArgument, "nodims.raw", "--dims");
+               StatusCode::kInvalidArgument, "nodims.raw", "raw volume: dims not given");
   Bytes junk = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10};
   expect_error(
       load_raw(write_file("junk.raw.gz", junk), raw_options(4, 3, 2, RawType::kUint8, false)),
@@ -304,7 +290,7 @@ TEST(VolumeIo, LoadsNrrd) {
   Bytes gz = text_bytes(
       "NRRD0004\ntype: ushort\ndimension: 3\nsizes: 4 3 2\nencoding: gzip\nendian: big\n"
       "space: left-posterior-superior\nspace directions: (1,0,0) (0,1,0) (0,0,2)\n\n");
-  const Bytes packed = gzip_bytes(samples(v, true));
+  const Bytes packed = gzipped(samples(v, true));
   gz.insert(gz.end(), packed.begin(), packed.end());
   StatusOr<VolumeData> g = load_nrrd(write_file("gz.nrrd", gz));
   ASSERT_TRUE(g.ok()) << g.status().message();

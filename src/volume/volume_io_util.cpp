@@ -3,16 +3,12 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
-#include <zlib.h>
 
 #include <algorithm>
 #include <cctype>
 #include <cmath>
-#include <cstdio>
 #include <cstring>
-#include <filesystem>
 #include <limits>
-#include <system_error>
 #include <utility>
 
 #include "volume/volume_io.h"
@@ -70,112 +66,35 @@ bool ends_with_ci(const std::string& s, const std::string& suffix) {
   return true;
 }
 
-StatusOr<uint64_t> file_size(const std::string& path) {
-  std::error_code ec;
-  const auto st = std::filesystem::status(path, ec);
-  if (ec || !std::filesystem::exists(st)) return not_found(path + ": no such file");
-  if (!std::filesystem::is_regular_file(st)) return io_error(path + ": not a regular file");
-  const uint64_t n = std::filesystem::file_size(path, ec);
-  if (ec) return io_error(path + ": cannot read its size (" + ec.message() + ")");
-  return n;
-}
-
-StatusOr<std::vector<uint8_t>> read_file_range(const std::string& path, uint64_t offset,
-                                               uint64_t n) {
-  std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (!f) return io_error(path + ": cannot open (" + std::strerror(errno) + ")");
-  std::vector<uint8_t> out;
-  if (offset > static_cast<uint64_t>(std::numeric_limits<long>::max()) ||
-      std::fseek(f, static_cast<long>(offset), SEEK_SET) != 0) {
-    std::fclose(f);
-    return io_error(path + ": cannot seek to byte " + std::to_string(offset));
-  }
-  out.resize(n);
-  const size_t got = n ? std::fread(out.data(), 1, n, f) : 0;
-  std::fclose(f);
-  if (got != n) {
-    return io_error(path + ": read " + std::to_string(got) + " of " + std::to_string(n) + " bytes");
-  }
-  return out;
-}
-
-StatusOr<std::vector<uint8_t>> read_gzip_capped(const std::string& path, uint64_t max_bytes) {
-  // zlib passes non-gzip files through unchanged; a .gz that is not gzip is an error here.
-  IBRAC_ASSIGN_OR_RETURN(const uint64_t size, file_size(path));
-  IBRAC_ASSIGN_OR_RETURN(const std::vector<uint8_t> magic,
-                         read_file_range(path, 0, std::min<uint64_t>(size, 2)));
-  if (magic.size() < 2 || magic[0] != 0x1f || magic[1] != 0x8b) {
-    return corrupt(path + ": not a gzip file (no gzip magic)");
-  }
-  gzFile gz = gzopen(path.c_str(), "rb");
-  if (!gz) return io_error(path + ": cannot open");
-  gzbuffer(gz, 1 << 17);
-  std::vector<uint8_t> out;
-  const uint64_t limit = max_bytes + 1;
-  constexpr size_t kChunk = size_t{1} << 20;
-  while (out.size() < limit) {
-    const size_t want = static_cast<size_t>(std::min<uint64_t>(kChunk, limit - out.size()));
-    const size_t old = out.size();
-    out.resize(old + want);  // grows only with bytes the stream really delivers
-    const int got = gzread(gz, out.data() + old, static_cast<unsigned>(want));
-    if (got < 0) {
-      int errnum = 0;
-      const char* msg = gzerror(gz, &errnum);
-      std::string m = path + ": gzip stream is corrupt (" + (msg ? msg : "?") + ")";
-      gzclose(gz);
-      return corrupt(m);
-    }
-    out.resize(old + static_cast<size_t>(got));
-    if (static_cast<size_t>(got) < want) {
-      // Short read: end of stream, or a truncated stream that zlib reports as Z_BUF_ERROR.
-      int errnum = 0;
-      const char* msg = gzerror(gz, &errnum);
-      if (errnum != Z_OK && errnum != Z_STREAM_END) {
-        std::string m = path + ": gzip stream is truncated or corrupt (" + (msg ? msg : "?") +
-                        ") after " + std::to_string(out.size()) + " bytes";
-        gzclose(gz);
-        return corrupt(m);
-      }
-      break;
-    }
-  }
-  gzclose(gz);
-  return out;
-}
-
 std::string dims_string(const int64_t dims[3]) {
   return std::to_string(dims[0]) + "x" + std::to_string(dims[1]) + "x" + std::to_string(dims[2]);
 }
 
-Status check_dims(const int64_t dims[3]) {
+Status check_dims(const int64_t dims[3], const std::string& source) {
   for (int i = 0; i < 3; ++i) {
     if (dims[i] <= 0) {
-      return corrupt("header claims " + dims_string(dims) + " voxels (every size must be >= 1)");
+      return corrupt(source + " " + dims_string(dims) + " voxels (every size must be >= 1)");
     }
     if (dims[i] > 65535) {
-      return limit_exceeded("header claims " + dims_string(dims) +
+      return limit_exceeded(source + " " + dims_string(dims) +
                             " voxels (a side may hold at most 65535)");
     }
   }
   const int64_t n = dims[0] * dims[1] * dims[2];
   if (n > kMaxVolumeVoxels) {
-    return limit_exceeded("header claims " + dims_string(dims) + " = " + std::to_string(n) +
+    return limit_exceeded(source + " " + dims_string(dims) + " = " + std::to_string(n) +
                           " voxels, more than the limit of " + std::to_string(kMaxVolumeVoxels));
   }
   return Status::Ok();
 }
 
-namespace {
-
-template <typename T>
-T load_sample(const uint8_t* p, bool swap) {
-  uint8_t b[sizeof(T)];
-  std::memcpy(b, p, sizeof(T));
-  if (swap) std::reverse(b, b + sizeof(T));
-  T v;
-  std::memcpy(&v, b, sizeof(T));
-  return v;
+std::string payload_text(const int64_t dims[3], SampleType t) {
+  const uint64_t bytes =
+      static_cast<uint64_t>(dims[0] * dims[1] * dims[2]) * static_cast<uint64_t>(sample_size(t));
+  return dims_string(dims) + " " + sample_type_name(t) + " = " + std::to_string(bytes) + " bytes";
 }
+
+namespace {
 
 template <typename T>
 std::vector<float> normalize_typed(const uint8_t* bytes, int64_t n, bool swap) {

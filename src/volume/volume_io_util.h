@@ -1,12 +1,15 @@
-// Internal helpers of the volume loaders (volume_io*.cpp): bounded file reads, gzip with a
-// size cap, dimension checks and sample normalization. Not part of the public API.
+// Internal helpers of the volume loaders (volume_io*.cpp): dimension checks, the text of a
+// header's payload claim, and sample normalization. Not part of the public API. Files are read
+// with fileio/file_reader.h.
 //
-// The rule these helpers enforce: nothing is allocated for a header's claim until the claim
-// has been checked against the real size of the file (or, for gzip, while decompressing,
-// growing only as the stream really delivers bytes).
+// The rule the loaders keep: nothing is allocated for a header's claim until the claim has
+// been checked against the real size of the file (or, for gzip, while decompressing, growing
+// only as the stream really delivers bytes: read_gzip_prefix).
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
+#include <cstring>
 #include <string>
 #include <vector>
 
@@ -22,22 +25,26 @@ const char* sample_type_name(SampleType t);
 
 bool ends_with_ci(const std::string& s, const std::string& suffix);
 
-// Size of a regular file; not_found when missing, io_error when not a readable file.
-StatusOr<uint64_t> file_size(const std::string& path);
-
-// Reads bytes [offset, offset + n) of a file whose size the caller has checked.
-StatusOr<std::vector<uint8_t>> read_file_range(const std::string& path, uint64_t offset,
-                                               uint64_t n);
-
-// Decompresses a gzip file, stopping after max_bytes + 1 bytes so that a caller learns that
-// the stream holds more than it expected without decompressing all of it.
-StatusOr<std::vector<uint8_t>> read_gzip_capped(const std::string& path, uint64_t max_bytes);
-
-// dims each in [1, 65535] and the product at most kMaxVolumeVoxels; the message names what
-// the header said, e.g. "header claims 0x128x84 voxels".
-Status check_dims(const int64_t dims[3]);
+// dims each in [1, 65535] and the product at most kMaxVolumeVoxels; the message starts with
+// `source` and says what was wrong, e.g. "header claims 0x128x84 voxels (every size must be
+// >= 1)" or, for raw volumes, "raw volume: dims 0x128x84 voxels (...)".
+Status check_dims(const int64_t dims[3], const std::string& source = "header claims");
 
 std::string dims_string(const int64_t dims[3]);
+
+// What a header says the payload holds: "4x3x2 uint16 = 48 bytes".
+std::string payload_text(const int64_t dims[3], SampleType t);
+
+// One sample of type T at p, byte-swapped when swap.
+template <typename T>
+T load_sample(const uint8_t* p, bool swap) {
+  uint8_t b[sizeof(T)];
+  std::memcpy(b, p, sizeof(T));
+  if (swap) std::reverse(b, b + sizeof(T));
+  T v;
+  std::memcpy(&v, b, sizeof(T));
+  return v;
+}
 
 // Converts n samples of type t (byte-swapped when swap) to [0, 1]: 8-bit unsigned data by
 // /255, other types by the data's min..max (NaN and inf count as the minimum). Uses all cores.
