@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <string>
 #include <system_error>
 #include <vector>
@@ -19,6 +20,7 @@
 #include "encoder/encoder.h"
 #include "imageio/png.h"
 #include "imageio/psnr.h"
+#include "render/shared_arena.h"
 
 namespace ibrac::cli {
 namespace {
@@ -49,7 +51,11 @@ Status run_encode(const EncodeCli& cli) {
   if (path.path.empty() && path.camera.empty()) path.path = "orbit";
   IBRAC_ASSIGN_OR_RETURN(std::vector<Camera> cameras,
                          cameras_from_cli(path, scene.renderer->bounds(), width, height));
-  IBRAC_ASSIGN_OR_RETURN(auto encoder, Encoder::create(scene.renderer, width, height, cli.codec));
+  // R_I and R_M share one TBB arena of --threads threads (docs/architecture.md, "Threads").
+  SharedArena arena(cli.codec.threads);
+  EncoderConfig codec = cli.codec;
+  codec.ri_runner = arena.runner();
+  IBRAC_ASSIGN_OR_RETURN(auto encoder, Encoder::create(scene.renderer, width, height, codec));
 
   if (!cli.frames_dir.empty()) {
     std::error_code ec;
@@ -75,7 +81,9 @@ Status run_encode(const EncodeCli& cli) {
   std::vector<double> p_bpp, p_psnr, p_fraction, p_encode_ms, full_ms;
   size_t total_bytes = header.size(), i_frames = 0;
   for (size_t f = 0; f < cameras.size(); ++f) {
-    IBRAC_ASSIGN_OR_RETURN(EncodedFrame frame, encoder->encode(cameras[f]));
+    std::optional<StatusOr<EncodedFrame>> encoded;
+    arena.execute([&] { encoded.emplace(encoder->encode(cameras[f])); });
+    IBRAC_ASSIGN_OR_RETURN(EncodedFrame frame, std::move(*encoded));
     out.write(reinterpret_cast<const char*>(frame.record.data()),
               static_cast<std::streamsize>(frame.record.size()));
     total_bytes += frame.record.size();
@@ -83,7 +91,7 @@ Status run_encode(const EncodeCli& cli) {
     if (cli.psnr) {
       const auto t0 = std::chrono::steady_clock::now();
       ColorImage full;
-      render_frame(*scene.renderer, cameras[f], &full, nullptr);
+      arena.execute([&] { render_frame(*scene.renderer, cameras[f], &full, nullptr); });
       full_render_ms =
           std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
       psnr = psnr_rgb(frame.derived, full);
@@ -163,7 +171,7 @@ const bool registered = register_command(
            wrap_help("Also render every full frame with R_M and report the derived frame's PSNR "
                      "against it (slow: this is the cost IBRAC saves)."));
        sub->add_option("--threads", cli->codec.threads,
-                       wrap_help("Threads for R_I (0: all cores)."))
+                       wrap_help("Threads for R_I and R_M, which share them (0: all cores)."))
            ->capture_default_str()
            ->check(CLI::Range(0, 256));
        for (const char* name : {"--stats", "--hashes"}) sub->get_option(name)->type_name("FILE");

@@ -324,8 +324,8 @@ WalkResult walk_pixel(const Reference& ref, const ReferenceProjection& proj, con
   return walk(ref, proj, p, FrameConstants(ref, proj, p, camera), camera, x, y, traversal);
 }
 
-void extract(const Reference& ref, const WalkParams& params, const Camera& camera, int threads,
-             Extraction* out, Traversal traversal) {
+void extract(const Reference& ref, const WalkParams& params, const Camera& camera,
+             const RowRunner& rows, Extraction* out, Traversal traversal) {
   const int w = camera.width, h = camera.height;
   const size_t n = static_cast<size_t>(w) * h;
   out->width = w;
@@ -337,7 +337,7 @@ void extract(const Reference& ref, const WalkParams& params, const Camera& camer
   out->depth.assign(n, kInf);
   const ReferenceProjection proj(ref.camera);
   const FrameConstants fc(ref, proj, params, camera);
-  parallel_rows(h, threads, [&](int y0, int y1) {
+  parallel_rows(h, rows, [&](int y0, int y1) {
     for (int y = y0; y < y1; ++y) {
       for (int x = 0; x < w; ++x) {
         const size_t i = static_cast<size_t>(y) * w + x;

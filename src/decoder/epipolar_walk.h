@@ -20,6 +20,7 @@
 #include "base/camera.h"
 #include "base/image.h"
 #include "base/vec3.h"
+#include "decoder/parallel_rows.h"
 #include "decoder/reference.h"
 
 namespace ibrac {
@@ -83,9 +84,10 @@ struct Extraction {
   std::vector<uint32_t> possible_hits;  // row-major indices, scan order
 };
 
-// Runs walk_pixel on every pixel, split over `threads` threads by rows (results do not depend
-// on the split).
-void extract(const Reference& ref, const WalkParams& params, const Camera& camera, int threads,
-             Extraction* out, Traversal traversal = Traversal::kHierarchical);
+// Runs walk_pixel on every pixel, split by rows over `rows` (plain threads, or an injected
+// runner; results do not depend on the split).
+void extract(const Reference& ref, const WalkParams& params, const Camera& camera,
+             const RowRunner& rows, Extraction* out,
+             Traversal traversal = Traversal::kHierarchical);
 
 }  // namespace ibrac

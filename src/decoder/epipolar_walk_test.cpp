@@ -9,6 +9,7 @@
 #include <array>
 #include <cmath>
 #include <cstring>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -244,6 +245,33 @@ TEST(SyntheticReference, ThreadsAndTraversalNeverChangeTheResult) {
                 0)
           << threads;
     }
+}
+
+TEST(SyntheticReference, AnInjectedRunnerGetsEveryBandOnceAndChangesNothing) {
+  const Reference ref = make_reference({0.4, -0.4, 0.0}, reference_camera());
+  const Camera cam = look_at({2.5, 0.2, 5}, {0.3, 0, 0}, {0, 1, 0}, kFocal, kSize, kSize);
+  Extraction want;
+  extract(ref, params(), cam, 1, &want);
+  // A runner that runs the tasks backwards on the calling thread, counting them.
+  int tasks = 0;
+  const TaskRunner backwards = [&](int count, const std::function<void(int)>& task) {
+    tasks += count;
+    for (int i = count - 1; i >= 0; --i) task(i);
+  };
+  Extraction got;
+  extract(ref, params(), cam, RowRunner(backwards), &got);
+  EXPECT_EQ(tasks, (kSize + kRowBand - 1) / kRowBand);
+  EXPECT_EQ(got.cls, want.cls);
+  EXPECT_EQ(got.color.pixels, want.color.pixels);
+  EXPECT_EQ(got.possible_hits, want.possible_hits);
+  ASSERT_EQ(got.depth.size(), want.depth.size());
+  EXPECT_EQ(std::memcmp(got.depth.data(), want.depth.data(), got.depth.size() * sizeof(double)), 0);
+
+  std::vector<int> rows(37, 0);  // not a multiple of the band
+  parallel_rows(37, RowRunner(backwards), [&](int y0, int y1) {
+    for (int y = y0; y < y1; ++y) ++rows[static_cast<size_t>(y)];
+  });
+  EXPECT_EQ(rows, std::vector<int>(37, 1));
 }
 
 }  // namespace

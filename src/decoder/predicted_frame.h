@@ -39,9 +39,9 @@ struct PredictedFrame {
 };
 
 inline void prepare_predicted_frame(const Reference& ref, const WalkParams& params,
-                                    const Camera& camera, bool with_depth, int threads,
+                                    const Camera& camera, bool with_depth, const RowRunner& rows,
                                     PredictedFrame* out) {
-  extract(ref, params, camera, threads, &out->extraction);
+  extract(ref, params, camera, rows, &out->extraction);
   const Extraction& ex = out->extraction;
   const size_t n = ex.cls.size();
   out->known.assign(n, 0);

@@ -142,7 +142,9 @@ StatusOr<EncodedFrame> Encoder::encode(const Camera& camera, bool force_intra) {
 
   const auto ri_start = Clock::now();
   PredictedFrame pf;
-  prepare_predicted_frame(*reference_, params, camera, store, config_.threads, &pf);
+  const RowRunner rows =
+      config_.ri_runner ? RowRunner(config_.ri_runner) : RowRunner(config_.threads);
+  prepare_predicted_frame(*reference_, params, camera, store, rows, &pf);
   const double ri_ms = ms_since(ri_start);
   const std::vector<uint32_t>& residual = pf.extraction.possible_hits;
   const double fraction = static_cast<double>(residual.size()) / static_cast<double>(n);

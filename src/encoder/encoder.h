@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "base/status.h"
+#include "base/task_runner.h"
 #include "decoder/bitstream.h"
 #include "decoder/epipolar_walk.h"
 #include "decoder/reference.h"
@@ -31,7 +32,10 @@ struct EncoderConfig {
   double max_angle = 6.0;           // or when the view has turned more than this, degrees (0: off)
   int iframe_interval = 0;          // or every K frames; 0: never by count
   bool derived_references = false;  // each P-frame's derived image becomes the reference
-  int threads = 0;                  // R_I threads; 0: all cores (R_M always uses all, via TBB)
+  int threads = 0;                  // R_I's plain threads if no ri_runner; 0: all cores
+  // Runs R_I's rows (decoder/parallel_rows.h); empty: `threads` std::threads. The server and
+  // the CLI pass their shared TBB arena's (render/shared_arena.h), on which R_M runs too.
+  TaskRunner ri_runner;
   int depth_bits = kDefaultDepthBits;  // reference depth precision (bitstream.md 4.1)
 };
 

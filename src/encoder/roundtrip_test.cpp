@@ -3,10 +3,14 @@
 // built-in scenes, with and without derived frames as references.
 #include <gtest/gtest.h>
 
+#include <optional>
+#include <thread>
+
 #include "base/hash.h"
 #include "decoder/decoder.h"
 #include "encoder/codec_test_util.h"
 #include "encoder/encoder.h"
+#include "render/shared_arena.h"
 #include "scene/camera_path.h"
 #include "volume/volume_scene.h"
 
@@ -78,6 +82,52 @@ INSTANTIATE_TEST_SUITE_P(
     [](const ::testing::TestParamInfo<Case>& i) {
       return std::string(i.param.scene) + "_" + i.param.path + (i.param.derived ? "_derived" : "");
     });
+
+// The server's and the CLI's threads (docs/architecture.md): R_I's rows as tasks of one shared
+// TBB arena, R_M inside it, two encoders at once, give the same bytes as plain threads.
+std::vector<uint8_t> encode_stream(std::shared_ptr<const ModelRenderer> renderer, EncoderConfig cfg,
+                                   SharedArena* arena) {
+  constexpr int kW = 80, kH = 64;
+  PathSpec spec;
+  spec.frames = 6;
+  spec.step_degrees = 3;
+  auto cameras = make_camera_path(spec, renderer->bounds(), kW, kH);
+  cfg.derived_references = true;
+  cfg.max_angle = 0;
+  if (arena) cfg.ri_runner = arena->runner();
+  auto enc = Encoder::create(renderer, kW, kH, cfg);
+  std::vector<uint8_t> stream = (*enc)->sequence_header();
+  for (const Camera& cam : *cameras) {
+    std::optional<StatusOr<EncodedFrame>> frame;
+    auto run = [&] { frame.emplace((*enc)->encode(cam)); };
+    if (arena)
+      arena->execute(run);
+    else
+      run();
+    EXPECT_TRUE(frame->ok());
+    if (!frame->ok()) return {};
+    stream.insert(stream.end(), (*frame)->record.begin(), (*frame)->record.end());
+  }
+  return stream;
+}
+
+TEST(SharedArena, RowsOnTheArenaGiveTheSameStreamAsPlainThreads) {
+  for (const char* scene : {"mesh", "volume"}) {
+    auto renderer = builtin(scene);
+    EncoderConfig plain;
+    plain.threads = 1;
+    const std::vector<uint8_t> want = encode_stream(renderer, plain, nullptr);
+    ASSERT_GT(want.size(), 80u);
+    SharedArena arena(3);
+    EXPECT_EQ(arena.concurrency(), 3);
+    std::vector<uint8_t> a, b;
+    std::thread other([&] { b = encode_stream(renderer, {}, &arena); });
+    a = encode_stream(renderer, {}, &arena);
+    other.join();
+    EXPECT_TRUE(a == want) << scene;
+    EXPECT_TRUE(b == want) << scene;
+  }
+}
 
 }  // namespace
 }  // namespace ibrac

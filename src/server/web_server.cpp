@@ -33,6 +33,7 @@
 #include <mutex>
 #include <thread>
 
+#include "render/shared_arena.h"
 #include "server/protocol.h"
 #include "server/static_files.h"
 
@@ -64,7 +65,8 @@ struct Server {
       : opts(o),
         workers(static_cast<size_t>(o.encode_threads > 0
                                         ? o.encode_threads
-                                        : std::max(2u, std::thread::hardware_concurrency()))) {}
+                                        : std::max(2u, std::thread::hardware_concurrency()))),
+        arena(o.codec.threads) {}
 
   void log(const std::string& line) const {
     if (opts.log) opts.log(line);
@@ -76,6 +78,9 @@ struct Server {
   std::vector<Transport> transports;     // the allowed video transports this build streams
   asio::io_context ioc{1};
   asio::thread_pool workers;
+  // R_I and R_M of every session run on this one arena: at most its concurrency (all cores)
+  // threads do work, however many workers encode at once (docs/architecture.md, "Threads").
+  SharedArena arena;
   tcp::acceptor acceptor{ioc};
   std::atomic<int> sessions{0};
   std::atomic<uint64_t> next_session_id{1};
@@ -299,7 +304,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     asio::post(server_.workers, [self = shared_from_this(), job] {
       std::vector<Outgoing> out;
       try {
-        out = self->encode_job(job);
+        self->server_.arena.execute([&] { out = self->encode_job(job); });
       } catch (const std::exception& e) {
         out = {text(error_message(job.id, std::string("server error: ") + e.what()))};
       }
@@ -328,6 +333,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
         job.tolerance != stream_tolerance_) {
       EncoderConfig config = o.codec;
       config.tolerance = job.tolerance;
+      config.ri_runner = server_.arena.runner();
       VideoSettings video = o.video;
       video.crf = job.crf;
       StatusOr<std::unique_ptr<SessionStream>> created =
