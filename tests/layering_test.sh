@@ -20,7 +20,8 @@ declare -A allowed=(
   [mesh]="base render fileio mesh"
   [imageio]="base imageio"
   [scene]="base render fileio scene volume mesh"
-  [encoder]="base decoder render encoder scene mesh volume"
+  [video]="base video"
+  [encoder]="base decoder render encoder scene mesh volume video"
 )
 
 for layer in "${!allowed[@]}"; do

@@ -20,10 +20,11 @@ inline std::string encode_stats_json(const FrameStats& s, bool with_psnr, double
       "{\"frame\":%u,\"type\":\"%s\",\"bytes\":%zu,\"bpp\":%.6f,\"residual_fraction\":%.6f,"
       "\"residual_pixels\":%u,\"encode_ms\":%.3f,\"ri_ms\":%.3f,\"rm_ms\":%.3f,"
       "\"entropy_ms\":%.3f,\"behind_at_start\":%u,\"depth_jump\":%u,\"left_reference\":%u,"
-      "\"unseen_start\":%u,\"grazing_exit\":%u,\"translucent\":%u",
+      "\"unseen_start\":%u,\"grazing_exit\":%u,\"translucent\":%u,\"rendered_fraction\":%.6f",
       s.frame, frame_type_name(s.type), s.bytes, s.bpp, s.residual_fraction, s.residual_pixels,
       s.encode_ms, s.ri_ms, s.rm_ms, s.entropy_ms, s.behind_at_start, s.depth_jump,
-      s.left_reference, s.unseen_start, s.grazing_exit, s.translucent);
+      s.left_reference, s.unseen_start, s.grazing_exit, s.translucent,
+      s.residual_fraction);  // rendered_fraction: R_M ray-cast this share (1 for I-frames)
   std::string out(buf, static_cast<size_t>(n));
   if (with_psnr) {
     // JSON has no infinity: an exact frame (an I-frame) reports null.

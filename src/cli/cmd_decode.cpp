@@ -12,8 +12,10 @@
 #include "base/hash.h"
 #include "cli/cli_scene_options.h"
 #include "cli/cli_stream_file.h"
+#include "cli/cli_video.h"
 #include "cli/command.h"
 #include "decoder/decoder.h"
+#include "decoder/video_stream.h"
 #include "imageio/png.h"
 
 namespace ibrac::cli {
@@ -29,6 +31,8 @@ struct DecodeCli {
 
 Status run_decode(const DecodeCli& cli, int* exit_code) {
   IBRAC_ASSIGN_OR_RETURN(std::vector<uint8_t> file, read_stream_file(cli.input));
+  if (is_video_stream(file))
+    return run_decode_video(file, {cli.input, cli.output, cli.hashes, cli.stats}, exit_code);
   StreamIndex index;
   IBRAC_RETURN_IF_ERROR(index_stream(file, &index).with_context(cli.input));
   std::error_code ec;
@@ -97,13 +101,16 @@ const bool registered = register_command(
        auto cli = std::make_shared<DecodeCli>();
        CLI::App* sub = app.add_subcommand(
            "decode",
-           "Decode a .ibrac stream into PNG frames, with no access to the data set. Damaged frames "
-           "are reported and skipped; exit code 1 if any were.");
+           "Decode a .ibrac stream or a video stream (encode --transport av1|vp9|h264) into PNG "
+           "frames, with no access to the data set. Damaged frames are reported and skipped; "
+           "exit code 1 if any were.");
        sub->add_option("input", cli->input, wrap_help("The .ibrac stream."))->required();
        sub->add_option("-o,--output", cli->output, wrap_help("Directory for frame_NNNN.png."))
            ->capture_default_str();
-       sub->add_option("--hashes", cli->hashes,
-                       wrap_help("Write '<frame> <hash>' per decoded frame (as encode --hashes)."));
+       sub->add_option(
+           "--hashes", cli->hashes,
+           wrap_help("Write '<frame> <hash>' per decoded frame (as encode --hashes; for a "
+                     "video frame the hash of its decoded I420 planes)."));
        sub->add_option("--stats", cli->stats,
                        wrap_help("Write one JSON object per frame: frame, type, bytes, decode_ms "
                                  "(decoding alone, without the PNG)."));

@@ -16,6 +16,7 @@
 #include "cli/cli_codec_options.h"
 #include "cli/cli_scene_options.h"
 #include "cli/cli_stats.h"
+#include "cli/cli_video.h"
 #include "cli/command.h"
 #include "encoder/encoder.h"
 #include "imageio/png.h"
@@ -34,6 +35,7 @@ struct EncodeCli {
   std::string hashes;
   std::string frames_dir;
   bool psnr = false;
+  VideoEncodeCli video;
 };
 
 double median(std::vector<double> v) {
@@ -55,6 +57,10 @@ Status run_encode(const EncodeCli& cli) {
   SharedArena arena(cli.codec.threads);
   EncoderConfig codec = cli.codec;
   codec.ri_runner = arena.runner();
+  if (cli.video.transport != "ibrac")
+    return run_encode_video({scene.renderer, std::move(cameras), width, height, codec, cli.output,
+                             cli.stats, cli.hashes, cli.frames_dir, cli.psnr, &arena},
+                            cli.video);
   IBRAC_ASSIGN_OR_RETURN(auto encoder, Encoder::create(scene.renderer, width, height, codec));
 
   if (!cli.frames_dir.empty()) {
@@ -149,6 +155,7 @@ const bool registered = register_command(
            wrap_help("Camera path: orbit, zoom, swing, or a key-frame .json file "
                      "(docs/camera-paths.md). Default: orbit"));
        add_codec_options(sub, &cli->codec);
+       add_video_encode_options(sub, &cli->video);
        sub->add_option("-o,--output", cli->output, wrap_help("The stream to write."))
            ->type_name("FILE")
            ->capture_default_str();
@@ -176,7 +183,10 @@ const bool registered = register_command(
            ->check(CLI::Range(0, 256));
        for (const char* name : {"--stats", "--hashes"}) sub->get_option(name)->type_name("FILE");
        sub->get_option("--frames-dir")->type_name("DIR");
-       return [cli] { return report(run_encode(*cli)); };
+       return [cli, sub] {
+         const Status usage = check_video_encode_options(*sub, cli->video);
+         return report(usage.ok() ? run_encode(*cli) : usage);
+       };
      }});
 
 }  // namespace

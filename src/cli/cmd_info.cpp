@@ -3,14 +3,17 @@
 #include <string>
 
 #include "cli/cli_stream_file.h"
+#include "cli/cli_video.h"
 #include "cli/command.h"
 #include "decoder/bitstream.h"
+#include "decoder/video_stream.h"
 
 namespace ibrac::cli {
 namespace {
 
 Status run_info(const std::string& input, int* exit_code) {
   IBRAC_ASSIGN_OR_RETURN(std::vector<uint8_t> file, read_stream_file(input));
+  if (is_video_stream(file)) return run_info_video(file, input, exit_code);
   StreamIndex index;
   IBRAC_RETURN_IF_ERROR(index_stream(file, &index).with_context(input));
   const SequenceHeader& h = index.header;
@@ -47,18 +50,18 @@ Status run_info(const std::string& input, int* exit_code) {
   return Status::Ok();
 }
 
-const bool registered =
-    register_command({40, [](CLI::App& app) -> std::function<int()> {
-                        auto input = std::make_shared<std::string>();
-                        CLI::App* sub = app.add_subcommand(
-                            "info", "Print a .ibrac stream's header and one line per frame.");
-                        sub->add_option("input", *input, "The .ibrac stream.")->required();
-                        return [input] {
-                          int code = kExitOk;
-                          const Status s = run_info(*input, &code);
-                          return s.ok() ? code : report(s);
-                        };
-                      }});
+const bool registered = register_command(
+    {40, [](CLI::App& app) -> std::function<int()> {
+       auto input = std::make_shared<std::string>();
+       CLI::App* sub = app.add_subcommand(
+           "info", "Print a .ibrac or video stream's header and one line per frame.");
+       sub->add_option("input", *input, "The .ibrac stream.")->required();
+       return [input] {
+         int code = kExitOk;
+         const Status s = run_info(*input, &code);
+         return s.ok() ? code : report(s);
+       };
+     }});
 
 }  // namespace
 }  // namespace ibrac::cli

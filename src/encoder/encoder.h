@@ -90,6 +90,10 @@ class Encoder {
   // P-frame, RGB8 in scan order, which is what the paper compressed with gzip.
   const std::vector<uint8_t>& last_raw_residual() const { return last_raw_residual_; }
 
+  // The reference the next P-frame is predicted from (slot 0), if there is one: the video
+  // transports send its depth to clients for their preview (video_stream_encoder.h).
+  const std::optional<Reference>& reference() const { return reference_; }
+
  private:
   Encoder(std::shared_ptr<const ModelRenderer> renderer, SequenceHeader header,
           EncoderConfig config)

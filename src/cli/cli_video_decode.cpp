@@ -1,0 +1,157 @@
+// `ibrac decode` and `ibrac info` of a video stream (docs/video-stream.md): video records
+// through the native decoder (src/video/), exact records through the intra decoder, preview
+// depth records checked. Damaged records are reported and skipped; after a damaged packet the
+// decoder shows nothing until the next key frame, as a client does.
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "base/hash.h"
+#include "cli/cli_video.h"
+#include "cli/command.h"
+#include "decoder/video_stream.h"
+#include "imageio/png.h"
+#include "video/i420.h"
+#include "video/video_decoder.h"
+
+namespace ibrac::cli {
+namespace {
+
+double ms_since(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
+}
+
+}  // namespace
+
+Status run_decode_video(const std::vector<uint8_t>& file, const VideoDecodeJob& job,
+                        int* exit_code) {
+  VideoStreamIndex index;
+  IBRAC_RETURN_IF_ERROR(index_video_stream(file, &index).with_context(job.input));
+  const VideoSequenceHeader& h = index.header;
+  const auto codec = static_cast<video::Codec>(h.codec);
+  IBRAC_ASSIGN_OR_RETURN(auto decoder, video::VideoDecoder::create(codec, h.width, h.height));
+  std::error_code ec;
+  std::filesystem::create_directories(job.output, ec);
+  if (ec) return io_error(job.output + ": cannot create directory: " + ec.message());
+  std::ofstream hashes, stats;
+  if (!job.hashes.empty()) {
+    hashes.open(job.hashes);
+    if (!hashes) return io_error(job.hashes + ": cannot open for writing");
+  }
+  if (!job.stats.empty()) {
+    stats.open(job.stats);
+    if (!stats) return io_error(job.stats + ": cannot open for writing");
+  }
+  size_t damaged = index.damage.size(), written = 0;
+  for (const Status& s : index.damage)
+    std::fprintf(stderr, "ibrac: %s: %s\n", job.input.c_str(), s.message().c_str());
+  const bool tty = isatty(fileno(stderr));
+  std::vector<uint16_t> depth;
+  for (size_t k = 0; k < index.records.size(); ++k) {
+    const RecordSpan& span = index.records[k];
+    VideoRecord rec;
+    Status s = parse_video_record(span.bytes, span.offset, h, &rec);
+    const std::string where =
+        "frame " + std::to_string(rec.frame_number) + " at byte " + std::to_string(span.offset);
+    const auto t0 = std::chrono::steady_clock::now();
+    ColorImage color;
+    uint64_t hash = 0;
+    if (s.ok()) {
+      switch (rec.type) {
+        case VideoRecordType::kPreviewDepth:
+          s = decode_preview_depth(h, rec.payload, where, &depth);
+          break;
+        case VideoRecordType::kExact:
+          s = decode_exact_frame(h, rec.payload, where, &color, &depth);
+          hash = frame_hash(color);
+          break;
+        case VideoRecordType::kVideo: {
+          StatusOr<video::I420Image> pic = decoder->decode(rec.payload);
+          if (pic.ok()) {
+            hash = video::i420_hash(*pic);
+            video::i420_to_rgb(*pic, &color);
+          } else {
+            s = pic.status().with_context(where);
+          }
+          break;
+        }
+      }
+    }
+    const double ms = ms_since(t0);
+    if (!s.ok()) {
+      std::fprintf(stderr, "%sibrac: %s: %s\n", tty ? "\n" : "", job.input.c_str(),
+                   s.message().c_str());
+      ++damaged;
+      continue;
+    }
+    if (rec.type == VideoRecordType::kPreviewDepth) continue;  // not a picture of its own
+    char name[32];
+    std::snprintf(name, sizeof name, "frame_%04u.png", rec.frame_number);
+    IBRAC_RETURN_IF_ERROR(write_png((std::filesystem::path(job.output) / name).string(), color));
+    ++written;
+    if (hashes) hashes << rec.frame_number << " " << hex64(hash) << "\n";
+    if (stats) {
+      char line[256];
+      std::snprintf(
+          line, sizeof line,
+          "{\"frame\":%u,\"type\":\"%s\",\"bytes\":%zu,\"key\":%s,\"video_decode_ms\":%.3f}",
+          rec.frame_number, video_record_type_name(rec.type), span.bytes.size(),
+          rec.key ? "true" : "false", ms);
+      stats << line << "\n";
+    }
+    if (tty) {
+      std::fprintf(stderr, "\rrecord %zu/%zu  %.1f ms   ", k + 1, index.records.size(), ms);
+      std::fflush(stderr);
+    }
+  }
+  if (tty) std::fprintf(stderr, "\n");
+  const bool slash = !job.output.empty() && job.output.back() == '/';
+  std::printf("%s: %zu frame%s written to %s%s", job.input.c_str(), written,
+              written == 1 ? "" : "s", job.output.c_str(), slash ? "" : "/");
+  if (damaged) std::printf(", %zu damaged or undecodable", damaged);
+  std::printf("\n");
+  *exit_code = damaged ? kExitFailure : kExitOk;
+  return Status::Ok();
+}
+
+Status run_info_video(const std::vector<uint8_t>& file, const std::string& input, int* exit_code) {
+  VideoStreamIndex index;
+  IBRAC_RETURN_IF_ERROR(index_video_stream(file, &index).with_context(input));
+  const VideoSequenceHeader& h = index.header;
+  const auto codec = static_cast<video::Codec>(h.codec);
+  std::printf("%s: ibrac video stream version %u, %dx%d, codec %s (%s), %zu records, %zu bytes\n",
+              input.c_str(), kVideoStreamVersion, h.width, h.height, video::codec_name(codec),
+              video::webcodecs_codec_string(codec, h.width, h.height).c_str(), index.records.size(),
+              file.size());
+  std::printf(
+      "bounds (%g, %g, %g) .. (%g, %g, %g), background #%02x%02x%02x, depth bits %d, "
+      "color BT.709 limited range\n",
+      h.bounds.lo.x, h.bounds.lo.y, h.bounds.lo.z, h.bounds.hi.x, h.bounds.hi.y, h.bounds.hi.z,
+      h.background.r, h.background.g, h.background.b, h.depth_bits);
+  std::printf("%6s %-13s %9s %8s %10s  %s\n", "frame", "record", "bytes", "bpp", "offset",
+              "camera position");
+  const double pixels = static_cast<double>(h.width) * h.height;
+  int damaged = static_cast<int>(index.damage.size());
+  for (const Status& s : index.damage)
+    std::fprintf(stderr, "ibrac: %s: %s\n", input.c_str(), s.message().c_str());
+  for (const RecordSpan& r : index.records) {
+    VideoRecord v;
+    const Status s = parse_video_record(r.bytes, r.offset, h, &v);
+    if (!s.ok()) {
+      std::fprintf(stderr, "ibrac: %s: %s\n", input.c_str(), s.message().c_str());
+      ++damaged;
+      continue;
+    }
+    std::printf("%6u %-13s %9zu %8.4f %10llu  (%.4f, %.4f, %.4f)%s\n", v.frame_number,
+                video_record_type_name(v.type), r.bytes.size(), 8.0 * r.bytes.size() / pixels,
+                static_cast<unsigned long long>(r.offset), v.camera.position.x, v.camera.position.y,
+                v.camera.position.z, v.key ? "  [key]" : "");
+  }
+  *exit_code = damaged ? kExitFailure : kExitOk;
+  return Status::Ok();
+}
+
+}  // namespace ibrac::cli

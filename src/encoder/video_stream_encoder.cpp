@@ -1,0 +1,159 @@
+#include "encoder/video_stream_encoder.h"
+
+#include <chrono>
+
+#include "base/hash.h"
+#include "decoder/intra_codec.h"
+#include "decoder/predicted_frame.h"
+#include "encoder/range_encoder.h"
+#include "video/i420.h"
+
+namespace ibrac {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point t) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
+}
+
+void finish_stats(VideoStreamFrame* f, int width, int height) {
+  size_t bytes = 0;
+  for (const auto& r : f->records) bytes += r.size();
+  f->stats.bytes = bytes;
+  f->stats.bpp = 8.0 * static_cast<double>(bytes) / (static_cast<double>(width) * height);
+}
+
+}  // namespace
+
+StatusOr<std::unique_ptr<VideoStreamEncoder>> VideoStreamEncoder::create(
+    std::shared_ptr<const ModelRenderer> renderer, int width, int height,
+    VideoStreamConfig config) {
+  if (!(config.preview_spacing >= 0 && config.preview_spacing <= 360))
+    return invalid_argument("--preview-spacing must be in [0, 360]");
+  std::unique_ptr<VideoStreamEncoder> e(new VideoStreamEncoder());
+  IBRAC_ASSIGN_OR_RETURN(e->ibrac_, Encoder::create(renderer, width, height, config.ibrac));
+  config.video.width = width;
+  config.video.height = height;
+  IBRAC_ASSIGN_OR_RETURN(e->video_encoder_, video::VideoEncoder::create(config.video));
+  IBRAC_ASSIGN_OR_RETURN(e->video_decoder_,
+                         video::VideoDecoder::create(config.video.codec, width, height));
+  const SequenceHeader& ih = e->ibrac_->header();
+  VideoSequenceHeader& h = e->header_;
+  h.width = width;
+  h.height = height;
+  h.bounds = ih.bounds;
+  h.background = ih.background;
+  h.depth_bits = ih.depth_bits;
+  h.codec = static_cast<VideoCodecId>(config.video.codec);
+  h.color = kColorBt709Limited;
+  e->renderer_ = std::move(renderer);
+  e->config_ = config;
+  return e;
+}
+
+std::vector<uint8_t> VideoStreamEncoder::sequence_header() const {
+  return write_video_sequence_header(header_);
+}
+
+std::string VideoStreamEncoder::codec_string() const {
+  return video::webcodecs_codec_string(config_.video.codec, header_.width, header_.height);
+}
+
+StatusOr<VideoStreamFrame> VideoStreamEncoder::encode(const Camera& camera, bool key_frame) {
+  IBRAC_ASSIGN_OR_RETURN(EncodedFrame built, ibrac_->encode(camera));
+  VideoStreamFrame out;
+  out.stats = built.stats;
+  out.stats.frame = next_frame_;
+  // R_M ray-cast the whole frame for a new reference, else the possible hits only.
+  out.rendered_fraction = built.stats.residual_fraction;
+
+  // A new IBRAC reference: its depth goes to the client only when the client's preview
+  // reference is far from it, so depth costs few bytes (docs/video-stream.md 4.2).
+  const std::optional<Reference>& ref = ibrac_->reference();
+  if (ref && (!last_reference_ || *last_reference_ != ref->frame_number)) {
+    last_reference_ = ref->frame_number;
+    const double away = preview_camera_ ? view_change_degrees(*preview_camera_, ref->camera,
+                                                              ibrac_->header().bounds.center())
+                                        : 1e9;
+    if (away > config_.preview_spacing) {
+      std::vector<uint16_t> codes = ref->depth_code;
+      RangeEncoder rc;
+      (void)code_depth(rc, header_.width, header_.height, (1u << header_.depth_bits) - 1u,
+                       codes.data());
+      VideoRecord r;
+      r.type = VideoRecordType::kPreviewDepth;
+      r.frame_number = next_frame_;
+      r.camera = ref->camera;
+      out.records.push_back(write_video_record(r, rc.finish()));
+      out.preview_depth = true;
+      preview_camera_ = ref->camera;
+    }
+  }
+
+  const bool key = key_frame || key_requested_;
+  key_requested_ = false;
+  const auto enc_start = Clock::now();
+  IBRAC_ASSIGN_OR_RETURN(video::Packet packet, video_encoder_->encode(built.derived, key));
+  out.video_encode_ms = ms_since(enc_start);
+  const auto dec_start = Clock::now();
+  StatusOr<video::I420Image> decoded = video_decoder_->decode(packet.data);
+  out.video_decode_ms = ms_since(dec_start);
+  if (!decoded.ok())
+    return Status(StatusCode::kInternal,
+                  "the native decoder refused our own packet: " + decoded.status().message());
+  out.hash = video::i420_hash(*decoded);
+  video::i420_to_rgb(*decoded, &out.shown);
+  out.key = packet.key;
+
+  VideoRecord r;
+  r.type = VideoRecordType::kVideo;
+  r.key = packet.key;
+  r.frame_number = next_frame_;
+  r.camera = camera;
+  out.records.push_back(write_video_record(r, packet.data));
+  out.built = std::move(built.derived);
+  finish_stats(&out, header_.width, header_.height);
+  ++next_frame_;
+  return out;
+}
+
+StatusOr<VideoStreamFrame> VideoStreamEncoder::encode_rest(const Camera& camera) {
+  if (camera.width != header_.width || camera.height != header_.height)
+    return invalid_argument("camera size does not match the stream");
+  const auto start = Clock::now();
+  VideoStreamFrame out;
+  FrameStats& st = out.stats;
+  st.frame = next_frame_;
+  st.type = FrameType::kIntra;
+  const auto rm_start = Clock::now();
+  Reference ref =
+      render_reference(*renderer_, camera, walk_params_of(ibrac_->header()), next_frame_);
+  st.rm_ms = ms_since(rm_start);
+  const auto ec_start = Clock::now();
+  std::vector<uint16_t> codes = ref.depth_code;
+  ColorImage color = ref.color;
+  RangeEncoder rc;
+  (void)code_intra(rc, header_.width, header_.height, (1u << header_.depth_bits) - 1u, codes.data(),
+                   color.pixels.data());
+  VideoRecord r;
+  r.type = VideoRecordType::kExact;
+  r.frame_number = next_frame_;
+  r.camera = camera;
+  out.records.push_back(write_video_record(r, rc.finish()));
+  st.entropy_ms = ms_since(ec_start);
+  const size_t n = static_cast<size_t>(header_.width) * header_.height;
+  st.residual_fraction = 1.0;
+  st.residual_pixels = static_cast<uint32_t>(n);
+  out.rendered_fraction = 1.0;
+  out.exact = true;
+  out.hash = frame_hash(ref.color);
+  out.shown = ref.color;
+  out.built = std::move(ref.color);
+  preview_camera_ = camera;  // the client now warps from this exact frame
+  finish_stats(&out, header_.width, header_.height);
+  st.encode_ms = ms_since(start);
+  ++next_frame_;
+  return out;
+}
+
+}  // namespace ibrac

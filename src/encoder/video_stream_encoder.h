@@ -1,0 +1,87 @@
+// VideoStreamEncoder: the server side of the video transports (docs/video-stream.md). IBRAC
+// stays the accelerator: the Encoder runs unchanged (its reference policy, R_I from its own
+// lossless reference, R_M on the possible hits only) and the frame it built is what a real video
+// codec compresses (src/video/). The stream carries the codec's packets, the cameras, and the
+// depth of an IBRAC reference whenever the client's preview reference would otherwise be more
+// than `preview_spacing` degrees away from it. Every frame is also decoded here, as a client
+// decodes it, for the hash a client checks and for PSNR.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "base/camera.h"
+#include "base/image.h"
+#include "base/status.h"
+#include "decoder/video_stream.h"
+#include "encoder/encoder.h"
+#include "render/model_renderer.h"
+#include "video/video_decoder.h"
+#include "video/video_encoder.h"
+
+namespace ibrac {
+
+// Degrees (view_change_degrees) between the client's preview reference and a new IBRAC
+// reference beyond which the new reference's depth is sent; chosen by measurement
+// (docs/results.md, issue 8).
+inline constexpr double kDefaultPreviewSpacing = 15.0;
+
+struct VideoStreamConfig {
+  EncoderConfig ibrac;
+  video::VideoEncoderConfig video;  // width and height are the stream's
+  double preview_spacing = kDefaultPreviewSpacing;
+};
+
+struct VideoStreamFrame {
+  std::vector<std::vector<uint8_t>> records;  // in stream order: [preview depth], video (or exact)
+  FrameStats stats;  // of the IBRAC build (type I/P as IBRAC decided), bytes = sum of records
+  double rendered_fraction = 0;  // pixels R_M ray-cast for this frame / frame pixels
+  bool key = false;              // the video packet is a key frame
+  bool exact = false;            // an `exact` record (encode_rest), no video packet
+  bool preview_depth = false;    // the records start with a `preview depth` record
+  ColorImage built;              // the frame IBRAC built and gave to the video encoder
+  // What a client checks: for a video frame i420_hash of the native decode of its packet, for
+  // an exact frame frame_hash (base/hash.h) of its RGB8 pixels.
+  uint64_t hash = 0;
+  ColorImage shown;  // i420_to_rgb of that decode (exact frames: the render): what PSNR sees
+  double video_encode_ms = 0, video_decode_ms = 0;
+};
+
+class VideoStreamEncoder {
+ public:
+  static StatusOr<std::unique_ptr<VideoStreamEncoder>> create(
+      std::shared_ptr<const ModelRenderer> renderer, int width, int height,
+      VideoStreamConfig config);
+
+  const VideoSequenceHeader& header() const { return header_; }
+  std::vector<uint8_t> sequence_header() const;  // the IBRV header
+  // The WebCodecs codec string of this stream's packets (video::webcodecs_codec_string).
+  std::string codec_string() const;
+
+  // The next frame for `camera` (the stream's width and height); `key_frame` forces a video
+  // key frame now (as does a pending request_key_frame()).
+  StatusOr<VideoStreamFrame> encode(const Camera& camera, bool key_frame = false);
+  // At rest: R_M's full render as an `exact` record (lossless). The video encoder, the video
+  // decoder and IBRAC's reference are untouched; it becomes the client's preview reference.
+  StatusOr<VideoStreamFrame> encode_rest(const Camera& camera);
+  // The next encode() sends a key frame (a client joined or reported a decode error).
+  void request_key_frame() { key_requested_ = true; }
+
+ private:
+  VideoStreamEncoder() = default;
+
+  std::shared_ptr<const ModelRenderer> renderer_;
+  VideoStreamConfig config_;
+  VideoSequenceHeader header_;
+  std::unique_ptr<Encoder> ibrac_;
+  std::unique_ptr<video::VideoEncoder> video_encoder_;
+  std::unique_ptr<video::VideoDecoder> video_decoder_;
+  std::optional<Camera> preview_camera_;    // the camera of the client's preview reference
+  std::optional<uint32_t> last_reference_;  // IBRAC reference whose depth was considered
+  uint32_t next_frame_ = 0;
+  bool key_requested_ = false;
+};
+
+}  // namespace ibrac
