@@ -16,6 +16,9 @@ add_test(NAME conformance_vectors
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/vectors/check_vectors.sh $<TARGET_FILE:ibrac>
           ${CMAKE_CURRENT_SOURCE_DIR}/vectors)
 
+# `ibrac encode --transport av1|vp9|h264`, `decode`, `info` of video streams (issue 8).
+add_test(NAME cli_video COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_video_test.sh $<TARGET_FILE:ibrac>)
+
 # The web client and server (issue 4): tests/web/CMakeLists.txt.
 add_subdirectory(web)
 

@@ -50,10 +50,15 @@ Status run_decode_video(const std::vector<uint8_t>& file, const VideoDecodeJob& 
     std::fprintf(stderr, "ibrac: %s: %s\n", job.input.c_str(), s.message().c_str());
   const bool tty = isatty(fileno(stderr));
   std::vector<uint16_t> depth;
+  uint64_t expected_offset = kSequenceHeaderSize;
   for (size_t k = 0; k < index.records.size(); ++k) {
     const RecordSpan& span = index.records[k];
+    // Bytes skipped before this record (index damage) may have held a packet.
+    if (span.offset != expected_offset) decoder->packet_lost();
+    expected_offset = span.offset + span.bytes.size();
     VideoRecord rec;
     Status s = parse_video_record(span.bytes, span.offset, h, &rec);
+    if (!s.ok()) decoder->packet_lost();
     const std::string where =
         "frame " + std::to_string(rec.frame_number) + " at byte " + std::to_string(span.offset);
     const auto t0 = std::chrono::steady_clock::now();

@@ -74,6 +74,11 @@ StatusOr<std::unique_ptr<VideoDecoder>> VideoDecoder::create(Codec codec, int wi
   return d;
 }
 
+void VideoDecoder::packet_lost() {
+  need_key_ = true;
+  avcodec_flush_buffers(state_->ctx.get());
+}
+
 StatusOr<I420Image> VideoDecoder::decode(std::span<const uint8_t> bytes) {
   State& s = *state_;
   const char* name = codec_name(codec_);

@@ -24,6 +24,9 @@ class VideoDecoder {
   VideoDecoder& operator=(const VideoDecoder&) = delete;
 
   StatusOr<I420Image> decode(std::span<const uint8_t> packet);
+  // A packet was lost before it reached the decoder (a damaged record): later pictures would
+  // be predicted from one it never saw, so it refuses them until the next key frame.
+  void packet_lost();
 
  private:
   struct State;

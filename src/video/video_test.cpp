@@ -159,6 +159,12 @@ TEST_P(EachCodec, DamagedPacketIsAnErrorAndTheNextKeyFrameRecovers) {
   EXPECT_GT(psnr_rgb(to_rgb(*key), test_picture(kW, kH, 3)), 28.0);
   EXPECT_TRUE((*dec)->decode(packets[4].data).ok());
   EXPECT_FALSE((*dec)->decode({}).ok());
+  // A packet lost before the decoder (a damaged record): the same wait for a key frame.
+  auto again = VideoDecoder::create(GetParam(), kW, kH);
+  ASSERT_TRUE((*again)->decode(packets[0].data).ok());
+  (*again)->packet_lost();
+  EXPECT_FALSE((*again)->decode(packets[2].data).ok());
+  EXPECT_TRUE((*again)->decode(packets[3].data).ok());
 }
 
 TEST_P(EachCodec, SameInputSameBytesAndHashes) {

@@ -1,0 +1,82 @@
+#!/usr/bin/env bash
+# The video transports of `ibrac encode`, `decode` and `info` end to end (issue 8,
+# docs/video-stream.md): each transport encodes a short path, decode's hashes equal encode's,
+# info names the codec, ffprobe reads --video-out with every frame, --transport ibrac is
+# byte for byte the default stream, and damage and misuse give one line and the right exit code.
+set -u
+ibrac="$1"
+tmp="$(mktemp -d)"
+trap 'rm -rf "$tmp"' EXIT
+failures=0
+check() {  # check "what" command...
+  local what="$1"; shift
+  if "$@"; then echo "ok: $what"; else echo "FAIL: $what"; failures=$((failures + 1)); fi
+}
+common=(--scene builtin:volume --quality fast --size 64x48 --path orbit --frames 6)
+
+"$ibrac" encode "${common[@]}" -o "$tmp/default.ibrac" > /dev/null 2>&1
+"$ibrac" encode "${common[@]}" --transport ibrac -o "$tmp/ibrac.ibrac" > /dev/null 2>&1
+check "--transport ibrac is the default stream, byte for byte" cmp -s "$tmp/default.ibrac" "$tmp/ibrac.ibrac"
+"$ibrac" encode "${common[@]}" -o "$tmp/s.ibrac" --stats "$tmp/s.stats" > /dev/null 2>&1
+check "ibrac stats carry rendered_fraction" grep -q '"frame":1,"type":"P".*"rendered_fraction":0\.[0-9]*' "$tmp/s.stats"
+
+for t in av1 vp9 h264; do
+  case $t in h264) out=mp4 ;; vp9) out=ivf ;; *) out=webm ;; esac
+  "$ibrac" encode "${common[@]}" --transport $t --crf 30 -o "$tmp/$t.ibrv" --stats "$tmp/$t.stats" \
+    --hashes "$tmp/$t.enc" --video-out "$tmp/$t.$out" > "$tmp/$t.out" 2>&1
+  check "$t: encode exits 0" test $? -eq 0
+  check "$t: the summary counts bits per pixel and the rendered fraction" \
+    bash -c "grep -q '$t video stream, 6 frames' '$tmp/$t.out' && grep -q 'bits/pixel/frame, median rendered fraction' '$tmp/$t.out'"
+  check "$t: stats have one line per frame" test "$(wc -l < "$tmp/$t.stats")" -eq 6
+  check "$t: stats carry rendered_fraction, key and the video times" \
+    grep -q '"frame":0,"type":"I".*"rendered_fraction":1.000000.*"key":true.*"video_encode_ms":[0-9.]*,"video_decode_ms":[0-9.]*' "$tmp/$t.stats"
+  check "$t: P-frames ray-cast a fraction of the pixels" grep -q '"type":"P".*"rendered_fraction":0\.0.*"key":false' "$tmp/$t.stats"
+  "$ibrac" decode "$tmp/$t.ibrv" -o "$tmp/$t.frames" --hashes "$tmp/$t.dec" --stats "$tmp/$t.dstats" > /dev/null 2>&1
+  check "$t: decode exits 0" test $? -eq 0
+  check "$t: decoder hashes equal encoder hashes" cmp -s "$tmp/$t.enc" "$tmp/$t.dec"
+  check "$t: decode wrote 6 PNG files" test "$(ls "$tmp/$t.frames"/frame_*.png | wc -l)" -eq 6
+  check "$t: decode stats give video_decode_ms" grep -q '"frame":0,"type":"video".*"key":true,"video_decode_ms"' "$tmp/$t.dstats"
+  "$ibrac" info "$tmp/$t.ibrv" > "$tmp/$t.info" 2>&1
+  check "$t: info names the codec" grep -q "ibrac video stream version 1, 64x48, codec $t" "$tmp/$t.info"
+  check "$t: info lists 6 video records and the first reference's depth" \
+    bash -c "test \$(grep -cE '^ +[0-9]+ video ' '$tmp/$t.info') -eq 6 && grep -qE '^ +0 preview depth ' '$tmp/$t.info'"
+  frames=$(ffprobe -v error -count_frames -select_streams v:0 -show_entries stream=nb_read_frames -of csv=p=0 "$tmp/$t.$out")
+  check "$t: ffprobe reads all 6 frames of --video-out .$out" test "$frames" = "6"
+  space=$(ffprobe -v error -select_streams v:0 -show_entries stream=color_space,color_range -of csv=p=0 "$tmp/$t.$out")
+  check "$t: --video-out says BT.709 limited range" test "$space" = "tv,bt709"
+done
+
+# A damaged video packet: reported, the frames after it wait for a key frame, exit 1.
+python3 - "$tmp/av1.ibrv" "$tmp/damaged.ibrv" <<'PY'
+import struct, sys
+b = bytearray(open(sys.argv[1], 'rb').read())
+pos, recs = 80, []
+while pos < len(b):
+    recs.append((pos, b[pos + 4]))
+    pos += 4 + struct.unpack_from('<I', b, pos)[0]
+video = [p for p, t in recs if t == 3]
+b[video[2] + 130] ^= 0x40
+open(sys.argv[2], 'wb').write(b)
+PY
+"$ibrac" decode "$tmp/damaged.ibrv" -o "$tmp/damaged.frames" > /dev/null 2> "$tmp/damaged.err"
+code=$?
+check "damaged video record: decode exits 1" test $code -eq 1
+check "damaged video record: the error names the byte offset" grep -q "at byte [0-9]*: checksum mismatch" "$tmp/damaged.err"
+check "damaged video record: frames before it are written, later ones wait for a key frame" \
+  bash -c "test -f '$tmp/damaged.frames/frame_0001.png' && ! test -f '$tmp/damaged.frames/frame_0003.png'"
+
+# Misuse.
+"$ibrac" encode "${common[@]}" --crf 30 -o "$tmp/x.ibrac" > /dev/null 2> "$tmp/crf.err"
+check "--crf without a video transport: exit 2, one line" bash -c "test $? -eq 2 && test \$(wc -l < '$tmp/crf.err') -eq 1"
+"$ibrac" encode "${common[@]}" --transport hevc -o "$tmp/x.ibrac" > /dev/null 2>&1
+check "unknown transport: exit 2" test $? -eq 2
+"$ibrac" encode "${common[@]}" --transport h264 --video-out "$tmp/x.ivf" -o "$tmp/x.ibrv" > /dev/null 2> "$tmp/ivf.err"
+check "H.264 in .ivf: exit 2 naming the containers" bash -c "test $? -eq 2 && grep -q '.mp4' '$tmp/ivf.err'"
+"$ibrac" encode "${common[@]}" --transport h264 --size 63x48 -o "$tmp/x.ibrv" > /dev/null 2> "$tmp/odd.err"
+check "H.264 with an odd width: exit 2" test $? -eq 2
+head -c 60 "$tmp/vp9.ibrv" > "$tmp/short.ibrv"
+"$ibrac" info "$tmp/short.ibrv" > /dev/null 2> "$tmp/short.err"
+check "truncated video header: exit 1, one line" bash -c "test $? -eq 1 && test \$(wc -l < '$tmp/short.err') -eq 1 && grep -q truncated '$tmp/short.err'"
+
+if [ $failures -ne 0 ]; then echo "$failures check(s) failed"; exit 1; fi
+echo "all video CLI checks passed"
