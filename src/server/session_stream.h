@@ -63,6 +63,11 @@ StatusOr<std::unique_ptr<SessionStream>> create_session_stream(
     Transport transport, std::shared_ptr<const ModelRenderer> renderer, int width, int height,
     const EncoderConfig& config, const VideoSettings& video);
 
+// The video transports: IBRAC-built frames through VideoStreamEncoder (video_session_stream.cpp).
+StatusOr<std::unique_ptr<SessionStream>> create_video_stream(
+    Transport transport, std::shared_ptr<const ModelRenderer> renderer, int width, int height,
+    const EncoderConfig& config, const VideoSettings& video);
+
 // The IBRAC transport (the only one of protocol version 1), unchanged on the wire.
 StatusOr<std::unique_ptr<SessionStream>> create_ibrac_stream(
     std::shared_ptr<const ModelRenderer> renderer, int width, int height,

@@ -2,7 +2,7 @@
 // transport a client gets for what it offers, the keyframe request, and the rest frame. The
 // IBRAC transport is checked by decoding with the WebAssembly decoder; the video transports'
 // records are checked and taken apart by the same WebAssembly decoder (node has no WebCodecs:
-// the browser test decodes the packets).
+// tests/web/browser_video_test.js decodes the packets).
 'use strict';
 const assert = require('assert');
 const path = require('path');
@@ -72,6 +72,65 @@ async function ibracTransport(server) {
   s.close();
 }
 
+// A video transport: the stream names it and its codec string, the header is a video stream's,
+// the first frame is a key frame with the preview depth, a keyframe request is answered by a
+// key frame, the rest frame is an exact record whose pixels hash as the server says, and a
+// quality request starts a new stream at that CRF.
+async function videoTransport(server) {
+  const dec = await h.loadDecoder(a.site);
+  const c = await rawClient(server.wsUrl + '?decoders=av1,vp9,h264');
+  const first = await h.waitFor(() => framesOf(c)[0], 'first video frame');
+  const st = streamOf(c);
+  assert.strictEqual(st.transport, 'av1');
+  assert.match(st.codec, /^av01\./);
+  assert.ok(st.crf >= 0, 'the stream names its CRF: ' + st.crf);
+  const header = c.msgs[c.msgs.indexOf(st) + 1];
+  assert.strictEqual(header.length, 80);
+  assert.strictEqual(String.fromCharCode(...header.slice(0, 4)), 'IBRV');
+  dec.setVideoHeader(header, st.tolerance);
+  const check = ([msg, bytes]) => {
+    assert.strictEqual(msg.bytes, bytes.length);
+    const r = dec.videoMessage(bytes);
+    assert.strictEqual(r.kind, msg.kind === 'exact' ? 'exact' : 'video');
+    assert.strictEqual(r.frame, msg.frame);
+    if (r.kind === 'video') {
+      assert.strictEqual(r.key, msg.key);
+      assert.strictEqual(r.hasDepth, msg.depth_bytes > 0);
+      assert.ok(r.payload.length > 0 && r.payload.length < bytes.length);
+    } else {
+      assert.strictEqual(r.hash, msg.hash, 'the exact frame decodes to the server\'s hash');
+    }
+    return r;
+  };
+  assert.strictEqual(first[0].kind, 'video');
+  assert.ok(first[0].key, 'a joining client starts at a key frame');
+  assert.ok(first[0].depth_bytes > 0, 'with the depth for its previews');
+  assert.match(first[0].hash, /^[0-9a-f]{16}$/);
+  check(first);
+  const def = st.default_view;
+  const send = (o) => { const id = ++c.nextId; c.send({ ...o, id }); return id; };
+  c.nextId = 100;
+  const cam = send({ type: 'camera', ...def, azimuth: 3, target: [...def.target] });
+  const delta = await h.waitFor(() => framesOf(c).find(([m]) => m.id === cam && m.kind === 'video'), 'delta frame');
+  assert.strictEqual(delta[0].key, false);
+  check(delta);
+  const rest = await h.waitFor(() => framesOf(c).find(([m]) => m.id === cam && m.kind === 'exact'), 'rest frame');
+  assert.strictEqual(rest[0].rendered_fraction, 1);
+  check(rest);
+  const kid = send({ type: 'keyframe' });
+  const key = await h.waitFor(() => framesOf(c).find(([m]) => m.id === kid), 'keyframe answer');
+  assert.strictEqual(key[0].kind, 'video');
+  assert.strictEqual(key[0].key, true);
+  check(key);
+  const qid = send({ type: 'quality', crf: 45 });
+  await h.waitFor(() => framesOf(c).find(([m]) => m.id === qid), 'quality answer');
+  const restarted = c.msgs.filter((m) => m.type === 'stream').pop();
+  assert.strictEqual(restarted.id, qid);
+  assert.strictEqual(restarted.crf, 45);
+  assert.ok(framesOf(c).find(([m]) => m.id === qid)[0].key, 'a new stream starts at a key frame');
+  c.ws.close();
+}
+
 async function offers(server, query, want) {
   const c = await rawClient(server.wsUrl + query);
   await h.waitFor(() => framesOf(c)[0], 'first frame for ' + query);
@@ -87,14 +146,25 @@ h.run('web_transport', 80000, async () => {
     await ibracTransport(server);
     await offers(server, '?decoders=', 'ibrac');
     await offers(server, '?decoders=hevc', 'ibrac');
+    await videoTransport(server);
+    assert.match((await offers(server, '?decoders=hevc,vp9', 'vp9')).codec, /^vp09\./);
+    assert.match((await offers(server, '?decoders=h264', 'h264')).codec, /^avc1\./);
   } finally {
     assert.strictEqual(await server.stop(), 0);
   }
-  // --transport ibrac: whatever the client decodes, the IBRAC stream.
+  // --transport ibrac: whatever the client decodes, the IBRAC stream; --transport vp9: only
+  // that codec, else the IBRAC stream.
   const only = await h.startServer(a.ibrac, ['--size', W + 'x' + H, '--quality', 'fast', '--transport', 'ibrac']);
   try {
     await offers(only, '?decoders=av1,vp9,h264', 'ibrac');
   } finally {
     await only.stop();
+  }
+  const vp9 = await h.startServer(a.ibrac, ['--size', W + 'x' + H, '--quality', 'fast', '--transport', 'vp9']);
+  try {
+    await offers(vp9, '?decoders=av1', 'ibrac');
+    await offers(vp9, '?decoders=av1,vp9', 'vp9');
+  } finally {
+    await vp9.stop();
   }
 });

@@ -9,7 +9,9 @@ set(IBRAC_WASM_EXPORTS
   _malloc _free _ibrac_create _ibrac_destroy _ibrac_input _ibrac_set_header _ibrac_decode
   _ibrac_preview _ibrac_error _ibrac_width _ibrac_height _ibrac_tolerance _ibrac_rgba
   _ibrac_frame_hash _ibrac_frame_number _ibrac_frame_type _ibrac_residual_pixels
-  _ibrac_frame_camera)
+  _ibrac_frame_camera _ibrac_video_set_header _ibrac_video_message _ibrac_video_picture
+  _ibrac_video_kind _ibrac_video_key _ibrac_video_has_depth _ibrac_video_payload
+  _ibrac_video_payload_size)
 list(JOIN IBRAC_WASM_EXPORTS "," IBRAC_WASM_EXPORTS_CSV)
 target_compile_options(ibrac_decoder_wasm PRIVATE -O2)
 target_compile_options(ibrac_decoder PRIVATE -O2)

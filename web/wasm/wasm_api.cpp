@@ -7,16 +7,27 @@
 // valid until the next call on the same decoder: the decoded frame as RGBA (alpha 255, ready
 // for ImageData), its number, type, camera and FNV-1a hash (base/hash.h), or a one-line error.
 // Status codes are ibrac::StatusCode values; 0 is success.
+//
+// The video transports (docs/video-stream.md) use the same handle: ibrac_video_set_header takes
+// an "IBRV" header, ibrac_video_message one binary message of records (checked, split, the
+// `exact` and `preview depth` ones decoded; the `video` packet's place is returned for
+// WebCodecs), ibrac_video_picture the RGBA of a decoded picture that came with depth. The
+// preview then warps the preview reference: that picture with its depth, or the last exact
+// frame.
 #include <emscripten/emscripten.h>
 
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <cstring>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "base/check.h"
 #include "base/hash.h"
 #include "decoder/decoder.h"
+#include "decoder/video_stream.h"
 
 namespace {
 
@@ -28,6 +39,20 @@ struct WasmDecoder {
   std::vector<uint8_t> rgba;
   std::string hash;
   std::string error;
+  // Video transports.
+  std::optional<ibrac::VideoSequenceHeader> video;
+  double video_tolerance = 0.05;
+  std::optional<ibrac::Reference> preview_reference;
+  int video_kind = 0;  // of the last message: 1 exact, 3 video
+  bool video_key = false;
+  bool video_has_depth = false;
+  uint32_t payload_offset = 0, payload_size = 0;
+  struct PendingDepth {
+    uint32_t frame_number = 0;
+    ibrac::Camera camera;
+    std::vector<uint16_t> codes;
+  };
+  std::optional<PendingDepth> pending_depth;  // waits for its picture (ibrac_video_picture)
 };
 
 void to_rgba(const ibrac::ColorImage& img, std::vector<uint8_t>* out) {
@@ -45,6 +70,103 @@ void to_rgba(const ibrac::ColorImage& img, std::vector<uint8_t>* out) {
 int fail(WasmDecoder* d, const ibrac::Status& s) {
   d->error = s.message();
   return static_cast<int>(s.code());
+}
+
+// A preview reference from colour and depth codes (the stream's mapping). Background pixels
+// of a lossy picture are not exactly the background colour; where the depth says nothing is
+// there and the colour is within a few levels of it, they are taken as background, so that
+// R_I does not mistake codec noise for translucent matter.
+void set_preview_reference(WasmDecoder* d, const ibrac::Camera& camera, ibrac::ColorImage color,
+                           std::vector<uint16_t> codes, uint32_t frame_number) {
+  const ibrac::VideoSequenceHeader& v = *d->video;
+  IBRAC_CHECK(codes.size() == color.pixels.size());
+  constexpr int kBackgroundSlack = 8;
+  for (size_t i = 0; i < codes.size(); ++i) {
+    ibrac::Rgb8& c = color.pixels[i];
+    const ibrac::Rgb8& bg = v.background;
+    if (codes[i] == 0 && std::abs(c.r - bg.r) <= kBackgroundSlack &&
+        std::abs(c.g - bg.g) <= kBackgroundSlack && std::abs(c.b - bg.b) <= kBackgroundSlack)
+      c = bg;
+  }
+  ibrac::Reference ref;
+  ref.frame_number = frame_number;
+  ref.camera = camera;
+  ref.camera.width = v.width;
+  ref.camera.height = v.height;
+  ref.color = std::move(color);
+  ref.depth_code = std::move(codes);
+  ibrac::finish_reference(v.bounds, v.background, v.depth_bits, &ref);
+  d->preview_reference = std::move(ref);
+}
+
+// One binary message of a video stream: [preview depth] video, or exact (protocol.md 3.3).
+ibrac::Status video_message(WasmDecoder* d, uint32_t n) {
+  const ibrac::VideoSequenceHeader& v = *d->video;
+  const uint8_t* base = d->input.data();
+  d->video_kind = 0;
+  d->video_key = false;
+  d->video_has_depth = false;
+  std::optional<WasmDecoder::PendingDepth> depth;
+  uint32_t pos = 0;
+  while (pos < n) {
+    const uint64_t at = d->offset + pos;
+    if (d->video_kind != 0)
+      return ibrac::corrupt("record at byte " + std::to_string(at) +
+                            " follows the frame's video or exact record");
+    if (n - pos < 4)
+      return ibrac::corrupt("record at byte " + std::to_string(at) + " is cut short");
+    const uint64_t size = uint64_t{base[pos]} | uint64_t{base[pos + 1]} << 8 |
+                          uint64_t{base[pos + 2]} << 16 | uint64_t{base[pos + 3]} << 24;
+    if (size + 4 > n - pos)
+      return ibrac::corrupt("record at byte " + std::to_string(at) + " claims " +
+                            std::to_string(size + 4) + " bytes, the message has " +
+                            std::to_string(n - pos));
+    const std::span<const uint8_t> bytes(base + pos, static_cast<size_t>(size + 4));
+    ibrac::VideoRecord rec;
+    IBRAC_RETURN_IF_ERROR(ibrac::parse_video_record(bytes, at, v, &rec));
+    const std::string where =
+        "frame " + std::to_string(rec.frame_number) + " at byte " + std::to_string(at);
+    switch (rec.type) {
+      case ibrac::VideoRecordType::kPreviewDepth: {
+        if (depth) return ibrac::corrupt(where + ": a second preview depth record");
+        WasmDecoder::PendingDepth p;
+        p.frame_number = rec.frame_number;
+        p.camera = rec.camera;
+        IBRAC_RETURN_IF_ERROR(ibrac::decode_preview_depth(v, rec.payload, where, &p.codes));
+        depth = std::move(p);
+        break;
+      }
+      case ibrac::VideoRecordType::kVideo:
+        if (depth && depth->frame_number != rec.frame_number)
+          return ibrac::corrupt(where + ": the preview depth before it is for frame " +
+                                std::to_string(depth->frame_number));
+        d->video_kind = 3;
+        d->video_key = rec.key;
+        d->payload_offset = static_cast<uint32_t>(rec.payload.data() - base);
+        d->payload_size = static_cast<uint32_t>(rec.payload.size());
+        break;
+      case ibrac::VideoRecordType::kExact: {
+        if (depth) return ibrac::corrupt(where + ": an exact record after a preview depth");
+        ibrac::ColorImage color;
+        std::vector<uint16_t> codes;
+        IBRAC_RETURN_IF_ERROR(ibrac::decode_exact_frame(v, rec.payload, where, &color, &codes));
+        to_rgba(color, &d->rgba);
+        d->hash = ibrac::hex64(ibrac::frame_hash(color));
+        set_preview_reference(d, rec.camera, std::move(color), std::move(codes), rec.frame_number);
+        d->video_kind = 1;
+        break;
+      }
+    }
+    d->frame.frame_number = rec.frame_number;
+    d->frame.camera = rec.camera;
+    pos += static_cast<uint32_t>(size + 4);
+  }
+  if (d->video_kind == 0)
+    return ibrac::corrupt("message at byte " + std::to_string(d->offset) +
+                          " has no video or exact record");
+  d->video_has_depth = depth.has_value();
+  if (depth) d->pending_depth = std::move(depth);
+  return ibrac::Status::Ok();
 }
 
 }  // namespace
@@ -71,6 +193,9 @@ EMSCRIPTEN_KEEPALIVE int ibrac_set_header(WasmDecoder* d, uint32_t n) {
   if (n > d->input.size())
     return fail(d, ibrac::invalid_argument("header larger than the input buffer"));
   d->error.clear();
+  d->video.reset();
+  d->preview_reference.reset();
+  d->pending_depth.reset();
   const ibrac::Status s = d->decoder.set_sequence_header({d->input.data(), n});
   if (!s.ok()) return fail(d, s.with_context("sequence header"));
   d->offset = n;
@@ -91,6 +216,86 @@ EMSCRIPTEN_KEEPALIVE int ibrac_decode(WasmDecoder* d, uint32_t n) {
   return 0;
 }
 
+// A video stream's header; `tolerance` is R_I's for previews (the stream message's).
+EMSCRIPTEN_KEEPALIVE int ibrac_video_set_header(WasmDecoder* d, uint32_t n, double tolerance) {
+  if (n > d->input.size())
+    return fail(d, ibrac::invalid_argument("header larger than the input buffer"));
+  d->error.clear();
+  d->decoder = ibrac::Decoder{ibrac::DecoderOptions{1}};
+  d->video.reset();
+  d->preview_reference.reset();
+  d->pending_depth.reset();
+  d->frame = {};
+  ibrac::VideoSequenceHeader h;
+  const ibrac::Status s = ibrac::parse_video_sequence_header({d->input.data(), n}, &h);
+  if (!s.ok()) return fail(d, s.with_context("video sequence header"));
+  const uint64_t pixels = static_cast<uint64_t>(h.width) * static_cast<uint64_t>(h.height);
+  if (pixels > ibrac::kDefaultMaxDecodePixels)
+    return fail(d, ibrac::limit_exceeded("video sequence header: " + std::to_string(h.width) + "x" +
+                                         std::to_string(h.height) +
+                                         " is more pixels than this decoder holds"));
+  if (!(tolerance > 0 && tolerance <= 1)) tolerance = 0.05;
+  d->video = h;
+  d->video_tolerance = tolerance;
+  d->offset = n;
+  return 0;
+}
+
+EMSCRIPTEN_KEEPALIVE int ibrac_video_message(WasmDecoder* d, uint32_t n) {
+  if (n > d->input.size())
+    return fail(d, ibrac::invalid_argument("message larger than the input buffer"));
+  d->error.clear();
+  if (!d->video) return fail(d, ibrac::invalid_argument("video message before the header"));
+  const ibrac::Status s = video_message(d, n);
+  d->offset += n;
+  if (!s.ok()) {
+    d->video_kind = 0;
+    return fail(d, s);
+  }
+  return 0;
+}
+
+// The decoded picture (RGBA, width x height, in the input buffer) of `frame`: with the depth
+// that came with it, the new preview reference.
+EMSCRIPTEN_KEEPALIVE int ibrac_video_picture(WasmDecoder* d, uint32_t frame, uint32_t n) {
+  d->error.clear();
+  if (!d->video) return fail(d, ibrac::invalid_argument("picture before the header"));
+  const ibrac::VideoSequenceHeader& v = *d->video;
+  const uint64_t want = static_cast<uint64_t>(v.width) * v.height * 4;
+  if (n != want || n > d->input.size())
+    return fail(d, ibrac::invalid_argument("picture of " + std::to_string(n) + " bytes, want " +
+                                           std::to_string(want)));
+  if (!d->pending_depth || d->pending_depth->frame_number != frame)
+    return fail(d, ibrac::invalid_argument("picture of frame " + std::to_string(frame) +
+                                           " came with no preview depth"));
+  ibrac::ColorImage color(v.width, v.height);
+  const uint8_t* p = d->input.data();
+  for (ibrac::Rgb8& c : color.pixels) {
+    c = {p[0], p[1], p[2]};
+    p += 4;
+  }
+  WasmDecoder::PendingDepth depth = std::move(*d->pending_depth);
+  d->pending_depth.reset();
+  set_preview_reference(d, depth.camera, std::move(color), std::move(depth.codes), frame);
+  return 0;
+}
+
+EMSCRIPTEN_KEEPALIVE int ibrac_video_kind(WasmDecoder* d) {
+  return d->video_kind;
+}
+EMSCRIPTEN_KEEPALIVE int ibrac_video_key(WasmDecoder* d) {
+  return d->video_key ? 1 : 0;
+}
+EMSCRIPTEN_KEEPALIVE int ibrac_video_has_depth(WasmDecoder* d) {
+  return d->video_has_depth ? 1 : 0;
+}
+EMSCRIPTEN_KEEPALIVE uint8_t* ibrac_video_payload(WasmDecoder* d) {
+  return d->input.data() + d->payload_offset;
+}
+EMSCRIPTEN_KEEPALIVE uint32_t ibrac_video_payload_size(WasmDecoder* d) {
+  return d->payload_size;
+}
+
 // The immediate estimate for a camera (Decoder::preview), given as the 13 numbers of
 // base/camera.h; the result replaces the RGBA buffer (the frame's hash stays that of the last
 // decoded frame).
@@ -98,7 +303,7 @@ EMSCRIPTEN_KEEPALIVE int ibrac_preview(WasmDecoder* d, double px, double py, dou
                                        double ry, double rz, double ux, double uy, double uz,
                                        double fx, double fy, double fz, double focal) {
   d->error.clear();
-  if (!d->decoder.has_header())
+  if (!d->decoder.has_header() && !d->video)
     return fail(d, ibrac::invalid_argument("preview before the sequence header"));
   const double numbers[] = {px, py, pz, rx, ry, rz, ux, uy, uz, fx, fy, fz, focal};
   for (double v : numbers)
@@ -107,15 +312,24 @@ EMSCRIPTEN_KEEPALIVE int ibrac_preview(WasmDecoder* d, double px, double py, dou
   if (!(focal > 0))
     return fail(d, ibrac::invalid_argument("preview camera focal must be positive"));
   ibrac::Camera c;
-  c.width = d->decoder.header().width;
-  c.height = d->decoder.header().height;
+  c.width = d->video ? d->video->width : d->decoder.header().width;
+  c.height = d->video ? d->video->height : d->decoder.header().height;
   c.position = {px, py, pz};
   c.right = {rx, ry, rz};
   c.up = {ux, uy, uz};
   c.forward = {fx, fy, fz};
   c.focal = focal;
   ibrac::ColorImage img;
-  const ibrac::Status s = d->decoder.preview(c, &img);
+  ibrac::Status s = ibrac::Status::Ok();
+  if (d->video) {
+    if (!d->preview_reference)
+      return fail(d, ibrac::invalid_argument("preview before the first preview reference"));
+    const ibrac::VideoSequenceHeader& v = *d->video;
+    const ibrac::WalkParams params{v.bounds, d->video_tolerance, v.background, v.depth_bits};
+    s = ibrac::preview_from_reference(*d->preview_reference, params, c, 1, &img);
+  } else {
+    s = d->decoder.preview(c, &img);
+  }
   if (!s.ok()) return fail(d, s);
   to_rgba(img, &d->rgba);
   return 0;
@@ -125,9 +339,11 @@ EMSCRIPTEN_KEEPALIVE const char* ibrac_error(WasmDecoder* d) {
   return d->error.c_str();
 }
 EMSCRIPTEN_KEEPALIVE int ibrac_width(WasmDecoder* d) {
+  if (d->video) return d->video->width;
   return d->decoder.has_header() ? d->decoder.header().width : 0;
 }
 EMSCRIPTEN_KEEPALIVE int ibrac_height(WasmDecoder* d) {
+  if (d->video) return d->video->height;
   return d->decoder.has_header() ? d->decoder.header().height : 0;
 }
 EMSCRIPTEN_KEEPALIVE double ibrac_tolerance(WasmDecoder* d) {

@@ -1,0 +1,97 @@
+// The video transports (docs/protocol.md 2.1): IBRAC builds each frame,
+// VideoStreamEncoder compresses it and writes the records of
+// docs/video-stream.md; this adapter only puts a frame's records into one
+// binary message and names what the client will show.
+#include "base/hash.h"
+#include "encoder/video_stream_encoder.h"
+#include "server/session_stream.h"
+#include "video/video_codec.h"
+#include "video/video_encoder.h"
+
+namespace ibrac::server {
+namespace {
+
+video::Codec codec_of(Transport t) {
+  switch (t) {
+    case Transport::kVp9:
+      return video::Codec::kVp9;
+    case Transport::kH264:
+      return video::Codec::kH264;
+    default:
+      return video::Codec::kAv1;
+  }
+}
+
+class VideoStream final : public SessionStream {
+ public:
+  VideoStream(std::unique_ptr<VideoStreamEncoder> encoder, Transport transport, std::string codec,
+              Aabb bounds, int crf)
+      : encoder_(std::move(encoder)),
+        transport_(transport),
+        codec_(std::move(codec)),
+        bounds_(bounds),
+        crf_(crf) {}
+
+  Transport transport() const override { return transport_; }
+  std::string codec_string() const override { return codec_; }
+  std::vector<uint8_t> sequence_header() const override { return encoder_->sequence_header(); }
+  Aabb bounds() const override { return bounds_; }
+  int crf() const override { return crf_; }
+
+  StatusOr<SessionFrame> encode(const Camera& camera) override {
+    StatusOr<VideoStreamFrame> f = encoder_->encode(camera);
+    if (!f.ok()) return f.status();
+    return to_session_frame(std::move(*f), FrameKind::kVideo);
+  }
+  StatusOr<SessionFrame> encode_rest(const Camera& camera) override {
+    StatusOr<VideoStreamFrame> f = encoder_->encode_rest(camera);
+    if (!f.ok()) return f.status();
+    return to_session_frame(std::move(*f), FrameKind::kExact);
+  }
+  void request_key_frame() override { encoder_->request_key_frame(); }
+
+ private:
+  static SessionFrame to_session_frame(VideoStreamFrame f, FrameKind kind) {
+    SessionFrame s;
+    for (const std::vector<uint8_t>& r : f.records)
+      s.bytes.insert(s.bytes.end(), r.begin(), r.end());
+    s.stats = f.stats;
+    s.hash = hex64(f.hash);
+    s.kind = kind;
+    s.key = f.key;
+    s.rendered_fraction = f.rendered_fraction;
+    s.depth_bytes = f.preview_depth ? f.records.front().size() : 0;
+    s.video_encode_ms = f.video_encode_ms;
+    return s;
+  }
+
+  std::unique_ptr<VideoStreamEncoder> encoder_;
+  Transport transport_;
+  std::string codec_;
+  Aabb bounds_;
+  int crf_;
+};
+
+}  // namespace
+
+StatusOr<std::unique_ptr<SessionStream>> create_video_stream(
+    Transport transport, std::shared_ptr<const ModelRenderer> renderer, int width, int height,
+    const EncoderConfig& config, const VideoSettings& settings) {
+  VideoStreamConfig c;
+  c.ibrac = config;
+  c.video.codec = codec_of(transport);
+  c.video.width = width;
+  c.video.height = height;
+  c.video.crf = settings.crf;
+  c.video.max_bitrate = settings.max_bitrate;
+  IBRAC_ASSIGN_OR_RETURN(
+      std::unique_ptr<VideoStreamEncoder> encoder,
+      VideoStreamEncoder::create(std::move(renderer), width, height, std::move(c)));
+  std::string codec = encoder->codec_string();
+  const Aabb bounds = encoder->header().bounds;
+  return std::unique_ptr<SessionStream>(
+      new VideoStream(std::move(encoder), transport, std::move(codec), bounds,
+                      settings.crf >= 0 ? settings.crf : video::default_crf(codec_of(transport))));
+}
+
+}  // namespace ibrac::server
