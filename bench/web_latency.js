@@ -9,9 +9,12 @@
 //
 //   node bench/web_latency.js --ibrac build/bin/ibrac [--scene builtin:volume] [--size 512x512]
 //        [--steps 40] [--step 2] [--quality high] [--csv bench/results/web_latency.csv]
-//        [--transport ibrac|av1|vp9|h264] [--extra "--derived-references"]
+//        [--transport ibrac|av1|vp9|h264] [--rest-ms 0] [--extra "--derived-references"]
 // --transport (default ibrac, the figures before protocol 2) is serve's; a video transport's
 // decode time is the Worker's (WebCodecs and the plane hash), and its bytes count every record.
+// --rest-ms (default 0: off) is serve's too: this benchmark's steps are paced by its own
+// measurements, so with rest frames on, a step would often wait for the full render of the
+// rest frame before it, which is not what dragging costs.
 'use strict';
 const fs = require('fs');
 const os = require('os');
@@ -20,7 +23,7 @@ const h = require('../tests/web/harness');
 
 const opts = Object.assign({
   scene: 'builtin:volume', size: '512x512', steps: '40', step: '2', quality: 'high',
-  csv: path.join(__dirname, 'results', 'web_latency.csv'), extra: '', transport: 'ibrac',
+  csv: path.join(__dirname, 'results', 'web_latency.csv'), extra: '', transport: 'ibrac', 'rest-ms': '0',
 }, h.args());
 if (!opts.ibrac) {
   console.error('usage: node bench/web_latency.js --ibrac PATH [--scene S] [--size WxH] [--steps N] [--step DEG]');
@@ -42,9 +45,11 @@ h.run('web_latency', 30 * 60 * 1000, async () => {
   const steps = +opts.steps, stepDeg = +opts.step;
   const extra = opts.extra ? opts.extra.split(' ').filter(Boolean) : [];
   // The CSV's `extra` column names a video transport (ibrac rows stay as they were).
-  const label = (opts.transport !== 'ibrac' ? ['--transport', opts.transport] : []).concat(extra);
+  const label = (opts.transport !== 'ibrac' ? ['--transport', opts.transport] : [])
+    .concat(opts['rest-ms'] !== '0' ? ['--rest-ms', opts['rest-ms']] : []).concat(extra);
   const server = await h.startServer(opts.ibrac, ['--scene', opts.scene, '--size', opts.size,
                                                   '--quality', opts.quality, '--transport', opts.transport,
+                                                  '--rest-ms', opts['rest-ms'],
                                                   ...extra]);
   const profile = fs.mkdtempSync(path.join(os.tmpdir(), 'ibrac-bench-'));
   const context = await chromium.launchPersistentContext(profile, {

@@ -414,6 +414,12 @@
         return c;
       };
       st.video = new IbracVideoSource(new IbracFrameDecoder(st.decoder.m), new Worker('video_worker.js'), makeCanvas);
+      st.video.onFatal = (message) => {
+        // Offer no video codec from now on: the reconnect gets the IBRAC stream.
+        console.warn('ibrac: ' + message + '; switching to the IBRAC stream');
+        st.decodable = [];
+        if (st.session) st.session.close();
+      };
     }
     return st.video;
   }

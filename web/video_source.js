@@ -25,6 +25,7 @@
       this.showing = 'none';     // what draw() draws: 'video' (this.frame) or 'rgba' (wasm)
       this.damageNext = false;   // tests: flip bits of the next codec packet
       this.scratch = null;
+      this.onFatal = null;       // (message): this browser cannot decode the stream at all
       worker.onmessage = (ev) => this._onWorker(ev.data);
     }
 
@@ -63,6 +64,8 @@
       const w = this.waiting.get(m.token);
       if (!w) {
         if (m.frame) m.frame.close();
+        // configure() failed although isConfigSupported said yes: no packet can be decoded.
+        if (m.type === 'error' && m.token === null && this.onFatal) this.onFatal(m.message);
         return;
       }
       this.waiting.delete(m.token);

@@ -121,10 +121,19 @@
         outputChain = outputChain.then(() => deliver(frame, p));
       },
       error: (e) => {
+        const message = 'video decoder: ' + (e && e.message ? e.message : String(e));
+        if (e && e.name === 'NotSupportedError') {
+          // Not a damaged packet (that is an EncodingError): this configuration cannot decode
+          // at all, here. Reopening would
+          // fail the same way; the page falls back to the IBRAC stream.
+          config = null;
+          outputChain = outputChain.then(() => { failPending(message); fail(null, message); });
+          return;
+        }
         // The decoder is closed now: answer what is in flight, start a new one that waits for
         // a key frame (the page asks the server for one).
         outputChain = outputChain.then(() => {
-          failPending('video decoder: ' + (e && e.message ? e.message : String(e)));
+          failPending(message);
           open();
         });
       },

@@ -29,7 +29,10 @@ add_test(NAME web_browser_e2e
           --out ${web_out}/browser_e2e)
 set_tests_properties(web_client_unit web_wasm_decode web_wasm_vectors web_two_clients web_bad_input
   web_transport PROPERTIES TIMEOUT 90)
-add_test(NAME web_browser_video_av1
-  COMMAND ${IBRAC_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/browser_video_test.js ${web_args}
-          --codec av1 --out ${web_out}/browser_video_av1)
-set_tests_properties(web_browser_e2e web_browser_video_av1 PROPERTIES TIMEOUT 150)
+foreach(codec av1 vp9 h264)
+  add_test(NAME web_browser_video_${codec}
+    COMMAND ${IBRAC_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/browser_video_test.js ${web_args}
+            --codec ${codec} --out ${web_out}/browser_video_${codec})
+  set_tests_properties(web_browser_video_${codec} PROPERTIES TIMEOUT 150)
+endforeach()
+set_tests_properties(web_browser_e2e PROPERTIES TIMEOUT 150)

@@ -95,20 +95,35 @@ h.run('web_browser_video_' + codec, 140000, async () => {
     const view = (await page.evaluate(() => window.ibrac.state())).view;
     await page.evaluate(() => window.ibrac.damageNextPacket());
     await page.evaluate((v) => window.ibrac.requestView({ ...v, azimuth: v.azimuth + 5 }), view);
+    // The answer may be the damaged picture itself (H.264 conceals): wait for the key frame.
+    let after = [], recoveredAt = -1;
+    for (const t0 = Date.now(); recoveredAt < 0 && Date.now() - t0 < 20000; await h.sleep(50)) {
+      after = (await page.evaluate(() => window.ibrac.log)).slice(before);
+      recoveredAt = after.findIndex((f) => f.kind === 'video' && f.key && f.hash === f.serverHash);
+    }
     const errors = await page.evaluate(() => window.ibrac.errors());
-    assert.ok(errors.length >= 1 && /video decoder/.test(errors[0]), 'the damage was reported: ' + errors);
-    log = await page.evaluate(() => window.ibrac.log);
-    const recovered = log.slice(before).find((f) => f.kind === 'video' && f.key);
-    assert.ok(recovered, 'a fresh key frame came after the damage');
+    assert.ok(recoveredAt >= 0, 'a fresh key frame came after the damage: ' +
+              JSON.stringify(after.map((f) => [f.frame, f.kind, f.key, f.hash === f.serverHash])));
+    // H.264 decoders conceal damage instead of failing: the damaged picture decodes, its hash
+    // differs from the server's, and that is what makes the page ask for a key frame. Those
+    // pictures (before the key frame only) are left out of the bit-exact check below.
+    const concealed = codec === 'h264'
+      ? after.slice(0, recoveredAt).filter((f) => f.hash !== f.serverHash).map((f) => f.frame) : [];
+    if (codec === 'h264') assert.ok(errors.length >= 1 || concealed.length >= 1, 'the damage was noticed');
+    else assert.ok(errors.length >= 1 && /video decoder/.test(errors[0]), 'the damage was reported: ' + errors);
     for (let i = 1; i <= 3; ++i) {
       const r = await page.evaluate((v) => window.ibrac.requestView(v), { ...view, azimuth: view.azimuth + 5 + 3 * i });
       assert.ok(r.latencyMs >= 0, 'the page answers after the damage');
     }
     log = await page.evaluate(() => window.ibrac.log);
-    for (const f of log) assert.strictEqual(f.hash, f.serverHash, 'frame ' + f.frame + ' (' + f.kind + '): browser vs server hash');
+    for (const f of log) {
+      if (concealed.includes(f.frame)) continue;
+      assert.strictEqual(f.hash, f.serverHash, 'frame ' + f.frame + ' (' + f.kind + '): browser vs server hash');
+    }
     assert.deepStrictEqual(problems, []);
     const kinds = log.map((f) => (f.kind === 'exact' ? 'E' : f.key ? 'K' : 'v')).join('');
-    console.log(log.length + ' frames (' + kinds + ') in ' + codec + ', every decoded picture bit-exact with the server; ' +
+    console.log(log.length + ' frames (' + kinds + ') in ' + codec + ', every decoded picture bit-exact with the server' +
+                (concealed.length ? ' but the ' + concealed.length + ' concealed after the damage' : '') + '; ' +
                 'screenshot ' + path.join(a.out, 'page.png'));
   } finally {
     await context.close();
