@@ -52,6 +52,12 @@ Status run_serve(const ServeCli& cli) {
       return invalid_argument(std::string("--transport: ") + server::transport_name(t) +
                               " is not available in this build");
   }
+  if (cli.crf > 51) {
+    // H.264's scale ends at 51: asked for by name that is an error; auto leaves h264 out.
+    if (cli.transport == "h264")
+      return invalid_argument("--crf: h264 takes 0..51, got " + std::to_string(cli.crf));
+    std::erase(options.transports, server::Transport::kH264);
+  }
   options.video.crf = cli.crf;
   options.video.max_bitrate = cli.max_bitrate;
   options.rest_ms = cli.rest_ms;
@@ -138,7 +144,8 @@ const bool registered = register_command(
        sub->add_option("--crf", cli->crf,
                        wrap_help("Video transports: constant quality on the codec's own scale "
                                  "(as ffmpeg names it: 0..63 for av1 and vp9, 0..51 for "
-                                 "h264; lower is better). Default: the codec's"))
+                                 "h264, which auto then leaves out above 51; lower is "
+                                 "better). Default: the codec's"))
            ->type_name("N")
            ->check(CLI::Range(0, 63))
            ->group(video);
