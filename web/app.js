@@ -105,9 +105,17 @@
 
   const fmtMs = (ms) => (ms < 10 ? ms.toFixed(2) : ms < 100 ? ms.toFixed(1) : ms.toFixed(0)) + ' ms';
 
+  // What the plot and the Type row call a frame: IBRAC's I/P, or in a video transport the
+  // packet's key/delta (an IBRAC reference there is not a key frame) and exact rest frames.
+  const frameClass = (msg) => (msg.kind === 'video' ? (msg.key ? 'I' : 'P') : msg.frame_type);
+  const frameLabel = (msg) => (msg.kind === 'video' ? (msg.key ? 'key' : 'delta')
+    : msg.kind === 'exact' && IbracTransport.isVideo(st.stream) ? 'exact' : msg.frame_type);
+
   function showFrame(msg, info) {
-    const tag = msg.frame_type === 'I' ? 'tag-i' : 'tag-p';
-    $('s-type').innerHTML = '<span class="tag ' + tag + '">' + msg.frame_type + '</span> #' + msg.frame;
+    const tag = frameClass(msg) === 'I' ? 'tag-i' : 'tag-p';
+    $('s-type').innerHTML = '<span class="tag ' + tag + '">' + frameLabel(msg) + '</span> #' + msg.frame;
+    $('s-type').title = msg.kind === 'video' ? 'IBRAC built it as a' + (msg.frame_type === 'I' ? 'n I' : ' P') +
+      '-frame' + (msg.depth_bytes ? '; with ' + msg.depth_bytes + ' bytes of preview depth' : '') : '';
     $('s-bytes').textContent = IbracStats.formatBytes(info.bytes);
     $('s-bpp').textContent = msg.bpp.toFixed(msg.bpp < 1 ? 4 : 2);
     $('s-residual').textContent = msg.frame_type === 'I' ? 'full frame'
@@ -324,6 +332,8 @@
     st.lastFrame = null;
     $('scene-select').value = msg.scene;
     $('s-transport').textContent = IbracTransport.isVideo(msg) ? msg.transport.toUpperCase() + ' · WebCodecs' : 'IBRAC';
+    $('key-i-label').textContent = IbracTransport.isVideo(msg) ? 'key / exact' : 'I-frame';
+    $('key-p-label').textContent = IbracTransport.isVideo(msg) ? 'delta' : 'P-frame';
     $('s-transport').title = IbracTransport.isVideo(msg)
       ? 'IBRAC builds each frame, ' + msg.codec + ' compresses it; the browser decodes it in a Web Worker'
       : 'The IBRAC stream, decoded by the WebAssembly decoder';
@@ -336,7 +346,7 @@
 
   function onFrame(msg, info) {
     const t = performance.now();
-    stats.add(t, info.wireBytes, msg.frame_type);
+    stats.add(t, info.wireBytes, frameClass(msg));
     st.lastFrame = msg;
     const current = msg.id === null || msg.id >= st.lastSentId;
     let drawMs = null;
