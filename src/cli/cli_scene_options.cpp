@@ -130,6 +130,25 @@ void add_scene_options(CLI::App* app, SceneCli* s) {
                             "auto (chosen from the data)"))
       ->type_name("NAME|FILE")
       ->group(quality_group);
+  const char* view_group = "Orientation and lighting";
+  app->add_option("--up", s->up,
+                  wrap_help("The data's up axis, turned to point up on screen: x, y, z, -x, -y "
+                            "or -z (a Z-up STL or CAD part stands upright with --up z). "
+                            "builtin:mesh is y-up by construction and ignores it. Default: y"))
+      ->type_name("AXIS")
+      ->group(view_group);
+  app->add_option("--floor", s->floor,
+                  wrap_help("Meshes from files: the checkered floor under the model, on or "
+                            "off. Default: on"))
+      ->type_name("on|off")
+      ->group(view_group);
+  app->add_option("--light", s->light,
+                  wrap_help("'fixed' (the scene's lights stay in place while the camera moves) "
+                            "or 'headlight' (one light above and left of the camera, turning "
+                            "with it: every side is lit, but every view shades differently, "
+                            "which costs the codec bits). Default: fixed"))
+      ->type_name("fixed|headlight")
+      ->group(view_group);
   const char* raw_group = "Raw volumes (.raw files carry no header)";
   app->add_option("--dims", s->dims,
                   wrap_help("Grid size WxHxD of a .raw volume, x varies fastest. Required for "
@@ -227,6 +246,18 @@ StatusOr<SceneOptions> scene_options_from_cli(const SceneCli& s) {
     options.render.volume.depth_opacity = *s.depth_opacity;
   }
   if (!s.tf.empty()) options.render.volume.transfer_function = s.tf;
+
+  const std::optional<UpAxis> up = parse_up_axis(s.up);
+  if (!up) return invalid_argument("--up: expected x, y, z, -x, -y or -z, got '" + s.up + "'");
+  options.render.volume.up = *up;
+  options.render.mesh.up = *up;
+  if (s.floor != "on" && s.floor != "off")
+    return invalid_argument("--floor: expected on or off, got '" + s.floor + "'");
+  options.render.mesh.floor = s.floor == "on";
+  if (s.light != "fixed" && s.light != "headlight")
+    return invalid_argument("--light: expected fixed or headlight, got '" + s.light + "'");
+  options.render.volume.headlight = s.light == "headlight";
+  options.render.mesh.headlight = s.light == "headlight";
 
   if (!s.dims.empty()) {
     const std::vector<std::string> parts = split_x(s.dims);

@@ -37,6 +37,9 @@ struct SceneCli {
   std::optional<bool> skipping;
   std::optional<double> depth_opacity;  // --depth-opacity, volumes
   std::string tf;                       // --tf, transfer function preset or file; empty: "auto"
+  std::string up = "y";                 // --up, the data's up axis
+  std::string floor = "on";             // --floor on|off, meshes
+  std::string light = "fixed";          // --light fixed|headlight
   std::string dims;                     // --dims WxHxD for raw volumes; empty: not given
   std::string type = "uint8";
   bool big_endian = false;

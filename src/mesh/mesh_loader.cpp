@@ -430,18 +430,22 @@ void add_ground_plane(TriangleMesh* mesh) {
                       Vec3(0, 0, -2 * half), 10, 10, light, light + 1);
 }
 
-StatusOr<MeshScene> load_mesh_file_scene(const std::string& path) {
+StatusOr<MeshScene> load_mesh_file_scene(const std::string& path, const MeshSettings& settings) {
   MeshScene scene;
   IBRAC_ASSIGN_OR_RETURN(scene.mesh, read_mesh_file(path));
+  // A proper rotation keeps the triangles' winding, so front faces stay front faces.
+  const AxisRotation up = rotation(settings.up);
+  if (!up.identity())
+    for (Vec3& p : scene.mesh.positions) p = up.apply(p);
   place_on_ground(&scene.mesh);
-  add_ground_plane(&scene.mesh);
+  if (settings.floor) add_ground_plane(&scene.mesh);
   scene.ambient = Vec3(0.20, 0.21, 0.24);
   return scene;
 }
 
 StatusOr<std::shared_ptr<const ModelRenderer>> load_mesh_scene(const std::string& path,
                                                                const MeshSettings& settings) {
-  IBRAC_ASSIGN_OR_RETURN(MeshScene scene, load_mesh_file_scene(path));
+  IBRAC_ASSIGN_OR_RETURN(MeshScene scene, load_mesh_file_scene(path, settings));
   auto renderer = make_mesh_renderer(std::move(scene), settings);
   if (!renderer.ok()) return renderer.status().with_context(path);
   return renderer;

@@ -30,7 +30,9 @@ void place_on_ground(TriangleMesh* mesh, double size = 2.0);
 // hair, so the model's base does not fight with it), about 2.2 times the model's footprint.
 void add_ground_plane(TriangleMesh* mesh);
 
-// read_mesh_file + place_on_ground + add_ground_plane, with the lighting of file scenes.
-StatusOr<MeshScene> load_mesh_file_scene(const std::string& path);
+// read_mesh_file, turned so that settings.up becomes +y, place_on_ground and (unless
+// !settings.floor) add_ground_plane, with the lighting of file scenes.
+StatusOr<MeshScene> load_mesh_file_scene(const std::string& path,
+                                         const MeshSettings& settings = MeshSettings{});
 
 }  // namespace ibrac

@@ -129,9 +129,14 @@ class EmbreeMeshRenderer final : public ModelRenderer {
     return {vertices_[3 * i], vertices_[3 * i + 1], vertices_[3 * i + 2]};
   }
   // Radiance arriving along the ray o + t*d from the surface `hit`.
-  Vec3 shade(const Vec3& o, const Vec3& d, const Hit& hit, int bounces_left,
-             const AoPattern* ao) const;
-  Vec3 trace(const Vec3& o, const Vec3& d, int bounces_left) const;
+  // The lights of one pixel: the scene's, or the camera's headlight.
+  struct LightSet {
+    const PointLight* begin;
+    const PointLight* end;
+  };
+  Vec3 shade(const Vec3& o, const Vec3& d, const Hit& hit, int bounces_left, const AoPattern* ao,
+             LightSet lights) const;
+  Vec3 trace(const Vec3& o, const Vec3& d, int bounces_left, LightSet lights) const;
   // What a reflected ray that leaves the scene sees: a sky brighter towards the horizon over
   // the background color, so that mirrors show shape instead of a flat dark color. Primary
   // rays that miss still get exactly the background color.
@@ -388,14 +393,15 @@ double EmbreeMeshRenderer::ambient_visibility(const Vec3& p, const Vec3& ng, con
   return static_cast<double>(open) / n;
 }
 
-Vec3 EmbreeMeshRenderer::trace(const Vec3& o, const Vec3& d, int bounces_left) const {
+Vec3 EmbreeMeshRenderer::trace(const Vec3& o, const Vec3& d, int bounces_left,
+                               LightSet lights) const {
   const Hit hit = intersect(o, d, std::numeric_limits<double>::infinity());
   if (!hit.found) return environment(d);
-  return shade(o, d, hit, bounces_left, nullptr);
+  return shade(o, d, hit, bounces_left, nullptr, lights);
 }
 
 Vec3 EmbreeMeshRenderer::shade(const Vec3& o, const Vec3& d, const Hit& hit, int bounces_left,
-                               const AoPattern* ao) const {
+                               const AoPattern* ao, LightSet lights) const {
   const uint32_t* tri = &indices_[3 * hit.prim];
   const Vec3 p0 = vertex(tri[0]);
   Vec3 ng = normalize(cross(vertex(tri[1]) - p0, vertex(tri[2]) - p0));
@@ -424,7 +430,8 @@ Vec3 EmbreeMeshRenderer::shade(const Vec3& o, const Vec3& d, const Hit& hit, int
   if (ao && settings_.ao_samples > 0 && ao_length_ > 0)
     visibility = ambient_visibility(p, ng, ns, *ao);
   Vec3 color = mul(m.albedo, ambient_) * visibility;
-  for (const PointLight& light : lights_) {
+  for (const PointLight* light_it = lights.begin; light_it != lights.end; ++light_it) {
+    const PointLight& light = *light_it;
     const Vec3 to_light = light.position - hit_point;
     const double dist = length(to_light);
     if (!(dist > 0)) continue;
@@ -439,7 +446,7 @@ Vec3 EmbreeMeshRenderer::shade(const Vec3& o, const Vec3& d, const Hit& hit, int
   if (m.mirror > 0 && bounces_left > 0) {
     Vec3 r = dn - ns * (2 * dot(dn, ns));
     if (dot(r, ng) <= 0) r = dn - ng * (2 * dot(dn, ng));
-    color = color * (1 - m.mirror) + trace(p, r, bounces_left - 1) * m.mirror;
+    color = color * (1 - m.mirror) + trace(p, r, bounces_left - 1, lights) * m.mirror;
   }
   return color;
 }
@@ -461,7 +468,17 @@ RenderSample EmbreeMeshRenderer::render_pixel(const Camera& camera, int x, int y
     ao.shift_u = unit_from_bits(seed);
     ao.shift_v = unit_from_bits(mix64(seed));
   }
-  sample.color = encode_color(shade(camera.position, d, hit, settings_.max_bounces, &ao));
+  LightSet lights{lights_.data(), lights_.data() + lights_.size()};
+  PointLight head;
+  if (settings_.headlight) {
+    // Above and left of the eye, a fifth of the scene's radius away: shadows fall just behind
+    // and right of what the camera sees.
+    const double r = std::max(bounds_.radius(), 1e-9);
+    head.position = camera.position + (camera.up * 0.2 - camera.right * 0.2) * r;
+    head.intensity = Vec3(1.0, 0.97, 0.92);
+    lights = {&head, &head + 1};
+  }
+  sample.color = encode_color(shade(camera.position, d, hit, settings_.max_bounces, &ao, lights));
   sample.depth = static_cast<float>(hit.t);
   return sample;
 }
@@ -473,6 +490,7 @@ std::string EmbreeMeshRenderer::describe() const {
     << (settings_.shadows ? "on" : "off") << ", bounces " << settings_.max_bounces << ", ao "
     << settings_.ao_samples;
   if (settings_.ao_samples > 0) s << " (radius " << settings_.ao_radius << ")";
+  if (settings_.headlight) s << ", headlight";
   return s.str();
 }
 

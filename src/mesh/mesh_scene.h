@@ -10,8 +10,9 @@
 // primary hit (base/camera.h), recomputed in double against the hit triangle's plane.
 //
 // Mesh files (OBJ, PLY, STL, glTF/GLB, OFF, each optionally gzipped) are read with assimp and
-// placed in a fixed frame: centered horizontally at the origin, resting on y = 0, largest side
-// 2.0 units, on a slightly reflective checkered ground plane (mesh/mesh_loader.h).
+// placed in a fixed frame: turned so that MeshSettings::up is +y, centered horizontally at the
+// origin, resting on y = 0, largest side 2.0 units, on a slightly reflective checkered ground
+// plane unless MeshSettings::floor is off (mesh/mesh_loader.h).
 #pragma once
 
 #include <array>

@@ -2,6 +2,8 @@
 // above (scene/render_settings.h) fills them from quality presets and command-line options.
 #pragma once
 
+#include "base/up_axis.h"
+
 namespace ibrac {
 
 struct MeshSettings {
@@ -9,6 +11,12 @@ struct MeshSettings {
   int max_bounces = 1;      // mirror reflection depth (0: off)
   int ao_samples = 0;       // ambient-occlusion rays per pixel (0: off)
   double ao_radius = 0.15;  // relative to the scene's bounding radius
+  // Mesh files only (the built-in scene is built y-up on its own floor):
+  UpAxis up = UpAxis::kPlusY;  // the file's up axis, turned to world +y before placing
+  bool floor = true;           // the checkered ground plane under the model
+  // One light that turns with the camera (above and left of the eye) instead of the scene's
+  // fixed lights.
+  bool headlight = false;
 };
 
 }  // namespace ibrac

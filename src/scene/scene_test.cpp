@@ -8,6 +8,7 @@
 #include <numbers>
 #include <string>
 
+#include "base/up_axis.h"
 #include "scene/camera_path.h"
 #include "scene/render_settings.h"
 #include "scene/scene.h"
@@ -317,6 +318,51 @@ TEST(LoadScene, BuiltinsHaveRenderersWithBounds) {
     EXPECT_EQ(r->name, spec);
     EXPECT_FALSE(r->renderer->bounds().empty());
   }
+}
+
+// --up: each rotation turns the named axis to +y, is proper (no mirror image) and sends a Z-up
+// model's front (-y) towards the default camera (+z).
+TEST(UpAxisTest, RotationsStandTheNamedAxisUp) {
+  const struct {
+    const char* name;
+    Vec3 axis;
+  } cases[] = {{"x", {1, 0, 0}},   {"-x", {-1, 0, 0}}, {"y", {0, 1, 0}},
+               {"-y", {0, -1, 0}}, {"z", {0, 0, 1}},   {"-z", {0, 0, -1}}};
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.name);
+    const std::optional<UpAxis> up = parse_up_axis(c.name);
+    ASSERT_TRUE(up.has_value());
+    EXPECT_STREQ(up_axis_name(*up), c.name);
+    const AxisRotation r = rotation(*up);
+    EXPECT_EQ(r.apply(c.axis), Vec3(0, 1, 0));
+    const Vec3 ex = r.apply({1, 0, 0}), ey = r.apply({0, 1, 0}), ez = r.apply({0, 0, 1});
+    EXPECT_EQ(cross(ex, ey), ez);  // right-handed: a rotation, not a reflection
+  }
+  EXPECT_EQ(rotation(UpAxis::kPlusZ).apply({0, -1, 0}), Vec3(0, 0, 1));
+  EXPECT_TRUE(rotation(UpAxis::kPlusY).identity());
+  EXPECT_EQ(parse_up_axis("+z"), UpAxis::kPlusZ);
+  EXPECT_FALSE(parse_up_axis("w").has_value());
+  EXPECT_FALSE(parse_up_axis("").has_value());
+}
+
+// --floor off drops the ground plane, --up z stands a Z-long file mesh up along +y.
+TEST(SceneTest, MeshFileUpAndFloor) {
+  const std::string path = temp_file("tall.obj",
+                                     "v 0 0 0\nv 1 0 0\nv 0 0.5 0\nv 0 0 3\n"
+                                     "f 1 2 3\nf 1 2 4\nf 1 3 4\nf 2 3 4\n");
+  SceneOptions options;
+  options.render.mesh.floor = false;
+  options.render.mesh.up = UpAxis::kPlusZ;
+  StatusOr<Scene> upright = load_scene(path, options);
+  ASSERT_TRUE(upright.ok()) << upright.status().message();
+  const Vec3 e = upright.value().renderer->bounds().extent();
+  EXPECT_NEAR(e.y, 2.0, 1e-6);  // the longest side, now vertical, is scaled to 2
+  EXPECT_LT(e.x, 1.0);
+  options.render.mesh.floor = true;
+  StatusOr<Scene> floored = load_scene(path, options);
+  ASSERT_TRUE(floored.ok()) << floored.status().message();
+  EXPECT_GT(floored.value().renderer->bounds().extent().x, 2.0);  // the floor is wider
+  std::filesystem::remove(path);
 }
 
 }  // namespace

@@ -6,6 +6,8 @@
 
 #include <string>
 
+#include "base/up_axis.h"
+
 namespace ibrac {
 
 struct VolumeSettings {
@@ -19,6 +21,10 @@ struct VolumeSettings {
   bool shading = true;                // gradient (central differences) Blinn-Phong shading
   bool empty_space_skipping = true;
   std::string transfer_function = "auto";  // preset name or path of a .tf file
+  UpAxis up = UpAxis::kPlusY;              // the data's up axis (after the file's orientation)
+  // A light that turns with the camera (above and left of the eye) instead of the fixed
+  // overhead one; see kLightRight in volume_renderer.cpp for what that costs the codec.
+  bool headlight = false;
 };
 
 enum class RawType { kUint8, kUint16, kFloat32 };

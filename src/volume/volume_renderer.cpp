@@ -80,7 +80,15 @@ StatusOr<std::shared_ptr<const VolumeRenderer>> VolumeRenderer::create(
     return invalid_argument("volume grid holds " + std::to_string(g.values.size()) +
                             " values, its dims need " + std::to_string(count));
   }
-  const VolumeOrientation& o = data->orientation;
+  // The file's orientation, then the --up rotation on top of it (base/up_axis.h).
+  VolumeOrientation o;
+  {
+    const AxisRotation up = rotation(settings.up);
+    for (int w = 0; w < 3; ++w) {
+      o.axis[w] = data->orientation.axis[up.source[w]];
+      o.flip[w] = data->orientation.flip[up.source[w]] != (up.sign[w] < 0);
+    }
+  }
   {
     bool seen[3] = {false, false, false};
     for (int w = 0; w < 3; ++w) {
@@ -309,7 +317,9 @@ VolumeTrace VolumeRenderer::trace(const Camera& camera, int x, int y) const {
   const bool shading = settings_.shading;
   Vec3 light, half;
   if (shading) {
-    light = normalize(Vec3{kLightRight, 1.0, kLightUp});  // world space, see kLightRight
+    light = settings_.headlight
+                ? normalize(camera.up * 0.45 + camera.right * kLightRight - camera.forward)
+                : normalize(Vec3{kLightRight, 1.0, kLightUp});  // world space, see kLightRight
     half = normalize(light + d * (-1.0 / dlen));
   }
   const Vec3 view = d * (-1.0 / dlen);
@@ -440,6 +450,8 @@ std::string VolumeRenderer::describe() const {
     << (settings_.shading ? ", shaded" : ", unshaded")
     << (settings_.empty_space_skipping ? ", skipping" : "") << ", ert "
     << settings_.termination_opacity;
+  if (settings_.up != UpAxis::kPlusY) s << ", up " << up_axis_name(settings_.up);
+  if (settings_.headlight) s << ", headlight";
   return s.str();
 }
 
