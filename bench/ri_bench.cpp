@@ -1,7 +1,10 @@
-// R_I's cost, checkasm style: the plain walk and every faster traversal, timed by the same
-// harness on the same frames (they are tested equal in classification_test.cpp). Reports the
-// cost per pixel, the paper's a*sqrt(n) of Table 2, for the built-in scenes at several camera
-// steps from the reference.
+// R_I's cost, checkasm style: the plain walk and the fast path (kHierarchical), timed by the same
+// harness on the same frames (they are tested equal pixel for pixel in classification_test.cpp
+// and epipolar_walk_test.cpp). Reports the cost per pixel and per pixel per core (issue 10's
+// target: 10 ns at 2 degrees, 512x512), the paper's a*sqrt(n) of Table 2, for the built-in
+// scenes at several camera steps from the reference. On a shared machine, count instructions
+// instead (docs/results.md): valgrind --tool=callgrind ibrac_ri_bench
+// --benchmark_filter='BM_Extract/0/2/1/1/' --benchmark_min_time=0.01, inclusive cost of extract.
 #include <benchmark/benchmark.h>
 
 #include <cmath>
@@ -52,9 +55,13 @@ void BM_Extract(benchmark::State& state) {
     benchmark::DoNotOptimize(ex.color.pixels.data());
   }
   const double pixels = 512.0 * 512.0;
-  // Seconds per pixel, printed with an SI prefix (ns).
+  // Seconds per pixel, printed with an SI prefix (ns), and per pixel per core (times the
+  // threads: issue 10's figure, which is 1 thread's per_pixel when the cores are free).
   state.counters["per_pixel"] = benchmark::Counter(
       static_cast<double>(state.iterations()) * pixels,
+      benchmark::Counter::kIsRate | benchmark::Counter::kInvert, benchmark::Counter::kIs1000);
+  state.counters["per_pixel_core"] = benchmark::Counter(
+      static_cast<double>(state.iterations()) * pixels / threads,
       benchmark::Counter::kIsRate | benchmark::Counter::kInvert, benchmark::Counter::kIs1000);
   state.SetLabel(std::string(state.range(0) == 0 ? "builtin:volume" : "builtin:mesh") +
                  (t == Traversal::kPlain ? " plain" : " hierarchical"));

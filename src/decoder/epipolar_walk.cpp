@@ -35,17 +35,38 @@ inline int clamp_index(double v, int n) {
   return static_cast<int>(v);
 }
 
+// floor and ceil as the fast path computes them, without a libm call (the build targets plain
+// x86-64, which has no rounding instruction): the same values, signed zeros included (copysign
+// gives floor(-0.0) = -0.0 and keeps +0 for [0, 1)); libm beyond 2^52, where every double is an
+// integer, and for inf and NaN. The plain walk keeps std::floor and std::ceil (kInline false).
+template <bool kInline>
+inline double floor_of(double x) {
+  if constexpr (kInline) {
+    if (std::fabs(x) < 0x1p52) {
+      const double t = static_cast<double>(static_cast<int64_t>(x));
+      return std::copysign(t > x ? t - 1.0 : t, x);
+    }
+  }
+  return std::floor(x);
+}
+template <bool kInline>
+inline double ceil_of(double x) {
+  if constexpr (kInline) return -floor_of<true>(-x);
+  return std::ceil(x);
+}
+
 inline bool depths_agree(double a, double b, double tolerance) {
   return std::fabs(a - b) <= tolerance * std::max(a, b);
 }
 
 // Section 6.6: bilinear interpolation of the reference color at (u, v) over the neighbours whose
 // inverse depth agrees with the crossing's surface; the nearer sample's pixel when none does.
+template <bool kFast>
 Rgb8 interpolate_color(const Reference& ref, double u, double v, double surface_inv,
                        double tolerance, int fallback_index) {
   const int w = ref.color.width, h = ref.color.height;
   const double fx = u - 0.5, fy = v - 0.5;
-  const double x0f = std::floor(fx), y0f = std::floor(fy);
+  const double x0f = floor_of<kFast>(fx), y0f = floor_of<kFast>(fy);
   const double ax = fx - x0f, ay = fy - y0f;
   const int x0 = static_cast<int>(x0f), y0 = static_cast<int>(y0f);
   double sum_r = 0, sum_g = 0, sum_b = 0, sum_w = 0;
@@ -69,7 +90,7 @@ Rgb8 interpolate_color(const Reference& ref, double u, double v, double surface_
   }
   if (!(sum_w > 0)) return ref.color.pixels[static_cast<size_t>(fallback_index)];
   auto to8 = [&](double s) {
-    const double v8 = std::floor(s / sum_w + 0.5);
+    const double v8 = floor_of<kFast>(s / sum_w + 0.5);
     return static_cast<uint8_t>(std::clamp(v8, 0.0, 255.0));
   };
   return {to8(sum_r), to8(sum_g), to8(sum_b)};
@@ -85,6 +106,7 @@ struct Segment {
   double major_a, major_d, first_center, step;
   int64_t interior;
   int rw, rh;
+  bool x_major;
 
   struct Sample {
     double s, r;
@@ -110,13 +132,14 @@ struct Segment {
 
 // Number of half-integer centers c1 + j * step (j >= 0) strictly before `b`: an estimate, then
 // corrected with the exact comparison so that every traversal sees the same count.
+template <bool kFast>
 int64_t count_centers(double c1, double step, double b) {
   auto before = [&](int64_t j) {
     const double c = c1 + static_cast<double>(j) * step;
     return step > 0 ? c < b : c > b;
   };
   const double est = (b - c1) * step;
-  int64_t m = est > 0 ? static_cast<int64_t>(std::ceil(est)) : 0;
+  int64_t m = est > 0 ? static_cast<int64_t>(ceil_of<kFast>(est)) : 0;
   while (m > 0 && !before(m - 1)) --m;
   while (before(m)) ++m;
   return m;
@@ -128,36 +151,42 @@ int64_t count_centers(double c1, double step, double b) {
 struct FrameConstants {
   Homogeneous h0;
   double w_min;
+  double near_a0, right_a0, bottom_a0;  // the constant terms of three of 6.2's constraints
   bool same_camera;
+  Vec3 origin;
   FrameConstants(const Reference& ref, const ReferenceProjection& proj, const WalkParams& p,
-                 const Camera& camera) {
+                 const Camera& camera)
+      : origin(camera.position) {
     same_camera = camera == ref.camera;
     const Vec3 c = camera.position - proj.position;
     h0 = {dot(c, proj.row_x), dot(c, proj.row_y), dot(c, proj.row_w)};
     w_min = 1e-9 * length(p.bounds.hi - p.bounds.lo);
+    near_a0 = h0.w - w_min;
+    right_a0 = ref.color.width * h0.w - h0.x;
+    bottom_a0 = ref.color.height * h0.w - h0.y;
   }
 };
 
-// 6.1 and 6.2: clips the ray to the bounds and to the reference view. Returns false with `res`
-// final when no walk is needed.
-bool setup_segment(const Reference& ref, const ReferenceProjection& proj, const WalkParams& p,
-                   const FrameConstants& fc, const Camera& camera, int x, int y, Segment* g,
-                   WalkResult* res) {
+// 6.1 and 6.2: clips the ray `d` from the new camera's center to the bounds and to the
+// reference view. Returns false with `res` final when no walk is needed.
+template <bool kFast>
+[[gnu::always_inline]] inline bool setup_segment(const Reference& ref,
+                                                 const ReferenceProjection& proj,
+                                                 const WalkParams& p, const FrameConstants& fc,
+                                                 const Vec3& d, Segment* g, WalkResult* res) {
   res->color = p.background;
   const int rw = ref.color.width, rh = ref.color.height;
-  const Vec3 d = camera.pixel_ray(x, y);
   double t0, t1;
-  if (!clip_ray_to_box(p.bounds, camera.position, d, 0.0, kInf, &t0, &t1)) return false;
+  if (!clip_ray_to_box(p.bounds, fc.origin, d, 0.0, kInf, &t0, &t1)) return false;
 
   const Homogeneous& h0 = fc.h0;
   const Homogeneous h1{dot(d, proj.row_x), dot(d, proj.row_y), dot(d, proj.row_w)};
-  const double w_min = fc.w_min;
   double ta = t0, tb = t1;
-  clip_linear(h0.w - w_min, h1.w, &ta, &tb);
+  clip_linear(fc.near_a0, h1.w, &ta, &tb);
   clip_linear(h0.x, h1.x, &ta, &tb);
-  clip_linear(rw * h0.w - h0.x, rw * h1.w - h1.x, &ta, &tb);
+  clip_linear(fc.right_a0, rw * h1.w - h1.x, &ta, &tb);
   clip_linear(h0.y, h1.y, &ta, &tb);
-  clip_linear(rh * h0.w - h0.y, rh * h1.w - h1.y, &ta, &tb);
+  clip_linear(fc.bottom_a0, rh * h1.w - h1.y, &ta, &tb);
   if (!(ta <= tb) || ta > t0) {
     res->cls = PixelClass::kPossibleHit;
     res->reason = PossibleReason::kUnseenStart;
@@ -180,20 +209,22 @@ bool setup_segment(const Reference& ref, const ReferenceProjection& proj, const 
   g->du = g->ub - g->ua;
   g->dv = g->vb - g->va;
   const bool x_major = std::fabs(g->du) >= std::fabs(g->dv);
+  g->x_major = x_major;
   g->major_a = x_major ? g->ua : g->va;
   g->major_d = x_major ? g->du : g->dv;
   g->interior = 0;
   g->step = g->major_d > 0 ? 1.0 : -1.0;
   g->first_center = 0;
   if (g->major_d != 0) {
-    g->first_center =
-        g->major_d > 0 ? std::floor(g->major_a + 0.5) + 0.5 : std::ceil(g->major_a - 0.5) - 0.5;
-    g->interior = count_centers(g->first_center, g->step, g->major_a + g->major_d);
+    g->first_center = g->major_d > 0 ? floor_of<kFast>(g->major_a + 0.5) + 0.5
+                                     : ceil_of<kFast>(g->major_a - 0.5) - 0.5;
+    g->interior = count_centers<kFast>(g->first_center, g->step, g->major_a + g->major_d);
   }
   return true;
 }
 
 // 6.5: the crossing between samples `a` (in front) and `b` (behind).
+template <bool kFast>
 void finish_crossing(const Reference& ref, const WalkParams& p, const Segment& g,
                      const Segment::Sample& a, double inv_a, const Segment::Sample& b, double inv_b,
                      WalkResult* res) {
@@ -206,8 +237,8 @@ void finish_crossing(const Reference& ref, const WalkParams& p, const Segment& g
   const double lambda = sc * g.wa / (sc * g.wa + (1.0 - sc) * g.wb);
   res->has_estimate = true;
   res->depth = g.ta + lambda * (g.tb - g.ta);
-  res->color =
-      interpolate_color(ref, uc, vc, surface_inv, p.tolerance, alpha < 0.5 ? a.index : b.index);
+  res->color = interpolate_color<kFast>(ref, uc, vc, surface_inv, p.tolerance,
+                                        alpha < 0.5 ? a.index : b.index);
   if (depths_agree(inv_a, inv_b, p.tolerance)) {
     res->cls = PixelClass::kDefiniteHit;
   } else {
@@ -232,6 +263,29 @@ double max_inv_over(const Reference& ref, int x0, int x1, int y0, int y1) {
   return best;
 }
 
+// 6.4, end: in front all the way. A definite miss needs the ray to leave the bounds inside the
+// reference image and clearly in front of what the last sample's pixel shows: the last sample is
+// an exact point, the reference a pixel-center sample, and on a surface seen at a grazing angle
+// the two differ by more than the ray's distance to it.
+void finish_in_front(const WalkParams& p, const Segment& g, double last_r, double last_inv,
+                     bool translucent, WalkResult* res) {
+  if (g.tb < g.t1) {
+    res->cls = PixelClass::kPossibleHit;
+    res->reason = PossibleReason::kLeftReference;
+  } else if (last_inv > 0 && depths_agree(last_r, last_inv, p.tolerance)) {
+    res->cls = PixelClass::kPossibleHit;
+    res->reason = PossibleReason::kGrazingExit;
+  } else if (translucent) {
+    // It passed over something the reference saw but could not place in depth.
+    res->cls = PixelClass::kPossibleHit;
+    res->reason = PossibleReason::kTranslucent;
+  }
+}
+
+[[gnu::always_inline]] inline void walk_samples(const Reference& ref, const WalkParams& p,
+                                                const Segment& g, Traversal traversal,
+                                                WalkResult* out);
+
 }  // namespace
 
 namespace {
@@ -251,8 +305,16 @@ WalkResult walk(const Reference& ref, const ReferenceProjection& proj, const Wal
     return res;
   }
   Segment g;
-  if (!setup_segment(ref, proj, p, fc, camera, x, y, &g, &res)) return res;
+  if (!setup_segment<false>(ref, proj, p, fc, camera.pixel_ray(x, y), &g, &res)) return res;
+  walk_samples(ref, p, g, traversal, &res);
+  return res;
+}
 
+// 6.4 after the segment's set-up, the plain walk or the pyramid's skips over exact samples.
+[[gnu::always_inline]] inline void walk_samples(const Reference& ref, const WalkParams& p,
+                                                const Segment& g, Traversal traversal,
+                                                WalkResult* out) {
+  WalkResult& res = *out;
   // 6.4: the first sample must be in front.
   Segment::Sample prev = g.sample(0);
   double prev_inv = ref.inv_depth[static_cast<size_t>(prev.index)];
@@ -260,7 +322,7 @@ WalkResult walk(const Reference& ref, const ReferenceProjection& proj, const Wal
   if (prev.r < prev_inv) {
     res.cls = PixelClass::kPossibleHit;
     res.reason = PossibleReason::kBehindAtStart;
-    return res;
+    return;
   }
   const int64_t last = g.interior + 1;
   int64_t k = 1;
@@ -292,28 +354,161 @@ WalkResult walk(const Reference& ref, const ReferenceProjection& proj, const Wal
     const double inv = ref.inv_depth[static_cast<size_t>(cur.index)];
     translucent = translucent || ref.translucent[static_cast<size_t>(cur.index)];
     if (cur.r < inv) {
-      finish_crossing(ref, p, g, prev, prev_inv, cur, inv, &res);
-      return res;
+      finish_crossing<false>(ref, p, g, prev, prev_inv, cur, inv, &res);
+      return;
     }
     prev = cur;
     prev_inv = inv;
     ++k;
   }
-  // 6.4, end: in front all the way. A definite miss needs the ray to leave the bounds inside
-  // the reference image and clearly in front of what the last sample's pixel shows: the last
-  // sample is an exact point, the reference a pixel-center sample, and on a surface seen at a
-  // grazing angle the two differ by more than the ray's distance to it.
-  if (g.tb < g.t1) {
-    res.cls = PixelClass::kPossibleHit;
-    res.reason = PossibleReason::kLeftReference;
-  } else if (prev_inv > 0 && depths_agree(prev.r, prev_inv, p.tolerance)) {
-    res.cls = PixelClass::kPossibleHit;
-    res.reason = PossibleReason::kGrazingExit;
-  } else if (translucent) {
-    // It passed over something the reference saw but could not place in depth.
-    res.cls = PixelClass::kPossibleHit;
-    res.reason = PossibleReason::kTranslucent;
+  finish_in_front(p, g, prev.r, prev_inv, translucent, &res);
+}
+
+// The fast walk's interior samples (1 .. interior): the same values as Segment::sample, from the
+// same operations, without its branches on k, with rb - ra computed once (the same rounded
+// difference), and with clamps that need no branch for NaN (every input is finite: checked per
+// segment). The major axis's pixel comes from the center c itself: the exact major coordinate
+// a + s * D, s = (c - a) / D, is within a few units of 2^-53 * (|a| + |D|) of c (|c - a| is at
+// most |D| plus the rounding of a + D, and |D| >= 1e-6, |a| + |D| < 1e9 are checked), far less
+// than the 0.5 that separates the half-integer c from the pixel edges, so floor and clamp agree.
+struct FastSample {
+  double s, r;
+  int major, minor;  // pixel coordinates on the major and minor axis
+};
+
+struct InteriorSamples {
+  double first_center, step, major_a, major_d, minor_a, minor_d, ra, dr;
+  double major_max, minor_max;  // last pixel on each axis
+
+  explicit InteriorSamples(const Segment& g)
+      : first_center(g.first_center),
+        step(g.step),
+        major_a(g.major_a),
+        major_d(g.major_d),
+        minor_a(g.x_major ? g.va : g.ua),
+        minor_d(g.x_major ? g.dv : g.du),
+        ra(g.ra),
+        dr(g.rb - g.ra),
+        major_max(g.x_major ? g.rw - 1 : g.rh - 1),
+        minor_max(g.x_major ? g.rh - 1 : g.rw - 1) {}
+
+  static bool applies(const Segment& g) {
+    const double reach = std::fabs(g.major_a) + std::fabs(g.major_d);
+    return std::isfinite(g.ua) && std::isfinite(g.va) && std::isfinite(g.ub) &&
+           std::isfinite(g.vb) && std::isfinite(g.ra) && std::isfinite(g.rb) &&
+           std::fabs(g.major_d) >= 1e-6 && reach < 1e9;
   }
+
+  // clamp_index for a finite v.
+  static int clamp_finite(double v, double max) {
+    return static_cast<int>(std::min(std::max(v, 0.0), max));
+  }
+
+  FastSample at(int64_t k) const {
+    const double center = first_center + static_cast<double>(k - 1) * step;
+    const double s = (center - major_a) / major_d;
+    const double minor = minor_a + s * minor_d;
+    const double r = ra + s * dr;
+    return {s, r, clamp_finite(center, major_max), clamp_finite(minor, minor_max)};
+  }
+};
+
+// 6.4 as walk_samples' hierarchical traversal, on the interior samples above, reusing the
+// samples a failed skip computed, and with pixel coordinates kept apart (no division by the
+// width to recover them).
+void walk_samples_fast(const Reference& ref, const WalkParams& p, const Segment& g,
+                       WalkResult* res) {
+  const InteriorSamples in(g);
+  const double* inv_depth = ref.inv_depth.data();
+  const uint8_t* translucent_at = ref.translucent.data();
+  const int rw = g.rw;
+  auto index_of = [&](const FastSample& f) {
+    return g.x_major ? f.minor * rw + f.major : f.major * rw + f.minor;
+  };
+  const int64_t last = g.interior + 1;
+  // Sample k >= 1; B (k = last) as Segment::sample computes it.
+  auto sample = [&](int64_t k) -> FastSample {
+    if (k < last) return in.at(k);
+    const int x = clamp_index(g.ub, g.rw), y = clamp_index(g.vb, g.rh);
+    return {1.0, g.rb, g.x_major ? x : y, g.x_major ? y : x};
+  };
+  auto exact = [&](const FastSample& f) { return Segment::Sample{f.s, f.r, index_of(f)}; };
+
+  const Segment::Sample first = g.sample(0);
+  Segment::Sample prev = first;
+  double prev_inv = inv_depth[first.index];
+  bool translucent = translucent_at[first.index] != 0;
+  if (first.r < prev_inv) {
+    res->cls = PixelClass::kPossibleHit;
+    res->reason = PossibleReason::kBehindAtStart;
+    return;
+  }
+  int64_t k = 1;
+  int64_t run = 16, next_try = 1;
+  while (k <= last) {
+    const FastSample cur = sample(k);
+    if (k >= next_try && last - k >= 8) {
+      const int64_t k2 = std::min(last, k + run - 1);
+      const FastSample b = sample(k2);
+      const int major0 = std::min(cur.major, b.major), major1 = std::max(cur.major, b.major);
+      const int minor0 = std::min(cur.minor, b.minor), minor1 = std::max(cur.minor, b.minor);
+      const double bound = g.x_major ? max_inv_over(ref, major0, major1, minor0, minor1)
+                                     : max_inv_over(ref, minor0, minor1, major0, major1);
+      if (std::min(cur.r, b.r) >= bound) {
+        prev = exact(b);
+        prev_inv = inv_depth[prev.index];
+        k = k2 + 1;
+        run = std::min<int64_t>(run * 2, 64);
+        continue;
+      }
+      run = std::max<int64_t>(run / 2, 8);
+      next_try = k + run;
+    }
+    const int index = index_of(cur);
+    const double inv = inv_depth[index];
+    translucent = translucent || translucent_at[index] != 0;
+    if (cur.r < inv) {
+      finish_crossing<true>(ref, p, g, prev, prev_inv, {cur.s, cur.r, index}, inv, res);
+      return;
+    }
+    prev = {cur.s, cur.r, index};
+    prev_inv = inv;
+    ++k;
+  }
+  finish_in_front(p, g, prev.r, prev_inv, translucent, res);
+}
+
+// The new camera's rays, as Camera::pixel_ray computes them: forward + right * a + up * b, with
+// a per column and b per row, each computed once per frame.
+struct FrameRays {
+  std::vector<Vec3> column;  // forward + right * a
+  std::vector<Vec3> row;     // up * b
+  explicit FrameRays(const Camera& c) {
+    column.resize(static_cast<size_t>(c.width));
+    row.resize(static_cast<size_t>(c.height));
+    for (int x = 0; x < c.width; ++x) {
+      const double a = ((x + 0.5) - 0.5 * c.width) / c.focal;
+      column[static_cast<size_t>(x)] = c.forward + c.right * a;
+    }
+    for (int y = 0; y < c.height; ++y) {
+      const double b = (0.5 * c.height - (y + 0.5)) / c.focal;
+      row[static_cast<size_t>(y)] = c.up * b;
+    }
+  }
+  Vec3 at(int x, int y) const {
+    return column[static_cast<size_t>(x)] + row[static_cast<size_t>(y)];
+  }
+};
+
+WalkResult walk_fast(const Reference& ref, const ReferenceProjection& proj, const WalkParams& p,
+                     const FrameConstants& fc, const Vec3& d) {
+  WalkResult res;
+  Segment g;
+  if (!setup_segment<true>(ref, proj, p, fc, d, &g, &res)) return res;
+  if (InteriorSamples::applies(g))
+    walk_samples_fast(ref, p, g, &res);
+  else
+    walk_samples(ref, p, g, Traversal::kHierarchical, &res);
   return res;
 }
 
@@ -337,11 +532,16 @@ void extract(const Reference& ref, const WalkParams& params, const Camera& camer
   out->depth.assign(n, kInf);
   const ReferenceProjection proj(ref.camera);
   const FrameConstants fc(ref, proj, params, camera);
+  // kHierarchical takes the fast path (same results; tested against the plain walk) unless the
+  // frame is the reference's own view (6.0).
+  const FrameRays rays(camera);
+  const bool fast = traversal == Traversal::kHierarchical && !fc.same_camera;
   parallel_rows(h, rows, [&](int y0, int y1) {
     for (int y = y0; y < y1; ++y) {
       for (int x = 0; x < w; ++x) {
         const size_t i = static_cast<size_t>(y) * w + x;
-        const WalkResult r = walk(ref, proj, params, fc, camera, x, y, traversal);
+        const WalkResult r = fast ? walk_fast(ref, proj, params, fc, rays.at(x, y))
+                                  : walk(ref, proj, params, fc, camera, x, y, traversal);
         out->cls[i] = r.cls;
         out->reason[i] = r.reason;
         out->color.pixels[i] = r.color;

@@ -247,6 +247,40 @@ TEST(SyntheticReference, ThreadsAndTraversalNeverChangeTheResult) {
     }
 }
 
+// checkasm style: extract()'s fast path against the plain walk of each pixel, on the step and
+// the plane, from cameras near and far, moved a little and a lot, one of them straight above
+// (axis-aligned rays, zero ray components).
+TEST(SyntheticReference, FastExtractEqualsThePlainWalkPixelForPixel) {
+  const Camera ref_cam = reference_camera();
+  const ReferenceProjection proj(ref_cam);
+  int compared = 0;
+  for (const PlaneScene& scene : {PlaneScene{0.4, -0.4, 0.0}, PlaneScene{}}) {
+    const Reference ref = make_reference(scene, ref_cam);
+    for (const Camera& cam :
+         {look_at({2.5, 0.2, 5}, {0.3, 0, 0}, {0, 1, 0}, kFocal, kSize, kSize),
+          look_at({0.1, 0, 5}, {0, 0, 0}, {0, 1, 0}, kFocal, kSize, kSize),
+          look_at({0, 0, 2}, {0, 0, 0}, {0, 1, 0}, kFocal, kSize, kSize),
+          look_at({-1.2, 0.8, 4.0}, {0, 0, 0}, {0.1, 1, 0}, kFocal * 0.9, kSize, kSize),
+          look_at({4, -3, 1}, {0, 0, 0}, {0, 0, 1}, kFocal, kSize, kSize)}) {
+      Extraction ex;
+      extract(ref, params(), cam, 2, &ex, Traversal::kHierarchical);
+      for (int y = 0; y < kSize; ++y)
+        for (int x = 0; x < kSize; ++x) {
+          const size_t i = static_cast<size_t>(y) * kSize + x;
+          const WalkResult a = walk_pixel(ref, proj, params(), cam, x, y, Traversal::kPlain);
+          ASSERT_EQ(a.cls, ex.cls[i]) << "(" << x << "," << y << ")";
+          ASSERT_EQ(a.reason, ex.reason[i]);
+          ASSERT_EQ(a.has_estimate, ex.has_estimate[i] != 0);
+          ASSERT_EQ(a.color, ex.color[i]);
+          const double depth = a.has_estimate ? a.depth : INFINITY;
+          ASSERT_EQ(std::memcmp(&depth, &ex.depth[i], sizeof(double)), 0);
+          ++compared;
+        }
+    }
+  }
+  EXPECT_EQ(compared, 10 * kSize * kSize);
+}
+
 TEST(SyntheticReference, AnInjectedRunnerGetsEveryBandOnceAndChangesNothing) {
   const Reference ref = make_reference({0.4, -0.4, 0.0}, reference_camera());
   const Camera cam = look_at({2.5, 0.2, 5}, {0.3, 0, 0}, {0, 1, 0}, kFocal, kSize, kSize);

@@ -231,5 +231,43 @@ TEST(Traversal, HierarchicalEqualsPlainOnBothBuiltinScenes) {
   }
 }
 
+// checkasm style: extract()'s fast path (kHierarchical: per-frame rays, specialised interior
+// samples, the pyramid's skips) against the plain walk of each pixel, on both built-in scenes,
+// small and large camera steps, near and far.
+TEST(Traversal, FastExtractEqualsThePlainWalkPixelForPixel) {
+  RenderSettings settings = fast_settings();
+  settings.volume.step_voxels = 1.5;
+  for (auto scene : {make_builtin_mesh(settings.mesh), make_builtin_volume(settings.volume)}) {
+    const Aabb b = scene->bounds();
+    const WalkParams params{stream_bounds(b), kDefaultTolerance, scene->background()};
+    const Camera ref_cam = orbit_camera(b.center(), 2.6 * b.radius(), 0, 96, 80, 100);
+    const Reference ref = render_reference(*scene, ref_cam, params, 0);
+    const ReferenceProjection proj(ref_cam);
+    int compared = 0, crossings = 0;
+    for (double deg : {0.5, 2.0, 10.0, 30.0, -40.0, 180.0}) {
+      for (double dist : {2.6, 1.2}) {
+        const Camera cam = orbit_camera(b.center(), dist * b.radius(), deg, 96, 80, 100);
+        Extraction ex;
+        extract(ref, params, cam, 2, &ex, Traversal::kHierarchical);
+        for (int y = 0; y < cam.height; ++y)
+          for (int x = 0; x < cam.width; ++x) {
+            const size_t i = static_cast<size_t>(y) * cam.width + x;
+            const WalkResult a = walk_pixel(ref, proj, params, cam, x, y, Traversal::kPlain);
+            ASSERT_EQ(a.cls, ex.cls[i]) << deg << " " << dist << " (" << x << "," << y << ")";
+            ASSERT_EQ(a.reason, ex.reason[i]);
+            ASSERT_EQ(a.has_estimate, ex.has_estimate[i] != 0);
+            ASSERT_EQ(a.color, ex.color[i]);
+            const double depth = a.has_estimate ? a.depth : INFINITY;
+            ASSERT_EQ(std::memcmp(&depth, &ex.depth[i], sizeof(double)), 0);
+            crossings += a.has_estimate;
+            ++compared;
+          }
+      }
+    }
+    EXPECT_EQ(compared, 12 * 96 * 80);
+    EXPECT_GT(crossings, compared / 10);  // the crossings, not only misses, were compared
+  }
+}
+
 }  // namespace
 }  // namespace ibrac
