@@ -4,6 +4,8 @@
 add_test(NAME cli_render COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_render_test.sh $<TARGET_FILE:ibrac>)
 # --up, --floor, --light: measured on the rendered PNGs.
 add_test(NAME cli_view COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_view_test.sh $<TARGET_FILE:ibrac>)
+# Transfer-function presets: --tf list, tf show round trip, unknown names.
+add_test(NAME cli_tf COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_tf_test.sh $<TARGET_FILE:ibrac>)
 
 # The decoder side includes only the standard library and its own layers.
 add_test(NAME layering COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/layering_test.sh)

@@ -2,11 +2,13 @@
 
 #include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <sstream>
 
 #include "scene/camera_path.h"
 #include "scene/render_settings.h"
+#include "volume/transfer_function.h"
 #include "volume/volume_io.h"
 
 namespace ibrac::cli {
@@ -125,10 +127,19 @@ void add_scene_options(CLI::App* app, SceneCli* s) {
                    "level, in (0, 1); pixels that never reach it have no depth. Default: 0.05"))
       ->type_name("LEVEL")
       ->group(quality_group);
-  app->add_option("--tf", s->tf,
-                  wrap_help("Volumes: transfer function, a preset name or a .tf file. Default: "
-                            "auto (chosen from the data)"))
-      ->type_name("NAME|FILE")
+  app->add_option_function<std::string>(
+         "--tf",
+         [s](const std::string& v) {
+           if (v == "list") {
+             print_tf_presets();
+             throw CLI::Success();  // like --help: print and exit 0
+           }
+           s->tf = v;
+         },
+         wrap_help("Volumes: transfer function, a preset name or a .tf file; 'list' prints "
+                   "the presets, `ibrac tf show NAME` prints one as a .tf file. Default: auto "
+                   "(chosen from the data)"))
+      ->type_name("NAME|FILE|list")
       ->group(quality_group);
   const char* view_group = "Orientation and lighting";
   app->add_option("--up", s->up,
@@ -164,6 +175,12 @@ void add_scene_options(CLI::App* app, SceneCli* s) {
                 wrap_help("A .raw volume's multi-byte voxels are big-endian. Default: "
                           "little-endian"))
       ->group(raw_group);
+}
+
+void print_tf_presets() {
+  std::printf("%-10s %s\n", "auto", TransferFunction::preset_description("auto").c_str());
+  for (const std::string& name : TransferFunction::preset_names())
+    std::printf("%-10s %s\n", name.c_str(), TransferFunction::preset_description(name).c_str());
 }
 
 void add_path_options(CLI::App* app, PathCli* p) {

@@ -58,6 +58,9 @@ struct PathCli {
 std::string wrap_help(const std::string& text, size_t width = 66);
 
 void add_scene_options(CLI::App* app, SceneCli* s);
+
+// Prints the transfer-function presets, one per line with what each is for (--tf list, tf list).
+void print_tf_presets();
 void add_path_options(CLI::App* app, PathCli* p);
 
 // "512x512" -> {512, 512}; rejects 0, negative, more than kMaxImageSide and garbage.

@@ -193,7 +193,8 @@ StatusOr<TransferFunction> TransferFunction::load(const std::string& path) {
   constexpr uint64_t kMaxTfFileBytes = uint64_t{1} << 20;  // a few hundred points take 10 KiB
   StatusOr<std::vector<uint8_t>> bytes = read_file(path, kMaxTfFileBytes);
   if (bytes.status().code() == StatusCode::kNotFound)
-    return not_found(path + ": no such transfer function file (or preset name)");
+    return not_found(path +
+                     ": no such transfer function file or preset (presets: " + preset_list() + ")");
   if (!bytes.ok()) return bytes.status();
   return parse(std::string_view(reinterpret_cast<const char*>(bytes->data()), bytes->size()), path);
 }
@@ -203,9 +204,26 @@ const std::vector<std::string>& TransferFunction::preset_names() {
   return names;
 }
 
+std::string TransferFunction::preset_description(const std::string& name) {
+  if (name == "auto") return "derived from the data's histogram (the default)";
+  if (name == "grayscale") return "gray ramp, transparent below 0.1: a quick look at anything";
+  if (name == "ct-bone") return "normalized CT: a faint reddish veil of soft tissue, ivory bone";
+  if (name == "mri-brain") return "8-bit T1 MRI: warm skin and brain with boundary emphasis";
+  if (name == "builtin") return "the built-in volume's five colored iso-bands";
+  return "";
+}
+
+std::string TransferFunction::preset_list() {
+  std::string names = "auto";
+  for (const std::string& n : preset_names()) names += ", " + n;
+  return names;
+}
+
 StatusOr<TransferFunction> TransferFunction::preset(const std::string& name) {
   std::vector<TfPoint> p = preset_points(name);
-  if (p.empty()) return not_found("unknown transfer function preset \"" + name + "\"");
+  if (p.empty())
+    return not_found("unknown transfer function preset \"" + name +
+                     "\" (presets: " + preset_list() + ")");
   IBRAC_ASSIGN_OR_RETURN(TransferFunction tf, from_points(name, std::move(p)));
   if (name == "mri-brain") IBRAC_RETURN_IF_ERROR(tf.set_gradient_ramp(0.01, 0.08));
   return tf;
@@ -232,11 +250,18 @@ TfPoint TransferFunction::evaluate(double v) const {
 std::string TransferFunction::to_text() const {
   std::ostringstream s;
   s << "# ibrac transfer function \"" << name_ << "\": value r g b a\n";
-  s.precision(9);
+  // The shortest text that reads back to the same double, so parse(to_text()) is exact.
+  const auto num = [](double v) {
+    char buf[32];
+    const auto end = std::to_chars(buf, buf + sizeof buf, v).ptr;
+    return std::string(buf, end);
+  };
   for (const TfPoint& p : points_) {
-    s << p.value << ' ' << p.r << ' ' << p.g << ' ' << p.b << ' ' << p.a << '\n';
+    s << num(p.value) << ' ' << num(p.r) << ' ' << num(p.g) << ' ' << num(p.b) << ' ' << num(p.a)
+      << '\n';
   }
-  if (has_gradient_ramp()) s << "gradient " << gradient_lo_ << ' ' << gradient_hi_ << '\n';
+  if (has_gradient_ramp())
+    s << "gradient " << num(gradient_lo_) << ' ' << num(gradient_hi_) << '\n';
   return s.str();
 }
 

@@ -41,6 +41,10 @@ class TransferFunction {
   // One of preset_names(); not_found otherwise.
   static StatusOr<TransferFunction> preset(const std::string& name);
   static const std::vector<std::string>& preset_names();
+  // One line saying what a preset is for ("" for an unknown name).
+  static std::string preset_description(const std::string& name);
+  // "auto, grayscale, ct-bone, ...": every name --tf accepts besides a file.
+  static std::string preset_list();
   // Derived from the data's histogram: air below an Otsu threshold is transparent, tissue
   // above it gets faint warm colors, the brightest percent becomes nearly opaque.
   static TransferFunction automatic(const VolumeGrid& grid);

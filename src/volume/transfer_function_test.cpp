@@ -115,4 +115,36 @@ TEST(TransferFunction, ResolvesAutoPresetsAndFiles) {
 }
 
 }  // namespace
+// `ibrac tf show` prints to_text(); --tf FILE must read back the very same function.
+TEST(TransferFunctionTest, EveryPresetRoundTripsThroughText) {
+  for (const std::string& name : TransferFunction::preset_names()) {
+    SCOPED_TRACE(name);
+    EXPECT_FALSE(TransferFunction::preset_description(name).empty());
+    StatusOr<TransferFunction> tf = TransferFunction::preset(name);
+    ASSERT_TRUE(tf.ok());
+    StatusOr<TransferFunction> back = TransferFunction::parse(tf->to_text(), name + ".tf");
+    ASSERT_TRUE(back.ok()) << back.status().message();
+    ASSERT_EQ(back->points().size(), tf->points().size());
+    for (size_t i = 0; i < tf->points().size(); ++i) {
+      const TfPoint &a = tf->points()[i], &b = back->points()[i];
+      EXPECT_EQ(a.value, b.value);
+      EXPECT_EQ(a.r, b.r);
+      EXPECT_EQ(a.g, b.g);
+      EXPECT_EQ(a.b, b.b);
+      EXPECT_EQ(a.a, b.a);
+    }
+    EXPECT_EQ(back->gradient_lo(), tf->gradient_lo());
+    EXPECT_EQ(back->gradient_hi(), tf->gradient_hi());
+  }
+}
+
+TEST(TransferFunctionTest, UnknownNamesListThePresets) {
+  for (const Status& s : {TransferFunction::preset("hot").status(),
+                          TransferFunction::load("/nonexistent/hot").status()}) {
+    EXPECT_FALSE(s.ok());
+    for (const std::string& name : TransferFunction::preset_names())
+      EXPECT_NE(s.message().find(name), std::string::npos) << s.message();
+  }
+}
+
 }  // namespace ibrac
