@@ -93,18 +93,28 @@ def three(curves, a, b):
     return " / ".join(pct(bd(curves, a, b, k)) for k in ("whole", "payload", "video"))
 
 
-def fewer_bits(curves, a, b):
+def fewer_bits(curves, a, b, kind="whole"):
     """How many times fewer bits curve a needs than b at equal PSNR: the geometric mean over the
-    PSNR overlap (1 + BD-rate); without overlap, a's highest-PSNR point against b's lowest."""
+    PSNR overlap (1 + BD-rate); without overlap, a's highest-PSNR point against b's lowest.
+    kind applies to a's rate (b is today's stream, whole)."""
     if a not in curves or b not in curves:
         return "", None
-    v = bd(curves, b, a)
+    rate = RATES[kind]
+    alone = {b: curves[b], a: [_with_rate(p, rate(p)) for p in curves[a]]}
+    v = bd(alone, b, a)
     if v is not None:
         return "%.0fx (BD)" % (1 + v / 100), 1 + v / 100
     hi = max(curves[a], key=lambda p: p.psnr)
     lo = min(curves[b], key=lambda p: p.psnr)
-    ratio = lo.bpp / hi.bpp
+    ratio = lo.bpp / rate(hi)
     return ("%.0fx (no overlap: %.2f dB against %.2f dB)" % (ratio, hi.psnr, lo.psnr), ratio)
+
+
+def _with_rate(p, bpp):
+    q = Point.__new__(Point)
+    q.__dict__.update(p.__dict__)
+    q.bpp = bpp
+    return q
 
 
 def speedup(curves, a, b):
@@ -132,21 +142,26 @@ COLOURS = {"av1": "#1f77b4", "vp9": "#2ca02c", "h264": "#d62728", "svt-av1": "#9
 
 
 def style(curve):
-    m = re.match(r"ibrac-(\w+) a(\d+)", curve)
+    m = re.match(r"ibrac-(\w+) a(\d+)( s\d+)?", curve)
     if m:
-        dash = 2 if m.group(2) == "6" else 3
-        return COLOURS.get(m.group(1), "#000000"), dash, 7, "%s on IBRAC frames, max-angle %s" % (
-            m.group(1), m.group(2))
+        dash = 5 if m.group(3) else 2 if m.group(2) == "6" else 3
+        return COLOURS.get(m.group(1), "#000000"), dash, 7, "%s on IBRAC frames, max-angle %s%s" % (
+            m.group(1), m.group(2),
+            ", preview depth every %s deg" % m.group(3)[2:] if m.group(3) else "")
     m = re.match(r"ibrac a(\d+)", curve)
     if m:
         return "#000000", 1 if m.group(1) == "6" else 4, 5, "IBRAC stream today, max-angle " + \
             m.group(1)
+    if curve == TODAY:
+        return "#000000", 1, 5, "IBRAC stream today (best over --max-angle and --tolerance)"
     enc = curve.split(" ")[0]
     return COLOURS.get(enc, "#17becf"), 1, 9, "%s on full renders" % enc
 
 
 def plot(curves, title, png, workdir):
-    names = sorted((c for c in curves if c != TODAY), key=lambda c: (not c.startswith("ibrac-"), c))
+    # Today's stream as one curve over its policies (its best points), not a curve per policy.
+    names = sorted((c for c in curves if not re.match(r"ibrac a\d", c)),
+                   key=lambda c: (not c.startswith("ibrac-"), c == TODAY, c))
     plots = []
     for i, name in enumerate(names):
         dat = os.path.join(workdir, "curve%d.dat" % i)
@@ -264,8 +279,9 @@ def target_rows(curves):
         rows.append("| BD-rate against SVT-AV1 low-delay on full renders, %s | at most +25%% "
                     "| %s (whole stream / no framing / video alone) |" % (c, three(curves, c, SVT)))
         fb, _ = fewer_bits(curves, c, TODAY)
-        rows.append("| fewer bits than today's IBRAC stream at equal PSNR, %s | at least 30x | %s |"
-                    % (c, fb))
+        fv, _ = fewer_bits(curves, c, TODAY, "video")
+        rows.append("| fewer bits than today's IBRAC stream at equal PSNR, %s | at least 30x | %s "
+                    "(video alone: %s) |" % (c, fb, fv))
         sp = speedup(curves, c, "av1 full")
         rows.append("| server frames per second against full renders + libaom, equal PSNR, %s "
                     "| (more) | %s |" % (c, "%.1f-%.1fx" % sp if sp else "no overlap"))

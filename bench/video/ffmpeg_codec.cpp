@@ -125,9 +125,6 @@ class FfmpegCodec : public VideoCodec {
     std::error_code ec;
     rep.total_bytes = std::filesystem::file_size(file, ec);
     if (ec) return io_error(file + ": " + ec.message());
-    // VP9 has no raw stream format: IVF's 32-byte file header and 12 bytes per frame are
-    // container, counted in total_bytes and named here (framing_bytes).
-    if (s_.muxer == "ivf") rep.framing_bytes = 32 + 12 * seq.frames.size();
 
     // Decode back to rgb24, frame by frame, straight into the judge.
     const std::string dec_cmd = "ffmpeg -hide_banner -nostdin -loglevel error -threads " + threads +
@@ -171,6 +168,14 @@ class FfmpegCodec : public VideoCodec {
                      std::to_string(seq.frames.size()));
 
     IBRAC_RETURN_IF_ERROR(probe_frames(file, log, seq.frames.size(), &rep));
+    // What the file holds beyond the codec's packets (IVF's headers for VP9, AV1's temporal
+    // delimiters in the OBU stream) is counted in total_bytes and named as framing, as the
+    // project's record framing is: a video record carries the packet alone.
+    if (s_.per_packet && !rep.frame_bytes.empty()) {
+      size_t packets = 0;
+      for (size_t b : rep.frame_bytes) packets += b;
+      if (packets <= rep.total_bytes) rep.framing_bytes = rep.total_bytes - packets;
+    }
     if (!o_.keep_files) std::filesystem::remove(file, ec);
     return rep;
   }

@@ -230,11 +230,21 @@ std::vector<std::unique_ptr<VideoCodec>> make_rd_codecs(const RdOptions& o) {
   std::vector<std::unique_ptr<VideoCodec>> out;
   auto crfs_of = [&](const std::string& codec) { return codec == "h264" ? o.crf51 : o.crf63; };
   // A video transport on IBRAC's frames: one curve per transport and reference policy.
-  auto transport = [&](const std::string& t, const std::string& a) {
-    for (int crf : crfs_of(t))
-      out.push_back(make_ibrac_program_codec(
-          o.program, "ibrac-" + t + " a" + a, "crf" + std::to_string(crf),
-          {"--transport", t, "--crf", std::to_string(crf), "--max-angle", a}));
+  // A policy is "A" (--max-angle A) or "A/S" (and --preview-spacing S).
+  auto transport = [&](const std::string& t, const std::string& policy) {
+    const size_t slash = policy.find('/');
+    const std::string a = policy.substr(0, slash);
+    std::string curve = "ibrac-" + t + " a" + a;
+    std::vector<std::string> args = {"--transport", t, "--max-angle", a};
+    if (slash != std::string::npos) {
+      curve += " s" + policy.substr(slash + 1);
+      args.insert(args.end(), {"--preview-spacing", policy.substr(slash + 1)});
+    }
+    for (int crf : crfs_of(t)) {
+      std::vector<std::string> point = args;
+      point.insert(point.end(), {"--crf", std::to_string(crf)});
+      out.push_back(make_ibrac_program_codec(o.program, curve, "crf" + std::to_string(crf), point));
+    }
   };
   // An encoder on the full renders, with the settings of the transport of the same name.
   auto full = [&](const std::string& curve) {
@@ -327,7 +337,9 @@ int main(int argc, char** argv) {
   app.add_option("--ibrac", ibrac_binary, "rd: the ibrac program (default: beside this one)");
   app.add_option("--transports", transports,
                  "rd: video transports of ibrac encode to run on IBRAC's frames (av1,vp9,h264)");
-  app.add_option("--max-angles", angles, "rd: reference policies (ibrac encode --max-angle)")
+  app.add_option("--max-angles", angles,
+                 "rd: reference policies of the transports: A (--max-angle A) or A/S (and "
+                 "--preview-spacing S)")
       ->capture_default_str();
   app.add_option("--stream-angles", stream_angles,
                  "rd: reference policies (--max-angle) of today's IBRAC stream")
