@@ -12,6 +12,7 @@
 #include "base/camera.h"
 #include "base/status.h"
 #include "encoder/encoder.h"
+#include "encoder/video_stream_encoder.h"
 #include "render/model_renderer.h"
 #include "render/shared_arena.h"
 
@@ -22,7 +23,7 @@ struct VideoEncodeCli {
   int crf = -1;  // -1: the codec's default of this project (default_crf)
   int64_t max_bitrate = 0;
   std::string video_out;
-  double preview_spacing = 15.0;
+  double preview_spacing = kDefaultPreviewSpacing;
 };
 
 // --transport, --crf, --max-bitrate, --video-out, --preview-spacing.

@@ -24,9 +24,12 @@
 namespace ibrac {
 
 // Degrees (view_change_degrees) between the client's preview reference and a new IBRAC
-// reference beyond which the new reference's depth is sent; chosen by measurement
-// (docs/results.md, issue 8).
-inline constexpr double kDefaultPreviewSpacing = 15.0;
+// reference beyond which the new reference's depth is sent. Measured on brainsmall
+// (docs/results.md, "The video transports, native"): each depth record costs about half a bit
+// per pixel of one frame, and 15 degrees spent 74% of an AV1 stream on depth, 30 degrees 58%;
+// up to 30 degrees from its reference R_I leaves at most 10% of the pixels unpredicted, below
+// the 15% at which the encoder itself gives up on a reference (--max-residual).
+inline constexpr double kDefaultPreviewSpacing = 30.0;
 
 struct VideoStreamConfig {
   EncoderConfig ibrac;

@@ -135,7 +135,8 @@ StatusOr<std::unique_ptr<VideoEncoder>> VideoEncoder::create(const VideoEncoderC
       c->level = h264_level_idc(config.width, config.height);
       break;
   }
-  if (config.crf >= 0) av_dict_set(&opts, "crf", std::to_string(config.crf).c_str(), 0);
+  const int crf = config.crf >= 0 ? config.crf : default_crf(config.codec);
+  av_dict_set(&opts, "crf", std::to_string(crf).c_str(), 0);
   const int err = avcodec_open2(c, codec, &opts);
   const bool leftover = av_dict_count(opts) > 0;
   av_dict_free(&opts);

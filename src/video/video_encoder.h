@@ -25,14 +25,15 @@ struct Packet {
 // pixels); H.264 4:2:0 also needs even sizes.
 Status check_video_size(Codec codec, int width, int height);
 
-// The --crf of `ibrac encode` and `ibrac serve` when none is given, per codec (chosen by
-// measurement on brainsmall, issue 8: see docs/results.md).
+// The crf when none is given (VideoEncoderConfig.crf = -1), per codec. AV1 32 was chosen on
+// brainsmall (docs/results.md, "The video transports, native"): the median PSNR of today's
+// IBRAC P-frames (39.2 dB) at a sixth of their bits; VP9 32 and H.264 23 are ffmpeg's own.
 int default_crf(Codec codec);
 
 struct VideoEncoderConfig {
   Codec codec = Codec::kAv1;
   int width = 0, height = 0;
-  int crf = -1;             // the codec's own constant-quality scale; -1: the codec's default
+  int crf = -1;             // the codec's own constant-quality scale; -1: default_crf(codec)
   int64_t max_bitrate = 0;  // bits/s, a cap on top of crf; 0: none
   int threads = 0;          // 0: the number of cores, at most 8
   double fps = 30;          // only for rate control and containers
