@@ -17,6 +17,16 @@ set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O2 -g1")
 # Determinism (NOTES.md): no FMA contraction, no fast-math, anywhere.
 add_compile_options(-ffp-contract=off -fno-fast-math -Wall -Wextra)
 
+# The sanitizer suite (`make test` runs it after the normal one, in build-asan/): every target,
+# tests and fuzz-corpus replays included, with AddressSanitizer and UndefinedBehaviorSanitizer,
+# and any report fatal. Third-party libraries are not instrumented, but their calls into ours are.
+option(IBRAC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+if(IBRAC_SANITIZE AND NOT EMSCRIPTEN)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 add_subdirectory(src/base)
 if(NOT EMSCRIPTEN)
   # Before src/decoder: it has its own test binary.
@@ -56,7 +66,10 @@ add_subdirectory(src/encoder)
 add_subdirectory(src/server)
 add_subdirectory(web)
 add_subdirectory(src/cli)
-add_subdirectory(bench)
+# Benchmarks measure the optimized build; the sanitizer build skips them.
+if(NOT IBRAC_SANITIZE)
+  add_subdirectory(bench)
+endif()
 add_subdirectory(tests)
 
 # Fuzz targets; the corpus replays run as ordinary tests (fuzz/README.md).

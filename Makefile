@@ -24,6 +24,21 @@ run: build
 test: build
 	@ctest --test-dir $(BUILD) --output-on-failure -j$(JOBS) --timeout 600
 
+# The whole suite on an AddressSanitizer + UndefinedBehaviorSanitizer build, in $(BUILD)-asan,
+# where any report fails the test (about 17 CPU-minutes to build on this machine). Not yet part
+# of `make test`: issue 11 makes it so once it has run clean on the whole tree. Third-party leaks that our code cannot avoid
+# (teem, assimp) are suppressed by fuzz/lsan.supp, each with its reason.
+SANITIZE_BUILD = $(BUILD)-asan
+SANITIZE_ENV = ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 \
+  LSAN_OPTIONS=suppressions=$(CURDIR)/fuzz/lsan.supp:print_suppressions=0 \
+  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+test-sanitize: setup
+	@cmake -S . -B $(SANITIZE_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DIBRAC_SANITIZE=ON \
+	  > $(SANITIZE_BUILD).configure.log 2>&1 || (cat $(SANITIZE_BUILD).configure.log; exit 1)
+	@echo "test: the sanitizer build ($(SANITIZE_BUILD)/)"
+	@cmake --build $(SANITIZE_BUILD) -j$(JOBS)
+	@$(SANITIZE_ENV) ctest --test-dir $(SANITIZE_BUILD) --output-on-failure -j$(JOBS) --timeout 900
+
 get-data:
 	@scripts/get-data
 
@@ -39,4 +54,4 @@ format:
 	@clang-format -i $$(git ls-files '*.cpp' '*.h')
 
 clean:
-	rm -rf $(BUILD) $(BUILD).configure.log
+	rm -rf $(BUILD) $(BUILD).configure.log $(SANITIZE_BUILD) $(SANITIZE_BUILD).configure.log
