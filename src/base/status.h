@@ -20,6 +20,7 @@ enum class StatusCode {
   kUnsupported,      // well formed, but a feature or version this build does not handle
   kLimit,            // input asks for more than the limits this build enforces
   kIo,               // the operating system failed a read or write
+  kCancelled,        // the caller asked the work to stop before it finished (no error of input)
   kInternal,
 };
 
@@ -61,6 +62,9 @@ inline Status limit_exceeded(std::string m) {
 }
 inline Status io_error(std::string m) {
   return {StatusCode::kIo, std::move(m)};
+}
+inline Status cancelled(std::string m) {
+  return {StatusCode::kCancelled, std::move(m)};
 }
 
 template <typename T>

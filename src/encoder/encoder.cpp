@@ -41,11 +41,17 @@ Aabb stream_bounds(const Aabb& b) {
 
 Reference render_reference(const ModelRenderer& renderer, const Camera& camera,
                            const WalkParams& stream, uint32_t frame_number) {
+  return *render_reference(renderer, camera, stream, frame_number, nullptr);
+}
+
+std::optional<Reference> render_reference(const ModelRenderer& renderer, const Camera& camera,
+                                          const WalkParams& stream, uint32_t frame_number,
+                                          const std::atomic<bool>* cancel) {
   Reference ref;
   ref.frame_number = frame_number;
   ref.camera = camera;
   DepthImage depth;
-  render_frame(renderer, camera, &ref.color, &depth);
+  if (!render_frame(renderer, camera, &ref.color, &depth, cancel)) return std::nullopt;
   const DepthMapping mapping = depth_mapping_for(camera, stream.bounds, stream.depth_bits);
   ref.depth_code.resize(depth.pixels.size());
   for (size_t i = 0; i < depth.pixels.size(); ++i)
@@ -83,7 +89,14 @@ StatusOr<std::unique_ptr<Encoder>> Encoder::create(std::shared_ptr<const ModelRe
   return std::unique_ptr<Encoder>(new Encoder(std::move(renderer), h, config));
 }
 
-StatusOr<EncodedFrame> Encoder::encode_intra(const Camera& camera) {
+StatusOr<EncodedFrame> Encoder::encode_rest(const Camera& camera, const std::atomic<bool>* cancel) {
+  if (camera.width != header_.width || camera.height != header_.height)
+    return invalid_argument("camera size does not match the stream");
+  return encode_intra(camera, cancel);
+}
+
+StatusOr<EncodedFrame> Encoder::encode_intra(const Camera& camera,
+                                             const std::atomic<bool>* cancel) {
   const auto start = Clock::now();
   EncodedFrame out;
   FrameStats& st = out.stats;
@@ -93,7 +106,10 @@ StatusOr<EncodedFrame> Encoder::encode_intra(const Camera& camera) {
   const size_t n = static_cast<size_t>(w) * h;
 
   const auto rm_start = Clock::now();
-  Reference ref = render_reference(*renderer_, camera, walk_params_of(header_), next_frame_);
+  std::optional<Reference> rendered =
+      render_reference(*renderer_, camera, walk_params_of(header_), next_frame_, cancel);
+  if (!rendered) return cancelled("the full render was cancelled");
+  Reference& ref = *rendered;
   st.rm_ms = ms_since(rm_start);
 
   const auto ec_start = Clock::now();

@@ -4,6 +4,7 @@
 // bit those the decoder makes from the stream (the decoder's own code computes them here).
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -68,6 +69,11 @@ Aabb stream_bounds(const Aabb& renderer_bounds);
 // (bitstream.md 4.1): exactly the reference the decoder will hold.
 Reference render_reference(const ModelRenderer& renderer, const Camera& camera,
                            const WalkParams& stream, uint32_t frame_number);
+// The same, stopped early once `cancel` becomes true (then nothing): for the optional full
+// renders of a server (rest frames), which a newer camera must not wait for.
+std::optional<Reference> render_reference(const ModelRenderer& renderer, const Camera& camera,
+                                          const WalkParams& stream, uint32_t frame_number,
+                                          const std::atomic<bool>* cancel);
 
 // How far a camera has moved from the reference camera, in degrees: the larger of the angle
 // between the two viewpoints seen from the scene's center and the angle between the two view
@@ -85,6 +91,9 @@ class Encoder {
 
   // Encodes the next frame for `camera` (its width and height must be the stream's).
   StatusOr<EncodedFrame> encode(const Camera& camera, bool force_intra = false);
+  // An I-frame for `camera` (a server's rest frame) that gives up with StatusCode::kCancelled,
+  // leaving the encoder as it was, once `cancel` becomes true during its render.
+  StatusOr<EncodedFrame> encode_rest(const Camera& camera, const std::atomic<bool>* cancel);
 
   // For the raw-residual baselines of the benchmark: the possible-hit colors of the last
   // P-frame, RGB8 in scan order, which is what the paper compressed with gzip.
@@ -98,7 +107,8 @@ class Encoder {
   Encoder(std::shared_ptr<const ModelRenderer> renderer, SequenceHeader header,
           EncoderConfig config)
       : renderer_(std::move(renderer)), header_(header), config_(config) {}
-  StatusOr<EncodedFrame> encode_intra(const Camera& camera);
+  StatusOr<EncodedFrame> encode_intra(const Camera& camera,
+                                      const std::atomic<bool>* cancel = nullptr);
 
   std::shared_ptr<const ModelRenderer> renderer_;
   SequenceHeader header_;

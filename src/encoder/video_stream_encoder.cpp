@@ -117,7 +117,8 @@ StatusOr<VideoStreamFrame> VideoStreamEncoder::encode(const Camera& camera, bool
   return out;
 }
 
-StatusOr<VideoStreamFrame> VideoStreamEncoder::encode_rest(const Camera& camera) {
+StatusOr<VideoStreamFrame> VideoStreamEncoder::encode_rest(const Camera& camera,
+                                                           const std::atomic<bool>* cancel) {
   if (camera.width != header_.width || camera.height != header_.height)
     return invalid_argument("camera size does not match the stream");
   const auto start = Clock::now();
@@ -126,8 +127,10 @@ StatusOr<VideoStreamFrame> VideoStreamEncoder::encode_rest(const Camera& camera)
   st.frame = next_frame_;
   st.type = FrameType::kIntra;
   const auto rm_start = Clock::now();
-  Reference ref =
-      render_reference(*renderer_, camera, walk_params_of(ibrac_->header()), next_frame_);
+  std::optional<Reference> rendered =
+      render_reference(*renderer_, camera, walk_params_of(ibrac_->header()), next_frame_, cancel);
+  if (!rendered) return cancelled("the full render was cancelled");
+  Reference& ref = *rendered;
   st.rm_ms = ms_since(rm_start);
   const auto ec_start = Clock::now();
   std::vector<uint16_t> codes = ref.depth_code;

@@ -7,6 +7,7 @@
 // decodes it, for the hash a client checks and for PSNR.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -68,7 +69,9 @@ class VideoStreamEncoder {
   StatusOr<VideoStreamFrame> encode(const Camera& camera, bool key_frame = false);
   // At rest: R_M's full render as an `exact` record (lossless). The video encoder, the video
   // decoder and IBRAC's reference are untouched; it becomes the client's preview reference.
-  StatusOr<VideoStreamFrame> encode_rest(const Camera& camera);
+  // Gives up with StatusCode::kCancelled, changing nothing, once `cancel` becomes true.
+  StatusOr<VideoStreamFrame> encode_rest(const Camera& camera,
+                                         const std::atomic<bool>* cancel = nullptr);
   // The next encode() sends a key frame (a client joined or reported a decode error).
   void request_key_frame() { key_requested_ = true; }
 

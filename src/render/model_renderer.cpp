@@ -22,13 +22,14 @@ void render_pixels(const ModelRenderer& renderer, const Camera& camera,
       });
 }
 
-void render_frame(const ModelRenderer& renderer, const Camera& camera, ColorImage* color,
-                  DepthImage* depth) {
+bool render_frame(const ModelRenderer& renderer, const Camera& camera, ColorImage* color,
+                  DepthImage* depth, const std::atomic<bool>* cancel) {
   const int w = camera.width, h = camera.height;
   if (color) *color = ColorImage(w, h);
   if (depth) *depth = DepthImage(w, h, kBackgroundDepth);
   tbb::parallel_for(tbb::blocked_range<int>(0, h, 1), [&](const tbb::blocked_range<int>& r) {
     for (int y = r.begin(); y != r.end(); ++y) {
+      if (cancel && cancel->load(std::memory_order_relaxed)) return;
       for (int x = 0; x < w; ++x) {
         const RenderSample s = renderer.render_pixel(camera, x, y);
         if (color) color->at(x, y) = s.color;
@@ -36,6 +37,7 @@ void render_frame(const ModelRenderer& renderer, const Camera& camera, ColorImag
       }
     }
   });
+  return !(cancel && cancel->load());
 }
 
 }  // namespace ibrac

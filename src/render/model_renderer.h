@@ -6,6 +6,7 @@
 // by pixel and camera only. The encoder relies on this to render only the residual pixels.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <memory>
 #include <span>
@@ -38,8 +39,10 @@ class ModelRenderer {
 void render_pixels(const ModelRenderer& renderer, const Camera& camera,
                    std::span<const uint32_t> indices, std::span<RenderSample> out);
 
-// Renders every pixel of the camera's image on all cores.
-void render_frame(const ModelRenderer& renderer, const Camera& camera, ColorImage* color,
-                  DepthImage* depth);
+// Renders every pixel of the camera's image on all cores. With `cancel`, rows not yet started
+// when it becomes true are skipped and the function returns false (the images are then
+// incomplete); a full render takes long enough (0.1-1 s) that a server must be able to stop it.
+bool render_frame(const ModelRenderer& renderer, const Camera& camera, ColorImage* color,
+                  DepthImage* depth, const std::atomic<bool>* cancel = nullptr);
 
 }  // namespace ibrac

@@ -21,9 +21,11 @@ class IbracStream final : public SessionStream {
     intra_due_ = false;
     return to_session_frame(encoder_->encode(camera, intra));
   }
-  StatusOr<SessionFrame> encode_rest(const Camera& camera) override {
-    intra_due_ = false;
-    return to_session_frame(encoder_->encode(camera, true));
+  StatusOr<SessionFrame> encode_rest(const Camera& camera,
+                                     const std::atomic<bool>* cancel) override {
+    StatusOr<SessionFrame> frame = to_session_frame(encoder_->encode_rest(camera, cancel));
+    if (frame.ok()) intra_due_ = false;
+    return frame;
   }
   void request_key_frame() override { intra_due_ = true; }
 

@@ -6,6 +6,7 @@
 // Not thread-safe: a session runs at most one job at a time on it.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -50,7 +51,10 @@ class SessionStream {
   virtual StatusOr<SessionFrame> encode(const Camera& camera) = 0;
   // The camera has rested (serve --rest-ms): a lossless full render of it, exact on the
   // client. IBRAC: an I-frame (a new reference); video: an `exact` record.
-  virtual StatusOr<SessionFrame> encode_rest(const Camera& camera) = 0;
+  // Gives up with StatusCode::kCancelled, the stream unchanged, once `cancel` becomes true: a
+  // newer camera never waits for a rest frame's full render.
+  virtual StatusOr<SessionFrame> encode_rest(const Camera& camera,
+                                             const std::atomic<bool>* cancel) = 0;
   // The next encode() starts a fresh decoding point (video: a key frame; IBRAC: an I-frame),
   // so that a client that failed to decode gets back in step.
   virtual void request_key_frame() = 0;

@@ -43,8 +43,9 @@ class VideoStream final : public SessionStream {
     if (!f.ok()) return f.status();
     return to_session_frame(std::move(*f), FrameKind::kVideo);
   }
-  StatusOr<SessionFrame> encode_rest(const Camera& camera) override {
-    StatusOr<VideoStreamFrame> f = encoder_->encode_rest(camera);
+  StatusOr<SessionFrame> encode_rest(const Camera& camera,
+                                     const std::atomic<bool>* cancel) override {
+    StatusOr<VideoStreamFrame> f = encoder_->encode_rest(camera, cancel);
     if (!f.ok()) return f.status();
     return to_session_frame(std::move(*f), FrameKind::kExact);
   }

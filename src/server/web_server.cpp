@@ -252,6 +252,8 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     if (m.type != ClientMessageType::kCamera) arm_rest_timer();
     desired_.id = m.id;
     desired_.dirty = true;
+    // A rest frame is optional: what the client asks for now must not wait for its render.
+    if (rest_running_) cancel_rest_ = true;
     maybe_encode();
   }
 
@@ -301,6 +303,8 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     desired_.restart = false;
     desired_.key = false;
     encoding_ = true;
+    rest_running_ = rest;
+    cancel_rest_ = false;
     asio::post(server_.workers, [self = shared_from_this(), job] {
       std::vector<Outgoing> out;
       try {
@@ -365,7 +369,11 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     }
     if (job.key) stream_->request_key_frame();
     StatusOr<SessionFrame> frame =
-        job.rest ? stream_->encode_rest(*camera) : stream_->encode(*camera);
+        job.rest ? stream_->encode_rest(*camera, &cancel_rest_) : stream_->encode(*camera);
+    if (!frame.ok() && frame.status().code() == StatusCode::kCancelled) {
+      if (o.log) server_.log("session " + std::to_string(id_) + ": rest frame cancelled");
+      return out;  // the newer request is served next; the rest timer re-arms with it
+    }
     if (!frame.ok()) {
       out.push_back(text(error_message(job.id, frame.status().message())));
       return out;
@@ -404,6 +412,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
 
   void on_job_done(std::vector<Outgoing> out) {
     encoding_ = false;
+    rest_running_ = false;
     last_exact_ = exact_sent_;  // exact_sent_ is the worker's; the job has ended
     if (!open_) return;
     for (Outgoing& m : out) {
@@ -467,8 +476,10 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   bool writing_ = false;
   std::deque<Outgoing> outq_;
   int frames_unsent_ = 0;
-  bool rest_due_ = false;    // the view has not changed for --rest-ms
-  bool last_exact_ = false;  // the newest frame sent is a lossless full render
+  bool rest_running_ = false;             // the running job is a rest frame (strand only)
+  std::atomic<bool> cancel_rest_{false};  // set on the strand, read by the worker's render
+  bool rest_due_ = false;                 // the view has not changed for --rest-ms
+  bool last_exact_ = false;               // the newest frame sent is a lossless full render
   // Worker state: touched only by the session's one job in flight.
   std::unique_ptr<SessionStream> stream_;
   int stream_scene_ = -1;
