@@ -23,6 +23,10 @@ add_test(NAME conformance_vectors
 # `ibrac encode --transport av1|vp9|h264`, `decode`, `info` of video streams (issue 8).
 add_test(NAME cli_video COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_video_test.sh $<TARGET_FILE:ibrac>)
 
+# Every example command of README.md, on built-in scenes at a small size.
+add_test(NAME readme_examples COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/readme_examples_test.sh
+  ${PROJECT_SOURCE_DIR}/README.md $<TARGET_FILE:ibrac>)
+
 # The web client and server (issue 4): tests/web/CMakeLists.txt.
 add_subdirectory(web)
 

@@ -59,8 +59,18 @@ echo "not a stream at all, just text" > "$tmp/text.ibrac"
 check "wrong magic: exit 1 naming the file" bash -c "test $? -eq 1 && grep -q 'text.ibrac: sequence header: wrong magic' '$tmp/text.err'"
 "$ibrac" decode "$tmp/missing.ibrac" > /dev/null 2> "$tmp/missing.err"
 check "missing stream: exit 1" bash -c "test $? -eq 1 && grep -q 'missing.ibrac' '$tmp/missing.err'"
-"$ibrac" encode --tolerance 7 -o "$tmp/t.ibrac" > /dev/null 2> "$tmp/tol.err"
-check "bad --tolerance: exit 2" test $? -eq 2
+# exit_code CMD...: runs CMD with its output discarded and prints its exit code.
+exit_code() { "$@" > /dev/null 2>&1; echo $?; }
+check "bad --tolerance: exit 2" test "$(exit_code "$ibrac" encode --tolerance 7 -o "$tmp/t.ibrac")" -eq 2
+check "a size decoders refuse: exit 2" \
+  test "$(exit_code "$ibrac" encode --size 5000x5000 -o "$tmp/t.ibrac")" -eq 2
+check "encode, missing scene file: exit 1" \
+  test "$(exit_code "$ibrac" encode --scene "$tmp/nope.nii" -o "$tmp/t.ibrac")" -eq 1
+check "serve --web-root that does not exist: exit 2" \
+  test "$(exit_code timeout 20 "$ibrac" serve --port 0 --web-root "$tmp/no-such-dir")" -eq 2
+check "serve --port 70000: exit 2" test "$(exit_code timeout 20 "$ibrac" serve --port 70000)" -eq 2
+check "serve, missing scene file: exit 1" \
+  test "$(exit_code timeout 20 "$ibrac" serve --port 0 --scene "$tmp/nope.obj")" -eq 1
 
 if [ $failures -eq 0 ]; then echo "cli_codec: all checks passed"; else echo "cli_codec: $failures checks failed"; fi
 exit $failures

@@ -17,13 +17,14 @@ expect_ok() {
   fi
 }
 
-# expect_error DESCRIPTION WORD CMD...: the command exits non-zero with exactly one line on
-# stderr that starts with "ibrac: " and contains WORD (the option or file it is about).
+# expect_error DESCRIPTION CODE WORD CMD...: the command exits with CODE (README: 1 the work
+# failed, 2 a bad command line) and exactly one line on stderr that starts with "ibrac: " and
+# contains WORD (the option or file it is about).
 expect_error() {
-  local what="$1" word="$2"; shift 2
+  local what="$1" code="$2" word="$3"; shift 3
   "$@" >"$tmp/out" 2>"$tmp/err"
   local rc=$?
-  [ "$rc" -ne 0 ] || { fail "$what: exit 0, expected an error"; return; }
+  [ "$rc" -eq "$code" ] || fail "$what: exit $rc, expected $code"
   [ "$(wc -l <"$tmp/err")" -eq 1 ] || fail "$what: expected one line on stderr, got: $(cat "$tmp/err")"
   grep -q '^ibrac: ' "$tmp/err" || fail "$what: stderr does not start with 'ibrac: ': $(cat "$tmp/err")"
   grep -qF -- "$word" "$tmp/err" || fail "$what: stderr does not name '$word': $(cat "$tmp/err")"
@@ -72,24 +73,36 @@ if expect_ok "--camera" "$ibrac" render --size 32x32 --quality fast \
 fi
 
 echo '{"not a scene": 1}' >"$tmp/scene.xyz"
-expect_error "bad --size" --size "$ibrac" render --size 0x64 -o "$tmp/x.png"
-expect_error "garbage --size" --size "$ibrac" render --size big -o "$tmp/x.png"
-expect_error "huge --size" --size "$ibrac" render --size 9000x10 -o "$tmp/x.png"
-expect_error "missing scene file" "$tmp/nope.den" "$ibrac" render --scene "$tmp/nope.den" -o "$tmp/x.png"
-expect_error "unknown format" "$tmp/scene.xyz" "$ibrac" render --scene "$tmp/scene.xyz" -o "$tmp/x.png"
-expect_error "broken --camera" --camera "$ibrac" render --size 16x16 --camera "eye=1,2;target=0,0,0" -o "$tmp/x.png"
-expect_error "eye == target" --camera "$ibrac" render --size 16x16 --camera "eye=1,1,1;target=1,1,1" -o "$tmp/x.png"
-expect_error "--camera and --path" --camera "$ibrac" render --size 16x16 --path orbit --camera "eye=0,0,1;target=0,0,0"
-expect_error "bad --quality" --quality "$ibrac" render --quality best -o "$tmp/x.png"
-expect_error "unknown --path" --path "$ibrac" render --size 16x16 --path spiral -o "$tmp/d"
+printf '0 0 0 0 0\n0.5 1 1 oops 1\n' >"$tmp/bad.tf"
+echo '{"keyframes": [{"frame": 0, "eye": [0, 0, 4]}]}' >"$tmp/bad.json"
+# A bad command line: exit 2.
+expect_error "bad --size" 2 --size "$ibrac" render --size 0x64 -o "$tmp/x.png"
+expect_error "garbage --size" 2 --size "$ibrac" render --size big -o "$tmp/x.png"
+expect_error "huge --size" 2 --size "$ibrac" render --size 9000x10 -o "$tmp/x.png"
+expect_error "--ao not a number" 2 --ao "$ibrac" render --ao many -o "$tmp/x.png"
+expect_error "unknown option" 2 --colour "$ibrac" render --colour red -o "$tmp/x.png"
+expect_error "broken --camera" 2 --camera "$ibrac" render --size 16x16 --camera "eye=1,2;target=0,0,0" -o "$tmp/x.png"
+expect_error "eye == target" 2 --camera "$ibrac" render --size 16x16 --camera "eye=1,1,1;target=1,1,1" -o "$tmp/x.png"
+expect_error "--camera and --path" 2 --camera "$ibrac" render --size 16x16 --path orbit --camera "eye=0,0,1;target=0,0,0"
+expect_error "bad --quality" 2 --quality "$ibrac" render --quality best -o "$tmp/x.png"
+expect_error "unknown --path" 2 --path "$ibrac" render --size 16x16 --path spiral -o "$tmp/d"
+expect_error "--frames 0" 2 --frames "$ibrac" render --size 16x16 --path orbit --frames 0 -o "$tmp/d"
+expect_error "--tf preset that does not exist" 2 nosuch "$ibrac" render --size 16x16 --tf nosuch -o "$tmp/x.png"
+# The work failed (a data file is missing or broken): exit 1.
+expect_error "missing scene file" 1 "$tmp/nope.den" "$ibrac" render --scene "$tmp/nope.den" -o "$tmp/x.png"
+expect_error "unknown format" 1 "$tmp/scene.xyz" "$ibrac" render --scene "$tmp/scene.xyz" -o "$tmp/x.png"
+expect_error "bad .tf file" 1 "$tmp/bad.tf" "$ibrac" render --size 16x16 --tf "$tmp/bad.tf" -o "$tmp/x.png"
+expect_error "missing .tf file" 1 "$tmp/none.tf" "$ibrac" render --size 16x16 --tf "$tmp/none.tf" -o "$tmp/x.png"
+expect_error "bad key-frame file" 1 "$tmp/bad.json" "$ibrac" render --size 16x16 --path "$tmp/bad.json" -o "$tmp/d"
+expect_error "missing key-frame file" 1 "$tmp/none.json" "$ibrac" render --size 16x16 --path "$tmp/none.json" -o "$tmp/d"
 # Raw volumes: the loader names the fields it was given, the CLI adds the flags they came from.
 for i in $(seq 0 23); do printf "\\$(printf '%03o' $((i * 10)))"; done >"$tmp/tiny.raw"
 expect_ok "raw volume" "$ibrac" render --scene "$tmp/tiny.raw" --dims 4x3x2 --size 16x16 \
   --quality fast -o "$tmp/raw.png" && { is_png "$tmp/raw.png" 16 16 || fail "raw volume: no PNG"; }
-expect_error "raw without --dims" --dims "$ibrac" render --scene "$tmp/tiny.raw" -o "$tmp/x.png"
-expect_error "raw of another size" "needs 36 bytes but the file holds 24 (read as --dims 4x3x3" \
+expect_error "raw without --dims" 1 --dims "$ibrac" render --scene "$tmp/tiny.raw" -o "$tmp/x.png"
+expect_error "raw of another size" 1 "needs 36 bytes but the file holds 24 (read as --dims 4x3x3" \
   "$ibrac" render --scene "$tmp/tiny.raw" --dims 4x3x3 -o "$tmp/x.png"
-expect_error "raw of another type" "--type uint16" \
+expect_error "raw of another type" 1 "--type uint16" \
   "$ibrac" render --scene "$tmp/tiny.raw" --dims 4x3x2 --type uint16 -o "$tmp/x.png"
 [ -e "$tmp/x.png" ] && fail "a failed render left $tmp/x.png behind"
 

@@ -4,43 +4,78 @@
 
 #include <CLI/CLI.hpp>
 
+#include <sstream>
+#include <string>
+
 #include "cli/cli_scene_options.h"
 #include "encoder/encoder.h"
 
 namespace ibrac::cli {
 
-inline void add_codec_options(CLI::App* app, EncoderConfig* c) {
+// Who the stream is for; it decides the default --max-angle.
+enum class CodecUse {
+  kRecordedPath,  // encode: a path turns a few degrees per frame
+  kInteractive,   // serve: the latest camera wins, so the views of a drag arrive far apart
+};
+
+// serve's --max-angle: at encode's 6 degrees nearly every frame of a fast drag was an I-frame
+// (docs/results.md), so serve starts new references mostly by residual fraction.
+inline constexpr double kInteractiveMaxAngle = 20.0;
+
+inline std::string number_text(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
+inline void add_codec_options(CLI::App* app, EncoderConfig* c, CodecUse use) {
+  if (use == CodecUse::kInteractive) c->max_angle = kInteractiveMaxAngle;
   const char* group = "Codec (the image-based renderer and the reference policy)";
   app->add_option(
          "--tolerance", c->tolerance,
-         wrap_help("Smoothness threshold of the image-based renderer: the relative jump in "
-                   "inverse depth between neighbouring reference pixels that still counts as "
-                   "one surface. Larger: fewer residual pixels, lower PSNR."))
-      ->capture_default_str()
+         wrap_help("Smoothness threshold of the image-based renderer, in (0, 1]: the relative "
+                   "jump in inverse depth between neighbouring reference pixels that still "
+                   "counts as one surface. Larger: fewer residual pixels, lower PSNR. Default: " +
+                   number_text(c->tolerance)))
+      ->type_name("T")
       ->check(CLI::Range(1e-6, 1.0))
       ->group(group);
-  app->add_option(
-         "--max-residual", c->max_residual,
-         wrap_help("Send a new I-frame when the residual fraction of a frame would exceed this."))
-      ->capture_default_str()
+  app->add_option("--max-residual", c->max_residual,
+                  wrap_help("Send a new I-frame when the residual fraction of a frame would "
+                            "exceed this, in (0, 1]. Default: " +
+                            number_text(c->max_residual)))
+      ->type_name("FRACTION")
       ->check(CLI::Range(1e-6, 1.0))
       ->group(group);
-  app->add_option(
-         "--max-angle", c->max_angle,
-         wrap_help("Also send an I-frame when the view has turned more than this many degrees "
-                   "from the reference's (R_I's error grows with it); 0: off."))
-      ->capture_default_str()
+  const std::string why =
+      use == CodecUse::kInteractive
+          ? "Default: " + number_text(c->max_angle) +
+                ", wider than encode's: the latest camera wins, so the views of a drag arrive "
+                "far apart and a narrow angle would make nearly every frame an I-frame "
+                "(docs/results.md)"
+          : "Default: " + number_text(c->max_angle) +
+                " (a path turns a few degrees per frame; `ibrac serve` uses " +
+                number_text(kInteractiveMaxAngle) +
+                " because a drag's views arrive far apart, docs/results.md)";
+  app->add_option("--max-angle", c->max_angle,
+                  wrap_help("Also send an I-frame when the view has turned more than this many "
+                            "degrees from the reference's (R_I's error grows with it), 0..360; "
+                            "0: off. " +
+                            why))
+      ->type_name("DEG")
       ->check(CLI::Range(0.0, 360.0))
       ->group(group);
   app->add_option("--iframe-interval", c->iframe_interval,
-                  wrap_help("Also send an I-frame every K frames; 0: not by count."))
-      ->capture_default_str()
+                  wrap_help("Also send an I-frame every K frames; 0: not by count. Default: " +
+                            std::to_string(c->iframe_interval)))
+      ->type_name("K")
       ->check(CLI::NonNegativeNumber)
       ->group(group);
-  app->add_option(
-         "--depth-bits", c->depth_bits,
-         wrap_help("Bits per reference depth code: inverse depth over the scene's depth range."))
-      ->capture_default_str()
+  app->add_option("--depth-bits", c->depth_bits,
+                  wrap_help("Bits per reference depth code, 8..16: inverse depth over the "
+                            "scene's depth range. Default: " +
+                            std::to_string(c->depth_bits)))
+      ->type_name("BITS")
       ->check(CLI::Range(8, 16))
       ->group(group);
   app->add_flag(
@@ -49,6 +84,14 @@ inline void add_codec_options(CLI::App* app, EncoderConfig* c) {
                    "carries depth); default: predict every P-frame from the last I-frame. Each "
                    "derived frame resamples the last, so detail blurs away over a long chain."))
       ->group(group);
+}
+
+// --threads of encode and decode; `what` says what runs on them.
+inline void add_threads_option(CLI::App* app, int* threads, const std::string& what) {
+  app->add_option("--threads", *threads,
+                  wrap_help("Threads for " + what + ", 0..256; 0: all cores. Default: 0"))
+      ->type_name("N")
+      ->check(CLI::Range(0, 256));
 }
 
 }  // namespace ibrac::cli

@@ -1,10 +1,13 @@
 #include "cli/cli_scene_options.h"
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <sstream>
+#include <system_error>
 
 #include "scene/camera_path.h"
 #include "scene/render_settings.h"
@@ -44,6 +47,39 @@ std::vector<std::string> split_x(const std::string& text) {
 bool reads_as_raw(const std::string& spec, const RawVolumeOptions& raw) {
   const VolumeFormat format = volume_format_from_path(spec);
   return format == VolumeFormat::kRaw || (raw.given && format == VolumeFormat::kUnknown);
+}
+
+// --tf is "auto", a preset, or a file. A word that is none of them is a mistyped preset (a
+// bad command line); a missing path like skin.tf is a missing data file, left to the loader.
+Status check_tf_option(const std::string& tf) {
+  const std::vector<std::string>& presets = TransferFunction::preset_names();
+  if (tf == "auto" || std::find(presets.begin(), presets.end(), tf) != presets.end())
+    return Status::Ok();
+  std::error_code ec;
+  if (tf.find_first_of("/.") != std::string::npos || std::filesystem::exists(tf, ec))
+    return Status::Ok();
+  std::string names = "auto";
+  for (const std::string& n : presets) names += ", " + n;
+  return invalid_argument("--tf: no preset named '" + tf + "' (" + names + ", or a .tf file)");
+}
+
+// The PathSpec of --path, --frames and --step.
+PathSpec path_spec_of(const PathCli& p) {
+  PathSpec spec;
+  spec.kind = p.path;
+  spec.frames = p.frames;
+  spec.frames_given = p.frames_given;
+  spec.step_degrees = p.step;
+  return spec;
+}
+
+// How the camera options may combine.
+Status check_path_combination(const PathCli& p) {
+  if (!p.camera.empty() && !p.path.empty())
+    return invalid_argument("--camera: renders one frame and cannot be combined with --path");
+  if (p.path.empty() && p.frames_given)
+    return invalid_argument("--frames: needs --path (without it one frame is rendered)");
+  return Status::Ok();
 }
 
 std::string fmt(double v) {
@@ -230,6 +266,7 @@ StatusOr<std::pair<int, int>> parse_size(const std::string& text) {
 }
 
 StatusOr<SceneOptions> scene_options_from_cli(const SceneCli& s) {
+  if (s.scene.empty()) return invalid_argument("--scene: empty scene name");
   SceneOptions options;
   if (s.quality == "fast") {
     options.render = settings_for_quality(Quality::kFast);
@@ -262,7 +299,10 @@ StatusOr<SceneOptions> scene_options_from_cli(const SceneCli& s) {
                               std::to_string(*s.depth_opacity));
     options.render.volume.depth_opacity = *s.depth_opacity;
   }
-  if (!s.tf.empty()) options.render.volume.transfer_function = s.tf;
+  if (!s.tf.empty()) {
+    IBRAC_RETURN_IF_ERROR(check_tf_option(s.tf));
+    options.render.volume.transfer_function = s.tf;
+  }
 
   const std::optional<UpAxis> up = parse_up_axis(s.up);
   if (!up) return invalid_argument("--up: expected x, y, z, -x, -y or -z, got '" + s.up + "'");
@@ -304,7 +344,6 @@ StatusOr<SceneOptions> scene_options_from_cli(const SceneCli& s) {
 
 StatusOr<Scene> load_scene_from_cli(const SceneCli& s) {
   IBRAC_ASSIGN_OR_RETURN(SceneOptions options, scene_options_from_cli(s));
-  if (s.scene.empty()) return invalid_argument("--scene: empty scene name");
   StatusOr<Scene> scene = load_scene(s.scene, options);
   if (scene.ok() || !reads_as_raw(s.scene, options.raw)) return scene;
   // The library names the fields of RawVolumeOptions ("raw volume: dims ..."); here they get
@@ -320,23 +359,20 @@ StatusOr<Scene> load_scene_from_cli(const SceneCli& s) {
 
 StatusOr<std::vector<Camera>> cameras_from_cli(const PathCli& p, const Aabb& bounds, int width,
                                                int height) {
-  if (!p.camera.empty() && !p.path.empty())
-    return invalid_argument("--camera: renders one frame and cannot be combined with --path");
-  if (p.path.empty() && p.frames_given)
-    return invalid_argument("--frames: needs --path (without it one frame is rendered)");
+  IBRAC_RETURN_IF_ERROR(check_path_combination(p));
   if (!p.camera.empty()) {
     IBRAC_ASSIGN_OR_RETURN(Camera c, parse_camera(p.camera, width, height));
     return std::vector<Camera>{c};
   }
-  if (!p.path.empty()) {
-    PathSpec spec;
-    spec.kind = p.path;
-    spec.frames = p.frames;
-    spec.frames_given = p.frames_given;
-    spec.step_degrees = p.step;
-    return make_camera_path(spec, bounds, width, height);
-  }
+  if (!p.path.empty()) return make_camera_path(path_spec_of(p), bounds, width, height);
   return std::vector<Camera>{default_camera(bounds, width, height)};
+}
+
+Status check_path_cli(const PathCli& p, int width, int height) {
+  IBRAC_RETURN_IF_ERROR(check_path_combination(p));
+  if (!p.camera.empty()) return parse_camera(p.camera, width, height).status();
+  if (!p.path.empty()) return check_path_spec(path_spec_of(p));
+  return Status::Ok();
 }
 
 Status validate_path_cli(const PathCli& p, int width, int height) {

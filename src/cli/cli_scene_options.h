@@ -4,7 +4,8 @@
 //
 // Options are only stored while CLI11 parses; all validation happens in the functions below,
 // which return one-line invalid_argument Statuses starting with the option's name
-// ("--size: ..."), so cli::report() prints them as "ibrac: --size: ..." and exits 2.
+// ("--size: ..."), which a subcommand reports as "ibrac: --size: ..." with exit code 2 when
+// they come from its check of the command line (command.h).
 #pragma once
 
 #include <CLI/CLI.hpp>
@@ -66,15 +67,20 @@ void add_path_options(CLI::App* app, PathCli* p);
 // "512x512" -> {512, 512}; rejects 0, negative, more than kMaxImageSide and garbage.
 StatusOr<std::pair<int, int>> parse_size(const std::string& text);
 
-// The SceneOptions the options describe (preset plus knobs), validated.
+// The SceneOptions the options describe (preset plus knobs), validated; reads no file. A --tf
+// that is neither a preset nor a file and looks like a name (no '/' or '.') is refused here.
 StatusOr<SceneOptions> scene_options_from_cli(const SceneCli& s);
 
 // Builds the SceneOptions and loads the scene.
 StatusOr<Scene> load_scene_from_cli(const SceneCli& s);
 
-// Checks every camera option that does not depend on the scene (--camera syntax, the path
-// kind, a key-frame file, --frames, --step), so that a typo is reported before a large data
-// set is loaded. cameras_from_cli() gives the same errors.
+// Checks the camera options without reading a file: --camera, the path kind, --frames,
+// --step and how they combine. Its errors are the command line's (exit code 2).
+Status check_path_cli(const PathCli& p, int width, int height);
+
+// Checks every camera option that does not depend on the scene, as check_path_cli() does, and
+// reads a key-frame file, so that a broken one is reported before a large data set is loaded.
+// cameras_from_cli() gives the same errors.
 Status validate_path_cli(const PathCli& p, int width, int height);
 
 // The cameras to render: --camera (one), --path (its frames), neither: default_camera.

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "base/hash.h"
+#include "cli/cli_codec_options.h"
 #include "cli/cli_scene_options.h"
 #include "cli/cli_stream_file.h"
 #include "cli/cli_video.h"
@@ -105,8 +106,8 @@ const bool registered = register_command(
            "frames, with no access to the data set. Damaged frames are reported and skipped; "
            "exit code 1 if any were.");
        sub->add_option("input", cli->input, wrap_help("The .ibrac stream."))->required();
-       sub->add_option("-o,--output", cli->output, wrap_help("Directory for frame_NNNN.png."))
-           ->capture_default_str();
+       sub->add_option("-o,--output", cli->output,
+                       wrap_help("Directory for frame_NNNN.png. Default: " + cli->output));
        sub->add_option(
            "--hashes", cli->hashes,
            wrap_help("Write '<frame> <hash>' per decoded frame (as encode --hashes; for a "
@@ -114,16 +115,14 @@ const bool registered = register_command(
        sub->add_option("--stats", cli->stats,
                        wrap_help("Write one JSON object per frame: frame, type, bytes, decode_ms "
                                  "(decoding alone, without the PNG)."));
-       sub->add_option("--threads", cli->threads, wrap_help("Threads for R_I (0: all cores)."))
-           ->capture_default_str()
-           ->check(CLI::Range(0, 256));
+       add_threads_option(sub, &cli->threads, "R_I");
        for (const char* name : {"--stats", "--hashes"}) sub->get_option(name)->type_name("FILE");
        sub->get_option("--output")->type_name("DIR");
        sub->get_option("input")->type_name("STREAM");
        return [cli] {
          int code = kExitOk;
          const Status s = run_decode(*cli, &code);
-         return s.ok() ? code : report(s);
+         return s.ok() ? code : report(s, kExitFailure);
        };
      }});
 

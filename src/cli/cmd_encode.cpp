@@ -45,12 +45,28 @@ double median(std::vector<double> v) {
   return (v.size() % 2) ? v[m] : 0.5 * (v[m - 1] + v[m]);
 }
 
+// encode's default camera path.
+PathCli path_or_orbit(const PathCli& p) {
+  PathCli path = p;
+  if (path.path.empty() && path.camera.empty()) path.path = "orbit";
+  return path;
+}
+
+// Every option, without reading a file: its errors are the command line's.
+Status check_encode_cli(const EncodeCli& cli) {
+  IBRAC_ASSIGN_OR_RETURN(auto size, parse_size(cli.scene.size));
+  IBRAC_RETURN_IF_ERROR(scene_options_from_cli(cli.scene).status());
+  IBRAC_RETURN_IF_ERROR(check_path_cli(path_or_orbit(cli.path), size.first, size.second));
+  return check_encoder_config(size.first, size.second, cli.codec);
+}
+
 Status run_encode(const EncodeCli& cli) {
   IBRAC_ASSIGN_OR_RETURN(auto size, parse_size(cli.scene.size));
   const auto [width, height] = size;
+  const PathCli path = path_or_orbit(cli.path);
+  // A key-frame file is read before the (possibly large) data set is loaded.
+  IBRAC_RETURN_IF_ERROR(validate_path_cli(path, width, height));
   IBRAC_ASSIGN_OR_RETURN(Scene scene, load_scene_from_cli(cli.scene));
-  PathCli path = cli.path;
-  if (path.path.empty() && path.camera.empty()) path.path = "orbit";
   IBRAC_ASSIGN_OR_RETURN(std::vector<Camera> cameras,
                          cameras_from_cli(path, scene.renderer->bounds(), width, height));
   // R_I and R_M share one TBB arena of --threads threads (docs/architecture.md, "Threads").
@@ -154,11 +170,16 @@ const bool registered = register_command(
        sub->get_option("--path")->description(
            wrap_help("Camera path: orbit, zoom, swing, or a key-frame .json file "
                      "(docs/camera-paths.md). Default: orbit"));
-       add_codec_options(sub, &cli->codec);
+       sub->get_option("--camera")
+           ->description(wrap_help(
+               "Encode one frame from this camera: \"eye=X,Y,Z;target=X,Y,Z[;up=X,Y,Z][;fov=DEG]\" "
+               "in world units; up defaults to 0,1,0, fov is the vertical field of view in "
+               "degrees, default 40. Excludes --path"));
+       add_codec_options(sub, &cli->codec, CodecUse::kRecordedPath);
        add_video_encode_options(sub, &cli->video);
-       sub->add_option("-o,--output", cli->output, wrap_help("The stream to write."))
-           ->type_name("FILE")
-           ->capture_default_str();
+       sub->add_option("-o,--output", cli->output,
+                       wrap_help("The stream to write. Default: " + cli->output))
+           ->type_name("FILE");
        sub->add_option(
            "--stats", cli->stats,
            wrap_help(
@@ -177,15 +198,14 @@ const bool registered = register_command(
            "--psnr", cli->psnr,
            wrap_help("Also render every full frame with R_M and report the derived frame's PSNR "
                      "against it (slow: this is the cost IBRAC saves)."));
-       sub->add_option("--threads", cli->codec.threads,
-                       wrap_help("Threads for R_I and R_M, which share them (0: all cores)."))
-           ->capture_default_str()
-           ->check(CLI::Range(0, 256));
+       add_threads_option(sub, &cli->codec.threads, "R_I and R_M, which share them");
        for (const char* name : {"--stats", "--hashes"}) sub->get_option(name)->type_name("FILE");
        sub->get_option("--frames-dir")->type_name("DIR");
        return [cli, sub] {
-         const Status usage = check_video_encode_options(*sub, cli->video);
-         return report(usage.ok() ? run_encode(*cli) : usage);
+         Status usage = check_video_encode_options(*sub, cli->video);
+         if (usage.ok()) usage = check_encode_cli(*cli);
+         if (!usage.ok()) return report(usage, kExitUsage);
+         return report(run_encode(*cli), kExitFailure);
        };
      }});
 

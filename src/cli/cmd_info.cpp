@@ -59,7 +59,7 @@ const bool registered = register_command(
        return [input] {
          int code = kExitOk;
          const Status s = run_info(*input, &code);
-         return s.ok() ? code : report(s);
+         return s.ok() ? code : report(s, kExitFailure);
        };
      }});
 

@@ -33,20 +33,25 @@ std::string frame_name(size_t i) {
   return buf;
 }
 
+// Every option, without reading a file: its errors are the command line's.
+Status check_render_cli(const RenderCli& cli) {
+  IBRAC_ASSIGN_OR_RETURN(auto size, parse_size(cli.scene.size));
+  IBRAC_RETURN_IF_ERROR(scene_options_from_cli(cli.scene).status());
+  IBRAC_RETURN_IF_ERROR(check_path_cli(cli.path, size.first, size.second));
+  if (!cli.path.path.empty() && std::filesystem::path(cli.output).extension() == ".png")
+    return invalid_argument("-o: a path renders several frames; give a directory, not '" +
+                            cli.output + "'");
+  return Status::Ok();
+}
+
 Status run_render(const RenderCli& cli) {
   IBRAC_ASSIGN_OR_RETURN(auto size, parse_size(cli.scene.size));
   const auto [width, height] = size;
-  IBRAC_RETURN_IF_ERROR(scene_options_from_cli(cli.scene).status());
+  // A key-frame file is read before the (possibly large) data set is loaded.
   IBRAC_RETURN_IF_ERROR(validate_path_cli(cli.path, width, height));
   const bool is_path = !cli.path.path.empty();
   std::filesystem::path dir, single;
-  if (is_path) {
-    dir = cli.output.empty() ? "frames" : cli.output;
-    if (dir.extension() == ".png")
-      return invalid_argument("-o: a path renders several frames; give a directory, not '" +
-                              dir.string() + "'");
-  }
-  // Every option is checked; only now is the (possibly large) data set loaded.
+  if (is_path) dir = cli.output.empty() ? "frames" : cli.output;
   IBRAC_ASSIGN_OR_RETURN(Scene scene, load_scene_from_cli(cli.scene));
   IBRAC_ASSIGN_OR_RETURN(std::vector<Camera> cameras,
                          cameras_from_cli(cli.path, scene.renderer->bounds(), width, height));
@@ -119,7 +124,10 @@ const bool registered = register_command(
                                  "or a directory for a path, which gets frame_0000.png, "
                                  "frame_0001.png, ... (default: frames/)"))
            ->type_name("FILE|DIR");
-       return [cli] { return report(run_render(*cli)); };
+       return [cli] {
+         if (Status s = check_render_cli(*cli); !s.ok()) return report(s, kExitUsage);
+         return report(run_render(*cli), kExitFailure);
+       };
      }});
 
 }  // namespace

@@ -35,7 +35,15 @@ std::string join(const std::vector<std::string>& v) {
   return s;
 }
 
-Status run_serve(const ServeCli& cli) {
+// The scenes to serve: --scene, repeatable; builtin:volume when none is given.
+std::vector<std::string> scene_names(const ServeCli& cli) {
+  std::vector<std::string> names = cli.scenes;
+  if (names.empty()) names.push_back(SceneCli{}.scene);
+  return names;
+}
+
+// The server's options without its scenes.
+StatusOr<server::ServeOptions> serve_options(const ServeCli& cli) {
   IBRAC_ASSIGN_OR_RETURN(auto size, parse_size(cli.scene.size));
   server::ServeOptions options;
   options.bind = cli.bind;
@@ -61,12 +69,28 @@ Status run_serve(const ServeCli& cli) {
   options.video.crf = cli.crf;
   options.video.max_bitrate = cli.max_bitrate;
   options.rest_ms = cli.rest_ms;
+  return options;
+}
 
-  std::vector<std::string> names = cli.scenes;
-  if (names.empty()) names.push_back(SceneCli{}.scene);
+// Every option, without loading a scene: its errors are the command line's.
+Status check_serve_cli(const ServeCli& cli) {
+  IBRAC_ASSIGN_OR_RETURN(server::ServeOptions options, serve_options(cli));
+  IBRAC_RETURN_IF_ERROR(scene_options_from_cli(cli.scene).status());
+  const std::vector<std::string> names = scene_names(cli);
+  for (size_t i = 0; i < names.size(); ++i) {
+    for (size_t j = 0; j < i; ++j)
+      if (names[i] == names[j])
+        return invalid_argument("--scene: '" + names[i] + "' is given twice");
+  }
+  IBRAC_RETURN_IF_ERROR(check_encoder_config(options.width, options.height, options.codec));
+  return server::check_serve_options(options);
+}
+
+Status run_serve(const ServeCli& cli) {
+  IBRAC_ASSIGN_OR_RETURN(server::ServeOptions options, serve_options(cli));
+  const std::vector<std::string> names = scene_names(cli);
+  const std::pair<int, int> size{options.width, options.height};
   for (const std::string& name : names) {
-    for (const server::ServedScene& s : options.scenes)
-      if (s.name == name) return invalid_argument("--scene: '" + name + "' is given twice");
     SceneCli one = cli.scene;
     one.scene = name;
     IBRAC_ASSIGN_OR_RETURN(Scene scene, load_scene_from_cli(one));
@@ -166,15 +190,14 @@ const bool registered = register_command(
            ->group(net);
        // The codec options of `ibrac encode`; here they are each session's start values (the page
        // changes the tolerance).
-       // Interactive drags arrive far apart (the latest camera wins), so the 6-degree policy of
-       // recorded paths would make nearly every frame an I-frame: serve starts new references
-       // by residual fraction and a wider angle.
-       cli->codec.max_angle = 20.0;
-       add_codec_options(sub, &cli->codec);
+       add_codec_options(sub, &cli->codec, CodecUse::kInteractive);
        for (const char* name : {"--tolerance", "--max-residual", "--max-angle", "--iframe-interval",
-                                "--derived-references"})
+                                "--depth-bits", "--derived-references"})
          sub->get_option(name)->group("Codec (each session's start values)");
-       return [cli] { return report(run_serve(*cli)); };
+       return [cli] {
+         if (Status s = check_serve_cli(*cli); !s.ok()) return report(s, kExitUsage);
+         return report(run_serve(*cli), kExitFailure);
+       };
      }});
 
 }  // namespace

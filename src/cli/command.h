@@ -25,7 +25,14 @@ struct Command {
 // Called from a static object in each cmd_*.cpp.
 bool register_command(Command command);
 
-// Prints "ibrac: <message>" on one line to stderr and returns the exit code it deserves.
-int report(const Status& status);
+// Prints "ibrac: <message>" on one line to stderr and returns `exit_code`; kExitOk when ok.
+//
+// The exit code follows where an error came from, never its StatusCode: the same
+// kInvalidArgument is a bad command line from an option check and failed work from a .tf
+// file's parser. So every subcommand first checks its options without touching data (an error
+// exits kExitUsage) and only then does the work (an error exits kExitFailure):
+//   if (Status s = check_x_cli(*cli); !s.ok()) return report(s, kExitUsage);
+//   return report(run_x(*cli), kExitFailure);
+int report(const Status& status, int exit_code);
 
 }  // namespace ibrac::cli

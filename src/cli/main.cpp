@@ -22,10 +22,10 @@ bool register_command(Command command) {
   return true;
 }
 
-int report(const Status& status) {
+int report(const Status& status, int exit_code) {
   if (status.ok()) return kExitOk;
   std::fprintf(stderr, "ibrac: %s\n", status.message().c_str());
-  return status.code() == StatusCode::kInvalidArgument ? kExitUsage : kExitFailure;
+  return exit_code;
 }
 
 }  // namespace ibrac::cli

@@ -60,8 +60,7 @@ std::optional<Reference> render_reference(const ModelRenderer& renderer, const C
   return ref;
 }
 
-StatusOr<std::unique_ptr<Encoder>> Encoder::create(std::shared_ptr<const ModelRenderer> renderer,
-                                                   int width, int height, EncoderConfig config) {
+Status check_encoder_config(int width, int height, const EncoderConfig& config) {
   if (width < 1 || height < 1 || width > kMaxDimension || height > kMaxDimension)
     return invalid_argument("image size " + std::to_string(width) + "x" + std::to_string(height) +
                             " is outside 1..8192");
@@ -77,6 +76,12 @@ StatusOr<std::unique_ptr<Encoder>> Encoder::create(std::shared_ptr<const ModelRe
     return invalid_argument("--depth-bits must be in 8..16");
   if (!(config.max_angle >= 0 && config.max_angle <= 360))
     return invalid_argument("--max-angle must be in [0, 360]");
+  return Status::Ok();
+}
+
+StatusOr<std::unique_ptr<Encoder>> Encoder::create(std::shared_ptr<const ModelRenderer> renderer,
+                                                   int width, int height, EncoderConfig config) {
+  IBRAC_RETURN_IF_ERROR(check_encoder_config(width, height, config));
   SequenceHeader h;
   h.width = width;
   h.height = height;

@@ -81,6 +81,11 @@ std::optional<Reference> render_reference(const ModelRenderer& renderer, const C
 // error grows with it, so it drives the reference policy (--max-angle).
 double view_change_degrees(const Camera& reference, const Camera& camera, const Vec3& center);
 
+// The checks of Encoder::create() that need no renderer: the size (1..8192 a side, at most the
+// pixels decoders accept by default) and each field of the config in range. Errors name the
+// option ("--tolerance must be in (0, 1]"), so the CLI checks them before it loads a scene.
+Status check_encoder_config(int width, int height, const EncoderConfig& config);
+
 class Encoder {
  public:
   static StatusOr<std::unique_ptr<Encoder>> create(std::shared_ptr<const ModelRenderer> renderer,

@@ -148,6 +148,10 @@ std::vector<std::string> split(const std::string& s, char sep) {
   return parts;
 }
 
+bool is_builtin_path(const std::string& kind) {
+  return kind == "orbit" || kind == "zoom" || kind == "swing";
+}
+
 // ---- key-frame files (docs/camera-paths.md, "Key-frame files") ----
 
 struct Keyframe {
@@ -239,13 +243,7 @@ StatusOr<std::vector<Camera>> keyframe_path(const PathSpec& spec, int width, int
     frames.push_back(kf);
   }
 
-  int count = frames.back().frame + 1;
-  if (spec.frames_given) {
-    if (spec.frames < 1 || spec.frames > kMaxPathFrames)
-      return invalid_argument("--frames: must be in 1.." + std::to_string(kMaxPathFrames) +
-                              ", got " + std::to_string(spec.frames));
-    count = spec.frames;
-  }
+  const int count = spec.frames_given ? spec.frames : frames.back().frame + 1;
   std::vector<Camera> cameras;
   cameras.reserve(count);
   size_t k = 0;  // frames[k].frame <= i < frames[k+1].frame, once i reaches the first key
@@ -299,23 +297,28 @@ StatusOr<Camera> make_camera(const Vec3& eye, const Vec3& target, const Vec3& up
   return look_at(eye, target, up, focal_for_fov(fov_degrees, height), width, height);
 }
 
+Status check_path_spec(const PathSpec& spec) {
+  const std::string& k = spec.kind;
+  const bool keyframe_file = k.size() > 5 && k.compare(k.size() - 5, 5, ".json") == 0;
+  if (!is_builtin_path(k) && !keyframe_file)
+    return invalid_argument("--path: unknown path '" + k +
+                            "' (expected orbit, zoom, swing or a key-frame FILE.json)");
+  // A key-frame file sets its own length unless --frames is given.
+  if ((!keyframe_file || spec.frames_given) && (spec.frames < 1 || spec.frames > kMaxPathFrames))
+    return invalid_argument("--frames: must be in 1.." + std::to_string(kMaxPathFrames) + ", got " +
+                            std::to_string(spec.frames));
+  // A key-frame file places its own cameras: --step does not apply to it.
+  if (!keyframe_file && (!std::isfinite(spec.step_degrees) || std::abs(spec.step_degrees) > 360.0))
+    return invalid_argument("--step: degrees per frame must be in [-360, 360], got " +
+                            num(spec.step_degrees));
+  return Status::Ok();
+}
+
 StatusOr<std::vector<Camera>> make_camera_path(const PathSpec& spec, const Aabb& bounds, int width,
                                                int height) {
   IBRAC_CHECK(width > 0 && height > 0);
-  const bool builtin = spec.kind == "orbit" || spec.kind == "zoom" || spec.kind == "swing";
-  if (!builtin) {
-    const std::string& k = spec.kind;
-    if (k.size() > 5 && k.compare(k.size() - 5, 5, ".json") == 0)
-      return keyframe_path(spec, width, height);
-    return invalid_argument("--path: unknown path '" + k +
-                            "' (expected orbit, zoom, swing or a key-frame FILE.json)");
-  }
-  if (spec.frames < 1 || spec.frames > kMaxPathFrames)
-    return invalid_argument("--frames: must be in 1.." + std::to_string(kMaxPathFrames) + ", got " +
-                            std::to_string(spec.frames));
-  if (!std::isfinite(spec.step_degrees) || std::abs(spec.step_degrees) > 360.0)
-    return invalid_argument("--step: degrees per frame must be in [-360, 360], got " +
-                            num(spec.step_degrees));
+  IBRAC_RETURN_IF_ERROR(check_path_spec(spec));
+  if (!is_builtin_path(spec.kind)) return keyframe_path(spec, width, height);
 
   const Framing f = default_framing(bounds, width, height);
   std::vector<Camera> cameras;

@@ -37,8 +37,13 @@ struct PathSpec {
 // horizontal field of view with 5% margin; vertical field of view 40 degrees; up is +y.
 Camera default_camera(const Aabb& bounds, int width, int height);
 
-// The cameras of a path (docs/camera-paths.md). Fails on an unknown kind, a frame count
-// outside 1..kMaxPathFrames, a non-finite step, or a broken key-frame file.
+// The checks of make_camera_path() that read no file: the kind is orbit, zoom, swing or a
+// FILE.json; the frame count (when it applies) is 1..kMaxPathFrames; the step of orbit, zoom
+// and swing is finite and within [-360, 360]. Errors name the option ("--frames: ...").
+Status check_path_spec(const PathSpec& spec);
+
+// The cameras of a path (docs/camera-paths.md). Fails as check_path_spec() does, or on a
+// key-frame file that is missing or broken.
 StatusOr<std::vector<Camera>> make_camera_path(const PathSpec& spec, const Aabb& bounds, int width,
                                                int height);
 

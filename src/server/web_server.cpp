@@ -30,7 +30,9 @@
 #include <chrono>
 #include <deque>
 #include <exception>
+#include <filesystem>
 #include <mutex>
+#include <system_error>
 #include <thread>
 
 #include "render/shared_arena.h"
@@ -609,15 +611,25 @@ asio::awaitable<void> accept_loop(Server& s) {
 
 }  // namespace
 
-Status serve(const ServeOptions& options) {
-  if (options.scenes.empty()) return invalid_argument("serve: no scene to serve");
+Status check_serve_options(const ServeOptions& options) {
   if (options.width < 1 || options.height < 1) return invalid_argument("serve: bad image size");
   if (options.port < 0 || options.port > 65535)
     return invalid_argument("--port: must be 0..65535, got " + std::to_string(options.port));
   if (options.max_sessions < 1) return invalid_argument("--max-sessions: must be at least 1");
   beast::error_code ec;
-  const asio::ip::address address = asio::ip::make_address(options.bind, ec);
+  asio::ip::make_address(options.bind, ec);
   if (ec) return invalid_argument("--bind: '" + options.bind + "' is not an IP address");
+  std::error_code fs_ec;
+  if (!options.web_root.empty() && !std::filesystem::is_directory(options.web_root, fs_ec))
+    return invalid_argument("--web-root: '" + options.web_root + "' is not a directory");
+  return Status::Ok();
+}
+
+Status serve(const ServeOptions& options) {
+  if (options.scenes.empty()) return invalid_argument("serve: no scene to serve");
+  IBRAC_RETURN_IF_ERROR(check_serve_options(options));
+  beast::error_code ec;
+  const asio::ip::address address = asio::ip::make_address(options.bind, ec);
 
   Server s(options);
   for (Transport t : options.transports)

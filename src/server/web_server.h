@@ -49,6 +49,10 @@ struct ServeOptions {
   std::function<void(const std::string& line)> log;
 };
 
+// The checks of serve() that need no scene: --port, --max-sessions, --bind, and a --web-root
+// that is a directory. Errors name the option, so the CLI checks them before loading scenes.
+Status check_serve_options(const ServeOptions& options);
+
 // Serves until SIGINT or SIGTERM, then closes every session and returns Ok. Fails when the
 // options are unusable or the address cannot be bound.
 Status serve(const ServeOptions& options);
