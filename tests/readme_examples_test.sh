@@ -72,7 +72,8 @@ run_serve() {
 
 cd "$tmp" || exit 1
 for line in "${examples[@]}"; do
-  read -r -a words <<<"${line#build/bin/ibrac}"
+  command="${line%%#*}"  # a trailing "# comment" is not part of the command
+  read -r -a words <<<"${command#build/bin/ibrac}"
   mapfile -t args < <(small_args "${words[@]}")
   echo "README: $line"
   echo "  runs: ibrac ${args[*]}"

@@ -385,7 +385,7 @@
 
   function onError(msg) {
     console.warn('ibrac:', msg.message);
-    if (msg.local && msg.message.indexOf('decoder:') >= 0 && st.session) {
+    if (msg.local && msg.decoderStatus && st.session) {
       st.errors.push(msg.message);
       // Out of step: a video stream asks for a key frame, the IBRAC stream starts over.
       const id = IbracTransport.recover(st.session);

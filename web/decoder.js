@@ -3,7 +3,8 @@
 // defines the IbracDecoder factory) and in node (the tests pass the factory and wasmBinary).
 //
 // Errors from the decoder (a damaged record, a missing reference) throw an Error carrying the
-// decoder's one-line message and its StatusCode in `.code`.
+// decoder's one-line message, its StatusCode number in `.code` and the code's name in `.status`
+// ("corrupt", "not_found", ...: base/status.h); `decoder.codes` maps each name to its number.
 (function (root, factory) {
   if (typeof module === 'object' && module.exports) module.exports = factory();
   else root.IbracFrameDecoder = factory();
@@ -24,6 +25,15 @@
       this.h = module._ibrac_create();
       this.width = 0;
       this.height = 0;
+      // The status codes as the WebAssembly module names them: {ok: 0, invalid_argument: 1, ...}.
+      this.codes = {};
+      this.codeNames = [];
+      for (let c = 0; ; ++c) {
+        const name = module.UTF8ToString(module._ibrac_status_code_name(c));
+        if (!name) break;
+        this.codes[name] = c;
+        this.codeNames.push(name);
+      }
     }
 
     destroy() {
@@ -33,7 +43,7 @@
 
     _copyIn(bytes) {
       const p = this.m._ibrac_input(this.h, bytes.length);
-      if (!p) throw this._error(6, 'message too large');
+      if (!p) throw this._error(this.codes.limit, 'message too large');
       // HEAPU8 is re-read every time: memory growth replaces the buffer.
       this.m.HEAPU8.set(bytes, p);
     }
@@ -41,6 +51,7 @@
     _error(code, message) {
       const e = new Error(message || this.m.UTF8ToString(this.m._ibrac_error(this.h)));
       e.code = code;
+      e.status = this.codeNames[code] || 'unknown';
       return e;
     }
 

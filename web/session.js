@@ -70,8 +70,10 @@
 
     close() { this.socket.close(1000, 'bye'); }
 
-    _protocolError(message) {
-      this._call('error', { type: 'error', id: null, message: 'client: ' + message, local: true });
+    // `decoderStatus`: the decoder's status name when the decoder failed (web/decoder.js).
+    _protocolError(message, decoderStatus) {
+      this._call('error', { type: 'error', id: null, message: 'client: ' + message, local: true,
+                            decoderStatus: decoderStatus || null });
     }
 
     _onMessage(data) {
@@ -129,12 +131,12 @@
         const result = this.decoder.decode(bytes, msg);
         if (result && typeof result.then === 'function') {
           return result.then((info) => this._onDecoded(msg, bytes, info, t0),
-                             (e) => this._protocolError('decoder: ' + e.message))
+                             (e) => this._protocolError('decoder: ' + e.message, e.status || 'unknown'))
             .catch((e) => this._protocolError('page: ' + e.message));
         }
         this._onDecoded(msg, bytes, result, t0);
       } catch (e) {
-        this._protocolError('decoder: ' + e.message);
+        this._protocolError('decoder: ' + e.message, e.status || 'unknown');
       }
       return undefined;
     }

@@ -10,6 +10,8 @@
 #include <string>
 #include <utility>
 
+#include "base/check.h"
+
 namespace ibrac {
 
 enum class StatusCode {
@@ -23,6 +25,32 @@ enum class StatusCode {
   kCancelled,        // the caller asked the work to stop before it finished (no error of input)
   kInternal,
 };
+
+// The codes' names for callers outside C++: the WebAssembly API exports them
+// (web/wasm/wasm_api.cpp) so JavaScript tests a code by name, never by number or message.
+inline const char* status_code_name(StatusCode code) {
+  switch (code) {
+    case StatusCode::kOk:
+      return "ok";
+    case StatusCode::kInvalidArgument:
+      return "invalid_argument";
+    case StatusCode::kNotFound:
+      return "not_found";
+    case StatusCode::kCorrupt:
+      return "corrupt";
+    case StatusCode::kUnsupported:
+      return "unsupported";
+    case StatusCode::kLimit:
+      return "limit";
+    case StatusCode::kIo:
+      return "io";
+    case StatusCode::kInternal:
+      return "internal";
+  }
+  return "";
+}
+// One past the last code.
+inline constexpr int kStatusCodeCount = static_cast<int>(StatusCode::kInternal) + 1;
 
 class [[nodiscard]] Status {
  public:
@@ -67,21 +95,37 @@ inline Status cancelled(std::string m) {
   return {StatusCode::kCancelled, std::move(m)};
 }
 
+// A value or the error that prevented it. Reading the value of an error, and making a StatusOr
+// from an ok Status (which would hold neither), are programming mistakes: IBRAC_CHECK aborts.
 template <typename T>
 class [[nodiscard]] StatusOr {
  public:
-  StatusOr(T value) : value_(std::move(value)) {}          // NOLINT: implicit by design
-  StatusOr(Status status) : status_(std::move(status)) {}  // NOLINT
+  StatusOr(T value) : value_(std::move(value)) {}         // NOLINT: implicit by design
+  StatusOr(Status status) : status_(std::move(status)) {  // NOLINT
+    IBRAC_CHECK(!status_.ok());
+  }
   bool ok() const { return status_.ok(); }
   const Status& status() const { return status_; }
-  T& value() & { return *value_; }
-  const T& value() const& { return *value_; }
-  T&& value() && { return std::move(*value_); }
-  T* operator->() { return &*value_; }
-  const T* operator->() const { return &*value_; }
-  T& operator*() { return *value_; }
+  T& value() & {
+    check_has_value();
+    return *value_;
+  }
+  const T& value() const& {
+    check_has_value();
+    return *value_;
+  }
+  T&& value() && {
+    check_has_value();
+    return std::move(*value_);
+  }
+  T* operator->() { return &value(); }
+  const T* operator->() const { return &value(); }
+  T& operator*() { return value(); }
+  const T& operator*() const { return value(); }
 
  private:
+  void check_has_value() const { IBRAC_CHECK(value_.has_value()); }
+
   Status status_;
   std::optional<T> value_;
 };

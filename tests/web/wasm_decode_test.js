@@ -70,7 +70,10 @@ h.run('web_wasm_decode', 60000, async () => {
   dec.decode(s.records[0]);
   const bad = Buffer.from(s.records[1]);
   bad[bad.length - 10] ^= 0x40;
-  assert.throws(() => dec.decode(bad), (e) => /frame record|checksum|crc|damaged/i.test(e.message) && e.code > 0);
+  assert.strictEqual(dec.codes.ok, 0);
+  assert.strictEqual(dec.codes.corrupt, 3, 'the module names the codes of base/status.h');
+  assert.throws(() => dec.decode(bad), (e) => /checksum/.test(e.message) && e.status === 'corrupt' &&
+                                             e.code === dec.codes.corrupt);
   assert.throws(() => dec.decode(s.records[1].subarray(0, 50)), (e) => e.message.length > 0);
   assert.throws(() => dec.decode(new Uint8Array(0)), (e) => e.message.length > 0);
   const nextI = s.records.findIndex((r, i) => i > 1 && frameType(r) === 'I');

@@ -1,7 +1,7 @@
 # The WebAssembly decoder (configured only under emscripten; web/CMakeLists.txt drives this build
 # from the native one). The project's decoder sources, unchanged, plus the C bindings of
 # wasm_api.cpp; the output ibrac_decoder.js + ibrac_decoder.wasm is what the server serves.
-# Flags: ../shared/TOOLCHAIN.md (MODULARIZE so node can pass wasmBinary; no exceptions).
+# Flags: MODULARIZE so node can pass wasmBinary; no exceptions (the decoder returns Statuses).
 add_executable(ibrac_decoder_wasm wasm_api.cpp)
 target_link_libraries(ibrac_decoder_wasm PRIVATE ibrac_decoder)
 set_target_properties(ibrac_decoder_wasm PROPERTIES OUTPUT_NAME ibrac_decoder SUFFIX ".js")
@@ -11,7 +11,7 @@ set(IBRAC_WASM_EXPORTS
   _ibrac_frame_hash _ibrac_frame_number _ibrac_frame_type _ibrac_residual_pixels
   _ibrac_frame_camera _ibrac_video_set_header _ibrac_video_message _ibrac_video_picture
   _ibrac_video_kind _ibrac_video_key _ibrac_video_has_depth _ibrac_video_payload
-  _ibrac_video_payload_size)
+  _ibrac_video_payload_size _ibrac_status_code_name)
 list(JOIN IBRAC_WASM_EXPORTS "," IBRAC_WASM_EXPORTS_CSV)
 target_compile_options(ibrac_decoder_wasm PRIVATE -O2)
 target_compile_options(ibrac_decoder PRIVATE -O2)

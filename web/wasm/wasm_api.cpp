@@ -6,7 +6,8 @@
 // message into it, then calls ibrac_set_header or ibrac_decode with the same n. Results stay
 // valid until the next call on the same decoder: the decoded frame as RGBA (alpha 255, ready
 // for ImageData), its number, type, camera and FNV-1a hash (base/hash.h), or a one-line error.
-// Status codes are ibrac::StatusCode values; 0 is success.
+// Calls return an ibrac::StatusCode value, 0 on success; ibrac_status_code_name() names each
+// number, so JavaScript compares codes by name (web/decoder.js), never by number or message.
 //
 // The video transports (docs/video-stream.md) use the same handle: ibrac_video_set_header takes
 // an "IBRV" header, ibrac_video_message one binary message of records (checked, split, the
@@ -172,6 +173,12 @@ ibrac::Status video_message(WasmDecoder* d, uint32_t n) {
 }  // namespace
 
 extern "C" {
+
+// The name of status code `code` ("ok", "corrupt", ...; base/status.h), or "" past the last.
+EMSCRIPTEN_KEEPALIVE const char* ibrac_status_code_name(int code) {
+  if (code < 0 || code >= ibrac::kStatusCodeCount) return "";
+  return ibrac::status_code_name(static_cast<ibrac::StatusCode>(code));
+}
 
 EMSCRIPTEN_KEEPALIVE WasmDecoder* ibrac_create() {
   return new WasmDecoder();
