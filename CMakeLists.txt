@@ -14,7 +14,7 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O2 -g1")
 
-# Determinism (NOTES.md): no FMA contraction, no fast-math, anywhere.
+# Determinism (docs/bitstream.md section 9): no FMA contraction, no fast-math, anywhere.
 add_compile_options(-ffp-contract=off -fno-fast-math -Wall -Wextra)
 
 # The sanitizer suite (`make test` runs it after the normal one, in build-asan/): every target,
