@@ -22,6 +22,13 @@ enum class CodecUse {
 // (docs/results.md), so serve starts new references mostly by residual fraction.
 inline constexpr double kInteractiveMaxAngle = 20.0;
 
+// A CLI11 check that keeps its raw syntax ("INT in [0 - 256]") out of the help, whose text
+// says the range in words.
+inline CLI::Validator in_words(CLI::Validator v) {
+  v.description("");
+  return v;
+}
+
 inline std::string number_text(double v) {
   std::ostringstream s;
   s << v;
@@ -38,14 +45,14 @@ inline void add_codec_options(CLI::App* app, EncoderConfig* c, CodecUse use) {
                    "counts as one surface. Larger: fewer residual pixels, lower PSNR. Default: " +
                    number_text(c->tolerance)))
       ->type_name("T")
-      ->check(CLI::Range(1e-6, 1.0))
+      ->check(in_words(CLI::Range(1e-6, 1.0)))
       ->group(group);
   app->add_option("--max-residual", c->max_residual,
                   wrap_help("Send a new I-frame when the residual fraction of a frame would "
                             "exceed this, in (0, 1]. Default: " +
                             number_text(c->max_residual)))
       ->type_name("FRACTION")
-      ->check(CLI::Range(1e-6, 1.0))
+      ->check(in_words(CLI::Range(1e-6, 1.0)))
       ->group(group);
   const std::string why =
       use == CodecUse::kInteractive
@@ -63,20 +70,20 @@ inline void add_codec_options(CLI::App* app, EncoderConfig* c, CodecUse use) {
                             "0: off. " +
                             why))
       ->type_name("DEG")
-      ->check(CLI::Range(0.0, 360.0))
+      ->check(in_words(CLI::Range(0.0, 360.0)))
       ->group(group);
   app->add_option("--iframe-interval", c->iframe_interval,
                   wrap_help("Also send an I-frame every K frames; 0: not by count. Default: " +
                             std::to_string(c->iframe_interval)))
       ->type_name("K")
-      ->check(CLI::NonNegativeNumber)
+      ->check(in_words(CLI::NonNegativeNumber))
       ->group(group);
   app->add_option("--depth-bits", c->depth_bits,
                   wrap_help("Bits per reference depth code, 8..16: inverse depth over the "
                             "scene's depth range. Default: " +
                             std::to_string(c->depth_bits)))
       ->type_name("BITS")
-      ->check(CLI::Range(8, 16))
+      ->check(in_words(CLI::Range(8, 16)))
       ->group(group);
   app->add_flag(
          "--derived-references", c->derived_references,
@@ -91,7 +98,7 @@ inline void add_threads_option(CLI::App* app, int* threads, const std::string& w
   app->add_option("--threads", *threads,
                   wrap_help("Threads for " + what + ", 0..256; 0: all cores. Default: 0"))
       ->type_name("N")
-      ->check(CLI::Range(0, 256));
+      ->check(in_words(CLI::Range(0, 256)));
 }
 
 }  // namespace ibrac::cli

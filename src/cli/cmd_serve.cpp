@@ -163,7 +163,7 @@ const bool registered = register_command(
                         "WebCodecs), ibrac (the IBRAC stream itself), or auto: the first of "
                         "av1, vp9, h264 the browser decodes, else ibrac. Default: auto"))
            ->type_name("T")
-           ->check(CLI::IsMember({"auto", "av1", "vp9", "h264", "ibrac"}))
+           ->check(in_words(CLI::IsMember({"auto", "av1", "vp9", "h264", "ibrac"})))
            ->group(video);
        sub->add_option("--crf", cli->crf,
                        wrap_help("Video transports: constant quality on the codec's own scale "
@@ -171,19 +171,19 @@ const bool registered = register_command(
                                  "h264, which auto then leaves out above 51; lower is "
                                  "better). Default: the codec's"))
            ->type_name("N")
-           ->check(CLI::Range(0, 63))
+           ->check(in_words(CLI::Range(0, 63)))
            ->group(video);
        sub->add_option("--max-bitrate", cli->max_bitrate,
                        wrap_help("Video transports: cap on the stream's bit rate, bits per "
                                  "second (0: none). Default: 0"))
            ->type_name("BPS")
-           ->check(CLI::NonNegativeNumber)
+           ->check(in_words(CLI::NonNegativeNumber))
            ->group(video);
        sub->add_option("--rest-ms", cli->rest_ms,
                        wrap_help("When the camera has not moved for this long, send the exact "
                                  "full render of the view (lossless); 0: never. Default: 300"))
            ->type_name("MS")
-           ->check(CLI::Range(0, 60000))
+           ->check(in_words(CLI::Range(0, 60000)))
            ->group(video);
        sub->add_flag("-v,--verbose", cli->verbose,
                      wrap_help("Log sessions and every frame sent to stderr"))
