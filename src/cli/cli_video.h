@@ -28,8 +28,11 @@ struct VideoEncodeCli {
 
 // --transport, --crf, --max-bitrate, --video-out, --preview-spacing.
 void add_video_encode_options(CLI::App* app, VideoEncodeCli* cli);
-// The options of the video transports given with --transport ibrac: a bad command line.
-Status check_video_encode_options(const CLI::App& app, const VideoEncodeCli& cli);
+// Everything about the video options that needs no data (a bad command line, exit code 2): the
+// video options given with --transport ibrac, a --crf outside the codec's scale, a size the
+// codec refuses, a --video-out container that cannot hold the codec.
+Status check_video_encode_options(const CLI::App& app, const VideoEncodeCli& cli, int width,
+                                  int height);
 
 // What cmd_encode.cpp already parsed and checked.
 struct EncodeJob {

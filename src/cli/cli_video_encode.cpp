@@ -87,12 +87,21 @@ void add_video_encode_options(CLI::App* app, VideoEncodeCli* cli) {
       ->group(group);
 }
 
-Status check_video_encode_options(const CLI::App& app, const VideoEncodeCli& cli) {
-  if (cli.transport != "ibrac") return Status::Ok();
-  for (const char* name : {"--crf", "--max-bitrate", "--video-out", "--preview-spacing"})
-    if (app.count(name) > 0)
-      return invalid_argument(std::string(name) +
-                              " needs a video transport (--transport av1, vp9 or h264)");
+Status check_video_encode_options(const CLI::App& app, const VideoEncodeCli& cli, int width,
+                                  int height) {
+  if (cli.transport == "ibrac") {
+    for (const char* name : {"--crf", "--max-bitrate", "--video-out", "--preview-spacing"})
+      if (app.count(name) > 0)
+        return invalid_argument(std::string(name) +
+                                " needs a video transport (--transport av1, vp9 or h264)");
+    return Status::Ok();
+  }
+  IBRAC_ASSIGN_OR_RETURN(video::Codec codec, video::parse_codec(cli.transport));
+  if (cli.crf > 51 && codec == video::Codec::kH264)
+    return invalid_argument("--crf " + std::to_string(cli.crf) + " is outside 0..51 for h264");
+  IBRAC_RETURN_IF_ERROR(video::check_video_size(codec, width, height));
+  if (!cli.video_out.empty())
+    IBRAC_RETURN_IF_ERROR(video::VideoFileWriter::check_container(cli.video_out, codec));
   return Status::Ok();
 }
 

@@ -202,8 +202,11 @@ const bool registered = register_command(
        for (const char* name : {"--stats", "--hashes"}) sub->get_option(name)->type_name("FILE");
        sub->get_option("--frames-dir")->type_name("DIR");
        return [cli, sub] {
-         Status usage = check_video_encode_options(*sub, cli->video);
-         if (usage.ok()) usage = check_encode_cli(*cli);
+         Status usage = check_encode_cli(*cli);
+         if (usage.ok()) {
+           const auto size = parse_size(cli->scene.size);  // checked by check_encode_cli
+           usage = check_video_encode_options(*sub, cli->video, size->first, size->second);
+         }
          if (!usage.ok()) return report(usage, kExitUsage);
          return report(run_encode(*cli), kExitFailure);
        };

@@ -55,18 +55,31 @@ VideoFileWriter::VideoFileWriter(std::string path, Codec codec)
     : path_(std::move(path)), codec_(codec), state_(std::make_unique<State>()) {}
 VideoFileWriter::~VideoFileWriter() = default;
 
+namespace {
+
+// The muxer for the path's extension, or null when the codec cannot go in it.
+const char* format_for(const std::string& path, Codec codec) {
+  const std::string ext = extension_of(path);
+  if (ext == "ivf" && codec != Codec::kH264) return "ivf";
+  if (ext == "webm" && codec != Codec::kH264) return "webm";
+  if (ext == "mp4") return "mp4";
+  return nullptr;
+}
+
+}  // namespace
+
+Status VideoFileWriter::check_container(const std::string& path, Codec codec) {
+  if (format_for(path, codec)) return Status::Ok();
+  return invalid_argument(path + ": --video-out must end in .ivf or .webm (AV1, VP9) or .mp4 " +
+                          "(AV1, VP9, H.264); " + codec_name(codec) + " cannot go in '." +
+                          extension_of(path) + "'");
+}
+
 StatusOr<std::unique_ptr<VideoFileWriter>> VideoFileWriter::open(const std::string& path,
                                                                  Codec codec, int width, int height,
                                                                  double fps) {
-  const std::string ext = extension_of(path);
-  const char* format = nullptr;
-  if (ext == "ivf" && codec != Codec::kH264) format = "ivf";
-  if (ext == "webm" && codec != Codec::kH264) format = "webm";
-  if (ext == "mp4") format = "mp4";
-  if (!format)
-    return invalid_argument(path + ": --video-out must end in .ivf or .webm (AV1, VP9) or .mp4 " +
-                            "(AV1, VP9, H.264); " + codec_name(codec) + " cannot go in '." + ext +
-                            "'");
+  IBRAC_RETURN_IF_ERROR(check_container(path, codec));
+  const char* format = format_for(path, codec);
   if (!(fps > 0 && fps <= 1000)) return invalid_argument("fps must be in (0, 1000]");
   av_log_set_level(AV_LOG_QUIET);
   std::unique_ptr<VideoFileWriter> w(new VideoFileWriter(path, codec));

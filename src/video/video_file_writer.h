@@ -15,6 +15,8 @@ namespace ibrac::video {
 
 class VideoFileWriter {
  public:
+  // The check of open() that needs no file: the extension fits the codec.
+  static Status check_container(const std::string& path, Codec codec);
   static StatusOr<std::unique_ptr<VideoFileWriter>> open(const std::string& path, Codec codec,
                                                          int width, int height, double fps);
   ~VideoFileWriter();
