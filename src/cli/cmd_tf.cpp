@@ -43,7 +43,8 @@ const bool registered = register_command(
            print_tf_presets();
            return kExitOk;
          }
-         if (show->parsed()) return report(run_tf_show(*name));
+         // The only error is a name that is no preset: a bad command line.
+         if (show->parsed()) return report(run_tf_show(*name), kExitUsage);
          return kExitUsage;
        };
      }});
