@@ -44,6 +44,8 @@ inline const char* status_code_name(StatusCode code) {
       return "limit";
     case StatusCode::kIo:
       return "io";
+    case StatusCode::kCancelled:
+      return "cancelled";
     case StatusCode::kInternal:
       return "internal";
   }
