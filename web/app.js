@@ -38,6 +38,8 @@
     previews: 0,
     errors: [],           // decoding errors the page recovered from
     quality: null,        // video transports: {max} of the CRF slider
+    camera: null,         // the drawn frame's camera as the command line takes it
+    copied: null,         // the text the copy button put on the clipboard
   };
 
   // ---- drawing -------------------------------------------------------------------------
@@ -111,6 +113,14 @@
   const frameLabel = (msg) => (msg.kind === 'video' ? (msg.key ? 'key' : 'delta')
     : msg.kind === 'exact' && IbracTransport.isVideo(st.stream) ? 'exact' : msg.frame_type);
 
+  // The pixels the server ray-cast for this frame: in a video transport a delta packet may
+  // carry an IBRAC I-frame or P-frame, so the row follows rendered_fraction, not the type.
+  function residualText(msg) {
+    const f = msg.rendered_fraction !== undefined ? msg.rendered_fraction
+      : msg.frame_type === 'I' ? 1 : msg.residual_fraction;
+    return f >= 1 ? 'full frame' : (100 * f).toFixed(2) + ' %';
+  }
+
   function showFrame(msg, info) {
     const tag = frameClass(msg) === 'I' ? 'tag-i' : 'tag-p';
     $('s-type').innerHTML = '<span class="tag ' + tag + '">' + frameLabel(msg) + '</span> #' + msg.frame;
@@ -118,8 +128,7 @@
       '-frame' + (msg.depth_bytes ? '; with ' + msg.depth_bytes + ' bytes of preview depth' : '') : '';
     $('s-bytes').textContent = IbracStats.formatBytes(info.bytes);
     $('s-bpp').textContent = msg.bpp.toFixed(msg.bpp < 1 ? 4 : 2);
-    $('s-residual').textContent = msg.frame_type === 'I' ? 'full frame'
-      : (100 * msg.residual_fraction).toFixed(2) + ' %';
+    $('s-residual').textContent = residualText(msg);
     $('s-encode').textContent = fmtMs(msg.encode_ms);
     $('s-encode').title = 'R_I ' + msg.ri_ms.toFixed(1) + ' ms, R_M ' + msg.rm_ms.toFixed(1) +
       ' ms, entropy coding ' + msg.entropy_ms.toFixed(1) + ' ms';
@@ -176,6 +185,52 @@
       g.fillRect(Math.round(x), top, bar, h - pad.b - top);
     }
   }
+
+  // ---- the camera, for the command line -------------------------------------------------
+
+  // The camera of the frame on the canvas as `ibrac render --camera` and a key-frame file take
+  // it (docs/camera-paths.md). The eye is the frame record's exact position, and String() of a
+  // number is the shortest text that reads back as the same double; the server made the
+  // camera with look_at(eye, target, +y) and the view's fov, as --camera does, so the command
+  // line renders exactly this frame (with the server's --scene, --size and scene options).
+  const numText = (x) => (Object.is(x, -0) ? '-0' : String(x));
+  function cameraOf(position, view) {
+    const eye = position.map(numText).join(','), target = view.target.map(numText).join(',');
+    const list = (t) => '[' + t.split(',').join(', ') + ']';
+    return {
+      eye: position.slice(), target: view.target.slice(), up: [0, 1, 0], fov: view.fov,
+      argument: '--camera "eye=' + eye + ';target=' + target + ';up=0,1,0;fov=' + numText(view.fov) + '"',
+      keyframe: '{"frame": 0, "eye": ' + list(eye) + ', "target": ' + list(target) + ', "up": [0, 1, 0]}',
+    };
+  }
+
+  function showCamera(position, view) {
+    if (!position || !view) return;
+    st.camera = cameraOf(position, view);
+    const short = (a) => a.map((x) => x.toFixed(3)).join(', ');
+    $('c-eye').textContent = short(st.camera.eye);
+    $('c-target').textContent = short(st.camera.target);
+    $('c-up').textContent = '0, 1, 0 · ' + numText(view.fov) + '°';
+    // A key-frame file holds the fov once, beside "keyframes".
+    $('camera-text').value = st.camera.argument + '\n' + st.camera.keyframe +
+      (view.fov === 40 ? '' : '\n"fov": ' + numText(view.fov));
+  }
+
+  $('camera-copy').addEventListener('click', async () => {
+    const text = $('camera-text').value;
+    if (!text) return;
+    let copied = false;
+    try {
+      await navigator.clipboard.writeText(text);  // absent on a plain-http page from another host
+      copied = true;
+    } catch (e) {
+      $('camera-text').select();
+      copied = document.execCommand('copy');
+    }
+    st.copied = copied ? text : null;
+    $('camera-copy').textContent = copied ? 'Copied' : 'Select the text above and copy it';
+    setTimeout(() => { $('camera-copy').textContent = 'Copy camera'; }, 1500);
+  });
 
   // ---- tolerance slider (log scale) ----------------------------------------------------
 
@@ -355,6 +410,7 @@
       st.drawn = 'exact';
       st.drawnView = Orbit.copyView(msg.view);
       setBadge(msg.kind || (msg.frame_type === 'I' ? 'exact' : 'derived'));
+      showCamera(info.camera && info.camera.position, msg.view);
       overlay(null);
       drawMs = performance.now() - t;
     } else if (msg.frame_type === 'I' && st.view) {
@@ -468,6 +524,7 @@
       hashMismatches: st.session ? st.session.hashMismatches : 0,
       stream: st.stream, pending: st.waiters.length, decodable: st.decodable.slice(),
       transport: st.stream ? st.stream.transport || 'ibrac' : null, badge: $('badge').textContent,
+      camera: st.camera, copied: st.copied, residualText: $('s-residual').textContent,
     }),
     // Shows `view` and resolves when its exact frame is on the canvas, with the time from
     // sending the camera message to drawing the frame.

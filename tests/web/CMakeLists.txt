@@ -35,4 +35,7 @@ foreach(codec av1 vp9 h264)
             --codec ${codec} --out ${web_out}/browser_video_${codec})
   set_tests_properties(web_browser_video_${codec} PROPERTIES TIMEOUT 150)
 endforeach()
-set_tests_properties(web_browser_e2e PROPERTIES TIMEOUT 150)
+add_test(NAME web_browser_camera
+  COMMAND ${IBRAC_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/browser_camera_test.js ${web_args}
+          --out ${web_out}/browser_camera)
+set_tests_properties(web_browser_e2e web_browser_camera PROPERTIES TIMEOUT 150)

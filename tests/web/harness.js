@@ -103,6 +103,61 @@ function waitFor(take, what, ms = 20000) {
   });
 }
 
+// An 8-bit RGB or RGBA, non-interlaced PNG file (what `ibrac render` writes) as
+// {width, height, rgb}: the RGB bytes in row order, for hashing against a frame.
+function readPng(file) {
+  const zlib = require('zlib');
+  const buf = fs.readFileSync(file);
+  if (buf.readUInt32BE(0) !== 0x89504e47) throw new Error(file + ': not a PNG');
+  let width = 0, height = 0, channels = 0;
+  const idat = [];
+  for (let p = 8; p < buf.length;) {
+    const len = buf.readUInt32BE(p), type = buf.toString('latin1', p + 4, p + 8);
+    const body = buf.subarray(p + 8, p + 8 + len);
+    if (type === 'IHDR') {
+      width = body.readUInt32BE(0);
+      height = body.readUInt32BE(4);
+      channels = { 2: 3, 6: 4 }[body[9]];
+      if (body[8] !== 8 || !channels || body[12] !== 0) throw new Error(file + ': not 8-bit RGB(A)');
+    } else if (type === 'IDAT') {
+      idat.push(body);
+    }
+    p += 12 + len;
+  }
+  const raw = zlib.inflateSync(Buffer.concat(idat));
+  const stride = width * channels;
+  const out = Buffer.alloc(stride * height);
+  for (let y = 0; y < height; ++y) {
+    const filter = raw[y * (stride + 1)];
+    const line = raw.subarray(y * (stride + 1) + 1, (y + 1) * (stride + 1));
+    for (let i = 0; i < stride; ++i) {
+      const a = i >= channels ? out[y * stride + i - channels] : 0;
+      const b = y > 0 ? out[(y - 1) * stride + i] : 0;
+      const c = i >= channels && y > 0 ? out[(y - 1) * stride + i - channels] : 0;
+      let pred = 0;
+      if (filter === 1) pred = a;
+      else if (filter === 2) pred = b;
+      else if (filter === 3) pred = (a + b) >> 1;
+      else if (filter === 4) {
+        const pa = Math.abs(b - c), pb = Math.abs(a - c), pc = Math.abs(a + b - 2 * c);
+        pred = pa <= pb && pa <= pc ? a : pb <= pc ? b : c;
+      }
+      out[y * stride + i] = (line[i] + pred) & 255;
+    }
+  }
+  const rgb = Buffer.alloc(width * height * 3);
+  for (let i = 0; i < width * height; ++i) out.copy(rgb, 3 * i, channels * i, channels * i + 3);
+  return { width, height, rgb };
+}
+
+// FNV-1a 64 of bytes as 16 hex digits (base/hash.h frame_hash over RGB bytes).
+function fnv1a64(bytes) {
+  let hash = 0xcbf29ce484222325n;
+  const prime = 0x100000001b3n, mask = 0xffffffffffffffffn;
+  for (const b of bytes) hash = ((hash ^ BigInt(b)) * prime) & mask;
+  return hash.toString(16).padStart(16, '0');
+}
+
 function sleep(ms) { return new Promise((r) => setTimeout(r, ms)); }
 
-module.exports = { args, run, startServer, webRequire, loadDecoder, waitFor, sleep };
+module.exports = { args, run, startServer, webRequire, loadDecoder, waitFor, sleep, readPng, fnv1a64 };
