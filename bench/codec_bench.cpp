@@ -231,9 +231,9 @@ int main(int argc, char** argv) {
       char line[512];
       std::snprintf(line, sizeof line,
                     "%u,%s,%zu,%.5f,%.3f,%.5f,%.2f,%.2f,%.2f,%.2f,%.2f,%zu,%zu,%zu,%zu\n", r.frame,
-                    r.type == FrameType::kIntra ? "I" : "P", r.st.bytes, r.st.bpp,
-                    r.psnr > 1e9 ? 999.0 : r.psnr, r.st.residual_fraction, r.st.encode_ms,
-                    r.st.ri_ms, r.st.rm_ms, r.decode_ms, r.full_ms, r.raw, r.gzip, r.zstd, r.ours);
+                    frame_type_name(r.type), r.st.bytes, r.st.bpp, r.psnr > 1e9 ? 999.0 : r.psnr,
+                    r.st.residual_fraction, r.st.encode_ms, r.st.ri_ms, r.st.rm_ms, r.decode_ms,
+                    r.full_ms, r.raw, r.gzip, r.zstd, r.ours);
       o << line;
     }
   }

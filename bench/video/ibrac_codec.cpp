@@ -50,7 +50,7 @@ class IbracCodec : public VideoCodec {
       offset += f.record.size();
       rep.total_bytes += f.record.size();
       rep.frame_bytes.push_back(f.record.size());
-      rep.frame_types.push_back(f.stats.type == FrameType::kIntra ? 'I' : 'P');
+      rep.frame_types.push_back(frame_type_name(f.stats.type)[0]);
     }
     return rep;
   }

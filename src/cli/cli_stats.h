@@ -8,10 +8,6 @@
 
 namespace ibrac::cli {
 
-inline const char* frame_type_name(FrameType t) {
-  return t == FrameType::kIntra ? "I" : "P";
-}
-
 inline std::string encode_stats_json(const FrameStats& s, bool with_psnr, double psnr_db,
                                      double full_render_ms) {
   char buf[640];

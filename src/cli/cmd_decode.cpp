@@ -78,7 +78,7 @@ Status run_decode(const DecodeCli& cli, int* exit_code) {
       std::snprintf(
           line, sizeof line,
           "{\"frame\":%u,\"type\":\"%s\",\"bytes\":%zu,\"residual_pixels\":%u,\"decode_ms\":%.3f}",
-          frame.frame_number, frame.type == FrameType::kIntra ? "I" : "P", frame.record_bytes,
+          frame.frame_number, frame_type_name(frame.type), frame.record_bytes,
           frame.residual_pixels, ms);
       stats << line << "\n";
     }

@@ -41,10 +41,9 @@ Status run_info(const std::string& input, int* exit_code) {
     const std::string ref =
         f.references.empty() ? "-" : std::to_string(f.references[0].frame_number);
     std::printf("%6u %4s %9zu %8.4f %10llu %6s  (%.4f, %.4f, %.4f)%s\n", f.frame_number,
-                f.type == FrameType::kIntra ? "I" : "P", r.bytes.size(),
-                8.0 * r.bytes.size() / pixels, static_cast<unsigned long long>(r.offset),
-                ref.c_str(), f.camera.position.x, f.camera.position.y, f.camera.position.z,
-                f.store ? "  [reference]" : "");
+                frame_type_name(f.type), r.bytes.size(), 8.0 * r.bytes.size() / pixels,
+                static_cast<unsigned long long>(r.offset), ref.c_str(), f.camera.position.x,
+                f.camera.position.y, f.camera.position.z, f.store ? "  [reference]" : "");
   }
   *exit_code = damaged ? kExitFailure : kExitOk;
   return Status::Ok();

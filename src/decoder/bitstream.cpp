@@ -24,7 +24,8 @@ Status check_frame_kind(const SequenceHeader& seq, const framing::RecordFields& 
   const bool intra = h.type == static_cast<uint8_t>(FrameType::kIntra);
   if (intra ? nrefs != 0 : (nrefs < 1 || nrefs > seq.max_references))
     return corrupt("frame record" + at(offset + 7) + ": " + std::to_string(nrefs) +
-                   " references for a " + (intra ? "I" : "P") + "-frame");
+                   " references for a " + frame_type_name(static_cast<FrameType>(h.type)) +
+                   "-frame");
   if (!intra && nrefs != 1)
     return unsupported("frame record" + at(offset + 7) +
                        ": several references per frame are not in version 1");

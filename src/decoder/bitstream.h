@@ -31,6 +31,12 @@ inline constexpr uint8_t kNoSlot = 0xFF;
 
 enum class FrameType : uint8_t { kIntra = 1, kPredicted = 2 };
 
+// "I" or "P": the one spelling of a frame type in stats files, `ibrac info`, logs and the
+// server's frame messages.
+constexpr const char* frame_type_name(FrameType t) {
+  return t == FrameType::kIntra ? "I" : "P";
+}
+
 // Section 2.
 struct SequenceHeader {
   int width = 0, height = 0;

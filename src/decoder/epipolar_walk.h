@@ -37,6 +37,28 @@ enum class PossibleReason : uint8_t {
   kGrazingExit,    // in front all the way, but within the tolerance of a surface at the end
   kTranslucent,    // in front all the way, over a pixel with color but no depth
 };
+inline constexpr int kPossibleReasonCount = 7;  // kNone included
+
+// The reason's name in snake case ("depth_jump"): the key of its count in the per-frame stats.
+constexpr const char* possible_reason_name(PossibleReason r) {
+  switch (r) {
+    case PossibleReason::kNone:
+      return "none";
+    case PossibleReason::kBehindAtStart:
+      return "behind_at_start";
+    case PossibleReason::kDepthJump:
+      return "depth_jump";
+    case PossibleReason::kLeftReference:
+      return "left_reference";
+    case PossibleReason::kUnseenStart:
+      return "unseen_start";
+    case PossibleReason::kGrazingExit:
+      return "grazing_exit";
+    case PossibleReason::kTranslucent:
+      return "translucent";
+  }
+  return "?";
+}
 
 // What R_I takes from the sequence header.
 struct WalkParams {

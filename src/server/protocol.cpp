@@ -111,10 +111,6 @@ std::string dump(const json& j) {
   return j.dump(-1, ' ', false, json::error_handler_t::replace);
 }
 
-const char* type_name(FrameType t) {
-  return t == FrameType::kIntra ? "I" : "P";
-}
-
 const char* kind_name(FrameKind k) {
   switch (k) {
     case FrameKind::kDerived:
@@ -327,7 +323,7 @@ std::string frame_message(const FrameInfo& f) {
   json j{{"type", "frame"},
          {"id", id_json(f.id)},
          {"frame", st.frame},
-         {"frame_type", type_name(st.type)},
+         {"frame_type", frame_type_name(st.type)},
          {"bytes", st.bytes},
          {"bpp", rounded(st.bpp, 1e5)},
          {"residual_fraction", rounded(st.residual_fraction, 1e6)},

@@ -404,9 +404,8 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       char line[240];
       std::snprintf(line, sizeof line,
                     "session %llu frame %u %s %s %zu bytes rendered %.3f encode %.1f ms hash %s",
-                    static_cast<unsigned long long>(id_), st.frame,
-                    st.type == FrameType::kIntra ? "I" : "P", kind, st.bytes,
-                    frame->rendered_fraction, st.encode_ms, frame->hash.c_str());
+                    static_cast<unsigned long long>(id_), st.frame, frame_type_name(st.type), kind,
+                    st.bytes, frame->rendered_fraction, st.encode_ms, frame->hash.c_str());
       server_.log(line);
     }
     return out;
