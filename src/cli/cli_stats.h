@@ -15,13 +15,18 @@ inline std::string encode_stats_json(const FrameStats& s, bool with_psnr, double
       buf, sizeof buf,
       "{\"frame\":%u,\"type\":\"%s\",\"bytes\":%zu,\"bpp\":%.6f,\"residual_fraction\":%.6f,"
       "\"residual_pixels\":%u,\"encode_ms\":%.3f,\"ri_ms\":%.3f,\"rm_ms\":%.3f,"
-      "\"entropy_ms\":%.3f,\"behind_at_start\":%u,\"depth_jump\":%u,\"left_reference\":%u,"
-      "\"unseen_start\":%u,\"grazing_exit\":%u,\"translucent\":%u,\"rendered_fraction\":%.6f",
+      "\"entropy_ms\":%.3f",
       s.frame, frame_type_name(s.type), s.bytes, s.bpp, s.residual_fraction, s.residual_pixels,
-      s.encode_ms, s.ri_ms, s.rm_ms, s.entropy_ms, s.behind_at_start, s.depth_jump,
-      s.left_reference, s.unseen_start, s.grazing_exit, s.translucent,
-      s.residual_fraction);  // rendered_fraction: R_M ray-cast this share (1 for I-frames)
+      s.encode_ms, s.ri_ms, s.rm_ms, s.entropy_ms);
   std::string out(buf, static_cast<size_t>(n));
+  for (int r = 1; r < kPossibleReasonCount; ++r) {
+    n = std::snprintf(buf, sizeof buf, ",\"%s\":%u",
+                      possible_reason_name(static_cast<PossibleReason>(r)), s.reasons[r]);
+    out.append(buf, static_cast<size_t>(n));
+  }
+  // rendered_fraction: R_M ray-cast this share (1 for I-frames)
+  n = std::snprintf(buf, sizeof buf, ",\"rendered_fraction\":%.6f", s.residual_fraction);
+  out.append(buf, static_cast<size_t>(n));
   if (with_psnr) {
     // JSON has no infinity: an exact frame (an I-frame) reports null.
     if (psnr_db > 1e9)

@@ -181,30 +181,7 @@ StatusOr<EncodedFrame> Encoder::encode(const Camera& camera, bool force_intra) {
   st.frame = next_frame_;
   st.type = FrameType::kPredicted;
   st.ri_ms = ri_ms;
-  for (uint32_t i : residual) {
-    switch (pf.extraction.reason[i]) {
-      case PossibleReason::kBehindAtStart:
-        ++st.behind_at_start;
-        break;
-      case PossibleReason::kDepthJump:
-        ++st.depth_jump;
-        break;
-      case PossibleReason::kLeftReference:
-        ++st.left_reference;
-        break;
-      case PossibleReason::kUnseenStart:
-        ++st.unseen_start;
-        break;
-      case PossibleReason::kGrazingExit:
-        ++st.grazing_exit;
-        break;
-      case PossibleReason::kTranslucent:
-        ++st.translucent;
-        break;
-      case PossibleReason::kNone:
-        break;
-    }
-  }
+  for (uint32_t i : residual) ++st.reasons[static_cast<size_t>(pf.extraction.reason[i])];
 
   // R_M on the possible hits only (paper Eq. 5).
   const auto rm_start = Clock::now();

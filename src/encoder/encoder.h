@@ -4,6 +4,7 @@
 // bit those the decoder makes from the stream (the decoder's own code computes them here).
 #pragma once
 
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <memory>
@@ -48,9 +49,9 @@ struct FrameStats {
   double residual_fraction = 0;  // the paper's b; 1 for I-frames
   uint32_t residual_pixels = 0;
   double encode_ms = 0, ri_ms = 0, rm_ms = 0, entropy_ms = 0;
-  // Possible-hit reasons (epipolar_walk.h), P-frames only.
-  uint32_t behind_at_start = 0, depth_jump = 0, left_reference = 0, unseen_start = 0,
-           grazing_exit = 0, translucent = 0;
+  // Possible hits by reason (epipolar_walk.h), indexed by PossibleReason; P-frames only.
+  std::array<uint32_t, kPossibleReasonCount> reasons{};
+  uint32_t reason_count(PossibleReason r) const { return reasons[static_cast<size_t>(r)]; }
 };
 
 struct EncodedFrame {

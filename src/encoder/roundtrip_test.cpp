@@ -67,6 +67,16 @@ TEST_P(RoundTrip, DecoderReproducesEveryDerivedFrame) {
     ASSERT_EQ(hex64(frame_hash(out.color)), hex64(frame_hash(frame->derived)))
         << c.scene << " " << c.path << " frame " << out.frame_number;
     ASSERT_TRUE(out.color.pixels == frame->derived.pixels);
+    // Every possible hit is counted under exactly one reason (the stats' per-reason keys).
+    const FrameStats& st = frame->stats;
+    uint32_t by_reason = 0;
+    for (uint32_t n : st.reasons) by_reason += n;
+    if (st.type == FrameType::kPredicted) {
+      EXPECT_EQ(st.reason_count(PossibleReason::kNone), 0u);
+      EXPECT_EQ(by_reason, st.residual_pixels);
+    } else {
+      EXPECT_EQ(by_reason, 0u);
+    }
   }
   EXPECT_GE(predicted, 4);
 }
