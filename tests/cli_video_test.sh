@@ -29,33 +29,71 @@ for t in av1 vp9 h264; do
     bash -c "grep -q '$t video stream, 6 frames' '$tmp/$t.out' && grep -q 'bits/pixel/frame, median rendered fraction' '$tmp/$t.out'"
   check "$t: stats have one line per frame" test "$(wc -l < "$tmp/$t.stats")" -eq 6
   check "$t: stats carry rendered_fraction, key and the video times" \
-    grep -q '"frame":0,"type":"I".*"rendered_fraction":1.000000.*"key":true.*"video_encode_ms":[0-9.]*,"video_decode_ms":[0-9.]*' "$tmp/$t.stats"
+    grep -q '"frame":0,"type":"I".*"rendered_fraction":1.000000.*"key":true,"preview_depth":true,"preview_depth_bytes":[1-9][0-9]*,.*"video_encode_ms":[0-9.]*,"video_decode_ms":[0-9.]*' "$tmp/$t.stats"
   check "$t: P-frames ray-cast a fraction of the pixels" grep -q '"type":"P".*"rendered_fraction":0\.0.*"key":false' "$tmp/$t.stats"
   "$ibrac" decode "$tmp/$t.ibrv" -o "$tmp/$t.frames" --hashes "$tmp/$t.dec" --stats "$tmp/$t.dstats" > /dev/null 2>&1
   check "$t: decode exits 0" test $? -eq 0
   check "$t: decoder hashes equal encoder hashes" cmp -s "$tmp/$t.enc" "$tmp/$t.dec"
   check "$t: decode wrote 6 PNG files" test "$(ls "$tmp/$t.frames"/frame_*.png | wc -l)" -eq 6
-  check "$t: decode stats give video_decode_ms" grep -q '"frame":0,"type":"video".*"key":true,"video_decode_ms"' "$tmp/$t.dstats"
+  check "$t: decode stats give preview_depth_bytes and video_decode_ms" grep -q '"frame":0,"type":"video".*"preview_depth_bytes":[1-9][0-9]*,"key":true,"video_decode_ms"' "$tmp/$t.dstats"
   "$ibrac" info "$tmp/$t.ibrv" > "$tmp/$t.info" 2>&1
-  check "$t: info names the codec" grep -q "ibrac video stream version 1, 64x48, codec $t" "$tmp/$t.info"
+  check "$t: info names the codec" grep -q "ibrac video stream version 2, 64x48, codec $t" "$tmp/$t.info"
   check "$t: info lists 6 video records and the first reference's depth" \
-    bash -c "test \$(grep -cE '^ +[0-9]+ video ' '$tmp/$t.info') -eq 6 && grep -qE '^ +0 preview depth ' '$tmp/$t.info'"
+    bash -c "test \$(grep -cE '^ +[0-9]+ video .* -( |$)' '$tmp/$t.info') -eq 6 && grep -qE '^ +0 preview depth .*\[1/2, 0 bits dropped\]' '$tmp/$t.info'"
   frames=$(ffprobe -v error -count_frames -select_streams v:0 -show_entries stream=nb_read_frames -of csv=p=0 "$tmp/$t.$out")
   check "$t: ffprobe reads all 6 frames of --video-out .$out" test "$frames" = "6"
   space=$(ffprobe -v error -select_streams v:0 -show_entries stream=color_space,color_range -of csv=p=0 "$tmp/$t.$out")
   check "$t: --video-out says BT.709 limited range" test "$space" = "tv,bt709"
 done
 
+# --preview-scale: the record says it, the depth costs less, the video is the same.
+"$ibrac" encode "${common[@]}" --transport av1 --crf 30 --preview-scale 8 -o "$tmp/s8.ibrv" \
+  --hashes "$tmp/s8.enc" --stats "$tmp/s8.stats" > /dev/null 2>&1
+"$ibrac" encode "${common[@]}" --transport av1 --crf 30 --preview-scale 1 -o "$tmp/s1.ibrv" \
+  --stats "$tmp/s1.stats" > /dev/null 2>&1
+"$ibrac" info "$tmp/s8.ibrv" > "$tmp/s8.info" 2>&1
+check "--preview-scale 8: info shows the scale" grep -qE '^ +0 preview depth .*\[1/8, 0 bits dropped\]' "$tmp/s8.info"
+depth_of() { grep -o '"preview_depth_bytes":[0-9]*' "$1" | head -1 | cut -d: -f2; }
+check "--preview-scale 8: less depth than 1" test "$(depth_of "$tmp/s8.stats")" -lt "$(depth_of "$tmp/s1.stats")"
+check "--preview-scale 8: the same video frames" cmp -s "$tmp/s8.enc" "$tmp/av1.enc"
+"$ibrac" decode "$tmp/s8.ibrv" -o "$tmp/s8.frames" > /dev/null 2>&1
+check "--preview-scale 8: decodes" test $? -eq 0
+"$ibrac" encode "${common[@]}" --transport av1 --preview-scale 3 -o "$tmp/x.ibrv" > /dev/null 2>&1
+check "--preview-scale 3: exit 2" test $? -eq 2
+
+# Version 1 of the video stream is refused as unsupported.
+python3 - "$tmp/av1.ibrv" "$tmp/v1.ibrv" <<'PY'
+import struct, sys, zlib
+b = bytearray(open(sys.argv[1], 'rb').read())
+b[4:6] = struct.pack('<H', 1)
+b[76:80] = struct.pack('<I', zlib.crc32(bytes(b[:76])))
+open(sys.argv[2], 'wb').write(b)
+PY
+"$ibrac" decode "$tmp/v1.ibrv" -o "$tmp/v1.frames" > /dev/null 2> "$tmp/v1.err"
+check "video stream version 1: exit 1, one line saying unsupported version" \
+  bash -c "test $? -eq 1 && test \$(wc -l < '$tmp/v1.err') -eq 1 && grep -q 'version 1 at byte 4; this decoder reads version 2' '$tmp/v1.err'"
+
 # A damaged video packet: reported, the frames after it wait for a key frame, exit 1.
 python3 - "$tmp/av1.ibrv" "$tmp/damaged.ibrv" <<'PY'
-import struct, sys
+import sys
 b = bytearray(open(sys.argv[1], 'rb').read())
+def leb(p):
+    v, s = 0, 0
+    while True:
+        v |= (b[p] & 0x7F) << s
+        s += 7
+        p += 1
+        if not b[p - 1] & 0x80: return v, p
 pos, recs = 80, []
 while pos < len(b):
-    recs.append((pos, b[pos + 4]))
-    pos += 4 + struct.unpack_from('<I', b, pos)[0]
-video = [p for p, t in recs if t == 3]
-b[video[2] + 130] ^= 0x40
+    kind = b[pos]
+    _, p = leb(pos + 2)
+    size, p = leb(p)
+    extra = 0 if kind == 3 else 104 + (2 if kind == 4 else 0)
+    recs.append((pos, kind, p + extra))
+    pos = p + extra + size + 4
+video = [payload for p, t, payload in recs if t == 3]
+b[video[2] + 10] ^= 0x40
 open(sys.argv[2], 'wb').write(b)
 PY
 "$ibrac" decode "$tmp/damaged.ibrv" -o "$tmp/damaged.frames" > /dev/null 2> "$tmp/damaged.err"

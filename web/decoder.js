@@ -131,7 +131,8 @@
       const r = {
         kind: exact ? 'exact' : 'video',
         frame: this.m._ibrac_frame_number(this.h),
-        camera: this.camera(),
+        // A `video` record carries no camera (video-stream.md 4.1); an exact frame's is exact.
+        camera: exact ? this.camera() : null,
         key: this.m._ibrac_video_key(this.h) !== 0,
         hasDepth: this.m._ibrac_video_has_depth(this.h) !== 0,
       };

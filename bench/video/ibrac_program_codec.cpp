@@ -11,6 +11,7 @@
 #include <fstream>
 #include <iterator>
 
+#include "decoder/video_stream.h"
 #include "imageio/png.h"
 #include "video_codec.h"
 
@@ -63,13 +64,33 @@ uint32_t le32(const std::vector<uint8_t>& b, size_t at) {
   return b[at] | (b[at + 1] << 8) | (b[at + 2] << 16) | (static_cast<uint32_t>(b[at + 3]) << 24);
 }
 
-// Walks the records of a stream (bitstream.md 3.1, the same framing in docs/video-stream.md) and
-// splits its bytes into framing (header, fixed fields, references, CRC) and preview depth.
+// A video stream (docs/video-stream.md 3): framing is every record byte outside its payload
+// (kind, flags, LEB128 fields, the cameras of preview depth and exact records, CRC).
+Status count_video_framing(const std::string& file, const std::vector<uint8_t>& b,
+                           CodingReport* rep) {
+  VideoStreamIndex index;
+  IBRAC_RETURN_IF_ERROR(index_video_stream(b, &index).with_context(file));
+  if (!index.damage.empty()) return index.damage.front().with_context(file);
+  rep->framing_bytes = kSequenceHeaderSize;
+  rep->depth_bytes = 0;
+  for (const RecordSpan& r : index.records) {
+    VideoRecord v;
+    IBRAC_RETURN_IF_ERROR(
+        parse_video_record(r.bytes, r.offset, index.header, &v).with_context(file));
+    rep->framing_bytes += r.bytes.size() - v.payload.size();
+    if (v.type == VideoRecordType::kPreviewDepth) rep->depth_bytes += v.payload.size();
+  }
+  return Status::Ok();
+}
+
+// Walks the records of a stream (bitstream.md 3.1) and splits its bytes into framing (header,
+// fixed fields, references, CRC) and preview depth.
 Status count_framing(const std::string& file, CodingReport* rep) {
   std::ifstream in(file, std::ios::binary);
   std::vector<uint8_t> b((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   constexpr size_t kHeader = 80, kFixed = 120, kCrc = 4, kPreviewDepth = 4;
   if (b.size() < kHeader) return corrupt(file + ": shorter than a sequence header");
+  if (is_video_stream(b)) return count_video_framing(file, b, rep);
   rep->framing_bytes = kHeader;
   rep->depth_bytes = 0;
   size_t at = kHeader;

@@ -24,9 +24,10 @@ struct VideoEncodeCli {
   int64_t max_bitrate = 0;
   std::string video_out;
   double preview_spacing = kDefaultPreviewSpacing;
+  int preview_scale = kDefaultPreviewScale;
 };
 
-// --transport, --crf, --max-bitrate, --video-out, --preview-spacing.
+// --transport, --crf, --max-bitrate, --video-out, --preview-spacing, --preview-scale.
 void add_video_encode_options(CLI::App* app, VideoEncodeCli* cli);
 // Everything about the video options that needs no data (a bad command line, exit code 2): the
 // video options given with --transport ibrac, a --crf outside the codec's scale, a size the
@@ -49,6 +50,7 @@ Status run_encode_video(const EncodeJob& job, const VideoEncodeCli& cli);
 // `ibrac decode` and `ibrac info` of a video stream (the file is already read).
 struct VideoDecodeJob {
   std::string input, output, hashes, stats;
+  std::string depth_hashes;  // '<frame> <hash>' of each preview depth record's decoded depth
 };
 Status run_decode_video(const std::vector<uint8_t>& file, const VideoDecodeJob& job,
                         int* exit_code);

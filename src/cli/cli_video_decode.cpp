@@ -24,6 +24,16 @@ double ms_since(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
 }
 
+// FNV-1a 64 of depth codes as 16-bit little-endian values, in scan order.
+uint64_t depth_hash(const std::vector<uint16_t>& codes) {
+  uint64_t h = fnv1a64(nullptr, 0);
+  for (uint16_t c : codes) {
+    const uint8_t b[2] = {static_cast<uint8_t>(c), static_cast<uint8_t>(c >> 8)};
+    h = fnv1a64(b, 2, h);
+  }
+  return h;
+}
+
 }  // namespace
 
 Status run_decode_video(const std::vector<uint8_t>& file, const VideoDecodeJob& job,
@@ -36,7 +46,11 @@ Status run_decode_video(const std::vector<uint8_t>& file, const VideoDecodeJob& 
   std::error_code ec;
   std::filesystem::create_directories(job.output, ec);
   if (ec) return io_error(job.output + ": cannot create directory: " + ec.message());
-  std::ofstream hashes, stats;
+  std::ofstream hashes, stats, depth_hashes;
+  if (!job.depth_hashes.empty()) {
+    depth_hashes.open(job.depth_hashes);
+    if (!depth_hashes) return io_error(job.depth_hashes + ": cannot open for writing");
+  }
   if (!job.hashes.empty()) {
     hashes.open(job.hashes);
     if (!hashes) return io_error(job.hashes + ": cannot open for writing");
@@ -50,6 +64,8 @@ Status run_decode_video(const std::vector<uint8_t>& file, const VideoDecodeJob& 
     std::fprintf(stderr, "ibrac: %s: %s\n", job.input.c_str(), s.message().c_str());
   const bool tty = isatty(fileno(stderr));
   std::vector<uint16_t> depth;
+  uint32_t depth_frame = 0;  // the last preview depth record's frame and size
+  size_t depth_bytes = 0;
   uint64_t expected_offset = kSequenceHeaderSize;
   for (size_t k = 0; k < index.records.size(); ++k) {
     const RecordSpan& span = index.records[k];
@@ -67,7 +83,7 @@ Status run_decode_video(const std::vector<uint8_t>& file, const VideoDecodeJob& 
     if (s.ok()) {
       switch (rec.type) {
         case VideoRecordType::kPreviewDepth:
-          s = decode_preview_depth(h, rec.payload, where, &depth);
+          s = decode_preview_depth(h, rec.depth_format, rec.payload, where, &depth);
           break;
         case VideoRecordType::kExact:
           s = decode_exact_frame(h, rec.payload, where, &color, &depth);
@@ -92,7 +108,14 @@ Status run_decode_video(const std::vector<uint8_t>& file, const VideoDecodeJob& 
       ++damaged;
       continue;
     }
-    if (rec.type == VideoRecordType::kPreviewDepth) continue;  // not a picture of its own
+    if (rec.type == VideoRecordType::kPreviewDepth) {  // not a picture of its own
+      if (depth_hashes) depth_hashes << rec.frame_number << " " << hex64(depth_hash(depth)) << "\n";
+      depth_frame = rec.frame_number;
+      depth_bytes = span.bytes.size();
+      continue;
+    }
+    const size_t frame_depth_bytes = depth_frame == rec.frame_number ? depth_bytes : 0;
+    depth_bytes = 0;
     char name[32];
     std::snprintf(name, sizeof name, "frame_%04u.png", rec.frame_number);
     IBRAC_RETURN_IF_ERROR(write_png((std::filesystem::path(job.output) / name).string(), color));
@@ -100,11 +123,11 @@ Status run_decode_video(const std::vector<uint8_t>& file, const VideoDecodeJob& 
     if (hashes) hashes << rec.frame_number << " " << hex64(hash) << "\n";
     if (stats) {
       char line[256];
-      std::snprintf(
-          line, sizeof line,
-          "{\"frame\":%u,\"type\":\"%s\",\"bytes\":%zu,\"key\":%s,\"video_decode_ms\":%.3f}",
-          rec.frame_number, video_record_type_name(rec.type), span.bytes.size(),
-          rec.key ? "true" : "false", ms);
+      std::snprintf(line, sizeof line,
+                    "{\"frame\":%u,\"type\":\"%s\",\"bytes\":%zu,\"preview_depth_bytes\":%zu,"
+                    "\"key\":%s,\"video_decode_ms\":%.3f}",
+                    rec.frame_number, video_record_type_name(rec.type), span.bytes.size(),
+                    frame_depth_bytes, rec.key ? "true" : "false", ms);
       stats << line << "\n";
     }
     if (tty) {
@@ -150,10 +173,18 @@ Status run_info_video(const std::vector<uint8_t>& file, const std::string& input
       ++damaged;
       continue;
     }
-    std::printf("%6u %-13s %9zu %8.4f %10llu  (%.4f, %.4f, %.4f)%s\n", v.frame_number,
+    // A `video` record carries no camera (docs/video-stream.md 4.1).
+    char camera[96] = "-";
+    if (v.type != VideoRecordType::kVideo)
+      std::snprintf(camera, sizeof camera, "(%.4f, %.4f, %.4f)", v.camera.position.x,
+                    v.camera.position.y, v.camera.position.z);
+    char scale[32] = "";
+    if (v.type == VideoRecordType::kPreviewDepth)
+      std::snprintf(scale, sizeof scale, "  [1/%d, %d bits dropped]", v.depth_format.scale,
+                    v.depth_format.dropped_bits);
+    std::printf("%6u %-13s %9zu %8.4f %10llu  %s%s%s\n", v.frame_number,
                 video_record_type_name(v.type), r.bytes.size(), 8.0 * r.bytes.size() / pixels,
-                static_cast<unsigned long long>(r.offset), v.camera.position.x, v.camera.position.y,
-                v.camera.position.z, v.key ? "  [key]" : "");
+                static_cast<unsigned long long>(r.offset), camera, v.key ? "  [key]" : "", scale);
   }
   *exit_code = damaged ? kExitFailure : kExitOk;
   return Status::Ok();

@@ -37,9 +37,9 @@ std::string video_stats_json(const VideoStreamFrame& f, bool with_psnr, double p
   s.pop_back();  // the closing brace
   char buf[256];
   std::snprintf(buf, sizeof buf,
-                ",\"key\":%s,\"preview_depth\":%s,\"exact\":%s,\"video_encode_ms\":%.3f,"
-                "\"video_decode_ms\":%.3f}",
-                f.key ? "true" : "false", f.preview_depth ? "true" : "false",
+                ",\"key\":%s,\"preview_depth\":%s,\"preview_depth_bytes\":%zu,\"exact\":%s,"
+                "\"video_encode_ms\":%.3f,\"video_decode_ms\":%.3f}",
+                f.key ? "true" : "false", f.preview_depth ? "true" : "false", f.preview_depth_bytes,
                 f.exact ? "true" : "false", f.video_encode_ms, f.video_decode_ms);
   return s + buf;
 }
@@ -85,12 +85,22 @@ void add_video_encode_options(CLI::App* app, VideoEncodeCli* cli) {
       ->capture_default_str()
       ->check(CLI::Range(0.0, 360.0))
       ->group(group);
+  app->add_option("--preview-scale", cli->preview_scale,
+                  wrap_help("Send the preview depth at 1/N of the width and height (N = 1, 2, "
+                            "4 or 8: one depth per N x N block, its nearest surface); the page "
+                            "upsamples it for its instant preview. Larger is cheaper and "
+                            "coarser at silhouettes."))
+      ->type_name("N")
+      ->capture_default_str()
+      ->check(CLI::IsMember({1, 2, 4, 8}))
+      ->group(group);
 }
 
 Status check_video_encode_options(const CLI::App& app, const VideoEncodeCli& cli, int width,
                                   int height) {
   if (cli.transport == "ibrac") {
-    for (const char* name : {"--crf", "--max-bitrate", "--video-out", "--preview-spacing"})
+    for (const char* name :
+         {"--crf", "--max-bitrate", "--video-out", "--preview-spacing", "--preview-scale"})
       if (app.count(name) > 0)
         return invalid_argument(std::string(name) +
                                 " needs a video transport (--transport av1, vp9 or h264)");
@@ -113,6 +123,7 @@ Status run_encode_video(const EncodeJob& job, const VideoEncodeCli& cli) {
   config.video.crf = cli.crf >= 0 ? cli.crf : video::default_crf(codec);
   config.video.max_bitrate = cli.max_bitrate;
   config.preview_spacing = cli.preview_spacing;
+  config.preview_depth.scale = cli.preview_scale;
   if (config.video.crf > 51 && codec == video::Codec::kH264)
     return invalid_argument("--crf " + std::to_string(config.video.crf) +
                             " is outside 0..51 for h264");
@@ -150,12 +161,11 @@ Status run_encode_video(const EncodeJob& job, const VideoEncodeCli& cli) {
     std::optional<StatusOr<VideoStreamFrame>> encoded;
     job.arena->execute([&] { encoded.emplace(encoder->encode(job.cameras[f])); });
     IBRAC_ASSIGN_OR_RETURN(VideoStreamFrame frame, std::move(*encoded));
-    for (size_t k = 0; k < frame.records.size(); ++k) {
-      const auto& r = frame.records[k];
+    for (const auto& r : frame.records) {
       out.write(reinterpret_cast<const char*>(r.data()), static_cast<std::streamsize>(r.size()));
       total_bytes += r.size();
-      if (frame.preview_depth && k == 0) depth_bytes += r.size();
     }
+    depth_bytes += frame.preview_depth_bytes;
     if (video_out) {
       // The video record is the last; its payload is the packet (docs/video-stream.md 3).
       VideoRecord rec;

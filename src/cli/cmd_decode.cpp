@@ -27,13 +27,18 @@ struct DecodeCli {
   std::string output = "decoded";
   std::string hashes;
   std::string stats;
+  std::string depth_hashes;
   int threads = 0;
 };
 
 Status run_decode(const DecodeCli& cli, int* exit_code) {
   IBRAC_ASSIGN_OR_RETURN(std::vector<uint8_t> file, read_stream_file(cli.input));
   if (is_video_stream(file))
-    return run_decode_video(file, {cli.input, cli.output, cli.hashes, cli.stats}, exit_code);
+    return run_decode_video(file, {cli.input, cli.output, cli.hashes, cli.stats, cli.depth_hashes},
+                            exit_code);
+  if (!cli.depth_hashes.empty())
+    return invalid_argument("--depth-hashes: " + cli.input +
+                            " is a .ibrac stream, which has no preview depth records");
   StreamIndex index;
   IBRAC_RETURN_IF_ERROR(index_stream(file, &index).with_context(cli.input));
   std::error_code ec;
@@ -115,8 +120,14 @@ const bool registered = register_command(
        sub->add_option("--stats", cli->stats,
                        wrap_help("Write one JSON object per frame: frame, type, bytes, decode_ms "
                                  "(decoding alone, without the PNG)."));
+       sub->add_option(
+           "--depth-hashes", cli->depth_hashes,
+           wrap_help("Video streams: write '<frame> <hash>' per preview depth record, the "
+                     "FNV-1a 64 of its decoded depth (width x height codes after upsampling, "
+                     "16-bit little-endian; docs/video-stream.md 4.2)."));
        add_threads_option(sub, &cli->threads, "R_I");
-       for (const char* name : {"--stats", "--hashes"}) sub->get_option(name)->type_name("FILE");
+       for (const char* name : {"--stats", "--hashes", "--depth-hashes"})
+         sub->get_option(name)->type_name("FILE");
        sub->get_option("--output")->type_name("DIR");
        sub->get_option("input")->type_name("STREAM");
        return [cli] {

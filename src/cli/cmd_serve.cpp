@@ -27,6 +27,7 @@ struct ServeCli {
   int crf = -1;
   int64_t max_bitrate = 0;
   int rest_ms = 300;
+  int preview_scale = kDefaultPreviewScale;
 };
 
 std::string join(const std::vector<std::string>& v) {
@@ -68,6 +69,7 @@ StatusOr<server::ServeOptions> serve_options(const ServeCli& cli) {
   }
   options.video.crf = cli.crf;
   options.video.max_bitrate = cli.max_bitrate;
+  options.video.preview_scale = cli.preview_scale;
   options.rest_ms = cli.rest_ms;
   return options;
 }
@@ -178,6 +180,14 @@ const bool registered = register_command(
                                  "second (0: none). Default: 0"))
            ->type_name("BPS")
            ->check(in_words(CLI::NonNegativeNumber))
+           ->group(video);
+       sub->add_option("--preview-scale", cli->preview_scale,
+                       wrap_help("Video transports: send the preview depth at 1/N of the width "
+                                 "and height (N = 1, 2, 4 or 8), which the page upsamples for "
+                                 "its instant preview. Default: " +
+                                 std::to_string(kDefaultPreviewScale)))
+           ->type_name("N")
+           ->check(in_words(CLI::IsMember({1, 2, 4, 8})))
            ->group(video);
        sub->add_option("--rest-ms", cli->rest_ms,
                        wrap_help("When the camera has not moved for this long, send the exact "

@@ -250,3 +250,33 @@ void split_records(std::span<const uint8_t> file, uint64_t max_record,
 }
 
 }  // namespace ibrac::framing
+
+namespace ibrac::framing {
+
+// The camera of section 3.1 (bytes 12..115 of a frame record), for formats that frame it
+// otherwise (video-stream.md version 2).
+void put_camera(std::vector<uint8_t>& b, const Camera& c) {
+  put_vec(b, c.position);
+  put_vec(b, c.right);
+  put_vec(b, c.up);
+  put_vec(b, c.forward);
+  put_f64(b, c.focal);
+}
+
+bool read_camera(ByteReader& r, int width, int height, Camera* out) {
+  Camera c;
+  c.width = width;
+  c.height = height;
+  c.position = get_vec(r);
+  c.right = get_vec(r);
+  c.up = get_vec(r);
+  c.forward = get_vec(r);
+  c.focal = r.f64();
+  if (!r.ok() || !finite(c.position) || !finite(c.right) || !finite(c.up) || !finite(c.forward) ||
+      !std::isfinite(c.focal) || !(c.focal > 0) || !orthonormal(c) || length(c.position) > 1e12)
+    return false;
+  *out = c;
+  return true;
+}
+
+}  // namespace ibrac::framing

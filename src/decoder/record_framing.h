@@ -66,6 +66,12 @@ Status parse_record(std::span<const uint8_t> record, uint64_t offset, int width,
 
 std::vector<uint8_t> write_record(const RecordFields& fields, std::span<const uint8_t> payload);
 
+// The 13 f64 of a camera as section 3.1 lays them out (104 bytes), and their check of 3.3
+// (finite, focal > 0, |position| <= 1e12, orthonormal basis); false if short or invalid.
+inline constexpr size_t kCameraSize = 104;
+void put_camera(std::vector<uint8_t>& b, const Camera& c);
+bool read_camera(ByteReader& r, int width, int height, Camera* out);
+
 // The largest record a conforming encoder writes for this image size (section 7).
 uint64_t max_record_size(int width, int height);
 

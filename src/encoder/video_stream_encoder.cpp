@@ -1,5 +1,6 @@
 #include "encoder/video_stream_encoder.h"
 
+#include <algorithm>
 #include <chrono>
 
 #include "base/hash.h"
@@ -25,11 +26,42 @@ void finish_stats(VideoStreamFrame* f, int width, int height) {
 
 }  // namespace
 
+std::vector<uint16_t> reduce_preview_depth(const VideoSequenceHeader& seq,
+                                           const PreviewDepthFormat& format,
+                                           const std::vector<uint16_t>& codes) {
+  const int s = format.scale, k = format.dropped_bits;
+  const int sw = preview_depth_width(seq, format), sh = preview_depth_height(seq, format);
+  std::vector<uint16_t> out(static_cast<size_t>(sw) * sh, 0);
+  for (int y = 0; y < seq.height; ++y)
+    for (int x = 0; x < seq.width; ++x) {
+      const uint16_t c = codes[static_cast<size_t>(y) * seq.width + x];
+      uint16_t& o = out[static_cast<size_t>(y / s) * sw + x / s];
+      if (c != 0) o = std::max<uint16_t>(o, static_cast<uint16_t>(((c - 1) >> k) + 1));
+    }
+  return out;
+}
+
+std::vector<uint8_t> encode_preview_depth(const VideoSequenceHeader& seq,
+                                          const PreviewDepthFormat& format,
+                                          const std::vector<uint16_t>& codes) {
+  std::vector<uint16_t> reduced = reduce_preview_depth(seq, format, codes);
+  RangeEncoder rc;
+  (void)code_depth(rc, preview_depth_width(seq, format), preview_depth_height(seq, format),
+                   preview_depth_max_code(seq, format), reduced.data());
+  return rc.finish();
+}
+
 StatusOr<std::unique_ptr<VideoStreamEncoder>> VideoStreamEncoder::create(
     std::shared_ptr<const ModelRenderer> renderer, int width, int height,
     VideoStreamConfig config) {
   if (!(config.preview_spacing >= 0 && config.preview_spacing <= 360))
     return invalid_argument("--preview-spacing must be in [0, 360]");
+  const int ps = config.preview_depth.scale;
+  if (ps != 1 && ps != 2 && ps != 4 && ps != 8)
+    return invalid_argument("--preview-scale must be 1, 2, 4 or 8, got " + std::to_string(ps));
+  if (config.preview_depth.dropped_bits < 0 ||
+      config.preview_depth.dropped_bits > config.ibrac.depth_bits - 8)
+    return invalid_argument("preview depth: dropped bits must be in 0..depth_bits - 8");
   std::unique_ptr<VideoStreamEncoder> e(new VideoStreamEncoder());
   IBRAC_ASSIGN_OR_RETURN(e->ibrac_, Encoder::create(renderer, width, height, config.ibrac));
   config.video.width = width;
@@ -76,16 +108,15 @@ StatusOr<VideoStreamFrame> VideoStreamEncoder::encode(const Camera& camera, bool
                                                               ibrac_->header().bounds.center())
                                         : 1e9;
     if (away > config_.preview_spacing) {
-      std::vector<uint16_t> codes = ref->depth_code;
-      RangeEncoder rc;
-      (void)code_depth(rc, header_.width, header_.height, (1u << header_.depth_bits) - 1u,
-                       codes.data());
       VideoRecord r;
       r.type = VideoRecordType::kPreviewDepth;
       r.frame_number = next_frame_;
       r.camera = ref->camera;
-      out.records.push_back(write_video_record(r, rc.finish()));
+      r.depth_format = config_.preview_depth;
+      out.records.push_back(
+          write_video_record(r, encode_preview_depth(header_, r.depth_format, ref->depth_code)));
       out.preview_depth = true;
+      out.preview_depth_bytes = out.records.back().size();
       preview_camera_ = ref->camera;
     }
   }
@@ -108,8 +139,7 @@ StatusOr<VideoStreamFrame> VideoStreamEncoder::encode(const Camera& camera, bool
   VideoRecord r;
   r.type = VideoRecordType::kVideo;
   r.key = packet.key;
-  r.frame_number = next_frame_;
-  r.camera = camera;
+  r.frame_number = next_frame_;  // no camera: docs/video-stream.md 4.1
   out.records.push_back(write_video_record(r, packet.data));
   out.built = std::move(built.derived);
   finish_stats(&out, header_.width, header_.height);

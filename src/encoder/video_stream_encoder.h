@@ -36,16 +36,29 @@ struct VideoStreamConfig {
   EncoderConfig ibrac;
   video::VideoEncoderConfig video;  // width and height are the stream's
   double preview_spacing = kDefaultPreviewSpacing;
+  PreviewDepthFormat preview_depth{kDefaultPreviewScale, 0};
 };
+
+// docs/video-stream.md 4.2, the encoder's rule: the reduced depth codes of a reference's
+// full-resolution codes, one per block, the block's nearest surface (its largest code, codes
+// being inverse depth; 0 only when the whole block is background), low bits dropped.
+std::vector<uint16_t> reduce_preview_depth(const VideoSequenceHeader& seq,
+                                           const PreviewDepthFormat& format,
+                                           const std::vector<uint16_t>& codes);
+// The payload of a `preview depth` record for those full-resolution codes.
+std::vector<uint8_t> encode_preview_depth(const VideoSequenceHeader& seq,
+                                          const PreviewDepthFormat& format,
+                                          const std::vector<uint16_t>& codes);
 
 struct VideoStreamFrame {
   std::vector<std::vector<uint8_t>> records;  // in stream order: [preview depth], video (or exact)
   FrameStats stats;  // of the IBRAC build (type I/P as IBRAC decided), bytes = sum of records
-  double rendered_fraction = 0;  // pixels R_M ray-cast for this frame / frame pixels
-  bool key = false;              // the video packet is a key frame
-  bool exact = false;            // an `exact` record (encode_rest), no video packet
-  bool preview_depth = false;    // the records start with a `preview depth` record
-  ColorImage built;              // the frame IBRAC built and gave to the video encoder
+  double rendered_fraction = 0;    // pixels R_M ray-cast for this frame / frame pixels
+  bool key = false;                // the video packet is a key frame
+  bool exact = false;              // an `exact` record (encode_rest), no video packet
+  bool preview_depth = false;      // the records start with a `preview depth` record
+  size_t preview_depth_bytes = 0;  // its size (0 if none)
+  ColorImage built;                // the frame IBRAC built and gave to the video encoder
   // What a client checks: for a video frame i420_hash of the native decode of its packet, for
   // an exact frame frame_hash (base/hash.h) of its RGB8 pixels.
   uint64_t hash = 0;

@@ -14,6 +14,7 @@
 
 #include "base/camera.h"
 #include "base/status.h"
+#include "decoder/video_stream.h"
 #include "encoder/encoder.h"
 #include "render/model_renderer.h"
 #include "server/protocol.h"
@@ -24,6 +25,7 @@ namespace ibrac::server {
 struct VideoSettings {
   int crf = -1;             // the codec's own constant-quality scale; -1: its default
   int64_t max_bitrate = 0;  // bits per second; 0: no cap
+  int preview_scale = kDefaultPreviewScale;  // docs/video-stream.md 4.2
 };
 
 // One frame ready for the socket: the binary message and what its text message says.

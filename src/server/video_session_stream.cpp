@@ -61,7 +61,7 @@ class VideoStream final : public SessionStream {
     s.kind = kind;
     s.key = f.key;
     s.rendered_fraction = f.rendered_fraction;
-    s.depth_bytes = f.preview_depth ? f.records.front().size() : 0;
+    s.depth_bytes = f.preview_depth_bytes;
     s.video_encode_ms = f.video_encode_ms;
     return s;
   }
@@ -85,6 +85,7 @@ StatusOr<std::unique_ptr<SessionStream>> create_video_stream(
   c.video.height = height;
   c.video.crf = settings.crf;
   c.video.max_bitrate = settings.max_bitrate;
+  c.preview_depth.scale = settings.preview_scale;
   IBRAC_ASSIGN_OR_RETURN(
       std::unique_ptr<VideoStreamEncoder> encoder,
       VideoStreamEncoder::create(std::move(renderer), width, height, std::move(c)));

@@ -14,7 +14,7 @@ fail() {
   failures=$((failures + 1))
 }
 
-for dir in "$root"/v*/; do
+for dir in "$root"/v[0-9]*/; do
   version="$(basename "$dir")"
   version="${version#v}"
   for stream in "$dir"*.ibrac; do

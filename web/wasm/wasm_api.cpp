@@ -114,17 +114,9 @@ ibrac::Status video_message(WasmDecoder* d, uint32_t n) {
     if (d->video_kind != 0)
       return ibrac::corrupt("record at byte " + std::to_string(at) +
                             " follows the frame's video or exact record");
-    if (n - pos < 4)
-      return ibrac::corrupt("record at byte " + std::to_string(at) + " is cut short");
-    const uint64_t size = uint64_t{base[pos]} | uint64_t{base[pos + 1]} << 8 |
-                          uint64_t{base[pos + 2]} << 16 | uint64_t{base[pos + 3]} << 24;
-    if (size + 4 > n - pos)
-      return ibrac::corrupt("record at byte " + std::to_string(at) + " claims " +
-                            std::to_string(size + 4) + " bytes, the message has " +
-                            std::to_string(n - pos));
-    const std::span<const uint8_t> bytes(base + pos, static_cast<size_t>(size + 4));
     ibrac::VideoRecord rec;
-    IBRAC_RETURN_IF_ERROR(ibrac::parse_video_record(bytes, at, v, &rec));
+    size_t size = 0;
+    IBRAC_RETURN_IF_ERROR(ibrac::read_video_record({base + pos, n - pos}, at, v, &rec, &size));
     const std::string where =
         "frame " + std::to_string(rec.frame_number) + " at byte " + std::to_string(at);
     switch (rec.type) {
@@ -133,7 +125,8 @@ ibrac::Status video_message(WasmDecoder* d, uint32_t n) {
         WasmDecoder::PendingDepth p;
         p.frame_number = rec.frame_number;
         p.camera = rec.camera;
-        IBRAC_RETURN_IF_ERROR(ibrac::decode_preview_depth(v, rec.payload, where, &p.codes));
+        IBRAC_RETURN_IF_ERROR(
+            ibrac::decode_preview_depth(v, rec.depth_format, rec.payload, where, &p.codes));
         depth = std::move(p);
         break;
       }
@@ -159,8 +152,10 @@ ibrac::Status video_message(WasmDecoder* d, uint32_t n) {
       }
     }
     d->frame.frame_number = rec.frame_number;
-    d->frame.camera = rec.camera;
-    pos += static_cast<uint32_t>(size + 4);
+    // A `video` record has no camera (video-stream.md 4.1): the last camera read stays, which
+    // is its preview depth's when it came with one.
+    if (rec.type != ibrac::VideoRecordType::kVideo) d->frame.camera = rec.camera;
+    pos += static_cast<uint32_t>(size);
   }
   if (d->video_kind == 0)
     return ibrac::corrupt("message at byte " + std::to_string(d->offset) +
