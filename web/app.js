@@ -410,7 +410,8 @@
       st.drawn = 'exact';
       st.drawnView = Orbit.copyView(msg.view);
       setBadge(msg.kind || (msg.frame_type === 'I' ? 'exact' : 'derived'));
-      showCamera(info.camera && info.camera.position, msg.view);
+      // A video record has no camera (docs/video-stream.md 4.1): its frame message has the eye.
+      showCamera((info.camera && info.camera.position) || msg.eye, msg.view);
       overlay(null);
       drawMs = performance.now() - t;
     } else if (msg.frame_type === 'I' && st.view) {

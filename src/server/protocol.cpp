@@ -340,6 +340,7 @@ std::string frame_message(const FrameInfo& f) {
     j["key"] = f.key;
     j["depth_bytes"] = f.depth_bytes;
     j["video_encode_ms"] = rounded(f.video_encode_ms, 100);
+    j["eye"] = {f.eye.x, f.eye.y, f.eye.z};  // exact: JSON numbers round-trip doubles
   }
   return dump(j);
 }

@@ -123,6 +123,7 @@ struct FrameInfo {
   double rendered_fraction = 0;  // pixels R_M ray-cast for this frame / frame pixels
   size_t depth_bytes = 0;        // video: bytes of the preview-depth record, 0 if none
   double video_encode_ms = 0;    // video: the codec's part of encode_ms
+  Vec3 eye;                      // video: the camera's exact position (its record has none)
 };
 std::string frame_message(const FrameInfo& frame);
 

@@ -174,10 +174,12 @@ TEST(ServerMessages, FrameMessageIsOneJsonLineWithTheHash) {
   f.kind = FrameKind::kVideo;
   f.key = true;
   f.depth_bytes = 321;
+  f.eye = {0.1, -2.5, 1e-17};
   const std::string v = frame_message(f);
   EXPECT_NE(v.find(R"("kind":"video")"), std::string::npos) << v;
   EXPECT_NE(v.find(R"("key":true)"), std::string::npos) << v;
   EXPECT_NE(v.find(R"("depth_bytes":321)"), std::string::npos) << v;
+  EXPECT_NE(v.find(R"("eye":[0.1,-2.5,1e-17])"), std::string::npos) << v;  // exact doubles
   // Invalid UTF-8 from a client never breaks the reply.
   const std::string e = error_message(std::nullopt, "bad \xff byte");
   EXPECT_NE(e.find(R"("id":null)"), std::string::npos);

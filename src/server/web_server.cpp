@@ -393,6 +393,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     info.rendered_fraction = frame->rendered_fraction;
     info.depth_bytes = frame->depth_bytes;
     info.video_encode_ms = frame->video_encode_ms;
+    info.eye = camera->position;
     out.push_back(text(frame_message(info)));
     out.push_back(binary(frame->bytes, true));
     exact_sent_ = frame->kind == FrameKind::kExact;
