@@ -20,8 +20,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   StatusOr<Camera> c = parse_camera(text, w, h);
   fuzz::expect_one_line(c.status());
   if (!c.ok()) {
-    IBRAC_FUZZ_EXPECT(c.status().message().rfind("--camera: ", 0) == 0,
-                      "error does not start with \"--camera: \": %s", c.status().message().c_str());
+    IBRAC_FUZZ_EXPECT(c.status().message().rfind("camera: ", 0) == 0,
+                      "error does not start with \"camera: \": %s", c.status().message().c_str());
     return 0;
   }
   IBRAC_FUZZ_EXPECT(c->width == w && c->height == h, "camera has the wrong size");

@@ -27,8 +27,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const Aabb bounds{Vec3(-1, -2, -3), Vec3(1, 2, 3)};
   StatusOr<std::vector<Camera>> cams = make_camera_path(spec, bounds, w, h);
   if (!cams.ok()) {
-    // "--frames: ..." is about the option, every other error about the file.
-    if (cams.status().message().rfind("--frames", 0) == 0)
+    // "frames: ..." is about the spec, every other error about the file.
+    if (cams.status().message().rfind("frames: ", 0) == 0)
       fuzz::expect_one_line(cams.status());
     else
       fuzz::expect_names_file(cams.status(), path);

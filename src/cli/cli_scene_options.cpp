@@ -70,7 +70,24 @@ PathSpec path_spec_of(const PathCli& p) {
   spec.frames = p.frames;
   spec.frames_given = p.frames_given;
   spec.step_degrees = p.step;
+  spec.step_given = p.step_given;
+  spec.turns = p.turns;
   return spec;
+}
+
+// The library's path and camera errors start with the field's name (camera_path.h); on the
+// command line they name the flag it came from.
+Status with_flag(const Status& s) {
+  static const std::pair<const char*, const char*> kFlags[] = {{"kind: ", "--path: "},
+                                                               {"frames: ", "--frames: "},
+                                                               {"step_degrees: ", "--step: "},
+                                                               {"turns: ", "--turns: "},
+                                                               {"camera: ", "--camera: "}};
+  for (const auto& [field, flag] : kFlags) {
+    if (s.message().rfind(field, 0) == 0)
+      return Status(s.code(), flag + s.message().substr(std::string(field).size()));
+  }
+  return s;
 }
 
 // How the camera options may combine.
@@ -79,6 +96,9 @@ Status check_path_combination(const PathCli& p) {
     return invalid_argument("--camera: renders one frame and cannot be combined with --path");
   if (p.path.empty() && p.frames_given)
     return invalid_argument("--frames: needs --path (without it one frame is rendered)");
+  if (p.path.empty() && p.turns != 0.0)
+    return invalid_argument(
+        "--turns: needs --path orbit or zoom (without it one frame is rendered)");
   return Status::Ok();
 }
 
@@ -239,10 +259,22 @@ void add_path_options(CLI::App* app, PathCli* p) {
                    "its last key frame + 1)"))
       ->type_name("N")
       ->group(group);
-  app->add_option("--step", p->step,
-                  wrap_help("Degrees the camera turns per frame on orbit and zoom, and near the "
-                            "middle of the arc on swing. Default: 2"))
+  app->add_option_function<double>(
+         "--step",
+         [p](double v) {
+           p->step = v;
+           p->step_given = true;
+         },
+         wrap_help("Degrees the camera turns per frame on orbit and zoom, and near the "
+                   "middle of the arc on swing. Default: 2"))
       ->type_name("DEG")
+      ->group(group);
+  app->add_option("--turns", p->turns,
+                  wrap_help("Full turns of orbit and zoom (negative: the other way), e.g. 1 for "
+                            "a fly-around that loops. The frames follow from --step (1 turn at "
+                            "the default 2 degrees: 180 frames), or the step from --frames; give "
+                            "at most one of them. Default: none, --frames x --step degrees"))
+      ->type_name("N")
       ->group(group);
   app->add_option("--camera", p->camera,
                   wrap_help("Render one frame from this camera: "
@@ -361,17 +393,23 @@ StatusOr<std::vector<Camera>> cameras_from_cli(const PathCli& p, const Aabb& bou
                                                int height) {
   IBRAC_RETURN_IF_ERROR(check_path_combination(p));
   if (!p.camera.empty()) {
-    IBRAC_ASSIGN_OR_RETURN(Camera c, parse_camera(p.camera, width, height));
-    return std::vector<Camera>{c};
+    StatusOr<Camera> c = parse_camera(p.camera, width, height);
+    if (!c.ok()) return with_flag(c.status());
+    return std::vector<Camera>{*c};
   }
-  if (!p.path.empty()) return make_camera_path(path_spec_of(p), bounds, width, height);
+  if (!p.path.empty()) {
+    StatusOr<std::vector<Camera>> cameras =
+        make_camera_path(path_spec_of(p), bounds, width, height);
+    if (!cameras.ok()) return with_flag(cameras.status());
+    return cameras;
+  }
   return std::vector<Camera>{default_camera(bounds, width, height)};
 }
 
 Status check_path_cli(const PathCli& p, int width, int height) {
   IBRAC_RETURN_IF_ERROR(check_path_combination(p));
-  if (!p.camera.empty()) return parse_camera(p.camera, width, height).status();
-  if (!p.path.empty()) return check_path_spec(path_spec_of(p));
+  if (!p.camera.empty()) return with_flag(parse_camera(p.camera, width, height).status());
+  if (!p.path.empty()) return with_flag(check_path_spec(path_spec_of(p)));
   return Status::Ok();
 }
 

@@ -52,6 +52,8 @@ struct PathCli {
   int frames = 60;
   bool frames_given = false;  // key-frame files take their own length unless --frames is given
   double step = 2.0;          // --step, degrees per frame
+  bool step_given = false;    // with --turns, --step sets the frame count
+  double turns = 0.0;         // --turns, full turns of orbit and zoom; 0: not given
 };
 
 // Breaks a help text into lines of at most `width` characters for CLI11, which indents

@@ -174,6 +174,33 @@ Status read_vec3(const nlohmann::json& j, const char* key, const std::string& wh
   return Status::Ok();
 }
 
+// The eye's offset from the target a fraction s of the way between key frames with offsets
+// p and q: the direction turns on the great circle from p's to q's (slerp), the distance
+// changes linearly. Key frames at equal distance from one target therefore give an orbit
+// around it, and offsets in the same direction a straight line, as linear interpolation would.
+Vec3 orbit_offset(const Vec3& p, const Vec3& q, double s) {
+  const double lp = length(p), lq = length(q);
+  const Vec3 u = p / lp, v = q / lq;
+  const double distance = lp + (lq - lp) * s;
+  const double c = std::clamp(dot(u, v), -1.0, 1.0);
+  const double angle = std::acos(c);
+  Vec3 dir;
+  if (angle < 1e-9) {
+    dir = normalize(u + (v - u) * s);
+  } else {
+    const double sin_angle = std::sin(angle);
+    dir = u * (std::sin((1.0 - s) * angle) / sin_angle) + v * (std::sin(s * angle) / sin_angle);
+  }
+  return dir * distance;
+}
+
+// Key frames whose eyes look at their targets from opposite directions have no shortest arc
+// between them; the file must say which way to go with a key frame in between.
+bool opposite_sides(const Keyframe& a, const Keyframe& b) {
+  const Vec3 u = normalize(a.eye - a.target), v = normalize(b.eye - b.target);
+  return dot(u, v) < -1.0 + 1e-9;
+}
+
 StatusOr<std::vector<Camera>> keyframe_path(const PathSpec& spec, int width, int height) {
   const std::string& file = spec.kind;
   IBRAC_ASSIGN_OR_RETURN(const std::vector<uint8_t> text, read_file(file, kMaxKeyframeFileBytes));
@@ -240,6 +267,10 @@ StatusOr<std::vector<Camera>> keyframe_path(const PathSpec& spec, int width, int
     IBRAC_ASSIGN_OR_RETURN(Camera unused,
                            make_camera(kf.eye, kf.target, kf.up, fov, width, height, where));
     (void)unused;
+    if (!frames.empty() && opposite_sides(frames.back(), kf))
+      return invalid_argument(where + ": the eye is on the opposite side of the target from key " +
+                              "frame " + std::to_string(k - 1) +
+                              "'s, so no arc leads there; add a key frame between them");
     frames.push_back(kf);
   }
 
@@ -255,8 +286,8 @@ StatusOr<std::vector<Camera>> keyframe_path(const PathSpec& spec, int width, int
       const Keyframe& a = frames[k];
       const Keyframe& b = frames[k + 1];
       const double s = double(i - a.frame) / double(b.frame - a.frame);
-      eye = a.eye + (b.eye - a.eye) * s;
       target = a.target + (b.target - a.target) * s;
+      eye = target + orbit_offset(a.eye - a.target, b.eye - b.target, s);
       up = a.up + (b.up - a.up) * s;
     }
     IBRAC_ASSIGN_OR_RETURN(Camera c,
@@ -301,24 +332,54 @@ Status check_path_spec(const PathSpec& spec) {
   const std::string& k = spec.kind;
   const bool keyframe_file = k.size() > 5 && k.compare(k.size() - 5, 5, ".json") == 0;
   if (!is_builtin_path(k) && !keyframe_file)
-    return invalid_argument("--path: unknown path '" + k +
+    return invalid_argument("kind: unknown path '" + k +
                             "' (expected orbit, zoom, swing or a key-frame FILE.json)");
-  // A key-frame file sets its own length unless --frames is given.
+  // A key-frame file sets its own length unless frames are given.
   if ((!keyframe_file || spec.frames_given) && (spec.frames < 1 || spec.frames > kMaxPathFrames))
-    return invalid_argument("--frames: must be in 1.." + std::to_string(kMaxPathFrames) + ", got " +
+    return invalid_argument("frames: must be in 1.." + std::to_string(kMaxPathFrames) + ", got " +
                             std::to_string(spec.frames));
-  // A key-frame file places its own cameras: --step does not apply to it.
+  // A key-frame file places its own cameras: the step does not apply to it.
   if (!keyframe_file && (!std::isfinite(spec.step_degrees) || std::abs(spec.step_degrees) > 360.0))
-    return invalid_argument("--step: degrees per frame must be in [-360, 360], got " +
+    return invalid_argument("step_degrees: degrees per frame must be in [-360, 360], got " +
                             num(spec.step_degrees));
+  if (spec.turns != 0.0) {
+    if (k != "orbit" && k != "zoom")
+      return invalid_argument("turns: applies to the orbit and zoom paths, not to " +
+                              std::string(keyframe_file ? "a key-frame file" : k));
+    if (!std::isfinite(spec.turns) || std::abs(spec.turns) > 1000.0)
+      return invalid_argument("turns: must be a number in [-1000, 1000], got " + num(spec.turns));
+    if (spec.frames_given && spec.step_given)
+      return invalid_argument("turns: give frames or step, not both (the other follows)");
+    if (!spec.frames_given) {
+      if (spec.step_degrees == 0.0)
+        return invalid_argument("turns: the step must not be 0 when it sets the frame count");
+      const double frames = std::round(360.0 * std::abs(spec.turns) / std::abs(spec.step_degrees));
+      if (!(frames >= 1.0 && frames <= kMaxPathFrames))
+        return invalid_argument("turns: " + num(spec.turns) + " turns of " +
+                                num(std::abs(spec.step_degrees)) + " degrees make " + num(frames) +
+                                " frames, outside 1.." + std::to_string(kMaxPathFrames));
+    }
+  }
   return Status::Ok();
 }
 
-StatusOr<std::vector<Camera>> make_camera_path(const PathSpec& spec, const Aabb& bounds, int width,
+PathSpec resolve_turns(const PathSpec& spec) {
+  if (spec.turns == 0.0) return spec;
+  PathSpec r = spec;
+  if (!spec.frames_given)
+    r.frames =
+        static_cast<int>(std::round(360.0 * std::abs(spec.turns) / std::abs(spec.step_degrees)));
+  // Frame `frames` would be frame 0 again: the turns close, and a loop of the frames is seamless.
+  r.step_degrees = 360.0 * spec.turns / r.frames;
+  return r;
+}
+
+StatusOr<std::vector<Camera>> make_camera_path(const PathSpec& given, const Aabb& bounds, int width,
                                                int height) {
   IBRAC_CHECK(width > 0 && height > 0);
-  IBRAC_RETURN_IF_ERROR(check_path_spec(spec));
-  if (!is_builtin_path(spec.kind)) return keyframe_path(spec, width, height);
+  IBRAC_RETURN_IF_ERROR(check_path_spec(given));
+  if (!is_builtin_path(given.kind)) return keyframe_path(given, width, height);
+  const PathSpec spec = resolve_turns(given);
 
   const Framing f = default_framing(bounds, width, height);
   std::vector<Camera> cameras;
@@ -351,7 +412,7 @@ StatusOr<std::vector<Camera>> make_camera_path(const PathSpec& spec, const Aabb&
 }
 
 StatusOr<Camera> parse_camera(const std::string& text, int width, int height) {
-  const std::string what = "--camera";
+  const std::string what = "camera";
   // Parts of the text are quoted in error messages, which must stay one line.
   for (const char ch : text) {
     const unsigned char u = static_cast<unsigned char>(ch);

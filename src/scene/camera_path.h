@@ -5,8 +5,8 @@
 // always give the same cameras, bit for bit, on any machine with IEEE doubles and the same
 // libm. sin/cos are used here; that is fine because this runs on the server only and the
 // stream carries the resulting cameras as exact numbers (docs/paper-notes.md, determinism rules).
-// Errors from user input (a --camera string, a key-frame file) are one-line Statuses naming
-// the option or file and what is wrong.
+// Errors from user input (a camera string, a key-frame file) are one-line Statuses naming
+// the field or file and what is wrong; the command line names its flags (src/cli).
 #pragma once
 
 #include <string>
@@ -30,7 +30,16 @@ struct PathSpec {
   int frames = 60;             // number of frames (key-frame files: see frames_given)
   bool frames_given = false;   // key-frame files: use `frames` instead of last key frame + 1
   double step_degrees = 2.0;   // azimuth step per frame (swing: near the middle of the arc)
+  bool step_given = false;     // with turns: step_degrees sets the frame count
+  // orbit and zoom: full turns the path makes (negative: the other way), 0 for none. Then
+  // frames * step_degrees = 360 * turns: with frames_given the step follows from the frames,
+  // otherwise the frames from the step, rounded, and the step is adjusted to close the turns.
+  double turns = 0.0;
 };
+
+// The frame count and step a spec stands for once `turns` is applied (a spec without turns
+// unchanged). Call after check_path_spec() has accepted it.
+PathSpec resolve_turns(const PathSpec& spec);
 
 // The default viewpoint: looks at the bounds' center from the +z side, 15 degrees above the
 // horizontal, at the distance where the bounding sphere fits both the vertical and the
@@ -39,7 +48,9 @@ Camera default_camera(const Aabb& bounds, int width, int height);
 
 // The checks of make_camera_path() that read no file: the kind is orbit, zoom, swing or a
 // FILE.json; the frame count (when it applies) is 1..kMaxPathFrames; the step of orbit, zoom
-// and swing is finite and within [-360, 360]. Errors name the option ("--frames: ...").
+// and swing is finite and within [-360, 360]; turns only on orbit and zoom, with at most one
+// of frames and step given. Errors start with the field's name ("frames: ...", "kind: ...",
+// "step_degrees: ...", "turns: ..."); a command line puts its flag there instead.
 Status check_path_spec(const PathSpec& spec);
 
 // The cameras of a path (docs/camera-paths.md). Fails as check_path_spec() does, or on a
@@ -48,7 +59,7 @@ StatusOr<std::vector<Camera>> make_camera_path(const PathSpec& spec, const Aabb&
                                                int height);
 
 // Parses --camera "eye=X,Y,Z;target=X,Y,Z[;up=X,Y,Z][;fov=DEG]" (fov: vertical, degrees,
-// default 40; up default 0,1,0). Errors start with "--camera: ".
+// default 40; up default 0,1,0). Errors start with "camera: ".
 StatusOr<Camera> parse_camera(const std::string& text, int width, int height);
 
 // A camera at `eye` looking at `target` with a vertical field of view in degrees. Fails (with
