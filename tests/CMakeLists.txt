@@ -4,6 +4,8 @@
 add_test(NAME cli_render COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_render_test.sh $<TARGET_FILE:ibrac>)
 # --up, --floor, --light: measured on the rendered PNGs.
 add_test(NAME cli_view COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_view_test.sh $<TARGET_FILE:ibrac>)
+# serve prints addresses that can be opened (--bind 0.0.0.0: the machine's, not 0.0.0.0).
+add_test(NAME cli_serve COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_serve_test.sh $<TARGET_FILE:ibrac>)
 # Transfer-function presets: --tf list, tf show round trip, unknown names.
 add_test(NAME cli_tf COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_tf_test.sh $<TARGET_FILE:ibrac>)
 

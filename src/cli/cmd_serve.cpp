@@ -7,6 +7,7 @@
 
 #include "cli/cli_codec_options.h"
 #include "cli/cli_scene_options.h"
+#include "cli/cli_serve_urls.h"
 #include "cli/command.h"
 #include "encoder/encoder.h"
 #include "server/web_server.h"
@@ -101,7 +102,9 @@ Status run_serve(const ServeCli& cli) {
   const std::string what = (names.size() == 1 ? "scene " : "scenes ") + join(names) + ", " +
                            std::to_string(size.first) + "x" + std::to_string(size.second);
   options.on_listening = [what](const std::string& url) {
-    std::printf("ibrac: serving %s (%s); Ctrl-C to stop\n", url.c_str(), what.c_str());
+    const std::vector<std::string> urls = urls_to_open(url, "");
+    std::printf("ibrac: serving %s (%s); Ctrl-C to stop\n", urls[0].c_str(), what.c_str());
+    for (size_t i = 1; i < urls.size(); ++i) std::printf("ibrac: also at %s\n", urls[i].c_str());
     std::fflush(stdout);
   };
   if (cli.verbose) {
@@ -136,9 +139,11 @@ const bool registered = register_command(
            ->allow_extra_args(false)
            ->group("Scene");
        const char* net = "Network";
-       sub->add_option("--bind", cli->bind,
-                       wrap_help("Address to listen on; 0.0.0.0 or :: to accept other machines. "
-                                 "Default: 127.0.0.1"))
+       sub->add_option(
+              "--bind", cli->bind,
+              wrap_help("Address to listen on; 0.0.0.0 or :: to accept other machines (then "
+                        "the machine's own addresses and localhost are printed to "
+                        "open). Default: 127.0.0.1"))
            ->type_name("ADDR")
            ->group(net);
        sub->add_option(
