@@ -365,8 +365,9 @@
     for (const s of msg.scenes) {
       const o = document.createElement('option');
       o.value = s.name;
-      o.textContent = s.name;
-      o.title = s.description;
+      // The file's name in the menu (older servers send none), the full path on hover.
+      o.textContent = s.display || s.name;
+      o.title = s.name + (s.description ? '\n' + s.description : '');
       sel.appendChild(o);
     }
     $('scene-control').hidden = msg.scenes.length < 2;
@@ -393,8 +394,8 @@
       ? 'IBRAC builds each frame, ' + msg.codec + ' compresses it; the browser decodes it in a Web Worker'
       : 'The IBRAC stream, decoded by the WebAssembly decoder';
     const info = st.session.hello && st.session.hello.scenes[msg.scene_index];
-    $('scene-name').textContent = msg.scene + ' · ' + msg.width + '×' + msg.height;
-    $('scene-name').title = info ? info.description : '';
+    $('scene-name').textContent = ((info && info.display) || msg.scene) + ' · ' + msg.width + '×' + msg.height;
+    $('scene-name').title = msg.scene + (info ? '\n' + info.description : '');
     document.documentElement.style.setProperty('--aspect', String(msg.width / msg.height));
     showControls(msg);
   }

@@ -280,10 +280,20 @@ Status parse_client_message(std::string_view text, ClientMessage* out) {
       "unknown message type (expected camera, tolerance, scene, reset, keyframe or quality)");
 }
 
+std::string scene_display_name(const std::string& name) {
+  const size_t slash = name.find_last_of("/\\");
+  return slash == std::string::npos || slash + 1 == name.size() ? name : name.substr(slash + 1);
+}
+
 std::string hello_message(const std::vector<SceneInfo>& scenes, int width, int height) {
   json list = json::array();
-  for (const SceneInfo& s : scenes)
-    list.push_back({{"name", s.name}, {"description", s.description}});
+  for (const SceneInfo& s : scenes) {
+    // Two files of one name in different folders keep their paths, so the menu tells them apart.
+    std::string display = scene_display_name(s.name);
+    for (const SceneInfo& o : scenes)
+      if (&o != &s && scene_display_name(o.name) == display) display = s.name;
+    list.push_back({{"name", s.name}, {"display", display}, {"description", s.description}});
+  }
   return dump(json{{"type", "hello"},
                    {"protocol", kProtocolVersion},
                    {"server", "ibrac 0.1.0"},

@@ -92,6 +92,9 @@ struct SceneInfo {
   std::string name;
   std::string description;  // ModelRenderer::describe()
 };
+// What the page's scene menu shows: a file's name without its folders ("data/ch2.nii.gz" ->
+// "ch2.nii.gz"); other names as they are.
+std::string scene_display_name(const std::string& name);
 std::string hello_message(const std::vector<SceneInfo>& scenes, int width, int height);
 
 struct StreamInfo {

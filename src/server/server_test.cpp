@@ -198,6 +198,22 @@ TEST(ServerMessages, StreamMessageNamesTheTransport) {
   EXPECT_NE(s.find(R"("codec":"av01.0.04M.08")"), std::string::npos) << s;
 }
 
+TEST(ServerMessages, HelloGivesEachSceneAFileName) {
+  EXPECT_EQ(scene_display_name("/srv/data/ch2.nii.gz"), "ch2.nii.gz");
+  EXPECT_EQ(scene_display_name("builtin:volume"), "builtin:volume");
+  const std::string s = hello_message({{"/srv/data/ch2.nii.gz", "volume"},
+                                       {"builtin:mesh", "mesh"},
+                                       {"/a/head.stl", "mesh"},
+                                       {"/b/head.stl", "mesh"}},
+                                      64, 64);
+  EXPECT_NE(s.find(R"("display":"ch2.nii.gz","name":"/srv/data/ch2.nii.gz")"), std::string::npos)
+      << s;
+  EXPECT_NE(s.find(R"("display":"builtin:mesh")"), std::string::npos) << s;
+  // One file name in two folders: the full paths tell them apart.
+  EXPECT_NE(s.find(R"("display":"/a/head.stl")"), std::string::npos) << s;
+  EXPECT_NE(s.find(R"("display":"/b/head.stl")"), std::string::npos) << s;
+}
+
 TEST(Transport, OptionNamesTheAllowedVideoTransports) {
   using T = Transport;
   EXPECT_EQ(*parse_transport_option("auto"), (std::vector<T>{T::kAv1, T::kVp9, T::kH264}));

@@ -2,7 +2,8 @@
 // page shows the camera of the frame on its canvas; the text its copy button gives, passed to
 // `ibrac render --camera` with the server's scene options, renders exactly the page's exact
 // (rest) frame, hash for hash. The key-frame line is a valid key-frame entry for the same
-// camera. The panel's Residual row follows the frame's rendered_fraction.
+// camera. The panel's Residual row follows the frame's rendered_fraction, and the scene menu
+// shows file names.
 'use strict';
 const assert = require('assert');
 const { execFileSync } = require('child_process');
@@ -36,7 +37,11 @@ async function pageWaitFor(page, take, what) {
 
 h.run('web_browser_camera', 100000, async () => {
   fs.mkdirSync(a.out, { recursive: true });
-  const server = await h.startServer(a.ibrac, [...SCENE, '--transport', 'ibrac', '--rest-ms', '100']);
+  // A second scene, a file: the scene menu shows its name, the full path on hover.
+  const meshDir = fs.mkdtempSync(path.join(os.tmpdir(), 'ibrac-camera-'));
+  const mesh = path.join(meshDir, 'triangle.obj');
+  fs.writeFileSync(mesh, 'v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n');
+  const server = await h.startServer(a.ibrac, [...SCENE, '--scene', mesh, '--transport', 'ibrac', '--rest-ms', '100']);
   const profile = fs.mkdtempSync(path.join(os.tmpdir(), 'ibrac-chromium-'));
   const context = await chromium.launchPersistentContext(profile, {
     executablePath: '/usr/bin/chromium', headless: true, args: CHROMIUM_FLAGS,
@@ -49,6 +54,11 @@ h.run('web_browser_camera', 100000, async () => {
     page.on('pageerror', (e) => problems.push('page error: ' + e.message));
     await page.goto(server.url, { timeout: 20000 });
     await page.evaluate(() => window.ibrac.ready);
+
+    const menu = await page.evaluate(() => [...document.querySelectorAll('#scene-select option')]
+      .map((o) => ({ text: o.textContent, title: o.title })));
+    assert.deepStrictEqual(menu.map((o) => o.text), ['builtin:volume', 'triangle.obj']);
+    assert.ok(menu[1].title.startsWith(mesh), 'the full path on hover: ' + menu[1].title);
 
     const box = await page.locator('#view').boundingBox();
     const cx = box.x + box.width / 2, cy = box.y + box.height / 2;
@@ -107,5 +117,6 @@ h.run('web_browser_camera', 100000, async () => {
     await context.close();
     fs.rmSync(profile, { recursive: true, force: true });
     await server.stop();
+    fs.rmSync(meshDir, { recursive: true, force: true });
   }
 });
