@@ -326,25 +326,37 @@ bool is_mesh_file(const std::string& path) {
   return known_extension(extension_of(path).inner);
 }
 
-StatusOr<TriangleMesh> read_mesh_file(const std::string& path) {
-  const Extension ext = extension_of(path);
+StatusOr<TriangleMesh> read_mesh_file(const std::string& path, const SniffedFile* as) {
+  Extension ext = extension_of(path);
+  // A file whose bytes name another format than its extension is read from memory, with the
+  // format its bytes show as assimp's hint (assimp's ReadFile would go by the name).
+  bool in_memory = ext.gzipped;
+  if (as && as->format != FileFormat::kUnknown &&
+      (ext.inner != file_format_extension(as->format) || ext.gzipped != as->gzipped)) {
+    ext = Extension{file_format_extension(as->format), as->gzipped};
+    in_memory = true;
+  }
   if (!known_extension(ext.inner))
     return unsupported(path + ": unknown mesh format '" + ext.inner +
                        "' (expected .obj .ply .stl .gltf .glb .off, optionally .gz)");
   IBRAC_ASSIGN_OR_RETURN(const uint64_t file_bytes, regular_file_size(path));
   std::vector<uint8_t> inflated;
-  if (ext.gzipped) {
-    IBRAC_ASSIGN_OR_RETURN(inflated, read_gzip_file(path, kMaxInflatedBytes));
+  if (in_memory) {
+    if (ext.gzipped) {
+      IBRAC_ASSIGN_OR_RETURN(inflated, read_gzip_file(path, kMaxInflatedBytes));
+    } else {
+      IBRAC_ASSIGN_OR_RETURN(inflated, read_file(path, kMaxInflatedBytes));
+    }
     if (inflated.empty()) return corrupt(path + ": the file holds no triangles (empty)");
   }
   if (ext.inner == ".ply" || ext.inner == ".off") {
-    const uint64_t bytes = ext.gzipped ? inflated.size() : file_bytes;
+    const uint64_t bytes = in_memory ? inflated.size() : file_bytes;
     std::vector<uint8_t> plain_head;
-    if (!ext.gzipped) {
+    if (!in_memory) {
       IBRAC_ASSIGN_OR_RETURN(plain_head,
                              read_file_range(path, 0, std::min<uint64_t>(bytes, kMaxHeaderBytes)));
     }
-    const std::vector<uint8_t>& source = ext.gzipped ? inflated : plain_head;
+    const std::vector<uint8_t>& source = in_memory ? inflated : plain_head;
     const std::string_view head(reinterpret_cast<const char*>(source.data()),
                                 std::min<size_t>(source.size(), kMaxHeaderBytes));
     IBRAC_RETURN_IF_ERROR(ext.inner == ".ply" ? check_ply_header(path, head, bytes)
@@ -370,7 +382,7 @@ StatusOr<TriangleMesh> read_mesh_file(const std::string& path) {
   const aiScene* scene = nullptr;
   bool empty_face = false;
   try {
-    if (ext.gzipped) {
+    if (in_memory) {
       scene = importer.ReadFileFromMemory(inflated.data(), inflated.size(), read_flags,
                                           ext.inner.substr(1).c_str());
     } else {
@@ -430,9 +442,10 @@ void add_ground_plane(TriangleMesh* mesh) {
                       Vec3(0, 0, -2 * half), 10, 10, light, light + 1);
 }
 
-StatusOr<MeshScene> load_mesh_file_scene(const std::string& path, const MeshSettings& settings) {
+StatusOr<MeshScene> load_mesh_file_scene(const std::string& path, const MeshSettings& settings,
+                                         const SniffedFile* as) {
   MeshScene scene;
-  IBRAC_ASSIGN_OR_RETURN(scene.mesh, read_mesh_file(path));
+  IBRAC_ASSIGN_OR_RETURN(scene.mesh, read_mesh_file(path, as));
   // A proper rotation keeps the triangles' winding, so front faces stay front faces.
   const AxisRotation up = rotation(settings.up);
   if (!up.identity())
@@ -444,8 +457,9 @@ StatusOr<MeshScene> load_mesh_file_scene(const std::string& path, const MeshSett
 }
 
 StatusOr<std::shared_ptr<const ModelRenderer>> load_mesh_scene(const std::string& path,
-                                                               const MeshSettings& settings) {
-  IBRAC_ASSIGN_OR_RETURN(MeshScene scene, load_mesh_file_scene(path, settings));
+                                                               const MeshSettings& settings,
+                                                               const SniffedFile* as) {
+  IBRAC_ASSIGN_OR_RETURN(MeshScene scene, load_mesh_file_scene(path, settings, as));
   auto renderer = make_mesh_renderer(std::move(scene), settings);
   if (!renderer.ok()) return renderer.status().with_context(path);
   return renderer;

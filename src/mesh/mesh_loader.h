@@ -11,6 +11,7 @@
 #include <string>
 
 #include "base/status.h"
+#include "fileio/file_format.h"
 #include "mesh/mesh_scene.h"
 
 namespace ibrac {
@@ -20,7 +21,9 @@ inline constexpr size_t kMaxFileTriangles = size_t{50} << 20;  // after instanci
 
 // The file's triangles in its own coordinates, node transforms applied, vertices with equal
 // positions joined, degenerate triangles dropped; materials from the file's diffuse colors.
-StatusOr<TriangleMesh> read_mesh_file(const std::string& path);
+// `as`: the format the file's bytes show (fileio/file_format.h), read as that whatever its
+// name says; null: the format its extension names.
+StatusOr<TriangleMesh> read_mesh_file(const std::string& path, const SniffedFile* as = nullptr);
 
 // Scales and moves the mesh so that its largest side is `size`, it is centered at x = z = 0 and
 // its lowest point is at y = 0.
@@ -33,6 +36,7 @@ void add_ground_plane(TriangleMesh* mesh);
 // read_mesh_file, turned so that settings.up becomes +y, place_on_ground and (unless
 // !settings.floor) add_ground_plane, with the lighting of file scenes.
 StatusOr<MeshScene> load_mesh_file_scene(const std::string& path,
-                                         const MeshSettings& settings = MeshSettings{});
+                                         const MeshSettings& settings = MeshSettings{},
+                                         const SniffedFile* as = nullptr);
 
 }  // namespace ibrac

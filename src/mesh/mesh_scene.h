@@ -61,9 +61,13 @@ struct MeshScene {
 // True for .obj .ply .stl .gltf .glb .off (and these + .gz), case-insensitive.
 bool is_mesh_file(const std::string& path);
 
-// Reads a mesh file, places it on a ground plane, and builds its renderer.
+struct SniffedFile;  // fileio/file_format.h
+
+// Reads a mesh file, places it on a ground plane, and builds its renderer. `as`: the format
+// the file's bytes show, read as that (mesh_loader.h); null: by its extension.
 StatusOr<std::shared_ptr<const ModelRenderer>> load_mesh_scene(const std::string& path,
-                                                               const MeshSettings& settings);
+                                                               const MeshSettings& settings,
+                                                               const SniffedFile* as = nullptr);
 
 // builtin:mesh: a procedural scene of about 160k triangles on a mirror-ish checkered ground.
 std::shared_ptr<const ModelRenderer> make_builtin_mesh(const MeshSettings& settings);

@@ -6,5 +6,7 @@ target_link_libraries(ibrac_scene
   PRIVATE ibrac_fileio nlohmann_json::nlohmann_json)
 
 add_executable(ibrac_scene_test scene_test.cpp)
-target_link_libraries(ibrac_scene_test PRIVATE ibrac_scene GTest::gtest_main)
+target_link_libraries(ibrac_scene_test PRIVATE ibrac_scene ibrac_fileio GTest::gtest_main)
+# The real data sets, when scripts/get-data has fetched them; tests that need one skip otherwise.
+target_compile_definitions(ibrac_scene_test PRIVATE IBRAC_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 gtest_discover_tests(ibrac_scene_test)

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "base/up_axis.h"
+#include "fileio/file_reader.h"
 #include "scene/camera_path.h"
 #include "scene/render_settings.h"
 #include "scene/scene.h"
@@ -167,7 +168,7 @@ TEST(CameraPath, RejectsBadSpecs) {
   spec.kind = "spiral";
   auto r = make_camera_path(spec, box, 8, 8);
   ASSERT_FALSE(r.ok());
-  EXPECT_EQ(r.status().message().rfind("--path: unknown path 'spiral'", 0), 0u);
+  EXPECT_EQ(r.status().message().rfind("kind: unknown path 'spiral'", 0), 0u);
   spec.kind = "orbit";
   spec.frames = 0;
   EXPECT_FALSE(make_camera_path(spec, box, 8, 8).ok());
@@ -175,7 +176,7 @@ TEST(CameraPath, RejectsBadSpecs) {
   spec.step_degrees = std::nan("");
   r = make_camera_path(spec, box, 8, 8);
   ASSERT_FALSE(r.ok());
-  EXPECT_EQ(r.status().message().rfind("--step:", 0), 0u);
+  EXPECT_EQ(r.status().message().rfind("step_degrees:", 0), 0u);
   spec.kind = "/nonexistent/path.json";
   r = make_camera_path(spec, box, 8, 8);
   ASSERT_FALSE(r.ok());
@@ -204,6 +205,80 @@ TEST(KeyframePath, InterpolatesLinearly) {
   ASSERT_EQ(path->size(), 7u);
   EXPECT_EQ((*path)[6].position, Vec3(4, 0, 10));
   std::filesystem::remove(file);
+}
+
+TEST(KeyframePath, KeyFramesAroundOneTargetInterpolateOnTheArc) {
+  // A quarter turn from +z to +x at distance 5 around (1, 2, 3), then moving in to distance 2.5.
+  const std::string file = temp_file("arc.json", R"({"keyframes": [
+    {"frame": 0, "eye": [1, 2, 8], "target": [1, 2, 3]},
+    {"frame": 10, "eye": [6, 2, 3], "target": [1, 2, 3]},
+    {"frame": 20, "eye": [3.5, 2, 3], "target": [1, 2, 3]}]})");
+  PathSpec spec;
+  spec.kind = file;
+  auto path = make_camera_path(spec, Aabb{}, 32, 32);
+  ASSERT_TRUE(path.ok()) << path.status().message();
+  ASSERT_EQ(path->size(), 21u);
+  const Vec3 target{1, 2, 3};
+  for (int i = 0; i <= 10; ++i) {
+    const Camera& c = (*path)[i];
+    EXPECT_NEAR(length(c.position - target), 5.0, 1e-12) << "frame " << i;
+    EXPECT_NEAR(azimuth_of(c, target), 9.0 * i, 1e-9) << "frame " << i;
+    EXPECT_NEAR(c.position.y, 2.0, 1e-12);
+  }
+  EXPECT_NEAR((*path)[5].position.x, 1 + 5 * std::sin(45 * kDeg), 1e-12);
+  // The same direction at another distance: a straight line, the distance linear.
+  EXPECT_NEAR(length((*path)[15].position - target), 3.75, 1e-12);
+  EXPECT_NEAR(azimuth_of((*path)[15], target), 90.0, 1e-9);
+  std::filesystem::remove(file);
+}
+
+TEST(KeyframePath, OppositeEyesAreRefusedNamingTheKeyFrame) {
+  const std::string file = temp_file("opposite.json", R"({"keyframes": [
+    {"frame": 0, "eye": [0, 0, 4], "target": [0, 0, 0]},
+    {"frame": 8, "eye": [0, 0, -2], "target": [0, 0, 0]}]})");
+  PathSpec spec;
+  spec.kind = file;
+  auto path = make_camera_path(spec, Aabb{}, 8, 8);
+  ASSERT_FALSE(path.ok());
+  EXPECT_EQ(
+      path.status().message().rfind(file + ": key frame 1: the eye is on the opposite side", 0), 0u)
+      << path.status().message();
+  std::filesystem::remove(file);
+}
+
+TEST(CameraPath, TurnsMakeFullTurns) {
+  const Aabb box = test_box();
+  const Vec3 c = box.center();
+  PathSpec spec;
+  spec.turns = 1;  // at the default step of 2 degrees: 180 frames
+  auto path = make_camera_path(spec, box, 32, 32);
+  ASSERT_TRUE(path.ok()) << path.status().message();
+  ASSERT_EQ(path->size(), 180u);
+  EXPECT_NEAR(azimuth_of((*path)[90], c), 180.0, 1e-9);
+  EXPECT_NEAR(azimuth_of((*path)[179], c), -2.0, 1e-9);
+  // With the frames given the step follows: 2 turns in 36 frames are 20 degrees a frame.
+  spec.turns = 2;
+  spec.frames = 36;
+  spec.frames_given = true;
+  path = make_camera_path(spec, box, 32, 32);
+  ASSERT_TRUE(path.ok());
+  ASSERT_EQ(path->size(), 36u);
+  EXPECT_NEAR(azimuth_of((*path)[1], c), 20.0, 1e-9);
+  EXPECT_EQ(resolve_turns(spec).step_degrees, 20.0);
+  // Negative turns go the other way; a step that does not divide the turn is adjusted.
+  spec = PathSpec{};
+  spec.turns = -0.5;
+  spec.step_degrees = 7;
+  spec.step_given = true;
+  EXPECT_EQ(resolve_turns(spec).frames, 26);
+  EXPECT_NEAR(resolve_turns(spec).step_degrees, -180.0 / 26, 1e-12);
+  // Errors name the field.
+  spec.frames_given = true;
+  EXPECT_EQ(check_path_spec(spec).message().rfind("turns: give frames or step, not both", 0), 0u);
+  spec = PathSpec{};
+  spec.kind = "swing";
+  spec.turns = 1;
+  EXPECT_EQ(check_path_spec(spec).message().rfind("turns: applies to the orbit and zoom", 0), 0u);
 }
 
 TEST(KeyframePath, BrokenFilesNameTheFileAndKeyFrame) {
@@ -265,21 +340,21 @@ TEST(ParseCamera, ParsesAllFields) {
 
 TEST(ParseCamera, ErrorsNameTheOptionAndTheProblem) {
   const std::pair<const char*, const char*> cases[] = {
-      {"eye=nan,0,1;target=0,0,0", "--camera: eye has 'nan', which is not a finite number"},
-      {"eye=1e999,0,1;target=0,0,0", "--camera: eye has '1e999', which is not a finite number"},
-      {"eye=1,2,3;target=1,2,3", "--camera: eye and target are the same point"},
-      {"eye=0,0,1;target=0,0,0;fov=179", "--camera: fov must be in (1, 179) degrees, got 179"},
-      {"eye=0,0,1;target=0,0,0;fov=0.5", "--camera: fov must be in (1, 179) degrees, got 0.5"},
-      {"eye=0,0,1;target=0,0,0;fov=wide", "--camera: fov 'wide' is not a finite number"},
-      {"eye=0,0,1", "--camera: missing target=X,Y,Z"},
-      {"target=0,0,1", "--camera: missing eye=X,Y,Z"},
-      {"eye=0,0;target=0,0,0", "--camera: eye needs three numbers X,Y,Z, got '0,0'"},
+      {"eye=nan,0,1;target=0,0,0", "camera: eye has 'nan', which is not a finite number"},
+      {"eye=1e999,0,1;target=0,0,0", "camera: eye has '1e999', which is not a finite number"},
+      {"eye=1,2,3;target=1,2,3", "camera: eye and target are the same point"},
+      {"eye=0,0,1;target=0,0,0;fov=179", "camera: fov must be in (1, 179) degrees, got 179"},
+      {"eye=0,0,1;target=0,0,0;fov=0.5", "camera: fov must be in (1, 179) degrees, got 0.5"},
+      {"eye=0,0,1;target=0,0,0;fov=wide", "camera: fov 'wide' is not a finite number"},
+      {"eye=0,0,1", "camera: missing target=X,Y,Z"},
+      {"target=0,0,1", "camera: missing eye=X,Y,Z"},
+      {"eye=0,0;target=0,0,0", "camera: eye needs three numbers X,Y,Z, got '0,0'"},
       {"eye=0,0,1;target=0,0,0;zoom=2",
-       "--camera: unknown key 'zoom' (expected eye, target, up, fov)"},
-      {"eye=0,0,1;eye=0,0,2;target=0,0,0", "--camera: eye given twice"},
-      {"eye=0,3,0;target=0,0,0", "--camera: up is parallel to the view direction"},
-      {"eye=0,0,1;target=0,0,0;up=0,0,0", "--camera: up is the zero vector"},
-      {"garbage", "--camera: 'garbage' is not KEY=VALUE"},
+       "camera: unknown key 'zoom' (expected eye, target, up, fov)"},
+      {"eye=0,0,1;eye=0,0,2;target=0,0,0", "camera: eye given twice"},
+      {"eye=0,3,0;target=0,0,0", "camera: up is parallel to the view direction"},
+      {"eye=0,0,1;target=0,0,0;up=0,0,0", "camera: up is the zero vector"},
+      {"garbage", "camera: 'garbage' is not KEY=VALUE"},
   };
   for (const auto& [text, expect] : cases) {
     auto r = parse_camera(text, 8, 8);
@@ -308,6 +383,71 @@ TEST(LoadScene, ErrorsNameTheFile) {
   r = load_scene("builtin:teapot", options);
   ASSERT_FALSE(r.ok());
   EXPECT_NE(r.status().message().find("builtin:teapot"), std::string::npos);
+}
+
+// The real data sets of scripts/get-data, if this checkout has them (data/, git-ignored).
+std::string data_file(const std::string& name) {
+  const std::string path = std::string(IBRAC_TEST_DATA_DIR) + "/" + name;
+  return std::filesystem::exists(path) ? path : "";
+}
+
+// A copy of `from` under another name in a fresh temporary folder.
+std::string renamed_copy(const std::string& from, const std::string& name) {
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("ibrac_sniff_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::filesystem::path to = dir / name;
+  std::filesystem::copy_file(from, to, std::filesystem::copy_options::overwrite_existing);
+  return to.string();
+}
+
+TEST(LoadScene, RenamedFilesLoadAsTheirBytesSay) {
+  const struct {
+    const char* data;
+    const char* renamed;
+    const char* kind;  // what describe() starts with
+  } cases[] = {
+      {"ch2.nii.gz", "ch2.obj", "volume "},        // gzip, NIfTI-1 inside
+      {"brainsmall.den", "brain.ply", "volume "},  // VolPack by its header and size
+      {"head.stl", "head.nii", "mesh "},           // binary STL by its size
+      {"dragon_res4.ply.gz", "dragon.den", "mesh "},
+      {"2CylinderEngine.glb", "engine.stl", "mesh "},
+  };
+  SceneOptions options;
+  options.render.volume.step_voxels = 2;
+  int tried = 0;
+  for (const auto& c : cases) {
+    const std::string from = data_file(c.data);
+    if (from.empty()) continue;
+    ++tried;
+    const std::string path = renamed_copy(from, c.renamed);
+    auto scene = load_scene(path, options);
+    ASSERT_TRUE(scene.ok()) << c.renamed << ": " << scene.status().message();
+    EXPECT_EQ(scene->renderer->describe().rfind(c.kind, 0), 0u)
+        << c.renamed << ": " << scene->renderer->describe();
+    std::filesystem::remove(path);
+  }
+  if (tried == 0) GTEST_SKIP() << "no data sets in " << IBRAC_TEST_DATA_DIR << " (make get-data)";
+}
+
+TEST(LoadScene, ABrokenRenamedFileNamesWhatItIs) {
+  const std::string from = data_file("ch2.nii.gz");
+  if (from.empty()) GTEST_SKIP() << "no ch2.nii.gz in " << IBRAC_TEST_DATA_DIR;
+  // The first 2000 bytes of ch2.nii.gz's NIfTI, gzipped again and named .obj: the header is
+  // there, the voxels are not.
+  auto head = read_gzip_prefix(from, 2000);
+  ASSERT_TRUE(head.ok());
+  head->resize(2000);
+  const std::vector<uint8_t> gz = gzip_bytes(head->data(), head->size());
+  const std::string path = temp_file("cut.obj", std::string(gz.begin(), gz.end()));
+  auto scene = load_scene(path, SceneOptions{});
+  ASSERT_FALSE(scene.ok());
+  const std::string& m = scene.status().message();
+  EXPECT_EQ(m.rfind(path + ": ", 0), 0u) << m;
+  EXPECT_NE(m.find("(read as gzip-compressed NIfTI-1, which its bytes are)"), std::string::npos)
+      << m;
+  EXPECT_EQ(m.find("assimp"), std::string::npos) << m;
+  std::filesystem::remove(path);
 }
 
 TEST(LoadScene, BuiltinsHaveRenderersWithBounds) {

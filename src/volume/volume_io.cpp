@@ -45,6 +45,24 @@ StatusOr<VolumeData> load_volume_file(const std::string& path, const RawVolumeOp
                      ".raw or .raw.gz, or raw voxels with their dims given)");
 }
 
+StatusOr<VolumeData> load_volume_file_as(const std::string& path, const SniffedFile& as) {
+  switch (as.format) {
+    case FileFormat::kNifti1:
+    case FileFormat::kNifti2:
+      return load_nifti(path, as.gzipped);
+    case FileFormat::kNrrd:
+      if (!as.gzipped) return load_nrrd(path);
+      break;
+    case FileFormat::kDen:
+      if (!as.gzipped) return load_den(path);
+      break;
+    default:
+      break;
+  }
+  return unsupported(path + ": holds " + describe(as) + ", which is not a volume format read " +
+                     (as.gzipped && is_volume_format(as.format) ? "gzipped" : "here"));
+}
+
 VolumeOrientation orientation_from_ras(const int signed_ras_axis[3]) {
   // World axis w shows the anatomical axis world_ras[w] (1 = R, 2 = A, 3 = S) in direction
   // world_sign[w]: +x = left (-R), +y = superior, +z = anterior. That is a rotation of RAS

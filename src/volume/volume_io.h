@@ -18,6 +18,7 @@
 #include <string>
 
 #include "base/status.h"
+#include "fileio/file_format.h"
 #include "volume/volume_options.h"
 #include "volume/volume_scene.h"
 
@@ -48,9 +49,13 @@ VolumeFormat volume_format_from_path(const std::string& path);
 
 // Dispatches on the extension; a path with no known extension is raw when raw.given.
 StatusOr<VolumeData> load_volume_file(const std::string& path, const RawVolumeOptions& raw);
+// Loads the file as the volume format its bytes show (fileio/file_format.h), whatever its name.
+StatusOr<VolumeData> load_volume_file_as(const std::string& path, const SniffedFile& as);
 
 StatusOr<VolumeData> load_den(const std::string& path);
 StatusOr<VolumeData> load_nifti(const std::string& path);
+// The same, gzipped or not as `gzipped` says whatever the name ends with.
+StatusOr<VolumeData> load_nifti(const std::string& path, bool gzipped);
 StatusOr<VolumeData> load_nrrd(const std::string& path);
 StatusOr<VolumeData> load_raw(const std::string& path, const RawVolumeOptions& raw);
 

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstring>
 #include <mutex>
+#include <vector>
 
 #include "fileio/file_reader.h"
 #include "volume/volume_io.h"
@@ -153,10 +154,16 @@ std::mutex& nifti_mutex() {
   return m;
 }
 
-StatusOr<VolumeOrientation> nifti_orientation(const std::string& path) {
+// From the header bytes already read and checked, not the file: libnifti would open the file
+// by the name's extension, which need not say NIfTI (fileio/file_format.h).
+StatusOr<VolumeOrientation> nifti_orientation(const std::string& path,
+                                              const std::vector<uint8_t>& head) {
   std::lock_guard<std::mutex> lock(nifti_mutex());
   nifti_set_debug_level(0);
-  nifti_image* nim = nifti_image_read(path.c_str(), 0);
+  nifti_1_header header;
+  if (head.size() < sizeof header) return corrupt(path + ": the NIfTI header is cut short");
+  std::memcpy(&header, head.data(), sizeof header);
+  nifti_image* nim = nifti_convert_nhdr2nim(header, path.c_str());
   if (!nim) return corrupt(path + ": libnifti could not read the header");
   const mat44& m = nim->sform_code > 0 ? nim->sto_xyz : nim->qto_xyz;
   int codes[3] = {0, 0, 0};
@@ -170,7 +177,10 @@ StatusOr<VolumeOrientation> nifti_orientation(const std::string& path) {
 }  // namespace
 
 StatusOr<VolumeData> load_nifti(const std::string& path) {
-  const bool gz = volume_internal::ends_with_ci(path, ".gz");
+  return load_nifti(path, volume_internal::ends_with_ci(path, ".gz"));
+}
+
+StatusOr<VolumeData> load_nifti(const std::string& path, bool gz) {
   IBRAC_ASSIGN_OR_RETURN(const std::vector<uint8_t> head, read_head(path, gz));
   StatusOr<NiftiHeader> parsed = parse_header(head);
   if (!parsed.ok()) return parsed.status().with_context(path);
@@ -197,7 +207,7 @@ StatusOr<VolumeData> load_nifti(const std::string& path) {
     }
     IBRAC_ASSIGN_OR_RETURN(payload, read_file_range(path, hd.vox_offset, bytes_needed));
   }
-  IBRAC_ASSIGN_OR_RETURN(const VolumeOrientation orientation, nifti_orientation(path));
+  IBRAC_ASSIGN_OR_RETURN(const VolumeOrientation orientation, nifti_orientation(path, head));
   VolumeData out;
   for (int i = 0; i < 3; ++i) out.grid.dims[i] = static_cast<int>(hd.dims[i]);
   out.grid.spacing = Vec3(hd.spacing[0], hd.spacing[1], hd.spacing[2]);

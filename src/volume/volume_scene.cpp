@@ -31,8 +31,10 @@ StatusOr<std::shared_ptr<const ModelRenderer>> make_renderer(VolumeData data,
 
 StatusOr<std::shared_ptr<const ModelRenderer>> load_volume_scene(const std::string& path,
                                                                  const RawVolumeOptions& raw,
-                                                                 const VolumeSettings& settings) {
-  IBRAC_ASSIGN_OR_RETURN(VolumeData data, load_volume_file(path, raw));
+                                                                 const VolumeSettings& settings,
+                                                                 const SniffedFile* as) {
+  IBRAC_ASSIGN_OR_RETURN(VolumeData data,
+                         as ? load_volume_file_as(path, *as) : load_volume_file(path, raw));
   return make_renderer(std::move(data), settings);
 }
 

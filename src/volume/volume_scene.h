@@ -25,9 +25,13 @@ bool is_volume_file(const std::string& path, const RawVolumeOptions& raw);
 // Loads the file and makes its renderer with `settings`. Self-describing formats (.den, .nii,
 // .nii.gz, .nrrd, .nhdr) use their own headers; any other path is read as raw voxels laid out
 // as `raw` says (which must then be given).
+// `as`: the format the file's bytes show (fileio/file_format.h), read as that whatever its
+// name says; null: by its extension.
+struct SniffedFile;
 StatusOr<std::shared_ptr<const ModelRenderer>> load_volume_scene(const std::string& path,
                                                                  const RawVolumeOptions& raw,
-                                                                 const VolumeSettings& settings);
+                                                                 const VolumeSettings& settings,
+                                                                 const SniffedFile* as = nullptr);
 
 // The procedural built-in volume (no file needed): about 160^3 voxels with structure at
 // several scales, shown with the "builtin" transfer function when settings ask for "auto".
