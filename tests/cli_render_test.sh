@@ -42,7 +42,8 @@ is_png() {
 
 expect_ok "ibrac --help" "$ibrac" --help && grep -q render "$tmp/out" || fail "--help lists no render"
 expect_ok "ibrac render --help" "$ibrac" render --help && {
-  for opt in --scene --size --quality --path --frames --step --camera --sample-step --ao; do
+  for opt in --scene --size --quality --path --frames --step --turns --camera --sample-step --ao \
+      --codec --crf --fps; do
     grep -qF -- "$opt" "$tmp/out" || fail "render --help does not mention $opt"
   done
 }
@@ -71,6 +72,36 @@ if expect_ok "--camera" "$ibrac" render --size 32x32 --quality fast \
     --camera "eye=0,0.5,4;target=0,0,0;fov=30" -o "$tmp/cam.png"; then
   is_png "$tmp/cam.png" 32 32 || fail "--camera: cam.png is not a 32x32 PNG"
 fi
+
+# A video of the path: -o FILE.mp4 (H.264), .webm (VP9), .ivf (AV1); ffprobe counts the frames.
+# --turns 1 at 30 degrees a frame is 12 frames.
+for out in fly.mp4 fly.webm fly.ivf; do
+  if expect_ok "-o $out" "$ibrac" render --size 64x48 --quality fast --path orbit --turns 1 \
+      --step 30 -o "$tmp/$out"; then
+    if command -v ffprobe >/dev/null; then
+      got=$(ffprobe -v error -count_frames -select_streams v:0 \
+        -show_entries stream=codec_name,width,height,nb_read_frames -of csv=p=0 "$tmp/$out")
+      want=$(case "$out" in *.mp4) echo h264 ;; *.webm) echo vp9 ;; *) echo av1 ;; esac)
+      [ "$got" = "$want,64,48,12" ] || fail "-o $out: ffprobe reads '$got', expected '$want,64,48,12'"
+    fi
+  fi
+done
+expect_ok "--codec av1 in .mp4 at --crf 40" "$ibrac" render --size 32x32 --quality fast \
+  --path orbit --frames 3 --codec av1 --crf 40 -o "$tmp/av1.mp4"
+if command -v ffprobe >/dev/null; then
+  got=$(ffprobe -v error -count_frames -select_streams v:0 -show_entries stream=codec_name,nb_read_frames \
+    -of csv=p=0 "$tmp/av1.mp4")
+  [ "$got" = "av1,3" ] || fail "--codec av1 -o av1.mp4: ffprobe reads '$got'"
+fi
+expect_error "odd size for h264" 2 --size "$ibrac" render --size 33x32 -o "$tmp/odd.mp4"
+expect_error "--crf beyond h264's scale" 2 --crf "$ibrac" render --size 32x32 --crf 60 -o "$tmp/x.mp4"
+expect_error "--crf without a video" 2 --crf "$ibrac" render --size 32x32 --crf 20 -o "$tmp/x.png"
+expect_error "h264 in .ivf" 2 "-o" "$ibrac" render --size 32x32 --codec h264 -o "$tmp/x.ivf"
+expect_error "--turns on swing" 2 --turns "$ibrac" render --size 16x16 --path swing --turns 1 -o "$tmp/d"
+expect_error "--turns with --frames and --step" 2 --turns "$ibrac" render --size 16x16 --path orbit \
+  --turns 1 --frames 10 --step 3 -o "$tmp/d"
+expect_error "--turns without --path" 2 --turns "$ibrac" render --size 16x16 --turns 1 -o "$tmp/x.png"
+[ -e "$tmp/x.mp4" ] || [ -e "$tmp/odd.mp4" ] && fail "a refused video left a file behind"
 
 echo '{"not a scene": 1}' >"$tmp/scene.xyz"
 printf '0 0 0 0 0\n0.5 1 1 oops 1\n' >"$tmp/bad.tf"
