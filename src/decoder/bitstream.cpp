@@ -6,6 +6,13 @@
 namespace ibrac {
 namespace {
 
+// Section 2: the .ibrac header's own fields, after the common ones (record_framing.h).
+constexpr size_t kToleranceAt = framing::header_at::kFormatFields;
+constexpr size_t kMaxReferencesAt = kToleranceAt + 8;
+constexpr size_t kHeaderFlagsAt = kMaxReferencesAt + 1;  // flags, then 2 reserved bytes
+// Section 3.1: a frame record's flags; every other bit is reserved.
+constexpr uint8_t kStoreFlag = 1;
+
 std::string at(uint64_t offset) {
   return " at byte " + std::to_string(offset);
 }
@@ -13,27 +20,32 @@ std::string at(uint64_t offset) {
 // Section 3.3, the second step: the fields that say what kind of frame this is.
 Status check_frame_kind(const SequenceHeader& seq, const framing::RecordFields& h, uint8_t nrefs,
                         uint64_t offset) {
-  if (h.type != 1 && h.type != 2)
-    return corrupt("frame record" + at(offset + 4) + ": unknown frame type " +
-                   std::to_string(h.type));
-  if (h.flags > 1) return corrupt("frame record" + at(offset + 5) + ": reserved flag bits set");
-  const bool store = h.flags & 1;
+  if (h.type != static_cast<uint8_t>(FrameType::kIntra) &&
+      h.type != static_cast<uint8_t>(FrameType::kPredicted))
+    return corrupt("frame record" + at(offset + framing::record_at::kFrameType) +
+                   ": unknown frame type " + std::to_string(h.type));
+  if (h.flags & ~kStoreFlag)
+    return corrupt("frame record" + at(offset + framing::record_at::kFlags) +
+                   ": reserved flag bits set");
+  const bool store = h.flags & kStoreFlag;
   if (store ? h.store_slot >= seq.max_references : h.store_slot != kNoSlot)
-    return corrupt("frame record" + at(offset + 6) + ": store slot " +
+    return corrupt("frame record" + at(offset + framing::record_at::kStoreSlot) + ": store slot " +
                    std::to_string(h.store_slot) + " is invalid");
   const bool intra = h.type == static_cast<uint8_t>(FrameType::kIntra);
   if (intra ? nrefs != 0 : (nrefs < 1 || nrefs > seq.max_references))
-    return corrupt("frame record" + at(offset + 7) + ": " + std::to_string(nrefs) +
-                   " references for a " + frame_type_name(static_cast<FrameType>(h.type)) +
-                   "-frame");
+    return corrupt("frame record" + at(offset + framing::record_at::kReferenceCount) + ": " +
+                   std::to_string(nrefs) + " references for a " +
+                   frame_type_name(static_cast<FrameType>(h.type)) + "-frame");
   if (!intra && nrefs != 1)
-    return unsupported("frame record" + at(offset + 7) +
+    return unsupported("frame record" + at(offset + framing::record_at::kReferenceCount) +
                        ": several references per frame are not in version 1");
   return Status::Ok();
 }
 
 bool plausible_frame_kind(uint8_t type, uint8_t flags) {
-  return (type == 1 || type == 2) && flags <= 1;
+  return (type == static_cast<uint8_t>(FrameType::kIntra) ||
+          type == static_cast<uint8_t>(FrameType::kPredicted)) &&
+         (flags & ~kStoreFlag) == 0;
 }
 
 }  // namespace
@@ -43,10 +55,10 @@ std::vector<uint8_t> write_sequence_header(const SequenceHeader& h) {
   b.reserve(kSequenceHeaderSize);
   framing::put_header_common(b, kMagic, kBitstreamVersion,
                              {h.width, h.height, h.bounds, h.background, h.depth_bits});
-  framing::put_f64(b, h.tolerance);
-  framing::put_u8(b, static_cast<uint8_t>(h.max_references));
-  framing::put_u8(b, 0);   // flags
-  framing::put_u16(b, 0);  // reserved
+  put_f64(b, h.tolerance);
+  put_u8(b, static_cast<uint8_t>(h.max_references));
+  put_u8(b, 0);   // flags
+  put_u16(b, 0);  // reserved
   framing::put_header_crc(b);
   return b;
 }
@@ -65,13 +77,15 @@ Status parse_sequence_header(std::span<const uint8_t> bytes, SequenceHeader* out
   h.depth_bits = common.depth_bits;
   h.tolerance = r.f64();
   if (!(h.tolerance > 0 && h.tolerance <= 1))
-    return corrupt("sequence header: tolerance at byte 64 is not in (0, 1]");
+    return corrupt("sequence header: tolerance" + at(kToleranceAt) + " is not in (0, 1]");
   h.max_references = r.u8();
   if (h.max_references < 1 || h.max_references > kMaxReferences)
     return limit_exceeded("sequence header: max_references " + std::to_string(h.max_references) +
-                          " at byte 72 is outside 1..8");
+                          at(kMaxReferencesAt) + " is outside 1.." +
+                          std::to_string(kMaxReferences));
   if (r.u8() != 0 || r.u16() != 0)
-    return corrupt("sequence header: reserved bits at bytes 73..75 are not zero");
+    return corrupt("sequence header: reserved bits at bytes " + std::to_string(kHeaderFlagsAt) +
+                   ".." + std::to_string(framing::header_at::kCrc - 1) + " are not zero");
   *out = h;
   return Status::Ok();
 }
@@ -83,7 +97,7 @@ uint64_t max_frame_record_size(const SequenceHeader& seq) {
 std::vector<uint8_t> write_frame_record(const FrameHeader& h, std::span<const uint8_t> payload) {
   framing::RecordFields f;
   f.type = static_cast<uint8_t>(h.type);
-  f.flags = h.store ? 1 : 0;
+  f.flags = h.store ? kStoreFlag : 0;
   f.store_slot = h.store ? h.store_slot : kNoSlot;
   f.frame_number = h.frame_number;
   f.camera = h.camera;
@@ -103,7 +117,7 @@ Status parse_frame_record(std::span<const uint8_t> record, uint64_t offset,
       &f));
   FrameHeader h;
   h.type = static_cast<FrameType>(f.type);
-  h.store = f.flags & 1;
+  h.store = f.flags & kStoreFlag;
   h.store_slot = f.store_slot;
   h.frame_number = f.frame_number;
   h.camera = f.camera;

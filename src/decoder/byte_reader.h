@@ -1,4 +1,5 @@
-// ByteReader: bounds-checked little-endian reads from an untrusted buffer.
+// ByteReader: bounds-checked little-endian reads from an untrusted buffer (the byte order of
+// decoder/little_endian.h, through whose load_* it reads).
 //
 // Every read past the end fails without touching memory and leaves a sticky error that names the
 // absolute byte offset, so a parser can read a whole header and check once.
@@ -8,6 +9,8 @@
 #include <cstring>
 #include <span>
 #include <string>
+
+#include "decoder/little_endian.h"
 
 namespace ibrac {
 
@@ -32,14 +35,14 @@ class ByteReader {
   uint16_t u16() {
     uint8_t b[2] = {0, 0};
     read(b, 2);
-    return static_cast<uint16_t>(b[0] | (b[1] << 8));
+    return load_u16(b);
   }
   uint32_t u32() {
     uint8_t b[4] = {0, 0, 0, 0};
     read(b, 4);
-    return static_cast<uint32_t>(b[0]) | (static_cast<uint32_t>(b[1]) << 8) |
-           (static_cast<uint32_t>(b[2]) << 16) | (static_cast<uint32_t>(b[3]) << 24);
+    return load_u32(b);
   }
+  // Two 32-bit reads, so that a read cut short names where its second half starts.
   uint64_t u64() {
     const uint64_t lo = u32();
     const uint64_t hi = u32();

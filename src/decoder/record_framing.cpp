@@ -12,11 +12,6 @@ std::string at(uint64_t offset) {
   return " at byte " + std::to_string(offset);
 }
 
-uint32_t load_u32(const uint8_t* b) {
-  return static_cast<uint32_t>(b[0]) | (static_cast<uint32_t>(b[1]) << 8) |
-         (static_cast<uint32_t>(b[2]) << 16) | (static_cast<uint32_t>(b[3]) << 24);
-}
-
 void put_vec(std::vector<uint8_t>& b, const Vec3& v) {
   put_f64(b, v.x);
   put_f64(b, v.y);
@@ -40,23 +35,6 @@ bool orthonormal(const Camera& c) {
 
 }  // namespace
 
-void put_u8(std::vector<uint8_t>& b, uint8_t v) {
-  b.push_back(v);
-}
-void put_u16(std::vector<uint8_t>& b, uint16_t v) {
-  b.push_back(static_cast<uint8_t>(v));
-  b.push_back(static_cast<uint8_t>(v >> 8));
-}
-void put_u32(std::vector<uint8_t>& b, uint32_t v) {
-  for (int i = 0; i < 4; ++i) b.push_back(static_cast<uint8_t>(v >> (8 * i)));
-}
-void put_f64(std::vector<uint8_t>& b, double v) {
-  uint64_t bits;
-  std::memcpy(&bits, &v, sizeof bits);
-  put_u32(b, static_cast<uint32_t>(bits));
-  put_u32(b, static_cast<uint32_t>(bits >> 32));
-}
-
 void put_header_common(std::vector<uint8_t>& b, const uint8_t magic[4], uint16_t version,
                        const HeaderCommon& h) {
   b.insert(b.end(), magic, magic + 4);
@@ -79,44 +57,49 @@ void put_header_crc(std::vector<uint8_t>& b) {
 // Section 2.
 Status parse_header_common(std::span<const uint8_t> bytes, const uint8_t magic[4], uint16_t version,
                            const char* stream_kind, HeaderCommon* out, ByteReader* r) {
-  if (bytes.size() < 8)
+  if (bytes.size() < header_at::kWidth)
     return corrupt("sequence header: stream is " + std::to_string(bytes.size()) +
                    " bytes, too short for a header");
   if (std::memcmp(bytes.data(), magic, 4) != 0)
     return corrupt(std::string("sequence header: wrong magic at byte 0 (not an ") + stream_kind +
                    ")");
   *r = ByteReader(bytes);
-  r->bytes(4);
+  r->bytes(header_at::kVersion);
   const uint16_t stream_version = r->u16();
   if (stream_version != version)
     return unsupported("sequence header: version " + std::to_string(stream_version) +
-                       " at byte 4; this decoder reads version " + std::to_string(version));
+                       at(header_at::kVersion) + "; this decoder reads version " +
+                       std::to_string(version));
   const uint16_t size = r->u16();
   if (size != kSequenceHeaderSize)
-    return corrupt("sequence header: size " + std::to_string(size) + " at byte 6, expected 80");
+    return corrupt("sequence header: size " + std::to_string(size) + at(header_at::kHeaderSize) +
+                   ", expected " + std::to_string(kSequenceHeaderSize));
   if (bytes.size() < kSequenceHeaderSize)
-    return corrupt("sequence header: truncated, " + std::to_string(bytes.size()) + " of 80 bytes");
-  if (crc32(bytes.data(), 76) != load_u32(bytes.data() + 76))
-    return corrupt("sequence header: checksum mismatch at byte 76");
+    return corrupt("sequence header: truncated, " + std::to_string(bytes.size()) + " of " +
+                   std::to_string(kSequenceHeaderSize) + " bytes");
+  if (crc32(bytes.data(), header_at::kCrc) != load_u32(bytes.data() + header_at::kCrc))
+    return corrupt("sequence header: checksum mismatch" + at(header_at::kCrc));
   HeaderCommon h;
   h.width = r->u16();
   h.height = r->u16();
   if (h.width < 1 || h.height < 1 || h.width > kMaxDimension || h.height > kMaxDimension)
     return limit_exceeded("sequence header: image size " + std::to_string(h.width) + "x" +
-                          std::to_string(h.height) + " at byte 8 is outside 1..8192");
+                          std::to_string(h.height) + at(header_at::kWidth) + " is outside 1.." +
+                          std::to_string(kMaxDimension));
   h.bounds.lo = get_vec(*r);
   h.bounds.hi = get_vec(*r);
   if (!finite(h.bounds.lo) || !finite(h.bounds.hi) || !(h.bounds.lo.x < h.bounds.hi.x) ||
       !(h.bounds.lo.y < h.bounds.hi.y) || !(h.bounds.lo.z < h.bounds.hi.z) ||
       length(h.bounds.hi - h.bounds.lo) > 1e12)
-    return corrupt("sequence header: scene bounds at byte 12 are not a finite, non-empty box");
+    return corrupt("sequence header: scene bounds" + at(header_at::kBounds) +
+                   " are not a finite, non-empty box");
   h.background.r = r->u8();
   h.background.g = r->u8();
   h.background.b = r->u8();
   h.depth_bits = r->u8();
   if (h.depth_bits < 8 || h.depth_bits > 16)
     return corrupt("sequence header: depth_bits " + std::to_string(h.depth_bits) +
-                   " at byte 63 is outside 8..16");
+                   at(header_at::kDepthBits) + " is outside 8..16");
   *out = h;
   return Status::Ok();
 }
@@ -124,13 +107,15 @@ Status parse_header_common(std::span<const uint8_t> bytes, const uint8_t magic[4
 uint64_t max_record_size(int width, int height) {
   // An I-frame's payload is at most ~6 bytes per pixel even for noise (section 7).
   const uint64_t pixels = static_cast<uint64_t>(width) * static_cast<uint64_t>(height);
-  return kFrameFixedSize + 5ull * kMaxReferences + 4 + 1024 + 8 * pixels;
+  return kFrameFixedSize + uint64_t{kReferenceNameBytes} * kMaxReferences + kCrcBytes + 1024 +
+         8 * pixels;
 }
 
 std::vector<uint8_t> write_record(const RecordFields& h, std::span<const uint8_t> payload) {
   std::vector<uint8_t> b;
-  const size_t body = kFrameFixedSize - 4 + 5 * h.references.size() + payload.size() + 4;
-  b.reserve(4 + body);
+  const size_t body = kFrameFixedSize - kRecordSizeFieldBytes +
+                      kReferenceNameBytes * h.references.size() + payload.size() + kCrcBytes;
+  b.reserve(kRecordSizeFieldBytes + body);
   put_u32(b, static_cast<uint32_t>(body));
   put_u8(b, h.type);
   put_u8(b, h.flags);
@@ -148,7 +133,7 @@ std::vector<uint8_t> write_record(const RecordFields& h, std::span<const uint8_t
     put_u32(b, r.frame_number);
   }
   b.insert(b.end(), payload.begin(), payload.end());
-  put_u32(b, crc32(b.data() + 4, b.size() - 4));
+  put_u32(b, crc32(b.data() + record_at::kFrameType, b.size() - record_at::kFrameType));
   return b;
 }
 
@@ -158,13 +143,16 @@ Status parse_record(std::span<const uint8_t> record, uint64_t offset, int width,
   ByteReader r(record, offset);
   const uint32_t body = r.u32();
   if (!r.ok()) return corrupt("frame record" + at(offset) + ": truncated size field");
-  if (body + 4ull != record.size())
+  if (body + uint64_t{kRecordSizeFieldBytes} != record.size())
     return corrupt("frame record" + at(offset) + ": size field says " + std::to_string(body) +
-                   " bytes, record holds " + std::to_string(record.size() - 4));
+                   " bytes, record holds " + std::to_string(record.size() - kRecordSizeFieldBytes));
   if (body < kFrameFixedSize)
     return corrupt("frame record" + at(offset) + ": size " + std::to_string(body) +
                    " is smaller than a frame header");
-  if (crc32(record.data() + 4, record.size() - 8) != load_u32(record.data() + record.size() - 4))
+  // record_crc covers everything from frame_type up to itself.
+  const size_t crc_at = record.size() - kCrcBytes;
+  if (crc32(record.data() + record_at::kFrameType, crc_at - record_at::kFrameType) !=
+      load_u32(record.data() + crc_at))
     return corrupt("frame record" + at(offset) + ": checksum mismatch (the frame is damaged)");
   RecordFields h;
   h.type = r.u8();
@@ -183,7 +171,7 @@ Status parse_record(std::span<const uint8_t> record, uint64_t offset, int width,
   c.focal = r.f64();
   if (!finite(c.position) || !finite(c.right) || !finite(c.up) || !finite(c.forward) ||
       !std::isfinite(c.focal) || !(c.focal > 0) || !orthonormal(c) || length(c.position) > 1e12)
-    return corrupt("frame record" + at(offset + 12) +
+    return corrupt("frame record" + at(offset + record_at::kCamera) +
                    ": camera is not finite with an orthonormal basis and positive focal");
   const uint32_t payload_size = r.u32();
   for (uint8_t i = 0; i < nrefs; ++i) {
@@ -191,12 +179,13 @@ Status parse_record(std::span<const uint8_t> record, uint64_t offset, int width,
     n.slot = r.u8();
     n.frame_number = r.u32();
     if (n.slot >= max_slots)
-      return corrupt("frame record" + at(offset + kFrameFixedSize + 5 * i) + ": reference slot " +
-                     std::to_string(n.slot) + " is outside the header's max_references");
+      return corrupt(
+          "frame record" + at(offset + record_at::kReferences + kReferenceNameBytes * i) +
+          ": reference slot " + std::to_string(n.slot) + " is outside the header's max_references");
     h.references.push_back(n);
   }
-  if (static_cast<uint64_t>(payload_size) + 4 != r.remaining())
-    return corrupt("frame record" + at(offset + 116) + ": payload size " +
+  if (static_cast<uint64_t>(payload_size) + kCrcBytes != r.remaining())
+    return corrupt("frame record" + at(offset + record_at::kPayloadSize) + ": payload size " +
                    std::to_string(payload_size) + " does not match the record");
   h.payload = r.bytes(payload_size);
   if (!r.ok()) return corrupt("frame record" + at(r.error_offset()) + ": truncated");
@@ -212,33 +201,36 @@ void split_records(std::span<const uint8_t> file, uint64_t max_record,
   damage->clear();
   uint64_t pos = kSequenceHeaderSize;
   auto plausible = [&](uint64_t p) {
-    if (file.size() - p < 4 + kFrameFixedSize) return false;
+    if (file.size() - p < kRecordSizeFieldBytes + kFrameFixedSize) return false;
     const uint8_t* b = file.data() + p;
-    const uint64_t body = load_u32(b);
-    if (body < kFrameFixedSize || body + 4 > max_record || body + 4 > file.size() - p) return false;
-    if (!plausible_kind(b[4], b[5])) return false;
-    const uint8_t* end = b + 4 + body;
-    return crc32(b + 4, body - 4) == load_u32(end - 4);
+    const uint64_t record = load_u32(b) + uint64_t{kRecordSizeFieldBytes};
+    if (record < kRecordSizeFieldBytes + kFrameFixedSize || record > max_record ||
+        record > file.size() - p)
+      return false;
+    if (!plausible_kind(b[record_at::kFrameType], b[record_at::kFlags])) return false;
+    const size_t crc_at = record - kCrcBytes;
+    return crc32(b + record_at::kFrameType, crc_at - record_at::kFrameType) == load_u32(b + crc_at);
   };
   while (pos < file.size()) {
     const uint64_t left = file.size() - pos;
-    if (left < 4) {
+    if (left < kRecordSizeFieldBytes) {
       damage->push_back(corrupt("stream" + at(pos) + ": " + std::to_string(left) +
                                 " stray bytes after the last frame"));
       break;
     }
     const uint64_t body = load_u32(file.data() + pos);
-    if (body + 4 <= left && body + 4 <= max_record && body >= kFrameFixedSize) {
-      records->push_back({pos, file.subspan(pos, body + 4)});
-      pos += body + 4;
+    const uint64_t record = body + kRecordSizeFieldBytes;
+    if (record <= left && record <= max_record && body >= kFrameFixedSize) {
+      records->push_back({pos, file.subspan(pos, record)});
+      pos += record;
       continue;
     }
     // The size field is damaged or the stream is truncated: report it, then look for the next
     // record whose checksum holds.
-    if (body + 4 > left && body + 4 <= max_record)
+    if (record > left && record <= max_record)
       damage->push_back(corrupt("frame record" + at(pos) + ": truncated, claims " +
-                                std::to_string(body) + " bytes, " + std::to_string(left - 4) +
-                                " remain"));
+                                std::to_string(body) + " bytes, " +
+                                std::to_string(left - kRecordSizeFieldBytes) + " remain"));
     else
       damage->push_back(corrupt("frame record" + at(pos) + ": size field " + std::to_string(body) +
                                 " is impossible"));

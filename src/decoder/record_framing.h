@@ -18,6 +18,7 @@
 #include "base/vec3.h"
 #include "decoder/bitstream.h"
 #include "decoder/byte_reader.h"
+#include "decoder/little_endian.h"
 
 namespace ibrac::framing {
 
@@ -29,10 +30,39 @@ struct HeaderCommon {
   int depth_bits = 16;
 };
 
-void put_u8(std::vector<uint8_t>& b, uint8_t v);
-void put_u16(std::vector<uint8_t>& b, uint16_t v);
-void put_u32(std::vector<uint8_t>& b, uint32_t v);
-void put_f64(std::vector<uint8_t>& b, double v);
+// Where the sequence header's fields start (bitstream.md section 2; video-stream.md keeps bytes
+// 0..63 and the checksum, and has its own fields at 64..75).
+namespace header_at {
+inline constexpr size_t kVersion = 4;
+inline constexpr size_t kHeaderSize = 6;
+inline constexpr size_t kWidth = 8;  // after magic, version and header_size
+inline constexpr size_t kBounds = 12;
+inline constexpr size_t kBackground = 60;
+inline constexpr size_t kDepthBits = 63;
+inline constexpr size_t kFormatFields = 64;  // each format's own fields, up to the checksum
+inline constexpr size_t kCrc = 76;           // CRC-32 of every byte before it
+}  // namespace header_at
+
+// Where a frame record's fixed fields start, from the record's first byte (section 3.1).
+namespace record_at {
+inline constexpr size_t kFrameType = 4;  // after record_size
+inline constexpr size_t kFlags = 5;
+inline constexpr size_t kStoreSlot = 6;
+inline constexpr size_t kReferenceCount = 7;
+inline constexpr size_t kFrameNumber = 8;
+inline constexpr size_t kCamera = 12;
+inline constexpr size_t kPayloadSize = 116;
+inline constexpr size_t kReferences = kFrameFixedSize;  // then the payload, then record_crc
+}  // namespace record_at
+inline constexpr size_t kRecordSizeFieldBytes = 4;
+inline constexpr size_t kReferenceNameBytes = 5;  // slot u8, frame_number u32
+inline constexpr size_t kCrcBytes = 4;
+
+// The writers of the byte order (little_endian.h), for the formats' own header fields.
+using ibrac::put_f64;
+using ibrac::put_u16;
+using ibrac::put_u32;
+using ibrac::put_u8;
 
 // Writes bytes 0..63: magic, version, header_size 80, then the common fields.
 void put_header_common(std::vector<uint8_t>& b, const uint8_t magic[4], uint16_t version,
