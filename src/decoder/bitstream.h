@@ -3,7 +3,9 @@
 // frame records; the WebSocket protocol carries the same records, one per message.
 //
 // Parsers take untrusted bytes. They check every field against the limits of section 7 before
-// anything is allocated, and return a Status naming the field and its byte offset.
+// anything is allocated, and return a Status naming the field and its byte offset. The codes
+// each returns are listed beside it (base/status.h); none returns kInvalidArgument, kNotFound,
+// kIo or kCancelled.
 #pragma once
 
 #include <cstdint>
@@ -65,10 +67,23 @@ struct FrameHeader {
 };
 
 std::vector<uint8_t> write_sequence_header(const SequenceHeader& h);
+// Section 2. Returns
+//   kOk: *out holds the header;
+//   kCorrupt: fewer than 80 bytes, wrong magic, header_size or checksum, empty or non-finite
+//     bounds, depth_bits outside 8..16, tolerance outside (0, 1], reserved bytes not zero;
+//   kUnsupported: a version other than kBitstreamVersion;
+//   kLimit: width or height outside 1..8192, max_references outside 1..8.
+// *out is written only on kOk.
 Status parse_sequence_header(std::span<const uint8_t> bytes, SequenceHeader* out);
 
 // `record` is one whole frame record (its 4-byte size field included); `offset` is where it
-// starts in the stream. out->payload points into `record`.
+// starts in the stream. out->payload points into `record`. Returns
+//   kOk;
+//   kCorrupt: the size field disagrees with the record, a bad checksum, an unknown frame type,
+//     reserved flags, an invalid slot or reference count, a camera that is not finite and
+//     orthonormal, a payload size that does not match (section 3.3, in that order);
+//   kUnsupported: a P-frame with more than one reference (not in version 1).
+// *out is written only on kOk.
 Status parse_frame_record(std::span<const uint8_t> record, uint64_t offset,
                           const SequenceHeader& seq, FrameHeader* out);
 // Builds a frame record around `payload`.
@@ -79,7 +94,8 @@ uint64_t max_frame_record_size(const SequenceHeader& seq);
 
 // Splits a whole .ibrac file into frame records without trusting it (section 8). A size field
 // that runs past the end or past max_frame_record_size is reported, and the split resumes at the
-// next offset where a record with a valid checksum starts.
+// next offset where a record with a valid checksum starts. Returns parse_sequence_header()'s
+// codes for the header; damage after it is not an error but out->damage (each kCorrupt).
 struct RecordSpan {
   uint64_t offset;
   std::span<const uint8_t> bytes;

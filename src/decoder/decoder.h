@@ -4,6 +4,10 @@
 // Every input byte is untrusted: errors are Statuses naming the frame and byte offset. After a
 // damaged frame the decoder refuses P-frames whose reference it does not hold, and recovers at
 // the next I-frame (docs/bitstream.md section 8).
+//
+// The codes each call returns are listed beside it (base/status.h): kCorrupt and kUnsupported
+// and kLimit describe the input, kInvalidArgument a call the caller should not have made. No
+// call returns kNotFound, kIo or kCancelled.
 #pragma once
 
 #include <cstdint>
@@ -38,6 +42,7 @@ struct DecoderOptions {
 // The preview of Decoder::preview() from a given reference: R_I for `camera`, possible hits
 // filled from R_I's estimate or their nearest extracted neighbour. The web client's video
 // transports keep their preview reference outside any Decoder (docs/video-stream.md 4.2).
+// Returns kOk, or kInvalidArgument if `camera`'s size is not the reference's.
 Status preview_from_reference(const Reference& ref, const WalkParams& params, const Camera& camera,
                               int threads, ColorImage* out);
 
@@ -45,18 +50,34 @@ class Decoder {
  public:
   explicit Decoder(DecoderOptions options = {}) : options_(options) {}
 
-  // Section 2. Resets all references.
+  // Section 2. Resets all references. Returns
+  //   kOk;
+  //   kCorrupt: too short, wrong magic, wrong header_size or checksum, a field out of range;
+  //   kUnsupported: a bitstream version this decoder does not read;
+  //   kLimit: a size beyond 8192 or more pixels than DecoderOptions::max_pixels, or more
+  //     than 8 reference slots.
+  // On an error the decoder keeps the header and references it had.
   Status set_sequence_header(std::span<const uint8_t> bytes);
   bool has_header() const { return header_.has_value(); }
   const SequenceHeader& header() const { return *header_; }
 
   // Section 3: one whole frame record; `offset` is its position in the stream (for messages).
+  // Returns
+  //   kOk: *out holds the frame;
+  //   kInvalidArgument: no sequence header has been set;
+  //   kCorrupt: the record breaks section 3 (size, checksum, a field), its payload is damaged
+  //     or truncated, or it names a reference the decoder does not hold (a lost frame);
+  //   kUnsupported: a P-frame with several references (not in version 1).
+  // On an error *out is unspecified and no reference changes, so decoding resumes with the next
+  // frame whose reference is intact.
   Status decode_frame(std::span<const uint8_t> record, uint64_t offset, DecodedFrame* out);
 
   // An immediate estimate for a camera no frame has arrived for yet (the web client shows it
   // while the user drags): R_I against the newest reference, possible hits filled from R_I's
   // estimate or their nearest extracted neighbour. Not part of the bitstream; the derived frame
   // that arrives later replaces it. `camera` must have the stream's width and height.
+  // Returns kOk, or kInvalidArgument before the sequence header or the first reference, or for
+  // a camera of another size.
   Status preview(const Camera& camera, ColorImage* out) const;
 
  private:
