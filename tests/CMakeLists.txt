@@ -15,7 +15,7 @@ add_test(NAME layering COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/layering_test.sh
 add_test(NAME layering_selftest COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/layering_selftest.sh)
 
 # `ibrac encode`, `decode`, `info` end to end.
-add_test(NAME cli_codec COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_codec_test.sh $<TARGET_FILE:ibrac>)
+add_test(NAME cli_codec COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_codec_test.sh $<TARGET_FILE:ibrac> ${PROJECT_VERSION})
 
 # The conformance vectors (tests/vectors/README.md): committed streams decode to committed hashes.
 add_test(NAME conformance_vectors

@@ -4,6 +4,7 @@
 # and decoded around, and bad input gives one line and a meaningful exit code.
 set -u
 ibrac="$1"
+version="$2"  # project(VERSION ...) of the root CMakeLists.txt
 tmp="$(mktemp -d)"
 trap 'rm -rf "$tmp"' EXIT
 failures=0
@@ -12,6 +13,7 @@ check() {  # check "what" command...
   if "$@"; then echo "ok: $what"; else echo "FAIL: $what"; failures=$((failures + 1)); fi
 }
 
+check "--version prints the project's version" test "$("$ibrac" --version)" = "ibrac $version"
 "$ibrac" encode --help > "$tmp/help" 2>&1
 check "encode --help explains the options" grep -q -- "--tolerance" "$tmp/help"
 check "decode --help explains the options" bash -c "'$ibrac' decode --help | grep -q -- '--hashes'"

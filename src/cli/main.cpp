@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "base/version.h"
 #include "cli/command.h"
 
 namespace ibrac::cli {
@@ -39,7 +40,7 @@ int main(int argc, char** argv) {
       "predict are rendered and sent.",
       "ibrac"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", "ibrac 0.1.0");
+  app.set_version_flag("--version", std::string("ibrac ") + ibrac::kIbracVersion);
   std::sort(registry().begin(), registry().end(),
             [](const Command& a, const Command& b) { return a.order < b.order; });
   std::vector<std::pair<CLI::App*, std::function<int()>>> runners;

@@ -7,6 +7,7 @@
 #include <numbers>
 #include <sstream>
 
+#include "base/version.h"
 #include "scene/camera_path.h"
 
 namespace ibrac::server {
@@ -296,7 +297,7 @@ std::string hello_message(const std::vector<SceneInfo>& scenes, int width, int h
   }
   return dump(json{{"type", "hello"},
                    {"protocol", kProtocolVersion},
-                   {"server", "ibrac 0.1.0"},
+                   {"server", std::string("ibrac ") + kIbracVersion},
                    {"width", width},
                    {"height", height},
                    {"scenes", list},

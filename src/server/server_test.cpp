@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "base/version.h"
 #include "scene/camera_path.h"
 #include "server/protocol.h"
 #include "server/static_files.h"
@@ -183,6 +184,12 @@ TEST(ServerMessages, FrameMessageIsOneJsonLineWithTheHash) {
   // Invalid UTF-8 from a client never breaks the reply.
   const std::string e = error_message(std::nullopt, "bad \xff byte");
   EXPECT_NE(e.find(R"("id":null)"), std::string::npos);
+}
+
+TEST(ServerMessages, HelloNamesTheProjectVersion) {
+  const std::string s = hello_message({}, 64, 48);
+  EXPECT_NE(s.find(std::string(R"("server":"ibrac )") + kIbracVersion + "\""), std::string::npos)
+      << s;
 }
 
 TEST(ServerMessages, StreamMessageNamesTheTransport) {
