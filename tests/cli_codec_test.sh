@@ -30,7 +30,7 @@ for scene in builtin:volume builtin:mesh; do
   check "$name: decode exits 0" test $? -eq 0
   check "$name: decoder hashes equal encoder hashes" cmp -s "$tmp/$name.enc" "$tmp/$name.dec"
   check "$name: decode wrote 6 PNG files" test "$(ls "$tmp/$name.frames"/frame_*.png | wc -l)" -eq 6
-  check "$name: decode stats give decode_ms" grep -q '"frame":0,"type":"I".*"decode_ms"' "$tmp/$name.dstats"
+  check "$name: decode stats give decode_ms" grep -q '"frame":0,"type":"I","bytes":[0-9]*,"residual_pixels":[0-9]*,"decode_ms"' "$tmp/$name.dstats"
   "$ibrac" info "$tmp/$name.ibrac" > "$tmp/$name.info" 2>&1
   check "$name: info lists the header and 6 frames" bash -c "grep -q '64x48, 6 frames' '$tmp/$name.info' && test \$(grep -cE '^ +[0-9]+ +[IP] ' '$tmp/$name.info') -eq 6"
 done

@@ -13,6 +13,7 @@
 #include "cli/cli_video.h"
 #include "cli/command.h"
 #include "decoder/video_stream.h"
+#include "encoder/frame_stats_writer.h"
 #include "imageio/png.h"
 #include "video/i420.h"
 #include "video/video_decoder.h"
@@ -122,13 +123,15 @@ Status run_decode_video(const std::vector<uint8_t>& file, const VideoDecodeJob& 
     ++written;
     if (hashes) hashes << rec.frame_number << " " << hex64(hash) << "\n";
     if (stats) {
-      char line[256];
-      std::snprintf(line, sizeof line,
-                    "{\"frame\":%u,\"type\":\"%s\",\"bytes\":%zu,\"preview_depth_bytes\":%zu,"
-                    "\"key\":%s,\"video_decode_ms\":%.3f}",
-                    rec.frame_number, video_record_type_name(rec.type), span.bytes.size(),
-                    frame_depth_bytes, rec.key ? "true" : "false", ms);
-      stats << line << "\n";
+      // "type" here is the record's type (docs/video-stream.md), not IBRAC's I/P.
+      StatsLine line;
+      line.add_uint("frame", rec.frame_number);
+      line.add_text("type", video_record_type_name(rec.type));
+      line.add_uint("bytes", span.bytes.size());
+      line.add_uint("preview_depth_bytes", frame_depth_bytes);
+      line.add_bool("key", rec.key);
+      line.add_real("video_decode_ms", ms, kMsDecimals);
+      stats << line.json() << "\n";
     }
     if (tty) {
       std::fprintf(stderr, "\rrecord %zu/%zu  %.1f ms   ", k + 1, index.records.size(), ms);

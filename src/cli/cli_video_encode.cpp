@@ -33,15 +33,14 @@ double median(std::vector<double> v) {
 // The per-frame JSON of --stats: encode's fields of the IBRAC build, then the video ones.
 std::string video_stats_json(const VideoStreamFrame& f, bool with_psnr, double psnr,
                              double full_ms) {
-  std::string s = encode_stats_json(f.stats, with_psnr, psnr, full_ms);
-  s.pop_back();  // the closing brace
-  char buf[256];
-  std::snprintf(buf, sizeof buf,
-                ",\"key\":%s,\"preview_depth\":%s,\"preview_depth_bytes\":%zu,\"exact\":%s,"
-                "\"video_encode_ms\":%.3f,\"video_decode_ms\":%.3f}",
-                f.key ? "true" : "false", f.preview_depth ? "true" : "false", f.preview_depth_bytes,
-                f.exact ? "true" : "false", f.video_encode_ms, f.video_decode_ms);
-  return s + buf;
+  StatsLine line = encode_stats_line(f.stats, f.rendered_fraction, with_psnr, psnr, full_ms);
+  line.add_bool("key", f.key);
+  line.add_bool("preview_depth", f.preview_depth);
+  line.add_uint("preview_depth_bytes", f.preview_depth_bytes);
+  line.add_bool("exact", f.exact);
+  line.add_real("video_encode_ms", f.video_encode_ms, kMsDecimals);
+  line.add_real("video_decode_ms", f.video_decode_ms, kMsDecimals);
+  return line.json();
 }
 
 }  // namespace

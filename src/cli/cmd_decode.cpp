@@ -17,6 +17,7 @@
 #include "cli/command.h"
 #include "decoder/decoder.h"
 #include "decoder/video_stream.h"
+#include "encoder/frame_stats_writer.h"
 #include "imageio/png.h"
 
 namespace ibrac::cli {
@@ -79,13 +80,9 @@ Status run_decode(const DecodeCli& cli, int* exit_code) {
     ++written;
     if (hashes) hashes << frame.frame_number << " " << hex64(frame_hash(frame.color)) << "\n";
     if (stats) {
-      char line[256];
-      std::snprintf(
-          line, sizeof line,
-          "{\"frame\":%u,\"type\":\"%s\",\"bytes\":%zu,\"residual_pixels\":%u,\"decode_ms\":%.3f}",
-          frame.frame_number, frame_type_name(frame.type), frame.record_bytes,
-          frame.residual_pixels, ms);
-      stats << line << "\n";
+      StatsLine line;
+      write_decoded_frame_stats(frame, ms, line);
+      stats << line.json() << "\n";
     }
     if (tty) {
       std::fprintf(stderr, "\rframe %zu/%zu  %.1f ms   ", k + 1, index.frames.size(), ms);
@@ -117,9 +114,12 @@ const bool registered = register_command(
            "--hashes", cli->hashes,
            wrap_help("Write '<frame> <hash>' per decoded frame (as encode --hashes; for a "
                      "video frame the hash of its decoded I420 planes)."));
-       sub->add_option("--stats", cli->stats,
-                       wrap_help("Write one JSON object per frame: frame, type, bytes, decode_ms "
-                                 "(decoding alone, without the PNG)."));
+       sub->add_option(
+           "--stats", cli->stats,
+           wrap_help("Write one JSON object per frame: frame, type, bytes, residual_pixels, "
+                     "decode_ms (decoding alone, without the PNG); a video stream: "
+                     "frame, type (of the record), bytes, preview_depth_bytes, key, "
+                     "video_decode_ms."));
        sub->add_option(
            "--depth-hashes", cli->depth_hashes,
            wrap_help("Video streams: write '<frame> <hash>' per preview depth record, the "

@@ -45,6 +45,14 @@ double median(std::vector<double> v) {
   return (v.size() % 2) ? v[m] : 0.5 * (v[m - 1] + v[m]);
 }
 
+// The keys of the possible-hit counts in --stats, for the help.
+std::string reason_keys() {
+  std::string keys;
+  for (int r = 1; r < kPossibleReasonCount; ++r)
+    keys += (r > 1 ? ", " : "") + std::string(possible_reason_name(static_cast<PossibleReason>(r)));
+  return keys;
+}
+
 // encode's default camera path.
 PathCli path_or_orbit(const PathCli& p) {
   PathCli path = p;
@@ -128,7 +136,10 @@ Status run_encode(const EncodeCli& cli) {
     } else {
       ++i_frames;
     }
-    if (stats) stats << encode_stats_json(s, cli.psnr, psnr, full_render_ms) << "\n";
+    // R_M ray-cast the residual of a P-frame, all of an I-frame (residual fraction 1).
+    if (stats)
+      stats << encode_stats_line(s, s.residual_fraction, cli.psnr, psnr, full_render_ms).json()
+            << "\n";
     if (hashes) hashes << s.frame << " " << hex64(frame_hash(frame.derived)) << "\n";
     if (!cli.frames_dir.empty()) {
       char name[32];
@@ -182,12 +193,12 @@ const bool registered = register_command(
            ->type_name("FILE");
        sub->add_option(
            "--stats", cli->stats,
-           wrap_help(
-               "Write one JSON object per frame: frame, type, bytes, bpp, residual_fraction, "
-               "encode_ms, ri_ms, rm_ms, entropy_ms, residual_pixels, the possible-hit reasons "
-               "(behind_at_start, depth_jump, left_reference, unseen_start, grazing_exit, "
-               "translucent), and with --psnr psnr_db (null for lossless I-frames) and "
-               "full_render_ms."));
+           wrap_help("Write one JSON object per frame: frame, type, bytes, bpp, residual_fraction, "
+                     "residual_pixels, encode_ms, ri_ms, rm_ms, entropy_ms, rendered_fraction, the "
+                     "possible hits by reason (" +
+                     reason_keys() +
+                     "), and with --psnr psnr_db (null for lossless I-frames) and full_render_ms "
+                     "(docs/architecture.md, \"Per-frame stats\")."));
        sub->add_option(
            "--hashes", cli->hashes,
            wrap_help("Write '<frame> <hash>' per frame: FNV-1a 64 of the derived frame's RGB8 "

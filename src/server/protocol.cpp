@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "base/version.h"
+#include "encoder/frame_stats_writer.h"
 #include "scene/camera_path.h"
 
 namespace ibrac::server {
@@ -136,6 +137,21 @@ std::optional<Transport> transport_by_name(std::string_view name) {
 double rounded(double v, double scale) {
   return std::round(v * scale) / scale;
 }
+
+// The sink of encoder/frame_stats_writer.h for a JSON message: the same keys and decimals as the
+// CLI's --stats lines.
+struct JsonStats {
+  json& j;
+  void add_uint(std::string_view key, uint64_t v) { j[std::string(key)] = v; }
+  void add_real(std::string_view key, double v, int decimals) {
+    j[std::string(key)] = rounded(v, std::pow(10.0, decimals));
+  }
+  void add_text(std::string_view key, std::string_view text) {
+    j[std::string(key)] = std::string(text);
+  }
+  void add_bool(std::string_view key, bool v) { j[std::string(key)] = v; }
+  void add_null(std::string_view key) { j[std::string(key)] = nullptr; }
+};
 
 }  // namespace
 
@@ -330,27 +346,17 @@ std::string stream_message(const StreamInfo& s) {
 }
 
 std::string frame_message(const FrameInfo& f) {
-  const FrameStats& st = f.stats;
   json j{{"type", "frame"},
          {"id", id_json(f.id)},
-         {"frame", st.frame},
-         {"frame_type", frame_type_name(st.type)},
-         {"bytes", st.bytes},
-         {"bpp", rounded(st.bpp, 1e5)},
-         {"residual_fraction", rounded(st.residual_fraction, 1e6)},
-         {"residual_pixels", st.residual_pixels},
-         {"encode_ms", rounded(st.encode_ms, 100)},
-         {"ri_ms", rounded(st.ri_ms, 100)},
-         {"rm_ms", rounded(st.rm_ms, 100)},
-         {"entropy_ms", rounded(st.entropy_ms, 100)},
          {"hash", f.hash},
          {"kind", kind_name(f.kind)},
-         {"rendered_fraction", rounded(f.rendered_fraction, 1e6)},
          {"view", view_json(f.view)}};
+  JsonStats stats{j};
+  write_frame_stats(f.stats, f.rendered_fraction, stats, "frame_type");
   if (f.kind == FrameKind::kVideo) {
-    j["key"] = f.key;
-    j["depth_bytes"] = f.depth_bytes;
-    j["video_encode_ms"] = rounded(f.video_encode_ms, 100);
+    stats.add_bool("key", f.key);
+    stats.add_uint("depth_bytes", f.depth_bytes);
+    stats.add_real("video_encode_ms", f.video_encode_ms, kMsDecimals);
     j["eye"] = {f.eye.x, f.eye.y, f.eye.z};  // exact: JSON numbers round-trip doubles
   }
   return dump(j);

@@ -163,7 +163,8 @@ TEST(ServerMessages, FrameMessageIsOneJsonLineWithTheHash) {
   f.hash = "0123456789abcdef";
   f.rendered_fraction = 0.25;
   const std::string s = frame_message(f);
-  EXPECT_NE(s.find(R"("encode_ms":12.35,)"), std::string::npos) << s;
+  // Times to the microsecond, as in the --stats files (encoder/frame_stats_writer.h).
+  EXPECT_NE(s.find(R"("encode_ms":12.346,)"), std::string::npos) << s;
   EXPECT_NE(s.find(R"("type":"frame")"), std::string::npos);
   EXPECT_NE(s.find(R"("id":9)"), std::string::npos);
   EXPECT_NE(s.find(R"("frame_type":"P")"), std::string::npos);
