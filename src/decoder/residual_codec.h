@@ -54,135 +54,182 @@ inline int median_of(int* v, int n) {
   return (n & 1) ? v[n / 2] : (v[n / 2 - 1] + v[n / 2] + 1) / 2;
 }
 
-// Codes (encoder: `values` holds the true colors/depths of the residual pixels, in order) or
-// decodes into f.color / f.depth_code. `pixels` are the possible-hit indices in scan order.
+// What the coder of one residual pixel knows of its 8-neighbourhood (section 5.4).
+struct ResidualNeighbours {
+  int rs[9], gs[9], bs[9], n = 0;  // colors of the known neighbours
+  Rgb8 palette[4];                 // their distinct colors, causal ones first
+  int palette_size = 0;
+  int bg_neighbours = 0;  // known neighbours with depth code 0 (when depth is coded)
+  int depth_neighbours[9], nd = 0;
+};
+
+// Known neighbours in the order W, N, NW, NE, E, SW, S, SE: the causal ones first, so the
+// palette prefers them.
+inline ResidualNeighbours residual_neighbours(const ResidualFrame& f, int x, int y) {
+  static constexpr int kOrder[8][2] = {{-1, 0}, {0, -1}, {-1, -1}, {1, -1},
+                                       {1, 0},  {-1, 1}, {0, 1},   {1, 1}};
+  const int w = f.width, h = f.height;
+  const std::vector<Rgb8>& color = *f.color;
+  const std::vector<uint8_t>& known = *f.known;
+  ResidualNeighbours nb;
+  for (const auto& o : kOrder) {
+    const int xx = x + o[0], yy = y + o[1];
+    if (xx < 0 || yy < 0 || xx >= w || yy >= h) continue;
+    const size_t q = static_cast<size_t>(yy) * w + xx;
+    if (!known[q]) continue;
+    const Rgb8 cq = color[q];
+    nb.rs[nb.n] = cq.r;
+    nb.gs[nb.n] = cq.g;
+    nb.bs[nb.n] = cq.b;
+    ++nb.n;
+    bool seen = false;
+    for (int j = 0; j < nb.palette_size; ++j) seen = seen || nb.palette[j] == cq;
+    if (!seen && nb.palette_size < 4) nb.palette[nb.palette_size++] = cq;
+    if (f.depth_code) {
+      const uint16_t dq = (*f.depth_code)[q];
+      if (dq == 0)
+        ++nb.bg_neighbours;
+      else
+        nb.depth_neighbours[nb.nd++] = dq;
+    }
+  }
+  return nb;
+}
+
+// Copy mode: synthetic images repeat exact colors (flat background, flat shading), so first
+// say whether the pixel equals one of the distinct known neighbour colors, and which. True
+// with *out set if it does.
+template <class C>
+bool code_copy(C& c, ResidualModels& m, const ResidualNeighbours& nb, int last_copied, Rgb8 t,
+               Rgb8* out) {
+  if (nb.palette_size == 0) return false;
+  int match = -1;
+  for (int j = 0; j < nb.palette_size && match < 0; ++j)
+    if (nb.palette[j] == t) match = j;
+  if (!c.bit(m.copy[nb.palette_size - 1][last_copied], match >= 0 ? 1 : 0)) return false;
+  int index = 0;
+  while (index + 1 < nb.palette_size &&
+         c.bit(m.copy_index[nb.palette_size - 1][index], index < match ? 1 : 0))
+    ++index;
+  *out = nb.palette[index];
+  return true;
+}
+
+// A color prediction and the local activity its error is coded in.
+struct ColorPrediction {
+  int r, g, b, spread = 0;
+};
+
+inline ColorPrediction predict_residual_color(const ResidualFrame& f, uint32_t i, int x, int y,
+                                              ResidualNeighbours& nb, Rgb8 last) {
+  const int w = f.width;
+  const std::vector<Rgb8>& color = *f.color;
+  const std::vector<uint8_t>& known = *f.known;
+  const bool kw = x > 0 && known[i - 1], kn = y > 0 && known[i - w];
+  const bool knw = x > 0 && y > 0 && known[i - w - 1];
+  ColorPrediction p;
+  if (kw && kn && knw) {
+    // All three causal neighbours known: the median edge detector, as in smooth images.
+    const Rgb8 W = color[i - 1], N = color[i - w], NW = color[i - w - 1];
+    p.r = med_predict(W.r, N.r, NW.r);
+    p.g = med_predict(W.g, N.g, NW.g);
+    p.b = med_predict(W.b, N.b, NW.b);
+    p.spread = std::abs(W.g - NW.g) + std::abs(N.g - NW.g);
+  } else if (nb.n == 0) {
+    p.r = last.r;
+    p.g = last.g;
+    p.b = last.b;
+  } else {
+    const int gmax = *std::max_element(nb.gs, nb.gs + nb.n);
+    const int gmin = *std::min_element(nb.gs, nb.gs + nb.n);
+    p.spread = gmax - gmin;
+    p.r = median_of(nb.rs, nb.n);
+    p.g = median_of(nb.gs, nb.n);
+    p.b = median_of(nb.bs, nb.n);
+  }
+  return p;
+}
+
+// Green first, then red and blue predicted with green's error added, in contexts of the
+// activity and of how large green's error was.
+template <class C>
+Rgb8 code_color_error(C& c, ResidualModels& m, const ColorPrediction& p, Rgb8 t, bool* corrupt) {
+  const int a = activity_bucket(p.spread);
+  const int eg = code_signed(c, m.green[a], wrap8(t.g - p.g), corrupt);
+  const int g = (p.g + eg) & 255;
+  const int gb = eg == 0 ? 0 : (std::abs(eg) <= 4 ? 1 : 2);
+  const int pr2 = clamp8(p.r + eg), pb2 = clamp8(p.b + eg);
+  const int er = code_signed(c, m.red[a][gb], wrap8(t.r - pr2), corrupt);
+  const int eb = code_signed(c, m.blue[a][gb], wrap8(t.b - pb2), corrupt);
+  return Rgb8{static_cast<uint8_t>((pr2 + er) & 255), static_cast<uint8_t>(g),
+              static_cast<uint8_t>((pb2 + eb) & 255)};
+}
+
+// The depth code of residual pixel i (frames kept as references): background or not, then the
+// error against R_I's depth estimate, the neighbours' median or the last code. False if a
+// decoded code is out of range.
+template <class C>
+bool code_residual_depth(C& c, ResidualModels& m, ResidualFrame& f, uint32_t i,
+                         ResidualNeighbours& nb, uint16_t td, int* last_depth, bool* corrupt) {
+  const int bctx =
+      std::min(3, nb.bg_neighbours > 0 ? 1 + (nb.nd == 0) + (nb.bg_neighbours > 4) : 0);
+  if (c.bit(m.depth_background[bctx], td == 0 ? 1 : 0)) {
+    (*f.depth_code)[i] = 0;
+    return true;
+  }
+  const int has_est = (*f.has_estimate)[i] ? 1 : 0;
+  int pred;
+  int act = 0;
+  if (has_est && (*f.estimate_depth_code)[i] != 0) {
+    pred = (*f.estimate_depth_code)[i];
+  } else if (nb.nd > 0) {
+    const int dmax = *std::max_element(nb.depth_neighbours, nb.depth_neighbours + nb.nd);
+    const int dmin = *std::min_element(nb.depth_neighbours, nb.depth_neighbours + nb.nd);
+    act = dmax - dmin;
+    pred = median_of(nb.depth_neighbours, nb.nd);
+  } else {
+    pred = *last_depth;
+  }
+  const int e = code_signed(c, m.depth[has_est][depth_activity_bucket(act)],
+                            static_cast<int>(td) - pred, corrupt);
+  const int v = pred + e;
+  if (v < 1 || v > static_cast<int>(f.max_depth_code)) return false;
+  (*f.depth_code)[i] = static_cast<uint16_t>(v);
+  *last_depth = v;
+  return true;
+}
+
+// Codes (encoder: `true_color` and `true_depth` hold the true colors/depths of the residual
+// pixels, in order) or decodes into f.color / f.depth_code. `pixels` are the possible-hit
+// indices in scan order.
 template <class C>
 bool code_residual(C& c, ResidualFrame& f, const std::vector<uint32_t>& pixels,
                    const std::vector<Rgb8>& true_color, const std::vector<uint16_t>& true_depth) {
   auto models = std::make_unique<ResidualModels>();
   ResidualModels& m = *models;
   bool corrupt = false;
-  const int w = f.width, h = f.height;
-  std::vector<Rgb8>& color = *f.color;
-  std::vector<uint8_t>& known = *f.known;
+  const uint32_t w = static_cast<uint32_t>(f.width);
   Rgb8 last = f.background;
   int last_depth = 32768;
   int last_copied = 0;
   for (size_t k = 0; k < pixels.size(); ++k) {
     const uint32_t i = pixels[k];
-    const int x = static_cast<int>(i % static_cast<uint32_t>(w));
-    const int y = static_cast<int>(i / static_cast<uint32_t>(w));
-    int rs[9], gs[9], bs[9], n = 0;
-    int bg_neighbours = 0, depth_neighbours[9], nd = 0;
-    // Known neighbours in the order W, N, NW, NE, E, SW, S, SE: the causal ones first, so the
-    // palette below prefers them.
-    static constexpr int kOrder[8][2] = {{-1, 0}, {0, -1}, {-1, -1}, {1, -1},
-                                         {1, 0},  {-1, 1}, {0, 1},   {1, 1}};
-    Rgb8 palette[4];
-    int palette_size = 0;
-    for (const auto& o : kOrder) {
-      const int xx = x + o[0], yy = y + o[1];
-      if (xx < 0 || yy < 0 || xx >= w || yy >= h) continue;
-      const size_t q = static_cast<size_t>(yy) * w + xx;
-      if (!known[q]) continue;
-      const Rgb8 cq = color[q];
-      rs[n] = cq.r;
-      gs[n] = cq.g;
-      bs[n] = cq.b;
-      ++n;
-      bool seen = false;
-      for (int j = 0; j < palette_size; ++j) seen = seen || palette[j] == cq;
-      if (!seen && palette_size < 4) palette[palette_size++] = cq;
-      if (f.depth_code) {
-        const uint16_t dq = (*f.depth_code)[q];
-        if (dq == 0)
-          ++bg_neighbours;
-        else
-          depth_neighbours[nd++] = dq;
-      }
-    }
-    const int has_est = (*f.has_estimate)[i] ? 1 : 0;
+    const int x = static_cast<int>(i % w), y = static_cast<int>(i / w);
+    ResidualNeighbours nb = residual_neighbours(f, x, y);
     const Rgb8 t = k < true_color.size() ? true_color[k] : Rgb8{};
-
-    // Copy mode: synthetic images repeat exact colors (flat background, flat shading), so first
-    // say whether the pixel equals one of the distinct known neighbour colors, and which.
-    bool copied = false;
     Rgb8 out;
-    if (palette_size > 0) {
-      int match = -1;
-      for (int j = 0; j < palette_size && match < 0; ++j)
-        if (palette[j] == t) match = j;
-      if (c.bit(m.copy[palette_size - 1][last_copied], match >= 0 ? 1 : 0)) {
-        int index = 0;
-        while (index + 1 < palette_size &&
-               c.bit(m.copy_index[palette_size - 1][index], index < match ? 1 : 0))
-          ++index;
-        out = palette[index];
-        copied = true;
-      }
-    }
-    int pr, pg, pb, spread = 0;
-    const bool kw = x > 0 && known[i - 1], kn_ = y > 0 && known[i - w];
-    const bool knw = x > 0 && y > 0 && known[i - w - 1];
-    if (kw && kn_ && knw) {
-      // All three causal neighbours known: the median edge detector, as in smooth images.
-      const Rgb8 W = color[i - 1], N = color[i - w], NW = color[i - w - 1];
-      pr = med_predict(W.r, N.r, NW.r);
-      pg = med_predict(W.g, N.g, NW.g);
-      pb = med_predict(W.b, N.b, NW.b);
-      spread = std::abs(W.g - NW.g) + std::abs(N.g - NW.g);
-    } else if (n == 0) {
-      pr = last.r;
-      pg = last.g;
-      pb = last.b;
-    } else {
-      const int gmax = *std::max_element(gs, gs + n), gmin = *std::min_element(gs, gs + n);
-      spread = gmax - gmin;
-      pr = median_of(rs, n);
-      pg = median_of(gs, n);
-      pb = median_of(bs, n);
-    }
-    if (!copied) {
-      const int a = activity_bucket(spread);
-      const int eg = code_signed(c, m.green[a], wrap8(t.g - pg), &corrupt);
-      const int g = (pg + eg) & 255;
-      const int gb = eg == 0 ? 0 : (std::abs(eg) <= 4 ? 1 : 2);
-      const int pr2 = clamp8(pr + eg), pb2 = clamp8(pb + eg);
-      const int er = code_signed(c, m.red[a][gb], wrap8(t.r - pr2), &corrupt);
-      const int eb = code_signed(c, m.blue[a][gb], wrap8(t.b - pb2), &corrupt);
-      out = Rgb8{static_cast<uint8_t>((pr2 + er) & 255), static_cast<uint8_t>(g),
-                 static_cast<uint8_t>((pb2 + eb) & 255)};
-    }
+    const bool copied = code_copy(c, m, nb, last_copied, t, &out);
+    // The prediction sorts the neighbour lists (median_of), after the palette has used them.
+    const ColorPrediction p = predict_residual_color(f, i, x, y, nb, last);
+    if (!copied) out = code_color_error(c, m, p, t, &corrupt);
     last_copied = copied ? 1 : 0;
-    color[i] = out;
+    (*f.color)[i] = out;
     last = out;
     if (f.depth_code) {
       const uint16_t td = k < true_depth.size() ? true_depth[k] : 0;
-      const int bctx = std::min(3, bg_neighbours > 0 ? 1 + (nd == 0) + (bg_neighbours > 4) : 0);
-      if (c.bit(m.depth_background[bctx], td == 0 ? 1 : 0)) {
-        (*f.depth_code)[i] = 0;
-      } else {
-        int pred;
-        int act = 0;
-        if (has_est && (*f.estimate_depth_code)[i] != 0) {
-          pred = (*f.estimate_depth_code)[i];
-        } else if (nd > 0) {
-          const int dmax = *std::max_element(depth_neighbours, depth_neighbours + nd);
-          const int dmin = *std::min_element(depth_neighbours, depth_neighbours + nd);
-          act = dmax - dmin;
-          pred = median_of(depth_neighbours, nd);
-        } else {
-          pred = last_depth;
-        }
-        const int e = code_signed(c, m.depth[has_est][depth_activity_bucket(act)],
-                                  static_cast<int>(td) - pred, &corrupt);
-        const int v = pred + e;
-        if (v < 1 || v > static_cast<int>(f.max_depth_code)) return false;
-        (*f.depth_code)[i] = static_cast<uint16_t>(v);
-        last_depth = v;
-      }
+      if (!code_residual_depth(c, m, f, i, nb, td, &last_depth, &corrupt)) return false;
     }
-    known[i] = 1;
+    (*f.known)[i] = 1;
     if (corrupt) return false;
   }
   return !corrupt;

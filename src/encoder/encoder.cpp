@@ -16,6 +16,47 @@ double ms_since(Clock::time_point t) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
 }
 
+// The size of the record and the time since `start`, once the frame is written.
+void finish_stats(size_t record_bytes, int width, int height, Clock::time_point start,
+                  FrameStats* st) {
+  st->bytes = record_bytes;
+  st->bpp = 8.0 * static_cast<double>(record_bytes) /
+            (static_cast<double>(width) * static_cast<double>(height));
+  st->encode_ms = ms_since(start);
+}
+
+// R_M on the possible hits only (paper Eq. 5), then their colors (and, for a frame kept as a
+// reference, depth codes) through the residual coder (bitstream.md 5.4). `raw` receives the
+// rendered colors, RGB8 in scan order, for the benchmark's baselines.
+std::vector<uint8_t> render_and_code_residual(const ModelRenderer& renderer, const Camera& camera,
+                                              const Rgb8& background, bool store,
+                                              PredictedFrame& pf, FrameStats* st,
+                                              std::vector<uint8_t>* raw) {
+  const std::vector<uint32_t>& residual = pf.extraction.possible_hits;
+  const auto rm_start = Clock::now();
+  std::vector<RenderSample> samples(residual.size());
+  render_pixels(renderer, camera, residual, samples);
+  st->rm_ms = ms_since(rm_start);
+
+  const auto ec_start = Clock::now();
+  std::vector<Rgb8> true_color(residual.size());
+  std::vector<uint16_t> true_depth(store ? residual.size() : 0);
+  raw->resize(residual.size() * 3);
+  for (size_t k = 0; k < residual.size(); ++k) {
+    true_color[k] = samples[k].color;
+    (*raw)[3 * k] = samples[k].color.r;
+    (*raw)[3 * k + 1] = samples[k].color.g;
+    (*raw)[3 * k + 2] = samples[k].color.b;
+    if (store) true_depth[k] = quantize_depth(pf.mapping, samples[k].depth);
+  }
+  ResidualFrame rf = pf.residual_frame(background);
+  RangeEncoder rc;
+  (void)code_residual(rc, rf, residual, true_color, true_depth);
+  std::vector<uint8_t> payload = rc.finish();
+  st->entropy_ms = ms_since(ec_start);
+  return payload;
+}
+
 }  // namespace
 
 double view_change_degrees(const Camera& reference, const Camera& camera, const Vec3& center) {
@@ -137,74 +178,62 @@ StatusOr<EncodedFrame> Encoder::encode_intra(const Camera& camera,
   frames_since_intra_ = 0;
   st.residual_fraction = 1.0;
   st.residual_pixels = static_cast<uint32_t>(n);
-  st.bytes = out.record.size();
-  st.bpp = 8.0 * static_cast<double>(st.bytes) / static_cast<double>(n);
-  st.encode_ms = ms_since(start);
+  finish_stats(out.record.size(), w, h, start, &st);
   ++next_frame_;
   return out;
 }
 
-StatusOr<EncodedFrame> Encoder::encode(const Camera& camera, bool force_intra) {
-  if (camera.width != header_.width || camera.height != header_.height)
-    return invalid_argument("camera size does not match the stream");
+// The reference policy (README, docs/results.md): a new I-frame when asked, when there is no
+// reference yet, every iframe_interval frames, or when the view has turned too far from the
+// reference's. The residual's size is checked after R_I, in encode().
+bool Encoder::intra_due(const Camera& camera, bool force_intra) const {
   const bool interval_due =
       config_.iframe_interval > 0 &&
       frames_since_intra_ + 1 >= static_cast<uint32_t>(config_.iframe_interval);
   const bool turned_away =
       reference_ && config_.max_angle > 0 &&
       view_change_degrees(reference_->camera, camera, header_.bounds.center()) > config_.max_angle;
-  if (force_intra || !reference_ || interval_due || turned_away) return encode_intra(camera);
+  return force_intra || !reference_ || interval_due || turned_away;
+}
+
+StatusOr<EncodedFrame> Encoder::encode(const Camera& camera, bool force_intra) {
+  if (camera.width != header_.width || camera.height != header_.height)
+    return invalid_argument("camera size does not match the stream");
+  if (intra_due(camera, force_intra)) return encode_intra(camera);
 
   const auto start = Clock::now();
-  const int w = header_.width, h = header_.height;
-  const size_t n = static_cast<size_t>(w) * h;
-  const bool store = config_.derived_references;
-  const WalkParams params = walk_params_of(header_);
-
+  const size_t n = static_cast<size_t>(header_.width) * header_.height;
   const auto ri_start = Clock::now();
   PredictedFrame pf;
   const RowRunner rows =
       config_.ri_runner ? RowRunner(config_.ri_runner) : RowRunner(config_.threads);
-  prepare_predicted_frame(*reference_, params, camera, store, rows, &pf);
+  prepare_predicted_frame(*reference_, walk_params_of(header_), camera, config_.derived_references,
+                          rows, &pf);
   const double ri_ms = ms_since(ri_start);
-  const std::vector<uint32_t>& residual = pf.extraction.possible_hits;
-  const double fraction = static_cast<double>(residual.size()) / static_cast<double>(n);
+  const double fraction =
+      static_cast<double>(pf.extraction.possible_hits.size()) / static_cast<double>(n);
   if (fraction > config_.max_residual) {
     // Reference policy: R_I has drifted too far from the reference; start a new one.
     StatusOr<EncodedFrame> intra = encode_intra(camera);
     if (intra.ok()) intra->stats.ri_ms = ri_ms;
     return intra;
   }
+  StatusOr<EncodedFrame> out = encode_predicted(camera, pf, start);
+  if (out.ok()) out->stats.ri_ms = ri_ms;
+  return out;
+}
 
+StatusOr<EncodedFrame> Encoder::encode_predicted(const Camera& camera, PredictedFrame& pf,
+                                                 std::chrono::steady_clock::time_point start) {
+  const bool store = config_.derived_references;
+  const std::vector<uint32_t>& residual = pf.extraction.possible_hits;
   EncodedFrame out;
   FrameStats& st = out.stats;
   st.frame = next_frame_;
   st.type = FrameType::kPredicted;
-  st.ri_ms = ri_ms;
   for (uint32_t i : residual) ++st.reasons[static_cast<size_t>(pf.extraction.reason[i])];
-
-  // R_M on the possible hits only (paper Eq. 5).
-  const auto rm_start = Clock::now();
-  std::vector<RenderSample> samples(residual.size());
-  render_pixels(*renderer_, camera, residual, samples);
-  st.rm_ms = ms_since(rm_start);
-
-  const auto ec_start = Clock::now();
-  std::vector<Rgb8> true_color(residual.size());
-  std::vector<uint16_t> true_depth(store ? residual.size() : 0);
-  last_raw_residual_.resize(residual.size() * 3);
-  for (size_t k = 0; k < residual.size(); ++k) {
-    true_color[k] = samples[k].color;
-    last_raw_residual_[3 * k] = samples[k].color.r;
-    last_raw_residual_[3 * k + 1] = samples[k].color.g;
-    last_raw_residual_[3 * k + 2] = samples[k].color.b;
-    if (store) true_depth[k] = quantize_depth(pf.mapping, samples[k].depth);
-  }
-  ResidualFrame rf = pf.residual_frame(header_.background);
-  RangeEncoder rc;
-  (void)code_residual(rc, rf, residual, true_color, true_depth);
-  const std::vector<uint8_t> payload = rc.finish();
-  st.entropy_ms = ms_since(ec_start);
+  const std::vector<uint8_t> payload = render_and_code_residual(
+      *renderer_, camera, header_.background, store, pf, &st, &last_raw_residual_);
 
   FrameHeader fh;
   fh.type = FrameType::kPredicted;
@@ -215,13 +244,13 @@ StatusOr<EncodedFrame> Encoder::encode(const Camera& camera, bool force_intra) {
   fh.references.push_back({0, reference_->frame_number});
   out.record = write_frame_record(fh, payload);
   out.derived = pf.extraction.color;
-  if (store) reference_ = reference_from_predicted(pf, next_frame_, camera, params);
+  if (store)
+    reference_ = reference_from_predicted(pf, next_frame_, camera, walk_params_of(header_));
 
+  const size_t n = static_cast<size_t>(header_.width) * header_.height;
   st.residual_pixels = static_cast<uint32_t>(residual.size());
-  st.residual_fraction = fraction;
-  st.bytes = out.record.size();
-  st.bpp = 8.0 * static_cast<double>(st.bytes) / static_cast<double>(n);
-  st.encode_ms = ms_since(start);
+  st.residual_fraction = static_cast<double>(residual.size()) / static_cast<double>(n);
+  finish_stats(out.record.size(), header_.width, header_.height, start, &st);
   ++frames_since_intra_;
   ++next_frame_;
   return out;

@@ -6,6 +6,7 @@
 
 #include <array>
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -19,6 +20,8 @@
 #include "render/model_renderer.h"
 
 namespace ibrac {
+
+struct PredictedFrame;  // decoder/predicted_frame.h
 
 // The default smoothness threshold: a relative jump in inverse depth between two neighbouring
 // samples of the walk (docs/bitstream.md 6.5). Scale-free, so one value serves every scene;
@@ -115,6 +118,11 @@ class Encoder {
       : renderer_(std::move(renderer)), header_(header), config_(config) {}
   StatusOr<EncodedFrame> encode_intra(const Camera& camera,
                                       const std::atomic<bool>* cancel = nullptr);
+  bool intra_due(const Camera& camera, bool force_intra) const;
+  // The P-frame of `pf` (R_I's result for `camera`): R_M on its possible hits, the residual
+  // coder, the record; `start` is when encode() began.
+  StatusOr<EncodedFrame> encode_predicted(const Camera& camera, PredictedFrame& pf,
+                                          std::chrono::steady_clock::time_point start);
 
   std::shared_ptr<const ModelRenderer> renderer_;
   SequenceHeader header_;

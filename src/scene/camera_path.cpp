@@ -201,27 +201,16 @@ bool opposite_sides(const Keyframe& a, const Keyframe& b) {
   return dot(u, v) < -1.0 + 1e-9;
 }
 
-StatusOr<std::vector<Camera>> keyframe_path(const PathSpec& spec, int width, int height) {
-  const std::string& file = spec.kind;
-  IBRAC_ASSIGN_OR_RETURN(const std::vector<uint8_t> text, read_file(file, kMaxKeyframeFileBytes));
-
-  nlohmann::json root;
-  try {
-    root = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::exception& e) {
-    std::string what = e.what();
-    const size_t close = what.find("] ");
-    if (close != std::string::npos) what = what.substr(close + 2);
-    return invalid_argument(file + ": not valid JSON: " + what);
-  }
+// The file's top level: only "fov" and "keyframes"; the field of view, default or given.
+StatusOr<double> keyframe_file_fov(const nlohmann::json& root, const std::string& file) {
   if (!root.is_object())
     return invalid_argument(file + ": expected a JSON object with \"keyframes\"");
-  double fov = kDefaultFovDegrees;
   for (auto it = root.begin(); it != root.end(); ++it) {
     if (it.key() != "fov" && it.key() != "keyframes")
       return invalid_argument(file + ": unknown key \"" + it.key() +
                               "\" (expected \"fov\", \"keyframes\")");
   }
+  double fov = kDefaultFovDegrees;
   if (root.contains("fov")) {
     const nlohmann::json& f = root["fov"];
     if (!f.is_number()) return invalid_argument(file + ": \"fov\" must be a number (degrees)");
@@ -229,59 +218,46 @@ StatusOr<std::vector<Camera>> keyframe_path(const PathSpec& spec, int width, int
     if (!(fov > 1.0 && fov < 179.0))
       return invalid_argument(file + ": \"fov\" must be in (1, 179) degrees, got " + num(fov));
   }
-  if (!root.contains("keyframes") || !root["keyframes"].is_array() || root["keyframes"].empty())
-    return invalid_argument(file + ": \"keyframes\" must be a non-empty array");
-  const nlohmann::json& keys = root["keyframes"];
-  if (keys.size() > static_cast<size_t>(kMaxPathFrames))
-    return limit_exceeded(file + ": more than " + std::to_string(kMaxPathFrames) + " key frames");
+  return fov;
+}
 
-  std::vector<Keyframe> frames;
-  for (size_t k = 0; k < keys.size(); ++k) {
-    const std::string where = file + ": key frame " + std::to_string(k);
-    const nlohmann::json& j = keys[k];
-    if (!j.is_object()) return invalid_argument(where + ": must be an object");
-    for (auto it = j.begin(); it != j.end(); ++it) {
-      const std::string& key = it.key();
-      if (key != "frame" && key != "eye" && key != "target" && key != "up")
-        return invalid_argument(where + ": unknown key \"" + key +
-                                "\" (expected \"frame\", \"eye\", \"target\", \"up\")");
-    }
-    for (const char* required : {"frame", "eye", "target"}) {
-      if (!j.contains(required)) return invalid_argument(where + ": missing \"" + required + "\"");
-    }
-    Keyframe kf;
-    const nlohmann::json& f = j["frame"];
-    if (!f.is_number_integer() || f.get<int64_t>() < 0 || f.get<int64_t>() >= kMaxPathFrames)
-      return invalid_argument(where + ": \"frame\" must be an integer in 0.." +
-                              std::to_string(kMaxPathFrames - 1));
-    kf.frame = static_cast<int>(f.get<int64_t>());
-    IBRAC_RETURN_IF_ERROR(read_vec3(j["eye"], "eye", where, &kf.eye));
-    IBRAC_RETURN_IF_ERROR(read_vec3(j["target"], "target", where, &kf.target));
-    kf.up = Vec3{0, 1, 0};
-    if (j.contains("up")) IBRAC_RETURN_IF_ERROR(read_vec3(j["up"], "up", where, &kf.up));
-    if (!frames.empty() && kf.frame <= frames.back().frame)
-      return invalid_argument(where + ": frame " + std::to_string(kf.frame) +
-                              " does not come after the previous key frame's " +
-                              std::to_string(frames.back().frame));
-    // Reject a degenerate key frame here, where its index is known.
-    IBRAC_ASSIGN_OR_RETURN(Camera unused,
-                           make_camera(kf.eye, kf.target, kf.up, fov, width, height, where));
-    (void)unused;
-    if (!frames.empty() && opposite_sides(frames.back(), kf))
-      return invalid_argument(where + ": the eye is on the opposite side of the target from key " +
-                              "frame " + std::to_string(k - 1) +
-                              "'s, so no arc leads there; add a key frame between them");
-    frames.push_back(kf);
+// One entry of "keyframes"; `where` names it in messages.
+StatusOr<Keyframe> parse_keyframe(const nlohmann::json& j, const std::string& where) {
+  if (!j.is_object()) return invalid_argument(where + ": must be an object");
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    const std::string& key = it.key();
+    if (key != "frame" && key != "eye" && key != "target" && key != "up")
+      return invalid_argument(where + ": unknown key \"" + key +
+                              "\" (expected \"frame\", \"eye\", \"target\", \"up\")");
   }
+  for (const char* required : {"frame", "eye", "target"}) {
+    if (!j.contains(required)) return invalid_argument(where + ": missing \"" + required + "\"");
+  }
+  Keyframe kf;
+  const nlohmann::json& f = j["frame"];
+  if (!f.is_number_integer() || f.get<int64_t>() < 0 || f.get<int64_t>() >= kMaxPathFrames)
+    return invalid_argument(where + ": \"frame\" must be an integer in 0.." +
+                            std::to_string(kMaxPathFrames - 1));
+  kf.frame = static_cast<int>(f.get<int64_t>());
+  IBRAC_RETURN_IF_ERROR(read_vec3(j["eye"], "eye", where, &kf.eye));
+  IBRAC_RETURN_IF_ERROR(read_vec3(j["target"], "target", where, &kf.target));
+  kf.up = Vec3{0, 1, 0};
+  if (j.contains("up")) IBRAC_RETURN_IF_ERROR(read_vec3(j["up"], "up", where, &kf.up));
+  return kf;
+}
 
-  const int count = spec.frames_given ? spec.frames : frames.back().frame + 1;
+// `count` cameras along the key frames (sorted by frame): between two key frames the target
+// and up move linearly and the eye on orbit_offset(); before the first key frame and after the
+// last one the camera holds still.
+StatusOr<std::vector<Camera>> interpolate_keyframes(const std::vector<Keyframe>& frames, int count,
+                                                    double fov, int width, int height,
+                                                    const std::string& file) {
   std::vector<Camera> cameras;
   cameras.reserve(count);
   size_t k = 0;  // frames[k].frame <= i < frames[k+1].frame, once i reaches the first key
   for (int i = 0; i < count; ++i) {
     while (k + 1 < frames.size() && frames[k + 1].frame <= i) ++k;
     Vec3 eye = frames[k].eye, target = frames[k].target, up = frames[k].up;
-    // Before the first key frame and after the last one the camera holds still.
     if (i > frames[k].frame && k + 1 < frames.size()) {
       const Keyframe& a = frames[k];
       const Keyframe& b = frames[k + 1];
@@ -296,6 +272,47 @@ StatusOr<std::vector<Camera>> keyframe_path(const PathSpec& spec, int width, int
     cameras.push_back(c);
   }
   return cameras;
+}
+
+StatusOr<std::vector<Camera>> keyframe_path(const PathSpec& spec, int width, int height) {
+  const std::string& file = spec.kind;
+  IBRAC_ASSIGN_OR_RETURN(const std::vector<uint8_t> text, read_file(file, kMaxKeyframeFileBytes));
+  nlohmann::json root;
+  try {
+    root = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::exception& e) {
+    std::string what = e.what();
+    const size_t close = what.find("] ");
+    if (close != std::string::npos) what = what.substr(close + 2);
+    return invalid_argument(file + ": not valid JSON: " + what);
+  }
+  IBRAC_ASSIGN_OR_RETURN(const double fov, keyframe_file_fov(root, file));
+  if (!root.contains("keyframes") || !root["keyframes"].is_array() || root["keyframes"].empty())
+    return invalid_argument(file + ": \"keyframes\" must be a non-empty array");
+  const nlohmann::json& keys = root["keyframes"];
+  if (keys.size() > static_cast<size_t>(kMaxPathFrames))
+    return limit_exceeded(file + ": more than " + std::to_string(kMaxPathFrames) + " key frames");
+
+  std::vector<Keyframe> frames;
+  for (size_t k = 0; k < keys.size(); ++k) {
+    const std::string where = file + ": key frame " + std::to_string(k);
+    IBRAC_ASSIGN_OR_RETURN(const Keyframe kf, parse_keyframe(keys[k], where));
+    if (!frames.empty() && kf.frame <= frames.back().frame)
+      return invalid_argument(where + ": frame " + std::to_string(kf.frame) +
+                              " does not come after the previous key frame's " +
+                              std::to_string(frames.back().frame));
+    // Reject a degenerate key frame here, where its index is known.
+    IBRAC_ASSIGN_OR_RETURN(Camera unused,
+                           make_camera(kf.eye, kf.target, kf.up, fov, width, height, where));
+    (void)unused;
+    if (!frames.empty() && opposite_sides(frames.back(), kf))
+      return invalid_argument(where + ": the eye is on the opposite side of the target from key " +
+                              "frame " + std::to_string(k - 1) +
+                              "'s, so no arc leads there; add a key frame between them");
+    frames.push_back(kf);
+  }
+  const int count = spec.frames_given ? spec.frames : frames.back().frame + 1;
+  return interpolate_keyframes(frames, count, fov, width, height, file);
 }
 
 }  // namespace
