@@ -122,11 +122,7 @@ std::vector<uint8_t> write_record(const RecordFields& h, std::span<const uint8_t
   put_u8(b, h.store_slot);
   put_u8(b, static_cast<uint8_t>(h.references.size()));
   put_u32(b, h.frame_number);
-  put_vec(b, h.camera.position);
-  put_vec(b, h.camera.right);
-  put_vec(b, h.camera.up);
-  put_vec(b, h.camera.forward);
-  put_f64(b, h.camera.focal);
+  put_camera(b, h.camera);
   put_u32(b, static_cast<uint32_t>(payload.size()));
   for (const ReferenceName& r : h.references) {
     put_u8(b, r.slot);
@@ -161,16 +157,8 @@ Status parse_record(std::span<const uint8_t> record, uint64_t offset, int width,
   const uint8_t nrefs = r.u8();
   IBRAC_RETURN_IF_ERROR(check_kind(h, nrefs, offset));
   h.frame_number = r.u32();
-  Camera& c = h.camera;
-  c.width = width;
-  c.height = height;
-  c.position = get_vec(r);
-  c.right = get_vec(r);
-  c.up = get_vec(r);
-  c.forward = get_vec(r);
-  c.focal = r.f64();
-  if (!finite(c.position) || !finite(c.right) || !finite(c.up) || !finite(c.forward) ||
-      !std::isfinite(c.focal) || !(c.focal > 0) || !orthonormal(c) || length(c.position) > 1e12)
+  // The size check above guarantees the fixed fields are there: only the values can fail.
+  if (!read_camera(r, width, height, &h.camera))
     return corrupt("frame record" + at(offset + record_at::kCamera) +
                    ": camera is not finite with an orthonormal basis and positive focal");
   const uint32_t payload_size = r.u32();

@@ -16,6 +16,7 @@
 #include <utility>
 #include <vector>
 
+#include "base/text.h"
 #include "fileio/file_reader.h"
 
 namespace ibrac {
@@ -25,18 +26,13 @@ constexpr const char* kMeshExtensions[] = {".obj", ".ply", ".stl", ".gltf", ".gl
 constexpr size_t kMaxNodes = size_t{1} << 20;
 constexpr size_t kMaxMaterials = 60000;  // leaves room for the ground's two in uint16_t
 
-std::string lower(std::string s) {
-  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return s;
-}
-
 struct Extension {
   std::string inner;  // ".ply" for "dragon.PLY.gz"
   bool gzipped = false;
 };
 
 Extension extension_of(const std::string& path) {
-  std::string name = lower(std::filesystem::path(path).filename().string());
+  std::string name = ascii_lower(std::filesystem::path(path).filename().string());
   Extension e;
   if (name.size() > 3 && name.ends_with(".gz")) {
     e.gzipped = true;

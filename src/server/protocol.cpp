@@ -5,8 +5,8 @@
 #include <exception>
 #include <nlohmann/json.hpp>
 #include <numbers>
-#include <sstream>
 
+#include "base/text.h"
 #include "base/version.h"
 #include "encoder/frame_stats_writer.h"
 #include "scene/camera_path.h"
@@ -19,13 +19,6 @@ using nlohmann::json;
 constexpr double kDegree = std::numbers::pi / 180.0;
 // Ids are integers a JavaScript number holds exactly.
 constexpr int64_t kMaxId = (int64_t{1} << 53) - 1;
-
-std::string num(double v) {
-  std::ostringstream s;
-  s.precision(6);
-  s << v;
-  return s.str();
-}
 
 // Scene radius as camera_path.cpp frames it: a degenerate box counts as the unit sphere.
 double radius_of(const Aabb& bounds) {
@@ -87,12 +80,15 @@ Status parse_view(const json& obj, OrbitView* v) {
   v->fov = 40;
   IBRAC_RETURN_IF_ERROR(get_optional_number(obj, "fov", &v->fov));
   if (std::abs(v->azimuth) > kMaxAbsAzimuth)
-    return invalid_argument("'azimuth' must be within +-" + num(kMaxAbsAzimuth) + " degrees");
+    return invalid_argument("'azimuth' must be within +-" + number_text(kMaxAbsAzimuth) +
+                            " degrees");
   if (std::abs(v->elevation) > kMaxElevation)
-    return invalid_argument("'elevation' must be within +-" + num(kMaxElevation) + " degrees");
+    return invalid_argument("'elevation' must be within +-" + number_text(kMaxElevation) +
+                            " degrees");
   if (!(v->distance > 0)) return invalid_argument("'distance' must be positive");
   if (!(v->fov >= kMinFov && v->fov <= kMaxFov))
-    return invalid_argument("'fov' must be " + num(kMinFov) + ".." + num(kMaxFov) + " degrees");
+    return invalid_argument("'fov' must be " + number_text(kMinFov) + ".." + number_text(kMaxFov) +
+                            " degrees");
   return Status::Ok();
 }
 
@@ -228,7 +224,7 @@ Status check_view(const OrbitView& view, const Aabb& bounds) {
   const double r = radius_of(bounds);
   if (!(view.distance >= 1e-3 * r && view.distance <= 1e3 * r))
     return invalid_argument("'distance' must be within 0.001..1000 times the scene radius (" +
-                            num(r) + "), got " + num(view.distance));
+                            number_text(r) + "), got " + number_text(view.distance));
   if (!(length(view.target - center_of(bounds)) <= 100 * r))
     return invalid_argument("'target' must lie within 100 scene radii of the scene's center");
   return Status::Ok();
@@ -267,7 +263,8 @@ Status parse_client_message(std::string_view text, ClientMessage* out) {
     out->type = ClientMessageType::kTolerance;
     IBRAC_RETURN_IF_ERROR(get_number(j, "value", &out->tolerance).with_context("tolerance"));
     if (!(out->tolerance > 0 && out->tolerance <= 1))
-      return invalid_argument("tolerance: 'value' must be in (0, 1], got " + num(out->tolerance));
+      return invalid_argument("tolerance: 'value' must be in (0, 1], got " +
+                              number_text(out->tolerance));
     return Status::Ok();
   }
   if (type == "scene") {

@@ -10,18 +10,12 @@
 #include <map>
 #include <sstream>
 
+#include "base/text.h"
 #include "fileio/file_reader.h"
 
 namespace ibrac {
 
 namespace {
-
-std::string number_text(double v) {
-  std::ostringstream s;
-  s.precision(6);
-  s << v;
-  return s.str();
-}
 
 Status check_point(const TfPoint& p) {
   const double f[5] = {p.value, p.r, p.g, p.b, p.a};

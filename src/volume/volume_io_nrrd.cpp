@@ -12,6 +12,7 @@
 #include <mutex>
 #include <sstream>
 
+#include "base/text.h"
 #include "fileio/file_reader.h"
 #include "volume/volume_io.h"
 #include "volume/volume_io_util.h"
@@ -31,11 +32,6 @@ std::string trim(const std::string& s) {
   if (b == std::string::npos) return "";
   const size_t e = s.find_last_not_of(" \t\r");
   return s.substr(b, e - b + 1);
-}
-
-std::string lower(std::string s) {
-  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return s;
 }
 
 bool parse_type(const std::string& name, SampleType* t) {
@@ -69,7 +65,7 @@ bool parse_type(const std::string& name, SampleType* t) {
       {"float", SampleType::kFloat32},
       {"double", SampleType::kFloat64},
   };
-  const auto it = kTypes.find(lower(name));
+  const auto it = kTypes.find(ascii_lower(name));
   if (it == kTypes.end()) return false;
   *t = it->second;
   return true;
@@ -114,7 +110,7 @@ StatusOr<NrrdClaim> read_claim(const std::string& path, uint64_t size) {
     if (line[0] == '#') continue;
     const size_t colon = line.find(": ");
     if (colon == std::string::npos) continue;  // key:=value pairs and unknown lines
-    fields[lower(trim(line.substr(0, colon)))] = trim(line.substr(colon + 2));
+    fields[ascii_lower(trim(line.substr(0, colon)))] = trim(line.substr(colon + 2));
   }
   auto field = [&](const char* a, const char* b = nullptr) -> std::string {
     auto it = fields.find(a);
@@ -135,7 +131,7 @@ StatusOr<NrrdClaim> read_claim(const std::string& path, uint64_t size) {
   const std::string type = field("type");
   if (type.empty()) return corrupt("header has no \"type\" field");
   if (!parse_type(type, &c.type)) return unsupported("sample type \"" + type + "\"");
-  c.encoding = lower(field("encoding"));
+  c.encoding = ascii_lower(field("encoding"));
   if (c.encoding.empty()) return corrupt("header has no \"encoding\" field");
   if (c.encoding == "gz") c.encoding = "gzip";
   if (c.encoding == "text" || c.encoding == "txt") c.encoding = "ascii";
