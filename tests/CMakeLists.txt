@@ -39,3 +39,5 @@ add_subdirectory(web)
 
 # Every C++ file is as clang-format writes it.
 add_test(NAME format COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/format_test.sh)
+# Checks of the source text, not of compiled code: the sanitizer pass skips them.
+set_tests_properties(format layering layering_selftest PROPERTIES LABELS static)

@@ -18,7 +18,19 @@ foreach(f IN LISTS IBRAC_WEB_PAGE_FILES)
   list(APPEND site_files ${site}/${f})
 endforeach()
 
-if(IBRAC_EMCMAKE AND IBRAC_NODE)
+# The sanitizer build takes the WebAssembly decoder of the normal build (make test builds that
+# first): the WebAssembly is not what ASan checks, and its nested build would cost minutes.
+set(IBRAC_WASM_PREBUILT "" CACHE PATH
+    "A built web/site folder whose ibrac_decoder.js and .wasm to use instead of building them")
+if(IBRAC_WASM_PREBUILT)
+  foreach(f ibrac_decoder.js ibrac_decoder.wasm)
+    add_custom_command(OUTPUT ${site}/${f}
+      COMMAND ${CMAKE_COMMAND} -E copy ${IBRAC_WASM_PREBUILT}/${f} ${site}/${f}
+      DEPENDS ${IBRAC_WASM_PREBUILT}/${f})
+    list(APPEND site_files ${site}/${f})
+    list(APPEND site_names ${f})
+  endforeach()
+elseif(IBRAC_EMCMAKE AND IBRAC_NODE)
   # The nested build is incremental: its own Ninja decides what to rebuild, and the copies
   # below only run when its outputs change.
   include(ExternalProject)

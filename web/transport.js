@@ -38,9 +38,14 @@
 
   // The WebSocket address for a page at `location`, offering `decoders`; a client that offers
   // none gets the IBRAC stream (and sends the same request as a protocol 1 client).
+  // The page's access token (`?token=` in its address, docs/security.md) goes along.
   function webSocketUrl(location, decoders) {
     const base = (location.protocol === 'https:' ? 'wss://' : 'ws://') + location.host + '/ws';
-    return decoders.length ? base + '?decoders=' + decoders.join(',') : base;
+    const query = [];
+    if (decoders.length) query.push('decoders=' + decoders.join(','));
+    const token = new URLSearchParams(location.search || '').get('token');
+    if (token) query.push('token=' + encodeURIComponent(token));
+    return query.length ? base + '?' + query.join('&') : base;
   }
 
   function isVideo(stream) {

@@ -10,6 +10,7 @@
 #include "cli/cli_serve_urls.h"
 #include "cli/command.h"
 #include "encoder/encoder.h"
+#include "server/access.h"
 #include "server/web_server.h"
 
 namespace ibrac::cli {
@@ -23,6 +24,8 @@ struct ServeCli {
   EncoderConfig codec;
   std::string web_root;
   int max_sessions = 16;
+  std::string token;      // --token
+  bool no_token = false;  // --no-token
   bool verbose = false;
   std::string transport = "auto";
   int crf = -1;
@@ -44,6 +47,18 @@ std::vector<std::string> scene_names(const ServeCli& cli) {
   return names;
 }
 
+// What follows each address to open: the access token's query, if one is required
+// (docs/security.md). Without one on a non-loopback address, a warning goes first.
+std::string token_suffix(const std::string& url, const std::string& token,
+                         const std::string& bind) {
+  if (!token.empty()) return "?token=" + token;
+  if (!server::is_loopback_address(bind))
+    std::fprintf(stderr,
+                 "ibrac: warning: --no-token: anyone who can reach %s can watch the scenes\n",
+                 url.c_str());
+  return "";
+}
+
 // The server's options without its scenes.
 StatusOr<server::ServeOptions> serve_options(const ServeCli& cli) {
   IBRAC_ASSIGN_OR_RETURN(auto size, parse_size(cli.scene.size));
@@ -55,6 +70,8 @@ StatusOr<server::ServeOptions> serve_options(const ServeCli& cli) {
   options.codec = cli.codec;
   options.web_root = cli.web_root;
   options.max_sessions = cli.max_sessions;
+  IBRAC_RETURN_IF_ERROR(server::check_serve_options(options));  // --bind first: a valid address
+  IBRAC_ASSIGN_OR_RETURN(options.token, server::required_token(cli.bind, cli.token, cli.no_token));
   IBRAC_ASSIGN_OR_RETURN(options.transports, server::parse_transport_option(cli.transport));
   for (server::Transport t : options.transports) {
     // Asked for by name (not by auto), a transport this build cannot stream is an error.
@@ -101,8 +118,9 @@ Status run_serve(const ServeCli& cli) {
   }
   const std::string what = (names.size() == 1 ? "scene " : "scenes ") + join(names) + ", " +
                            std::to_string(size.first) + "x" + std::to_string(size.second);
-  options.on_listening = [what](const std::string& url) {
-    const std::vector<std::string> urls = urls_to_open(url, "");
+  options.on_listening = [what, token = options.token,
+                          bind = options.bind](const std::string& url) {
+    const std::vector<std::string> urls = urls_to_open(url, token_suffix(url, token, bind));
     std::printf("ibrac: serving %s (%s); Ctrl-C to stop\n", urls[0].c_str(), what.c_str());
     for (size_t i = 1; i < urls.size(); ++i) std::printf("ibrac: also at %s\n", urls[i].c_str());
     std::fflush(stdout);
@@ -155,6 +173,17 @@ const bool registered = register_command(
                        wrap_help("Browsers connected at once; more are refused (HTTP 503). "
                                  "Default: 16"))
            ->type_name("N")
+           ->group(net);
+       sub->add_option("--token", cli->token,
+                       wrap_help("Access token the page and every WebSocket must carry "
+                                 "(?token=T; 16..256 characters of A-Z a-z 0-9 . _ ~ -). "
+                                 "Default: none on loopback; on any other --bind a random "
+                                 "128-bit one, printed in the address"))
+           ->type_name("T")
+           ->group(net);
+       sub->add_flag("--no-token", cli->no_token,
+                     wrap_help("Require no access token even on a non-loopback --bind "
+                               "(a warning says so): anyone who reaches the port connects"))
            ->group(net);
        sub->add_option(
               "--web-root", cli->web_root,

@@ -9,6 +9,7 @@
 
 #include "base/version.h"
 #include "scene/camera_path.h"
+#include "server/access.h"
 #include "server/protocol.h"
 #include "server/static_files.h"
 
@@ -316,6 +317,51 @@ TEST(StaticFiles, WebRootStaysInsideItsFolder) {
     EXPECT_FALSE(load_client_file(root, "link.txt").ok());
   }
   fs::remove_all(dir);
+}
+
+TEST(Access, LoopbackNeedsNoTokenOthersGetOne) {
+  EXPECT_TRUE(is_loopback_address("127.0.0.1"));
+  EXPECT_TRUE(is_loopback_address("127.3.2.1"));
+  EXPECT_TRUE(is_loopback_address("::1"));
+  EXPECT_TRUE(is_loopback_address("::ffff:127.0.0.1"));
+  EXPECT_FALSE(is_loopback_address("0.0.0.0"));
+  EXPECT_FALSE(is_loopback_address("::"));
+  EXPECT_FALSE(is_loopback_address("192.168.1.10"));
+  EXPECT_FALSE(is_loopback_address("128.0.0.1"));
+  EXPECT_FALSE(is_loopback_address("::2"));
+  EXPECT_FALSE(is_loopback_address("localhost"));
+
+  EXPECT_EQ(required_token("127.0.0.1", "", false).value(), "");
+  EXPECT_EQ(required_token("127.0.0.1", "0123456789abcdef", false).value(), "0123456789abcdef");
+  EXPECT_EQ(required_token("0.0.0.0", "", true).value(), "");
+  const std::string a = required_token("0.0.0.0", "", false).value();
+  const std::string b = required_token("::", "", false).value();
+  EXPECT_EQ(a.size(), 2 * kTokenBytes);
+  EXPECT_EQ(a.find_first_not_of("0123456789abcdef"), std::string::npos);
+  EXPECT_NE(a, b);
+  EXPECT_FALSE(required_token("0.0.0.0", "0123456789abcdef", true).ok());
+  EXPECT_FALSE(required_token("0.0.0.0", "short", false).ok());
+  EXPECT_FALSE(required_token("0.0.0.0", "0123456789abcdef&x=1", false).ok());
+}
+
+TEST(Access, TokenInTheQuery) {
+  EXPECT_EQ(query_value("/ws?token=ab", "token").value(), "ab");
+  EXPECT_EQ(query_value("/ws?decoders=av1,vp9&token=ab&x", "token").value(), "ab");
+  EXPECT_EQ(query_value("/ws?token=ab#frag", "token").value(), "ab");
+  EXPECT_EQ(query_value("/ws?token=", "token").value(), "");
+  EXPECT_FALSE(query_value("/ws", "token").has_value());
+  EXPECT_FALSE(query_value("/ws?tokens=ab", "token").has_value());
+  EXPECT_FALSE(query_value("/ws?xtoken=ab", "token").has_value());
+
+  EXPECT_EQ(check_access("", "/ws"), Access::kAllowed);
+  EXPECT_EQ(check_access("secret-token-123", "/ws?token=secret-token-123"), Access::kAllowed);
+  EXPECT_EQ(check_access("secret-token-123", "/ws"), Access::kNoToken);
+  EXPECT_EQ(check_access("secret-token-123", "/ws?token=secret-token-12"), Access::kWrongToken);
+  EXPECT_EQ(check_access("secret-token-123", "/ws?token=secret-token-1234"), Access::kWrongToken);
+  EXPECT_FALSE(token_matches("abc", ""));
+  EXPECT_FALSE(token_matches("", "abc"));
+  EXPECT_FALSE(token_matches("abc", "abd"));
+  EXPECT_TRUE(token_matches("abc", "abc"));
 }
 
 }  // namespace

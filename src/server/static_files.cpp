@@ -45,6 +45,12 @@ StatusOr<std::string> request_path_to_name(std::string_view target) {
   return std::string(path);
 }
 
+bool is_page_file(std::string_view name) {
+  for (const EmbeddedFile& f : embedded_files())
+    if (f.name == name) return true;
+  return false;
+}
+
 std::string_view content_type_for(std::string_view name) {
   if (ends_with(name, ".html")) return "text/html; charset=utf-8";
   if (ends_with(name, ".js")) return "text/javascript; charset=utf-8";

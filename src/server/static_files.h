@@ -27,6 +27,10 @@ std::span<const EmbeddedFile> embedded_files();
 // name of the client's folder.
 StatusOr<std::string> request_path_to_name(std::string_view target);
 
+// Whether `name` is one of the page's own files (the embedded table's names: index.html and
+// its scripts, style and WebAssembly decoder), which are served without an access token.
+bool is_page_file(std::string_view name);
+
 // Content-Type by extension; application/octet-stream for unknown ones.
 std::string_view content_type_for(std::string_view name);
 

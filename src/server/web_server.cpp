@@ -36,6 +36,7 @@
 #include <thread>
 
 #include "render/shared_arena.h"
+#include "server/access.h"
 #include "server/protocol.h"
 #include "server/static_files.h"
 
@@ -500,6 +501,18 @@ http::response<http::string_body> plain_response(http::status status, unsigned v
   return res;
 }
 
+// 401 without a token, 403 with a wrong one (docs/security.md); nullopt when allowed.
+std::optional<http::response<http::string_body>> refuse_access(
+    const Server& s, const http::request<http::string_body>& req) {
+  const Access access = check_access(s.opts.token, req.target());
+  if (access == Access::kAllowed) return std::nullopt;
+  const bool missing = access == Access::kNoToken;
+  return plain_response(missing ? http::status::unauthorized : http::status::forbidden,
+                        req.version(), false,
+                        missing ? "access token required: open the address ibrac serve printed"
+                                : "wrong access token");
+}
+
 http::response<http::string_body> file_response(const Server& s,
                                                 const http::request<http::string_body>& req) {
   const unsigned v = req.version();
@@ -511,6 +524,11 @@ http::response<http::string_body> file_response(const Server& s,
   }
   StatusOr<std::string> name = request_path_to_name(req.target());
   if (!name.ok()) return plain_response(http::status::not_found, v, keep, "not found");
+  // The page and its own files are public (they hold no data); anything else a --web-root
+  // folder has needs the token.
+  if (!is_page_file(*name)) {
+    if (auto refused = refuse_access(s, req)) return std::move(*refused);
+  }
   StatusOr<std::string> body = load_client_file(s.opts.web_root, *name);
   if (!body.ok()) return plain_response(http::status::not_found, v, keep, "not found");
   http::response<http::string_body> res{http::status::ok, v};
@@ -562,7 +580,12 @@ asio::awaitable<void> http_session(Server& s, beast::tcp_stream stream) {
       std::optional<http::response<http::string_body>> refuse;
       if (!name.ok() || *name != "ws") {
         refuse = plain_response(http::status::not_found, v, false, "the WebSocket is at /ws");
-      } else if (!origin.empty() && origin != "http://" + std::string(req[http::field::host])) {
+      } else if (auto refused = refuse_access(s, req)) {
+        // Before anything else: no hello (scene list), no frame without the token.
+        refuse = std::move(refused);
+      } else if (!origin.empty() && origin != "http://" + std::string(req[http::field::host]) &&
+                 origin != "https://" + std::string(req[http::field::host])) {
+        // (https: the page came through a TLS reverse proxy, docs/security.md section 3.)
         // A page from another site must not drive this server through the user's browser.
         refuse =
             plain_response(http::status::forbidden, v, false, "cross-origin WebSocket refused");

@@ -40,8 +40,11 @@ struct ServeOptions {
   VideoSettings video;
   // A camera unchanged for this long gets a lossless full render (0: never).
   int rest_ms = 300;
-  std::string web_root;    // empty: the client files embedded in the binary
-  int max_sessions = 16;   // WebSocket connections at once; more get HTTP 503
+  std::string web_root;   // empty: the client files embedded in the binary
+  int max_sessions = 16;  // WebSocket connections at once; more get HTTP 503
+  // The access token every WebSocket request and every file but the page's own must carry
+  // (`?token=`; server/access.h); empty: none is required.
+  std::string token;
   int encode_threads = 0;  // sessions encoded at the same time; 0: number of cores
   // Called once the socket listens, with the URL to open ("http://127.0.0.1:8080/").
   std::function<void(const std::string& url)> on_listening;

@@ -24,18 +24,25 @@ add_test(NAME web_bad_input
   COMMAND ${IBRAC_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/bad_input_test.js ${web_args})
 add_test(NAME web_transport
   COMMAND ${IBRAC_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/transport_test.js ${web_args})
+# The access token (docs/security.md): refused and accepted upgrades and file requests.
+add_test(NAME web_access
+  COMMAND ${IBRAC_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/access_test.js ${web_args})
 add_test(NAME web_browser_e2e
   COMMAND ${IBRAC_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/browser_e2e_test.js ${web_args}
           --out ${web_out}/browser_e2e)
 set_tests_properties(web_client_unit web_wasm_decode web_wasm_vectors web_two_clients web_bad_input
-  web_transport PROPERTIES TIMEOUT 90)
+  web_transport web_access PROPERTIES TIMEOUT 90)
 foreach(codec av1 vp9 h264)
   add_test(NAME web_browser_video_${codec}
     COMMAND ${IBRAC_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/browser_video_test.js ${web_args}
             --codec ${codec} --out ${web_out}/browser_video_${codec})
-  set_tests_properties(web_browser_video_${codec} PROPERTIES TIMEOUT 150)
+  set_tests_properties(web_browser_video_${codec} PROPERTIES TIMEOUT 150 LABELS browser)
 endforeach()
 add_test(NAME web_browser_camera
   COMMAND ${IBRAC_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/browser_camera_test.js ${web_args}
           --out ${web_out}/browser_camera)
-set_tests_properties(web_browser_e2e web_browser_camera PROPERTIES TIMEOUT 150)
+set_tests_properties(web_browser_e2e web_browser_camera PROPERTIES TIMEOUT 150 LABELS browser)
+# Labels select what the sanitizer pass of `make test` skips (docs/security.md): `browser`,
+# the Chromium tests (minutes under ASan, and Chromium's own code is not ours), and `js`,
+# tests that run only JavaScript and WebAssembly, no native code of ours.
+set_tests_properties(web_client_unit web_wasm_vectors PROPERTIES LABELS js)

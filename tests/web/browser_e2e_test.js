@@ -3,7 +3,8 @@
 // a shift-drag pans, and 'r' resets. Every frame the browser decoded must have the hash the
 // server computed from its own derived frame, and the pixels left on the canvas must hash to
 // the server's last frame (so the check covers drawing too). A screenshot is saved under the
-// build directory; its canvas must not be blank.
+// build directory; its canvas must not be blank. The server requires an access token, which
+// the page carries from its address to its WebSocket (docs/security.md).
 'use strict';
 const assert = require('assert');
 const fs = require('fs');
@@ -41,7 +42,8 @@ function canvasHashInPage() {
 h.run('web_browser_e2e', 140000, async () => {
   fs.mkdirSync(a.out, { recursive: true });
   // The IBRAC transport (tests/web/browser_video_test.js runs the video ones).
-  const server = await h.startServer(a.ibrac, ['--size', '256x256', '--quality', 'fast', '--transport', 'ibrac']);
+  const server = await h.startServer(a.ibrac, ['--size', '256x256', '--quality', 'fast', '--transport', 'ibrac',
+                                              '--token', 'browser-test-token-0123']);
   const profile = fs.mkdtempSync(path.join(os.tmpdir(), 'ibrac-chromium-'));
   const context = await chromium.launchPersistentContext(profile, {
     executablePath: '/usr/bin/chromium', headless: true, args: CHROMIUM_FLAGS,
@@ -52,7 +54,7 @@ h.run('web_browser_e2e', 140000, async () => {
     const problems = [];
     page.on('pageerror', (e) => problems.push('page error: ' + e.message));
     page.on('console', (m) => { if (m.type() === 'error') problems.push('console: ' + m.text()); });
-    await page.goto(server.url, { timeout: 20000 });
+    await page.goto(server.url + '?token=' + server.token, { timeout: 20000 });
     await page.evaluate(() => window.ibrac.ready);
 
     const box = await page.locator('#view').boundingBox();

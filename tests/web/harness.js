@@ -43,22 +43,23 @@ function run(name, ms, main) {
     (e) => { done(); console.error(name + ': FAILED: ' + (e && e.stack ? e.stack : e)); killChildren(); process.exit(1); });
 }
 
-// Starts `ibrac serve --port 0 ...extra` on 127.0.0.1 and resolves with {url, wsUrl, proc,
-// stop(), stderr()} once it prints its address.
-function startServer(ibrac, extra) {
+// Starts `ibrac serve --port 0 ...extra` on 127.0.0.1 (or opts.bind) and resolves with {url,
+// wsUrl, token, proc, stop(), stderr()} once it prints its address; url and wsUrl lead to
+// 127.0.0.1 and carry no token (token: the one printed, if any).
+function startServer(ibrac, extra, opts = {}) {
   return new Promise((resolve, reject) => {
-    const proc = spawn(ibrac, ['serve', '--bind', '127.0.0.1', '--port', '0', ...extra],
+    const proc = spawn(ibrac, ['serve', '--bind', opts.bind || '127.0.0.1', '--port', '0', ...extra],
                        { stdio: ['ignore', 'pipe', 'pipe'] });
     children.add(proc);
     let out = '', err = '';
     proc.stderr.on('data', (d) => { err += d; });
     proc.stdout.on('data', (d) => {
       out += d;
-      const m = /serving (http:\/\/127\.0\.0\.1:(\d+)\/)/.exec(out);
+      const m = /serving http:\/\/[^\s/]+:(\d+)\/(?:\?token=([^\s]+))? /.exec(out);
       if (m) {
-        const url = m[1];
+        const url = 'http://127.0.0.1:' + m[1] + '/';
         resolve({
-          url, port: +m[2], wsUrl: url.replace('http://', 'ws://') + 'ws', proc,
+          url, port: +m[1], token: m[2], wsUrl: url.replace('http://', 'ws://') + 'ws', proc,
           stderr: () => err,
           stop: () => new Promise((res) => {
             if (proc.exitCode !== null) return res(proc.exitCode);
