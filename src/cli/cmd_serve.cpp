@@ -24,6 +24,8 @@ struct ServeCli {
   EncoderConfig codec;
   std::string web_root;
   int max_sessions = 16;
+  int max_message_rate = 500;
+  int idle_timeout = 600;
   std::string token;      // --token
   bool no_token = false;  // --no-token
   bool verbose = false;
@@ -70,6 +72,8 @@ StatusOr<server::ServeOptions> serve_options(const ServeCli& cli) {
   options.codec = cli.codec;
   options.web_root = cli.web_root;
   options.max_sessions = cli.max_sessions;
+  options.max_message_rate = cli.max_message_rate;
+  options.idle_timeout_s = cli.idle_timeout;
   IBRAC_RETURN_IF_ERROR(server::check_serve_options(options));  // --bind first: a valid address
   IBRAC_ASSIGN_OR_RETURN(options.token, server::required_token(cli.bind, cli.token, cli.no_token));
   IBRAC_ASSIGN_OR_RETURN(options.transports, server::parse_transport_option(cli.transport));
@@ -173,6 +177,19 @@ const bool registered = register_command(
                        wrap_help("Browsers connected at once; more are refused (HTTP 503). "
                                  "Default: 16"))
            ->type_name("N")
+           ->group(net);
+       sub->add_option("--max-message-rate", cli->max_message_rate,
+                       wrap_help("Messages a browser may send per second (the page sends at "
+                                 "most one per displayed frame); more close its session "
+                                 "(code 1008). Default: 500"))
+           ->type_name("N")
+           ->check(in_words(CLI::Range(1, 1000000)))
+           ->group(net);
+       sub->add_option("--idle-timeout", cli->idle_timeout,
+                       wrap_help("Close a session whose browser has sent nothing for this "
+                                 "many seconds; 0: never. Default: 600"))
+           ->type_name("S")
+           ->check(in_words(CLI::Range(0, 86400)))
            ->group(net);
        sub->add_option("--token", cli->token,
                        wrap_help("Access token the page and every WebSocket must carry "

@@ -138,6 +138,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
         strand_(ws_.get_executor().target<Executor>() ? *ws_.get_executor().target<Executor>()
                                                       : asio::make_strand(server.ioc)),
         rest_timer_(strand_),
+        idle_timer_(strand_),
         id_(server.next_session_id++),
         peer_(std::move(peer)),
         transport_(transport) {
@@ -145,6 +146,8 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     desired_.tolerance = server_.opts.codec.tolerance;
     desired_.crf = server_.opts.video.crf;
     desired_.view = server_.default_views[0];
+    budget_ = server_.opts.max_message_rate;
+    budget_time_ = std::chrono::steady_clock::now();
   }
   ~WsSession() { --server_.sessions; }
 
@@ -185,12 +188,20 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     push(text(hello_message(server_.scene_infos, server_.opts.width, server_.opts.height)));
     maybe_encode();
     arm_rest_timer();
+    arm_idle_timer();
 
     beast::flat_buffer buffer;
     for (;;) {
       co_await ws_.async_read(buffer, asio::redirect_error(asio::use_awaitable, ec));
       if (ec) break;
-      if (ws_.got_text()) {
+      if (closing_) {
+        // A close is on its way; what the client still sends is read and dropped.
+      } else if (!take_message_budget()) {
+        close_with(
+            websocket::close_code::policy_error,
+            "more than " + std::to_string(server_.opts.max_message_rate) + " messages per second");
+      } else if (ws_.got_text()) {
+        arm_idle_timer();
         on_text(beast::buffers_to_string(buffer.data()));
       } else {
         send_error(std::nullopt, "binary messages are not accepted: send JSON text");
@@ -199,6 +210,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     }
     open_ = false;
     rest_timer_.cancel();
+    idle_timer_.cancel();
     // The message being written (if any) stays: its buffer is in use until the write ends.
     while (outq_.size() > (writing_ ? 1u : 0u)) outq_.pop_back();
     const websocket::close_reason& r = ws_.reason();
@@ -260,6 +272,43 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     maybe_encode();
   }
 
+  // A token bucket of max_message_rate tokens, refilled at that many per second.
+  bool take_message_budget() {
+    const double rate = server_.opts.max_message_rate;
+    const auto now = std::chrono::steady_clock::now();
+    const double seconds = std::chrono::duration<double>(now - budget_time_).count();
+    budget_time_ = now;
+    budget_ = std::min(rate, budget_ + seconds * rate);
+    if (budget_ < 1) return false;
+    budget_ -= 1;
+    return true;
+  }
+
+  // A close frame with this reason after what is being written; the session then ends.
+  void close_with(websocket::close_code code, const std::string& why) {
+    if (closing_ || !open_) return;
+    closing_ = true;
+    server_.log("session " + std::to_string(id_) + ": closing: " + why);
+    Outgoing m;
+    m.kind = Outgoing::kClose;
+    m.reason = websocket::close_reason(code, why);
+    // Unsent replies and frames are dropped: the client is told why it is closed at once.
+    while (outq_.size() > (writing_ ? 1u : 0u)) outq_.pop_back();
+    push(std::move(m));
+  }
+
+  // --idle-timeout after the client's last message the session is closed.
+  void arm_idle_timer() {
+    const int seconds = server_.opts.idle_timeout_s;
+    if (seconds <= 0 || !open_) return;
+    idle_timer_.expires_after(std::chrono::seconds(seconds));
+    idle_timer_.async_wait([self = shared_from_this(), seconds](beast::error_code ec) {
+      if (ec) return;  // re-armed or closed
+      self->close_with(websocket::close_code::normal,
+                       "idle: no message for " + std::to_string(seconds) + " s");
+    });
+  }
+
   void send_error(std::optional<int64_t> id, const std::string& message) {
     if (outq_.size() >= kMaxQueuedMessages) {
       // The client sends faster than it reads our replies: drop the connection (a graceful
@@ -292,7 +341,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   }
 
   void maybe_encode() {
-    if (!open_ || encoding_ || frames_unsent_ > 0) return;
+    if (!open_ || closing_ || encoding_ || frames_unsent_ > 0) return;
     bool rest = false;
     if (!desired_.dirty) {
       // Idle: only a due rest frame, and only if what the client shows is not exact yet.
@@ -426,7 +475,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   }
 
   void push(Outgoing m) {
-    if (!open_) return;
+    if (!open_ || (closing_ && m.kind != Outgoing::kClose)) return;
     outq_.push_back(std::move(m));
     write_next();
   }
@@ -469,12 +518,16 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   websocket::stream<beast::tcp_stream> ws_;
   Executor strand_;
   asio::steady_timer rest_timer_;
+  asio::steady_timer idle_timer_;
   const uint64_t id_;
   const std::string peer_;
   const Transport transport_;
   // Strand state.
   Desired desired_;
-  bool open_ = false;  // handshake done, not closed
+  bool open_ = false;     // handshake done, not closed
+  bool closing_ = false;  // a close frame of ours is queued (a limit was hit)
+  double budget_ = 0;     // messages the client may still send now (take_message_budget)
+  std::chrono::steady_clock::time_point budget_time_;
   bool encoding_ = false;
   bool writing_ = false;
   std::deque<Outgoing> outq_;
@@ -639,6 +692,9 @@ Status check_serve_options(const ServeOptions& options) {
   if (options.port < 0 || options.port > 65535)
     return invalid_argument("--port: must be 0..65535, got " + std::to_string(options.port));
   if (options.max_sessions < 1) return invalid_argument("--max-sessions: must be at least 1");
+  if (options.max_message_rate < 1)
+    return invalid_argument("--max-message-rate: must be at least 1");
+  if (options.idle_timeout_s < 0) return invalid_argument("--idle-timeout: must be 0 or more");
   beast::error_code ec;
   asio::ip::make_address(options.bind, ec);
   if (ec) return invalid_argument("--bind: '" + options.bind + "' is not an IP address");

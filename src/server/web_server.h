@@ -45,6 +45,11 @@ struct ServeOptions {
   // The access token every WebSocket request and every file but the page's own must carry
   // (`?token=`; server/access.h); empty: none is required.
   std::string token;
+  // Client messages a session may send per second (a burst of as many is allowed); more:
+  // the session is closed with code 1008 (docs/security.md section 6).
+  int max_message_rate = 500;
+  // A session with no client message for this long is closed with code 1000; 0: never.
+  int idle_timeout_s = 600;
   int encode_threads = 0;  // sessions encoded at the same time; 0: number of cores
   // Called once the socket listens, with the URL to open ("http://127.0.0.1:8080/").
   std::function<void(const std::string& url)> on_listening;
