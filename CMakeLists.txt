@@ -17,7 +17,7 @@ set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O2 -g1")
 # Determinism (docs/bitstream.md section 9): no FMA contraction, no fast-math, anywhere.
 add_compile_options(-ffp-contract=off -fno-fast-math -Wall -Wextra)
 
-# The sanitizer suite (`make test` runs it after the normal one, in build-asan/): every target,
+# The sanitizer suite (`make test-sanitize`, in build-asan/; docs/security.md): every target,
 # tests and fuzz-corpus replays included, with AddressSanitizer and UndefinedBehaviorSanitizer,
 # and any report fatal. Third-party libraries are not instrumented, but their calls into ours are.
 option(IBRAC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)

@@ -5,7 +5,7 @@ BUILD ?= build
 JOBS ?= $(shell nproc)
 IBRAC = $(BUILD)/bin/ibrac
 
-.PHONY: all setup build run test bench bench-video get-data format clean
+.PHONY: all setup build run test test-sanitize bench bench-video get-data format clean
 
 all: build
 
@@ -21,23 +21,35 @@ build: setup
 run: build
 	@$(IBRAC) serve
 
+# The regular suite; with SANITIZE=1 then the sanitizer pass. Issue 11 makes SANITIZE=1 the
+# default once the whole pass has run clean (docs/security.md section 5 says how far it is).
+SANITIZE ?= 0
 test: build
 	@ctest --test-dir $(BUILD) --output-on-failure -j$(JOBS) --timeout 600
+ifneq ($(SANITIZE),0)
+	@$(MAKE) --no-print-directory test-sanitize
+endif
 
-# The whole suite on an AddressSanitizer + UndefinedBehaviorSanitizer build, in $(BUILD)-asan,
-# where any report fails the test (about 17 CPU-minutes to build on this machine). Not yet part
-# of `make test`: issue 11 makes it so once it has run clean on the whole tree. Third-party leaks that our code cannot avoid
-# (teem, assimp) are suppressed by fuzz/lsan.supp, each with its reason.
+# The sanitizer pass (docs/security.md): an AddressSanitizer + UndefinedBehaviorSanitizer build
+# in $(BUILD)-asan, where any report fails the test. It runs every unit test, the decoder and
+# CLI tests, the conformance vectors, the fuzz corpora and the node tests that drive a
+# sanitized `ibrac serve`; it skips the Chromium tests (label `browser`), the JavaScript-only
+# tests (`js`), the source checks (`static`), and builds no benchmark and no WebAssembly (it
+# takes the normal build's). Cost as measured so far: docs/security.md section 5. Third-party
+# leaks that our code cannot avoid (teem, assimp) are suppressed by fuzz/lsan.supp, each with
+# its reason.
 SANITIZE_BUILD = $(BUILD)-asan
 SANITIZE_ENV = ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 \
   LSAN_OPTIONS=suppressions=$(CURDIR)/fuzz/lsan.supp:print_suppressions=0 \
   UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
-test-sanitize: setup
+test-sanitize: build
 	@cmake -S . -B $(SANITIZE_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DIBRAC_SANITIZE=ON \
+	  -DIBRAC_WASM_PREBUILT=$(CURDIR)/$(BUILD)/web/site \
 	  > $(SANITIZE_BUILD).configure.log 2>&1 || (cat $(SANITIZE_BUILD).configure.log; exit 1)
 	@echo "test: the sanitizer build ($(SANITIZE_BUILD)/)"
 	@cmake --build $(SANITIZE_BUILD) -j$(JOBS)
-	@$(SANITIZE_ENV) ctest --test-dir $(SANITIZE_BUILD) --output-on-failure -j$(JOBS) --timeout 900
+	@$(SANITIZE_ENV) ctest --test-dir $(SANITIZE_BUILD) --output-on-failure -j$(JOBS) --timeout 900 \
+	  -LE 'browser|js|static'
 
 get-data:
 	@scripts/get-data
