@@ -29,3 +29,11 @@ endif()
 
 # bench/bench_scene.h, shared by the codec benchmarks, is included from the source root.
 target_include_directories(ibrac_codec_bench PRIVATE ${PROJECT_SOURCE_DIR})
+
+# The preview depth's scale: bytes per record against the preview's PSNR (docs/results.md,
+# "Preview depth").
+add_executable(ibrac_preview_bench preview_bench.cpp)
+target_link_libraries(ibrac_preview_bench PRIVATE ibrac_scene ibrac_encoder ibrac_decoder ibrac_imageio
+  CLI11::CLI11)
+set_target_properties(ibrac_preview_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+target_include_directories(ibrac_preview_bench PRIVATE ${PROJECT_SOURCE_DIR})

@@ -10,13 +10,14 @@ option(IBRAC_FUZZ "Build libFuzzer fuzz targets (needs clang with libFuzzer)" OF
 
 # name -> the project libraries it needs
 set(ibrac_fuzz_targets
-  sequence_header frame_record index_stream decoder
+  sequence_header frame_record index_stream decoder video_stream
   volume_den volume_nifti volume_nrrd volume_raw
   mesh png camera keyframes)
 set(ibrac_fuzz_libs_sequence_header ibrac_decoder)
 set(ibrac_fuzz_libs_frame_record ibrac_decoder)
 set(ibrac_fuzz_libs_index_stream ibrac_decoder)
 set(ibrac_fuzz_libs_decoder ibrac_decoder)
+set(ibrac_fuzz_libs_video_stream ibrac_decoder)
 set(ibrac_fuzz_libs_volume_den ibrac_scene ibrac_volume)
 set(ibrac_fuzz_libs_volume_nifti ibrac_scene ibrac_volume ibrac_fileio)
 set(ibrac_fuzz_libs_volume_nrrd ibrac_scene ibrac_volume ibrac_fileio)

@@ -39,7 +39,7 @@ for t in av1 vp9 h264; do
   "$ibrac" info "$tmp/$t.ibrv" > "$tmp/$t.info" 2>&1
   check "$t: info names the codec" grep -q "ibrac video stream version 2, 64x48, codec $t" "$tmp/$t.info"
   check "$t: info lists 6 video records and the first reference's depth" \
-    bash -c "test \$(grep -cE '^ +[0-9]+ video .* -( |$)' '$tmp/$t.info') -eq 6 && grep -qE '^ +0 preview depth .*\[1/2, 0 bits dropped\]' '$tmp/$t.info'"
+    bash -c "test \$(grep -cE '^ +[0-9]+ video .* -( |$)' '$tmp/$t.info') -eq 6 && grep -qE '^ +0 preview depth .*\[1/2, 4 bits dropped\]' '$tmp/$t.info'"
   frames=$(ffprobe -v error -count_frames -select_streams v:0 -show_entries stream=nb_read_frames -of csv=p=0 "$tmp/$t.$out")
   check "$t: ffprobe reads all 6 frames of --video-out .$out" test "$frames" = "6"
   space=$(ffprobe -v error -select_streams v:0 -show_entries stream=color_space,color_range -of csv=p=0 "$tmp/$t.$out")
@@ -52,7 +52,7 @@ done
 "$ibrac" encode "${common[@]}" --transport av1 --crf 30 --preview-scale 1 -o "$tmp/s1.ibrv" \
   --stats "$tmp/s1.stats" > /dev/null 2>&1
 "$ibrac" info "$tmp/s8.ibrv" > "$tmp/s8.info" 2>&1
-check "--preview-scale 8: info shows the scale" grep -qE '^ +0 preview depth .*\[1/8, 0 bits dropped\]' "$tmp/s8.info"
+check "--preview-scale 8: info shows the scale" grep -qE '^ +0 preview depth .*\[1/8, 4 bits dropped\]' "$tmp/s8.info"
 depth_of() { grep -o '"preview_depth_bytes":[0-9]*' "$1" | head -1 | cut -d: -f2; }
 check "--preview-scale 8: less depth than 1" test "$(depth_of "$tmp/s8.stats")" -lt "$(depth_of "$tmp/s1.stats")"
 check "--preview-scale 8: the same video frames" cmp -s "$tmp/s8.enc" "$tmp/av1.enc"
@@ -60,6 +60,13 @@ check "--preview-scale 8: the same video frames" cmp -s "$tmp/s8.enc" "$tmp/av1.
 check "--preview-scale 8: decodes" test $? -eq 0
 "$ibrac" encode "${common[@]}" --transport av1 --preview-scale 3 -o "$tmp/x.ibrv" > /dev/null 2>&1
 check "--preview-scale 3: exit 2" test $? -eq 2
+"$ibrac" encode "${common[@]}" --transport av1 --preview-drop-bits 0 -o "$tmp/k0.ibrv" \
+  --stats "$tmp/k0.stats" > /dev/null 2>&1
+check "--preview-drop-bits 0: more depth bytes than the default 4" \
+  test "$(depth_of "$tmp/k0.stats")" -gt "$(depth_of "$tmp/av1.stats")"
+"$ibrac" encode "${common[@]}" --transport av1 --depth-bits 10 --preview-drop-bits 3 -o "$tmp/x.ibrv" > /dev/null 2> "$tmp/k3.err"
+check "--preview-drop-bits beyond --depth-bits - 8: exit 2, one line" \
+  bash -c "test $? -eq 2 && test \$(wc -l < '$tmp/k3.err') -eq 1"
 
 # Version 1 of the video stream is refused as unsupported.
 python3 - "$tmp/av1.ibrv" "$tmp/v1.ibrv" <<'PY'

@@ -25,15 +25,18 @@ struct VideoEncodeCli {
   std::string video_out;
   double preview_spacing = kDefaultPreviewSpacing;
   int preview_scale = kDefaultPreviewScale;
+  int preview_drop_bits = -1;  // -1: depth_bits - kDefaultPreviewKeptBits
 };
 
-// --transport, --crf, --max-bitrate, --video-out, --preview-spacing, --preview-scale.
+// --transport, --crf, --max-bitrate, --video-out, --preview-spacing, --preview-scale,
+// --preview-drop-bits.
 void add_video_encode_options(CLI::App* app, VideoEncodeCli* cli);
 // Everything about the video options that needs no data (a bad command line, exit code 2): the
 // video options given with --transport ibrac, a --crf outside the codec's scale, a size the
-// codec refuses, a --video-out container that cannot hold the codec.
+// codec refuses, a --video-out container that cannot hold the codec, more --preview-drop-bits
+// than --depth-bits leaves.
 Status check_video_encode_options(const CLI::App& app, const VideoEncodeCli& cli, int width,
-                                  int height);
+                                  int height, int depth_bits);
 
 // What cmd_encode.cpp already parsed and checked.
 struct EncodeJob {

@@ -93,13 +93,21 @@ void add_video_encode_options(CLI::App* app, VideoEncodeCli* cli) {
       ->capture_default_str()
       ->check(CLI::IsMember({1, 2, 4, 8}))
       ->group(group);
+  app->add_option("--preview-drop-bits", cli->preview_drop_bits,
+                  wrap_help("Leave out this many low bits of each preview depth code (0 .. "
+                            "--depth-bits - 8). Default: keep " +
+                            std::to_string(kDefaultPreviewKeptBits) +
+                            " bits, which the preview does not miss."))
+      ->type_name("K")
+      ->check(CLI::Range(0, 8))
+      ->group(group);
 }
 
 Status check_video_encode_options(const CLI::App& app, const VideoEncodeCli& cli, int width,
-                                  int height) {
+                                  int height, int depth_bits) {
   if (cli.transport == "ibrac") {
-    for (const char* name :
-         {"--crf", "--max-bitrate", "--video-out", "--preview-spacing", "--preview-scale"})
+    for (const char* name : {"--crf", "--max-bitrate", "--video-out", "--preview-spacing",
+                             "--preview-scale", "--preview-drop-bits"})
       if (app.count(name) > 0)
         return invalid_argument(std::string(name) +
                                 " needs a video transport (--transport av1, vp9 or h264)");
@@ -109,6 +117,9 @@ Status check_video_encode_options(const CLI::App& app, const VideoEncodeCli& cli
   if (cli.crf > 51 && codec == video::Codec::kH264)
     return invalid_argument("--crf " + std::to_string(cli.crf) + " is outside 0..51 for h264");
   IBRAC_RETURN_IF_ERROR(video::check_video_size(codec, width, height));
+  if (cli.preview_drop_bits > depth_bits - 8)
+    return invalid_argument("--preview-drop-bits " + std::to_string(cli.preview_drop_bits) +
+                            " is more than --depth-bits - 8 = " + std::to_string(depth_bits - 8));
   if (!cli.video_out.empty())
     IBRAC_RETURN_IF_ERROR(video::VideoFileWriter::check_container(cli.video_out, codec));
   return Status::Ok();
@@ -123,6 +134,7 @@ Status run_encode_video(const EncodeJob& job, const VideoEncodeCli& cli) {
   config.video.max_bitrate = cli.max_bitrate;
   config.preview_spacing = cli.preview_spacing;
   config.preview_depth.scale = cli.preview_scale;
+  config.preview_depth.dropped_bits = cli.preview_drop_bits;
   if (config.video.crf > 51 && codec == video::Codec::kH264)
     return invalid_argument("--crf " + std::to_string(config.video.crf) +
                             " is outside 0..51 for h264");

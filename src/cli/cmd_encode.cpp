@@ -216,7 +216,8 @@ const bool registered = register_command(
          Status usage = check_encode_cli(*cli);
          if (usage.ok()) {
            const auto size = parse_size(cli->scene.size);  // checked by check_encode_cli
-           usage = check_video_encode_options(*sub, cli->video, size->first, size->second);
+           usage = check_video_encode_options(*sub, cli->video, size->first, size->second,
+                                              cli->codec.depth_bits);
          }
          if (!usage.ok()) return report(usage, kExitUsage);
          return report(run_encode(*cli), kExitFailure);

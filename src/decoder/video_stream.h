@@ -43,6 +43,10 @@ inline constexpr int kMaxLeb128Bytes = 5;
 // The encoders' default scale (`--preview-scale`), picked by measurement: docs/results.md,
 // "Preview depth: scale".
 inline constexpr int kDefaultPreviewScale = 2;
+// The encoders' default number of depth bits a preview depth record keeps (dropped_bits =
+// depth_bits - this, `--preview-drop-bits`): 8 bits of inverse depth over the scene's range cost
+// the preview nothing measurable (docs/results.md, "Preview depth").
+inline constexpr int kDefaultPreviewKeptBits = 8;
 
 struct PreviewDepthFormat {
   int scale = 1;         // 1, 2, 4 or 8

@@ -59,9 +59,12 @@ StatusOr<std::unique_ptr<VideoStreamEncoder>> VideoStreamEncoder::create(
   const int ps = config.preview_depth.scale;
   if (ps != 1 && ps != 2 && ps != 4 && ps != 8)
     return invalid_argument("--preview-scale must be 1, 2, 4 or 8, got " + std::to_string(ps));
-  if (config.preview_depth.dropped_bits < 0 ||
-      config.preview_depth.dropped_bits > config.ibrac.depth_bits - 8)
-    return invalid_argument("preview depth: dropped bits must be in 0..depth_bits - 8");
+  if (config.preview_depth.dropped_bits < 0)
+    config.preview_depth.dropped_bits = config.ibrac.depth_bits - kDefaultPreviewKeptBits;
+  if (config.preview_depth.dropped_bits > config.ibrac.depth_bits - 8)
+    return invalid_argument(
+        "--preview-drop-bits " + std::to_string(config.preview_depth.dropped_bits) +
+        " is more than --depth-bits - 8 = " + std::to_string(config.ibrac.depth_bits - 8));
   std::unique_ptr<VideoStreamEncoder> e(new VideoStreamEncoder());
   IBRAC_ASSIGN_OR_RETURN(e->ibrac_, Encoder::create(renderer, width, height, config.ibrac));
   config.video.width = width;

@@ -26,17 +26,19 @@ namespace ibrac {
 
 // Degrees (view_change_degrees) between the client's preview reference and a new IBRAC
 // reference beyond which the new reference's depth is sent. Measured on brainsmall
-// (docs/results.md, "The video transports, native"): each depth record costs about half a bit
-// per pixel of one frame, and 15 degrees spent 74% of an AV1 stream on depth, 30 degrees 58%;
-// up to 30 degrees from its reference R_I leaves at most 10% of the pixels unpredicted, below
-// the 15% at which the encoder itself gives up on a reference (--max-residual).
+// (docs/results.md, "The video transports, native"): a depth record at the default scale costs
+// about 2.3 kB (0.07 bits per pixel of one frame); 15 degrees spend 28% of an AV1 stream on
+// depth, 30 degrees 16%; up to 30 degrees from its reference R_I leaves at most 10% of the
+// pixels unpredicted, below the 15% at which the encoder itself gives up on a reference
+// (--max-residual).
 inline constexpr double kDefaultPreviewSpacing = 30.0;
 
 struct VideoStreamConfig {
   EncoderConfig ibrac;
   video::VideoEncoderConfig video;  // width and height are the stream's
   double preview_spacing = kDefaultPreviewSpacing;
-  PreviewDepthFormat preview_depth{kDefaultPreviewScale, 0};
+  // dropped_bits -1: depth_bits - kDefaultPreviewKeptBits.
+  PreviewDepthFormat preview_depth{kDefaultPreviewScale, -1};
 };
 
 // docs/video-stream.md 4.2, the encoder's rule: the reduced depth codes of a reference's

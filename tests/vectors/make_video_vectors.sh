@@ -24,10 +24,12 @@ encode() {  # encode NAME options...
   "$ibrac" encode --quality fast --path orbit --preview-spacing 0 "$@" -o "$name.ibrv" \
     --hashes "$tmp/$name.enc" > /dev/null
 }
-encode av1_volume   --scene builtin:volume --size 64x64 --frames 10 --transport av1 --crf 40 --preview-scale 1
-encode vp9_volume   --scene builtin:volume --size 64x64 --frames 8 --transport vp9 --crf 40
-encode h264_mesh    --scene builtin:mesh --size 64x48 --frames 8 --transport h264 --crf 30 --preview-scale 4
-encode av1_mesh_s8  --scene builtin:mesh --size 64x64 --frames 12 --transport av1 --crf 40 --preview-scale 8
+k0=--preview-drop-bits=0
+encode av1_volume   --scene builtin:volume --size 64x64 --frames 10 --transport av1 --crf 40 --preview-scale 1 $k0
+encode vp9_volume   --scene builtin:volume --size 64x64 --frames 8 --transport vp9 --crf 40 --preview-scale 2 $k0
+encode h264_mesh    --scene builtin:mesh --size 64x48 --frames 8 --transport h264 --crf 30 --preview-scale 4 $k0
+encode av1_mesh_s8  --scene builtin:mesh --size 64x64 --frames 12 --transport av1 --crf 40 --preview-scale 8 $k0
+encode av1_volume_k4 --scene builtin:volume --size 64x64 --frames 10 --transport av1 --crf 40 --preview-scale 2 --preview-drop-bits 4
 
 # Damage, at offsets found by walking the compact records (docs/video-stream.md section 3):
 # av1_damaged: av1_volume with one flipped payload byte in frame 3's video record (checksum; the
