@@ -22,7 +22,9 @@ check "ibrac stats carry rendered_fraction" grep -q '"frame":1,"type":"P".*"rend
 
 for t in av1 vp9 h264; do
   case $t in h264) out=mp4 ;; vp9) out=ivf ;; *) out=webm ;; esac
-  "$ibrac" encode "${common[@]}" --transport $t --crf 30 -o "$tmp/$t.ibrv" --stats "$tmp/$t.stats" \
+  # References behind (as `serve` places them): frame 0 is the first reference.
+  "$ibrac" encode "${common[@]}" --transport $t --crf 30 --reference-placement behind \
+    -o "$tmp/$t.ibrv" --stats "$tmp/$t.stats" \
     --hashes "$tmp/$t.enc" --video-out "$tmp/$t.$out" > "$tmp/$t.out" 2>&1
   check "$t: encode exits 0" test $? -eq 0
   check "$t: the summary counts bits per pixel and the rendered fraction" \
@@ -47,9 +49,9 @@ for t in av1 vp9 h264; do
 done
 
 # --preview-scale: the record says it, the depth costs less, the video is the same.
-"$ibrac" encode "${common[@]}" --transport av1 --crf 30 --preview-scale 8 -o "$tmp/s8.ibrv" \
+"$ibrac" encode "${common[@]}" --transport av1 --crf 30 --reference-placement behind --preview-scale 8 -o "$tmp/s8.ibrv" \
   --hashes "$tmp/s8.enc" --stats "$tmp/s8.stats" > /dev/null 2>&1
-"$ibrac" encode "${common[@]}" --transport av1 --crf 30 --preview-scale 1 -o "$tmp/s1.ibrv" \
+"$ibrac" encode "${common[@]}" --transport av1 --crf 30 --reference-placement behind --preview-scale 1 -o "$tmp/s1.ibrv" \
   --stats "$tmp/s1.stats" > /dev/null 2>&1
 "$ibrac" info "$tmp/s8.ibrv" > "$tmp/s8.info" 2>&1
 check "--preview-scale 8: info shows the scale" grep -qE '^ +0 preview depth .*\[1/8, 4 bits dropped\]' "$tmp/s8.info"
@@ -79,6 +81,22 @@ PY
 "$ibrac" decode "$tmp/v1.ibrv" -o "$tmp/v1.frames" > /dev/null 2> "$tmp/v1.err"
 check "video stream version 1: exit 1, one line saying unsupported version" \
   bash -c "test $? -eq 1 && test \$(wc -l < '$tmp/v1.err') -eq 1 && grep -q 'version 1 at byte 4; this decoder reads version 2' '$tmp/v1.err'"
+
+# References centered (the default): 6 frames 2 degrees apart, at most 6 degrees from their
+# reference, so frame 3's reference serves them all; it is rendered first, frames 0-2 are
+# predicted from ahead of them, and its depth goes out with frame 3's picture.
+"$ibrac" encode "${common[@]}" --transport vp9 -o "$tmp/c.ibrv" --stats "$tmp/c.stats" \
+  --hashes "$tmp/c.enc" > /dev/null 2>&1
+check "centered: encode exits 0" test $? -eq 0
+check "centered: frame 0 is predicted (from frame 3's reference) and a video key frame" \
+  grep -q '"frame":0,"type":"P".*"key":true' "$tmp/c.stats"
+check "centered: frame 3 shows the reference, ray-cast whole, with its depth" \
+  grep -q '"frame":3,"type":"I".*"rendered_fraction":1.000000.*"preview_depth":true' "$tmp/c.stats"
+check "centered: one reference for the 6 frames" test "$(grep -c '"type":"I"' "$tmp/c.stats")" -eq 1
+"$ibrac" decode "$tmp/c.ibrv" -o "$tmp/c.frames" --hashes "$tmp/c.dec" > /dev/null 2>&1
+check "centered: decoder hashes equal encoder hashes" cmp -s "$tmp/c.enc" "$tmp/c.dec"
+"$ibrac" encode "${common[@]}" --reference-placement centered -o "$tmp/x.ibrac" > /dev/null 2>&1
+check "--reference-placement without a video transport: exit 2" test $? -eq 2
 
 # A damaged video packet: reported, the frames after it wait for a key frame, exit 1.
 python3 - "$tmp/av1.ibrv" "$tmp/damaged.ibrv" <<'PY'

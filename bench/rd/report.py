@@ -142,12 +142,12 @@ COLOURS = {"av1": "#1f77b4", "vp9": "#2ca02c", "h264": "#d62728", "svt-av1": "#9
 
 
 def style(curve):
-    m = re.match(r"ibrac-(\w+) a(\d+)( s\d+)?", curve)
+    m = re.match(r"ibrac-(\w+) ([ac])(\d+)( s\d+)?", curve)
     if m:
-        dash = 5 if m.group(3) else 2 if m.group(2) == "6" else 3
-        return COLOURS.get(m.group(1), "#000000"), dash, 7, "%s on IBRAC frames, max-angle %s%s" % (
-            m.group(1), m.group(2),
-            ", preview depth every %s deg" % m.group(3)[2:] if m.group(3) else "")
+        dash = 5 if m.group(4) else 6 if m.group(2) == "c" else 2 if m.group(3) == "6" else 3
+        return COLOURS.get(m.group(1), "#000000"), dash, 7, "%s on IBRAC frames, max-angle %s%s%s" % (
+            m.group(1), m.group(3), ", references centered" if m.group(2) == "c" else "",
+            ", preview depth every %s deg" % m.group(4)[2:] if m.group(4) else "")
     m = re.match(r"ibrac a(\d+)", curve)
     if m:
         return "#000000", 1 if m.group(1) == "6" else 4, 5, "IBRAC stream today, max-angle " + \

@@ -11,7 +11,7 @@
 #
 # Usage: bench/rd/run.sh [--build DIR] [--scenes brainsmall,volume,mesh,bunny,dragon]
 #          [--paths orbit,zoom] [--frames 120] [--size 512x512] [--crf63 LIST] [--crf51 LIST]
-#          [--qscale LIST] [--max-angles 6,20] [--stream-angles 6,12,20] [--tolerances LIST]
+#          [--qscale LIST] [--max-angles c4,6,20] [--stream-angles 6,12,20] [--tolerances LIST]
 #          [--transports av1,vp9,h264]
 #          [--curves LIST] [--out DIR] [--figures DIR] [--cache DIR] [--ibrac BIN] [--merge] [--report-only]
 # Defaults: everything, 120 frames, 512x512, OUT=bench/results, FIGURES=docs/figures; the

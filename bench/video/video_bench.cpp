@@ -230,12 +230,17 @@ std::vector<std::unique_ptr<VideoCodec>> make_rd_codecs(const RdOptions& o) {
   std::vector<std::unique_ptr<VideoCodec>> out;
   auto crfs_of = [&](const std::string& codec) { return codec == "h264" ? o.crf51 : o.crf63; };
   // A video transport on IBRAC's frames: one curve per transport and reference policy.
-  // A policy is "A" (--max-angle A) or "A/S" (and --preview-spacing S).
+  // A policy is "A" (--max-angle A, references behind the frames they serve, as `serve`
+  // places them), "cA" (--reference-placement centered: every frame within A degrees of its
+  // reference on either side), either with "/S" (and --preview-spacing S).
   auto transport = [&](const std::string& t, const std::string& policy) {
     const size_t slash = policy.find('/');
-    const std::string a = policy.substr(0, slash);
-    std::string curve = "ibrac-" + t + " a" + a;
-    std::vector<std::string> args = {"--transport", t, "--max-angle", a};
+    const bool centered = !policy.empty() && policy[0] == 'c';
+    const std::string a = policy.substr(centered ? 1 : 0, slash - (centered ? 1 : 0));
+    std::string curve = "ibrac-" + t + (centered ? " c" : " a") + a;
+    std::vector<std::string> args = {"--transport",           t,
+                                     "--max-angle",           a,
+                                     "--reference-placement", centered ? "centered" : "behind"};
     if (slash != std::string::npos) {
       curve += " s" + policy.substr(slash + 1);
       args.insert(args.end(), {"--preview-spacing", policy.substr(slash + 1)});
@@ -325,7 +330,7 @@ int main(int argc, char** argv) {
                  "Write this frame of the source and of every codec as PNG");
   app.add_option("--dump-dir", dump_dir,
                  "Folder for --dump-frame's PNGs (default: the current one)");
-  std::string truth_dir, set = "classic", ibrac_binary, transports, angles = "6,20";
+  std::string truth_dir, set = "classic", ibrac_binary, transports, angles = "c4,6,20";
   std::string stream_angles = "6,12,20", tolerances = "0.02,0.05,0.3", crf63 = "20,28,36,44,52",
               crf51 = "16,22,28,34,40", qscale = "2,4,7,12,20";
   app.add_option("--truth-dir", truth_dir,
@@ -338,7 +343,8 @@ int main(int argc, char** argv) {
   app.add_option("--transports", transports,
                  "rd: video transports of ibrac encode to run on IBRAC's frames (av1,vp9,h264)");
   app.add_option("--max-angles", angles,
-                 "rd: reference policies of the transports: A (--max-angle A) or A/S (and "
+                 "rd: reference policies of the transports: A (--max-angle A), cA (and "
+                 "--reference-placement centered), either with /S (and "
                  "--preview-spacing S)")
       ->capture_default_str();
   app.add_option("--stream-angles", stream_angles,

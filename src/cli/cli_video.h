@@ -26,10 +26,14 @@ struct VideoEncodeCli {
   double preview_spacing = kDefaultPreviewSpacing;
   int preview_scale = kDefaultPreviewScale;
   int preview_drop_bits = -1;  // -1: depth_bits - kDefaultPreviewKeptBits
+  // behind: a new reference at the frame that needs one (as the .ibrac stream, and as `serve`
+  // must, not knowing the camera's future); centered: each reference at the middle of the frames
+  // it serves, rendered before them (references_ahead.h).
+  std::string reference_placement = "centered";
 };
 
 // --transport, --crf, --max-bitrate, --video-out, --preview-spacing, --preview-scale,
-// --preview-drop-bits.
+// --preview-drop-bits, --reference-placement.
 void add_video_encode_options(CLI::App* app, VideoEncodeCli* cli);
 // Everything about the video options that needs no data (a bad command line, exit code 2): the
 // video options given with --transport ibrac, a --crf outside the codec's scale, a size the

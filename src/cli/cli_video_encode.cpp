@@ -15,6 +15,7 @@
 #include "cli/cli_scene_options.h"
 #include "cli/cli_stats.h"
 #include "cli/cli_video.h"
+#include "encoder/references_ahead.h"
 #include "encoder/video_stream_encoder.h"
 #include "imageio/png.h"
 #include "imageio/psnr.h"
@@ -101,13 +102,23 @@ void add_video_encode_options(CLI::App* app, VideoEncodeCli* cli) {
       ->type_name("K")
       ->check(CLI::Range(0, 8))
       ->group(group);
+  app->add_option(
+         "--reference-placement", cli->reference_placement,
+         wrap_help("Where IBRAC's references lie on the path: 'centered' renders each reference "
+                   "for the middle of the frames it serves, before them, so that every frame "
+                   "is within --max-angle of its reference on either side (about half the "
+                   "references of 'behind', docs/results.md); 'behind' takes one at the frame "
+                   "that needs it, as the .ibrac stream and `serve` do."))
+      ->capture_default_str()
+      ->check(CLI::IsMember({"centered", "behind"}))
+      ->group(group);
 }
 
 Status check_video_encode_options(const CLI::App& app, const VideoEncodeCli& cli, int width,
                                   int height, int depth_bits) {
   if (cli.transport == "ibrac") {
     for (const char* name : {"--crf", "--max-bitrate", "--video-out", "--preview-spacing",
-                             "--preview-scale", "--preview-drop-bits"})
+                             "--preview-scale", "--preview-drop-bits", "--reference-placement"})
       if (app.count(name) > 0)
         return invalid_argument(std::string(name) +
                                 " needs a video transport (--transport av1, vp9 or h264)");
@@ -165,12 +176,28 @@ Status run_encode_video(const EncodeJob& job, const VideoEncodeCli& cli) {
   out.write(reinterpret_cast<const char*>(header.data()),
             static_cast<std::streamsize>(header.size()));
 
+  std::vector<PlacedReference> placed;
+  if (cli.reference_placement == "centered")
+    placed = place_references_centered(job.cameras, stream_bounds(job.renderer->bounds()).center(),
+                                       job.ibrac.max_angle);
+  size_t next_placed = 0;
+
   const bool tty = isatty(fileno(stderr));
   std::vector<double> psnrs, fractions, enc_ms, dec_ms;
   size_t total_bytes = header.size(), depth_bytes = 0, keys = 0, depths = 0, i_frames = 0;
   for (size_t f = 0; f < job.cameras.size(); ++f) {
     std::optional<StatusOr<VideoStreamFrame>> encoded;
-    job.arena->execute([&] { encoded.emplace(encoder->encode(job.cameras[f])); });
+    job.arena->execute([&] {
+      if (next_placed < placed.size() && placed[next_placed].first_frame == f) {
+        const size_t r = placed[next_placed++].reference_frame;
+        const Status s = encoder->place_reference(job.cameras[r], static_cast<uint32_t>(r));
+        if (!s.ok()) {
+          encoded.emplace(s);
+          return;
+        }
+      }
+      encoded.emplace(encoder->encode(job.cameras[f]));
+    });
     IBRAC_ASSIGN_OR_RETURN(VideoStreamFrame frame, std::move(*encoded));
     for (const auto& r : frame.records) {
       out.write(reinterpret_cast<const char*>(r.data()), static_cast<std::streamsize>(r.size()));

@@ -141,6 +141,14 @@ StatusOr<EncodedFrame> Encoder::encode_rest(const Camera& camera, const std::ato
   return encode_intra(camera, cancel);
 }
 
+Status Encoder::take_reference(const Camera& camera, uint32_t frame_number) {
+  if (camera.width != header_.width || camera.height != header_.height)
+    return invalid_argument("camera size does not match the stream");
+  reference_ = render_reference(*renderer_, camera, walk_params_of(header_), frame_number);
+  frames_since_intra_ = 0;
+  return Status::Ok();
+}
+
 StatusOr<EncodedFrame> Encoder::encode_intra(const Camera& camera,
                                              const std::atomic<bool>* cancel) {
   const auto start = Clock::now();

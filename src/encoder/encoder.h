@@ -104,6 +104,12 @@ class Encoder {
   // leaving the encoder as it was, once `cancel` becomes true during its render.
   StatusOr<EncodedFrame> encode_rest(const Camera& camera, const std::atomic<bool>* cancel);
 
+  // The video transports only (video_stream_encoder.h, "references placed ahead"): renders
+  // R_M's full frame for `camera` and makes it the reference the next P-frames are predicted
+  // from, without coding it (a .ibrac stream could not name such a reference; a video stream
+  // never carries references). `frame_number` names the frame that shows this camera.
+  Status take_reference(const Camera& camera, uint32_t frame_number);
+
   // For the raw-residual baselines of the benchmark: the possible-hit colors of the last
   // P-frame, RGB8 in scan order, which is what the paper compressed with gzip.
   const std::vector<uint8_t>& last_raw_residual() const { return last_raw_residual_; }

@@ -94,19 +94,48 @@ std::string VideoStreamEncoder::codec_string() const {
   return video::webcodecs_codec_string(config_.video.codec, header_.width, header_.height);
 }
 
+Status VideoStreamEncoder::place_reference(const Camera& camera, uint32_t frame_number) {
+  const auto start = Clock::now();
+  IBRAC_RETURN_IF_ERROR(ibrac_->take_reference(camera, frame_number));
+  placed_frame_ = frame_number;
+  placed_rm_ms_ = ms_since(start);
+  return Status::Ok();
+}
+
+StatusOr<EncodedFrame> VideoStreamEncoder::build_frame(const Camera& camera) {
+  const std::optional<Reference>& ref = ibrac_->reference();
+  const bool shows_placed = placed_frame_ && *placed_frame_ == next_frame_;
+  if (placed_frame_ && *placed_frame_ <= next_frame_) placed_frame_.reset();
+  if (!shows_placed || !ref || !(ref->camera == camera)) return ibrac_->encode(camera);
+  // The frame a placed reference was rendered for: R_M's render is the frame, counted here
+  // as a reference like an I-frame of the .ibrac stream.
+  EncodedFrame built;
+  built.stats.type = FrameType::kIntra;
+  built.stats.residual_fraction = 1.0;
+  built.stats.residual_pixels = static_cast<uint32_t>(ref->color.pixels.size() / 3);
+  built.stats.rm_ms = built.stats.encode_ms = placed_rm_ms_;
+  built.derived = ref->color;
+  return built;
+}
+
 StatusOr<VideoStreamFrame> VideoStreamEncoder::encode(const Camera& camera, bool key_frame) {
-  IBRAC_ASSIGN_OR_RETURN(EncodedFrame built, ibrac_->encode(camera));
+  IBRAC_ASSIGN_OR_RETURN(EncodedFrame built, build_frame(camera));
   VideoStreamFrame out;
   out.stats = built.stats;
   out.stats.frame = next_frame_;
   // R_M ray-cast the whole frame for a new reference, else the possible hits only.
   out.rendered_fraction = built.stats.residual_fraction;
 
-  // A new IBRAC reference: its depth goes to the client only when the client's preview
-  // reference is far from it, so depth costs few bytes (docs/video-stream.md 4.2).
+  // A new IBRAC reference, at the frame that shows its camera (a placed reference is rendered
+  // earlier): its depth goes to the client only when the client's preview reference is far
+  // from it, so depth costs few bytes (docs/video-stream.md 4.2). The client pairs the depth
+  // with this frame's decoded picture.
   const std::optional<Reference>& ref = ibrac_->reference();
-  if (ref && (!last_reference_ || *last_reference_ != ref->frame_number)) {
-    last_reference_ = ref->frame_number;
+  const bool new_reference =
+      ref && (!last_reference_ || last_reference_->first != ref->frame_number ||
+              !(last_reference_->second == ref->camera));
+  if (new_reference && ref->camera == camera) {
+    last_reference_ = std::make_pair(ref->frame_number, ref->camera);
     const double away = preview_camera_ ? view_change_degrees(*preview_camera_, ref->camera,
                                                               ibrac_->header().bounds.center())
                                         : 1e9;

@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <memory>
 #include <optional>
+#include <utility>
 #include <vector>
 
 #include "base/camera.h"
@@ -82,6 +83,12 @@ class VideoStreamEncoder {
   // The next frame for `camera` (the stream's width and height); `key_frame` forces a video
   // key frame now (as does a pending request_key_frame()).
   StatusOr<VideoStreamFrame> encode(const Camera& camera, bool key_frame = false);
+  // References placed ahead (the CLI's --reference-placement centered, for a known camera
+  // path): renders now the IBRAC reference for `camera`, the camera of the later frame
+  // `frame_number`; the frames before that one are predicted from it (R_I warps backwards as
+  // well as forwards), and that frame itself shows the reference as it is. Only the server sees
+  // references in a video stream, so their order is free; the packets stay in display order.
+  Status place_reference(const Camera& camera, uint32_t frame_number);
   // At rest: R_M's full render as an `exact` record (lossless). The video encoder, the video
   // decoder and IBRAC's reference are untouched; it becomes the client's preview reference.
   // Gives up with StatusCode::kCancelled, changing nothing, once `cancel` becomes true.
@@ -92,6 +99,9 @@ class VideoStreamEncoder {
 
  private:
   VideoStreamEncoder() = default;
+  // The frame IBRAC builds for `camera`: R_I and R_M as the Encoder decides, or the placed
+  // reference itself on the frame it was placed for.
+  StatusOr<EncodedFrame> build_frame(const Camera& camera);
 
   std::shared_ptr<const ModelRenderer> renderer_;
   VideoStreamConfig config_;
@@ -99,8 +109,11 @@ class VideoStreamEncoder {
   std::unique_ptr<Encoder> ibrac_;
   std::unique_ptr<video::VideoEncoder> video_encoder_;
   std::unique_ptr<video::VideoDecoder> video_decoder_;
-  std::optional<Camera> preview_camera_;    // the camera of the client's preview reference
-  std::optional<uint32_t> last_reference_;  // IBRAC reference whose depth was considered
+  std::optional<Camera> preview_camera_;  // the camera of the client's preview reference
+  // The IBRAC reference whose depth was last considered (frame number and camera).
+  std::optional<std::pair<uint32_t, Camera>> last_reference_;
+  std::optional<uint32_t> placed_frame_;  // the frame a placed reference shows (not yet shown)
+  double placed_rm_ms_ = 0;
   uint32_t next_frame_ = 0;
   bool key_requested_ = false;
 };
