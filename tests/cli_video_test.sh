@@ -62,7 +62,7 @@ check "--preview-scale 8: the same video frames" cmp -s "$tmp/s8.enc" "$tmp/av1.
 check "--preview-scale 8: decodes" test $? -eq 0
 "$ibrac" encode "${common[@]}" --transport av1 --preview-scale 3 -o "$tmp/x.ibrv" > /dev/null 2>&1
 check "--preview-scale 3: exit 2" test $? -eq 2
-"$ibrac" encode "${common[@]}" --transport av1 --preview-drop-bits 0 -o "$tmp/k0.ibrv" \
+"$ibrac" encode "${common[@]}" --transport av1 --reference-placement behind --preview-drop-bits 0 -o "$tmp/k0.ibrv" \
   --stats "$tmp/k0.stats" > /dev/null 2>&1
 check "--preview-drop-bits 0: more depth bytes than the default 4" \
   test "$(depth_of "$tmp/k0.stats")" -gt "$(depth_of "$tmp/av1.stats")"
