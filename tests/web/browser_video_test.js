@@ -70,6 +70,11 @@ h.run('web_browser_video_' + codec, 140000, async () => {
     await page.evaluate(() => window.ibrac.settled());
     const dragged = await page.evaluate(() => window.ibrac.state());
     assert.ok(dragged.previews > 0, 'previews were drawn while dragging');
+    // The panel's Residual row is the last frame's rendered fraction (a delta packet may carry
+    // a full IBRAC render or a few pixels).
+    const row = await page.evaluate(() => ({ text: window.ibrac.state().residualText,
+                                             last: window.ibrac.log[window.ibrac.log.length - 1] }));
+    assert.strictEqual(row.text, row.last.rendered >= 1 ? 'full frame' : (100 * row.last.rendered).toFixed(2) + ' %');
     let log = await page.evaluate(() => window.ibrac.log);
     const video = log.filter((f) => f.kind === 'video');
     assert.ok(video.length >= 5, 'video frames decoded: ' + video.length);
