@@ -82,17 +82,19 @@ PY
 check "video stream version 1: exit 1, one line saying unsupported version" \
   bash -c "test $? -eq 1 && test \$(wc -l < '$tmp/v1.err') -eq 1 && grep -q 'version 1 at byte 4; this decoder reads version 2' '$tmp/v1.err'"
 
-# References centered (the default): 6 frames 2 degrees apart, at most 6 degrees from their
-# reference, so frame 3's reference serves them all; it is rendered first, frames 0-2 are
-# predicted from ahead of them, and its depth goes out with frame 3's picture.
+# References centered (the default, with --max-angle 4): 6 frames 2 degrees apart, at most 4
+# degrees from their reference, so frame 2's reference serves frames 0-4 and frame 5 has its
+# own; frame 2's is rendered first, frames 0-1 are predicted from ahead of them, and its depth
+# goes out with frame 2's picture.
 "$ibrac" encode "${common[@]}" --transport vp9 -o "$tmp/c.ibrv" --stats "$tmp/c.stats" \
   --hashes "$tmp/c.enc" > /dev/null 2>&1
 check "centered: encode exits 0" test $? -eq 0
-check "centered: frame 0 is predicted (from frame 3's reference) and a video key frame" \
+check "centered: frame 0 is predicted (from frame 2's reference) and a video key frame" \
   grep -q '"frame":0,"type":"P".*"key":true' "$tmp/c.stats"
-check "centered: frame 3 shows the reference, ray-cast whole, with its depth" \
-  grep -q '"frame":3,"type":"I".*"rendered_fraction":1.000000.*"preview_depth":true' "$tmp/c.stats"
-check "centered: one reference for the 6 frames" test "$(grep -c '"type":"I"' "$tmp/c.stats")" -eq 1
+check "centered: frame 2 shows the reference, ray-cast whole, with its depth" \
+  grep -q '"frame":2,"type":"I".*"rendered_fraction":1.000000.*"preview_depth":true' "$tmp/c.stats"
+check "centered: references at frames 2 and 5 only" \
+  test "$(grep '"type":"I"' "$tmp/c.stats" | grep -o '"frame":[0-9]*' | tr '\n' ' ')" = '"frame":2 "frame":5 '
 "$ibrac" decode "$tmp/c.ibrv" -o "$tmp/c.frames" --hashes "$tmp/c.dec" > /dev/null 2>&1
 check "centered: decoder hashes equal encoder hashes" cmp -s "$tmp/c.enc" "$tmp/c.dec"
 "$ibrac" encode "${common[@]}" --reference-placement centered -o "$tmp/x.ibrac" > /dev/null 2>&1

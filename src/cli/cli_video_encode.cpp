@@ -108,7 +108,8 @@ void add_video_encode_options(CLI::App* app, VideoEncodeCli* cli) {
                    "for the middle of the frames it serves, before them, so that every frame "
                    "is within --max-angle of its reference on either side (about half the "
                    "references of 'behind', docs/results.md); 'behind' takes one at the frame "
-                   "that needs it, as the .ibrac stream and `serve` do."))
+                   "that needs it, as the .ibrac stream and `serve` do. Centered references "
+                   "make --max-angle default to 4."))
       ->capture_default_str()
       ->check(CLI::IsMember({"centered", "behind"}))
       ->group(group);

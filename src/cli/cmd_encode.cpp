@@ -19,6 +19,7 @@
 #include "cli/cli_video.h"
 #include "cli/command.h"
 #include "encoder/encoder.h"
+#include "encoder/references_ahead.h"
 #include "imageio/png.h"
 #include "imageio/psnr.h"
 #include "render/shared_arena.h"
@@ -220,6 +221,9 @@ const bool registered = register_command(
                                               cli->codec.depth_bits);
          }
          if (!usage.ok()) return report(usage, kExitUsage);
+         if (cli->video.transport != "ibrac" && cli->video.reference_placement == "centered" &&
+             sub->count("--max-angle") == 0)
+           cli->codec.max_angle = kCenteredMaxAngle;
          return report(run_encode(*cli), kExitFailure);
        };
      }});
