@@ -18,8 +18,9 @@ namespace ibrac {
 // --max-angle of `encode` with centered references when none is given. Measured on
 // brainsmall.den, orbit, 120 frames, AV1 (docs/results.md, "references placed ahead"): at 4
 // degrees on either side R_M ray-casts 20.9% of the pixels and the frames are 1 dB better than
-// with references 6 degrees behind (26.1%), for a BD-rate of +27% against SVT-AV1 on the full
-// renders instead of +35%; 6 degrees centered ray-casts 16% at 0.3 dB below 6 behind.
+// with references 6 degrees behind (26.1%), for a BD-rate of +10% against SVT-AV1 on the full
+// renders (the video alone) instead of +35%; 6 degrees centered ray-casts 16% at 0.3 dB below
+// 6 behind.
 inline constexpr double kCenteredMaxAngle = 4.0;
 
 struct PlacedReference {
