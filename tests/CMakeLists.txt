@@ -24,8 +24,11 @@ add_test(NAME conformance_vectors
 
 # The video stream's conformance vectors (tests/vectors/README.md, docs/video-stream.md).
 add_test(NAME conformance_video_vectors
-  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/vectors/check_video_vectors.sh $<TARGET_FILE:ibrac>
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/vectors/check_vectors.sh --video $<TARGET_FILE:ibrac>
           ${CMAKE_CURRENT_SOURCE_DIR}/vectors)
+# check_vectors.sh fails on an edited expectation of either format.
+add_test(NAME conformance_vectors_selftest
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/vectors/check_vectors_selftest.sh $<TARGET_FILE:ibrac>)
 
 # `ibrac encode --transport av1|vp9|h264`, `decode`, `info` of video streams (issue 8).
 add_test(NAME cli_video COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_video_test.sh $<TARGET_FILE:ibrac>)

@@ -11,7 +11,13 @@ lays them out; it checks no checksum (ibrac decode does)."""
 import sys
 
 
+# Bytes between a record's payload_size field and its payload, by kind (section 3): the camera
+# of `exact` and `preview depth` records, and the scale and dropped_bits of the latter.
+KINDS = {3: ('video', 0), 1: ('exact', 104), 4: ('depth', 106)}
+
+
 def leb(b, p):
+    """The LEB128 value at b[p] and the offset after it (section 3.1, not validated)."""
     v, s = 0, 0
     while True:
         v |= (b[p] & 0x7F) << s
@@ -21,22 +27,36 @@ def leb(b, p):
             return v, p
 
 
-def parts(b):
+def records(b):
+    """The records of a version 2 stream, in order: dicts with the record's offset `pos`, its
+    `kind` (1, 3 or 4), `frame`, `size` (payload_size), the offset `size_at` and byte count
+    `size_len` of its payload_size field, the offset `payload` of its payload and `end` (the
+    offset after its CRC). Also used by tests/vectors/make_vectors.sh and tests/cli_video_test.sh
+    to damage streams at a chosen field."""
     assert b[:4] == b'IBRV' and int.from_bytes(b[4:6], 'little') == 2, 'not a version 2 video stream'
-    out = {'framing': 80, 'depth': 0, 'video': 0, 'exact': 0, 'frames': 0, 'depth_records': 0}
-    pos = 80
+    pos, out = 80, []
     while pos < len(b):
         kind = b[pos]
-        _, p = leb(b, pos + 2)
-        size, p = leb(b, p)
-        fields = {3: 0, 1: 104, 4: 106}[kind]
-        out['framing'] += p - pos + fields + 4
-        name = {3: 'video', 1: 'exact', 4: 'depth'}[kind]
-        out[name] += size
-        out['frames'] += kind != 4
-        out['depth_records'] += kind == 4
-        pos = p + fields + size + 4
-    assert pos == len(b), 'the records do not tile the file'
+        frame, size_at = leb(b, pos + 2)
+        size, p = leb(b, size_at)
+        payload = p + KINDS[kind][1]
+        out.append(dict(pos=pos, kind=kind, frame=frame, size=size, size_at=size_at,
+                        size_len=p - size_at, payload=payload, end=payload + size + 4))
+        pos = payload + size + 4
+    return out
+
+
+def parts(b):
+    out = {'framing': 80, 'depth': 0, 'video': 0, 'exact': 0, 'frames': 0, 'depth_records': 0}
+    end = 80
+    for r in records(b):
+        name = KINDS[r['kind']][0]
+        out['framing'] += r['end'] - r['pos'] - r['size']
+        out[name] += r['size']
+        out['frames'] += r['kind'] != 4
+        out['depth_records'] += r['kind'] == 4
+        end = r['end']
+    assert end == len(b), 'the records do not tile the file'
     return out
 
 
