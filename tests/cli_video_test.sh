@@ -5,6 +5,7 @@
 # byte for byte the default stream, and damage and misuse give one line and the right exit code.
 set -u
 ibrac="$1"
+here="$(dirname "$(realpath "$0")")"
 tmp="$(mktemp -d)"
 trap 'rm -rf "$tmp"' EXIT
 failures=0
@@ -41,7 +42,7 @@ for t in av1 vp9 h264; do
   "$ibrac" info "$tmp/$t.ibrv" > "$tmp/$t.info" 2>&1
   check "$t: info names the codec" grep -q "ibrac video stream version 2, 64x48, codec $t" "$tmp/$t.info"
   check "$t: info lists 6 video records and the first reference's depth" \
-    bash -c "test \$(grep -cE '^ +[0-9]+ video .* -( |$)' '$tmp/$t.info') -eq 6 && grep -qE '^ +0 preview depth .*\[1/2, 4 bits dropped\]' '$tmp/$t.info'"
+    bash -c "test \$(grep -cE '^ +[0-9]+ video .* -( |$)' '$tmp/$t.info') -eq 6 && grep -qE '^ +0 preview depth .*\[1/8, 4 bits dropped\]' '$tmp/$t.info'"
   frames=$(ffprobe -v error -count_frames -select_streams v:0 -show_entries stream=nb_read_frames -of csv=p=0 "$tmp/$t.$out")
   check "$t: ffprobe reads all 6 frames of --video-out .$out" test "$frames" = "6"
   space=$(ffprobe -v error -select_streams v:0 -show_entries stream=color_space,color_range -of csv=p=0 "$tmp/$t.$out")
@@ -49,6 +50,8 @@ for t in av1 vp9 h264; do
 done
 
 # --preview-scale: the record says it, the depth costs less, the video is the same.
+"$ibrac" encode "${common[@]}" --transport av1 --crf 30 --reference-placement behind --preview-scale 2 -o "$tmp/s2.ibrv" \
+  --hashes "$tmp/s2.enc" --stats "$tmp/s2.stats" > /dev/null 2>&1
 "$ibrac" encode "${common[@]}" --transport av1 --crf 30 --reference-placement behind --preview-scale 8 -o "$tmp/s8.ibrv" \
   --hashes "$tmp/s8.enc" --stats "$tmp/s8.stats" > /dev/null 2>&1
 "$ibrac" encode "${common[@]}" --transport av1 --crf 30 --reference-placement behind --preview-scale 1 -o "$tmp/s1.ibrv" \
@@ -58,6 +61,8 @@ check "--preview-scale 8: info shows the scale" grep -qE '^ +0 preview depth .*\
 depth_of() { grep -o '"preview_depth_bytes":[0-9]*' "$1" | head -1 | cut -d: -f2; }
 check "--preview-scale 8: less depth than 1" test "$(depth_of "$tmp/s8.stats")" -lt "$(depth_of "$tmp/s1.stats")"
 check "--preview-scale 8: the same video frames" cmp -s "$tmp/s8.enc" "$tmp/av1.enc"
+check "--preview-scale 8 is the default" cmp -s "$tmp/s8.ibrv" "$tmp/av1.ibrv"
+check "--preview-scale 2: more depth than the default 8" test "$(depth_of "$tmp/s2.stats")" -gt "$(depth_of "$tmp/av1.stats")"
 "$ibrac" decode "$tmp/s8.ibrv" -o "$tmp/s8.frames" > /dev/null 2>&1
 check "--preview-scale 8: decodes" test $? -eq 0
 "$ibrac" encode "${common[@]}" --transport av1 --preview-scale 3 -o "$tmp/x.ibrv" > /dev/null 2>&1
@@ -69,6 +74,27 @@ check "--preview-drop-bits 0: more depth bytes than the default 4" \
 "$ibrac" encode "${common[@]}" --transport av1 --depth-bits 10 --preview-drop-bits 3 -o "$tmp/x.ibrv" > /dev/null 2> "$tmp/k3.err"
 check "--preview-drop-bits beyond --depth-bits - 8: exit 2, one line" \
   bash -c "test $? -eq 2 && test \$(wc -l < '$tmp/k3.err') -eq 1"
+
+# --preview-spacing (default 20 degrees): references behind, every 2nd frame at --max-angle 4
+# and 3 degrees a frame; a new reference's depth goes out only when the last one sent is more
+# than the spacing away, so with the default the frames carrying depth are more than 20
+# degrees (6 frames) apart, and with --preview-spacing 0 every reference carries its depth.
+sp=(--scene builtin:volume --quality fast --size 64x48 --path orbit --frames 16 --step 3
+    --transport av1 --crf 40 --reference-placement behind --max-angle 4)
+"$ibrac" encode "${sp[@]}" -o "$tmp/sp.ibrv" --stats "$tmp/sp.stats" > /dev/null 2>&1
+"$ibrac" encode "${sp[@]}" --preview-spacing 0 -o "$tmp/sp0.ibrv" --stats "$tmp/sp0.stats" > /dev/null 2>&1
+depth_frames() { grep '"preview_depth":true' "$1" | grep -o '"frame":[0-9]*' | cut -d: -f2 | tr '\n' ' '; }
+ref_frames() { grep '"type":"I"' "$1" | grep -o '"frame":[0-9]*' | cut -d: -f2 | tr '\n' ' '; }
+check "--preview-spacing 0: every reference carries its depth" \
+  bash -c "test '$(depth_frames "$tmp/sp0.stats")' = '$(ref_frames "$tmp/sp0.stats")' && test $(ref_frames "$tmp/sp0.stats" | wc -w) -ge 5"
+check "--preview-spacing default 20: depth only on references more than 20 degrees from the last" \
+  python3 -c "
+f = [int(x) for x in '$(depth_frames "$tmp/sp.stats")'.split()]
+r = [int(x) for x in '$(ref_frames "$tmp/sp.stats")'.split()]
+want, last = [], None
+for x in r:
+    if last is None or 3 * (x - last) > 20: want.append(x); last = x
+assert f == want and len(f) >= 2, (f, want)"
 
 # Version 1 of the video stream is refused as unsupported.
 python3 - "$tmp/av1.ibrv" "$tmp/v1.ibrv" <<'PY'
@@ -101,25 +127,11 @@ check "centered: decoder hashes equal encoder hashes" cmp -s "$tmp/c.enc" "$tmp/
 check "--reference-placement without a video transport: exit 2" test $? -eq 2
 
 # A damaged video packet: reported, the frames after it wait for a key frame, exit 1.
-python3 - "$tmp/av1.ibrv" "$tmp/damaged.ibrv" <<'PY'
+PYTHONPATH="$here/../bench/video" python3 - "$tmp/av1.ibrv" "$tmp/damaged.ibrv" <<'PY'
 import sys
+from ibrv_parts import records
 b = bytearray(open(sys.argv[1], 'rb').read())
-def leb(p):
-    v, s = 0, 0
-    while True:
-        v |= (b[p] & 0x7F) << s
-        s += 7
-        p += 1
-        if not b[p - 1] & 0x80: return v, p
-pos, recs = 80, []
-while pos < len(b):
-    kind = b[pos]
-    _, p = leb(pos + 2)
-    size, p = leb(p)
-    extra = 0 if kind == 3 else 104 + (2 if kind == 4 else 0)
-    recs.append((pos, kind, p + extra))
-    pos = p + extra + size + 4
-video = [payload for p, t, payload in recs if t == 3]
+video = [r['payload'] for r in records(b) if r['kind'] == 3]
 b[video[2] + 10] ^= 0x40
 open(sys.argv[2], 'wb').write(b)
 PY

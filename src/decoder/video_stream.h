@@ -40,9 +40,13 @@ inline constexpr int kMaxLeb128Bytes = 5;
 
 // Section 4.2: how a `preview depth` record's codes were reduced. `scale` s: one code per s x s
 // block (ceil(w/s) x ceil(h/s) codes); `dropped_bits` k: the low bits of each code left out.
-// The encoders' default scale (`--preview-scale`), picked by measurement: docs/results.md,
-// "Preview depth: scale".
-inline constexpr int kDefaultPreviewScale = 2;
+// The encoders' default scale (`--preview-scale`), picked by measurement with the default
+// spacing (kDefaultPreviewSpacing): docs/results.md, "Preview depth: what a drag needs". A
+// preview's quality falls faster with its distance from the reference (about 1.5 dB a degree
+// up to 6 degrees) than with its scale (scale 8 is 2.3-2.6 dB below scale 2 from 2 to 30
+// degrees), so frequent coarse depth gives a drag a better preview per byte than rare fine
+// depth; scale 8 costs 409 bytes a record on brainsmall at 512x512, scale 2 2348.
+inline constexpr int kDefaultPreviewScale = 8;
 // The encoders' default number of depth bits a preview depth record keeps (dropped_bits =
 // depth_bits - this, `--preview-drop-bits`): 8 bits of inverse depth over the scene's range cost
 // the preview nothing measurable (docs/results.md, "Preview depth").

@@ -26,13 +26,12 @@
 namespace ibrac {
 
 // Degrees (view_change_degrees) between the client's preview reference and a new IBRAC
-// reference beyond which the new reference's depth is sent. Measured on brainsmall
-// (docs/results.md, "The video transports, native"): a depth record at the default scale costs
-// about 2.3 kB (0.07 bits per pixel of one frame); 15 degrees spend 28% of an AV1 stream on
-// depth, 30 degrees 16%; up to 30 degrees from its reference R_I leaves at most 10% of the
-// pixels unpredicted, below the 15% at which the encoder itself gives up on a reference
-// (--max-residual).
-inline constexpr double kDefaultPreviewSpacing = 30.0;
+// reference beyond which the new reference's depth is sent. Measured on brainsmall orbit
+// (docs/results.md, "Preview depth: what a drag needs"): with the default scale 8 a record
+// costs about 400 bytes; 20 degrees keep the depth at 2-14% of the whole AV1 stream
+// (whole-stream BD-rate +24.8% against SVT-AV1 on the full renders) and a drag's preview
+// 1.1 dB below scale 2 every 30 degrees (the former defaults), for a quarter of the bytes.
+inline constexpr double kDefaultPreviewSpacing = 20.0;
 
 struct VideoStreamConfig {
   EncoderConfig ibrac;
