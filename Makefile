@@ -21,9 +21,10 @@ build: setup
 run: build
 	@$(IBRAC) serve
 
-# The regular suite; with SANITIZE=1 then the sanitizer pass. Issue 11 makes SANITIZE=1 the
-# default once the whole pass has run clean (docs/security.md section 5 says how far it is).
-SANITIZE ?= 0
+# The regular suite, then the sanitizer pass (docs/security.md section 5: it ran clean on every
+# measured run, and it roughly doubles the time of `make test`). `make test SANITIZE=0` skips it
+# while iterating.
+SANITIZE ?= 1
 test: build
 	@ctest --test-dir $(BUILD) --output-on-failure -j$(JOBS) --timeout 600
 ifneq ($(SANITIZE),0)

@@ -6,9 +6,9 @@
 #include <cstdlib>
 #include <nlohmann/json.hpp>
 #include <numbers>
-#include <sstream>
 
 #include "base/check.h"
+#include "base/text.h"
 #include "fileio/file_reader.h"
 
 namespace ibrac {
@@ -26,11 +26,10 @@ constexpr double kMaxEyeDistance = 1e12;
 // Key-frame files larger than this are refused before reading.
 constexpr uint64_t kMaxKeyframeFileBytes = uint64_t{16} << 20;
 
+// A number in an error message: ten significant digits tell 179.00001 from 179, and a
+// user's 0.1 reads back as 0.1 (17 digits printed it as 0.10000000000000001).
 std::string num(double v) {
-  std::ostringstream s;
-  s.precision(17);
-  s << v;
-  return s.str();
+  return number_text(v, 10);
 }
 
 double focal_for_fov(double fov_degrees, int height) {
