@@ -40,6 +40,8 @@
     quality: null,        // video transports: {max} of the CRF slider
     camera: null,         // the drawn frame's camera as the command line takes it
     copied: null,         // the text the copy button put on the clipboard
+    tf: null,             // volume scenes: {scene, original (the stream's first function), presets}
+    tfPending: null,      // a transfer_function message due on the next animation frame
   };
 
   // ---- drawing -------------------------------------------------------------------------
@@ -267,6 +269,7 @@
   }
   $('scene-select').addEventListener('change', () => {
     if (!st.session) return;
+    st.tfPending = null;  // edits of the old scene's function
     st.awaitStreamId = st.session.sendScene($('scene-select').value);
     st.lastSentId = st.awaitStreamId;
   });
@@ -275,6 +278,93 @@
   function resetView() {
     if (st.stream) setView(Orbit.copyView(st.stream.default_view));
   }
+
+  // ---- the transfer-function card (volume scenes) ----------------------------------------
+
+  const tfEditor = new IbracTfEditor.Editor($('tf-canvas'), (message) => { st.tfPending = message; });
+  const fmtValue = (v) => v.toFixed(3);
+
+  function showWindow() {
+    const s = tfEditor.state;
+    $('tf-window').textContent = fmtValue(s.lo) + ' – ' + fmtValue(s.hi);
+    $('tf-lo').value = Math.round(1000 * s.lo);
+    $('tf-hi').value = Math.round(1000 * s.hi);
+    $('tf-gradient').checked = !!s.gradient;
+  }
+
+  // A stream of a volume scene: a new scene shows its function; a stream that answers the
+  // editor (or a tolerance change) keeps what the user is editing.
+  function showTransferFunction(msg) {
+    const card = $('tf-card');
+    if (!msg.transfer_function) {
+      card.hidden = true;
+      st.tf = null;
+      return;
+    }
+    card.hidden = false;
+    if (!st.tf || st.tf.scene !== msg.scene) {
+      st.tf = { scene: msg.scene, original: msg.transfer_function };
+      const sel = $('tf-colors');
+      sel.innerHTML = '';
+      const own = document.createElement('option');
+      own.value = '';
+      own.textContent = msg.transfer_function.name + ' (the scene\'s)';
+      sel.appendChild(own);
+      for (const p of (st.session.hello && st.session.hello.tf_presets) || []) {
+        const o = document.createElement('option');
+        o.value = p.name;
+        o.textContent = p.name;
+        o.title = p.description || '';
+        sel.appendChild(o);
+      }
+      tfEditor.show(msg.histogram || null, IbracTfEditor.stateOf(msg.transfer_function));
+      showWindow();
+    }
+    tfEditor.draw();
+  }
+
+  function sendTfNow(message) {
+    st.tfPending = message;
+  }
+
+  $('tf-colors').addEventListener('change', () => {
+    if (!st.tf) return;
+    const name = $('tf-colors').value;
+    const presets = (st.session.hello && st.session.hello.tf_presets) || [];
+    const preset = presets.find((p) => p.name === name);
+    tfEditor.state.colors = (preset || st.tf.original).points.map((p) => p.slice());
+    tfEditor.draw();
+    sendTfNow(tfEditor.message());
+  });
+  for (const id of ['tf-lo', 'tf-hi']) {
+    $(id).addEventListener('input', () => {
+      if (!st.tf) return;
+      const s = tfEditor.state;
+      let lo = +$('tf-lo').value / 1000, hi = +$('tf-hi').value / 1000;
+      if (lo >= hi) { if (id === 'tf-lo') lo = Math.max(0, hi - 0.001); else hi = Math.min(1, lo + 0.001); }
+      s.lo = lo;
+      s.hi = hi;
+      showWindow();
+      tfEditor.draw();
+      sendTfNow(tfEditor.message());
+    });
+  }
+  $('tf-gradient').addEventListener('change', () => {
+    if (!st.tf) return;
+    const own = st.tf.original.gradient;
+    tfEditor.state.gradient = $('tf-gradient').checked ? (own ? own.slice() : [0.01, 0.08]) : null;
+    sendTfNow(tfEditor.message());
+  });
+  $('tf-reset').addEventListener('click', () => {
+    if (!st.tf) return;
+    $('tf-colors').value = '';
+    tfEditor.show(tfEditor.histogram, IbracTfEditor.stateOf(st.tf.original));
+    showWindow();
+    // The scene's own function exactly, not the editor's composition of it.
+    const o = st.tf.original;
+    sendTfNow({ points: o.points, gradient: o.gradient, name: o.name });
+  });
+  window.addEventListener('resize', () => tfEditor.draw());
 
   // ---- input ---------------------------------------------------------------------------
 
@@ -350,6 +440,10 @@
 
   function tick(now) {
     requestAnimationFrame(tick);
+    if (st.tfPending && st.session && st.awaitStreamId === null) {
+      st.lastSentId = st.session.sendTransferFunction(st.tfPending);
+      st.tfPending = null;
+    }
     sendViewIfChanged();
     if (now - st.lastPanel > 200) {
       st.lastPanel = now;
@@ -398,6 +492,7 @@
     $('scene-name').title = msg.scene + (info ? '\n' + info.description : '');
     document.documentElement.style.setProperty('--aspect', String(msg.width / msg.height));
     showControls(msg);
+    showTransferFunction(msg);
   }
 
   function onFrame(msg, info) {
@@ -461,6 +556,7 @@
     st.sentView = null;
     st.stream = null;
     st.awaitStreamId = null;
+    st.tf = null;
     st.session = new IbracSession(socket, st.decoder, {
       hello: onHello, stream: onStream, frame: onFrame, error: onError,
       decoderFor: (msg) => IbracTransport.sourceFor(msg, { wasm: st.decoder, video: videoSource }),
@@ -527,6 +623,9 @@
       stream: st.stream, pending: st.waiters.length, decodable: st.decodable.slice(),
       transport: st.stream ? st.stream.transport || 'ibrac' : null, badge: $('badge').textContent,
       camera: st.camera, copied: st.copied, residualText: $('s-residual').textContent,
+      tf: st.tf && { scene: st.tf.scene, editor: JSON.parse(JSON.stringify(tfEditor.state)),
+                     message: tfEditor.message(), hidden: $('tf-card').hidden },
+      tfCardHidden: $('tf-card').hidden, tfPending: !!st.tfPending,
     }),
     // Shows `view` and resolves when its exact frame is on the canvas, with the time from
     // sending the camera message to drawing the frame.

@@ -59,6 +59,10 @@
     sendQuality(crf) { return this._send({ type: 'quality', crf }); }
     sendScene(name) { return this._send({ type: 'scene', name }); }
     sendReset() { return this._send({ type: 'reset' }); }
+    // Volume scenes: a new stream with this transfer function ({points, gradient, name}).
+    sendTransferFunction(tf) {
+      return this._send({ type: 'transfer_function', points: tf.points, gradient: tf.gradient, name: tf.name });
+    }
     // Video transports: the next frame is a key frame (after a decoding error). Asked once: until
     // the frame that answers it has arrived, further calls send nothing.
     requestKeyframe() {

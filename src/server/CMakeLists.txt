@@ -4,7 +4,7 @@
 add_library(ibrac_server STATIC web_server.cpp protocol.cpp static_files.cpp access.cpp session_stream.cpp
   ibrac_session_stream.cpp video_session_stream.cpp)
 target_link_libraries(ibrac_server
-  PUBLIC ibrac_encoder
+  PUBLIC ibrac_encoder ibrac_volume
   PRIVATE ibrac_scene ibrac_web_assets Boost::headers Threads::Threads
           nlohmann_json::nlohmann_json)
 

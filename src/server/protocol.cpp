@@ -92,6 +92,59 @@ Status parse_view(const json& obj, OrbitView* v) {
   return Status::Ok();
 }
 
+// Section 4.3: {"points": [[value, r, g, b, a], ...], "gradient": [lo, hi] | null, "name"}.
+Status parse_transfer_function(const json& obj, TransferFunction* out) {
+  const auto p = obj.find("points");
+  if (p == obj.end()) return invalid_argument("'points' is missing");
+  if (!p->is_array() || p->empty() || p->size() > kMaxTfPoints)
+    return invalid_argument("'points' must be an array of 1.." + std::to_string(kMaxTfPoints) +
+                            " points");
+  std::vector<TfPoint> points;
+  for (size_t i = 0; i < p->size(); ++i) {
+    const json& e = (*p)[i];
+    const std::string where = "'points'[" + std::to_string(i) + "]";
+    if (!e.is_array() || e.size() != 5)
+      return invalid_argument(where + " must be an array of 5 numbers [value, r, g, b, a]");
+    double f[5];
+    for (size_t k = 0; k < 5; ++k) {
+      if (!e[k].is_number()) return invalid_argument(where + " must hold numbers only");
+      f[k] = e[k].get<double>();
+      if (!(f[k] >= 0 && f[k] <= 1))
+        return invalid_argument(where + "[" + std::to_string(k) + "] must be in [0, 1], got " +
+                                number_text(f[k]));
+    }
+    if (!points.empty() && f[0] < points.back().value)
+      return invalid_argument(where + ": value " + number_text(f[0]) + " is below the previous " +
+                              number_text(points.back().value) + " (values must not decrease)");
+    points.push_back({f[0], f[1], f[2], f[3], f[4]});
+  }
+  std::string name = "page";
+  if (const auto n = obj.find("name"); n != obj.end() && !n->is_null()) {
+    if (!n->is_string() || n->get_ref<const std::string&>().size() > kMaxTfNameBytes)
+      return invalid_argument("'name' must be a string of at most " +
+                              std::to_string(kMaxTfNameBytes) + " bytes");
+    name = n->get<std::string>();
+  }
+  IBRAC_ASSIGN_OR_RETURN(*out, TransferFunction::from_points(name, std::move(points)));
+  if (const auto g = obj.find("gradient"); g != obj.end() && !g->is_null()) {
+    if (!g->is_array() || g->size() != 2 || !(*g)[0].is_number() || !(*g)[1].is_number())
+      return invalid_argument("'gradient' must be null or an array of 2 numbers [lo, hi]");
+    const double lo = (*g)[0].get<double>(), hi = (*g)[1].get<double>();
+    if (!(lo >= 0 && hi > lo && hi <= 1))
+      return invalid_argument("'gradient' must satisfy 0 <= lo < hi <= 1, got [" + number_text(lo) +
+                              ", " + number_text(hi) + "]");
+    IBRAC_RETURN_IF_ERROR(out->set_gradient_ramp(lo, hi));
+  }
+  return Status::Ok();
+}
+
+json tf_json(const TransferFunction& tf) {
+  json points = json::array();
+  for (const TfPoint& p : tf.points()) points.push_back({p.value, p.r, p.g, p.b, p.a});
+  json gradient = tf.has_gradient_ramp() ? json{tf.gradient_lo(), tf.gradient_hi()} : json(nullptr);
+  return json{{"name", tf.name()}, {"points", points}, {"gradient", gradient}};
+}
+
 json view_json(const OrbitView& v) {
   return json{{"azimuth", v.azimuth},
               {"elevation", v.elevation},
@@ -290,8 +343,13 @@ Status parse_client_message(std::string_view text, ClientMessage* out) {
     out->crf = static_cast<int>(c->get<int64_t>());
     return Status::Ok();
   }
+  if (type == "transfer_function") {
+    out->type = ClientMessageType::kTransferFunction;
+    return parse_transfer_function(j, &out->tf).with_context("transfer_function");
+  }
   return invalid_argument(
-      "unknown message type (expected camera, tolerance, scene, reset, keyframe or quality)");
+      "unknown message type (expected camera, tolerance, scene, reset, keyframe, quality or "
+      "transfer_function)");
 }
 
 std::string scene_display_name(const std::string& name) {
@@ -308,12 +366,23 @@ std::string hello_message(const std::vector<SceneInfo>& scenes, int width, int h
       if (&o != &s && scene_display_name(o.name) == display) display = s.name;
     list.push_back({{"name", s.name}, {"display", display}, {"description", s.description}});
   }
+  // The presets the page's editor starts from; "auto" depends on the data, so it is the
+  // stream's own transfer function, not listed here.
+  json presets = json::array();
+  for (const std::string& name : TransferFunction::preset_names()) {
+    StatusOr<TransferFunction> tf = TransferFunction::preset(name);
+    if (!tf.ok()) continue;
+    json p = tf_json(*tf);
+    p["description"] = TransferFunction::preset_description(name);
+    presets.push_back(std::move(p));
+  }
   return dump(json{{"type", "hello"},
                    {"protocol", kProtocolVersion},
                    {"server", std::string("ibrac ") + kIbracVersion},
                    {"width", width},
                    {"height", height},
                    {"scenes", list},
+                   {"tf_presets", presets},
                    {"max_message_bytes", kMaxClientMessageBytes}});
 }
 
@@ -334,6 +403,13 @@ std::string stream_message(const StreamInfo& s) {
           {{"lo", {s.bounds.lo.x, s.bounds.lo.y, s.bounds.lo.z}},
            {"hi", {s.bounds.hi.x, s.bounds.hi.y, s.bounds.hi.z}}}},
          {"default_view", view_json(s.default_view)}};
+  if (s.tf) j["transfer_function"] = tf_json(*s.tf);
+  if (s.histogram) {
+    // Counts are integers; as JSON integers they stay short.
+    json h = json::array();
+    for (double c : *s.histogram) h.push_back(static_cast<uint64_t>(c));
+    j["histogram"] = std::move(h);
+  }
   if (s.transport != Transport::kIbrac) {
     j["codec"] = s.codec;
     j["crf"] = s.crf;

@@ -17,10 +17,11 @@
 #include "base/status.h"
 #include "base/vec3.h"
 #include "encoder/encoder.h"
+#include "volume/transfer_function.h"
 
 namespace ibrac::server {
 
-inline constexpr int kProtocolVersion = 2;
+inline constexpr int kProtocolVersion = 3;
 // Largest client message the server reads (section 4); a larger one closes the connection
 // with WebSocket close code 1009.
 inline constexpr size_t kMaxClientMessageBytes = 64 * 1024;
@@ -70,7 +71,19 @@ std::vector<Transport> client_decoders(std::string_view target);
 Transport choose_transport(const std::vector<Transport>& allowed,
                            const std::vector<Transport>& decodable);
 
-enum class ClientMessageType { kCamera, kTolerance, kScene, kReset, kKeyframe, kQuality };
+enum class ClientMessageType {
+  kCamera,
+  kTolerance,
+  kScene,
+  kReset,
+  kKeyframe,
+  kQuality,
+  kTransferFunction
+};
+
+// Section 4.3: the most control points a transfer_function message may carry.
+inline constexpr size_t kMaxTfPoints = 64;
+inline constexpr size_t kMaxTfNameBytes = 64;
 
 // Section 4: one parsed client message.
 struct ClientMessage {
@@ -80,6 +93,7 @@ struct ClientMessage {
   double tolerance = 0;       // kTolerance, in (0, 1]
   std::string scene;          // kScene, one of the names the hello message lists
   int crf = 0;                // kQuality, 0..63 (the transport's codec may allow less)
+  TransferFunction tf;        // kTransferFunction, validated
 };
 
 // Parses and validates one text message. Scene-relative limits are check_view()'s job.
@@ -95,6 +109,7 @@ struct SceneInfo {
 // What the page's scene menu shows: a file's name without its folders ("data/ch2.nii.gz" ->
 // "ch2.nii.gz"); other names as they are.
 std::string scene_display_name(const std::string& name);
+// hello lists the transfer-function presets (name, description, points) for the page's editor.
 std::string hello_message(const std::vector<SceneInfo>& scenes, int width, int height);
 
 struct StreamInfo {
@@ -109,6 +124,10 @@ struct StreamInfo {
   EncoderConfig config;
   Aabb bounds;  // the scene's, as the sequence header carries them (grown slightly)
   OrbitView default_view;
+  // Volume scenes (section 3.2): the stream's transfer function and the data's value histogram
+  // (value_histogram()); null for meshes.
+  const TransferFunction* tf = nullptr;
+  const std::vector<double>* histogram = nullptr;
 };
 std::string stream_message(const StreamInfo& info);
 

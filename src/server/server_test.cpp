@@ -270,6 +270,86 @@ TEST(ClientMessage, ParsesKeyframeAndQuality) {
   }
 }
 
+TEST(ClientMessage, ParsesTransferFunction) {
+  ClientMessage m;
+  ASSERT_TRUE(parse_client_message(R"({"type":"transfer_function","id":5,"name":"mine",)"
+                                   R"("points":[[0,0,0,0,0],[0.5,1,0.5,0,0.2],[0.5,1,1,1,0.7]],)"
+                                   R"("gradient":[0.01,0.08]})",
+                                   &m)
+                  .ok());
+  EXPECT_EQ(m.type, ClientMessageType::kTransferFunction);
+  EXPECT_EQ(*m.id, 5);
+  EXPECT_EQ(m.tf.name(), "mine");
+  ASSERT_EQ(m.tf.points().size(), 3u);
+  EXPECT_EQ(m.tf.points()[1].g, 0.5);
+  EXPECT_EQ(m.tf.points()[2].a, 0.7);
+  EXPECT_EQ(m.tf.gradient_hi(), 0.08);
+  // A step at 0.5: the later point holds from there on.
+  EXPECT_EQ(m.tf.evaluate(0.5).a, 0.7);
+  ASSERT_TRUE(parse_client_message(
+                  R"({"type":"transfer_function","points":[[0.2,1,1,1,1]],"gradient":null})", &m)
+                  .ok());
+  EXPECT_FALSE(m.tf.has_gradient_ramp());
+  EXPECT_EQ(m.tf.name(), "page");
+}
+
+// Every field of a transfer_function message is checked; the error names it.
+TEST(ClientMessage, RejectsBadTransferFunctions) {
+  std::string many = R"({"type":"transfer_function","points":[)";
+  for (size_t i = 0; i <= kMaxTfPoints; ++i) many += std::string(i ? "," : "") + "[0,0,0,0,0]";
+  many += "]}";
+  const std::pair<std::string, const char*> cases[] = {
+      {R"({"type":"transfer_function"})", "transfer_function: 'points' is missing"},
+      {R"({"type":"transfer_function","points":[]})", "'points' must be an array of 1..64"},
+      {R"({"type":"transfer_function","points":{"a":1}})", "'points' must be an array"},
+      {many, "'points' must be an array of 1..64"},
+      {R"({"type":"transfer_function","points":[[0,0,0,0]]})", "'points'[0] must be an array of 5"},
+      {R"({"type":"transfer_function","points":[[0,0,0,0,"1"]]})", "'points'[0] must hold numbers"},
+      {R"({"type":"transfer_function","points":[[0,0,0,0,0],[0.5,0,1.5,0,0]]})",
+       "'points'[1][2] must be in [0, 1], got 1.5"},
+      {R"({"type":"transfer_function","points":[[0,0,0,0,-0.1]]})", "'points'[0][4]"},
+      {R"({"type":"transfer_function","points":[[0.6,0,0,0,0],[0.5,0,0,0,0]]})",
+       "'points'[1]: value 0.5 is below the previous 0.6"},
+      {R"({"type":"transfer_function","points":[[0,0,0,0,0]],"gradient":[0.1]})", "'gradient'"},
+      {R"({"type":"transfer_function","points":[[0,0,0,0,0]],"gradient":[0.1,0.05]})",
+       "0 <= lo < hi <= 1"},
+      {R"({"type":"transfer_function","points":[[0,0,0,0,0]],"gradient":"on"})", "'gradient'"},
+      {R"({"type":"transfer_function","points":[[0,0,0,0,0]],"name":7})",
+       "'name' must be a string"},
+  };
+  for (const auto& [text, expect] : cases) {
+    ClientMessage m;
+    const Status s = parse_client_message(text, &m);
+    EXPECT_FALSE(s.ok()) << text;
+    EXPECT_NE(s.message().find(expect), std::string::npos) << text << " -> " << s.message();
+    EXPECT_EQ(s.message().find('\n'), std::string::npos) << "one line: " << s.message();
+  }
+}
+
+TEST(ServerMessages, StreamOfAVolumeCarriesItsTransferFunctionAndHistogram) {
+  StreamInfo info;
+  info.scene = "builtin:volume";
+  EXPECT_EQ(stream_message(info).find("transfer_function"), std::string::npos);
+  StatusOr<TransferFunction> tf = TransferFunction::parse("0 0 0 0 0\n1 1 0.5 0.25 0.75\n", "t");
+  ASSERT_TRUE(tf.ok());
+  const std::vector<double> histogram = {10, 0, 3};
+  info.tf = &*tf;
+  info.histogram = &histogram;
+  const std::string s = stream_message(info);
+  EXPECT_NE(s.find(R"("transfer_function":{"gradient":null,"name":"t",)"
+                   R"("points":[[0.0,0.0,0.0,0.0,0.0],[1.0,1.0,0.5,0.25,0.75]]})"),
+            std::string::npos)
+      << s;
+  EXPECT_NE(s.find(R"("histogram":[10,0,3])"), std::string::npos) << s;
+}
+
+TEST(ServerMessages, HelloListsTheTransferFunctionPresets) {
+  const std::string s = hello_message({}, 64, 48);
+  EXPECT_NE(s.find(R"("protocol":3)"), std::string::npos) << s;
+  for (const std::string& name : TransferFunction::preset_names())
+    EXPECT_NE(s.find("\"name\":\"" + name + "\""), std::string::npos) << name;
+}
+
 TEST(StaticFiles, MapsRequestPathsToPlainNames) {
   EXPECT_EQ(*request_path_to_name("/"), "index.html");
   EXPECT_EQ(*request_path_to_name("/app.js"), "app.js");

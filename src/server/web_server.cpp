@@ -39,6 +39,7 @@
 #include "server/access.h"
 #include "server/protocol.h"
 #include "server/static_files.h"
+#include "volume/volume_renderer.h"
 
 namespace ibrac::server {
 namespace {
@@ -78,7 +79,10 @@ struct Server {
   const ServeOptions& opts;
   std::vector<SceneInfo> scene_infos;
   std::vector<OrbitView> default_views;  // per scene
-  std::vector<Transport> transports;     // the allowed video transports this build streams
+  // Per scene: its volume renderer (null for meshes) and that volume's value histogram.
+  std::vector<const VolumeRenderer*> volumes;
+  std::vector<std::vector<double>> histograms;
+  std::vector<Transport> transports;  // the allowed video transports this build streams
   asio::io_context ioc{1};
   asio::thread_pool workers;
   // R_I and R_M of every session run on this one arena: at most its concurrency (all cores)
@@ -128,6 +132,8 @@ struct Desired {
   bool dirty = true;    // a frame is due
   bool key = false;     // the client asked for a fresh decoding point (a key frame)
   int crf = -1;         // video transports: the codec's constant quality (-1: its default)
+  // The page's transfer function for a volume scene; null: the scene's own (its --tf).
+  std::shared_ptr<const TransferFunction> tf;
 };
 
 class WsSession : public std::enable_shared_from_this<WsSession> {
@@ -245,6 +251,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
         if (i == list.size()) return send_error(m.id, "scene: no scene of that name is served");
         desired_.scene = static_cast<int>(i);
         desired_.view = server_.default_views[i];
+        desired_.tf = nullptr;  // each scene starts with its own transfer function
         desired_.restart = true;
         break;
       }
@@ -261,6 +268,13 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
         if (transport_ == Transport::kH264 && m.crf > 51)
           return send_error(m.id, "quality: 'crf' must be 0..51 for h264");
         desired_.crf = m.crf;
+        desired_.restart = true;
+        break;
+      case ClientMessageType::kTransferFunction:
+        if (!server_.volumes[static_cast<size_t>(desired_.scene)])
+          return send_error(m.id, "transfer_function: the scene is a mesh, which has none");
+        // A scene change for the codec: a new stream, so no pixel of the old one survives.
+        desired_.tf = std::make_shared<const TransferFunction>(std::move(m.tf));
         desired_.restart = true;
         break;
     }
@@ -349,8 +363,9 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       rest = true;
     }
     rest_due_ = rest_due_ && !rest;
-    Job job{desired_.id,   desired_.scene,   desired_.tolerance, desired_.crf,
-            desired_.view, desired_.restart, desired_.key,       rest};
+    Job job{desired_.id,  desired_.scene, desired_.tolerance,
+            desired_.crf, desired_.view,  desired_.restart,
+            desired_.key, rest,           desired_.tf};
     desired_.dirty = false;
     desired_.restart = false;
     desired_.key = false;
@@ -378,7 +393,21 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     bool restart;
     bool key;   // a fresh decoding point was asked for
     bool rest;  // the lossless rest frame of an unchanged view
+    std::shared_ptr<const TransferFunction> tf;
   };
+
+  // The scene's renderer as the job's scene state asks (a volume with the page's transfer
+  // function); the scene's own when the state is the default.
+  StatusOr<std::shared_ptr<const ModelRenderer>> renderer_for(const Job& job) const {
+    const size_t i = static_cast<size_t>(job.scene);
+    std::shared_ptr<const ModelRenderer> r = server_.opts.scenes[i].renderer;
+    if (job.tf && server_.volumes[i]) {
+      IBRAC_ASSIGN_OR_RETURN(std::shared_ptr<const VolumeRenderer> v,
+                             server_.volumes[i]->with_transfer_function(*job.tf));
+      r = std::move(v);
+    }
+    return r;
+  }
 
   // Worker thread. Only one job per session runs at a time, so stream_ needs no lock.
   std::vector<Outgoing> encode_job(const Job& job) {
@@ -386,18 +415,21 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     const ServedScene& scene = o.scenes[static_cast<size_t>(job.scene)];
     std::vector<Outgoing> out;
     if (job.restart || !stream_ || job.scene != stream_scene_ ||
-        job.tolerance != stream_tolerance_) {
+        job.tolerance != stream_tolerance_ || job.tf != stream_tf_) {
       EncoderConfig config = o.codec;
       config.tolerance = job.tolerance;
       config.ri_runner = server_.arena.runner();
       VideoSettings video = o.video;
       video.crf = job.crf;
+      StatusOr<std::shared_ptr<const ModelRenderer>> renderer = renderer_for(job);
+      if (!renderer.ok()) return {text(error_message(job.id, renderer.status().message()))};
       StatusOr<std::unique_ptr<SessionStream>> created =
-          create_session_stream(transport_, scene.renderer, o.width, o.height, config, video);
+          create_session_stream(transport_, *renderer, o.width, o.height, config, video);
       if (!created.ok()) return {text(error_message(job.id, created.status().message()))};
       stream_ = std::move(created.value());
       stream_scene_ = job.scene;
       stream_tolerance_ = job.tolerance;
+      stream_tf_ = job.tf;
       StreamInfo info;
       info.id = job.id;
       info.transport = transport_;
@@ -411,6 +443,10 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       info.config = config;
       info.bounds = stream_->bounds();
       info.default_view = server_.default_views[static_cast<size_t>(job.scene)];
+      if (const auto* volume = dynamic_cast<const VolumeRenderer*>(renderer->get())) {
+        info.tf = &volume->transfer_function();
+        info.histogram = &server_.histograms[static_cast<size_t>(job.scene)];
+      }
       out.push_back(text(stream_message(info)));
       out.push_back(binary(stream_->sequence_header(), false));
     }
@@ -540,6 +576,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   std::unique_ptr<SessionStream> stream_;
   int stream_scene_ = -1;
   double stream_tolerance_ = 0;
+  std::shared_ptr<const TransferFunction> stream_tf_;
   bool exact_sent_ = false;
 };
 
@@ -716,6 +753,9 @@ Status serve(const ServeOptions& options) {
   for (const ServedScene& sc : options.scenes) {
     s.scene_infos.push_back({sc.name, sc.renderer->describe()});
     s.default_views.push_back(default_view(sc.renderer->bounds(), options.width, options.height));
+    const auto* volume = dynamic_cast<const VolumeRenderer*>(sc.renderer.get());
+    s.volumes.push_back(volume);
+    s.histograms.push_back(volume ? volume->histogram() : std::vector<double>{});
   }
   const tcp::endpoint endpoint(address, static_cast<unsigned short>(options.port));
   const std::string where = "--bind " + options.bind + " --port " + std::to_string(options.port);

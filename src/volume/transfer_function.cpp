@@ -259,8 +259,8 @@ std::string TransferFunction::to_text() const {
   return s.str();
 }
 
-TransferFunction TransferFunction::automatic(const VolumeGrid& grid) {
-  constexpr int kBins = 256;
+std::vector<double> value_histogram(const VolumeGrid& grid) {
+  constexpr int kBins = kHistogramBins;
   using Hist = std::array<double, kBins>;
   const std::vector<float>& v = grid.values;
   const Hist hist = tbb::parallel_reduce(
@@ -275,6 +275,12 @@ TransferFunction TransferFunction::automatic(const VolumeGrid& grid) {
         for (int i = 0; i < kBins; ++i) a[i] += b[i];
         return a;
       });
+  return std::vector<double>(hist.begin(), hist.end());
+}
+
+TransferFunction TransferFunction::automatic(const VolumeGrid& grid) {
+  constexpr int kBins = kHistogramBins;
+  const std::vector<double> hist = value_histogram(grid);
   // Otsu's threshold: the split that maximizes the between-class variance (air vs. object).
   double total = 0, sum = 0;
   for (int i = 0; i < kBins; ++i) {

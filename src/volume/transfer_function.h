@@ -70,6 +70,14 @@ class TransferFunction {
   double gradient_lo_ = 0, gradient_hi_ = 0;
 };
 
+// Bins of value_histogram(): 8-bit data keeps one bin per level.
+inline constexpr int kHistogramBins = 256;
+
+// Voxel counts of the normalized values in kHistogramBins bins; bin i holds the values nearest
+// to i / (kHistogramBins - 1). What automatic() thresholds, and what the page's transfer
+// function editor draws.
+std::vector<double> value_histogram(const VolumeGrid& grid);
+
 // "auto" gives the preset named by auto_hint, or automatic(grid) when the hint is empty; a
 // preset name gives the preset; anything else is read as a .tf file path.
 StatusOr<TransferFunction> resolve_transfer_function(const std::string& spec,

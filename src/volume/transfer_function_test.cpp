@@ -148,3 +148,26 @@ TEST(TransferFunctionTest, UnknownNamesListThePresets) {
 }
 
 }  // namespace ibrac
+
+namespace ibrac {
+namespace {
+
+// The histogram counts every voxel once, in the bin of its nearest level i / 255.
+TEST(ValueHistogram, CountsEachVoxelInItsNearestBin) {
+  VolumeGrid g;
+  g.dims[0] = 5;
+  g.dims[1] = 1;
+  g.dims[2] = 1;
+  g.values = {0.0f, 1.0f, 0.5f, 0.5f / 255.0f - 1e-4f, 128.0f / 255.0f};
+  const std::vector<double> h = value_histogram(g);
+  ASSERT_EQ(h.size(), static_cast<size_t>(kHistogramBins));
+  double total = 0;
+  for (double c : h) total += c;
+  EXPECT_EQ(total, 5);
+  EXPECT_EQ(h[0], 2);    // 0 and just below half a level
+  EXPECT_EQ(h[255], 1);  // 1
+  EXPECT_EQ(h[128], 2);  // 0.5 rounds up to 128, and 128/255
+}
+
+}  // namespace
+}  // namespace ibrac

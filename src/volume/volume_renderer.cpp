@@ -136,6 +136,11 @@ StatusOr<std::shared_ptr<const VolumeRenderer>> VolumeRenderer::create(
   return std::shared_ptr<const VolumeRenderer>(std::move(r));
 }
 
+StatusOr<std::shared_ptr<const VolumeRenderer>> VolumeRenderer::with_transfer_function(
+    TransferFunction tf) const {
+  return create(data_, std::move(tf), settings_, background_);
+}
+
 double VolumeRenderer::sample_alpha(double a) const {
   if (a <= 0) return 0;
   if (a >= 1) return 1;

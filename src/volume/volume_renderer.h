@@ -49,6 +49,12 @@ class VolumeRenderer final : public ModelRenderer {
       std::shared_ptr<const VolumeData> data, TransferFunction tf, const VolumeSettings& settings,
       Rgb8 background = kVolumeBackground);
 
+  // The same data and settings with another transfer function (the server's sessions change
+  // it without reloading the data; the voxels are shared).
+  StatusOr<std::shared_ptr<const VolumeRenderer>> with_transfer_function(TransferFunction tf) const;
+  // Voxel counts of the data's normalized values (value_histogram()).
+  std::vector<double> histogram() const { return value_histogram(data_->grid); }
+
   Aabb bounds() const override { return box_; }
   Rgb8 background() const override { return background_; }
   RenderSample render_pixel(const Camera& camera, int x, int y) const override;

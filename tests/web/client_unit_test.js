@@ -12,6 +12,7 @@ const IbracStats = require(path.join(web, 'stats.js'));
 const IbracSession = require(path.join(web, 'session.js'));
 const IbracTransport = require(path.join(web, 'transport.js'));
 const VideoWorker = require(path.join(web, 'video_worker.js'));
+const TfEditor = require(path.join(web, 'tf_editor.js'));
 
 const near = (a, b, eps, what) => assert.ok(Math.abs(a - b) <= eps, what + ': ' + a + ' vs ' + b);
 
@@ -201,7 +202,34 @@ async function testAsyncSession() {
   assert.deepStrictEqual(sent.map((m) => m.type), ['keyframe', 'keyframe'], 'answered: asked again');
 }
 
+// The transfer-function editor's composition (what a transfer_function message carries): the
+// window makes the outside transparent, the colors stretch over the window, and values never
+// decrease, so the server's strict check (protocol.md 4.3) accepts every composition.
+function testTfCompose() {
+  const gray = [[0, 0, 0, 0, 0], [1, 1, 1, 1, 1]];
+  const full = { curve: [[0, 0], [0.5, 0.4], [1, 0.8]], colors: gray, lo: 0, hi: 1 };
+  assert.deepStrictEqual(TfEditor.compose(full),
+                         [[0, 0, 0, 0, 0], [0.5, 0.5, 0.5, 0.5, 0.4], [1, 1, 1, 1, 0.8]]);
+  const win = TfEditor.compose({ curve: full.curve, colors: gray, lo: 0.25, hi: 0.75 });
+  assert.deepStrictEqual(win.map((p) => p[0]), [0, 0.25, 0.25, 0.5, 0.75, 0.75, 1]);
+  [0, 0, 0.2, 0.4, 0.6, 0, 0].forEach((a, i) => near(win[i][4], a, 1e-12, 'opacity ' + i + ', transparent outside'));
+  assert.deepStrictEqual(win[2].slice(1, 4), [0, 0, 0], 'the colors start at the window');
+  assert.deepStrictEqual(win[4].slice(1, 4), [1, 1, 1], 'and end at its top');
+  near(win[3][1], 0.5, 1e-12, 'mid-window color');
+  // Steps and the curve's ends hold.
+  near(TfEditor.curveAt([[0.3, 0.1], [0.3, 0.9]], 0.3), 0.9, 0, 'a step takes the later point');
+  near(TfEditor.curveAt([[0.3, 0.1], [0.6, 0.9]], 0.1), 0.1, 0, 'held below the first point');
+  // A function round-trips through the editor's state.
+  const tf = { points: [[0, 0, 0, 0, 0], [0.4, 0.9, 0.7, 0.6, 0.15], [1, 1, 1, 1, 0.6]], gradient: [0.01, 0.08] };
+  const st = TfEditor.stateOf(tf);
+  assert.deepStrictEqual(TfEditor.compose(st), tf.points);
+  assert.deepStrictEqual(st.gradient, [0.01, 0.08]);
+  for (const p of TfEditor.compose({ curve: [[0.9, 1]], colors: gray, lo: 0.999, hi: 1 }))
+    for (const x of p) assert.ok(x >= 0 && x <= 1, 'in [0, 1]: ' + p);
+}
+
 h.run('web_client_unit', 20000, async () => {
+  testTfCompose();
   testOrbit();
   testStats();
   testSession();

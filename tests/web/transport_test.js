@@ -43,7 +43,7 @@ async function ibracTransport(server) {
   const s = await IbracSession.connect(WebSocket, server.wsUrl, dec, {
     frame: (msg, info) => frames.push({ msg, info }), error: (e) => errors.push(e),
   });
-  assert.strictEqual(s.hello.protocol, 2);
+  assert.strictEqual(s.hello.protocol, 3);
   await h.waitFor(() => frames[0], 'first frame');
   assert.strictEqual(s.stream.transport, 'ibrac');
   assert.strictEqual(s.stream.codec, undefined);
@@ -128,7 +128,53 @@ async function videoTransport(server) {
   assert.strictEqual(restarted.id, qid);
   assert.strictEqual(restarted.crf, 45);
   assert.ok(framesOf(c).find(([m]) => m.id === qid)[0].key, 'a new stream starts at a key frame');
+  // A new transfer function is a scene change: a new stream that names it, from a key frame.
+  const points = [[0, 0, 0, 0, 0], [0.4, 0.2, 0.6, 1, 0.3], [1, 1, 1, 1, 0.8]];
+  const tid = send({ type: 'transfer_function', points, gradient: null, name: 'blue' });
+  const tf = await h.waitFor(() => framesOf(c).find(([m]) => m.id === tid), 'transfer function answer');
+  const tfStream = c.msgs.filter((m) => m.type === 'stream').pop();
+  assert.strictEqual(tfStream.id, tid);
+  assert.deepStrictEqual(tfStream.transfer_function, { name: 'blue', points, gradient: null });
+  assert.strictEqual(tfStream.histogram.length, 256);
+  assert.strictEqual(tf[0].key, true, 'the new function starts at a key frame');
+  assert.strictEqual(tf[0].frame, 0);
+  assert.notStrictEqual(tf[0].hash, key[0].hash, 'the same view looks different');
+  check(tf);
   c.ws.close();
+}
+
+// The transfer_function message in the IBRAC transport: an I-frame of a new stream; bad ones
+// get an error naming the field and change nothing; a mesh scene has none to change.
+async function transferFunction(server) {
+  const frames = [], errors = [], streams = [];
+  const dec = await h.loadDecoder(a.site);
+  const s = await IbracSession.connect(WebSocket, server.wsUrl, dec, {
+    frame: (msg, info) => frames.push({ msg, info }), error: (e) => errors.push(e),
+    stream: (msg) => streams.push(msg),
+  });
+  await h.waitFor(() => frames[0], 'first frame');
+  assert.ok(s.hello.tf_presets.some((p) => p.name === 'grayscale' && p.points.length > 1), 'presets in hello');
+  assert.strictEqual(streams[0].transfer_function.name, 'builtin');
+  const id = s.sendTransferFunction({ points: [[0, 0, 0, 0, 0], [1, 1, 0, 0, 0.5]], gradient: null, name: 'red' });
+  const f = await h.waitFor(() => frames.find((x) => x.msg.id === id), 'answer');
+  assert.strictEqual(f.msg.frame_type, 'I');
+  assert.strictEqual(f.msg.frame, 0);
+  assert.strictEqual(streams[streams.length - 1].transfer_function.name, 'red');
+  assert.notStrictEqual(f.msg.hash, frames[0].msg.hash);
+  const bad = s.sendTransferFunction({ points: [[0.5, 0, 0, 0, 0], [0.2, 1, 1, 1, 1]], gradient: null, name: 'x' });
+  const e = await h.waitFor(() => errors.find((x) => x.id === bad), 'error');
+  assert.match(e.message, /^transfer_function: 'points'\[1\]: value 0.2 is below the previous 0.5/);
+  const mesh = s.sendScene('builtin:mesh');
+  await h.waitFor(() => frames.find((x) => x.msg.id === mesh), 'mesh frame');
+  assert.strictEqual(streams[streams.length - 1].transfer_function, undefined, 'a mesh has none');
+  const m = s.sendTransferFunction({ points: [[0, 0, 0, 0, 0]], gradient: null, name: 'x' });
+  assert.match((await h.waitFor(() => errors.find((x) => x.id === m), 'mesh error')).message, /the scene is a mesh/);
+  // Back on the volume: its own function again.
+  const back = s.sendScene('builtin:volume');
+  await h.waitFor(() => frames.find((x) => x.msg.id === back), 'volume frame');
+  assert.strictEqual(streams[streams.length - 1].transfer_function.name, 'builtin');
+  assert.ok(frames.every((x) => x.info.hashOk), 'every frame decodes to the server\'s hash');
+  s.close();
 }
 
 async function offers(server, query, want) {
@@ -141,9 +187,11 @@ async function offers(server, query, want) {
 }
 
 h.run('web_transport', 80000, async () => {
-  const server = await h.startServer(a.ibrac, ['--size', W + 'x' + H, '--quality', 'fast', '--rest-ms', '200']);
+  const server = await h.startServer(a.ibrac, ['--size', W + 'x' + H, '--quality', 'fast', '--rest-ms', '200',
+    '--scene', 'builtin:volume', '--scene', 'builtin:mesh']);
   try {
     await ibracTransport(server);
+    await transferFunction(server);
     await offers(server, '?decoders=', 'ibrac');
     await offers(server, '?decoders=hevc', 'ibrac');
     await videoTransport(server);
