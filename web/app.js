@@ -42,6 +42,9 @@
     copied: null,         // the text the copy button put on the clipboard
     tf: null,             // volume scenes: {scene, original (the stream's first function), presets}
     tfPending: null,      // a transfer_function message due on the next animation frame
+    clipScene: null,      // the scene whose clip the Clipping card shows
+    clipValues: null,     // the card's values (clip_controls.js)
+    clipPending: null,    // a clip message due on the next animation frame
   };
 
   // ---- drawing -------------------------------------------------------------------------
@@ -269,7 +272,8 @@
   }
   $('scene-select').addEventListener('change', () => {
     if (!st.session) return;
-    st.tfPending = null;  // edits of the old scene's function
+    st.tfPending = null;  // edits of the old scene's function and clip
+    st.clipPending = null;
     st.awaitStreamId = st.session.sendScene($('scene-select').value);
     st.lastSentId = st.awaitStreamId;
   });
@@ -366,6 +370,62 @@
   });
   window.addEventListener('resize', () => tfEditor.draw());
 
+  // ---- the clipping card ----------------------------------------------------------------
+
+  const clipSlider = (id, v) => { $(id).value = String(Math.round(1000 * v)); };
+  function showClipValues() {
+    const v = st.clipValues;
+    $('clip-box').checked = v.box;
+    $('clip-box-sliders').hidden = !v.box;
+    ['x', 'y', 'z'].forEach((a, i) => {
+      clipSlider('clip-' + a + '0', v.lo[i]);
+      clipSlider('clip-' + a + '1', v.hi[i]);
+      $('clip-' + a + '-value').textContent = v.lo[i].toFixed(2) + ' – ' + v.hi[i].toFixed(2);
+    });
+    $('clip-plane').value = v.plane;
+    $('clip-offset-control').hidden = !v.plane;
+    clipSlider('clip-offset', v.offset);
+    $('clip-offset-value').textContent = v.offset.toFixed(2);
+  }
+
+  // A new scene's first stream sets the card; streams that answer it keep the user's values.
+  function showClip(msg) {
+    $('clip-card').hidden = false;
+    if (st.clipScene === msg.scene) return;
+    st.clipScene = msg.scene;
+    st.clipValues = IbracClip.valuesOf(msg.clip);
+    showClipValues();
+  }
+
+  function clipChanged() {
+    if (!st.clipValues) return;
+    showClipValues();
+    st.clipPending = IbracClip.compose(st.clipValues);
+  }
+  $('clip-box').addEventListener('change', () => { st.clipValues.box = $('clip-box').checked; clipChanged(); });
+  ['x', 'y', 'z'].forEach((a, i) => {
+    for (const end of [0, 1]) {
+      $('clip-' + a + end).addEventListener('input', () => {
+        const v = st.clipValues, x = +$('clip-' + a + end).value / 1000;
+        // The other end moves along rather than crossing.
+        if (end === 0) { v.lo[i] = Math.min(x, 0.999); v.hi[i] = Math.max(v.hi[i], v.lo[i] + 0.001); }
+        else { v.hi[i] = Math.max(x, 0.001); v.lo[i] = Math.min(v.lo[i], v.hi[i] - 0.001); }
+        clipChanged();
+      });
+    }
+  });
+  $('clip-plane').addEventListener('change', () => {
+    const v = st.clipValues;
+    v.plane = $('clip-plane').value;
+    if (v.plane === 'view' && st.view) {
+      // Facing the viewer, fixed from now on: the near half of the model is cut away.
+      const f = Orbit.orbitCamera(st.view, 1, 1).forward;
+      v.viewNormal = [-f[0], -f[1], -f[2]];
+    }
+    clipChanged();
+  });
+  $('clip-offset').addEventListener('input', () => { st.clipValues.offset = +$('clip-offset').value / 1000; clipChanged(); });
+
   // ---- input ---------------------------------------------------------------------------
 
   function setView(v) {
@@ -444,6 +504,10 @@
       st.lastSentId = st.session.sendTransferFunction(st.tfPending);
       st.tfPending = null;
     }
+    if (st.clipPending && st.session && st.awaitStreamId === null) {
+      st.lastSentId = st.session.sendClip(st.clipPending);
+      st.clipPending = null;
+    }
     sendViewIfChanged();
     if (now - st.lastPanel > 200) {
       st.lastPanel = now;
@@ -493,6 +557,7 @@
     document.documentElement.style.setProperty('--aspect', String(msg.width / msg.height));
     showControls(msg);
     showTransferFunction(msg);
+    showClip(msg);
   }
 
   function onFrame(msg, info) {
@@ -557,6 +622,7 @@
     st.stream = null;
     st.awaitStreamId = null;
     st.tf = null;
+    st.clipScene = null;
     st.session = new IbracSession(socket, st.decoder, {
       hello: onHello, stream: onStream, frame: onFrame, error: onError,
       decoderFor: (msg) => IbracTransport.sourceFor(msg, { wasm: st.decoder, video: videoSource }),
@@ -625,7 +691,8 @@
       camera: st.camera, copied: st.copied, residualText: $('s-residual').textContent,
       tf: st.tf && { scene: st.tf.scene, editor: JSON.parse(JSON.stringify(tfEditor.state)),
                      message: tfEditor.message(), hidden: $('tf-card').hidden },
-      tfCardHidden: $('tf-card').hidden, tfPending: !!st.tfPending,
+      tfCardHidden: $('tf-card').hidden, tfPending: !!st.tfPending || !!st.clipPending,
+      clip: st.clipValues && JSON.parse(JSON.stringify(st.clipValues)),
     }),
     // Shows `view` and resolves when its exact frame is on the canvas, with the time from
     // sending the camera message to drawing the frame.

@@ -59,6 +59,8 @@
     sendQuality(crf) { return this._send({ type: 'quality', crf }); }
     sendScene(name) { return this._send({ type: 'scene', name }); }
     sendReset() { return this._send({ type: 'reset' }); }
+    // A new stream with this clip ({box, plane}, docs/protocol.md 4.4).
+    sendClip(clip) { return this._send({ type: 'clip', box: clip.box, plane: clip.plane }); }
     // Volume scenes: a new stream with this transfer function ({points, gradient, name}).
     sendTransferFunction(tf) {
       return this._send({ type: 'transfer_function', points: tf.points, gradient: tf.gradient, name: tf.name });

@@ -9,6 +9,7 @@
 #include <sstream>
 #include <system_error>
 
+#include "cli/cli_clip_options.h"
 #include "scene/camera_path.h"
 #include "scene/render_settings.h"
 #include "volume/transfer_function.h"
@@ -216,6 +217,20 @@ void add_scene_options(CLI::App* app, SceneCli* s) {
                             "which costs the codec bits). Default: fixed"))
       ->type_name("fixed|headlight")
       ->group(view_group);
+  app->add_option("--clip-box", s->clip_box,
+                  wrap_help("Keep only the box x0,y0,z0,x1,y1,z1 of the model, each a fraction "
+                            "0..1 of its bounds along world x, y, z (after --up); a mesh's floor "
+                            "is never cut. Example: 0,0,0,1,1,0.5 cuts away the front (+z) half. "
+                            "Default: none"))
+      ->type_name("X0,Y0,Z0,X1,Y1,Z1")
+      ->group(view_group);
+  app->add_option("--clip-plane", s->clip_plane,
+                  wrap_help("Cut away the side of a plane that its normal nx,ny,nz points to; "
+                            "d is the plane's offset from the model's center in bounding radii, "
+                            "-1..1 (0: through the center). Example: 0,0,1,0 cuts away the "
+                            "front half. Default: none"))
+      ->type_name("NX,NY,NZ,D")
+      ->group(view_group);
   const char* raw_group = "Raw volumes (.raw files carry no header)";
   app->add_option("--dims", s->dims,
                   wrap_help("Grid size WxHxD of a .raw volume, x varies fastest. Required for "
@@ -347,6 +362,9 @@ StatusOr<SceneOptions> scene_options_from_cli(const SceneCli& s) {
     return invalid_argument("--light: expected fixed or headlight, got '" + s.light + "'");
   options.render.volume.headlight = s.light == "headlight";
   options.render.mesh.headlight = s.light == "headlight";
+  IBRAC_ASSIGN_OR_RETURN(const ClipSettings clip, parse_clip_options(s.clip_box, s.clip_plane));
+  options.render.volume.clip = clip;
+  options.render.mesh.clip = clip;
 
   if (!s.dims.empty()) {
     const std::vector<std::string> parts = split_x(s.dims);

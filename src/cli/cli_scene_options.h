@@ -41,6 +41,8 @@ struct SceneCli {
   std::string up = "y";                 // --up, the data's up axis
   std::string floor = "on";             // --floor on|off, meshes
   std::string light = "fixed";          // --light fixed|headlight
+  std::string clip_box;                 // --clip-box x0,y0,z0,x1,y1,z1; empty: none
+  std::string clip_plane;               // --clip-plane nx,ny,nz,d; empty: none
   std::string dims;                     // --dims WxHxD for raw volumes; empty: not given
   std::string type = "uint8";
   bool big_endian = false;

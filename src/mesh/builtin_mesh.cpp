@@ -93,6 +93,7 @@ MeshScene builtin_mesh_scene() {
   const double half = 3.0;
   append_checker_quad(&mesh, Vec3(-half, 0, half), Vec3(2 * half, 0, 0), Vec3(0, 0, -2 * half), 12,
                       12, kGroundLight, kGroundDark);
+  scene.ground_end = static_cast<uint32_t>(mesh.triangles.size());
   append_bumpy_sphere(&mesh, Vec3(-1.15, 0.70, 0.1), 0.66, 0.07, 288, kBlob);
   append_torus_knot(&mesh, Vec3(1.15, 1.08, -0.35), 0.3, 0.11, 2, 3, 768, 24, kKnot);
   append_uv_sphere(&mesh, Vec3(0.25, 0.42, 1.15), 0.42, 128, kChrome);

@@ -447,7 +447,11 @@ StatusOr<MeshScene> load_mesh_file_scene(const std::string& path, const MeshSett
   if (!up.identity())
     for (Vec3& p : scene.mesh.positions) p = up.apply(p);
   place_on_ground(&scene.mesh);
-  if (settings.floor) add_ground_plane(&scene.mesh);
+  if (settings.floor) {
+    scene.ground_begin = static_cast<uint32_t>(scene.mesh.triangles.size());
+    add_ground_plane(&scene.mesh);
+    scene.ground_end = static_cast<uint32_t>(scene.mesh.triangles.size());
+  }
   scene.ambient = Vec3(0.20, 0.21, 0.24);
   return scene;
 }

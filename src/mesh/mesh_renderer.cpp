@@ -101,7 +101,18 @@ struct AoPattern {
   double shift_u = 0, shift_v = 0;
 };
 
-class EmbreeMeshRenderer final : public ModelRenderer {
+class EmbreeMeshRenderer;
+
+// What a clipped query hands its filter: Embree passes the filter a pointer to `base`, the
+// first member, so the filter finds the renderer and the region beside it.
+struct ClipContext {
+  RTCIntersectContext base;
+  const EmbreeMeshRenderer* renderer;
+  const ClipRegion* clip;
+};
+
+class EmbreeMeshRenderer final : public ModelRenderer,
+                                 public std::enable_shared_from_this<EmbreeMeshRenderer> {
  public:
   EmbreeMeshRenderer() = default;
   EmbreeMeshRenderer(const EmbreeMeshRenderer&) = delete;
@@ -115,16 +126,30 @@ class EmbreeMeshRenderer final : public ModelRenderer {
 
   Aabb bounds() const override { return bounds_; }
   Rgb8 background() const override { return background_; }
-  RenderSample render_pixel(const Camera& camera, int x, int y) const override;
+  RenderSample render_pixel(const Camera& camera, int x, int y) const override {
+    return render_clipped(camera, x, y, ClipRegion());
+  }
   std::string describe() const override;
+  ClipSettings clip() const override { return {}; }
+  StatusOr<std::shared_ptr<const ModelRenderer>> with_clip(const ClipSettings& clip) const override;
+
+  // render_pixel() with the hits outside `clip` skipped (ClippedMeshRenderer).
+  RenderSample render_clipped(const Camera& camera, int x, int y, const ClipRegion& clip) const;
+  // The bounds of the model without its ground: what clip fractions refer to.
+  const Aabb& model_bounds() const { return model_bounds_; }
+  // Embree's filter for clipped queries: rejects hits on triangles of the model (not the
+  // ground) whose hit point lies outside the region.
+  static void clip_filter(const RTCFilterFunctionNArguments* args);
 
  private:
   Status build_arrays(const MeshScene& scene);
   void build_normals();
   Status build_bvh();
 
-  Hit intersect(const Vec3& o, const Vec3& d, double t_far) const;
-  bool occluded(const Vec3& o, const Vec3& d, double t_far) const;
+  Hit intersect(const Vec3& o, const Vec3& d, double t_far, const ClipRegion& clip) const;
+  bool occluded(const Vec3& o, const Vec3& d, double t_far, const ClipRegion& clip) const;
+  // A context for one query: with the clip filter when the region cuts anything.
+  ClipContext context_for(const ClipRegion& clip) const;
   Vec3 vertex(uint32_t i) const {
     return {vertices_[3 * i], vertices_[3 * i + 1], vertices_[3 * i + 2]};
   }
@@ -135,8 +160,9 @@ class EmbreeMeshRenderer final : public ModelRenderer {
     const PointLight* end;
   };
   Vec3 shade(const Vec3& o, const Vec3& d, const Hit& hit, int bounces_left, const AoPattern* ao,
-             LightSet lights) const;
-  Vec3 trace(const Vec3& o, const Vec3& d, int bounces_left, LightSet lights) const;
+             LightSet lights, const ClipRegion& clip) const;
+  Vec3 trace(const Vec3& o, const Vec3& d, int bounces_left, LightSet lights,
+             const ClipRegion& clip) const;
   // What a reflected ray that leaves the scene sees: a sky brighter towards the horizon over
   // the background color, so that mirrors show shape instead of a flat dark color. Primary
   // rays that miss still get exactly the background color.
@@ -146,8 +172,8 @@ class EmbreeMeshRenderer final : public ModelRenderer {
     const double w = 1 - std::sqrt(up);
     return background_linear_ + kHorizonGlow * (0.3 + 0.7 * w * w);
   }
-  double ambient_visibility(const Vec3& p, const Vec3& ng, const Vec3& ns,
-                            const AoPattern& ao) const;
+  double ambient_visibility(const Vec3& p, const Vec3& ng, const Vec3& ns, const AoPattern& ao,
+                            const ClipRegion& clip) const;
 
   MeshSettings settings_;
   RTCDevice device_ = nullptr;
@@ -162,6 +188,8 @@ class EmbreeMeshRenderer final : public ModelRenderer {
   Rgb8 background_;
   Vec3 background_linear_;
   Aabb bounds_;
+  Aabb model_bounds_;
+  uint32_t ground_begin_ = 0, ground_end_ = 0;
   double offset_ = 0;     // secondary rays start this far off the surface
   double ao_length_ = 0;  // world length of ambient-occlusion rays
 };
@@ -171,6 +199,13 @@ Status EmbreeMeshRenderer::init(MeshScene scene, const MeshSettings& settings) {
   settings_.max_bounces = std::clamp(settings_.max_bounces, 0, kMaxBounces);
   settings_.ao_samples = std::clamp(settings_.ao_samples, 0, 4096);
   IBRAC_RETURN_IF_ERROR(build_arrays(scene));
+  ground_begin_ = std::min(scene.ground_begin, scene.ground_end);
+  ground_end_ = scene.ground_end;
+  for (size_t t = 0; t < indices_.size() / 3; ++t) {
+    if (t >= ground_begin_ && t < ground_end_) continue;
+    for (int k = 0; k < 3; ++k) model_bounds_.extend(vertex(indices_[3 * t + k]));
+  }
+  if (model_bounds_.empty()) model_bounds_ = bounds_;
   build_normals();
   IBRAC_RETURN_IF_ERROR(build_bvh());
   lights_ = scene.lights.empty() ? default_lights(bounds_) : std::move(scene.lights);
@@ -292,7 +327,9 @@ Status EmbreeMeshRenderer::build_bvh() {
   device_ = rtcNewDevice("verbose=0");
   if (!device_) return Status(StatusCode::kInternal, "Embree: cannot create a device");
   scene_ = rtcNewScene(device_);
-  rtcSetSceneFlags(scene_, RTC_SCENE_FLAG_ROBUST);  // no cracks between neighbouring triangles
+  // Robust: no cracks between neighbouring triangles. Context filters: clipped queries bring
+  // their own filter (ClipContext); the others pass none and cost nothing more.
+  rtcSetSceneFlags(scene_, RTC_SCENE_FLAG_ROBUST | RTC_SCENE_FLAG_CONTEXT_FILTER_FUNCTION);
   rtcSetSceneBuildQuality(scene_, RTC_BUILD_QUALITY_HIGH);
   RTCGeometry geom = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
   rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, vertices_.data(),
@@ -311,9 +348,66 @@ Status EmbreeMeshRenderer::build_bvh() {
   return Status::Ok();
 }
 
-Hit EmbreeMeshRenderer::intersect(const Vec3& o, const Vec3& d, double t_far) const {
-  RTCIntersectContext context;
-  rtcInitIntersectContext(&context);
+ClipContext EmbreeMeshRenderer::context_for(const ClipRegion& clip) const {
+  ClipContext c;
+  rtcInitIntersectContext(&c.base);
+  c.renderer = this;
+  c.clip = &clip;
+  if (clip.active()) c.base.filter = &EmbreeMeshRenderer::clip_filter;
+  return c;
+}
+
+void EmbreeMeshRenderer::clip_filter(const RTCFilterFunctionNArguments* args) {
+  const auto* c = reinterpret_cast<const ClipContext*>(args->context);
+  const EmbreeMeshRenderer& r = *c->renderer;
+  for (unsigned i = 0; i < args->N; ++i) {
+    if (args->valid[i] != -1) continue;
+    const uint32_t prim = RTCHitN_primID(args->hit, args->N, i);
+    if (prim >= r.ground_begin_ && prim < r.ground_end_) continue;
+    // The hit point from the triangle itself (barycentric), not from the ray's float origin.
+    const double u = RTCHitN_u(args->hit, args->N, i), v = RTCHitN_v(args->hit, args->N, i);
+    const uint32_t* tri = &r.indices_[3 * prim];
+    const Vec3 p = r.vertex(tri[0]) * (1 - u - v) + r.vertex(tri[1]) * u + r.vertex(tri[2]) * v;
+    if (!c->clip->keeps(p)) args->valid[i] = 0;
+  }
+}
+
+// The model clipped (render/clip.h): EmbreeMeshRenderer's BVH and arrays, shared, with a
+// region its queries skip hits outside of.
+class ClippedMeshRenderer final : public ModelRenderer {
+ public:
+  ClippedMeshRenderer(std::shared_ptr<const EmbreeMeshRenderer> base, const ClipSettings& clip)
+      : base_(std::move(base)), clip_(clip), region_(clip, base_->model_bounds()) {}
+  Aabb bounds() const override { return base_->bounds(); }
+  Rgb8 background() const override { return base_->background(); }
+  RenderSample render_pixel(const Camera& camera, int x, int y) const override {
+    return base_->render_clipped(camera, x, y, region_);
+  }
+  std::string describe() const override { return base_->describe() + ", clip " + clip_text(clip_); }
+  ClipSettings clip() const override { return clip_; }
+  StatusOr<std::shared_ptr<const ModelRenderer>> with_clip(
+      const ClipSettings& clip) const override {
+    return base_->with_clip(clip);
+  }
+
+ private:
+  std::shared_ptr<const EmbreeMeshRenderer> base_;
+  ClipSettings clip_;
+  ClipRegion region_;
+};
+
+StatusOr<std::shared_ptr<const ModelRenderer>> EmbreeMeshRenderer::with_clip(
+    const ClipSettings& clip) const {
+  IBRAC_RETURN_IF_ERROR(check_clip(clip).with_context("clip"));
+  std::shared_ptr<const EmbreeMeshRenderer> self = shared_from_this();
+  if (!clip.any()) return std::shared_ptr<const ModelRenderer>(std::move(self));
+  return std::shared_ptr<const ModelRenderer>(
+      std::make_shared<ClippedMeshRenderer>(std::move(self), clip));
+}
+
+Hit EmbreeMeshRenderer::intersect(const Vec3& o, const Vec3& d, double t_far,
+                                  const ClipRegion& clip) const {
+  ClipContext c = context_for(clip);
   RTCRayHit rh;
   rh.ray.org_x = static_cast<float>(o.x);
   rh.ray.org_y = static_cast<float>(o.y);
@@ -329,7 +423,7 @@ Hit EmbreeMeshRenderer::intersect(const Vec3& o, const Vec3& d, double t_far) co
   rh.ray.flags = 0;
   rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
   rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-  rtcIntersect1(scene_, &context, &rh);
+  rtcIntersect1(scene_, &c.base, &rh);
   Hit hit;
   if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return hit;
   hit.found = true;
@@ -350,9 +444,9 @@ Hit EmbreeMeshRenderer::intersect(const Vec3& o, const Vec3& d, double t_far) co
   return hit;
 }
 
-bool EmbreeMeshRenderer::occluded(const Vec3& o, const Vec3& d, double t_far) const {
-  RTCIntersectContext context;
-  rtcInitIntersectContext(&context);
+bool EmbreeMeshRenderer::occluded(const Vec3& o, const Vec3& d, double t_far,
+                                  const ClipRegion& clip) const {
+  ClipContext c = context_for(clip);
   RTCRay ray;
   ray.org_x = static_cast<float>(o.x);
   ray.org_y = static_cast<float>(o.y);
@@ -366,12 +460,12 @@ bool EmbreeMeshRenderer::occluded(const Vec3& o, const Vec3& d, double t_far) co
   ray.mask = 0xffffffffu;
   ray.id = 0;
   ray.flags = 0;
-  rtcOccluded1(scene_, &context, &ray);
+  rtcOccluded1(scene_, &c.base, &ray);
   return ray.tfar < 0;  // Embree sets tfar to -inf on a hit
 }
 
 double EmbreeMeshRenderer::ambient_visibility(const Vec3& p, const Vec3& ng, const Vec3& ns,
-                                              const AoPattern& ao) const {
+                                              const AoPattern& ao, const ClipRegion& clip) const {
   Vec3 t, b;
   tangent_frame(ns, &t, &b);
   const int n = settings_.ao_samples;
@@ -388,20 +482,20 @@ double EmbreeMeshRenderer::ambient_visibility(const Vec3& p, const Vec3& ng, con
     // A direction below the true surface would hit the triangle it starts on: mirror it up.
     const double below = dot(dir, ng);
     if (below <= 0) dir = dir - ng * (2 * below);
-    if (!occluded(p, dir, ao_length_)) ++open;
+    if (!occluded(p, dir, ao_length_, clip)) ++open;
   }
   return static_cast<double>(open) / n;
 }
 
-Vec3 EmbreeMeshRenderer::trace(const Vec3& o, const Vec3& d, int bounces_left,
-                               LightSet lights) const {
-  const Hit hit = intersect(o, d, std::numeric_limits<double>::infinity());
+Vec3 EmbreeMeshRenderer::trace(const Vec3& o, const Vec3& d, int bounces_left, LightSet lights,
+                               const ClipRegion& clip) const {
+  const Hit hit = intersect(o, d, std::numeric_limits<double>::infinity(), clip);
   if (!hit.found) return environment(d);
-  return shade(o, d, hit, bounces_left, nullptr, lights);
+  return shade(o, d, hit, bounces_left, nullptr, lights, clip);
 }
 
 Vec3 EmbreeMeshRenderer::shade(const Vec3& o, const Vec3& d, const Hit& hit, int bounces_left,
-                               const AoPattern* ao, LightSet lights) const {
+                               const AoPattern* ao, LightSet lights, const ClipRegion& clip) const {
   const uint32_t* tri = &indices_[3 * hit.prim];
   const Vec3 p0 = vertex(tri[0]);
   Vec3 ng = normalize(cross(vertex(tri[1]) - p0, vertex(tri[2]) - p0));
@@ -428,7 +522,7 @@ Vec3 EmbreeMeshRenderer::shade(const Vec3& o, const Vec3& d, const Hit& hit, int
 
   double visibility = 1.0;
   if (ao && settings_.ao_samples > 0 && ao_length_ > 0)
-    visibility = ambient_visibility(p, ng, ns, *ao);
+    visibility = ambient_visibility(p, ng, ns, *ao, clip);
   Vec3 color = mul(m.albedo, ambient_) * visibility;
   for (const PointLight* light_it = lights.begin; light_it != lights.end; ++light_it) {
     const PointLight& light = *light_it;
@@ -438,7 +532,7 @@ Vec3 EmbreeMeshRenderer::shade(const Vec3& o, const Vec3& d, const Hit& hit, int
     const Vec3 l = to_light / dist;
     const double ndotl = dot(ns, l);
     if (ndotl <= 0 || dot(ng, l) <= 0) continue;
-    if (settings_.shadows && occluded(p, l, dist)) continue;
+    if (settings_.shadows && occluded(p, l, dist, clip)) continue;
     const Vec3 h = normalize(l + view);
     const double spec = m.specular * std::pow(std::max(0.0, dot(ns, h)), m.shininess);
     color += mul(light.intensity, m.albedo * ndotl + Vec3(spec, spec, spec));
@@ -446,15 +540,16 @@ Vec3 EmbreeMeshRenderer::shade(const Vec3& o, const Vec3& d, const Hit& hit, int
   if (m.mirror > 0 && bounces_left > 0) {
     Vec3 r = dn - ns * (2 * dot(dn, ns));
     if (dot(r, ng) <= 0) r = dn - ng * (2 * dot(dn, ng));
-    color = color * (1 - m.mirror) + trace(p, r, bounces_left - 1, lights) * m.mirror;
+    color = color * (1 - m.mirror) + trace(p, r, bounces_left - 1, lights, clip) * m.mirror;
   }
   return color;
 }
 
-RenderSample EmbreeMeshRenderer::render_pixel(const Camera& camera, int x, int y) const {
+RenderSample EmbreeMeshRenderer::render_clipped(const Camera& camera, int x, int y,
+                                                const ClipRegion& clip) const {
   RenderSample sample;
   const Vec3 d = camera.pixel_ray(x, y);  // unnormalized: Embree's t is then the view depth
-  const Hit hit = intersect(camera.position, d, std::numeric_limits<double>::infinity());
+  const Hit hit = intersect(camera.position, d, std::numeric_limits<double>::infinity(), clip);
   if (!hit.found) {
     sample.color = background_;
     sample.depth = kBackgroundDepth;
@@ -478,7 +573,8 @@ RenderSample EmbreeMeshRenderer::render_pixel(const Camera& camera, int x, int y
     head.intensity = Vec3(1.0, 0.97, 0.92);
     lights = {&head, &head + 1};
   }
-  sample.color = encode_color(shade(camera.position, d, hit, settings_.max_bounces, &ao, lights));
+  sample.color =
+      encode_color(shade(camera.position, d, hit, settings_.max_bounces, &ao, lights, clip));
   sample.depth = static_cast<float>(hit.t);
   return sample;
 }
@@ -507,9 +603,12 @@ std::vector<PointLight> default_lights(const Aabb& bounds) {
 
 StatusOr<std::shared_ptr<const ModelRenderer>> make_mesh_renderer(MeshScene scene,
                                                                   const MeshSettings& settings) {
+  IBRAC_RETURN_IF_ERROR(check_clip(settings.clip).with_context("clip"));
   auto renderer = std::make_shared<EmbreeMeshRenderer>();
   IBRAC_RETURN_IF_ERROR(renderer->init(std::move(scene), settings));
-  return std::shared_ptr<const ModelRenderer>(std::move(renderer));
+  std::shared_ptr<const EmbreeMeshRenderer> base = std::move(renderer);
+  if (!settings.clip.any()) return std::shared_ptr<const ModelRenderer>(std::move(base));
+  return base->with_clip(settings.clip);
 }
 
 }  // namespace ibrac

@@ -228,3 +228,86 @@ TEST(MeshScene, RecognizesMeshFileNames) {
 
 }  // namespace
 }  // namespace ibrac
+
+namespace ibrac {
+namespace {
+
+int pixels_not_background(const ModelRenderer& r, const Camera& cam, int* right, uint64_t* hash) {
+  ColorImage color;
+  render_frame(r, cam, &color, nullptr);
+  int n = 0;
+  *right = 0;
+  for (int y = 0; y < cam.height; ++y)
+    for (int x = 0; x < cam.width; ++x)
+      if (!(color.at(x, y) == r.background())) {
+        ++n;
+        if (x + 0.5 > 0.5 * cam.width + 1) ++*right;
+      }
+  *hash = frame_hash(color);
+  return n;
+}
+
+// A plane through the sphere's center that holds the eye: the hits on its +x side are
+// skipped, so exactly the left half disc of the silhouette stays (the cut is seen edge-on).
+TEST(MeshRenderer, ClipPlaneKeepsHalfTheSphere) {
+  MeshScene scene;
+  append_uv_sphere(&scene.mesh, Vec3(0, 0, 0), 1.0, 256);
+  MeshSettings s = plain_settings();
+  auto full = must(make_mesh_renderer(scene, s));
+  ASSERT_TRUE(full);
+  const double dist = 6.0, focal = 300.0;
+  const Camera cam = look_at(Vec3(0.0, 0.0, dist), Vec3(0, 0, 0), Vec3(0, 1, 0), focal, 160, 160);
+  const double radius_px = focal / std::sqrt(dist * dist - 1);
+  const double disc = std::numbers::pi * radius_px * radius_px;
+  int right = 0;
+  uint64_t full_hash = 0, hash = 0;
+  const int all = pixels_not_background(*full, cam, &right, &full_hash);
+  EXPECT_NEAR(all, disc, 0.01 * disc);
+  ClipSettings clip;
+  clip.plane = true;
+  clip.normal = {1, 0, 0};
+  s.clip = clip;
+  auto half = must(make_mesh_renderer(scene, s));
+  ASSERT_TRUE(half);
+  const int kept = pixels_not_background(*half, cam, &right, &hash);
+  EXPECT_NEAR(kept, disc / 2, 0.015 * disc / 2);
+  EXPECT_EQ(right, 0) << "nothing of the cut-away side";
+  EXPECT_EQ(half->clip(), clip);
+  // The box that keeps x below the center does the same.
+  ClipSettings box;
+  box.box = true;
+  box.box_hi = {0.5, 1, 1};
+  uint64_t box_hash = 0;
+  EXPECT_EQ(pixels_not_background(*full->with_clip(box).value(), cam, &right, &box_hash), kept);
+  // Clipping nothing gives the unclipped renderer's image.
+  EXPECT_EQ(full->with_clip(ClipSettings{}).value().get(), full.get());
+  clip.offset = 1;
+  pixels_not_background(*half->with_clip(clip).value(), cam, &right, &hash);
+  EXPECT_EQ(hash, full_hash);
+}
+
+// What a clip removes is gone for every ray: it neither shows nor casts a shadow, and the
+// ground stays: a sphere clipped away entirely leaves the image of the ground alone.
+TEST(MeshRenderer, ClippedAwayGeometryCastsNoShadowAndTheGroundStays) {
+  MeshScene ground;
+  append_quad(&ground.mesh, Vec3(-4, 0, 4), Vec3(8, 0, 0), Vec3(0, 0, -8));
+  ground.ground_end = static_cast<uint32_t>(ground.mesh.triangles.size());
+  ground.lights = {PointLight{Vec3(0.5, 5, 0.5), Vec3(1, 1, 1)}};
+  MeshScene with_sphere = ground;
+  append_uv_sphere(&with_sphere.mesh, Vec3(0, 1, 0), 0.8, 64);
+  MeshSettings s = plain_settings();
+  const Camera cam = look_at(Vec3(0, 3, 6), Vec3(0, 0.5, 0), Vec3(0, 1, 0), 80, 96, 72);
+  int right = 0;
+  uint64_t alone = 0, clipped = 0, shown = 0;
+  pixels_not_background(*must(make_mesh_renderer(ground, s)), cam, &right, &alone);
+  pixels_not_background(*must(make_mesh_renderer(with_sphere, s)), cam, &right, &shown);
+  s.clip.plane = true;
+  s.clip.normal = {0, 1, 0};
+  s.clip.offset = -1;  // below everything of the sphere: all of it is cut away
+  pixels_not_background(*must(make_mesh_renderer(with_sphere, s)), cam, &right, &clipped);
+  EXPECT_NE(shown, alone);
+  EXPECT_EQ(clipped, alone);
+}
+
+}  // namespace
+}  // namespace ibrac

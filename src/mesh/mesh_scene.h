@@ -56,6 +56,9 @@ struct MeshScene {
   std::vector<PointLight> lights;  // empty: two default lights placed from the bounds
   Vec3 ambient{0.08, 0.08, 0.09};  // linear; scaled by ambient occlusion when that is on
   Rgb8 background{24, 26, 32};
+  // Triangles [ground_begin, ground_end) are the ground plane: clipping leaves them, and the
+  // clip's fractions refer to the bounds of the other triangles (the model itself).
+  uint32_t ground_begin = 0, ground_end = 0;
 };
 
 // True for .obj .ply .stl .gltf .glb .off (and these + .gz), case-insensitive.

@@ -3,6 +3,7 @@
 #pragma once
 
 #include "base/up_axis.h"
+#include "render/clip.h"
 
 namespace ibrac {
 
@@ -17,6 +18,8 @@ struct MeshSettings {
   // One light that turns with the camera (above and left of the eye) instead of the scene's
   // fixed lights.
   bool headlight = false;
+  // Cut away part of the model (render/clip.h), never the ground plane; none by default.
+  ClipSettings clip;
 };
 
 }  // namespace ibrac

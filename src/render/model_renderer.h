@@ -14,7 +14,9 @@
 
 #include "base/camera.h"
 #include "base/image.h"
+#include "base/status.h"
 #include "base/vec3.h"
+#include "render/clip.h"
 
 namespace ibrac {
 
@@ -33,6 +35,12 @@ class ModelRenderer {
   virtual RenderSample render_pixel(const Camera& camera, int x, int y) const = 0;
   // One line for logs: "volume 128x128x84 uint8, tf=ct-bone, step 0.5".
   virtual std::string describe() const = 0;
+  // The clip this renderer applies (render/clip.h).
+  virtual ClipSettings clip() const = 0;
+  // The same model with `clip` instead (fails when check_clip() does): the data, and what the
+  // renderer built from it where it can, are shared, not loaded or copied again.
+  virtual StatusOr<std::shared_ptr<const ModelRenderer>> with_clip(
+      const ClipSettings& clip) const = 0;
 };
 
 // Renders the listed pixels (row-major indices) on all cores; out.size() == indices.size().

@@ -138,6 +138,51 @@ Status parse_transfer_function(const json& obj, TransferFunction* out) {
   return Status::Ok();
 }
 
+// Section 4.4: {"box": [x0, y0, z0, x1, y1, z1] | null, "plane": [nx, ny, nz, d] | null}.
+Status parse_clip(const json& obj, ClipSettings* out) {
+  *out = ClipSettings{};
+  const auto numbers = [&obj](const char* key, size_t n, double* v, bool* given) {
+    *given = false;
+    const auto it = obj.find(key);
+    if (it == obj.end() || it->is_null()) return Status::Ok();
+    const Status bad = invalid_argument(std::string("'") + key + "' must be null or an array of " +
+                                        std::to_string(n) + " numbers");
+    if (!it->is_array() || it->size() != n) return bad;
+    for (size_t i = 0; i < n; ++i) {
+      if (!(*it)[i].is_number()) return bad;
+      v[i] = (*it)[i].get<double>();
+    }
+    *given = true;
+    return Status::Ok();
+  };
+  double b[6], p[4];
+  IBRAC_RETURN_IF_ERROR(numbers("box", 6, b, &out->box));
+  IBRAC_RETURN_IF_ERROR(numbers("plane", 4, p, &out->plane));
+  if (out->box) {
+    out->box_lo = {b[0], b[1], b[2]};
+    out->box_hi = {b[3], b[4], b[5]};
+  }
+  if (out->plane) {
+    out->normal = {p[0], p[1], p[2]};
+    out->offset = p[3];
+  }
+  return check_clip(*out);
+}
+
+json clip_json(const ClipSettings& c) {
+  const auto vec = [](const Vec3& v) { return json{v.x, v.y, v.z}; };
+  json box = nullptr, plane = nullptr;
+  if (c.box) {
+    box = vec(c.box_lo);
+    for (const double v : {c.box_hi.x, c.box_hi.y, c.box_hi.z}) box.push_back(v);
+  }
+  if (c.plane) {
+    plane = vec(c.normal);
+    plane.push_back(c.offset);
+  }
+  return json{{"box", box}, {"plane", plane}};
+}
+
 json tf_json(const TransferFunction& tf) {
   json points = json::array();
   for (const TfPoint& p : tf.points()) points.push_back({p.value, p.r, p.g, p.b, p.a});
@@ -347,9 +392,13 @@ Status parse_client_message(std::string_view text, ClientMessage* out) {
     out->type = ClientMessageType::kTransferFunction;
     return parse_transfer_function(j, &out->tf).with_context("transfer_function");
   }
+  if (type == "clip") {
+    out->type = ClientMessageType::kClip;
+    return parse_clip(j, &out->clip).with_context("clip");
+  }
   return invalid_argument(
-      "unknown message type (expected camera, tolerance, scene, reset, keyframe, quality or "
-      "transfer_function)");
+      "unknown message type (expected camera, tolerance, scene, reset, keyframe, quality, "
+      "transfer_function or clip)");
 }
 
 std::string scene_display_name(const std::string& name) {
@@ -403,6 +452,7 @@ std::string stream_message(const StreamInfo& s) {
           {{"lo", {s.bounds.lo.x, s.bounds.lo.y, s.bounds.lo.z}},
            {"hi", {s.bounds.hi.x, s.bounds.hi.y, s.bounds.hi.z}}}},
          {"default_view", view_json(s.default_view)}};
+  j["clip"] = clip_json(s.clip);
   if (s.tf) j["transfer_function"] = tf_json(*s.tf);
   if (s.histogram) {
     // Counts are integers; as JSON integers they stay short.

@@ -78,7 +78,8 @@ enum class ClientMessageType {
   kReset,
   kKeyframe,
   kQuality,
-  kTransferFunction
+  kTransferFunction,
+  kClip
 };
 
 // Section 4.3: the most control points a transfer_function message may carry.
@@ -94,6 +95,7 @@ struct ClientMessage {
   std::string scene;          // kScene, one of the names the hello message lists
   int crf = 0;                // kQuality, 0..63 (the transport's codec may allow less)
   TransferFunction tf;        // kTransferFunction, validated
+  ClipSettings clip;          // kClip, validated (check_clip)
 };
 
 // Parses and validates one text message. Scene-relative limits are check_view()'s job.
@@ -128,6 +130,7 @@ struct StreamInfo {
   // (value_histogram()); null for meshes.
   const TransferFunction* tf = nullptr;
   const std::vector<double>* histogram = nullptr;
+  ClipSettings clip;  // the stream's clip (section 3.2)
 };
 std::string stream_message(const StreamInfo& info);
 

@@ -343,6 +343,46 @@ TEST(ServerMessages, StreamOfAVolumeCarriesItsTransferFunctionAndHistogram) {
   EXPECT_NE(s.find(R"("histogram":[10,0,3])"), std::string::npos) << s;
 }
 
+TEST(ClientMessage, ParsesClip) {
+  ClientMessage m;
+  ASSERT_TRUE(parse_client_message(
+                  R"({"type":"clip","box":[0,0.1,0.2,1,0.9,0.5],"plane":[0,0,2,-0.25]})", &m)
+                  .ok());
+  EXPECT_EQ(m.type, ClientMessageType::kClip);
+  EXPECT_TRUE(m.clip.box);
+  EXPECT_EQ(m.clip.box_lo, (Vec3{0, 0.1, 0.2}));
+  EXPECT_EQ(m.clip.box_hi, (Vec3{1, 0.9, 0.5}));
+  EXPECT_TRUE(m.clip.plane);
+  EXPECT_EQ(m.clip.normal, (Vec3{0, 0, 2}));
+  EXPECT_EQ(m.clip.offset, -0.25);
+  ASSERT_TRUE(parse_client_message(R"({"type":"clip","box":null})", &m).ok());
+  EXPECT_FALSE(m.clip.any());
+  const std::pair<const char*, const char*> bad[] = {
+      {R"({"type":"clip","box":[0,0,0,1,1]})", "clip: 'box' must be null or an array of 6"},
+      {R"({"type":"clip","box":[0,0,0,1,1,"1"]})", "'box' must be null or an array of 6"},
+      {R"({"type":"clip","box":[0,0,0,1,1,1.5]})", "clip: box: z0 and z1 must be in [0, 1]"},
+      {R"({"type":"clip","box":[0,0.7,0,1,0.2,1]})", "clip: box: y0 0.7 is not below y1 0.2"},
+      {R"({"type":"clip","plane":[0,0,0,0]})", "clip: plane: the normal must be finite and not"},
+      {R"({"type":"clip","plane":[1,0,0,2]})", "clip: plane: the offset must be in [-1, 1]"},
+      {R"({"type":"clip","plane":{"n":1}})", "'plane' must be null or an array of 4"},
+  };
+  for (const auto& [text, expect] : bad) {
+    const Status st = parse_client_message(text, &m);
+    EXPECT_NE(st.message().find(expect), std::string::npos) << text << " -> " << st.message();
+  }
+}
+
+TEST(ServerMessages, StreamNamesItsClip) {
+  StreamInfo info;
+  EXPECT_NE(stream_message(info).find(R"("clip":{"box":null,"plane":null})"), std::string::npos);
+  info.clip.plane = true;
+  info.clip.normal = {0, 1, 0};
+  info.clip.offset = 0.5;
+  EXPECT_NE(stream_message(info).find(R"("clip":{"box":null,"plane":[0.0,1.0,0.0,0.5]})"),
+            std::string::npos)
+      << stream_message(info);
+}
+
 TEST(ServerMessages, HelloListsTheTransferFunctionPresets) {
   const std::string s = hello_message({}, 64, 48);
   EXPECT_NE(s.find(R"("protocol":3)"), std::string::npos) << s;

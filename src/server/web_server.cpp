@@ -134,6 +134,7 @@ struct Desired {
   int crf = -1;         // video transports: the codec's constant quality (-1: its default)
   // The page's transfer function for a volume scene; null: the scene's own (its --tf).
   std::shared_ptr<const TransferFunction> tf;
+  std::optional<ClipSettings> clip;  // the page's clip; none: the scene's own (its --clip-*)
 };
 
 class WsSession : public std::enable_shared_from_this<WsSession> {
@@ -251,7 +252,8 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
         if (i == list.size()) return send_error(m.id, "scene: no scene of that name is served");
         desired_.scene = static_cast<int>(i);
         desired_.view = server_.default_views[i];
-        desired_.tf = nullptr;  // each scene starts with its own transfer function
+        desired_.tf = nullptr;  // each scene starts with its own transfer function and clip
+        desired_.clip.reset();
         desired_.restart = true;
         break;
       }
@@ -275,6 +277,11 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
           return send_error(m.id, "transfer_function: the scene is a mesh, which has none");
         // A scene change for the codec: a new stream, so no pixel of the old one survives.
         desired_.tf = std::make_shared<const TransferFunction>(std::move(m.tf));
+        desired_.restart = true;
+        break;
+      case ClientMessageType::kClip:
+        // A scene change for the codec too: references of the unclipped model must go.
+        desired_.clip = m.clip;
         desired_.restart = true;
         break;
     }
@@ -363,9 +370,9 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       rest = true;
     }
     rest_due_ = rest_due_ && !rest;
-    Job job{desired_.id,  desired_.scene, desired_.tolerance,
-            desired_.crf, desired_.view,  desired_.restart,
-            desired_.key, rest,           desired_.tf};
+    Job job{desired_.id,   desired_.scene,   desired_.tolerance, desired_.crf,
+            desired_.view, desired_.restart, desired_.key,       rest,
+            desired_.tf,   desired_.clip};
     desired_.dirty = false;
     desired_.restart = false;
     desired_.key = false;
@@ -394,6 +401,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     bool key;   // a fresh decoding point was asked for
     bool rest;  // the lossless rest frame of an unchanged view
     std::shared_ptr<const TransferFunction> tf;
+    std::optional<ClipSettings> clip;
   };
 
   // The scene's renderer as the job's scene state asks (a volume with the page's transfer
@@ -406,6 +414,9 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
                              server_.volumes[i]->with_transfer_function(*job.tf));
       r = std::move(v);
     }
+    if (job.clip) {
+      IBRAC_ASSIGN_OR_RETURN(r, r->with_clip(*job.clip));
+    }
     return r;
   }
 
@@ -415,7 +426,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     const ServedScene& scene = o.scenes[static_cast<size_t>(job.scene)];
     std::vector<Outgoing> out;
     if (job.restart || !stream_ || job.scene != stream_scene_ ||
-        job.tolerance != stream_tolerance_ || job.tf != stream_tf_) {
+        job.tolerance != stream_tolerance_ || job.tf != stream_tf_ || job.clip != stream_clip_) {
       EncoderConfig config = o.codec;
       config.tolerance = job.tolerance;
       config.ri_runner = server_.arena.runner();
@@ -430,6 +441,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       stream_scene_ = job.scene;
       stream_tolerance_ = job.tolerance;
       stream_tf_ = job.tf;
+      stream_clip_ = job.clip;
       StreamInfo info;
       info.id = job.id;
       info.transport = transport_;
@@ -443,6 +455,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       info.config = config;
       info.bounds = stream_->bounds();
       info.default_view = server_.default_views[static_cast<size_t>(job.scene)];
+      info.clip = (*renderer)->clip();
       if (const auto* volume = dynamic_cast<const VolumeRenderer*>(renderer->get())) {
         info.tf = &volume->transfer_function();
         info.histogram = &server_.histograms[static_cast<size_t>(job.scene)];
@@ -577,6 +590,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   int stream_scene_ = -1;
   double stream_tolerance_ = 0;
   std::shared_ptr<const TransferFunction> stream_tf_;
+  std::optional<ClipSettings> stream_clip_;
   bool exact_sent_ = false;
 };
 

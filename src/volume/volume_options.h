@@ -7,6 +7,7 @@
 #include <string>
 
 #include "base/up_axis.h"
+#include "render/clip.h"
 
 namespace ibrac {
 
@@ -25,6 +26,7 @@ struct VolumeSettings {
   // A light that turns with the camera (above and left of the eye) instead of the fixed
   // overhead one; see kLightRight in volume_renderer.cpp for what that costs the codec.
   bool headlight = false;
+  ClipSettings clip;  // cut away part of the volume (render/clip.h); none by default
 };
 
 enum class RawType { kUint8, kUint16, kFloat32 };

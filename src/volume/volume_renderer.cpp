@@ -68,6 +68,7 @@ StatusOr<std::shared_ptr<const VolumeRenderer>> VolumeRenderer::create(
                             " is outside (0, 1]");
   }
   if (tf.points().empty()) return invalid_argument("transfer function has no points");
+  IBRAC_RETURN_IF_ERROR(check_clip(settings.clip).with_context("clip"));
   int64_t count = 1;
   for (int i = 0; i < 3; ++i) {
     if (g.dims[i] <= 0) return invalid_argument("volume grid has a size <= 0");
@@ -130,6 +131,7 @@ StatusOr<std::shared_ptr<const VolumeRenderer>> VolumeRenderer::create(
   r->box_.lo = Vec3(-0.5 * extent[0], -0.5 * extent[1], -0.5 * extent[2]);
   r->box_.hi = Vec3(0.5 * extent[0], 0.5 * extent[1], 0.5 * extent[2]);
   r->step_world_ = settings.step_voxels * r->voxel_world_;
+  r->clip_ = ClipRegion(settings.clip, r->box_);
 
   r->build_tables();
   r->build_macro_cells();
@@ -139,6 +141,15 @@ StatusOr<std::shared_ptr<const VolumeRenderer>> VolumeRenderer::create(
 StatusOr<std::shared_ptr<const VolumeRenderer>> VolumeRenderer::with_transfer_function(
     TransferFunction tf) const {
   return create(data_, std::move(tf), settings_, background_);
+}
+
+StatusOr<std::shared_ptr<const ModelRenderer>> VolumeRenderer::with_clip(
+    const ClipSettings& clip) const {
+  VolumeSettings settings = settings_;
+  settings.clip = clip;
+  IBRAC_ASSIGN_OR_RETURN(std::shared_ptr<const VolumeRenderer> r,
+                         create(data_, tf_, settings, background_));
+  return std::shared_ptr<const ModelRenderer>(std::move(r));
 }
 
 double VolumeRenderer::sample_alpha(double a) const {
@@ -292,6 +303,9 @@ VolumeTrace VolumeRenderer::trace(const Camera& camera, int x, int y) const {
   if (!clip_ray_to_box(box_, o, d, 0.0, std::numeric_limits<double>::infinity(), &t_in, &t_out)) {
     return out;
   }
+  // The clip shortens the interval; the samples stay on the ray's own t-grid below, so a
+  // clipped ray samples exactly where the unclipped one does.
+  if (clip_.active() && !clip_.clip_ray(o, d, &t_in, &t_out)) return out;
   const double dlen = length(d);
   const double dt = step_world_ / dlen;
   if (!(dt > 0) || !std::isfinite(t_out) || !(t_out / dt < 1e15)) return out;
@@ -457,6 +471,7 @@ std::string VolumeRenderer::describe() const {
     << settings_.termination_opacity;
   if (settings_.up != UpAxis::kPlusY) s << ", up " << up_axis_name(settings_.up);
   if (settings_.headlight) s << ", headlight";
+  if (settings_.clip.any()) s << ", clip " << clip_text(settings_.clip);
   return s.str();
 }
 

@@ -59,6 +59,8 @@ class VolumeRenderer final : public ModelRenderer {
   Rgb8 background() const override { return background_; }
   RenderSample render_pixel(const Camera& camera, int x, int y) const override;
   std::string describe() const override;
+  ClipSettings clip() const override { return settings_.clip; }
+  StatusOr<std::shared_ptr<const ModelRenderer>> with_clip(const ClipSettings& clip) const override;
 
   VolumeTrace trace(const Camera& camera, int x, int y) const;
   // World distance between samples along a ray.
@@ -89,6 +91,7 @@ class VolumeRenderer final : public ModelRenderer {
   VolumeSettings settings_;
   Rgb8 background_;
   Aabb box_;
+  ClipRegion clip_;  // settings_.clip in the world box
   int n_[3] = {0, 0, 0};
   int64_t stride_[3] = {0, 0, 0};       // index step per axis
   int64_t next_[3] = {0, 0, 0};         // stride, or 0 on a one-voxel axis

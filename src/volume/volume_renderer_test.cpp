@@ -2,11 +2,14 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <memory>
+#include <numbers>
 #include <vector>
 
+#include "base/hash.h"
 #include "render/model_renderer.h"
 #include "volume/transfer_function.h"
 #include "volume/volume_io.h"
@@ -340,6 +343,105 @@ TEST(VolumeRenderer, BuiltinVolumeFillsTheUnitBox) {
   for (float v : d.grid.values)
     for (int i = 0; i < 5; ++i) near[i] += std::fabs(v - levels[i]) < 0.01f;
   for (int i = 0; i < 5; ++i) EXPECT_GT(near[i], 20) << "level " << levels[i];
+}
+
+}  // namespace
+}  // namespace ibrac
+
+namespace ibrac {
+namespace {
+
+// An opaque ball of radius 0.75 around the center (values cross 0.5 there).
+std::shared_ptr<const VolumeRenderer> ball_renderer(const ClipSettings& clip) {
+  auto d = std::make_shared<VolumeData>();
+  const int n = 48;
+  d->grid.dims[0] = d->grid.dims[1] = d->grid.dims[2] = n;
+  d->grid.values.resize(n * n * n);
+  for (int z = 0; z < n; ++z)
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x) {
+        const double px = (x + 0.5) / n * 2 - 1, py = (y + 0.5) / n * 2 - 1,
+                     pz = (z + 0.5) / n * 2 - 1;
+        const double r = std::sqrt(px * px + py * py + pz * pz);
+        d->grid.values[(z * n + y) * n + x] =
+            static_cast<float>(std::clamp((0.8 - r) * 10, 0.0, 1.0));
+      }
+  auto tf = TransferFunction::from_points("ball", {{0.45, 1, 1, 1, 0}, {0.5, 1, 1, 1, 1}}).value();
+  VolumeSettings s;
+  s.shading = false;
+  s.clip = clip;
+  return VolumeRenderer::create(d, tf, s).value();
+}
+
+struct Coverage {
+  int pixels = 0;  // not background
+  int right = 0;   // of them, with the pixel center right of the image center
+  uint64_t hash = 0;
+};
+
+Coverage coverage(const ModelRenderer& r, const Camera& cam) {
+  ColorImage color;
+  render_frame(r, cam, &color, nullptr);
+  Coverage c;
+  for (int y = 0; y < cam.height; ++y)
+    for (int x = 0; x < cam.width; ++x)
+      if (!(color.at(x, y) == r.background())) {
+        ++c.pixels;
+        if (x + 0.5 > 0.5 * cam.width + 1) ++c.right;
+      }
+  c.hash = frame_hash(color);
+  return c;
+}
+
+// A plane through the center, seen edge-on (the eye lies in it), keeps exactly the half disc
+// of the ball's silhouette on the side its normal does not point to; a box cut at the same
+// place keeps the same pixels; offsets +1 and -1 keep everything and nothing.
+TEST(VolumeRenderer, ClipPlaneAndBoxKeepHalfTheBall) {
+  const double dist = 4, focal = 150;
+  const Camera cam = look_at(Vec3(0, 0, dist), Vec3(0, 0, 0), Vec3(0, 1, 0), focal, 96, 96);
+  const double radius_px = focal * 0.75 / std::sqrt(dist * dist - 0.75 * 0.75);
+  const double disc = std::numbers::pi * radius_px * radius_px;
+  const Coverage full = coverage(*ball_renderer({}), cam);
+  EXPECT_NEAR(full.pixels, disc, 0.04 * disc);
+
+  ClipSettings plane;
+  plane.plane = true;
+  plane.normal = {1, 0, 0};  // cuts away +x, the right of the image
+  const Coverage half = coverage(*ball_renderer(plane), cam);
+  EXPECT_NEAR(half.pixels, disc / 2, 0.04 * disc / 2);
+  EXPECT_NEAR(half.pixels, full.pixels / 2.0, 0.02 * full.pixels);
+  EXPECT_EQ(half.right, 0);
+
+  ClipSettings box;
+  box.box = true;
+  box.box_hi = {0.5, 1, 1};
+  EXPECT_EQ(coverage(*ball_renderer(box), cam).hash, half.hash)
+      << "the box cuts where the plane does";
+
+  plane.offset = 1;
+  EXPECT_EQ(coverage(*ball_renderer(plane), cam).hash, full.hash);
+  plane.offset = -1;
+  EXPECT_EQ(coverage(*ball_renderer(plane), cam).pixels, 0);
+  // with_clip gives the same renderer as creating it clipped.
+  plane.offset = 0;
+  EXPECT_EQ(coverage(*ball_renderer({})->with_clip(plane).value(), cam).hash, half.hash);
+}
+
+TEST(VolumeRenderer, BadClipsAreRefused) {
+  ClipSettings c;
+  c.box = true;
+  c.box_lo = {0.6, 0, 0};
+  c.box_hi = {0.2, 1, 1};
+  const Status s = ball_renderer({})->with_clip(c).status();
+  EXPECT_NE(s.message().find("clip: box: x0 0.6 is not below x1 0.2"), std::string::npos)
+      << s.message();
+  c = ClipSettings{};
+  c.plane = true;
+  c.normal = {0, 0, 0};
+  EXPECT_FALSE(ball_renderer({})->with_clip(c).ok());
+  c.normal = {0, 1, 0};
+  c.offset = 1.5;
+  EXPECT_NE(ball_renderer({})->with_clip(c).status().message().find("offset"), std::string::npos);
 }
 
 }  // namespace

@@ -44,11 +44,12 @@ endforeach()
 add_test(NAME web_browser_camera
   COMMAND ${IBRAC_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/browser_camera_test.js ${web_args}
           --out ${web_out}/browser_camera)
-# The transfer-function editor (issue 12): the image changes where the volume is, bit-exactly.
-add_test(NAME web_browser_tf
-  COMMAND ${IBRAC_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/browser_tf_test.js ${web_args}
-          --out ${web_out}/browser_tf)
-set_tests_properties(web_browser_e2e web_browser_camera web_browser_tf PROPERTIES TIMEOUT 150 LABELS browser)
+# The transfer-function editor and the clipping card (issue 12): the image changes where the
+# volume is, bit-exactly, and as `ibrac render --tf --clip-plane` renders it.
+add_test(NAME web_browser_tf_clip
+  COMMAND ${IBRAC_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/browser_tf_clip_test.js ${web_args}
+          --out ${web_out}/browser_tf_clip)
+set_tests_properties(web_browser_e2e web_browser_camera web_browser_tf_clip PROPERTIES TIMEOUT 150 LABELS browser)
 # Labels select what the sanitizer pass of `make test` skips (docs/security.md): `browser`,
 # the Chromium tests (minutes under ASan, and Chromium's own code is not ours), and `js`,
 # tests that run only JavaScript and WebAssembly, no native code of ours.

@@ -13,6 +13,7 @@ const IbracSession = require(path.join(web, 'session.js'));
 const IbracTransport = require(path.join(web, 'transport.js'));
 const VideoWorker = require(path.join(web, 'video_worker.js'));
 const TfEditor = require(path.join(web, 'tf_editor.js'));
+const IbracClip = require(path.join(web, 'clip_controls.js'));
 
 const near = (a, b, eps, what) => assert.ok(Math.abs(a - b) <= eps, what + ': ' + a + ' vs ' + b);
 
@@ -228,8 +229,24 @@ function testTfCompose() {
     for (const x of p) assert.ok(x >= 0 && x <= 1, 'in [0, 1]: ' + p);
 }
 
+// The clipping card's message: a box whose ends never cross, a plane from an axis or the view.
+function testClipCompose() {
+  const none = IbracClip.compose({ box: false, lo: [0, 0, 0], hi: [1, 1, 1], plane: '', offset: 0 });
+  assert.deepStrictEqual(none, { box: null, plane: null });
+  const c = IbracClip.compose({ box: true, lo: [0, 0.5, 1], hi: [1, 0.5, 1], plane: '-y', offset: 0.25 });
+  assert.deepStrictEqual(c.box, [0, 0.5, 0.999, 1, 0.501, 1]);
+  assert.deepStrictEqual(c.plane, [0, -1, 0, 0.25]);
+  const v = IbracClip.compose({ box: false, lo: [0, 0, 0], hi: [1, 1, 1], plane: 'view', offset: 3, viewNormal: [0.6, 0, 0.8] });
+  assert.deepStrictEqual(v.plane, [0.6, 0, 0.8, 1], 'offset clamped to [-1, 1]');
+  const back = IbracClip.valuesOf({ box: [0.1, 0.2, 0.3, 0.4, 0.5, 0.6], plane: [0, 0, -1, -0.5] });
+  assert.deepStrictEqual([back.box, back.lo, back.hi, back.plane, back.offset],
+                         [true, [0.1, 0.2, 0.3], [0.4, 0.5, 0.6], '-z', -0.5]);
+  assert.strictEqual(IbracClip.valuesOf({ box: null, plane: [0.6, 0, 0.8, 0] }).plane, 'view');
+}
+
 h.run('web_client_unit', 20000, async () => {
   testTfCompose();
+  testClipCompose();
   testOrbit();
   testStats();
   testSession();

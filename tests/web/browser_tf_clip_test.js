@@ -3,7 +3,8 @@
 // opacity curve with the mouse each start a new stream whose frames differ from the old ones
 // where the volume is (and not on the background), decode bit-exactly to the server's hashes,
 // and render exactly what `ibrac render --tf` renders with the function the stream names. A
-// mesh scene hides the card.
+// mesh scene hides the card. The clipping card's plane cuts the volume and the mesh: the image
+// changes, stays bit-exact, and `ibrac render --clip-plane` renders the same frame.
 'use strict';
 const assert = require('assert');
 const { execFileSync } = require('child_process');
@@ -58,13 +59,18 @@ function compare(before, after) {
 }
 
 // The stream's transfer function as a .tf file; numbers in JavaScript's shortest exact form.
+// The normal of the clipping card's axis choice.
+function IbracClipNormal(axis) {
+  return { x: [1, 0, 0], '-x': [-1, 0, 0], y: [0, 1, 0], '-y': [0, -1, 0], z: [0, 0, 1], '-z': [0, 0, -1] }[axis];
+}
+
 function tfText(tf) {
   let text = tf.points.map((p) => p.map(String).join(' ')).join('\n') + '\n';
   if (tf.gradient) text += 'gradient ' + tf.gradient.map(String).join(' ') + '\n';
   return text;
 }
 
-h.run('web_browser_tf', 120000, async () => {
+h.run('web_browser_tf_clip', 120000, async () => {
   fs.mkdirSync(a.out, { recursive: true });
   const server = await h.startServer(a.ibrac, [...SCENE, '--scene', 'builtin:volume', '--scene', 'builtin:mesh',
     '--transport', 'ibrac', '--rest-ms', '100']);
@@ -144,10 +150,48 @@ h.run('web_browser_tf', 120000, async () => {
     const reset = await exactFrame(page, 'the reset frame', before);
     assert.strictEqual(reset.entry.serverHash, first.entry.serverHash, 'reset gives the scene\'s function back');
 
-    // A mesh has no transfer function: the card is hidden.
+    // The clip plane cuts away the +x half of the volume (the right of the image).
+    const cut = async (scene, axis, what, previous, least) => {
+      before = await sentId();
+      await page.selectOption('#clip-plane', axis);
+      const frame = await exactFrame(page, what, before);
+      const state = await page.evaluate(() => window.ibrac.state());
+      assert.deepStrictEqual(state.stream.clip, { box: null, plane: [...IbracClipNormal(axis), 0] });
+      const c = compare(previous.pixels, frame.pixels);
+      assert.ok(c.changed > least * c.footprint, what + ' changed the image: ' + JSON.stringify(c));
+      // The command line renders it with --clip-plane (and the page's transfer function).
+      const file = path.join(a.out, scene.replace(':', '_') + '_clip.png');
+      const tfArgs = state.stream.transfer_function ? ['--tf', tfFile] : [];
+      if (state.stream.transfer_function) fs.writeFileSync(tfFile, tfText(state.stream.transfer_function));
+      execFileSync(a.ibrac, ['render', '--scene', scene, ...SCENE, ...tfArgs, '--clip-plane',
+        state.stream.clip.plane.join(','), '--camera', state.camera.argument.replace(/^--camera "|"$/g, ''), '-o', file]);
+      assert.strictEqual(h.fnv1a64(h.readPng(file).rgb), frame.entry.serverHash, 'render --clip-plane gives ' + what);
+      return { frame, c };
+    };
+    const volumeCut = await cut('builtin:volume', 'x', 'the cut volume', reset, 0.2);
+    const right = (p) => {
+      let n = 0;
+      for (let y = 0; y < 120; ++y)
+        for (let x = 81; x < 160; ++x) {
+          const i = 4 * (y * 160 + x);
+          if (p[i] !== BACKGROUND[0] || p[i + 1] !== BACKGROUND[1] || p[i + 2] !== BACKGROUND[2]) ++n;
+        }
+      return n;
+    };
+    assert.ok(right(reset.pixels) > 500, 'the volume covers the right half before: ' + right(reset.pixels));
+    assert.ok(right(volumeCut.frame.pixels) < 0.02 * right(reset.pixels),
+              'the cut removed the right half: ' + right(volumeCut.frame.pixels));
+
+    // A mesh has no transfer function: the card is hidden; the clip card starts at its clip.
     await page.selectOption('#scene-select', 'builtin:mesh');
     await pageWaitFor(page, () => (window.ibrac.state().stream.scene === 'builtin:mesh' ? true : undefined), null, 'the mesh');
     assert.strictEqual(await page.evaluate(() => window.ibrac.state().tfCardHidden), true, 'a mesh hides the editor');
+    const mesh = await exactFrame(page, 'the mesh', -1);
+    assert.strictEqual(await page.evaluate(() => window.ibrac.state().clip.plane), '', 'a new scene starts uncut');
+    // (the front half: the floor, which covers the whole image, stays)
+    await cut('builtin:mesh', 'z', 'the cut mesh', mesh, 0.05);
+    const log2 = await page.evaluate(() => window.ibrac.log);
+    assert.ok(log2.every((f) => f.hashOk), 'every decoded frame has the server\'s hash');
     assert.deepStrictEqual(problems, []);
     console.log('transfer function editor: ' + c1.changed + ' and ' + c2.changed + ' of ' + c1.footprint +
                 ' volume pixels changed, every frame bit-exact');
