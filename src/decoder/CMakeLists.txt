@@ -12,7 +12,8 @@ endif()
 # The decoder's own tests: known answers (crc32, range-coder bytes, R_I on synthetic references)
 # that need nothing but the decoder, so they link nothing but ibrac_decoder and GTest.
 if(NOT EMSCRIPTEN)
-  add_executable(ibrac_decoder_test crc32_test.cpp range_decoder_test.cpp epipolar_walk_test.cpp)
+  add_executable(ibrac_decoder_test crc32_test.cpp range_decoder_test.cpp epipolar_walk_test.cpp
+                                   preview_fill_test.cpp)
   target_link_libraries(ibrac_decoder_test PRIVATE ibrac_decoder GTest::gtest_main)
   gtest_discover_tests(ibrac_decoder_test DISCOVERY_TIMEOUT 60)
 endif()

@@ -1,6 +1,7 @@
 #include "decoder/decoder.h"
 
 #include <string>
+#include <vector>
 
 #include "decoder/intra_codec.h"
 #include "decoder/predicted_frame.h"
@@ -82,31 +83,57 @@ Status Decoder::decode_frame(std::span<const uint8_t> record, uint64_t offset, D
   return Status::Ok();
 }
 
+namespace {
+
+// A preview pixel R_I could not settle, to be filled from its neighbours: a possible hit with
+// no estimate, or a depth-jump crossing, whose estimate is the nearer surface's edge colour.
+// Filling those from the nearer surface stretches every silhouette into a streak across the
+// region the new view uncovers; what the new view sees there is, far more often, whatever
+// lies behind (docs/results.md, "Preview fill": 2 to 6 dB on meshes).
+bool preview_hole(const Extraction& ex, size_t i) {
+  return ex.cls[i] == PixelClass::kPossibleHit &&
+         (!ex.has_estimate[i] || ex.reason[i] == PossibleReason::kDepthJump);
+}
+
+}  // namespace
+
+void fill_preview_holes(Extraction* ex) {
+  const int w = ex->width, h = ex->height;
+  std::vector<Rgb8>& px = ex->color.pixels;
+  for (int y = 0; y < h; ++y) {
+    const size_t row = static_cast<size_t>(y) * w;
+    int x = 0;
+    while (x < w) {
+      if (!preview_hole(*ex, row + x)) {
+        ++x;
+        continue;
+      }
+      const int begin = x;
+      while (x < w && preview_hole(*ex, row + x)) ++x;
+      const bool has_left = begin > 0, has_right = x < w;
+      if (!has_left && !has_right) {
+        // A row of holes only: the row above, already filled; the first row keeps R_I's.
+        if (y > 0)
+          for (int k = begin; k < x; ++k) px[row + k] = px[row - w + k];
+        continue;
+      }
+      const size_t left = row + begin - 1, right = row + x;
+      const size_t from = !has_left                            ? right
+                          : !has_right                         ? left
+                          : ex->depth[right] > ex->depth[left] ? right
+                                                               : left;
+      for (int k = begin; k < x; ++k) px[row + k] = px[from];
+    }
+  }
+}
+
 Status preview_from_reference(const Reference& ref, const WalkParams& params, const Camera& camera,
                               int threads, ColorImage* out) {
   if (camera.width != ref.color.width || camera.height != ref.color.height)
     return invalid_argument("preview camera size differs from the stream's");
   Extraction ex;
   extract(ref, params, camera, threads, &ex);
-  // Holes without an estimate take the nearest filled pixel to their left, else above: cheap,
-  // and the view settles to the exact frame a moment later anyway.
-  const int w = camera.width, h = camera.height;
-  std::vector<uint8_t> filled(ex.cls.size());
-  for (size_t i = 0; i < filled.size(); ++i)
-    filled[i] = ex.cls[i] != PixelClass::kPossibleHit || ex.has_estimate[i];
-  for (int y = 0; y < h; ++y) {
-    for (int x = 0; x < w; ++x) {
-      const size_t i = static_cast<size_t>(y) * w + x;
-      if (filled[i]) continue;
-      if (x > 0 && filled[i - 1])
-        ex.color.pixels[i] = ex.color.pixels[i - 1];
-      else if (y > 0 && filled[i - w])
-        ex.color.pixels[i] = ex.color.pixels[i - w];
-      else
-        continue;
-      filled[i] = 1;
-    }
-  }
+  fill_preview_holes(&ex);
   *out = std::move(ex.color);
   return Status::Ok();
 }

@@ -39,10 +39,18 @@ struct DecoderOptions {
   uint64_t max_pixels = kDefaultMaxDecodePixels;
 };
 
-// The preview of Decoder::preview() from a given reference: R_I for `camera`, possible hits
-// filled from R_I's estimate or their nearest extracted neighbour. The web client's video
-// transports keep their preview reference outside any Decoder (docs/video-stream.md 4.2).
+// The preview of Decoder::preview() from a given reference: R_I for `camera`, then
+// fill_preview_holes. The web client's video transports keep their preview reference outside
+// any Decoder (docs/video-stream.md 4.2).
 // Returns kOk, or kInvalidArgument if `camera`'s size is not the reference's.
+// The preview's holes: possible hits without an estimate, and depth-jump crossings (whose
+// estimate is the nearer surface's edge, which would stretch every silhouette into a streak).
+// Each run of holes in a row takes the colour of the farther of the two pixels that bound it
+// (a miss counts as infinitely far: the region a new view uncovers mostly shows what lies
+// behind), or of the one that exists; a row of holes only takes the row above. Not normative:
+// only the page's preview uses it, never a decoded frame.
+void fill_preview_holes(Extraction* ex);
+
 Status preview_from_reference(const Reference& ref, const WalkParams& params, const Camera& camera,
                               int threads, ColorImage* out);
 
