@@ -203,9 +203,12 @@
       g.stroke();
       for (const [v, a] of s.curve) {
         const [px, py] = this._toCanvas(v, a, geo);
+        // Points outside the window do nothing until it widens: drawn hollow.
+        const inside = v >= s.lo && v <= s.hi;
         const [r, gg, b] = colorAt(s.colors, s.hi > s.lo ? clamp01((v - s.lo) / (s.hi - s.lo)) : 0);
-        g.fillStyle = 'rgb(' + Math.round(255 * r) + ',' + Math.round(255 * gg) + ',' + Math.round(255 * b) + ')';
-        g.strokeStyle = '#0d1014';
+        g.fillStyle = inside ? 'rgb(' + Math.round(255 * r) + ',' + Math.round(255 * gg) + ',' + Math.round(255 * b) + ')'
+          : 'rgba(0,0,0,0)';
+        g.strokeStyle = inside ? '#0d1014' : 'rgba(139,152,168,0.9)';
         g.lineWidth = 1.5 * dpr;
         g.beginPath();
         g.arc(px, py, 4.5 * dpr, 0, 2 * Math.PI);
