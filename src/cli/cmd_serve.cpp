@@ -34,6 +34,7 @@ struct ServeCli {
   int64_t max_bitrate = 0;
   int rest_ms = 300;
   int preview_scale = kDefaultPreviewScale;
+  double preview_spacing = kDefaultPreviewSpacing;
 };
 
 std::string join(const std::vector<std::string>& v) {
@@ -92,6 +93,7 @@ StatusOr<server::ServeOptions> serve_options(const ServeCli& cli) {
   options.video.crf = cli.crf;
   options.video.max_bitrate = cli.max_bitrate;
   options.video.preview_scale = cli.preview_scale;
+  options.video.preview_spacing = cli.preview_spacing;
   options.rest_ms = cli.rest_ms;
   return options;
 }
@@ -239,6 +241,14 @@ const bool registered = register_command(
                                  std::to_string(kDefaultPreviewScale)))
            ->type_name("N")
            ->check(in_words(CLI::IsMember({1, 2, 4, 8})))
+           ->group(video);
+       sub->add_option("--preview-spacing", cli->preview_spacing,
+                       wrap_help("Video transports: send a new reference's depth only when the "
+                                 "client's preview reference is more than this many degrees "
+                                 "from it (0: every reference). Default: " +
+                                 std::to_string(static_cast<int>(kDefaultPreviewSpacing))))
+           ->type_name("DEG")
+           ->check(in_words(CLI::Range(0.0, 360.0)))
            ->group(video);
        sub->add_option("--rest-ms", cli->rest_ms,
                        wrap_help("When the camera has not moved for this long, send the exact "

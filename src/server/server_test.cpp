@@ -9,8 +9,10 @@
 
 #include "base/version.h"
 #include "scene/camera_path.h"
+#include "scene/scene.h"
 #include "server/access.h"
 #include "server/protocol.h"
+#include "server/session_stream.h"
 #include "server/static_files.h"
 
 namespace ibrac::server {
@@ -110,6 +112,42 @@ TEST(ClientMessage, RejectsOversizedAndDeeplyNested) {
   EXPECT_NE(parse_client_message(big, &m).message().find("exceeds the limit"), std::string::npos);
   const std::string deep = std::string(20000, '[') + std::string(20000, ']');
   EXPECT_FALSE(parse_client_message(deep, &m).ok());
+}
+
+// serve --preview-spacing reaches the video stream: with 0 every new reference's frame brings
+// its depth, with 360 only the first frame does, and the default sends fewer than 0.
+TEST(VideoSession, PreviewSpacingDecidesWhichFramesBringDepth) {
+  SceneOptions so;
+  so.render = settings_for_quality(Quality::kFast);
+  StatusOr<Scene> scene = load_scene("builtin:volume", so);
+  ASSERT_TRUE(scene.ok()) << scene.status().message();
+  PathSpec path;
+  path.frames = 12;
+  path.step_degrees = 4;
+  StatusOr<std::vector<Camera>> cams = make_camera_path(path, scene->renderer->bounds(), 32, 32);
+  ASSERT_TRUE(cams.ok());
+  auto depth_frames = [&](double spacing) {
+    VideoSettings v;
+    v.preview_spacing = spacing;
+    StatusOr<std::unique_ptr<SessionStream>> s =
+        create_session_stream(Transport::kAv1, scene->renderer, 32, 32, EncoderConfig{}, v);
+    EXPECT_TRUE(s.ok()) << s.status().message();
+    std::vector<uint32_t> with_depth, references;
+    for (const Camera& c : *cams) {
+      StatusOr<SessionFrame> f = (*s)->encode(c);
+      EXPECT_TRUE(f.ok());
+      if (f->depth_bytes > 0) with_depth.push_back(f->stats.frame);
+      if (f->stats.type == FrameType::kIntra) references.push_back(f->stats.frame);
+    }
+    return std::make_pair(with_depth, references);
+  };
+  const auto [every, refs] = depth_frames(0);
+  EXPECT_EQ(every, refs);
+  EXPECT_GE(refs.size(), 4u);
+  EXPECT_EQ(depth_frames(360).first, std::vector<uint32_t>{0});
+  const size_t by_default = depth_frames(kDefaultPreviewSpacing).first.size();
+  EXPECT_GT(by_default, 1u);
+  EXPECT_LT(by_default, every.size());
 }
 
 TEST(OrbitView, DefaultViewGivesTheDefaultCamera) {

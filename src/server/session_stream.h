@@ -16,16 +16,19 @@
 #include "base/status.h"
 #include "decoder/video_stream.h"
 #include "encoder/encoder.h"
+#include "encoder/video_stream_encoder.h"
 #include "render/model_renderer.h"
 #include "server/protocol.h"
 
 namespace ibrac::server {
 
-// `serve --crf`, `--max-bitrate`: the video encoder's rate control.
+// `serve --crf`, `--max-bitrate`: the video encoder's rate control; `--preview-scale`,
+// `--preview-spacing`: the preview depth the client gets (docs/video-stream.md 4.2).
 struct VideoSettings {
   int crf = -1;             // the codec's own constant-quality scale; -1: its default
   int64_t max_bitrate = 0;  // bits per second; 0: no cap
-  int preview_scale = kDefaultPreviewScale;  // docs/video-stream.md 4.2
+  int preview_scale = kDefaultPreviewScale;
+  double preview_spacing = kDefaultPreviewSpacing;  // degrees
 };
 
 // One frame ready for the socket: the binary message and what its text message says.

@@ -86,6 +86,7 @@ StatusOr<std::unique_ptr<SessionStream>> create_video_stream(
   c.video.crf = settings.crf;
   c.video.max_bitrate = settings.max_bitrate;
   c.preview_depth.scale = settings.preview_scale;
+  c.preview_spacing = settings.preview_spacing;
   IBRAC_ASSIGN_OR_RETURN(
       std::unique_ptr<VideoStreamEncoder> encoder,
       VideoStreamEncoder::create(std::move(renderer), width, height, std::move(c)));
