@@ -5,7 +5,7 @@ BUILD ?= build
 JOBS ?= $(shell nproc)
 IBRAC = $(BUILD)/bin/ibrac
 
-.PHONY: all setup build run test test-sanitize bench bench-video get-data format clean
+.PHONY: all setup build run test test-sanitize bench bench-video bench-load get-data format clean
 
 all: build
 
@@ -62,6 +62,12 @@ bench: build get-data
 # RD_ARGS="--scenes brainsmall --paths orbit --frames 24").
 bench-video: build get-data
 	@bench/rd/run.sh --build $(BUILD) $(RD_ARGS)
+
+# Load and faults (issue 11, docs/security.md): 32 clients orbiting against one server on
+# loopback, 60 s alone and 60 s with fault clients, both transports (bench/load/run.sh; about
+# 5 minutes). LOAD_ARGS="BUILD SECONDS CLIENTS" changes the run.
+bench-load: build
+	@bench/load/run.sh $(if $(LOAD_ARGS),$(LOAD_ARGS),$(BUILD))
 
 format:
 	@clang-format -i $$(git ls-files '*.cpp' '*.h')

@@ -35,6 +35,10 @@
 #include <system_error>
 #include <thread>
 
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
+
 #include "render/shared_arena.h"
 #include "server/access.h"
 #include "server/protocol.h"
@@ -156,7 +160,17 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     budget_ = server_.opts.max_message_rate;
     budget_time_ = std::chrono::steady_clock::now();
   }
-  ~WsSession() { --server_.sessions; }
+  ~WsSession() {
+    --server_.sessions;
+    // A session's references and codec state are megabytes, freed by whichever thread drops
+    // the session last; glibc keeps such memory in that thread's arena instead of giving it
+    // back, so after a load the server's RSS would stay near its peak (measured: bench-load,
+    // docs/results.md). Give it back when a session ends, which is rare.
+    stream_.reset();
+#ifdef __GLIBC__
+    malloc_trim(0);
+#endif
+  }
 
   static asio::awaitable<void> run(std::shared_ptr<WsSession> self,
                                    http::request<http::string_body> req) {
@@ -172,7 +186,9 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     push(std::move(m));
   }
 
-  const Executor& strand() const { return strand_; }
+  const Executor& strand() const {
+    return strand_;
+  }
 
  private:
   asio::awaitable<void> run_impl(http::request<http::string_body> req) {
@@ -194,7 +210,6 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
                 transport_name(transport_));
     push(text(hello_message(server_.scene_infos, server_.opts.width, server_.opts.height)));
     maybe_encode();
-    arm_rest_timer();
     arm_idle_timer();
 
     beast::flat_buffer buffer;
@@ -237,7 +252,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       case ClientMessageType::kCamera: {
         const Status v = check_view(m.view, scene.renderer->bounds());
         if (!v.ok()) return send_error(m.id, "camera: " + v.message());
-        if (!same_view(desired_.view, m.view)) arm_rest_timer();
+        if (!same_view(desired_.view, m.view)) hold_rest();
         desired_.view = m.view;
         break;
       }
@@ -285,7 +300,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
         desired_.restart = true;
         break;
     }
-    if (m.type != ClientMessageType::kCamera) arm_rest_timer();
+    if (m.type != ClientMessageType::kCamera) hold_rest();
     desired_.id = m.id;
     desired_.dirty = true;
     // A rest frame is optional: what the client asks for now must not wait for its render.
@@ -348,8 +363,19 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
            a.target == b.target && a.fov == b.fov;
   }
 
-  // --rest-ms after the last change of view, the session sends a lossless full render of the
-  // view it rests at, unless the frame on the client is one already.
+  // A request changes what the client will show: no rest frame until its frame has been sent.
+  void hold_rest() {
+    rest_due_ = false;
+    rest_timer_.cancel();
+  }
+
+  // --rest-ms after the frame of the newest request has gone into the socket (with no newer
+  // request since), the session sends a lossless full render of the view it rests at, unless
+  // the frame on the client is one already. Counting from the frame sent, not from the camera
+  // received, matters under load: a client that waits longer than --rest-ms for each frame is
+  // still moving, and a rest frame started then was cancelled by its next camera (measured by
+  // bench-load: half of all encodes were such cancelled rest frames, and each camera then
+  // waited behind one in the worker queue).
   void arm_rest_timer() {
     rest_due_ = false;
     if (server_.opts.rest_ms <= 0 || !open_) return;
@@ -473,7 +499,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
         job.rest ? stream_->encode_rest(*camera, &cancel_rest_) : stream_->encode(*camera);
     if (!frame.ok() && frame.status().code() == StatusCode::kCancelled) {
       if (o.log) server_.log("session " + std::to_string(id_) + ": rest frame cancelled");
-      return out;  // the newer request is served next; the rest timer re-arms with it
+      return out;  // the newer request is served next; the rest timer re-arms once it is sent
     }
     if (!frame.ok()) {
       out.push_back(text(error_message(job.id, frame.status().message())));
@@ -557,8 +583,10 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       beast::get_lowest_layer(ws_).socket().close(ignored);
       return;
     }
-    if (outq_.front().ends_frame) --frames_unsent_;
+    const bool frame_sent = outq_.front().ends_frame;
+    if (frame_sent) --frames_unsent_;
     outq_.pop_front();
+    if (frame_sent && !desired_.dirty && !encoding_ && frames_unsent_ == 0) arm_rest_timer();
     write_next();
     maybe_encode();
   }

@@ -30,11 +30,14 @@ add_test(NAME web_access
 # Per-session limits: messages per second, idle timeout.
 add_test(NAME web_limits
   COMMAND ${IBRAC_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/limits_test.js ${web_args})
+# Load and faults (tests/web/load.js), small: errors, frames for everyone, memory afterwards.
+add_test(NAME web_load
+  COMMAND ${IBRAC_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/load_test.js ${web_args})
 add_test(NAME web_browser_e2e
   COMMAND ${IBRAC_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/browser_e2e_test.js ${web_args}
           --out ${web_out}/browser_e2e)
 set_tests_properties(web_client_unit web_wasm_decode web_wasm_vectors web_two_clients web_bad_input
-  web_transport web_access web_limits PROPERTIES TIMEOUT 90)
+  web_transport web_access web_limits web_load PROPERTIES TIMEOUT 90)
 foreach(codec av1 vp9 h264)
   add_test(NAME web_browser_video_${codec}
     COMMAND ${IBRAC_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/browser_video_test.js ${web_args}
