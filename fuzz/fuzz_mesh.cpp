@@ -59,7 +59,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   } else {
     path = fuzz::write_temp_file(name, in.span());
   }
-  StatusOr<TriangleMesh> mesh = read_mesh_file(path);
+  StatusOr<TriangleMesh> mesh = read_mesh_file_in_process(path);
   fuzz::expect_names_file(mesh.status(), path);
   if (!mesh.ok()) return 0;
   IBRAC_FUZZ_EXPECT(!mesh->triangles.empty(), "a mesh that loads without triangles");

@@ -43,9 +43,16 @@ Extension extension_of(const std::string& path) {
   return e;
 }
 
+// The formats we test (kMeshExtensions) and every other one assimp has an importer for
+// (Collada, FBX, 3DS, Blender, X3D, ...): a crash in one of those costs only the child process
+// that reads the file (isolated_reader.h).
 bool known_extension(const std::string& ext) {
-  return std::find(std::begin(kMeshExtensions), std::end(kMeshExtensions), ext) !=
-         std::end(kMeshExtensions);
+  if (std::find(std::begin(kMeshExtensions), std::end(kMeshExtensions), ext) !=
+      std::end(kMeshExtensions))
+    return true;
+  if (ext.size() < 2 || ext.size() > 16) return false;
+  static const Assimp::Importer* const importer = new Assimp::Importer();  // read-only after
+  return importer->IsExtensionSupported(ext);
 }
 
 // Assimp's messages may span lines; a Status is one line.
@@ -322,7 +329,7 @@ bool is_mesh_file(const std::string& path) {
   return known_extension(extension_of(path).inner);
 }
 
-StatusOr<TriangleMesh> read_mesh_file(const std::string& path, const SniffedFile* as) {
+StatusOr<TriangleMesh> read_mesh_file_in_process(const std::string& path, const SniffedFile* as) {
   Extension ext = extension_of(path);
   // A file whose bytes name another format than its extension is read from memory, with the
   // format its bytes show as assimp's hint (assimp's ReadFile would go by the name).
@@ -334,7 +341,8 @@ StatusOr<TriangleMesh> read_mesh_file(const std::string& path, const SniffedFile
   }
   if (!known_extension(ext.inner))
     return unsupported(path + ": unknown mesh format '" + ext.inner +
-                       "' (expected .obj .ply .stl .gltf .glb .off, optionally .gz)");
+                       "' (expected .obj .ply .stl .gltf .glb .off or another format assimp "
+                       "reads, such as .dae .fbx .3ds .blend .x3d, optionally .gz)");
   IBRAC_ASSIGN_OR_RETURN(const uint64_t file_bytes, regular_file_size(path));
   std::vector<uint8_t> inflated;
   if (in_memory) {

@@ -22,8 +22,15 @@ inline constexpr size_t kMaxFileTriangles = size_t{50} << 20;  // after instanci
 // The file's triangles in its own coordinates, node transforms applied, vertices with equal
 // positions joined, degenerate triangles dropped; materials from the file's diffuse colors.
 // `as`: the format the file's bytes show (fileio/file_format.h), read as that whatever its
-// name says; null: the format its extension names.
+// name says; null: the format its extension names. Formats: OBJ, PLY, STL, glTF/GLB and OFF
+// (tested and fuzzed), and every other format assimp has an importer for.
+// The reading runs in a child process with memory, CPU and wall-clock limits
+// (mesh/isolated_reader.h): a file that crashes or hangs assimp is an error, nothing more.
 StatusOr<TriangleMesh> read_mesh_file(const std::string& path, const SniffedFile* as = nullptr);
+// The same in this process: for the child itself and for the fuzz target, whose coverage
+// and sanitizers must see the reading.
+StatusOr<TriangleMesh> read_mesh_file_in_process(const std::string& path,
+                                                 const SniffedFile* as = nullptr);
 
 // Scales and moves the mesh so that its largest side is `size`, it is centered at x = z = 0 and
 // its lowest point is at y = 0.

@@ -61,7 +61,8 @@ struct MeshScene {
   uint32_t ground_begin = 0, ground_end = 0;
 };
 
-// True for .obj .ply .stl .gltf .glb .off (and these + .gz), case-insensitive.
+// True for .obj .ply .stl .gltf .glb .off and every other extension assimp reads (and these
+// + .gz), case-insensitive.
 bool is_mesh_file(const std::string& path);
 
 struct SniffedFile;  // fileio/file_format.h

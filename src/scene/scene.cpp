@@ -86,8 +86,8 @@ StatusOr<Scene> load_scene(const std::string& spec, const SceneOptions& options)
     return scene;
   }
   return unsupported(spec +
-                     ": unknown format (expected .den .nii .nii.gz .nrrd .raw or .obj .ply .stl "
-                     ".gltf .glb, optionally .gz)");
+                     ": unknown format (expected .den .nii .nii.gz .nrrd .raw, or .obj .ply .stl "
+                     ".gltf .glb .off or another mesh format assimp reads, optionally .gz)");
 }
 
 }  // namespace ibrac

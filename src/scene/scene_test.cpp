@@ -376,8 +376,8 @@ TEST(LoadScene, ErrorsNameTheFile) {
   ASSERT_FALSE(r.ok());
   EXPECT_EQ(r.status().message(),
             file +
-                ": unknown format (expected .den .nii .nii.gz .nrrd .raw or .obj .ply .stl "
-                ".gltf .glb, optionally .gz)");
+                ": unknown format (expected .den .nii .nii.gz .nrrd .raw, or .obj .ply .stl "
+                ".gltf .glb .off or another mesh format assimp reads, optionally .gz)");
   std::filesystem::remove(file);
 
   r = load_scene("builtin:teapot", options);

@@ -1,8 +1,14 @@
-// NIfTI-1 single-file volumes (.nii, .nii.gz). The loader reads and checks the 348-byte header
-// itself (sizes, sample type, payload size against the real bytes), then asks libnifti only
-// for what it does well: the qform/sform orientation. The voxels are converted here.
+// NIfTI-1 and NIfTI-2 single-file volumes (.nii, .nii.gz). The loader reads and checks the
+// 348-byte (NIfTI-1) or 540-byte (NIfTI-2) header itself (sizes, sample type, payload size
+// against the real bytes), then asks libnifti only for what it does well: turning the
+// qform/sform into an orientation. The voxels are converted here. NIfTI-2 is the same header
+// with 64-bit sizes and offset and double-precision geometry, fields in another order; its
+// orientation goes through libniftiio's NIfTI-1 functions in single precision, which is
+// plenty to tell which axis points where (linking libnifti2 beside libniftiio would give two
+// definitions of the same function names with different structs).
 #include <nifti1_io.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <mutex>
@@ -20,8 +26,10 @@ using volume_internal::SampleType;
 namespace {
 
 constexpr int kHeaderBytes = 348;
+constexpr int kHeader2Bytes = 540;
 
 struct NiftiHeader {
+  int version = 1;
   bool swap = false;
   int64_t dims[3] = {1, 1, 1};
   int64_t volumes = 1;
@@ -30,6 +38,7 @@ struct NiftiHeader {
   uint64_t vox_offset = 352;
 };
 
+// The first 540 bytes (a NIfTI-2 header), or all there are if fewer; at least 348 (NIfTI-1).
 StatusOr<std::vector<uint8_t>> read_head(const std::string& path, bool gz) {
   if (!gz) {
     IBRAC_ASSIGN_OR_RETURN(const uint64_t size, regular_file_size(path));
@@ -37,15 +46,96 @@ StatusOr<std::vector<uint8_t>> read_head(const std::string& path, bool gz) {
       return corrupt(path + ": file holds " + std::to_string(size) +
                      " bytes, less than the 348-byte NIfTI-1 header");
     }
-    return read_file_range(path, 0, kHeaderBytes);
+    return read_file_range(path, 0, std::min<uint64_t>(size, kHeader2Bytes));
   }
-  IBRAC_ASSIGN_OR_RETURN(std::vector<uint8_t> head, read_gzip_prefix(path, kHeaderBytes));
+  IBRAC_ASSIGN_OR_RETURN(std::vector<uint8_t> head, read_gzip_prefix(path, kHeader2Bytes));
   if (head.size() < static_cast<size_t>(kHeaderBytes)) {
     return corrupt(path + ": decompresses to " + std::to_string(head.size()) +
                    " bytes, less than the 348-byte NIfTI-1 header");
   }
-  head.resize(kHeaderBytes);
+  if (head.size() > static_cast<size_t>(kHeader2Bytes)) head.resize(kHeader2Bytes);
   return head;
+}
+
+StatusOr<SampleType> sample_type_of(int16_t datatype, int16_t bitpix) {
+  SampleType type;
+  switch (datatype) {
+    case 2:
+      type = SampleType::kUint8;
+      break;
+    case 4:
+      type = SampleType::kInt16;
+      break;
+    case 8:
+      type = SampleType::kInt32;
+      break;
+    case 16:
+      type = SampleType::kFloat32;
+      break;
+    case 64:
+      type = SampleType::kFloat64;
+      break;
+    case 256:
+      type = SampleType::kInt8;
+      break;
+    case 512:
+      type = SampleType::kUint16;
+      break;
+    case 768:
+      type = SampleType::kUint32;
+      break;
+    default:
+      return unsupported("datatype " + std::to_string(datatype) +
+                         " is not a scalar type this loader reads");
+  }
+  if (bitpix != 8 * volume_internal::sample_size(type)) {
+    return corrupt("bitpix " + std::to_string(bitpix) + " does not match datatype " +
+                   std::to_string(datatype));
+  }
+  return type;
+}
+
+double usable_spacing(double p) {
+  p = std::fabs(p);
+  return (std::isfinite(p) && p > 1e-6 && p < 1e6) ? p : 1.0;
+}
+
+// NIfTI-2 (540 bytes): sizeof_hdr, magic "n+2\0\r\n\032\n" at 4, datatype 12, bitpix 14,
+// int64 dim[8] at 16, double pixdim[8] at 104, int64 vox_offset at 168.
+StatusOr<NiftiHeader> parse_header2(const std::vector<uint8_t>& h, bool swap) {
+  if (h.size() < static_cast<size_t>(kHeader2Bytes))
+    return corrupt("holds " + std::to_string(h.size()) +
+                   " bytes, less than the 540-byte NIfTI-2 header");
+  const uint8_t* magic = h.data() + 4;
+  if (std::memcmp(magic, "ni2\0", 4) == 0)
+    return unsupported("header/image pairs (.hdr + .img) are not supported; use a .nii file");
+  if (std::memcmp(magic, "n+2\0", 4) != 0) return corrupt("bad NIfTI-2 magic (expected \"n+2\")");
+  NiftiHeader out;
+  out.version = 2;
+  out.swap = swap;
+  int64_t dim[8];
+  for (int i = 0; i < 8; ++i) dim[i] = load_sample<int64_t>(h.data() + 16 + 8 * i, swap);
+  if (dim[0] < 1 || dim[0] > 7)
+    return corrupt("dim[0] is " + std::to_string(dim[0]) + " (must be 1 to 7)");
+  for (int i = 1; i <= dim[0]; ++i) {
+    // Above 2^31 no volume of ours fits anyway (check_dims); refusing here keeps products small.
+    if (dim[i] < 1 || dim[i] > (int64_t{1} << 31))
+      return corrupt("dim[" + std::to_string(i) + "] is " + std::to_string(dim[i]) +
+                     " (sizes must be 1 to 2^31)");
+  }
+  for (int i = 0; i < 3; ++i) out.dims[i] = i + 1 <= dim[0] ? dim[i + 1] : 1;
+  for (int i = 4; i <= dim[0]; ++i)
+    out.volumes = std::min<int64_t>(out.volumes * dim[i], int64_t{1} << 40);
+  IBRAC_RETURN_IF_ERROR(volume_internal::check_dims(out.dims));
+  IBRAC_ASSIGN_OR_RETURN(out.type, sample_type_of(load_sample<int16_t>(h.data() + 12, swap),
+                                                  load_sample<int16_t>(h.data() + 14, swap)));
+  for (int i = 0; i < 3; ++i)
+    out.spacing[i] = usable_spacing(load_sample<double>(h.data() + 104 + 8 * (i + 1), swap));
+  const int64_t off = load_sample<int64_t>(h.data() + 168, swap);
+  if (off < kHeader2Bytes || off > int64_t{1000000000000})
+    return corrupt("vox_offset " + std::to_string(off) + " is not a valid byte offset");
+  out.vox_offset = static_cast<uint64_t>(off);
+  return out;
 }
 
 // Checks every field the payload size depends on; the message says what was wrong.
@@ -53,13 +143,15 @@ StatusOr<NiftiHeader> parse_header(const std::vector<uint8_t>& h) {
   NiftiHeader out;
   const int32_t le = load_sample<int32_t>(h.data(), false);
   const int32_t be = load_sample<int32_t>(h.data(), true);
-  if (le == 540 || be == 540) return unsupported("NIfTI-2 files are not supported (NIfTI-1 only)");
+  if (le == kHeader2Bytes) return parse_header2(h, false);
+  if (be == kHeader2Bytes) return parse_header2(h, true);
   if (le == kHeaderBytes) {
     out.swap = false;
   } else if (be == kHeaderBytes) {
     out.swap = true;
   } else {
-    return corrupt("not a NIfTI-1 file (sizeof_hdr is " + std::to_string(le) + ", expected 348)");
+    return corrupt("not a NIfTI file (sizeof_hdr is " + std::to_string(le) +
+                   ", expected 348 or 540)");
   }
   const uint8_t* magic = h.data() + 344;
   if (std::memcmp(magic, "ni1\0", 4) == 0) {
@@ -81,46 +173,11 @@ StatusOr<NiftiHeader> parse_header(const std::vector<uint8_t>& h) {
   for (int i = 0; i < 3; ++i) out.dims[i] = i + 1 <= dim[0] ? dim[i + 1] : 1;
   for (int i = 4; i <= dim[0]; ++i) out.volumes *= dim[i];
   IBRAC_RETURN_IF_ERROR(volume_internal::check_dims(out.dims));
-  const int16_t datatype = load_sample<int16_t>(h.data() + 70, swap);
-  const int16_t bitpix = load_sample<int16_t>(h.data() + 72, swap);
-  switch (datatype) {
-    case 2:
-      out.type = SampleType::kUint8;
-      break;
-    case 4:
-      out.type = SampleType::kInt16;
-      break;
-    case 8:
-      out.type = SampleType::kInt32;
-      break;
-    case 16:
-      out.type = SampleType::kFloat32;
-      break;
-    case 64:
-      out.type = SampleType::kFloat64;
-      break;
-    case 256:
-      out.type = SampleType::kInt8;
-      break;
-    case 512:
-      out.type = SampleType::kUint16;
-      break;
-    case 768:
-      out.type = SampleType::kUint32;
-      break;
-    default:
-      return unsupported("datatype " + std::to_string(datatype) +
-                         " is not a scalar type this loader reads");
-  }
-  if (bitpix != 8 * volume_internal::sample_size(out.type)) {
-    return corrupt("bitpix " + std::to_string(bitpix) + " does not match datatype " +
-                   std::to_string(datatype));
-  }
-  for (int i = 0; i < 3; ++i) {
-    const double p =
-        std::fabs(static_cast<double>(load_sample<float>(h.data() + 76 + 4 * (i + 1), swap)));
-    out.spacing[i] = (std::isfinite(p) && p > 1e-6 && p < 1e6) ? p : 1.0;
-  }
+  IBRAC_ASSIGN_OR_RETURN(out.type, sample_type_of(load_sample<int16_t>(h.data() + 70, swap),
+                                                  load_sample<int16_t>(h.data() + 72, swap)));
+  for (int i = 0; i < 3; ++i)
+    out.spacing[i] = load_sample<float>(h.data() + 76 + 4 * (i + 1), swap);
+  for (double& p : out.spacing) p = usable_spacing(p);
   const double off = load_sample<float>(h.data() + 108, swap);
   if (!std::isfinite(off) || off < kHeaderBytes || off > 1e12) {
     return corrupt("vox_offset " + std::to_string(off) + " is not a valid byte offset");
@@ -154,6 +211,12 @@ std::mutex& nifti_mutex() {
   return m;
 }
 
+void orientation_codes(const mat44& m, int ras[3]) {
+  int codes[3] = {0, 0, 0};
+  nifti_mat44_to_orientation(m, &codes[0], &codes[1], &codes[2]);
+  for (int i = 0; i < 3; ++i) ras[i] = signed_ras(codes[i]);
+}
+
 // From the header bytes already read and checked, not the file: libnifti would open the file
 // by the name's extension, which need not say NIfTI (fileio/file_format.h).
 StatusOr<VolumeOrientation> nifti_orientation(const std::string& path,
@@ -166,11 +229,39 @@ StatusOr<VolumeOrientation> nifti_orientation(const std::string& path,
   nifti_image* nim = nifti_convert_nhdr2nim(header, path.c_str());
   if (!nim) return corrupt(path + ": libnifti could not read the header");
   const mat44& m = nim->sform_code > 0 ? nim->sto_xyz : nim->qto_xyz;
-  int codes[3] = {0, 0, 0};
-  nifti_mat44_to_orientation(m, &codes[0], &codes[1], &codes[2]);
-  nifti_image_free(nim);
   int ras[3];
-  for (int i = 0; i < 3; ++i) ras[i] = signed_ras(codes[i]);
+  orientation_codes(m, ras);
+  nifti_image_free(nim);
+  return orientation_from_ras(ras);
+}
+
+// The same for a NIfTI-2 header, as libnifti does for NIfTI-1: the sform if its code says
+// so, else the qform's quaternion, else the voxel sizes on the diagonal (method 1).
+StatusOr<VolumeOrientation> nifti2_orientation(const std::vector<uint8_t>& h, bool swap) {
+  auto d = [&](int offset) {
+    return static_cast<float>(load_sample<double>(h.data() + offset, swap));
+  };
+  const int32_t qform_code = load_sample<int32_t>(h.data() + 344, swap);
+  const int32_t sform_code = load_sample<int32_t>(h.data() + 348, swap);
+  std::lock_guard<std::mutex> lock(nifti_mutex());
+  mat44 m;
+  if (sform_code > 0) {
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 4; ++c) m.m[r][c] = d(400 + 32 * r + 8 * c);
+    m.m[3][0] = m.m[3][1] = m.m[3][2] = 0;
+    m.m[3][3] = 1;
+  } else if (qform_code > 0) {
+    const float qfac = d(104) < 0 ? -1.0f : 1.0f;  // pixdim[0]
+    m = nifti_quatern_to_mat44(d(352), d(360), d(368), d(376), d(384), d(392), d(112), d(120),
+                               d(128), qfac);
+  } else {
+    m = nifti_quatern_to_mat44(0, 0, 0, 0, 0, 0, d(112), d(120), d(128), 1);
+  }
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c)
+      if (!std::isfinite(m.m[r][c])) m = nifti_quatern_to_mat44(0, 0, 0, 0, 0, 0, 1, 1, 1, 1);
+  int ras[3];
+  orientation_codes(m, ras);
   return orientation_from_ras(ras);
 }
 
@@ -207,14 +298,16 @@ StatusOr<VolumeData> load_nifti(const std::string& path, bool gz) {
     }
     IBRAC_ASSIGN_OR_RETURN(payload, read_file_range(path, hd.vox_offset, bytes_needed));
   }
-  IBRAC_ASSIGN_OR_RETURN(const VolumeOrientation orientation, nifti_orientation(path, head));
+  IBRAC_ASSIGN_OR_RETURN(
+      const VolumeOrientation orientation,
+      hd.version == 2 ? nifti2_orientation(head, hd.swap) : nifti_orientation(path, head));
   VolumeData out;
   for (int i = 0; i < 3; ++i) out.grid.dims[i] = static_cast<int>(hd.dims[i]);
   out.grid.spacing = Vec3(hd.spacing[0], hd.spacing[1], hd.spacing[2]);
   out.grid.values = volume_internal::normalize_samples(payload.data(), n, hd.type, hd.swap);
   out.orientation = orientation;
-  out.format =
-      hd.volumes > 1 ? "nifti, first of " + std::to_string(hd.volumes) + " volumes" : "nifti";
+  out.format = hd.version == 2 ? "nifti-2" : "nifti";
+  if (hd.volumes > 1) out.format += ", first of " + std::to_string(hd.volumes) + " volumes";
   out.sample_type = volume_internal::sample_type_name(hd.type);
   return out;
 }

@@ -237,6 +237,94 @@ TEST(VolumeIo, LoadsNifti) {
   }
 }
 
+// A NIfTI-2 file (540-byte header, 64-bit sizes, double geometry), written here field by field
+// as the NIfTI-2 standard lays it out.
+Bytes nifti2_file(int64_t x, int64_t y, int64_t z, int16_t datatype, int16_t bitpix,
+                  const Bytes& data, int64_t vox_offset = 544) {
+  Bytes b(static_cast<size_t>(vox_offset), 0);
+  put<int32_t>(&b, 0, 540);
+  std::memcpy(b.data() + 4, "n+2\0\r\n\032\n", 8);
+  put<int16_t>(&b, 12, datatype);
+  put<int16_t>(&b, 14, bitpix);
+  const int64_t dim[8] = {3, x, y, z, 1, 1, 1, 1};
+  for (int i = 0; i < 8; ++i) put<int64_t>(&b, 16 + 8 * i, dim[i]);
+  const double pixdim[4] = {1, 1.5, 2, 3};
+  for (int i = 0; i < 4; ++i) put<double>(&b, 104 + 8 * i, pixdim[i]);
+  put<int64_t>(&b, 168, vox_offset);
+  put<double>(&b, 176, 1.0);  // scl_slope
+  put<int32_t>(&b, 344, 1);   // qform_code: scanner; identity quaternion
+  b.resize(static_cast<size_t>(vox_offset));
+  b.insert(b.end(), data.begin(), data.end());
+  return b;
+}
+
+TEST(VolumeIo, LoadsNifti2) {
+  std::vector<int16_t> v;
+  for (int i = 0; i < 24; ++i) v.push_back(static_cast<int16_t>(-100 + 20 * i));
+  const Bytes file = nifti2_file(4, 3, 2, 4, 16, samples(v));
+  for (const bool gz : {false, true}) {
+    const std::string path = gz ? write_gz("ok2.nii.gz", file) : write_file("ok2.nii", file);
+    StatusOr<VolumeData> r = load_nifti(path);
+    ASSERT_TRUE(r.ok()) << r.status().message();
+    EXPECT_EQ(r->format, "nifti-2");
+    EXPECT_EQ(r->grid.dims[0], 4);
+    EXPECT_EQ(r->grid.dims[1], 3);
+    EXPECT_EQ(r->grid.dims[2], 2);
+    EXPECT_EQ(r->grid.spacing, Vec3(1.5, 2, 3));
+    EXPECT_EQ(r->sample_type, "int16");
+    for (int i = 0; i < 24; ++i) EXPECT_NEAR(r->grid.values[i], i / 23.0, 1e-6);
+    // The same orientation as the NIfTI-1 file with an identity qform (LoadsNifti).
+    EXPECT_EQ(r->orientation.axis[0], 0);
+    EXPECT_TRUE(r->orientation.flip[0]);
+    EXPECT_EQ(r->orientation.axis[1], 2);
+    EXPECT_EQ(r->orientation.axis[2], 1);
+    // Through the generic loader, by its bytes.
+    StatusOr<VolumeData> g = load_volume_file(path, RawVolumeOptions{});
+    ASSERT_TRUE(g.ok()) << g.status().message();
+    EXPECT_EQ(g->grid.values, r->grid.values);
+  }
+  // An sform (a 90-degree turn) wins over the qform.
+  Bytes turned = file;
+  put<int32_t>(&turned, 348, 1);
+  const double rows[3][4] = {{0, -1.5, 0, 0}, {1, 0, 0, 0}, {0, 0, 3, 0}};  // i->+y, j->-x
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 4; ++c) put<double>(&turned, 400 + 32 * r + 8 * c, rows[r][c]);
+  StatusOr<VolumeData> t = load_nifti(write_file("turned2.nii", turned));
+  ASSERT_TRUE(t.ok()) << t.status().message();
+  StatusOr<VolumeData> plain = load_nifti(write_file("plain2.nii", file));
+  ASSERT_TRUE(plain.ok());
+  EXPECT_NE(t->orientation.axis[0], plain->orientation.axis[0]);
+}
+
+TEST(VolumeIo, RejectsBrokenNifti2) {
+  const Bytes data(48, 7);
+  Bytes cut = nifti2_file(4, 3, 2, 4, 16, data);
+  cut.resize(cut.size() - 10);
+  expect_error(load_nifti(write_file("trunc2.nii", cut)), StatusCode::kCorrupt, "trunc2.nii",
+               "header claims 4x3x2 int16 = 48 bytes at offset 544 but the file holds 582 bytes");
+  expect_error(load_nifti(write_file("zero2.nii", nifti2_file(4, 0, 2, 4, 16, data))),
+               StatusCode::kCorrupt, "zero2.nii", "dim[2] is 0");
+  expect_error(load_nifti(write_file("big2.nii", nifti2_file(int64_t{1} << 40, 3, 2, 4, 16, data))),
+               StatusCode::kCorrupt, "big2.nii", "dim[1] is 1099511627776");
+  expect_error(load_nifti(write_file("huge2.nii", nifti2_file(30000, 30000, 30000, 4, 16, data))),
+               StatusCode::kLimit, "huge2.nii", "more than the limit");
+  expect_error(load_nifti(write_file("type2.nii", nifti2_file(4, 3, 2, 128, 24, data))),
+               StatusCode::kUnsupported, "type2.nii", "datatype 128");
+  // The smallest offset, right after the header, is fine.
+  EXPECT_TRUE(load_nifti(write_file("off2.nii", nifti2_file(4, 3, 2, 4, 16, data, 540))).ok());
+  Bytes off = nifti2_file(4, 3, 2, 4, 16, data);
+  put<int64_t>(&off, 168, -5);
+  expect_error(load_nifti(write_file("neg2.nii", off)), StatusCode::kCorrupt, "neg2.nii",
+               "vox_offset -5");
+  Bytes magic = nifti2_file(4, 3, 2, 4, 16, data);
+  magic[5] = 'x';
+  expect_error(load_nifti(write_file("magic2.nii", magic)), StatusCode::kCorrupt, "magic2.nii",
+               "NIfTI-2 magic");
+  // Shorter than its 540-byte header.
+  expect_error(load_nifti(write_file("short2.nii", Bytes(magic.begin(), magic.begin() + 400))),
+               StatusCode::kCorrupt, "short2.nii", "less than the 540-byte NIfTI-2 header");
+}
+
 TEST(VolumeIo, RejectsBrokenNifti) {
   const Bytes data(48, 7);
   Bytes file = nifti_file(4, 3, 2, 4, 16, data);
@@ -258,9 +346,12 @@ TEST(VolumeIo, RejectsBrokenNifti) {
   expect_error(load_nifti(write_file("magic.nii", magic)), StatusCode::kCorrupt, "magic.nii",
                "magic");
   Bytes two = nifti_file(4, 3, 2, 4, 16, data);
-  put<int32_t>(&two, 0, 540);
-  expect_error(load_nifti(write_file("two.nii", two)), StatusCode::kUnsupported, "two.nii",
-               "NIfTI-2");
+  put<int32_t>(&two, 0, 540);  // a NIfTI-1 header that claims to be NIfTI-2
+  expect_error(load_nifti(write_file("two.nii", two)), StatusCode::kCorrupt, "two.nii",
+               "less than the 540-byte NIfTI-2 header");
+  two.resize(600);
+  expect_error(load_nifti(write_file("two600.nii", two)), StatusCode::kCorrupt, "two600.nii",
+               "bad NIfTI-2 magic");
   expect_error(load_nifti(write_file("tiny.nii", Bytes(100, 0))), StatusCode::kCorrupt, "tiny.nii",
                "less than the 348-byte");
 }

@@ -123,11 +123,16 @@ function faults(WebSocket, url, plan) {
   const counts = { vanished: 0, nonReaders: 0, garbageSessions: 0, garbageMessages: 0, refused: 0, closes: {} };
   let running = true;
   const sockets = new Set();
+  let opened = 0;
+  const total = plan.vanish + plan.noRead + plan.garbage;
   const connect = (onOpen) => {
     if (!running) return;
     const ws = new WebSocket(url);
     sockets.add(ws);
-    ws.on('open', () => onOpen(ws));
+    ws.on('open', () => {
+      if (++opened === total && plan.onReady) plan.onReady();
+      onOpen(ws);
+    });
     ws.on('error', () => {});
     ws.on('unexpected-response', () => { counts.refused++; ws.terminate(); });
     ws.on('close', (code) => {
@@ -186,6 +191,7 @@ function faults(WebSocket, url, plan) {
     blast();
     ws.on('close', () => setTimeout(garbage, RECONNECT_MS));
   });
+  if (total === 0 && plan.onReady) setImmediate(plan.onReady);
   for (let i = 0; i < plan.vanish; ++i) vanisher();
   for (let i = 0; i < plan.noRead; ++i) nonReader();
   for (let i = 0; i < plan.garbage; ++i) garbage();
@@ -199,9 +205,13 @@ function faults(WebSocket, url, plan) {
 // the measured clients' event loop (which would count as server latency).
 function faultProcess(web, url, plan) {
   const child = require('child_process').fork(__filename, ['--fault-worker', url, '--web', web, '--faults', JSON.stringify(plan)]);
+  // Resolves once every fault client is connected (node takes a while to start on a busy
+  // machine; the phase must not begin before the faults do).
+  const ready = new Promise((resolve) => child.once('message', resolve));
   return {
+    ready,
     stop: () => new Promise((resolve) => {
-      child.once('message', (counts) => { child.kill(); resolve(counts); });
+      child.on('message', (m) => { if (typeof m === 'object') { child.kill(); resolve(m); } });
       child.send('stop');
     }),
   };
@@ -241,13 +251,19 @@ async function runLoad(opts) {
   const phase = async (name, seconds) => {
     for (const c of clients) c[name] = c.phase = { frames: 0, bytes: 0, latencies: [] };
     log(name + ': ' + seconds + ' s');
-    const cpu0 = cpuSeconds(pid);
+    const cpu0 = cpuSeconds(pid), t0 = performance.now();
     await h.sleep(seconds * 1000);
+    // On a machine too busy for every client to get a frame in that time, the phase goes on
+    // until each has one (up to a minute): the question is whether they are served at all.
+    await h.waitFor(() => clients.every((c) => c[name].frames > 0) || undefined,
+                    'a frame for every client in phase ' + name, 60000).catch(() => {});
     for (const c of clients) c.phase = null;
-    return { ...summary(clients, name, seconds), server_cpu_s: cpuSeconds(pid) - cpu0 };
+    const elapsed = (performance.now() - t0) / 1000;
+    return { ...summary(clients, name, elapsed), seconds: elapsed, server_cpu_s: cpuSeconds(pid) - cpu0 };
   };
   const clean = await phase('clean', opts.seconds);
   const f = faultProcess(opts.web, url, opts.faults);
+  await Promise.race([f.ready, h.sleep(30000)]);
   const withFaults = await phase('faults', opts.seconds);
   const faultCounts = await f.stop();
   const peakDuring = Math.max(peak, rssKiB(pid));
@@ -285,7 +301,9 @@ module.exports = { runLoad };
 // [--seconds 60] [--size 256x256] [--json FILE]; prints one JSON report per transport.
 if (require.main === module && process.argv[2] === '--fault-worker') {
   const a = h.args();
-  const f = faults(h.webRequire(a.web, 'ws'), a['fault-worker'], JSON.parse(a.faults));
+  const plan = JSON.parse(a.faults);
+  plan.onReady = () => process.send('ready');
+  const f = faults(h.webRequire(a.web, 'ws'), a['fault-worker'], plan);
   process.on('message', () => { f.stop(); process.send(f.counts); });
 } else if (require.main === module) {
   const a = h.args();
