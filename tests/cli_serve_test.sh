@@ -33,6 +33,18 @@ kill -TERM "$server_pid"
 wait "$server_pid" || fail "serve exited with $? on SIGTERM"
 server_pid=""
 
+# --max-session-memory (docs/security.md section 6): a --size whose sessions would need more is
+# refused at start, exit 2, one line naming the size, the transport and the limit.
+"$ibrac" serve --port 0 --size 2048x2048 --max-session-memory 64 >"$tmp/out" 2>"$tmp/err"
+rc=$?
+[ "$rc" -eq 2 ] || fail "--max-session-memory 64 at 2048x2048: exit $rc, expected 2"
+[ "$(wc -l <"$tmp/err")" -eq 1 ] || fail "--max-session-memory: not one error line: $(cat "$tmp/err")"
+grep -q -- '--size 2048x2048: a session of the av1 transport needs about 264 MiB .*more than --max-session-memory 64 MiB' "$tmp/err" \
+  || fail "--max-session-memory: unexpected error: $(cat "$tmp/err")"
+"$ibrac" serve --port 0 --size 2048x2048 --transport ibrac --max-session-memory 64 >"$tmp/out" 2>"$tmp/err"
+grep -q -- 'a session of the ibrac transport needs about 129 MiB' "$tmp/err" \
+  || fail "--max-session-memory with --transport ibrac: unexpected error: $(cat "$tmp/err")"
+
 if [ "$failures" -ne 0 ]; then
   echo "cli_serve: $failures failure(s)"
   exit 1

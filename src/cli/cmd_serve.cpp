@@ -11,6 +11,7 @@
 #include "cli/command.h"
 #include "encoder/encoder.h"
 #include "server/access.h"
+#include "server/session_memory.h"
 #include "server/web_server.h"
 
 namespace ibrac::cli {
@@ -26,6 +27,7 @@ struct ServeCli {
   int max_sessions = 16;
   int max_message_rate = 500;
   int idle_timeout = 600;
+  int64_t max_session_memory = server::kDefaultMaxSessionMemoryMiB;
   std::string token;      // --token
   bool no_token = false;  // --no-token
   bool verbose = false;
@@ -75,6 +77,7 @@ StatusOr<server::ServeOptions> serve_options(const ServeCli& cli) {
   options.max_sessions = cli.max_sessions;
   options.max_message_rate = cli.max_message_rate;
   options.idle_timeout_s = cli.idle_timeout;
+  options.max_session_memory_mib = cli.max_session_memory;
   IBRAC_RETURN_IF_ERROR(server::check_serve_options(options));  // --bind first: a valid address
   IBRAC_ASSIGN_OR_RETURN(options.token, server::required_token(cli.bind, cli.token, cli.no_token));
   IBRAC_ASSIGN_OR_RETURN(options.transports, server::parse_transport_option(cli.transport));
@@ -109,6 +112,8 @@ Status check_serve_cli(const ServeCli& cli) {
         return invalid_argument("--scene: '" + names[i] + "' is given twice");
   }
   IBRAC_RETURN_IF_ERROR(check_encoder_config(options.width, options.height, options.codec));
+  IBRAC_RETURN_IF_ERROR(server::check_session_memory(
+      options.transports, options.width, options.height, options.max_session_memory_mib));
   return server::check_serve_options(options);
 }
 
@@ -192,6 +197,15 @@ const bool registered = register_command(
                                  "many seconds; 0: never. Default: 600"))
            ->type_name("S")
            ->check(in_words(CLI::Range(0, 86400)))
+           ->group(net);
+       sub->add_option("--max-session-memory", cli->max_session_memory,
+                       wrap_help("Memory one browser's session may need, in MiB: its "
+                                 "references and codec state, which grow with --size (about "
+                                 "32 bytes per pixel for the ibrac transport, 64 and 8 MiB "
+                                 "for a video one). A --size whose sessions would need more "
+                                 "is refused at start. Default: 1024"))
+           ->type_name("MIB")
+           ->check(in_words(CLI::Range(int64_t{1}, int64_t{1} << 20)))
            ->group(net);
        sub->add_option("--token", cli->token,
                        wrap_help("Access token the page and every WebSocket must carry "

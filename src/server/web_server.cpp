@@ -42,6 +42,7 @@
 #include "render/shared_arena.h"
 #include "server/access.h"
 #include "server/protocol.h"
+#include "server/session_memory.h"
 #include "server/static_files.h"
 #include "volume/volume_renderer.h"
 
@@ -792,6 +793,8 @@ Status serve(const ServeOptions& options) {
   Server s(options);
   for (Transport t : options.transports)
     if (transport_available(t)) s.transports.push_back(t);
+  IBRAC_RETURN_IF_ERROR(check_session_memory(s.transports, options.width, options.height,
+                                             options.max_session_memory_mib));
   for (const ServedScene& sc : options.scenes) {
     s.scene_infos.push_back({sc.name, sc.renderer->describe()});
     s.default_views.push_back(default_view(sc.renderer->bounds(), options.width, options.height));

@@ -50,6 +50,9 @@ struct ServeOptions {
   int max_message_rate = 500;
   // A session with no client message for this long is closed with code 1000; 0: never.
   int idle_timeout_s = 600;
+  // The memory a session of any allowed transport may need at this image size
+  // (server/session_memory.h); serve() refuses to start beyond it.
+  int64_t max_session_memory_mib = 1024;
   int encode_threads = 0;  // sessions encoded at the same time; 0: number of cores
   // Called once the socket listens, with the URL to open ("http://127.0.0.1:8080/").
   std::function<void(const std::string& url)> on_listening;
