@@ -113,6 +113,22 @@ def nifti(x, y, z, datatype, bitpix, data, big=False):
     return bytes(h) + data
 
 
+def nifti2(x, y, z, datatype, bitpix, data, big=False, sform=False):
+    e = ">" if big else "<"
+    h = bytearray(544)
+    struct.pack_into(e + "i", h, 0, 540)
+    h[4:12] = b"n+2\0\r\n\x1a\n"
+    struct.pack_into(e + "hh", h, 12, datatype, bitpix)
+    struct.pack_into(e + "8q", h, 16, 3, x, y, z, 1, 1, 1, 1)
+    struct.pack_into(e + "4d", h, 104, 1, 1.5, 2, 3)
+    struct.pack_into(e + "q", h, 168, 544)
+    struct.pack_into(e + "d", h, 176, 1.0)
+    struct.pack_into(e + "ii", h, 344, 1, 1 if sform else 0)
+    if sform:
+        struct.pack_into(e + "12d", h, 400, 0, -1.5, 0, 0, 1, 0, 0, 0, 0, 0, 3, 0)
+    return bytes(h) + data
+
+
 def volume_seeds():
     ramp = bytes(range(0, 240, 10))  # 24 voxels
     put("volume_den", "4x3x2", den(4, 3, 2, ramp) + b"\x00")
@@ -123,6 +139,9 @@ def volume_seeds():
     f32be = struct.pack(">24f", *[0.5 * i for i in range(24)])
     put("volume_nifti", "float32_big_endian", nifti(4, 3, 2, 16, 32, f32be, big=True) + b"\x00")
     put("volume_nifti", "already_gzipped", gzip_bytes(nifti(4, 3, 2, 2, 8, ramp)) + b"\x04")
+    put("volume_nifti", "nifti2_int16_render", nifti2(4, 3, 2, 4, 16, i16) + b"\x01")
+    put("volume_nifti", "nifti2_float32_big_endian_sform",
+        nifti2(4, 3, 2, 16, 32, f32be, big=True, sform=True) + b"\x00")
     def head(t, e, *extra):
         return ("NRRD0004\n# seed\ntype: %s\ndimension: 3\nsizes: 4 3 2\nencoding: %s\n" % (t, e) +
                 "".join(line + "\n" for line in extra) + "\n").encode()
