@@ -260,8 +260,10 @@ StatusOr<TriangleMesh> run(const std::string& what, const MeshReaderLimits& limi
       reply.status().message().starts_with("its "))
     return corrupt(reader + "failed: " + reply.status().message() +
                    (WIFSIGNALED(status) ? " (" + signal_text(WTERMSIG(status)) + ")" : ""));
+  // A sanitizer's report, or any exit but our own _exit(0), is a crash too.
   if (WIFEXITED(status) && WEXITSTATUS(status) != 0)
-    return corrupt(reader + "exited with status " + std::to_string(WEXITSTATUS(status)));
+    return corrupt(reader + "crashed (exit status " + std::to_string(WEXITSTATUS(status)) +
+                   "); the file is damaged or hostile");
   return reply;
 }
 

@@ -66,7 +66,8 @@ TEST(IsolatedReader, ACrashIsAnError) {
         ::raise(SIGSEGV);
         return TriangleMesh{};
       });
-  expect_one_line_error(r, StatusCode::kCorrupt, "crashed (signal 11 SIGSEGV)");
+  // Under AddressSanitizer its SEGV handler reports and exits 1 instead.
+  expect_one_line_error(r, StatusCode::kCorrupt, "crashed (");
   r = run_mesh_reader_isolated("f.obj", quick(), []() -> StatusOr<TriangleMesh> { std::abort(); });
   expect_one_line_error(r, StatusCode::kCorrupt, "crashed (signal 6 SIGABRT)");
 }

@@ -37,7 +37,9 @@ add_test(NAME web_browser_e2e
   COMMAND ${IBRAC_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/browser_e2e_test.js ${web_args}
           --out ${web_out}/browser_e2e)
 set_tests_properties(web_client_unit web_wasm_decode web_wasm_vectors web_two_clients web_bad_input
-  web_transport web_access web_limits web_load PROPERTIES TIMEOUT 90)
+  web_transport web_access web_limits PROPERTIES TIMEOUT 90)
+# Each phase waits until every client has a frame: minutes on a busy machine under ASan.
+set_tests_properties(web_load PROPERTIES TIMEOUT 180)
 foreach(codec av1 vp9 h264)
   add_test(NAME web_browser_video_${codec}
     COMMAND ${IBRAC_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/browser_video_test.js ${web_args}

@@ -12,7 +12,7 @@ const { runLoad } = require('./load');
 
 const a = h.args();
 
-h.run('web_load', 85000, async () => {
+h.run('web_load', 170000, async () => {
   for (const transport of ['ibrac', 'av1']) {
     const r = await runLoad({
       ibrac: a.ibrac, web: a.web, transport, clients: 4, seconds: 2, size: '64x64',
@@ -23,7 +23,9 @@ h.run('web_load', 85000, async () => {
     assert.deepStrictEqual(r.clients_without_frames, [], what);
     assert.ok(r.fault_counts.vanished > 0 && r.fault_counts.nonReaders > 0 && r.fault_counts.garbageMessages > 0, what);
     const { before, peak, after } = r.rss_kib;
-    assert.ok(after - before <= (peak - before) / 2 + 8192, 'memory back near the start: ' + what);
+    // Not in the sanitizer pass: AddressSanitizer holds freed memory back (its quarantine).
+    if (!process.env.ASAN_OPTIONS)
+      assert.ok(after - before <= (peak - before) / 2 + 8192, 'memory back near the start: ' + what);
     assert.strictEqual(r.server_exit, 0, what);
     console.log(transport + ': ' + r.clean.frames + ' frames clean, ' + r.faults.frames + ' with faults; RSS ' +
                 before + ' / ' + peak + ' / ' + after + ' KiB');
