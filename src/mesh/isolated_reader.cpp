@@ -256,14 +256,14 @@ StatusOr<TriangleMesh> run(const std::string& what, const MeshReaderLimits& limi
                    "); the file is damaged or hostile");
   if (WIFSIGNALED(status) && reply.ok())
     return corrupt(reader + "was killed (" + signal_text(WTERMSIG(status)) + ")");
-  if (!reply.ok() && reply.status().code() == StatusCode::kCorrupt &&
-      reply.status().message().starts_with("its "))
-    return corrupt(reader + "failed: " + reply.status().message() +
-                   (WIFSIGNALED(status) ? " (" + signal_text(WTERMSIG(status)) + ")" : ""));
   // A sanitizer's report, or any exit but our own _exit(0), is a crash too.
   if (WIFEXITED(status) && WEXITSTATUS(status) != 0)
     return corrupt(reader + "crashed (exit status " + std::to_string(WEXITSTATUS(status)) +
                    "); the file is damaged or hostile");
+  if (!reply.ok() && reply.status().code() == StatusCode::kCorrupt &&
+      reply.status().message().starts_with("its "))
+    return corrupt(reader + "failed: " + reply.status().message() +
+                   (WIFSIGNALED(status) ? " (" + signal_text(WTERMSIG(status)) + ")" : ""));
   return reply;
 }
 
