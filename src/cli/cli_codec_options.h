@@ -4,9 +4,9 @@
 
 #include <CLI/CLI.hpp>
 
-#include <sstream>
 #include <string>
 
+#include "base/text.h"
 #include "cli/cli_scene_options.h"
 #include "encoder/encoder.h"
 
@@ -29,10 +29,18 @@ inline CLI::Validator in_words(CLI::Validator v) {
   return v;
 }
 
-inline std::string number_text(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
+// A range check whose error says the range as the help does ("must be within 0 to 360, got
+// 400"); CLI::Range prints floating-point bounds as "0.000000 to 360.000000".
+inline CLI::Validator within(double lo, double hi) {
+  return CLI::Validator(
+      [lo, hi](std::string& text) -> std::string {
+        double v = 0;
+        if (!CLI::detail::lexical_cast(text, v)) return "'" + text + "' is not a number";
+        if (!(v >= lo && v <= hi))
+          return "must be within " + number_text(lo) + " to " + number_text(hi) + ", got " + text;
+        return {};
+      },
+      "");
 }
 
 inline void add_codec_options(CLI::App* app, EncoderConfig* c, CodecUse use) {
@@ -45,14 +53,14 @@ inline void add_codec_options(CLI::App* app, EncoderConfig* c, CodecUse use) {
                    "counts as one surface. Larger: fewer residual pixels, lower PSNR. Default: " +
                    number_text(c->tolerance)))
       ->type_name("T")
-      ->check(in_words(CLI::Range(1e-6, 1.0)))
+      ->check(within(1e-6, 1.0))
       ->group(group);
   app->add_option("--max-residual", c->max_residual,
                   wrap_help("Send a new I-frame when the residual fraction of a frame would "
                             "exceed this, in (0, 1]. Default: " +
                             number_text(c->max_residual)))
       ->type_name("FRACTION")
-      ->check(in_words(CLI::Range(1e-6, 1.0)))
+      ->check(within(1e-6, 1.0))
       ->group(group);
   const std::string why =
       use == CodecUse::kInteractive
@@ -70,7 +78,7 @@ inline void add_codec_options(CLI::App* app, EncoderConfig* c, CodecUse use) {
                             "0: off. " +
                             why))
       ->type_name("DEG")
-      ->check(in_words(CLI::Range(0.0, 360.0)))
+      ->check(within(0.0, 360.0))
       ->group(group);
   app->add_option("--iframe-interval", c->iframe_interval,
                   wrap_help("Also send an I-frame every K frames; 0: not by count. Default: " +

@@ -12,6 +12,7 @@
 #include <system_error>
 
 #include "base/hash.h"
+#include "cli/cli_codec_options.h"
 #include "cli/cli_scene_options.h"
 #include "cli/cli_stats.h"
 #include "cli/cli_video.h"
@@ -83,7 +84,7 @@ void add_video_encode_options(CLI::App* app, VideoEncodeCli* cli) {
                             "reference is more than this many degrees from it."))
       ->type_name("DEG")
       ->capture_default_str()
-      ->check(CLI::Range(0.0, 360.0))
+      ->check(within(0.0, 360.0))
       ->group(group);
   app->add_option("--preview-scale", cli->preview_scale,
                   wrap_help("Send the preview depth at 1/N of the width and height (N = 1, 2, "

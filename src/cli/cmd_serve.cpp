@@ -262,7 +262,7 @@ const bool registered = register_command(
                                  "from it (0: every reference). Default: " +
                                  std::to_string(static_cast<int>(kDefaultPreviewSpacing))))
            ->type_name("DEG")
-           ->check(in_words(CLI::Range(0.0, 360.0)))
+           ->check(within(0.0, 360.0))
            ->group(video);
        sub->add_option("--rest-ms", cli->rest_ms,
                        wrap_help("When the camera has not moved for this long, send the exact "

@@ -145,7 +145,9 @@ TEST(VideoStream, RecordRoundTripEveryType) {
           EXPECT_EQ(p.camera.focal, cam.focal);
           EXPECT_EQ(p.camera.width, h.width);
         }
-        if (type == VideoRecordType::kPreviewDepth) EXPECT_EQ(p.depth_format, r.depth_format);
+        if (type == VideoRecordType::kPreviewDepth) {
+          EXPECT_EQ(p.depth_format, r.depth_format);
+        }
         EXPECT_EQ(std::vector<uint8_t>(p.payload.begin(), p.payload.end()), payload);
         // read_video_record finds the same record's end with more bytes behind it.
         std::vector<uint8_t> more = b;
@@ -342,8 +344,12 @@ TEST(VideoStream, PreviewDepthScaleAndDroppedBits) {
             EXPECT_GE(back[i] + (1 << dropped), depth[i]);
           }
         }
-      if (scale == 1 && dropped == 0) EXPECT_EQ(back, depth);
-      if (scale > 1) EXPECT_LT(payload.size(), encode_preview_depth(h, {1, dropped}, depth).size());
+      if (scale == 1 && dropped == 0) {
+        EXPECT_EQ(back, depth);
+      }
+      if (scale > 1) {
+        EXPECT_LT(payload.size(), encode_preview_depth(h, {1, dropped}, depth).size());
+      }
     }
   }
   // The restored code is the middle of the codes it stands for, and stays within 1..Q.
