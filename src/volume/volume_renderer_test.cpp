@@ -188,7 +188,9 @@ TEST(VolumeRenderer, OrientationMapsVolumeAxesToWorldAxes) {
   EXPECT_LT(left, 0.01f);
 }
 
-TEST(VolumeRenderer, ShadingLightsTheUpperLeftOfASphere) {
+// A 48^3 ball: 1 inside radius 0.7 of the unit box, 0 outside radius 0.8, a ramp between
+// (values cross 0.5 at radius 0.75).
+std::shared_ptr<VolumeData> ball_volume() {
   auto d = std::make_shared<VolumeData>();
   const int n = 48;
   d->grid.dims[0] = d->grid.dims[1] = d->grid.dims[2] = n;
@@ -202,6 +204,11 @@ TEST(VolumeRenderer, ShadingLightsTheUpperLeftOfASphere) {
         d->grid.values[(z * n + y) * n + x] =
             static_cast<float>(std::clamp((0.8 - r) * 10, 0.0, 1.0));
       }
+  return d;
+}
+
+TEST(VolumeRenderer, ShadingLightsTheUpperLeftOfASphere) {
+  auto d = ball_volume();
   auto tf =
       TransferFunction::from_points("surface", {{0.0, 1, 1, 1, 0}, {0.5, 1, 1, 1, 1}}).value();
   VolumeSettings s;
@@ -353,19 +360,7 @@ namespace {
 
 // An opaque ball of radius 0.75 around the center (values cross 0.5 there).
 std::shared_ptr<const VolumeRenderer> ball_renderer(const ClipSettings& clip) {
-  auto d = std::make_shared<VolumeData>();
-  const int n = 48;
-  d->grid.dims[0] = d->grid.dims[1] = d->grid.dims[2] = n;
-  d->grid.values.resize(n * n * n);
-  for (int z = 0; z < n; ++z)
-    for (int y = 0; y < n; ++y)
-      for (int x = 0; x < n; ++x) {
-        const double px = (x + 0.5) / n * 2 - 1, py = (y + 0.5) / n * 2 - 1,
-                     pz = (z + 0.5) / n * 2 - 1;
-        const double r = std::sqrt(px * px + py * py + pz * pz);
-        d->grid.values[(z * n + y) * n + x] =
-            static_cast<float>(std::clamp((0.8 - r) * 10, 0.0, 1.0));
-      }
+  auto d = ball_volume();
   auto tf = TransferFunction::from_points("ball", {{0.45, 1, 1, 1, 0}, {0.5, 1, 1, 1, 1}}).value();
   VolumeSettings s;
   s.shading = false;
