@@ -10,6 +10,7 @@
 #include "base/version.h"
 #include "encoder/frame_stats_writer.h"
 #include "scene/camera_path.h"
+#include "server/access.h"
 
 namespace ibrac::server {
 namespace {
@@ -276,26 +277,17 @@ StatusOr<std::vector<Transport>> parse_transport_option(std::string_view value) 
 
 std::vector<Transport> client_decoders(std::string_view target) {
   std::vector<Transport> out;
-  const size_t q = target.find('?');
-  if (q == std::string_view::npos) return out;
-  std::string_view query = target.substr(q + 1);
-  query = query.substr(0, query.find('#'));
-  // key=value pairs separated by '&'; only "decoders" means anything (section 2.1).
-  while (!query.empty()) {
-    const size_t amp = query.find('&');
-    const std::string_view pair = query.substr(0, amp);
-    query = amp == std::string_view::npos ? std::string_view{} : query.substr(amp + 1);
-    constexpr std::string_view kKey = "decoders=";
-    if (pair.substr(0, kKey.size()) != kKey) continue;
-    std::string_view list = pair.substr(kKey.size());
-    while (!list.empty() && out.size() < 8) {
-      const size_t comma = list.find(',');
-      const std::string_view name = list.substr(0, comma);
-      list = comma == std::string_view::npos ? std::string_view{} : list.substr(comma + 1);
-      const std::optional<Transport> t = transport_by_name(name);
-      if (t && *t != Transport::kIbrac && std::find(out.begin(), out.end(), *t) == out.end())
-        out.push_back(*t);
-    }
+  // Only "decoders" means anything in the query (section 2.1).
+  const std::optional<std::string_view> decoders = query_value(target, "decoders");
+  if (!decoders) return out;
+  std::string_view list = *decoders;
+  while (!list.empty() && out.size() < 8) {
+    const size_t comma = list.find(',');
+    const std::string_view name = list.substr(0, comma);
+    list = comma == std::string_view::npos ? std::string_view{} : list.substr(comma + 1);
+    const std::optional<Transport> t = transport_by_name(name);
+    if (t && *t != Transport::kIbrac && std::find(out.begin(), out.end(), *t) == out.end())
+      out.push_back(*t);
   }
   return out;
 }
