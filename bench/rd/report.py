@@ -197,9 +197,44 @@ def plot(curves, title, png, workdir):
     subprocess.run(["gnuplot", script], check=True)
 
 
+# The transport's defaults (`ibrac encode --transport av1`), the curve the summary compares.
+DEFAULT = "ibrac-av1 c4"
+
+
+def summary_row(scene, camera_path, curves):
+    """One line of the summary across scenes and paths, for the default AV1 curve."""
+    c = DEFAULT if DEFAULT in curves else next(
+        (x for x in sorted(curves) if x.startswith("ibrac-av1")), None)
+    if c is None:
+        return None
+    pts = curves[c]
+    rendered = sum(p.rendered for p in pts) / len(pts)
+    top = max(pts, key=lambda p: p.psnr)
+    svt = curves.get(SVT)
+    span = "%.1f-%.1f dB" % (min(p.psnr for p in svt), max(p.psnr for p in svt)) if svt else ""
+    sp = speedup(curves, c, "av1 full")
+    fb, _ = fewer_bits(curves, c, TODAY)
+    full = ", ".join("%s %s" % (e, pct(bd(curves, e + " full", SVT)))
+                     for e in ("av1", "vp9", "h264", "x265", "mpeg2") if e + " full" in curves)
+    return "| %s, %s | %s | %.2f dB | %s | %.1f%% | %s / %s | %s / %s | %s | %s | %s |" % (
+        scene, camera_path, c, top.psnr, span, 100 * rendered, pct(bd(curves, c, SVT)),
+        pct(bd(curves, c, SVT, "video")), pct(bd(curves, c, "av1 full")),
+        pct(bd(curves, c, "av1 full", "video")), fb,
+        "%.1f-%.1fx" % sp if sp else "no overlap", full)
+
+
+SUMMARY_HEAD = [
+    "| scene, path | curve | IBRAC frames' highest PSNR | SVT-AV1's PSNR range | ray-cast | "
+    "BD-rate vs SVT-AV1 on full renders: whole / video alone | vs libaom (the same encoder) on "
+    "full renders: whole / video alone | fewer bits than today's IBRAC stream | server fps vs "
+    "full renders + libaom, equal PSNR | on the full renders vs SVT-AV1 |",
+    "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+
+
 def report(paths, figures, md):
     out = []
     targets = []
+    summary = []
     for path in paths:
         scene, camera_path = label_of(path)
         curves = read_curves(path)
@@ -256,7 +291,13 @@ def report(paths, figures, md):
 
         if scene == "brainsmall" and camera_path == "orbit":
             targets.append(target_rows(curves))
+        row = summary_row(scene, camera_path, curves)
+        if row:
+            summary.append(row)
 
+    if summary:
+        out.insert(0, "### Across scenes and paths (%s, the defaults)\n\n" % DEFAULT +
+                   "\n".join(SUMMARY_HEAD + summary) + "\n")
     if targets:
         out.insert(0, targets[0] + "\n")
     text = "\n".join(out) + "\n"
