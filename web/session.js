@@ -100,10 +100,18 @@
           default: return;  // unknown types are for newer clients (section 3)
         }
       }
-      const bytes = new Uint8Array(data);
+      let bytes = new Uint8Array(data);
       this.bytesIn += bytes.length;
-      const msg = this.pending;
+      let msg = this.pending;
       this.pending = null;
+      if (!msg && this.hello && this.hello.frame_header === 'binary') {
+        // Section 3.5: a frame in one binary message, its header first.
+        const f = IbracSession.parseFrameHeader(bytes, this.stream || this.hello);
+        // A frame lost: the page recovers as after a decoding error (app.js onError).
+        if (f.error) return this._protocolError('frame header: ' + f.error, 'corrupt');
+        msg = f.msg;
+        bytes = f.records;
+      }
       if (!msg) return this._protocolError('binary message without its text header');
       // While an asynchronous decode is in flight, later messages wait for it (arrival order).
       this.queue.push([msg, bytes]);
@@ -163,6 +171,57 @@
       this._call('frame', msg, info);
     }
   }
+
+  const KINDS = ['derived', 'exact', 'video'];
+  const FLAG_P = 1, FLAG_KEY = 2, FLAG_ID = 4, FLAG_EYE = 8;
+  const HEADER_BYTES = 112, EYE_BYTES = 24;
+  const ms = (v) => Math.round(v * 1000) / 1000;  // the JSON message's decimals
+  const fraction = (v) => Math.round(v * 1e6) / 1e6;
+
+  // docs/protocol.md section 3.5: the binary frame header at the start of `bytes`, as the
+  // `frame` text message it replaces ({msg, records}), or {error}. `size`: the stream's (or
+  // the hello's) width and height, for bpp and residual_fraction.
+  IbracSession.parseFrameHeader = function (bytes, size) {
+    if (bytes.length < HEADER_BYTES) return { error: 'frame message of ' + bytes.length + ' bytes, shorter than its header' };
+    const d = new DataView(bytes.buffer, bytes.byteOffset, bytes.length);
+    const headerBytes = d.getUint8(0), kind = d.getUint8(1), flags = d.getUint8(2);
+    const hasEye = (flags & FLAG_EYE) !== 0;
+    if (headerBytes < HEADER_BYTES + (hasEye ? EYE_BYTES : 0) || headerBytes > bytes.length)
+      return { error: 'frame header size ' + headerBytes + ' does not fit its ' + bytes.length + '-byte message' };
+    if (kind >= KINDS.length) return { error: 'frame header kind ' + kind + ' is unknown' };
+    const hex = (v) => v.toString(16).padStart(8, '0');
+    const pixels = size.width * size.height;
+    const records = bytes.subarray(headerBytes);
+    const msg = {
+      type: 'frame',
+      id: flags & FLAG_ID ? d.getFloat64(8, true) : null,
+      frame: d.getUint32(4, true),
+      frame_type: flags & FLAG_P ? 'P' : 'I',
+      kind: KINDS[kind],
+      bytes: records.length,
+      bpp: fraction(8 * records.length / pixels),
+      residual_fraction: fraction(d.getUint32(24, true) / pixels),
+      residual_pixels: d.getUint32(24, true),
+      rendered_fraction: fraction(d.getFloat32(32, true)),
+      encode_ms: ms(d.getFloat32(36, true)),
+      ri_ms: ms(d.getFloat32(40, true)),
+      rm_ms: ms(d.getFloat32(44, true)),
+      entropy_ms: ms(d.getFloat32(48, true)),
+      hash: hex(d.getUint32(20, true)) + hex(d.getUint32(16, true)),
+      view: { azimuth: d.getFloat64(56, true), elevation: d.getFloat64(64, true),
+              distance: d.getFloat64(72, true),
+              target: [d.getFloat64(88, true), d.getFloat64(96, true), d.getFloat64(104, true)],
+              fov: d.getFloat64(80, true) },
+      textBytes: headerBytes,  // what the header costs on the wire (info.wireBytes)
+    };
+    if (msg.kind === 'video') {
+      msg.key = (flags & FLAG_KEY) !== 0;
+      msg.depth_bytes = d.getUint32(28, true);
+      msg.video_encode_ms = ms(d.getFloat32(52, true));
+    }
+    if (hasEye) msg.eye = [d.getFloat64(112, true), d.getFloat64(120, true), d.getFloat64(128, true)];
+    return { msg, records };
+  };
 
   // Opens `url` and resolves with an IbracSession once the server's hello has arrived.
   IbracSession.connect = function (WebSocketImpl, url, decoder, handlers) {

@@ -37,15 +37,18 @@
   }
 
   // The WebSocket address for a page at `location`, offering `decoders`; a client that offers
-  // none gets the IBRAC stream (and sends the same request as a protocol 1 client).
+  // none gets the IBRAC stream. It asks for binary frame headers (protocol.md 3.5), which a
+  // server of protocol 3 or older ignores: session.js reads either kind, as hello says.
   // The page's access token (`?token=` in its address, docs/security.md) goes along.
   function webSocketUrl(location, decoders) {
     const base = (location.protocol === 'https:' ? 'wss://' : 'ws://') + location.host + '/ws';
     const query = [];
     if (decoders.length) query.push('decoders=' + decoders.join(','));
+    // Frames with a binary header (protocol.md 3.5): a third of a small frame's bytes saved.
+    query.push('frame_header=binary');
     const token = new URLSearchParams(location.search || '').get('token');
     if (token) query.push('token=' + encodeURIComponent(token));
-    return query.length ? base + '?' + query.join('&') : base;
+    return base + '?' + query.join('&');
   }
 
   function isVideo(stream) {

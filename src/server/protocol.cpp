@@ -398,7 +398,8 @@ std::string scene_display_name(const std::string& name) {
   return slash == std::string::npos || slash + 1 == name.size() ? name : name.substr(slash + 1);
 }
 
-std::string hello_message(const std::vector<SceneInfo>& scenes, int width, int height) {
+std::string hello_message(const std::vector<SceneInfo>& scenes, int width, int height,
+                          bool binary_frame_header) {
   json list = json::array();
   for (const SceneInfo& s : scenes) {
     // Two files of one name in different folders keep their paths, so the menu tells them apart.
@@ -424,6 +425,7 @@ std::string hello_message(const std::vector<SceneInfo>& scenes, int width, int h
                    {"height", height},
                    {"scenes", list},
                    {"tf_presets", presets},
+                   {"frame_header", binary_frame_header ? "binary" : "json"},
                    {"max_message_bytes", kMaxClientMessageBytes}});
 }
 

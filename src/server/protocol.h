@@ -21,7 +21,7 @@
 
 namespace ibrac::server {
 
-inline constexpr int kProtocolVersion = 3;
+inline constexpr int kProtocolVersion = 4;
 // Largest client message the server reads (section 4); a larger one closes the connection
 // with WebSocket close code 1009.
 inline constexpr size_t kMaxClientMessageBytes = 64 * 1024;
@@ -111,8 +111,10 @@ struct SceneInfo {
 // What the page's scene menu shows: a file's name without its folders ("data/ch2.nii.gz" ->
 // "ch2.nii.gz"); other names as they are.
 std::string scene_display_name(const std::string& name);
-// hello lists the transfer-function presets (name, description, points) for the page's editor.
-std::string hello_message(const std::vector<SceneInfo>& scenes, int width, int height);
+// hello lists the transfer-function presets (name, description, points) for the page's editor,
+// and says whether frames come with the binary header (section 3.5) the client asked for.
+std::string hello_message(const std::vector<SceneInfo>& scenes, int width, int height,
+                          bool binary_frame_header = false);
 
 struct StreamInfo {
   std::optional<int64_t> id;

@@ -4,13 +4,16 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 
 #include "base/version.h"
+#include "decoder/little_endian.h"
 #include "scene/camera_path.h"
 #include "scene/scene.h"
 #include "server/access.h"
+#include "server/frame_header.h"
 #include "server/protocol.h"
 #include "server/session_stream.h"
 #include "server/static_files.h"
@@ -226,6 +229,98 @@ TEST(ServerMessages, FrameMessageIsOneJsonLineWithTheHash) {
   EXPECT_NE(e.find(R"("id":null)"), std::string::npos);
 }
 
+// Section 3.5, offset by offset: what a client's DataView reads.
+TEST(ServerMessages, BinaryFrameHeaderLaysOutTheFrameMessagesFields) {
+  FrameInfo f;
+  f.id = (int64_t{1} << 53) - 1;
+  f.stats.frame = 70000;
+  f.stats.type = FrameType::kPredicted;
+  f.stats.residual_pixels = 8126;
+  f.stats.encode_ms = 58.25;
+  f.stats.ri_ms = 20.5;
+  f.stats.rm_ms = 30.0;
+  f.stats.entropy_ms = 4.0;
+  f.hash = "9a3f0c11d2e4b567";
+  f.rendered_fraction = 0.03125;
+  f.view.azimuth = 12.1;
+  f.view.elevation = -15;
+  f.view.distance = 5.3;
+  f.view.fov = 40;
+  f.view.target = {0.5, -1, 2};
+  const std::vector<uint8_t> records = {1, 2, 3};
+  const std::vector<uint8_t> m = binary_frame_message(f, records);
+  ASSERT_EQ(m.size(), 112u + 3u);
+  auto u32 = [&](size_t at) { return load_u32(&m[at]); };
+  auto f64 = [&](size_t at) {
+    uint64_t bits = load_u32(&m[at]) | (uint64_t{load_u32(&m[at + 4])} << 32);
+    double d;
+    std::memcpy(&d, &bits, sizeof d);
+    return d;
+  };
+  auto f32 = [&](size_t at) {
+    const uint32_t bits = load_u32(&m[at]);
+    float v;
+    std::memcpy(&v, &bits, sizeof v);
+    return v;
+  };
+  EXPECT_EQ(m[0], 112);                                     // header size
+  EXPECT_EQ(m[1], 0);                                       // derived
+  EXPECT_EQ(m[2], kFrameHeaderFlagP | kFrameHeaderFlagId);  // flags
+  EXPECT_EQ(m[3], 0);                                       // reserved
+  EXPECT_EQ(u32(4), 70000u);                                // frame number
+  EXPECT_EQ(f64(8), 9007199254740991.0);                    // the id, exact
+  EXPECT_EQ(u32(16), 0xd2e4b567u);                          // the hash's low half
+  EXPECT_EQ(u32(20), 0x9a3f0c11u);                          // and its high half
+  EXPECT_EQ(u32(24), 8126u);                                // residual pixels
+  EXPECT_EQ(u32(28), 0u);                                   // depth bytes
+  EXPECT_EQ(f32(32), 0.03125f);                             // rendered fraction
+  EXPECT_EQ(f32(36), 58.25f);                               // encode_ms
+  EXPECT_EQ(f32(40), 20.5f);
+  EXPECT_EQ(f32(44), 30.0f);
+  EXPECT_EQ(f32(48), 4.0f);
+  EXPECT_EQ(f32(52), 0.0f);  // video_encode_ms
+  EXPECT_EQ(f64(56), 12.1);
+  EXPECT_EQ(f64(64), -15.0);
+  EXPECT_EQ(f64(72), 5.3);
+  EXPECT_EQ(f64(80), 40.0);
+  EXPECT_EQ(f64(88), 0.5);
+  EXPECT_EQ(f64(96), -1.0);
+  EXPECT_EQ(f64(104), 2.0);
+  EXPECT_EQ(m[112], 1);
+  EXPECT_EQ(m[114], 3);
+
+  // A video key frame without a request id: the eye follows, exact.
+  f.id.reset();
+  f.kind = FrameKind::kVideo;
+  f.key = true;
+  f.stats.type = FrameType::kIntra;
+  f.depth_bytes = 321;
+  f.eye = {0.1, -2.5, 1e-17};
+  const std::vector<uint8_t> v = binary_frame_message(f, records);
+  ASSERT_EQ(v.size(), 136u + 3u);
+  EXPECT_EQ(v[0], 136);
+  EXPECT_EQ(v[1], 2);
+  EXPECT_EQ(v[2], kFrameHeaderFlagKey | kFrameHeaderFlagEye);
+  EXPECT_EQ(load_u32(&v[28]), 321u);
+  EXPECT_EQ(load_u32(&v[8]) | load_u32(&v[12]), 0u);  // no id: zero
+  double eye[3];
+  std::memcpy(eye, &v[112], sizeof eye);  // little-endian host (x86-64, WebAssembly)
+  EXPECT_EQ(eye[0], 0.1);
+  EXPECT_EQ(eye[1], -2.5);
+  EXPECT_EQ(eye[2], 1e-17);
+}
+
+TEST(ServerMessages, BinaryFrameHeaderIsAskedForInTheQuery) {
+  EXPECT_FALSE(client_wants_binary_frame_header("/ws"));
+  EXPECT_FALSE(client_wants_binary_frame_header("/ws?decoders=av1"));
+  EXPECT_FALSE(client_wants_binary_frame_header("/ws?frame_header=json"));
+  EXPECT_FALSE(client_wants_binary_frame_header("/ws?frame_header=BINARY"));
+  EXPECT_TRUE(client_wants_binary_frame_header("/ws?frame_header=binary"));
+  EXPECT_TRUE(client_wants_binary_frame_header("/ws?decoders=vp9&frame_header=binary&token=ab"));
+  EXPECT_NE(hello_message({}, 8, 8, true).find(R"("frame_header":"binary")"), std::string::npos);
+  EXPECT_NE(hello_message({}, 8, 8).find(R"("frame_header":"json")"), std::string::npos);
+}
+
 TEST(ServerMessages, HelloNamesTheProjectVersion) {
   const std::string s = hello_message({}, 64, 48);
   EXPECT_NE(s.find(std::string(R"("server":"ibrac )") + kIbracVersion + "\""), std::string::npos)
@@ -423,7 +518,7 @@ TEST(ServerMessages, StreamNamesItsClip) {
 
 TEST(ServerMessages, HelloListsTheTransferFunctionPresets) {
   const std::string s = hello_message({}, 64, 48);
-  EXPECT_NE(s.find(R"("protocol":3)"), std::string::npos) << s;
+  EXPECT_NE(s.find(R"("protocol":4)"), std::string::npos) << s;
   for (const std::string& name : TransferFunction::preset_names())
     EXPECT_NE(s.find("\"name\":\"" + name + "\""), std::string::npos) << name;
 }

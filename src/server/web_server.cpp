@@ -41,6 +41,7 @@
 
 #include "render/shared_arena.h"
 #include "server/access.h"
+#include "server/frame_header.h"
 #include "server/protocol.h"
 #include "server/session_memory.h"
 #include "server/static_files.h"
@@ -199,6 +200,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
         [](websocket::response_type& res) { res.set(http::field::server, "ibrac"); }));
     ws_.read_message_max(kMaxClientMessageBytes);
     ws_.auto_fragment(false);
+    binary_frame_header_ = client_wants_binary_frame_header(req.target());
     co_await ws_.async_accept(req, asio::redirect_error(asio::use_awaitable, ec));
     if (ec) co_return;
     open_ = true;
@@ -209,7 +211,8 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     }
     server_.log("session " + std::to_string(id_) + " from " + peer_ + " opened, transport " +
                 transport_name(transport_));
-    push(text(hello_message(server_.scene_infos, server_.opts.width, server_.opts.height)));
+    push(text(hello_message(server_.scene_infos, server_.opts.width, server_.opts.height,
+                            binary_frame_header_)));
     maybe_encode();
     arm_idle_timer();
 
@@ -520,8 +523,13 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     info.depth_bytes = frame->depth_bytes;
     info.video_encode_ms = frame->video_encode_ms;
     info.eye = camera->position;
-    out.push_back(text(frame_message(info)));
-    out.push_back(binary(frame->bytes, true));
+    if (binary_frame_header_) {
+      // Section 3.5: one binary message, the header then the records.
+      out.push_back(binary(binary_frame_message(info, frame->bytes), true));
+    } else {
+      out.push_back(text(frame_message(info)));
+      out.push_back(binary(frame->bytes, true));
+    }
     exact_sent_ = frame->kind == FrameKind::kExact;
     if (o.log) {
       const FrameStats& st = info.stats;
@@ -600,6 +608,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   const uint64_t id_;
   const std::string peer_;
   const Transport transport_;
+  bool binary_frame_header_ = false;  // section 3.5, asked for in the request; set before accept
   // Strand state.
   Desired desired_;
   bool open_ = false;     // handshake done, not closed
@@ -672,6 +681,11 @@ http::response<http::string_body> file_response(const Server& s,
   res.set("Content-Security-Policy",
           "default-src 'self'; script-src 'self' 'wasm-unsafe-eval'; style-src 'self'; "
           "img-src 'self' data: blob:; connect-src 'self'; frame-ancestors 'none'");
+  // Cross-origin isolation (section 2): the page gets SharedArrayBuffer and WebAssembly
+  // threads, and fine timers for its own measurements; it loads nothing from elsewhere.
+  res.set("Cross-Origin-Opener-Policy", "same-origin");
+  res.set("Cross-Origin-Embedder-Policy", "require-corp");
+  res.set("Cross-Origin-Resource-Policy", "same-origin");
   res.keep_alive(keep);
   const size_t size = body->size();
   if (req.method() == http::verb::get) res.body() = std::move(body.value());

@@ -87,6 +87,10 @@ h.run('web_browser_e2e', 140000, async () => {
     const log = await page.evaluate(() => window.ibrac.log);
     assert.ok(log.length >= 8, 'frames decoded: ' + log.length);
     for (const f of log) assert.strictEqual(f.hash, f.serverHash, 'frame ' + f.frame + ': browser vs server hash');
+    // The page asks for binary frame headers (protocol.md 3.5): 112 bytes on the wire per frame.
+    for (const f of log) assert.strictEqual(f.wireBytes - f.bytes, 112, 'frame ' + f.frame + ': header bytes');
+    // The server's COOP/COEP headers make the page cross-origin isolated (SharedArrayBuffer).
+    assert.strictEqual(await page.evaluate(() => self.crossOriginIsolated), true, 'cross-origin isolated');
     assert.ok(log.some((f) => f.type === 'P'), 'P-frames decoded');
     const state = await page.evaluate(() => window.ibrac.state());
     assert.strictEqual(state.drawn, 'exact', 'the view settled to the exact frame');

@@ -43,7 +43,7 @@ async function ibracTransport(server) {
   const s = await IbracSession.connect(WebSocket, server.wsUrl, dec, {
     frame: (msg, info) => frames.push({ msg, info }), error: (e) => errors.push(e),
   });
-  assert.strictEqual(s.hello.protocol, 3);
+  assert.strictEqual(s.hello.protocol, 4);
   await h.waitFor(() => frames[0], 'first frame');
   assert.strictEqual(s.stream.transport, 'ibrac');
   assert.strictEqual(s.stream.codec, undefined);
@@ -177,6 +177,76 @@ async function transferFunction(server) {
   s.close();
 }
 
+// Section 3.5: a client that asks for binary frame headers gets the same frames as one that
+// reads the JSON `frame` messages, field for field, in one binary message each, with a header
+// of 112 bytes (136 with a video frame's eye) instead of about 300.
+async function binaryFrameHeader(server) {
+  const open = async (query) => {
+    const frames = [], errors = [];
+    const dec = await h.loadDecoder(a.site);
+    const s = await IbracSession.connect(WebSocket, server.wsUrl + query, dec, {
+      frame: (msg, info) => frames.push({ msg, info }), error: (e) => errors.push(e),
+    });
+    await h.waitFor(() => frames[0], 'first frame ' + query);
+    return { s, frames, errors };
+  };
+  const json = await open(''), bin = await open('?frame_header=binary');
+  assert.strictEqual(json.s.hello.frame_header, 'json');
+  assert.strictEqual(bin.s.hello.frame_header, 'binary');
+  const def = json.s.stream.default_view;
+  const camera = { ...def, azimuth: 5.5, elevation: 21.25, target: [0.125, -0.25, 0] };
+  const idj = json.s.sendCamera(camera), idb = bin.s.sendCamera(camera);
+  const pj = await h.waitFor(() => json.frames.find((f) => f.msg.id === idj), 'P-frame (json)');
+  const pb = await h.waitFor(() => bin.frames.find((f) => f.msg.id === idb), 'P-frame (binary)');
+  assert.strictEqual(pb.msg.frame_type, 'P');
+  for (const [j, b] of [[json.frames[0], bin.frames[0]], [pj, pb]]) {
+    for (const k of ['type', 'frame', 'frame_type', 'kind', 'bytes', 'residual_pixels', 'hash', 'bpp',
+                     'residual_fraction', 'rendered_fraction'])
+      assert.deepStrictEqual(b.msg[k], j.msg[k], k + ' of frame ' + j.msg.frame);
+    assert.deepStrictEqual(b.msg.view, j.msg.view, 'the view, exact');
+    assert.ok(b.info.hashOk && j.info.hashOk, 'both decode to the server\'s hash');
+    assert.ok(Math.abs(b.msg.encode_ms - j.msg.encode_ms) < 1e9, 'a time');
+    assert.strictEqual(b.msg.textBytes, 112);
+    assert.ok(j.msg.textBytes > 250, 'the JSON header: ' + j.msg.textBytes + ' bytes');
+    assert.strictEqual(b.info.wireBytes, b.info.bytes + 112);
+  }
+  assert.strictEqual(pb.msg.id, idb, 'the request id');
+  assert.deepStrictEqual(json.errors.concat(bin.errors), []);
+  json.s.close();
+  bin.s.close();
+
+  // Damaged headers are reported, never decoded.
+  const size = { width: W, height: H };
+  const good = new Uint8Array(120);
+  good[0] = 112;
+  assert.ok(IbracSession.parseFrameHeader(good, size).msg, 'a well-formed header');
+  assert.match(IbracSession.parseFrameHeader(good.subarray(0, 100), size).error, /shorter than its header/);
+  const big = good.slice(); big[0] = 130;
+  assert.match(IbracSession.parseFrameHeader(big, size).error, /header size 130 does not fit/);
+  const eyeless = good.slice(); eyeless[2] = 8;
+  assert.match(IbracSession.parseFrameHeader(eyeless, size).error, /header size 112/);
+  const kind = good.slice(); kind[1] = 3;
+  assert.match(IbracSession.parseFrameHeader(kind, size).error, /kind 3 is unknown/);
+
+  // A video frame: its key flag, depth size and exact eye; the records are the video stream's.
+  const dec = await h.loadDecoder(a.site);
+  const c = await rawClient(server.wsUrl + '?decoders=av1&frame_header=binary');
+  const first = await h.waitFor(() => c.msgs.find((m) => m instanceof Uint8Array && m.length > 80 && c.msgs.indexOf(m) > 2), 'video frame');
+  const st = streamOf(c);
+  dec.setVideoHeader(c.msgs[c.msgs.indexOf(st) + 1], st.tolerance);
+  const f = IbracSession.parseFrameHeader(first, st);
+  assert.strictEqual(f.msg.kind, 'video');
+  assert.strictEqual(f.msg.textBytes, 136);
+  assert.strictEqual(f.msg.key, true);
+  assert.ok(f.msg.depth_bytes > 0);
+  assert.strictEqual(f.msg.eye.length, 3);
+  const r = dec.videoMessage(f.records);
+  assert.strictEqual(r.key, true);
+  assert.strictEqual(r.frame, f.msg.frame);
+  assert.strictEqual(r.hasDepth, true);
+  c.ws.close();
+}
+
 async function offers(server, query, want) {
   const c = await rawClient(server.wsUrl + query);
   await h.waitFor(() => framesOf(c)[0], 'first frame for ' + query);
@@ -192,6 +262,7 @@ h.run('web_transport', 80000, async () => {
   try {
     await ibracTransport(server);
     await transferFunction(server);
+    await binaryFrameHeader(server);
     await offers(server, '?decoders=', 'ibrac');
     await offers(server, '?decoders=hevc', 'ibrac');
     await videoTransport(server);
