@@ -108,7 +108,7 @@ h.run('web_latency', 30 * 60 * 1000, async () => {
   console.log(`decode in Chromium          P median ${f1(summary.decode_p_median_ms)} ms (${f1(summary.decode_p_fps)} fps), ` +
               `I median ${f1(summary.decode_i_median_ms)} ms; all frames ${f1(summary.decode_fps)} fps`);
   console.log(`bytes per step              ${opts.transport} ${kb(summary.bytes_mean)} (${bpp(summary.bytes_mean).toFixed(3)} bpp; P median ${kb(summary.bytes_p_median)}, I median ${kb(summary.bytes_i_median)})`);
-  console.log(`                            on the wire with the JSON headers ${kb(summary.wire_bytes_mean)}`);
+  console.log(`                            on the wire with the frame headers ${kb(summary.wire_bytes_mean)}`);
   console.log(`                            JPEG q75 ${kb(summary.jpeg75_mean)} (${f1(summary.ratio_jpeg)}x), PNG ${kb(summary.png_mean)} (${f1(summary.ratio_png)}x)`);
 
   if (opts.csv && opts.csv !== 'none') {
