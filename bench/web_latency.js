@@ -10,6 +10,7 @@
 //   node bench/web_latency.js --ibrac build/bin/ibrac [--scene builtin:volume] [--size 512x512]
 //        [--steps 40] [--step 2] [--quality high] [--csv bench/results/web_latency.csv]
 //        [--transport ibrac|av1|vp9|h264] [--rest-ms 0] [--extra "--derived-references"]
+//        [--page-query worker=0]   (the page's address query: worker=0 decodes on the page's thread)
 // --transport (default ibrac, the figures before protocol 2) is serve's; a video transport's
 // decode time is the Worker's (WebCodecs and the plane hash), and its bytes count every record.
 // --rest-ms (default 0: off) is serve's too: this benchmark's steps are paced by its own
@@ -58,10 +59,17 @@ h.run('web_latency', 30 * 60 * 1000, async () => {
            '--disable-background-networking', '--disable-component-update', '--disable-sync'],
   });
   const rows = [];
+  let extraFigures = null;
   try {
     const page = context.pages()[0] || (await context.newPage());
-    await page.goto(server.url);
+    await page.goto(server.url + (opts['page-query'] ? '?' + opts['page-query'] : ''));
     await page.evaluate(() => window.ibrac.ready);
+    // Main-thread tasks over 50 ms during the drag: what a decoder on the page costs its input.
+    await page.evaluate(() => {
+      window.benchLongTasks = [];
+      new PerformanceObserver((l) => { for (const e of l.getEntries()) window.benchLongTasks.push(e.duration); })
+        .observe({ entryTypes: ['longtask'] });
+    });
     const start = await page.evaluate(() => window.ibrac.state().view);
     for (let i = 1; i <= steps; ++i) {
       const view = { ...start, azimuth: start.azimuth + stepDeg * i, target: [...start.target] };
@@ -69,6 +77,10 @@ h.run('web_latency', 30 * 60 * 1000, async () => {
       const sizes = await page.evaluate(() => window.ibrac.imageSizes());
       rows.push({ ...r, ...sizes });
     }
+    page.longTasks = await page.evaluate(() => window.benchLongTasks);
+    page.previewMs = await page.evaluate(() => window.ibrac.previewMs());
+    page.thread = (await page.evaluate(() => window.ibrac.state())).decoderThread;
+    extraFigures = { longTasks: page.longTasks, previewMs: page.previewMs, thread: page.thread };
     const log = await page.evaluate(() => window.ibrac.log);
     const bad = log.filter((f) => f.hash !== f.serverHash).length;
     if (bad) throw new Error(bad + ' frames differ from the server');
@@ -110,6 +122,11 @@ h.run('web_latency', 30 * 60 * 1000, async () => {
   console.log(`bytes per step              ${opts.transport} ${kb(summary.bytes_mean)} (${bpp(summary.bytes_mean).toFixed(3)} bpp; P median ${kb(summary.bytes_p_median)}, I median ${kb(summary.bytes_i_median)})`);
   console.log(`                            on the wire with the frame headers ${kb(summary.wire_bytes_mean)}`);
   console.log(`                            JPEG q75 ${kb(summary.jpeg75_mean)} (${f1(summary.ratio_jpeg)}x), PNG ${kb(summary.png_mean)} (${f1(summary.ratio_png)}x)`);
+
+  const lt = extraFigures.longTasks, pv = extraFigures.previewMs;
+  console.log(`decoder thread              ${extraFigures.thread} (page query: ${opts['page-query'] || 'none'})`);
+  console.log(`preview on the canvas       ${pv.length} drawn, median ${f1(median(pv))} ms after the view changed, p90 ${f1(pct(pv, 0.9))} ms`);
+  console.log(`main-thread tasks > 50 ms   ${lt.length}, ${f1(lt.reduce((a, b) => a + b, 0))} ms in all, longest ${f1(Math.max(0, ...lt))} ms`);
 
   if (opts.csv && opts.csv !== 'none') {
     const keys = Object.keys(summary);

@@ -36,6 +36,12 @@
     reconnectMs: 500,
     lastPanel: 0,
     previews: 0,
+    frameSeq: 0,          // server frames drawn: a preview asked for before one is stale
+    previewBusy: null,    // the decoder whose preview is being made (a Worker's)
+    previewWanted: null,  // the newest view to preview once it is done
+    previewWantedAt: null,  // when the first view still waiting for a preview was asked for
+    previewMs: [],        // for each preview drawn: ms from the view's change to the canvas
+    ibrac: null,          // the IBRAC transport's decoder in a Worker (IbracWorkerDecoder)
     errors: [],           // decoding errors the page recovered from
     quality: null,        // video transports: {max} of the CRF slider
     camera: null,         // the drawn frame's camera as the command line takes it
@@ -82,19 +88,51 @@
     b.title = BADGE_TITLES[kind] || '';
   }
 
-  function drawPreview(view) {
-    if (!st.stream || !st.lastFrame) return;
-    const cam = Orbit.orbitCamera(view, st.stream.width, st.stream.height);
-    try {
-      source().preview(cam);
-    } catch (e) {
-      return;  // no reference yet; the exact frame will come
-    }
+  function showPreview(view, asked) {
     blit();
+    if (st.previewMs.length < 100000) st.previewMs.push(performance.now() - asked);
     st.drawn = 'preview';
     st.drawnView = Orbit.copyView(view);
     ++st.previews;
     setBadge('preview');
+  }
+
+  // R_I's estimate for `view`, drawn at once by a decoder on this thread, or when the worker
+  // has it (IbracWorkerDecoder): then one preview at a time, the newest view asked for next,
+  // and none drawn over a server frame that arrived after it was asked for.
+  function drawPreview(view, askedAt) {
+    if (!st.stream || !st.lastFrame) return;
+    const asked = askedAt === undefined ? performance.now() : askedAt;
+    const src = source();
+    if (st.previewBusy === src) {
+      st.previewWanted = Orbit.copyView(view);
+      if (st.previewWantedAt === null) st.previewWantedAt = asked;
+      return;
+    }
+    const cam = Orbit.orbitCamera(view, st.stream.width, st.stream.height);
+    let r;
+    try {
+      r = src.preview(cam);
+    } catch (e) {
+      return;  // no reference yet; the exact frame will come
+    }
+    if (!r || typeof r.then !== 'function') return showPreview(view, asked);
+    const seq = st.frameSeq;
+    st.previewBusy = src;
+    const next = () => {
+      st.previewBusy = null;
+      const wanted = st.previewWanted, wantedAt = st.previewWantedAt;
+      st.previewWanted = null;
+      st.previewWantedAt = null;
+      if (wanted && source() === src && !Orbit.sameView(wanted, st.drawnView)) drawPreview(wanted, wantedAt);
+    };
+    r.then(() => {
+      if (source() === src && st.frameSeq === seq) {
+        src.showPreview();
+        showPreview(view, asked);
+      }
+      next();
+    }, next);
   }
 
   function overlay(text) {
@@ -568,6 +606,7 @@
     let drawMs = null;
     if (current) {
       blit();
+      ++st.frameSeq;
       st.drawn = 'exact';
       st.drawnView = Orbit.copyView(msg.view);
       setBadge(msg.kind || (msg.frame_type === 'I' ? 'exact' : 'derived'));
@@ -623,9 +662,9 @@
     st.awaitStreamId = null;
     st.tf = null;
     st.clipScene = null;
-    st.session = new IbracSession(socket, st.decoder, {
+    st.session = new IbracSession(socket, st.ibrac || st.decoder, {
       hello: onHello, stream: onStream, frame: onFrame, error: onError,
-      decoderFor: (msg) => IbracTransport.sourceFor(msg, { wasm: st.decoder, video: videoSource }),
+      decoderFor: (msg) => IbracTransport.sourceFor(msg, { wasm: st.ibrac || st.decoder, video: videoSource }),
       close: (ev) => {
         status('down', 'disconnected');
         overlay('Disconnected from the server' + (ev.reason ? ' (' + ev.reason + ')' : '') + '. Reconnecting…');
@@ -665,6 +704,9 @@
       status('down', 'no decoder');
       return;
     }
+    // The IBRAC stream decodes in a Worker; ?worker=0 keeps it on this thread (to compare).
+    if (typeof Worker !== 'undefined' && new URLSearchParams(location.search).get('worker') !== '0')
+      st.ibrac = new IbracWorkerDecoder(new Worker('decoder_worker.js'));
     const only = new URLSearchParams(location.search).get('transport');
     st.decodable = await IbracTransport.decodableCodecs(window.VideoDecoder, only);
     overlay('Connecting…');
@@ -680,11 +722,13 @@
     ready,
     log: st.log,
     errors: () => st.errors.slice(),
+    previewMs: () => st.previewMs.slice(),
     // Tests: the next video packet reaches the video decoder damaged.
     damageNextPacket() { if (st.video) st.video.damageNext = true; },
     state: () => ({
       view: st.view && Orbit.copyView(st.view), drawn: st.drawn, lastSentId: st.lastSentId,
       frames: st.session ? st.session.frames : 0, previews: st.previews,
+      decoderThread: st.session && st.session.decoder === st.ibrac && st.ibrac ? 'worker' : 'page',
       hashMismatches: st.session ? st.session.hashMismatches : 0,
       stream: st.stream, pending: st.waiters.length, decodable: st.decodable.slice(),
       transport: st.stream ? st.stream.transport || 'ibrac' : null, badge: $('badge').textContent,

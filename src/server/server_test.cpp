@@ -543,8 +543,9 @@ TEST(StaticFiles, ContentTypes) {
 }
 
 TEST(StaticFiles, EmbeddedClientIsComplete) {
-  for (const char* name : {"index.html", "app.js", "style.css", "decoder.js", "transport.js",
-                           "video_source.js", "video_worker.js"}) {
+  for (const char* name :
+       {"index.html", "app.js", "style.css", "decoder.js", "transport.js", "video_source.js",
+        "video_worker.js", "decoder_worker.js", "worker_decoder.js"}) {
     StatusOr<std::string> f = load_client_file("", name);
     ASSERT_TRUE(f.ok()) << name;
     EXPECT_GT(f->size(), 100u) << name;

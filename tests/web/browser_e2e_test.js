@@ -94,6 +94,7 @@ h.run('web_browser_e2e', 140000, async () => {
     assert.ok(log.some((f) => f.type === 'P'), 'P-frames decoded');
     const state = await page.evaluate(() => window.ibrac.state());
     assert.strictEqual(state.drawn, 'exact', 'the view settled to the exact frame');
+    assert.strictEqual(state.decoderThread, 'worker', 'the IBRAC stream decodes in a Web Worker');
     assert.strictEqual(state.hashMismatches, 0);
     const canvas = await page.evaluate(canvasHashInPage);
     assert.strictEqual(canvas.hash, canvas.serverHash, 'canvas pixels are the server\'s frame');

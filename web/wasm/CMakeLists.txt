@@ -20,6 +20,6 @@ target_link_options(ibrac_decoder_wasm PRIVATE
   -sMODULARIZE=1
   -sEXPORT_NAME=IbracDecoder
   -sALLOW_MEMORY_GROWTH=1
-  -sENVIRONMENT=web,node
+  -sENVIRONMENT=web,worker,node
   -sEXPORTED_FUNCTIONS=[${IBRAC_WASM_EXPORTS_CSV}]
   -sEXPORTED_RUNTIME_METHODS=[UTF8ToString])

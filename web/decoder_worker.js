@@ -1,0 +1,54 @@
+// The IBRAC transport's decoder in a Web Worker (issue 10), so that neither decoding (tens of
+// milliseconds a frame in WebAssembly) nor R_I's previews block the page's input and drawing.
+// The same WebAssembly decoder as on the page (decoder.js), driven by web/worker_decoder.js:
+//
+//   in:  {type: 'header', bytes (ArrayBuffer)}            a new stream; answered only on error
+//        {type: 'decode', token, bytes (ArrayBuffer)}
+//        {type: 'preview', token, camera}
+//   out: {type: 'frame', token, info, rgba (ArrayBuffer, transferred)}
+//        {type: 'preview', token, rgba}
+//        {type: 'error', token, message, status}           status: base/status.h's code name
+//
+// Messages are handled in arrival order, so a decode always sees the header before it.
+'use strict';
+importScripts('ibrac_decoder.js', 'decoder.js');
+
+const ready = IbracFrameDecoder.create(IbracDecoder, {});
+let headerError = null;  // the stream's header was refused: its frames cannot be decoded
+
+// A copy of the decoder's RGBA (a view into WebAssembly memory) to hand over without copying again.
+const takeRgba = (dec) => dec.rgba().slice().buffer;
+
+self.onmessage = async (ev) => {
+  const m = ev.data;
+  let dec;
+  try {
+    dec = await ready;
+  } catch (e) {
+    self.postMessage({ type: 'error', token: m.token === undefined ? null : m.token, message: 'decoder failed to load: ' + e.message, status: 'internal' });
+    return;
+  }
+  try {
+    if (m.type === 'header') {
+      headerError = null;
+      try {
+        dec.setHeader(new Uint8Array(m.bytes));
+      } catch (e) {
+        headerError = e;
+      }
+    } else if (m.type === 'decode') {
+      if (headerError) throw headerError;
+      const t0 = performance.now();
+      const info = dec.decode(new Uint8Array(m.bytes));
+      info.decodeMs = performance.now() - t0;
+      const rgba = takeRgba(dec);
+      self.postMessage({ type: 'frame', token: m.token, info, rgba }, [rgba]);
+    } else if (m.type === 'preview') {
+      dec.preview(m.camera);
+      const rgba = takeRgba(dec);
+      self.postMessage({ type: 'preview', token: m.token, rgba }, [rgba]);
+    }
+  } catch (e) {
+    self.postMessage({ type: 'error', token: m.token, message: e.message, status: e.status || 'unknown' });
+  }
+};

@@ -1,0 +1,89 @@
+// IbracWorkerDecoder: the page's decoder for the IBRAC transport when it runs in a Web Worker
+// (web/decoder_worker.js). The same face as IbracFrameDecoder for the session and the page
+// (setHeader, decode, preview, draw), except that decode() and preview() return Promises: the
+// session hands frames on in arrival order (web/session.js), and the page draws a preview
+// when it is ready, if no newer frame has been drawn meanwhile (app.js drawPreview).
+//
+// draw() puts what was shown last on the canvas: the newest decoded frame, or the preview the
+// page chose with showPreview().
+(function (root, factory) {
+  if (typeof module === 'object' && module.exports) module.exports = factory();
+  else root.IbracWorkerDecoder = factory();
+})(typeof self !== 'undefined' ? self : this, function () {
+  'use strict';
+
+  class IbracWorkerDecoder {
+    constructor(worker) {
+      this.worker = worker;
+      this.width = 0;
+      this.height = 0;
+      this.waiting = new Map();  // token -> {resolve, reject}
+      this.nextToken = 1;
+      this.shown = null;         // the RGBA that draw() draws (Uint8ClampedArray)
+      this.previewRgba = null;   // the newest preview, until showPreview()
+      worker.onmessage = (ev) => this._onWorker(ev.data);
+    }
+
+    // A new stream: the size comes from the `stream` message; a refused header fails the
+    // stream's first decode, which the page treats as any decoding error.
+    setHeader(bytes, msg) {
+      this.width = msg.width;
+      this.height = msg.height;
+      this.shown = null;
+      this.previewRgba = null;
+      const copy = bytes.slice();
+      this.worker.postMessage({ type: 'header', bytes: copy.buffer }, [copy.buffer]);
+      return { width: this.width, height: this.height };
+    }
+
+    decode(bytes) {
+      const copy = bytes.slice();
+      return this._ask({ type: 'decode', bytes: copy.buffer }, [copy.buffer]).then((m) => {
+        this.shown = new Uint8ClampedArray(m.rgba);
+        return m.info;
+      });
+    }
+
+    // R_I's estimate for a camera, made in the worker after whatever it is decoding; resolves
+    // once it is ready for showPreview(). Rejects when there is no reference yet.
+    preview(camera) {
+      return this._ask({ type: 'preview', camera }).then((m) => {
+        this.previewRgba = new Uint8ClampedArray(m.rgba);
+      });
+    }
+
+    showPreview() {
+      if (this.previewRgba) this.shown = this.previewRgba;
+    }
+
+    draw(ctx, imageData) {
+      if (!this.shown || this.shown.length !== imageData.data.length) return;
+      imageData.data.set(this.shown);
+      ctx.putImageData(imageData, 0, 0);
+    }
+
+    _ask(message, transfer) {
+      const token = this.nextToken++;
+      message.token = token;
+      return new Promise((resolve, reject) => {
+        this.waiting.set(token, { resolve, reject });
+        this.worker.postMessage(message, transfer || []);
+      });
+    }
+
+    _onWorker(m) {
+      const w = this.waiting.get(m.token);
+      if (!w) return;
+      this.waiting.delete(m.token);
+      if (m.type === 'error') {
+        const e = new Error(m.message);
+        e.status = m.status;
+        w.reject(e);
+      } else {
+        w.resolve(m);
+      }
+    }
+  }
+
+  return IbracWorkerDecoder;
+});
