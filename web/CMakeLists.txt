@@ -4,7 +4,7 @@
 # what the node tests load and what `ibrac serve --web-root` can serve during development.
 set(IBRAC_WEB_PAGE_FILES index.html style.css app.js decoder.js orbit.js session.js stats.js
   transport.js video_source.js video_worker.js tf_editor.js decoder_worker.js worker_decoder.js
-  clip_controls.js)
+  clip_controls.js slice_view.js)
 set(site ${CMAKE_CURRENT_BINARY_DIR}/site)
 set(IBRAC_WEB_SITE_DIR ${site} CACHE INTERNAL "where the built web client lives")
 

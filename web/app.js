@@ -51,6 +51,7 @@
     clipScene: null,      // the scene whose clip the Clipping card shows
     clipValues: null,     // the card's values (clip_controls.js)
     clipPending: null,    // a clip message due on the next animation frame
+    slicePending: {},     // orientation -> slice position to ask for on the next animation frame
   };
 
   // ---- drawing -------------------------------------------------------------------------
@@ -408,6 +409,32 @@
   });
   window.addEventListener('resize', () => tfEditor.draw());
 
+  // ---- the slice view (volume scenes) ---------------------------------------------------
+
+  const slicePanes = {};
+  for (const o of IbracSliceView.ORIENTATIONS) {
+    slicePanes[o] = { canvas: $('slice-' + o), slider: $('slice-' + o + '-pos'), label: $('slice-' + o + '-label') };
+  }
+  const sliceView = new IbracSliceView.View(slicePanes, $('slice-readout'),
+    (orientation, position) => { st.slicePending[orientation] = position; });
+
+  function showSlicesRow() {
+    const on = !!sliceView.volume && $('slices-on').checked;
+    $('slices').hidden = !on;
+    $('slices-control').hidden = !sliceView.volume;
+    document.querySelector('.viewport').classList.toggle('with-slices', on);
+    if (on) sliceView.layout();
+  }
+
+  // Older servers (protocol < 5) send no `volume` and take no slice requests.
+  function showSlices(msg) {
+    const volume = st.session.hello && st.session.hello.protocol >= 5 ? msg.volume : null;
+    if (!sliceView.setVolume(volume || null, msg.scene, msg.scene_index)) st.slicePending = {};
+    showSlicesRow();
+  }
+  $('slices-on').addEventListener('change', showSlicesRow);
+  window.addEventListener('resize', () => sliceView.layout());
+
   // ---- the clipping card ----------------------------------------------------------------
 
   const clipSlider = (id, v) => { $(id).value = String(Math.round(1000 * v)); };
@@ -546,6 +573,11 @@
       st.lastSentId = st.session.sendClip(st.clipPending);
       st.clipPending = null;
     }
+    if (st.session && st.awaitStreamId === null) {
+      // Not a frame request: the frames' ids (lastSentId) stay as they are.
+      for (const [o, position] of Object.entries(st.slicePending)) st.session.sendSlice(o, position);
+      st.slicePending = {};
+    }
     sendViewIfChanged();
     if (now - st.lastPanel > 200) {
       st.lastPanel = now;
@@ -596,6 +628,7 @@
     showControls(msg);
     showTransferFunction(msg);
     showClip(msg);
+    showSlices(msg);
   }
 
   function onFrame(msg, info) {
@@ -662,8 +695,11 @@
     st.awaitStreamId = null;
     st.tf = null;
     st.clipScene = null;
+    st.slicePending = {};
+    sliceView.setVolume(null);
     st.session = new IbracSession(socket, st.ibrac || st.decoder, {
       hello: onHello, stream: onStream, frame: onFrame, error: onError,
+      slice: (msg, bytes) => sliceView.show(msg, bytes),
       decoderFor: (msg) => IbracTransport.sourceFor(msg, { wasm: st.ibrac || st.decoder, video: videoSource }),
       close: (ev) => {
         status('down', 'disconnected');
@@ -737,6 +773,9 @@
                      message: tfEditor.message(), hidden: $('tf-card').hidden },
       tfCardHidden: $('tf-card').hidden, tfPending: !!st.tfPending || !!st.clipPending,
       clip: st.clipValues && JSON.parse(JSON.stringify(st.clipValues)),
+      slices: Object.fromEntries(Object.entries(sliceView.slices).map(([o, x]) => [o, x.msg])),
+      sliceReading: sliceView.reading(),
+      slicesHidden: $('slices').hidden,
     }),
     // Shows `view` and resolves when its exact frame is on the canvas, with the time from
     // sending the camera message to drawing the frame.

@@ -1,9 +1,10 @@
 // IbracSession: the client half of docs/protocol.md over one WebSocket, with no DOM, so the
-// page (app.js) and the node tests run the same code. It pairs each "stream"/"frame" text
-// message with the binary message that follows it, feeds the decoder, checks the decoded
+// page (app.js) and the node tests run the same code. It pairs each "stream"/"frame"/"slice"
+// text message with the binary message that follows it, feeds the decoder, checks the decoded
 // frame's hash against the server's, and numbers the requests it sends.
 //
-// handlers: hello(msg), stream(msg), frame(msg, info), error(msg), close(event); all optional.
+// handlers: hello(msg), stream(msg), frame(msg, info), slice(msg, bytes), error(msg),
+// close(event); all optional.
 // handlers.decoderFor(streamMsg), optional: the decoder for a new stream (web/transport.js
 // picks it by the stream's transport); without it every stream goes to `decoder`.
 // A decoder's decode(bytes, msg) returns info, or a Promise of it (the video transports decode
@@ -59,6 +60,9 @@
     sendQuality(crf) { return this._send({ type: 'quality', crf }); }
     sendScene(name) { return this._send({ type: 'scene', name }); }
     sendReset() { return this._send({ type: 'reset' }); }
+    // Volume scenes: the slice of this orientation ('axial', 'coronal', 'sagittal') at this
+    // position; answered by a 'slice' message and its values (docs/protocol.md 4.5).
+    sendSlice(orientation, position) { return this._send({ type: 'slice', orientation, position }); }
     // A new stream with this clip ({box, plane}, docs/protocol.md 4.4).
     sendClip(clip) { return this._send({ type: 'clip', box: clip.box, plane: clip.plane }); }
     // Volume scenes: a new stream with this transfer function ({points, gradient, name}).
@@ -95,7 +99,7 @@
         this.pending = null;
         switch (msg.type) {
           case 'hello': this.hello = msg; return this._call('hello', msg);
-          case 'stream': case 'frame': msg.textBytes = data.length; this.pending = msg; return;
+          case 'stream': case 'frame': case 'slice': msg.textBytes = data.length; this.pending = msg; return;
           case 'error': return this._call('error', msg);
           default: return;  // unknown types are for newer clients (section 3)
         }
@@ -113,6 +117,8 @@
         bytes = f.records;
       }
       if (!msg) return this._protocolError('binary message without its text header');
+      // A slice (protocol 5) is not part of the decoded stream: handed on as it arrives.
+      if (msg.type === 'slice') return this._call('slice', msg, bytes);
       // While an asynchronous decode is in flight, later messages wait for it (arrival order).
       this.queue.push([msg, bytes]);
       if (!this.busy) this._drain();

@@ -388,9 +388,26 @@ Status parse_client_message(std::string_view text, ClientMessage* out) {
     out->type = ClientMessageType::kClip;
     return parse_clip(j, &out->clip).with_context("clip");
   }
+  if (type == "slice") {
+    out->type = ClientMessageType::kSlice;
+    const auto o = j.find("orientation");
+    const std::optional<SliceOrientation> orientation =
+        o != j.end() && o->is_string() ? parse_slice_orientation(o->get_ref<const std::string&>())
+                                       : std::nullopt;
+    if (!orientation)
+      return invalid_argument(
+          "slice: 'orientation' must be \"axial\", \"coronal\" or \"sagittal\"");
+    out->slice = *orientation;
+    const auto p = j.find("position");
+    if (p == j.end() || !p->is_number_integer() || p->get<int64_t>() < 0 ||
+        p->get<int64_t>() > 65535)
+      return invalid_argument("slice: 'position' must be an integer 0..65535");
+    out->slice_position = static_cast<int>(p->get<int64_t>());
+    return Status::Ok();
+  }
   return invalid_argument(
       "unknown message type (expected camera, tolerance, scene, reset, keyframe, quality, "
-      "transfer_function or clip)");
+      "transfer_function, clip or slice)");
 }
 
 std::string scene_display_name(const std::string& name) {
@@ -454,6 +471,7 @@ std::string stream_message(const StreamInfo& s) {
     for (double c : *s.histogram) h.push_back(static_cast<uint64_t>(c));
     j["histogram"] = std::move(h);
   }
+  if (s.volume_json) j["volume"] = json::parse(*s.volume_json);
   if (s.transport != Transport::kIbrac) {
     j["codec"] = s.codec;
     j["crf"] = s.crf;

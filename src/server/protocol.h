@@ -18,10 +18,11 @@
 #include "base/vec3.h"
 #include "encoder/encoder.h"
 #include "volume/transfer_function.h"
+#include "volume/volume_slice.h"
 
 namespace ibrac::server {
 
-inline constexpr int kProtocolVersion = 4;
+inline constexpr int kProtocolVersion = 5;
 // Largest client message the server reads (section 4); a larger one closes the connection
 // with WebSocket close code 1009.
 inline constexpr size_t kMaxClientMessageBytes = 64 * 1024;
@@ -79,7 +80,8 @@ enum class ClientMessageType {
   kKeyframe,
   kQuality,
   kTransferFunction,
-  kClip
+  kClip,
+  kSlice
 };
 
 // Section 4.3: the most control points a transfer_function message may carry.
@@ -96,6 +98,10 @@ struct ClientMessage {
   int crf = 0;                // kQuality, 0..63 (the transport's codec may allow less)
   TransferFunction tf;        // kTransferFunction, validated
   ClipSettings clip;          // kClip, validated (check_clip)
+  // kSlice: which slice (section 4.5); the position is checked against the scene's volume by
+  // the session (slice_geometry), here only against the largest side any volume may have.
+  SliceOrientation slice = SliceOrientation::kAxial;
+  int slice_position = 0;
 };
 
 // Parses and validates one text message. Scene-relative limits are check_view()'s job.
@@ -133,6 +139,8 @@ struct StreamInfo {
   const TransferFunction* tf = nullptr;
   const std::vector<double>* histogram = nullptr;
   ClipSettings clip;  // the stream's clip (section 3.2)
+  // Volume scenes: what the slice view needs before its first slice (section 3.2 `volume`).
+  std::optional<std::string> volume_json;  // volume_info_json(), already built
 };
 std::string stream_message(const StreamInfo& info);
 

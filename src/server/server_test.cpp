@@ -3,6 +3,7 @@
 // files. The network itself is tested end to end by tests/web/.
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -16,7 +17,10 @@
 #include "server/frame_header.h"
 #include "server/protocol.h"
 #include "server/session_stream.h"
+#include "server/slice_protocol.h"
 #include "server/static_files.h"
+#include "volume/volume_renderer.h"
+#include "volume/volume_scene.h"
 
 namespace ibrac::server {
 namespace {
@@ -476,6 +480,64 @@ TEST(ServerMessages, StreamOfAVolumeCarriesItsTransferFunctionAndHistogram) {
   EXPECT_NE(s.find(R"("histogram":[10,0,3])"), std::string::npos) << s;
 }
 
+TEST(ClientMessage, ParsesSliceRequests) {
+  ClientMessage m;
+  ASSERT_TRUE(
+      parse_client_message(R"({"type":"slice","id":4,"orientation":"coronal","position":17})", &m)
+          .ok());
+  EXPECT_EQ(m.type, ClientMessageType::kSlice);
+  EXPECT_EQ(m.slice, SliceOrientation::kCoronal);
+  EXPECT_EQ(m.slice_position, 17);
+  EXPECT_EQ(m.id, 4);
+  for (const auto& [text, expect] : std::vector<std::pair<std::string, std::string>>{
+           {R"({"type":"slice","position":1})", "'orientation' must be"},
+           {R"({"type":"slice","orientation":"oblique","position":1})", "'orientation' must be"},
+           {R"({"type":"slice","orientation":"axial"})", "'position' must be an integer"},
+           {R"({"type":"slice","orientation":"axial","position":1.5})", "'position' must be"},
+           {R"({"type":"slice","orientation":"axial","position":-1})", "'position' must be"},
+           {R"({"type":"slice","orientation":"axial","position":1e300})", "'position' must be"},
+           {R"({"type":"slice","orientation":"axial","position":"3"})", "'position' must be"}}) {
+    const Status s = parse_client_message(text, &m);
+    EXPECT_FALSE(s.ok()) << text;
+    EXPECT_NE(s.message().find(expect), std::string::npos) << text << " -> " << s.message();
+  }
+}
+
+// The built-in volume's slices: the text half says where each pixel's voxel is, the binary
+// half holds the values (the built-in volume's own, as its file values are its normalized
+// ones) as little-endian float32; a stream of it announces the slice counts.
+TEST(ServerMessages, SliceAnswerCarriesGeometryAndValues) {
+  auto data = std::make_shared<const VolumeData>(make_builtin_volume_data(12));
+  StatusOr<TransferFunction> tf = TransferFunction::preset("grayscale");
+  ASSERT_TRUE(tf.ok());
+  StatusOr<std::shared_ptr<const VolumeRenderer>> v =
+      VolumeRenderer::create(data, *tf, VolumeSettings{});
+  ASSERT_TRUE(v.ok()) << v.status().message();
+  EXPECT_EQ(volume_info_json(**v),
+            R"({"dims":[12,12,12],"sample_type":"float32","slices":{"axial":12,"coronal":12,)"
+            R"("sagittal":12},"space":"","value_range":[0.0,1.0]})");
+  StatusOr<SliceReply> r = make_slice_reply(**v, 9, 0, SliceOrientation::kAxial, 5);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  const std::string text = slice_message(*r, **v);
+  // Axial: right = +x (index i), down = -z (index k from the far end), at y index 5.
+  for (const char* field :
+       {R"("type":"slice")", R"("id":9,)", R"("origin":[0,5,11])", R"("right":[1,0,0])",
+        R"("down":[0,0,-1])", R"("width":12)", R"("bytes":576)", R"("orientation":"axial")"})
+    EXPECT_NE(text.find(field), std::string::npos) << field << " in " << text;
+  const std::vector<uint8_t> payload = slice_payload(*r);
+  ASSERT_EQ(payload.size(), 4u * 12 * 12);
+  for (int v2 = 0; v2 < 12; ++v2) {
+    for (int u = 0; u < 12; ++u) {
+      const size_t at = 4 * static_cast<size_t>(v2 * 12 + u);
+      const uint32_t bits = payload[at] | (payload[at + 1] << 8) | (payload[at + 2] << 16) |
+                            (static_cast<uint32_t>(payload[at + 3]) << 24);
+      const float want = data->grid.values[static_cast<size_t>(u + 12 * (5 + 12 * (11 - v2)))];
+      EXPECT_EQ(std::bit_cast<float>(bits), want) << u << "," << v2;
+    }
+  }
+  EXPECT_FALSE(make_slice_reply(**v, 9, 0, SliceOrientation::kAxial, 12).ok());
+}
+
 TEST(ClientMessage, ParsesClip) {
   ClientMessage m;
   ASSERT_TRUE(parse_client_message(
@@ -518,7 +580,7 @@ TEST(ServerMessages, StreamNamesItsClip) {
 
 TEST(ServerMessages, HelloListsTheTransferFunctionPresets) {
   const std::string s = hello_message({}, 64, 48);
-  EXPECT_NE(s.find(R"("protocol":4)"), std::string::npos) << s;
+  EXPECT_NE(s.find(R"("protocol":5)"), std::string::npos) << s;
   for (const std::string& name : TransferFunction::preset_names())
     EXPECT_NE(s.find("\"name\":\"" + name + "\""), std::string::npos) << name;
 }
@@ -545,7 +607,7 @@ TEST(StaticFiles, ContentTypes) {
 TEST(StaticFiles, EmbeddedClientIsComplete) {
   for (const char* name :
        {"index.html", "app.js", "style.css", "decoder.js", "transport.js", "video_source.js",
-        "video_worker.js", "decoder_worker.js", "worker_decoder.js"}) {
+        "video_worker.js", "decoder_worker.js", "worker_decoder.js", "slice_view.js"}) {
     StatusOr<std::string> f = load_client_file("", name);
     ASSERT_TRUE(f.ok()) << name;
     EXPECT_GT(f->size(), 100u) << name;

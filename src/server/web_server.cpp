@@ -44,6 +44,7 @@
 #include "server/frame_header.h"
 #include "server/protocol.h"
 #include "server/session_memory.h"
+#include "server/slice_protocol.h"
 #include "server/static_files.h"
 #include "volume/volume_renderer.h"
 
@@ -118,6 +119,7 @@ struct Outgoing {
   std::string data;
   bool ends_frame = false;  // the binary half of a frame (counts against the one-frame limit)
   websocket::close_reason reason;
+  bool ends_slice = false;  // the binary half of a slice (one slice in the queue at a time)
 };
 
 Outgoing text(std::string s) {
@@ -303,6 +305,8 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
         desired_.clip = m.clip;
         desired_.restart = true;
         break;
+      case ClientMessageType::kSlice:
+        return on_slice_request(m);
     }
     if (m.type != ClientMessageType::kCamera) hold_rest();
     desired_.id = m.id;
@@ -310,6 +314,53 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     // A rest frame is optional: what the client asks for now must not wait for its render.
     if (rest_running_) cancel_rest_ = true;
     maybe_encode();
+  }
+
+  // Section 4.5. Not a frame request: the answer comes on its own, beside the frames. Checked
+  // here so that a bad request is answered at once; then it waits in its orientation's slot
+  // (the newest request of each orientation wins) until no other slice is queued, so that a
+  // client asking faster than it reads holds at most one slice in the server.
+  void on_slice_request(const ClientMessage& m) {
+    const VolumeRenderer* volume = server_.volumes[static_cast<size_t>(desired_.scene)];
+    if (!volume) return send_error(m.id, "slice: the scene is a mesh, which has no slices");
+    StatusOr<SliceGeometry> g =
+        slice_geometry(volume->world_orientation(), volume->data().grid, m.slice, m.slice_position);
+    if (!g.ok()) return send_error(m.id, "slice: " + g.status().message());
+    pending_slices_[static_cast<int>(m.slice)] = SliceJob{m.id, desired_.scene, m.slice_position};
+    maybe_slice();
+  }
+
+  void maybe_slice() {
+    if (!open_ || closing_ || slicing_ || slice_unsent_) return;
+    for (int i = 0; i < 3; ++i) {
+      if (!pending_slices_[i]) continue;
+      const SliceJob job = *pending_slices_[i];
+      const auto o = static_cast<SliceOrientation>(i);
+      pending_slices_[i].reset();
+      slicing_ = true;
+      // Copying a slice out of a large volume takes milliseconds: not on the I/O thread.
+      asio::post(server_.workers, [self = shared_from_this(), job, o] {
+        std::vector<Outgoing> out;
+        const VolumeRenderer& v = *self->server_.volumes[static_cast<size_t>(job.scene)];
+        StatusOr<SliceReply> r = make_slice_reply(v, job.id, job.scene, o, job.position);
+        if (r.ok()) {
+          out.push_back(text(slice_message(*r, v)));
+          out.push_back(binary(slice_payload(*r), false));
+          out.back().ends_slice = true;
+        } else {
+          out.push_back(text(error_message(job.id, "slice: " + r.status().message())));
+        }
+        asio::post(self->strand_, [self, out = std::move(out)]() mutable {
+          self->slicing_ = false;
+          for (Outgoing& m : out) {
+            if (m.ends_slice) self->slice_unsent_ = true;
+            self->push(std::move(m));
+          }
+          self->maybe_slice();
+        });
+      });
+      return;
+    }
   }
 
   // A token bucket of max_message_rate tokens, refilled at that many per second.
@@ -489,6 +540,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       if (const auto* volume = dynamic_cast<const VolumeRenderer*>(renderer->get())) {
         info.tf = &volume->transfer_function();
         info.histogram = &server_.histograms[static_cast<size_t>(job.scene)];
+        info.volume_json = volume_info_json(*volume);
       }
       out.push_back(text(stream_message(info)));
       out.push_back(binary(stream_->sequence_header(), false));
@@ -594,7 +646,12 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     }
     const bool frame_sent = outq_.front().ends_frame;
     if (frame_sent) --frames_unsent_;
+    const bool slice_sent = outq_.front().ends_slice;
     outq_.pop_front();
+    if (slice_sent) {
+      slice_unsent_ = false;
+      maybe_slice();
+    }
     if (frame_sent && !desired_.dirty && !encoding_ && frames_unsent_ == 0) arm_rest_timer();
     write_next();
     maybe_encode();
@@ -619,6 +676,15 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   bool writing_ = false;
   std::deque<Outgoing> outq_;
   int frames_unsent_ = 0;
+  // Slice requests (on_slice_request): one slot per orientation, one slice copied at a time.
+  struct SliceJob {
+    std::optional<int64_t> id;
+    int scene = 0;
+    int position = 0;
+  };
+  std::optional<SliceJob> pending_slices_[3];
+  bool slicing_ = false;                  // a worker copies a slice
+  bool slice_unsent_ = false;             // a slice's binary half is queued, not yet written
   bool rest_running_ = false;             // the running job is a rest frame (strand only)
   std::atomic<bool> cancel_rest_{false};  // set on the strand, read by the worker's render
   bool rest_due_ = false;                 // the view has not changed for --rest-ms

@@ -17,7 +17,8 @@ add_library(ibrac_volume STATIC
   volume_io_nrrd.cpp
   volume_io_util.cpp
   volume_renderer.cpp
-  volume_scene.cpp)
+  volume_scene.cpp
+  volume_slice.cpp)
 target_link_libraries(ibrac_volume
   PUBLIC ibrac_render ibrac_base
   PRIVATE ibrac_fileio TBB::tbb ${NIFTI_IO_LIBRARY} ${NIFTI_ZNZ_LIBRARY} ZLIB::ZLIB ${TEEM_LIBRARY} m)
@@ -26,6 +27,7 @@ target_include_directories(ibrac_volume PRIVATE ${NIFTI_INCLUDE_DIR} ${TEEM_INCL
 add_executable(ibrac_volume_test
   transfer_function_test.cpp
   volume_io_test.cpp
-  volume_renderer_test.cpp)
+  volume_renderer_test.cpp
+  volume_slice_test.cpp)
 target_link_libraries(ibrac_volume_test PRIVATE ibrac_volume ibrac_fileio TBB::tbb GTest::gtest_main)
 gtest_discover_tests(ibrac_volume_test)

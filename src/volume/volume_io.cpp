@@ -158,7 +158,8 @@ StatusOr<VolumeData> load_den(const std::string& path) {
   // .den has no voxel size; VolPack renders its voxels as cubes, and so does ibrac. (The
   // header's extr_len / map_len ratio would give brainsmall.den voxels of 2 x 2 x 1.3, a head
   // only 0.65 as broad as long; cubes give 0.93, within the human range. docs/volumes.md.)
-  out.grid.values = normalize_samples(bytes.data(), n, SampleType::kUint8, false);
+  out.grid.values = normalize_samples(bytes.data(), n, SampleType::kUint8, false, &out.file_values);
+  out.physical = IndexToPhysical::diagonal(out.grid.spacing);
   out.orientation = den_orientation();
   out.format = "den";
   out.sample_type = "uint8";
@@ -210,7 +211,9 @@ StatusOr<VolumeData> load_raw(const std::string& path, const RawVolumeOptions& r
   const bool host_big = std::endian::native == std::endian::big;
   VolumeData out;
   for (int i = 0; i < 3; ++i) out.grid.dims[i] = raw.dims[i];
-  out.grid.values = normalize_samples(bytes.data(), n, type, raw.big_endian != host_big);
+  out.grid.values =
+      normalize_samples(bytes.data(), n, type, raw.big_endian != host_big, &out.file_values);
+  out.physical = IndexToPhysical::diagonal(out.grid.spacing);
   out.format = "raw";
   out.sample_type = volume_internal::sample_type_name(type);
   return out;

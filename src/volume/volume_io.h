@@ -19,6 +19,7 @@
 
 #include "base/status.h"
 #include "fileio/file_format.h"
+#include "volume/volume_geometry.h"
 #include "volume/volume_options.h"
 #include "volume/volume_scene.h"
 
@@ -40,6 +41,10 @@ struct VolumeData {
   std::string format;       // "den", "nifti", "nrrd", "raw", "builtin", "memory"
   std::string sample_type;  // type in the file: "uint8", "int16", "float32", ...
   std::string tf_hint;      // transfer function that "auto" resolves to ("" = analyze data)
+  // What the normalized values and index axes mean in the file (volume_geometry.h); the
+  // defaults (values as they are, index = position) suit volumes made in memory.
+  FileValueMap file_values;
+  IndexToPhysical physical;
 };
 
 enum class VolumeFormat { kUnknown, kDen, kNifti, kNrrd, kRaw };

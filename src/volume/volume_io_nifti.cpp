@@ -211,6 +211,40 @@ std::mutex& nifti_mutex() {
   return m;
 }
 
+// Where the volume's axes point and where its voxels lie, from the header's transform.
+struct NiftiGeometry {
+  VolumeOrientation orientation;
+  IndexToPhysical physical;
+};
+
+// The header's scl_slope and scl_inter (NIfTI-1: floats at 112 and 116; NIfTI-2: doubles at 176
+// and 184). A slope of 0 (or one that is not finite) means no scaling, as the standard says.
+void read_scaling(const std::vector<uint8_t>& h, int version, bool swap, FileValueMap* map) {
+  const double slope = version == 2 ? load_sample<double>(h.data() + 176, swap)
+                                    : load_sample<float>(h.data() + 112, swap);
+  const double inter = version == 2 ? load_sample<double>(h.data() + 184, swap)
+                                    : load_sample<float>(h.data() + 116, swap);
+  if (slope == 0 || !std::isfinite(slope)) return;
+  map->slope = slope;
+  map->inter = std::isfinite(inter) ? inter : 0.0;
+}
+
+IndexToPhysical physical_of(const mat44& m, const double spacing[3]) {
+  IndexToPhysical t;
+  t.space = "RAS";
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 4; ++c) {
+      t.m[r][c] = m.m[r][c];
+      if (!std::isfinite(t.m[r][c])) {
+        IndexToPhysical d = IndexToPhysical::diagonal(Vec3(spacing[0], spacing[1], spacing[2]));
+        d.space = "RAS";
+        return d;
+      }
+    }
+  }
+  return t;
+}
+
 void orientation_codes(const mat44& m, int ras[3]) {
   int codes[3] = {0, 0, 0};
   nifti_mat44_to_orientation(m, &codes[0], &codes[1], &codes[2]);
@@ -219,8 +253,8 @@ void orientation_codes(const mat44& m, int ras[3]) {
 
 // From the header bytes already read and checked, not the file: libnifti would open the file
 // by the name's extension, which need not say NIfTI (fileio/file_format.h).
-StatusOr<VolumeOrientation> nifti_orientation(const std::string& path,
-                                              const std::vector<uint8_t>& head) {
+StatusOr<NiftiGeometry> nifti_geometry(const std::string& path, const std::vector<uint8_t>& head,
+                                       const double spacing[3]) {
   std::lock_guard<std::mutex> lock(nifti_mutex());
   nifti_set_debug_level(0);
   nifti_1_header header;
@@ -228,16 +262,17 @@ StatusOr<VolumeOrientation> nifti_orientation(const std::string& path,
   std::memcpy(&header, head.data(), sizeof header);
   nifti_image* nim = nifti_convert_nhdr2nim(header, path.c_str());
   if (!nim) return corrupt(path + ": libnifti could not read the header");
-  const mat44& m = nim->sform_code > 0 ? nim->sto_xyz : nim->qto_xyz;
+  const mat44 m = nim->sform_code > 0 ? nim->sto_xyz : nim->qto_xyz;
+  nifti_image_free(nim);
   int ras[3];
   orientation_codes(m, ras);
-  nifti_image_free(nim);
-  return orientation_from_ras(ras);
+  return NiftiGeometry{orientation_from_ras(ras), physical_of(m, spacing)};
 }
 
 // The same for a NIfTI-2 header, as libnifti does for NIfTI-1: the sform if its code says
 // so, else the qform's quaternion, else the voxel sizes on the diagonal (method 1).
-StatusOr<VolumeOrientation> nifti2_orientation(const std::vector<uint8_t>& h, bool swap) {
+StatusOr<NiftiGeometry> nifti2_geometry(const std::vector<uint8_t>& h, bool swap,
+                                        const double spacing[3]) {
   auto d = [&](int offset) {
     return static_cast<float>(load_sample<double>(h.data() + offset, swap));
   };
@@ -262,7 +297,7 @@ StatusOr<VolumeOrientation> nifti2_orientation(const std::vector<uint8_t>& h, bo
       if (!std::isfinite(m.m[r][c])) m = nifti_quatern_to_mat44(0, 0, 0, 0, 0, 0, 1, 1, 1, 1);
   int ras[3];
   orientation_codes(m, ras);
-  return orientation_from_ras(ras);
+  return NiftiGeometry{orientation_from_ras(ras), physical_of(m, spacing)};
 }
 
 }  // namespace
@@ -298,14 +333,17 @@ StatusOr<VolumeData> load_nifti(const std::string& path, bool gz) {
     }
     IBRAC_ASSIGN_OR_RETURN(payload, read_file_range(path, hd.vox_offset, bytes_needed));
   }
-  IBRAC_ASSIGN_OR_RETURN(
-      const VolumeOrientation orientation,
-      hd.version == 2 ? nifti2_orientation(head, hd.swap) : nifti_orientation(path, head));
+  IBRAC_ASSIGN_OR_RETURN(const NiftiGeometry geometry,
+                         hd.version == 2 ? nifti2_geometry(head, hd.swap, hd.spacing)
+                                         : nifti_geometry(path, head, hd.spacing));
   VolumeData out;
   for (int i = 0; i < 3; ++i) out.grid.dims[i] = static_cast<int>(hd.dims[i]);
   out.grid.spacing = Vec3(hd.spacing[0], hd.spacing[1], hd.spacing[2]);
-  out.grid.values = volume_internal::normalize_samples(payload.data(), n, hd.type, hd.swap);
-  out.orientation = orientation;
+  out.grid.values =
+      volume_internal::normalize_samples(payload.data(), n, hd.type, hd.swap, &out.file_values);
+  read_scaling(head, hd.version, hd.swap, &out.file_values);
+  out.orientation = geometry.orientation;
+  out.physical = geometry.physical;
   out.format = hd.version == 2 ? "nifti-2" : "nifti";
   if (hd.volumes > 1) out.format += ", first of " + std::to_string(hd.volumes) + " volumes";
   out.sample_type = volume_internal::sample_type_name(hd.type);

@@ -190,6 +190,41 @@ int signed_ras_from_direction(int space, const double* v) {
   return ras[best] > 0 ? best + 1 : -(best + 1);
 }
 
+// The header's space directions (one column per axis) and space origin, when it has a 3-D
+// space and every number is finite; else the spacing alone, as for formats without a space.
+IndexToPhysical physical_of(const Nrrd& nrrd, const Vec3& spacing) {
+  IndexToPhysical t = IndexToPhysical::diagonal(spacing);
+  if (nrrd.spaceDim != 3) return t;
+  IndexToPhysical s;
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) s.m[r][c] = nrrd.axis[c].spaceDirection[r];
+    s.m[r][3] = std::isfinite(nrrd.spaceOrigin[r]) ? nrrd.spaceOrigin[r] : 0.0;
+  }
+  for (const auto& row : s.m)
+    for (const double v : row)
+      if (!std::isfinite(v)) return t;
+  switch (nrrd.space) {
+    case nrrdSpaceRightAnteriorSuperior:
+    case nrrdSpaceRightAnteriorSuperiorTime:
+      s.space = "RAS";
+      break;
+    case nrrdSpaceLeftAnteriorSuperior:
+    case nrrdSpaceLeftAnteriorSuperiorTime:
+      s.space = "LAS";
+      break;
+    case nrrdSpaceLeftPosteriorSuperior:
+    case nrrdSpaceLeftPosteriorSuperiorTime:
+      s.space = "LPS";
+      break;
+    case nrrdSpaceUnknown:
+      s.space = "unnamed";  // "space dimension: 3" without a space name
+      break;
+    default:
+      s.space = airEnumStr(nrrdSpace, nrrd.space);
+  }
+  return s;
+}
+
 }  // namespace
 
 StatusOr<VolumeData> load_nrrd(const std::string& path) {
@@ -288,9 +323,10 @@ StatusOr<VolumeData> load_nrrd(const std::string& path) {
   }
   for (int i = 0; i < 3; ++i) out.grid.dims[i] = static_cast<int>(c.dims[i]);
   out.grid.spacing = Vec3(spacing[0], spacing[1], spacing[2]);
+  out.physical = physical_of(*nrrd, out.grid.spacing);
   // teem has already converted the samples to this machine's byte order.
-  out.grid.values =
-      volume_internal::normalize_samples(static_cast<const uint8_t*>(nrrd->data), n, c.type, false);
+  out.grid.values = volume_internal::normalize_samples(static_cast<const uint8_t*>(nrrd->data), n,
+                                                       c.type, false, &out.file_values);
   nrrdNuke(nrrd);
   if (ras[0] != 0 && ras[1] != 0 && ras[2] != 0) out.orientation = orientation_from_ras(ras);
   out.format = "nrrd";

@@ -97,7 +97,7 @@ std::string payload_text(const int64_t dims[3], SampleType t) {
 namespace {
 
 template <typename T>
-std::vector<float> normalize_typed(const uint8_t* bytes, int64_t n, bool swap) {
+std::vector<float> normalize_typed(const uint8_t* bytes, int64_t n, bool swap, FileValueMap* map) {
   using Range = std::pair<double, double>;
   constexpr double kInf = std::numeric_limits<double>::infinity();
   const auto value = [&](int64_t i) {
@@ -119,6 +119,12 @@ std::vector<float> normalize_typed(const uint8_t* bytes, int64_t n, bool swap) {
         return Range{std::min(a.first, b.first), std::max(a.second, b.second)};
       });
   std::vector<float> out(static_cast<size_t>(n), 0.0f);
+  if (map) {
+    const bool any = r.first <= r.second;
+    map->raw_lo = any ? r.first : 0;
+    map->raw_hi = any ? r.second : 0;
+    map->integer = std::numeric_limits<T>::is_integer;
+  }
   if (!(r.first < r.second)) return out;  // constant (or all non-finite) data: all zero
   const double lo = r.first, inv = 1.0 / (r.second - r.first);
   tbb::parallel_for(tbb::blocked_range<int64_t>(0, n, 1 << 16),
@@ -134,9 +140,15 @@ std::vector<float> normalize_typed(const uint8_t* bytes, int64_t n, bool swap) {
 
 }  // namespace
 
-std::vector<float> normalize_samples(const uint8_t* bytes, int64_t n, SampleType t, bool swap) {
+std::vector<float> normalize_samples(const uint8_t* bytes, int64_t n, SampleType t, bool swap,
+                                     FileValueMap* map) {
   switch (t) {
     case SampleType::kUint8: {
+      if (map) {
+        map->raw_lo = 0;
+        map->raw_hi = 255;
+        map->integer = true;
+      }
       std::vector<float> out(static_cast<size_t>(n));
       tbb::parallel_for(tbb::blocked_range<int64_t>(0, n, 1 << 16),
                         [&](const tbb::blocked_range<int64_t>& br) {
@@ -146,19 +158,19 @@ std::vector<float> normalize_samples(const uint8_t* bytes, int64_t n, SampleType
       return out;
     }
     case SampleType::kInt8:
-      return normalize_typed<int8_t>(bytes, n, swap);
+      return normalize_typed<int8_t>(bytes, n, swap, map);
     case SampleType::kUint16:
-      return normalize_typed<uint16_t>(bytes, n, swap);
+      return normalize_typed<uint16_t>(bytes, n, swap, map);
     case SampleType::kInt16:
-      return normalize_typed<int16_t>(bytes, n, swap);
+      return normalize_typed<int16_t>(bytes, n, swap, map);
     case SampleType::kUint32:
-      return normalize_typed<uint32_t>(bytes, n, swap);
+      return normalize_typed<uint32_t>(bytes, n, swap, map);
     case SampleType::kInt32:
-      return normalize_typed<int32_t>(bytes, n, swap);
+      return normalize_typed<int32_t>(bytes, n, swap, map);
     case SampleType::kFloat32:
-      return normalize_typed<float>(bytes, n, swap);
+      return normalize_typed<float>(bytes, n, swap, map);
     case SampleType::kFloat64:
-      return normalize_typed<double>(bytes, n, swap);
+      return normalize_typed<double>(bytes, n, swap, map);
   }
   return {};
 }

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "base/status.h"
+#include "volume/volume_geometry.h"
 #include "volume/volume_scene.h"
 
 namespace ibrac::volume_internal {
@@ -48,6 +49,9 @@ T load_sample(const uint8_t* p, bool swap) {
 
 // Converts n samples of type t (byte-swapped when swap) to [0, 1]: 8-bit unsigned data by
 // /255, other types by the data's min..max (NaN and inf count as the minimum). Uses all cores.
-std::vector<float> normalize_samples(const uint8_t* bytes, int64_t n, SampleType t, bool swap);
+// `map`, if given, gets the stored samples the range maps to (raw_lo, raw_hi, integer), so that
+// a normalized value can be turned back into the file's (FileValueMap::value).
+std::vector<float> normalize_samples(const uint8_t* bytes, int64_t n, SampleType t, bool swap,
+                                     FileValueMap* map = nullptr);
 
 }  // namespace ibrac::volume_internal

@@ -70,6 +70,17 @@ class VolumeRenderer final : public ModelRenderer {
   // Opacity of one sample for transfer-function opacity `a` (kTfReferenceLength correction).
   double sample_alpha(double a) const;
   const TransferFunction& transfer_function() const { return tf_; }
+  // The loaded data (its file values and physical geometry), and how its axes sit in the world
+  // the renderer shows: the file's orientation with --up applied (the slice view's frame).
+  const VolumeData& data() const { return *data_; }
+  VolumeOrientation world_orientation() const {
+    VolumeOrientation o;
+    for (int w = 0; w < 3; ++w) {
+      o.axis[w] = axis_[w];
+      o.flip[w] = flip_[w];
+    }
+    return o;
+  }
   // Fraction of macro cells that skipping jumps over (for logs and benchmarks).
   double empty_cell_fraction() const;
 

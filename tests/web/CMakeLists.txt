@@ -54,7 +54,13 @@ add_test(NAME web_browser_camera
 add_test(NAME web_browser_tf_clip
   COMMAND ${IBRAC_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/browser_tf_clip_test.js ${web_args}
           --out ${web_out}/browser_tf_clip)
-set_tests_properties(web_browser_e2e web_browser_camera web_browser_tf_clip PROPERTIES TIMEOUT 150 LABELS browser)
+# The slice view (issue 12): the readout under the cursor is the voxel, the file value and the
+# sform position of a NIfTI file the test writes.
+add_test(NAME web_browser_slice
+  COMMAND ${IBRAC_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/browser_slice_test.js ${web_args}
+          --out ${web_out}/browser_slice)
+set_tests_properties(web_browser_e2e web_browser_camera web_browser_tf_clip web_browser_slice
+  PROPERTIES TIMEOUT 150 LABELS browser)
 # Labels select what the sanitizer pass of `make test` skips (docs/security.md): `browser`,
 # the Chromium tests (minutes under ASan, and Chromium's own code is not ours), and `js`,
 # tests that run only JavaScript and WebAssembly, no native code of ours.

@@ -1,6 +1,6 @@
 // Bad input costs only the connection it came from. A well-behaved client stays connected
 // throughout while others send malformed JSON, wrong types, huge or NaN-like numbers, unknown
-// message types, binary messages, deep nesting, an oversized message (closed with 1009), vanish
+// message types, bad slice requests, binary messages, deep nesting, an oversized message (closed with 1009), vanish
 // in the middle of a frame, or stop reading; after each, the good client still gets correct
 // frames and new clients are still served. Also the HTTP side: paths outside the client's
 // folder, MIME types, the WebSocket path and cross-origin upgrades.
@@ -96,6 +96,9 @@ h.run('web_bad_input', 80000, async () => {
     ['{"type":"camera","id":13,"azimuth":0,"elevation":0,"distance":3,"target":[0,0,0],"fov":-3}', /'fov'/],
     ['{"type":"tolerance","id":14,"value":2}', /\(0, 1\]/],
     ['{"type":"scene","id":15,"name":"/etc/passwd"}', /no scene of that name/],
+    ['{"type":"slice","id":16,"orientation":"axial","position":100000}', /'position' must be an integer 0\.\.65535/],
+    ['{"type":"slice","id":17,"orientation":"axial","position":5000}', /^slice: axial position must be 0\.\.159, got 5000$/],
+    ['{"type":"slice","id":18,"orientation":"oblique","position":1}', /'orientation' must be/],
     ['[' .repeat(30000) + ']'.repeat(30000), /malformed JSON|JSON object/],
   ];
   for (const [text, want] of cases) {
@@ -109,6 +112,13 @@ h.run('web_bad_input', 80000, async () => {
   let from = bad.texts.length;
   bad.ws.send(Buffer.from([1, 2, 3]), { binary: true });
   assert.match((await nextError(bad, from)).message, /binary messages are not accepted/);
+  // A good slice request: its text half, then its values.
+  from = bad.texts.length;
+  const binariesBefore = bad.binaries;
+  bad.ws.send(JSON.stringify({ type: 'slice', id: 98, orientation: 'sagittal', position: 3 }));
+  const slice = await h.waitFor(() => bad.texts.slice(from).find((m) => m.type === 'slice' && m.id === 98), 'a slice');
+  assert.strictEqual(slice.bytes, 4 * slice.width * slice.height);
+  await h.waitFor(() => (bad.binaries > binariesBefore ? true : undefined), 'the slice values');
   // Still a working session after all that.
   from = bad.texts.length;
   bad.ws.send(JSON.stringify({ type: 'reset', id: 99 }));
@@ -132,6 +142,8 @@ h.run('web_bad_input', 80000, async () => {
   stuck.ws._socket.pause();
   for (let i = 0; i < 200; ++i) stuck.ws.send(JSON.stringify({ type: 'camera', azimuth: i, elevation: 0, distance: 3, target: [0, 0, 0] }));
   for (let i = 0; i < 200; ++i) stuck.ws.send('bad');
+  // and many slices, of which the server holds one at a time (and the newest per orientation)
+  for (let i = 0; i < 100; ++i) stuck.ws.send(JSON.stringify({ type: 'slice', orientation: 'axial', position: i }));
   await good.check();
   await good.check();
 
