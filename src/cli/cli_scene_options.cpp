@@ -164,6 +164,15 @@ void add_scene_options(CLI::App* app, SceneCli* s) {
                    "(1 high, 0 fast)"))
       ->type_name("N")
       ->group(quality_group);
+  app->add_option_function<int>(
+         "--spp", [s](int v) { s->spp = v; },
+         wrap_help("Meshes: anti-aliasing, rays per pixel at fixed places inside it, averaged, "
+                   "1.." +
+                   std::to_string(kMaxSamplesPerPixel) +
+                   "; the render costs that many times more. Default: 1 (one ray through the "
+                   "center)"))
+      ->type_name("N")
+      ->group(quality_group);
   app->add_flag_callback(
          "--no-shadows", [s] { s->shadows = false; },
          wrap_help("Meshes: no shadow rays towards the lights. Default: shadows on"))
@@ -336,6 +345,12 @@ StatusOr<SceneOptions> scene_options_from_cli(const SceneCli& s) {
     if (*s.bounces < 0 || *s.bounces > 16)
       return invalid_argument("--bounces: must be 0..16, got " + std::to_string(*s.bounces));
     options.render.mesh.max_bounces = *s.bounces;
+  }
+  if (s.spp) {
+    if (*s.spp < 1 || *s.spp > kMaxSamplesPerPixel)
+      return invalid_argument("--spp: must be 1.." + std::to_string(kMaxSamplesPerPixel) +
+                              " rays per pixel, got " + std::to_string(*s.spp));
+    options.render.mesh.samples_per_pixel = *s.spp;
   }
   if (s.shadows) options.render.mesh.shadows = *s.shadows;
   if (s.shading) options.render.volume.shading = *s.shading;

@@ -33,6 +33,7 @@ struct SceneCli {
   std::optional<double> step;  // --sample-step, volume ray step in voxels
   std::optional<int> ao;       // --ao, ambient-occlusion rays per pixel (meshes)
   std::optional<int> bounces;  // --bounces, mirror reflection depth (meshes)
+  std::optional<int> spp;      // --spp, anti-aliasing rays per pixel (meshes)
   std::optional<bool> shadows;
   std::optional<bool> shading;
   std::optional<bool> skipping;

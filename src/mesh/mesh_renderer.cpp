@@ -88,6 +88,13 @@ Rgb8 encode_color(const Vec3& c) {
   return {encode_channel(c.x), encode_channel(c.y), encode_channel(c.z)};
 }
 
+// The linear light of an 8-bit sRGB value (the inverse of encode_channel below its shoulder):
+// what a ray that misses adds to an anti-aliased pixel's average.
+double decode_channel(uint8_t v) {
+  const double s = v / 255.0;
+  return s <= 0.04045 ? s / 12.92 : std::pow((s + 0.055) / 1.055, 2.4);
+}
+
 struct Hit {
   bool found = false;
   double t = 0;
@@ -135,6 +142,15 @@ class EmbreeMeshRenderer final : public ModelRenderer,
 
   // render_pixel() with the hits outside `clip` skipped (ClippedMeshRenderer).
   RenderSample render_clipped(const Camera& camera, int x, int y, const ClipRegion& clip) const;
+  // One ray of pixel (x, y): its linear radiance and view depth if it hits. `index` is the
+  // ray's number in the pixel, which seeds its ambient-occlusion pattern.
+  struct SubSample {
+    bool hit = false;
+    Vec3 radiance;
+    double t = 0;
+  };
+  SubSample trace_sample(const Camera& camera, const Vec3& d, int x, int y, int index,
+                         const ClipRegion& clip) const;
   // The bounds of the model without its ground: what clip fractions refer to.
   const Aabb& model_bounds() const { return model_bounds_; }
   // Embree's filter for clipped queries: rejects hits on triangles of the model (not the
@@ -186,7 +202,7 @@ class EmbreeMeshRenderer final : public ModelRenderer,
   std::vector<PointLight> lights_;
   Vec3 ambient_;
   Rgb8 background_;
-  Vec3 background_linear_;
+  Vec3 background_linear_;  // background_ in linear light (anti-aliasing)
   Aabb bounds_;
   Aabb model_bounds_;
   uint32_t ground_begin_ = 0, ground_end_ = 0;
@@ -198,6 +214,7 @@ Status EmbreeMeshRenderer::init(MeshScene scene, const MeshSettings& settings) {
   settings_ = settings;
   settings_.max_bounces = std::clamp(settings_.max_bounces, 0, kMaxBounces);
   settings_.ao_samples = std::clamp(settings_.ao_samples, 0, 4096);
+  settings_.samples_per_pixel = std::clamp(settings_.samples_per_pixel, 1, kMaxSamplesPerPixel);
   IBRAC_RETURN_IF_ERROR(build_arrays(scene));
   ground_begin_ = std::min(scene.ground_begin, scene.ground_end);
   ground_end_ = scene.ground_end;
@@ -211,6 +228,8 @@ Status EmbreeMeshRenderer::init(MeshScene scene, const MeshSettings& settings) {
   lights_ = scene.lights.empty() ? default_lights(bounds_) : std::move(scene.lights);
   ambient_ = scene.ambient;
   background_ = scene.background;
+  background_linear_ = {decode_channel(background_.r), decode_channel(background_.g),
+                        decode_channel(background_.b)};
   background_linear_ = {srgb_to_linear(background_.r), srgb_to_linear(background_.g),
                         srgb_to_linear(background_.b)};
   // Embree stores floats: a hit point is off its plane by a few ulps of the coordinates'
@@ -547,19 +566,49 @@ Vec3 EmbreeMeshRenderer::shade(const Vec3& o, const Vec3& d, const Hit& hit, int
 
 RenderSample EmbreeMeshRenderer::render_clipped(const Camera& camera, int x, int y,
                                                 const ClipRegion& clip) const {
-  RenderSample sample;
-  const Vec3 d = camera.pixel_ray(x, y);  // unnormalized: Embree's t is then the view depth
-  const Hit hit = intersect(camera.position, d, std::numeric_limits<double>::infinity(), clip);
-  if (!hit.found) {
-    sample.color = background_;
-    sample.depth = kBackgroundDepth;
-    return sample;
+  if (settings_.samples_per_pixel <= 1) {
+    // One ray through the pixel's center: the renderer as it always was, bit for bit.
+    const SubSample s = trace_sample(camera, camera.pixel_ray(x, y), x, y, 0, clip);
+    if (!s.hit) return {background_, kBackgroundDepth};
+    return {encode_color(s.radiance), static_cast<float>(s.t)};
   }
+  // Anti-aliasing: n rays at fixed places inside the pixel (a Hammersley set: i / n across,
+  // the radical inverse of i down, each offset by half a cell), their radiance averaged in
+  // linear light in sample order, so the result is the same on every thread. The depth is the
+  // nearest sample's: a pixel on a silhouette warps with the surface in front.
+  const int n = settings_.samples_per_pixel;
+  Vec3 sum(0, 0, 0);
+  int hits = 0;
+  double nearest = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < n; ++i) {
+    const double u = (i + 0.5) / n;
+    const double v = radical_inverse2(static_cast<uint32_t>(i)) + 0.5 / n;
+    const Vec3 d = camera.ray_direction(x + u, y + (v < 1 ? v : v - 1));
+    const SubSample s = trace_sample(camera, d, x, y, i, clip);
+    if (s.hit) {
+      ++hits;
+      nearest = std::min(nearest, s.t);
+      sum = sum + s.radiance;
+    } else {
+      sum = sum + background_linear_;
+    }
+  }
+  if (hits == 0) return {background_, kBackgroundDepth};
+  return {encode_color(sum * (1.0 / n)), static_cast<float>(nearest)};
+}
+
+EmbreeMeshRenderer::SubSample EmbreeMeshRenderer::trace_sample(const Camera& camera, const Vec3& d,
+                                                               int x, int y, int index,
+                                                               const ClipRegion& clip) const {
+  // d is unnormalized (dot(d, forward) == 1): Embree's t is then the view depth.
+  const Hit hit = intersect(camera.position, d, std::numeric_limits<double>::infinity(), clip);
+  if (!hit.found) return {};
   AoPattern ao;
   if (settings_.ao_samples > 0) {
-    const uint64_t seed =
+    uint64_t seed =
         mix64(camera_hash(camera) ^ mix64((static_cast<uint64_t>(static_cast<uint32_t>(y)) << 32) |
                                           static_cast<uint32_t>(x)));
+    if (index > 0) seed = mix64(seed ^ static_cast<uint64_t>(index));  // each sample its own
     ao.shift_u = unit_from_bits(seed);
     ao.shift_v = unit_from_bits(mix64(seed));
   }
@@ -573,10 +622,7 @@ RenderSample EmbreeMeshRenderer::render_clipped(const Camera& camera, int x, int
     head.intensity = Vec3(1.0, 0.97, 0.92);
     lights = {&head, &head + 1};
   }
-  sample.color =
-      encode_color(shade(camera.position, d, hit, settings_.max_bounces, &ao, lights, clip));
-  sample.depth = static_cast<float>(hit.t);
-  return sample;
+  return {true, shade(camera.position, d, hit, settings_.max_bounces, &ao, lights, clip), hit.t};
 }
 
 std::string EmbreeMeshRenderer::describe() const {
@@ -587,6 +633,8 @@ std::string EmbreeMeshRenderer::describe() const {
     << settings_.ao_samples;
   if (settings_.ao_samples > 0) s << " (radius " << settings_.ao_radius << ")";
   if (settings_.headlight) s << ", headlight";
+  if (settings_.samples_per_pixel > 1)
+    s << ", " << settings_.samples_per_pixel << " samples per pixel";
   return s.str();
 }
 

@@ -311,3 +311,67 @@ TEST(MeshRenderer, ClippedAwayGeometryCastsNoShadowAndTheGroundStays) {
 
 }  // namespace
 }  // namespace ibrac
+
+namespace ibrac {
+namespace {
+
+double linear_of(uint8_t v) {
+  const double s = v / 255.0;
+  return s <= 0.04045 ? s / 12.92 : std::pow((s + 0.055) / 1.055, 2.4);
+}
+
+// --spp: a plane whose edge runs down the middle of pixel column 32 covers half of each of
+// that column's samples (4 rays at 1/8, 3/8, 5/8, 7/8 across): the pixel is the average of the
+// plane and the background in linear light, with the plane's depth; covered and empty pixels
+// are what one ray gives, and the result does not depend on the threads.
+TEST(MeshRenderer, SupersamplingAveragesAnEdgePixelInLinearLight) {
+  const int w = 64, h = 16;
+  const double focal = 50, z = 5;
+  const double edge = (32.5 - 0.5 * w) * z / focal;  // world x seen at the middle of column 32
+  MeshScene scene;
+  append_quad(&scene.mesh, Vec3(-40, -40, -z), Vec3(40 + edge, 0, 0), Vec3(0, 80, 0));
+  MeshSettings one = plain_settings(), four = plain_settings();
+  four.samples_per_pixel = 4;
+  auto r1 = must(make_mesh_renderer(scene, one));
+  auto r4 = must(make_mesh_renderer(scene, four));
+  ASSERT_TRUE(r1 && r4);
+  const Camera cam = look_at(Vec3(0, 0, 0), Vec3(0, 0, -1), Vec3(0, 1, 0), focal, w, h);
+  ColorImage c1, c4, again;
+  DepthImage d1, d4;
+  render_frame(*r1, cam, &c1, &d1);
+  render_frame(*r4, cam, &c4, &d4);
+  const std::vector<uint32_t> all = [&] {
+    std::vector<uint32_t> v(static_cast<size_t>(w * h));
+    std::iota(v.begin(), v.end(), 0u);
+    return v;
+  }();
+  std::vector<RenderSample> listed(all.size());
+  render_pixels(*r4, cam, all, listed);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const RenderSample& s = listed[static_cast<size_t>(y * w + x)];
+      ASSERT_EQ(s.color, c4.at(x, y)) << "pixel list vs frame at " << x << "," << y;
+      ASSERT_EQ(s.depth, d4.at(x, y));
+    }
+  }
+  const int y = h / 2;
+  const Rgb8 plane = c1.at(10, y), bg = r1->background();
+  ASSERT_NE(plane, bg);
+  for (int x : {5, 20, 31}) {  // covered: within a level of the one-ray render
+    EXPECT_NEAR(c4.at(x, y).r, c1.at(x, y).r, 1) << x;
+    EXPECT_NEAR(d4.at(x, y), z, 1e-4) << x;
+  }
+  for (int x : {33, 50, 63}) {  // empty: exactly the background
+    EXPECT_EQ(c4.at(x, y), bg) << x;
+    EXPECT_EQ(d4.at(x, y), kBackgroundDepth) << x;
+  }
+  const double want = 0.5 * (linear_of(c4.at(31, y).g) + linear_of(bg.g));
+  EXPECT_NEAR(linear_of(c4.at(32, y).g), want, 0.01 * want + 0.002);
+  EXPECT_NE(c4.at(32, y), c4.at(31, y));
+  EXPECT_NE(c4.at(32, y), bg);
+  EXPECT_NEAR(d4.at(32, y), z, 1e-4) << "an edge pixel takes the nearest sample's depth";
+  EXPECT_NE(r4->describe().find("4 samples per pixel"), std::string::npos) << r4->describe();
+}
+
+}  // namespace
+}  // namespace ibrac

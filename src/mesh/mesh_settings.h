@@ -7,10 +7,15 @@
 
 namespace ibrac {
 
+inline constexpr int kMaxSamplesPerPixel = 64;
+
 struct MeshSettings {
-  bool shadows = true;      // shadow rays towards each point light
-  int max_bounces = 1;      // mirror reflection depth (0: off)
-  int ao_samples = 0;       // ambient-occlusion rays per pixel (0: off)
+  bool shadows = true;  // shadow rays towards each point light
+  int max_bounces = 1;  // mirror reflection depth (0: off)
+  int ao_samples = 0;   // ambient-occlusion rays per pixel (0: off)
+  // Anti-aliasing: rays per pixel, at fixed places inside it, averaged (1: one through the
+  // center). Each ray gets its own ambient-occlusion rays and bounces, so the cost is n times.
+  int samples_per_pixel = 1;
   double ao_radius = 0.15;  // relative to the scene's bounding radius
   // Mesh files only (the built-in scene is built y-up on its own floor):
   UpAxis up = UpAxis::kPlusY;  // the file's up axis, turned to world +y before placing
