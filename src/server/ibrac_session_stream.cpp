@@ -28,6 +28,11 @@ class IbracStream final : public SessionStream {
     return frame;
   }
   void request_key_frame() override { intra_due_ = true; }
+  std::unique_ptr<SessionStream> clone() const override {
+    auto copy = std::make_unique<IbracStream>(std::make_unique<Encoder>(*encoder_));
+    copy->intra_due_ = intra_due_;
+    return copy;
+  }
 
  private:
   static StatusOr<SessionFrame> to_session_frame(StatusOr<EncodedFrame> frame) {

@@ -14,6 +14,7 @@
 #include "scene/camera_path.h"
 #include "scene/scene.h"
 #include "server/access.h"
+#include "server/first_frame_cache.h"
 #include "server/frame_header.h"
 #include "server/protocol.h"
 #include "server/session_stream.h"
@@ -155,6 +156,58 @@ TEST(VideoSession, PreviewSpacingDecidesWhichFramesBringDepth) {
   const size_t by_default = depth_frames(kDefaultPreviewSpacing).first.size();
   EXPECT_GT(by_default, 1u);
   EXPECT_LT(by_default, every.size());
+}
+
+// What the server's FirstFrameCache relies on: a copy of an IBRAC stream after its first frame
+// encodes the same bytes as the original from then on, and changing one does not touch the
+// other; a video stream (codec state) is not copied, so it is never cached.
+TEST(FirstFrameCache, CopiedStreamContinuesAsTheOriginal) {
+  SceneOptions so;
+  so.render = settings_for_quality(Quality::kFast);
+  StatusOr<Scene> scene = load_scene("builtin:volume", so);
+  ASSERT_TRUE(scene.ok()) << scene.status().message();
+  PathSpec path;
+  path.frames = 8;
+  path.step_degrees = 3;
+  StatusOr<std::vector<Camera>> cams = make_camera_path(path, scene->renderer->bounds(), 32, 32);
+  ASSERT_TRUE(cams.ok());
+  StatusOr<std::unique_ptr<SessionStream>> original =
+      create_session_stream(Transport::kIbrac, scene->renderer, 32, 32, EncoderConfig{}, {});
+  ASSERT_TRUE(original.ok());
+  ASSERT_TRUE((*original)->encode((*cams)[0]).ok());
+  FirstFrameCache<std::string> cache;
+  ASSERT_TRUE(cache.put(**original, {"first"}));
+  // The original goes on (and drifts away from the cached state) before the copy is taken.
+  std::vector<std::vector<uint8_t>> expected;
+  for (size_t i = 1; i < cams->size(); ++i) {
+    StatusOr<SessionFrame> f = (*original)->encode((*cams)[i]);
+    ASSERT_TRUE(f.ok());
+    expected.push_back(f->bytes);
+  }
+  for (int copy = 0; copy < 2; ++copy) {
+    std::unique_ptr<SessionStream> s;
+    std::vector<std::string> messages;
+    EXPECT_FALSE(cache.get(Transport::kAv1, &s, &messages));  // another transport's session
+    ASSERT_TRUE(cache.get(Transport::kIbrac, &s, &messages));
+    EXPECT_EQ(messages, std::vector<std::string>{"first"});
+    EXPECT_EQ(s->sequence_header(), (*original)->sequence_header());
+    for (size_t i = 1; i < cams->size(); ++i) {
+      StatusOr<SessionFrame> f = s->encode((*cams)[i]);
+      ASSERT_TRUE(f.ok());
+      EXPECT_EQ(f->stats.frame, i);
+      EXPECT_EQ(f->bytes, expected[i - 1]) << "copy " << copy << ", frame " << i;
+    }
+  }
+  if (transport_available(Transport::kAv1)) {
+    StatusOr<std::unique_ptr<SessionStream>> video =
+        create_session_stream(Transport::kAv1, scene->renderer, 32, 32, EncoderConfig{}, {});
+    ASSERT_TRUE(video.ok());
+    FirstFrameCache<std::string> video_cache;
+    EXPECT_FALSE(video_cache.put(**video, {}));
+    std::unique_ptr<SessionStream> none;
+    std::vector<std::string> messages;
+    EXPECT_FALSE(video_cache.get(Transport::kAv1, &none, &messages));
+  }
 }
 
 TEST(OrbitView, DefaultViewGivesTheDefaultCamera) {

@@ -63,6 +63,10 @@ class SessionStream {
   // The next encode() starts a fresh decoding point (video: a key frame; IBRAC: an I-frame),
   // so that a client that failed to decode gets back in step.
   virtual void request_key_frame() = 0;
+  // A stream in exactly this one's state, which then encodes the same bytes for the same
+  // cameras (the encoder is deterministic, bitstream.md section 9); null when the transport's
+  // state cannot be copied (a video codec's). What first_frame_cache.h is built on.
+  virtual std::unique_ptr<SessionStream> clone() const { return nullptr; }
 };
 
 // Whether this build can stream `t` (the video transports need the video encoder).

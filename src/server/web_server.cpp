@@ -3,13 +3,14 @@
 // and parsed in protocol.cpp, the files found in static_files.cpp.
 //
 // Threads: one I/O thread runs every socket, each connection on its own strand. Encoding runs on
-// a worker pool; a session posts at most one job at a time and gets the result back on its
-// strand. Per session the state is a single pending request (`desired_`: the newest camera and
-// controls, merged), one job in flight, and a write queue that holds at most one frame: the
-// next job starts only when the previous frame has been handed to the socket. So nothing grows
-// without bound, a client that stops reading only stalls itself (and is dropped by the idle
-// timeout), and since no frame is ever dropped after encoding, every P-frame's reference has
-// been sent (docs/protocol.md section 5).
+// the worker threads of a FairScheduler (fair_scheduler.h: render time shared between sessions,
+// first frames of new sessions in one shared lane); a session queues at most one job at a time
+// and gets the result back on its strand. Per session the state is a single pending request
+// (`desired_`: the newest camera and controls, merged), one job in flight, and a write queue that
+// holds at most one frame: the next job starts only when the previous frame has been handed to the
+// socket. So nothing grows without bound, a client that stops reading only stalls itself (and is
+// dropped by the idle timeout), and since no frame is ever dropped after encoding, every P-frame's
+// reference has been sent (docs/protocol.md section 5).
 #include "server/web_server.h"
 
 #include <atomic>
@@ -22,7 +23,6 @@
 #include <boost/asio/signal_set.hpp>
 #include <boost/asio/steady_timer.hpp>
 #include <boost/asio/strand.hpp>
-#include <boost/asio/thread_pool.hpp>
 #include <boost/asio/use_awaitable.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
@@ -41,6 +41,8 @@
 
 #include "render/shared_arena.h"
 #include "server/access.h"
+#include "server/fair_scheduler.h"
+#include "server/first_frame_cache.h"
 #include "server/frame_header.h"
 #include "server/protocol.h"
 #include "server/session_memory.h"
@@ -71,12 +73,27 @@ constexpr auto kShutdownGrace = 500ms;
 
 class WsSession;
 
+struct Outgoing {
+  enum Kind { kText, kBinary, kClose } kind = kText;
+  std::string data;
+  bool ends_frame = false;  // the binary half of a frame (counts against the one-frame limit)
+  websocket::close_reason reason;
+  bool ends_slice = false;  // the binary half of a slice (one slice in the queue at a time)
+};
+
+Outgoing text(std::string s) {
+  return {Outgoing::kText, std::move(s), false, {}};
+}
+Outgoing binary(const std::vector<uint8_t>& b, bool ends_frame) {
+  return {Outgoing::kBinary, std::string(b.begin(), b.end()), ends_frame, {}};
+}
+
 struct Server {
   explicit Server(const ServeOptions& o)
       : opts(o),
-        workers(static_cast<size_t>(o.encode_threads > 0
-                                        ? o.encode_threads
-                                        : std::max(2u, std::thread::hardware_concurrency()))),
+        workers(o.encode_threads > 0
+                    ? o.encode_threads
+                    : static_cast<int>(std::max(2u, std::thread::hardware_concurrency()))),
         arena(o.codec.threads) {}
 
   void log(const std::string& line) const {
@@ -91,10 +108,13 @@ struct Server {
   std::vector<std::vector<double>> histograms;
   std::vector<Transport> transports;  // the allowed video transports this build streams
   asio::io_context ioc{1};
-  asio::thread_pool workers;
+  FairScheduler workers;
   // R_I and R_M of every session run on this one arena: at most its concurrency (all cores)
   // threads do work, however many workers encode at once (docs/architecture.md, "Threads").
   SharedArena arena;
+  // Sessions that start the same way (first_frame_cache.h), per frame header format: [1] for
+  // the binary one (docs/protocol.md 3.5), which changes the messages.
+  FirstFrameCache<Outgoing> first_frames[2];
   tcp::acceptor acceptor{ioc};
   std::atomic<int> sessions{0};
   std::atomic<uint64_t> next_session_id{1};
@@ -112,21 +132,6 @@ auto log_exception(Server& s, const char* what) {
       s.log(std::string(what) + ": " + ex.what());
     }
   };
-}
-
-struct Outgoing {
-  enum Kind { kText, kBinary, kClose } kind = kText;
-  std::string data;
-  bool ends_frame = false;  // the binary half of a frame (counts against the one-frame limit)
-  websocket::close_reason reason;
-  bool ends_slice = false;  // the binary half of a slice (one slice in the queue at a time)
-};
-
-Outgoing text(std::string s) {
-  return {Outgoing::kText, std::move(s), false, {}};
-}
-Outgoing binary(const std::vector<uint8_t>& b, bool ends_frame) {
-  return {Outgoing::kBinary, std::string(b.begin(), b.end()), ends_frame, {}};
 }
 
 // What the session should show next: every client message updates it, the next job takes a
@@ -156,7 +161,9 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
         idle_timer_(strand_),
         id_(server.next_session_id++),
         peer_(std::move(peer)),
-        transport_(transport) {
+        transport_(transport),
+        lane_(server.workers.add_lane()),
+        slice_lane_(server.workers.add_lane()) {
     ++server_.sessions;
     desired_.tolerance = server_.opts.codec.tolerance;
     desired_.crf = server_.opts.video.crf;
@@ -237,6 +244,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       buffer.consume(buffer.size());
     }
     open_ = false;
+    drop_queued_job();
     rest_timer_.cancel();
     idle_timer_.cancel();
     // The message being written (if any) stays: its buffer is in use until the write ends.
@@ -339,7 +347,8 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       pending_slices_[i].reset();
       slicing_ = true;
       // Copying a slice out of a large volume takes milliseconds: not on the I/O thread.
-      asio::post(server_.workers, [self = shared_from_this(), job, o] {
+      // Its own lane: a slice neither waits for the session's frame nor holds it up.
+      server_.workers.submit(slice_lane_, false, [self = shared_from_this(), job, o] {
         std::vector<Outgoing> out;
         const VolumeRenderer& v = *self->server_.volumes[static_cast<size_t>(job.scene)];
         StatusOr<SliceReply> r = make_slice_reply(v, job.id, job.scene, o, job.position);
@@ -380,6 +389,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     if (closing_ || !open_) return;
     closing_ = true;
     server_.log("session " + std::to_string(id_) + ": closing: " + why);
+    drop_queued_job();
     Outgoing m;
     m.kind = Outgoing::kClose;
     m.reason = websocket::close_reason(code, why);
@@ -408,9 +418,20 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       beast::error_code ignored;
       beast::get_lowest_layer(ws_).socket().close(ignored);
       open_ = false;
+      drop_queued_job();
       return;
     }
     push(text(error_message(id, message)));
+  }
+
+  // The session will send no more frames: a job of it that has not started is dropped, so a
+  // client that vanished or was closed for garbage before its first frame costs no render.
+  // (A job already running finishes; on_job_done then finds the session closed.)
+  void drop_queued_job() {
+    server_.workers.cancel(slice_lane_);
+    if (!encoding_) return;
+    if (server_.workers.cancel(lane_) > 0)
+      server_.log("session " + std::to_string(id_) + ": dropped its queued frame");
   }
 
   static bool same_view(const OrbitView& a, const OrbitView& b) {
@@ -460,7 +481,9 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     encoding_ = true;
     rest_running_ = rest;
     cancel_rest_ = false;
-    asio::post(server_.workers, [self = shared_from_this(), job] {
+    // Until its first frame, the session's job waits in the start lane that all new sessions
+    // share (fair_scheduler.h).
+    server_.workers.submit(lane_, !started_, [self = shared_from_this(), job] {
       std::vector<Outgoing> out;
       try {
         self->server_.arena.execute([&] { out = self->encode_job(job); });
@@ -505,6 +528,18 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   std::vector<Outgoing> encode_job(const Job& job) {
     const ServeOptions& o = server_.opts;
     const ServedScene& scene = o.scenes[static_cast<size_t>(job.scene)];
+    // The unasked first frame of a session that starts as the others do: copied, not rendered.
+    const bool default_start = !stream_ && is_default_start(job);
+    if (default_start) {
+      std::vector<Outgoing> cached;
+      if (first_frame_cache().get(transport_, &stream_, &cached)) {
+        stream_scene_ = job.scene;
+        stream_tolerance_ = job.tolerance;
+        exact_sent_ = true;  // the first frame is an I-frame
+        if (o.log) server_.log("session " + std::to_string(id_) + " frame 0 from the cache");
+        return cached;
+      }
+    }
     std::vector<Outgoing> out;
     if (job.restart || !stream_ || job.scene != stream_scene_ ||
         job.tolerance != stream_tolerance_ || job.tf != stream_tf_ || job.clip != stream_clip_) {
@@ -595,7 +630,21 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
                     st.bytes, frame->rendered_fraction, st.encode_ms, frame->hash.c_str());
       server_.log(line);
     }
+    if (default_start) first_frame_cache().put(*stream_, out);
     return out;
+  }
+
+  FirstFrameCache<Outgoing>& first_frame_cache() {
+    return server_.first_frames[binary_frame_header_ ? 1 : 0];
+  }
+
+  // The first job of a session that has sent nothing yet: the first scene, as the server
+  // starts it, from its default view (what FirstFrameCache may serve).
+  bool is_default_start(const Job& job) const {
+    const ServeOptions& o = server_.opts;
+    return job.restart && !job.id && job.scene == 0 && job.tolerance == o.codec.tolerance &&
+           job.crf == o.video.crf && !job.tf && !job.clip && !job.key && !job.rest &&
+           same_view(job.view, server_.default_views[0]);
   }
 
   void on_job_done(std::vector<Outgoing> out) {
@@ -604,7 +653,10 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     last_exact_ = exact_sent_;  // exact_sent_ is the worker's; the job has ended
     if (!open_) return;
     for (Outgoing& m : out) {
-      if (m.ends_frame) ++frames_unsent_;
+      if (m.ends_frame) {
+        ++frames_unsent_;
+        started_ = true;
+      }
       push(std::move(m));
     }
     maybe_encode();
@@ -666,6 +718,8 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   const std::string peer_;
   const Transport transport_;
   bool binary_frame_header_ = false;  // section 3.5, asked for in the request; set before accept
+  const std::shared_ptr<FairScheduler::Lane> lane_;        // this session's place in the scheduler
+  const std::shared_ptr<FairScheduler::Lane> slice_lane_;  // its slice requests' (4.5)
   // Strand state.
   Desired desired_;
   bool open_ = false;     // handshake done, not closed
@@ -673,6 +727,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   double budget_ = 0;     // messages the client may still send now (take_message_budget)
   std::chrono::steady_clock::time_point budget_time_;
   bool encoding_ = false;
+  bool started_ = false;  // a frame has been sent or queued: the session is past its start
   bool writing_ = false;
   std::deque<Outgoing> outq_;
   int frames_unsent_ = 0;
@@ -915,8 +970,9 @@ Status serve(const ServeOptions& options) {
     options.on_listening("http://" + host + ":" + std::to_string(port) + "/");
   }
   s.ioc.run();
-  // Encodes in flight finish (their results go nowhere); then everything is torn down.
-  s.workers.join();
+  // Encodes in flight finish (their results go nowhere), queued ones are dropped; then
+  // everything is torn down.
+  s.workers.shutdown();
   return Status::Ok();
 }
 

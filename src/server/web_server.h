@@ -3,11 +3,12 @@
 // header is all that other code sees.
 //
 // Promises: one session per WebSocket connection, each with its own Encoder (camera and
-// references); the scenes' renderers are shared read-only. Encoding runs on a worker pool,
-// never on the I/O thread, and each session holds at most one pending request (the newest
-// camera wins) and at most one frame waiting for the socket, so a slow or vanished client
-// costs only its own session. Every frame a session sends is decodable from what it sent
-// before. Bad client input gets an error message or a close with a reason, never a crash.
+// references); the scenes' renderers are shared read-only. Encoding runs on worker threads
+// shared fairly by render time (fair_scheduler.h), never on the I/O thread, and each session holds
+// at most one pending request (the newest camera wins) and at most one frame waiting for the
+// socket, so a slow or vanished client costs only its own session. Every frame a session sends is
+// decodable from what it sent before. Bad client input gets an error message or a close with a
+// reason, never a crash.
 #pragma once
 
 #include <functional>

@@ -1,0 +1,96 @@
+// FairScheduler: the worker threads that encode the server's frames, shared fairly between
+// sessions (docs/security.md section 8).
+//
+// A plain first-come first-served pool let every session have one job in the queue at a time,
+// which is fair in frames, not in work: a new session's first frame is a full render (about five
+// P-frames' work), so clients that connect, take their first frame and vanish, over and over,
+// took a quarter of the render time from the sessions that stayed (bench-load: their frame
+// rate fell to about half). Here each session has a lane with a virtual time, the render time
+// its jobs have used; the next job to run is the one of the ready lane with the least, as in
+// Linux's CFS. A lane that was idle (its client had the frame and had not asked again) comes
+// back at the scheduler's clock, so waiting does not bank credit.
+//
+// Sessions that have not had their first frame share one lane, the start lane, weighted as a
+// quarter of the busy sessions (at least one): however many connections arrive, together they
+// get at most a quarter of the render time while the running sessions are busy (one session's
+// share when there are few), and everything when they are not. A connection flood then delays
+// newcomers, not the sessions already streaming. The start lane may use every thread at once,
+// so that a burst of newcomers to an idle server is served at its full speed.
+//
+// Thread-safe; jobs run on the scheduler's threads, never inside a lock.
+#pragma once
+
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+namespace ibrac::server {
+
+class FairScheduler {
+ public:
+  using Job = std::function<void()>;
+  // Seconds on some monotonic clock; a job's cost is the difference around it. Tests give
+  // a clock of their own that the jobs advance, so that the order is deterministic.
+  using Clock = std::function<double()>;
+
+  struct Lane;  // per session; opaque
+
+  // threads >= 1. The default clock is std::chrono::steady_clock.
+  explicit FairScheduler(int threads, Clock clock = nullptr);
+  // Drops the queued jobs, waits for the running ones, joins the threads.
+  ~FairScheduler();
+  FairScheduler(const FairScheduler&) = delete;
+  FairScheduler& operator=(const FairScheduler&) = delete;
+
+  // A lane for one session, kept as long as the session lives.
+  std::shared_ptr<Lane> add_lane();
+
+  // Queues `job` for `lane`; with `starting`, in the shared start lane instead (the session's
+  // first frame). Jobs of one lane run one at a time, in the order queued.
+  void submit(const std::shared_ptr<Lane>& lane, bool starting, Job job);
+
+  // Drops the jobs `lane` has queued (in its own lane or the start lane) that have not started:
+  // a session that has closed wastes no render on a client that is gone. Returns how many.
+  int cancel(const std::shared_ptr<Lane>& lane);
+
+  // Drops every queued job and joins the threads once the running ones end; submit() after
+  // it drops its job. Called by the destructor; safe to call twice.
+  void shutdown();
+
+ private:
+  struct Entry {
+    Lane* owner;
+    Job job;
+  };
+  // The start lane's weight: its virtual time advances by cost / weight.
+  static constexpr int kBusySessionsPerStartShare = 3;
+  void work();
+  bool pick(std::shared_ptr<Lane>* lane, Entry* entry);  // under mu_
+  void make_ready(Lane& lane);                           // under mu_
+
+  const Clock clock_;
+  std::mutex mu_;
+  std::condition_variable wake_;
+  bool stopping_ = false;
+  double vclock_ = 0;       // virtual time of the latest job started: where idle lanes come back
+  uint64_t ready_seq_ = 0;  // ties in virtual time go to the lane ready first
+  std::shared_ptr<Lane> start_lane_;
+  std::vector<std::shared_ptr<Lane>> active_;  // lanes with queued or running jobs
+  std::vector<std::thread> threads_;
+};
+
+struct FairScheduler::Lane {
+  double vtime = 0;  // seconds of work its jobs have used, from where it last came back
+  uint64_t ready_seq = 0;
+  int running = 0;      // jobs running now
+  int max_running = 1;  // a session's jobs run one at a time; the start lane's on every thread
+  bool active = false;  // in active_
+  std::deque<Entry> queue;
+};
+
+}  // namespace ibrac::server

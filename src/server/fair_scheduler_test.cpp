@@ -1,0 +1,174 @@
+// FairScheduler on one thread with a clock the jobs advance themselves, so that which job runs
+// next is decided by the virtual times alone and every run is the same.
+#include "server/fair_scheduler.h"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <future>
+#include <map>
+#include <string>
+#include <thread>
+
+namespace ibrac::server {
+namespace {
+
+// Jobs that cost a fixed amount of fake time and queue their lane's next job when they end,
+// as a busy session does, until `total` jobs have run; `ran` counts per name.
+struct Bench {
+  std::atomic<double> now{0};
+  std::mutex mu;
+  std::map<std::string, int> ran;
+  std::vector<std::string> order;
+  int total = 0;
+  std::promise<void> done;
+
+  void job(FairScheduler& s, std::shared_ptr<FairScheduler::Lane> lane, std::string name,
+           double cost, bool again, bool starting) {
+    s.submit(lane, starting, [this, &s, lane, name, cost, again] {
+      bool finished;
+      {
+        std::lock_guard lock(mu);
+        if (static_cast<int>(order.size()) >= total) return;  // the other lanes' last jobs
+        now = now + cost;
+        ++ran[name];
+        order.push_back(name);
+        finished = static_cast<int>(order.size()) == total;
+      }
+      if (finished) done.set_value();
+      if (again && !finished) job(s, lane, name, cost, true, false);
+    });
+  }
+};
+
+// The first job holds the only thread until the test has queued everything.
+std::shared_ptr<std::promise<void>> hold(FairScheduler& s) {
+  auto gate = std::make_shared<std::promise<void>>();
+  auto started = std::make_shared<std::promise<void>>();
+  s.submit(s.add_lane(), false, [gate, started] {
+    started->set_value();
+    gate->get_future().wait();
+  });
+  started->get_future().wait();
+  return gate;
+}
+
+TEST(FairScheduler, SharesWorkNotJobs) {
+  Bench b;
+  b.total = 110;
+  FairScheduler s(1, [&b] { return b.now.load(); });
+  auto gate = hold(s);
+  b.job(s, s.add_lane(), "heavy", 10, true, false);
+  b.job(s, s.add_lane(), "light", 1, true, false);
+  gate->set_value();
+  b.done.get_future().wait();
+  s.shutdown();
+  // Equal time: ten light jobs for each heavy one (100 + 10 of 110).
+  EXPECT_EQ(b.ran["light"], 100);
+  EXPECT_EQ(b.ran["heavy"], 10);
+}
+
+TEST(FairScheduler, NewSessionsTogetherGetOneShare) {
+  Bench b;
+  b.total = 400;
+  FairScheduler s(1, [&b] { return b.now.load(); });
+  auto gate = hold(s);
+  // Three sessions streaming P-frames of cost 1, and a flood of 100 first frames of cost 5.
+  for (int i = 0; i < 3; ++i) b.job(s, s.add_lane(), "running", 1, true, false);
+  for (int i = 0; i < 100; ++i) b.job(s, s.add_lane(), "first", 5, false, true);
+  gate->set_value();
+  b.done.get_future().wait();
+  s.shutdown();
+  // The start lane is one lane among four: a quarter of the time, 5 units a first frame.
+  const int firsts = b.ran["first"];
+  const int running = b.ran["running"];
+  EXPECT_EQ(firsts + running, 400);
+  EXPECT_LE(firsts * 5, running / 3 + 5);
+  EXPECT_GE(firsts * 5, running / 3 - 5);
+  // Without the start lane the 100 first frames (500 units) would all have run first.
+  EXPECT_LT(firsts, 100);
+}
+
+// With many busy sessions the start lane weighs a quarter of them: a flood of first frames gets
+// a quarter of the time, the running sessions the rest.
+TEST(FairScheduler, NewSessionsGetAQuarterAmongMany) {
+  Bench b;
+  b.total = 800;
+  FairScheduler s(1, [&b] { return b.now.load(); });
+  auto gate = hold(s);
+  for (int i = 0; i < 12; ++i) b.job(s, s.add_lane(), "running", 1, true, false);
+  for (int i = 0; i < 200; ++i) b.job(s, s.add_lane(), "first", 5, false, true);
+  gate->set_value();
+  b.done.get_future().wait();
+  s.shutdown();
+  const double first_time = 5.0 * b.ran["first"], running_time = b.ran["running"];
+  EXPECT_NEAR(first_time / (first_time + running_time), 0.25, 0.02);
+}
+
+TEST(FairScheduler, IdleLaneBanksNoCredit) {
+  std::atomic<double> now{0};  // advanced by the jobs, which run on the scheduler's one thread
+  FairScheduler s(1, [&now] { return now.load(); });
+  auto lane_a = s.add_lane(), lane_b = s.add_lane();
+  std::vector<char> order;  // written by the jobs only
+  std::promise<void> b_queued, done;
+  std::function<void(std::shared_ptr<FairScheduler::Lane>, char)> next;
+  next = [&](std::shared_ptr<FairScheduler::Lane> lane, char name) {
+    s.submit(lane, false, [&, lane, name] {
+      if (order.size() >= 40) return;
+      now.store(now.load() + 1);
+      order.push_back(name);
+      // a's 20th job waits until b has its first job queued: b has been idle for 20 units.
+      if (order.size() == 20) b_queued.get_future().wait();
+      if (order.size() == 40) done.set_value();
+      next(lane, name);
+    });
+  };
+  next(lane_a, 'a');
+  while (now.load() < 20) std::this_thread::yield();  // a's 20th job holds the thread
+  next(lane_b, 'b');
+  b_queued.set_value();
+  done.get_future().wait();
+  s.shutdown();
+  // b comes back at the clock, so from then on the two alternate; had it kept its virtual
+  // time of 0 it would have run alone for 20 jobs to catch up.
+  ASSERT_EQ(order.size(), 40u);
+  const std::string tail(order.begin() + 20, order.end());
+  EXPECT_EQ(tail, "babababababababababa");
+}
+
+TEST(FairScheduler, CancelDropsQueuedJobsAndTheirState) {
+  FairScheduler s(1);
+  auto gate = hold(s);
+  auto lane = s.add_lane();
+  auto session = std::make_shared<int>(7);
+  std::weak_ptr<int> watch = session;
+  std::atomic<bool> ran{false};
+  s.submit(lane, true, [session, &ran] { ran = true; });
+  s.submit(lane, false, [session, &ran] { ran = true; });
+  session.reset();
+  EXPECT_EQ(s.cancel(lane), 2);
+  EXPECT_TRUE(watch.expired());  // what the jobs held is gone
+  EXPECT_EQ(s.cancel(lane), 0);
+  gate->set_value();
+  s.shutdown();
+  EXPECT_FALSE(ran);
+}
+
+TEST(FairScheduler, ShutdownDropsQueuedAndFinishesRunning) {
+  auto s = std::make_unique<FairScheduler>(1);
+  auto gate = hold(*s);
+  std::atomic<bool> ran{false};
+  auto state = std::make_shared<int>(1);
+  std::weak_ptr<int> watch = state;
+  s->submit(s->add_lane(), false, [state, &ran] { ran = true; });
+  state.reset();
+  std::thread stopper([&s] { s.reset(); });  // blocks until the held job ends
+  // The queued job is dropped (its state freed) while the held one still runs.
+  while (!watch.expired()) std::this_thread::yield();
+  gate->set_value();
+  stopper.join();
+  EXPECT_FALSE(ran);
+}
+
+}  // namespace
+}  // namespace ibrac::server
