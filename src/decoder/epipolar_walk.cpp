@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 
+#include "base/check.h"
 #include "decoder/parallel_rows.h"
 
 namespace ibrac {
@@ -167,6 +168,24 @@ struct FrameConstants {
   }
 };
 
+// 6.3 from du and dv on: the major axis and the samples' centers. Shared by setup_segment and
+// the lanes of segment_lanes.h, which compute everything before it.
+template <bool kFast>
+[[gnu::always_inline]] inline void finish_segment(Segment* g) {
+  const bool x_major = std::fabs(g->du) >= std::fabs(g->dv);
+  g->x_major = x_major;
+  g->major_a = x_major ? g->ua : g->va;
+  g->major_d = x_major ? g->du : g->dv;
+  g->interior = 0;
+  g->step = g->major_d > 0 ? 1.0 : -1.0;
+  g->first_center = 0;
+  if (g->major_d != 0) {
+    g->first_center = g->major_d > 0 ? floor_of<kFast>(g->major_a + 0.5) + 0.5
+                                     : ceil_of<kFast>(g->major_a - 0.5) - 0.5;
+    g->interior = count_centers<kFast>(g->first_center, g->step, g->major_a + g->major_d);
+  }
+}
+
 // 6.1 and 6.2: clips the ray `d` from the new camera's center to the bounds and to the
 // reference view. Returns false with `res` final when no walk is needed.
 template <bool kFast>
@@ -208,18 +227,7 @@ template <bool kFast>
   g->rb = 1.0 / g->wb;
   g->du = g->ub - g->ua;
   g->dv = g->vb - g->va;
-  const bool x_major = std::fabs(g->du) >= std::fabs(g->dv);
-  g->x_major = x_major;
-  g->major_a = x_major ? g->ua : g->va;
-  g->major_d = x_major ? g->du : g->dv;
-  g->interior = 0;
-  g->step = g->major_d > 0 ? 1.0 : -1.0;
-  g->first_center = 0;
-  if (g->major_d != 0) {
-    g->first_center = g->major_d > 0 ? floor_of<kFast>(g->major_a + 0.5) + 0.5
-                                     : ceil_of<kFast>(g->major_a - 0.5) - 0.5;
-    g->interior = count_centers<kFast>(g->first_center, g->step, g->major_a + g->major_d);
-  }
+  finish_segment<kFast>(g);
   return true;
 }
 
@@ -478,38 +486,98 @@ void walk_samples_fast(const Reference& ref, const WalkParams& p, const Segment&
   finish_in_front(p, g, prev.r, prev_inv, translucent, res);
 }
 
-// The new camera's rays, as Camera::pixel_ray computes them: forward + right * a + up * b, with
-// a per column and b per row, each computed once per frame.
+// The new camera's rays, as Camera::pixel_ray computes them: (forward + right * a) + up * b,
+// with a per column and b per row, each computed once per frame. The columns are kept per
+// component (for the lanes' loads) and padded with copies of the last one to whole chunks.
 struct FrameRays {
-  std::vector<Vec3> column;  // forward + right * a
-  std::vector<Vec3> row;     // up * b
+  std::vector<double> cx, cy, cz;  // forward + right * a
+  std::vector<Vec3> row;           // up * b
   explicit FrameRays(const Camera& c) {
-    column.resize(static_cast<size_t>(c.width));
+    const size_t padded = (static_cast<size_t>(c.width) + kLaneChunk - 1) / kLaneChunk * kLaneChunk;
+    cx.resize(padded);
+    cy.resize(padded);
+    cz.resize(padded);
     row.resize(static_cast<size_t>(c.height));
-    for (int x = 0; x < c.width; ++x) {
-      const double a = ((x + 0.5) - 0.5 * c.width) / c.focal;
-      column[static_cast<size_t>(x)] = c.forward + c.right * a;
+    for (size_t x = 0; x < padded; ++x) {
+      const int col = std::min(static_cast<int>(x), c.width - 1);
+      const double a = ((col + 0.5) - 0.5 * c.width) / c.focal;
+      const Vec3 v = c.forward + c.right * a;
+      cx[x] = v.x;
+      cy[x] = v.y;
+      cz[x] = v.z;
     }
     for (int y = 0; y < c.height; ++y) {
       const double b = (0.5 * c.height - (y + 0.5)) / c.focal;
       row[static_cast<size_t>(y)] = c.up * b;
     }
   }
-  Vec3 at(int x, int y) const {
-    return column[static_cast<size_t>(x)] + row[static_cast<size_t>(y)];
-  }
 };
 
-WalkResult walk_fast(const Reference& ref, const ReferenceProjection& proj, const WalkParams& p,
-                     const FrameConstants& fc, const Vec3& d) {
+// segment_lanes.h's view of FrameConstants.
+SegmentConstants segment_constants(const Reference& ref, const ReferenceProjection& proj,
+                                   const WalkParams& p, const FrameConstants& fc) {
+  SegmentConstants c;
+  for (int axis = 0; axis < 3; ++axis) {
+    const double o = fc.origin[axis], lo = p.bounds.lo[axis], hi = p.bounds.hi[axis];
+    c.slab_lo[axis] = lo - o;
+    c.slab_hi[axis] = hi - o;
+    c.outside[axis] = o < lo || o > hi;
+  }
+  c.row_x = proj.row_x;
+  c.row_y = proj.row_y;
+  c.row_w = proj.row_w;
+  c.h0x = fc.h0.x;
+  c.h0y = fc.h0.y;
+  c.h0w = fc.h0.w;
+  c.near_a0 = fc.near_a0;
+  c.right_a0 = fc.right_a0;
+  c.bottom_a0 = fc.bottom_a0;
+  c.width = ref.color.width;
+  c.height = ref.color.height;
+  return c;
+}
+
+// The walk of lane `k` after the lanes' set-up: the rest of 6.3 and 6.4-6.6 on the fast
+// path.
+WalkResult walk_lane(const Reference& ref, const WalkParams& p, const SegmentLanes& l, int k) {
   WalkResult res;
+  res.color = p.background;
+  if (l.state_of(k) == LaneState::kMissesBounds) return res;
+  if (l.state_of(k) == LaneState::kUnseenStart) {
+    res.cls = PixelClass::kPossibleHit;
+    res.reason = PossibleReason::kUnseenStart;
+    return res;
+  }
   Segment g;
-  if (!setup_segment<true>(ref, proj, p, fc, d, &g, &res)) return res;
+  g.ta = l.ta[k];
+  g.tb = l.tb[k];
+  g.t1 = l.t1[k];
+  g.rw = ref.color.width;
+  g.rh = ref.color.height;
+  g.wa = l.wa[k];
+  g.wb = l.wb[k];
+  g.ua = l.ua[k];
+  g.va = l.va[k];
+  g.ub = l.ub[k];
+  g.vb = l.vb[k];
+  g.ra = l.ra[k];
+  g.rb = l.rb[k];
+  g.du = l.du[k];
+  g.dv = l.dv[k];
+  finish_segment<true>(&g);
   if (InteriorSamples::applies(g))
     walk_samples_fast(ref, p, g, &res);
   else
     walk_samples(ref, p, g, Traversal::kHierarchical, &res);
   return res;
+}
+
+void store(const WalkResult& r, size_t i, Extraction* out) {
+  out->cls[i] = r.cls;
+  out->reason[i] = r.reason;
+  out->color.pixels[i] = r.color;
+  out->has_estimate[i] = r.has_estimate ? 1 : 0;
+  if (r.has_estimate) out->depth[i] = r.depth;
 }
 
 }  // namespace
@@ -519,8 +587,56 @@ WalkResult walk_pixel(const Reference& ref, const ReferenceProjection& proj, con
   return walk(ref, proj, p, FrameConstants(ref, proj, p, camera), camera, x, y, traversal);
 }
 
+LaneState plain_segment_setup(const Reference& ref, const WalkParams& p, const Camera& camera,
+                              int x, int y, SegmentLanes* out, int k) {
+  const ReferenceProjection proj(ref.camera);
+  const FrameConstants fc(ref, proj, p, camera);
+  Segment g;
+  WalkResult res;
+  if (!setup_segment<false>(ref, proj, p, fc, camera.pixel_ray(x, y), &g, &res))
+    return res.cls == PixelClass::kDefiniteMiss ? LaneState::kMissesBounds
+                                                : LaneState::kUnseenStart;
+  out->t1[k] = g.t1;
+  out->ta[k] = g.ta;
+  out->tb[k] = g.tb;
+  out->wa[k] = g.wa;
+  out->wb[k] = g.wb;
+  out->ra[k] = g.ra;
+  out->rb[k] = g.rb;
+  out->ua[k] = g.ua;
+  out->va[k] = g.va;
+  out->ub[k] = g.ub;
+  out->vb[k] = g.vb;
+  out->du[k] = g.du;
+  out->dv[k] = g.dv;
+  return LaneState::kWalk;
+}
+
+void lane_segment_setup(SegmentKernel kernel, const Reference& ref, const WalkParams& p,
+                        const Camera& camera, int x0, int y, int count, SegmentLanes* out) {
+  const ReferenceProjection proj(ref.camera);
+  const FrameConstants fc(ref, proj, p, camera);
+  const FrameRays rays(camera);
+  IBRAC_CHECK(count >= 0 && count <= kLaneChunk && x0 >= 0 && x0 + count <= camera.width);
+  // From any x0: copies, padded as the kernels need.
+  double dx[kLaneChunk + 4] = {}, dy[kLaneChunk + 4] = {}, dz[kLaneChunk + 4] = {};
+  for (int k = 0; k < count; ++k) {
+    dx[k] = rays.cx[static_cast<size_t>(x0 + k)];
+    dy[k] = rays.cy[static_cast<size_t>(x0 + k)];
+    dz[k] = rays.cz[static_cast<size_t>(x0 + k)];
+  }
+  set_up_segments(kernel, segment_constants(ref, proj, p, fc), dx, dy, dz,
+                  rays.row[static_cast<size_t>(y)], count, out);
+}
+
 void extract(const Reference& ref, const WalkParams& params, const Camera& camera,
              const RowRunner& rows, Extraction* out, Traversal traversal) {
+  extract_with_kernel(best_segment_kernel(), ref, params, camera, rows, out, traversal);
+}
+
+void extract_with_kernel(SegmentKernel kernel, const Reference& ref, const WalkParams& params,
+                         const Camera& camera, const RowRunner& rows, Extraction* out,
+                         Traversal traversal) {
   const int w = camera.width, h = camera.height;
   const size_t n = static_cast<size_t>(w) * h;
   out->width = w;
@@ -534,22 +650,31 @@ void extract(const Reference& ref, const WalkParams& params, const Camera& camer
   const FrameConstants fc(ref, proj, params, camera);
   // kHierarchical takes the fast path (same results; tested against the plain walk) unless the
   // frame is the reference's own view (6.0).
-  const FrameRays rays(camera);
   const bool fast = traversal == Traversal::kHierarchical && !fc.same_camera;
-  parallel_rows(h, rows, [&](int y0, int y1) {
-    for (int y = y0; y < y1; ++y) {
-      for (int x = 0; x < w; ++x) {
-        const size_t i = static_cast<size_t>(y) * w + x;
-        const WalkResult r = fast ? walk_fast(ref, proj, params, fc, rays.at(x, y))
-                                  : walk(ref, proj, params, fc, camera, x, y, traversal);
-        out->cls[i] = r.cls;
-        out->reason[i] = r.reason;
-        out->color.pixels[i] = r.color;
-        out->has_estimate[i] = r.has_estimate ? 1 : 0;
-        if (r.has_estimate) out->depth[i] = r.depth;
+  if (!fast) {
+    parallel_rows(h, rows, [&](int y0, int y1) {
+      for (int y = y0; y < y1; ++y)
+        for (int x = 0; x < w; ++x)
+          store(walk(ref, proj, params, fc, camera, x, y, traversal),
+                static_cast<size_t>(y) * w + x, out);
+    });
+  } else {
+    const FrameRays rays(camera);
+    const SegmentConstants sc = segment_constants(ref, proj, params, fc);
+    parallel_rows(h, rows, [&](int y0, int y1) {
+      SegmentLanes lanes;
+      for (int y = y0; y < y1; ++y) {
+        const Vec3& row = rays.row[static_cast<size_t>(y)];
+        for (int x0 = 0; x0 < w; x0 += kLaneChunk) {
+          const int count = std::min(kLaneChunk, w - x0);
+          set_up_segments(kernel, sc, rays.cx.data() + x0, rays.cy.data() + x0, rays.cz.data() + x0,
+                          row, count, &lanes);
+          for (int k = 0; k < count; ++k)
+            store(walk_lane(ref, params, lanes, k), static_cast<size_t>(y) * w + x0 + k, out);
+        }
       }
-    }
-  });
+    });
+  }
   out->possible_hits.clear();
   for (size_t i = 0; i < n; ++i)
     if (out->cls[i] == PixelClass::kPossibleHit)

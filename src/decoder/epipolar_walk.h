@@ -22,6 +22,7 @@
 #include "base/vec3.h"
 #include "decoder/parallel_rows.h"
 #include "decoder/reference.h"
+#include "decoder/segment_lanes.h"
 
 namespace ibrac {
 
@@ -111,5 +112,19 @@ struct Extraction {
 void extract(const Reference& ref, const WalkParams& params, const Camera& camera,
              const RowRunner& rows, Extraction* out,
              Traversal traversal = Traversal::kHierarchical);
+
+// extract() with a chosen set-up kernel (segment_lanes.h) instead of the fastest one: for tests,
+// which run every available kernel and compare.
+void extract_with_kernel(SegmentKernel kernel, const Reference& ref, const WalkParams& params,
+                         const Camera& camera, const RowRunner& rows, Extraction* out,
+                         Traversal traversal = Traversal::kHierarchical);
+
+// For tests, checkasm style: one pixel's set-up (6.1 to 6.3 up to du, dv) by the plain scalar
+// code, written into lane `k` of `out` (only for kWalk), and the same for pixels x0 .. x0 +
+// count - 1 of row y by a lane kernel.
+LaneState plain_segment_setup(const Reference& ref, const WalkParams& p, const Camera& camera,
+                              int x, int y, SegmentLanes* out, int k);
+void lane_segment_setup(SegmentKernel kernel, const Reference& ref, const WalkParams& p,
+                        const Camera& camera, int x0, int y, int count, SegmentLanes* out);
 
 }  // namespace ibrac

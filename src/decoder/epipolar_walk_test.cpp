@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstring>
 #include <functional>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -279,6 +280,116 @@ TEST(SyntheticReference, FastExtractEqualsThePlainWalkPixelForPixel) {
     }
   }
   EXPECT_EQ(compared, 10 * kSize * kSize);
+}
+
+// The kernels available here, the plain-compiled 2-lane one first.
+std::vector<SegmentKernel> kernels() {
+  std::vector<SegmentKernel> k;
+  for (const SegmentKernel c : {SegmentKernel::kVec2, SegmentKernel::kVec4})
+    if (segment_kernel_available(c)) k.push_back(c);
+  return k;
+}
+
+// A reference of random depth codes (a fifth of them background) and random colors, some
+// translucent: crossings, depth jumps and grazing exits everywhere. Zoomed in, so that it sees
+// only the middle of the bounds and many rays start outside its view (6.2's unseen start).
+Reference random_reference(uint32_t seed) {
+  const WalkParams p = params();
+  std::mt19937 rng(seed);
+  Reference ref;
+  ref.camera = look_at({0, 0, 5}, {0, 0, 0}, {0, 1, 0}, 3 * kFocal, kSize, kSize);
+  ref.color = ColorImage(kSize, kSize, kBackground);
+  ref.depth_code.assign(static_cast<size_t>(kSize) * kSize, 0);
+  std::uniform_int_distribution<int> code(1, (1 << kDepthBits) - 1), byte(0, 255), fifth(0, 4);
+  for (size_t i = 0; i < ref.depth_code.size(); ++i) {
+    if (fifth(rng) != 0) ref.depth_code[i] = static_cast<uint16_t>(code(rng));
+    if (fifth(rng) != 0)
+      ref.color.pixels[i] = {static_cast<uint8_t>(byte(rng)), static_cast<uint8_t>(byte(rng)),
+                             static_cast<uint8_t>(byte(rng))};
+  }
+  finish_reference(p.bounds, kBackground, kDepthBits, &ref);
+  return ref;
+}
+
+// New cameras for the kernel tests: moved a little and a lot, one axis-aligned (zero ray
+// components), one inside the bounds, and odd sizes so that chunks end inside a vector.
+std::vector<Camera> kernel_cameras() {
+  return {look_at({2.5, 0.2, 5}, {0.3, 0, 0}, {0, 1, 0}, kFocal, kSize, kSize),
+          look_at({0.1, 0, 5}, {0, 0, 0}, {0, 1, 0}, kFocal, 61, 37),
+          look_at({0, 0, 2}, {0, 0, 0}, {0, 1, 0}, kFocal, 95, 33),
+          look_at({-1.2, 0.8, 4.0}, {0, 0, 0}, {0.1, 1, 0}, kFocal * 0.9, 67, 67),
+          look_at({4, -3, 1}, {0, 0, 0}, {0, 0, 1}, kFocal, kSize, kSize),
+          look_at({0.3, 0.2, 0.1}, {0, 0, -1}, {0, 1, 0}, kFocal, 45, 45)};
+}
+
+bool same_bits(double a, double b) {
+  return std::memcmp(&a, &b, sizeof(double)) == 0;
+}
+
+// checkasm style: every lane of every kernel against the plain set-up of its pixel, for chunks
+// of every length from 1 to kLaneChunk (the tails of 2- and 4-lane vectors) at varying offsets.
+TEST(SegmentLanes, EveryKernelEqualsThePlainSetUpLaneForLane) {
+  const Reference refs[] = {make_reference({0.4, -0.4, 0.0}, reference_camera()),
+                            random_reference(7)};
+  int walks = 0, states[3] = {};
+  for (const Reference& ref : refs)
+    for (const Camera& cam : kernel_cameras())
+      for (const SegmentKernel kernel : kernels())
+        for (int y = 0; y < cam.height; ++y) {
+          const int count = 1 + (y * 7) % std::min(kLaneChunk, cam.width);
+          const int x0 = (y * 13) % (cam.width - count + 1);
+          SegmentLanes got, want;
+          lane_segment_setup(kernel, ref, params(), cam, x0, y, count, &got);
+          for (int k = 0; k < count; ++k) {
+            const LaneState s = plain_segment_setup(ref, params(), cam, x0 + k, y, &want, k);
+            const std::string where = "kernel " + std::to_string(static_cast<int>(kernel)) +
+                                      " pixel (" + std::to_string(x0 + k) + ", " +
+                                      std::to_string(y) + ")";
+            ASSERT_EQ(got.state_of(k), s) << where;
+            ++states[static_cast<int>(s)];
+            if (s != LaneState::kWalk) continue;
+            ++walks;
+            for (const auto field :
+                 {&SegmentLanes::t1, &SegmentLanes::ta, &SegmentLanes::tb, &SegmentLanes::wa,
+                  &SegmentLanes::wb, &SegmentLanes::ra, &SegmentLanes::rb, &SegmentLanes::ua,
+                  &SegmentLanes::va, &SegmentLanes::ub, &SegmentLanes::vb, &SegmentLanes::du,
+                  &SegmentLanes::dv})
+              ASSERT_TRUE(same_bits((got.*field)[k], (want.*field)[k]))
+                  << where << ": " << (got.*field)[k] << " vs " << (want.*field)[k];
+          }
+        }
+  // Every outcome of 6.1-6.2 was compared, not only walks.
+  EXPECT_GT(states[0], 100);
+  EXPECT_GT(states[1], 100);
+  EXPECT_GT(walks, 1000);
+}
+
+// The whole fast path with each kernel against the plain walk of each pixel, on a random
+// reference and the step, with odd frame widths.
+TEST(SegmentLanes, FastExtractWithEveryKernelEqualsThePlainWalk) {
+  const Reference refs[] = {random_reference(11),
+                            make_reference({0.4, -0.4, 0.0}, reference_camera())};
+  int compared = 0, crossings = 0;
+  for (const Reference& ref : refs)
+    for (const Camera& cam : kernel_cameras())
+      for (const SegmentKernel kernel : kernels()) {
+        const ReferenceProjection proj(ref.camera);
+        Extraction ex;
+        extract_with_kernel(kernel, ref, params(), cam, 2, &ex);
+        for (int y = 0; y < cam.height; ++y)
+          for (int x = 0; x < cam.width; ++x) {
+            const size_t i = static_cast<size_t>(y) * cam.width + x;
+            const WalkResult a = walk_pixel(ref, proj, params(), cam, x, y, Traversal::kPlain);
+            ASSERT_EQ(a.cls, ex.cls[i]) << static_cast<int>(kernel) << " (" << x << "," << y << ")";
+            ASSERT_EQ(a.reason, ex.reason[i]);
+            ASSERT_EQ(a.has_estimate, ex.has_estimate[i] != 0);
+            ASSERT_EQ(a.color, ex.color[i]);
+            ASSERT_TRUE(same_bits(a.has_estimate ? a.depth : INFINITY, ex.depth[i]));
+            crossings += a.has_estimate;
+            ++compared;
+          }
+      }
+  EXPECT_GT(crossings, compared / 20);
 }
 
 TEST(SyntheticReference, AnInjectedRunnerGetsEveryBandOnceAndChangesNothing) {

@@ -246,25 +246,31 @@ TEST(Traversal, FastExtractEqualsThePlainWalkPixelForPixel) {
     int compared = 0, crossings = 0;
     for (double deg : {0.5, 2.0, 10.0, 30.0, -40.0, 180.0}) {
       for (double dist : {2.6, 1.2}) {
-        const Camera cam = orbit_camera(b.center(), dist * b.radius(), deg, 96, 80, 100);
-        Extraction ex;
-        extract(ref, params, cam, 2, &ex, Traversal::kHierarchical);
-        for (int y = 0; y < cam.height; ++y)
-          for (int x = 0; x < cam.width; ++x) {
-            const size_t i = static_cast<size_t>(y) * cam.width + x;
-            const WalkResult a = walk_pixel(ref, proj, params, cam, x, y, Traversal::kPlain);
-            ASSERT_EQ(a.cls, ex.cls[i]) << deg << " " << dist << " (" << x << "," << y << ")";
-            ASSERT_EQ(a.reason, ex.reason[i]);
-            ASSERT_EQ(a.has_estimate, ex.has_estimate[i] != 0);
-            ASSERT_EQ(a.color, ex.color[i]);
-            const double depth = a.has_estimate ? a.depth : INFINITY;
-            ASSERT_EQ(std::memcmp(&depth, &ex.depth[i], sizeof(double)), 0);
-            crossings += a.has_estimate;
-            ++compared;
-          }
+        // Frames of an even and an odd width (a chunk's end inside a vector).
+        const Camera cam =
+            orbit_camera(b.center(), dist * b.radius(), deg, dist > 2 ? 96 : 93, 80, 100);
+        // Every set-up kernel of segment_lanes.h that this machine has.
+        for (const SegmentKernel kernel : {SegmentKernel::kVec2, SegmentKernel::kVec4}) {
+          if (!segment_kernel_available(kernel)) continue;
+          Extraction ex;
+          extract_with_kernel(kernel, ref, params, cam, 2, &ex, Traversal::kHierarchical);
+          for (int y = 0; y < cam.height; ++y)
+            for (int x = 0; x < cam.width; ++x) {
+              const size_t i = static_cast<size_t>(y) * cam.width + x;
+              const WalkResult a = walk_pixel(ref, proj, params, cam, x, y, Traversal::kPlain);
+              ASSERT_EQ(a.cls, ex.cls[i]) << deg << " " << dist << " (" << x << "," << y << ")";
+              ASSERT_EQ(a.reason, ex.reason[i]);
+              ASSERT_EQ(a.has_estimate, ex.has_estimate[i] != 0);
+              ASSERT_EQ(a.color, ex.color[i]);
+              const double depth = a.has_estimate ? a.depth : INFINITY;
+              ASSERT_EQ(std::memcmp(&depth, &ex.depth[i], sizeof(double)), 0);
+              crossings += a.has_estimate;
+              ++compared;
+            }
+        }
       }
     }
-    EXPECT_EQ(compared, 12 * 96 * 80);
+    EXPECT_GE(compared, 6 * (96 + 93) * 80);
     EXPECT_GT(crossings, compared / 10);  // the crossings, not only misses, were compared
   }
 }
