@@ -200,14 +200,20 @@ bool opposite_sides(const Keyframe& a, const Keyframe& b) {
   return dot(u, v) < -1.0 + 1e-9;
 }
 
+// A key as JSON writes it, quotes and escapes included: a key may hold an escaped newline
+// (found by fuzz_keyframes), which printed as it is would split the one-line error.
+std::string quoted_key(const std::string& key) {
+  return nlohmann::json(key).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+}
+
 // The file's top level: only "fov" and "keyframes"; the field of view, default or given.
 StatusOr<double> keyframe_file_fov(const nlohmann::json& root, const std::string& file) {
   if (!root.is_object())
     return invalid_argument(file + ": expected a JSON object with \"keyframes\"");
   for (auto it = root.begin(); it != root.end(); ++it) {
     if (it.key() != "fov" && it.key() != "keyframes")
-      return invalid_argument(file + ": unknown key \"" + it.key() +
-                              "\" (expected \"fov\", \"keyframes\")");
+      return invalid_argument(file + ": unknown key " + quoted_key(it.key()) +
+                              " (expected \"fov\", \"keyframes\")");
   }
   double fov = kDefaultFovDegrees;
   if (root.contains("fov")) {
@@ -226,8 +232,8 @@ StatusOr<Keyframe> parse_keyframe(const nlohmann::json& j, const std::string& wh
   for (auto it = j.begin(); it != j.end(); ++it) {
     const std::string& key = it.key();
     if (key != "frame" && key != "eye" && key != "target" && key != "up")
-      return invalid_argument(where + ": unknown key \"" + key +
-                              "\" (expected \"frame\", \"eye\", \"target\", \"up\")");
+      return invalid_argument(where + ": unknown key " + quoted_key(key) +
+                              " (expected \"frame\", \"eye\", \"target\", \"up\")");
   }
   for (const char* required : {"frame", "eye", "target"}) {
     if (!j.contains(required)) return invalid_argument(where + ": missing \"" + required + "\"");

@@ -293,6 +293,8 @@ TEST(KeyframePath, BrokenFilesNameTheFileAndKeyFrame) {
       {"notobject", R"([1, 2])", "expected a JSON object"},
       {"empty", R"({"keyframes": []})", "\"keyframes\" must be a non-empty array"},
       {"unknown", R"({"fovv": 3, "keyframes": []})", "unknown key \"fovv\""},
+      // An escaped newline in a key stays escaped: the error is one line (fuzz_keyframes).
+      {"newline", R"({"fo\nv": 3, "keyframes": []})", "unknown key \"fo\\nv\""},
       {"fov", R"({"fov": 200, "keyframes": [{"frame": 0, "eye": [0, 0, 1], "target": [0, 0, 0]}]})",
        "\"fov\" must be in (1, 179)"},
       {"missing", R"({"keyframes": [{"frame": 0, "eye": [0, 0, 1], "target": [0, 0, 0]},
