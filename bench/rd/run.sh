@@ -17,14 +17,15 @@
 # Defaults: everything, 120 frames, 512x512, OUT=bench/results, FIGURES=docs/figures; the
 # transports default to av1,vp9,h264 when `ibrac encode --help` offers --transport, else none.
 # --curves runs only the named curves (e.g. "ibrac-av1 a6,svt-av1 full"); with --merge the rows
-# of the curves not run stay in the CSV (same scene, path, size and frames only).
+# of the curves not run stay in the CSV (same scene, path, size and frames only) and the run's
+# table is appended to OUT/rd_<scene>_<path>.txt.
 # A development run: bench/rd/run.sh --scenes brainsmall --paths orbit --frames 16 --size 256x256 --out /tmp/rd --figures /tmp/rd
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 build="$root/build" scenes="brainsmall,volume,mesh,bunny,dragon" paths="orbit,zoom"
 frames=120 size=512x512 out="$root/bench/results" figures="$root/docs/figures"
 cache="${XDG_CACHE_HOME:-$HOME/.cache}/ibrac/full-renders" report_only=0 ibrac="" failed=0
-bench_args=() transports="" transports_given=0
+bench_args=() transports="" transports_given=0 merge=0
 while [ $# -gt 0 ]; do
   case "$1" in
     --build) build="$2"; shift 2 ;;
@@ -39,7 +40,7 @@ while [ $# -gt 0 ]; do
     --transports) transports="$2"; transports_given=1; shift 2 ;;
     --curves) bench_args+=(--codecs "$2"); shift 2 ;;
     --crf63|--crf51|--qscale|--max-angles|--stream-angles|--tolerances) bench_args+=("$1" "$2"); shift 2 ;;
-    --merge) bench_args+=(--merge); shift ;;
+    --merge) bench_args+=(--merge); merge=1; shift ;;
     --report-only) report_only=1; shift ;;
     -h|--help) sed -n '2,/^set -euo/p' "$0" | sed '$d; s/^# \{0,1\}//'; exit 0 ;;
     *) echo "run.sh: unknown option $1 (--help lists them)" >&2; exit 2 ;;
@@ -77,12 +78,14 @@ if [ "$report_only" = 0 ]; then
     case "$spec" in builtin:*) ;; *) [ -s "$spec" ] || { echo "run.sh: $spec missing (make get-data)" >&2; exit 1; } ;; esac
     for path in "${path_list[@]}"; do
       echo "run.sh: $scene $path, $frames frames at $size ($(date -u +%H:%M) UTC)" >&2
-      start=$SECONDS
+      start=$SECONDS txt="$out/rd_${scene}_${path}.txt"
       "$bench" --set rd --scene "$spec" --label "$scene" --path "$path" --frames "$frames" \
         --width "$width" --height "$height" --threads 2 --ibrac "$ibrac" \
         --transports "$transports" "${bench_args[@]}" \
         --truth-dir "$cache/${scene}_${path}_${size}_${frames}" --work-dir "$work/${scene}_$path" \
-        --csv "$out/rd_${scene}_${path}.csv" > "$out/rd_${scene}_${path}.txt" || failed=1
+        --csv "$out/rd_${scene}_${path}.csv" > "$txt.new" || failed=1
+      # With --merge the text tables of the earlier runs stay, as their rows stay in the CSV.
+      if [ "$merge" = 1 ]; then cat "$txt.new" >> "$txt"; rm -f "$txt.new"; else mv "$txt.new" "$txt"; fi
       echo "run.sh: $scene $path done in $((SECONDS - start)) s" >&2
     done
   done
