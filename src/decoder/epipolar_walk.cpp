@@ -537,6 +537,14 @@ SegmentConstants segment_constants(const Reference& ref, const ReferenceProjecti
   return c;
 }
 
+// 6.4-6.6 on the fast path.
+void walk_segment(const Reference& ref, const WalkParams& p, const Segment& g, WalkResult* res) {
+  if (InteriorSamples::applies(g))
+    walk_samples_fast(ref, p, g, res);
+  else
+    walk_samples(ref, p, g, Traversal::kHierarchical, res);
+}
+
 // The walk of lane `k` after the lanes' set-up: the rest of 6.3 and 6.4-6.6 on the fast
 // path.
 WalkResult walk_lane(const Reference& ref, const WalkParams& p, const SegmentLanes& l, int k) {
@@ -565,10 +573,16 @@ WalkResult walk_lane(const Reference& ref, const WalkParams& p, const SegmentLan
   g.du = l.du[k];
   g.dv = l.dv[k];
   finish_segment<true>(&g);
-  if (InteriorSamples::applies(g))
-    walk_samples_fast(ref, p, g, &res);
-  else
-    walk_samples(ref, p, g, Traversal::kHierarchical, &res);
+  walk_segment(ref, p, g, &res);
+  return res;
+}
+
+// The fast path with the scalar set-up of each pixel (SegmentKernel::kScalar).
+WalkResult walk_scalar(const Reference& ref, const ReferenceProjection& proj, const WalkParams& p,
+                       const FrameConstants& fc, const Vec3& d) {
+  WalkResult res;
+  Segment g;
+  if (setup_segment<true>(ref, proj, p, fc, d, &g, &res)) walk_segment(ref, p, g, &res);
   return res;
 }
 
@@ -665,6 +679,14 @@ void extract_with_kernel(SegmentKernel kernel, const Reference& ref, const WalkP
       SegmentLanes lanes;
       for (int y = y0; y < y1; ++y) {
         const Vec3& row = rays.row[static_cast<size_t>(y)];
+        if (kernel == SegmentKernel::kScalar) {
+          for (int x = 0; x < w; ++x) {
+            const size_t c = static_cast<size_t>(x);
+            const Vec3 d = Vec3{rays.cx[c], rays.cy[c], rays.cz[c]} + row;
+            store(walk_scalar(ref, proj, params, fc, d), static_cast<size_t>(y) * w + x, out);
+          }
+          continue;
+        }
         for (int x0 = 0; x0 < w; x0 += kLaneChunk) {
           const int count = std::min(kLaneChunk, w - x0);
           set_up_segments(kernel, sc, rays.cx.data() + x0, rays.cy.data() + x0, rays.cz.data() + x0,

@@ -282,9 +282,11 @@ TEST(SyntheticReference, FastExtractEqualsThePlainWalkPixelForPixel) {
   EXPECT_EQ(compared, 10 * kSize * kSize);
 }
 
-// The kernels available here, the plain-compiled 2-lane one first.
-std::vector<SegmentKernel> kernels() {
+// The lane kernels available here, the plain-compiled 2-lane one first; kScalar (no lanes) too
+// where asked.
+std::vector<SegmentKernel> kernels(bool with_scalar = false) {
   std::vector<SegmentKernel> k;
+  if (with_scalar) k.push_back(SegmentKernel::kScalar);
   for (const SegmentKernel c : {SegmentKernel::kVec2, SegmentKernel::kVec4})
     if (segment_kernel_available(c)) k.push_back(c);
   return k;
@@ -372,7 +374,7 @@ TEST(SegmentLanes, FastExtractWithEveryKernelEqualsThePlainWalk) {
   int compared = 0, crossings = 0;
   for (const Reference& ref : refs)
     for (const Camera& cam : kernel_cameras())
-      for (const SegmentKernel kernel : kernels()) {
+      for (const SegmentKernel kernel : kernels(true)) {
         const ReferenceProjection proj(ref.camera);
         Extraction ex;
         extract_with_kernel(kernel, ref, params(), cam, 2, &ex);

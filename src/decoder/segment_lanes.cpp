@@ -176,6 +176,7 @@ void set_up_vec2(const SegmentConstants& c, const double* dx, const double* dy, 
 
 bool segment_kernel_available(SegmentKernel k) {
   switch (k) {
+    case SegmentKernel::kScalar:
     case SegmentKernel::kVec2:
       return true;
     case SegmentKernel::kVec4:
@@ -189,8 +190,14 @@ bool segment_kernel_available(SegmentKernel k) {
 }
 
 SegmentKernel best_segment_kernel() {
+  // Under WebAssembly the 2-lane kernel made a brainsmall P-frame slower in node (docs/results.md,
+  // "R_I fast path"), so it keeps the scalar set-up there.
+#if defined(__x86_64__)
   static const SegmentKernel best =
       segment_kernel_available(SegmentKernel::kVec4) ? SegmentKernel::kVec4 : SegmentKernel::kVec2;
+#else
+  static const SegmentKernel best = SegmentKernel::kScalar;
+#endif
   return best;
 }
 

@@ -29,8 +29,9 @@ namespace ibrac {
 inline constexpr int kLaneChunk = 64;
 
 enum class SegmentKernel : uint8_t {
-  kVec2,  // 2 lanes: SSE2, WebAssembly SIMD128 (or plain scalar code where neither exists)
-  kVec4,  // 4 lanes: AVX2 (x86-64 only, when the CPU has it)
+  kScalar,  // no lanes: the scalar set-up per pixel (WebAssembly, where 2 lanes measured slower)
+  kVec2,    // 2 lanes: SSE2, WebAssembly SIMD128 (or plain scalar code where neither exists)
+  kVec4,    // 4 lanes: AVX2 (x86-64 only, when the CPU has it)
 };
 
 // Is the kernel usable on this machine and build?
