@@ -325,7 +325,20 @@
   // ---- the transfer-function card (volume scenes) ----------------------------------------
 
   const tfEditor = new IbracTfEditor.Editor($('tf-canvas'), (message) => { st.tfPending = message; });
-  const fmtValue = (v) => v.toFixed(3);
+  // The window in the file's units (stream.volume.value_range: what normalized 0 and 1 stand
+  // for; older servers send none, and the window shows normalized values).
+  const fileValue = (u) => {
+    const r = st.stream && st.stream.volume && st.stream.volume.value_range;
+    return r ? r[0] + u * (r[1] - r[0]) : u;
+  };
+  const fmtValue = (u) => {
+    const r = st.stream && st.stream.volume && st.stream.volume.value_range;
+    if (!r) return u.toFixed(3);
+    const x = fileValue(u), span = Math.abs(r[1] - r[0]);
+    // As many decimals as a thousandth of the range needs.
+    const decimals = span > 0 ? Math.min(6, Math.max(0, Math.ceil(-Math.log10(span / 1000)))) : 0;
+    return x.toFixed(decimals);
+  };
 
   function showWindow() {
     const s = tfEditor.state;
@@ -361,6 +374,7 @@
         sel.appendChild(o);
       }
       tfEditor.show(msg.histogram || null, IbracTfEditor.stateOf(msg.transfer_function));
+      tfEditor.setAxis((u) => fmtValue(u));
       showWindow();
     }
     tfEditor.draw();

@@ -69,6 +69,7 @@
       this.canvas = canvas;
       this.onChange = onChange;
       this.histogram = null;
+      this.axisLabel = null;
       this.state = null;
       this.drag = -1;
       canvas.addEventListener('pointerdown', (e) => this._down(e));
@@ -77,6 +78,12 @@
       canvas.addEventListener('pointercancel', () => this._up());
       canvas.addEventListener('dblclick', (e) => this._remove(e));
       canvas.addEventListener('contextmenu', (e) => { e.preventDefault(); this._remove(e); });
+    }
+
+    // How a value on the axis is written (the page: in the file's units); null: not written.
+    setAxis(label) {
+      this.axisLabel = label;
+      this.draw();
     }
 
     // A new volume stream: its histogram and the editor state to show.
@@ -190,6 +197,16 @@
         const [r, gg, b] = lerpStops(points, clamp01((x + 0.5 - pad) / (w - 2 * pad)), [1, 2, 3]);
         g.fillStyle = 'rgb(' + Math.round(255 * r) + ',' + Math.round(255 * gg) + ',' + Math.round(255 * b) + ')';
         g.fillRect(x, plotH, 1, strip);
+      }
+      // The value axis: the data's lowest and highest value at the ends, the middle between.
+      if (this.axisLabel) {
+        g.fillStyle = 'rgba(223,230,238,0.75)';
+        g.font = Math.round(10 * dpr) + 'px ui-monospace, monospace';
+        g.textBaseline = 'top';
+        for (const [u, align] of [[0, 'left'], [0.5, 'center'], [1, 'right']]) {
+          g.textAlign = align;
+          g.fillText(this.axisLabel(u), u === 0 ? pad + 2 * dpr : u === 1 ? w - pad - 2 * dpr : X(u), 2 * dpr);
+        }
       }
       const geo = { w, h: plotH, pad };
       g.strokeStyle = '#dfe6ee';

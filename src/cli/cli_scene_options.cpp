@@ -422,8 +422,8 @@ StatusOr<Scene> load_scene_from_cli(const SceneCli& s) {
                                   (s.big_endian ? " --big-endian" : "") + ")");
 }
 
-StatusOr<std::vector<Camera>> cameras_from_cli(const PathCli& p, const Aabb& bounds, int width,
-                                               int height) {
+StatusOr<std::vector<Camera>> cameras_from_cli(const PathCli& p, const Aabb& bounds,
+                                               const Aabb& framing, int width, int height) {
   IBRAC_RETURN_IF_ERROR(check_path_combination(p));
   if (!p.camera.empty()) {
     StatusOr<Camera> c = parse_camera(p.camera, width, height);
@@ -436,7 +436,7 @@ StatusOr<std::vector<Camera>> cameras_from_cli(const PathCli& p, const Aabb& bou
     if (!cameras.ok()) return with_flag(cameras.status());
     return cameras;
   }
-  return std::vector<Camera>{default_camera(bounds, width, height)};
+  return std::vector<Camera>{default_camera(framing, width, height)};
 }
 
 Status check_path_cli(const PathCli& p, int width, int height) {
@@ -451,7 +451,7 @@ Status validate_path_cli(const PathCli& p, int width, int height) {
   Aabb unit;
   unit.extend(Vec3{-1, -1, -1});
   unit.extend(Vec3{1, 1, 1});
-  return cameras_from_cli(p, unit, width, height).status();
+  return cameras_from_cli(p, unit, unit, width, height).status();
 }
 
 }  // namespace ibrac::cli

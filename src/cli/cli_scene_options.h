@@ -88,8 +88,11 @@ Status check_path_cli(const PathCli& p, int width, int height);
 // cameras_from_cli() gives the same errors.
 Status validate_path_cli(const PathCli& p, int width, int height);
 
-// The cameras to render: --camera (one), --path (its frames), neither: default_camera.
-StatusOr<std::vector<Camera>> cameras_from_cli(const PathCli& p, const Aabb& bounds, int width,
-                                               int height);
+// The cameras to render: --camera (one), --path (its frames, around `bounds`), neither:
+// default_camera of `framing` (ModelRenderer::framing_bounds: a mesh file's part without its
+// floor). The built-in paths keep framing the whole bounds, so that the rate-distortion figures
+// of docs/results.md, taken on such paths, stay reproducible.
+StatusOr<std::vector<Camera>> cameras_from_cli(const PathCli& p, const Aabb& bounds,
+                                               const Aabb& framing, int width, int height);
 
 }  // namespace ibrac::cli

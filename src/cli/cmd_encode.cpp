@@ -77,7 +77,8 @@ Status run_encode(const EncodeCli& cli) {
   IBRAC_RETURN_IF_ERROR(validate_path_cli(path, width, height));
   IBRAC_ASSIGN_OR_RETURN(Scene scene, load_scene_from_cli(cli.scene));
   IBRAC_ASSIGN_OR_RETURN(std::vector<Camera> cameras,
-                         cameras_from_cli(path, scene.renderer->bounds(), width, height));
+                         cameras_from_cli(path, scene.renderer->bounds(),
+                                          scene.renderer->framing_bounds(), width, height));
   // R_I and R_M share one TBB arena of --threads threads (docs/architecture.md, "Threads").
   SharedArena arena(cli.codec.threads);
   EncoderConfig codec = cli.codec;

@@ -141,7 +141,8 @@ Status run_render(const RenderCli& cli) {
   if (is_path && !is_video_output(cli.output)) dir = cli.output.empty() ? "frames" : cli.output;
   IBRAC_ASSIGN_OR_RETURN(Scene scene, load_scene_from_cli(cli.scene));
   IBRAC_ASSIGN_OR_RETURN(std::vector<Camera> cameras,
-                         cameras_from_cli(cli.path, scene.renderer->bounds(), width, height));
+                         cameras_from_cli(cli.path, scene.renderer->bounds(),
+                                          scene.renderer->framing_bounds(), width, height));
 
   if (is_video_output(cli.output)) {
     std::vector<double> seconds;

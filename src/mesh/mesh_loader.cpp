@@ -461,6 +461,7 @@ StatusOr<MeshScene> load_mesh_file_scene(const std::string& path, const MeshSett
     scene.ground_end = static_cast<uint32_t>(scene.mesh.triangles.size());
   }
   scene.ambient = Vec3(0.20, 0.21, 0.24);
+  scene.frame_model = true;
   return scene;
 }
 

@@ -209,6 +209,37 @@ TEST_F(MeshLoaderTest, LoadMeshSceneBuildsARenderer) {
   EXPECT_LT(r.value()->render_pixel(cam, 16, 16).depth, 10.0f);
 }
 
+// The default camera frames a file's part, not its floor (2.2 times the part's footprint,
+// which framed whole left a tall part small); the built-in scene is framed with its floor.
+TEST_F(MeshLoaderTest, FramingBoundsAreThePartWithoutItsFloor) {
+  auto r = load_mesh_scene(write("frame.obj", tetra_obj()), MeshSettings{});
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  const Aabb all = r.value()->bounds(), part = r.value()->framing_bounds();
+  EXPECT_GT(all.radius(), 1.5 * part.radius());   // the floor reaches far beyond the part
+  EXPECT_NEAR(part.lo.y, 0.0, 1e-9);              // the part rests on y = 0
+  EXPECT_NEAR(part.hi.y - part.lo.y, 2.0, 1e-6);  // and its largest side is 2
+  for (int a = 0; a < 3; ++a) {
+    EXPECT_GE(part.lo[a], all.lo[a]);
+    EXPECT_LE(part.hi[a], all.hi[a]);
+  }
+  // A clipped part is framed as the whole part (the clip may change; the view should not).
+  ClipSettings clip;
+  clip.box = true;
+  clip.box_hi = Vec3(1, 0.5, 1);
+  auto clipped = r.value()->with_clip(clip);
+  ASSERT_TRUE(clipped.ok()) << clipped.status().message();
+  EXPECT_EQ(clipped.value()->framing_bounds().lo, part.lo);
+  EXPECT_EQ(clipped.value()->framing_bounds().hi, part.hi);
+  MeshSettings no_floor;
+  no_floor.floor = false;
+  auto bare = load_mesh_scene(write("bare.obj", tetra_obj()), no_floor);
+  ASSERT_TRUE(bare.ok());
+  EXPECT_EQ(bare.value()->framing_bounds().hi, bare.value()->bounds().hi);
+  const auto builtin = make_builtin_mesh(MeshSettings{});
+  EXPECT_EQ(builtin->framing_bounds().lo, builtin->bounds().lo);
+  EXPECT_EQ(builtin->framing_bounds().hi, builtin->bounds().hi);
+}
+
 TEST_F(MeshLoaderTest, BrokenFilesFailNamingTheFile) {
   const std::string missing = (dir_ / "missing.obj").string();
   expect_error_naming(read_mesh_file(missing).status(), missing);

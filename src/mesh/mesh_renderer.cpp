@@ -132,6 +132,7 @@ class EmbreeMeshRenderer final : public ModelRenderer,
   Status init(MeshScene scene, const MeshSettings& settings);
 
   Aabb bounds() const override { return bounds_; }
+  Aabb framing_bounds() const override { return frame_model_ ? model_bounds_ : bounds_; }
   Rgb8 background() const override { return background_; }
   RenderSample render_pixel(const Camera& camera, int x, int y) const override {
     return render_clipped(camera, x, y, ClipRegion());
@@ -206,6 +207,7 @@ class EmbreeMeshRenderer final : public ModelRenderer,
   Aabb bounds_;
   Aabb model_bounds_;
   uint32_t ground_begin_ = 0, ground_end_ = 0;
+  bool frame_model_ = false;
   double offset_ = 0;     // secondary rays start this far off the surface
   double ao_length_ = 0;  // world length of ambient-occlusion rays
 };
@@ -218,6 +220,7 @@ Status EmbreeMeshRenderer::init(MeshScene scene, const MeshSettings& settings) {
   IBRAC_RETURN_IF_ERROR(build_arrays(scene));
   ground_begin_ = std::min(scene.ground_begin, scene.ground_end);
   ground_end_ = scene.ground_end;
+  frame_model_ = scene.frame_model;
   for (size_t t = 0; t < indices_.size() / 3; ++t) {
     if (t >= ground_begin_ && t < ground_end_) continue;
     for (int k = 0; k < 3; ++k) model_bounds_.extend(vertex(indices_[3 * t + k]));
@@ -398,6 +401,7 @@ class ClippedMeshRenderer final : public ModelRenderer {
   ClippedMeshRenderer(std::shared_ptr<const EmbreeMeshRenderer> base, const ClipSettings& clip)
       : base_(std::move(base)), clip_(clip), region_(clip, base_->model_bounds()) {}
   Aabb bounds() const override { return base_->bounds(); }
+  Aabb framing_bounds() const override { return base_->framing_bounds(); }
   Rgb8 background() const override { return base_->background(); }
   RenderSample render_pixel(const Camera& camera, int x, int y) const override {
     return base_->render_clipped(camera, x, y, region_);

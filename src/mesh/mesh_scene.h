@@ -59,6 +59,10 @@ struct MeshScene {
   // Triangles [ground_begin, ground_end) are the ground plane: clipping leaves them, and the
   // clip's fractions refer to the bounds of the other triangles (the model itself).
   uint32_t ground_begin = 0, ground_end = 0;
+  // The default camera frames the model alone, not its ground (mesh files: their floor is
+  // 2.2 times the part's footprint, and framed whole it left a tall part a third of the view).
+  // The built-in scene is composed with its floor in view.
+  bool frame_model = false;
 };
 
 // True for .obj .ply .stl .gltf .glb .off and every other extension assimp reads (and these

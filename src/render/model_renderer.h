@@ -30,6 +30,9 @@ class ModelRenderer {
   virtual ~ModelRenderer() = default;
   // Everything the renderer can show lies inside this box (it travels in the stream header).
   virtual Aabb bounds() const = 0;
+  // What the default camera frames: the bounds, unless part of them is only a stage for the
+  // model (a mesh file's floor, which would make the part look small).
+  virtual Aabb framing_bounds() const { return bounds(); }
   virtual Rgb8 background() const = 0;
   // Renders pixel (x, y) of `camera`'s image. Thread-safe and deterministic.
   virtual RenderSample render_pixel(const Camera& camera, int x, int y) const = 0;

@@ -932,7 +932,8 @@ Status serve(const ServeOptions& options) {
                                              options.max_session_memory_mib));
   for (const ServedScene& sc : options.scenes) {
     s.scene_infos.push_back({sc.name, sc.renderer->describe()});
-    s.default_views.push_back(default_view(sc.renderer->bounds(), options.width, options.height));
+    s.default_views.push_back(
+        default_view(sc.renderer->framing_bounds(), options.width, options.height));
     const auto* volume = dynamic_cast<const VolumeRenderer*>(sc.renderer.get());
     s.volumes.push_back(volume);
     s.histograms.push_back(volume ? volume->histogram() : std::vector<double>{});
