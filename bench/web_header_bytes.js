@@ -18,22 +18,26 @@ const WebSocket = h.webRequire(path.join(__dirname, '..', 'web'), 'ws');
 async function measure(server, query) {
   const ws = new WebSocket(server.wsUrl + query);
   const headers = [], records = [];
-  let stream = null, pendingFrame = null;
+  // What the next binary message is: 'header' after a `stream` (its sequence header), the
+  // size of the `frame` text message before it, or null: a frame with its binary header.
+  let stream = null, due = null;
   ws.on('message', (d, isBinary) => {
     if (!isBinary) {
       const m = JSON.parse(String(d));
-      if (m.type === 'stream') stream = m;
-      if (m.type === 'frame') pendingFrame = d.length;
+      if (m.type === 'stream') { stream = m; due = 'header'; }
+      if (m.type === 'frame') due = d.length;
       return;
     }
-    if (pendingFrame !== null) {
-      headers.push(pendingFrame);
+    if (due === 'header') {
+      // the sequence header: not a frame
+    } else if (due !== null) {
+      headers.push(due);
       records.push(d.length);
-      pendingFrame = null;
-    } else if (query.includes('frame_header=binary') && d.length > 0 && stream && d.length !== 80) {
+    } else {
       headers.push(d[0]);
       records.push(d.length - d[0]);
     }
+    due = null;
   });
   await new Promise((resolve, reject) => { ws.on('open', resolve); ws.on('error', reject); });
   await h.waitFor(() => (records.length ? true : undefined), 'first frame', 60000);

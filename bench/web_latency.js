@@ -53,11 +53,8 @@ h.run('web_latency', 30 * 60 * 1000, async () => {
                                                   '--rest-ms', opts['rest-ms'],
                                                   ...extra]);
   const profile = fs.mkdtempSync(path.join(os.tmpdir(), 'ibrac-bench-'));
-  const context = await chromium.launchPersistentContext(profile, {
-    executablePath: '/usr/bin/chromium', headless: true, viewport: { width: 1280, height: 900 },
-    args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
-           '--disable-background-networking', '--disable-component-update', '--disable-sync'],
-  });
+  const context = await chromium.launchPersistentContext(profile,
+    h.chromiumOptions({ viewport: { width: 1280, height: 900 } }));
   const rows = [];
   let extraFigures = null;
   try {
@@ -77,10 +74,11 @@ h.run('web_latency', 30 * 60 * 1000, async () => {
       const sizes = await page.evaluate(() => window.ibrac.imageSizes());
       rows.push({ ...r, ...sizes });
     }
-    page.longTasks = await page.evaluate(() => window.benchLongTasks);
-    page.previewMs = await page.evaluate(() => window.ibrac.previewMs());
-    page.thread = (await page.evaluate(() => window.ibrac.state())).decoderThread;
-    extraFigures = { longTasks: page.longTasks, previewMs: page.previewMs, thread: page.thread };
+    extraFigures = {
+      longTasks: await page.evaluate(() => window.benchLongTasks),
+      previewMs: await page.evaluate(() => window.ibrac.previewMs()),
+      thread: (await page.evaluate(() => window.ibrac.state())).decoderThread,
+    };
     const log = await page.evaluate(() => window.ibrac.log);
     const bad = log.filter((f) => f.hash !== f.serverHash).length;
     if (bad) throw new Error(bad + ' frames differ from the server');

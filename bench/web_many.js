@@ -45,12 +45,10 @@ h.run('web_many', 30 * 60 * 1000, async () => {
   const n = +opts.clients, seconds = +opts.seconds;
   const server = await h.startServer(opts.ibrac, ['--scene', opts.scene, '--size', opts.size, '--quality', opts.quality,
     '--transport', opts.transport, '--rest-ms', '0', '--max-sessions', String(n + 2)]);
-  const browser = await chromium.launch({
-    executablePath: '/usr/bin/chromium', headless: true,
-    args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
-           '--disable-background-networking', '--disable-component-update', '--disable-sync',
-           '--disable-renderer-backgrounding', '--disable-background-timer-throttling'],
-  });
+  // Pages in background tabs must not be throttled: all of them drag at once.
+  const browser = await chromium.launch(h.chromiumOptions({
+    args: [...h.CHROMIUM_FLAGS, '--disable-renderer-backgrounding', '--disable-background-timer-throttling'],
+  }));
   try {
     const query = opts.transport === 'ibrac' ? '?transport=ibrac' : '?transport=' + opts.transport;
     const pages = [];

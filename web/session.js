@@ -197,6 +197,7 @@
     if (kind >= KINDS.length) return { error: 'frame header kind ' + kind + ' is unknown' };
     const hex = (v) => v.toString(16).padStart(8, '0');
     const pixels = size.width * size.height;
+    const residualPixels = d.getUint32(24, true);
     const records = bytes.subarray(headerBytes);
     const msg = {
       type: 'frame',
@@ -206,8 +207,8 @@
       kind: KINDS[kind],
       bytes: records.length,
       bpp: fraction(8 * records.length / pixels),
-      residual_fraction: fraction(d.getUint32(24, true) / pixels),
-      residual_pixels: d.getUint32(24, true),
+      residual_fraction: fraction(residualPixels / pixels),
+      residual_pixels: residualPixels,
       rendered_fraction: fraction(d.getFloat32(32, true)),
       encode_ms: ms(d.getFloat32(36, true)),
       ri_ms: ms(d.getFloat32(40, true)),

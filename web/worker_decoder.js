@@ -19,8 +19,8 @@
       this.height = 0;
       this.waiting = new Map();  // token -> {resolve, reject}
       this.nextToken = 1;
-      this.shown = null;         // the RGBA that draw() draws (Uint8ClampedArray)
-      this.previewRgba = null;   // the newest preview, until showPreview()
+      this.shown = null;         // the ImageData that draw() draws
+      this.previewImage = null;  // the newest preview, until showPreview()
       worker.onmessage = (ev) => this._onWorker(ev.data);
     }
 
@@ -30,7 +30,7 @@
       this.width = msg.width;
       this.height = msg.height;
       this.shown = null;
-      this.previewRgba = null;
+      this.previewImage = null;
       const copy = bytes.slice();
       this.worker.postMessage({ type: 'header', bytes: copy.buffer }, [copy.buffer]);
       return { width: this.width, height: this.height };
@@ -39,7 +39,7 @@
     decode(bytes) {
       const copy = bytes.slice();
       return this._ask({ type: 'decode', bytes: copy.buffer }, [copy.buffer]).then((m) => {
-        this.shown = new Uint8ClampedArray(m.rgba);
+        this.shown = this._image(m.rgba);
         return m.info;
       });
     }
@@ -48,18 +48,22 @@
     // once it is ready for showPreview(). Rejects when there is no reference yet.
     preview(camera) {
       return this._ask({ type: 'preview', camera }).then((m) => {
-        this.previewRgba = new Uint8ClampedArray(m.rgba);
+        this.previewImage = this._image(m.rgba);
       });
     }
 
     showPreview() {
-      if (this.previewRgba) this.shown = this.previewRgba;
+      if (this.previewImage) this.shown = this.previewImage;
     }
 
-    draw(ctx, imageData) {
-      if (!this.shown || this.shown.length !== imageData.data.length) return;
-      imageData.data.set(this.shown);
-      ctx.putImageData(imageData, 0, 0);
+    // The worker's pixels are put on the canvas as they came (an ImageData over the transferred
+    // buffer), not copied into the page's ImageData first: a megabyte a frame at 512x512.
+    draw(ctx) {
+      if (this.shown) ctx.putImageData(this.shown, 0, 0);
+    }
+
+    _image(buffer) {
+      return new ImageData(new Uint8ClampedArray(buffer), this.width, this.height);
     }
 
     _ask(message, transfer) {

@@ -14,8 +14,6 @@ const h = require('./harness');
 
 const a = h.args();
 const { chromium } = h.webRequire(a.web, 'playwright-core');
-const CHROMIUM_FLAGS = ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
-  '--disable-background-networking', '--disable-component-update', '--disable-sync'];
 const SCENE = ['--scene', 'builtin:volume', '--size', '160x120', '--quality', 'fast'];
 
 // The --camera value inside `--camera "..."`.
@@ -43,10 +41,8 @@ h.run('web_browser_camera', 100000, async () => {
   fs.writeFileSync(mesh, 'v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n');
   const server = await h.startServer(a.ibrac, [...SCENE, '--scene', mesh, '--transport', 'ibrac', '--rest-ms', '100']);
   const profile = fs.mkdtempSync(path.join(os.tmpdir(), 'ibrac-chromium-'));
-  const context = await chromium.launchPersistentContext(profile, {
-    executablePath: '/usr/bin/chromium', headless: true, args: CHROMIUM_FLAGS,
-    viewport: { width: 1200, height: 900 }, deviceScaleFactor: 1,
-  });
+  const context = await chromium.launchPersistentContext(profile,
+    h.chromiumOptions({ viewport: { width: 1200, height: 900 }, deviceScaleFactor: 1 }));
   try {
     await context.grantPermissions(['clipboard-read', 'clipboard-write'], { origin: server.url });
     const page = context.pages()[0] || (await context.newPage());

@@ -14,9 +14,6 @@ const h = require('./harness');
 
 const a = h.args();
 const { chromium } = h.webRequire(a.web, 'playwright-core');
-const CHROMIUM_FLAGS = ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
-  '--disable-background-networking', '--disable-component-update', '--disable-sync'];
-
 // FNV-1a 64 over the canvas's RGB bytes, in the page (base/hash.h), and the server's hash of
 // the newest frame at the same moment (a rest frame may arrive at any time).
 function canvasHashInPage() {
@@ -45,10 +42,8 @@ h.run('web_browser_e2e', 140000, async () => {
   const server = await h.startServer(a.ibrac, ['--size', '256x256', '--quality', 'fast', '--transport', 'ibrac',
                                               '--token', 'browser-test-token-0123']);
   const profile = fs.mkdtempSync(path.join(os.tmpdir(), 'ibrac-chromium-'));
-  const context = await chromium.launchPersistentContext(profile, {
-    executablePath: '/usr/bin/chromium', headless: true, args: CHROMIUM_FLAGS,
-    viewport: { width: 1200, height: 760 }, deviceScaleFactor: 1,
-  });
+  const context = await chromium.launchPersistentContext(profile,
+    h.chromiumOptions({ viewport: { width: 1200, height: 760 }, deviceScaleFactor: 1 }));
   try {
     const page = context.pages()[0] || (await context.newPage());
     const problems = [];

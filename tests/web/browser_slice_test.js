@@ -15,9 +15,6 @@ const h = require('./harness');
 
 const a = h.args();
 const { chromium } = h.webRequire(a.web, 'playwright-core');
-const CHROMIUM_FLAGS = ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
-  '--disable-background-networking', '--disable-component-update', '--disable-sync'];
-
 const NX = 20, NY = 16, NZ = 12;
 const stored = (i, j, k) => 3 * i - 5 * j + 7 * k + 11 * ((i * j) % 5) - 40;
 const SLOPE = 0.5, INTER = -8;
@@ -96,10 +93,8 @@ h.run('web_browser_slice', 120000, async () => {
   const server = await h.startServer(a.ibrac, ['--size', '96x96', '--quality', 'fast', '--transport', 'ibrac',
     '--scene', file, '--scene', 'builtin:mesh']);
   const profile = fs.mkdtempSync(path.join(os.tmpdir(), 'ibrac-chromium-'));
-  const context = await chromium.launchPersistentContext(profile, {
-    executablePath: '/usr/bin/chromium', headless: true, args: CHROMIUM_FLAGS,
-    viewport: { width: 1200, height: 900 }, deviceScaleFactor: 1,
-  });
+  const context = await chromium.launchPersistentContext(profile,
+    h.chromiumOptions({ viewport: { width: 1200, height: 900 }, deviceScaleFactor: 1 }));
   try {
     const page = context.pages()[0] || (await context.newPage());
     const problems = [];

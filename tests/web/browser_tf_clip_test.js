@@ -16,8 +16,6 @@ const h = require('./harness');
 const a = h.args();
 const { chromium } = h.webRequire(a.web, 'playwright-core');
 const TfEditor = require(path.join(a.web, 'tf_editor.js'));
-const CHROMIUM_FLAGS = ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
-  '--disable-background-networking', '--disable-component-update', '--disable-sync'];
 const SCENE = ['--size', '160x120', '--quality', 'fast'];
 const BACKGROUND = [14, 16, 22];  // kVolumeBackground
 
@@ -75,10 +73,8 @@ h.run('web_browser_tf_clip', 120000, async () => {
   const server = await h.startServer(a.ibrac, [...SCENE, '--scene', 'builtin:volume', '--scene', 'builtin:mesh',
     '--transport', 'ibrac', '--rest-ms', '100']);
   const profile = fs.mkdtempSync(path.join(os.tmpdir(), 'ibrac-chromium-'));
-  const context = await chromium.launchPersistentContext(profile, {
-    executablePath: '/usr/bin/chromium', headless: true, args: CHROMIUM_FLAGS,
-    viewport: { width: 1200, height: 900 }, deviceScaleFactor: 1,
-  });
+  const context = await chromium.launchPersistentContext(profile,
+    h.chromiumOptions({ viewport: { width: 1200, height: 900 }, deviceScaleFactor: 1 }));
   try {
     const page = context.pages()[0] || (await context.newPage());
     const problems = [];

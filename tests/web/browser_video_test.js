@@ -14,9 +14,6 @@ const h = require('./harness');
 const a = h.args();
 const codec = a.codec || 'av1';
 const { chromium } = h.webRequire(a.web, 'playwright-core');
-const CHROMIUM_FLAGS = ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
-  '--disable-background-networking', '--disable-component-update', '--disable-sync'];
-
 // FNV-1a 64 of the canvas's RGB bytes and the newest frame's server hash, at the same moment.
 function canvasInPage() {
   const c = document.getElementById('view');
@@ -42,10 +39,8 @@ h.run('web_browser_video_' + codec, 140000, async () => {
   const server = await h.startServer(a.ibrac, ['--size', '192x192', '--quality', 'fast', '--transport', codec,
                                               '--rest-ms', '300']);
   const profile = fs.mkdtempSync(path.join(os.tmpdir(), 'ibrac-chromium-'));
-  const context = await chromium.launchPersistentContext(profile, {
-    executablePath: '/usr/bin/chromium', headless: true, args: CHROMIUM_FLAGS,
-    viewport: { width: 1200, height: 760 }, deviceScaleFactor: 1,
-  });
+  const context = await chromium.launchPersistentContext(profile,
+    h.chromiumOptions({ viewport: { width: 1200, height: 760 }, deviceScaleFactor: 1 }));
   try {
     const page = context.pages()[0] || (await context.newPage());
     const problems = [];

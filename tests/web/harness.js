@@ -161,4 +161,14 @@ function fnv1a64(bytes) {
 
 function sleep(ms) { return new Promise((r) => setTimeout(r, ms)); }
 
-module.exports = { args, run, startServer, webRequire, loadDecoder, waitFor, sleep, readPng, fnv1a64 };
+// How every browser test and benchmark starts Debian's Chromium: headless, no GPU, nothing
+// fetched from the network behind the test's back. `more` adds to or overrides the options
+// (viewport, deviceScaleFactor, args).
+const CHROMIUM_FLAGS = ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
+  '--disable-background-networking', '--disable-component-update', '--disable-sync'];
+function chromiumOptions(more = {}) {
+  return Object.assign({ executablePath: '/usr/bin/chromium', headless: true, args: CHROMIUM_FLAGS }, more);
+}
+
+module.exports = { args, run, startServer, webRequire, loadDecoder, waitFor, sleep, readPng, fnv1a64,
+                   CHROMIUM_FLAGS, chromiumOptions };
