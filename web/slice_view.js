@@ -4,7 +4,9 @@
 // and its physical coordinate. The server sends each slice's raw values (float32, the file's
 // units) with where every pixel's voxel lies, so the readout needs no request of its own and
 // the page greys the slice by the window it shows: the data's full value range.
-// The pure functions (voxelAt, physicalAt, formatValue, greys) have no DOM, for node tests.
+// Each slice's edges carry orientation letters (R/L, A/P, S/I) when the file names an
+// anatomical space. The pure functions (voxelAt, physicalAt, edgeLetters, formatValue, greys)
+// have no DOM, for node tests.
 (function (root, factory) {
   if (typeof module === 'object' && module.exports) module.exports = factory();
   else root.IbracSliceView = factory();
@@ -22,6 +24,28 @@
   // The physical coordinate of file index ijk: the rows of index_to_physical times (i, j, k, 1).
   function physicalAt(msg, ijk) {
     return msg.index_to_physical.map((r) => r[0] * ijk[0] + r[1] * ijk[1] + r[2] * ijk[2] + r[3]);
+  }
+
+  // The letters at a slice's four edges, {left, right, top, bottom}, or null when the file's
+  // space is not anatomical (.den, raw, NRRD's scanner-xyz). They come from the file's own
+  // index-to-physical matrix, not from the layout's table (docs/slices.md), so they stay right
+  // whatever the file's orientation or --up: a pixel step to the right is the index step
+  // msg.right, which the matrix turns into a physical direction; its largest component names
+  // the letter (RAS: +x is R; LPS: +x is L, +y is P; the space's name spells its + ends).
+  const OPPOSITE = { R: 'L', L: 'R', A: 'P', P: 'A', S: 'I', I: 'S' };
+  function edgeLetters(msg) {
+    const space = msg.space || '';
+    if (!/^[RL][AP][SI]$/.test(space)) return null;
+    const toward = (step) => {
+      const d = msg.index_to_physical.map((r) => r[0] * step[0] + r[1] * step[1] + r[2] * step[2]);
+      let a = 0;
+      for (let n = 1; n < 3; ++n) if (Math.abs(d[n]) > Math.abs(d[a])) a = n;
+      if (d[a] === 0) return '';
+      return d[a] > 0 ? space[a] : OPPOSITE[space[a]];
+    };
+    const right = toward(msg.right), down = toward(msg.down);
+    if (!right || !down) return null;
+    return { left: OPPOSITE[right], right, top: OPPOSITE[down], bottom: down };
   }
 
   // A value as the readout shows it: integers whole, others to 6 significant digits.
@@ -63,6 +87,7 @@
       this.hover = null;    // {orientation, u, v} under the cursor
       for (const o of ORIENTATIONS) {
         const p = panes[o];
+        p.edges = this._frame(p.canvas);
         p.slider.addEventListener('input', () => this._ask(o, +p.slider.value));
         p.canvas.addEventListener('pointermove', (e) => this._move(o, e));
         p.canvas.addEventListener('pointerleave', () => { this.hover = null; this._showReadout(); });
@@ -89,6 +114,32 @@
       return true;
     }
 
+    // Wraps the canvas in a box that also holds its four edge letters; returns the letters'
+    // elements (none without a DOM).
+    _frame(canvas) {
+      if (typeof document === 'undefined' || !canvas.parentElement) return null;
+      const box = document.createElement('div');
+      box.className = 'slice-frame';
+      canvas.parentElement.insertBefore(box, canvas);
+      box.appendChild(canvas);
+      const edges = {};
+      for (const side of ['left', 'right', 'top', 'bottom']) {
+        const e = document.createElement('span');
+        e.className = 'slice-edge slice-edge-' + side;
+        e.setAttribute('aria-hidden', 'true');
+        box.appendChild(e);
+        edges[side] = e;
+      }
+      return edges;
+    }
+
+    _showEdges(o, msg) {
+      const edges = this.panes[o].edges;
+      if (!edges) return;
+      const letters = edgeLetters(msg);
+      for (const side of Object.keys(edges)) edges[side].textContent = letters ? letters[side] : '';
+    }
+
     _ask(o, position) {
       this.panes[o].label.textContent = (position + 1) + ' / ' + this.volume.slices[o];
       this.request(o, position);
@@ -103,6 +154,7 @@
       const c = this.panes[msg.orientation].canvas;
       if (c.width !== msg.width || c.height !== msg.height) { c.width = msg.width; c.height = msg.height; }
       this._layout(msg.orientation);
+      this._showEdges(msg.orientation, msg);
       const [lo, hi] = msg.value_range[0] <= msg.value_range[1] ? msg.value_range : [msg.value_range[1], msg.value_range[0]];
       c.getContext('2d').putImageData(new ImageData(greys(values, lo, hi), msg.width, msg.height), 0, 0);
       this._showReadout();
@@ -115,7 +167,8 @@
       if (!s) return;
       const c = this.panes[o].canvas, m = s.msg;
       const aspect = (m.width * m.pixel_spacing[0]) / (m.height * m.pixel_spacing[1]);
-      const room = c.parentElement ? c.parentElement.clientWidth : 0;
+      const pane = c.closest ? c.closest('.slice-pane') : c.parentElement;
+      const room = pane ? pane.clientWidth : 0;
       const h = Math.max(1, Math.min(MAX_HEIGHT_PX, room > 0 ? room / aspect : MAX_HEIGHT_PX));
       c.style.width = (h * aspect).toFixed(1) + 'px';
       c.style.height = h.toFixed(1) + 'px';
@@ -171,5 +224,5 @@
     }
   }
 
-  return { View, ORIENTATIONS, voxelAt, physicalAt, formatValue, greys, decodeValues };
+  return { View, ORIENTATIONS, voxelAt, physicalAt, edgeLetters, formatValue, greys, decodeValues };
 });

@@ -5,7 +5,7 @@
 // readout must name the voxel that pixel shows in the radiological layout (docs/slices.md),
 // the value this test computes for that voxel from its own numbers, and the physical
 // coordinate its sform gives; a slider moves a slice, a click moves the other two through the
-// clicked voxel, and a mesh scene hides the view.
+// clicked voxel, the edge letters name the patient's directions, and a mesh scene hides the view.
 'use strict';
 const assert = require('assert');
 const fs = require('fs');
@@ -117,6 +117,14 @@ h.run('web_browser_slice', 120000, async () => {
       }
     }
     assert.strictEqual(await page.evaluate(() => window.ibrac.state().slicesHidden), false);
+
+    // The edge letters name the patient's directions as this sform has them (docs/slices.md's
+    // table: the right on the image's left in the axial and coronal slices).
+    const letters = await page.evaluate(() => Object.fromEntries(['axial', 'coronal', 'sagittal'].map((o) => {
+      const frame = document.getElementById('slice-' + o).parentElement;
+      return [o, ['left', 'right', 'top', 'bottom'].map((s) => frame.querySelector('.slice-edge-' + s).textContent).join('')];
+    })));
+    assert.deepStrictEqual(letters, { axial: 'RLAP', coronal: 'RLSI', sagittal: 'APSI' }, 'the edge letters');
 
     // The axial slider: another plane, and the readout follows it.
     await page.locator('#slice-axial-pos').fill('2');

@@ -14,6 +14,7 @@ const IbracTransport = require(path.join(web, 'transport.js'));
 const VideoWorker = require(path.join(web, 'video_worker.js'));
 const TfEditor = require(path.join(web, 'tf_editor.js'));
 const IbracClip = require(path.join(web, 'clip_controls.js'));
+const IbracSliceView = require(path.join(web, 'slice_view.js'));
 
 const near = (a, b, eps, what) => assert.ok(Math.abs(a - b) <= eps, what + ': ' + a + ' vs ' + b);
 
@@ -230,6 +231,23 @@ function testTfCompose() {
 }
 
 // The clipping card's message: a box whose ends never cross, a plane from an axis or the view.
+function testEdgeLetters() {
+  const letters = (space, m, right, down) =>
+    IbracSliceView.edgeLetters({ space, index_to_physical: m, right, down });
+  const eye = [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0]];
+  // RAS, index axes on x, y, z: a step along +i is to the right (R), along -k is inferior.
+  assert.deepStrictEqual(letters('RAS', eye, [1, 0, 0], [0, 0, -1]), { left: 'L', right: 'R', top: 'S', bottom: 'I' });
+  // LPS spells its + ends: +x is the patient's left, +y posterior.
+  assert.deepStrictEqual(letters('LPS', eye, [1, 0, 0], [0, 1, 0]), { left: 'R', right: 'L', top: 'A', bottom: 'P' });
+  // The matrix decides, not the index axis: j mostly along -x, i along +y with a tilt.
+  const m = [[0, -2, 0.5, 10], [1.5, 0, 0, -20], [0.25, 0, 3, 5]];
+  assert.deepStrictEqual(letters('RAS', m, [0, 1, 0], [-1, 0, 0]), { left: 'R', right: 'L', top: 'A', bottom: 'P' });
+  // No anatomical space, no letters.
+  assert.strictEqual(letters('', eye, [1, 0, 0], [0, 1, 0]), null);
+  assert.strictEqual(letters('scanner-xyz', eye, [1, 0, 0], [0, 1, 0]), null);
+  assert.strictEqual(letters('unnamed', eye, [1, 0, 0], [0, 1, 0]), null);
+}
+
 function testClipCompose() {
   const none = IbracClip.compose({ box: false, lo: [0, 0, 0], hi: [1, 1, 1], plane: '', offset: 0 });
   assert.deepStrictEqual(none, { box: null, plane: null });
@@ -247,6 +265,7 @@ function testClipCompose() {
 h.run('web_client_unit', 20000, async () => {
   testTfCompose();
   testClipCompose();
+  testEdgeLetters();
   testOrbit();
   testStats();
   testSession();
