@@ -37,3 +37,8 @@ target_link_libraries(ibrac_preview_bench PRIVATE ibrac_scene ibrac_encoder ibra
   CLI11::CLI11)
 set_target_properties(ibrac_preview_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 target_include_directories(ibrac_preview_bench PRIVATE ${PROJECT_SOURCE_DIR})
+
+# What a transfer-function change costs the volume renderer, and its first frame after it.
+add_executable(ibrac_volume_tf_bench volume_tf_bench.cpp)
+target_link_libraries(ibrac_volume_tf_bench PRIVATE ibrac_scene benchmark::benchmark TBB::tbb)
+target_compile_definitions(ibrac_volume_tf_bench PRIVATE IBRAC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -15,6 +15,7 @@ add_library(ibrac_volume STATIC
   volume_io.cpp
   volume_io_nifti.cpp
   volume_io_nrrd.cpp
+  segment_table.cpp
   volume_io_util.cpp
   volume_renderer.cpp
   volume_scene.cpp
@@ -25,6 +26,7 @@ target_link_libraries(ibrac_volume
 target_include_directories(ibrac_volume PRIVATE ${NIFTI_INCLUDE_DIR} ${TEEM_INCLUDE_DIR})
 
 add_executable(ibrac_volume_test
+  segment_table_test.cpp
   transfer_function_test.cpp
   volume_io_test.cpp
   volume_renderer_test.cpp

@@ -14,12 +14,7 @@ namespace ibrac {
 
 namespace {
 
-// The transfer function is integrated at kFine values; segments are tabulated between kBins
-// quantized sample values (8-bit data keeps all its levels).
-constexpr int kFine = 4096;
-constexpr int kBins = 256;
-// Opacities are capped just below 1 so that extinction stays finite.
-constexpr double kMaxOpacity = 1.0 - 1e-6;
+constexpr int kBins = SegmentTable::kBins;
 
 // Blinn-Phong constants. The light is fixed in the world, mostly overhead (+y), a little to the
 // left (-x) and front (+z), so that an orbit around the vertical axis sees every side lit
@@ -38,11 +33,6 @@ inline int bin_of(float v) {
   return std::clamp(i, 0, kBins - 1);
 }
 
-// The fine index of a bin's value: bins [b0, b1] integrate fine entries [fine_of(b0), fine_of(b1)].
-inline int fine_of(int bin) {
-  return static_cast<int>(static_cast<int64_t>(bin) * (kFine - 1) / (kBins - 1));
-}
-
 inline uint8_t to_byte(float v) {
   const float c = std::clamp(v, 0.0f, 1.0f);
   return static_cast<uint8_t>(c * 255.0f + 0.5f);
@@ -53,6 +43,12 @@ inline uint8_t to_byte(float v) {
 StatusOr<std::shared_ptr<const VolumeRenderer>> VolumeRenderer::create(
     std::shared_ptr<const VolumeData> data, TransferFunction tf, const VolumeSettings& settings,
     Rgb8 background) {
+  return create_sharing(std::move(data), std::move(tf), settings, background, nullptr);
+}
+
+StatusOr<std::shared_ptr<const VolumeRenderer>> VolumeRenderer::create_sharing(
+    std::shared_ptr<const VolumeData> data, TransferFunction tf, const VolumeSettings& settings,
+    Rgb8 background, std::shared_ptr<const std::vector<CellBins>> cell_bins) {
   IBRAC_CHECK(data != nullptr);
   const VolumeGrid& g = data->grid;
   if (!(settings.step_voxels >= 0.01 && settings.step_voxels <= 16)) {
@@ -133,14 +129,17 @@ StatusOr<std::shared_ptr<const VolumeRenderer>> VolumeRenderer::create(
   r->step_world_ = settings.step_voxels * r->voxel_world_;
   r->clip_ = ClipRegion(settings.clip, r->box_);
 
-  r->build_tables();
+  r->table_ = SegmentTable::shared(r->tf_, r->step_world_);
+  r->cell_bins_ = std::move(cell_bins);
   r->build_macro_cells();
   return std::shared_ptr<const VolumeRenderer>(std::move(r));
 }
 
+// The cells' value ranges depend on the data and the step, not on the transfer function or
+// the clip, so the renderers made from this one reuse them.
 StatusOr<std::shared_ptr<const VolumeRenderer>> VolumeRenderer::with_transfer_function(
     TransferFunction tf) const {
-  return create(data_, std::move(tf), settings_, background_);
+  return create_sharing(data_, std::move(tf), settings_, background_, cell_bins_);
 }
 
 StatusOr<std::shared_ptr<const ModelRenderer>> VolumeRenderer::with_clip(
@@ -148,7 +147,7 @@ StatusOr<std::shared_ptr<const ModelRenderer>> VolumeRenderer::with_clip(
   VolumeSettings settings = settings_;
   settings.clip = clip;
   IBRAC_ASSIGN_OR_RETURN(std::shared_ptr<const VolumeRenderer> r,
-                         create(data_, tf_, settings, background_));
+                         create_sharing(data_, tf_, settings, background_, cell_bins_));
   return std::shared_ptr<const ModelRenderer>(std::move(r));
 }
 
@@ -160,91 +159,63 @@ double VolumeRenderer::sample_alpha(double a) const {
   return 1.0 - std::pow(1.0 - a, step_world_ / kTfReferenceLength);
 }
 
-void VolumeRenderer::build_tables() {
-  extinction_.resize(kFine);
-  for (auto& c : color_) c.resize(kFine);
-  for (int i = 0; i < kFine; ++i) {
-    const TfPoint p = tf_.evaluate(static_cast<double>(i) / (kFine - 1));
-    const double a = std::min(p.a, kMaxOpacity);
-    extinction_[i] = a > 0 ? -std::log1p(-a) / kTfReferenceLength : 0.0;
-    color_[0][i] = p.r;
-    color_[1][i] = p.g;
-    color_[2][i] = p.b;
-  }
-  // Prefix sums of extinction and extinction-weighted color over the fine entries.
-  std::vector<double> sum_e(kFine + 1, 0.0), sum_c[3];
-  for (auto& c : sum_c) c.assign(kFine + 1, 0.0);
-  for (int i = 0; i < kFine; ++i) {
-    sum_e[i + 1] = sum_e[i] + extinction_[i];
-    for (int c = 0; c < 3; ++c) sum_c[c][i + 1] = sum_c[c][i] + extinction_[i] * color_[c][i];
-  }
-  // A segment whose value runs from bin i to bin j sees the mean extinction of the values in
-  // between over one step: opacity 1 - exp(-mean * step), the Beer-Lambert law. Its color is
-  // the extinction-weighted mean color (self-attenuation inside one step is neglected, the
-  // usual pre-integration approximation). For i == j this is the plain opacity correction
-  // 1 - (1 - a)^(step / reference).
-  segment_.resize(static_cast<size_t>(kBins) * kBins);
-  for (int i = 0; i < kBins; ++i) {
-    for (int j = 0; j < kBins; ++j) {
-      const int lo = fine_of(std::min(i, j)), hi = fine_of(std::max(i, j));
-      const double count = hi - lo + 1;
-      const double e = sum_e[hi + 1] - sum_e[lo];  // exactly 0 when every entry is 0
-      Rgba& out = segment_[static_cast<size_t>(i) * kBins + j];
-      if (!(e > 0)) {
-        out = {0, 0, 0, 0};
-        continue;
-      }
-      const double alpha = -std::expm1(-e / count * step_world_);
-      out.a = static_cast<float>(alpha);
-      out.r = static_cast<float>(alpha * (sum_c[0][hi + 1] - sum_c[0][lo]) / e);
-      out.g = static_cast<float>(alpha * (sum_c[1][hi + 1] - sum_c[1][lo]) / e);
-      out.b = static_cast<float>(alpha * (sum_c[2][hi + 1] - sum_c[2][lo]) / e);
-    }
-  }
-}
-
-void VolumeRenderer::build_macro_cells() {
-  // Prefix counts of non-zero extinction, to ask "is any fine entry in [i0, i1] non-zero?".
-  std::vector<int> nonzero(kFine + 1, 0);
-  for (int i = 0; i < kFine; ++i) nonzero[i + 1] = nonzero[i] + (extinction_[i] > 0 ? 1 : 0);
-  for (int a = 0; a < 3; ++a) cells_[a] = (n_[a] + kCell - 1) / kCell;
-  empty_.assign(static_cast<size_t>(cells_[0]) * cells_[1] * cells_[2], 0);
+std::shared_ptr<const std::vector<VolumeRenderer::CellBins>> VolumeRenderer::scan_cell_bins()
+    const {
+  auto bins = std::make_shared<std::vector<CellBins>>(static_cast<size_t>(cells_[0]) * cells_[1] *
+                                                      cells_[2]);
   // A segment ending in the cell starts at most one step away (at most step_voxels index
   // units on every axis, the step being measured in voxels of the finest axis); trilinear
   // reads one voxel further. The margin covers both, plus one voxel for rounding.
   const int margin = static_cast<int>(std::ceil(settings_.step_voxels)) + 2;
-  tbb::parallel_for(tbb::blocked_range3d<int>(0, cells_[2], 0, cells_[1], 0, cells_[0]),
-                    [&](const tbb::blocked_range3d<int>& br) {
-                      for (int cz = br.pages().begin(); cz != br.pages().end(); ++cz) {
-                        for (int cy = br.rows().begin(); cy != br.rows().end(); ++cy) {
-                          for (int cx = br.cols().begin(); cx != br.cols().end(); ++cx) {
-                            const int c[3] = {cx, cy, cz};
-                            int lo[3], hi[3];
-                            for (int a = 0; a < 3; ++a) {
-                              lo[a] = std::max(0, c[a] * kCell - margin);
-                              hi[a] = std::min(n_[a] - 1, (c[a] + 1) * kCell - 1 + margin);
-                            }
-                            float vmin = 1, vmax = 0;
-                            for (int z = lo[2]; z <= hi[2]; ++z) {
-                              for (int y = lo[1]; y <= hi[1]; ++y) {
-                                const float* row = voxels_ + z * stride_[2] + y * stride_[1];
-                                for (int x = lo[0]; x <= hi[0]; ++x) {
-                                  vmin = std::min(vmin, row[x]);
-                                  vmax = std::max(vmax, row[x]);
-                                }
-                              }
-                            }
-                            // One bin of margin either side absorbs float rounding in the lerps.
-                            const int b0 = std::max(0, bin_of(vmin) - 1);
-                            const int b1 = std::min(kBins - 1, bin_of(vmax) + 1);
-                            const int f0 = fine_of(b0), f1 = fine_of(b1);
-                            const size_t idx =
-                                (static_cast<size_t>(cz) * cells_[1] + cy) * cells_[0] + cx;
-                            empty_[idx] = nonzero[f1 + 1] - nonzero[f0] == 0 ? 1 : 0;
-                          }
-                        }
-                      }
-                    });
+  tbb::parallel_for(
+      tbb::blocked_range3d<int>(0, cells_[2], 0, cells_[1], 0, cells_[0]),
+      [&](const tbb::blocked_range3d<int>& br) {
+        for (int cz = br.pages().begin(); cz != br.pages().end(); ++cz) {
+          for (int cy = br.rows().begin(); cy != br.rows().end(); ++cy) {
+            for (int cx = br.cols().begin(); cx != br.cols().end(); ++cx) {
+              const int c[3] = {cx, cy, cz};
+              int lo[3], hi[3];
+              for (int a = 0; a < 3; ++a) {
+                lo[a] = std::max(0, c[a] * kCell - margin);
+                hi[a] = std::min(n_[a] - 1, (c[a] + 1) * kCell - 1 + margin);
+              }
+              float vmin = 1, vmax = 0;
+              for (int z = lo[2]; z <= hi[2]; ++z) {
+                for (int y = lo[1]; y <= hi[1]; ++y) {
+                  const float* row = voxels_ + z * stride_[2] + y * stride_[1];
+                  for (int x = lo[0]; x <= hi[0]; ++x) {
+                    vmin = std::min(vmin, row[x]);
+                    vmax = std::max(vmax, row[x]);
+                  }
+                }
+              }
+              // One bin of margin either side absorbs float rounding in the lerps.
+              const size_t idx = (static_cast<size_t>(cz) * cells_[1] + cy) * cells_[0] + cx;
+              (*bins)[idx].lo = static_cast<uint8_t>(std::max(0, bin_of(vmin) - 1));
+              (*bins)[idx].hi = static_cast<uint8_t>(std::min(kBins - 1, bin_of(vmax) + 1));
+            }
+          }
+        }
+      });
+  return bins;
+}
+
+void VolumeRenderer::build_macro_cells() {
+  constexpr int kFine = SegmentTable::kFine;
+  // Prefix counts of non-zero extinction, to ask "is any fine entry in [i0, i1] non-zero?".
+  const std::vector<double>& extinction = table_->extinction();
+  std::vector<int> nonzero(kFine + 1, 0);
+  for (int i = 0; i < kFine; ++i) nonzero[i + 1] = nonzero[i] + (extinction[i] > 0 ? 1 : 0);
+  for (int a = 0; a < 3; ++a) cells_[a] = (n_[a] + kCell - 1) / kCell;
+  const size_t count = static_cast<size_t>(cells_[0]) * cells_[1] * cells_[2];
+  if (!cell_bins_) cell_bins_ = scan_cell_bins();
+  IBRAC_CHECK(cell_bins_->size() == count);
+  empty_.resize(count);
+  for (size_t i = 0; i < count; ++i) {
+    const int f0 = SegmentTable::fine_of((*cell_bins_)[i].lo);
+    const int f1 = SegmentTable::fine_of((*cell_bins_)[i].hi);
+    empty_[i] = nonzero[f1 + 1] - nonzero[f0] == 0 ? 1 : 0;
+  }
 }
 
 double VolumeRenderer::empty_cell_fraction() const {
@@ -356,6 +327,7 @@ VolumeTrace VolumeRenderer::trace(const Camera& camera, int x, int y) const {
     return sample(ou[0] + t * du[0], ou[1] + t * du[1], ou[2] + t * du[2]);
   };
 
+  const SegmentTable& table = *table_;
   float cr = 0, cg = 0, cb = 0, alpha = 0;
   int samples = 0;
   bool have_depth = false;
@@ -394,7 +366,7 @@ VolumeTrace VolumeRenderer::trace(const Camera& camera, int x, int y) const {
     }
     const int back_bin = bin_of(sample(ux, uy, uz));
     ++samples;
-    const Rgba& e = segment_[static_cast<size_t>(front_bin) * kBins + back_bin];
+    const SegmentTable::Entry& e = table.row(front_bin)[back_bin];
     front_bin = back_bin;
     have_front = true;
     ++k;

@@ -25,6 +25,7 @@
 
 #include "base/status.h"
 #include "render/model_renderer.h"
+#include "volume/segment_table.h"
 #include "volume/transfer_function.h"
 #include "volume/volume_io.h"
 #include "volume/volume_options.h"
@@ -85,15 +86,21 @@ class VolumeRenderer final : public ModelRenderer {
   double empty_cell_fraction() const;
 
  private:
-  struct Rgba {
-    float r, g, b, a;
+  // The lowest and highest value bin that a segment ending in a macro cell can meet.
+  struct CellBins {
+    uint8_t lo = 0, hi = 0;
   };
   VolumeRenderer() = default;
+  // create(), reusing `cell_bins` when given (computed by a renderer of the same data and
+  // step_voxels).
+  static StatusOr<std::shared_ptr<const VolumeRenderer>> create_sharing(
+      std::shared_ptr<const VolumeData> data, TransferFunction tf, const VolumeSettings& settings,
+      Rgb8 background, std::shared_ptr<const std::vector<CellBins>> cell_bins);
 
   float sample(double ux, double uy, double uz) const;
   // Gradient in world units (value per world unit), by central differences one voxel apart.
   Vec3 gradient(double ux, double uy, double uz) const;
-  void build_tables();
+  std::shared_ptr<const std::vector<CellBins>> scan_cell_bins() const;
   void build_macro_cells();
 
   std::shared_ptr<const VolumeData> data_;
@@ -113,16 +120,17 @@ class VolumeRenderer final : public ModelRenderer {
   double scale_[3] = {1, 1, 1};
   double voxel_world_ = 1;
   double step_world_ = 1;
-  // Transfer function at kFine values: extinction per world unit and color (build time only).
-  std::vector<double> extinction_, color_[3];
-  // Pre-integrated segments, kBins x kBins, indexed [front bin * kBins + back bin]: opacity
-  // and opacity-weighted color of one step whose value runs linearly from front to back.
-  std::vector<Rgba> segment_;
+  // Pre-integrated segments (segment_table.h), shared by the renderers with the same transfer
+  // function and step, rows built as rays need them.
+  std::shared_ptr<const SegmentTable> table_;
   // Macro cells of kCell^3 voxels; empty_[c] != 0 when the pre-integrated table is zero for
   // every segment whose end sample lies in the cell (its start lies within one step of it).
+  // The cells' value ranges are the transfer function's business only through empty_, so they
+  // are shared with the renderers made by with_transfer_function and with_clip.
   static constexpr int kCellShift = 3;
   static constexpr int kCell = 1 << kCellShift;
   int cells_[3] = {0, 0, 0};
+  std::shared_ptr<const std::vector<CellBins>> cell_bins_;
   std::vector<uint8_t> empty_;
 };
 

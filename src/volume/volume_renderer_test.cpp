@@ -422,6 +422,35 @@ TEST(VolumeRenderer, ClipPlaneAndBoxKeepHalfTheBall) {
   EXPECT_EQ(coverage(*ball_renderer({})->with_clip(plane).value(), cam).hash, half.hash);
 }
 
+// with_transfer_function and with_clip reuse the cells' value ranges and the shared segment
+// table; what they render is what a renderer created from scratch renders, bit for bit, for
+// steps that give the cells different margins.
+TEST(VolumeRenderer, DerivedRenderersMatchFreshOnes) {
+  auto data = std::make_shared<const VolumeData>(make_builtin_volume_data(48));
+  const TransferFunction first = TransferFunction::preset("builtin").value();
+  const TransferFunction second = TransferFunction::preset("grayscale").value();
+  ClipSettings clip;
+  clip.box = true;
+  clip.box_lo = {0.2, 0.1, 0.0};
+  clip.box_hi = {0.9, 1.0, 0.7};
+  for (const double step : {0.5, 2.5}) {
+    VolumeSettings s;
+    s.step_voxels = step;
+    const auto base = VolumeRenderer::create(data, first, s).value();
+    const Camera cam = orbit_camera(base->bounds(), 40, 0.7);
+    VolumeSettings clipped = s;
+    clipped.clip = clip;
+    const auto fresh_tf = VolumeRenderer::create(data, second, s).value();
+    const auto fresh_clip = VolumeRenderer::create(data, first, clipped).value();
+    EXPECT_EQ(coverage(*base->with_transfer_function(second).value(), cam).hash,
+              coverage(*fresh_tf, cam).hash)
+        << "step " << step;
+    EXPECT_EQ(coverage(*base->with_clip(clip).value(), cam).hash, coverage(*fresh_clip, cam).hash)
+        << "step " << step;
+    EXPECT_NE(coverage(*fresh_tf, cam).hash, coverage(*base, cam).hash);
+  }
+}
+
 TEST(VolumeRenderer, BadClipsAreRefused) {
   ClipSettings c;
   c.box = true;

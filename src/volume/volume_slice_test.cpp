@@ -1,7 +1,8 @@
 // Slices and the file-space readings they carry (issue 12): a NIfTI file built here byte by
 // byte with a known sform (a turn with a shear) or qform (a quaternion), scaled int16 samples
 // of a closed form, read back through the loader; every slice pixel must show the voxel and
-// value the closed form says, and every voxel the physical coordinate the transform says.
+// value the closed form says, and every voxel the physical coordinate the transform says. NRRD
+// headers with known space directions and origin, likewise.
 #include "volume/volume_slice.h"
 
 #include <gtest/gtest.h>
@@ -203,6 +204,72 @@ TEST(VolumeSlice, NiftiQformAndUnscaledBytes) {
       }
     }
   }
+}
+
+// NRRD (volume_io_nrrd.cpp physical_of): the space directions are the matrix's columns, one
+// per file axis, the space origin its last column, the space's name kept as the header gives
+// it; a header without a 3-D space (or with a direction of "none") gives the spacing alone.
+Bytes nrrd_file(const std::string& fields) {
+  const std::string head =
+      "NRRD0005\ntype: uint8\ndimension: 3\nsizes: 4 3 2\nencoding: raw\n" + fields + "\n";
+  Bytes b(head.begin(), head.end());
+  for (int n = 0; n < 24; ++n) b.push_back(static_cast<uint8_t>(n));
+  return b;
+}
+
+TEST(VolumeSlice, NrrdSpaceDirectionsAndOriginGiveEveryVoxelItsPhysicalCoordinate) {
+  // i mostly posterior, j to the left with a shear along S, k superior; origin off zero.
+  const double dir[3][3] = {{0.25, 1.5, 0}, {-2, 0, 0.3}, {0, 0, 2.5}};
+  const double origin[3] = {10, -20.5, 30.25};
+  StatusOr<VolumeData> d = load_nrrd(
+      write_file("space.nrrd", nrrd_file("space: left-posterior-superior\n"
+                                         "space directions: (0.25,1.5,0) (-2,0,0.3) (0,0,2.5)\n"
+                                         "space origin: (10,-20.5,30.25)\n")));
+  ASSERT_TRUE(d.ok()) << d.status().message();
+  EXPECT_EQ(d->physical.space, "LPS");
+  for (int k = 0; k < 2; ++k) {
+    for (int j = 0; j < 3; ++j) {
+      for (int i = 0; i < 4; ++i) {
+        const Vec3 p = d->physical.apply(i, j, k);
+        for (int r = 0; r < 3; ++r) {
+          const double want = origin[r] + i * dir[0][r] + j * dir[1][r] + k * dir[2][r];
+          EXPECT_DOUBLE_EQ(p[r], want) << i << "," << j << "," << k << " row " << r;
+        }
+      }
+    }
+  }
+}
+
+TEST(VolumeSlice, NrrdWithoutASpaceUsesTheSpacing) {
+  StatusOr<VolumeData> d = load_nrrd(write_file("spacings.nrrd", nrrd_file("spacings: 0.5 2 3\n")));
+  ASSERT_TRUE(d.ok()) << d.status().message();
+  EXPECT_EQ(d->physical.space, "");
+  const Vec3 p = d->physical.apply(3, 2, 1);
+  EXPECT_DOUBLE_EQ(p.x, 1.5);
+  EXPECT_DOUBLE_EQ(p.y, 4.0);
+  EXPECT_DOUBLE_EQ(p.z, 3.0);
+
+  // "space dimension: 3" names no space; no origin means the origin is 0.
+  StatusOr<VolumeData> u = load_nrrd(
+      write_file("unnamed.nrrd",
+                 nrrd_file("space dimension: 3\nspace directions: (0,1,0) (2,0,0) (0,0,-1)\n")));
+  ASSERT_TRUE(u.ok()) << u.status().message();
+  EXPECT_EQ(u->physical.space, "unnamed");
+  const Vec3 q = u->physical.apply(3, 2, 1);
+  EXPECT_DOUBLE_EQ(q.x, 4.0);
+  EXPECT_DOUBLE_EQ(q.y, 3.0);
+  EXPECT_DOUBLE_EQ(q.z, -1.0);
+
+  // An axis without a direction: no matrix, the spacing alone (1 where none is given).
+  StatusOr<VolumeData> n = load_nrrd(write_file(
+      "none.nrrd",
+      nrrd_file("space: right-anterior-superior\nspace directions: none (2,0,0) (0,0,1)\n")));
+  ASSERT_TRUE(n.ok()) << n.status().message();
+  EXPECT_EQ(n->physical.space, "");
+  const Vec3 r = n->physical.apply(3, 2, 1);
+  EXPECT_DOUBLE_EQ(r.x, 3 * n->grid.spacing[0]);
+  EXPECT_DOUBLE_EQ(r.y, 2 * n->grid.spacing[1]);
+  EXPECT_DOUBLE_EQ(r.z, 1 * n->grid.spacing[2]);
 }
 
 }  // namespace
