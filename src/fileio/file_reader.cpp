@@ -61,11 +61,13 @@ std::string zlib_reason(const z_stream& zs) {
 // than that (the output then has exactly `limit` bytes).
 StatusOr<std::vector<uint8_t>> inflate_up_to(const std::string& path, uint64_t limit, bool* more) {
   *more = false;
-  IBRAC_RETURN_IF_ERROR(regular_file_size(path).status());
+  IBRAC_ASSIGN_OR_RETURN(const uint64_t file_size, regular_file_size(path));
   OpenFile file(path);
   if (!file.get()) return cannot_open(path);
+  // Input chunks of 128 KiB, or the file's size if smaller: a small file (a header, a fuzz
+  // input) does not pay for zeroing a buffer it never fills.
   constexpr size_t kInputChunk = size_t{1} << 17;
-  std::vector<uint8_t> in(kInputChunk);
+  std::vector<uint8_t> in(static_cast<size_t>(std::clamp<uint64_t>(file_size, 16, kInputChunk)));
   bool eof = false;
   Inflater zs;
   if (!zs.ok()) return io_error(path + ": zlib could not start");

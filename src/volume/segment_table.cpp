@@ -53,10 +53,14 @@ void SegmentTable::init(const TransferFunction& tf, double step_world) {
 }
 
 void SegmentTable::allocate_rows() {
-  rows_.reset(new Entry[static_cast<size_t>(kBins) * kBins]);  // written row by row, on use
-  ready_.reset(new std::atomic<uint8_t>[kBins]);
-  for (int i = 0; i < kBins; ++i) ready_[i].store(0, std::memory_order_relaxed);
+  rows_.reset(new std::atomic<Entry*>[kBins]);
+  for (int i = 0; i < kBins; ++i) rows_[i].store(nullptr, std::memory_order_relaxed);
   row_lock_.reset(new std::mutex[kBins]);
+}
+
+SegmentTable::~SegmentTable() {
+  if (!rows_) return;
+  for (int i = 0; i < kBins; ++i) delete[] rows_[i].load(std::memory_order_acquire);
 }
 
 bool SegmentTable::same_inputs(const SegmentTable& other) const {
@@ -123,8 +127,9 @@ std::vector<SegmentTable::Entry> SegmentTable::build_plain() const {
 // [fine_of(back), fine_of(front)], the others [fine_of(front), fine_of(back)].
 const SegmentTable::Entry* SegmentTable::build_row(int front) const {
   std::lock_guard<std::mutex> hold(row_lock_[front]);
-  Entry* out = row_data(front);
-  if (ready_[front].load(std::memory_order_relaxed)) return out;  // built while we waited
+  if (const Entry* built = rows_[front].load(std::memory_order_acquire)) return built;  // meanwhile
+  std::unique_ptr<Entry[]> row(new Entry[kBins]);
+  Entry* out = row.get();
   const int f = fine_of(front);
   for (int j = 0; j < kBins; ++j) {
     const int lo = j < front ? fine_of(j) : f, hi = j < front ? f : fine_of(j);
@@ -140,13 +145,13 @@ const SegmentTable::Entry* SegmentTable::build_row(int front) const {
     out[j].g = static_cast<float>(alpha * (sum_c_[1][hi + 1] - sum_c_[1][lo]) / e);
     out[j].b = static_cast<float>(alpha * (sum_c_[2][hi + 1] - sum_c_[2][lo]) / e);
   }
-  ready_[front].store(1, std::memory_order_release);
+  rows_[front].store(row.release(), std::memory_order_release);
   return out;
 }
 
 int SegmentTable::rows_built() const {
   int n = 0;
-  for (int i = 0; i < kBins; ++i) n += ready_[i].load(std::memory_order_acquire);
+  for (int i = 0; i < kBins; ++i) n += rows_[i].load(std::memory_order_acquire) != nullptr;
   return n;
 }
 

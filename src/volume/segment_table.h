@@ -49,7 +49,7 @@ class SegmentTable {
 
   // Entries [front][0 .. kBins), built on first use; thread-safe.
   const Entry* row(int front) const {
-    if (ready_[front].load(std::memory_order_acquire)) return row_data(front);
+    if (const Entry* built = rows_[front].load(std::memory_order_acquire)) return built;
     return build_row(front);
   }
 
@@ -66,6 +66,7 @@ class SegmentTable {
 
   SegmentTable(const SegmentTable&) = delete;
   SegmentTable& operator=(const SegmentTable&) = delete;
+  ~SegmentTable();
 
  private:
   SegmentTable() = default;
@@ -74,7 +75,6 @@ class SegmentTable {
   // Room for the rows, none built.
   void allocate_rows();
   bool same_inputs(const SegmentTable& other) const;
-  Entry* row_data(int front) const { return rows_.get() + static_cast<size_t>(front) * kBins; }
   const Entry* build_row(int front) const;
 
   double step_world_ = 0;
@@ -82,9 +82,10 @@ class SegmentTable {
   std::vector<double> extinction_, color_[3];
   // Prefix sums of extinction and extinction-weighted color, kFine + 1 entries.
   std::vector<double> sum_e_, sum_c_[3];
-  // kBins rows of kBins entries; a row is written once, under its lock, before ready_ says so.
-  std::unique_ptr<Entry[]> rows_;
-  mutable std::unique_ptr<std::atomic<uint8_t>[]> ready_;
+  // kBins rows of kBins entries, each allocated and written once, under its lock, then
+  // published; null until then. A row apiece (4 KiB) keeps a small render from touching, or
+  // zeroing, the whole 1 MiB.
+  mutable std::unique_ptr<std::atomic<Entry*>[]> rows_;
   mutable std::unique_ptr<std::mutex[]> row_lock_;
 };
 
