@@ -50,6 +50,9 @@ def streams(ibrac):
                                  "--derived-references"],
         "mesh_24x16_iframes": ["--scene", "builtin:mesh", "--size", "24x16", "--frames", "5",
                                "--iframe-interval", "2", "--step", "20"],
+        # near-lossless colors (docs/bitstream.md 5.5), with derived references
+        "volume_32x24_near3": ["--scene", "builtin:volume", "--size", "32x24", "--frames", "4",
+                               "--derived-references", "--near", "3"],
     }
     out = {}
     with tempfile.TemporaryDirectory() as tmp:
@@ -70,6 +73,7 @@ def stream_seeds(ibrac):
     put("decoder", "mesh_48x32_4f_all_options", mesh + b"\x0f")
     put("decoder", "volume_32x24_derived", s["volume_32x24_derived"] + b"\x05")
     put("decoder", "mesh_24x16_iframes", s["mesh_24x16_iframes"] + b"\x08")
+    put("decoder", "volume_32x24_near3", s["volume_32x24_near3"] + b"\x05")
     put("decoder", "mesh_truncated", mesh[: len(mesh) * 2 // 3] + b"\x02")
     damaged = bytearray(mesh)
     damaged[records(mesh)[1][0] + 200] ^= 0x40  # inside the first P-frame
@@ -83,6 +87,7 @@ def stream_seeds(ibrac):
     # sequence_header: bit 0 repair the CRC
     put("sequence_header", "mesh_48x32", mesh[:80] + b"\x00")
     put("sequence_header", "volume_32x24", s["volume_32x24_derived"][:80] + b"\x01")
+    put("sequence_header", "volume_32x24_near3", s["volume_32x24_near3"][:80] + b"\x01")
     # frame_record against a 48x32 header with max_references 1 (option byte 0)
     recs = records(mesh)
     put("frame_record", "intra", recs[0][1] + b"\x00")

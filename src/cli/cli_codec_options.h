@@ -8,6 +8,7 @@
 
 #include "base/text.h"
 #include "cli/cli_scene_options.h"
+#include "decoder/near_quantizer.h"
 #include "encoder/encoder.h"
 
 namespace ibrac::cli {
@@ -92,6 +93,16 @@ inline void add_codec_options(CLI::App* app, EncoderConfig* c, CodecUse use) {
                             std::to_string(c->depth_bits)))
       ->type_name("BITS")
       ->check(in_words(CLI::Range(8, 16)))
+      ->group(group);
+  app->add_option("--near", c->near,
+                  wrap_help("Near-lossless colors: every channel of every coded pixel within +-N "
+                            "of the render, 0.." +
+                            std::to_string(kMaxNear) +
+                            "; 0: lossless. Depth stays exact. The .ibrac transport only; a "
+                            "server's view at rest is sent lossless whatever N. Default: " +
+                            std::to_string(c->near)))
+      ->type_name("N")
+      ->check(in_words(CLI::Range(0, kMaxNear)))
       ->group(group);
   app->add_flag(
          "--derived-references", c->derived_references,

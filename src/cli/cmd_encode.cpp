@@ -66,6 +66,9 @@ Status check_encode_cli(const EncodeCli& cli) {
   IBRAC_ASSIGN_OR_RETURN(auto size, parse_size(cli.scene.size));
   IBRAC_RETURN_IF_ERROR(scene_options_from_cli(cli.scene).status());
   IBRAC_RETURN_IF_ERROR(check_path_cli(path_or_orbit(cli.path), size.first, size.second));
+  // A video stream's pictures are the codec's; its IBRAC references never leave the server.
+  if (cli.codec.near > 0 && cli.video.transport != "ibrac")
+    return invalid_argument("--near applies to --transport ibrac only, not " + cli.video.transport);
   return check_encoder_config(size.first, size.second, cli.codec);
 }
 

@@ -18,12 +18,13 @@ Status run_info(const std::string& input, int* exit_code) {
   IBRAC_RETURN_IF_ERROR(index_stream(file, &index).with_context(input));
   const SequenceHeader& h = index.header;
   std::printf("%s: ibrac stream version %u, %dx%d, %zu frames, %zu bytes\n", input.c_str(),
-              kBitstreamVersion, h.width, h.height, index.frames.size(), file.size());
+              static_cast<unsigned>(h.version), h.width, h.height, index.frames.size(),
+              file.size());
   std::printf(
       "bounds (%g, %g, %g) .. (%g, %g, %g), background #%02x%02x%02x, tolerance %g, "
-      "max references %d\n",
+      "max references %d, near %d\n",
       h.bounds.lo.x, h.bounds.lo.y, h.bounds.lo.z, h.bounds.hi.x, h.bounds.hi.y, h.bounds.hi.z,
-      h.background.r, h.background.g, h.background.b, h.tolerance, h.max_references);
+      h.background.r, h.background.g, h.background.b, h.tolerance, h.max_references, h.near);
   std::printf("%6s %4s %9s %8s %10s %6s  %s\n", "frame", "type", "bytes", "bpp", "offset", "ref",
               "camera position");
   const double pixels = static_cast<double>(h.width) * h.height;

@@ -277,7 +277,7 @@ const bool registered = register_command(
        // changes the tolerance).
        add_codec_options(sub, &cli->codec, CodecUse::kInteractive);
        for (const char* name : {"--tolerance", "--max-residual", "--max-angle", "--iframe-interval",
-                                "--depth-bits", "--derived-references"})
+                                "--depth-bits", "--near", "--derived-references"})
          sub->get_option(name)->group("Codec (each session's start values)");
        return [cli] {
          if (Status s = check_serve_cli(*cli); !s.ok()) return report(s, kExitUsage);

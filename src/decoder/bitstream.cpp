@@ -1,6 +1,7 @@
 #include "decoder/bitstream.h"
 
 #include "decoder/byte_reader.h"
+#include "decoder/near_quantizer.h"
 #include "decoder/record_framing.h"
 
 namespace ibrac {
@@ -9,9 +10,16 @@ namespace {
 // Section 2: the .ibrac header's own fields, after the common ones (record_framing.h).
 constexpr size_t kToleranceAt = framing::header_at::kFormatFields;
 constexpr size_t kMaxReferencesAt = kToleranceAt + 8;
-constexpr size_t kHeaderFlagsAt = kMaxReferencesAt + 1;  // flags, then 2 reserved bytes
+constexpr size_t kHeaderFlagsAt = kMaxReferencesAt + 1;  // flags, then near (version 2), reserved
+constexpr size_t kNearAt = kHeaderFlagsAt + 1;
 // Section 3.1: a frame record's flags; every other bit is reserved.
 constexpr uint8_t kStoreFlag = 1;
+constexpr uint8_t kExactFlag = 4;  // version 2 (section 5.5)
+
+// The flag bits a frame record of this version may set.
+uint8_t frame_flags_of(uint16_t version) {
+  return version >= 2 ? kStoreFlag | kExactFlag : kStoreFlag;
+}
 
 std::string at(uint64_t offset) {
   return " at byte " + std::to_string(offset);
@@ -24,7 +32,7 @@ Status check_frame_kind(const SequenceHeader& seq, const framing::RecordFields& 
       h.type != static_cast<uint8_t>(FrameType::kPredicted))
     return corrupt("frame record" + at(offset + framing::record_at::kFrameType) +
                    ": unknown frame type " + std::to_string(h.type));
-  if (h.flags & ~kStoreFlag)
+  if (h.flags & ~frame_flags_of(seq.version))
     return corrupt("frame record" + at(offset + framing::record_at::kFlags) +
                    ": reserved flag bits set");
   const bool store = h.flags & kStoreFlag;
@@ -42,10 +50,17 @@ Status check_frame_kind(const SequenceHeader& seq, const framing::RecordFields& 
   return Status::Ok();
 }
 
-bool plausible_frame_kind(uint8_t type, uint8_t flags) {
+// Section 8: the frame_type and flags a record of each version can start with.
+bool plausible_frame_kind(uint8_t type, uint8_t flags, uint8_t allowed_flags) {
   return (type == static_cast<uint8_t>(FrameType::kIntra) ||
           type == static_cast<uint8_t>(FrameType::kPredicted)) &&
-         (flags & ~kStoreFlag) == 0;
+         (flags & ~allowed_flags) == 0;
+}
+bool plausible_v1_frame_kind(uint8_t type, uint8_t flags) {
+  return plausible_frame_kind(type, flags, frame_flags_of(1));
+}
+bool plausible_v2_frame_kind(uint8_t type, uint8_t flags) {
+  return plausible_frame_kind(type, flags, frame_flags_of(2));
 }
 
 }  // namespace
@@ -53,12 +68,13 @@ bool plausible_frame_kind(uint8_t type, uint8_t flags) {
 std::vector<uint8_t> write_sequence_header(const SequenceHeader& h) {
   std::vector<uint8_t> b;
   b.reserve(kSequenceHeaderSize);
-  framing::put_header_common(b, kMagic, kBitstreamVersion,
+  framing::put_header_common(b, kMagic, h.version,
                              {h.width, h.height, h.bounds, h.background, h.depth_bits});
   put_f64(b, h.tolerance);
   put_u8(b, static_cast<uint8_t>(h.max_references));
-  put_u8(b, 0);   // flags
-  put_u16(b, 0);  // reserved
+  put_u8(b, 0);  // flags
+  put_u8(b, static_cast<uint8_t>(h.near));
+  put_u8(b, 0);  // reserved
   framing::put_header_crc(b);
   return b;
 }
@@ -67,9 +83,10 @@ std::vector<uint8_t> write_sequence_header(const SequenceHeader& h) {
 Status parse_sequence_header(std::span<const uint8_t> bytes, SequenceHeader* out) {
   framing::HeaderCommon common;
   ByteReader r(bytes);
-  IBRAC_RETURN_IF_ERROR(
-      framing::parse_header_common(bytes, kMagic, kBitstreamVersion, "ibrac stream", &common, &r));
+  IBRAC_RETURN_IF_ERROR(framing::parse_header_common(
+      bytes, kMagic, kOldestBitstreamVersion, kBitstreamVersion, "ibrac stream", &common, &r));
   SequenceHeader h;
+  h.version = common.version;
   h.width = common.width;
   h.height = common.height;
   h.bounds = common.bounds;
@@ -83,9 +100,17 @@ Status parse_sequence_header(std::span<const uint8_t> bytes, SequenceHeader* out
     return limit_exceeded("sequence header: max_references " + std::to_string(h.max_references) +
                           at(kMaxReferencesAt) + " is outside 1.." +
                           std::to_string(kMaxReferences));
-  if (r.u8() != 0 || r.u16() != 0)
+  const uint8_t flags = r.u8();
+  const uint8_t near = r.u8();
+  const uint8_t reserved = r.u8();
+  if (flags != 0 || reserved != 0 || (h.version < 2 && near != 0))
     return corrupt("sequence header: reserved bits at bytes " + std::to_string(kHeaderFlagsAt) +
                    ".." + std::to_string(framing::header_at::kCrc - 1) + " are not zero");
+  // Section 2 (version 2): the near-lossless bound of section 5.5.
+  if (near > kMaxNear)
+    return limit_exceeded("sequence header: near " + std::to_string(near) + at(kNearAt) +
+                          " is above " + std::to_string(kMaxNear));
+  h.near = near;
   *out = h;
   return Status::Ok();
 }
@@ -97,7 +122,7 @@ uint64_t max_frame_record_size(const SequenceHeader& seq) {
 std::vector<uint8_t> write_frame_record(const FrameHeader& h, std::span<const uint8_t> payload) {
   framing::RecordFields f;
   f.type = static_cast<uint8_t>(h.type);
-  f.flags = h.store ? kStoreFlag : 0;
+  f.flags = (h.store ? kStoreFlag : 0) | (h.exact ? kExactFlag : 0);
   f.store_slot = h.store ? h.store_slot : kNoSlot;
   f.frame_number = h.frame_number;
   f.camera = h.camera;
@@ -118,6 +143,7 @@ Status parse_frame_record(std::span<const uint8_t> record, uint64_t offset,
   FrameHeader h;
   h.type = static_cast<FrameType>(f.type);
   h.store = f.flags & kStoreFlag;
+  h.exact = f.flags & kExactFlag;
   h.store_slot = f.store_slot;
   h.frame_number = f.frame_number;
   h.camera = f.camera;
@@ -130,8 +156,10 @@ Status parse_frame_record(std::span<const uint8_t> record, uint64_t offset,
 // Section 8.
 Status index_stream(std::span<const uint8_t> file, StreamIndex* out) {
   IBRAC_RETURN_IF_ERROR(parse_sequence_header(file, &out->header));
-  framing::split_records(file, max_frame_record_size(out->header), plausible_frame_kind,
-                         &out->frames, &out->damage);
+  framing::split_records(
+      file, max_frame_record_size(out->header),
+      out->header.version >= 2 ? plausible_v2_frame_kind : plausible_v1_frame_kind, &out->frames,
+      &out->damage);
   return Status::Ok();
 }
 

@@ -1,5 +1,5 @@
-// The .ibrac bitstream, version 1: record layouts and their parsers (docs/bitstream.md is the
-// normative text; section numbers below refer to it). A stream is a sequence header followed by
+// The .ibrac bitstream, versions 1 and 2: record layouts and their parsers (docs/bitstream.md is
+// the normative text; section numbers below refer to it). A stream is a sequence header followed by
 // frame records; the WebSocket protocol carries the same records, one per message.
 //
 // Parsers take untrusted bytes. They check every field against the limits of section 7 before
@@ -21,7 +21,9 @@
 namespace ibrac {
 
 inline constexpr uint8_t kMagic[4] = {'I', 'B', 'R', 'C'};
-inline constexpr uint16_t kBitstreamVersion = 1;
+// The version encoders write; decoders read kOldestBitstreamVersion up to it (section 10).
+inline constexpr uint16_t kBitstreamVersion = 2;
+inline constexpr uint16_t kOldestBitstreamVersion = 1;
 inline constexpr size_t kSequenceHeaderSize = 80;  // section 2
 inline constexpr size_t kFrameFixedSize = 120;     // section 3.1, body without refs/payload/crc
 inline constexpr int kMaxDimension = 8192;         // section 7
@@ -41,12 +43,14 @@ constexpr const char* frame_type_name(FrameType t) {
 
 // Section 2.
 struct SequenceHeader {
+  uint16_t version = kBitstreamVersion;  // what parse_sequence_header() read; writers write theirs
   int width = 0, height = 0;
   Aabb bounds;
   Rgb8 background;
   double tolerance = 0.0;
   int max_references = 1;
   int depth_bits = 16;  // section 4.1
+  int near = 0;         // section 5.5: colors within +-near of the truth; 0 (lossless) in version 1
 };
 
 // Section 3.2: a frame names a reference by slot and by the frame number it expects there.
@@ -59,6 +63,7 @@ struct ReferenceName {
 struct FrameHeader {
   FrameType type = FrameType::kIntra;
   bool store = false;  // the decoded frame becomes the reference in store_slot
+  bool exact = false;  // version 2, flag bit 2: this frame's colors are lossless whatever `near`
   uint8_t store_slot = kNoSlot;
   uint32_t frame_number = 0;
   Camera camera;  // width and height from the sequence header
@@ -70,9 +75,10 @@ std::vector<uint8_t> write_sequence_header(const SequenceHeader& h);
 // Section 2. Returns
 //   kOk: *out holds the header;
 //   kCorrupt: fewer than 80 bytes, wrong magic, header_size or checksum, empty or non-finite
-//     bounds, depth_bits outside 8..16, tolerance outside (0, 1], reserved bytes not zero;
-//   kUnsupported: a version other than kBitstreamVersion;
-//   kLimit: width or height outside 1..8192, max_references outside 1..8.
+//     bounds, depth_bits outside 8..16, tolerance outside (0, 1], reserved bytes not zero
+//     (in version 1 byte 74, `near` in version 2, is reserved);
+//   kUnsupported: a version outside kOldestBitstreamVersion..kBitstreamVersion;
+//   kLimit: width or height outside 1..8192, max_references outside 1..8, near above kMaxNear.
 // *out is written only on kOk.
 Status parse_sequence_header(std::span<const uint8_t> bytes, SequenceHeader* out);
 

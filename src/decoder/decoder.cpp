@@ -35,6 +35,8 @@ Status Decoder::decode_frame(std::span<const uint8_t> record, uint64_t offset, D
   out->camera = fh.camera;
   out->record_bytes = record.size();
   out->residual_pixels = 0;
+  // Section 5.5: the frame's color bound.
+  const int near = fh.exact ? 0 : seq.near;
 
   if (fh.type == FrameType::kIntra) {
     // Section 4.1.
@@ -46,7 +48,7 @@ Status Decoder::decode_frame(std::span<const uint8_t> record, uint64_t offset, D
     RangeDecoder rc(fh.payload.data(), fh.payload.size());
     const uint32_t max_code = (1u << seq.depth_bits) - 1u;
     if (!code_intra(rc, seq.width, seq.height, max_code, ref.depth_code.data(),
-                    ref.color.pixels.data()) ||
+                    ref.color.pixels.data(), near) ||
         rc.failed())
       return corrupt(where + ": I-frame payload is damaged or truncated");
     out->color = ref.color;
@@ -72,7 +74,7 @@ Status Decoder::decode_frame(std::span<const uint8_t> record, uint64_t offset, D
   prepare_predicted_frame(*slot, params, fh.camera, fh.store, options_.threads, &pf);
   ResidualFrame rf = pf.residual_frame(seq.background);
   RangeDecoder rc(fh.payload.data(), fh.payload.size());
-  if (!code_residual(rc, rf, pf.extraction.possible_hits, {}, {}) || rc.failed())
+  if (!code_residual(rc, rf, pf.extraction.possible_hits, {}, {}, near) || rc.failed())
     return corrupt(where + ": residual payload is damaged or truncated");
   out->residual_pixels = static_cast<uint32_t>(pf.extraction.possible_hits.size());
   out->color = pf.extraction.color;

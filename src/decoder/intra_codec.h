@@ -11,6 +11,8 @@
 #include <vector>
 
 #include "base/image.h"
+#include "decoder/color_coder.h"
+#include "decoder/near_quantizer.h"
 #include "decoder/pixel_predict.h"
 #include "decoder/value_model.h"
 
@@ -28,11 +30,6 @@ struct IntraModels {
   SignedModel red[2][kActivityBuckets][3];
   SignedModel blue[2][kActivityBuckets][3];
 };
-
-inline int green_error_bucket(int e) {
-  e = e < 0 ? -e : e;
-  return e == 0 ? 0 : (e <= 4 ? 1 : 2);
-}
 
 // One pixel's depth code (section 5.3, "Depth"): a background bit, then for a non-background
 // pixel the error against MED(W, N, NW) or the nearest non-zero neighbour or `*last_depth`.
@@ -71,12 +68,18 @@ bool code_depth_pixel(C& c, DepthModels& m, int x, int y, int width, uint32_t ma
   return true;
 }
 
-// Codes (encoder) or fills (decoder) `depth` and `color`, both width * height. Returns false
-// when the decoder met an impossible value (the payload is corrupt).
+// Codes (encoder) or fills (decoder) `depth` and `color`, both width * height. Colors pass the
+// near-lossless quantizer (section 5.5) with `near`, except where the depth code is 0: there
+// the color is exact, so that a background pixel stays the background and a translucent one
+// stays translucent (R_I's classes depend on both, 6.4). The encoder's `color` holds the
+// reconstruction afterwards, which is what both sides keep as the reference. Returns false when
+// the decoder met an impossible value (the payload is corrupt).
 template <class C>
-bool code_intra(C& c, int width, int height, uint32_t max_code, uint16_t* depth, Rgb8* color) {
+bool code_intra(C& c, int width, int height, uint32_t max_code, uint16_t* depth, Rgb8* color,
+                int near = 0) {
   auto models = std::make_unique<IntraModels>();
   IntraModels& m = *models;
+  const NearQuantizer lossless(0), quantizer(near);
   bool corrupt = false;
   int last_depth = 32768;
   for (int y = 0; y < height; ++y) {
@@ -95,16 +98,10 @@ bool code_intra(C& c, int width, int height, uint32_t max_code, uint16_t* depth,
       const int act = std::abs(wv.g - cnw.g) + std::abs(cn.g - cnw.g) + std::abs(cne.g - cn.g);
       const int a = activity_bucket(act);
       const int bgc = depth[i] == 0 ? 1 : 0;
-      const int pg = med_predict(wv.g, cn.g, cnw.g);
-      const int eg = code_signed(c, m.green[bgc][a], wrap8(color[i].g - pg), &corrupt);
-      const int g = (pg + eg) & 255;
-      const int gb = green_error_bucket(eg);
-      const int pr = clamp8(med_predict(wv.r, cn.r, cnw.r) + eg);
-      const int er = code_signed(c, m.red[bgc][a][gb], wrap8(color[i].r - pr), &corrupt);
-      const int pb = clamp8(med_predict(wv.b, cn.b, cnw.b) + eg);
-      const int eb = code_signed(c, m.blue[bgc][a][gb], wrap8(color[i].b - pb), &corrupt);
-      color[i] = Rgb8{static_cast<uint8_t>((pr + er) & 255), static_cast<uint8_t>(g),
-                      static_cast<uint8_t>((pb + eb) & 255)};
+      const ChannelPrediction p{med_predict(wv.r, cn.r, cnw.r), med_predict(wv.g, cn.g, cnw.g),
+                                med_predict(wv.b, cn.b, cnw.b)};
+      color[i] = code_color(c, bgc ? lossless : quantizer, m.green[bgc][a], m.red[bgc][a],
+                            m.blue[bgc][a], p, color[i], &corrupt);
       if (corrupt) return false;
     }
   }

@@ -55,7 +55,8 @@ void put_header_crc(std::vector<uint8_t>& b) {
 }
 
 // Section 2.
-Status parse_header_common(std::span<const uint8_t> bytes, const uint8_t magic[4], uint16_t version,
+Status parse_header_common(std::span<const uint8_t> bytes, const uint8_t magic[4],
+                           uint16_t oldest_version, uint16_t newest_version,
                            const char* stream_kind, HeaderCommon* out, ByteReader* r) {
   if (bytes.size() < header_at::kWidth)
     return corrupt("sequence header: stream is " + std::to_string(bytes.size()) +
@@ -66,10 +67,12 @@ Status parse_header_common(std::span<const uint8_t> bytes, const uint8_t magic[4
   *r = ByteReader(bytes);
   r->bytes(header_at::kVersion);
   const uint16_t stream_version = r->u16();
-  if (stream_version != version)
+  if (stream_version < oldest_version || stream_version > newest_version)
     return unsupported("sequence header: version " + std::to_string(stream_version) +
                        at(header_at::kVersion) + "; this decoder reads version " +
-                       std::to_string(version));
+                       (oldest_version == newest_version ? std::to_string(newest_version)
+                                                         : std::to_string(oldest_version) + " to " +
+                                                               std::to_string(newest_version)));
   const uint16_t size = r->u16();
   if (size != kSequenceHeaderSize)
     return corrupt("sequence header: size " + std::to_string(size) + at(header_at::kHeaderSize) +
@@ -80,6 +83,7 @@ Status parse_header_common(std::span<const uint8_t> bytes, const uint8_t magic[4
   if (crc32(bytes.data(), header_at::kCrc) != load_u32(bytes.data() + header_at::kCrc))
     return corrupt("sequence header: checksum mismatch" + at(header_at::kCrc));
   HeaderCommon h;
+  h.version = stream_version;
   h.width = r->u16();
   h.height = r->u16();
   if (h.width < 1 || h.height < 1 || h.width > kMaxDimension || h.height > kMaxDimension)

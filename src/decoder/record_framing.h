@@ -28,6 +28,7 @@ struct HeaderCommon {
   Aabb bounds;
   Rgb8 background;
   int depth_bits = 16;
+  uint16_t version = 0;  // what parse_header_common() read (the writer takes its own argument)
 };
 
 // Where the sequence header's fields start (bitstream.md section 2; video-stream.md keeps bytes
@@ -70,9 +71,11 @@ void put_header_common(std::vector<uint8_t>& b, const uint8_t magic[4], uint16_t
 // Appends header_crc (CRC-32 of bytes 0..75) to a header of 76 bytes.
 void put_header_crc(std::vector<uint8_t>& b);
 
-// Checks magic (`stream_kind` names the format in the message), version, size, length and
-// checksum, then reads bytes 8..63; `r` is left at byte 64 for the format's own fields.
-Status parse_header_common(std::span<const uint8_t> bytes, const uint8_t magic[4], uint16_t version,
+// Checks magic (`stream_kind` names the format in the message), version (oldest..newest), size,
+// length and checksum, then reads bytes 8..63; `r` is left at byte 64 for the format's own
+// fields.
+Status parse_header_common(std::span<const uint8_t> bytes, const uint8_t magic[4],
+                           uint16_t oldest_version, uint16_t newest_version,
                            const char* stream_kind, HeaderCommon* out, ByteReader* r);
 
 // The fixed fields of a frame record (section 3.1) and what follows them.

@@ -19,6 +19,8 @@
 #include <vector>
 
 #include "base/image.h"
+#include "decoder/color_coder.h"
+#include "decoder/near_quantizer.h"
 #include "decoder/pixel_predict.h"
 #include "decoder/value_model.h"
 
@@ -96,16 +98,24 @@ inline ResidualNeighbours residual_neighbours(const ResidualFrame& f, int x, int
   return nb;
 }
 
+// Whether every channel of a is within +-near of b's.
+inline bool within_near(Rgb8 a, Rgb8 b, int near) {
+  return std::abs(a.r - b.r) <= near && std::abs(a.g - b.g) <= near && std::abs(a.b - b.b) <= near;
+}
+
 // Copy mode: synthetic images repeat exact colors (flat background, flat shading), so first
 // say whether the pixel equals one of the distinct known neighbour colors, and which. True
-// with *out set if it does.
+// with *out set if it does. The encoder takes the first exact match, else (near > 0) the first
+// color within +-near of the truth in every channel, which the bound of 5.5 allows as well.
 template <class C>
 bool code_copy(C& c, ResidualModels& m, const ResidualNeighbours& nb, int last_copied, Rgb8 t,
-               Rgb8* out) {
+               int near, Rgb8* out) {
   if (nb.palette_size == 0) return false;
   int match = -1;
   for (int j = 0; j < nb.palette_size && match < 0; ++j)
     if (nb.palette[j] == t) match = j;
+  for (int j = 0; j < nb.palette_size && match < 0 && near > 0; ++j)
+    if (within_near(nb.palette[j], t, near)) match = j;
   if (!c.bit(m.copy[nb.palette_size - 1][last_copied], match >= 0 ? 1 : 0)) return false;
   int index = 0;
   while (index + 1 < nb.palette_size &&
@@ -151,18 +161,13 @@ inline ColorPrediction predict_residual_color(const ResidualFrame& f, uint32_t i
 }
 
 // Green first, then red and blue predicted with green's error added, in contexts of the
-// activity and of how large green's error was.
+// activity and of how large green's error was (color_coder.h), through the quantizer of 5.5.
 template <class C>
-Rgb8 code_color_error(C& c, ResidualModels& m, const ColorPrediction& p, Rgb8 t, bool* corrupt) {
+Rgb8 code_color_error(C& c, ResidualModels& m, const NearQuantizer& nq, const ColorPrediction& p,
+                      Rgb8 t, bool* corrupt) {
   const int a = activity_bucket(p.spread);
-  const int eg = code_signed(c, m.green[a], wrap8(t.g - p.g), corrupt);
-  const int g = (p.g + eg) & 255;
-  const int gb = eg == 0 ? 0 : (std::abs(eg) <= 4 ? 1 : 2);
-  const int pr2 = clamp8(p.r + eg), pb2 = clamp8(p.b + eg);
-  const int er = code_signed(c, m.red[a][gb], wrap8(t.r - pr2), corrupt);
-  const int eb = code_signed(c, m.blue[a][gb], wrap8(t.b - pb2), corrupt);
-  return Rgb8{static_cast<uint8_t>((pr2 + er) & 255), static_cast<uint8_t>(g),
-              static_cast<uint8_t>((pb2 + eb) & 255)};
+  return code_color(c, nq, m.green[a], m.red[a], m.blue[a], ChannelPrediction{p.r, p.g, p.b}, t,
+                    corrupt);
 }
 
 // The depth code of residual pixel i (frames kept as references): background or not, then the
@@ -201,12 +206,15 @@ bool code_residual_depth(C& c, ResidualModels& m, ResidualFrame& f, uint32_t i,
 
 // Codes (encoder: `true_color` and `true_depth` hold the true colors/depths of the residual
 // pixels, in order) or decodes into f.color / f.depth_code. `pixels` are the possible-hit
-// indices in scan order.
+// indices in scan order. Colors are within +-near of the truth (section 5.5); f.color holds
+// the reconstruction on both sides. Depth codes are exact.
 template <class C>
 bool code_residual(C& c, ResidualFrame& f, const std::vector<uint32_t>& pixels,
-                   const std::vector<Rgb8>& true_color, const std::vector<uint16_t>& true_depth) {
+                   const std::vector<Rgb8>& true_color, const std::vector<uint16_t>& true_depth,
+                   int near = 0) {
   auto models = std::make_unique<ResidualModels>();
   ResidualModels& m = *models;
+  const NearQuantizer nq(near);
   bool corrupt = false;
   const uint32_t w = static_cast<uint32_t>(f.width);
   Rgb8 last = f.background;
@@ -218,10 +226,10 @@ bool code_residual(C& c, ResidualFrame& f, const std::vector<uint32_t>& pixels,
     ResidualNeighbours nb = residual_neighbours(f, x, y);
     const Rgb8 t = k < true_color.size() ? true_color[k] : Rgb8{};
     Rgb8 out;
-    const bool copied = code_copy(c, m, nb, last_copied, t, &out);
+    const bool copied = code_copy(c, m, nb, last_copied, t, near, &out);
     // The prediction sorts the neighbour lists (median_of), after the palette has used them.
     const ColorPrediction p = predict_residual_color(f, i, x, y, nb, last);
-    if (!copied) out = code_color_error(c, m, p, t, &corrupt);
+    if (!copied) out = code_color_error(c, m, nq, p, t, &corrupt);
     last_copied = copied ? 1 : 0;
     (*f.color)[i] = out;
     last = out;

@@ -173,7 +173,8 @@ Status parse_video_sequence_header(std::span<const uint8_t> bytes, VideoSequence
   framing::HeaderCommon common;
   ByteReader r(bytes);
   IBRAC_RETURN_IF_ERROR(framing::parse_header_common(bytes, kVideoMagic, kVideoStreamVersion,
-                                                     "ibrac video stream", &common, &r));
+                                                     kVideoStreamVersion, "ibrac video stream",
+                                                     &common, &r));
   VideoSequenceHeader h;
   h.width = common.width;
   h.height = common.height;

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "decoder/intra_codec.h"
+#include "decoder/near_quantizer.h"
 #include "decoder/predicted_frame.h"
 #include "encoder/range_encoder.h"
 
@@ -29,7 +30,7 @@ void finish_stats(size_t record_bytes, int width, int height, Clock::time_point 
 // reference, depth codes) through the residual coder (bitstream.md 5.4). `raw` receives the
 // rendered colors, RGB8 in scan order, for the benchmark's baselines.
 std::vector<uint8_t> render_and_code_residual(const ModelRenderer& renderer, const Camera& camera,
-                                              const Rgb8& background, bool store,
+                                              const Rgb8& background, bool store, int near,
                                               PredictedFrame& pf, FrameStats* st,
                                               std::vector<uint8_t>* raw) {
   const std::vector<uint32_t>& residual = pf.extraction.possible_hits;
@@ -51,7 +52,7 @@ std::vector<uint8_t> render_and_code_residual(const ModelRenderer& renderer, con
   }
   ResidualFrame rf = pf.residual_frame(background);
   RangeEncoder rc;
-  (void)code_residual(rc, rf, residual, true_color, true_depth);
+  (void)code_residual(rc, rf, residual, true_color, true_depth, near);
   std::vector<uint8_t> payload = rc.finish();
   st->entropy_ms = ms_since(ec_start);
   return payload;
@@ -117,6 +118,8 @@ Status check_encoder_config(int width, int height, const EncoderConfig& config) 
     return invalid_argument("--depth-bits must be in 8..16");
   if (!(config.max_angle >= 0 && config.max_angle <= 360))
     return invalid_argument("--max-angle must be in [0, 360]");
+  if (config.near < 0 || config.near > kMaxNear)
+    return invalid_argument("--near must be in 0.." + std::to_string(kMaxNear));
   return Status::Ok();
 }
 
@@ -132,13 +135,14 @@ StatusOr<std::unique_ptr<Encoder>> Encoder::create(std::shared_ptr<const ModelRe
   h.tolerance = config.tolerance;
   h.max_references = 1;
   h.depth_bits = config.depth_bits;
+  h.near = config.near;
   return std::unique_ptr<Encoder>(new Encoder(std::move(renderer), h, config));
 }
 
 StatusOr<EncodedFrame> Encoder::encode_rest(const Camera& camera, const std::atomic<bool>* cancel) {
   if (camera.width != header_.width || camera.height != header_.height)
     return invalid_argument("camera size does not match the stream");
-  return encode_intra(camera, cancel);
+  return encode_intra(camera, cancel, config_.near > 0);
 }
 
 Status Encoder::take_reference(const Camera& camera, uint32_t frame_number) {
@@ -149,8 +153,8 @@ Status Encoder::take_reference(const Camera& camera, uint32_t frame_number) {
   return Status::Ok();
 }
 
-StatusOr<EncodedFrame> Encoder::encode_intra(const Camera& camera,
-                                             const std::atomic<bool>* cancel) {
+StatusOr<EncodedFrame> Encoder::encode_intra(const Camera& camera, const std::atomic<bool>* cancel,
+                                             bool exact) {
   const auto start = Clock::now();
   EncodedFrame out;
   FrameStats& st = out.stats;
@@ -169,13 +173,18 @@ StatusOr<EncodedFrame> Encoder::encode_intra(const Camera& camera,
   const auto ec_start = Clock::now();
   RangeEncoder rc;
   std::vector<uint16_t> codes = ref.depth_code;
-  ColorImage color = ref.color;
-  (void)code_intra(rc, w, h, (1u << header_.depth_bits) - 1u, codes.data(), color.pixels.data());
+  const int near = exact ? 0 : header_.near;
+  // Coding turns `ref.color` into the reconstruction (within +-near, bitstream.md 5.5): the
+  // decoder's reference, so it is ours too, with its translucent pixels found again (4.1).
+  (void)code_intra(rc, w, h, (1u << header_.depth_bits) - 1u, codes.data(), ref.color.pixels.data(),
+                   near);
+  if (near > 0) finish_reference(header_.bounds, header_.background, header_.depth_bits, &ref);
   const std::vector<uint8_t> payload = rc.finish();
   st.entropy_ms = ms_since(ec_start);
 
   FrameHeader fh;
   fh.type = FrameType::kIntra;
+  fh.exact = exact;
   fh.store = true;
   fh.store_slot = 0;
   fh.frame_number = next_frame_;
@@ -185,6 +194,7 @@ StatusOr<EncodedFrame> Encoder::encode_intra(const Camera& camera,
   reference_ = std::move(ref);
   frames_since_intra_ = 0;
   st.residual_fraction = 1.0;
+  st.exact = near == 0;
   st.residual_pixels = static_cast<uint32_t>(n);
   finish_stats(out.record.size(), w, h, start, &st);
   ++next_frame_;
@@ -241,7 +251,7 @@ StatusOr<EncodedFrame> Encoder::encode_predicted(const Camera& camera, Predicted
   st.type = FrameType::kPredicted;
   for (uint32_t i : residual) ++st.reasons[static_cast<size_t>(pf.extraction.reason[i])];
   const std::vector<uint8_t> payload = render_and_code_residual(
-      *renderer_, camera, header_.background, store, pf, &st, &last_raw_residual_);
+      *renderer_, camera, header_.background, store, header_.near, pf, &st, &last_raw_residual_);
 
   FrameHeader fh;
   fh.type = FrameType::kPredicted;

@@ -42,6 +42,9 @@ struct EncoderConfig {
   // the CLI pass their shared TBB arena's (render/shared_arena.h), on which R_M runs too.
   TaskRunner ri_runner;
   int depth_bits = kDefaultDepthBits;  // reference depth precision (bitstream.md 4.1)
+  // Near-lossless colors (bitstream.md 5.5): every channel of I-frame and residual pixels
+  // within +-near of R_M's, 0..kMaxNear; 0 is lossless. Rest frames (encode_rest) are exact.
+  int near = 0;
 };
 
 struct FrameStats {
@@ -50,6 +53,7 @@ struct FrameStats {
   size_t bytes = 0;
   double bpp = 0;
   double residual_fraction = 0;  // the paper's b; 1 for I-frames
+  bool exact = false;            // an I-frame whose colors are R_M's exactly (near 0 or `exact`)
   uint32_t residual_pixels = 0;
   double encode_ms = 0, ri_ms = 0, rm_ms = 0, entropy_ms = 0;
   // Possible hits by reason (epipolar_walk.h), indexed by PossibleReason; P-frames only.
@@ -101,7 +105,9 @@ class Encoder {
   // Encodes the next frame for `camera` (its width and height must be the stream's).
   StatusOr<EncodedFrame> encode(const Camera& camera, bool force_intra = false);
   // An I-frame for `camera` (a server's rest frame) that gives up with StatusCode::kCancelled,
-  // leaving the encoder as it was, once `cancel` becomes true during its render.
+  // leaving the encoder as it was, once `cancel` becomes true during its render. Its colors are
+  // lossless (the `exact` flag, bitstream.md 5.5) whatever config.near: a view at rest is sent
+  // without loss.
   StatusOr<EncodedFrame> encode_rest(const Camera& camera, const std::atomic<bool>* cancel);
 
   // The video transports only (video_stream_encoder.h, "references placed ahead"): renders
@@ -123,7 +129,8 @@ class Encoder {
           EncoderConfig config)
       : renderer_(std::move(renderer)), header_(header), config_(config) {}
   StatusOr<EncodedFrame> encode_intra(const Camera& camera,
-                                      const std::atomic<bool>* cancel = nullptr);
+                                      const std::atomic<bool>* cancel = nullptr,
+                                      bool exact = false);
   bool intra_due(const Camera& camera, bool force_intra) const;
   // The P-frame of `pf` (R_I's result for `camera`): R_M on its possible hits, the residual
   // coder, the record; `start` is when encode() began.

@@ -66,6 +66,9 @@ StatusOr<std::unique_ptr<VideoStreamEncoder>> VideoStreamEncoder::create(
         "--preview-drop-bits " + std::to_string(config.preview_depth.dropped_bits) +
         " is more than --depth-bits - 8 = " + std::to_string(config.ibrac.depth_bits - 8));
   std::unique_ptr<VideoStreamEncoder> e(new VideoStreamEncoder());
+  // The IBRAC frames built here feed the video codec and never leave the server: near-lossless
+  // coding (bitstream.md 5.5) would only add the codec's loss to its own.
+  config.ibrac.near = 0;
   IBRAC_ASSIGN_OR_RETURN(e->ibrac_, Encoder::create(renderer, width, height, config.ibrac));
   config.video.width = width;
   config.video.height = height;

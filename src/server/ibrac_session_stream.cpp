@@ -1,6 +1,6 @@
-// The IBRAC transport: the Encoder's records as they are (bitstream.md), so a version 1 client
-// decodes them unchanged. At rest and on a key-frame request it sends an I-frame: lossless,
-// exactly R_M's render, and the new reference.
+// The IBRAC transport: the Encoder's records as they are (bitstream.md). At rest it sends an
+// I-frame that is lossless, exactly R_M's render, whatever --near (the `exact` flag,
+// bitstream.md 5.5), and the new reference; on a key-frame request an I-frame within --near.
 #include "base/hash.h"
 #include "server/session_stream.h"
 
@@ -42,7 +42,7 @@ class IbracStream final : public SessionStream {
     f.stats = frame->stats;
     f.hash = hex64(frame_hash(frame->derived));
     const bool intra = f.stats.type == FrameType::kIntra;
-    f.kind = intra ? FrameKind::kExact : FrameKind::kDerived;
+    f.kind = f.stats.exact ? FrameKind::kExact : FrameKind::kDerived;
     f.key = intra;
     f.rendered_fraction = intra ? 1.0 : f.stats.residual_fraction;
     return f;

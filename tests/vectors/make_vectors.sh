@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Regenerates the conformance vectors of one stream version (tests/vectors/README.md):
-#   tests/vectors/make_vectors.sh build/bin/ibrac [DIR]          .ibrac streams (DIR: tests/vectors/v1)
+#   tests/vectors/make_vectors.sh build/bin/ibrac [DIR]          .ibrac streams (DIR: tests/vectors/v2)
 #   tests/vectors/make_vectors.sh --video build/bin/ibrac [DIR]  video streams (DIR: tests/vectors/video-v2)
 # Run it only when a new stream version is created, on the code that introduces it, into a new
 # directory; a committed vector never changes while its version is decodable.
@@ -16,9 +16,10 @@ if [ "${1:-}" = --video ]; then video=1; shift; fi
 [ $# -ge 1 ] || { echo "usage: make_vectors.sh [--video] IBRAC [DIR]" >&2; exit 2; }
 ibrac="$(realpath "$1")"
 here="$(dirname "$(realpath "$0")")"
-if [ $video = 1 ]; then ext=ibrv default_dir=video-v2; else ext=ibrac default_dir=v1; fi
+if [ $video = 1 ]; then ext=ibrv default_dir=video-v2; else ext=ibrac default_dir=v2; fi
 out="${2:-$here/$default_dir}"
 mkdir -p "$out"
+out="$(realpath "$out")"
 cd "$out"
 tmp="$(mktemp -d)"
 trap 'rm -rf "$tmp"' EXIT
@@ -38,6 +39,13 @@ make_ibrac_streams() {
   encode mesh_zoom     --scene builtin:mesh --size 96x96 --path zoom --frames 8 --step 1 --max-angle 0
   encode volume_derived --scene builtin:volume --size 96x96 --path orbit --frames 10 --step 2 \
     --derived-references --iframe-interval 6
+  # Version 2: near-lossless colors (docs/bitstream.md 5.5), in I-frames, residuals and derived
+  # references; the near = 0 streams above are version 1's coding in a version 2 header.
+  encode volume_near2  --scene builtin:volume --size 96x96 --path orbit --frames 8 --near 2
+  encode mesh_near4    --scene builtin:mesh --size 128x96 --path zoom --frames 8 --step 1 \
+    --max-angle 0 --near 4
+  encode volume_derived_near1 --scene builtin:volume --size 96x96 --path orbit --frames 10 \
+    --step 2 --derived-references --iframe-interval 6 --near 1
 
   # Damage, by byte offsets found from the records' size fields (docs/bitstream.md section 3):
   # derived_damaged: one flipped payload byte in frame 2 (checksum), so frames 3-5, predicted
