@@ -118,17 +118,19 @@ def nifti(x, y, z, datatype, bitpix, data, big=False):
     return bytes(h) + data
 
 
-def nifti2(x, y, z, datatype, bitpix, data, big=False, sform=False):
+def nifti2(x, y, z, datatype, bitpix, data, big=False, sform=False, qform=False, scale=None):
     e = ">" if big else "<"
     h = bytearray(544)
     struct.pack_into(e + "i", h, 0, 540)
     h[4:12] = b"n+2\0\r\n\x1a\n"
     struct.pack_into(e + "hh", h, 12, datatype, bitpix)
     struct.pack_into(e + "8q", h, 16, 3, x, y, z, 1, 1, 1, 1)
-    struct.pack_into(e + "4d", h, 104, 1, 1.5, 2, 3)
+    struct.pack_into(e + "4d", h, 104, -1 if qform else 1, 1.5, 2, 3)  # pixdim[0]: qfac
     struct.pack_into(e + "q", h, 168, 544)
-    struct.pack_into(e + "d", h, 176, 1.0)
+    struct.pack_into(e + "dd", h, 176, *(scale or (1.0, 0.0)))  # scl_slope, scl_inter
     struct.pack_into(e + "ii", h, 344, 1, 1 if sform else 0)
+    if qform:  # a quarter turn about z (quatern_d = sqrt(1/2)), offsets
+        struct.pack_into(e + "6d", h, 352, 0, 0, 0.5 ** 0.5, 10, -20, 30)
     if sform:
         struct.pack_into(e + "12d", h, 400, 0, -1.5, 0, 0, 1, 0, 0, 0, 0, 0, 3, 0)
     return bytes(h) + data
@@ -147,6 +149,9 @@ def volume_seeds():
     put("volume_nifti", "nifti2_int16_render", nifti2(4, 3, 2, 4, 16, i16) + b"\x01")
     put("volume_nifti", "nifti2_float32_big_endian_sform",
         nifti2(4, 3, 2, 16, 32, f32be, big=True, sform=True) + b"\x00")
+    put("volume_nifti", "nifti2_uint8_qform_scaled_gz_render",
+        nifti2(4, 3, 2, 2, 8, ramp, qform=True, scale=(0.5, -3.0)) + b"\x03")
+    put("volume_nifti", "nifti2_already_gzipped", gzip_bytes(nifti2(4, 3, 2, 4, 16, i16)) + b"\x04")
     def head(t, e, *extra):
         return ("NRRD0004\n# seed\ntype: %s\ndimension: 3\nsizes: 4 3 2\nencoding: %s\n" % (t, e) +
                 "".join(line + "\n" for line in extra) + "\n").encode()
