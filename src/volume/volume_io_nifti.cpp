@@ -124,8 +124,11 @@ StatusOr<NiftiHeader> parse_header2(const std::vector<uint8_t>& h, bool swap) {
                      " (sizes must be 1 to 2^31)");
   }
   for (int i = 0; i < 3; ++i) out.dims[i] = i + 1 <= dim[0] ? dim[i + 1] : 1;
+  // The count of volumes is only reported ("first of N volumes"); it saturates at 2^40, tested
+  // before the product is formed (each dim[i] is at most 2^31, so four of them overflow).
+  constexpr int64_t kMaxVolumes = int64_t{1} << 40;
   for (int i = 4; i <= dim[0]; ++i)
-    out.volumes = std::min<int64_t>(out.volumes * dim[i], int64_t{1} << 40);
+    out.volumes = out.volumes > kMaxVolumes / dim[i] ? kMaxVolumes : out.volumes * dim[i];
   IBRAC_RETURN_IF_ERROR(volume_internal::check_dims(out.dims));
   IBRAC_ASSIGN_OR_RETURN(out.type, sample_type_of(load_sample<int16_t>(h.data() + 12, swap),
                                                   load_sample<int16_t>(h.data() + 14, swap)));

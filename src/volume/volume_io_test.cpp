@@ -296,6 +296,26 @@ TEST(VolumeIo, LoadsNifti2) {
   EXPECT_NE(t->orientation.axis[0], plain->orientation.axis[0]);
 }
 
+// Four huge extra dimensions (7-D, 2^31 each): the first volume loads and the count of volumes
+// saturates instead of overflowing (found by fuzz_volume_nifti, corpus bug-nifti2_volume_count).
+TEST(VolumeIo, Nifti2VolumeCountSaturates) {
+  const Bytes data(48, 7);
+  Bytes file = nifti2_file(4, 3, 2, 4, 16, data);
+  put<int64_t>(&file, 16, 7);
+  for (int i = 4; i <= 7; ++i) put<int64_t>(&file, 16 + 8 * i, int64_t{1} << 31);
+  StatusOr<VolumeData> r = load_nifti(write_file("count2.nii", file));
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_NE(r->format.find("first of 1099511627776 volumes"), std::string::npos) << r->format;
+  put<int64_t>(&file, 16 + 8 * 5, 3);  // 2^31 * 3 * 2^31 * 2^31 still saturates
+  r = load_nifti(write_file("count3.nii", file));
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_NE(r->format.find("first of 1099511627776 volumes"), std::string::npos) << r->format;
+  put<int64_t>(&file, 16, 5);  // 2^31 * 3: counted exactly
+  r = load_nifti(write_file("count4.nii", file));
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_NE(r->format.find("first of 6442450944 volumes"), std::string::npos) << r->format;
+}
+
 TEST(VolumeIo, RejectsBrokenNifti2) {
   const Bytes data(48, 7);
   Bytes cut = nifti2_file(4, 3, 2, 4, 16, data);
