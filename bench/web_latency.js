@@ -80,6 +80,7 @@ h.run('web_latency', 30 * 60 * 1000, async () => {
       thread: (await page.evaluate(() => window.ibrac.state())).decoderThread,
     };
     const log = await page.evaluate(() => window.ibrac.log);
+    extraFigures.hidden = log.filter((f) => f.hidden).length;
     const bad = log.filter((f) => f.hash !== f.serverHash).length;
     if (bad) throw new Error(bad + ' frames differ from the server');
   } finally {
@@ -114,6 +115,9 @@ h.run('web_latency', 30 * 60 * 1000, async () => {
   console.log(`\n${opts.scene} ${opts.size} quality ${opts.quality} ${summary.extra}: ${steps} steps of ${stepDeg} deg, ` +
               `${P.length} P-frames, ${I.length} I-frames`);
   console.log(`camera -> frame on canvas   median ${f1(summary.latency_median_ms)} ms (P-frames ${f1(summary.latency_p_median_ms)} ms), p90 ${f1(summary.latency_p90_ms)} ms`);
+  // p99 of 60 steps is the second worst. A step answered by an I-frame waited for a full render.
+  console.log(`                            p99 ${f1(pct(lat, 0.99))} ms, max ${f1(Math.max(...lat))} ms; ` +
+              `${I.length} of ${rows.length} steps waited for a full render`);
   console.log(`server encode               P median ${f1(summary.encode_p_median_ms)} ms, I median ${f1(summary.encode_i_median_ms)} ms`);
   console.log(`decode in Chromium          P median ${f1(summary.decode_p_median_ms)} ms (${f1(summary.decode_p_fps)} fps), ` +
               `I median ${f1(summary.decode_i_median_ms)} ms; all frames ${f1(summary.decode_fps)} fps`);
@@ -122,6 +126,7 @@ h.run('web_latency', 30 * 60 * 1000, async () => {
   console.log(`                            JPEG q75 ${kb(summary.jpeg75_mean)} (${f1(summary.ratio_jpeg)}x), PNG ${kb(summary.png_mean)} (${f1(summary.ratio_png)}x)`);
 
   const lt = extraFigures.longTasks, pv = extraFigures.previewMs;
+  console.log(`references in the background ${extraFigures.hidden} (hidden frames, protocol.md 3.3)`);
   console.log(`decoder thread              ${extraFigures.thread} (page query: ${opts['page-query'] || 'none'})`);
   console.log(`preview on the canvas       ${pv.length} drawn, median ${f1(median(pv))} ms after the view changed, p90 ${f1(pct(pv, 0.9))} ms`);
   console.log(`main-thread tasks > 50 ms   ${lt.length}, ${f1(lt.reduce((a, b) => a + b, 0))} ms in all, longest ${f1(Math.max(0, ...lt))} ms`);

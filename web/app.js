@@ -649,7 +649,8 @@
     const t = performance.now();
     stats.add(t, info.wireBytes, frameClass(msg));
     st.lastFrame = msg;
-    const current = msg.id === null || msg.id >= st.lastSentId;
+    // A hidden frame (protocol.md 3.3) is a reference for the frames after it, never shown.
+    const current = !msg.hidden && (msg.id === null || msg.id >= st.lastSentId);
     let drawMs = null;
     if (current) {
       blit();
@@ -661,7 +662,7 @@
       showCamera((info.camera && info.camera.position) || msg.eye, msg.view);
       overlay(null);
       drawMs = performance.now() - t;
-    } else if (msg.frame_type === 'I' && st.view) {
+    } else if (msg.frame_type === 'I' && st.view && !msg.hidden) {
       drawPreview(st.view);  // a new reference: a better preview of where the user is now
     }
     showFrame(msg, info);
@@ -670,7 +671,7 @@
     const entry = {
       id: msg.id, frame: msg.frame, type: msg.frame_type, hash: info.hash, serverHash: msg.hash,
       hashOk: info.hashOk, bytes: info.bytes, wireBytes: info.wireBytes, decodeMs: info.decodeMs, latencyMs: info.latencyMs,
-      drawn: current, encodeMs: msg.encode_ms, residual: msg.residual_fraction,
+      drawn: current, hidden: !!msg.hidden, encodeMs: msg.encode_ms, residual: msg.residual_fraction,
       kind: msg.kind, key: !!msg.key, rendered: msg.rendered_fraction, depthBytes: msg.depth_bytes || 0,
       format: info.format,
     };

@@ -179,7 +179,7 @@
   }
 
   const KINDS = ['derived', 'exact', 'video'];
-  const FLAG_P = 1, FLAG_KEY = 2, FLAG_ID = 4, FLAG_EYE = 8;
+  const FLAG_P = 1, FLAG_KEY = 2, FLAG_ID = 4, FLAG_EYE = 8, FLAG_HIDDEN = 16;
   const HEADER_BYTES = 112, EYE_BYTES = 24;
   const ms = (v) => Math.round(v * 1000) / 1000;  // the JSON message's decimals
   const fraction = (v) => Math.round(v * 1e6) / 1e6;
@@ -226,6 +226,7 @@
       msg.depth_bytes = d.getUint32(28, true);
       msg.video_encode_ms = ms(d.getFloat32(52, true));
     }
+    if (flags & FLAG_HIDDEN) msg.hidden = true;
     if (hasEye) msg.eye = [d.getFloat64(112, true), d.getFloat64(120, true), d.getFloat64(128, true)];
     return { msg, records };
   };

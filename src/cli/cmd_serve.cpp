@@ -35,6 +35,7 @@ struct ServeCli {
   int crf = -1;
   int64_t max_bitrate = 0;
   int rest_ms = 300;
+  std::string background_references = "on";
   int preview_scale = kDefaultPreviewScale;
   double preview_spacing = kDefaultPreviewSpacing;
 };
@@ -98,6 +99,7 @@ StatusOr<server::ServeOptions> serve_options(const ServeCli& cli) {
   options.video.preview_scale = cli.preview_scale;
   options.video.preview_spacing = cli.preview_spacing;
   options.rest_ms = cli.rest_ms;
+  options.background_references = cli.background_references == "on";
   return options;
 }
 
@@ -269,6 +271,14 @@ const bool registered = register_command(
                                  "full render of the view (lossless); 0: never. Default: 300"))
            ->type_name("MS")
            ->check(in_words(CLI::Range(0, 60000)))
+           ->group(video);
+       sub->add_option("--background-references", cli->background_references,
+                       wrap_help("on: a new reference is rendered beside the P-frames, which go "
+                                 "on from the current one until it is ready, so no frame of a "
+                                 "drag waits for a full render; off: the frame that needs it "
+                                 "waits. Default: on"))
+           ->type_name("on|off")
+           ->check(in_words(CLI::IsMember({"on", "off"})))
            ->group(video);
        sub->add_flag("-v,--verbose", cli->verbose,
                      wrap_help("Log sessions and every frame sent to stderr"))

@@ -156,19 +156,23 @@ Status Encoder::take_reference(const Camera& camera, uint32_t frame_number) {
 StatusOr<EncodedFrame> Encoder::encode_intra(const Camera& camera, const std::atomic<bool>* cancel,
                                              bool exact) {
   const auto start = Clock::now();
-  EncodedFrame out;
-  FrameStats& st = out.stats;
-  st.frame = next_frame_;
-  st.type = FrameType::kIntra;
-  const int w = header_.width, h = header_.height;
-  const size_t n = static_cast<size_t>(w) * h;
-
   const auto rm_start = Clock::now();
   std::optional<Reference> rendered =
       render_reference(*renderer_, camera, walk_params_of(header_), next_frame_, cancel);
   if (!rendered) return cancelled("the full render was cancelled");
-  Reference& ref = *rendered;
-  st.rm_ms = ms_since(rm_start);
+  return code_intra_frame(std::move(*rendered), start, ms_since(rm_start), exact);
+}
+
+EncodedFrame Encoder::code_intra_frame(Reference ref, Clock::time_point start, double rm_ms,
+                                       bool exact) {
+  EncodedFrame out;
+  FrameStats& st = out.stats;
+  st.frame = next_frame_;
+  st.type = FrameType::kIntra;
+  st.rm_ms = rm_ms;
+  const int w = header_.width, h = header_.height;
+  const size_t n = static_cast<size_t>(w) * h;
+  ref.frame_number = next_frame_;
 
   const auto ec_start = Clock::now();
   RangeEncoder rc;
@@ -188,7 +192,7 @@ StatusOr<EncodedFrame> Encoder::encode_intra(const Camera& camera, const std::at
   fh.store = true;
   fh.store_slot = 0;
   fh.frame_number = next_frame_;
-  fh.camera = camera;
+  fh.camera = ref.camera;
   out.record = write_frame_record(fh, payload);
   out.derived = ref.color;
   reference_ = std::move(ref);
@@ -199,6 +203,27 @@ StatusOr<EncodedFrame> Encoder::encode_intra(const Camera& camera, const std::at
   finish_stats(out.record.size(), w, h, start, &st);
   ++next_frame_;
   return out;
+}
+
+StatusOr<EncodedFrame> Encoder::encode_reference(Reference reference) {
+  const Camera& c = reference.camera;
+  if (c.width != header_.width || c.height != header_.height || reference.color.width != c.width ||
+      reference.color.height != c.height ||
+      reference.depth_code.size() != reference.color.pixels.size())
+    return invalid_argument("the reference does not match the stream");
+  return code_intra_frame(std::move(reference), Clock::now(), 0.0, false);
+}
+
+Status Encoder::adopt_reference(Reference reference) {
+  const Camera& c = reference.camera;
+  if (c.width != header_.width || c.height != header_.height || reference.color.width != c.width ||
+      reference.color.height != c.height ||
+      reference.depth_code.size() != reference.color.pixels.size())
+    return invalid_argument("the reference does not match the stream");
+  reference.frame_number = next_frame_;
+  reference_ = std::move(reference);
+  frames_since_intra_ = 0;
+  return Status::Ok();
 }
 
 // The reference policy (README, docs/results.md): a new I-frame when asked, when there is no
@@ -218,7 +243,26 @@ StatusOr<EncodedFrame> Encoder::encode(const Camera& camera, bool force_intra) {
   if (camera.width != header_.width || camera.height != header_.height)
     return invalid_argument("camera size does not match the stream");
   if (intra_due(camera, force_intra)) return encode_intra(camera);
+  return encode_from_reference(camera, config_.max_residual);
+}
 
+StatusOr<EncodedFrame> Encoder::encode_deferring_reference(const Camera& camera, bool force_intra,
+                                                           double max_fraction,
+                                                           bool* reference_due) {
+  *reference_due = false;
+  if (camera.width != header_.width || camera.height != header_.height)
+    return invalid_argument("camera size does not match the stream");
+  if (force_intra || !reference_) return encode_intra(camera);
+  *reference_due = intra_due(camera, false);
+  StatusOr<EncodedFrame> out = encode_from_reference(camera, std::max(max_fraction, 0.0));
+  if (out.ok() && out->stats.type == FrameType::kPredicted &&
+      out->stats.residual_fraction > config_.max_residual)
+    *reference_due = true;
+  if (out.ok() && out->stats.type == FrameType::kIntra) *reference_due = false;
+  return out;
+}
+
+StatusOr<EncodedFrame> Encoder::encode_from_reference(const Camera& camera, double max_fraction) {
   const auto start = Clock::now();
   const size_t n = static_cast<size_t>(header_.width) * header_.height;
   const auto ri_start = Clock::now();
@@ -230,7 +274,7 @@ StatusOr<EncodedFrame> Encoder::encode(const Camera& camera, bool force_intra) {
   const double ri_ms = ms_since(ri_start);
   const double fraction =
       static_cast<double>(pf.extraction.possible_hits.size()) / static_cast<double>(n);
-  if (fraction > config_.max_residual) {
+  if (fraction > max_fraction) {
     // Reference policy: R_I has drifted too far from the reference; start a new one.
     StatusOr<EncodedFrame> intra = encode_intra(camera);
     if (intra.ok()) intra->stats.ri_ms = ri_ms;

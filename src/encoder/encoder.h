@@ -116,6 +116,21 @@ class Encoder {
   // never carries references). `frame_number` names the frame that shows this camera.
   Status take_reference(const Camera& camera, uint32_t frame_number);
 
+  // A server that renders new references off its critical path (docs/architecture.md,
+  // "References in the background"): the next frame as a P-frame from the current reference
+  // even when the reference policy asks for a new one, which it then says in
+  // `*reference_due`; an I-frame as encode() makes it only when there is no reference, when
+  // `force_intra`, or when R_I leaves more than `max_fraction` of the pixels to R_M.
+  StatusOr<EncodedFrame> encode_deferring_reference(const Camera& camera, bool force_intra,
+                                                    double max_fraction, bool* reference_due);
+  // The next frame as the I-frame of `reference`, which render_reference() made for this
+  // stream (walk_params_of(header())) on another thread; it becomes slot 0 under this frame's
+  // number. The record is what encode_intra() would have written for its camera.
+  StatusOr<EncodedFrame> encode_reference(Reference reference);
+  // The same reference made slot 0 with no record (the video transports, whose references only
+  // the server sees); the next P-frames are predicted from it.
+  Status adopt_reference(Reference reference);
+
   // For the raw-residual baselines of the benchmark: the possible-hit colors of the last
   // P-frame, RGB8 in scan order, which is what the paper compressed with gzip.
   const std::vector<uint8_t>& last_raw_residual() const { return last_raw_residual_; }
@@ -131,6 +146,13 @@ class Encoder {
   StatusOr<EncodedFrame> encode_intra(const Camera& camera,
                                       const std::atomic<bool>* cancel = nullptr,
                                       bool exact = false);
+  // The I-frame record of a rendered reference, which becomes slot 0 (encode_intra's second
+  // half); `start` and `rm_ms` for its stats, `exact` as encode_intra's.
+  EncodedFrame code_intra_frame(Reference ref, std::chrono::steady_clock::time_point start,
+                                double rm_ms, bool exact);
+  // encode()'s path once no I-frame was forced: R_I, then the P-frame or, beyond
+  // `max_fraction` of possible hits, an I-frame.
+  StatusOr<EncodedFrame> encode_from_reference(const Camera& camera, double max_fraction);
   bool intra_due(const Camera& camera, bool force_intra) const;
   // The P-frame of `pf` (R_I's result for `camera`): R_M on its possible hits, the residual
   // coder, the record; `start` is when encode() began.

@@ -123,6 +123,20 @@ StatusOr<EncodedFrame> VideoStreamEncoder::build_frame(const Camera& camera) {
 
 StatusOr<VideoStreamFrame> VideoStreamEncoder::encode(const Camera& camera, bool key_frame) {
   IBRAC_ASSIGN_OR_RETURN(EncodedFrame built, build_frame(camera));
+  return encode_built(camera, key_frame, std::move(built));
+}
+
+StatusOr<VideoStreamFrame> VideoStreamEncoder::encode_deferring_reference(const Camera& camera,
+                                                                          double max_fraction,
+                                                                          bool* reference_due) {
+  placed_frame_.reset();  // a server places no references ahead
+  IBRAC_ASSIGN_OR_RETURN(EncodedFrame built, ibrac_->encode_deferring_reference(
+                                                 camera, false, max_fraction, reference_due));
+  return encode_built(camera, false, std::move(built));
+}
+
+StatusOr<VideoStreamFrame> VideoStreamEncoder::encode_built(const Camera& camera, bool key_frame,
+                                                            EncodedFrame built) {
   VideoStreamFrame out;
   out.stats = built.stats;
   out.stats.frame = next_frame_;

@@ -82,6 +82,18 @@ class VideoStreamEncoder {
   // The next frame for `camera` (the stream's width and height); `key_frame` forces a video
   // key frame now (as does a pending request_key_frame()).
   StatusOr<VideoStreamFrame> encode(const Camera& camera, bool key_frame = false);
+  // A server that renders references in the background: the frame IBRAC builds as a P-frame
+  // from the current reference even when a new one is due (Encoder::encode_deferring_reference,
+  // which says so in `*reference_due`).
+  StatusOr<VideoStreamFrame> encode_deferring_reference(const Camera& camera, double max_fraction,
+                                                        bool* reference_due);
+  // A reference rendered elsewhere for this stream (render_reference with ibrac_walk_params())
+  // becomes the one the next frames are predicted from. Only the server sees it: no record,
+  // and no preview depth (its camera is not that of any frame the client shows).
+  Status adopt_reference(Reference reference) {
+    return ibrac_->adopt_reference(std::move(reference));
+  }
+  const SequenceHeader& ibrac_header() const { return ibrac_->header(); }
   // References placed ahead (the CLI's --reference-placement centered, for a known camera
   // path): renders now the IBRAC reference for `camera`, the camera of the later frame
   // `frame_number`; the frames before that one are predicted from it (R_I warps backwards as
@@ -101,6 +113,8 @@ class VideoStreamEncoder {
   // The frame IBRAC builds for `camera`: R_I and R_M as the Encoder decides, or the placed
   // reference itself on the frame it was placed for.
   StatusOr<EncodedFrame> build_frame(const Camera& camera);
+  // The records of the frame IBRAC built for `camera`.
+  StatusOr<VideoStreamFrame> encode_built(const Camera& camera, bool key_frame, EncodedFrame built);
 
   std::shared_ptr<const ModelRenderer> renderer_;
   VideoStreamConfig config_;

@@ -1,16 +1,10 @@
 #include "server/fair_scheduler.h"
 
 #include <algorithm>
-#include <chrono>
 
 namespace ibrac::server {
 
-FairScheduler::FairScheduler(int threads, Clock clock)
-    : clock_(clock ? std::move(clock) : [] {
-        return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
-            .count();
-      }),
-      start_lane_(std::make_shared<Lane>()) {
+FairScheduler::FairScheduler(int threads) : start_lane_(std::make_shared<Lane>()) {
   start_lane_->max_running = std::max(1, threads);
   for (int i = 0; i < std::max(1, threads); ++i) threads_.emplace_back([this] { work(); });
 }
@@ -42,6 +36,11 @@ void FairScheduler::submit(const std::shared_ptr<Lane>& lane, bool starting, Job
     }
   }
   wake_.notify_one();
+}
+
+void FairScheduler::charge(const std::shared_ptr<Lane>& lane, double cost) {
+  std::lock_guard lock(mu_);
+  if (cost > 0) lane->vtime += cost;
 }
 
 int FairScheduler::cancel(const std::shared_ptr<Lane>& lane) {
@@ -95,9 +94,7 @@ void FairScheduler::work() {
     wake_.wait(lock, [&] { return stopping_ || pick(&lane, &entry); });
     if (!lane) return;  // stopping, nothing picked
     lock.unlock();
-    const double t0 = clock_();
-    entry.job();
-    const double cost = std::max(0.0, clock_() - t0);
+    const double cost = std::max(0.0, entry.job());
     lock.lock();
     --lane->running;
     if (lane == start_lane_) {

@@ -5,7 +5,7 @@
 // which is fair in frames, not in work: a new session's first frame is a full render (about five
 // P-frames' work), so clients that connect, take their first frame and vanish, over and over,
 // took a quarter of the render time from the sessions that stayed (bench-load: their frame
-// rate fell to about half). Here each session has a lane with a virtual time, the render time
+// rate fell to about half). Here each session has a lane with a virtual time, the render work
 // its jobs have used; the next job to run is the one of the ready lane with the least, as in
 // Linux's CFS. A lane that was idle (its client had the frame and had not asked again) comes
 // back at the scheduler's clock, so waiting does not bank credit.
@@ -16,6 +16,14 @@
 // share when there are few), and everything when they are not. A connection flood then delays
 // newcomers, not the sessions already streaming. The start lane may use every thread at once,
 // so that a burst of newcomers to an idle server is served at its full speed.
+//
+// What a job costs is what it says it cost: each job returns its charge (the server's unit is
+// render work, pixels ray-cast and warped: server/render_charge.h), not the wall time it took.
+// Wall time made a session pay for time the machine gave to other processes or to the other
+// sessions' encodes running beside it on the shared arena (bench-load on a loaded machine:
+// frames per client spread to 55-86), and a job's own thread's CPU clock misses the arena
+// threads that do most of its work. Work done for a lane outside the scheduler (a reference
+// rendered in the background) is added with charge().
 //
 // Thread-safe; jobs run on the scheduler's threads, never inside a lock.
 #pragma once
@@ -33,15 +41,13 @@ namespace ibrac::server {
 
 class FairScheduler {
  public:
-  using Job = std::function<void()>;
-  // Seconds on some monotonic clock; a job's cost is the difference around it. Tests give
-  // a clock of their own that the jobs advance, so that the order is deterministic.
-  using Clock = std::function<double()>;
+  // Runs the job and returns its cost, >= 0, in the caller's unit of work.
+  using Job = std::function<double()>;
 
   struct Lane;  // per session; opaque
 
-  // threads >= 1. The default clock is std::chrono::steady_clock.
-  explicit FairScheduler(int threads, Clock clock = nullptr);
+  // threads >= 1.
+  explicit FairScheduler(int threads);
   // Drops the queued jobs, waits for the running ones, joins the threads.
   ~FairScheduler();
   FairScheduler(const FairScheduler&) = delete;
@@ -53,6 +59,9 @@ class FairScheduler {
   // Queues `job` for `lane`; with `starting`, in the shared start lane instead (the session's
   // first frame). Jobs of one lane run one at a time, in the order queued.
   void submit(const std::shared_ptr<Lane>& lane, bool starting, Job job);
+
+  // Adds `cost` to what `lane` has used, as if one of its jobs had cost that much more.
+  void charge(const std::shared_ptr<Lane>& lane, double cost);
 
   // Drops the jobs `lane` has queued (in its own lane or the start lane) that have not started:
   // a session that has closed wastes no render on a client that is gone. Returns how many.
@@ -73,7 +82,6 @@ class FairScheduler {
   bool pick(std::shared_ptr<Lane>* lane, Entry* entry);  // under mu_
   void make_ready(Lane& lane);                           // under mu_
 
-  const Clock clock_;
   std::mutex mu_;
   std::condition_variable wake_;
   bool stopping_ = false;
@@ -85,7 +93,7 @@ class FairScheduler {
 };
 
 struct FairScheduler::Lane {
-  double vtime = 0;  // seconds of work its jobs have used, from where it last came back
+  double vtime = 0;  // the work its jobs have used, from where it last came back
   uint64_t ready_seq = 0;
   int running = 0;      // jobs running now
   int max_running = 1;  // a session's jobs run one at a time; the start lane's on every thread

@@ -1,5 +1,5 @@
-// FairScheduler on one thread with a clock the jobs advance themselves, so that which job runs
-// next is decided by the virtual times alone and every run is the same.
+// FairScheduler on one thread, with jobs that say what they cost, so that which job runs next
+// is decided by the virtual times alone and every run is the same.
 #include "server/fair_scheduler.h"
 
 #include <gtest/gtest.h>
@@ -16,7 +16,6 @@ namespace {
 // Jobs that cost a fixed amount of fake time and queue their lane's next job when they end,
 // as a busy session does, until `total` jobs have run; `ran` counts per name.
 struct Bench {
-  std::atomic<double> now{0};
   std::mutex mu;
   std::map<std::string, int> ran;
   std::vector<std::string> order;
@@ -29,14 +28,14 @@ struct Bench {
       bool finished;
       {
         std::lock_guard lock(mu);
-        if (static_cast<int>(order.size()) >= total) return;  // the other lanes' last jobs
-        now = now + cost;
+        if (static_cast<int>(order.size()) >= total) return 0.0;  // the other lanes' last jobs
         ++ran[name];
         order.push_back(name);
         finished = static_cast<int>(order.size()) == total;
       }
       if (finished) done.set_value();
       if (again && !finished) job(s, lane, name, cost, true, false);
+      return cost;
     });
   }
 };
@@ -48,6 +47,7 @@ std::shared_ptr<std::promise<void>> hold(FairScheduler& s) {
   s.submit(s.add_lane(), false, [gate, started] {
     started->set_value();
     gate->get_future().wait();
+    return 0.0;
   });
   started->get_future().wait();
   return gate;
@@ -56,7 +56,7 @@ std::shared_ptr<std::promise<void>> hold(FairScheduler& s) {
 TEST(FairScheduler, SharesWorkNotJobs) {
   Bench b;
   b.total = 110;
-  FairScheduler s(1, [&b] { return b.now.load(); });
+  FairScheduler s(1);
   auto gate = hold(s);
   b.job(s, s.add_lane(), "heavy", 10, true, false);
   b.job(s, s.add_lane(), "light", 1, true, false);
@@ -68,10 +68,45 @@ TEST(FairScheduler, SharesWorkNotJobs) {
   EXPECT_EQ(b.ran["heavy"], 10);
 }
 
+// The charge is what a job reports, whatever time it took: a job that took long because the
+// machine was busy elsewhere costs its lane no more. Here both lanes' jobs take the same time
+// (none), but one reports twice the work: it gets half the jobs.
+TEST(FairScheduler, ChargesTheCostJobsReport) {
+  Bench b;
+  b.total = 90;
+  FairScheduler s(1);
+  auto gate = hold(s);
+  b.job(s, s.add_lane(), "double", 2, true, false);
+  b.job(s, s.add_lane(), "single", 1, true, false);
+  gate->set_value();
+  b.done.get_future().wait();
+  s.shutdown();
+  EXPECT_EQ(b.ran["single"], 60);
+  EXPECT_EQ(b.ran["double"], 30);
+}
+
+// Work done for a lane elsewhere (a reference rendered in the background) counts as its own:
+// a lane charged 30 units lets an equal lane run 30 jobs of cost 1 before it runs again.
+TEST(FairScheduler, ChargeAddsWorkDoneOutsideTheScheduler) {
+  Bench b;
+  b.total = 40;
+  FairScheduler s(1);
+  auto gate = hold(s);
+  auto charged = s.add_lane();
+  b.job(s, charged, "charged", 1, true, false);
+  b.job(s, s.add_lane(), "plain", 1, true, false);
+  s.charge(charged, 30);
+  gate->set_value();
+  b.done.get_future().wait();
+  s.shutdown();
+  EXPECT_EQ(b.ran["plain"], 35);
+  EXPECT_EQ(b.ran["charged"], 5);
+}
+
 TEST(FairScheduler, NewSessionsTogetherGetOneShare) {
   Bench b;
   b.total = 400;
-  FairScheduler s(1, [&b] { return b.now.load(); });
+  FairScheduler s(1);
   auto gate = hold(s);
   // Three sessions streaming P-frames of cost 1, and a flood of 100 first frames of cost 5.
   for (int i = 0; i < 3; ++i) b.job(s, s.add_lane(), "running", 1, true, false);
@@ -94,7 +129,7 @@ TEST(FairScheduler, NewSessionsTogetherGetOneShare) {
 TEST(FairScheduler, NewSessionsGetAQuarterAmongMany) {
   Bench b;
   b.total = 800;
-  FairScheduler s(1, [&b] { return b.now.load(); });
+  FairScheduler s(1);
   auto gate = hold(s);
   for (int i = 0; i < 12; ++i) b.job(s, s.add_lane(), "running", 1, true, false);
   for (int i = 0; i < 200; ++i) b.job(s, s.add_lane(), "first", 5, false, true);
@@ -106,21 +141,22 @@ TEST(FairScheduler, NewSessionsGetAQuarterAmongMany) {
 }
 
 TEST(FairScheduler, IdleLaneBanksNoCredit) {
-  std::atomic<double> now{0};  // advanced by the jobs, which run on the scheduler's one thread
-  FairScheduler s(1, [&now] { return now.load(); });
+  std::atomic<int> now{0};  // jobs run, advanced by the jobs on the scheduler's one thread
+  FairScheduler s(1);
   auto lane_a = s.add_lane(), lane_b = s.add_lane();
   std::vector<char> order;  // written by the jobs only
   std::promise<void> b_queued, done;
   std::function<void(std::shared_ptr<FairScheduler::Lane>, char)> next;
   next = [&](std::shared_ptr<FairScheduler::Lane> lane, char name) {
     s.submit(lane, false, [&, lane, name] {
-      if (order.size() >= 40) return;
+      if (order.size() >= 40) return 0.0;
       now.store(now.load() + 1);
       order.push_back(name);
       // a's 20th job waits until b has its first job queued: b has been idle for 20 units.
       if (order.size() == 20) b_queued.get_future().wait();
       if (order.size() == 40) done.set_value();
       next(lane, name);
+      return 1.0;
     });
   };
   next(lane_a, 'a');
@@ -143,8 +179,14 @@ TEST(FairScheduler, CancelDropsQueuedJobsAndTheirState) {
   auto session = std::make_shared<int>(7);
   std::weak_ptr<int> watch = session;
   std::atomic<bool> ran{false};
-  s.submit(lane, true, [session, &ran] { ran = true; });
-  s.submit(lane, false, [session, &ran] { ran = true; });
+  s.submit(lane, true, [session, &ran] {
+    ran = true;
+    return 0.0;
+  });
+  s.submit(lane, false, [session, &ran] {
+    ran = true;
+    return 0.0;
+  });
   session.reset();
   EXPECT_EQ(s.cancel(lane), 2);
   EXPECT_TRUE(watch.expired());  // what the jobs held is gone
@@ -160,7 +202,10 @@ TEST(FairScheduler, ShutdownDropsQueuedAndFinishesRunning) {
   std::atomic<bool> ran{false};
   auto state = std::make_shared<int>(1);
   std::weak_ptr<int> watch = state;
-  s->submit(s->add_lane(), false, [state, &ran] { ran = true; });
+  s->submit(s->add_lane(), false, [state, &ran] {
+    ran = true;
+    return 0.0;
+  });
   state.reset();
   std::thread stopper([&s] { s.reset(); });  // blocks until the held job ends
   // The queued job is dropped (its state freed) while the held one still runs.

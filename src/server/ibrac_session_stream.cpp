@@ -2,6 +2,7 @@
 // I-frame that is lossless, exactly R_M's render, whatever --near (the `exact` flag,
 // bitstream.md 5.5), and the new reference; on a key-frame request an I-frame within --near.
 #include "base/hash.h"
+#include "decoder/predicted_frame.h"
 #include "server/session_stream.h"
 
 namespace ibrac::server {
@@ -26,6 +27,20 @@ class IbracStream final : public SessionStream {
     StatusOr<SessionFrame> frame = to_session_frame(encoder_->encode_rest(camera, cancel));
     if (frame.ok()) intra_due_ = false;
     return frame;
+  }
+  StatusOr<SessionFrame> encode_deferring(const Camera& camera, double max_fraction,
+                                          bool* reference_due) override {
+    const bool intra = intra_due_;
+    intra_due_ = false;
+    return to_session_frame(
+        encoder_->encode_deferring_reference(camera, intra, max_fraction, reference_due));
+  }
+  WalkParams walk_params() const override { return walk_params_of(encoder_->header()); }
+  StatusOr<std::optional<SessionFrame>> adopt_reference(Reference reference) override {
+    StatusOr<SessionFrame> f = to_session_frame(encoder_->encode_reference(std::move(reference)));
+    if (!f.ok()) return f.status();
+    f->hidden = true;
+    return std::optional<SessionFrame>(std::move(*f));
   }
   void request_key_frame() override { intra_due_ = true; }
   std::unique_ptr<SessionStream> clone() const override {

@@ -633,7 +633,7 @@ TEST(ServerMessages, StreamNamesItsClip) {
 
 TEST(ServerMessages, HelloListsTheTransferFunctionPresets) {
   const std::string s = hello_message({}, 64, 48);
-  EXPECT_NE(s.find(R"("protocol":5)"), std::string::npos) << s;
+  EXPECT_NE(s.find(R"("protocol":6)"), std::string::npos) << s;
   for (const std::string& name : TransferFunction::preset_names())
     EXPECT_NE(s.find("\"name\":\"" + name + "\""), std::string::npos) << name;
 }

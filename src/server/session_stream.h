@@ -9,6 +9,7 @@
 #include <atomic>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -41,6 +42,9 @@ struct SessionFrame {
   double rendered_fraction = 0;
   size_t depth_bytes = 0;
   double video_encode_ms = 0;
+  // IBRAC: an I-frame that carries a reference rendered in the background, for the P-frames
+  // after it; the client decodes it and does not show it (docs/protocol.md 3.3, `hidden`).
+  bool hidden = false;
 };
 
 class SessionStream {
@@ -60,6 +64,18 @@ class SessionStream {
   // newer camera never waits for a rest frame's full render.
   virtual StatusOr<SessionFrame> encode_rest(const Camera& camera,
                                              const std::atomic<bool>* cancel) = 0;
+  // References in the background (docs/architecture.md): the next frame for `camera` as a
+  // P-frame from the current reference even when the reference policy wants a new one, which
+  // it then says in `*reference_due`; a full render only when there is no reference, a key
+  // frame is due, or R_I leaves more than `max_fraction` of the pixels to R_M.
+  virtual StatusOr<SessionFrame> encode_deferring(const Camera& camera, double max_fraction,
+                                                  bool* reference_due) = 0;
+  // What render_reference() needs to render a reference for this stream on another thread.
+  virtual WalkParams walk_params() const = 0;
+  // Makes `reference` (rendered with walk_params()) the base of the next frames. IBRAC: returns
+  // the I-frame that carries it, which must reach the client before a P-frame names it; video:
+  // nothing to send (only the server holds references), an empty optional.
+  virtual StatusOr<std::optional<SessionFrame>> adopt_reference(Reference reference) = 0;
   // The next encode() starts a fresh decoding point (video: a key frame; IBRAC: an I-frame),
   // so that a client that failed to decode gets back in step.
   virtual void request_key_frame() = 0;

@@ -3,6 +3,7 @@
 // docs/video-stream.md; this adapter only puts a frame's records into one
 // binary message and names what the client will show.
 #include "base/hash.h"
+#include "decoder/predicted_frame.h"
 #include "encoder/video_stream_encoder.h"
 #include "server/session_stream.h"
 #include "video/video_codec.h"
@@ -48,6 +49,18 @@ class VideoStream final : public SessionStream {
     StatusOr<VideoStreamFrame> f = encoder_->encode_rest(camera, cancel);
     if (!f.ok()) return f.status();
     return to_session_frame(std::move(*f), FrameKind::kExact);
+  }
+  StatusOr<SessionFrame> encode_deferring(const Camera& camera, double max_fraction,
+                                          bool* reference_due) override {
+    StatusOr<VideoStreamFrame> f =
+        encoder_->encode_deferring_reference(camera, max_fraction, reference_due);
+    if (!f.ok()) return f.status();
+    return to_session_frame(std::move(*f), FrameKind::kVideo);
+  }
+  WalkParams walk_params() const override { return walk_params_of(encoder_->ibrac_header()); }
+  StatusOr<std::optional<SessionFrame>> adopt_reference(Reference reference) override {
+    IBRAC_RETURN_IF_ERROR(encoder_->adopt_reference(std::move(reference)));
+    return std::optional<SessionFrame>();
   }
   void request_key_frame() override { encoder_->request_key_frame(); }
 

@@ -41,10 +41,12 @@
 
 #include "render/shared_arena.h"
 #include "server/access.h"
+#include "server/background_references.h"
 #include "server/fair_scheduler.h"
 #include "server/first_frame_cache.h"
 #include "server/frame_header.h"
 #include "server/protocol.h"
+#include "server/render_charge.h"
 #include "server/session_memory.h"
 #include "server/slice_protocol.h"
 #include "server/static_files.h"
@@ -70,6 +72,10 @@ constexpr auto kHandshakeTimeout = 30s;
 constexpr size_t kMaxQueuedMessages = 64;
 // On SIGINT/SIGTERM: time the sessions get to send their close frames.
 constexpr auto kShutdownGrace = 500ms;
+// With references in the background, a P-frame from the old reference is sent unless R_I
+// leaves more than this fraction of the pixels to R_M: then the frame costs nearly a full render
+// anyway, and a new reference is rendered in its place (the client waits for it).
+constexpr double kDeferredResidualLimit = 0.4;
 
 class WsSession;
 
@@ -94,7 +100,10 @@ struct Server {
         workers(o.encode_threads > 0
                     ? o.encode_threads
                     : static_cast<int>(std::max(2u, std::thread::hardware_concurrency()))),
-        arena(o.codec.threads) {}
+        arena(o.codec.threads) {
+    if (o.background_references)
+      backgrounds = std::make_unique<BackgroundReferences>(1, o.codec.threads);
+  }
 
   void log(const std::string& line) const {
     if (opts.log) opts.log(line);
@@ -112,6 +121,9 @@ struct Server {
   // R_I and R_M of every session run on this one arena: at most its concurrency (all cores)
   // threads do work, however many workers encode at once (docs/architecture.md, "Threads").
   SharedArena arena;
+  // New references rendered off the sessions' critical path (--background-references); null
+  // when off.
+  std::unique_ptr<BackgroundReferences> backgrounds;
   // Sessions that start the same way (first_frame_cache.h), per frame header format: [1] for
   // the binary one (docs/protocol.md 3.5), which changes the messages.
   FirstFrameCache<Outgoing> first_frames[2];
@@ -177,6 +189,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     // the session last; glibc keeps such memory in that thread's arena instead of giving it
     // back, so after a load the server's RSS would stay near its peak (measured: bench-load,
     // docs/results.md). Give it back when a session ends, which is rare.
+    if (background_) background_->cancel = true;
     stream_.reset();
 #ifdef __GLIBC__
     malloc_trim(0);
@@ -352,6 +365,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
         std::vector<Outgoing> out;
         const VolumeRenderer& v = *self->server_.volumes[static_cast<size_t>(job.scene)];
         StatusOr<SliceReply> r = make_slice_reply(v, job.id, job.scene, o, job.position);
+        const double charge = r.ok() ? slice_charge(r->values.size()) : 0.0;
         if (r.ok()) {
           out.push_back(text(slice_message(*r, v)));
           out.push_back(binary(slice_payload(*r), false));
@@ -367,6 +381,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
           }
           self->maybe_slice();
         });
+        return charge;
       });
       return;
     }
@@ -485,13 +500,15 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     // share (fair_scheduler.h).
     server_.workers.submit(lane_, !started_, [self = shared_from_this(), job] {
       std::vector<Outgoing> out;
+      double charge = 0;
       try {
-        self->server_.arena.execute([&] { out = self->encode_job(job); });
+        self->server_.arena.execute([&] { out = self->encode_job(job, &charge); });
       } catch (const std::exception& e) {
         out = {text(error_message(job.id, std::string("server error: ") + e.what()))};
       }
       asio::post(self->strand_,
                  [self, out = std::move(out)]() mutable { self->on_job_done(std::move(out)); });
+      return charge;
     });
   }
 
@@ -525,7 +542,8 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   }
 
   // Worker thread. Only one job per session runs at a time, so stream_ needs no lock.
-  std::vector<Outgoing> encode_job(const Job& job) {
+  // `*charge` receives the job's render work (render_charge.h).
+  std::vector<Outgoing> encode_job(const Job& job, double* charge) {
     const ServeOptions& o = server_.opts;
     const ServedScene& scene = o.scenes[static_cast<size_t>(job.scene)];
     // The unasked first frame of a session that starts as the others do: copied, not rendered.
@@ -533,6 +551,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     if (default_start) {
       std::vector<Outgoing> cached;
       if (first_frame_cache().get(transport_, &stream_, &cached)) {
+        stream_renderer_ = scene.renderer;  // a default start has the scene's own
         stream_scene_ = job.scene;
         stream_tolerance_ = job.tolerance;
         exact_sent_ = true;  // the first frame is an I-frame
@@ -541,8 +560,11 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       }
     }
     std::vector<Outgoing> out;
-    if (job.restart || !stream_ || job.scene != stream_scene_ ||
-        job.tolerance != stream_tolerance_ || job.tf != stream_tf_ || job.clip != stream_clip_) {
+    const bool new_stream = job.restart || !stream_ || job.scene != stream_scene_ ||
+                            job.tolerance != stream_tolerance_ || job.tf != stream_tf_ ||
+                            job.clip != stream_clip_;
+    if (new_stream) {
+      drop_background();  // its reference is of the old stream
       EncoderConfig config = o.codec;
       config.tolerance = job.tolerance;
       config.ri_runner = server_.arena.runner();
@@ -554,6 +576,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
           create_session_stream(transport_, *renderer, o.width, o.height, config, video);
       if (!created.ok()) return {text(error_message(job.id, created.status().message()))};
       stream_ = std::move(created.value());
+      stream_renderer_ = *renderer;
       stream_scene_ = job.scene;
       stream_tolerance_ = job.tolerance;
       stream_tf_ = job.tf;
@@ -586,8 +609,11 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       return out;
     }
     if (job.key) stream_->request_key_frame();
-    StatusOr<SessionFrame> frame =
-        job.rest ? stream_->encode_rest(*camera, &cancel_rest_) : stream_->encode(*camera);
+    StatusOr<SessionFrame> frame = job.rest ? rest_frame(*camera)
+                                   : server_.backgrounds && !new_stream
+                                       ? frame_with_background(job, *camera, &out, charge)
+                                       : stream_->encode(*camera);
+    if (frame.ok()) *charge += frame_charge(*frame, o.width, o.height);
     if (!frame.ok() && frame.status().code() == StatusCode::kCancelled) {
       if (o.log) server_.log("session " + std::to_string(id_) + ": rest frame cancelled");
       return out;  // the newer request is served next; the rest timer re-arms once it is sent
@@ -596,42 +622,124 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       out.push_back(text(error_message(job.id, frame.status().message())));
       return out;
     }
+    push_frame(*frame, job.id, job.view, camera->position, &out);
+    if (default_start) first_frame_cache().put(*stream_, out);
+    return out;
+  }
+
+  // The messages of `frame`, answering request `id` with the frame for `view`.
+  void push_frame(const SessionFrame& frame, std::optional<int64_t> id, const OrbitView& view,
+                  const Vec3& eye, std::vector<Outgoing>* out) {
+    const ServeOptions& o = server_.opts;
     FrameInfo info;
-    info.id = job.id;
-    info.stats = frame->stats;
-    info.stats.bytes = frame->bytes.size();
+    info.id = id;
+    info.stats = frame.stats;
+    info.stats.bytes = frame.bytes.size();
     info.stats.bpp =
-        8.0 * static_cast<double>(frame->bytes.size()) / (static_cast<double>(o.width) * o.height);
-    info.hash = frame->hash;
-    info.view = job.view;
-    info.kind = frame->kind;
-    info.key = frame->key;
-    info.rendered_fraction = frame->rendered_fraction;
-    info.depth_bytes = frame->depth_bytes;
-    info.video_encode_ms = frame->video_encode_ms;
-    info.eye = camera->position;
+        8.0 * static_cast<double>(frame.bytes.size()) / (static_cast<double>(o.width) * o.height);
+    info.hash = frame.hash;
+    info.view = view;
+    info.kind = frame.kind;
+    info.key = frame.key;
+    info.hidden = frame.hidden;
+    info.rendered_fraction = frame.rendered_fraction;
+    info.depth_bytes = frame.depth_bytes;
+    info.video_encode_ms = frame.video_encode_ms;
+    info.eye = eye;
     if (binary_frame_header_) {
       // Section 3.5: one binary message, the header then the records.
-      out.push_back(binary(binary_frame_message(info, frame->bytes), true));
+      out->push_back(binary(binary_frame_message(info, frame.bytes), true));
     } else {
-      out.push_back(text(frame_message(info)));
-      out.push_back(binary(frame->bytes, true));
+      out->push_back(text(frame_message(info)));
+      out->push_back(binary(frame.bytes, true));
     }
-    exact_sent_ = frame->kind == FrameKind::kExact;
+    last_frame_id_ = id;
+    exact_sent_ = frame.kind == FrameKind::kExact && !frame.hidden;
     if (o.log) {
       const FrameStats& st = info.stats;
-      const char* kind = frame->kind == FrameKind::kExact   ? "exact"
-                         : frame->kind == FrameKind::kVideo ? (frame->key ? "video key" : "video")
-                                                            : "derived";
+      const char* kind = frame.hidden                      ? "reference"
+                         : frame.kind == FrameKind::kExact ? "exact"
+                         : frame.kind == FrameKind::kVideo ? (frame.key ? "video key" : "video")
+                                                           : "derived";
       char line[240];
       std::snprintf(line, sizeof line,
                     "session %llu frame %u %s %s %zu bytes rendered %.3f encode %.1f ms hash %s",
                     static_cast<unsigned long long>(id_), st.frame, frame_type_name(st.type), kind,
-                    st.bytes, frame->rendered_fraction, st.encode_ms, frame->hash.c_str());
+                    st.bytes, frame.rendered_fraction, st.encode_ms, frame.hash.c_str());
       server_.log(line);
     }
-    if (default_start) first_frame_cache().put(*stream_, out);
-    return out;
+  }
+
+  // References in the background (docs/architecture.md): the frame for `camera` is predicted
+  // from the reference the client has, whatever the reference policy says; when the policy
+  // wants a new reference, it is rendered on BackgroundReferences while the P-frames go on,
+  // and the first frame after it is ready sends it (IBRAC: a hidden I-frame in `out`, which
+  // the client holds before the P-frame that names it) and is predicted from it. Only R_I
+  // leaving more than kDeferredResidualLimit of the pixels still waits for a full render.
+  StatusOr<SessionFrame> frame_with_background(const Job& job, const Camera& camera,
+                                               std::vector<Outgoing>* out, double* charge) {
+    const ServeOptions& o = server_.opts;
+    if (background_ && background_->done.load(std::memory_order_acquire)) {
+      std::shared_ptr<BackgroundReferences::Task> task = std::move(background_);
+      if (task->reference) {
+        const bool here = task->camera == camera;
+        StatusOr<std::optional<SessionFrame>> adopted =
+            stream_->adopt_reference(std::move(*task->reference));
+        if (!adopted.ok()) return adopted.status();
+        if (adopted->has_value()) {
+          SessionFrame& ref = **adopted;
+          // The view is where the reference was rendered: the reference is this frame.
+          if (here) {
+            ref.hidden = false;
+            return std::move(ref);
+          }
+          // Older than the request it comes with, so it keeps the id of the frame before it.
+          push_frame(ref, last_frame_id_, task->view, task->camera.position, out);
+        }
+        *charge += reference_charge(o.width, o.height);
+      }
+    }
+    bool due = false;
+    StatusOr<SessionFrame> frame = stream_->encode_deferring(camera, kDeferredResidualLimit, &due);
+    if (!frame.ok()) return frame;
+    if (frame->stats.type == FrameType::kIntra) {
+      drop_background();  // the frame is a new reference already
+    } else if (due && !background_ && stream_renderer_) {
+      auto task = std::make_shared<BackgroundReferences::Task>();
+      task->renderer = stream_renderer_;
+      task->camera = camera;
+      task->view = job.view;
+      task->stream = stream_->walk_params();
+      background_ = task;
+      server_.backgrounds->submit(std::move(task));
+    }
+    return frame;
+  }
+
+  // At rest. IBRAC: a background reference rendered for this very view is the rest frame;
+  // any other is dropped, since the rest frame becomes the reference. (A video stream's rest
+  // frame leaves its reference alone, and a background one still comes with the next frame.)
+  StatusOr<SessionFrame> rest_frame(const Camera& camera) {
+    if (transport_ == Transport::kIbrac && background_) {
+      std::shared_ptr<BackgroundReferences::Task> task = std::move(background_);
+      if (task->done.load(std::memory_order_acquire) && task->reference && task->camera == camera) {
+        StatusOr<std::optional<SessionFrame>> adopted =
+            stream_->adopt_reference(std::move(*task->reference));
+        if (!adopted.ok()) return adopted.status();
+        if (adopted->has_value()) {
+          (*adopted)->hidden = false;
+          return std::move(**adopted);
+        }
+      }
+      task->cancel = true;
+    }
+    return stream_->encode_rest(camera, &cancel_rest_);
+  }
+
+  void drop_background() {
+    if (!background_) return;
+    background_->cancel = true;
+    background_.reset();
   }
 
   FirstFrameCache<Outgoing>& first_frame_cache() {
@@ -750,7 +858,11 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   double stream_tolerance_ = 0;
   std::shared_ptr<const TransferFunction> stream_tf_;
   std::optional<ClipSettings> stream_clip_;
+  std::shared_ptr<const ModelRenderer> stream_renderer_;  // what stream_ renders
   bool exact_sent_ = false;
+  std::optional<int64_t> last_frame_id_;  // the id of the newest frame sent
+  // The reference being rendered in the background for this stream, if any.
+  std::shared_ptr<BackgroundReferences::Task> background_;
 };
 
 http::response<http::string_body> plain_response(http::status status, unsigned version,

@@ -4,7 +4,7 @@
 //
 // Promises: one session per WebSocket connection, each with its own Encoder (camera and
 // references); the scenes' renderers are shared read-only. Encoding runs on worker threads
-// shared fairly by render time (fair_scheduler.h), never on the I/O thread, and each session holds
+// shared fairly by render work (fair_scheduler.h), never on the I/O thread, and each session holds
 // at most one pending request (the newest camera wins) and at most one frame waiting for the
 // socket, so a slow or vanished client costs only its own session. Every frame a session sends is
 // decodable from what it sent before. Bad client input gets an error message or a close with a
@@ -55,6 +55,10 @@ struct ServeOptions {
   // (server/session_memory.h); serve() refuses to start beyond it.
   int64_t max_session_memory_mib = 1024;
   int encode_threads = 0;  // sessions encoded at the same time; 0: number of cores
+  // New references rendered off the critical path while P-frames go on from the current one
+  // (--background-references; docs/architecture.md); off: the frame that needs a new reference
+  // waits for its full render, as before.
+  bool background_references = true;
   // Called once the socket listens, with the URL to open ("http://127.0.0.1:8080/").
   std::function<void(const std::string& url)> on_listening;
   // Connection events and per-frame lines; null: silent.
