@@ -722,7 +722,9 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   StatusOr<SessionFrame> rest_frame(const Camera& camera) {
     if (transport_ == Transport::kIbrac && background_) {
       std::shared_ptr<BackgroundReferences::Task> task = std::move(background_);
-      if (task->done.load(std::memory_order_acquire) && task->reference && task->camera == camera) {
+      // (With --near a reference is near-lossless, and a rest frame must be exact.)
+      if (task->done.load(std::memory_order_acquire) && task->reference && task->camera == camera &&
+          server_.opts.codec.near == 0) {
         StatusOr<std::optional<SessionFrame>> adopted =
             stream_->adopt_reference(std::move(*task->reference));
         if (!adopted.ok()) return adopted.status();
