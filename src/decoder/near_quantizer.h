@@ -10,7 +10,7 @@
 namespace ibrac {
 
 // The largest `near` a stream may carry (section 2). At 16 a channel keeps 256 / 33, about 8
-// levels where its prediction misses, and the error bound alone allows 22 dB: far below what
+// levels where its prediction misses, and the error bound alone allows 24 dB: far below what
 // any use of this codec wants, while 0..16 leaves room to measure past the useful range.
 inline constexpr int kMaxNear = 16;
 
