@@ -2,8 +2,8 @@
 // header, as a WebSocket client receives records one per message.
 //
 // Last input byte: bits 0..2 give max_references - 1; bit 3 repairs the CRC, bit 4 also the
-// size field; bits 5..6 choose the image size. A record that parses must write back to the same
-// bytes, and its payload must lie inside the record.
+// size field; bits 5..6 choose the image size; bit 7 makes the header version 1 (else 2). A record
+// that parses must write back to the same bytes, and its payload must lie inside the record.
 #include <cstring>
 
 #include "decoder/bitstream.h"
@@ -23,6 +23,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   seq.bounds = Aabb{Vec3(-1, -1, -1), Vec3(1, 1, 1)};
   seq.tolerance = 0.02;
   seq.max_references = 1 + (options & 7);
+  seq.version = (options & 128) ? 1 : kBitstreamVersion;
   if (options & 8) fuzz::repair_record(in.mutable_data(), in.size(), (options & 16) != 0);
 
   FrameHeader h;

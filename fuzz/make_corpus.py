@@ -53,6 +53,9 @@ def streams(ibrac):
         # near-lossless colors (docs/bitstream.md 5.5), with derived references
         "volume_32x24_near3": ["--scene", "builtin:volume", "--size", "32x24", "--frames", "4",
                                "--derived-references", "--near", "3"],
+        # Version 2: hidden references ahead, P-frames from two references.
+        "mesh_48x32_two_refs": ["--scene", "builtin:mesh", "--size", "48x32", "--frames", "5",
+                                "--step", "3", "--references", "2", "--max-angle", "4"],
     }
     out = {}
     with tempfile.TemporaryDirectory() as tmp:
@@ -75,6 +78,11 @@ def stream_seeds(ibrac):
     put("decoder", "mesh_24x16_iframes", s["mesh_24x16_iframes"] + b"\x08")
     put("decoder", "volume_32x24_near3", s["volume_32x24_near3"] + b"\x05")
     put("decoder", "mesh_truncated", mesh[: len(mesh) * 2 // 3] + b"\x02")
+    two = s["mesh_48x32_two_refs"]
+    put("decoder", "mesh_48x32_two_refs", two + b"\x0f")
+    lost = bytearray(two)
+    lost[records(two)[1][0] + 200] ^= 0x40  # inside the first hidden reference
+    put("decoder", "mesh_two_refs_lost_hidden", bytes(lost) + b"\x02")
     damaged = bytearray(mesh)
     damaged[records(mesh)[1][0] + 200] ^= 0x40  # inside the first P-frame
     put("decoder", "mesh_damaged_p_frame", bytes(damaged) + b"\x02")
@@ -93,6 +101,10 @@ def stream_seeds(ibrac):
     put("frame_record", "intra", recs[0][1] + b"\x00")
     put("frame_record", "predicted", recs[1][1] + b"\x00")
     put("frame_record", "predicted_repair", recs[2][1] + b"\x18")
+    put("frame_record", "predicted_version1", recs[1][1] + b"\x80")
+    two = records(s["mesh_48x32_two_refs"])
+    put("frame_record", "hidden_intra", two[1][1] + b"\x01")
+    put("frame_record", "two_references", two[2][1] + b"\x01")
 
 
 def den(x, y, z, data):

@@ -35,6 +35,20 @@ for scene in builtin:volume builtin:mesh; do
   check "$name: info lists the header and 6 frames" bash -c "grep -q '64x48, 6 frames' '$tmp/$name.info' && test \$(grep -cE '^ +[0-9]+ +[IP] ' '$tmp/$name.info') -eq 6"
 done
 
+# --references 2 (bitstream version 2): hidden references ahead, shown by neither side's hashes.
+"$ibrac" encode --scene builtin:mesh --quality fast --size 64x48 --path orbit --frames 7 --step 3 \
+  --references 2 --max-angle 4.6 -o "$tmp/two.ibrac" --stats "$tmp/two.stats" --hashes "$tmp/two.enc" > "$tmp/two.out" 2>&1
+check "--references 2: encode exits 0" test $? -eq 0
+check "--references 2: encode stats mark the 2 hidden references" test "$(grep -c '"hidden":true' "$tmp/two.stats")" -eq 2
+check "--references 2: encode hashes list the 7 displayed frames" test "$(wc -l < "$tmp/two.enc")" -eq 7
+"$ibrac" decode "$tmp/two.ibrac" -o "$tmp/two.frames" --hashes "$tmp/two.dec" > /dev/null 2>&1
+check "--references 2: decoder hashes equal encoder hashes" cmp -s "$tmp/two.enc" "$tmp/two.dec"
+check "--references 2: decode wrote 7 PNG files" test "$(ls "$tmp/two.frames"/frame_*.png | wc -l)" -eq 7
+"$ibrac" info "$tmp/two.ibrac" > "$tmp/two.info" 2>&1
+check "--references 2: info shows version 2, both references and the hidden ones" bash -c "grep -q 'version 2' '$tmp/two.info' && grep -qE '^ +1 +P .* 0\+3 ' '$tmp/two.info' && test \$(grep -c 'hidden reference' '$tmp/two.info') -eq 2"
+"$ibrac" encode --scene builtin:mesh --size 64x48 --frames 2 --references 2 --transport av1 -o "$tmp/x.ibrv" > /dev/null 2> "$tmp/two_video.err"
+check "--references 2 with a video transport: exit 2" bash -c "test $? -eq 2 && grep -q 'needs --transport ibrac' '$tmp/two_video.err'"
+
 # One damaged frame: reported with its offset, every other frame still written, exit 1.
 python3 - "$tmp/mesh.ibrac" "$tmp/damaged.ibrac" <<'PY'
 import struct, sys

@@ -75,6 +75,7 @@
         type: TYPES[this.m._ibrac_frame_type(this.h)] || '?',
         hash: this.m.UTF8ToString(this.m._ibrac_frame_hash(this.h)),
         residualPixels: this.m._ibrac_residual_pixels(this.h),
+        hidden: this.m._ibrac_frame_hidden(this.h) !== 0,
         camera: this.camera(),
       };
     }

@@ -162,6 +162,8 @@
     }
 
     _onDecoded(msg, bytes, info, t0) {
+      // A reference coded ahead (docs/bitstream.md 3.4): the decoder keeps it, nothing shows it.
+      if (info.hidden) return;
       if (info.decodeMs === undefined) info.decodeMs = now() - t0;
       info.bytes = bytes.length;
       info.wireBytes = bytes.length + msg.textBytes;

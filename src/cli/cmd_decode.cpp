@@ -73,12 +73,15 @@ Status run_decode(const DecodeCli& cli, int* exit_code) {
       ++damaged;
       continue;
     }
-    char name[32];
-    std::snprintf(name, sizeof name, "frame_%04u.png", frame.frame_number);
-    IBRAC_RETURN_IF_ERROR(
-        write_png((std::filesystem::path(cli.output) / name).string(), frame.color));
-    ++written;
-    if (hashes) hashes << frame.frame_number << " " << hex64(frame_hash(frame.color)) << "\n";
+    // A hidden frame (docs/bitstream.md 3.4) is a reference only: no picture, no hash.
+    if (!frame.hidden) {
+      char name[32];
+      std::snprintf(name, sizeof name, "frame_%04u.png", frame.frame_number);
+      IBRAC_RETURN_IF_ERROR(
+          write_png((std::filesystem::path(cli.output) / name).string(), frame.color));
+      ++written;
+      if (hashes) hashes << frame.frame_number << " " << hex64(frame_hash(frame.color)) << "\n";
+    }
     if (stats) {
       StatsLine line;
       write_decoded_frame_stats(frame, ms, line);

@@ -36,6 +36,7 @@ struct EncodeCli {
   std::string hashes;
   std::string frames_dir;
   bool psnr = false;
+  int references = 1;  // 2: two references around each window (references_ahead.h)
   VideoEncodeCli video;
 };
 
@@ -69,6 +70,10 @@ Status check_encode_cli(const EncodeCli& cli) {
   // A video stream's pictures are the codec's; its IBRAC references never leave the server.
   if (cli.codec.near > 0 && cli.video.transport != "ibrac")
     return invalid_argument("--near applies to --transport ibrac only, not " + cli.video.transport);
+  if (cli.references == 2 && cli.video.transport != "ibrac")
+    return invalid_argument("--references 2 needs --transport ibrac");
+  if (cli.references == 2 && cli.codec.derived_references)
+    return invalid_argument("--references 2 and --derived-references exclude each other");
   return check_encoder_config(size.first, size.second, cli.codec);
 }
 
@@ -90,7 +95,19 @@ Status run_encode(const EncodeCli& cli) {
     return run_encode_video({scene.renderer, std::move(cameras), width, height, codec, cli.output,
                              cli.stats, cli.hashes, cli.frames_dir, cli.psnr, &arena},
                             cli.video);
+  if (cli.references == 2) codec.max_references = 2;
   IBRAC_ASSIGN_OR_RETURN(auto encoder, Encoder::create(scene.renderer, width, height, codec));
+  // --references 2: the stream order of two_reference_order; else one step per frame, each
+  // through the reference policy (an empty `slots` below).
+  std::vector<CodingStep> steps;
+  if (cli.references == 2) {
+    const Vec3 center = encoder->header().bounds.center();
+    steps = two_reference_order(cameras, center,
+                                place_references_around(cameras, center, codec.max_angle));
+  } else {
+    for (size_t f = 0; f < cameras.size(); ++f)
+      steps.push_back({CodingStep::Kind::kPredicted, f, 0, {}});
+  }
 
   if (!cli.frames_dir.empty()) {
     std::error_code ec;
@@ -114,14 +131,32 @@ Status run_encode(const EncodeCli& cli) {
 
   const bool tty = isatty(fileno(stderr));
   std::vector<double> p_bpp, p_psnr, p_fraction, p_encode_ms, full_ms;
-  size_t total_bytes = header.size(), i_frames = 0;
-  for (size_t f = 0; f < cameras.size(); ++f) {
+  size_t total_bytes = header.size(), i_frames = 0, hidden_frames = 0, shown = 0, copies = 0;
+  for (const CodingStep& step : steps) {
+    const size_t f = step.frame;
+    const uint32_t number = static_cast<uint32_t>(f);
     std::optional<StatusOr<EncodedFrame>> encoded;
-    arena.execute([&] { encoded.emplace(encoder->encode(cameras[f])); });
+    arena.execute([&] {
+      if (cli.references != 2)
+        encoded.emplace(encoder->encode(cameras[f]));
+      else if (step.kind == CodingStep::Kind::kPredicted)
+        encoded.emplace(encoder->encode_predicted_from(cameras[f], number, step.slots));
+      else
+        encoded.emplace(encoder->encode_placed_reference(
+            cameras[f], number, step.slot, step.kind == CodingStep::Kind::kHiddenReference));
+    });
     IBRAC_ASSIGN_OR_RETURN(EncodedFrame frame, std::move(*encoded));
     out.write(reinterpret_cast<const char*>(frame.record.data()),
               static_cast<std::streamsize>(frame.record.size()));
     total_bytes += frame.record.size();
+    const FrameStats& s = frame.stats;
+    if (s.hidden) {
+      // A reference coded ahead: in the stream and its stats, never displayed.
+      ++hidden_frames;
+      if (stats) stats << encode_stats_line(s, 1.0, false, 0, 0).json() << "\n";
+      continue;
+    }
+    ++shown;
     double psnr = 0, full_render_ms = 0;
     if (cli.psnr) {
       const auto t0 = std::chrono::steady_clock::now();
@@ -132,8 +167,12 @@ Status run_encode(const EncodeCli& cli) {
       psnr = psnr_rgb(frame.derived, full);
       full_ms.push_back(full_render_ms);
     }
-    const FrameStats& s = frame.stats;
-    if (s.type == FrameType::kPredicted) {
+    // A hidden reference's own frame, a P-frame from it alone (an exact copy, 6.0), is counted
+    // with the references, not in the P-frames' medians.
+    const bool reference_copy = cli.references == 2 && step.slots.size() == 1;
+    if (reference_copy) {
+      ++copies;
+    } else if (s.type == FrameType::kPredicted) {
       p_bpp.push_back(s.bpp);
       p_fraction.push_back(s.residual_fraction);
       p_encode_ms.push_back(s.encode_ms);
@@ -152,7 +191,7 @@ Status run_encode(const EncodeCli& cli) {
       IBRAC_RETURN_IF_ERROR(write_png(cli.frames_dir + name, frame.derived));
     }
     if (tty) {
-      std::fprintf(stderr, "\rframe %zu/%zu  %s  %.4f bpp  b=%.4f  %.0f ms   ", f + 1,
+      std::fprintf(stderr, "\rframe %zu/%zu  %s  %.4f bpp  b=%.4f  %.0f ms   ", shown,
                    cameras.size(), frame_type_name(s.type), s.bpp, s.residual_fraction,
                    s.encode_ms);
       std::fflush(stderr);
@@ -160,8 +199,11 @@ Status run_encode(const EncodeCli& cli) {
   }
   if (tty) std::fprintf(stderr, "\n");
   if (!out.good()) return io_error(cli.output + ": write failed");
-  std::printf("%s: %zu frame%s (%zu I, %zu P), %zu bytes\n", cli.output.c_str(), cameras.size(),
-              cameras.size() == 1 ? "" : "s", i_frames, p_bpp.size(), total_bytes);
+  std::printf("%s: %zu frame%s (%zu I, %zu P", cli.output.c_str(), cameras.size(),
+              cameras.size() == 1 ? "" : "s", i_frames, p_bpp.size());
+  if (hidden_frames > 0)
+    std::printf(", %zu copies of %zu hidden references", copies, hidden_frames);
+  std::printf("), %zu bytes\n", total_bytes);
   if (!p_bpp.empty()) {
     std::printf(
         "P-frames: median %.4f bits/pixel, median residual fraction %.4f, median encode %.1f ms",
@@ -193,6 +235,17 @@ const bool registered = register_command(
                "degrees, default 40. Excludes --path"));
        add_codec_options(sub, &cli->codec, CodecUse::kRecordedPath);
        add_video_encode_options(sub, &cli->video);
+       sub->add_option(
+              "--references", cli->references,
+              wrap_help("References per P-frame (--transport ibrac): 1, the reference policy "
+                        "above; 2, a reference on either side of each window of frames, the "
+                        "later coded ahead as a hidden frame and every frame between predicted "
+                        "from both, the references up to 2 x --max-angle apart (bitstream "
+                        "version 2, docs/bitstream.md 6.7; --max-residual and "
+                        "--iframe-interval do not apply). Default: 1"))
+           ->type_name("N")
+           ->check(CLI::IsMember({1, 2}))
+           ->group("Codec (the image-based renderer and the reference policy)");
        sub->add_option("-o,--output", cli->output,
                        wrap_help("The stream to write. Default: " + cli->output))
            ->type_name("FILE");

@@ -39,12 +39,16 @@ Status run_info(const std::string& input, int* exit_code) {
       ++damaged;
       continue;
     }
-    const std::string ref =
-        f.references.empty() ? "-" : std::to_string(f.references[0].frame_number);
+    std::string ref = f.references.empty() ? "-" : "";
+    for (const ReferenceName& n : f.references)
+      ref += (ref.empty() ? "" : "+") + std::to_string(n.frame_number);
     std::printf("%6u %4s %9zu %8.4f %10llu %6s  (%.4f, %.4f, %.4f)%s\n", f.frame_number,
                 frame_type_name(f.type), r.bytes.size(), 8.0 * r.bytes.size() / pixels,
                 static_cast<unsigned long long>(r.offset), ref.c_str(), f.camera.position.x,
-                f.camera.position.y, f.camera.position.z, f.store ? "  [reference]" : "");
+                f.camera.position.y, f.camera.position.z,
+                f.hidden  ? "  [hidden reference]"
+                : f.store ? "  [reference]"
+                          : "");
   }
   *exit_code = damaged ? kExitFailure : kExitOk;
   return Status::Ok();

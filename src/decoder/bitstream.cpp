@@ -14,11 +14,12 @@ constexpr size_t kHeaderFlagsAt = kMaxReferencesAt + 1;  // flags, then near (ve
 constexpr size_t kNearAt = kHeaderFlagsAt + 1;
 // Section 3.1: a frame record's flags; every other bit is reserved.
 constexpr uint8_t kStoreFlag = 1;
-constexpr uint8_t kExactFlag = 4;  // version 2 (section 5.5)
+constexpr uint8_t kHiddenFlag = 2;  // version 2 (section 3.4)
+constexpr uint8_t kExactFlag = 4;   // version 2 (section 5.5)
 
 // The flag bits a frame record of this version may set.
 uint8_t frame_flags_of(uint16_t version) {
-  return version >= 2 ? kStoreFlag | kExactFlag : kStoreFlag;
+  return version >= 2 ? kStoreFlag | kHiddenFlag | kExactFlag : kStoreFlag;
 }
 
 std::string at(uint64_t offset) {
@@ -36,6 +37,9 @@ Status check_frame_kind(const SequenceHeader& seq, const framing::RecordFields& 
     return corrupt("frame record" + at(offset + framing::record_at::kFlags) +
                    ": reserved flag bits set");
   const bool store = h.flags & kStoreFlag;
+  if ((h.flags & kHiddenFlag) && !store)
+    return corrupt("frame record" + at(offset + framing::record_at::kFlags) +
+                   ": a hidden frame that is not stored");
   if (store ? h.store_slot >= seq.max_references : h.store_slot != kNoSlot)
     return corrupt("frame record" + at(offset + framing::record_at::kStoreSlot) + ": store slot " +
                    std::to_string(h.store_slot) + " is invalid");
@@ -44,9 +48,21 @@ Status check_frame_kind(const SequenceHeader& seq, const framing::RecordFields& 
     return corrupt("frame record" + at(offset + framing::record_at::kReferenceCount) + ": " +
                    std::to_string(nrefs) + " references for a " +
                    frame_type_name(static_cast<FrameType>(h.type)) + "-frame");
-  if (!intra && nrefs != 1)
+  if (!intra && nrefs != 1 && seq.version < 2)
     return unsupported("frame record" + at(offset + framing::record_at::kReferenceCount) +
                        ": several references per frame are not in version 1");
+  return Status::Ok();
+}
+
+// Section 3.2, version 2: each slot at most once in a frame's list.
+Status check_distinct_slots(const framing::RecordFields& f, uint64_t offset) {
+  for (size_t k = 1; k < f.references.size(); ++k)
+    for (size_t j = 0; j < k; ++j)
+      if (f.references[k].slot == f.references[j].slot)
+        return corrupt(
+            "frame record" +
+            at(offset + framing::record_at::kReferences + framing::kReferenceNameBytes * k) +
+            ": slot " + std::to_string(f.references[k].slot) + " named twice");
   return Status::Ok();
 }
 
@@ -122,7 +138,7 @@ uint64_t max_frame_record_size(const SequenceHeader& seq) {
 std::vector<uint8_t> write_frame_record(const FrameHeader& h, std::span<const uint8_t> payload) {
   framing::RecordFields f;
   f.type = static_cast<uint8_t>(h.type);
-  f.flags = (h.store ? kStoreFlag : 0) | (h.exact ? kExactFlag : 0);
+  f.flags = (h.store ? kStoreFlag : 0) | (h.hidden ? kHiddenFlag : 0) | (h.exact ? kExactFlag : 0);
   f.store_slot = h.store ? h.store_slot : kNoSlot;
   f.frame_number = h.frame_number;
   f.camera = h.camera;
@@ -140,10 +156,12 @@ Status parse_frame_record(std::span<const uint8_t> record, uint64_t offset,
         return check_frame_kind(seq, h, nrefs, where);
       },
       &f));
+  IBRAC_RETURN_IF_ERROR(check_distinct_slots(f, offset));
   FrameHeader h;
   h.type = static_cast<FrameType>(f.type);
   h.store = f.flags & kStoreFlag;
   h.exact = f.flags & kExactFlag;
+  h.hidden = f.flags & kHiddenFlag;
   h.store_slot = f.store_slot;
   h.frame_number = f.frame_number;
   h.camera = f.camera;

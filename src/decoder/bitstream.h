@@ -64,6 +64,7 @@ struct FrameHeader {
   FrameType type = FrameType::kIntra;
   bool store = false;  // the decoded frame becomes the reference in store_slot
   bool exact = false;  // version 2, flag bit 2: this frame's colors are lossless whatever `near`
+  bool hidden = false;  // version 2, flag bit 1: stored, never displayed (section 3.4)
   uint8_t store_slot = kNoSlot;
   uint32_t frame_number = 0;
   Camera camera;  // width and height from the sequence header
@@ -87,8 +88,9 @@ Status parse_sequence_header(std::span<const uint8_t> bytes, SequenceHeader* out
 //   kOk;
 //   kCorrupt: the size field disagrees with the record, a bad checksum, an unknown frame type,
 //     reserved flags, an invalid slot or reference count, a camera that is not finite and
-//     orthonormal, a payload size that does not match (section 3.3, in that order);
-//   kUnsupported: a P-frame with more than one reference (not in version 1).
+//     orthonormal, a payload size that does not match (section 3.3, in that order); in
+//     version 2 also `hidden` without `store` and a slot named twice;
+//   kUnsupported: in a version-1 stream, a P-frame with more than one reference.
 // *out is written only on kOk.
 Status parse_frame_record(std::span<const uint8_t> record, uint64_t offset,
                           const SequenceHeader& seq, FrameHeader* out);

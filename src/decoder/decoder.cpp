@@ -35,6 +35,7 @@ Status Decoder::decode_frame(std::span<const uint8_t> record, uint64_t offset, D
   out->camera = fh.camera;
   out->record_bytes = record.size();
   out->residual_pixels = 0;
+  out->hidden = fh.hidden;
   // Section 5.5: the frame's color bound.
   const int near = fh.exact ? 0 : seq.near;
 
@@ -60,18 +61,21 @@ Status Decoder::decode_frame(std::span<const uint8_t> record, uint64_t offset, D
     return Status::Ok();
   }
 
-  // Section 4.2.
-  const ReferenceName name = fh.references[0];
-  const std::optional<Reference>& slot = slots_[name.slot];
-  if (!slot || slot->frame_number != name.frame_number)
-    return corrupt(
-        where + ": references frame " + std::to_string(name.frame_number) + " in slot " +
-        std::to_string(name.slot) + ", which " +
-        (slot ? "holds frame " + std::to_string(slot->frame_number) : std::string("is empty")) +
-        " (a lost or damaged reference)");
+  // Sections 3.2 and 4.2: every reference the frame names must be in its slot.
+  std::vector<const Reference*> refs;
+  for (const ReferenceName& name : fh.references) {
+    const std::optional<Reference>& slot = slots_[name.slot];
+    if (!slot || slot->frame_number != name.frame_number)
+      return corrupt(
+          where + ": references frame " + std::to_string(name.frame_number) + " in slot " +
+          std::to_string(name.slot) + ", which " +
+          (slot ? "holds frame " + std::to_string(slot->frame_number) : std::string("is empty")) +
+          " (a lost or damaged reference)");
+    refs.push_back(&*slot);
+  }
   const WalkParams params = walk_params_of(seq);
   PredictedFrame pf;
-  prepare_predicted_frame(*slot, params, fh.camera, fh.store, options_.threads, &pf);
+  prepare_predicted_frame(refs, params, fh.camera, fh.store, options_.threads, &pf);
   ResidualFrame rf = pf.residual_frame(seq.background);
   RangeDecoder rc(fh.payload.data(), fh.payload.size());
   if (!code_residual(rc, rf, pf.extraction.possible_hits, {}, {}, near) || rc.failed())

@@ -30,6 +30,9 @@ struct DecodedFrame {
   ColorImage color;
   uint32_t residual_pixels = 0;  // P-frames: possible hits read from the stream
   size_t record_bytes = 0;
+  // Version 2 (docs/bitstream.md 3.4): decoded and stored, not displayed. Callers that show or
+  // hash frames skip it; `color` still holds the decoded frame.
+  bool hidden = false;
 };
 
 struct DecoderOptions {
@@ -74,8 +77,9 @@ class Decoder {
   //   kOk: *out holds the frame;
   //   kInvalidArgument: no sequence header has been set;
   //   kCorrupt: the record breaks section 3 (size, checksum, a field), its payload is damaged
-  //     or truncated, or it names a reference the decoder does not hold (a lost frame);
-  //   kUnsupported: a P-frame with several references (not in version 1).
+  //     or truncated, or it names a reference the decoder does not hold (a lost frame; the
+  //     first such reference of its list is named);
+  //   kUnsupported: a P-frame with several references in a version-1 stream.
   // On an error *out is unspecified and no reference changes, so decoding resumes with the next
   // frame whose reference is intact.
   Status decode_frame(std::span<const uint8_t> record, uint64_t offset, DecodedFrame* out);

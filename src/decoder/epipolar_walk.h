@@ -37,8 +37,11 @@ enum class PossibleReason : uint8_t {
   kUnseenStart,    // the ray's first part inside the bounds is outside the reference view
   kGrazingExit,    // in front all the way, but within the tolerance of a surface at the end
   kTranslucent,    // in front all the way, over a pixel with color but no depth
+  // Several references (version 2, section 6.7): one gives a definite hit, another a definite
+  // miss or a hit on a surface at another depth.
+  kReferencesDisagree,
 };
-inline constexpr int kPossibleReasonCount = 7;  // kNone included
+inline constexpr int kPossibleReasonCount = 8;  // kNone included
 
 // The reason's name in snake case ("depth_jump"): the key of its count in the per-frame stats.
 constexpr const char* possible_reason_name(PossibleReason r) {
@@ -57,6 +60,8 @@ constexpr const char* possible_reason_name(PossibleReason r) {
       return "grazing_exit";
     case PossibleReason::kTranslucent:
       return "translucent";
+    case PossibleReason::kReferencesDisagree:
+      return "references_disagree";
   }
   return "?";
 }

@@ -5,11 +5,13 @@
 #pragma once
 
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include "decoder/bitstream.h"
 #include "decoder/depth_mapping.h"
 #include "decoder/epipolar_walk.h"
+#include "decoder/multi_reference.h"
 #include "decoder/reference.h"
 #include "decoder/residual_codec.h"
 
@@ -38,10 +40,11 @@ struct PredictedFrame {
   }
 };
 
-inline void prepare_predicted_frame(const Reference& ref, const WalkParams& params,
-                                    const Camera& camera, bool with_depth, const RowRunner& rows,
-                                    PredictedFrame* out) {
-  extract(ref, params, camera, rows, &out->extraction);
+// `refs` are the frame's references in the order the record names them (section 6.7).
+inline void prepare_predicted_frame(std::span<const Reference* const> refs,
+                                    const WalkParams& params, const Camera& camera, bool with_depth,
+                                    const RowRunner& rows, PredictedFrame* out) {
+  extract_multi(refs, params, camera, rows, &out->extraction);
   const Extraction& ex = out->extraction;
   const size_t n = ex.cls.size();
   out->known.assign(n, 0);
@@ -59,6 +62,13 @@ inline void prepare_predicted_frame(const Reference& ref, const WalkParams& para
     else
       out->estimate_code[i] = q;
   }
+}
+
+inline void prepare_predicted_frame(const Reference& ref, const WalkParams& params,
+                                    const Camera& camera, bool with_depth, const RowRunner& rows,
+                                    PredictedFrame* out) {
+  const Reference* refs[1] = {&ref};
+  prepare_predicted_frame(refs, params, camera, with_depth, rows, out);
 }
 
 inline WalkParams walk_params_of(const SequenceHeader& h) {

@@ -113,6 +113,8 @@ Status check_encoder_config(int width, int height, const EncoderConfig& config) 
     return invalid_argument("--tolerance must be in (0, 1]");
   if (!(config.max_residual > 0 && config.max_residual <= 1))
     return invalid_argument("--max-residual must be in (0, 1]");
+  if (config.max_references < 1 || config.max_references > kMaxReferences)
+    return invalid_argument("--references must be in 1..8");
   if (config.iframe_interval < 0) return invalid_argument("--iframe-interval must be >= 0");
   if (config.depth_bits < kMinDepthBits || config.depth_bits > kMaxDepthBits)
     return invalid_argument("--depth-bits must be in 8..16");
@@ -133,7 +135,7 @@ StatusOr<std::unique_ptr<Encoder>> Encoder::create(std::shared_ptr<const ModelRe
   h.bounds = stream_bounds(renderer->bounds());
   h.background = renderer->background();
   h.tolerance = config.tolerance;
-  h.max_references = 1;
+  h.max_references = config.max_references;
   h.depth_bits = config.depth_bits;
   h.near = config.near;
   return std::unique_ptr<Encoder>(new Encoder(std::move(renderer), h, config));
@@ -148,31 +150,52 @@ StatusOr<EncodedFrame> Encoder::encode_rest(const Camera& camera, const std::ato
 Status Encoder::take_reference(const Camera& camera, uint32_t frame_number) {
   if (camera.width != header_.width || camera.height != header_.height)
     return invalid_argument("camera size does not match the stream");
-  reference_ = render_reference(*renderer_, camera, walk_params_of(header_), frame_number);
+  slots_[0] = render_reference(*renderer_, camera, walk_params_of(header_), frame_number);
   frames_since_intra_ = 0;
   return Status::Ok();
 }
 
 StatusOr<EncodedFrame> Encoder::encode_intra(const Camera& camera, const std::atomic<bool>* cancel,
                                              bool exact) {
+  StatusOr<EncodedFrame> out = encode_intra_as(camera, next_frame_, 0, false, cancel, exact);
+  if (out.ok()) ++next_frame_;
+  return out;
+}
+
+StatusOr<EncodedFrame> Encoder::encode_placed_reference(const Camera& camera, uint32_t frame_number,
+                                                        uint8_t slot, bool hidden) {
+  if (camera.width != header_.width || camera.height != header_.height)
+    return invalid_argument("camera size does not match the stream");
+  if (slot >= header_.max_references) return invalid_argument("reference slot out of range");
+  StatusOr<EncodedFrame> out = encode_intra_as(camera, frame_number, slot, hidden, nullptr, false);
+  if (out.ok() && !hidden) next_frame_ = frame_number + 1;
+  return out;
+}
+
+StatusOr<EncodedFrame> Encoder::encode_intra_as(const Camera& camera, uint32_t frame_number,
+                                                uint8_t slot, bool hidden,
+                                                const std::atomic<bool>* cancel, bool exact) {
   const auto start = Clock::now();
   const auto rm_start = Clock::now();
   std::optional<Reference> rendered =
-      render_reference(*renderer_, camera, walk_params_of(header_), next_frame_, cancel);
+      render_reference(*renderer_, camera, walk_params_of(header_), frame_number, cancel);
   if (!rendered) return cancelled("the full render was cancelled");
-  return code_intra_frame(std::move(*rendered), start, ms_since(rm_start), exact);
+  return code_intra_frame(std::move(*rendered), start, ms_since(rm_start), exact, frame_number,
+                          slot, hidden);
 }
 
 EncodedFrame Encoder::code_intra_frame(Reference ref, Clock::time_point start, double rm_ms,
-                                       bool exact) {
+                                       bool exact, uint32_t frame_number, uint8_t slot,
+                                       bool hidden) {
   EncodedFrame out;
   FrameStats& st = out.stats;
-  st.frame = next_frame_;
+  st.frame = frame_number;
   st.type = FrameType::kIntra;
+  st.hidden = hidden;
   st.rm_ms = rm_ms;
   const int w = header_.width, h = header_.height;
   const size_t n = static_cast<size_t>(w) * h;
-  ref.frame_number = next_frame_;
+  ref.frame_number = frame_number;
 
   const auto ec_start = Clock::now();
   RangeEncoder rc;
@@ -190,18 +213,18 @@ EncodedFrame Encoder::code_intra_frame(Reference ref, Clock::time_point start, d
   fh.type = FrameType::kIntra;
   fh.exact = exact;
   fh.store = true;
-  fh.store_slot = 0;
-  fh.frame_number = next_frame_;
+  fh.hidden = hidden;
+  fh.store_slot = slot;
+  fh.frame_number = frame_number;
   fh.camera = ref.camera;
   out.record = write_frame_record(fh, payload);
   out.derived = ref.color;
-  reference_ = std::move(ref);
+  slots_[slot] = std::move(ref);
   frames_since_intra_ = 0;
   st.residual_fraction = 1.0;
   st.exact = near == 0;
   st.residual_pixels = static_cast<uint32_t>(n);
   finish_stats(out.record.size(), w, h, start, &st);
-  ++next_frame_;
   return out;
 }
 
@@ -211,7 +234,10 @@ StatusOr<EncodedFrame> Encoder::encode_reference(Reference reference) {
       reference.color.height != c.height ||
       reference.depth_code.size() != reference.color.pixels.size())
     return invalid_argument("the reference does not match the stream");
-  return code_intra_frame(std::move(reference), Clock::now(), 0.0, false);
+  EncodedFrame out =
+      code_intra_frame(std::move(reference), Clock::now(), 0.0, false, next_frame_, 0, false);
+  ++next_frame_;
+  return out;
 }
 
 Status Encoder::adopt_reference(Reference reference) {
@@ -221,7 +247,7 @@ Status Encoder::adopt_reference(Reference reference) {
       reference.depth_code.size() != reference.color.pixels.size())
     return invalid_argument("the reference does not match the stream");
   reference.frame_number = next_frame_;
-  reference_ = std::move(reference);
+  slots_[0] = std::move(reference);
   frames_since_intra_ = 0;
   return Status::Ok();
 }
@@ -234,9 +260,9 @@ bool Encoder::intra_due(const Camera& camera, bool force_intra) const {
       config_.iframe_interval > 0 &&
       frames_since_intra_ + 1 >= static_cast<uint32_t>(config_.iframe_interval);
   const bool turned_away =
-      reference_ && config_.max_angle > 0 &&
-      view_change_degrees(reference_->camera, camera, header_.bounds.center()) > config_.max_angle;
-  return force_intra || !reference_ || interval_due || turned_away;
+      slots_[0] && config_.max_angle > 0 &&
+      view_change_degrees(slots_[0]->camera, camera, header_.bounds.center()) > config_.max_angle;
+  return force_intra || !slots_[0] || interval_due || turned_away;
 }
 
 StatusOr<EncodedFrame> Encoder::encode(const Camera& camera, bool force_intra) {
@@ -252,7 +278,7 @@ StatusOr<EncodedFrame> Encoder::encode_deferring_reference(const Camera& camera,
   *reference_due = false;
   if (camera.width != header_.width || camera.height != header_.height)
     return invalid_argument("camera size does not match the stream");
-  if (force_intra || !reference_) return encode_intra(camera);
+  if (force_intra || !slots_[0]) return encode_intra(camera);
   *reference_due = intra_due(camera, false);
   StatusOr<EncodedFrame> out = encode_from_reference(camera, std::max(max_fraction, 0.0));
   if (out.ok() && out->stats.type == FrameType::kPredicted &&
@@ -269,7 +295,7 @@ StatusOr<EncodedFrame> Encoder::encode_from_reference(const Camera& camera, doub
   PredictedFrame pf;
   const RowRunner rows =
       config_.ri_runner ? RowRunner(config_.ri_runner) : RowRunner(config_.threads);
-  prepare_predicted_frame(*reference_, walk_params_of(header_), camera, config_.derived_references,
+  prepare_predicted_frame(*slots_[0], walk_params_of(header_), camera, config_.derived_references,
                           rows, &pf);
   const double ri_ms = ms_since(ri_start);
   const double fraction =
@@ -280,18 +306,52 @@ StatusOr<EncodedFrame> Encoder::encode_from_reference(const Camera& camera, doub
     if (intra.ok()) intra->stats.ri_ms = ri_ms;
     return intra;
   }
-  StatusOr<EncodedFrame> out = encode_predicted(camera, pf, start);
-  if (out.ok()) out->stats.ri_ms = ri_ms;
+  const uint8_t slot0[1] = {0};
+  StatusOr<EncodedFrame> out = encode_predicted(camera, pf, start, next_frame_, slot0);
+  if (out.ok()) {
+    out->stats.ri_ms = ri_ms;
+    ++frames_since_intra_;
+    ++next_frame_;
+  }
+  return out;
+}
+
+StatusOr<EncodedFrame> Encoder::encode_predicted_from(const Camera& camera, uint32_t frame_number,
+                                                      std::span<const uint8_t> slots) {
+  if (camera.width != header_.width || camera.height != header_.height)
+    return invalid_argument("camera size does not match the stream");
+  if (slots.empty() || slots.size() > static_cast<size_t>(header_.max_references))
+    return invalid_argument("a P-frame names 1..max_references references");
+  std::vector<const Reference*> refs;
+  for (uint8_t s : slots) {
+    if (s >= header_.max_references || !slots_[s])
+      return invalid_argument("reference slot " + std::to_string(s) + " holds no reference");
+    refs.push_back(&*slots_[s]);
+  }
+  const auto start = Clock::now();
+  PredictedFrame pf;
+  const RowRunner rows =
+      config_.ri_runner ? RowRunner(config_.ri_runner) : RowRunner(config_.threads);
+  prepare_predicted_frame(refs, walk_params_of(header_), camera, config_.derived_references, rows,
+                          &pf);
+  const double ri_ms = ms_since(start);
+  StatusOr<EncodedFrame> out = encode_predicted(camera, pf, start, frame_number, slots);
+  if (out.ok()) {
+    out->stats.ri_ms = ri_ms;
+    next_frame_ = frame_number + 1;
+  }
   return out;
 }
 
 StatusOr<EncodedFrame> Encoder::encode_predicted(const Camera& camera, PredictedFrame& pf,
-                                                 std::chrono::steady_clock::time_point start) {
+                                                 std::chrono::steady_clock::time_point start,
+                                                 uint32_t frame_number,
+                                                 std::span<const uint8_t> slots) {
   const bool store = config_.derived_references;
   const std::vector<uint32_t>& residual = pf.extraction.possible_hits;
   EncodedFrame out;
   FrameStats& st = out.stats;
-  st.frame = next_frame_;
+  st.frame = frame_number;
   st.type = FrameType::kPredicted;
   for (uint32_t i : residual) ++st.reasons[static_cast<size_t>(pf.extraction.reason[i])];
   const std::vector<uint8_t> payload = render_and_code_residual(
@@ -301,20 +361,18 @@ StatusOr<EncodedFrame> Encoder::encode_predicted(const Camera& camera, Predicted
   fh.type = FrameType::kPredicted;
   fh.store = store;
   fh.store_slot = store ? 0 : kNoSlot;
-  fh.frame_number = next_frame_;
+  fh.frame_number = frame_number;
   fh.camera = camera;
-  fh.references.push_back({0, reference_->frame_number});
+  for (uint8_t s : slots) fh.references.push_back({s, slots_[s]->frame_number});
   out.record = write_frame_record(fh, payload);
   out.derived = pf.extraction.color;
   if (store)
-    reference_ = reference_from_predicted(pf, next_frame_, camera, walk_params_of(header_));
+    slots_[0] = reference_from_predicted(pf, frame_number, camera, walk_params_of(header_));
 
   const size_t n = static_cast<size_t>(header_.width) * header_.height;
   st.residual_pixels = static_cast<uint32_t>(residual.size());
   st.residual_fraction = static_cast<double>(residual.size()) / static_cast<double>(n);
   finish_stats(out.record.size(), header_.width, header_.height, start, &st);
-  ++frames_since_intra_;
-  ++next_frame_;
   return out;
 }
 

@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <memory>
 #include <optional>
+#include <span>
 #include <vector>
 
 #include "base/status.h"
@@ -45,11 +46,15 @@ struct EncoderConfig {
   // Near-lossless colors (bitstream.md 5.5): every channel of I-frame and residual pixels
   // within +-near of R_M's, 0..kMaxNear; 0 is lossless. Rest frames (encode_rest) are exact.
   int near = 0;
+  // The header's reference slots (bitstream.md 2): 2 for encode_placed_reference() and
+  // encode_predicted_from() with two references (references_ahead.h, two_reference_order).
+  int max_references = 1;
 };
 
 struct FrameStats {
   uint32_t frame = 0;
   FrameType type = FrameType::kIntra;
+  bool hidden = false;  // a reference coded ahead, never displayed (bitstream.md 3.4)
   size_t bytes = 0;
   double bpp = 0;
   double residual_fraction = 0;  // the paper's b; 1 for I-frames
@@ -130,6 +135,15 @@ class Encoder {
   // The same reference made slot 0 with no record (the video transports, whose references only
   // the server sees); the next P-frames are predicted from it.
   Status adopt_reference(Reference reference);
+  // Version 2, for a camera path known in advance (references_ahead.h, two_reference_order):
+  // an I-frame for `camera` numbered `frame_number`, stored in `slot`; `hidden`: coded ahead of
+  // the frames it serves and never displayed (bitstream.md 3.4).
+  StatusOr<EncodedFrame> encode_placed_reference(const Camera& camera, uint32_t frame_number,
+                                                 uint8_t slot, bool hidden);
+  // A P-frame numbered `frame_number` predicted from the references in `slots`, in that order
+  // (bitstream.md 6.7: the first hit wins), with no reference policy. Each slot must hold one.
+  StatusOr<EncodedFrame> encode_predicted_from(const Camera& camera, uint32_t frame_number,
+                                               std::span<const uint8_t> slots);
 
   // For the raw-residual baselines of the benchmark: the possible-hit colors of the last
   // P-frame, RGB8 in scan order, which is what the paper compressed with gzip.
@@ -137,7 +151,7 @@ class Encoder {
 
   // The reference the next P-frame is predicted from (slot 0), if there is one: the video
   // transports send its depth to clients for their preview (video_stream_encoder.h).
-  const std::optional<Reference>& reference() const { return reference_; }
+  const std::optional<Reference>& reference() const { return slots_[0]; }
 
  private:
   Encoder(std::shared_ptr<const ModelRenderer> renderer, SequenceHeader header,
@@ -146,23 +160,28 @@ class Encoder {
   StatusOr<EncodedFrame> encode_intra(const Camera& camera,
                                       const std::atomic<bool>* cancel = nullptr,
                                       bool exact = false);
-  // The I-frame record of a rendered reference, which becomes slot 0 (encode_intra's second
-  // half); `start` and `rm_ms` for its stats, `exact` as encode_intra's.
+  StatusOr<EncodedFrame> encode_intra_as(const Camera& camera, uint32_t frame_number, uint8_t slot,
+                                         bool hidden, const std::atomic<bool>* cancel, bool exact);
+  // The I-frame record of a rendered reference, numbered `frame_number`, which becomes slot
+  // `slot` (encode_intra_as's second half); `start` and `rm_ms` for its stats, `exact` as
+  // encode_intra's, `hidden` as encode_placed_reference's. It leaves next_frame_ to its caller.
   EncodedFrame code_intra_frame(Reference ref, std::chrono::steady_clock::time_point start,
-                                double rm_ms, bool exact);
+                                double rm_ms, bool exact, uint32_t frame_number, uint8_t slot,
+                                bool hidden);
   // encode()'s path once no I-frame was forced: R_I, then the P-frame or, beyond
   // `max_fraction` of possible hits, an I-frame.
   StatusOr<EncodedFrame> encode_from_reference(const Camera& camera, double max_fraction);
   bool intra_due(const Camera& camera, bool force_intra) const;
-  // The P-frame of `pf` (R_I's result for `camera`): R_M on its possible hits, the residual
-  // coder, the record; `start` is when encode() began.
+  // The P-frame of `pf` (R_I's result for `camera` from the references in `slots`): R_M on its
+  // possible hits, the residual coder, the record; `start` is when encode() began.
   StatusOr<EncodedFrame> encode_predicted(const Camera& camera, PredictedFrame& pf,
-                                          std::chrono::steady_clock::time_point start);
+                                          std::chrono::steady_clock::time_point start,
+                                          uint32_t frame_number, std::span<const uint8_t> slots);
 
   std::shared_ptr<const ModelRenderer> renderer_;
   SequenceHeader header_;
   EncoderConfig config_;
-  std::optional<Reference> reference_;  // slot 0
+  std::array<std::optional<Reference>, kMaxReferences> slots_;  // the decoder's, 4.3
   uint32_t next_frame_ = 0;
   uint32_t frames_since_intra_ = 0;
   std::vector<uint8_t> last_raw_residual_;

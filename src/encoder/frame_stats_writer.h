@@ -56,6 +56,7 @@ void write_frame_stats(const FrameStats& s, double rendered_fraction, Sink& out,
   out.add_real("rm_ms", s.rm_ms, kMsDecimals);
   out.add_real("entropy_ms", s.entropy_ms, kMsDecimals);
   out.add_real("rendered_fraction", rendered_fraction, kFractionDecimals);
+  if (s.hidden) out.add_bool("hidden", true);
 }
 
 // The possible hits by reason, one key per reason: possible_reason_name() (epipolar_walk.h).
@@ -85,6 +86,7 @@ void write_decoded_frame_stats(const DecodedFrame& f, double decode_ms, Sink& ou
   out.add_uint("bytes", f.record_bytes);
   out.add_uint("residual_pixels", f.residual_pixels);
   out.add_real("decode_ms", decode_ms, kMsDecimals);
+  if (f.hidden) out.add_bool("hidden", true);
 }
 
 }  // namespace ibrac

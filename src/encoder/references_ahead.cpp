@@ -39,4 +39,47 @@ std::vector<PlacedReference> place_references_centered(const std::vector<Camera>
   return windows;
 }
 
+std::vector<size_t> place_references_around(const std::vector<Camera>& cameras, const Vec3& center,
+                                            double max_angle) {
+  std::vector<size_t> refs;
+  const size_t n = cameras.size();
+  if (n == 0) return refs;
+  refs.push_back(0);
+  if (!(max_angle > 0)) {
+    if (n > 1) refs.push_back(n - 1);
+    return refs;
+  }
+  while (refs.back() + 1 < n) {
+    const size_t from = refs.back();
+    size_t to = from + 1;
+    while (to + 1 < n &&
+           view_change_degrees(cameras[from], cameras[to + 1], center) <= 2 * max_angle)
+      ++to;
+    refs.push_back(to);
+  }
+  return refs;
+}
+
+std::vector<CodingStep> two_reference_order(const std::vector<Camera>& cameras, const Vec3& center,
+                                            const std::vector<size_t>& references) {
+  using Kind = CodingStep::Kind;
+  std::vector<CodingStep> steps;
+  if (references.empty()) return steps;
+  steps.push_back({Kind::kReference, references[0], 0, {}});
+  for (size_t k = 0; k + 1 < references.size(); ++k) {
+    const size_t a = references[k], b = references[k + 1];
+    const uint8_t slot_a = static_cast<uint8_t>(k % 2), slot_b = static_cast<uint8_t>(1 - k % 2);
+    steps.push_back({Kind::kHiddenReference, b, slot_b, {}});
+    for (size_t f = a + 1; f < b; ++f) {
+      const bool b_first = view_change_degrees(cameras[b], cameras[f], center) <
+                           view_change_degrees(cameras[a], cameras[f], center);
+      steps.push_back(
+          {Kind::kPredicted, f, 0,
+           b_first ? std::vector<uint8_t>{slot_b, slot_a} : std::vector<uint8_t>{slot_a, slot_b}});
+    }
+    steps.push_back({Kind::kPredicted, b, 0, {slot_b}});
+  }
+  return steps;
+}
+
 }  // namespace ibrac

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <vector>
 
 #include "base/camera.h"
@@ -37,5 +38,35 @@ struct PlacedReference {
 // them.
 std::vector<PlacedReference> place_references_centered(const std::vector<Camera>& cameras,
                                                        const Vec3& center, double max_angle);
+
+// Two references around each window, for the .ibrac stream (`ibrac encode --references 2`;
+// docs/bitstream.md 3.4 and 6.7, version 2). The path's frames r0 = 0 < r1 < ... < rm = last
+// are references; each frame between two of them is predicted from both, nearer first, so
+// that what one does not see (a disocclusion, a part outside its view) the other mostly does.
+// Each reference after the first is coded as a hidden I-frame before the frames it serves, and
+// shown at its own frame by a P-frame from it alone, which R_I's own-camera rule (6.0) makes an
+// exact copy at the cost of a record header.
+
+// The reference frames: greedily, each the last frame within 2 * `max_angle` of the one
+// before (view_change_degrees), so that every frame between them is about `max_angle` or less
+// from the nearer; at least one frame apart. `max_angle` <= 0: the first and the last frame.
+std::vector<size_t> place_references_around(const std::vector<Camera>& cameras, const Vec3& center,
+                                            double max_angle);
+
+struct CodingStep {
+  enum class Kind : uint8_t { kReference, kHiddenReference, kPredicted };
+  Kind kind = Kind::kPredicted;
+  size_t frame = 0;            // display index: the camera, and the frame number
+  uint8_t slot = 0;            // references: the slot it is stored in
+  std::vector<uint8_t> slots;  // P-frames: the references, in the record's order
+};
+
+// The stream order for `references` (from place_references_around) over `frame_count` frames:
+// the first reference displayed into slot 0; then for each window, the next reference hidden
+// into the other slot, the frames between from both slots (the reference nearer in
+// view_change_degrees first, the earlier on a tie), and the next reference's own frame from
+// its slot alone.
+std::vector<CodingStep> two_reference_order(const std::vector<Camera>& cameras, const Vec3& center,
+                                            const std::vector<size_t>& references);
 
 }  // namespace ibrac

@@ -46,12 +46,20 @@ make_ibrac_streams() {
     --max-angle 0 --near 4
   encode volume_derived_near1 --scene builtin:volume --size 96x96 --path orbit --frames 10 \
     --step 2 --derived-references --iframe-interval 6 --near 1
+  # Version 2: hidden references coded ahead and P-frames from two references (3.4, 6.7).
+  encode volume_two_refs --scene builtin:volume --size 96x96 --path orbit --frames 9 --step 2 \
+    --references 2 --max-angle 4.1
+  encode mesh_two_refs_zoom --scene builtin:mesh --size 128x96 --path zoom --frames 10 --step 1 \
+    --references 2 --max-angle 6
 
   # Damage, by byte offsets found from the records' size fields (docs/bitstream.md section 3):
   # derived_damaged: one flipped payload byte in frame 2 (checksum), so frames 3-5, predicted
   #   from frame 2's derived reference, are undecodable until the I-frame 6.
   # mesh_resync: frame 2's size field runs past the end (the decoder resumes at frame 3, which is
   #   predicted from the intact frame 0), and the stream ends halfway through frame 7.
+  # two_refs_lost_hidden: one flipped payload byte in volume_two_refs' second hidden reference
+  #   (record 6, frame 8; checksum): frames 5-7, which name it beside frame 4's, and frame 8's
+  #   copy of it are refused, naming it; the rest decodes.
   python3 - <<'PY'
 import struct
 def records(b):
@@ -68,6 +76,9 @@ r = records(b)
 struct.pack_into('<I', b, r[2], 0x7FFFFFF0)
 b = b[:(r[7] + len(b)) // 2]
 open('mesh_resync.ibrac', 'wb').write(b)
+b = bytearray(open('volume_two_refs.ibrac', 'rb').read())
+b[records(b)[6] + 130] ^= 0x40
+open('two_refs_lost_hidden.ibrac', 'wb').write(b)
 PY
 }
 

@@ -38,7 +38,7 @@ function splitStream(bytes, width, height) {
   };
   const plausible = (p) => {
     const n = fits(p);
-    if (!n || (bytes[p + 4] !== 1 && bytes[p + 4] !== 2) || bytes[p + 5] > 1) return 0;
+    if (!n || (bytes[p + 4] !== 1 && bytes[p + 4] !== 2) || bytes[p + 5] > 3) return 0;
     return crc32(bytes.subarray(p + 4, p + n - 4)) === bytes.readUInt32LE(p + n - 4) ? n : 0;
   };
   const records = [];
@@ -84,7 +84,7 @@ h.run('web_wasm_vectors', 60000, async () => {
       for (const r of records) {
         try {
           const f = dec.decode(r);
-          got.push(f.frame + ' ' + f.hash);
+          if (!f.hidden) got.push(f.frame + ' ' + f.hash);  // as `ibrac decode --hashes`
         } catch (e) {
           assert.ok(e.code > 0, v + '/' + name + ': an error with a status code');
           messages.push('ibrac: ' + file + ': ' + e.message);

@@ -8,7 +8,7 @@ set_target_properties(ibrac_decoder_wasm PROPERTIES OUTPUT_NAME ibrac_decoder SU
 set(IBRAC_WASM_EXPORTS
   _malloc _free _ibrac_create _ibrac_destroy _ibrac_input _ibrac_set_header _ibrac_decode
   _ibrac_preview _ibrac_error _ibrac_width _ibrac_height _ibrac_tolerance _ibrac_rgba
-  _ibrac_frame_hash _ibrac_frame_number _ibrac_frame_type _ibrac_residual_pixels
+  _ibrac_frame_hash _ibrac_frame_number _ibrac_frame_hidden _ibrac_frame_type _ibrac_residual_pixels
   _ibrac_frame_camera _ibrac_video_set_header _ibrac_video_message _ibrac_video_picture
   _ibrac_video_kind _ibrac_video_key _ibrac_video_has_depth _ibrac_video_payload
   _ibrac_video_payload_size _ibrac_status_code_name)

@@ -360,6 +360,10 @@ EMSCRIPTEN_KEEPALIVE const char* ibrac_frame_hash(WasmDecoder* d) {
 EMSCRIPTEN_KEEPALIVE uint32_t ibrac_frame_number(WasmDecoder* d) {
   return d->frame.frame_number;
 }
+// 1 for a hidden frame (docs/bitstream.md 3.4): stored as a reference, never displayed.
+EMSCRIPTEN_KEEPALIVE int ibrac_frame_hidden(WasmDecoder* d) {
+  return d->frame.hidden ? 1 : 0;
+}
 EMSCRIPTEN_KEEPALIVE int ibrac_frame_type(WasmDecoder* d) {
   return static_cast<int>(d->frame.type);
 }

@@ -1,0 +1,86 @@
+// Section 6.7 of docs/bitstream.md.
+#include "decoder/multi_reference.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include "base/check.h"
+
+namespace ibrac {
+namespace {
+
+// 1 / view depth, 0 for an infinite depth (a translucent pixel of the reference's own view, 6.0).
+double inverse_of(double depth) {
+  return std::isinf(depth) ? 0.0 : 1.0 / depth;
+}
+
+bool agree(double a, double b, double tolerance) {
+  return std::fabs(a - b) <= tolerance * std::max(a, b);
+}
+
+WalkResult walk_of(const Extraction& ex, size_t i) {
+  WalkResult r;
+  r.cls = ex.cls[i];
+  r.reason = ex.reason[i];
+  r.has_estimate = ex.has_estimate[i] != 0;
+  r.color = ex.color.pixels[i];
+  r.depth = ex.depth[i];
+  return r;
+}
+
+}  // namespace
+
+WalkResult combine_walks(std::span<const WalkResult> walks, double tolerance) {
+  IBRAC_CHECK(!walks.empty());
+  const WalkResult* first_hit = nullptr;
+  const WalkResult* first_miss = nullptr;
+  const WalkResult* first_estimate = nullptr;
+  const WalkResult* first_possible = nullptr;
+  bool depths_differ = false;
+  for (const WalkResult& w : walks) {
+    if (w.cls == PixelClass::kDefiniteMiss && !first_miss) first_miss = &w;
+    if (w.cls == PixelClass::kPossibleHit && !first_possible) first_possible = &w;
+    if (w.has_estimate && !first_estimate) first_estimate = &w;
+    if (w.cls != PixelClass::kDefiniteHit) continue;
+    if (!first_hit)
+      first_hit = &w;
+    else if (!agree(inverse_of(first_hit->depth), inverse_of(w.depth), tolerance))
+      depths_differ = true;
+  }
+  const bool contradicted = first_hit && (first_miss || depths_differ);
+  if (first_hit && !contradicted) return *first_hit;
+  if (first_miss && !first_hit) return *first_miss;
+  WalkResult out = first_hit ? *first_hit : first_estimate ? *first_estimate : walks[0];
+  out.cls = PixelClass::kPossibleHit;
+  out.reason = contradicted ? PossibleReason::kReferencesDisagree : first_possible->reason;
+  return out;
+}
+
+void extract_multi(std::span<const Reference* const> refs, const WalkParams& params,
+                   const Camera& camera, const RowRunner& rows, Extraction* out) {
+  IBRAC_CHECK(!refs.empty());
+  extract(*refs[0], params, camera, rows, out);
+  if (refs.size() == 1) return;
+  std::vector<Extraction> more(refs.size() - 1);
+  for (size_t k = 1; k < refs.size(); ++k) extract(*refs[k], params, camera, rows, &more[k - 1]);
+  const size_t n = out->cls.size();
+  std::vector<WalkResult> walks(refs.size());
+  for (size_t i = 0; i < n; ++i) {
+    walks[0] = walk_of(*out, i);
+    for (size_t k = 1; k < refs.size(); ++k) walks[k] = walk_of(more[k - 1], i);
+    const WalkResult r = combine_walks(walks, params.tolerance);
+    out->cls[i] = r.cls;
+    out->reason[i] = r.reason;
+    out->color.pixels[i] = r.color;
+    out->has_estimate[i] = r.has_estimate ? 1 : 0;
+    out->depth[i] = r.has_estimate ? r.depth : std::numeric_limits<double>::infinity();
+  }
+  out->possible_hits.clear();
+  for (size_t i = 0; i < n; ++i)
+    if (out->cls[i] == PixelClass::kPossibleHit)
+      out->possible_hits.push_back(static_cast<uint32_t>(i));
+}
+
+}  // namespace ibrac

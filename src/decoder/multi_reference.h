@@ -1,0 +1,34 @@
+// R_I over several references (docs/bitstream.md section 6.7, version 2): the walk of section
+// 6.0-6.6 runs against each reference on its own, and the per-pixel results combine by one
+// conservative rule. A definite class is a proof by one reference (a hit: a surface where the
+// ray crosses the reference's; a miss: the ray passes in front of everything along its whole
+// extent); a possible hit proves nothing. One proof decides, unless another contradicts it,
+// and a contradiction is rendered: so each reference only settles pixels the others could not,
+// and no pixel gets a class that no reference of the list gives it.
+#pragma once
+
+#include <span>
+
+#include "base/camera.h"
+#include "decoder/epipolar_walk.h"
+#include "decoder/parallel_rows.h"
+#include "decoder/reference.h"
+
+namespace ibrac {
+
+// Section 6.7 for one pixel: `walks[k]` is the walk against the k-th reference of the frame's
+// list (its order in the record). A definite hit when some reference gives one, none gives a
+// definite miss, and every definite hit's inverse view depth agrees with the first's within the
+// tolerance: the first hit's color and depth. A definite miss when some reference gives one and
+// none gives a hit.
+// Otherwise a possible hit, with the first hit's estimate, or else the first estimate of any
+// reference (a depth-jump crossing); its reason is kReferencesDisagree when a hit was
+// contradicted, else the first possible hit's reason.
+WalkResult combine_walks(std::span<const WalkResult> walks, double tolerance);
+
+// extract() against every reference of `refs` (at least one), combined per pixel by
+// combine_walks. With one reference it is extract() itself.
+void extract_multi(std::span<const Reference* const> refs, const WalkParams& params,
+                   const Camera& camera, const RowRunner& rows, Extraction* out);
+
+}  // namespace ibrac
