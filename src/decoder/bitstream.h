@@ -62,8 +62,8 @@ struct ReferenceName {
 // Section 3.
 struct FrameHeader {
   FrameType type = FrameType::kIntra;
-  bool store = false;  // the decoded frame becomes the reference in store_slot
-  bool exact = false;  // version 2, flag bit 2: this frame's colors are lossless whatever `near`
+  bool store = false;   // the decoded frame becomes the reference in store_slot
+  bool exact = false;   // version 2, flag bit 2: this frame's colors are lossless whatever `near`
   bool hidden = false;  // version 2, flag bit 1: stored, never displayed (section 3.4)
   uint8_t store_slot = kNoSlot;
   uint32_t frame_number = 0;
