@@ -40,6 +40,7 @@ const median = (v) => {
   return s.length % 2 ? s[m] : 0.5 * (s[m - 1] + s[m]);
 };
 const mean = (v) => v.reduce((a, b) => a + b, 0) / v.length;
+const sum = (v) => v.reduce((a, b) => a + b, 0);
 const pct = (v, p) => [...v].sort((a, b) => a - b)[Math.min(v.length - 1, Math.floor(p * v.length))];
 
 h.run('web_latency', 30 * 60 * 1000, async () => {
@@ -80,7 +81,11 @@ h.run('web_latency', 30 * 60 * 1000, async () => {
       thread: (await page.evaluate(() => window.ibrac.state())).decoderThread,
     };
     const log = await page.evaluate(() => window.ibrac.log);
-    extraFigures.hidden = log.filter((f) => f.hidden).length;
+    // Hidden references answer no step, so the rows miss their bytes: count them here.
+    const hidden = log.filter((f) => f.hidden);
+    extraFigures.hidden = hidden.length;
+    extraFigures.hiddenBytes = hidden.reduce((a, f) => a + f.bytes, 0);
+    extraFigures.hiddenWireBytes = hidden.reduce((a, f) => a + f.wireBytes, 0);
     const bad = log.filter((f) => f.hash !== f.serverHash).length;
     if (bad) throw new Error(bad + ' frames differ from the server');
   } finally {
@@ -104,7 +109,10 @@ h.run('web_latency', 30 * 60 * 1000, async () => {
     encode_p_median_ms: median(P.map((r) => r.encodeMs)), encode_i_median_ms: median(I.map((r) => r.encodeMs)),
     decode_p_median_ms: median(decP), decode_i_median_ms: median(decI),
     decode_fps: 1000 / mean(dec), decode_p_fps: 1000 / median(decP),
-    bytes_mean: mean(bytes), wire_bytes_mean: mean(rows.map((r) => r.wireBytes)), bytes_p_median: median(P.map((r) => r.bytes)), bytes_i_median: median(I.map((r) => r.bytes)),
+    // Every byte sent during the drag, per step: the steps' frames and the hidden references.
+    bytes_mean: (sum(bytes) + extraFigures.hiddenBytes) / rows.length,
+    wire_bytes_mean: (sum(rows.map((r) => r.wireBytes)) + extraFigures.hiddenWireBytes) / rows.length,
+    hidden_bytes_mean: extraFigures.hiddenBytes / rows.length, bytes_p_median: median(P.map((r) => r.bytes)), bytes_i_median: median(I.map((r) => r.bytes)),
     jpeg75_mean: mean(jpeg), png_mean: mean(png),
   };
   summary.ratio_jpeg = summary.jpeg75_mean / summary.bytes_mean;
@@ -126,7 +134,8 @@ h.run('web_latency', 30 * 60 * 1000, async () => {
   console.log(`                            JPEG q75 ${kb(summary.jpeg75_mean)} (${f1(summary.ratio_jpeg)}x), PNG ${kb(summary.png_mean)} (${f1(summary.ratio_png)}x)`);
 
   const lt = extraFigures.longTasks, pv = extraFigures.previewMs;
-  console.log(`references in the background ${extraFigures.hidden} (hidden frames, protocol.md 3.3)`);
+  console.log(`references in the background ${extraFigures.hidden} (hidden frames, protocol.md 3.3), ` +
+              `${kb(summary.hidden_bytes_mean)} per step of the bytes above`);
   console.log(`decoder thread              ${extraFigures.thread} (page query: ${opts['page-query'] || 'none'})`);
   console.log(`preview on the canvas       ${pv.length} drawn, median ${f1(median(pv))} ms after the view changed, p90 ${f1(pct(pv, 0.9))} ms`);
   console.log(`main-thread tasks > 50 ms   ${lt.length}, ${f1(lt.reduce((a, b) => a + b, 0))} ms in all, longest ${f1(Math.max(0, ...lt))} ms`);
