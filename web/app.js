@@ -649,7 +649,7 @@
     const t = performance.now();
     stats.add(t, info.wireBytes, frameClass(msg));
     st.lastFrame = msg;
-    // A hidden frame (protocol.md 3.3) is a reference for the frames after it, never shown.
+    // A hidden frame (bitstream.md 3.4, the decoder says so) is a reference, never shown.
     const current = !msg.hidden && (msg.id === null || msg.id >= st.lastSentId);
     let drawMs = null;
     if (current) {

@@ -9,8 +9,10 @@
 // picks it by the stream's transport); without it every stream goes to `decoder`.
 // A decoder's decode(bytes, msg) returns info, or a Promise of it (the video transports decode
 // in a Worker): frames are handed on in arrival order either way.
-// info = {frame, type, hash, residualPixels, camera, decodeMs, hashOk, latencyMs, bytes (the
-// record), wireBytes (the record and its text header)}.
+// info = {frame, type, hash, residualPixels, camera, hidden, decodeMs, hashOk, latencyMs, bytes
+// (the record), wireBytes (the record and its text header)}. A hidden frame (a reference the
+// server rendered in the background, docs/bitstream.md 3.4) comes to frame() with msg.hidden
+// true, set from the decoded record: it is not to be shown and answers no request.
 (function (root, factory) {
   if (typeof module === 'object' && module.exports) module.exports = factory();
   else root.IbracSession = factory();
@@ -162,15 +164,18 @@
     }
 
     _onDecoded(msg, bytes, info, t0) {
-      // A reference coded ahead (docs/bitstream.md 3.4): the decoder keeps it, nothing shows it.
-      if (info.hidden) return;
       if (info.decodeMs === undefined) info.decodeMs = now() - t0;
       info.bytes = bytes.length;
       info.wireBytes = bytes.length + msg.textBytes;
       info.hashOk = info.hash === msg.hash;
       if (!info.hashOk) ++this.hashMismatches;
-      ++this.frames;
       info.latencyMs = null;
+      // A hidden frame (docs/bitstream.md 3.4: its record says so, whatever the message says):
+      // a reference for the frames after it, which the decoder keeps and nothing shows. It
+      // answers no request; the handler gets it for its bytes and hash, as msg.hidden.
+      msg.hidden = !!info.hidden;
+      if (info.hidden) return this._call('frame', msg, info);
+      ++this.frames;
       if (msg.id !== null && this.sentAt.has(msg.id)) {
         info.latencyMs = now() - this.sentAt.get(msg.id);
         // Requests up to this id are answered or superseded.
@@ -181,7 +186,7 @@
   }
 
   const KINDS = ['derived', 'exact', 'video'];
-  const FLAG_P = 1, FLAG_KEY = 2, FLAG_ID = 4, FLAG_EYE = 8, FLAG_HIDDEN = 16;
+  const FLAG_P = 1, FLAG_KEY = 2, FLAG_ID = 4, FLAG_EYE = 8;  // bit 4: reserved (version 6's hidden)
   const HEADER_BYTES = 112, EYE_BYTES = 24;
   const ms = (v) => Math.round(v * 1000) / 1000;  // the JSON message's decimals
   const fraction = (v) => Math.round(v * 1e6) / 1e6;
@@ -228,7 +233,6 @@
       msg.depth_bytes = d.getUint32(28, true);
       msg.video_encode_ms = ms(d.getFloat32(52, true));
     }
-    if (flags & FLAG_HIDDEN) msg.hidden = true;
     if (hasEye) msg.eye = [d.getFloat64(112, true), d.getFloat64(120, true), d.getFloat64(128, true)];
     return { msg, records };
   };

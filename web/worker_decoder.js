@@ -39,7 +39,8 @@
     decode(bytes) {
       const copy = bytes.slice();
       return this._ask({ type: 'decode', bytes: copy.buffer }, [copy.buffer]).then((m) => {
-        this.shown = this._image(m.rgba);
+        // A hidden frame (docs/bitstream.md 3.4) is a reference, never what the canvas shows.
+        if (!m.info.hidden) this.shown = this._image(m.rgba);
         return m.info;
       });
     }

@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <memory>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "cli/cli_codec_options.h"
@@ -35,7 +36,7 @@ struct ServeCli {
   int crf = -1;
   int64_t max_bitrate = 0;
   int rest_ms = 300;
-  std::string background_references = "on";
+  std::string background_references = "auto";
   int preview_scale = kDefaultPreviewScale;
   double preview_spacing = kDefaultPreviewSpacing;
 };
@@ -99,7 +100,8 @@ StatusOr<server::ServeOptions> serve_options(const ServeCli& cli) {
   options.video.preview_scale = cli.preview_scale;
   options.video.preview_spacing = cli.preview_spacing;
   options.rest_ms = cli.rest_ms;
-  options.background_references = cli.background_references == "on";
+  options.background_references = server::background_references_enabled(
+      cli.background_references, std::thread::hardware_concurrency());
   return options;
 }
 
@@ -276,9 +278,14 @@ const bool registered = register_command(
                        wrap_help("on: a new reference is rendered beside the P-frames, which go "
                                  "on from the current one until it is ready, so no frame of a "
                                  "drag waits for a full render; off: the frame that needs it "
-                                 "waits. Default: on"))
-           ->type_name("on|off")
-           ->check(in_words(CLI::IsMember({"on", "off"})))
+                                 "waits; auto: on from " +
+                                 std::to_string(server::kBackgroundReferencesMinThreads) +
+                                 " hardware threads (this machine has " +
+                                 std::to_string(std::thread::hardware_concurrency()) +
+                                 "), off below, where the render has no spare core and slows "
+                                 "the P-frames beside it (docs/results.md). Default: auto"))
+           ->type_name("on|off|auto")
+           ->check(in_words(CLI::IsMember({"on", "off", "auto"})))
            ->group(video);
        sub->add_flag("-v,--verbose", cli->verbose,
                      wrap_help("Log sessions and every frame sent to stderr"))

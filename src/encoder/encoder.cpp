@@ -228,15 +228,17 @@ EncodedFrame Encoder::code_intra_frame(Reference ref, Clock::time_point start, d
   return out;
 }
 
-StatusOr<EncodedFrame> Encoder::encode_reference(Reference reference) {
+StatusOr<EncodedFrame> Encoder::encode_reference(Reference reference, uint8_t slot, bool hidden) {
   const Camera& c = reference.camera;
   if (c.width != header_.width || c.height != header_.height || reference.color.width != c.width ||
       reference.color.height != c.height ||
       reference.depth_code.size() != reference.color.pixels.size())
     return invalid_argument("the reference does not match the stream");
+  if (slot >= header_.max_references) return invalid_argument("reference slot out of range");
+  const uint32_t number = hidden ? reference.frame_number : next_frame_;
   EncodedFrame out =
-      code_intra_frame(std::move(reference), Clock::now(), 0.0, false, next_frame_, 0, false);
-  ++next_frame_;
+      code_intra_frame(std::move(reference), Clock::now(), 0.0, false, number, slot, hidden);
+  if (!hidden) ++next_frame_;
   return out;
 }
 

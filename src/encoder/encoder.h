@@ -128,10 +128,14 @@ class Encoder {
   // `force_intra`, or when R_I leaves more than `max_fraction` of the pixels to R_M.
   StatusOr<EncodedFrame> encode_deferring_reference(const Camera& camera, bool force_intra,
                                                     double max_fraction, bool* reference_due);
-  // The next frame as the I-frame of `reference`, which render_reference() made for this
-  // stream (walk_params_of(header())) on another thread; it becomes slot 0 under this frame's
-  // number. The record is what encode_intra() would have written for its camera.
-  StatusOr<EncodedFrame> encode_reference(Reference reference);
+  // The I-frame of `reference`, which render_reference() made for this stream
+  // (walk_params_of(header())) on another thread; it becomes slot `slot`. Displayed: the next
+  // frame, under the next number, the record encode_intra() would have written for its camera.
+  // `hidden` (bitstream.md 3.4, a server's reference rendered in the background): stored, never
+  // displayed, named by reference.frame_number (the displayed frame whose camera it has); the
+  // displayed frames' numbering goes on unchanged.
+  StatusOr<EncodedFrame> encode_reference(Reference reference, uint8_t slot = 0,
+                                          bool hidden = false);
   // The same reference made slot 0 with no record (the video transports, whose references only
   // the server sees); the next P-frames are predicted from it.
   Status adopt_reference(Reference reference);

@@ -54,8 +54,8 @@ void BackgroundReferences::work() {
     lock.unlock();
     if (!task->cancel) {
       arena.execute([&] {
-        task->reference =
-            render_reference(*task->renderer, task->camera, task->stream, 0, &task->cancel);
+        task->reference = render_reference(*task->renderer, task->camera, task->stream,
+                                           task->frame_number, &task->cancel);
       });
     }
     task->done.store(true, std::memory_order_release);

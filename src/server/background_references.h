@@ -34,7 +34,8 @@ class BackgroundReferences {
   struct Task {
     std::shared_ptr<const ModelRenderer> renderer;
     Camera camera;
-    OrbitView view;  // the view `camera` was made from, for the frame message
+    OrbitView view;             // the view `camera` was made from, for the frame message
+    uint32_t frame_number = 0;  // the displayed frame that has `camera`: the reference's name
     WalkParams stream;
     std::atomic<bool> cancel{false};
     std::atomic<bool> done{false};       // set once `reference` is final (or the render gave up)

@@ -56,7 +56,6 @@ std::vector<uint8_t> binary_frame_message(const FrameInfo& f, const std::vector<
   if (f.key) flags |= kFrameHeaderFlagKey;
   if (f.id) flags |= kFrameHeaderFlagId;
   if (eye) flags |= kFrameHeaderFlagEye;
-  if (f.hidden) flags |= kFrameHeaderFlagHidden;
 
   std::vector<uint8_t> b;
   b.reserve(size + records.size());

@@ -13,13 +13,14 @@
 
 namespace ibrac::server {
 
-inline constexpr uint8_t kFrameHeaderBytes = 112;      // without the eye
-inline constexpr uint8_t kFrameHeaderEyeBytes = 24;    // video frames: the eye, 3 x f64
-inline constexpr uint8_t kFrameHeaderFlagP = 1;        // IBRAC built a P-frame (else an I-frame)
-inline constexpr uint8_t kFrameHeaderFlagKey = 2;      // video: the packet is a key frame
-inline constexpr uint8_t kFrameHeaderFlagId = 4;       // the request id field holds one
-inline constexpr uint8_t kFrameHeaderFlagEye = 8;      // the eye follows the fixed part
-inline constexpr uint8_t kFrameHeaderFlagHidden = 16;  // decode it, do not show it (3.3)
+inline constexpr uint8_t kFrameHeaderBytes = 112;    // without the eye
+inline constexpr uint8_t kFrameHeaderEyeBytes = 24;  // video frames: the eye, 3 x f64
+inline constexpr uint8_t kFrameHeaderFlagP = 1;      // IBRAC built a P-frame (else an I-frame)
+inline constexpr uint8_t kFrameHeaderFlagKey = 2;    // video: the packet is a key frame
+inline constexpr uint8_t kFrameHeaderFlagId = 4;     // the request id field holds one
+inline constexpr uint8_t kFrameHeaderFlagEye = 8;    // the eye follows the fixed part
+// Bit 4 (version 6: a hidden reference) is reserved since version 7: the record's own `hidden`
+// flag (bitstream.md 3.4) says it.
 
 // Section 2: the client asked for binary frame headers ("frame_header=binary" in the query).
 bool client_wants_binary_frame_header(std::string_view target);

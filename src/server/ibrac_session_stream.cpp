@@ -36,10 +36,10 @@ class IbracStream final : public SessionStream {
         encoder_->encode_deferring_reference(camera, intra, max_fraction, reference_due));
   }
   WalkParams walk_params() const override { return walk_params_of(encoder_->header()); }
-  StatusOr<std::optional<SessionFrame>> adopt_reference(Reference reference) override {
-    StatusOr<SessionFrame> f = to_session_frame(encoder_->encode_reference(std::move(reference)));
+  StatusOr<std::optional<SessionFrame>> adopt_reference(Reference reference, bool hidden) override {
+    StatusOr<SessionFrame> f =
+        to_session_frame(encoder_->encode_reference(std::move(reference), 0, hidden));
     if (!f.ok()) return f.status();
-    f->hidden = true;
     return std::optional<SessionFrame>(std::move(*f));
   }
   void request_key_frame() override { intra_due_ = true; }
@@ -60,6 +60,7 @@ class IbracStream final : public SessionStream {
     f.kind = f.stats.exact ? FrameKind::kExact : FrameKind::kDerived;
     f.key = intra;
     f.rendered_fraction = intra ? 1.0 : f.stats.residual_fraction;
+    f.hidden = f.stats.hidden;
     return f;
   }
 

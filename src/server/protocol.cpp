@@ -494,7 +494,6 @@ std::string frame_message(const FrameInfo& f) {
     stats.add_real("video_encode_ms", f.video_encode_ms, kMsDecimals);
     j["eye"] = {f.eye.x, f.eye.y, f.eye.z};  // exact: JSON numbers round-trip doubles
   }
-  if (f.hidden) j["hidden"] = true;  // section 3.3: only when set, so older frames are unchanged
   return dump(j);
 }
 

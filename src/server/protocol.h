@@ -22,7 +22,7 @@
 
 namespace ibrac::server {
 
-inline constexpr int kProtocolVersion = 6;
+inline constexpr int kProtocolVersion = 7;
 // Largest client message the server reads (section 4); a larger one closes the connection
 // with WebSocket close code 1009.
 inline constexpr size_t kMaxClientMessageBytes = 64 * 1024;
@@ -159,7 +159,6 @@ struct FrameInfo {
   size_t depth_bytes = 0;        // video: bytes of the preview-depth record, 0 if none
   double video_encode_ms = 0;    // video: the codec's part of encode_ms
   Vec3 eye;                      // video: the camera's exact position (its record has none)
-  bool hidden = false;           // a reference for the frames after it: decoded, not shown
 };
 std::string frame_message(const FrameInfo& frame);
 

@@ -20,6 +20,7 @@
 #include "server/session_stream.h"
 #include "server/slice_protocol.h"
 #include "server/static_files.h"
+#include "server/web_server.h"
 #include "volume/volume_renderer.h"
 #include "volume/volume_scene.h"
 
@@ -633,7 +634,7 @@ TEST(ServerMessages, StreamNamesItsClip) {
 
 TEST(ServerMessages, HelloListsTheTransferFunctionPresets) {
   const std::string s = hello_message({}, 64, 48);
-  EXPECT_NE(s.find(R"("protocol":6)"), std::string::npos) << s;
+  EXPECT_NE(s.find(R"("protocol":7)"), std::string::npos) << s;
   for (const std::string& name : TransferFunction::preset_names())
     EXPECT_NE(s.find("\"name\":\"" + name + "\""), std::string::npos) << name;
 }
@@ -731,6 +732,15 @@ TEST(Access, TokenInTheQuery) {
   EXPECT_FALSE(token_matches("", "abc"));
   EXPECT_FALSE(token_matches("abc", "abd"));
   EXPECT_TRUE(token_matches("abc", "abc"));
+}
+
+TEST(ServeOptions, BackgroundReferencesAutoNeedsFourThreads) {
+  EXPECT_TRUE(background_references_enabled("on", 1));
+  EXPECT_FALSE(background_references_enabled("off", 64));
+  EXPECT_FALSE(background_references_enabled("auto", 2));
+  EXPECT_FALSE(background_references_enabled("auto", 3));
+  EXPECT_TRUE(background_references_enabled("auto", 4));
+  EXPECT_TRUE(background_references_enabled("auto", 16));
 }
 
 }  // namespace

@@ -42,8 +42,8 @@ struct SessionFrame {
   double rendered_fraction = 0;
   size_t depth_bytes = 0;
   double video_encode_ms = 0;
-  // IBRAC: an I-frame that carries a reference rendered in the background, for the P-frames
-  // after it; the client decodes it and does not show it (docs/protocol.md 3.3, `hidden`).
+  // IBRAC: the record is `hidden` (bitstream.md 3.4), a reference rendered in the background for
+  // the P-frames after it, which the client decodes and does not show (docs/protocol.md 5.2).
   bool hidden = false;
 };
 
@@ -73,9 +73,12 @@ class SessionStream {
   // What render_reference() needs to render a reference for this stream on another thread.
   virtual WalkParams walk_params() const = 0;
   // Makes `reference` (rendered with walk_params()) the base of the next frames. IBRAC: returns
-  // the I-frame that carries it, which must reach the client before a P-frame names it; video:
+  // the I-frame that carries it, which must reach the client before a P-frame names it; with
+  // `hidden` its record has the bitstream's `hidden` flag (3.4) and the number the reference
+  // has (the displayed frame whose camera it is), else it is the next displayed frame. Video:
   // nothing to send (only the server holds references), an empty optional.
-  virtual StatusOr<std::optional<SessionFrame>> adopt_reference(Reference reference) = 0;
+  virtual StatusOr<std::optional<SessionFrame>> adopt_reference(Reference reference,
+                                                                bool hidden) = 0;
   // The next encode() starts a fresh decoding point (video: a key frame; IBRAC: an I-frame),
   // so that a client that failed to decode gets back in step.
   virtual void request_key_frame() = 0;

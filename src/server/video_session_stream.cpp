@@ -58,7 +58,7 @@ class VideoStream final : public SessionStream {
     return to_session_frame(std::move(*f), FrameKind::kVideo);
   }
   WalkParams walk_params() const override { return walk_params_of(encoder_->ibrac_header()); }
-  StatusOr<std::optional<SessionFrame>> adopt_reference(Reference reference) override {
+  StatusOr<std::optional<SessionFrame>> adopt_reference(Reference reference, bool) override {
     IBRAC_RETURN_IF_ERROR(encoder_->adopt_reference(std::move(reference)));
     return std::optional<SessionFrame>();
   }

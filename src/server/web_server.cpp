@@ -641,7 +641,6 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     info.view = view;
     info.kind = frame.kind;
     info.key = frame.key;
-    info.hidden = frame.hidden;
     info.rendered_fraction = frame.rendered_fraction;
     info.depth_bytes = frame.depth_bytes;
     info.video_encode_ms = frame.video_encode_ms;
@@ -682,17 +681,15 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     if (background_ && background_->done.load(std::memory_order_acquire)) {
       std::shared_ptr<BackgroundReferences::Task> task = std::move(background_);
       if (task->reference) {
+        // The view is where the reference was rendered: the reference is this frame, shown.
+        // Else it is a hidden frame (bitstream.md 3.4) that the P-frame below names.
         const bool here = task->camera == camera;
         StatusOr<std::optional<SessionFrame>> adopted =
-            stream_->adopt_reference(std::move(*task->reference));
+            stream_->adopt_reference(std::move(*task->reference), !here);
         if (!adopted.ok()) return adopted.status();
         if (adopted->has_value()) {
           SessionFrame& ref = **adopted;
-          // The view is where the reference was rendered: the reference is this frame.
-          if (here) {
-            ref.hidden = false;
-            return std::move(ref);
-          }
+          if (here) return std::move(ref);
           // Older than the request it comes with, so it keeps the id of the frame before it.
           push_frame(ref, last_frame_id_, task->view, task->camera.position, out);
         }
@@ -709,6 +706,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       task->renderer = stream_renderer_;
       task->camera = camera;
       task->view = job.view;
+      task->frame_number = frame->stats.frame;
       task->stream = stream_->walk_params();
       background_ = task;
       server_.backgrounds->submit(std::move(task));
@@ -726,12 +724,9 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       if (task->done.load(std::memory_order_acquire) && task->reference && task->camera == camera &&
           server_.opts.codec.near == 0) {
         StatusOr<std::optional<SessionFrame>> adopted =
-            stream_->adopt_reference(std::move(*task->reference));
+            stream_->adopt_reference(std::move(*task->reference), false);
         if (!adopted.ok()) return adopted.status();
-        if (adopted->has_value()) {
-          (*adopted)->hidden = false;
-          return std::move(**adopted);
-        }
+        if (adopted->has_value()) return std::move(**adopted);
       }
       task->cancel = true;
     }

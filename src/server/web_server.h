@@ -14,6 +14,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "base/status.h"
@@ -64,6 +65,16 @@ struct ServeOptions {
   // Connection events and per-frame lines; null: silent.
   std::function<void(const std::string& line)> log;
 };
+
+// `--background-references auto`: on from this many hardware threads. On 2 cores the render
+// has no spare core and slows every P-frame beside it (docs/results.md, session 6: 0 of 60
+// steps waited, but the median went from 114 to 139-179 ms and the bytes up 21%).
+inline constexpr unsigned kBackgroundReferencesMinThreads = 4;
+// "on", "off", or "auto" (on from kBackgroundReferencesMinThreads `hardware_threads`).
+inline bool background_references_enabled(std::string_view mode, unsigned hardware_threads) {
+  if (mode == "auto") return hardware_threads >= kBackgroundReferencesMinThreads;
+  return mode == "on";
+}
 
 // The checks of serve() that need no scene: --port, --max-sessions, --bind, and a --web-root
 // that is a directory. Errors name the option, so the CLI checks them before loading scenes.

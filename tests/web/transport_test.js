@@ -43,7 +43,7 @@ async function ibracTransport(server) {
   const s = await IbracSession.connect(WebSocket, server.wsUrl, dec, {
     frame: (msg, info) => frames.push({ msg, info }), error: (e) => errors.push(e),
   });
-  assert.strictEqual(s.hello.protocol, 6);
+  assert.strictEqual(s.hello.protocol, 7);
   await h.waitFor(() => frames[0], 'first frame');
   assert.strictEqual(s.stream.transport, 'ibrac');
   assert.strictEqual(s.stream.codec, undefined);
