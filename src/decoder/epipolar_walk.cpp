@@ -233,9 +233,10 @@ template <bool kFast>
 
 // 6.5: the crossing between samples `a` (in front) and `b` (behind).
 template <bool kFast>
-void finish_crossing(const Reference& ref, const WalkParams& p, const Segment& g,
-                     const Segment::Sample& a, double inv_a, const Segment::Sample& b, double inv_b,
-                     WalkResult* res) {
+[[gnu::always_inline]] inline void finish_crossing(const Reference& ref, const WalkParams& p,
+                                                   const Segment& g, const Segment::Sample& a,
+                                                   double inv_a, const Segment::Sample& b,
+                                                   double inv_b, WalkResult* res) {
   const double front = a.r - inv_a;   // >= 0
   const double behind = b.r - inv_b;  // < 0
   const double alpha = front / (front - behind);
@@ -423,7 +424,8 @@ struct InteriorSamples {
 
 // 6.4 as walk_samples' hierarchical traversal, on the interior samples above, reusing the
 // samples a failed skip computed, and with pixel coordinates kept apart (no division by the
-// width to recover them).
+// width to recover them). kInlineFloor as floor_of's.
+template <bool kInlineFloor>
 void walk_samples_fast(const Reference& ref, const WalkParams& p, const Segment& g,
                        WalkResult* res) {
   const InteriorSamples in(g);
@@ -476,7 +478,7 @@ void walk_samples_fast(const Reference& ref, const WalkParams& p, const Segment&
     const double inv = inv_depth[index];
     translucent = translucent || translucent_at[index] != 0;
     if (cur.r < inv) {
-      finish_crossing<true>(ref, p, g, prev, prev_inv, {cur.s, cur.r, index}, inv, res);
+      finish_crossing<kInlineFloor>(ref, p, g, prev, prev_inv, {cur.s, cur.r, index}, inv, res);
       return;
     }
     prev = {cur.s, cur.r, index};
@@ -538,15 +540,17 @@ SegmentConstants segment_constants(const Reference& ref, const ReferenceProjecti
 }
 
 // 6.4-6.6 on the fast path.
+template <bool kInlineFloor>
 void walk_segment(const Reference& ref, const WalkParams& p, const Segment& g, WalkResult* res) {
   if (InteriorSamples::applies(g))
-    walk_samples_fast(ref, p, g, res);
+    walk_samples_fast<kInlineFloor>(ref, p, g, res);
   else
     walk_samples(ref, p, g, Traversal::kHierarchical, res);
 }
 
 // The walk of lane `k` after the lanes' set-up: the rest of 6.3 and 6.4-6.6 on the fast
 // path.
+template <bool kInlineFloor>
 WalkResult walk_lane(const Reference& ref, const WalkParams& p, const SegmentLanes& l, int k) {
   WalkResult res;
   res.color = p.background;
@@ -572,17 +576,19 @@ WalkResult walk_lane(const Reference& ref, const WalkParams& p, const SegmentLan
   g.rb = l.rb[k];
   g.du = l.du[k];
   g.dv = l.dv[k];
-  finish_segment<true>(&g);
-  walk_segment(ref, p, g, &res);
+  finish_segment<kInlineFloor>(&g);
+  walk_segment<kInlineFloor>(ref, p, g, &res);
   return res;
 }
 
 // The fast path with the scalar set-up of each pixel (SegmentKernel::kScalar).
+template <bool kInlineFloor>
 WalkResult walk_scalar(const Reference& ref, const ReferenceProjection& proj, const WalkParams& p,
                        const FrameConstants& fc, const Vec3& d) {
   WalkResult res;
   Segment g;
-  if (setup_segment<true>(ref, proj, p, fc, d, &g, &res)) walk_segment(ref, p, g, &res);
+  if (setup_segment<kInlineFloor>(ref, proj, p, fc, d, &g, &res))
+    walk_segment<kInlineFloor>(ref, p, g, &res);
   return res;
 }
 
@@ -593,6 +599,58 @@ void store(const WalkResult& r, size_t i, Extraction* out) {
   out->has_estimate[i] = r.has_estimate ? 1 : 0;
   if (r.has_estimate) out->depth[i] = r.depth;
 }
+
+// What the fast path's rows share.
+struct FastFrame {
+  const Reference& ref;
+  const WalkParams& params;
+  const ReferenceProjection& proj;
+  const FrameConstants& fc;
+  const FrameRays& rays;
+  const SegmentConstants& sc;
+  SegmentKernel kernel;
+  Extraction* out;
+};
+
+// Rows [y0, y1) of the fast path: the set-up by f.kernel, then each pixel's walk.
+template <bool kInlineFloor>
+[[gnu::always_inline]] inline void fast_rows(const FastFrame& f, int y0, int y1) {
+  const int w = f.out->width;
+  SegmentLanes lanes;
+  for (int y = y0; y < y1; ++y) {
+    const Vec3& row = f.rays.row[static_cast<size_t>(y)];
+    if (f.kernel == SegmentKernel::kScalar) {
+      for (int x = 0; x < w; ++x) {
+        const size_t c = static_cast<size_t>(x);
+        const Vec3 d = Vec3{f.rays.cx[c], f.rays.cy[c], f.rays.cz[c]} + row;
+        store(walk_scalar<kInlineFloor>(f.ref, f.proj, f.params, f.fc, d),
+              static_cast<size_t>(y) * w + x, f.out);
+      }
+      continue;
+    }
+    for (int x0 = 0; x0 < w; x0 += kLaneChunk) {
+      const int count = std::min(kLaneChunk, w - x0);
+      set_up_segments(f.kernel, f.sc, f.rays.cx.data() + x0, f.rays.cy.data() + x0,
+                      f.rays.cz.data() + x0, row, count, &lanes);
+      for (int k = 0; k < count; ++k)
+        store(walk_lane<kInlineFloor>(f.ref, f.params, lanes, k),
+              static_cast<size_t>(y) * w + x0 + k, f.out);
+    }
+  }
+}
+
+#if defined(__x86_64__) && defined(__GNUC__)
+#define IBRAC_HAS_AVX2_WALK 1
+// The same rows compiled for AVX2 (the CPUs that run the 4-lane set-up): flatten inlines the whole
+// walk here, so that std::floor and std::ceil become one rounding instruction (exact, as the
+// libm call and floor_of's truncation are) and every operation gets AVX's encodings. The
+// arithmetic is the same IEEE binary64 operations in the same order; "avx2" does not enable FMA
+// (and -ffp-contract=off forbids contraction anyway). Tested against the plain walk with every
+// kernel (epipolar_walk_test.cpp).
+[[gnu::target("avx2"), gnu::flatten]] void fast_rows_avx2(const FastFrame& f, int y0, int y1) {
+  fast_rows<false>(f, y0, y1);
+}
+#endif
 
 }  // namespace
 
@@ -675,26 +733,12 @@ void extract_with_kernel(SegmentKernel kernel, const Reference& ref, const WalkP
   } else {
     const FrameRays rays(camera);
     const SegmentConstants sc = segment_constants(ref, proj, params, fc);
+    const FastFrame f{ref, params, proj, fc, rays, sc, kernel, out};
     parallel_rows(h, rows, [&](int y0, int y1) {
-      SegmentLanes lanes;
-      for (int y = y0; y < y1; ++y) {
-        const Vec3& row = rays.row[static_cast<size_t>(y)];
-        if (kernel == SegmentKernel::kScalar) {
-          for (int x = 0; x < w; ++x) {
-            const size_t c = static_cast<size_t>(x);
-            const Vec3 d = Vec3{rays.cx[c], rays.cy[c], rays.cz[c]} + row;
-            store(walk_scalar(ref, proj, params, fc, d), static_cast<size_t>(y) * w + x, out);
-          }
-          continue;
-        }
-        for (int x0 = 0; x0 < w; x0 += kLaneChunk) {
-          const int count = std::min(kLaneChunk, w - x0);
-          set_up_segments(kernel, sc, rays.cx.data() + x0, rays.cy.data() + x0, rays.cz.data() + x0,
-                          row, count, &lanes);
-          for (int k = 0; k < count; ++k)
-            store(walk_lane(ref, params, lanes, k), static_cast<size_t>(y) * w + x0 + k, out);
-        }
-      }
+#ifdef IBRAC_HAS_AVX2_WALK
+      if (kernel == SegmentKernel::kVec4) return fast_rows_avx2(f, y0, y1);
+#endif
+      fast_rows<true>(f, y0, y1);
     });
   }
   out->possible_hits.clear();
