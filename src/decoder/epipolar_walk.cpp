@@ -738,7 +738,12 @@ void extract_with_kernel(SegmentKernel kernel, const Reference& ref, const WalkP
 #ifdef IBRAC_HAS_AVX2_WALK
       if (kernel == SegmentKernel::kVec4) return fast_rows_avx2(f, y0, y1);
 #endif
+#ifdef __wasm__
+      // WebAssembly has a floor instruction (f64.floor): std::floor is one, no libm call.
+      fast_rows<false>(f, y0, y1);
+#else
       fast_rows<true>(f, y0, y1);
+#endif
     });
   }
   out->possible_hits.clear();
