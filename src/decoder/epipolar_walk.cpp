@@ -39,7 +39,8 @@ inline int clamp_index(double v, int n) {
 // floor and ceil as the fast path computes them, without a libm call (the build targets plain
 // x86-64, which has no rounding instruction): the same values, signed zeros included (copysign
 // gives floor(-0.0) = -0.0 and keeps +0 for [0, 1)); libm beyond 2^52, where every double is an
-// integer, and for inf and NaN. The plain walk keeps std::floor and std::ceil (kInline false).
+// integer, and for inf and NaN. kInline false is std::floor and std::ceil: the plain walk's, and
+// the fast path's where they are one instruction (the AVX2 rows, WebAssembly's f64.floor).
 template <bool kInline>
 inline double floor_of(double x) {
   if constexpr (kInline) {
