@@ -11,6 +11,8 @@
 //        [--steps 40] [--step 2] [--quality high] [--csv bench/results/web_latency.csv]
 //        [--transport ibrac|av1|vp9|h264] [--rest-ms 0] [--extra "--derived-references"]
 //        [--page-query worker=0]   (the page's address query: worker=0 decodes on the page's thread)
+//        [--path forth-back]   (the first half of the steps turns one way, the second half back
+//                               to the start: a path that returns, for reference reuse)
 // --transport (default ibrac, the figures before protocol 2) is serve's; a video transport's
 // decode time is the Worker's (WebCodecs and the plane hash), and its bytes count every record.
 // --rest-ms (default 0: off) is serve's too: this benchmark's steps are paced by its own
@@ -25,6 +27,7 @@ const h = require('../tests/web/harness');
 const opts = Object.assign({
   scene: 'builtin:volume', size: '512x512', steps: '40', step: '2', quality: 'high',
   csv: path.join(__dirname, 'results', 'web_latency.csv'), extra: '', transport: 'ibrac', 'rest-ms': '0',
+  path: 'forth',
 }, h.args());
 if (!opts.ibrac) {
   console.error('usage: node bench/web_latency.js --ibrac PATH [--scene S] [--size WxH] [--steps N] [--step DEG]');
@@ -48,7 +51,8 @@ h.run('web_latency', 30 * 60 * 1000, async () => {
   const extra = opts.extra ? opts.extra.split(' ').filter(Boolean) : [];
   // The CSV's `extra` column names a video transport (ibrac rows stay as they were).
   const label = (opts.transport !== 'ibrac' ? ['--transport', opts.transport] : [])
-    .concat(opts['rest-ms'] !== '0' ? ['--rest-ms', opts['rest-ms']] : []).concat(extra);
+    .concat(opts['rest-ms'] !== '0' ? ['--rest-ms', opts['rest-ms']] : []).concat(extra)
+    .concat(opts.path !== 'forth' ? ['(path ' + opts.path + ')'] : []);
   const server = await h.startServer(opts.ibrac, ['--scene', opts.scene, '--size', opts.size,
                                                   '--quality', opts.quality, '--transport', opts.transport,
                                                   '--rest-ms', opts['rest-ms'],
@@ -70,7 +74,8 @@ h.run('web_latency', 30 * 60 * 1000, async () => {
     });
     const start = await page.evaluate(() => window.ibrac.state().view);
     for (let i = 1; i <= steps; ++i) {
-      const view = { ...start, azimuth: start.azimuth + stepDeg * i, target: [...start.target] };
+      const k = opts.path === 'forth-back' && 2 * i > steps ? steps - i : i;
+      const view = { ...start, azimuth: start.azimuth + stepDeg * k, target: [...start.target] };
       const r = await page.evaluate((v) => window.ibrac.requestView(v), view);
       const sizes = await page.evaluate(() => window.ibrac.imageSizes());
       rows.push({ ...r, ...sizes });

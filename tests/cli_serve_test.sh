@@ -41,9 +41,18 @@ rc=$?
 [ "$(wc -l <"$tmp/err")" -eq 1 ] || fail "--max-session-memory: not one error line: $(cat "$tmp/err")"
 grep -q -- '--size 2048x2048: a session of the av1 transport needs about 264 MiB .*more than --max-session-memory 64 MiB' "$tmp/err" \
   || fail "--max-session-memory: unexpected error: $(cat "$tmp/err")"
+# Each reference slot beyond the first (--references, default 4) holds one more reference.
 "$ibrac" serve --port 0 --size 2048x2048 --transport ibrac --max-session-memory 64 >"$tmp/out" 2>"$tmp/err"
-grep -q -- 'a session of the ibrac transport needs about 129 MiB' "$tmp/err" \
+grep -q -- 'a session of the ibrac transport needs about 345 MiB' "$tmp/err" \
   || fail "--max-session-memory with --transport ibrac: unexpected error: $(cat "$tmp/err")"
+"$ibrac" serve --port 0 --size 2048x2048 --transport ibrac --references 1 --max-session-memory 64 >"$tmp/out" 2>"$tmp/err"
+grep -q -- 'a session of the ibrac transport needs about 129 MiB' "$tmp/err" \
+  || fail "--max-session-memory with --references 1: unexpected error: $(cat "$tmp/err")"
+"$ibrac" serve --port 0 --references 2 --derived-references >"$tmp/out" 2>"$tmp/err"
+rc=$?
+[ "$rc" -eq 2 ] || fail "--references 2 --derived-references: exit $rc, expected 2"
+grep -q -- '--references 2 and --derived-references exclude each other' "$tmp/err" \
+  || fail "--references 2 --derived-references: unexpected error: $(cat "$tmp/err")"
 
 if [ "$failures" -ne 0 ]; then
   echo "cli_serve: $failures failure(s)"

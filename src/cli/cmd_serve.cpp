@@ -18,6 +18,11 @@
 namespace ibrac::cli {
 namespace {
 
+// `serve --references`: the reference slots each client holds (docs/results.md, session 7).
+// On a drag 60 degrees forth and back, 4 slots let the way back reuse every reference (2 of 60
+// steps waited for a full render against 4 with one slot, 8.6 kB a step against 14.1).
+constexpr int kDefaultServeReferences = 4;
+
 struct ServeCli {
   SceneCli scene;
   std::vector<std::string> scenes;  // --scene, repeatable
@@ -37,6 +42,7 @@ struct ServeCli {
   int64_t max_bitrate = 0;
   int rest_ms = 300;
   std::string background_references = "auto";
+  int references = kDefaultServeReferences;
   int preview_scale = kDefaultPreviewScale;
   double preview_spacing = kDefaultPreviewSpacing;
 };
@@ -100,6 +106,14 @@ StatusOr<server::ServeOptions> serve_options(const ServeCli& cli) {
   options.video.preview_scale = cli.preview_scale;
   options.video.preview_spacing = cli.preview_spacing;
   options.rest_ms = cli.rest_ms;
+  // The slots each client holds (reference_slots.h); several need references that are
+  // rendered, not derived, and the slots' own policy instead of a count.
+  if (cli.references > 1 && cli.codec.derived_references)
+    return invalid_argument("--references " + std::to_string(cli.references) +
+                            " and --derived-references exclude each other");
+  if (cli.references > 1 && cli.codec.iframe_interval > 0)
+    return invalid_argument("--iframe-interval needs --references 1");
+  options.codec.max_references = cli.references;
   options.background_references = server::background_references_enabled(
       cli.background_references, std::thread::hardware_concurrency());
   return options;
@@ -116,8 +130,9 @@ Status check_serve_cli(const ServeCli& cli) {
         return invalid_argument("--scene: '" + names[i] + "' is given twice");
   }
   IBRAC_RETURN_IF_ERROR(check_encoder_config(options.width, options.height, options.codec));
-  IBRAC_RETURN_IF_ERROR(server::check_session_memory(
-      options.transports, options.width, options.height, options.max_session_memory_mib));
+  IBRAC_RETURN_IF_ERROR(server::check_session_memory(options.transports, options.width,
+                                                     options.height, options.max_session_memory_mib,
+                                                     options.codec.max_references));
   return server::check_serve_options(options);
 }
 
@@ -286,6 +301,18 @@ const bool registered = register_command(
                                  "the P-frames beside it (docs/results.md). Default: auto"))
            ->type_name("on|off|auto")
            ->check(in_words(CLI::IsMember({"on", "off", "auto"})))
+           ->group(video);
+       sub->add_option(
+              "--references", cli->references,
+              wrap_help("The ibrac transport: references each browser holds, 1..8. A P-frame "
+                        "is predicted from the nearest of them and from the next nearest too "
+                        "when it lies within --max-angle (its disocclusions covered by the "
+                        "other); a camera that comes back near a held reference reuses it "
+                        "instead of a new full render. More than 1 excludes "
+                        "--derived-references and --iframe-interval. Default: " +
+                        std::to_string(kDefaultServeReferences)))
+           ->type_name("N")
+           ->check(in_words(CLI::Range(1, 8)))
            ->group(video);
        sub->add_flag("-v,--verbose", cli->verbose,
                      wrap_help("Log sessions and every frame sent to stderr"))

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 
+#include "base/check.h"
 #include "decoder/intra_codec.h"
 #include "decoder/near_quantizer.h"
 #include "decoder/predicted_frame.h"
@@ -141,10 +142,15 @@ StatusOr<std::unique_ptr<Encoder>> Encoder::create(std::shared_ptr<const ModelRe
   return std::unique_ptr<Encoder>(new Encoder(std::move(renderer), h, config));
 }
 
-StatusOr<EncodedFrame> Encoder::encode_rest(const Camera& camera, const std::atomic<bool>* cancel) {
+StatusOr<EncodedFrame> Encoder::encode_rest(const Camera& camera, const std::atomic<bool>* cancel,
+                                            uint8_t slot) {
   if (camera.width != header_.width || camera.height != header_.height)
     return invalid_argument("camera size does not match the stream");
-  return encode_intra(camera, cancel, config_.near > 0);
+  if (slot >= header_.max_references) return invalid_argument("reference slot out of range");
+  StatusOr<EncodedFrame> out =
+      encode_intra_as(camera, next_frame_, slot, false, cancel, config_.near > 0);
+  if (out.ok()) ++next_frame_;
+  return out;
 }
 
 Status Encoder::take_reference(const Camera& camera, uint32_t frame_number) {
@@ -320,6 +326,17 @@ StatusOr<EncodedFrame> Encoder::encode_from_reference(const Camera& camera, doub
 
 StatusOr<EncodedFrame> Encoder::encode_predicted_from(const Camera& camera, uint32_t frame_number,
                                                       std::span<const uint8_t> slots) {
+  // A fraction of the pixels is never above 1: always coded.
+  StatusOr<std::optional<EncodedFrame>> out =
+      encode_predicted_within(camera, frame_number, slots, 1.0);
+  if (!out.ok()) return out.status();
+  IBRAC_CHECK(out->has_value());
+  return std::move(**out);
+}
+
+StatusOr<std::optional<EncodedFrame>> Encoder::encode_predicted_within(
+    const Camera& camera, uint32_t frame_number, std::span<const uint8_t> slots,
+    double max_fraction) {
   if (camera.width != header_.width || camera.height != header_.height)
     return invalid_argument("camera size does not match the stream");
   if (slots.empty() || slots.size() > static_cast<size_t>(header_.max_references))
@@ -337,12 +354,15 @@ StatusOr<EncodedFrame> Encoder::encode_predicted_from(const Camera& camera, uint
   prepare_predicted_frame(refs, walk_params_of(header_), camera, config_.derived_references, rows,
                           &pf);
   const double ri_ms = ms_since(start);
-  StatusOr<EncodedFrame> out = encode_predicted(camera, pf, start, frame_number, slots);
-  if (out.ok()) {
-    out->stats.ri_ms = ri_ms;
-    next_frame_ = frame_number + 1;
-  }
-  return out;
+  const size_t n = static_cast<size_t>(header_.width) * header_.height;
+  if (static_cast<double>(pf.extraction.possible_hits.size()) >
+      max_fraction * static_cast<double>(n))
+    return std::optional<EncodedFrame>();
+  IBRAC_ASSIGN_OR_RETURN(EncodedFrame out,
+                         encode_predicted(camera, pf, start, frame_number, slots));
+  out.stats.ri_ms = ri_ms;
+  next_frame_ = frame_number + 1;
+  return std::optional<EncodedFrame>(std::move(out));
 }
 
 StatusOr<EncodedFrame> Encoder::encode_predicted(const Camera& camera, PredictedFrame& pf,

@@ -112,8 +112,9 @@ class Encoder {
   // An I-frame for `camera` (a server's rest frame) that gives up with StatusCode::kCancelled,
   // leaving the encoder as it was, once `cancel` becomes true during its render. Its colors are
   // lossless (the `exact` flag, bitstream.md 5.5) whatever config.near: a view at rest is sent
-  // without loss.
-  StatusOr<EncodedFrame> encode_rest(const Camera& camera, const std::atomic<bool>* cancel);
+  // without loss. It is stored in `slot` (a server that keeps several references).
+  StatusOr<EncodedFrame> encode_rest(const Camera& camera, const std::atomic<bool>* cancel,
+                                     uint8_t slot = 0);
 
   // The video transports only (video_stream_encoder.h, "references placed ahead"): renders
   // R_M's full frame for `camera` and makes it the reference the next P-frames are predicted
@@ -148,6 +149,16 @@ class Encoder {
   // (bitstream.md 6.7: the first hit wins), with no reference policy. Each slot must hold one.
   StatusOr<EncodedFrame> encode_predicted_from(const Camera& camera, uint32_t frame_number,
                                                std::span<const uint8_t> slots);
+  // The same, unless R_I leaves more than `max_fraction` of the pixels to R_M: then nothing is
+  // rendered or coded, the encoder is unchanged, and the result is empty (a server that keeps
+  // several references then renders a new one, server/reference_slots.h).
+  StatusOr<std::optional<EncodedFrame>> encode_predicted_within(const Camera& camera,
+                                                                uint32_t frame_number,
+                                                                std::span<const uint8_t> slots,
+                                                                double max_fraction);
+  // The number the next displayed frame gets, and what slot `s` holds (the decoder's too).
+  uint32_t next_frame_number() const { return next_frame_; }
+  const std::optional<Reference>& slot(size_t s) const { return slots_.at(s); }
 
   // For the raw-residual baselines of the benchmark: the possible-hit colors of the last
   // P-frame, RGB8 in scan order, which is what the paper compressed with gzip.

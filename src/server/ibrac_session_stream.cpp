@@ -1,16 +1,32 @@
 // The IBRAC transport: the Encoder's records as they are (bitstream.md). At rest it sends an
 // I-frame that is lossless, exactly R_M's render, whatever --near (the `exact` flag,
 // bitstream.md 5.5), and the new reference; on a key-frame request an I-frame within --near.
+//
+// With several reference slots (EncoderConfig::max_references > 1, `serve --references`) the
+// stream keeps that many references, as the client's decoder does, and predicts each P-frame
+// from the nearest of them (and a second within --max-angle), reusing a reference when the
+// camera comes back near it (reference_slots.h). With one slot it is the Encoder's own
+// reference policy on slot 0.
+#include <algorithm>
+
 #include "base/hash.h"
 #include "decoder/predicted_frame.h"
+#include "server/reference_slots.h"
 #include "server/session_stream.h"
 
 namespace ibrac::server {
 namespace {
 
+// P-frames name at most this many of the held references: each one R_I walks costs the
+// client's decoder a walk (in the browser that is the frame rate).
+constexpr int kMaxReferencesPerFrame = 2;
+
 class IbracStream final : public SessionStream {
  public:
-  explicit IbracStream(std::unique_ptr<Encoder> encoder) : encoder_(std::move(encoder)) {}
+  IbracStream(std::unique_ptr<Encoder> encoder, const EncoderConfig& config)
+      : encoder_(std::move(encoder)), config_(config) {
+    config_.ri_runner = {};  // the encoder has its own copy; this one only reads the policy
+  }
 
   Transport transport() const override { return Transport::kIbrac; }
   std::string codec_string() const override { return ""; }
@@ -20,11 +36,16 @@ class IbracStream final : public SessionStream {
   StatusOr<SessionFrame> encode(const Camera& camera) override {
     const bool intra = intra_due_;
     intra_due_ = false;
+    if (several()) {
+      bool due = false;
+      return encode_from_slots(camera, intra, config_.max_residual, false, &due);
+    }
     return to_session_frame(encoder_->encode(camera, intra));
   }
   StatusOr<SessionFrame> encode_rest(const Camera& camera,
                                      const std::atomic<bool>* cancel) override {
-    StatusOr<SessionFrame> frame = to_session_frame(encoder_->encode_rest(camera, cancel));
+    const uint8_t slot = several() ? slot_for(camera) : 0;
+    StatusOr<SessionFrame> frame = to_session_frame(encoder_->encode_rest(camera, cancel, slot));
     if (frame.ok()) intra_due_ = false;
     return frame;
   }
@@ -32,24 +53,66 @@ class IbracStream final : public SessionStream {
                                           bool* reference_due) override {
     const bool intra = intra_due_;
     intra_due_ = false;
+    if (several()) return encode_from_slots(camera, intra, max_fraction, true, reference_due);
     return to_session_frame(
         encoder_->encode_deferring_reference(camera, intra, max_fraction, reference_due));
   }
   WalkParams walk_params() const override { return walk_params_of(encoder_->header()); }
   StatusOr<std::optional<SessionFrame>> adopt_reference(Reference reference, bool hidden) override {
+    const uint8_t slot = several() ? slot_for(reference.camera) : 0;
     StatusOr<SessionFrame> f =
-        to_session_frame(encoder_->encode_reference(std::move(reference), 0, hidden));
+        to_session_frame(encoder_->encode_reference(std::move(reference), slot, hidden));
     if (!f.ok()) return f.status();
     return std::optional<SessionFrame>(std::move(*f));
   }
   void request_key_frame() override { intra_due_ = true; }
   std::unique_ptr<SessionStream> clone() const override {
-    auto copy = std::make_unique<IbracStream>(std::make_unique<Encoder>(*encoder_));
+    auto copy = std::make_unique<IbracStream>(std::make_unique<Encoder>(*encoder_), config_);
     copy->intra_due_ = intra_due_;
     return copy;
   }
 
  private:
+  bool several() const { return encoder_->header().max_references > 1; }
+
+  std::vector<const Camera*> held() const {
+    std::vector<const Camera*> cams;
+    for (int s = 0; s < encoder_->header().max_references; ++s) {
+      const std::optional<Reference>& r = encoder_->slot(static_cast<size_t>(s));
+      cams.push_back(r ? &r->camera : nullptr);
+    }
+    return cams;
+  }
+  uint8_t slot_for(const Camera& camera) const {
+    return slot_for_new_reference(held(), camera, encoder_->header().bounds.center());
+  }
+  StatusOr<SessionFrame> new_reference(const Camera& camera) {
+    return to_session_frame(encoder_->encode_placed_reference(camera, encoder_->next_frame_number(),
+                                                              slot_for(camera), false));
+  }
+
+  // The reference policy over the held slots (reference_slots.h). `defer` (references in the
+  // background): a P-frame unless R_I leaves more than `max_fraction`, saying in `*due` when
+  // the policy wants a new reference; else an I-frame as soon as the policy wants one.
+  StatusOr<SessionFrame> encode_from_slots(const Camera& camera, bool intra, double max_fraction,
+                                           bool defer, bool* due) {
+    *due = false;
+    if (camera.width != encoder_->header().width || camera.height != encoder_->header().height)
+      return invalid_argument("camera size does not match the stream");
+    const ReferenceChoice choice =
+        choose_references(held(), camera, encoder_->header().bounds.center(), config_.max_angle,
+                          kMaxReferencesPerFrame);
+    if (intra || choice.slots.empty() || (!defer && choice.new_reference_due))
+      return new_reference(camera);
+    IBRAC_ASSIGN_OR_RETURN(
+        std::optional<EncodedFrame> p,
+        encoder_->encode_predicted_within(camera, encoder_->next_frame_number(), choice.slots,
+                                          std::max(max_fraction, 0.0)));
+    if (!p) return new_reference(camera);
+    *due = defer && (choice.new_reference_due || p->stats.residual_fraction > config_.max_residual);
+    return to_session_frame(std::move(*p));
+  }
+
   static StatusOr<SessionFrame> to_session_frame(StatusOr<EncodedFrame> frame) {
     if (!frame.ok()) return frame.status();
     SessionFrame f;
@@ -65,6 +128,7 @@ class IbracStream final : public SessionStream {
   }
 
   std::unique_ptr<Encoder> encoder_;
+  EncoderConfig config_;
   bool intra_due_ = false;
 };
 
@@ -75,7 +139,7 @@ StatusOr<std::unique_ptr<SessionStream>> create_ibrac_stream(
     const EncoderConfig& config) {
   IBRAC_ASSIGN_OR_RETURN(std::unique_ptr<Encoder> encoder,
                          Encoder::create(std::move(renderer), width, height, config));
-  return std::unique_ptr<SessionStream>(new IbracStream(std::move(encoder)));
+  return std::unique_ptr<SessionStream>(new IbracStream(std::move(encoder), config));
 }
 
 }  // namespace ibrac::server

@@ -17,6 +17,7 @@
 #include "server/first_frame_cache.h"
 #include "server/frame_header.h"
 #include "server/protocol.h"
+#include "server/reference_slots.h"
 #include "server/session_stream.h"
 #include "server/slice_protocol.h"
 #include "server/static_files.h"
@@ -741,6 +742,54 @@ TEST(ServeOptions, BackgroundReferencesAutoNeedsFourThreads) {
   EXPECT_FALSE(background_references_enabled("auto", 3));
   EXPECT_TRUE(background_references_enabled("auto", 4));
   EXPECT_TRUE(background_references_enabled("auto", 16));
+}
+
+Camera orbit_at(double azimuth) {
+  OrbitView v;
+  v.azimuth = azimuth;
+  v.distance = 5;
+  return orbit_camera(v, 16, 16).value();
+}
+
+TEST(ReferenceSlots, NearestFirstAndASecondWithinTheAngle) {
+  const Camera a = orbit_at(0), b = orbit_at(24);
+  const std::vector<const Camera*> held = {&a, &b};
+  const Vec3 center;
+  ReferenceChoice c = choose_references(held, orbit_at(18), center, 20, 2);
+  EXPECT_EQ(c.slots, (std::vector<uint8_t>{1, 0}));  // b is 6 degrees away, a 18
+  EXPECT_FALSE(c.new_reference_due);
+  c = choose_references(held, orbit_at(18), center, 20, 1);
+  EXPECT_EQ(c.slots, (std::vector<uint8_t>{1}));
+  // Beyond the angle from a: b alone; beyond it from both: due, the nearest still first.
+  c = choose_references(held, orbit_at(30), center, 20, 2);
+  EXPECT_EQ(c.slots, (std::vector<uint8_t>{1}));
+  EXPECT_FALSE(c.new_reference_due);
+  c = choose_references(held, orbit_at(50), center, 20, 2);
+  EXPECT_EQ(c.slots, (std::vector<uint8_t>{1}));
+  EXPECT_TRUE(c.new_reference_due);
+  // (26 degrees of azimuth at elevation 15 turn the view by a little less.)
+  EXPECT_GT(c.nearest_degrees, 20);
+  EXPECT_LE(c.nearest_degrees, 26);
+  // Reuse: back near a, a is first and no new reference is due.
+  c = choose_references(held, orbit_at(2), center, 20, 2);
+  EXPECT_EQ(c.slots[0], 0);
+  EXPECT_FALSE(c.new_reference_due);
+  // --max-angle 0: no limit by angle.
+  c = choose_references(held, orbit_at(180), center, 0, 2);
+  EXPECT_EQ(c.slots.size(), 2u);
+  EXPECT_FALSE(c.new_reference_due);
+  const std::vector<const Camera*> none = {nullptr, nullptr};
+  EXPECT_TRUE(choose_references(none, a, center, 20, 2).slots.empty());
+}
+
+TEST(ReferenceSlots, NewReferenceTakesAnEmptySlotElseTheFarthest) {
+  const Camera a = orbit_at(0), b = orbit_at(24);
+  const Vec3 center;
+  EXPECT_EQ(slot_for_new_reference(std::vector<const Camera*>{&a, nullptr}, b, center), 1);
+  EXPECT_EQ(slot_for_new_reference(std::vector<const Camera*>{nullptr, &a}, b, center), 0);
+  const std::vector<const Camera*> held = {&a, &b};
+  EXPECT_EQ(slot_for_new_reference(held, orbit_at(30), center), 0);  // a is 30 away, b 6
+  EXPECT_EQ(slot_for_new_reference(held, orbit_at(-6), center), 1);
 }
 
 }  // namespace

@@ -11,7 +11,10 @@ StatusOr<std::unique_ptr<SessionStream>> create_session_stream(
     const EncoderConfig& config, const VideoSettings& video) {
   if (transport == Transport::kIbrac)
     return create_ibrac_stream(std::move(renderer), width, height, config);
-  return create_video_stream(transport, std::move(renderer), width, height, config, video);
+  // A video stream's references never leave the server: one slot, its own policy.
+  EncoderConfig one = config;
+  one.max_references = 1;
+  return create_video_stream(transport, std::move(renderer), width, height, one, video);
 }
 
 }  // namespace ibrac::server

@@ -1038,7 +1038,8 @@ Status serve(const ServeOptions& options) {
   for (Transport t : options.transports)
     if (transport_available(t)) s.transports.push_back(t);
   IBRAC_RETURN_IF_ERROR(check_session_memory(s.transports, options.width, options.height,
-                                             options.max_session_memory_mib));
+                                             options.max_session_memory_mib,
+                                             options.codec.max_references));
   for (const ServedScene& sc : options.scenes) {
     s.scene_infos.push_back({sc.name, sc.renderer->describe()});
     s.default_views.push_back(

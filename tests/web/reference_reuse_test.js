@@ -1,0 +1,70 @@
+// Reference reuse and P-frames from two references in `serve` (issue 9, server/reference_slots.h):
+// a drag forth and back, each camera waiting for its answer, with references in the foreground
+// (--background-references off) and no rest frames, so the frames are the policy's alone.
+// Forward 0..30 degrees in steps of 6 makes one new reference (at 24, beyond --max-angle 20
+// of the first); on the way back, with --references 2, the client still holds the first, so
+// no step waits for a full render, and the steps between the two references name both (the
+// record's reference_count, bitstream.md 3.1). With --references 1 the way back renders anew.
+// Every frame decodes to the server's hash. No timing is asserted.
+'use strict';
+const assert = require('assert');
+const path = require('path');
+const h = require('./harness');
+
+const a = h.args();
+const WebSocket = h.webRequire(a.web, 'ws');
+const IbracSession = require(path.join(a.site, 'session.js'));
+const W = 64, H = 64;
+const FORTH = [6, 12, 18, 24, 30], BACK = [24, 18, 12, 6, 0];
+
+// The answers to the drag's cameras: {type, references (the record's count), hashOk}.
+async function drag(server) {
+  const frames = [];
+  const wasm = await h.loadDecoder(a.site);
+  const dec = {
+    setHeader: (b, m) => wasm.setHeader(b, m),
+    decode: (b, m) => {
+      const info = wasm.decode(b, m);
+      info.references = b[7];  // reference_count of the record
+      return info;
+    },
+  };
+  const s = await IbracSession.connect(WebSocket, server.wsUrl, dec, { frame: (msg, info) => frames.push({ msg, info }) });
+  await h.waitFor(() => frames[0], 'first frame');
+  const def = s.stream.default_view;
+  const answers = [];
+  for (const az of [...FORTH, ...BACK]) {
+    const id = s.sendCamera({ ...def, azimuth: def.azimuth + az, target: [...def.target] });
+    const f = await h.waitFor(() => frames.find((x) => x.msg.id === id && !x.info.hidden), 'answer ' + id);
+    answers.push({ az, type: f.msg.frame_type, references: f.info.references });
+  }
+  s.close();
+  assert.ok(frames.every((f) => f.info.hashOk), 'every frame decodes to the server\'s hash');
+  return answers;
+}
+
+const text = (answers) => answers.map((x) => x.az + ':' + x.type + (x.type === 'P' ? x.references : '')).join(' ');
+
+h.run('reference_reuse', 60000, async () => {
+  const common = ['--size', W + 'x' + H, '--quality', 'fast', '--rest-ms', '0', '--transport', 'ibrac',
+                  '--background-references', 'off', '--max-angle', '20', '--max-residual', '1'];
+  const two = await h.startServer(a.ibrac, [...common, '--references', '2']);
+  try {
+    const r = await drag(two);
+    const forth = r.slice(0, FORTH.length), back = r.slice(FORTH.length);
+    assert.strictEqual(forth.filter((x) => x.type === 'I').length, 1, '--references 2, forth: one new reference: ' + text(r));
+    assert.ok(back.every((x) => x.type === 'P'), '--references 2, back: the first reference reused: ' + text(r));
+    assert.ok(back.some((x) => x.references === 2), '--references 2: P-frames from both references: ' + text(r));
+    assert.ok(r.every((x) => x.type === 'I' || x.references <= 2));
+  } finally {
+    assert.strictEqual(await two.stop(), 0);
+  }
+  const one = await h.startServer(a.ibrac, [...common, '--references', '1']);
+  try {
+    const r = await drag(one);
+    assert.ok(r.slice(FORTH.length).some((x) => x.type === 'I'), '--references 1, back: a new reference: ' + text(r));
+    assert.ok(r.every((x) => x.type === 'I' || x.references === 1), text(r));
+  } finally {
+    assert.strictEqual(await one.stop(), 0);
+  }
+});
