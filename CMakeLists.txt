@@ -74,12 +74,13 @@ add_subdirectory(tests)
 # Fuzz targets; the corpus replays run as ordinary tests (fuzz/README.md).
 add_subdirectory(fuzz)
 
-# The sanitizer build compiles the command line, the server and the tests at -O1. They are
+# The sanitizer build compiles the command line, the server and the tests at -O0. They are
 # template-heavy (CLI11, nlohmann/json, Boost.Beast, GoogleTest), and ASan and UBSan make them
-# three times slower to compile than the normal build (web_server.cpp: 227 s of CPU at -O2,
-# 138 s at -O1), while they do little of the suite's work. The libraries that render and
-# decode stay at -O2, so the sanitized suite still runs about as fast. Only the last -O
-# counts, and target options come after CMAKE_CXX_FLAGS_<CONFIG>.
+# three times slower to compile than the normal build (src/cli/main.cpp: 8 s of CPU at -O1
+# without sanitizers, 28 s with them at -O1, 19 s at -O0), while they do little of the
+# suite's work. The libraries that render and decode stay at -O2, so the sanitized suite still
+# runs about as fast. Only the last -O counts, and target options come after
+# CMAKE_CXX_FLAGS_<CONFIG>.
 if(IBRAC_SANITIZE)
   function(ibrac_collect_targets dir out)
     get_property(targets DIRECTORY ${dir} PROPERTY BUILDSYSTEM_TARGETS)
@@ -95,7 +96,7 @@ if(IBRAC_SANITIZE)
     get_target_property(kind ${t} TYPE)
     if(kind MATCHES "EXECUTABLE|LIBRARY" AND NOT kind STREQUAL "INTERFACE_LIBRARY"
        AND (t MATCHES "_test$" OR t MATCHES "^ibrac(_server|_web_record)?$"))
-      target_compile_options(${t} PRIVATE -O1)
+      target_compile_options(${t} PRIVATE -O0)
     endif()
   endforeach()
 endif()

@@ -17,10 +17,16 @@ add_test(NAME layering_selftest COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/layerin
 # `ibrac encode`, `decode`, `info` end to end.
 add_test(NAME cli_codec COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_codec_test.sh $<TARGET_FILE:ibrac> ${PROJECT_VERSION})
 
-# The conformance vectors (tests/vectors/README.md): committed streams decode to committed hashes.
+# The conformance vectors (tests/vectors/README.md): committed streams decode to committed hashes,
+# with 1, 3 and all R_I threads; the sanitizer pass decodes each once, with 3 (check_vectors.sh).
+if(IBRAC_SANITIZE)
+  set(IBRAC_VECTOR_THREADS 3)
+else()
+  set(IBRAC_VECTOR_THREADS 1,3,0)
+endif()
 add_test(NAME conformance_vectors
-  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/vectors/check_vectors.sh $<TARGET_FILE:ibrac>
-          ${CMAKE_CURRENT_SOURCE_DIR}/vectors)
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/vectors/check_vectors.sh --threads ${IBRAC_VECTOR_THREADS}
+          $<TARGET_FILE:ibrac> ${CMAKE_CURRENT_SOURCE_DIR}/vectors)
 
 # The video stream's conformance vectors (tests/vectors/README.md, docs/video-stream.md).
 add_test(NAME conformance_video_vectors

@@ -1,15 +1,25 @@
 #!/usr/bin/env bash
 # The conformance vectors of one stream format (tests/vectors/README.md):
-#   tests/vectors/check_vectors.sh [--video] build/bin/ibrac [tests/vectors]
+#   tests/vectors/check_vectors.sh [--video] [--threads LIST] build/bin/ibrac [tests/vectors]
 # Without --video, every committed vN/NAME.ibrac (docs/bitstream.md) must decode with `ibrac
 # decode --hashes` to exactly the committed per-frame hashes, whatever the number of R_I
 # threads; with --video, every video-vN/NAME.ibrv (docs/video-stream.md) with `ibrac decode
 # --hashes --depth-hashes` to exactly the committed picture hashes and preview depth hashes.
 # Damaged streams must also give exactly the committed error lines and exit code.
+# --threads LIST (comma-separated, default 1,3,0) names the R_I thread counts each stream is
+# decoded with; the sanitizer pass gives one, since the thread count's independence is proven
+# by the normal pass and each extra run under ASan only repeats the same memory accesses.
 set -u
-video=0
-if [ "${1:-}" = --video ]; then video=1; shift; fi
-[ $# -ge 1 ] || { echo "usage: check_vectors.sh [--video] IBRAC [DIR]" >&2; exit 2; }
+video=0 thread_list=""
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --video) video=1; shift ;;
+    --threads) [ $# -ge 2 ] || { echo "check_vectors.sh: --threads needs a list" >&2; exit 2; }
+      thread_list="$2"; shift 2 ;;
+    *) break ;;
+  esac
+done
+[ $# -ge 1 ] || { echo "usage: check_vectors.sh [--video] [--threads LIST] IBRAC [DIR]" >&2; exit 2; }
 ibrac="$(realpath "$1")"
 root="${2:-$(dirname "$(realpath "$0")")}"
 tmp="$(mktemp -d)"
@@ -20,7 +30,7 @@ if [ $video = 1 ]; then
   thread_runs=(default)
 else
   prefix=v ext=ibrac test=conformance_vectors hashes="frame hashes"
-  thread_runs=(1 3 0)
+  IFS=, read -r -a thread_runs <<< "${thread_list:-1,3,0}"
 fi
 failures=0 checked=0
 fail() {

@@ -22,9 +22,10 @@ edit_hash() {  # edit_hash FILE: change the first hash's last digit
 }
 
 copy v1 volume_orbit
-check "v1: an intact copy passes" passes "$ibrac" "$tmp/root"
+check "v1: an intact copy passes" passes --threads 1,2 "$ibrac" "$tmp/root"
 edit_hash "$tmp/root/v1/volume_orbit.hashes"
-check "v1: an edited frame hash fails" fails "$ibrac" "$tmp/root"
+check "v1: an edited frame hash fails" fails --threads 1 "$ibrac" "$tmp/root"
+check "--threads without a list is a usage error" fails --threads
 copy video-v2 vp9_volume
 check "video-v2: an intact copy passes" passes --video "$ibrac" "$tmp/root"
 check "video-v2: without --video no .ibrac vectors are found, which fails" fails "$ibrac" "$tmp/root"
