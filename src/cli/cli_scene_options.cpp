@@ -173,6 +173,16 @@ void add_scene_options(CLI::App* app, SceneCli* s) {
                    "center)"))
       ->type_name("N")
       ->group(quality_group);
+  app->add_option(
+         "--view-dependent", s->view_dependent,
+         wrap_help("Meshes: mark in each reference the pixels whose view-dependent light (specular "
+                   "highlights, a mirror's image of another surface; linear, 0..1 of full scale) "
+                   "reaches THRESHOLD, so that the derived frames render them instead of warping "
+                   "them (docs/bitstream.md 6.8); 'off' marks none. Default: " +
+                   (kDefaultViewDependentThreshold > 0 ? fmt(kDefaultViewDependentThreshold)
+                                                       : std::string("off"))))
+      ->type_name("THRESHOLD|off")
+      ->group(quality_group);
   app->add_flag_callback(
          "--no-shadows", [s] { s->shadows = false; },
          wrap_help("Meshes: no shadow rays towards the lights. Default: shadows on"))
@@ -351,6 +361,16 @@ StatusOr<SceneOptions> scene_options_from_cli(const SceneCli& s) {
       return invalid_argument("--spp: must be 1.." + std::to_string(kMaxSamplesPerPixel) +
                               " rays per pixel, got " + std::to_string(*s.spp));
     options.render.mesh.samples_per_pixel = *s.spp;
+  }
+  if (s.view_dependent == "off") {
+    options.render.mesh.view_dependent_threshold = 0;
+  } else if (!s.view_dependent.empty()) {
+    char* end = nullptr;
+    const double t = std::strtod(s.view_dependent.c_str(), &end);
+    if (end == s.view_dependent.c_str() || *end != '\0' || !(t > 0 && t <= 16))
+      return invalid_argument("--view-dependent: expected a threshold in (0, 16] or off, got '" +
+                              s.view_dependent + "'");
+    options.render.mesh.view_dependent_threshold = t;
   }
   if (s.shadows) options.render.mesh.shadows = *s.shadows;
   if (s.shading) options.render.volume.shading = *s.shading;

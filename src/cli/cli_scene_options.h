@@ -34,6 +34,7 @@ struct SceneCli {
   std::optional<int> ao;       // --ao, ambient-occlusion rays per pixel (meshes)
   std::optional<int> bounces;  // --bounces, mirror reflection depth (meshes)
   std::optional<int> spp;      // --spp, anti-aliasing rays per pixel (meshes)
+  std::string view_dependent;  // --view-dependent THRESHOLD|off (meshes); empty: the default
   std::optional<bool> shadows;
   std::optional<bool> shading;
   std::optional<bool> skipping;

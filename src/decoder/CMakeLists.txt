@@ -2,7 +2,7 @@
 # Standard library only (it links nothing but ibrac_base); web/wasm compiles the same sources
 # with emscripten.
 add_library(ibrac_decoder STATIC bitstream.cpp record_framing.cpp video_stream.cpp decoder.cpp
-  epipolar_walk.cpp segment_lanes.cpp multi_reference.cpp)
+  epipolar_walk.cpp segment_lanes.cpp multi_reference.cpp view_dependent.cpp)
 target_link_libraries(ibrac_decoder PUBLIC ibrac_base)
 if(NOT EMSCRIPTEN)
   find_package(Threads REQUIRED)

@@ -14,12 +14,13 @@ constexpr size_t kHeaderFlagsAt = kMaxReferencesAt + 1;  // flags, then near (ve
 constexpr size_t kNearAt = kHeaderFlagsAt + 1;
 // Section 3.1: a frame record's flags; every other bit is reserved.
 constexpr uint8_t kStoreFlag = 1;
-constexpr uint8_t kHiddenFlag = 2;  // version 2 (section 3.4)
-constexpr uint8_t kExactFlag = 4;   // version 2 (section 5.5)
+constexpr uint8_t kHiddenFlag = 2;         // version 2 (section 3.4)
+constexpr uint8_t kExactFlag = 4;          // version 2 (section 5.5)
+constexpr uint8_t kViewDependentFlag = 8;  // version 2 (section 5.6)
 
 // The flag bits a frame record of this version may set.
 uint8_t frame_flags_of(uint16_t version) {
-  return version >= 2 ? kStoreFlag | kHiddenFlag | kExactFlag : kStoreFlag;
+  return version >= 2 ? kStoreFlag | kHiddenFlag | kExactFlag | kViewDependentFlag : kStoreFlag;
 }
 
 std::string at(uint64_t offset) {
@@ -40,6 +41,9 @@ Status check_frame_kind(const SequenceHeader& seq, const framing::RecordFields& 
   if ((h.flags & kHiddenFlag) && !store)
     return corrupt("frame record" + at(offset + framing::record_at::kFlags) +
                    ": a hidden frame that is not stored");
+  if ((h.flags & kViewDependentFlag) && !store)
+    return corrupt("frame record" + at(offset + framing::record_at::kFlags) +
+                   ": a view-dependent plane in a frame that is not stored");
   if (store ? h.store_slot >= seq.max_references : h.store_slot != kNoSlot)
     return corrupt("frame record" + at(offset + framing::record_at::kStoreSlot) + ": store slot " +
                    std::to_string(h.store_slot) + " is invalid");
@@ -138,7 +142,8 @@ uint64_t max_frame_record_size(const SequenceHeader& seq) {
 std::vector<uint8_t> write_frame_record(const FrameHeader& h, std::span<const uint8_t> payload) {
   framing::RecordFields f;
   f.type = static_cast<uint8_t>(h.type);
-  f.flags = (h.store ? kStoreFlag : 0) | (h.hidden ? kHiddenFlag : 0) | (h.exact ? kExactFlag : 0);
+  f.flags = (h.store ? kStoreFlag : 0) | (h.hidden ? kHiddenFlag : 0) | (h.exact ? kExactFlag : 0) |
+            (h.view_dependent ? kViewDependentFlag : 0);
   f.store_slot = h.store ? h.store_slot : kNoSlot;
   f.frame_number = h.frame_number;
   f.camera = h.camera;
@@ -162,6 +167,7 @@ Status parse_frame_record(std::span<const uint8_t> record, uint64_t offset,
   h.store = f.flags & kStoreFlag;
   h.exact = f.flags & kExactFlag;
   h.hidden = f.flags & kHiddenFlag;
+  h.view_dependent = f.flags & kViewDependentFlag;
   h.store_slot = f.store_slot;
   h.frame_number = f.frame_number;
   h.camera = f.camera;

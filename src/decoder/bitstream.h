@@ -65,6 +65,9 @@ struct FrameHeader {
   bool store = false;   // the decoded frame becomes the reference in store_slot
   bool exact = false;   // version 2, flag bit 2: this frame's colors are lossless whatever `near`
   bool hidden = false;  // version 2, flag bit 1: stored, never displayed (section 3.4)
+  // Version 2, flag bit 3: the payload ends with the view-dependent plane (section 5.6); only
+  // with `store`.
+  bool view_dependent = false;
   uint8_t store_slot = kNoSlot;
   uint32_t frame_number = 0;
   Camera camera;  // width and height from the sequence header

@@ -6,6 +6,7 @@
 #include "decoder/intra_codec.h"
 #include "decoder/predicted_frame.h"
 #include "decoder/range_coder.h"
+#include "decoder/view_dependent.h"
 
 namespace ibrac {
 
@@ -49,9 +50,13 @@ Status Decoder::decode_frame(std::span<const uint8_t> record, uint64_t offset, D
     RangeDecoder rc(fh.payload.data(), fh.payload.size());
     const uint32_t max_code = (1u << seq.depth_bits) - 1u;
     if (!code_intra(rc, seq.width, seq.height, max_code, ref.depth_code.data(),
-                    ref.color.pixels.data(), near) ||
-        rc.failed())
+                    ref.color.pixels.data(), near))
       return corrupt(where + ": I-frame payload is damaged or truncated");
+    if (fh.view_dependent) {
+      ref.view_dependent.assign(n, 0);
+      code_view_flags(rc, seq.width, seq.height, ref.depth_code.data(), ref.view_dependent.data());
+    }
+    if (rc.failed()) return corrupt(where + ": I-frame payload is damaged or truncated");
     out->color = ref.color;
     if (fh.store) {
       finish_reference(seq.bounds, seq.background, seq.depth_bits, &ref);
@@ -78,8 +83,14 @@ Status Decoder::decode_frame(std::span<const uint8_t> record, uint64_t offset, D
   prepare_predicted_frame(refs, params, fh.camera, fh.store, options_.threads, &pf);
   ResidualFrame rf = pf.residual_frame(seq.background);
   RangeDecoder rc(fh.payload.data(), fh.payload.size());
-  if (!code_residual(rc, rf, pf.extraction.possible_hits, {}, {}, near) || rc.failed())
+  if (!code_residual(rc, rf, pf.extraction.possible_hits, {}, {}, near))
     return corrupt(where + ": residual payload is damaged or truncated");
+  if (fh.view_dependent) {
+    pf.view_dependent.assign(n, 0);
+    code_residual_view_flags(rc, seq.width, pf.extraction.possible_hits, pf.depth_code.data(),
+                             pf.view_dependent.data());
+  }
+  if (rc.failed()) return corrupt(where + ": residual payload is damaged or truncated");
   out->residual_pixels = static_cast<uint32_t>(pf.extraction.possible_hits.size());
   out->color = pf.extraction.color;
   if (fh.store) {

@@ -40,8 +40,11 @@ enum class PossibleReason : uint8_t {
   // Several references (version 2, section 6.7): one gives a definite hit, another a definite
   // miss or a hit on a surface at another depth.
   kReferencesDisagree,
+  // A definite hit whose color comes from a reference pixel marked view-dependent (a mirror
+  // image, a highlight; version 2, section 6.8).
+  kViewDependent,
 };
-inline constexpr int kPossibleReasonCount = 8;  // kNone included
+inline constexpr int kPossibleReasonCount = 9;  // kNone included
 
 // The reason's name in snake case ("depth_jump"): the key of its count in the per-frame stats.
 constexpr const char* possible_reason_name(PossibleReason r) {
@@ -62,6 +65,8 @@ constexpr const char* possible_reason_name(PossibleReason r) {
       return "translucent";
     case PossibleReason::kReferencesDisagree:
       return "references_disagree";
+    case PossibleReason::kViewDependent:
+      return "view_dependent";
   }
   return "?";
 }

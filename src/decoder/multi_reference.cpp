@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "base/check.h"
+#include "decoder/view_dependent.h"
 
 namespace ibrac {
 namespace {
@@ -62,9 +63,13 @@ void extract_multi(std::span<const Reference* const> refs, const WalkParams& par
                    const Camera& camera, const RowRunner& rows, Extraction* out) {
   IBRAC_CHECK(!refs.empty());
   extract(*refs[0], params, camera, rows, out);
+  apply_view_dependent(*refs[0], camera, out);
   if (refs.size() == 1) return;
   std::vector<Extraction> more(refs.size() - 1);
-  for (size_t k = 1; k < refs.size(); ++k) extract(*refs[k], params, camera, rows, &more[k - 1]);
+  for (size_t k = 1; k < refs.size(); ++k) {
+    extract(*refs[k], params, camera, rows, &more[k - 1]);
+    apply_view_dependent(*refs[k], camera, &more[k - 1]);
+  }
   const size_t n = out->cls.size();
   std::vector<WalkResult> walks(refs.size());
   for (size_t i = 0; i < n; ++i) {

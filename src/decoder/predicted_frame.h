@@ -24,6 +24,9 @@ struct PredictedFrame {
   std::vector<uint16_t> estimate_code;  // quantized R_I estimate at possible hits
   bool with_depth = false;
   DepthMapping mapping;
+  // The derived reference's view-dependent plane (section 5.6): flags of possible hits, 0
+  // elsewhere; empty when the frame carries none.
+  std::vector<uint8_t> view_dependent;
 
   ResidualFrame residual_frame(const Rgb8& background) {
     ResidualFrame f;
@@ -83,6 +86,7 @@ inline Reference reference_from_predicted(const PredictedFrame& f, uint32_t fram
   r.camera = camera;
   r.color = f.extraction.color;
   r.depth_code = f.depth_code;
+  r.view_dependent = f.view_dependent;
   finish_reference(params.bounds, params.background, params.depth_bits, &r);
   return r;
 }

@@ -22,6 +22,9 @@ struct Reference {
   // parts, where opacity never reached the depth level. The reference saw something there but
   // cannot place it in depth, so a ray over such a pixel is never a definite miss (6.4).
   std::vector<uint8_t> translucent;
+  // Version 2 (section 5.6): 1 where the pixel's color depends on the view direction, so that
+  // R_I renders what would take its color from there (6.8); empty when nothing is marked.
+  std::vector<uint8_t> view_dependent;
   // max_inv[L] holds, for each block of 2^(L+1) x 2^(L+1) pixels, the largest inverse depth
   // (the nearest surface) in it, +inf where the block has a translucent pixel: the hierarchical
   // walk skips blocks the ray is in front of and that hold nothing it must notice.

@@ -8,6 +8,7 @@
 #include "decoder/intra_codec.h"
 #include "decoder/near_quantizer.h"
 #include "decoder/predicted_frame.h"
+#include "decoder/view_dependent.h"
 #include "encoder/range_encoder.h"
 
 namespace ibrac {
@@ -28,12 +29,13 @@ void finish_stats(size_t record_bytes, int width, int height, Clock::time_point 
 }
 
 // R_M on the possible hits only (paper Eq. 5), then their colors (and, for a frame kept as a
-// reference, depth codes) through the residual coder (bitstream.md 5.4). `raw` receives the
-// rendered colors, RGB8 in scan order, for the benchmark's baselines.
+// reference, depth codes and, if R_M marked any, view-dependent flags: 5.6) through the
+// residual coder (bitstream.md 5.4). `raw` receives the rendered colors, RGB8 in scan order,
+// for the benchmark's baselines. `*flagged` says whether the payload ends with the plane.
 std::vector<uint8_t> render_and_code_residual(const ModelRenderer& renderer, const Camera& camera,
                                               const Rgb8& background, bool store, int near,
                                               PredictedFrame& pf, FrameStats* st,
-                                              std::vector<uint8_t>* raw) {
+                                              std::vector<uint8_t>* raw, bool* flagged) {
   const std::vector<uint32_t>& residual = pf.extraction.possible_hits;
   const auto rm_start = Clock::now();
   std::vector<RenderSample> samples(residual.size());
@@ -54,6 +56,15 @@ std::vector<uint8_t> render_and_code_residual(const ModelRenderer& renderer, con
   ResidualFrame rf = pf.residual_frame(background);
   RangeEncoder rc;
   (void)code_residual(rc, rf, residual, true_color, true_depth, near);
+  *flagged = store && std::any_of(samples.begin(), samples.end(),
+                                  [](const RenderSample& s) { return s.view_dependent; });
+  if (*flagged) {
+    pf.view_dependent.assign(pf.depth_code.size(), 0);
+    for (size_t k = 0; k < residual.size(); ++k)
+      pf.view_dependent[residual[k]] = samples[k].view_dependent ? 1 : 0;
+    code_residual_view_flags(rc, rf.width, residual, pf.depth_code.data(),
+                             pf.view_dependent.data());
+  }
   std::vector<uint8_t> payload = rc.finish();
   st->entropy_ms = ms_since(ec_start);
   return payload;
@@ -94,7 +105,9 @@ std::optional<Reference> render_reference(const ModelRenderer& renderer, const C
   ref.frame_number = frame_number;
   ref.camera = camera;
   DepthImage depth;
-  if (!render_frame(renderer, camera, &ref.color, &depth, cancel)) return std::nullopt;
+  if (!render_frame(renderer, camera, &ref.color, &depth, cancel, &ref.view_dependent))
+    return std::nullopt;
+  if (!any_view_dependent(ref)) ref.view_dependent.clear();
   const DepthMapping mapping = depth_mapping_for(camera, stream.bounds, stream.depth_bits);
   ref.depth_code.resize(depth.pixels.size());
   for (size_t i = 0; i < depth.pixels.size(); ++i)
@@ -211,6 +224,10 @@ EncodedFrame Encoder::code_intra_frame(Reference ref, Clock::time_point start, d
   // decoder's reference, so it is ours too, with its translucent pixels found again (4.1).
   (void)code_intra(rc, w, h, (1u << header_.depth_bits) - 1u, codes.data(), ref.color.pixels.data(),
                    near);
+  // The plane of 5.6 when R_M marked a pixel (a reference handed in may have none, or one of
+  // another size: encode_reference checks it).
+  const bool flagged = any_view_dependent(ref);
+  if (flagged) code_view_flags(rc, w, h, codes.data(), ref.view_dependent.data());
   if (near > 0) finish_reference(header_.bounds, header_.background, header_.depth_bits, &ref);
   const std::vector<uint8_t> payload = rc.finish();
   st.entropy_ms = ms_since(ec_start);
@@ -220,6 +237,7 @@ EncodedFrame Encoder::code_intra_frame(Reference ref, Clock::time_point start, d
   fh.exact = exact;
   fh.store = true;
   fh.hidden = hidden;
+  fh.view_dependent = flagged;
   fh.store_slot = slot;
   fh.frame_number = frame_number;
   fh.camera = ref.camera;
@@ -238,7 +256,9 @@ StatusOr<EncodedFrame> Encoder::encode_reference(Reference reference, uint8_t sl
   const Camera& c = reference.camera;
   if (c.width != header_.width || c.height != header_.height || reference.color.width != c.width ||
       reference.color.height != c.height ||
-      reference.depth_code.size() != reference.color.pixels.size())
+      reference.depth_code.size() != reference.color.pixels.size() ||
+      (!reference.view_dependent.empty() &&
+       reference.view_dependent.size() != reference.color.pixels.size()))
     return invalid_argument("the reference does not match the stream");
   if (slot >= header_.max_references) return invalid_argument("reference slot out of range");
   const uint32_t number = hidden ? reference.frame_number : next_frame_;
@@ -252,7 +272,9 @@ Status Encoder::adopt_reference(Reference reference) {
   const Camera& c = reference.camera;
   if (c.width != header_.width || c.height != header_.height || reference.color.width != c.width ||
       reference.color.height != c.height ||
-      reference.depth_code.size() != reference.color.pixels.size())
+      reference.depth_code.size() != reference.color.pixels.size() ||
+      (!reference.view_dependent.empty() &&
+       reference.view_dependent.size() != reference.color.pixels.size()))
     return invalid_argument("the reference does not match the stream");
   reference.frame_number = next_frame_;
   slots_[0] = std::move(reference);
@@ -376,12 +398,15 @@ StatusOr<EncodedFrame> Encoder::encode_predicted(const Camera& camera, Predicted
   st.frame = frame_number;
   st.type = FrameType::kPredicted;
   for (uint32_t i : residual) ++st.reasons[static_cast<size_t>(pf.extraction.reason[i])];
-  const std::vector<uint8_t> payload = render_and_code_residual(
-      *renderer_, camera, header_.background, store, header_.near, pf, &st, &last_raw_residual_);
+  bool flagged = false;
+  const std::vector<uint8_t> payload =
+      render_and_code_residual(*renderer_, camera, header_.background, store, header_.near, pf, &st,
+                               &last_raw_residual_, &flagged);
 
   FrameHeader fh;
   fh.type = FrameType::kPredicted;
   fh.store = store;
+  fh.view_dependent = flagged;
   fh.store_slot = store ? 0 : kNoSlot;
   fh.frame_number = frame_number;
   fh.camera = camera;

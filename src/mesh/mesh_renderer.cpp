@@ -70,11 +70,6 @@ void tangent_frame(const Vec3& n, Vec3* t, Vec3* b) {
   *b = Vec3(c, s + n.y * n.y * a, -n.y);
 }
 
-double srgb_to_linear(uint8_t v) {
-  const double c = v / 255.0;
-  return c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4);
-}
-
 // Linear up to 0.8, then an exponential shoulder towards 1 with matching slope: mid tones keep
 // their color, highlights compress instead of clipping. Then the sRGB curve.
 uint8_t encode_channel(double x) {
@@ -149,6 +144,7 @@ class EmbreeMeshRenderer final : public ModelRenderer,
     bool hit = false;
     Vec3 radiance;
     double t = 0;
+    bool view_dependent = false;  // its view-dependent part reaches the threshold (MeshSettings)
   };
   SubSample trace_sample(const Camera& camera, const Vec3& d, int x, int y, int index,
                          const ClipRegion& clip) const;
@@ -176,10 +172,13 @@ class EmbreeMeshRenderer final : public ModelRenderer,
     const PointLight* begin;
     const PointLight* end;
   };
+  // `view_part`, if given, receives the largest channel of the radiance's view-dependent part:
+  // the specular terms and what a mirror reflects of other surfaces (MeshSettings).
   Vec3 shade(const Vec3& o, const Vec3& d, const Hit& hit, int bounces_left, const AoPattern* ao,
-             LightSet lights, const ClipRegion& clip) const;
+             LightSet lights, const ClipRegion& clip, double* view_part = nullptr) const;
+  // `hit_surface`, if given, says whether the ray met a surface (else it saw the environment).
   Vec3 trace(const Vec3& o, const Vec3& d, int bounces_left, LightSet lights,
-             const ClipRegion& clip) const;
+             const ClipRegion& clip, bool* hit_surface = nullptr) const;
   // What a reflected ray that leaves the scene sees: a sky brighter towards the horizon over
   // the background color, so that mirrors show shape instead of a flat dark color. Primary
   // rays that miss still get exactly the background color.
@@ -233,8 +232,6 @@ Status EmbreeMeshRenderer::init(MeshScene scene, const MeshSettings& settings) {
   background_ = scene.background;
   background_linear_ = {decode_channel(background_.r), decode_channel(background_.g),
                         decode_channel(background_.b)};
-  background_linear_ = {srgb_to_linear(background_.r), srgb_to_linear(background_.g),
-                        srgb_to_linear(background_.b)};
   // Embree stores floats: a hit point is off its plane by a few ulps of the coordinates'
   // magnitude, so the offset scales with the largest coordinate, not with the scene size.
   const Vec3 far = vmax(vmax(bounds_.lo * -1.0, bounds_.hi), Vec3(0, 0, 0));
@@ -511,14 +508,16 @@ double EmbreeMeshRenderer::ambient_visibility(const Vec3& p, const Vec3& ng, con
 }
 
 Vec3 EmbreeMeshRenderer::trace(const Vec3& o, const Vec3& d, int bounces_left, LightSet lights,
-                               const ClipRegion& clip) const {
+                               const ClipRegion& clip, bool* hit_surface) const {
   const Hit hit = intersect(o, d, std::numeric_limits<double>::infinity(), clip);
+  if (hit_surface) *hit_surface = hit.found;
   if (!hit.found) return environment(d);
   return shade(o, d, hit, bounces_left, nullptr, lights, clip);
 }
 
 Vec3 EmbreeMeshRenderer::shade(const Vec3& o, const Vec3& d, const Hit& hit, int bounces_left,
-                               const AoPattern* ao, LightSet lights, const ClipRegion& clip) const {
+                               const AoPattern* ao, LightSet lights, const ClipRegion& clip,
+                               double* view_part) const {
   const uint32_t* tri = &indices_[3 * hit.prim];
   const Vec3 p0 = vertex(tri[0]);
   Vec3 ng = normalize(cross(vertex(tri[1]) - p0, vertex(tri[2]) - p0));
@@ -547,6 +546,7 @@ Vec3 EmbreeMeshRenderer::shade(const Vec3& o, const Vec3& d, const Hit& hit, int
   if (ao && settings_.ao_samples > 0 && ao_length_ > 0)
     visibility = ambient_visibility(p, ng, ns, *ao, clip);
   Vec3 color = mul(m.albedo, ambient_) * visibility;
+  Vec3 specular_part(0, 0, 0);
   for (const PointLight* light_it = lights.begin; light_it != lights.end; ++light_it) {
     const PointLight& light = *light_it;
     const Vec3 to_light = light.position - hit_point;
@@ -559,11 +559,24 @@ Vec3 EmbreeMeshRenderer::shade(const Vec3& o, const Vec3& d, const Hit& hit, int
     const Vec3 h = normalize(l + view);
     const double spec = m.specular * std::pow(std::max(0.0, dot(ns, h)), m.shininess);
     color += mul(light.intensity, m.albedo * ndotl + Vec3(spec, spec, spec));
+    if (view_part) specular_part += light.intensity * spec;
   }
+  Vec3 reflected_part(0, 0, 0);
   if (m.mirror > 0 && bounces_left > 0) {
     Vec3 r = dn - ns * (2 * dot(dn, ns));
     if (dot(r, ng) <= 0) r = dn - ng * (2 * dot(dn, ng));
-    color = color * (1 - m.mirror) + trace(p, r, bounces_left - 1, lights, clip) * m.mirror;
+    bool reflects_surface = false;
+    const Vec3 reflected =
+        trace(p, r, bounces_left - 1, lights, clip, view_part ? &reflects_surface : nullptr);
+    color = color * (1 - m.mirror) + reflected * m.mirror;
+    specular_part = specular_part * (1 - m.mirror);
+    // The sky changes slowly with the direction and warps well; another surface's mirror image
+    // moves over the mirror as the view moves.
+    if (reflects_surface) reflected_part = reflected * m.mirror;
+  }
+  if (view_part) {
+    const Vec3 v = specular_part + reflected_part;
+    *view_part = std::max({v.x, v.y, v.z});
   }
   return color;
 }
@@ -574,7 +587,7 @@ RenderSample EmbreeMeshRenderer::render_clipped(const Camera& camera, int x, int
     // One ray through the pixel's center: the renderer as it always was, bit for bit.
     const SubSample s = trace_sample(camera, camera.pixel_ray(x, y), x, y, 0, clip);
     if (!s.hit) return {background_, kBackgroundDepth};
-    return {encode_color(s.radiance), static_cast<float>(s.t)};
+    return {encode_color(s.radiance), static_cast<float>(s.t), s.view_dependent};
   }
   // Anti-aliasing: n rays at fixed places inside the pixel (a Hammersley set: i / n across,
   // the radical inverse of i down, each offset by half a cell), their radiance averaged in
@@ -583,6 +596,7 @@ RenderSample EmbreeMeshRenderer::render_clipped(const Camera& camera, int x, int
   const int n = settings_.samples_per_pixel;
   Vec3 sum(0, 0, 0);
   int hits = 0;
+  bool view_dependent = false;  // any sample's: a warp would get that part of the pixel wrong
   double nearest = std::numeric_limits<double>::infinity();
   for (int i = 0; i < n; ++i) {
     const double u = (i + 0.5) / n;
@@ -591,6 +605,7 @@ RenderSample EmbreeMeshRenderer::render_clipped(const Camera& camera, int x, int
     const SubSample s = trace_sample(camera, d, x, y, i, clip);
     if (s.hit) {
       ++hits;
+      view_dependent = view_dependent || s.view_dependent;
       nearest = std::min(nearest, s.t);
       sum = sum + s.radiance;
     } else {
@@ -598,7 +613,7 @@ RenderSample EmbreeMeshRenderer::render_clipped(const Camera& camera, int x, int
     }
   }
   if (hits == 0) return {background_, kBackgroundDepth};
-  return {encode_color(sum * (1.0 / n)), static_cast<float>(nearest)};
+  return {encode_color(sum * (1.0 / n)), static_cast<float>(nearest), view_dependent};
 }
 
 EmbreeMeshRenderer::SubSample EmbreeMeshRenderer::trace_sample(const Camera& camera, const Vec3& d,
@@ -626,7 +641,11 @@ EmbreeMeshRenderer::SubSample EmbreeMeshRenderer::trace_sample(const Camera& cam
     head.intensity = Vec3(1.0, 0.97, 0.92);
     lights = {&head, &head + 1};
   }
-  return {true, shade(camera.position, d, hit, settings_.max_bounces, &ao, lights, clip), hit.t};
+  const bool mark = settings_.view_dependent_threshold > 0;
+  double view_part = 0;
+  const Vec3 radiance = shade(camera.position, d, hit, settings_.max_bounces, &ao, lights, clip,
+                              mark ? &view_part : nullptr);
+  return {true, radiance, hit.t, mark && view_part >= settings_.view_dependent_threshold};
 }
 
 std::string EmbreeMeshRenderer::describe() const {
@@ -639,6 +658,8 @@ std::string EmbreeMeshRenderer::describe() const {
   if (settings_.headlight) s << ", headlight";
   if (settings_.samples_per_pixel > 1)
     s << ", " << settings_.samples_per_pixel << " samples per pixel";
+  if (settings_.view_dependent_threshold > 0)
+    s << ", view-dependent above " << settings_.view_dependent_threshold;
   return s.str();
 }
 

@@ -375,3 +375,73 @@ TEST(MeshRenderer, SupersamplingAveragesAnEdgePixelInLinearLight) {
 
 }  // namespace
 }  // namespace ibrac
+
+namespace ibrac {
+namespace {
+
+// View-dependent pixels: over a mirror floor, the sphere's mirror image is marked and the
+// floor that mirrors the sky is not; a matte sphere is not, a shiny one only at its
+// highlight; the mark never changes a color, and threshold 0 marks nothing.
+TEST(MeshRenderer, MarksMirrorImagesAndHighlightsAsViewDependent) {
+  const int w = 64, h = 48;
+  auto scene_with = [](double sphere_specular) {
+    MeshScene scene;
+    scene.mesh.materials = {Material{{0.3, 0.3, 0.3}, 0.0, 10, 0.8},
+                            Material{{0.8, 0.2, 0.1}, sphere_specular, 20, 0.0}};
+    append_quad(&scene.mesh, Vec3(-3, 0, 3), Vec3(6, 0, 0), Vec3(0, 0, -6), 0);
+    append_uv_sphere(&scene.mesh, Vec3(0, 0.6, 0), 0.5, 32, 1);
+    scene.ambient = {0.3, 0.3, 0.3};  // the sphere's unlit underside, mirrored, is marked too
+    return scene;
+  };
+  const Camera cam = look_at(Vec3(0, 1.2, 3.0), Vec3(0, 0.2, 0), Vec3(0, 1, 0), 60, w, h);
+  MeshSettings on = plain_settings(), off = plain_settings();
+  on.max_bounces = off.max_bounces = 1;
+  on.view_dependent_threshold = 0.05;
+  off.view_dependent_threshold = 0;
+  for (double spec : {0.0, 0.9}) {
+    auto r_on = must(make_mesh_renderer(scene_with(spec), on));
+    auto r_off = must(make_mesh_renderer(scene_with(spec), off));
+    ColorImage c_on, c_off;
+    DepthImage d_on;
+    std::vector<uint8_t> marks, none;
+    render_frame(*r_on, cam, &c_on, &d_on, nullptr, &marks);
+    render_frame(*r_off, cam, &c_off, nullptr, nullptr, &none);
+    EXPECT_EQ(c_on.pixels, c_off.pixels);
+    EXPECT_EQ(std::count(none.begin(), none.end(), 1), 0);
+    int mirror_marked = 0, sphere_marked = 0, sphere = 0, sky_floor_marked = 0;
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) {
+        const size_t i = static_cast<size_t>(y) * w + x;
+        const Vec3 p = cam.position + cam.pixel_ray(x, y) * d_on.at(x, y);
+        const bool on_sphere = length(p - Vec3(0, 0.6, 0)) < 0.51;
+        // Floor points whose mirror ray (towards the eye's image below the floor) passes the
+        // sphere's mirror image: the eye's image is at y = -1.2.
+        const Vec3 eye_image(cam.position.x, -cam.position.y, cam.position.z);
+        const Vec3 to_p = normalize(p - eye_image);
+        const Vec3 c = Vec3(0, 0.6, 0) - eye_image;
+        const double along = dot(c, to_p);
+        const double miss = length(c - to_p * along);
+        const bool shows_sphere = !on_sphere && miss < 0.45;
+        const bool shows_sky = !on_sphere && miss > 0.6;
+        if (on_sphere) {
+          ++sphere;
+          sphere_marked += marks[i];
+        } else if (shows_sphere) {
+          mirror_marked += marks[i] == 0 ? 0 : 1;
+          EXPECT_EQ(marks[i], 1) << x << "," << y;
+        } else if (shows_sky) {
+          sky_floor_marked += marks[i];
+        }
+      }
+    EXPECT_GT(mirror_marked, 20);
+    EXPECT_EQ(sky_floor_marked, 0);
+    if (spec == 0.0) EXPECT_EQ(sphere_marked, 0);
+    if (spec > 0.0) {
+      EXPECT_GT(sphere_marked, 0);
+      EXPECT_LT(sphere_marked, sphere / 2);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace ibrac

@@ -8,6 +8,9 @@
 namespace ibrac {
 
 inline constexpr int kMaxSamplesPerPixel = 64;
+// Off by default, chosen on the dragon (docs/results.md, "View-dependent pixels"): at 0.05 the
+// derived frames gain 0.4 dB for 7 times the P-frame bits.
+inline constexpr double kDefaultViewDependentThreshold = 0.0;
 
 struct MeshSettings {
   bool shadows = true;  // shadow rays towards each point light
@@ -17,6 +20,11 @@ struct MeshSettings {
   // center). Each ray gets its own ambient-occlusion rays and bounces, so the cost is n times.
   int samples_per_pixel = 1;
   double ao_radius = 0.15;  // relative to the scene's bounding radius
+  // View-dependent pixels (RenderSample::view_dependent): a pixel is marked when the part of
+  // its linear radiance that depends on the view direction, its specular highlights plus the
+  // mirror reflection of another surface (not of the smooth sky), reaches this in some channel
+  // and some sample. 0 or less: no pixel is marked.
+  double view_dependent_threshold = kDefaultViewDependentThreshold;
   // Mesh files only (the built-in scene is built y-up on its own floor):
   UpAxis up = UpAxis::kPlusY;  // the file's up axis, turned to world +y before placing
   bool floor = true;           // the checkered ground plane under the model

@@ -23,10 +23,12 @@ void render_pixels(const ModelRenderer& renderer, const Camera& camera,
 }
 
 bool render_frame(const ModelRenderer& renderer, const Camera& camera, ColorImage* color,
-                  DepthImage* depth, const std::atomic<bool>* cancel) {
+                  DepthImage* depth, const std::atomic<bool>* cancel,
+                  std::vector<uint8_t>* view_dependent) {
   const int w = camera.width, h = camera.height;
   if (color) *color = ColorImage(w, h);
   if (depth) *depth = DepthImage(w, h, kBackgroundDepth);
+  if (view_dependent) view_dependent->assign(static_cast<size_t>(w) * h, 0);
   tbb::parallel_for(tbb::blocked_range<int>(0, h, 1), [&](const tbb::blocked_range<int>& r) {
     for (int y = r.begin(); y != r.end(); ++y) {
       if (cancel && cancel->load(std::memory_order_relaxed)) return;
@@ -34,6 +36,7 @@ bool render_frame(const ModelRenderer& renderer, const Camera& camera, ColorImag
         const RenderSample s = renderer.render_pixel(camera, x, y);
         if (color) color->at(x, y) = s.color;
         if (depth) depth->at(x, y) = s.depth;
+        if (view_dependent) (*view_dependent)[static_cast<size_t>(y) * w + x] = s.view_dependent;
       }
     }
   });

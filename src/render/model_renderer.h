@@ -11,6 +11,7 @@
 #include <memory>
 #include <span>
 #include <string>
+#include <vector>
 
 #include "base/camera.h"
 #include "base/image.h"
@@ -23,6 +24,10 @@ namespace ibrac {
 struct RenderSample {
   Rgb8 color;
   float depth = kBackgroundDepth;  // view depth (base/camera.h); kBackgroundDepth if nothing
+  // The color depends on the view direction more than a warp can follow (a mirror reflection,
+  // a strong specular highlight): references carry it so that R_I renders such pixels
+  // (docs/bitstream.md 6.8). Renderers that cannot tell leave it false.
+  bool view_dependent = false;
 };
 
 class ModelRenderer {
@@ -53,7 +58,9 @@ void render_pixels(const ModelRenderer& renderer, const Camera& camera,
 // Renders every pixel of the camera's image on all cores. With `cancel`, rows not yet started
 // when it becomes true are skipped and the function returns false (the images are then
 // incomplete); a full render takes long enough (0.1-1 s) that a server must be able to stop it.
+// `view_dependent`, if given, receives RenderSample::view_dependent per pixel (row-major, 0/1).
 bool render_frame(const ModelRenderer& renderer, const Camera& camera, ColorImage* color,
-                  DepthImage* depth, const std::atomic<bool>* cancel = nullptr);
+                  DepthImage* depth, const std::atomic<bool>* cancel = nullptr,
+                  std::vector<uint8_t>* view_dependent = nullptr);
 
 }  // namespace ibrac

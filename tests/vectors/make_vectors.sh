@@ -51,6 +51,10 @@ make_ibrac_streams() {
     --references 2 --max-angle 4.1
   encode mesh_two_refs_zoom --scene builtin:mesh --size 128x96 --path zoom --frames 10 --step 1 \
     --references 2 --max-angle 6
+  # Version 2: view-dependent planes (5.6, 6.8), with mirror reflections (--bounces 1) and
+  # highlights marked in I-frames and in the residuals of derived references.
+  encode mesh_view_dependent --scene builtin:mesh --size 96x96 --path orbit --frames 8 \
+    --bounces 1 --view-dependent 0.05 --derived-references --iframe-interval 6
 
   # Damage, by byte offsets found from the records' size fields (docs/bitstream.md section 3):
   # derived_damaged: one flipped payload byte in frame 2 (checksum), so frames 3-5, predicted

@@ -38,8 +38,9 @@ function splitStream(bytes, width, height) {
   };
   const plausible = (p) => {
     const n = fits(p);
-    // Only the flag bits the stream's version defines (3.1): store; in version 2 also hidden, exact.
-    const flags = bytes.readUInt16LE(4) >= 2 ? 7 : 1;
+    // Only the flag bits the stream's version defines (3.1): store; in version 2 also hidden,
+    // exact and view_dependent.
+    const flags = bytes.readUInt16LE(4) >= 2 ? 15 : 1;
     if (!n || (bytes[p + 4] !== 1 && bytes[p + 4] !== 2) || (bytes[p + 5] & ~flags) !== 0) return 0;
     return crc32(bytes.subarray(p + 4, p + n - 4)) === bytes.readUInt32LE(p + n - 4) ? n : 0;
   };
