@@ -78,6 +78,10 @@ check "missing stream: exit 1" bash -c "test $? -eq 1 && grep -q 'missing.ibrac'
 # exit_code CMD...: runs CMD with its output discarded and prints its exit code.
 exit_code() { "$@" > /dev/null 2>&1; echo $?; }
 check "bad --tolerance: exit 2" test "$(exit_code "$ibrac" encode --tolerance 7 -o "$tmp/t.ibrac")" -eq 2
+check "--max-magnification below 1: exit 2" \
+  test "$(exit_code "$ibrac" encode --max-magnification 0.5 -o "$tmp/t.ibrac")" -eq 2
+check "--end-at-rest with a video transport: exit 2" \
+  test "$(exit_code "$ibrac" encode --end-at-rest --transport av1 -o "$tmp/t.ivf")" -eq 2
 check "a size decoders refuse: exit 2" \
   test "$(exit_code "$ibrac" encode --size 5000x5000 -o "$tmp/t.ibrac")" -eq 2
 check "encode, missing scene file: exit 1" \

@@ -104,6 +104,22 @@ inline void add_codec_options(CLI::App* app, EncoderConfig* c, CodecUse use) {
       ->type_name("N")
       ->check(in_words(CLI::Range(0, kMaxNear)))
       ->group(group);
+  app->add_option(
+         "--max-magnification", c->max_magnification,
+         wrap_help("Sharp zooms: render a pixel instead of resampling the reference where the "
+                   "reference is magnified more than M times (one reference pixel spread over M "
+                   "frame pixels across, as when the camera comes closer), 1..3.98 in steps of "
+                   "1/64; 0: never (bitstream version 2, docs/bitstream.md 6.9). Default: " +
+                   number_text(c->max_magnification)))
+      ->type_name("M")
+      ->check([](const std::string& text) -> std::string {
+        double v = 0;
+        if (!CLI::detail::lexical_cast(text, v)) return "'" + text + "' is not a number";
+        if (!(v == 0 || (v >= 1 && v <= kMaxMagnification)))
+          return "must be 0 or within 1 to 3.98, got " + text;
+        return {};
+      })
+      ->group(group);
   app->add_flag(
          "--derived-references", c->derived_references,
          wrap_help("Keep each derived frame as the reference for the next (its residual then also "

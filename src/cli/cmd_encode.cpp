@@ -36,7 +36,8 @@ struct EncodeCli {
   std::string hashes;
   std::string frames_dir;
   bool psnr = false;
-  int references = 1;  // 2: two references around each window (references_ahead.h)
+  int references = 1;        // 2: two references around each window (references_ahead.h)
+  bool end_at_rest = false;  // a last, lossless I-frame of the last camera (a view at rest)
   VideoEncodeCli video;
 };
 
@@ -70,6 +71,8 @@ Status check_encode_cli(const EncodeCli& cli) {
   // A video stream's pictures are the codec's; its IBRAC references never leave the server.
   if (cli.codec.near > 0 && cli.video.transport != "ibrac")
     return invalid_argument("--near applies to --transport ibrac only, not " + cli.video.transport);
+  if (cli.end_at_rest && cli.video.transport != "ibrac")
+    return invalid_argument("--end-at-rest needs --transport ibrac");
   if (cli.references == 2 && cli.video.transport != "ibrac")
     return invalid_argument("--references 2 needs --transport ibrac");
   if (cli.references == 2 && cli.codec.derived_references)
@@ -108,6 +111,9 @@ Status run_encode(const EncodeCli& cli) {
     for (size_t f = 0; f < cameras.size(); ++f)
       steps.push_back({CodingStep::Kind::kPredicted, f, 0, {}});
   }
+  // --end-at-rest: the camera stops on the last view, which follows as serve sends a view at
+  // rest (Encoder::encode_rest: an I-frame with the `exact` flag, bitstream.md 5.5).
+  if (cli.end_at_rest) steps.push_back({CodingStep::Kind::kPredicted, cameras.size() - 1, 0, {}});
 
   if (!cli.frames_dir.empty()) {
     std::error_code ec;
@@ -136,8 +142,11 @@ Status run_encode(const EncodeCli& cli) {
     const size_t f = step.frame;
     const uint32_t number = static_cast<uint32_t>(f);
     std::optional<StatusOr<EncodedFrame>> encoded;
+    const bool rest = cli.end_at_rest && &step == &steps.back();
     arena.execute([&] {
-      if (cli.references != 2)
+      if (rest)
+        encoded.emplace(encoder->encode_rest(cameras[f], nullptr));
+      else if (cli.references != 2)
         encoded.emplace(encoder->encode(cameras[f]));
       else if (step.kind == CodingStep::Kind::kPredicted)
         encoded.emplace(encoder->encode_predicted_from(cameras[f], number, step.slots));
@@ -245,6 +254,12 @@ const bool registered = register_command(
                         "--iframe-interval do not apply). Default: 1"))
            ->type_name("N")
            ->check(CLI::IsMember({1, 2}))
+           ->group("Codec (the image-based renderer and the reference policy)");
+       sub->add_flag("--end-at-rest", cli->end_at_rest,
+                     wrap_help("After the path, the camera rests on its last view: one more "
+                               "frame, that view as an I-frame sent lossless whatever --near "
+                               "(the `exact` flag, docs/bitstream.md 5.5), as `ibrac serve` "
+                               "sends a view at rest. --transport ibrac only"))
            ->group("Codec (the image-based renderer and the reference policy)");
        sub->add_option("-o,--output", cli->output,
                        wrap_help("The stream to write. Default: " + cli->output))

@@ -2,7 +2,8 @@
 # Standard library only (it links nothing but ibrac_base); web/wasm compiles the same sources
 # with emscripten.
 add_library(ibrac_decoder STATIC bitstream.cpp record_framing.cpp video_stream.cpp decoder.cpp
-  epipolar_walk.cpp segment_lanes.cpp multi_reference.cpp view_dependent.cpp)
+  epipolar_walk.cpp segment_lanes.cpp multi_reference.cpp view_dependent.cpp
+  magnification.cpp)
 target_link_libraries(ibrac_decoder PUBLIC ibrac_base)
 if(NOT EMSCRIPTEN)
   find_package(Threads REQUIRED)
@@ -13,7 +14,8 @@ endif()
 # that need nothing but the decoder, so they link nothing but ibrac_decoder and GTest.
 if(NOT EMSCRIPTEN)
   add_executable(ibrac_decoder_test crc32_test.cpp range_decoder_test.cpp epipolar_walk_test.cpp
-                                   preview_fill_test.cpp multi_reference_test.cpp)
+                                   preview_fill_test.cpp multi_reference_test.cpp
+                                   magnification_test.cpp)
   target_link_libraries(ibrac_decoder_test PRIVATE ibrac_decoder GTest::gtest_main)
   gtest_discover_tests(ibrac_decoder_test DISCOVERY_TIMEOUT 60)
 endif()

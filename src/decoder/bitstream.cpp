@@ -1,6 +1,7 @@
 #include "decoder/bitstream.h"
 
 #include "decoder/byte_reader.h"
+#include "decoder/magnification.h"
 #include "decoder/near_quantizer.h"
 #include "decoder/record_framing.h"
 
@@ -10,8 +11,10 @@ namespace {
 // Section 2: the .ibrac header's own fields, after the common ones (record_framing.h).
 constexpr size_t kToleranceAt = framing::header_at::kFormatFields;
 constexpr size_t kMaxReferencesAt = kToleranceAt + 8;
-constexpr size_t kHeaderFlagsAt = kMaxReferencesAt + 1;  // flags, then near (version 2), reserved
+constexpr size_t kHeaderFlagsAt =
+    kMaxReferencesAt + 1;  // flags, then near and magnification (version 2)
 constexpr size_t kNearAt = kHeaderFlagsAt + 1;
+constexpr size_t kMagnificationAt = kNearAt + 1;
 // Section 3.1: a frame record's flags; every other bit is reserved.
 constexpr uint8_t kStoreFlag = 1;
 constexpr uint8_t kHiddenFlag = 2;         // version 2 (section 3.4)
@@ -94,7 +97,7 @@ std::vector<uint8_t> write_sequence_header(const SequenceHeader& h) {
   put_u8(b, static_cast<uint8_t>(h.max_references));
   put_u8(b, 0);  // flags
   put_u8(b, static_cast<uint8_t>(h.near));
-  put_u8(b, 0);  // reserved
+  put_u8(b, static_cast<uint8_t>(h.magnification));
   framing::put_header_crc(b);
   return b;
 }
@@ -122,8 +125,8 @@ Status parse_sequence_header(std::span<const uint8_t> bytes, SequenceHeader* out
                           std::to_string(kMaxReferences));
   const uint8_t flags = r.u8();
   const uint8_t near = r.u8();
-  const uint8_t reserved = r.u8();
-  if (flags != 0 || reserved != 0 || (h.version < 2 && near != 0))
+  const uint8_t magnification = r.u8();
+  if (flags != 0 || (h.version < 2 && (near != 0 || magnification != 0)))
     return corrupt("sequence header: reserved bits at bytes " + std::to_string(kHeaderFlagsAt) +
                    ".." + std::to_string(framing::header_at::kCrc - 1) + " are not zero");
   // Section 2 (version 2): the near-lossless bound of section 5.5.
@@ -131,6 +134,12 @@ Status parse_sequence_header(std::span<const uint8_t> bytes, SequenceHeader* out
     return limit_exceeded("sequence header: near " + std::to_string(near) + at(kNearAt) +
                           " is above " + std::to_string(kMaxNear));
   h.near = near;
+  // Section 2 (version 2): the magnification limit of section 6.9, 0 or at least 1.
+  if (magnification != 0 && magnification < kMinMagnificationLimit)
+    return corrupt("sequence header: magnification " + std::to_string(magnification) +
+                   at(kMagnificationAt) + " is below " + std::to_string(kMinMagnificationLimit) +
+                   " (a limit under 1)");
+  h.magnification = magnification;
   *out = h;
   return Status::Ok();
 }

@@ -51,6 +51,8 @@ struct SequenceHeader {
   int max_references = 1;
   int depth_bits = 16;  // section 4.1
   int near = 0;         // section 5.5: colors within +-near of the truth; 0 (lossless) in version 1
+  // Section 6.9: the magnification limit in 1/64ths, 64..255, or 0 (off; always in version 1).
+  int magnification = 0;
 };
 
 // Section 3.2: a frame names a reference by slot and by the frame number it expects there.
@@ -82,7 +84,8 @@ std::vector<uint8_t> write_sequence_header(const SequenceHeader& h);
 //     bounds, depth_bits outside 8..16, tolerance outside (0, 1], reserved bytes not zero
 //     (in version 1 byte 74, `near` in version 2, is reserved);
 //   kUnsupported: a version outside kOldestBitstreamVersion..kBitstreamVersion;
-//   kLimit: width or height outside 1..8192, max_references outside 1..8, near above kMaxNear.
+//   kLimit: width or height outside 1..8192, max_references outside 1..8, near above kMaxNear;
+//   kCorrupt also for a magnification limit (byte 75, version 2) of 1..63, below 1.
 // *out is written only on kOk.
 Status parse_sequence_header(std::span<const uint8_t> bytes, SequenceHeader* out);
 

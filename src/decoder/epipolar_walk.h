@@ -43,8 +43,10 @@ enum class PossibleReason : uint8_t {
   // A definite hit whose color comes from a reference pixel marked view-dependent (a mirror
   // image, a highlight; version 2, section 6.8).
   kViewDependent,
+  // A definite hit whose reference is magnified beyond the stream's limit (version 2, 6.9).
+  kMagnified,
 };
-inline constexpr int kPossibleReasonCount = 9;  // kNone included
+inline constexpr int kPossibleReasonCount = 10;  // kNone included
 
 // The reason's name in snake case ("depth_jump"): the key of its count in the per-frame stats.
 constexpr const char* possible_reason_name(PossibleReason r) {
@@ -67,6 +69,8 @@ constexpr const char* possible_reason_name(PossibleReason r) {
       return "references_disagree";
     case PossibleReason::kViewDependent:
       return "view_dependent";
+    case PossibleReason::kMagnified:
+      return "magnified";
   }
   return "?";
 }
@@ -77,6 +81,7 @@ struct WalkParams {
   double tolerance;  // relative inverse-depth jump allowed at a crossing (section 6.5)
   Rgb8 background;
   int depth_bits = 16;
+  int magnification = 0;  // section 6.9: the limit in 1/64ths (header byte 75), 0: off
 };
 
 struct WalkResult {

@@ -8,6 +8,7 @@
 
 #include "base/check.h"
 #include "decoder/view_dependent.h"
+#include "decoder/magnification.h"
 
 namespace ibrac {
 namespace {
@@ -64,11 +65,13 @@ void extract_multi(std::span<const Reference* const> refs, const WalkParams& par
   IBRAC_CHECK(!refs.empty());
   extract(*refs[0], params, camera, rows, out);
   apply_view_dependent(*refs[0], camera, out);
+  apply_magnification_limit(*refs[0], params, camera, out);
   if (refs.size() == 1) return;
   std::vector<Extraction> more(refs.size() - 1);
   for (size_t k = 1; k < refs.size(); ++k) {
     extract(*refs[k], params, camera, rows, &more[k - 1]);
     apply_view_dependent(*refs[k], camera, &more[k - 1]);
+    apply_magnification_limit(*refs[k], params, camera, &more[k - 1]);
   }
   const size_t n = out->cls.size();
   std::vector<WalkResult> walks(refs.size());

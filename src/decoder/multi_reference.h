@@ -27,8 +27,9 @@ namespace ibrac {
 WalkResult combine_walks(std::span<const WalkResult> walks, double tolerance);
 
 // extract() against every reference of `refs` (at least one), each followed by its
-// view-dependent pixels (view_dependent.h, section 6.8), combined per pixel by combine_walks.
-// With one reference it is extract() and 6.8 alone.
+// view-dependent pixels (view_dependent.h, section 6.8) and its magnification limit
+// (magnification.h, 6.9), combined per pixel by combine_walks. With one reference it is
+// extract(), 6.8 and 6.9 alone.
 void extract_multi(std::span<const Reference* const> refs, const WalkParams& params,
                    const Camera& camera, const RowRunner& rows, Extraction* out);
 

@@ -75,7 +75,7 @@ inline void prepare_predicted_frame(const Reference& ref, const WalkParams& para
 }
 
 inline WalkParams walk_params_of(const SequenceHeader& h) {
-  return {h.bounds, h.tolerance, h.background, h.depth_bits};
+  return {h.bounds, h.tolerance, h.background, h.depth_bits, h.magnification};
 }
 
 // The derived frame as a reference for later frames.

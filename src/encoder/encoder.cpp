@@ -6,6 +6,7 @@
 
 #include "base/check.h"
 #include "decoder/intra_codec.h"
+#include "decoder/magnification.h"
 #include "decoder/near_quantizer.h"
 #include "decoder/predicted_frame.h"
 #include "decoder/view_dependent.h"
@@ -136,6 +137,9 @@ Status check_encoder_config(int width, int height, const EncoderConfig& config) 
     return invalid_argument("--max-angle must be in [0, 360]");
   if (config.near < 0 || config.near > kMaxNear)
     return invalid_argument("--near must be in 0.." + std::to_string(kMaxNear));
+  if (!(config.max_magnification == 0 ||
+        (config.max_magnification >= 1 && config.max_magnification <= kMaxMagnification)))
+    return invalid_argument("--max-magnification must be 0 or in [1, 3.98]");
   return Status::Ok();
 }
 
@@ -152,6 +156,7 @@ StatusOr<std::unique_ptr<Encoder>> Encoder::create(std::shared_ptr<const ModelRe
   h.max_references = config.max_references;
   h.depth_bits = config.depth_bits;
   h.near = config.near;
+  h.magnification = magnification_limit_code(config.max_magnification);
   return std::unique_ptr<Encoder>(new Encoder(std::move(renderer), h, config));
 }
 

@@ -31,6 +31,8 @@ inline constexpr double kDefaultTolerance = 0.05;
 // 12 bits of inverse depth resolve 1/4000 of the scene's depth range: far finer than the
 // tolerance needs, and 16 bits spend 4 more bits per pixel of every I-frame on noise.
 inline constexpr int kDefaultDepthBits = 12;
+// The largest --max-magnification a header can carry (255/64, bitstream.md 2).
+inline constexpr double kMaxMagnification = 255.0 / 64.0;
 
 struct EncoderConfig {
   double tolerance = kDefaultTolerance;
@@ -46,6 +48,10 @@ struct EncoderConfig {
   // Near-lossless colors (bitstream.md 5.5): every channel of I-frame and residual pixels
   // within +-near of R_M's, 0..kMaxNear; 0 is lossless. Rest frames (encode_rest) are exact.
   int near = 0;
+  // Sharp zooms (bitstream.md 6.9): a definite hit whose reference is magnified more than this
+  // (one reference pixel over that many frame pixels across) is rendered instead; 0: off, else
+  // 1 .. kMaxMagnification, carried in 1/64ths.
+  double max_magnification = 0;
   // The header's reference slots (bitstream.md 2): 2 for encode_placed_reference() and
   // encode_predicted_from() with two references (references_ahead.h, two_reference_order).
   int max_references = 1;

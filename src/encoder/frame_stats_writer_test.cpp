@@ -35,7 +35,7 @@ TEST(FrameStatsWriter, EncodeLineHasEveryKeyInOrder) {
             R"("residual_pixels":1280,"encode_ms":10.500,"ri_ms":4.250,"rm_ms":5.000,)"
             R"("entropy_ms":1.200,"rendered_fraction":0.012500,"behind_at_start":0,)"
             R"("depth_jump":1000,"left_reference":0,"unseen_start":0,"grazing_exit":0,)"
-            R"("translucent":280,"references_disagree":0,"view_dependent":0,"psnr_db":41.2346,)"
+            R"("translucent":280,"references_disagree":0,"view_dependent":0,"magnified":0,"psnr_db":41.2346,)"
             R"("full_render_ms":20.000})");
 }
 

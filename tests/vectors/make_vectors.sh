@@ -55,6 +55,12 @@ make_ibrac_streams() {
   # highlights marked in I-frames and in the residuals of derived references.
   encode mesh_view_dependent --scene builtin:mesh --size 96x96 --path orbit --frames 8 \
     --bounces 1 --view-dependent 0.05 --derived-references --iframe-interval 6
+  # Version 2: the magnification limit (header byte 75, 6.8) on a zoom from one reference, and an
+  # `exact` I-frame (flag bit 2, 5.5) after near-lossless frames.
+  encode mesh_magnified --scene builtin:mesh --size 96x96 --path zoom --frames 8 --step 1 \
+    --max-angle 0 --max-residual 1 --max-magnification 1.25
+  encode volume_rest_exact --scene builtin:volume --size 96x96 --path orbit --frames 6 --near 2 \
+    --end-at-rest
 
   # Damage, by byte offsets found from the records' size fields (docs/bitstream.md section 3):
   # derived_damaged: one flipped payload byte in frame 2 (checksum), so frames 3-5, predicted
