@@ -7,8 +7,8 @@
 #include <vector>
 
 #include "base/check.h"
-#include "decoder/view_dependent.h"
 #include "decoder/magnification.h"
+#include "decoder/view_dependent.h"
 
 namespace ibrac {
 namespace {

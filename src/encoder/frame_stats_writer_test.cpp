@@ -30,13 +30,14 @@ TEST(FrameStatsWriter, EncodeLineHasEveryKeyInOrder) {
   write_frame_stats(s, s.residual_fraction, line);
   write_reason_counts(s, line);
   write_psnr(41.23456, 20.0, line);
-  EXPECT_EQ(line.json(),
-            R"({"frame":3,"type":"P","bytes":1500,"bpp":0.117188,"residual_fraction":0.012500,)"
-            R"("residual_pixels":1280,"encode_ms":10.500,"ri_ms":4.250,"rm_ms":5.000,)"
-            R"("entropy_ms":1.200,"rendered_fraction":0.012500,"behind_at_start":0,)"
-            R"("depth_jump":1000,"left_reference":0,"unseen_start":0,"grazing_exit":0,)"
-            R"("translucent":280,"references_disagree":0,"view_dependent":0,"magnified":0,"psnr_db":41.2346,)"
-            R"("full_render_ms":20.000})");
+  EXPECT_EQ(
+      line.json(),
+      R"({"frame":3,"type":"P","bytes":1500,"bpp":0.117188,"residual_fraction":0.012500,)"
+      R"("residual_pixels":1280,"encode_ms":10.500,"ri_ms":4.250,"rm_ms":5.000,)"
+      R"("entropy_ms":1.200,"rendered_fraction":0.012500,"behind_at_start":0,)"
+      R"("depth_jump":1000,"left_reference":0,"unseen_start":0,"grazing_exit":0,)"
+      R"("translucent":280,"references_disagree":0,"view_dependent":0,"magnified":0,"psnr_db":41.2346,)"
+      R"("full_render_ms":20.000})");
 }
 
 TEST(FrameStatsWriter, ExactFrameHasNullPsnr) {
