@@ -42,6 +42,7 @@ struct ServeCli {
   int64_t max_bitrate = 0;
   int rest_ms = 300;
   std::string background_references = "auto";
+  std::string references_ahead = "on";
   int references = kDefaultServeReferences;
   int preview_scale = kDefaultPreviewScale;
   double preview_spacing = kDefaultPreviewSpacing;
@@ -116,6 +117,7 @@ StatusOr<server::ServeOptions> serve_options(const ServeCli& cli) {
   options.codec.max_references = cli.references;
   options.background_references = server::background_references_enabled(
       cli.background_references, std::thread::hardware_concurrency());
+  options.references_ahead = cli.references_ahead == "on";
   return options;
 }
 
@@ -301,6 +303,15 @@ const bool registered = register_command(
                                  "the P-frames beside it (docs/results.md). Default: auto"))
            ->type_name("on|off|auto")
            ->check(in_words(CLI::IsMember({"on", "off", "auto"})))
+           ->group(video);
+       sub->add_option("--references-ahead", cli->references_ahead,
+                       wrap_help("With background references, the ibrac transport: on: the next "
+                                 "reference is rendered ahead of the drag (where the camera's "
+                                 "recent motion goes, --max-angle beyond it) before the camera "
+                                 "needs it, and replaced when the motion turns; off: it is "
+                                 "rendered for the camera whose frame wants one. Default: on"))
+           ->type_name("on|off")
+           ->check(in_words(CLI::IsMember({"on", "off"})))
            ->group(video);
        sub->add_option(
               "--references", cli->references,

@@ -3,7 +3,8 @@
 # minute); the protocol and the file lookup are plain C++ and unit-tested on their own.
 add_library(ibrac_server STATIC web_server.cpp fair_scheduler.cpp protocol.cpp slice_protocol.cpp
   static_files.cpp access.cpp frame_header.cpp session_stream.cpp ibrac_session_stream.cpp
-  video_session_stream.cpp background_references.cpp reference_slots.cpp)
+  video_session_stream.cpp background_references.cpp reference_slots.cpp
+  references_ahead.cpp)
 target_link_libraries(ibrac_server
   PUBLIC ibrac_encoder ibrac_volume
   PRIVATE ibrac_scene ibrac_web_assets Boost::headers Threads::Threads TBB::tbb

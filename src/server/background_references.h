@@ -37,6 +37,7 @@ class BackgroundReferences {
     OrbitView view;             // the view `camera` was made from, for the frame message
     uint32_t frame_number = 0;  // the displayed frame that has `camera`: the reference's name
     WalkParams stream;
+    bool ahead = false;  // rendered ahead of the motion (references_ahead.h), not for a due frame
     std::atomic<bool> cancel{false};
     std::atomic<bool> done{false};       // set once `reference` is final (or the render gave up)
     std::optional<Reference> reference;  // written by the render thread before `done`

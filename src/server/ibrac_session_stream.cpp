@@ -66,6 +66,12 @@ class IbracStream final : public SessionStream {
     return std::optional<SessionFrame>(std::move(*f));
   }
   void request_key_frame() override { intra_due_ = true; }
+  std::vector<Camera> held_cameras() const override {
+    std::vector<Camera> out;
+    for (const Camera* c : held())
+      if (c) out.push_back(*c);
+    return out;
+  }
   std::unique_ptr<SessionStream> clone() const override {
     auto copy = std::make_unique<IbracStream>(std::make_unique<Encoder>(*encoder_), config_);
     copy->intra_due_ = intra_due_;

@@ -18,6 +18,7 @@
 #include "server/frame_header.h"
 #include "server/protocol.h"
 #include "server/reference_slots.h"
+#include "server/references_ahead.h"
 #include "server/session_stream.h"
 #include "server/slice_protocol.h"
 #include "server/static_files.h"
@@ -790,6 +791,74 @@ TEST(ReferenceSlots, NewReferenceTakesAnEmptySlotElseTheFarthest) {
   const std::vector<const Camera*> held = {&a, &b};
   EXPECT_EQ(slot_for_new_reference(held, orbit_at(30), center), 0);  // a is 30 away, b 6
   EXPECT_EQ(slot_for_new_reference(held, orbit_at(-6), center), 1);
+}
+
+OrbitView view_at(double azimuth, double elevation = 15, double distance = 5) {
+  OrbitView v;
+  v.azimuth = azimuth;
+  v.elevation = elevation;
+  v.distance = distance;
+  return v;
+}
+
+TEST(ReferencesAhead, MotionGoesOnAlongTheRecentViews) {
+  MotionHistory m;
+  EXPECT_FALSE(m.ahead(10).has_value());  // nothing known
+  m.add(view_at(0));
+  EXPECT_FALSE(m.ahead(10).has_value());  // one view: no motion
+  m.add(view_at(0));
+  EXPECT_FALSE(m.ahead(10).has_value());  // at rest
+  m.add(view_at(2));
+  m.add(view_at(4));
+  std::optional<OrbitView> v = m.ahead(10);
+  ASSERT_TRUE(v.has_value());
+  EXPECT_NEAR(v->azimuth, 14, 1e-9);
+  EXPECT_NEAR(v->elevation, 15, 1e-9);
+  EXPECT_NEAR(v->distance, 5, 1e-9);
+  // Only the last kMotionHistory views count: the drag turned back.
+  for (double az : {2.0, 0.0, -2.0, -4.0}) m.add(view_at(az));
+  v = m.ahead(10);
+  ASSERT_TRUE(v.has_value());
+  EXPECT_NEAR(v->azimuth, -14, 1e-9);
+  // Diagonal motion and a zoom: 10 degrees along the direction, the elevation clamped.
+  m.clear();
+  m.add(view_at(0, 80));
+  m.add(view_at(3, 84));
+  v = m.ahead(10);
+  ASSERT_TRUE(v.has_value());
+  EXPECT_NEAR(v->azimuth, 9, 1e-9);
+  EXPECT_EQ(v->elevation, kMaxElevation);
+  m.clear();
+  m.add(view_at(0, 15, 5));
+  m.add(view_at(0, 15, 4));
+  v = m.ahead(1);
+  ASSERT_TRUE(v.has_value());
+  EXPECT_LT(v->distance, 4);  // zooming in goes on
+  EXPECT_NEAR(std::log(4 / v->distance) * 180 / 3.14159265358979323846, 1, 1e-9);
+  // Another target is a jump: no motion to follow.
+  OrbitView moved = view_at(2);
+  moved.target = Vec3{1, 0, 0};
+  m.add(moved);
+  EXPECT_FALSE(m.ahead(10).has_value());
+}
+
+TEST(ReferencesAhead, StartsWhenTheProbeLeavesTheHeldReferencesAndDropsWhenMotionTurns) {
+  const Camera a = orbit_at(0), flight = orbit_at(32);
+  const std::vector<const Camera*> held = {&a, nullptr};
+  const Vec3 center;
+  const Camera p10 = orbit_at(10), p26 = orbit_at(26), pm4 = orbit_at(-4), p60 = orbit_at(60);
+  // Within --max-angle of a held reference: nothing to do.
+  EXPECT_EQ(ahead_action(held, nullptr, &p10, center, 20), AheadAction::kNothing);
+  // Beyond it: start; with a render in flight near the probe: keep it.
+  EXPECT_EQ(ahead_action(held, nullptr, &p26, center, 20), AheadAction::kStart);
+  EXPECT_EQ(ahead_action(held, &flight, &p26, center, 20), AheadAction::kNothing);
+  // The drag turned back to the held one: drop the render; turned elsewhere: replace it.
+  EXPECT_EQ(ahead_action(held, &flight, &pm4, center, 20), AheadAction::kDrop);
+  const Camera pm30 = orbit_at(-30);
+  EXPECT_EQ(ahead_action(held, &flight, &pm30, center, 20), AheadAction::kReplace);
+  // Not moving (no probe), or --max-angle off: nothing, whatever is in flight.
+  EXPECT_EQ(ahead_action(held, &flight, nullptr, center, 20), AheadAction::kNothing);
+  EXPECT_EQ(ahead_action(held, nullptr, &p60, center, 0), AheadAction::kNothing);
 }
 
 }  // namespace

@@ -82,6 +82,9 @@ class SessionStream {
   // The next encode() starts a fresh decoding point (video: a key frame; IBRAC: an I-frame),
   // so that a client that failed to decode gets back in step.
   virtual void request_key_frame() = 0;
+  // IBRAC: the cameras of the references the client holds (references ahead of the motion
+  // are planned against them); empty where references ahead are not used (video).
+  virtual std::vector<Camera> held_cameras() const { return {}; }
   // A stream in exactly this one's state, which then encodes the same bytes for the same
   // cameras (the encoder is deterministic, bitstream.md section 9); null when the transport's
   // state cannot be copied (a video codec's). What first_frame_cache.h is built on.

@@ -46,6 +46,7 @@
 #include "server/first_frame_cache.h"
 #include "server/frame_header.h"
 #include "server/protocol.h"
+#include "server/references_ahead.h"
 #include "server/render_charge.h"
 #include "server/session_memory.h"
 #include "server/slice_protocol.h"
@@ -565,6 +566,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
                             job.clip != stream_clip_;
     if (new_stream) {
       drop_background();  // its reference is of the old stream
+      motion_.clear();
       EncoderConfig config = o.codec;
       config.tolerance = job.tolerance;
       config.ri_runner = server_.arena.runner();
@@ -678,6 +680,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   StatusOr<SessionFrame> frame_with_background(const Job& job, const Camera& camera,
                                                std::vector<Outgoing>* out, double* charge) {
     const ServeOptions& o = server_.opts;
+    motion_.add(job.view);
     if (background_ && background_->done.load(std::memory_order_acquire)) {
       std::shared_ptr<BackgroundReferences::Task> task = std::move(background_);
       if (task->reference) {
@@ -701,17 +704,53 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     if (!frame.ok()) return frame;
     if (frame->stats.type == FrameType::kIntra) {
       drop_background();  // the frame is a new reference already
-    } else if (due && !background_ && stream_renderer_) {
-      auto task = std::make_shared<BackgroundReferences::Task>();
-      task->renderer = stream_renderer_;
-      task->camera = camera;
-      task->view = job.view;
-      task->frame_number = frame->stats.frame;
-      task->stream = stream_->walk_params();
-      background_ = task;
-      server_.backgrounds->submit(std::move(task));
+      return frame;
     }
+    if (o.references_ahead) plan_reference_ahead(frame->stats.frame);
+    if (due && !background_) start_background(camera, job.view, frame->stats.frame, false);
     return frame;
+  }
+
+  // References ahead of the motion (server/references_ahead.h): after each P-frame of a drag,
+  // start, replace or drop the render of the reference where the camera is going.
+  void plan_reference_ahead(uint32_t frame_number) {
+    const double max_angle = server_.opts.codec.max_angle;
+    const std::vector<Camera> held = stream_->held_cameras();
+    if (held.empty() || !(max_angle > 0)) return;
+    // A render the policy asked for (not ahead) is left to finish: the camera needs it now.
+    if (background_ && !background_->ahead) return;
+    const auto camera_at = [&](double degrees) -> std::optional<std::pair<OrbitView, Camera>> {
+      const std::optional<OrbitView> v = motion_.ahead(degrees);
+      if (!v) return std::nullopt;
+      StatusOr<Camera> c = orbit_camera(*v, server_.opts.width, server_.opts.height);
+      if (!c.ok()) return std::nullopt;
+      return std::make_pair(*v, *c);
+    };
+    const auto probe = camera_at(kAheadLeadFraction * max_angle);
+    if (!probe) return;
+    std::vector<const Camera*> held_ptrs;
+    for (const Camera& c : held) held_ptrs.push_back(&c);
+    const AheadAction action = ahead_action(held_ptrs, background_ ? &background_->camera : nullptr,
+                                            &probe->second, stream_->bounds().center(), max_angle);
+    if (action == AheadAction::kNothing) return;
+    drop_background();
+    if (action == AheadAction::kDrop) return;
+    if (const auto target = camera_at(kAheadReachFraction * max_angle))
+      start_background(target->second, target->first, frame_number, true);
+  }
+
+  void start_background(const Camera& camera, const OrbitView& view, uint32_t frame_number,
+                        bool ahead) {
+    if (!stream_renderer_) return;
+    auto task = std::make_shared<BackgroundReferences::Task>();
+    task->renderer = stream_renderer_;
+    task->camera = camera;
+    task->view = view;
+    task->frame_number = frame_number;
+    task->stream = stream_->walk_params();
+    task->ahead = ahead;
+    background_ = task;
+    server_.backgrounds->submit(std::move(task));
   }
 
   // At rest. IBRAC: a background reference rendered for this very view is the rest frame;
@@ -860,6 +899,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   std::optional<int64_t> last_frame_id_;  // the id of the newest frame sent
   // The reference being rendered in the background for this stream, if any.
   std::shared_ptr<BackgroundReferences::Task> background_;
+  MotionHistory motion_;  // the views of the recent frames, for references ahead
 };
 
 http::response<http::string_body> plain_response(http::status status, unsigned version,

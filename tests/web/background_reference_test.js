@@ -96,7 +96,10 @@ function checkBackground({ frames, answers }, what) {
 h.run('background_reference', 80000, async () => {
   const common = ['--size', W + 'x' + H, '--quality', 'fast', '--rest-ms', '0', '--transport', 'ibrac'];
   // (The default, auto, is off on fewer than 4 hardware threads: server_test checks the rule.)
-  const on = await h.startServer(a.ibrac, [...common, '--background-references', 'on']);
+  // References ahead of the motion (references_ahead_test.js) have a camera of no displayed
+  // frame; this checks the plain rule.
+  const on = await h.startServer(a.ibrac, [...common, '--background-references', 'on',
+                                           '--references-ahead', 'off']);
   try {
     const json = await drag(on, '', 2, 200);
     checkBackground(json, 'json headers');

@@ -1,0 +1,56 @@
+// References rendered AHEAD of the motion in `serve` (issue 10: no drag step waits for a full
+// render). With references in the background (5.2 of docs/protocol.md) the plain rule renders a
+// new reference only once the reference policy wants one, for the camera of that moment: the
+// P-frames then go on from an ever older reference until the render is done, and the new one
+// lies behind the camera by the time it arrives. Here the server watches the camera's recent
+// motion and, while the held references still serve the camera, starts the render of the next
+// one where the drag is going:
+// - the motion: the mean velocity of the last few requested views in (azimuth, elevation,
+//   zoom) degrees (zoom as view_change_degrees measures it, the log of the distance ratio);
+// - the probe: the view `lead` degrees ahead along that velocity. When no held reference (nor
+//   the one being rendered) lies within --max-angle of the probe, the camera will soon need
+//   one, and the reference is rendered at `reach` degrees ahead of the camera;
+// - a render in flight whose camera is no longer within --max-angle of the probe (the drag
+//   turned back or aside) is dropped and replaced.
+// The prediction only decides which references the server renders, and when: every reference
+// still reaches the client as a hidden I-frame before a P-frame names it, so the stream is a
+// valid version 2 stream whatever the prediction, and the P-frames are as exact as before.
+#pragma once
+
+#include <deque>
+#include <optional>
+#include <span>
+
+#include "base/camera.h"
+#include "server/protocol.h"
+
+namespace ibrac::server {
+
+// The last views a session was asked for, oldest first (at most kMotionHistory).
+class MotionHistory {
+ public:
+  static constexpr size_t kMotionHistory = 4;
+  void add(const OrbitView& view);
+  void clear() { views_.clear(); }
+  // The view `degrees` ahead of the newest along the recent motion; none when the views did
+  // not move (or fewer than two are known). Elevation is clamped to the protocol's limit.
+  std::optional<OrbitView> ahead(double degrees) const;
+
+ private:
+  std::deque<OrbitView> views_;
+};
+
+// What to do about the reference ahead, given the held references' cameras (null: an empty
+// slot), the camera of the render in flight (null: none), and the views `lead` and `reach`
+// degrees ahead of the camera (none: the camera is not moving).
+enum class AheadAction { kNothing, kStart, kReplace, kDrop };
+AheadAction ahead_action(std::span<const Camera* const> held, const Camera* in_flight,
+                         const Camera* probe, const Vec3& center, double max_angle);
+
+// --max-angle's fractions: the probe looks half of it ahead, the reference is rendered a whole
+// --max-angle ahead of the camera (so the frames from the old reference to it lie within
+// --max-angle of one of the two, and the P-frames between them name both).
+inline constexpr double kAheadLeadFraction = 0.5;
+inline constexpr double kAheadReachFraction = 1.0;
+
+}  // namespace ibrac::server
