@@ -35,14 +35,20 @@ if(IBRAC_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
     message(FATAL_ERROR "IBRAC_FUZZ needs clang (-DCMAKE_CXX_COMPILER=clang++-14), not ${CMAKE_CXX_COMPILER_ID}")
   endif()
-  set(ibrac_sanitizers -fsanitize=address,undefined -fno-sanitize-recover=undefined
+  # address,undefined by default. `undefined` alone is for targets whose time goes to large
+  # allocations in uninstrumented libraries, which AddressSanitizer maps and faults in afresh
+  # on every input (the mesh target: assimp's OBJ reader zeroes 16 MiB per file); their
+  # corpora are then replayed under both (fuzz/README.md, sixth campaign).
+  set(IBRAC_FUZZ_SANITIZE "address,undefined" CACHE STRING
+      "Sanitizers of the libFuzzer build: address,undefined or undefined")
+  set(ibrac_sanitizers -fsanitize=${IBRAC_FUZZ_SANITIZE} -fno-sanitize-recover=undefined
       -fno-omit-frame-pointer)
   # Coverage and sanitizers in the project code the targets reach, not only in the targets:
   # that is where the bugs are. Whatever else links these libraries gets the runtimes too.
   foreach(lib ibrac_decoder ibrac_render ibrac_fileio ibrac_volume ibrac_mesh ibrac_imageio
           ibrac_scene ibrac_fuzz_support)
     target_compile_options(${lib} PRIVATE -fsanitize=fuzzer-no-link ${ibrac_sanitizers})
-    target_link_options(${lib} INTERFACE -fsanitize=address,undefined)
+    target_link_options(${lib} INTERFACE -fsanitize=${IBRAC_FUZZ_SANITIZE})
   endforeach()
   add_custom_target(ibrac_fuzz)
   foreach(t IN LISTS ibrac_fuzz_targets)

@@ -1,6 +1,8 @@
 // Section 6.9 of docs/bitstream.md.
 #include "decoder/magnification.h"
 
+#include "decoder/possible_hits.h"
+
 namespace ibrac {
 
 bool magnified_beyond(const Reference& ref, const Camera& camera, int x, int y, double t,
@@ -20,22 +22,9 @@ bool magnified_beyond(const Reference& ref, const Camera& camera, int x, int y, 
 void apply_magnification_limit(const Reference& ref, const WalkParams& params, const Camera& camera,
                                Extraction* ex) {
   if (params.magnification == 0 || camera == ref.camera) return;
-  const int w = ex->width, h = ex->height;
-  bool changed = false;
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) {
-      const size_t i = static_cast<size_t>(y) * w + x;
-      if (ex->cls[i] != PixelClass::kDefiniteHit) continue;
-      if (!magnified_beyond(ref, camera, x, y, ex->depth[i], params.magnification)) continue;
-      ex->cls[i] = PixelClass::kPossibleHit;
-      ex->reason[i] = PossibleReason::kMagnified;
-      changed = true;
-    }
-  if (!changed) return;
-  ex->possible_hits.clear();
-  for (size_t i = 0; i < ex->cls.size(); ++i)
-    if (ex->cls[i] == PixelClass::kPossibleHit)
-      ex->possible_hits.push_back(static_cast<uint32_t>(i));
+  demote_definite_hits(ex, PossibleReason::kMagnified, [&](int x, int y, size_t i) {
+    return magnified_beyond(ref, camera, x, y, ex->depth[i], params.magnification);
+  });
 }
 
 }  // namespace ibrac

@@ -8,6 +8,7 @@
 
 #include "base/check.h"
 #include "decoder/magnification.h"
+#include "decoder/possible_hits.h"
 #include "decoder/view_dependent.h"
 
 namespace ibrac {
@@ -85,10 +86,7 @@ void extract_multi(std::span<const Reference* const> refs, const WalkParams& par
     out->has_estimate[i] = r.has_estimate ? 1 : 0;
     out->depth[i] = r.has_estimate ? r.depth : std::numeric_limits<double>::infinity();
   }
-  out->possible_hits.clear();
-  for (size_t i = 0; i < n; ++i)
-    if (out->cls[i] == PixelClass::kPossibleHit)
-      out->possible_hits.push_back(static_cast<uint32_t>(i));
+  rebuild_possible_hits(out);
 }
 
 }  // namespace ibrac

@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "decoder/possible_hits.h"
+
 namespace ibrac {
 
 bool any_view_dependent(const Reference& ref) {
@@ -41,23 +43,9 @@ bool view_dependent_hit(const Reference& ref, const ReferenceProjection& proj, c
 void apply_view_dependent(const Reference& ref, const Camera& camera, Extraction* ex) {
   if (camera == ref.camera || !any_view_dependent(ref)) return;
   const ReferenceProjection proj(ref.camera);
-  const int w = ex->width, h = ex->height;
-  bool changed = false;
-  for (int y = 0; y < h; ++y) {
-    for (int x = 0; x < w; ++x) {
-      const size_t i = static_cast<size_t>(y) * w + x;
-      if (ex->cls[i] != PixelClass::kDefiniteHit) continue;
-      if (!view_dependent_hit(ref, proj, camera, x, y, ex->depth[i])) continue;
-      ex->cls[i] = PixelClass::kPossibleHit;
-      ex->reason[i] = PossibleReason::kViewDependent;
-      changed = true;
-    }
-  }
-  if (!changed) return;
-  ex->possible_hits.clear();
-  for (size_t i = 0; i < ex->cls.size(); ++i)
-    if (ex->cls[i] == PixelClass::kPossibleHit)
-      ex->possible_hits.push_back(static_cast<uint32_t>(i));
+  demote_definite_hits(ex, PossibleReason::kViewDependent, [&](int x, int y, size_t i) {
+    return view_dependent_hit(ref, proj, camera, x, y, ex->depth[i]);
+  });
 }
 
 }  // namespace ibrac

@@ -85,8 +85,12 @@ TEST(ViewDependent, DefiniteHitsOverMarkedPixelsBecomePossibleHits) {
       const bool near_mark = view_dependent_hit(marked, proj, cam, x, y, a.depth[i]);
       EXPECT_EQ(b.cls[i], near_mark ? PixelClass::kPossibleHit : PixelClass::kDefiniteHit)
           << x << "," << y;
-      if (q.x > 0.2 && q.x < 0.3) EXPECT_TRUE(near_mark) << x << "," << y;
-      if (q.x < 0.0 || q.x > 0.5) EXPECT_FALSE(near_mark) << x << "," << y;
+      if (q.x > 0.2 && q.x < 0.3) {
+        EXPECT_TRUE(near_mark) << x << "," << y;
+      }
+      if (q.x < 0.0 || q.x > 0.5) {
+        EXPECT_FALSE(near_mark) << x << "," << y;
+      }
       if (near_mark) {
         ++turned;
         EXPECT_EQ(b.reason[i], PossibleReason::kViewDependent);

@@ -435,7 +435,9 @@ TEST(MeshRenderer, MarksMirrorImagesAndHighlightsAsViewDependent) {
       }
     EXPECT_GT(mirror_marked, 20);
     EXPECT_EQ(sky_floor_marked, 0);
-    if (spec == 0.0) EXPECT_EQ(sphere_marked, 0);
+    if (spec == 0.0) {
+      EXPECT_EQ(sphere_marked, 0);
+    }
     if (spec > 0.0) {
       EXPECT_GT(sphere_marked, 0);
       EXPECT_LT(sphere_marked, sphere / 2);
