@@ -56,6 +56,17 @@ def streams(ibrac):
         # Version 2: hidden references ahead, P-frames from two references.
         "mesh_48x32_two_refs": ["--scene", "builtin:mesh", "--size", "48x32", "--frames", "5",
                                 "--step", "3", "--references", "2", "--max-angle", "4"],
+        # Version 2: view-dependent planes (5.6, 6.8) in I-frames and derived residuals.
+        "mesh_32x24_view_dependent": ["--scene", "builtin:mesh", "--size", "32x24", "--frames", "4",
+                                      "--bounces", "1", "--view-dependent", "0.05",
+                                      "--derived-references"],
+        # Version 2: the magnification limit (header byte 75, 6.9) on a zoom.
+        "mesh_32x24_magnified": ["--scene", "builtin:mesh", "--size", "32x24", "--path", "zoom",
+                                 "--frames", "4", "--step", "1", "--max-angle", "0",
+                                 "--max-residual", "1", "--max-magnification", "1.25"],
+        # Version 2: an `exact` I-frame (flag bit 2) after near-lossless frames.
+        "volume_24x16_rest_exact": ["--scene", "builtin:volume", "--size", "24x16", "--frames", "3",
+                                    "--near", "2", "--end-at-rest"],
     }
     out = {}
     with tempfile.TemporaryDirectory() as tmp:
@@ -83,6 +94,9 @@ def stream_seeds(ibrac):
     lost = bytearray(two)
     lost[records(two)[1][0] + 200] ^= 0x40  # inside the first hidden reference
     put("decoder", "mesh_two_refs_lost_hidden", bytes(lost) + b"\x02")
+    put("decoder", "mesh_32x24_view_dependent", s["mesh_32x24_view_dependent"] + b"\x0f")
+    put("decoder", "mesh_32x24_magnified", s["mesh_32x24_magnified"] + b"\x0d")
+    put("decoder", "volume_24x16_rest_exact", s["volume_24x16_rest_exact"] + b"\x05")
     damaged = bytearray(mesh)
     damaged[records(mesh)[1][0] + 200] ^= 0x40  # inside the first P-frame
     put("decoder", "mesh_damaged_p_frame", bytes(damaged) + b"\x02")

@@ -46,6 +46,10 @@ check "--references 2: decoder hashes equal encoder hashes" cmp -s "$tmp/two.enc
 check "--references 2: decode wrote 7 PNG files" test "$(ls "$tmp/two.frames"/frame_*.png | wc -l)" -eq 7
 "$ibrac" info "$tmp/two.ibrac" > "$tmp/two.info" 2>&1
 check "--references 2: info shows version 2, both references and the hidden ones" bash -c "grep -q 'version 2' '$tmp/two.info' && grep -qE '^ +1 +P .* 0\+3 ' '$tmp/two.info' && test \$(grep -c 'hidden reference' '$tmp/two.info') -eq 2"
+"$ibrac" encode --scene builtin:volume --size 24x16 --frames 3 --near 2 --end-at-rest \
+  --max-magnification 1.25 -o "$tmp/rest.ibrac" > /dev/null 2>&1
+"$ibrac" info "$tmp/rest.ibrac" > "$tmp/rest.info" 2>&1
+check "--end-at-rest: info shows the exact last frame and the magnification limit" bash -c "grep -qE '^ +3 +I .*\[reference, exact\]' '$tmp/rest.info' && grep -q 'near 2, depth bits 12, magnification limit 1.25' '$tmp/rest.info'"
 "$ibrac" encode --scene builtin:mesh --size 64x48 --frames 2 --references 2 --transport av1 -o "$tmp/x.ibrv" > /dev/null 2> "$tmp/two_video.err"
 check "--references 2 with a video transport: exit 2" bash -c "test $? -eq 2 && grep -q 'needs --transport ibrac' '$tmp/two_video.err'"
 

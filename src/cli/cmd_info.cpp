@@ -11,6 +11,29 @@
 namespace ibrac::cli {
 namespace {
 
+// Section 6.9's limit as a factor, 64ths shown exactly ("1.25", "1.0625").
+std::string magnification_text(int code) {
+  if (code == 0) return "off";
+  char text[32];
+  std::snprintf(text, sizeof text, "%.6g", code / 64.0);
+  return text;
+}
+
+// What a frame's flags (section 3.1) say beyond its type: "  [reference, exact]" or "".
+std::string frame_notes(const FrameHeader& f) {
+  std::string notes;
+  const auto add = [&notes](const char* what) {
+    notes += (notes.empty() ? "" : ", ") + std::string(what);
+  };
+  if (f.hidden)
+    add("hidden reference");
+  else if (f.store)
+    add("reference");
+  if (f.exact) add("exact");
+  if (f.view_dependent) add("view-dependent");
+  return notes.empty() ? "" : "  [" + notes + "]";
+}
+
 Status run_info(const std::string& input, int* exit_code) {
   IBRAC_ASSIGN_OR_RETURN(std::vector<uint8_t> file, read_stream_file(input));
   if (is_video_stream(file)) return run_info_video(file, input, exit_code);
@@ -22,9 +45,10 @@ Status run_info(const std::string& input, int* exit_code) {
               file.size());
   std::printf(
       "bounds (%g, %g, %g) .. (%g, %g, %g), background #%02x%02x%02x, tolerance %g, "
-      "max references %d, near %d\n",
+      "max references %d, near %d, depth bits %d, magnification limit %s\n",
       h.bounds.lo.x, h.bounds.lo.y, h.bounds.lo.z, h.bounds.hi.x, h.bounds.hi.y, h.bounds.hi.z,
-      h.background.r, h.background.g, h.background.b, h.tolerance, h.max_references, h.near);
+      h.background.r, h.background.g, h.background.b, h.tolerance, h.max_references, h.near,
+      h.depth_bits, magnification_text(h.magnification).c_str());
   std::printf("%6s %4s %9s %8s %10s %6s  %s\n", "frame", "type", "bytes", "bpp", "offset", "ref",
               "camera position");
   const double pixels = static_cast<double>(h.width) * h.height;
@@ -45,10 +69,7 @@ Status run_info(const std::string& input, int* exit_code) {
     std::printf("%6u %4s %9zu %8.4f %10llu %6s  (%.4f, %.4f, %.4f)%s\n", f.frame_number,
                 frame_type_name(f.type), r.bytes.size(), 8.0 * r.bytes.size() / pixels,
                 static_cast<unsigned long long>(r.offset), ref.c_str(), f.camera.position.x,
-                f.camera.position.y, f.camera.position.z,
-                f.hidden  ? "  [hidden reference]"
-                : f.store ? "  [reference]"
-                          : "");
+                f.camera.position.y, f.camera.position.z, frame_notes(f).c_str());
   }
   *exit_code = damaged ? kExitFailure : kExitOk;
   return Status::Ok();
