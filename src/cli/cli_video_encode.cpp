@@ -69,8 +69,14 @@ void add_video_encode_options(CLI::App* app, VideoEncodeCli* cli) {
       ->check(CLI::Range(0, 63))
       ->group(group);
   app->add_option("--max-bitrate", cli->max_bitrate,
-                  wrap_help("Cap the video at this many bits per second (on top of --crf); "
-                            "0: no cap."))
+                  wrap_help("Cap the stream at this many bits per second (at 30 frames/s). "
+                            "Video transports: passed to the video encoder, on top of --crf. "
+                            "--transport ibrac: rate control places a reference whenever a "
+                            "bucket of one second's bits, filled by BITS/30 a frame, holds the "
+                            "last reference's size (with --target-psnr: only when a frame "
+                            "misses the target; --references 2: the shortest window it can pay "
+                            "for); P-frames are always sent, so a budget below them is exceeded "
+                            "and counted. 0: no cap."))
       ->type_name("BITS")
       ->check(CLI::NonNegativeNumber)
       ->group(group);
@@ -119,8 +125,8 @@ void add_video_encode_options(CLI::App* app, VideoEncodeCli* cli) {
 Status check_video_encode_options(const CLI::App& app, const VideoEncodeCli& cli, int width,
                                   int height, int depth_bits) {
   if (cli.transport == "ibrac") {
-    for (const char* name : {"--crf", "--max-bitrate", "--video-out", "--preview-spacing",
-                             "--preview-scale", "--preview-drop-bits", "--reference-placement"})
+    for (const char* name : {"--crf", "--video-out", "--preview-spacing", "--preview-scale",
+                             "--preview-drop-bits", "--reference-placement"})
       if (app.count(name) > 0)
         return invalid_argument(std::string(name) +
                                 " needs a video transport (--transport av1, vp9 or h264)");

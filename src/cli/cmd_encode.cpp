@@ -18,7 +18,9 @@
 #include "cli/cli_stats.h"
 #include "cli/cli_video.h"
 #include "cli/command.h"
+#include "decoder/predicted_frame.h"
 #include "encoder/encoder.h"
+#include "encoder/rate_control.h"
 #include "encoder/references_ahead.h"
 #include "imageio/png.h"
 #include "imageio/psnr.h"
@@ -38,6 +40,8 @@ struct EncodeCli {
   bool psnr = false;
   int references = 1;        // 2: two references around each window (references_ahead.h)
   bool end_at_rest = false;  // a last, lossless I-frame of the last camera (a view at rest)
+  double target_psnr = 0;    // rate control (encoder/rate_control.h); 0: the fixed policy
+  bool near_given = false;   // --near on the command line: rate control keeps it
   VideoEncodeCli video;
 };
 
@@ -63,6 +67,14 @@ PathCli path_or_orbit(const PathCli& p) {
   return path;
 }
 
+// The IBRAC stream under rate control: references placed by the controller, not the policy.
+bool rate_controlled(const EncodeCli& cli) {
+  return cli.video.transport == "ibrac" && (cli.target_psnr > 0 || cli.video.max_bitrate > 0);
+}
+
+// The frame rate --max-bitrate counts in, the video transports' (video_encoder.h).
+constexpr double kRateControlFps = 30;
+
 // Every option, without reading a file: its errors are the command line's.
 Status check_encode_cli(const EncodeCli& cli) {
   IBRAC_ASSIGN_OR_RETURN(auto size, parse_size(cli.scene.size));
@@ -77,6 +89,13 @@ Status check_encode_cli(const EncodeCli& cli) {
     return invalid_argument("--references 2 needs --transport ibrac");
   if (cli.references == 2 && cli.codec.derived_references)
     return invalid_argument("--references 2 and --derived-references exclude each other");
+  if (cli.target_psnr != 0 && cli.video.transport != "ibrac")
+    return invalid_argument("--target-psnr needs --transport ibrac (the video transports: --crf)");
+  if (cli.target_psnr != 0 && !(cli.target_psnr >= 10 && cli.target_psnr <= 80))
+    return invalid_argument("--target-psnr must be in 10..80 dB, got " +
+                            std::to_string(cli.target_psnr));
+  if (rate_controlled(cli) && cli.codec.derived_references)
+    return invalid_argument("--target-psnr and --max-bitrate exclude --derived-references");
   return check_encoder_config(size.first, size.second, cli.codec);
 }
 
@@ -99,11 +118,28 @@ Status run_encode(const EncodeCli& cli) {
                              cli.stats, cli.hashes, cli.frames_dir, cli.psnr, &arena},
                             cli.video);
   if (cli.references == 2) codec.max_references = 2;
+  // Rate control with a target and no --near: `near` from the target and frame 0's reference,
+  // rendered once here and handed to the encoder as its first I-frame.
+  std::optional<Reference> first_reference;
+  if (rate_controlled(cli) && cli.target_psnr > 0 && !cli.near_given) {
+    IBRAC_ASSIGN_OR_RETURN(auto probe, Encoder::create(scene.renderer, width, height, codec));
+    arena.execute([&] {
+      first_reference =
+          render_reference(*scene.renderer, cameras[0], walk_params_of(probe->header()), 0);
+    });
+    const size_t with_depth = static_cast<size_t>(std::count_if(first_reference->depth_code.begin(),
+                                                                first_reference->depth_code.end(),
+                                                                [](uint16_t c) { return c != 0; }));
+    codec.near = near_for_target(
+        cli.target_psnr, static_cast<double>(with_depth) / (static_cast<double>(width) * height));
+  }
   IBRAC_ASSIGN_OR_RETURN(auto encoder, Encoder::create(scene.renderer, width, height, codec));
   // --references 2: the stream order of two_reference_order; else one step per frame, each
   // through the reference policy (an empty `slots` below).
   std::vector<CodingStep> steps;
-  if (cli.references == 2) {
+  if (rate_controlled(cli)) {
+    // The controller makes the order (encode_with_rate_control below).
+  } else if (cli.references == 2) {
     const Vec3 center = encoder->header().bounds.center();
     steps = two_reference_order(cameras, center,
                                 place_references_around(cameras, center, codec.max_angle));
@@ -111,9 +147,6 @@ Status run_encode(const EncodeCli& cli) {
     for (size_t f = 0; f < cameras.size(); ++f)
       steps.push_back({CodingStep::Kind::kPredicted, f, 0, {}});
   }
-  // --end-at-rest: the camera stops on the last view, which follows as serve sends a view at
-  // rest (Encoder::encode_rest: an I-frame with the `exact` flag, bitstream.md 5.5).
-  if (cli.end_at_rest) steps.push_back({CodingStep::Kind::kPredicted, cameras.size() - 1, 0, {}});
 
   if (!cli.frames_dir.empty()) {
     std::error_code ec;
@@ -138,23 +171,9 @@ Status run_encode(const EncodeCli& cli) {
   const bool tty = isatty(fileno(stderr));
   std::vector<double> p_bpp, p_psnr, p_fraction, p_encode_ms, full_ms;
   size_t total_bytes = header.size(), i_frames = 0, hidden_frames = 0, shown = 0, copies = 0;
-  for (const CodingStep& step : steps) {
-    const size_t f = step.frame;
-    const uint32_t number = static_cast<uint32_t>(f);
-    std::optional<StatusOr<EncodedFrame>> encoded;
-    const bool rest = cli.end_at_rest && &step == &steps.back();
-    arena.execute([&] {
-      if (rest)
-        encoded.emplace(encoder->encode_rest(cameras[f], nullptr));
-      else if (cli.references != 2)
-        encoded.emplace(encoder->encode(cameras[f]));
-      else if (step.kind == CodingStep::Kind::kPredicted)
-        encoded.emplace(encoder->encode_predicted_from(cameras[f], number, step.slots));
-      else
-        encoded.emplace(encoder->encode_placed_reference(
-            cameras[f], number, step.slot, step.kind == CodingStep::Kind::kHiddenReference));
-    });
-    IBRAC_ASSIGN_OR_RETURN(EncodedFrame frame, std::move(*encoded));
+  // Writes one record in stream order, with its stats, hashes, picture and PSNR. Runs in the
+  // arena. `reference_copy`: a hidden reference's own frame, a P-frame from it alone.
+  const auto emit = [&](EncodedFrame&& frame, size_t f, bool reference_copy) -> Status {
     out.write(reinterpret_cast<const char*>(frame.record.data()),
               static_cast<std::streamsize>(frame.record.size()));
     total_bytes += frame.record.size();
@@ -163,22 +182,21 @@ Status run_encode(const EncodeCli& cli) {
       // A reference coded ahead: in the stream and its stats, never displayed.
       ++hidden_frames;
       if (stats) stats << encode_stats_line(s, 1.0, false, 0, 0).json() << "\n";
-      continue;
+      return Status::Ok();
     }
     ++shown;
     double psnr = 0, full_render_ms = 0;
     if (cli.psnr) {
       const auto t0 = std::chrono::steady_clock::now();
       ColorImage full;
-      arena.execute([&] { render_frame(*scene.renderer, cameras[f], &full, nullptr); });
+      render_frame(*scene.renderer, cameras[f], &full, nullptr);
       full_render_ms =
           std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
       psnr = psnr_rgb(frame.derived, full);
       full_ms.push_back(full_render_ms);
     }
-    // A hidden reference's own frame, a P-frame from it alone (an exact copy, 6.0), is counted
-    // with the references, not in the P-frames' medians.
-    const bool reference_copy = cli.references == 2 && step.slots.size() == 1;
+    // A hidden reference's copy (an exact copy, 6.0) is counted with the references, not in
+    // the P-frames' medians.
     if (reference_copy) {
       ++copies;
     } else if (s.type == FrameType::kPredicted) {
@@ -205,6 +223,56 @@ Status run_encode(const EncodeCli& cli) {
                    s.encode_ms);
       std::fflush(stderr);
     }
+    return Status::Ok();
+  };
+
+  RateControlCounts counts;
+  Status status = Status::Ok();
+  if (rate_controlled(cli)) {
+    RateControlConfig rc;
+    rc.target_psnr = cli.target_psnr;
+    if (cli.video.max_bitrate > 0) {
+      rc.bits_per_frame = static_cast<double>(cli.video.max_bitrate) / kRateControlFps;
+      rc.bucket_bits = static_cast<double>(cli.video.max_bitrate);  // one second's bits
+    }
+    rc.references = cli.references;
+    if (cli.references == 2) {
+      // The first window as --max-angle places it (place_references_around).
+      const auto refs =
+          place_references_around(cameras, encoder->header().bounds.center(), codec.max_angle);
+      rc.initial_window = refs.size() > 1 ? refs[1] : 1;
+    }
+    arena.execute([&] {
+      status = encode_with_rate_control(*encoder, *scene.renderer, cameras, rc, emit, &counts,
+                                        std::move(first_reference));
+    });
+    IBRAC_RETURN_IF_ERROR(status);
+  }
+  for (const CodingStep& step : steps) {
+    const size_t f = step.frame;
+    const uint32_t number = static_cast<uint32_t>(f);
+    arena.execute([&] {
+      StatusOr<EncodedFrame> encoded =
+          cli.references != 2 ? encoder->encode(cameras[f])
+          : step.kind == CodingStep::Kind::kPredicted
+              ? encoder->encode_predicted_from(cameras[f], number, step.slots)
+              : encoder->encode_placed_reference(cameras[f], number, step.slot,
+                                                 step.kind == CodingStep::Kind::kHiddenReference);
+      status = encoded.ok()
+                   ? emit(std::move(*encoded), f, cli.references == 2 && step.slots.size() == 1)
+                   : encoded.status();
+    });
+    IBRAC_RETURN_IF_ERROR(status);
+  }
+  // --end-at-rest: the camera stops on the last view, which follows as serve sends a view at
+  // rest (Encoder::encode_rest: an I-frame with the `exact` flag, bitstream.md 5.5).
+  if (cli.end_at_rest) {
+    arena.execute([&] {
+      StatusOr<EncodedFrame> encoded = encoder->encode_rest(cameras.back(), nullptr);
+      status =
+          encoded.ok() ? emit(std::move(*encoded), cameras.size() - 1, false) : encoded.status();
+    });
+    IBRAC_RETURN_IF_ERROR(status);
   }
   if (tty) std::fprintf(stderr, "\n");
   if (!out.good()) return io_error(cli.output + ": write failed");
@@ -221,6 +289,20 @@ Status run_encode(const EncodeCli& cli) {
       std::printf(", median PSNR %.2f dB, median full render %.1f ms", median(p_psnr),
                   median(full_ms));
     std::printf("\n");
+  }
+  if (rate_controlled(cli)) {
+    const double share = counts.frame_pixels > 0
+                             ? 100.0 * static_cast<double>(counts.sample_pixels) /
+                                   static_cast<double>(counts.frame_pixels)
+                             : 0.0;
+    std::printf(
+        "rate control: near %d, R_M on %llu sample pixels (%.2f%% of the displayed pixels), "
+        "%u trial P-frames (%llu residual pixels) and %u trial references discarded, %u frames "
+        "estimated below the target, %u over the budget\n",
+        encoder->header().near, static_cast<unsigned long long>(counts.sample_pixels), share,
+        counts.discarded_p_frames,
+        static_cast<unsigned long long>(counts.discarded_residual_pixels),
+        counts.discarded_references, counts.below_target, counts.over_budget);
   }
   return Status::Ok();
 }
@@ -255,6 +337,22 @@ const bool registered = register_command(
            ->type_name("N")
            ->check(CLI::IsMember({1, 2}))
            ->group("Codec (the image-based renderer and the reference policy)");
+       sub->add_option(
+              "--target-psnr", cli->target_psnr,
+              wrap_help(
+                  "Rate control (--transport ibrac): place references so that every displayed "
+                  "frame's PSNR against R_M's full render is estimated at DB or better, with as "
+                  "few references as that allows; without --near, near is chosen from DB too "
+                  "(at most 4). The estimate: R_M renders one pixel of every 5x5 block (4% of "
+                  "each P-frame's pixels, on top of its residual; at least 2,048 pixels, so all "
+                  "of a 64x64 frame), drawn more often where the frame has contrast, and a frame "
+                  "passes when its sample's MSE plus two standard errors is within DB; a frame "
+                  "that fails becomes "
+                  "a reference (--references 1) or shortens the window (--references 2: trial "
+                  "references are rendered and thrown away). --max-angle and --max-residual "
+                  "then do not apply. docs/results.md, \"Rate control\"."))
+           ->type_name("DB")
+           ->group("Codec (the image-based renderer and the reference policy)");
        sub->add_flag("--end-at-rest", cli->end_at_rest,
                      wrap_help("After the path, the camera rests on its last view: one more "
                                "frame, that view as an I-frame sent lossless whatever --near "
@@ -286,6 +384,7 @@ const bool registered = register_command(
        for (const char* name : {"--stats", "--hashes"}) sub->get_option(name)->type_name("FILE");
        sub->get_option("--frames-dir")->type_name("DIR");
        return [cli, sub] {
+         cli->near_given = sub->count("--near") > 0;
          Status usage = check_encode_cli(*cli);
          if (usage.ok()) {
            const auto size = parse_size(cli->scene.size);  // checked by check_encode_cli
