@@ -246,7 +246,7 @@ inline float VolumeRenderer::sample(double ux, double uy, double uz) const {
   return c0 + (c1 - c0) * f[2];
 }
 
-Vec3 VolumeRenderer::gradient(double ux, double uy, double uz) const {
+inline Vec3 VolumeRenderer::gradient(double ux, double uy, double uz) const {
   const double gu[3] = {
       0.5 * (sample(ux + 1, uy, uz) - sample(ux - 1, uy, uz)),
       0.5 * (sample(ux, uy + 1, uz) - sample(ux, uy - 1, uz)),

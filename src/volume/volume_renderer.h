@@ -97,9 +97,11 @@ class VolumeRenderer final : public ModelRenderer {
       std::shared_ptr<const VolumeData> data, TransferFunction tf, const VolumeSettings& settings,
       Rgb8 background, std::shared_ptr<const std::vector<CellBins>> cell_bins);
 
-  float sample(double ux, double uy, double uz) const;
+  // Inlined into trace() and gradient(): a call per sample was a third of a ray's time (perf on
+  // `ibrac encode`, builtin:volume); the same operations in the same order.
+  [[gnu::always_inline]] inline float sample(double ux, double uy, double uz) const;
   // Gradient in world units (value per world unit), by central differences one voxel apart.
-  Vec3 gradient(double ux, double uy, double uz) const;
+  [[gnu::always_inline]] inline Vec3 gradient(double ux, double uy, double uz) const;
   std::shared_ptr<const std::vector<CellBins>> scan_cell_bins() const;
   void build_macro_cells();
 
