@@ -7,6 +7,7 @@
 //
 //   node bench/web_many.js --ibrac build/bin/ibrac [--clients 8] [--seconds 30] [--size 512x512]
 //        [--scene builtin:volume] [--transport ibrac|av1] [--quality fast]
+//        [--extra "--background-references on"]   (more of serve's options)
 'use strict';
 const fs = require('fs');
 const os = require('os');
@@ -44,7 +45,8 @@ function dragInPage({ seconds, phase }) {
 h.run('web_many', 30 * 60 * 1000, async () => {
   const n = +opts.clients, seconds = +opts.seconds;
   const server = await h.startServer(opts.ibrac, ['--scene', opts.scene, '--size', opts.size, '--quality', opts.quality,
-    '--transport', opts.transport, '--rest-ms', '0', '--max-sessions', String(n + 2)]);
+    '--transport', opts.transport, '--rest-ms', '0', '--max-sessions', String(n + 2),
+    ...(opts.extra ? opts.extra.split(' ').filter(Boolean) : [])]);
   // Pages in background tabs must not be throttled: all of them drag at once.
   const browser = await chromium.launch(h.chromiumOptions({
     args: [...h.CHROMIUM_FLAGS, '--disable-renderer-backgrounding', '--disable-background-timer-throttling'],
@@ -65,7 +67,7 @@ h.run('web_many', 30 * 60 * 1000, async () => {
       console.log(`${label.padEnd(22)} ${f1(fps).padStart(5)} frames/s   latency median ${f1(median(lat)).padStart(6)} ms, p90 ${f1(pct(lat, 0.9)).padStart(6)} ms`);
       return fps;
     };
-    console.log(`\n${opts.scene} ${opts.size} --quality ${opts.quality}, transport ${transport}, ${n} clients, ${seconds} s per phase, ${os.cpus().length} cores`);
+    console.log(`\n${opts.scene} ${opts.size} --quality ${opts.quality}${opts.extra ? ' ' + opts.extra : ''}, transport ${transport}, ${n} clients, ${seconds} s per phase, ${os.cpus().length} cores`);
     const alone = report('client 0 alone', await pages[0].evaluate(dragInPage, { seconds, phase: 0 }));
     const together = await Promise.all(pages.map((p, i) => p.evaluate(dragInPage, { seconds, phase: i + 1 })));
     const rates = together.map((lat, i) => report(`client ${i} of ${n} at once`, lat));
