@@ -65,8 +65,9 @@ std::string one_line(std::string s) {
 }
 
 // Checks made before assimp sees a PLY or OFF file, for what assimp 5.2 itself gets wrong: its
-// PLY reader loops forever on a header with no "end_header" line, and both readers allocate
-// the element counts their headers claim before reading any data. A count larger than the
+// PLY reader loops forever on a header with no "end_header" line or one that is not a line of
+// PLY keywords ending in a newline (each header line must start with one), and both readers
+// allocate the element counts their headers claim before reading any data. A count larger than the
 // file's size in bytes (each element takes at least one) is refused. A header line starts
 // after a \n only (assimp's line reader skips from a \r, \f or NUL to the next \n), and
 // numbers are read as assimp's strtoul10 reads them (leading digits, 32 bits).
@@ -87,6 +88,7 @@ std::string count_too_large(const std::string& path, const char* what, uint32_t 
 
 Status check_ply_header(const std::string& path, std::string_view head, uint64_t file_bytes) {
   size_t pos = 0;
+  int line_number = 0;  // counts the lines that are not blank
   while (pos < head.size()) {
     size_t end = head.find('\n', pos);
     if (end == std::string_view::npos) end = head.size();
@@ -100,7 +102,20 @@ Status check_ply_header(const std::string& path, std::string_view head, uint64_t
              (line.size() == k.size() ||
               std::string_view(" \t\r\f\0", 5).find(line[k.size()]) != std::string_view::npos);
     };
-    if (keyword("end_header")) return Status::Ok();
+    ++line_number;
+    if (keyword("end_header")) {
+      // assimp 5.2's PLY reader loops forever on some headers whose end_header line is the
+      // file's last bytes (fuzz/README.md, sixth campaign); the format ends it with a newline.
+      if (end == head.size())
+        return corrupt(path + ": PLY header's end_header line (line " +
+                       std::to_string(line_number) + ") has no line end");
+      return Status::Ok();
+    }
+    if (!keyword("ply") && !keyword("format") && !keyword("comment") && !keyword("obj_info") &&
+        !keyword("element") && !keyword("property"))
+      return corrupt(path + ": PLY header line " + std::to_string(line_number) +
+                     " starts with none of ply, format, comment, obj_info, element, property, "
+                     "end_header");
     if (keyword("element")) {
       // "element NAME COUNT"
       size_t p = line.find_first_not_of(" \t", 7);

@@ -279,5 +279,24 @@ TEST_F(MeshLoaderTest, BrokenFilesFailNamingTheFile) {
   expect_error_naming(load_mesh_scene(empty, MeshSettings{}).status(), empty);
 }
 
+// assimp 5.2's PLY reader loops forever on these headers (the fuzzer's find, fuzz/README.md):
+// they are refused before assimp sees them, in the process that reads, in well under a second.
+TEST_F(MeshLoaderTest, PlyHeadersAssimpLoopsOnAreRefused) {
+  const std::string head = "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\n";
+  const std::string no_line_end = write("no_line_end.ply", head + "element face 5\nend_header");
+  const Status a = read_mesh_file_in_process(no_line_end).status();
+  expect_error_naming(a, no_line_end);
+  EXPECT_NE(a.message().find("end_header line (line 6) has no line end"), std::string::npos)
+      << a.message();
+  const std::string misspelt = write("misspelt.ply", head + "elemef ntace 5\nend_header\n");
+  const Status b = read_mesh_file_in_process(misspelt).status();
+  expect_error_naming(b, misspelt);
+  EXPECT_NE(b.message().find("line 5 starts with none of"), std::string::npos) << b.message();
+  // The same header ended as the format ends it parses (and has no faces, so fails later).
+  const std::string ended = write("ended.ply", head + "end_header\n0 0 0 0\n");
+  EXPECT_EQ(read_mesh_file_in_process(ended).status().message().find("PLY header"),
+            std::string::npos);
+}
+
 }  // namespace
 }  // namespace ibrac
