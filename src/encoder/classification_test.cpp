@@ -14,6 +14,7 @@
 namespace ibrac {
 namespace {
 
+using testing::coarse_settings;
 using testing::fast_settings;
 using testing::must;
 using testing::orbit_camera;
@@ -202,8 +203,7 @@ namespace {
 
 // Every faster traversal equals the plain walk, pixel for pixel (the plain walk is the oracle).
 TEST(Traversal, HierarchicalEqualsPlainOnBothBuiltinScenes) {
-  RenderSettings settings = fast_settings();
-  settings.volume.step_voxels = 1.5;
+  const RenderSettings settings = coarse_settings();
   for (auto scene : {make_builtin_mesh(settings.mesh), make_builtin_volume(settings.volume)}) {
     const Aabb b = scene->bounds();
     const WalkParams params{stream_bounds(b), kDefaultTolerance, scene->background()};
@@ -235,8 +235,7 @@ TEST(Traversal, HierarchicalEqualsPlainOnBothBuiltinScenes) {
 // samples, the pyramid's skips) against the plain walk of each pixel, on both built-in scenes,
 // small and large camera steps, near and far.
 TEST(Traversal, FastExtractEqualsThePlainWalkPixelForPixel) {
-  RenderSettings settings = fast_settings();
-  settings.volume.step_voxels = 1.5;
+  const RenderSettings settings = coarse_settings();
   for (auto scene : {make_builtin_mesh(settings.mesh), make_builtin_volume(settings.volume)}) {
     const Aabb b = scene->bounds();
     const WalkParams params{stream_bounds(b), kDefaultTolerance, scene->background()};

@@ -1,11 +1,13 @@
-// Shared helpers of the codec tests: small real scenes built with the mesh renderer.
+// Shared helpers of the codec tests: small real scenes built with the mesh and volume renderers.
 #pragma once
 
 #include <memory>
+#include <string>
 
 #include "base/camera.h"
 #include "mesh/mesh_scene.h"
 #include "scene/render_settings.h"
+#include "volume/volume_scene.h"
 
 namespace ibrac::testing {
 
@@ -14,6 +16,19 @@ inline RenderSettings fast_settings() {
   s.mesh.ao_samples = 0;
   s.mesh.max_bounces = 0;
   return s;
+}
+
+// The fast settings with a coarser volume step (1.5 voxels): cheap renders for the codec tests.
+inline RenderSettings coarse_settings() {
+  RenderSettings s = fast_settings();
+  s.volume.step_voxels = 1.5;
+  return s;
+}
+
+// builtin:mesh ("mesh") or builtin:volume (anything else) at coarse_settings().
+inline std::shared_ptr<const ModelRenderer> coarse_builtin(const std::string& name) {
+  const RenderSettings s = coarse_settings();
+  return name == "mesh" ? make_builtin_mesh(s.mesh) : make_builtin_volume(s.volume);
 }
 
 // A camera on a circle around the y axis through `center`, `degrees` from +z.

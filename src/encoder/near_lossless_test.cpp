@@ -180,19 +180,13 @@ void PrintTo(const NearCase& c, std::ostream* os) {
   *os << c.scene << (c.derived ? " derived" : "") << " near " << c.near;
 }
 
-std::shared_ptr<const ModelRenderer> builtin(const std::string& name) {
-  RenderSettings s = testing::fast_settings();
-  s.volume.step_voxels = 1.5;
-  return name == "mesh" ? make_builtin_mesh(s.mesh) : make_builtin_volume(s.volume);
-}
-
 class NearRoundTrip : public ::testing::TestWithParam<NearCase> {};
 
 // The decoder's frames are the encoder's derived frames bit for bit, and the I-frames' colors are
 // within +-near of R_M's full render (the reference both sides keep is the reconstruction).
 TEST_P(NearRoundTrip, DecoderReproducesEveryDerivedFrame) {
   const NearCase c = GetParam();
-  auto renderer = builtin(c.scene);
+  auto renderer = testing::coarse_builtin(c.scene);
   constexpr int kW = 64, kH = 48;
   PathSpec spec;
   spec.frames = 6;
@@ -241,7 +235,7 @@ INSTANTIATE_TEST_SUITE_P(BuiltinScenes, NearRoundTrip,
                          });
 
 TEST(NearLossless, RestFrameIsExactWhateverNear) {
-  auto renderer = builtin("volume");
+  auto renderer = testing::coarse_builtin("volume");
   constexpr int kW = 48, kH = 40;
   PathSpec spec;
   spec.frames = 2;

@@ -28,17 +28,11 @@ void PrintTo(const Case& c, std::ostream* os) {
   *os << c.scene << " " << c.path << (c.derived ? " derived" : "");
 }
 
-std::shared_ptr<const ModelRenderer> builtin(const std::string& name) {
-  RenderSettings s = testing::fast_settings();
-  s.volume.step_voxels = 1.5;
-  return name == "mesh" ? make_builtin_mesh(s.mesh) : make_builtin_volume(s.volume);
-}
-
 class RoundTrip : public ::testing::TestWithParam<Case> {};
 
 TEST_P(RoundTrip, DecoderReproducesEveryDerivedFrame) {
   const Case c = GetParam();
-  auto renderer = builtin(c.scene);
+  auto renderer = testing::coarse_builtin(c.scene);
   constexpr int kW = 80, kH = 64;
   PathSpec spec;
   spec.kind = c.path;
@@ -123,7 +117,7 @@ std::vector<uint8_t> encode_stream(std::shared_ptr<const ModelRenderer> renderer
 
 TEST(SharedArena, RowsOnTheArenaGiveTheSameStreamAsPlainThreads) {
   for (const char* scene : {"mesh", "volume"}) {
-    auto renderer = builtin(scene);
+    auto renderer = testing::coarse_builtin(scene);
     EncoderConfig plain;
     plain.threads = 1;
     const std::vector<uint8_t> want = encode_stream(renderer, plain, nullptr);
