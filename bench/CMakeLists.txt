@@ -42,3 +42,8 @@ target_include_directories(ibrac_preview_bench PRIVATE ${PROJECT_SOURCE_DIR})
 add_executable(ibrac_volume_tf_bench volume_tf_bench.cpp)
 target_link_libraries(ibrac_volume_tf_bench PRIVATE ibrac_scene benchmark::benchmark TBB::tbb)
 target_compile_definitions(ibrac_volume_tf_bench PRIVATE IBRAC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# The decoder alone on a stream (issue 10): median decode ms per frame type; a binary for perf.
+add_executable(ibrac_decode_bench decode_bench.cpp)
+target_link_libraries(ibrac_decode_bench PRIVATE ibrac_decoder CLI11::CLI11)
+set_target_properties(ibrac_decode_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

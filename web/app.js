@@ -517,6 +517,10 @@
       v.target[i] = Orbit.clamp(v.target[i], b.lo[i] - ext, b.hi[i] + ext);
     }
     st.view = v;
+    // A quick preview costs a few milliseconds: drawn here, in the input event itself, not at
+    // the next animation frame (issue 10: within 8 ms of the input).
+    const src = source();
+    if (src && src.quickReady && st.awaitStreamId === null && !Orbit.sameView(v, st.drawnView)) drawPreview(v);
   }
 
   function cssHeight() { return canvas.getBoundingClientRect().height || canvas.height; }
@@ -756,8 +760,15 @@
       return;
     }
     // The IBRAC stream decodes in a Worker; ?worker=0 keeps it on this thread (to compare).
-    if (typeof Worker !== 'undefined' && new URLSearchParams(location.search).get('worker') !== '0')
-      st.ibrac = new IbracWorkerDecoder(new Worker('decoder_worker.js'));
+    // Its previews are quick ones (src/decoder/quick_preview.h), made on this thread by a decoder
+    // of their own from references reduced 4 times each way (docs/results.md, "The browser's
+    // decode"); ?preview_scale=N chooses another reduction, 0 the full-size preview in the worker.
+    const query = new URLSearchParams(location.search);
+    if (typeof Worker !== 'undefined' && query.get('worker') !== '0') {
+      const scale = query.has('preview_scale') ? Number(query.get('preview_scale')) : 4;
+      st.ibrac = new IbracWorkerDecoder(new Worker('decoder_worker.js'),
+                                        scale > 0 ? new IbracFrameDecoder(st.decoder.m) : null, scale);
+    }
     const only = new URLSearchParams(location.search).get('transport');
     st.decodable = await IbracTransport.decodableCodecs(window.VideoDecoder, only);
     overlay('Connecting…');
@@ -779,6 +790,7 @@
     state: () => ({
       view: st.view && Orbit.copyView(st.view), drawn: st.drawn, lastSentId: st.lastSentId,
       frames: st.session ? st.session.frames : 0, previews: st.previews,
+      quickPreviews: st.ibrac ? st.ibrac.quickPreviews : 0,
       decoderThread: st.session && st.session.decoder === st.ibrac && st.ibrac ? 'worker' : 'page',
       hashMismatches: st.session ? st.session.hashMismatches : 0,
       stream: st.stream, pending: st.waiters.length, decodable: st.decodable.slice(),

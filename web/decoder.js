@@ -76,6 +76,7 @@
         hash: this.m.UTF8ToString(this.m._ibrac_frame_hash(this.h)),
         residualPixels: this.m._ibrac_residual_pixels(this.h),
         hidden: this.m._ibrac_frame_hidden(this.h) !== 0,
+        storedSlot: this.m._ibrac_frame_stored_slot(this.h),  // -1: kept as no reference
         camera: this.camera(),
       };
     }
@@ -94,6 +95,45 @@
       const rc = this.m._ibrac_preview(this.h, p[0], p[1], p[2], r[0], r[1], r[2], u[0], u[1], u[2],
                                        f[0], f[1], f[2], cam.focal);
       if (rc !== 0) throw this._error(rc);
+    }
+
+    // ---- quick previews (src/decoder/quick_preview.h) --------------------------------------
+
+    // The reference in `slot` reduced `scale` times, as copies: {width, height, scale, rgb
+    // (packed RGB), codes (Uint16Array of depth codes)}; what addQuickReference() takes.
+    reduced(slot, scale) {
+      const rc = this.m._ibrac_reduce(this.h, slot, scale);
+      if (rc !== 0) throw this._error(rc);
+      const w = this.m._ibrac_reduced_width(this.h), h = this.m._ibrac_reduced_height(this.h);
+      const rgbAt = this.m._ibrac_reduced_rgb(this.h), codesAt = this.m._ibrac_reduced_codes(this.h);
+      const codes = new Uint16Array(w * h);
+      codes.set(new Uint16Array(this.m.HEAPU8.buffer, codesAt, w * h));
+      return { width: w, height: h, scale, rgb: this.m.HEAPU8.slice(rgbAt, rgbAt + w * h * 3), codes };
+    }
+
+    // A reduced reference (from reduced(), maybe another decoder's) held in `slot` for
+    // quickPreview(); `camera` is its full-size camera (the frame's).
+    addQuickReference(slot, reduced, camera) {
+      const n = reduced.width * reduced.height;
+      const bytes = new Uint8Array(n * 5);
+      bytes.set(reduced.rgb, 0);
+      bytes.set(new Uint8Array(reduced.codes.buffer, reduced.codes.byteOffset, n * 2), n * 3);
+      this._copyIn(bytes);
+      const p = camera.position, r = camera.right, u = camera.up, f = camera.forward;
+      const rc = this.m._ibrac_quick_reference(this.h, slot, reduced.scale, bytes.length, p[0], p[1], p[2],
+                                               r[0], r[1], r[2], u[0], u[1], u[2], f[0], f[1], f[2], camera.focal);
+      if (rc !== 0) throw this._error(rc);
+    }
+
+    // The quick preview of a camera from the nearest quick reference: {width, height, rgba}, the
+    // reduced image (rgba a view into wasm memory, valid until the next call).
+    quickPreview(cam) {
+      const p = cam.position, r = cam.right, u = cam.up, f = cam.forward;
+      const rc = this.m._ibrac_quick_preview(this.h, p[0], p[1], p[2], r[0], r[1], r[2], u[0], u[1], u[2],
+                                             f[0], f[1], f[2], cam.focal);
+      if (rc !== 0) throw this._error(rc);
+      const w = this.m._ibrac_quick_width(this.h), h = this.m._ibrac_quick_height(this.h);
+      return { width: w, height: h, rgba: new Uint8ClampedArray(this.m.HEAPU8.buffer, this.m._ibrac_rgba(this.h), w * h * 4) };
     }
 
     // RGBA pixels of the last decode or preview: a view into wasm memory, valid until the next

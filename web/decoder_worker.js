@@ -2,19 +2,23 @@
 // milliseconds a frame in WebAssembly) nor R_I's previews block the page's input and drawing.
 // The same WebAssembly decoder as on the page (decoder.js), driven by web/worker_decoder.js:
 //
-//   in:  {type: 'header', bytes (ArrayBuffer)}            a new stream; answered only on error
+//   in:  {type: 'header', bytes (ArrayBuffer), previewScale}  a new stream; answered only on error
 //        {type: 'decode', token, bytes (ArrayBuffer)}
 //        {type: 'preview', token, camera}
-//   out: {type: 'frame', token, info, rgba (ArrayBuffer, transferred)}
+//   out: {type: 'frame', token, info, rgba (ArrayBuffer, transferred), reduced}
 //        {type: 'preview', token, rgba}
 //        {type: 'error', token, message, status}           status: base/status.h's code name
 //
-// Messages are handled in arrival order, so a decode always sees the header before it.
+// Messages are handled in arrival order, so a decode always sees the header before it. With a
+// previewScale, each frame that is stored as a reference comes with `reduced`: that reference
+// reduced previewScale times (IbracFrameDecoder.reduced, plus its slot), which the page's own
+// decoder warps for its quick previews (src/decoder/quick_preview.h) while this worker decodes.
 'use strict';
 importScripts('ibrac_decoder.js', 'decoder.js');
 
 const ready = IbracFrameDecoder.create(IbracDecoder, {});
 let headerError = null;  // the stream's header was refused: its frames cannot be decoded
+let previewScale = 0;    // 0: no reduced references
 
 // A copy of the decoder's RGBA (a view into WebAssembly memory) to hand over without copying again.
 const takeRgba = (dec) => dec.rgba().slice().buffer;
@@ -31,6 +35,7 @@ self.onmessage = async (ev) => {
   try {
     if (m.type === 'header') {
       headerError = null;
+      previewScale = m.previewScale || 0;
       try {
         dec.setHeader(new Uint8Array(m.bytes));
       } catch (e) {
@@ -42,7 +47,14 @@ self.onmessage = async (ev) => {
       const info = dec.decode(new Uint8Array(m.bytes));
       info.decodeMs = performance.now() - t0;
       const rgba = takeRgba(dec);
-      self.postMessage({ type: 'frame', token: m.token, info, rgba }, [rgba]);
+      const transfer = [rgba];
+      let reduced = null;
+      if (previewScale > 0 && info.storedSlot >= 0) {
+        reduced = dec.reduced(info.storedSlot, previewScale);
+        reduced.slot = info.storedSlot;
+        transfer.push(reduced.rgb.buffer, reduced.codes.buffer);
+      }
+      self.postMessage({ type: 'frame', token: m.token, info, rgba, reduced }, transfer);
     } else if (m.type === 'preview') {
       dec.preview(m.camera);
       const rgba = takeRgba(dec);

@@ -6,6 +6,12 @@
 //
 // draw() puts what was shown last on the canvas: the newest decoded frame, or the preview the
 // page chose with showPreview().
+//
+// With `quick` (an IbracFrameDecoder on the page's thread), previews do not wait for the worker:
+// the worker sends every reference it stores reduced `previewScale` times, `quick` holds them,
+// and preview() warps the nearest one at once on this thread (src/decoder/quick_preview.h: a
+// few milliseconds where a full-size R_I in the worker would wait for the frame being decoded
+// and then cost tens); draw() scales the small image up to the canvas, smoothed.
 (function (root, factory) {
   if (typeof module === 'object' && module.exports) module.exports = factory();
   else root.IbracWorkerDecoder = factory();
@@ -13,8 +19,14 @@
   'use strict';
 
   class IbracWorkerDecoder {
-    constructor(worker) {
+    constructor(worker, quick, previewScale) {
       this.worker = worker;
+      this.quick = quick || null;
+      this.previewScale = previewScale || 0;
+      this.quickReady = false;   // this stream's header was accepted by `quick`
+      this.quickShown = false;   // draw() draws the quick preview
+      this.quickCanvas = null;   // the quick preview at its reduced size
+      this.quickPreviews = 0;
       this.width = 0;
       this.height = 0;
       this.waiting = new Map();  // token -> {resolve, reject}
@@ -31,8 +43,19 @@
       this.height = msg.height;
       this.shown = null;
       this.previewImage = null;
+      this.quickShown = false;
+      this.quickReady = false;
+      if (this.quick) {
+        try {
+          this.quick.setHeader(bytes);
+          this.quickReady = this.previewScale > 0;
+        } catch (e) {
+          // The worker refuses the same header and reports it with the first frame.
+        }
+      }
       const copy = bytes.slice();
-      this.worker.postMessage({ type: 'header', bytes: copy.buffer }, [copy.buffer]);
+      this.worker.postMessage({ type: 'header', bytes: copy.buffer, previewScale: this.quickReady ? this.previewScale : 0 },
+                              [copy.buffer]);
       return { width: this.width, height: this.height };
     }
 
@@ -40,27 +63,64 @@
       const copy = bytes.slice();
       return this._ask({ type: 'decode', bytes: copy.buffer }, [copy.buffer]).then((m) => {
         // A hidden frame (docs/bitstream.md 3.4) is a reference, never what the canvas shows.
-        if (!m.info.hidden) this.shown = this._image(m.rgba);
+        if (!m.info.hidden) {
+          this.shown = this._image(m.rgba);
+          this.quickShown = false;
+        }
+        if (m.reduced && this.quickReady) this.quick.addQuickReference(m.reduced.slot, m.reduced, m.info.camera);
         return m.info;
       });
     }
 
-    // R_I's estimate for a camera, made in the worker after whatever it is decoding; resolves
-    // once it is ready for showPreview(). Rejects when there is no reference yet.
+    // R_I's estimate for a camera: the quick preview, made at once (returns nothing; throws
+    // when there is no reference yet), or without `quick` made in the worker after whatever it
+    // is decoding (resolves once it is ready for showPreview(); rejects with no reference yet).
     preview(camera) {
+      if (this.quickReady) {
+        const q = this.quick.quickPreview(camera);
+        if (!this.quickCanvas) this.quickCanvas = this._smallCanvas(q.width, q.height);
+        const c = this.quickCanvas;
+        if (c.width !== q.width || c.height !== q.height) {
+          c.width = q.width;
+          c.height = q.height;
+        }
+        const img = new ImageData(q.width, q.height);
+        img.data.set(q.rgba);
+        c.getContext('2d').putImageData(img, 0, 0);
+        this.quickShown = true;
+        ++this.quickPreviews;
+        return undefined;
+      }
       return this._ask({ type: 'preview', camera }).then((m) => {
         this.previewImage = this._image(m.rgba);
       });
     }
 
     showPreview() {
-      if (this.previewImage) this.shown = this.previewImage;
+      if (this.previewImage) {
+        this.shown = this.previewImage;
+        this.quickShown = false;
+      }
     }
 
     // The worker's pixels are put on the canvas as they came (an ImageData over the transferred
     // buffer), not copied into the page's ImageData first: a megabyte a frame at 512x512.
     draw(ctx) {
-      if (this.shown) ctx.putImageData(this.shown, 0, 0);
+      if (this.quickShown) {
+        ctx.imageSmoothingEnabled = true;
+        ctx.imageSmoothingQuality = 'low';
+        ctx.drawImage(this.quickCanvas, 0, 0, this.width, this.height);
+      } else if (this.shown) {
+        ctx.putImageData(this.shown, 0, 0);
+      }
+    }
+
+    _smallCanvas(w, h) {
+      if (typeof OffscreenCanvas !== 'undefined') return new OffscreenCanvas(w, h);
+      const c = document.createElement('canvas');
+      c.width = w;
+      c.height = h;
+      return c;
     }
 
     _image(buffer) {

@@ -3,7 +3,7 @@
 # with emscripten.
 add_library(ibrac_decoder STATIC bitstream.cpp record_framing.cpp video_stream.cpp decoder.cpp
   epipolar_walk.cpp segment_lanes.cpp multi_reference.cpp view_dependent.cpp
-  magnification.cpp)
+  magnification.cpp quick_preview.cpp)
 target_link_libraries(ibrac_decoder PUBLIC ibrac_base)
 if(NOT EMSCRIPTEN)
   find_package(Threads REQUIRED)
@@ -15,7 +15,8 @@ endif()
 if(NOT EMSCRIPTEN)
   add_executable(ibrac_decoder_test crc32_test.cpp range_decoder_test.cpp epipolar_walk_test.cpp
                                    preview_fill_test.cpp multi_reference_test.cpp
-                                   magnification_test.cpp)
+                                   magnification_test.cpp reference_test.cpp
+                                   quick_preview_test.cpp)
   target_link_libraries(ibrac_decoder_test PRIVATE ibrac_decoder GTest::gtest_main)
   gtest_discover_tests(ibrac_decoder_test DISCOVERY_TIMEOUT 60)
 endif()

@@ -5,6 +5,7 @@
 
 #include "decoder/intra_codec.h"
 #include "decoder/predicted_frame.h"
+#include "decoder/quick_preview.h"
 #include "decoder/range_coder.h"
 #include "decoder/view_dependent.h"
 
@@ -37,16 +38,21 @@ Status Decoder::decode_frame(std::span<const uint8_t> record, uint64_t offset, D
   out->record_bytes = record.size();
   out->residual_pixels = 0;
   out->hidden = fh.hidden;
+  out->stored_slot = -1;
   // Section 5.5: the frame's color bound.
   const int near = fh.exact ? 0 : seq.near;
 
   if (fh.type == FrameType::kIntra) {
-    // Section 4.1.
-    Reference ref;
+    // Section 4.1, into the spare reference (its storage reused; a slot takes it only once
+    // the frame is whole, so that a damaged frame changes no reference).
+    Reference& ref = spare_;
     ref.frame_number = fh.frame_number;
     ref.camera = fh.camera;
-    ref.color = ColorImage(seq.width, seq.height);
+    ref.color.width = seq.width;
+    ref.color.height = seq.height;
+    ref.color.pixels.assign(n, Rgb8{});
     ref.depth_code.assign(n, 0);
+    ref.view_dependent.clear();
     RangeDecoder rc(fh.payload.data(), fh.payload.size());
     const uint32_t max_code = (1u << seq.depth_bits) - 1u;
     if (!code_intra(rc, seq.width, seq.height, max_code, ref.depth_code.data(),
@@ -60,8 +66,8 @@ Status Decoder::decode_frame(std::span<const uint8_t> record, uint64_t offset, D
     out->color = ref.color;
     if (fh.store) {
       finish_reference(seq.bounds, seq.background, seq.depth_bits, &ref);
-      slots_[fh.store_slot] = std::move(ref);
-      newest_slot_ = fh.store_slot;
+      store_spare(fh.store_slot);
+      out->stored_slot = fh.store_slot;
     }
     return Status::Ok();
   }
@@ -79,8 +85,11 @@ Status Decoder::decode_frame(std::span<const uint8_t> record, uint64_t offset, D
     refs.push_back(&*slot);
   }
   const WalkParams params = walk_params_of(seq);
-  PredictedFrame pf;
+  // The frame's buffers are the previous frame's, reused: allocating and zeroing them anew cost
+  // a third of a P-frame's decode in page faults and memset (docs/results.md, session 8).
+  PredictedFrame& pf = scratch_;
   prepare_predicted_frame(refs, params, fh.camera, fh.store, options_.threads, &pf);
+  pf.view_dependent.clear();
   ResidualFrame rf = pf.residual_frame(seq.background);
   RangeDecoder rc(fh.payload.data(), fh.payload.size());
   if (!code_residual(rc, rf, pf.extraction.possible_hits, {}, {}, near))
@@ -94,10 +103,20 @@ Status Decoder::decode_frame(std::span<const uint8_t> record, uint64_t offset, D
   out->residual_pixels = static_cast<uint32_t>(pf.extraction.possible_hits.size());
   out->color = pf.extraction.color;
   if (fh.store) {
-    slots_[fh.store_slot] = reference_from_predicted(pf, fh.frame_number, fh.camera, params);
-    newest_slot_ = fh.store_slot;
+    derive_reference(pf, fh.frame_number, fh.camera, params, &spare_);
+    store_spare(fh.store_slot);
+    out->stored_slot = fh.store_slot;
   }
   return Status::Ok();
+}
+
+void Decoder::store_spare(int slot) {
+  std::optional<Reference>& s = slots_[static_cast<size_t>(slot)];
+  if (s)
+    std::swap(*s, spare_);  // the dropped reference's storage is the next frame's
+  else
+    s.emplace(std::move(spare_));
+  newest_slot_ = slot;
 }
 
 namespace {
@@ -162,8 +181,20 @@ Status Decoder::preview(const Camera& camera, ColorImage* out) const {
   const SequenceHeader& seq = *header_;
   if (camera.width != seq.width || camera.height != seq.height)
     return invalid_argument("preview camera size differs from the stream's");
-  return preview_from_reference(*slots_[static_cast<size_t>(newest_slot_)], walk_params_of(seq),
-                                camera, options_.threads, out);
+  // The newest first, so that it wins among equals.
+  std::vector<const Camera*> cameras;
+  std::vector<int> slot_of;
+  for (int k = -1; k < static_cast<int>(slots_.size()); ++k) {
+    const int slot = k < 0 ? newest_slot_ : k;
+    if (k >= 0 && k == newest_slot_) continue;
+    if (!slots_[static_cast<size_t>(slot)]) continue;
+    cameras.push_back(&slots_[static_cast<size_t>(slot)]->camera);
+    slot_of.push_back(slot);
+  }
+  const Vec3 center = (seq.bounds.lo + seq.bounds.hi) * 0.5;
+  const int nearest = slot_of[static_cast<size_t>(nearest_camera(cameras, camera, center))];
+  return preview_from_reference(*slots_[static_cast<size_t>(nearest)], walk_params_of(seq), camera,
+                                options_.threads, out);
 }
 
 }  // namespace ibrac

@@ -19,6 +19,7 @@
 #include "base/status.h"
 #include "decoder/bitstream.h"
 #include "decoder/epipolar_walk.h"
+#include "decoder/predicted_frame.h"
 #include "decoder/reference.h"
 
 namespace ibrac {
@@ -33,6 +34,7 @@ struct DecodedFrame {
   // Version 2 (docs/bitstream.md 3.4): decoded and stored, not displayed. Callers that show or
   // hash frames skip it; `color` still holds the decoded frame.
   bool hidden = false;
+  int stored_slot = -1;  // the reference slot the frame was stored in; -1: not stored
 };
 
 struct DecoderOptions {
@@ -85,18 +87,32 @@ class Decoder {
   Status decode_frame(std::span<const uint8_t> record, uint64_t offset, DecodedFrame* out);
 
   // An immediate estimate for a camera no frame has arrived for yet (the web client shows it
-  // while the user drags): R_I against the newest reference, possible hits filled from R_I's
+  // while the user drags): R_I against the nearest held reference (quick_preview.h
+  // view_change; the newest of equals), possible hits filled from R_I's
   // estimate or their nearest extracted neighbour. Not part of the bitstream; the derived frame
   // that arrives later replaces it. `camera` must have the stream's width and height.
   // Returns kOk, or kInvalidArgument before the sequence header or the first reference, or for
   // a camera of another size.
   Status preview(const Camera& camera, ColorImage* out) const;
 
+  // The reference held in `slot`, or null when the slot is empty or beyond the header's count.
+  const Reference* reference(int slot) const {
+    if (slot < 0 || static_cast<size_t>(slot) >= slots_.size() || !slots_[slot]) return nullptr;
+    return &*slots_[static_cast<size_t>(slot)];
+  }
+
  private:
+  // Makes spare_ the reference of `slot`; the reference it held becomes spare_.
+  void store_spare(int slot);
+
   DecoderOptions options_;
   std::optional<SequenceHeader> header_;
   std::vector<std::optional<Reference>> slots_;
   int newest_slot_ = -1;
+  // Storage kept from frame to frame (no effect on what is decoded): the P-frame being decoded,
+  // and a reference's worth of buffers that the next stored frame is decoded or derived into.
+  PredictedFrame scratch_;
+  Reference spare_;
 };
 
 }  // namespace ibrac

@@ -716,7 +716,10 @@ void extract_with_kernel(SegmentKernel kernel, const Reference& ref, const WalkP
   out->height = h;
   out->cls.assign(n, PixelClass::kDefiniteMiss);
   out->reason.assign(n, PossibleReason::kNone);
-  out->color = ColorImage(w, h, params.background);
+  // assign(), not a new ColorImage: an Extraction reused frame after frame keeps its storage.
+  out->color.width = w;
+  out->color.height = h;
+  out->color.pixels.assign(n, params.background);
   out->has_estimate.assign(n, 0);
   out->depth.assign(n, kInf);
   const ReferenceProjection proj(ref.camera);

@@ -78,16 +78,22 @@ inline WalkParams walk_params_of(const SequenceHeader& h) {
   return {h.bounds, h.tolerance, h.background, h.depth_bits, h.magnification};
 }
 
-// The derived frame as a reference for later frames.
+// The derived frame as a reference for later frames, into *r, whose storage is reused (a
+// decoder recycles the reference a slot drops).
+inline void derive_reference(const PredictedFrame& f, uint32_t frame_number, const Camera& camera,
+                             const WalkParams& params, Reference* r) {
+  r->frame_number = frame_number;
+  r->camera = camera;
+  r->color = f.extraction.color;
+  r->depth_code = f.depth_code;
+  r->view_dependent = f.view_dependent;
+  finish_reference(params.bounds, params.background, params.depth_bits, r);
+}
+
 inline Reference reference_from_predicted(const PredictedFrame& f, uint32_t frame_number,
                                           const Camera& camera, const WalkParams& params) {
   Reference r;
-  r.frame_number = frame_number;
-  r.camera = camera;
-  r.color = f.extraction.color;
-  r.depth_code = f.depth_code;
-  r.view_dependent = f.view_dependent;
-  finish_reference(params.bounds, params.background, params.depth_bits, &r);
+  derive_reference(f, frame_number, camera, params, &r);
   return r;
 }
 

@@ -35,8 +35,9 @@ struct Reference {
 inline constexpr int kMaxInvLevels = 5;            // blocks of 2 .. 32 pixels
 inline constexpr double kTranslucentMark = 1e300;  // above every inverse depth
 
-// Builds max_inv from inv_depth.
-inline void build_max_pyramid(Reference* ref) {
+// Builds max_inv from inv_depth: the plain definition, one source pixel at a time (the oracle
+// of build_max_pyramid, tests/reference_test).
+inline void build_max_pyramid_plain(Reference* ref) {
   ref->max_inv.clear();
   ref->max_inv.reserve(kMaxInvLevels);
   ref->max_inv_width.clear();
@@ -60,18 +61,80 @@ inline void build_max_pyramid(Reference* ref) {
   }
 }
 
+// One level of build_max_pyramid into *dst (resized; its storage is reused): `at(i)` is the
+// source value at index i of a w x h level. Each block folds its (up to) four values in the
+// order the plain loop visits them (its row above, left to right, then its row below) with the
+// plain loop's `v > m`, so the result is the plain one's bit for bit, even for NaNs.
+template <class At>
+void max_of_blocks(int w, int h, At at, std::vector<double>* dst) {
+  const int nw = (w + 1) / 2, nh = (h + 1) / 2, full = w / 2;
+  dst->resize(static_cast<size_t>(nw) * nh);
+  const auto fold = [](double m, double v) { return v > m ? v : m; };
+  for (int by = 0; by < nh; ++by) {
+    const size_t r0 = static_cast<size_t>(2 * by) * w, r1 = r0 + w;
+    double* d = dst->data() + static_cast<size_t>(by) * nw;
+    if (2 * by + 1 < h) {
+      for (int bx = 0; bx < full; ++bx) {
+        const size_t x = 2 * static_cast<size_t>(bx);
+        d[bx] = fold(fold(fold(fold(0.0, at(r0 + x)), at(r0 + x + 1)), at(r1 + x)), at(r1 + x + 1));
+      }
+      if (full < nw) d[full] = fold(fold(0.0, at(r0 + w - 1)), at(r1 + w - 1));
+    } else {
+      for (int bx = 0; bx < full; ++bx) {
+        const size_t x = 2 * static_cast<size_t>(bx);
+        d[bx] = fold(fold(0.0, at(r0 + x)), at(r0 + x + 1));
+      }
+      if (full < nw) d[full] = fold(0.0, at(r0 + w - 1));
+    }
+  }
+}
+
+// build_max_pyramid_plain's result, a block at a time, in the levels' existing storage.
+inline void build_max_pyramid(Reference* ref) {
+  ref->max_inv.resize(kMaxInvLevels);
+  ref->max_inv_width.resize(kMaxInvLevels);
+  int w = ref->color.width, h = ref->color.height;
+  const double* inv = ref->inv_depth.data();
+  const uint8_t* translucent = ref->translucent.data();
+  for (int level = 0; level < kMaxInvLevels; ++level) {
+    std::vector<double>* dst = &ref->max_inv[static_cast<size_t>(level)];
+    if (level == 0) {
+      max_of_blocks(
+          w, h, [&](size_t i) { return translucent[i] ? kTranslucentMark : inv[i]; }, dst);
+    } else {
+      const double* src = ref->max_inv[static_cast<size_t>(level) - 1].data();
+      max_of_blocks(
+          w, h, [src](size_t i) { return src[i]; }, dst);
+    }
+    w = (w + 1) / 2;
+    h = (h + 1) / 2;
+    ref->max_inv_width[static_cast<size_t>(level)] = w;
+  }
+}
+
 // Fills inv_depth, translucent and the pyramid from depth_code and color, with the depth
 // mapping of the reference's camera and the stream's bounds, background and depth bits.
+// code_to_inv_depth is taken from a table of every code's value when the frame has more pixels
+// than there are codes: the same function of the same code, so the same bits.
 inline void finish_reference(const Aabb& bounds, const Rgb8& background, int depth_bits,
                              Reference* ref) {
   const DepthMapping m = depth_mapping_for(ref->camera, bounds, depth_bits);
   const size_t n = ref->depth_code.size();
   ref->inv_depth.resize(n);
   ref->translucent.resize(n);
-  for (size_t i = 0; i < n; ++i) {
-    ref->inv_depth[i] = code_to_inv_depth(m, ref->depth_code[i]);
-    ref->translucent[i] = ref->depth_code[i] == 0 && ref->color.pixels[i] != background;
+  const size_t codes = static_cast<size_t>(m.max_code) + 1;
+  if (n > codes) {
+    std::vector<double> table(codes);
+    for (size_t c = 0; c < codes; ++c) table[c] = code_to_inv_depth(m, static_cast<uint16_t>(c));
+    for (size_t i = 0; i < n; ++i) {
+      const uint16_t c = ref->depth_code[i];
+      ref->inv_depth[i] = c < codes ? table[c] : code_to_inv_depth(m, c);
+    }
+  } else {
+    for (size_t i = 0; i < n; ++i) ref->inv_depth[i] = code_to_inv_depth(m, ref->depth_code[i]);
   }
+  for (size_t i = 0; i < n; ++i)
+    ref->translucent[i] = ref->depth_code[i] == 0 && ref->color.pixels[i] != background;
   build_max_pyramid(ref);
 }
 

@@ -11,7 +11,9 @@ set(IBRAC_WASM_EXPORTS
   _ibrac_frame_hash _ibrac_frame_number _ibrac_frame_hidden _ibrac_frame_type _ibrac_residual_pixels
   _ibrac_frame_camera _ibrac_video_set_header _ibrac_video_message _ibrac_video_picture
   _ibrac_video_kind _ibrac_video_key _ibrac_video_has_depth _ibrac_video_payload
-  _ibrac_video_payload_size _ibrac_status_code_name)
+  _ibrac_video_payload_size _ibrac_status_code_name _ibrac_frame_stored_slot _ibrac_reduce
+  _ibrac_reduced_width _ibrac_reduced_height _ibrac_reduced_rgb _ibrac_reduced_codes
+  _ibrac_quick_reference _ibrac_quick_preview _ibrac_quick_width _ibrac_quick_height)
 list(JOIN IBRAC_WASM_EXPORTS "," IBRAC_WASM_EXPORTS_CSV)
 target_compile_options(ibrac_decoder_wasm PRIVATE -O2)
 target_compile_options(ibrac_decoder PRIVATE -O2)

@@ -28,6 +28,7 @@
 #include "base/check.h"
 #include "base/hash.h"
 #include "decoder/decoder.h"
+#include "decoder/quick_preview.h"
 #include "decoder/video_stream.h"
 
 namespace {
@@ -54,7 +55,16 @@ struct WasmDecoder {
     std::vector<uint16_t> codes;
   };
   std::optional<PendingDepth> pending_depth;  // waits for its picture (ibrac_video_picture)
+  // Quick previews (decoder/quick_preview.h). The decoding side reduces the references it
+  // stores (`reduced`); the page's side holds them by slot (`quick`, `quick_scale`) and warps
+  // the nearest (`quick_image`, returned in `rgba`).
+  ibrac::Reference reduced;
+  std::vector<std::optional<ibrac::Reference>> quick;
+  int quick_scale = 0;
+  ibrac::ColorImage quick_image;
 };
+
+static_assert(sizeof(ibrac::Rgb8) == 3, "reduced colours are handed over as packed RGB");
 
 void to_rgba(const ibrac::ColorImage& img, std::vector<uint8_t>* out) {
   out->resize(img.pixels.size() * 4);
@@ -71,6 +81,24 @@ void to_rgba(const ibrac::ColorImage& img, std::vector<uint8_t>* out) {
 int fail(WasmDecoder* d, const ibrac::Status& s) {
   d->error = s.message();
   return static_cast<int>(s.code());
+}
+
+// A camera from JavaScript's 13 numbers (position, right, up, forward, focal), checked.
+ibrac::Status camera_from(const double (&numbers)[13], int width, int height, const char* what,
+                          ibrac::Camera* out) {
+  for (double v : numbers)
+    if (!std::isfinite(v))
+      return ibrac::invalid_argument(std::string(what) + " camera has a non-finite number");
+  if (!(numbers[12] > 0))
+    return ibrac::invalid_argument(std::string(what) + " camera focal must be positive");
+  out->width = width;
+  out->height = height;
+  out->position = {numbers[0], numbers[1], numbers[2]};
+  out->right = {numbers[3], numbers[4], numbers[5]};
+  out->up = {numbers[6], numbers[7], numbers[8]};
+  out->forward = {numbers[9], numbers[10], numbers[11]};
+  out->focal = numbers[12];
+  return ibrac::Status::Ok();
 }
 
 // A preview reference from colour and depth codes (the stream's mapping). Background pixels
@@ -200,6 +228,8 @@ EMSCRIPTEN_KEEPALIVE int ibrac_set_header(WasmDecoder* d, uint32_t n) {
   d->pending_depth.reset();
   const ibrac::Status s = d->decoder.set_sequence_header({d->input.data(), n});
   if (!s.ok()) return fail(d, s.with_context("sequence header"));
+  d->quick.assign(static_cast<size_t>(d->decoder.header().max_references), std::nullopt);
+  d->quick_scale = 0;
   d->offset = n;
   d->frame = {};
   return 0;
@@ -369,6 +399,122 @@ EMSCRIPTEN_KEEPALIVE int ibrac_frame_type(WasmDecoder* d) {
 }
 EMSCRIPTEN_KEEPALIVE uint32_t ibrac_residual_pixels(WasmDecoder* d) {
   return d->frame.residual_pixels;
+}
+
+// The slot the last decoded frame was stored in, -1 if none.
+EMSCRIPTEN_KEEPALIVE int ibrac_frame_stored_slot(WasmDecoder* d) {
+  return d->frame.stored_slot;
+}
+
+// Quick previews, the decoding side: the reference in `slot` reduced `scale` times
+// (reduce_reference), then ibrac_reduced_width/height/rgb/codes until the next call.
+EMSCRIPTEN_KEEPALIVE int ibrac_reduce(WasmDecoder* d, int slot, int scale) {
+  d->error.clear();
+  if (!d->decoder.has_header())
+    return fail(d, ibrac::invalid_argument("reduce before the sequence header"));
+  const ibrac::Reference* ref = d->decoder.reference(slot);
+  if (!ref)
+    return fail(
+        d, ibrac::invalid_argument("reduce: slot " + std::to_string(slot) + " holds no reference"));
+  if (scale < 1 || scale > 64)
+    return fail(d, ibrac::invalid_argument("reduce: scale must be 1..64"));
+  ibrac::reduce_reference(*ref, scale, ibrac::walk_params_of(d->decoder.header()), &d->reduced);
+  return 0;
+}
+EMSCRIPTEN_KEEPALIVE int ibrac_reduced_width(WasmDecoder* d) {
+  return d->reduced.color.width;
+}
+EMSCRIPTEN_KEEPALIVE int ibrac_reduced_height(WasmDecoder* d) {
+  return d->reduced.color.height;
+}
+EMSCRIPTEN_KEEPALIVE const uint8_t* ibrac_reduced_rgb(WasmDecoder* d) {
+  return reinterpret_cast<const uint8_t*>(d->reduced.color.pixels.data());
+}
+EMSCRIPTEN_KEEPALIVE const uint16_t* ibrac_reduced_codes(WasmDecoder* d) {
+  return d->reduced.depth_code.data();
+}
+
+// Quick previews, the page's side: the input buffer holds a reduced reference of `slot`
+// (packed RGB, then the depth codes as 16-bit little-endian; the reduced size of the stream's
+// at `scale`), whose full-size camera is the 13 numbers. Every quick reference has the same scale:
+// a new scale drops the others.
+EMSCRIPTEN_KEEPALIVE int ibrac_quick_reference(WasmDecoder* d, int slot, int scale, uint32_t n,
+                                               double px, double py, double pz, double rx,
+                                               double ry, double rz, double ux, double uy,
+                                               double uz, double fx, double fy, double fz,
+                                               double focal) {
+  d->error.clear();
+  if (!d->decoder.has_header())
+    return fail(d, ibrac::invalid_argument("quick reference before the sequence header"));
+  if (slot < 0 || static_cast<size_t>(slot) >= d->quick.size())
+    return fail(d, ibrac::invalid_argument("quick reference: no slot " + std::to_string(slot)));
+  if (scale < 1 || scale > 64)
+    return fail(d, ibrac::invalid_argument("quick reference: scale must be 1..64"));
+  const ibrac::SequenceHeader& h = d->decoder.header();
+  const double numbers[13] = {px, py, pz, rx, ry, rz, ux, uy, uz, fx, fy, fz, focal};
+  ibrac::Camera full;
+  if (ibrac::Status s = camera_from(numbers, h.width, h.height, "quick reference", &full); !s.ok())
+    return fail(d, s);
+  ibrac::Reference ref;
+  ref.camera = ibrac::reduced_camera(full, scale);
+  const size_t pixels = static_cast<size_t>(ref.camera.width) * ref.camera.height;
+  if (n != pixels * 5 || n > d->input.size())
+    return fail(d, ibrac::invalid_argument("quick reference of " + std::to_string(n) +
+                                           " bytes, want " + std::to_string(pixels * 5)));
+  ref.color.width = ref.camera.width;
+  ref.color.height = ref.camera.height;
+  ref.color.pixels.resize(pixels);
+  ref.depth_code.resize(pixels);
+  std::memcpy(ref.color.pixels.data(), d->input.data(), pixels * 3);
+  const uint8_t* codes = d->input.data() + pixels * 3;
+  const uint32_t max_code = (1u << h.depth_bits) - 1u;
+  for (size_t i = 0; i < pixels; ++i) {
+    const uint32_t c = codes[2 * i] | (static_cast<uint32_t>(codes[2 * i + 1]) << 8);
+    if (c > max_code)
+      return fail(d, ibrac::invalid_argument("quick reference: depth code " + std::to_string(c) +
+                                             " at pixel " + std::to_string(i) + " beyond " +
+                                             std::to_string(max_code)));
+    ref.depth_code[i] = static_cast<uint16_t>(c);
+  }
+  ibrac::finish_reference(h.bounds, h.background, h.depth_bits, &ref);
+  if (scale != d->quick_scale)
+    for (std::optional<ibrac::Reference>& q : d->quick) q.reset();
+  d->quick_scale = scale;
+  d->quick[static_cast<size_t>(slot)] = std::move(ref);
+  return 0;
+}
+
+// The quick preview of a full-size camera (13 numbers) from the nearest quick reference; the
+// reduced image replaces the RGBA buffer, ibrac_quick_width/height give its size.
+EMSCRIPTEN_KEEPALIVE int ibrac_quick_preview(WasmDecoder* d, double px, double py, double pz,
+                                             double rx, double ry, double rz, double ux, double uy,
+                                             double uz, double fx, double fy, double fz,
+                                             double focal) {
+  d->error.clear();
+  if (!d->decoder.has_header())
+    return fail(d, ibrac::invalid_argument("quick preview before the sequence header"));
+  const ibrac::SequenceHeader& h = d->decoder.header();
+  const double numbers[13] = {px, py, pz, rx, ry, rz, ux, uy, uz, fx, fy, fz, focal};
+  ibrac::Camera c;
+  if (ibrac::Status s = camera_from(numbers, h.width, h.height, "quick preview", &c); !s.ok())
+    return fail(d, s);
+  std::vector<const ibrac::Camera*> cameras;
+  for (const std::optional<ibrac::Reference>& q : d->quick)
+    cameras.push_back(q ? &q->camera : nullptr);
+  const ibrac::Vec3 center = (h.bounds.lo + h.bounds.hi) * 0.5;
+  const int k = ibrac::nearest_camera(cameras, c, center);
+  if (k < 0) return fail(d, ibrac::invalid_argument("quick preview before the first reference"));
+  const ibrac::Status s = ibrac::quick_preview(*d->quick[static_cast<size_t>(k)], d->quick_scale,
+                                               ibrac::walk_params_of(h), c, &d->quick_image);
+  if (!s.ok()) return fail(d, s);
+  to_rgba(d->quick_image, &d->rgba);
+  return 0;
+}
+EMSCRIPTEN_KEEPALIVE int ibrac_quick_width(WasmDecoder* d) {
+  return d->quick_image.width;
+}
+EMSCRIPTEN_KEEPALIVE int ibrac_quick_height(WasmDecoder* d) {
+  return d->quick_image.height;
 }
 
 // Camera of the last decoded frame: 0-2 position, 3-5 right, 6-8 up, 9-11 forward, 12 focal.

@@ -1,0 +1,162 @@
+// The WebAssembly decoder in Chromium (issue 10): Debian's headless Chromium (playwright-core,
+// as the e2e tests start it) loads the site's decoder from a loopback HTTP server, decodes a
+// recorded .ibrac stream `rounds` times in a dedicated Worker (as the page does), and on the
+// page's thread times the previews of each next frame's camera from the references before it:
+// the quick preview (src/decoder/quick_preview.h) at each scale asked for, with its drawing
+// (putImageData of the small image, drawImage scaled up to the canvas), and the full-size one.
+// Prints medians and 90th percentiles of wall time (performance.now; the machine's load shows
+// in them: give `uptime` with the figures).
+// Usage: node bench/wasm_browser_bench.js SITE_DIR STREAM.ibrac [--rounds N] [--scales 2,4]
+'use strict';
+const fs = require('fs');
+const http = require('http');
+const path = require('path');
+const h = require(path.join(__dirname, '..', 'tests', 'web', 'harness.js'));
+
+const PAGE = `<!doctype html><canvas id="c"></canvas>
+<script src="ibrac_decoder.js"></script><script src="decoder.js"></script>`;
+
+const WORKER = `importScripts('ibrac_decoder.js', 'decoder.js');
+self.onmessage = async (ev) => {
+  const { stream, rounds, scales } = ev.data;
+  const bytes = new Uint8Array(stream);
+  const dec = await IbracFrameDecoder.create(IbracDecoder, {});
+  const out = { P: [], I: [], frames: [] };
+  for (let r = 0; r < rounds; ++r) {
+    dec.setHeader(bytes.subarray(0, 80));
+    for (let pos = 80; pos < bytes.length;) {
+      const size = new DataView(bytes.buffer, pos, 4).getUint32(0, true);
+      const rec = bytes.subarray(pos, pos + 4 + size);
+      pos += 4 + size;
+      const t0 = performance.now();
+      const f = dec.decode(rec);
+      const ms = performance.now() - t0;
+      if (out[f.type]) out[f.type].push(ms);
+      if (r > 0) continue;
+      const reduced = {};
+      if (f.storedSlot >= 0 && dec.reduced) for (const s of scales) reduced[s] = dec.reduced(f.storedSlot, s);
+      out.frames.push({ camera: f.camera, storedSlot: f.storedSlot, reduced });
+    }
+  }
+  self.postMessage(out);
+};`;
+
+function serve(site) {
+  const types = { '.js': 'text/javascript', '.wasm': 'application/wasm', '.html': 'text/html' };
+  const server = http.createServer((req, res) => {
+    const name = req.url.split('?')[0];
+    if (name === '/' || name === '/bench.html') return res.end(PAGE);
+    if (name === '/bench_worker.js') {
+      res.setHeader('Content-Type', 'text/javascript');
+      return res.end(WORKER);
+    }
+    const file = path.join(site, path.basename(name));
+    if (!fs.existsSync(file)) {
+      res.statusCode = 404;
+      return res.end();
+    }
+    res.setHeader('Content-Type', types[path.extname(file)] || 'application/octet-stream');
+    fs.createReadStream(file).pipe(res);
+  });
+  return new Promise((resolve) => server.listen(0, '127.0.0.1', () => resolve(server)));
+}
+
+function stats(v) {
+  const s = [...v].sort((a, b) => a - b);
+  const at = (q) => (s.length ? s[Math.min(s.length - 1, Math.floor(q * s.length))] : NaN);
+  return `median ${at(0.5).toFixed(2)} ms, p90 ${at(0.9).toFixed(2)} ms (${s.length})`;
+}
+
+async function main() {
+  const argv = process.argv.slice(2);
+  const opt = (name, dflt) => {
+    const i = argv.indexOf(name);
+    return i >= 0 ? argv.splice(i, 2)[1] : dflt;
+  };
+  const rounds = +opt('--rounds', '3');
+  const scales = opt('--scales', '2,4').split(',').map(Number);
+  const [site, stream] = argv;
+  if (!site || !stream) {
+    console.error('usage: node bench/wasm_browser_bench.js SITE_DIR STREAM.ibrac [--rounds N] [--scales 2,4]');
+    process.exit(2);
+  }
+  const web = path.join(__dirname, '..', 'web');
+  const { chromium } = h.webRequire(web, 'playwright-core');
+  const server = await serve(path.resolve(site));
+  const browser = await chromium.launch(h.chromiumOptions());
+  try {
+    const page = await browser.newPage();
+    await page.goto(`http://127.0.0.1:${server.address().port}/bench.html`);
+    const bytes = [...fs.readFileSync(stream)];
+    const result = await page.evaluate(async ({ bytes, rounds, scales }) => {
+      const stream = new Uint8Array(bytes).buffer;
+      const w = new Worker('bench_worker.js');
+      const decoded = await new Promise((resolve) => {
+        w.onmessage = (ev) => resolve(ev.data);
+        w.postMessage({ stream, rounds, scales }, [stream]);
+      });
+      // The previews, on this thread: each frame's camera from the references held before it.
+      const full = await IbracFrameDecoder.create(IbracDecoder, {});
+      const header = new Uint8Array(bytes.slice(0, 80));
+      full.setHeader(header);
+      const quick = {};
+      for (const s of scales) {
+        quick[s] = new IbracFrameDecoder(full.m);
+        quick[s].setHeader(header);
+      }
+      const canvas = document.getElementById('c');
+      canvas.width = full.width;
+      canvas.height = full.height;
+      const ctx = canvas.getContext('2d', { alpha: false });
+      const times = { full: [] };
+      for (const s of scales) times[s] = [];
+      // The full-size preview needs the references themselves: decode the stream once more here.
+      const recs = [];
+      for (let pos = 80; pos < bytes.length;) {
+        const size = bytes[pos] | (bytes[pos + 1] << 8) | (bytes[pos + 2] << 16) | (bytes[pos + 3] << 24);
+        recs.push(new Uint8Array(bytes.slice(pos, pos + 4 + size)));
+        pos += 4 + size;
+      }
+      // A decoder without quick previews (an older build, to compare decode times): none timed.
+      const hasQuick = typeof full.quickPreview === 'function';
+      if (!hasQuick) scales = [];
+      for (let k = 0; k < recs.length; ++k) {
+        if (k > 0) {
+          const cam = decoded.frames[k].camera;
+          for (const s of scales) {
+            const t0 = performance.now();
+            const q = quick[s].quickPreview(cam);
+            const small = new OffscreenCanvas(q.width, q.height);
+            const img = new ImageData(q.width, q.height);
+            img.data.set(q.rgba);
+            small.getContext('2d').putImageData(img, 0, 0);
+            ctx.imageSmoothingEnabled = true;
+            ctx.drawImage(small, 0, 0, canvas.width, canvas.height);
+            times[s].push(performance.now() - t0);
+          }
+          const t0 = performance.now();
+          full.preview(cam);
+          times.full.push(performance.now() - t0);
+        }
+        const f = full.decode(recs[k]);
+        for (const s of scales)
+          if (f.storedSlot >= 0) quick[s].addQuickReference(f.storedSlot, decoded.frames[k].reduced[s], f.camera);
+      }
+      return { P: decoded.P, I: decoded.I, times, crossOriginIsolated: self.crossOriginIsolated };
+    }, { bytes, rounds, scales });
+    console.log(`${path.basename(stream)} in ${await browser.version()}, ${rounds} rounds in a Worker`);
+    console.log(`decode P-frames: ${stats(result.P)}`);
+    console.log(`decode I-frames: ${stats(result.I)}`);
+    for (const s of scales.filter((x) => result.times[x].length))
+      console.log(`quick preview, scale ${s}, drawn: ${stats(result.times[s])}`);
+    console.log(`full-size preview (R_I only): ${stats(result.times.full)}`);
+  } finally {
+    await browser.close();
+    server.close();
+  }
+}
+
+main().catch((e) => {
+  console.error(e.message);
+  process.exit(1);
+});
