@@ -57,6 +57,9 @@ class Budget {
   double fill_, capacity_, level_;
 };
 
+// Windows coded after a failed one before the controller tries that length again.
+constexpr size_t kRetryAfter = 8;
+
 class Controller {
  public:
   Controller(Encoder& encoder, const ModelRenderer& renderer, const std::vector<Camera>& cameras,
@@ -168,6 +171,8 @@ class Controller {
   Status run_windows() {
     const size_t last = cameras_.size() - 1;
     size_t a = 0, len = std::max<size_t>(1, config_.initial_window);
+    // The shortest length that failed lately (0: none), and the windows coded since.
+    size_t ceiling = 0, since_failure = 0;
     uint8_t slot_a = 0;
     while (a < last) {
       const size_t floor_len = budget_window(a);
@@ -212,6 +217,9 @@ class Controller {
         for (const auto& p : frames)
           if (p) discard(*p);
         ++counts_.discarded_references;
+        // Not this long again for kRetryAfter windows: each try costs a full render.
+        ceiling = len;
+        since_failure = 0;
         len = std::max(floor_len, len - std::max<size_t>(1, len / 4));
         continue;
       }
@@ -229,7 +237,10 @@ class Controller {
       copy_bits_ = frame_bits(copy);
       IBRAC_RETURN_IF_ERROR(send(std::move(copy), b, true, true));
       // A window whose worst frame had half a decibel to spare may grow by a frame.
-      if (has_target() && lowest >= config_.target_psnr + 0.5) ++len;
+      if (++since_failure >= kRetryAfter) ceiling = 0;
+      if (has_target() && lowest >= config_.target_psnr + 0.5 &&
+          (ceiling == 0 || len + 1 < ceiling))
+        ++len;
       a = b;
       slot_a = slot_b;
     }
