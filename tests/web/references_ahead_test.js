@@ -2,8 +2,8 @@
 // 5.2): during a drag with references in the background, the server renders the next reference
 // where the drag is going, before the held ones stop serving the camera. It comes as a hidden
 // I-frame whose view lies AHEAD of the camera it arrives with (the plain rule renders it for
-// the camera of an earlier frame, behind), no camera waits for a full render, later P-frames
-// name it, and every frame decodes to the server's hash. A drag that turns back before the
+// the camera of an earlier frame, behind), no camera waits for a full render, the P-frame it
+// comes with names it, and every frame decodes to the server's hash. A drag that turns back before the
 // render is done gets no reference where it no longer goes. No timing is asserted: the drag
 // goes on, step by step, until the reference has come.
 'use strict';
@@ -24,7 +24,12 @@ async function connect(server) {
     setHeader: (b, m) => wasm.setHeader(b, m),
     decode: (b, m) => {
       const info = wasm.decode(b, m);
-      info.references = b[7];  // reference_count of the record (bitstream.md 3.1)
+      // The record's slot, number and reference names (bitstream.md 3.1).
+      const v = new DataView(b.buffer, b.byteOffset, b.byteLength);
+      info.slot = b[6];
+      info.number = v.getUint32(8, true);
+      info.names = [];
+      for (let k = 0; k < b[7]; ++k) info.names.push([b[120 + 5 * k], v.getUint32(121 + 5 * k, true)]);
       return info;
     },
   };
@@ -65,8 +70,12 @@ h.run('references_ahead', 80000, async () => {
               hidden.msg.view.azimuth + ' against ' + next.msg.view.azimuth);
     assert.ok(answers.every((x) => x.f.msg.frame_type === 'P'),
               'no camera waits for a full render: ' + answers.map((x) => x.f.msg.frame_type).join(''));
-    // Between the first reference (azimuth 0) and the one ahead, P-frames name both.
-    assert.ok(c.frames.slice(at + 1).some((f) => f.info.references === 2), 'a P-frame names two references');
+    // The P-frame it comes with is predicted from it (and from the first reference too when
+    // that is still within --max-angle: that depends on how far the drag got while the
+    // reference rendered, so it is not asserted).
+    assert.ok(next.info.names.some(([slot, n]) => slot === hidden.info.slot && n === hidden.info.number),
+              'the P-frame after the reference names it: ' + JSON.stringify(next.info.names) +
+              ' against slot ' + hidden.info.slot + ', frame ' + hidden.info.number);
     assert.ok(c.frames.every((f) => f.info.hashOk), 'every frame decodes to the server\'s hash');
     c.s.close();
 
