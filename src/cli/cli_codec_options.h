@@ -23,6 +23,10 @@ enum class CodecUse {
 // (docs/results.md), so serve starts new references mostly by residual fraction.
 inline constexpr double kInteractiveMaxAngle = 20.0;
 
+// serve's --near: a drag's frames lose at most 0.01 dB at 2 against lossless references, for 39%
+// fewer bytes a step, and a view at rest is still sent lossless (docs/results.md).
+inline constexpr int kInteractiveNear = 2;
+
 // A CLI11 check that keeps its raw syntax ("INT in [0 - 256]") out of the help, whose text
 // says the range in words.
 inline CLI::Validator in_words(CLI::Validator v) {
@@ -45,7 +49,10 @@ inline CLI::Validator within(double lo, double hi) {
 }
 
 inline void add_codec_options(CLI::App* app, EncoderConfig* c, CodecUse use) {
-  if (use == CodecUse::kInteractive) c->max_angle = kInteractiveMaxAngle;
+  if (use == CodecUse::kInteractive) {
+    c->max_angle = kInteractiveMaxAngle;
+    c->near = kInteractiveNear;
+  }
   const char* group = "Codec (the image-based renderer and the reference policy)";
   app->add_option(
          "--tolerance", c->tolerance,
@@ -100,7 +107,11 @@ inline void add_codec_options(CLI::App* app, EncoderConfig* c, CodecUse use) {
                             std::to_string(kMaxNear) +
                             "; 0: lossless. Depth stays exact. The .ibrac transport only; a "
                             "server's view at rest is sent lossless whatever N. Default: " +
-                            std::to_string(c->near)))
+                            std::to_string(c->near) +
+                            (use == CodecUse::kInteractive
+                                 ? " (a drag's frames lose at most 0.01 dB against 0, for 39% "
+                                   "fewer bytes a step, docs/results.md)"
+                                 : "")))
       ->type_name("N")
       ->check(in_words(CLI::Range(0, kMaxNear)))
       ->group(group);

@@ -44,7 +44,9 @@ TEST(RateControl, SampleCoversEveryBlockOnceAndMovesWithTheFrame) {
   ASSERT_EQ(a.size(), size_t(kW / block) * (kH / block));
   std::set<int> blocks;
   for (size_t i = 0; i < a.size(); ++i) {
-    if (i > 0) EXPECT_LT(a[i - 1].index, a[i].index);
+    if (i > 0) {
+      EXPECT_LT(a[i - 1].index, a[i].index);
+    }
     const int x = int(a[i].index) % kW, y = int(a[i].index) / kW;
     blocks.insert((y / block) * (kW / block) + x / block);
     EXPECT_GE(a[i].pixels_per_weight, 1.0);  // a block of 4 pixels, weights >= 1

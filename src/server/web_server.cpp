@@ -555,7 +555,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
         stream_renderer_ = scene.renderer;  // a default start has the scene's own
         stream_scene_ = job.scene;
         stream_tolerance_ = job.tolerance;
-        exact_sent_ = true;  // the first frame is an I-frame
+        exact_sent_ = o.codec.near == 0;  // an I-frame, lossless unless --near
         if (o.log) server_.log("session " + std::to_string(id_) + " frame 0 from the cache");
         return cached;
       }

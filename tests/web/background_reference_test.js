@@ -74,7 +74,7 @@ function checkBackground({ frames, answers }, what) {
   const shown = frames.filter((f) => !f.info.hidden);
   for (const f of hidden) {
     assert.strictEqual(f.msg.frame_type, 'I', what + ': a hidden frame is an I-frame');
-    assert.strictEqual(f.msg.kind, 'exact');
+    assert.strictEqual(f.msg.kind, 'derived', what + ': within serve\'s default --near 2, not exact');
     const at = frames.indexOf(f);
     const next = frames[at + 1];
     assert.ok(next && !next.info.hidden && next.msg.frame_type === 'P',

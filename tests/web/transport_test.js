@@ -47,7 +47,9 @@ async function ibracTransport(server) {
   await h.waitFor(() => frames[0], 'first frame');
   assert.strictEqual(s.stream.transport, 'ibrac');
   assert.strictEqual(s.stream.codec, undefined);
-  assert.strictEqual(frames[0].msg.kind, 'exact', 'the first frame is an I-frame');
+  // An I-frame within serve's default --near 2, so not `exact` (the rest frame is).
+  assert.strictEqual(frames[0].msg.frame_type, 'I', 'the first frame is an I-frame');
+  assert.strictEqual(frames[0].msg.kind, 'derived', 'the first frame is near-lossless');
   assert.strictEqual(frames[0].msg.rendered_fraction, 1);
   const def = s.stream.default_view;
   // A P-frame, then (no camera for --rest-ms) the rest frame: an I-frame for the same view and id.
