@@ -167,7 +167,10 @@ Status check_off_header(const std::string& path, std::string_view head, uint64_t
       next_token();
     }
   } else {
-    p = 0;
+    // No OFF: assimp reads the counts from where the prefix letters ended (a "4" taken for the
+    // homogeneous prefix is lost from the vertex count), after spaces and comments.
+    p = q;
+    next_token();
   }
   const uint32_t vertices = leading_number(head, &p);
   next_token();

@@ -279,6 +279,18 @@ TEST_F(MeshLoaderTest, BrokenFilesFailNamingTheFile) {
   expect_error_naming(load_mesh_scene(empty, MeshSettings{}).status(), empty);
 }
 
+// An OFF file without its "OFF" line: assimp reads the counts after spaces and comments, from
+// where the optional prefix letters end, so "4" is the homogeneous prefix and "3" the vertex
+// count; the face count that follows claims 298,954,296 faces (4.6 GB in assimp for 42 bytes).
+TEST_F(MeshLoaderTest, OffCountsAreReadWhereAssimpReadsThem) {
+  const std::string off = write("no_magic.off", "# # comment\n  4  3\n\n#x\n8888888888\n\n1 z\n");
+  const Status s = read_mesh_file(off).status();
+  expect_error_naming(s, off);
+  EXPECT_EQ(s.code(), StatusCode::kLimit) << s.message();
+  EXPECT_NE(s.message().find("OFF header claims 298954296 elements"), std::string::npos)
+      << s.message();
+}
+
 // assimp 5.2's PLY reader loops forever on these headers (the fuzzer's find, fuzz/README.md):
 // they are refused before assimp sees them, in the process that reads, in well under a second.
 TEST_F(MeshLoaderTest, PlyHeadersAssimpLoopsOnAreRefused) {
