@@ -53,26 +53,13 @@ void reduce_reference(const Reference& ref, int scale, const WalkParams& params,
   finish_reference(params.bounds, params.background, params.depth_bits, out);
 }
 
-double view_change(const Camera& reference, const Camera& camera, const Vec3& center) {
-  const auto angle = [](const Vec3& a, const Vec3& b) {
-    const double la = length(a), lb = length(b);
-    if (!(la > 0) || !(lb > 0)) return 0.0;
-    return std::acos(std::clamp(dot(a, b) / (la * lb), -1.0, 1.0));
-  };
-  const Vec3 a = reference.position - center, b = camera.position - center;
-  const double turn = std::max(angle(a, b), angle(reference.forward, camera.forward));
-  const double la = length(a), lb = length(b);
-  const double zoom = la > 0 && lb > 0 ? std::fabs(std::log(lb / la)) : 0.0;
-  return (turn + zoom) * (180.0 / 3.14159265358979323846);
-}
-
 int nearest_camera(std::span<const Camera* const> cameras, const Camera& camera,
                    const Vec3& center) {
   int best = -1;
   double best_change = 0;
   for (size_t k = 0; k < cameras.size(); ++k) {
     if (!cameras[k]) continue;
-    const double change = view_change(*cameras[k], camera, center);
+    const double change = view_change_degrees(*cameras[k], camera, center);
     if (best < 0 || change < best_change) {
       best = static_cast<int>(k);
       best_change = change;

@@ -13,6 +13,7 @@
 #include "base/camera.h"
 #include "base/image.h"
 #include "base/status.h"
+#include "base/view_change.h"
 #include "decoder/epipolar_walk.h"
 #include "decoder/reference.h"
 
@@ -27,13 +28,8 @@ Camera reduced_camera(const Camera& camera, int scale);
 // inverse depths, translucency and the pyramid as finish_reference makes them.
 void reduce_reference(const Reference& ref, int scale, const WalkParams& params, Reference* out);
 
-// How far `camera` is from `reference`, in degrees: the larger of the turn about `center` and
-// the turn of the forward direction, plus |log| of the ratio of the distances to `center` (the
-// server's measure for choosing references, encoder.h view_change_degrees).
-double view_change(const Camera& reference, const Camera& camera, const Vec3& center);
-
-// The index of the nearest of `cameras` to `camera` by view_change (null entries skipped; the
-// earliest of equals); -1 when there is none.
+// The index of the nearest of `cameras` to `camera` by view_change_degrees (null entries skipped;
+// the earliest of equals); -1 when there is none.
 int nearest_camera(std::span<const Camera* const> cameras, const Camera& camera,
                    const Vec3& center);
 

@@ -135,11 +135,11 @@ TEST(QuickPreview, NearestCameraByTheServersMeasure) {
   EXPECT_EQ(nearest_camera(same, camera_at(0.4), center), 0);
   const std::vector<const Camera*> none = {nullptr};
   EXPECT_EQ(nearest_camera(none, camera_at(0), center), -1);
-  EXPECT_NEAR(view_change(a, a, center), 0.0, 1e-12);
+  EXPECT_NEAR(view_change_degrees(a, a, center), 0.0, 1e-12);
   // A zoom by e is one radian of change.
   Camera zoomed = a;
   zoomed.position = a.position * std::exp(1.0);
-  EXPECT_NEAR(view_change(a, zoomed, center), 180 / 3.14159265358979323846, 1e-9);
+  EXPECT_NEAR(view_change_degrees(a, zoomed, center), 180 / 3.14159265358979323846, 1e-9);
 }
 
 }  // namespace

@@ -73,19 +73,6 @@ std::vector<uint8_t> render_and_code_residual(const ModelRenderer& renderer, con
 
 }  // namespace
 
-double view_change_degrees(const Camera& reference, const Camera& camera, const Vec3& center) {
-  auto angle = [](const Vec3& a, const Vec3& b) {
-    const double la = length(a), lb = length(b);
-    if (!(la > 0) || !(lb > 0)) return 0.0;
-    return std::acos(std::clamp(dot(a, b) / (la * lb), -1.0, 1.0));
-  };
-  const Vec3 a = reference.position - center, b = camera.position - center;
-  const double turn = std::max(angle(a, b), angle(reference.forward, camera.forward));
-  const double la = length(a), lb = length(b);
-  const double zoom = la > 0 && lb > 0 ? std::fabs(std::log(lb / la)) : 0.0;
-  return (turn + zoom) * 180.0 / 3.14159265358979323846;
-}
-
 Aabb stream_bounds(const Aabb& b) {
   const double pad = kBoundsPadding * length(b.hi - b.lo) + 1e-9;
   Aabb out;

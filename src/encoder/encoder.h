@@ -15,6 +15,7 @@
 
 #include "base/status.h"
 #include "base/task_runner.h"
+#include "base/view_change.h"
 #include "decoder/bitstream.h"
 #include "decoder/epipolar_walk.h"
 #include "decoder/reference.h"
@@ -93,12 +94,6 @@ Reference render_reference(const ModelRenderer& renderer, const Camera& camera,
 std::optional<Reference> render_reference(const ModelRenderer& renderer, const Camera& camera,
                                           const WalkParams& stream, uint32_t frame_number,
                                           const std::atomic<bool>* cancel);
-
-// How far a camera has moved from the reference camera, in degrees: the larger of the angle
-// between the two viewpoints seen from the scene's center and the angle between the two view
-// directions, plus the change in distance to the center (ln of the ratio, as radians). R_I's
-// error grows with it, so it drives the reference policy (--max-angle).
-double view_change_degrees(const Camera& reference, const Camera& camera, const Vec3& center);
 
 // The checks of Encoder::create() that need no renderer: the size (1..8192 a side, at most the
 // pixels decoders accept by default) and each field of the config in range. Errors name the

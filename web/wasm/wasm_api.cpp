@@ -101,6 +101,15 @@ ibrac::Status camera_from(const double (&numbers)[13], int width, int height, co
   return ibrac::Status::Ok();
 }
 
+// The full-size camera of a quick reference or preview: the stream's header must have come.
+ibrac::Status quick_camera(const WasmDecoder& d, const double (&numbers)[13], const char* what,
+                           ibrac::Camera* out) {
+  if (!d.decoder.has_header())
+    return ibrac::invalid_argument(std::string(what) + " before the sequence header");
+  const ibrac::SequenceHeader& h = d.decoder.header();
+  return camera_from(numbers, h.width, h.height, what, out);
+}
+
 // A preview reference from colour and depth codes (the stream's mapping). Background pixels
 // of a lossy picture are not exactly the background colour; where the depth says nothing is
 // there and the colour is within a few levels of it, they are taken as background, so that
@@ -337,20 +346,13 @@ EMSCRIPTEN_KEEPALIVE int ibrac_preview(WasmDecoder* d, double px, double py, dou
   d->error.clear();
   if (!d->decoder.has_header() && !d->video)
     return fail(d, ibrac::invalid_argument("preview before the sequence header"));
-  const double numbers[] = {px, py, pz, rx, ry, rz, ux, uy, uz, fx, fy, fz, focal};
-  for (double v : numbers)
-    if (!std::isfinite(v))
-      return fail(d, ibrac::invalid_argument("preview camera has a non-finite number"));
-  if (!(focal > 0))
-    return fail(d, ibrac::invalid_argument("preview camera focal must be positive"));
+  const double numbers[13] = {px, py, pz, rx, ry, rz, ux, uy, uz, fx, fy, fz, focal};
   ibrac::Camera c;
-  c.width = d->video ? d->video->width : d->decoder.header().width;
-  c.height = d->video ? d->video->height : d->decoder.header().height;
-  c.position = {px, py, pz};
-  c.right = {rx, ry, rz};
-  c.up = {ux, uy, uz};
-  c.forward = {fx, fy, fz};
-  c.focal = focal;
+  if (ibrac::Status s =
+          camera_from(numbers, d->video ? d->video->width : d->decoder.header().width,
+                      d->video ? d->video->height : d->decoder.header().height, "preview", &c);
+      !s.ok())
+    return fail(d, s);
   ibrac::ColorImage img;
   ibrac::Status s = ibrac::Status::Ok();
   if (d->video) {
@@ -444,17 +446,15 @@ EMSCRIPTEN_KEEPALIVE int ibrac_quick_reference(WasmDecoder* d, int slot, int sca
                                                double uz, double fx, double fy, double fz,
                                                double focal) {
   d->error.clear();
-  if (!d->decoder.has_header())
-    return fail(d, ibrac::invalid_argument("quick reference before the sequence header"));
+  const double numbers[13] = {px, py, pz, rx, ry, rz, ux, uy, uz, fx, fy, fz, focal};
+  ibrac::Camera full;
+  if (ibrac::Status s = quick_camera(*d, numbers, "quick reference", &full); !s.ok())
+    return fail(d, s);
   if (slot < 0 || static_cast<size_t>(slot) >= d->quick.size())
     return fail(d, ibrac::invalid_argument("quick reference: no slot " + std::to_string(slot)));
   if (scale < 1 || scale > 64)
     return fail(d, ibrac::invalid_argument("quick reference: scale must be 1..64"));
   const ibrac::SequenceHeader& h = d->decoder.header();
-  const double numbers[13] = {px, py, pz, rx, ry, rz, ux, uy, uz, fx, fy, fz, focal};
-  ibrac::Camera full;
-  if (ibrac::Status s = camera_from(numbers, h.width, h.height, "quick reference", &full); !s.ok())
-    return fail(d, s);
   ibrac::Reference ref;
   ref.camera = ibrac::reduced_camera(full, scale);
   const size_t pixels = static_cast<size_t>(ref.camera.width) * ref.camera.height;
@@ -491,13 +491,10 @@ EMSCRIPTEN_KEEPALIVE int ibrac_quick_preview(WasmDecoder* d, double px, double p
                                              double uz, double fx, double fy, double fz,
                                              double focal) {
   d->error.clear();
-  if (!d->decoder.has_header())
-    return fail(d, ibrac::invalid_argument("quick preview before the sequence header"));
-  const ibrac::SequenceHeader& h = d->decoder.header();
   const double numbers[13] = {px, py, pz, rx, ry, rz, ux, uy, uz, fx, fy, fz, focal};
   ibrac::Camera c;
-  if (ibrac::Status s = camera_from(numbers, h.width, h.height, "quick preview", &c); !s.ok())
-    return fail(d, s);
+  if (ibrac::Status s = quick_camera(*d, numbers, "quick preview", &c); !s.ok()) return fail(d, s);
+  const ibrac::SequenceHeader& h = d->decoder.header();
   std::vector<const ibrac::Camera*> cameras;
   for (const std::optional<ibrac::Reference>& q : d->quick)
     cameras.push_back(q ? &q->camera : nullptr);
