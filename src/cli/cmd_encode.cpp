@@ -38,10 +38,11 @@ struct EncodeCli {
   std::string hashes;
   std::string frames_dir;
   bool psnr = false;
-  int references = 1;        // 2: two references around each window (references_ahead.h)
-  bool end_at_rest = false;  // a last, lossless I-frame of the last camera (a view at rest)
-  double target_psnr = 0;    // rate control (encoder/rate_control.h); 0: the fixed policy
-  bool near_given = false;   // --near on the command line: rate control keeps it
+  int references = 1;           // 2: two references around each window (references_ahead.h)
+  bool end_at_rest = false;     // a last, lossless I-frame of the last camera (a view at rest)
+  double target_psnr = 0;       // rate control (encoder/rate_control.h); 0: the fixed policy
+  double target_mean_psnr = 0;  // rate control on the mean PSNR; 0: none
+  bool near_given = false;      // --near on the command line: rate control keeps it
   VideoEncodeCli video;
 };
 
@@ -69,7 +70,14 @@ PathCli path_or_orbit(const PathCli& p) {
 
 // The IBRAC stream under rate control: references placed by the controller, not the policy.
 bool rate_controlled(const EncodeCli& cli) {
-  return cli.video.transport == "ibrac" && (cli.target_psnr > 0 || cli.video.max_bitrate > 0);
+  return cli.video.transport == "ibrac" &&
+         (cli.target_psnr > 0 || cli.target_mean_psnr > 0 || cli.video.max_bitrate > 0);
+}
+
+// The PSNR `near` is chosen from under rate control: the mean target if given, else the
+// per-frame one; 0: none.
+double near_target(const EncodeCli& cli) {
+  return cli.target_mean_psnr > 0 ? cli.target_mean_psnr : cli.target_psnr;
 }
 
 // The frame rate --max-bitrate counts in, the video transports' (video_encoder.h).
@@ -94,8 +102,15 @@ Status check_encode_cli(const EncodeCli& cli) {
   if (cli.target_psnr != 0 && !(cli.target_psnr >= 10 && cli.target_psnr <= 80))
     return invalid_argument("--target-psnr must be in 10..80 dB, got " +
                             std::to_string(cli.target_psnr));
+  if (cli.target_mean_psnr != 0 && cli.video.transport != "ibrac")
+    return invalid_argument(
+        "--target-mean-psnr needs --transport ibrac (the video transports: --crf)");
+  if (cli.target_mean_psnr != 0 && !(cli.target_mean_psnr >= 10 && cli.target_mean_psnr <= 80))
+    return invalid_argument("--target-mean-psnr must be in 10..80 dB, got " +
+                            std::to_string(cli.target_mean_psnr));
   if (rate_controlled(cli) && cli.codec.derived_references)
-    return invalid_argument("--target-psnr and --max-bitrate exclude --derived-references");
+    return invalid_argument(
+        "--target-psnr, --target-mean-psnr and --max-bitrate exclude --derived-references");
   return check_encoder_config(size.first, size.second, cli.codec);
 }
 
@@ -121,7 +136,7 @@ Status run_encode(const EncodeCli& cli) {
   // Rate control with a target and no --near: `near` from the target and frame 0's reference,
   // rendered once here and handed to the encoder as its first I-frame.
   std::optional<Reference> first_reference;
-  if (rate_controlled(cli) && cli.target_psnr > 0 && !cli.near_given) {
+  if (rate_controlled(cli) && near_target(cli) > 0 && !cli.near_given) {
     IBRAC_ASSIGN_OR_RETURN(auto probe, Encoder::create(scene.renderer, width, height, codec));
     arena.execute([&] {
       first_reference =
@@ -131,7 +146,7 @@ Status run_encode(const EncodeCli& cli) {
                                                                 first_reference->depth_code.end(),
                                                                 [](uint16_t c) { return c != 0; }));
     codec.near = near_for_target(
-        cli.target_psnr, static_cast<double>(with_depth) / (static_cast<double>(width) * height));
+        near_target(cli), static_cast<double>(with_depth) / (static_cast<double>(width) * height));
   }
   IBRAC_ASSIGN_OR_RETURN(auto encoder, Encoder::create(scene.renderer, width, height, codec));
   // --references 2: the stream order of two_reference_order; else one step per frame, each
@@ -231,6 +246,7 @@ Status run_encode(const EncodeCli& cli) {
   if (rate_controlled(cli)) {
     RateControlConfig rc;
     rc.target_psnr = cli.target_psnr;
+    rc.target_mean_psnr = cli.target_mean_psnr;
     if (cli.video.max_bitrate > 0) {
       rc.bits_per_frame = static_cast<double>(cli.video.max_bitrate) / kRateControlFps;
       rc.bucket_bits = static_cast<double>(cli.video.max_bitrate);  // one second's bits
@@ -351,6 +367,19 @@ const bool registered = register_command(
                   "a reference (--references 1) or shortens the window (--references 2: trial "
                   "references are rendered and thrown away). --max-angle and --max-residual "
                   "then do not apply. docs/results.md, \"Rate control\"."))
+           ->type_name("DB")
+           ->group("Codec (the image-based renderer and the reference policy)");
+       sub->add_option(
+              "--target-mean-psnr", cli->target_mean_psnr,
+              wrap_help(
+                  "Rate control on the mean (--transport ibrac): place references so that the "
+                  "mean PSNR over the displayed frames that are not exact is estimated at DB or "
+                  "better (the mean of the frames' estimates, less two of its standard errors), "
+                  "with as few references as that allows: windows (--references 2) or runs of "
+                  "P-frames (--references 1) grow while the running mean stays above DB, so the "
+                  "error goes where R_I's frames are good. With --target-psnr too, that is every "
+                  "frame's floor. Without --near, near is chosen from DB (at most 4). The "
+                  "estimate is --target-psnr's. docs/results.md, \"Whole-stream bits\"."))
            ->type_name("DB")
            ->group("Codec (the image-based renderer and the reference policy)");
        sub->add_flag("--end-at-rest", cli->end_at_rest,

@@ -59,6 +59,9 @@ class Budget {
 
 // Windows coded after a failed one before the controller tries that length again.
 constexpr size_t kRetryAfter = 8;
+// Under the mean target, how far above it the running mean must stay for the next window to
+// grow, dB.
+constexpr double kMeanSpare = 0.25;
 
 class Controller {
  public:
@@ -82,6 +85,7 @@ class Controller {
       IBRAC_ASSIGN_OR_RETURN(first, encoder_.encode_placed_reference(cameras_[0], 0, 0, false));
     }
     reference_bits_ = frame_bits(first);
+    if (has_mean()) tally_.add(estimate(first, 0));
     // Until a window has been coded: a P-frame a tenth of a reference, a copy its header.
     p_bits_ = 0.1 * reference_bits_;
     copy_bits_ = 8.0 * 134;
@@ -90,7 +94,9 @@ class Controller {
   }
 
  private:
-  bool has_target() const { return config_.target_psnr > 0; }
+  bool has_floor() const { return config_.target_psnr > 0; }
+  bool has_mean() const { return config_.target_mean_psnr > 0; }
+  bool has_target() const { return has_floor() || has_mean(); }
 
   ErrorEstimate estimate(const EncodedFrame& frame, size_t f) {
     const Camera& c = cameras_[f];
@@ -100,8 +106,21 @@ class Controller {
     return estimate_error(renderer_, c, frame.derived, sample);
   }
 
-  bool meets_target(const ErrorEstimate& e) const {
-    return !has_target() || e.psnr_lower() >= config_.target_psnr;
+  bool meets_floor(const ErrorEstimate& e) const {
+    return !has_floor() || e.psnr_lower() >= config_.target_psnr;
+  }
+
+  // Whether the stream's running mean, with `more` frames added, still meets the mean target.
+  bool mean_allows(const MeanPsnrTally& more) const {
+    if (!has_mean()) return true;
+    MeanPsnrTally t = tally_;
+    t.add(more);
+    return t.mean_lower() >= config_.target_mean_psnr;
+  }
+  bool mean_allows(const ErrorEstimate& e) const {
+    MeanPsnrTally one;
+    one.add(e);
+    return mean_allows(one);
   }
 
   // Writes a record; `displayed` frames draw the budget's fill first. The budget is checked
@@ -134,9 +153,12 @@ class Controller {
       }
       IBRAC_ASSIGN_OR_RETURN(EncodedFrame p,
                              encoder_.encode_predicted_from(cameras_[f], number, slot0));
-      const bool good = !has_target() || meets_target(estimate(p, f));
+      ErrorEstimate e;
+      if (has_target()) e = estimate(p, f);
+      const bool good = !has_target() || (meets_floor(e) && mean_allows(e));
       if (good || !affordable) {
         if (!good) ++counts_.below_target;
+        if (has_mean()) tally_.add(e);
         IBRAC_RETURN_IF_ERROR(send(std::move(p), f, false, true));
         continue;
       }
@@ -150,6 +172,7 @@ class Controller {
     IBRAC_ASSIGN_OR_RETURN(EncodedFrame r, encoder_.encode_placed_reference(
                                                cameras_[f], static_cast<uint32_t>(f), 0, false));
     reference_bits_ = frame_bits(r);
+    if (has_mean()) tally_.add(estimate(r, f));
     return send(std::move(r), f, false, true);
   }
 
@@ -192,6 +215,7 @@ class Controller {
       });
       std::vector<std::optional<EncodedFrame>> frames(len);
       double lowest = std::numeric_limits<double>::infinity();
+      MeanPsnrTally window;  // the window's displayed frames, its reference's copy included
       bool failed = false;
       for (size_t f : order) {
         const bool b_first = view_change_degrees(cameras_[b], cameras_[f], center_) <
@@ -202,7 +226,8 @@ class Controller {
         if (has_target()) {
           const ErrorEstimate e = estimate(p, f);
           lowest = std::min(lowest, e.psnr_lower());
-          if (!meets_target(e)) {
+          window.add(e);
+          if (!meets_floor(e)) {
             if (len > floor_len) {
               discard(p);
               failed = true;
@@ -212,6 +237,18 @@ class Controller {
           }
         }
         frames[f - a] = std::move(p);
+      }
+      // The mean target: the window's frames and its copy of b (which shows the hidden
+      // reference's colors exactly: `hidden.derived`) must leave the running mean above it.
+      if (!failed && has_mean()) {
+        window.add(estimate(hidden, b));
+        if (!mean_allows(window)) {
+          if (len > floor_len) {
+            failed = true;
+          } else {
+            ++counts_.below_target;
+          }
+        }
       }
       if (failed) {
         for (const auto& p : frames)
@@ -224,6 +261,12 @@ class Controller {
         continue;
       }
       reference_bits_ = frame_bits(hidden);
+      const bool mean_spare = has_mean() && [&] {
+        MeanPsnrTally t = tally_;
+        t.add(window);
+        return t.mean_lower() >= config_.target_mean_psnr + kMeanSpare;
+      }();
+      if (has_mean()) tally_.add(window);
       IBRAC_RETURN_IF_ERROR(send(std::move(hidden), b, false, false, false));
       double p_sum = 0;
       for (size_t f = a + 1; f < b; ++f) {
@@ -236,11 +279,19 @@ class Controller {
                                                     cameras_[b], static_cast<uint32_t>(b), own));
       copy_bits_ = frame_bits(copy);
       IBRAC_RETURN_IF_ERROR(send(std::move(copy), b, true, true));
-      // A window whose worst frame had half a decibel to spare may grow by a frame.
+      // A window whose worst frame had half a decibel to spare may grow by a frame; under the
+      // mean target, one that left the mean kMeanSpare above it (and its worst frame half a
+      // decibel above the floor, if any) by half, since its windows may grow far.
       if (++since_failure >= kRetryAfter) ceiling = 0;
-      if (has_target() && lowest >= config_.target_psnr + 0.5 &&
-          (ceiling == 0 || len + 1 < ceiling))
-        ++len;
+      const bool floor_spare = !has_floor() || lowest >= config_.target_psnr + 0.5;
+      size_t grown = len;
+      if (has_mean()) {
+        if (mean_spare && floor_spare) grown = len + std::max<size_t>(1, len / 2);
+      } else if (has_floor() && floor_spare) {
+        grown = len + 1;
+      }
+      if (ceiling != 0) grown = std::min(grown, std::max(len, ceiling - 1));
+      len = grown;
       a = b;
       slot_a = slot_b;
     }
@@ -256,6 +307,7 @@ class Controller {
   Budget budget_;
   Vec3 center_;
   double reference_bits_ = 0, p_bits_ = 0, copy_bits_ = 0;
+  MeanPsnrTally tally_;  // the displayed frames so far, under the mean target
 };
 
 }  // namespace
@@ -265,6 +317,28 @@ double ErrorEstimate::psnr() const {
 }
 double ErrorEstimate::psnr_lower() const {
   return psnr_of_mse(mse + kEstimateMargin * standard_error);
+}
+double ErrorEstimate::psnr_standard_error() const {
+  if (!(mse > 0)) return 0;
+  return 10.0 / std::log(10.0) * standard_error / mse;
+}
+
+void MeanPsnrTally::add(const ErrorEstimate& e) {
+  if (!(e.mse > 0)) return;  // exact: no PSNR to average
+  sum_db += e.psnr();
+  const double se = e.psnr_standard_error();
+  variance_db += se * se;
+  ++frames;
+}
+void MeanPsnrTally::add(const MeanPsnrTally& t) {
+  sum_db += t.sum_db;
+  variance_db += t.variance_db;
+  frames += t.frames;
+}
+double MeanPsnrTally::mean_lower() const {
+  if (frames == 0) return std::numeric_limits<double>::infinity();
+  const double n = static_cast<double>(frames);
+  return (sum_db - kEstimateMargin * std::sqrt(variance_db)) / n;
 }
 
 namespace {

@@ -55,6 +55,22 @@ struct ErrorEstimate {
   // PSNR of mse, and of mse + kEstimateMargin standard errors (what the controller compares).
   double psnr() const;
   double psnr_lower() const;
+  // The standard error of psnr(), by the first-order (delta) rule: 10 / ln 10 x se / mse.
+  double psnr_standard_error() const;
+};
+
+// The running mean of frames' estimated PSNR (the mean-PSNR target): frames whose estimate is
+// exact (mse 0, a lossless copy) are left out, as bench/stream_summary.py leaves out the frames
+// whose PSNR is infinite.
+struct MeanPsnrTally {
+  double sum_db = 0;
+  double variance_db = 0;  // the sum of the frames' psnr_standard_error() squared
+  size_t frames = 0;
+  void add(const ErrorEstimate& e);
+  void add(const MeanPsnrTally& t);
+  // The mean less kEstimateMargin of its standard errors (frames assumed independent);
+  // +infinity with no frame.
+  double mean_lower() const;
 };
 
 // R_M renders `sample`'s pixels of `camera` and compares them with `derived` (the frame as the
@@ -69,7 +85,13 @@ ErrorEstimate estimate_error(const ModelRenderer& renderer, const Camera& camera
 int near_for_target(double target_psnr, double depth_fraction);
 
 struct RateControlConfig {
-  double target_psnr = 0;     // each displayed frame's estimate at least this; 0: no target
+  double target_psnr = 0;  // each displayed frame's estimate at least this; 0: no target
+  // The mean PSNR over the displayed frames that are not exact at least this (0: no such
+  // target): a window (or, with one reference, a frame) is accepted while the running mean of
+  // the estimates, less kEstimateMargin standard errors of that mean, stays at or above it, so
+  // the stream spends its error budget on longer windows wherever R_I's frames stay good.
+  // With target_psnr too, that is every frame's floor.
+  double target_mean_psnr = 0;
   double bits_per_frame = 0;  // the budget's fill per frame; 0: no budget
   double bucket_bits = 0;     // the budget's capacity (it starts full)
   int references = 1;         // 1: a reference at the frame that needs it; 2: windows (6.7)

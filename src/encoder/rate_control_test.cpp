@@ -79,6 +79,32 @@ TEST(RateControl, EstimateIsExactWhenEveryPixelIsSampledAndCloseOtherwise) {
   EXPECT_LT(e.psnr_lower(), e.psnr());
 }
 
+TEST(RateControl, MeanTallyLeavesOutExactFramesAndSubtractsItsMargin) {
+  MeanPsnrTally t;
+  EXPECT_EQ(t.mean_lower(), INFINITY);
+  ErrorEstimate exact;  // mse 0: a lossless copy
+  t.add(exact);
+  EXPECT_EQ(t.frames, 0u);
+  ErrorEstimate a, b;
+  a.mse = 255.0 * 255.0 / 1e3;  // 30 dB
+  b.mse = 255.0 * 255.0 / 1e4;  // 40 dB
+  t.add(a);
+  t.add(b);
+  EXPECT_EQ(t.frames, 2u);
+  EXPECT_NEAR(t.mean_lower(), 35.0, 1e-9);  // no spread: the plain mean
+  // A standard error of a tenth of the MSE is 0.434 dB; two frames' mean has sqrt(2) x that / 2.
+  a.standard_error = 0.1 * a.mse;
+  b.standard_error = 0.1 * b.mse;
+  EXPECT_NEAR(a.psnr_standard_error(), 10.0 / std::log(10.0) * 0.1, 1e-12);
+  MeanPsnrTally u;
+  u.add(a);
+  MeanPsnrTally v;
+  v.add(b);
+  u.add(v);
+  EXPECT_NEAR(u.mean_lower(),
+              35.0 - kEstimateMargin * std::sqrt(2.0) * a.psnr_standard_error() / 2.0, 1e-9);
+}
+
 TEST(RateControl, NearFromTheTarget) {
   // A quarter of 39.4 dB's MSE (7.47) is 1.87: N(N+1)/3 <= 1.87 on every pixel gives N = 1.
   EXPECT_EQ(near_for_target(39.4, 1.0), 1);
@@ -97,9 +123,10 @@ struct Encoded {
 };
 
 Encoded encode(const std::shared_ptr<const ModelRenderer>& renderer,
-               const std::vector<Camera>& cams, const RateControlConfig& rc) {
+               const std::vector<Camera>& cams, const RateControlConfig& rc, int near = 0) {
   EncoderConfig cfg;
   cfg.max_references = rc.references;
+  cfg.near = near;
   auto enc = std::move(Encoder::create(renderer, kW, kH, cfg).value());
   Encoded out;
   out.file = enc->sequence_header();
@@ -151,6 +178,20 @@ size_t total_bytes(const Encoded& e) {
   return e.file.size();
 }
 
+// The mean PSNR over the displayed frames that are not exact (bench/stream_summary.py's).
+double mean_psnr(const ModelRenderer& r, const std::vector<Camera>& cams, const Encoded& e) {
+  double sum = 0;
+  int n = 0;
+  for (size_t k = 0; k < e.shown.size(); ++k) {
+    const double p = psnr_rgb(e.shown[k].derived, full_render(r, cams[e.display_index[k]]));
+    if (std::isfinite(p)) {
+      sum += p;
+      ++n;
+    }
+  }
+  return n > 0 ? sum / n : INFINITY;
+}
+
 class RateControlStream : public ::testing::TestWithParam<int> {};
 
 TEST_P(RateControlStream, MeetsAReachableTargetAndALowerOneCostsLess) {
@@ -192,6 +233,54 @@ TEST_P(RateControlStream, KeepsABudgetAndALargerOneBuysReferences) {
   EXPECT_LT(total_bytes(t), total_bytes(l));
   expect_decodes_bit_exact(t);
   expect_decodes_bit_exact(l);
+}
+
+TEST_P(RateControlStream, MeetsAMeanTargetAndALowerOneCostsLess) {
+  auto renderer = make_builtin_mesh(testing::fast_settings().mesh);
+  const auto cams = orbit(*renderer, 20, 1.0);
+  RateControlConfig high, low;
+  high.references = low.references = GetParam();
+  high.initial_window = low.initial_window = 3;
+  // near 2: references and their copies are not exact, so they count in the mean (at about
+  // 45 dB, against P-frames at 24-27 dB).
+  high.target_mean_psnr = 32.0;
+  low.target_mean_psnr = 27.0;
+  const Encoded h = encode(renderer, cams, high, 2), l = encode(renderer, cams, low, 2);
+  ASSERT_EQ(h.shown.size(), cams.size());
+  ASSERT_EQ(l.shown.size(), cams.size());
+  const double mh = mean_psnr(*renderer, cams, h), ml = mean_psnr(*renderer, cams, l);
+  EXPECT_GE(mh, high.target_mean_psnr);
+  EXPECT_GE(ml, low.target_mean_psnr);
+  EXPECT_EQ(h.counts.below_target, 0u);
+  EXPECT_LT(total_bytes(l), total_bytes(h));
+  EXPECT_LT(l.references, h.references);
+  expect_decodes_bit_exact(h);
+  expect_decodes_bit_exact(l);
+  // With a per-frame floor as well (the low stream's worst frames are under it): both hold.
+  RateControlConfig both = low;
+  both.target_psnr = 25.0;
+  const Encoded b = encode(renderer, cams, both, 2);
+  EXPECT_GE(lowest_psnr(*renderer, cams, b), both.target_psnr);
+  EXPECT_GE(mean_psnr(*renderer, cams, b), both.target_mean_psnr);
+  EXPECT_GT(b.references, l.references);
+  expect_decodes_bit_exact(b);
+}
+
+// At the same value, a mean target lets frames under it through where a floor does not: it
+// never needs more references, and here fewer.
+TEST_P(RateControlStream, AMeanTargetNeedsFewerReferencesThanTheSameFloor) {
+  auto renderer = make_builtin_mesh(testing::fast_settings().mesh);
+  const auto cams = orbit(*renderer, 12, 1.0);
+  RateControlConfig floor, mean;
+  floor.references = mean.references = GetParam();
+  floor.initial_window = mean.initial_window = 3;
+  floor.target_psnr = 27.0;
+  mean.target_mean_psnr = 27.0;
+  const Encoded f = encode(renderer, cams, floor, 2), m = encode(renderer, cams, mean, 2);
+  EXPECT_LT(m.references, f.references);
+  EXPECT_LT(total_bytes(m), total_bytes(f));
+  EXPECT_GE(mean_psnr(*renderer, cams, m), mean.target_mean_psnr);
+  expect_decodes_bit_exact(m);
 }
 
 INSTANTIATE_TEST_SUITE_P(References, RateControlStream, ::testing::Values(1, 2));
