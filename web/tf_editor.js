@@ -16,6 +16,7 @@
   const HIT_PX = 7;          // how near a pointer must be to grab a point, CSS pixels
   const STRIP_PX = 10;       // height of the color strip under the curve, CSS pixels
   const PAD_PX = 6;          // left and right margin, so that the end points show whole
+  const LABEL_PX = 14;       // the value axis' band above the plot, so that no point covers a label
   const clamp01 = (x) => Math.min(1, Math.max(0, x));
 
   // Linear interpolation of [value, ...channels] stops at v, constant beyond the ends; a step
@@ -107,13 +108,13 @@
     // opacities volumes need (0.01..0.3) get most of the height.
     _geometry() {
       const r = this.canvas.getBoundingClientRect();
-      const h = (r.height || this.canvas.height) - STRIP_PX;
-      return { w: r.width || this.canvas.width, h: Math.max(1, h), left: r.left, top: r.top, pad: PAD_PX };
+      const h = (r.height || this.canvas.height) - STRIP_PX - LABEL_PX;
+      return { w: r.width || this.canvas.width, h: Math.max(1, h), left: r.left, top: r.top, pad: PAD_PX, y0: LABEL_PX };
     }
-    _toCanvas(v, a, g) { return [g.pad + v * (g.w - 2 * g.pad), (1 - Math.sqrt(clamp01(a))) * g.h]; }
+    _toCanvas(v, a, g) { return [g.pad + v * (g.w - 2 * g.pad), g.y0 + (1 - Math.sqrt(clamp01(a))) * g.h]; }
     _fromEvent(e, g) {
       const x = clamp01((e.clientX - g.left - g.pad) / (g.w - 2 * g.pad));
-      const y = clamp01((e.clientY - g.top) / g.h);
+      const y = clamp01((e.clientY - g.top - g.y0) / g.h);
       return [x, (1 - y) * (1 - y)];
     }
     _nearest(e, g) {
@@ -174,7 +175,7 @@
       if (c.width !== w || c.height !== h) { c.width = w; c.height = h; }
       const g = c.getContext('2d');
       g.clearRect(0, 0, w, h);
-      const strip = Math.round(STRIP_PX * dpr), plotH = h - strip;
+      const strip = Math.round(STRIP_PX * dpr), y0 = Math.round(LABEL_PX * dpr), plotH = h - strip - y0;
       const pad = PAD_PX * dpr, X = (v) => pad + v * (w - 2 * pad);
       // Histogram, log counts; the window's outside dimmed.
       if (this.histogram && this.histogram.length) {
@@ -184,19 +185,19 @@
         g.fillStyle = 'rgba(139,152,168,0.35)';
         for (let i = 0; i < n; ++i) {
           const bh = (logs[i] / top) * plotH;
-          g.fillRect(X(i / n), plotH - bh, Math.ceil((w - 2 * pad) / n), bh);
+          g.fillRect(X(i / n), y0 + plotH - bh, Math.ceil((w - 2 * pad) / n), bh);
         }
       }
       const s = this.state;
       g.fillStyle = 'rgba(13,16,20,0.55)';
-      g.fillRect(0, 0, X(s.lo), plotH);
-      g.fillRect(X(s.hi), 0, w - X(s.hi), plotH);
+      g.fillRect(0, y0, X(s.lo), plotH);
+      g.fillRect(X(s.hi), y0, w - X(s.hi), plotH);
       // The composed function: its colors as a strip, its opacity as the curve.
       const points = compose(s);
       for (let x = 0; x < w; ++x) {
         const [r, gg, b] = lerpStops(points, clamp01((x + 0.5 - pad) / (w - 2 * pad)), [1, 2, 3]);
         g.fillStyle = 'rgb(' + Math.round(255 * r) + ',' + Math.round(255 * gg) + ',' + Math.round(255 * b) + ')';
-        g.fillRect(x, plotH, 1, strip);
+        g.fillRect(x, y0 + plotH, 1, strip);
       }
       // The value axis: the data's lowest and highest value at the ends, the middle between.
       if (this.axisLabel) {
@@ -208,7 +209,7 @@
           g.fillText(this.axisLabel(u), u === 0 ? pad + 2 * dpr : u === 1 ? w - pad - 2 * dpr : X(u), 2 * dpr);
         }
       }
-      const geo = { w, h: plotH, pad };
+      const geo = { w, h: plotH, pad, y0 };
       g.strokeStyle = '#dfe6ee';
       g.lineWidth = 1.5 * dpr;
       g.beginPath();
@@ -235,5 +236,5 @@
     }
   }
 
-  return { Editor, compose, stateOf, curveAt, colorAt, MAX_POINTS, STRIP_PX, PAD_PX };
+  return { Editor, compose, stateOf, curveAt, colorAt, MAX_POINTS, STRIP_PX, PAD_PX, LABEL_PX };
 });

@@ -103,8 +103,9 @@ h.run('web_browser_tf_clip', 120000, async () => {
     const top = editor.curve.findIndex(([, op]) => op > 0 && op < 0.1);
     assert.ok(top >= 0, 'a translucent point: ' + JSON.stringify(editor.curve));
     const box = await page.locator('#tf-canvas').boundingBox();
-    const plotH = box.height - TfEditor.STRIP_PX, pad = TfEditor.PAD_PX;
-    const at = (v, op) => [box.x + pad + v * (box.width - 2 * pad), box.y + (1 - Math.sqrt(op)) * plotH];
+    const plotH = box.height - TfEditor.STRIP_PX - TfEditor.LABEL_PX, pad = TfEditor.PAD_PX;
+    const at = (v, op) => [box.x + pad + v * (box.width - 2 * pad),
+                           box.y + TfEditor.LABEL_PX + (1 - Math.sqrt(op)) * plotH];
     const [v0, a0] = editor.curve[top];
     const [x0, y0] = at(v0, a0);
     before = await sentId();
