@@ -5,10 +5,16 @@
 // it with R_I (the client's preview, Decoder::preview's fill) to cameras some degrees further on
 // the orbit and compares with R_M's full render there. The colour is the lossless render, not a
 // video-decoded picture, so that only the depth differs between the scales.
+// It also measures the IBRAC page's quick preview (src/decoder/quick_preview.h, sample
+// `quick`): the reference reduced --quick-scales times each way, R_I at the reduced size, scaled
+// up bilinearly as the page's canvas does; and `stale`, the reference itself unchanged, which is
+// what the page would show until the server's frame came without any preview.
 //   ibrac_preview_bench --scene data/brainsmall.den --size 512x512 --png out/
 // Prints one CSV line per reference, scale, sampling rule and angle.
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <string>
@@ -17,6 +23,7 @@
 #include "bench/bench_scene.h"
 #include "decoder/decoder.h"
 #include "decoder/intra_codec.h"
+#include "decoder/quick_preview.h"
 #include "decoder/video_stream.h"
 #include "encoder/encoder.h"
 #include "encoder/range_encoder.h"
@@ -45,10 +52,45 @@ std::vector<uint8_t> encode_fixed_sample(const VideoSequenceHeader& seq,
   return rc.finish();
 }
 
+// `small` scaled up to width x height by bilinear interpolation between pixel centres (edges
+// clamped): what a canvas drawImage with smoothing does, near enough for a PSNR.
+ColorImage scale_up_bilinear(const ColorImage& small, int width, int height) {
+  ColorImage out;
+  out.width = width;
+  out.height = height;
+  out.pixels.resize(static_cast<size_t>(width) * height);
+  const double sx = static_cast<double>(small.width) / width;
+  const double sy = static_cast<double>(small.height) / height;
+  const auto at = [&](int x, int y) {
+    x = std::clamp(x, 0, small.width - 1);
+    y = std::clamp(y, 0, small.height - 1);
+    return small.pixels[static_cast<size_t>(y) * small.width + x];
+  };
+  for (int y = 0; y < height; ++y) {
+    const double fy = (y + 0.5) * sy - 0.5;
+    const int y0 = static_cast<int>(std::floor(fy));
+    const double wy = fy - y0;
+    for (int x = 0; x < width; ++x) {
+      const double fx = (x + 0.5) * sx - 0.5;
+      const int x0 = static_cast<int>(std::floor(fx));
+      const double wx = fx - x0;
+      const Rgb8 a = at(x0, y0), b = at(x0 + 1, y0), c = at(x0, y0 + 1), d = at(x0 + 1, y0 + 1);
+      const auto mix = [&](uint8_t pa, uint8_t pb, uint8_t pc, uint8_t pd) {
+        const double top = pa + (pb - pa) * wx, bottom = pc + (pd - pc) * wx;
+        return static_cast<uint8_t>(std::lround(top + (bottom - top) * wy));
+      };
+      out.pixels[static_cast<size_t>(y) * width + x] = {
+          mix(a.r, b.r, c.r, d.r), mix(a.g, b.g, c.g, d.g), mix(a.b, b.b, c.b, d.b)};
+    }
+  }
+  return out;
+}
+
 int run(int argc, char** argv) {
   CLI::App app{"Preview depth scale: bytes per record and preview PSNR (docs/video-stream.md 4.2)"};
   std::string scene = "builtin:volume", size = "512x512", quality = "high", png;
   std::vector<int> refs = {0, 60, 120}, angles = {2, 4, 6, 8, 10}, scales = {1, 2, 4, 8};
+  std::vector<int> quick_scales = {4};
   int dropped = 0;
   app.add_option("--scene", scene, "Scene spec")->capture_default_str();
   app.add_option("--size", size, "WxH")->capture_default_str();
@@ -58,6 +100,9 @@ int run(int argc, char** argv) {
   app.add_option("--angles", angles, "Degrees from the reference along the orbit")->delimiter(',');
   app.add_option("--scales", scales, "Preview depth scales")->delimiter(',');
   app.add_option("--dropped-bits", dropped, "Low depth bits dropped")->capture_default_str();
+  app.add_option("--quick-scales", quick_scales,
+                 "Reductions of the IBRAC page's quick preview (sample 'quick'); 0: none")
+      ->delimiter(',');
   app.add_option("--png", png, "Write the previews and the truth here (first reference only)");
   CLI11_PARSE(app, argc, argv);
   int width = 0, height = 0;
@@ -97,6 +142,29 @@ int run(int argc, char** argv) {
       if (!png.empty() && r == refs.front())
         (void)write_png(png + "/truth_" + std::to_string(a) + ".png", full);
       truth.push_back(std::move(full));
+    }
+    // The page's quick preview (no depth record: the reduced reference is the client's own),
+    // and the stale reference.
+    for (size_t k = 0; k < angles.size(); ++k)
+      std::printf("%d,1,stale,%d,0,%.3f\n", r, angles[k], psnr_rgb(ref.color, truth[k]));
+    for (int q : quick_scales) {
+      if (q < 1) continue;
+      Reference reduced;
+      reduce_reference(ref, q, params, &reduced);
+      for (size_t k = 0; k < angles.size(); ++k) {
+        ColorImage small;
+        const Status qs =
+            quick_preview(reduced, q, params, cams[static_cast<size_t>(r + angles[k])], &small);
+        if (!qs.ok()) {
+          std::fprintf(stderr, "ibrac_preview_bench: %s\n", qs.message().c_str());
+          return 1;
+        }
+        const ColorImage img = scale_up_bilinear(small, width, height);
+        std::printf("%d,%d,quick,%d,0,%.3f\n", r, q, angles[k], psnr_rgb(img, truth[k]));
+        if (!png.empty() && r == refs.front())
+          (void)write_png(
+              png + "/quick_s" + std::to_string(q) + "_" + std::to_string(angles[k]) + ".png", img);
+      }
     }
     for (int s : scales) {
       for (const char* sample : {"nearest", "fixed"}) {
