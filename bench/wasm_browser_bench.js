@@ -6,7 +6,12 @@
 // (putImageData of the small image, drawImage scaled up to the canvas), and the full-size one.
 // Prints medians and 90th percentiles of wall time (performance.now; the machine's load shows
 // in them: give `uptime` with the figures).
+// --threads 1,2,4: decode with each R_I thread count in turn, one Worker each (1: the plain
+// module, ibrac_decoder.js; more: ibrac_decoder_mt.js with WebAssembly threads, which needs the
+// cross-origin isolation this server's COOP/COEP headers give). A count given twice runs twice
+// (interleave them: 1,2,1,2), and is reported once per run.
 // Usage: node bench/wasm_browser_bench.js SITE_DIR STREAM.ibrac [--rounds N] [--scales 2,4]
+//        [--threads 1,2,4]
 'use strict';
 const fs = require('fs');
 const http = require('http');
@@ -16,12 +21,16 @@ const h = require(path.join(__dirname, '..', 'tests', 'web', 'harness.js'));
 const PAGE = `<!doctype html><canvas id="c"></canvas>
 <script src="ibrac_decoder.js"></script><script src="decoder.js"></script>`;
 
-const WORKER = `importScripts('ibrac_decoder.js', 'decoder.js');
+const WORKER = `importScripts('decoder.js');
 self.onmessage = async (ev) => {
-  const { stream, rounds, scales } = ev.data;
+  const { stream, rounds, scales, threads } = ev.data;
   const bytes = new Uint8Array(stream);
-  const dec = await IbracFrameDecoder.create(IbracDecoder, {});
-  const out = { P: [], I: [], frames: [] };
+  const mt = threads > 1;
+  importScripts(mt ? 'ibrac_decoder_mt.js' : 'ibrac_decoder.js');
+  const dec = await IbracFrameDecoder.create(IbracDecoder, mt
+    ? { ibracWorkers: threads - 1, mainScriptUrlOrBlob: new URL('ibrac_decoder_mt.js', self.location.href).href }
+    : {});
+  const out = { P: [], I: [], frames: [], threads: mt ? dec.setThreads(threads) : 1 };
   for (let r = 0; r < rounds; ++r) {
     dec.setHeader(bytes.subarray(0, 80));
     for (let pos = 80; pos < bytes.length;) {
@@ -45,7 +54,13 @@ function serve(site) {
   const types = { '.js': 'text/javascript', '.wasm': 'application/wasm', '.html': 'text/html' };
   const server = http.createServer((req, res) => {
     const name = req.url.split('?')[0];
-    if (name === '/' || name === '/bench.html') return res.end(PAGE);
+    // As `ibrac serve` does: cross-origin isolated, so that SharedArrayBuffer exists.
+    res.setHeader('Cross-Origin-Opener-Policy', 'same-origin');
+    res.setHeader('Cross-Origin-Embedder-Policy', 'require-corp');
+    if (name === '/' || name === '/bench.html') {
+      res.setHeader('Content-Type', 'text/html');
+      return res.end(PAGE);
+    }
     if (name === '/bench_worker.js') {
       res.setHeader('Content-Type', 'text/javascript');
       return res.end(WORKER);
@@ -75,6 +90,7 @@ async function main() {
   };
   const rounds = +opt('--rounds', '3');
   const scales = opt('--scales', '2,4').split(',').map(Number);
+  const threadRuns = opt('--threads', '1').split(',').map(Number);
   const [site, stream] = argv;
   if (!site || !stream) {
     console.error('usage: node bench/wasm_browser_bench.js SITE_DIR STREAM.ibrac [--rounds N] [--scales 2,4]');
@@ -88,13 +104,19 @@ async function main() {
     const page = await browser.newPage();
     await page.goto(`http://127.0.0.1:${server.address().port}/bench.html`);
     const bytes = [...fs.readFileSync(stream)];
-    const result = await page.evaluate(async ({ bytes, rounds, scales }) => {
-      const stream = new Uint8Array(bytes).buffer;
-      const w = new Worker('bench_worker.js');
-      const decoded = await new Promise((resolve) => {
-        w.onmessage = (ev) => resolve(ev.data);
-        w.postMessage({ stream, rounds, scales }, [stream]);
-      });
+    const result = await page.evaluate(async ({ bytes, rounds, scales, threadRuns }) => {
+      const runs = [];
+      for (const threads of threadRuns) {
+        const stream = new Uint8Array(bytes).buffer;
+        const w = new Worker('bench_worker.js');
+        runs.push(await new Promise((resolve, reject) => {
+          w.onmessage = (ev) => resolve(ev.data);
+          w.onerror = (ev) => reject(new Error('worker: ' + ev.message));
+          w.postMessage({ stream, rounds, scales, threads }, [stream]);
+        }));
+        w.terminate();
+      }
+      const decoded = runs[0];
       // The previews, on this thread: each frame's camera from the references held before it.
       const full = await IbracFrameDecoder.create(IbracDecoder, {});
       const header = new Uint8Array(bytes.slice(0, 80));
@@ -142,11 +164,15 @@ async function main() {
         for (const s of scales)
           if (f.storedSlot >= 0) quick[s].addQuickReference(f.storedSlot, decoded.frames[k].reduced[s], f.camera);
       }
-      return { P: decoded.P, I: decoded.I, times, crossOriginIsolated: self.crossOriginIsolated };
-    }, { bytes, rounds, scales });
-    console.log(`${path.basename(stream)} in ${await browser.version()}, ${rounds} rounds in a Worker`);
-    console.log(`decode P-frames: ${stats(result.P)}`);
-    console.log(`decode I-frames: ${stats(result.I)}`);
+      return { runs: runs.map((r) => ({ P: r.P, I: r.I, threads: r.threads })), times,
+               crossOriginIsolated: self.crossOriginIsolated };
+    }, { bytes, rounds, scales, threadRuns });
+    console.log(`${path.basename(stream)} in ${await browser.version()}, ${rounds} rounds in a Worker` +
+                (result.crossOriginIsolated ? ', cross-origin isolated' : ''));
+    for (const run of result.runs) {
+      console.log(`decode P-frames, ${run.threads} R_I thread(s): ${stats(run.P)}`);
+      console.log(`decode I-frames, ${run.threads} R_I thread(s): ${stats(run.I)}`);
+    }
     for (const s of scales.filter((x) => result.times[x].length))
       console.log(`quick preview, scale ${s}, drawn: ${stats(result.times[s])}`);
     console.log(`full-size preview (R_I only): ${stats(result.times.full)}`);

@@ -21,10 +21,13 @@ endforeach()
 
 # The sanitizer build takes the WebAssembly decoder of the normal build (make test builds that
 # first): the WebAssembly is not what ASan checks, and its nested build would cost minutes.
+# The plain WebAssembly decoder, and the one with threads (web/wasm/CMakeLists.txt).
+set(IBRAC_WASM_FILES ibrac_decoder.js ibrac_decoder.wasm ibrac_decoder_mt.js ibrac_decoder_mt.wasm
+    ibrac_decoder_mt.worker.js)
 set(IBRAC_WASM_PREBUILT "" CACHE PATH
     "A built web/site folder whose ibrac_decoder.js and .wasm to use instead of building them")
 if(IBRAC_WASM_PREBUILT)
-  foreach(f ibrac_decoder.js ibrac_decoder.wasm)
+  foreach(f IN LISTS IBRAC_WASM_FILES)
     add_custom_command(OUTPUT ${site}/${f}
       COMMAND ${CMAKE_COMMAND} -E copy ${IBRAC_WASM_PREBUILT}/${f} ${site}/${f}
       DEPENDS ${IBRAC_WASM_PREBUILT}/${f})
@@ -49,8 +52,10 @@ elseif(IBRAC_EMCMAKE AND IBRAC_NODE)
       ${CMAKE_COMMAND} --build <BINARY_DIR> --parallel 2
     BUILD_ALWAYS TRUE
     INSTALL_COMMAND ""
-    BUILD_BYPRODUCTS ${wasm_out}/ibrac_decoder.js ${wasm_out}/ibrac_decoder.wasm)
-  foreach(f ibrac_decoder.js ibrac_decoder.wasm)
+    BUILD_BYPRODUCTS ${wasm_out}/ibrac_decoder.js ${wasm_out}/ibrac_decoder.wasm
+      ${wasm_out}/ibrac_decoder_mt.js ${wasm_out}/ibrac_decoder_mt.wasm
+      ${wasm_out}/ibrac_decoder_mt.worker.js)
+  foreach(f IN LISTS IBRAC_WASM_FILES)
     add_custom_command(OUTPUT ${site}/${f}
       COMMAND ${CMAKE_COMMAND} -E copy ${wasm_out}/${f} ${site}/${f}
       DEPENDS ${wasm_out}/${f} ibrac_wasm)

@@ -763,10 +763,15 @@
     // Its previews are quick ones (src/decoder/quick_preview.h), made on this thread by a decoder
     // of their own from references reduced 4 times each way (docs/results.md, "The browser's
     // decode"); ?preview_scale=N chooses another reduction, 0 the full-size preview in the worker.
+    // The worker's R_I runs on ?threads=N threads where the page is cross-origin isolated (the
+    // module with WebAssembly threads; web/decoder_worker.js falls back to one elsewhere); by
+    // default as many as the machine's cores, at most 4 (docs/results.md, "The browser keeps up").
     const query = new URLSearchParams(location.search);
     if (typeof Worker !== 'undefined' && query.get('worker') !== '0') {
       const scale = query.has('preview_scale') ? Number(query.get('preview_scale')) : 4;
-      st.ibrac = new IbracWorkerDecoder(new Worker('decoder_worker.js'),
+      const threads = query.has('threads') ? Number(query.get('threads'))
+        : self.crossOriginIsolated ? Math.min(4, navigator.hardwareConcurrency || 1) : 1;
+      st.ibrac = new IbracWorkerDecoder(new Worker('decoder_worker.js?threads=' + threads),
                                         scale > 0 ? new IbracFrameDecoder(st.decoder.m) : null, scale);
     }
     const only = new URLSearchParams(location.search).get('transport');
@@ -792,6 +797,7 @@
       frames: st.session ? st.session.frames : 0, previews: st.previews,
       quickPreviews: st.ibrac ? st.ibrac.quickPreviews : 0,
       decoderThread: st.session && st.session.decoder === st.ibrac && st.ibrac ? 'worker' : 'page',
+      decoderThreads: st.ibrac ? st.ibrac.threads : 1,
       hashMismatches: st.session ? st.session.hashMismatches : 0,
       stream: st.stream, pending: st.waiters.length, decodable: st.decodable.slice(),
       transport: st.stream ? st.stream.transport || 'ibrac' : null, badge: $('badge').textContent,

@@ -41,11 +41,26 @@
       this.h = 0;
     }
 
+    // R_I on `threads` threads (the module with WebAssembly threads, ibrac_decoder_mt.js, started
+    // with at least threads - 1 `ibracWorkers`; the plain module stays on one). Drops the stream:
+    // call it before setHeader. Returns the number of threads R_I uses.
+    setThreads(threads) {
+      return this.m._ibrac_set_threads(this.h, threads);
+    }
+
+    // WebAssembly memory as bytes, looked up at every use: growing the memory replaces its
+    // buffer, and with threads the growth may happen on another thread, which leaves this
+    // thread's Module.HEAPU8 over the old, shorter buffer.
+    _heap() {
+      const mem = this.m.wasmMemory;
+      if (mem && this.m.HEAPU8.buffer !== mem.buffer) return new Uint8Array(mem.buffer);
+      return this.m.HEAPU8;
+    }
+
     _copyIn(bytes) {
       const p = this.m._ibrac_input(this.h, bytes.length);
       if (!p) throw this._error(this.codes.limit, 'message too large');
-      // HEAPU8 is re-read every time: memory growth replaces the buffer.
-      this.m.HEAPU8.set(bytes, p);
+      this._heap().set(bytes, p);
     }
 
     _error(code, message) {
@@ -107,8 +122,8 @@
       const w = this.m._ibrac_reduced_width(this.h), h = this.m._ibrac_reduced_height(this.h);
       const rgbAt = this.m._ibrac_reduced_rgb(this.h), codesAt = this.m._ibrac_reduced_codes(this.h);
       const codes = new Uint16Array(w * h);
-      codes.set(new Uint16Array(this.m.HEAPU8.buffer, codesAt, w * h));
-      return { width: w, height: h, scale, rgb: this.m.HEAPU8.slice(rgbAt, rgbAt + w * h * 3), codes };
+      codes.set(new Uint16Array(this._heap().buffer, codesAt, w * h));
+      return { width: w, height: h, scale, rgb: this._heap().slice(rgbAt, rgbAt + w * h * 3), codes };
     }
 
     // A reduced reference (from reduced(), maybe another decoder's) held in `slot` for
@@ -133,14 +148,14 @@
                                              f[0], f[1], f[2], cam.focal);
       if (rc !== 0) throw this._error(rc);
       const w = this.m._ibrac_quick_width(this.h), h = this.m._ibrac_quick_height(this.h);
-      return { width: w, height: h, rgba: new Uint8ClampedArray(this.m.HEAPU8.buffer, this.m._ibrac_rgba(this.h), w * h * 4) };
+      return { width: w, height: h, rgba: new Uint8ClampedArray(this._heap().buffer, this.m._ibrac_rgba(this.h), w * h * 4) };
     }
 
     // RGBA pixels of the last decode or preview: a view into wasm memory, valid until the next
     // call on this decoder.
     rgba() {
       const n = this.width * this.height * 4;
-      return new Uint8ClampedArray(this.m.HEAPU8.buffer, this.m._ibrac_rgba(this.h), n);
+      return new Uint8ClampedArray(this._heap().buffer, this.m._ibrac_rgba(this.h), n);
     }
 
     // The page's face of a decoder (web/transport.js): put the last decode or preview on a 2D
@@ -181,7 +196,7 @@
         r.hash = this.m.UTF8ToString(this.m._ibrac_frame_hash(this.h));
       } else {
         const p = this.m._ibrac_video_payload(this.h), n = this.m._ibrac_video_payload_size(this.h);
-        r.payload = this.m.HEAPU8.slice(p, p + n);
+        r.payload = this._heap().slice(p, p + n);
       }
       return r;
     }

@@ -5,7 +5,8 @@
 //   in:  {type: 'header', bytes (ArrayBuffer), previewScale}  a new stream; answered only on error
 //        {type: 'decode', token, bytes (ArrayBuffer)}
 //        {type: 'preview', token, camera}
-//   out: {type: 'frame', token, info, rgba (ArrayBuffer, transferred), reduced}
+//   out: {type: 'ready', threads}                         the decoder loaded, R_I on `threads`
+//        {type: 'frame', token, info, rgba (ArrayBuffer, transferred), reduced}
 //        {type: 'preview', token, rgba}
 //        {type: 'error', token, message, status}           status: base/status.h's code name
 //
@@ -13,10 +14,35 @@
 // previewScale, each frame that is stored as a reference comes with `reduced`: that reference
 // reduced previewScale times (IbracFrameDecoder.reduced, plus its slot), which the page's own
 // decoder warps for its quick previews (src/decoder/quick_preview.h) while this worker decodes.
+//
+// R_I's threads (issue 10): the worker's URL says how many, decoder_worker.js?threads=N. With
+// N > 1 on a cross-origin-isolated page (SharedArrayBuffer; the server sends COOP/COEP) it loads
+// the module built with WebAssembly threads, ibrac_decoder_mt.js, whose R_I splits its rows over
+// N threads (N - 1 Workers of its own, started with it) and gives the same bits; anywhere else, or
+// if that module fails to start, the plain one on this thread alone.
 'use strict';
-importScripts('ibrac_decoder.js', 'decoder.js');
+importScripts('decoder.js');
 
-const ready = IbracFrameDecoder.create(IbracDecoder, {});
+async function loadDecoder() {
+  const asked = Math.floor(Number(new URL(self.location.href).searchParams.get('threads'))) || 1;
+  if (asked > 1 && self.crossOriginIsolated && typeof SharedArrayBuffer !== 'undefined') {
+    try {
+      importScripts('ibrac_decoder_mt.js');
+      const url = new URL('ibrac_decoder_mt.js', self.location.href).href;
+      const dec = await IbracFrameDecoder.create(IbracDecoder, { ibracWorkers: asked - 1, mainScriptUrlOrBlob: url });
+      return { dec, threads: dec.setThreads(asked) };
+    } catch (e) {
+      console.warn('ibrac: the decoder with threads failed to start (' + e.message + '); decoding on one thread');
+    }
+  }
+  importScripts('ibrac_decoder.js');
+  return { dec: await IbracFrameDecoder.create(IbracDecoder, {}), threads: 1 };
+}
+
+const ready = loadDecoder().then((r) => {
+  self.postMessage({ type: 'ready', threads: r.threads });
+  return r.dec;
+});
 let headerError = null;  // the stream's header was refused: its frames cannot be decoded
 let previewScale = 0;    // 0: no reduced references
 

@@ -27,6 +27,7 @@
       this.quickShown = false;   // draw() draws the quick preview
       this.quickCanvas = null;   // the quick preview at its reduced size
       this.quickPreviews = 0;
+      this.threads = 0;          // R_I's threads in the worker, once it has loaded its decoder
       this.width = 0;
       this.height = 0;
       this.waiting = new Map();  // token -> {resolve, reject}
@@ -137,6 +138,10 @@
     }
 
     _onWorker(m) {
+      if (m.type === 'ready') {
+        this.threads = m.threads;
+        return;
+      }
       const w = this.waiting.get(m.token);
       if (!w) return;
       this.waiting.delete(m.token);

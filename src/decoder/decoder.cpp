@@ -88,7 +88,7 @@ Status Decoder::decode_frame(std::span<const uint8_t> record, uint64_t offset, D
   // The frame's buffers are the previous frame's, reused: allocating and zeroing them anew cost
   // a third of a P-frame's decode in page faults and memset (docs/results.md, session 8).
   PredictedFrame& pf = scratch_;
-  prepare_predicted_frame(refs, params, fh.camera, fh.store, options_.threads, &pf);
+  prepare_predicted_frame(refs, params, fh.camera, fh.store, rows(), &pf);
   pf.view_dependent.clear();
   ResidualFrame rf = pf.residual_frame(seq.background);
   RangeDecoder rc(fh.payload.data(), fh.payload.size());
@@ -164,11 +164,11 @@ void fill_preview_holes(Extraction* ex) {
 }
 
 Status preview_from_reference(const Reference& ref, const WalkParams& params, const Camera& camera,
-                              int threads, ColorImage* out) {
+                              const RowRunner& rows, ColorImage* out) {
   if (camera.width != ref.color.width || camera.height != ref.color.height)
     return invalid_argument("preview camera size differs from the stream's");
   Extraction ex;
-  extract(ref, params, camera, threads, &ex);
+  extract(ref, params, camera, rows, &ex);
   fill_preview_holes(&ex);
   *out = std::move(ex.color);
   return Status::Ok();
@@ -194,7 +194,7 @@ Status Decoder::preview(const Camera& camera, ColorImage* out) const {
   const Vec3 center = (seq.bounds.lo + seq.bounds.hi) * 0.5;
   const int nearest = slot_of[static_cast<size_t>(nearest_camera(cameras, camera, center))];
   return preview_from_reference(*slots_[static_cast<size_t>(nearest)], walk_params_of(seq), camera,
-                                options_.threads, out);
+                                rows(), out);
 }
 
 }  // namespace ibrac

@@ -42,6 +42,10 @@ struct DecoderOptions {
   // Section 7: a decoder may refuse streams larger than it wants to hold. About 40 bytes per
   // pixel are held while a P-frame decodes, so the default (4096 x 4096) bounds that at 640 MiB.
   uint64_t max_pixels = kDefaultMaxDecodePixels;
+  // If set, R_I's rows run as its tasks and `threads` is ignored: a pool that lives as long as
+  // the decoder (decoder/row_pool.h; WebAssembly, where a thread started per pass costs a
+  // Worker round trip) or the server's arena. Any split gives the same bits.
+  TaskRunner runner{};
 };
 
 // The preview of Decoder::preview() from a given reference: R_I for `camera`, then
@@ -57,7 +61,7 @@ struct DecoderOptions {
 void fill_preview_holes(Extraction* ex);
 
 Status preview_from_reference(const Reference& ref, const WalkParams& params, const Camera& camera,
-                              int threads, ColorImage* out);
+                              const RowRunner& rows, ColorImage* out);
 
 class Decoder {
  public:
@@ -104,6 +108,9 @@ class Decoder {
  private:
   // Makes spare_ the reference of `slot`; the reference it held becomes spare_.
   void store_spare(int slot);
+  RowRunner rows() const {
+    return options_.runner ? RowRunner(options_.runner) : RowRunner(options_.threads);
+  }
 
   DecoderOptions options_;
   std::optional<SequenceHeader> header_;

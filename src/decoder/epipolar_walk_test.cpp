@@ -7,14 +7,19 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cmath>
 #include <cstring>
 #include <functional>
+#include <mutex>
 #include <random>
+#include <set>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "decoder/epipolar_walk.h"
+#include "decoder/row_pool.h"
 
 namespace ibrac {
 namespace {
@@ -419,6 +424,62 @@ TEST(SyntheticReference, AnInjectedRunnerGetsEveryBandOnceAndChangesNothing) {
     for (int y = y0; y < y1; ++y) ++rows[static_cast<size_t>(y)];
   });
   EXPECT_EQ(rows, std::vector<int>(37, 1));
+}
+
+// The WebAssembly Worker's pool (decoder/row_pool.h): every task exactly once, job after job
+// (the pool is reused for every R_I pass of a stream), whatever the counts and thread numbers.
+TEST(RowPool, RunsEveryTaskOnceJobAfterJob) {
+  for (const int threads : {1, 2, 4}) {
+    RowPool pool(threads);
+    EXPECT_EQ(pool.threads(), threads);
+    for (int round = 0; round < 50; ++round)
+      for (const int count : {0, 1, 2, 7, 64, 301}) {
+        std::vector<std::atomic<int>> ran(static_cast<size_t>(count));
+        pool.run(count, [&](int i) { ran[static_cast<size_t>(i)].fetch_add(1); });
+        for (int i = 0; i < count; ++i)
+          ASSERT_EQ(ran[static_cast<size_t>(i)].load(), 1)
+              << threads << " threads, round " << round << ", task " << i << " of " << count;
+      }
+  }
+}
+
+TEST(RowPool, SplitsTheWorkOverItsThreads) {
+  // Tasks that wait until a second thread has joined: a pool of 2 that ran everything on the
+  // caller would never finish them (the test's timeout fails it).
+  RowPool pool(2);
+  std::atomic<int> started{0};
+  std::mutex mu;
+  std::set<std::thread::id> ids;
+  pool.run(2, [&](int) {
+    started.fetch_add(1);
+    while (started.load() < 2) std::this_thread::yield();
+    std::lock_guard<std::mutex> lock(mu);
+    ids.insert(std::this_thread::get_id());
+  });
+  EXPECT_EQ(ids.size(), 2u);
+}
+
+TEST(SyntheticReference, ThePoolsRowsGiveThePlainWalksBits) {
+  const Reference ref = make_reference({0.4, -0.4, 0.0}, reference_camera());
+  const Camera cam = look_at({2.5, 0.2, 5}, {0.3, 0, 0}, {0, 1, 0}, kFocal, kSize, kSize);
+  Extraction want;
+  extract(ref, params(), cam, 1, &want, Traversal::kPlain);
+  for (const int threads : {2, 3}) {
+    RowPool pool(threads);
+    for (int pass = 0; pass < 3; ++pass) {  // the same pool, pass after pass
+      Extraction got;
+      extract(ref, params(), cam, RowRunner(pool.runner()), &got);
+      EXPECT_EQ(got.cls, want.cls) << threads;
+      EXPECT_EQ(got.reason, want.reason) << threads;
+      EXPECT_EQ(got.color.pixels, want.color.pixels) << threads;
+      EXPECT_EQ(got.has_estimate, want.has_estimate) << threads;
+      EXPECT_EQ(got.possible_hits, want.possible_hits) << threads;
+      ASSERT_EQ(got.depth.size(), want.depth.size());
+      EXPECT_EQ(std::memcmp(got.depth.data(), want.depth.data(), got.depth.size() * sizeof(double)),
+                0)
+          << threads;
+    }
+  }
 }
 
 }  // namespace

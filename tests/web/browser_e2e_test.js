@@ -49,7 +49,8 @@ h.run('web_browser_e2e', 140000, async () => {
     const problems = [];
     page.on('pageerror', (e) => problems.push('page error: ' + e.message));
     page.on('console', (m) => { if (m.type() === 'error') problems.push('console: ' + m.text()); });
-    await page.goto(server.url + '?token=' + server.token, { timeout: 20000 });
+    // R_I on 2 threads in the Worker (WebAssembly threads; the page is cross-origin isolated).
+    await page.goto(server.url + '?token=' + server.token + '&threads=2', { timeout: 20000 });
     await page.evaluate(() => window.ibrac.ready);
 
     const box = await page.locator('#view').boundingBox();
@@ -90,6 +91,7 @@ h.run('web_browser_e2e', 140000, async () => {
     const state = await page.evaluate(() => window.ibrac.state());
     assert.strictEqual(state.drawn, 'exact', 'the view settled to the exact frame');
     assert.strictEqual(state.decoderThread, 'worker', 'the IBRAC stream decodes in a Web Worker');
+    assert.strictEqual(state.decoderThreads, 2, 'the Worker\'s R_I runs on 2 threads (ibrac_decoder_mt)');
     assert.strictEqual(state.hashMismatches, 0);
     const canvas = await page.evaluate(canvasHashInPage);
     assert.strictEqual(canvas.hash, canvas.serverHash, 'canvas pixels are the server\'s frame');
@@ -178,6 +180,27 @@ h.run('web_browser_e2e', 140000, async () => {
     const types = all.map((f) => f.type).join('');
     console.log(all.length + ' frames (' + types + ') decoded bit-exact in Chromium; screenshot ' +
                 path.join(a.out, 'page.png'));
+
+    // Where the page is not cross-origin isolated (no COOP/COEP: here the responses lose them on
+    // the way) there is no SharedArrayBuffer: the Worker must fall back to the plain module on one
+    // thread. (Chromium then refuses the page's WebSocket to loopback, as a page it no longer
+    // knows to be local, so this page only shows that its decoder loads and answers.)
+    const plain = await context.newPage();
+    await plain.route('**/*', async (route) => {
+      const res = await route.fetch();
+      const headers = { ...res.headers() };
+      delete headers['cross-origin-opener-policy'];
+      delete headers['cross-origin-embedder-policy'];
+      await route.fulfill({ response: res, headers });
+    });
+    plain.on('pageerror', (e) => problems.push('page error (not isolated): ' + e.message));
+    await plain.goto(server.url + '?token=' + server.token + '&threads=2', { timeout: 20000 });
+    assert.strictEqual(await plain.evaluate(() => self.crossOriginIsolated), false, 'the second page is not isolated');
+    await plain.waitForFunction(() => window.ibrac.state().decoderThreads > 0, null, { timeout: 20000 });
+    assert.strictEqual(await plain.evaluate(() => window.ibrac.state().decoderThreads), 1,
+                       'not isolated: the Worker decodes on one thread');
+    await plain.close();
+    assert.deepStrictEqual(problems, []);
   } finally {
     await context.close();
     fs.rmSync(profile, { recursive: true, force: true });

@@ -68,7 +68,23 @@ function readLines(file) {
   return fs.readFileSync(file, 'utf8').split('\n').filter((l) => l.length > 0);
 }
 
+// Every vector twice: with the plain module, a fresh decoder per stream; with the module built
+// with WebAssembly threads (ibrac_decoder_mt.js), one decoder on 3 threads for all the streams,
+// as the page's Worker keeps one (R_I's rows split over a RowPool must give the same bits).
+async function threadedDecoder() {
+  const factory = require(path.join(a.site, 'ibrac_decoder_mt.js'));
+  const IbracFrameDecoder = require(path.join(a.site, 'decoder.js'));
+  const wasmBinary = fs.readFileSync(path.join(a.site, 'ibrac_decoder_mt.wasm'));
+  const dec = await IbracFrameDecoder.create(factory, { wasmBinary, ibracWorkers: 2 });
+  assert.strictEqual(dec.setThreads(3), 3, 'the threaded module runs R_I on 3 threads');
+  return dec;
+}
+
 h.run('web_wasm_vectors', 60000, async () => {
+  for (const threads of [1, 3]) await decodeVectors(threads === 1 ? null : await threadedDecoder(), threads);
+});
+
+async function decodeVectors(shared, threads) {
   const versions = fs.readdirSync(a.vectors).filter((d) => /^v\d+$/.test(d));
   assert.ok(versions.length > 0, 'no vector directories under ' + a.vectors);
   let streams = 0;
@@ -80,7 +96,7 @@ h.run('web_wasm_vectors', 60000, async () => {
       const expect = readLines(path.join(dir, name + '.hashes'));
       const errors = readLines(path.join(dir, name + '.stderr'));
       assert.ok(expect.length > 0, v + '/' + name + ': no expected hashes');
-      const dec = await h.loadDecoder(a.site);
+      const dec = shared || await h.loadDecoder(a.site);
       const info = dec.setHeader(bytes.subarray(0, 80));
       const { records, damaged } = splitStream(bytes, info.width, info.height);
       const got = [], messages = [];
@@ -99,10 +115,11 @@ h.run('web_wasm_vectors', 60000, async () => {
       // The wasm decoder counts byte offsets over the records it was given, so its messages
       // equal the native ones only when the records tile the stream.
       if (damaged === 0) assert.deepStrictEqual(messages, errors, v + '/' + name + ': error messages');
-      dec.destroy();
-      console.log(v + '/' + name + ': ' + got.length + ' frames match, ' + errors.length + ' errors');
+      if (!shared) dec.destroy();
+      console.log(v + '/' + name + ' (' + threads + ' R_I threads): ' + got.length + ' frames match, ' +
+                  errors.length + ' errors');
       ++streams;
     }
   }
   assert.ok(streams >= 7, 'found ' + streams + ' vectors');
-});
+}

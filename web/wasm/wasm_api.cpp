@@ -21,6 +21,7 @@
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -29,12 +30,21 @@
 #include "base/hash.h"
 #include "decoder/decoder.h"
 #include "decoder/quick_preview.h"
+#include "decoder/row_pool.h"
 #include "decoder/video_stream.h"
 
 namespace {
 
+ibrac::DecoderOptions one_thread() {
+  ibrac::DecoderOptions o;
+  o.threads = 1;
+  return o;
+}
+
 struct WasmDecoder {
-  ibrac::Decoder decoder{ibrac::DecoderOptions{1}};
+  // R_I's threads (ibrac_set_threads; the build with WebAssembly threads only): null, one.
+  std::unique_ptr<ibrac::RowPool> pool;
+  ibrac::Decoder decoder{one_thread()};
   std::vector<uint8_t> input;
   uint64_t offset = 0;  // stream position of the next record, for error messages
   ibrac::DecodedFrame frame;
@@ -65,6 +75,16 @@ struct WasmDecoder {
 };
 
 static_assert(sizeof(ibrac::Rgb8) == 3, "reduced colours are handed over as packed RGB");
+
+ibrac::DecoderOptions decoder_options(const WasmDecoder& d) {
+  ibrac::DecoderOptions o = one_thread();
+  if (d.pool) o.runner = d.pool->runner();
+  return o;
+}
+
+ibrac::RowRunner rows_of(const WasmDecoder& d) {
+  return d.pool ? ibrac::RowRunner(d.pool->runner()) : ibrac::RowRunner(1);
+}
 
 void to_rgba(const ibrac::ColorImage& img, std::vector<uint8_t>* out) {
   out->resize(img.pixels.size() * 4);
@@ -220,6 +240,30 @@ EMSCRIPTEN_KEEPALIVE void ibrac_destroy(WasmDecoder* d) {
   delete d;
 }
 
+// R_I on `threads` threads from now on (the calling one included), in the build with
+// WebAssembly threads (ibrac_decoder_mt); the plain build stays on one. Starts a new stream:
+// the header and every reference are dropped, so call it before the header. Returns the
+// number of threads R_I now uses. The emscripten module must have been started with at least
+// threads - 1 pool Workers (the factory's `ibracWorkers`, web/decoder.js).
+EMSCRIPTEN_KEEPALIVE int ibrac_set_threads(WasmDecoder* d, int threads) {
+#ifdef __EMSCRIPTEN_PTHREADS__
+  constexpr int kMaxThreads = 16;
+  threads = threads < 1 ? 1 : threads > kMaxThreads ? kMaxThreads : threads;
+#else
+  threads = 1;
+#endif
+  d->decoder = ibrac::Decoder{one_thread()};  // before the pool it may run on goes
+  d->pool.reset();
+  if (threads > 1) d->pool = std::make_unique<ibrac::RowPool>(threads);
+  d->decoder = ibrac::Decoder{decoder_options(*d)};
+  d->video.reset();
+  d->preview_reference.reset();
+  d->pending_depth.reset();
+  d->quick.clear();
+  d->frame = {};
+  return threads;
+}
+
 // A buffer of at least n bytes for the next message; null if n exceeds what any frame may be.
 EMSCRIPTEN_KEEPALIVE uint8_t* ibrac_input(WasmDecoder* d, uint32_t n) {
   constexpr uint32_t kMaxMessage = 1u << 30;
@@ -262,7 +306,7 @@ EMSCRIPTEN_KEEPALIVE int ibrac_video_set_header(WasmDecoder* d, uint32_t n, doub
   if (n > d->input.size())
     return fail(d, ibrac::invalid_argument("header larger than the input buffer"));
   d->error.clear();
-  d->decoder = ibrac::Decoder{ibrac::DecoderOptions{1}};
+  d->decoder = ibrac::Decoder{decoder_options(*d)};
   d->video.reset();
   d->preview_reference.reset();
   d->pending_depth.reset();
@@ -360,7 +404,7 @@ EMSCRIPTEN_KEEPALIVE int ibrac_preview(WasmDecoder* d, double px, double py, dou
       return fail(d, ibrac::invalid_argument("preview before the first preview reference"));
     const ibrac::VideoSequenceHeader& v = *d->video;
     const ibrac::WalkParams params{v.bounds, d->video_tolerance, v.background, v.depth_bits};
-    s = ibrac::preview_from_reference(*d->preview_reference, params, c, 1, &img);
+    s = ibrac::preview_from_reference(*d->preview_reference, params, c, rows_of(*d), &img);
   } else {
     s = d->decoder.preview(c, &img);
   }
