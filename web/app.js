@@ -795,7 +795,7 @@
     state: () => ({
       view: st.view && Orbit.copyView(st.view), drawn: st.drawn, lastSentId: st.lastSentId,
       frames: st.session ? st.session.frames : 0, previews: st.previews,
-      quickPreviews: st.ibrac ? st.ibrac.quickPreviews : 0,
+      quickPreviews: (st.ibrac ? st.ibrac.quickPreviews : 0) + (st.video ? st.video.quickPreviews : 0),
       decoderThread: st.session && st.session.decoder === st.ibrac && st.ibrac ? 'worker' : 'page',
       decoderThreads: st.ibrac ? st.ibrac.threads : 1,
       hashMismatches: st.session ? st.session.hashMismatches : 0,

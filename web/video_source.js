@@ -25,6 +25,9 @@
       this.showing = 'none';     // what draw() draws: 'video' (this.frame) or 'rgba' (wasm)
       this.damageNext = false;   // tests: flip bits of the next codec packet
       this.scratch = null;
+      this.quickCanvas = null;   // the quick preview at its reduced size
+      this.quickPreviews = 0;
+      this.quickReady = true;    // previews are quick: the page draws them in the input event
       this.onFatal = null;       // (message): this browser cannot decode the stream at all
       worker.onmessage = (ev) => this._onWorker(ev.data);
     }
@@ -100,16 +103,27 @@
       this.frame = null;
     }
 
-    // R_I from the preview reference (the last picture that came with depth, or the last
-    // exact frame); throws when there is none yet.
+    // The quick preview (src/decoder/quick_preview.h), as the IBRAC transport's: R_I at a quarter
+    // of the size each way from the preview reference (the last picture that came with depth, or
+    // the last exact frame) reduced as much, drawn scaled up; throws when there is none yet.
     preview(cam) {
-      this.wasm.preview(cam);
-      this.showing = 'rgba';
+      const q = this.wasm.quickPreview(cam);
+      if (!this.quickCanvas || this.quickCanvas.width !== q.width || this.quickCanvas.height !== q.height)
+        this.quickCanvas = this.makeCanvas(q.width, q.height);
+      const img = new ImageData(q.width, q.height);
+      img.data.set(q.rgba);
+      this.quickCanvas.getContext('2d').putImageData(img, 0, 0);
+      this.showing = 'quick';
+      ++this.quickPreviews;
     }
 
     draw(ctx, imageData) {
       if (this.showing === 'video' && this.frame) {
         ctx.drawImage(this.frame, 0, 0, this.width, this.height);
+      } else if (this.showing === 'quick') {
+        ctx.imageSmoothingEnabled = true;
+        ctx.imageSmoothingQuality = 'low';
+        ctx.drawImage(this.quickCanvas, 0, 0, this.width, this.height);
       } else if (this.showing === 'rgba') {
         imageData.data.set(this.wasm.rgba());
         ctx.putImageData(imageData, 0, 0);

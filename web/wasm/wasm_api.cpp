@@ -35,6 +35,8 @@
 
 namespace {
 
+constexpr int kVideoQuickScale = 4;
+
 ibrac::DecoderOptions one_thread() {
   ibrac::DecoderOptions o;
   o.threads = 1;
@@ -55,6 +57,9 @@ struct WasmDecoder {
   std::optional<ibrac::VideoSequenceHeader> video;
   double video_tolerance = 0.05;
   std::optional<ibrac::Reference> preview_reference;
+  // The preview reference reduced kVideoQuickScale times, for ibrac_quick_preview: the video
+  // transports' previews are quick ones too (the page's thread, a few milliseconds).
+  std::optional<ibrac::Reference> video_quick;
   int video_kind = 0;  // of the last message: 1 exact, 3 video
   bool video_key = false;
   bool video_has_depth = false;
@@ -130,6 +135,11 @@ ibrac::Status quick_camera(const WasmDecoder& d, const double (&numbers)[13], co
   return camera_from(numbers, h.width, h.height, what, out);
 }
 
+ibrac::WalkParams video_walk_params(const WasmDecoder& d) {
+  const ibrac::VideoSequenceHeader& v = *d.video;
+  return ibrac::WalkParams{v.bounds, d.video_tolerance, v.background, v.depth_bits};
+}
+
 // A preview reference from colour and depth codes (the stream's mapping). Background pixels
 // of a lossy picture are not exactly the background colour; where the depth says nothing is
 // there and the colour is within a few levels of it, they are taken as background, so that
@@ -154,6 +164,9 @@ void set_preview_reference(WasmDecoder* d, const ibrac::Camera& camera, ibrac::C
   ref.color = std::move(color);
   ref.depth_code = std::move(codes);
   ibrac::finish_reference(v.bounds, v.background, v.depth_bits, &ref);
+  ibrac::Reference quick;
+  ibrac::reduce_reference(ref, kVideoQuickScale, video_walk_params(*d), &quick);
+  d->video_quick = std::move(quick);
   d->preview_reference = std::move(ref);
 }
 
@@ -258,6 +271,7 @@ EMSCRIPTEN_KEEPALIVE int ibrac_set_threads(WasmDecoder* d, int threads) {
   d->decoder = ibrac::Decoder{decoder_options(*d)};
   d->video.reset();
   d->preview_reference.reset();
+  d->video_quick.reset();
   d->pending_depth.reset();
   d->quick.clear();
   d->frame = {};
@@ -278,6 +292,7 @@ EMSCRIPTEN_KEEPALIVE int ibrac_set_header(WasmDecoder* d, uint32_t n) {
   d->error.clear();
   d->video.reset();
   d->preview_reference.reset();
+  d->video_quick.reset();
   d->pending_depth.reset();
   const ibrac::Status s = d->decoder.set_sequence_header({d->input.data(), n});
   if (!s.ok()) return fail(d, s.with_context("sequence header"));
@@ -309,6 +324,7 @@ EMSCRIPTEN_KEEPALIVE int ibrac_video_set_header(WasmDecoder* d, uint32_t n, doub
   d->decoder = ibrac::Decoder{decoder_options(*d)};
   d->video.reset();
   d->preview_reference.reset();
+  d->video_quick.reset();
   d->pending_depth.reset();
   d->frame = {};
   ibrac::VideoSequenceHeader h;
@@ -537,6 +553,20 @@ EMSCRIPTEN_KEEPALIVE int ibrac_quick_preview(WasmDecoder* d, double px, double p
   d->error.clear();
   const double numbers[13] = {px, py, pz, rx, ry, rz, ux, uy, uz, fx, fy, fz, focal};
   ibrac::Camera c;
+  if (d->video) {
+    // A video stream: from its preview reference, reduced (the last picture that came with
+    // depth, or the last exact frame).
+    const ibrac::VideoSequenceHeader& v = *d->video;
+    if (ibrac::Status s = camera_from(numbers, v.width, v.height, "quick preview", &c); !s.ok())
+      return fail(d, s);
+    if (!d->video_quick)
+      return fail(d, ibrac::invalid_argument("quick preview before the first preview reference"));
+    const ibrac::Status s = ibrac::quick_preview(*d->video_quick, kVideoQuickScale,
+                                                 video_walk_params(*d), c, &d->quick_image);
+    if (!s.ok()) return fail(d, s);
+    to_rgba(d->quick_image, &d->rgba);
+    return 0;
+  }
   if (ibrac::Status s = quick_camera(*d, numbers, "quick preview", &c); !s.ok()) return fail(d, s);
   const ibrac::SequenceHeader& h = d->decoder.header();
   std::vector<const ibrac::Camera*> cameras;
