@@ -38,11 +38,12 @@ struct EncodeCli {
   std::string hashes;
   std::string frames_dir;
   bool psnr = false;
-  int references = 1;           // 2: two references around each window (references_ahead.h)
-  bool end_at_rest = false;     // a last, lossless I-frame of the last camera (a view at rest)
-  double target_psnr = 0;       // rate control (encoder/rate_control.h); 0: the fixed policy
-  double target_mean_psnr = 0;  // rate control on the mean PSNR; 0: none
-  bool near_given = false;      // --near on the command line: rate control keeps it
+  int references = 1;             // 2: two references around each window (references_ahead.h)
+  bool end_at_rest = false;       // a last, lossless I-frame of the last camera (a view at rest)
+  double target_psnr = 0;         // rate control (encoder/rate_control.h); 0: the fixed policy
+  double target_mean_psnr = 0;    // rate control on the mean PSNR; 0: none
+  bool near_given = false;        // --near on the command line: rate control keeps it
+  bool depth_bits_given = false;  // --depth-bits on the command line: rate control keeps it
   VideoEncodeCli video;
 };
 
@@ -133,6 +134,11 @@ Status run_encode(const EncodeCli& cli) {
                              cli.stats, cli.hashes, cli.frames_dir, cli.psnr, &arena},
                             cli.video);
   if (cli.references == 2) codec.max_references = 2;
+  // Rate control without --depth-bits: the fewest bits whose steps R_I cannot mistake for a
+  // jump on this path (depth_bits_for_path).
+  if (rate_controlled(cli) && !cli.depth_bits_given)
+    codec.depth_bits =
+        depth_bits_for_path(cameras, stream_bounds(scene.renderer->bounds()), codec.tolerance);
   // Rate control with a target and no --near: `near` from the target and frame 0's reference,
   // rendered once here and handed to the encoder as its first I-frame.
   std::optional<Reference> first_reference;
@@ -312,11 +318,12 @@ Status run_encode(const EncodeCli& cli) {
                                    static_cast<double>(counts.frame_pixels)
                              : 0.0;
     std::printf(
-        "rate control: near %d, R_M on %llu sample pixels (%.2f%% of the displayed pixels), "
+        "rate control: near %d, depth bits %d, R_M on %llu sample pixels (%.2f%% of the displayed "
+        "pixels), "
         "%u trial P-frames (%llu residual pixels) and %u trial references discarded, %u frames "
         "estimated below the target, %u over the budget\n",
-        encoder->header().near, static_cast<unsigned long long>(counts.sample_pixels), share,
-        counts.discarded_p_frames,
+        encoder->header().near, encoder->header().depth_bits,
+        static_cast<unsigned long long>(counts.sample_pixels), share, counts.discarded_p_frames,
         static_cast<unsigned long long>(counts.discarded_residual_pixels),
         counts.discarded_references, counts.below_target, counts.over_budget);
   }
@@ -359,7 +366,9 @@ const bool registered = register_command(
                   "Rate control (--transport ibrac): place references so that every displayed "
                   "frame's PSNR against R_M's full render is estimated at DB or better, with as "
                   "few references as that allows; without --near, near is chosen from DB too "
-                  "(at most 4). The estimate: R_M renders one pixel of every 5x5 block (4% of "
+                  "(at most 4), and without --depth-bits the fewest depth bits (8..12) whose code "
+                  "steps stay within a 14th of --tolerance on the path. The estimate: R_M renders "
+                  "one pixel of every 5x5 block (4% of "
                   "each P-frame's pixels, on top of its residual; at least 2,048 pixels, so all "
                   "of a 64x64 frame), drawn more often where the frame has contrast, and a frame "
                   "passes when its sample's MSE plus two standard errors is within DB; a frame "
@@ -378,8 +387,8 @@ const bool registered = register_command(
                   "with as few references as that allows: windows (--references 2) or runs of "
                   "P-frames (--references 1) grow while the running mean stays above DB, so the "
                   "error goes where R_I's frames are good. With --target-psnr too, that is every "
-                  "frame's floor. Without --near, near is chosen from DB (at most 4). The "
-                  "estimate is --target-psnr's. docs/results.md, \"Whole-stream bits\"."))
+                  "frame's floor. Near, depth bits and the estimate as with --target-psnr. "
+                  "docs/results.md, \"Whole-stream bits\"."))
            ->type_name("DB")
            ->group("Codec (the image-based renderer and the reference policy)");
        sub->add_flag("--end-at-rest", cli->end_at_rest,
@@ -414,6 +423,7 @@ const bool registered = register_command(
        sub->get_option("--frames-dir")->type_name("DIR");
        return [cli, sub] {
          cli->near_given = sub->count("--near") > 0;
+         cli->depth_bits_given = sub->count("--depth-bits") > 0;
          Status usage = check_encode_cli(*cli);
          if (usage.ok()) {
            const auto size = parse_size(cli->scene.size);  // checked by check_encode_cli

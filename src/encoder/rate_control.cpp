@@ -7,6 +7,7 @@
 #include <utility>
 
 #include "base/hash.h"
+#include "decoder/depth_mapping.h"
 
 namespace ibrac {
 namespace {
@@ -433,6 +434,18 @@ ErrorEstimate estimate_error(const ModelRenderer& renderer, const Camera& camera
   // n blocks, each of about pixels / n: the mean's variance scaled to the frame.
   e.standard_error = std::sqrt(variance / n) * n / pixels;
   return e;
+}
+
+int depth_bits_for_path(const std::vector<Camera>& cameras, const Aabb& bounds, double tolerance) {
+  double worst_ratio = 1;  // the largest zmax / zmin over the path
+  for (const Camera& c : cameras) {
+    const DepthMapping m = depth_mapping_for(c, bounds, kMinDepthBits);
+    worst_ratio = std::max(worst_ratio, m.inv_near / m.inv_far);
+  }
+  const double allowed = tolerance / kDepthStepsPerTolerance;
+  for (int bits = kMinDepthBits; bits < kDefaultDepthBits; ++bits)
+    if ((worst_ratio - 1) / (std::ldexp(1.0, bits) - 2) <= allowed) return bits;
+  return kDefaultDepthBits;
 }
 
 int near_for_target(double target_psnr, double depth_fraction) {

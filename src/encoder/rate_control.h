@@ -84,6 +84,17 @@ ErrorEstimate estimate_error(const ModelRenderer& renderer, const Camera& camera
 // quarters are left to R_I. `depth_fraction` is those pixels' share of the first reference.
 int near_for_target(double target_psnr, double depth_fraction);
 
+// The depth bits for a stream under rate control (docs/results.md, "Whole-stream bits"): the
+// fewest, from kMinDepthBits up to kDefaultDepthBits, whose code step stays within
+// tolerance / kDepthStepsPerTolerance of the inverse depth everywhere in the stream's bounds for
+// every camera, so that quantizing depth cannot make a jump R_I's smoothness test sees. The
+// step relative to the farthest point is (zmax / zmin - 1) / (2^B - 2), zmin and zmax as the
+// depth mapping of bitstream.md 4.1 takes them. Measured on brainsmall.den's orbit: 8 bits,
+// whose step is 1/14.4 of the default tolerance there, gave the same R_M pixels and PSNR (to
+// 0.03 dB) as 12, for 27% fewer bits; so a step up to 1/14 of the tolerance is allowed.
+inline constexpr double kDepthStepsPerTolerance = 14;
+int depth_bits_for_path(const std::vector<Camera>& cameras, const Aabb& bounds, double tolerance);
+
 struct RateControlConfig {
   double target_psnr = 0;  // each displayed frame's estimate at least this; 0: no target
   // The mean PSNR over the displayed frames that are not exact at least this (0: no such

@@ -105,6 +105,29 @@ TEST(RateControl, MeanTallyLeavesOutExactFramesAndSubtractsItsMargin) {
               35.0 - kEstimateMargin * std::sqrt(2.0) * a.psnr_standard_error() / 2.0, 1e-9);
 }
 
+TEST(RateControl, DepthBitsGrowAsTheCameraComesCloser) {
+  // A unit cube seen from along z: zmin = d - 1, zmax = d + 1, so the step relative to the
+  // farthest point is (zmax / zmin - 1) / (2^B - 2) = 2 / (d - 1) / (2^B - 2).
+  const Aabb cube{{-1, -1, -1}, {1, 1, 1}};
+  const auto at = [](double d) {
+    return std::vector<Camera>{look_at({0, 0, d}, {0, 0, 0}, {0, 1, 0}, 100, 64, 64)};
+  };
+  const double allowed = kDefaultTolerance / kDepthStepsPerTolerance;
+  // Far: 8 bits suffice. 2 / (d - 1) / 254 <= allowed for d >= 1 + 2 / (254 allowed).
+  EXPECT_EQ(depth_bits_for_path(at(1 + 2.0 / (254 * allowed) + 0.01), cube, kDefaultTolerance), 8);
+  EXPECT_EQ(depth_bits_for_path(at(1 + 2.0 / (254 * allowed) - 0.01), cube, kDefaultTolerance), 9);
+  // A looser tolerance allows coarser codes.
+  EXPECT_EQ(depth_bits_for_path(at(2.5), cube, 0.5), 8);
+  // Near the box, and inside it, never more than the default.
+  EXPECT_EQ(depth_bits_for_path(at(1.05), cube, kDefaultTolerance), kDefaultDepthBits);
+  EXPECT_EQ(depth_bits_for_path(at(0.5), cube, kDefaultTolerance), kDefaultDepthBits);
+  // The path's worst camera decides.
+  std::vector<Camera> path = at(20);
+  EXPECT_EQ(depth_bits_for_path(path, cube, kDefaultTolerance), 8);
+  path.push_back(at(1.5)[0]);
+  EXPECT_GT(depth_bits_for_path(path, cube, kDefaultTolerance), 8);
+}
+
 TEST(RateControl, NearFromTheTarget) {
   // A quarter of 39.4 dB's MSE (7.47) is 1.87: N(N+1)/3 <= 1.87 on every pixel gives N = 1.
   EXPECT_EQ(near_for_target(39.4, 1.0), 1);
