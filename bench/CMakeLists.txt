@@ -47,3 +47,10 @@ target_compile_definitions(ibrac_volume_tf_bench PRIVATE IBRAC_SOURCE_DIR="${PRO
 add_executable(ibrac_decode_bench decode_bench.cpp)
 target_link_libraries(ibrac_decode_bench PRIVATE ibrac_decoder CLI11::CLI11)
 set_target_properties(ibrac_decode_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+
+# What a version-3 depth coder would buy: bytes of real references' depth under other predictors
+# (docs/results.md, "Whole-stream bits (issue 9, session 9)").
+add_executable(ibrac_depth_coder_bench depth_coder_bench.cpp)
+target_link_libraries(ibrac_depth_coder_bench PRIVATE ibrac_scene ibrac_encoder CLI11::CLI11)
+target_include_directories(ibrac_depth_coder_bench PRIVATE ${PROJECT_SOURCE_DIR})
+set_target_properties(ibrac_depth_coder_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

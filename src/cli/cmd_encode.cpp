@@ -367,7 +367,7 @@ const bool registered = register_command(
                   "frame's PSNR against R_M's full render is estimated at DB or better, with as "
                   "few references as that allows; without --near, near is chosen from DB too "
                   "(at most 4), and without --depth-bits the fewest depth bits (8..12) whose code "
-                  "steps stay within a 14th of --tolerance on the path. The estimate: R_M renders "
+                  "steps stay within a 12th of --tolerance on the path. The estimate: R_M renders "
                   "one pixel of every 5x5 block (4% of "
                   "each P-frame's pixels, on top of its residual; at least 2,048 pixels, so all "
                   "of a 64x64 frame), drawn more often where the frame has contrast, and a frame "

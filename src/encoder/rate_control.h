@@ -89,10 +89,11 @@ int near_for_target(double target_psnr, double depth_fraction);
 // tolerance / kDepthStepsPerTolerance of the inverse depth everywhere in the stream's bounds for
 // every camera, so that quantizing depth cannot make a jump R_I's smoothness test sees. The
 // step relative to the farthest point is (zmax / zmin - 1) / (2^B - 2), zmin and zmax as the
-// depth mapping of bitstream.md 4.1 takes them. Measured on brainsmall.den's orbit: 8 bits,
-// whose step is 1/14.4 of the default tolerance there, gave the same R_M pixels and PSNR (to
-// 0.03 dB) as 12, for 27% fewer bits; so a step up to 1/14 of the tolerance is allowed.
-inline constexpr double kDepthStepsPerTolerance = 14;
+// depth mapping of bitstream.md 4.1 takes them. Measured on brainsmall.den's orbit (256x256,
+// 120 frames): 8 bits, whose step is up to 1/12.8 of the default tolerance there, gave the same
+// R_M pixels and PSNR (to 0.03 dB) as 12, for 27% fewer bits; so a step up to 1/12 of the
+// tolerance is allowed.
+inline constexpr double kDepthStepsPerTolerance = 12;
 int depth_bits_for_path(const std::vector<Camera>& cameras, const Aabb& bounds, double tolerance);
 
 struct RateControlConfig {
