@@ -8,6 +8,7 @@
 //   node bench/web_many.js --ibrac build/bin/ibrac [--clients 8] [--seconds 30] [--size 512x512]
 //        [--scene builtin:volume] [--transport ibrac|av1] [--quality fast]
 //        [--extra "--background-references on"]   (more of serve's options)
+//        [--log FILE]   (serve --verbose's log of both phases into FILE, for bench/web_many_log.js)
 'use strict';
 const fs = require('fs');
 const os = require('os');
@@ -42,11 +43,12 @@ function dragInPage({ seconds, phase }) {
   })();
 }
 
+let aloneLog = 0;
 h.run('web_many', 30 * 60 * 1000, async () => {
   const n = +opts.clients, seconds = +opts.seconds;
   const server = await h.startServer(opts.ibrac, ['--scene', opts.scene, '--size', opts.size, '--quality', opts.quality,
     '--transport', opts.transport, '--rest-ms', '0', '--max-sessions', String(n + 2),
-    ...(opts.extra ? opts.extra.split(' ').filter(Boolean) : [])]);
+    ...(opts.log ? ['--verbose'] : []), ...(opts.extra ? opts.extra.split(' ').filter(Boolean) : [])]);
   // Pages in background tabs must not be throttled: all of them drag at once.
   const browser = await chromium.launch(h.chromiumOptions({
     args: [...h.CHROMIUM_FLAGS, '--disable-renderer-backgrounding', '--disable-background-timer-throttling'],
@@ -69,6 +71,7 @@ h.run('web_many', 30 * 60 * 1000, async () => {
     };
     console.log(`\n${opts.scene} ${opts.size} --quality ${opts.quality}${opts.extra ? ' ' + opts.extra : ''}, transport ${transport}, ${n} clients, ${seconds} s per phase, ${os.cpus().length} cores`);
     const alone = report('client 0 alone', await pages[0].evaluate(dragInPage, { seconds, phase: 0 }));
+    aloneLog = server.stderr().length;
     const together = await Promise.all(pages.map((p, i) => p.evaluate(dragInPage, { seconds, phase: i + 1 })));
     const rates = together.map((lat, i) => report(`client ${i} of ${n} at once`, lat));
     const worst = Math.min(...rates);
@@ -81,5 +84,9 @@ h.run('web_many', 30 * 60 * 1000, async () => {
   } finally {
     await browser.close();
     await server.stop();
+    if (opts.log) {
+      const log = server.stderr();
+      fs.writeFileSync(opts.log, log.slice(0, aloneLog) + 'ibrac: --- all clients at once ---\n' + log.slice(aloneLog));
+    }
   }
 });

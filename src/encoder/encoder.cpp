@@ -89,12 +89,22 @@ Reference render_reference(const ModelRenderer& renderer, const Camera& camera,
 std::optional<Reference> render_reference(const ModelRenderer& renderer, const Camera& camera,
                                           const WalkParams& stream, uint32_t frame_number,
                                           const std::atomic<bool>* cancel) {
+  ColorImage color;
+  DepthImage depth;
+  std::vector<uint8_t> view_dependent;
+  if (!render_frame(renderer, camera, &color, &depth, cancel, &view_dependent)) return std::nullopt;
+  return reference_from_render(camera, std::move(color), depth, std::move(view_dependent), stream,
+                               frame_number);
+}
+
+Reference reference_from_render(const Camera& camera, ColorImage color, const DepthImage& depth,
+                                std::vector<uint8_t> view_dependent, const WalkParams& stream,
+                                uint32_t frame_number) {
   Reference ref;
   ref.frame_number = frame_number;
   ref.camera = camera;
-  DepthImage depth;
-  if (!render_frame(renderer, camera, &ref.color, &depth, cancel, &ref.view_dependent))
-    return std::nullopt;
+  ref.color = std::move(color);
+  ref.view_dependent = std::move(view_dependent);
   if (!any_view_dependent(ref)) ref.view_dependent.clear();
   const DepthMapping mapping = depth_mapping_for(camera, stream.bounds, stream.depth_bits);
   ref.depth_code.resize(depth.pixels.size());

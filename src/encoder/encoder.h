@@ -95,6 +95,12 @@ std::optional<Reference> render_reference(const ModelRenderer& renderer, const C
                                           const WalkParams& stream, uint32_t frame_number,
                                           const std::atomic<bool>* cancel);
 
+// The reference made of a full render of `camera` (render_frame's images, however rendered):
+// what render_reference gives. For a server that renders references in bands of rows.
+Reference reference_from_render(const Camera& camera, ColorImage color, const DepthImage& depth,
+                                std::vector<uint8_t> view_dependent, const WalkParams& stream,
+                                uint32_t frame_number);
+
 // The checks of Encoder::create() that need no renderer: the size (1..8192 a side, at most the
 // pixels decoders accept by default) and each field of the config in range. Errors name the
 // option ("--tolerance must be in (0, 1]"), so the CLI checks them before it loads a scene.

@@ -29,7 +29,14 @@ bool render_frame(const ModelRenderer& renderer, const Camera& camera, ColorImag
   if (color) *color = ColorImage(w, h);
   if (depth) *depth = DepthImage(w, h, kBackgroundDepth);
   if (view_dependent) view_dependent->assign(static_cast<size_t>(w) * h, 0);
-  tbb::parallel_for(tbb::blocked_range<int>(0, h, 1), [&](const tbb::blocked_range<int>& r) {
+  return render_rows(renderer, camera, 0, h, color, depth, view_dependent, cancel);
+}
+
+bool render_rows(const ModelRenderer& renderer, const Camera& camera, int y0, int y1,
+                 ColorImage* color, DepthImage* depth, std::vector<uint8_t>* view_dependent,
+                 const std::atomic<bool>* cancel) {
+  const int w = camera.width;
+  tbb::parallel_for(tbb::blocked_range<int>(y0, y1, 1), [&](const tbb::blocked_range<int>& r) {
     for (int y = r.begin(); y != r.end(); ++y) {
       if (cancel && cancel->load(std::memory_order_relaxed)) return;
       for (int x = 0; x < w; ++x) {

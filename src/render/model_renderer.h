@@ -63,4 +63,11 @@ bool render_frame(const ModelRenderer& renderer, const Camera& camera, ColorImag
                   DepthImage* depth, const std::atomic<bool>* cancel = nullptr,
                   std::vector<uint8_t>* view_dependent = nullptr);
 
+// Rows [y0, y1) of what render_frame gives, into images the caller has sized for `camera`
+// (`view_dependent` as render_frame fills it, w * h): a frame rendered in bands of rows, in any
+// order, is the frame render_frame renders. With `cancel`, as render_frame; false if cancelled.
+bool render_rows(const ModelRenderer& renderer, const Camera& camera, int y0, int y1,
+                 ColorImage* color, DepthImage* depth, std::vector<uint8_t>* view_dependent,
+                 const std::atomic<bool>* cancel = nullptr);
+
 }  // namespace ibrac

@@ -1,67 +1,69 @@
 #include "server/background_references.h"
 
-#include <sys/resource.h>
-#include <tbb/task_arena.h>
-#include <unistd.h>
-
 #include <algorithm>
+#include <exception>
 
 #include "encoder/encoder.h"
+#include "server/render_charge.h"
 
 namespace ibrac::server {
 
-BackgroundReferences::BackgroundReferences(int threads, int concurrency)
-    : concurrency_(concurrency) {
-  for (int i = 0; i < std::max(1, threads); ++i) threads_.emplace_back([this] { work(); });
+void BackgroundReferences::submit(const std::shared_ptr<FairScheduler::Lane>& lane,
+                                  std::shared_ptr<Task> task) {
+  task->submitted = std::chrono::steady_clock::now();
+  ++in_flight_;
+  queue_band(lane, std::move(task));
 }
 
-BackgroundReferences::~BackgroundReferences() {
-  {
-    std::lock_guard lock(mu_);
-    stopping_ = true;
-    for (auto& t : queue_) t->done = true;
-    queue_.clear();
-  }
-  wake_.notify_all();
-  for (std::thread& t : threads_) t.join();
+void BackgroundReferences::queue_band(const std::shared_ptr<FairScheduler::Lane>& lane,
+                                      std::shared_ptr<Task> task) {
+  const bool speculative = task->ahead.load();
+  scheduler_.submit(
+      lane, false, [this, lane, task = std::move(task)] { return band(lane, task); }, speculative);
 }
 
-void BackgroundReferences::submit(std::shared_ptr<Task> task) {
-  {
-    std::lock_guard lock(mu_);
-    if (stopping_) {
-      task->done = true;
-      return;
-    }
-    queue_.push_back(std::move(task));
-  }
-  wake_.notify_one();
+void BackgroundReferences::finish(Task& task) {
+  task.finished = std::chrono::steady_clock::now();
+  task.done.store(true, std::memory_order_release);
+  --in_flight_;
 }
 
-void BackgroundReferences::work() {
-  // Below the encodes clients wait for: the OS runs this thread when a core is spare. A
-  // thread's nice value is its own on Linux; failing to set it only costs the priority.
-  (void)setpriority(PRIO_PROCESS, static_cast<id_t>(gettid()), 5);
-  // TBB gives its worker threads to the shared arena of the encodes first.
-  tbb::task_arena arena(concurrency_ > 0 ? concurrency_ : tbb::task_arena::automatic, 1,
-                        tbb::task_arena::priority::low);
-  std::unique_lock lock(mu_);
-  for (;;) {
-    wake_.wait(lock, [&] { return stopping_ || !queue_.empty(); });
-    if (stopping_) return;
-    std::shared_ptr<Task> task = std::move(queue_.front());
-    queue_.pop_front();
-    lock.unlock();
-    if (!task->cancel) {
-      arena.execute([&] {
-        task->reference = render_reference(*task->renderer, task->camera, task->stream,
-                                           task->frame_number, &task->cancel);
-      });
-    }
-    task->done.store(true, std::memory_order_release);
-    task.reset();  // the renderer may be the last reference to a scene's state
-    lock.lock();
+double BackgroundReferences::band(const std::shared_ptr<FairScheduler::Lane>& lane,
+                                  const std::shared_ptr<Task>& task) {
+  Task& t = *task;
+  if (t.cancel.load()) {
+    finish(t);
+    return 0;
   }
+  const int w = t.camera.width, h = t.camera.height;
+  if (t.next_row == 0) {
+    t.started = std::chrono::steady_clock::now();
+    t.color = ColorImage(w, h);
+    t.depth = DepthImage(w, h, kBackgroundDepth);
+    t.view_dependent.assign(static_cast<size_t>(w) * h, 0);
+  }
+  const int rows = std::max(1, (h + kBands - 1) / kBands);
+  const int y0 = t.next_row, y1 = std::min(h, y0 + rows);
+  bool rendered = false;
+  try {
+    arena_.execute([&] {
+      rendered = render_rows(*t.renderer, t.camera, y0, y1, &t.color, &t.depth, &t.view_dependent,
+                             &t.cancel);
+    });
+    if (rendered && y1 == h)
+      t.reference = reference_from_render(t.camera, std::move(t.color), t.depth,
+                                          std::move(t.view_dependent), t.stream, t.frame_number);
+  } catch (const std::exception&) {
+    rendered = false;  // out of memory: the session goes on without this reference
+  }
+  const double charge = reference_charge(w, y1 - y0);
+  t.next_row = y1;
+  if (rendered && y1 < h) {
+    queue_band(lane, task);
+  } else {
+    finish(t);
+  }
+  return charge;
 }
 
 }  // namespace ibrac::server

@@ -17,19 +17,29 @@ std::shared_ptr<FairScheduler::Lane> FairScheduler::add_lane() {
   return std::make_shared<Lane>();
 }
 
+std::shared_ptr<FairScheduler::Lane> FairScheduler::add_background_lane(
+    const std::shared_ptr<Lane>& account) {
+  auto lane = std::make_shared<Lane>();
+  lane->account = account;
+  return lane;
+}
+
 void FairScheduler::make_ready(Lane& lane) {
   // A lane that had nothing to do comes back at the clock: time spent idle is not credit.
-  lane.vtime = std::max(lane.vtime, vclock_);
+  Lane& books = lane.books();
+  books.vtime = std::max(books.vtime, vclock_);
+  if (lane.account) books.band_lead = 0;  // a new reference: the turns start even
   lane.ready_seq = ready_seq_++;
 }
 
-void FairScheduler::submit(const std::shared_ptr<Lane>& lane, bool starting, Job job) {
+void FairScheduler::submit(const std::shared_ptr<Lane>& lane, bool starting, Job job,
+                           bool speculative) {
   {
     std::lock_guard lock(mu_);
     if (stopping_) return;  // the job is destroyed outside the lock, at the end of this call
     const std::shared_ptr<Lane>& target = starting ? start_lane_ : lane;
     if (target->queue.empty() && target->running == 0) make_ready(*target);
-    target->queue.push_back({lane.get(), std::move(job)});
+    target->queue.push_back({lane.get(), std::move(job), speculative});
     if (!target->active) {
       target->active = true;
       active_.push_back(target);
@@ -40,7 +50,7 @@ void FairScheduler::submit(const std::shared_ptr<Lane>& lane, bool starting, Job
 
 void FairScheduler::charge(const std::shared_ptr<Lane>& lane, double cost) {
   std::lock_guard lock(mu_);
-  if (cost > 0) lane->vtime += cost;
+  if (cost > 0) lane->books().vtime += cost;
 }
 
 int FairScheduler::cancel(const std::shared_ptr<Lane>& lane) {
@@ -68,21 +78,38 @@ int FairScheduler::cancel(const std::shared_ptr<Lane>& lane) {
 bool FairScheduler::pick(std::shared_ptr<Lane>* lane, Entry* entry) {
   Lane* best = nullptr;
   size_t best_index = 0;
-  for (size_t i = 0; i < active_.size(); ++i) {
-    Lane* l = active_[i].get();
-    if (l->running >= l->max_running || l->queue.empty()) continue;
-    if (!best || l->vtime < best->vtime ||
-        (l->vtime == best->vtime && l->ready_seq < best->ready_seq)) {
-      best = l;
-      best_index = i;
+  // Whether `a` goes before `b`: the lower virtual time, then the lane ready first; of a
+  // session's own lane and its background lane, the one that has had less of the session's
+  // work (a reference in bands neither stalls the frames nor starves).
+  const auto before = [](Lane* a, Lane* b) {
+    if (&a->books() == &b->books()) {
+      // The session's own lane while its bands have had more of its work, else the bands.
+      const bool a_own = a->account == nullptr;
+      return a->books().band_lead >= 0 ? a_own : !a_own;
     }
+    const double va = a->books().vtime, vb = b->books().vtime;
+    if (va != vb) return va < vb;
+    return a->ready_seq < b->ready_seq;
+  };
+  for (const bool speculative : {false, true}) {
+    for (size_t i = 0; i < active_.size(); ++i) {
+      Lane* l = active_[i].get();
+      if (l->running >= l->max_running || l->queue.empty()) continue;
+      if (l->queue.front().speculative != speculative) continue;
+      if (l->account && l->account->running > 0) continue;  // yields to the session's frame
+      if (!best || before(l, best)) {
+        best = l;
+        best_index = i;
+      }
+    }
+    if (best) break;
   }
   if (!best) return false;
   *lane = active_[best_index];
   *entry = std::move(best->queue.front());
   best->queue.pop_front();
   ++best->running;
-  vclock_ = std::max(vclock_, best->vtime);
+  vclock_ = std::max(vclock_, best->books().vtime);
   return true;
 }
 
@@ -102,15 +129,16 @@ void FairScheduler::work() {
       const int busy = static_cast<int>(active_.size()) - 1;
       lane->vtime += cost / std::max(1, busy / kBusySessionsPerStartShare);
     } else {
-      lane->vtime += cost;
+      lane->books().vtime += cost;
+      lane->books().band_lead += lane->account ? cost : -cost;
     }
-    if (!lane->queue.empty()) {
-      lane->ready_seq = ready_seq_++;
-      wake_.notify_one();
-    } else if (lane->running == 0) {
+    if (!lane->queue.empty()) lane->ready_seq = ready_seq_++;
+    if (lane->queue.empty() && lane->running == 0) {
       lane->active = false;
       std::erase(active_, lane);
     }
+    // The lane's next job, or a background job that waited for this one, may start now.
+    if (!active_.empty()) wake_.notify_all();
     // The job (and the session it holds) goes without the lock held.
     lock.unlock();
     entry.job = nullptr;

@@ -25,6 +25,19 @@
 // threads that do most of its work. Work done for a lane outside the scheduler (a reference
 // rendered in the background) is added with charge().
 //
+// A session's background work (the references rendered off its critical path, in row bands:
+// server/background_references.h) has a lane of its own that runs beside the session's frames
+// but on the session's account: its jobs are picked by, and charged to, the session's virtual
+// time, so that eight sessions rendering references share the cores as they share the frames
+// (issue 10: before this, every session's references queued on one low-priority thread, and on
+// a busy server they came so late that the P-frames from the old reference cost twice the work;
+// docs/results.md, session 9). A background job never starts while a job of its session's own
+// lane runs (the band yields to the P-frame the client waits for); when both have a job ready
+// they take turns by work, half the session's each (had the frames gone first, or the turns
+// been by jobs, a busy session's bands would never have finished: measured, session 9). A
+// speculative job (a reference ahead of the motion) starts only when no
+// other job can: no reference ahead while another session's needed one waits.
+//
 // Thread-safe; jobs run on the scheduler's threads, never inside a lock.
 #pragma once
 
@@ -55,10 +68,13 @@ class FairScheduler {
 
   // A lane for one session, kept as long as the session lives.
   std::shared_ptr<Lane> add_lane();
+  // A lane for the background work of the session whose lane is `account` (see above).
+  std::shared_ptr<Lane> add_background_lane(const std::shared_ptr<Lane>& account);
 
   // Queues `job` for `lane`; with `starting`, in the shared start lane instead (the session's
   // first frame). Jobs of one lane run one at a time, in the order queued.
-  void submit(const std::shared_ptr<Lane>& lane, bool starting, Job job);
+  // `speculative`: the job runs only when no other job of any lane can start.
+  void submit(const std::shared_ptr<Lane>& lane, bool starting, Job job, bool speculative = false);
 
   // Adds `cost` to what `lane` has used, as if one of its jobs had cost that much more.
   void charge(const std::shared_ptr<Lane>& lane, double cost);
@@ -75,6 +91,7 @@ class FairScheduler {
   struct Entry {
     Lane* owner;
     Job job;
+    bool speculative = false;
   };
   // The start lane's weight: its virtual time advances by cost / weight.
   static constexpr int kBusySessionsPerStartShare = 3;
@@ -95,10 +112,17 @@ class FairScheduler {
 struct FairScheduler::Lane {
   double vtime = 0;  // the work its jobs have used, from where it last came back
   uint64_t ready_seq = 0;
+  // A session's lane: how much more work its background lane's jobs have had than its own
+  // since the background lane last became ready; the two take turns by it.
+  double band_lead = 0;
   int running = 0;      // jobs running now
   int max_running = 1;  // a session's jobs run one at a time; the start lane's on every thread
   bool active = false;  // in active_
   std::deque<Entry> queue;
+  // A background lane: the session's lane, whose virtual time it runs on (kept alive here).
+  std::shared_ptr<Lane> account;
+  // The lane whose virtual time this one's jobs are picked by and charged to.
+  Lane& books() { return account ? *account : *this; }
 };
 
 }  // namespace ibrac::server

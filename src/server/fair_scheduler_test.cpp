@@ -140,6 +140,90 @@ TEST(FairScheduler, NewSessionsGetAQuarterAmongMany) {
   EXPECT_NEAR(first_time / (first_time + running_time), 0.25, 0.02);
 }
 
+// A session's background lane (references rendered in bands) runs on the session's account: a
+// session with busy frames and busy background bands gets the time a busy session gets, not
+// twice it, and its frames and bands take turns.
+TEST(FairScheduler, BackgroundLaneSharesItsSessionsAccount) {
+  Bench b;
+  b.total = 300;
+  FairScheduler s(1);
+  auto gate = hold(s);
+  auto session = s.add_lane();
+  b.job(s, session, "frames", 1, true, false);
+  b.job(s, s.add_background_lane(session), "bands", 1, true, false);
+  b.job(s, s.add_lane(), "other", 1, true, false);
+  gate->set_value();
+  b.done.get_future().wait();
+  s.shutdown();
+  EXPECT_NEAR(b.ran["other"], 150, 2);
+  EXPECT_NEAR(b.ran["frames"], 75, 2);
+  EXPECT_NEAR(b.ran["bands"], 75, 2);
+}
+
+// A background band never starts while its own session's frame is being encoded: on two
+// threads, with the session's frame running, the free thread takes another session's job that
+// was queued after the band.
+TEST(FairScheduler, BackgroundBandYieldsToItsSessionsFrame) {
+  FairScheduler s(2);
+  auto session = s.add_lane();
+  auto band_lane = s.add_background_lane(session);
+  std::promise<void> frame_started, release_frame, other_done, band_done;
+  std::atomic<bool> band_started{false}, band_seen_by_other{true};
+  s.submit(session, false, [&] {
+    frame_started.set_value();
+    release_frame.get_future().wait();
+    return 1.0;
+  });
+  frame_started.get_future().wait();
+  s.submit(band_lane, false, [&] {
+    band_started = true;
+    band_done.set_value();
+    return 1.0;
+  });
+  s.submit(s.add_lane(), false, [&] {
+    band_seen_by_other = band_started.load();
+    other_done.set_value();
+    return 1.0;
+  });
+  other_done.get_future().wait();
+  EXPECT_FALSE(band_seen_by_other);  // the other session's job ran first
+  EXPECT_FALSE(band_started);        // and the band still waits for the frame
+  release_frame.set_value();
+  band_done.get_future().wait();  // then the band runs
+  s.shutdown();
+}
+
+// A speculative job (a reference rendered ahead of the motion) starts only when no other job
+// can: here after all ten jobs of a busy session, queued after it one by one.
+TEST(FairScheduler, SpeculativeJobWaitsForEveryOtherJob) {
+  FairScheduler s(1);
+  auto gate = hold(s);
+  std::vector<std::string> order;  // written by the jobs, on the one thread
+  std::promise<void> done;
+  s.submit(
+      s.add_lane(), false,
+      [&] {
+        order.push_back("ahead");
+        done.set_value();
+        return 1.0;
+      },
+      true);
+  auto busy = s.add_lane();
+  std::function<void()> next = [&] {
+    s.submit(busy, false, [&] {
+      order.push_back("busy");
+      if (order.size() < 10) next();
+      return 1.0;
+    });
+  };
+  next();
+  gate->set_value();
+  done.get_future().wait();
+  s.shutdown();
+  ASSERT_EQ(order.size(), 11u);
+  EXPECT_EQ(order.back(), "ahead");
+}
+
 TEST(FairScheduler, IdleLaneBanksNoCredit) {
   std::atomic<int> now{0};  // jobs run, advanced by the jobs on the scheduler's one thread
   FairScheduler s(1);

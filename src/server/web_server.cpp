@@ -74,9 +74,12 @@ constexpr size_t kMaxQueuedMessages = 64;
 // On SIGINT/SIGTERM: time the sessions get to send their close frames.
 constexpr auto kShutdownGrace = 500ms;
 // With references in the background, a P-frame from the old reference is sent unless R_I
-// leaves more than this fraction of the pixels to R_M: then the frame costs nearly a full render
-// anyway, and a new reference is rendered in its place (the client waits for it).
-constexpr double kDeferredResidualLimit = 0.4;
+// leaves more than this fraction of the pixels to R_M: then a new reference is rendered in its
+// place (the client waits for it). A possible hit costs R_M about three average pixels
+// (render_charge.h), so such a P-frame would cost two thirds of the full render it defers; at
+// 0.4 (until session 9) it cost more than one, and eight clients that jumped to new views got
+// P-frames of 0.16-0.40 for 30 s while their references rendered (docs/results.md).
+constexpr double kDeferredResidualLimit = 0.2;
 
 class WsSession;
 
@@ -103,7 +106,7 @@ struct Server {
                     : static_cast<int>(std::max(2u, std::thread::hardware_concurrency()))),
         arena(o.codec.threads) {
     if (o.background_references)
-      backgrounds = std::make_unique<BackgroundReferences>(1, o.codec.threads);
+      backgrounds = std::make_unique<BackgroundReferences>(workers, arena);
   }
 
   void log(const std::string& line) const {
@@ -176,7 +179,8 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
         peer_(std::move(peer)),
         transport_(transport),
         lane_(server.workers.add_lane()),
-        slice_lane_(server.workers.add_lane()) {
+        slice_lane_(server.workers.add_lane()),
+        background_lane_(server.workers.add_background_lane(lane_)) {
     ++server_.sessions;
     desired_.tolerance = server_.opts.codec.tolerance;
     desired_.crf = server_.opts.video.crf;
@@ -445,6 +449,8 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   // (A job already running finishes; on_job_done then finds the session closed.)
   void drop_queued_job() {
     server_.workers.cancel(slice_lane_);
+    drop_background();
+    server_.workers.cancel(background_lane_);
     if (!encoding_) return;
     if (server_.workers.cancel(lane_) > 0)
       server_.log("session " + std::to_string(id_) + ": dropped its queued frame");
@@ -683,6 +689,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     motion_.add(job.view);
     if (background_ && background_->done.load(std::memory_order_acquire)) {
       std::shared_ptr<BackgroundReferences::Task> task = std::move(background_);
+      log_background(task->reference ? "adopted" : "gave up", *task);
       if (task->reference) {
         // The view is where the reference was rendered: the reference is this frame, shown.
         // Else it is a hidden frame (bitstream.md 3.4) that the P-frame below names.
@@ -692,21 +699,29 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
         if (!adopted.ok()) return adopted.status();
         if (adopted->has_value()) {
           SessionFrame& ref = **adopted;
-          if (here) return std::move(ref);
+          if (here) {
+            // encode_job charges the frame as a full render; its bands were charged already.
+            *charge -= reference_charge(o.width, o.height);
+            return std::move(ref);
+          }
           // Older than the request it comes with, so it keeps the id of the frame before it.
           push_frame(ref, last_frame_id_, task->view, task->camera.position, out);
         }
-        *charge += reference_charge(o.width, o.height);
       }
     }
     bool due = false;
     StatusOr<SessionFrame> frame = stream_->encode_deferring(camera, kDeferredResidualLimit, &due);
     if (!frame.ok()) return frame;
     if (frame->stats.type == FrameType::kIntra) {
+      if (o.log)
+        server_.log("session " + std::to_string(id_) + " background: foreground reference, " +
+                    (background_ ? "one pending" : "none pending"));
       drop_background();  // the frame is a new reference already
       return frame;
     }
     if (o.references_ahead) plan_reference_ahead(frame->stats.frame);
+    // The policy wants a reference now: one rendered ahead is no longer speculative.
+    if (due && background_) background_->ahead = false;
     if (due && !background_) start_background(camera, job.view, frame->stats.frame, false);
     return frame;
   }
@@ -750,7 +765,29 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     task->stream = stream_->walk_params();
     task->ahead = ahead;
     background_ = task;
-    server_.backgrounds->submit(std::move(task));
+    if (server_.opts.log)
+      server_.log("session " + std::to_string(id_) + " background: submit " +
+                  (ahead ? "ahead" : "due") + " frame " + std::to_string(frame_number) +
+                  ", in flight before it " + std::to_string(server_.backgrounds->in_flight()));
+    server_.backgrounds->submit(background_lane_, std::move(task));
+  }
+
+  // serve --verbose: what became of a background render, and how long it queued and ran.
+  void log_background(const char* what, const BackgroundReferences::Task& t) const {
+    if (!server_.opts.log) return;
+    using Ms = std::chrono::duration<double, std::milli>;
+    const auto now = std::chrono::steady_clock::now();
+    const bool ran = t.started != std::chrono::steady_clock::time_point{};
+    const bool ended = t.finished != std::chrono::steady_clock::time_point{};
+    char line[200];
+    std::snprintf(
+        line, sizeof line,
+        "session %llu background: %s %s frame %u queued %.0f ms render %.0f ms age %.0f ms",
+        static_cast<unsigned long long>(id_), what, t.ahead ? "ahead" : "due", t.frame_number,
+        Ms((ran ? t.started : now) - t.submitted).count(),
+        ran ? Ms((ended ? t.finished : now) - t.started).count() : 0.0,
+        Ms(now - t.submitted).count());
+    server_.log(line);
   }
 
   // At rest. IBRAC: a background reference rendered for this very view is the rest frame;
@@ -774,6 +811,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
 
   void drop_background() {
     if (!background_) return;
+    log_background("dropped", *background_);
     background_->cancel = true;
     background_.reset();
   }
@@ -864,6 +902,8 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   bool binary_frame_header_ = false;  // section 3.5, asked for in the request; set before accept
   const std::shared_ptr<FairScheduler::Lane> lane_;        // this session's place in the scheduler
   const std::shared_ptr<FairScheduler::Lane> slice_lane_;  // its slice requests' (4.5)
+  // Its references rendered in the background, on its account (fair_scheduler.h).
+  const std::shared_ptr<FairScheduler::Lane> background_lane_;
   // Strand state.
   Desired desired_;
   bool open_ = false;     // handshake done, not closed
