@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <sstream>
 
@@ -260,6 +261,73 @@ inline Vec3 VolumeRenderer::gradient(double ux, double uy, double uz) const {
   return {gw[0], gw[1], gw[2]};
 }
 
+inline VolumeRenderer::AxisRead VolumeRenderer::axis_read(double u, int a) const {
+  // As sample() computes each axis: the voxel centers sit at index + 0.5, the edge is held.
+  const double c = std::clamp(u - 0.5, 0.0, static_cast<double>(n_[a] - 1));
+  const int i = std::min(static_cast<int>(c), last_cell_index_[a]);
+  return {i * stride_[a], static_cast<float>(c - i)};
+}
+
+inline float VolumeRenderer::trilinear(const AxisRead& x, const AxisRead& y,
+                                       const AxisRead& z) const {
+  // sample()'s lerps, in its order.
+  const float* v = voxels_ + x.offset + y.offset + z.offset;
+  const int64_t dx = next_[0], dy = next_[1], dz = next_[2];
+  const float c00 = v[0] + (v[dx] - v[0]) * x.f;
+  const float c10 = v[dy] + (v[dy + dx] - v[dy]) * x.f;
+  const float c01 = v[dz] + (v[dz + dx] - v[dz]) * x.f;
+  const float c11 = v[dz + dy] + (v[dz + dy + dx] - v[dz + dy]) * x.f;
+  const float c0 = c00 + (c10 - c00) * y.f;
+  const float c1 = c01 + (c11 - c01) * y.f;
+  return c0 + (c1 - c0) * z.f;
+}
+
+inline Vec3 VolumeRenderer::gradient_shared(double ux, double uy, double uz, const AxisRead& x,
+                                            const AxisRead& y, const AxisRead& z) const {
+  // gradient()'s six samples: each moves one axis by a voxel, the other two are (x, y, z).
+  const AxisRead xp = axis_read(ux + 1, 0), xm = axis_read(ux - 1, 0);
+  const AxisRead yp = axis_read(uy + 1, 1), ym = axis_read(uy - 1, 1);
+  const AxisRead zp = axis_read(uz + 1, 2), zm = axis_read(uz - 1, 2);
+  const double gu[3] = {
+      0.5 * (trilinear(xp, y, z) - trilinear(xm, y, z)),
+      0.5 * (trilinear(x, yp, z) - trilinear(x, ym, z)),
+      0.5 * (trilinear(x, y, zp) - trilinear(x, y, zm)),
+  };
+  double gw[3];
+  for (int w = 0; w < 3; ++w) {
+    const double v = gu[axis_[w]] * scale_[w];
+    gw[w] = flip_[w] ? -v : v;
+  }
+  return {gw[0], gw[1], gw[2]};
+}
+
+double VolumeRenderer::cell_end(int cx, int cy, int cz, const double (&ou)[3],
+                                const double (&du)[3]) const {
+  // On each axis the cell's index range, [c * kCell, (c + 1) * kCell) (open-ended at the
+  // volume's first and last cells, where the index is clamped), less kMargin: the rounding of
+  // ou + t * du is some 1e-13 index units, and a sample that stops short of the boundary by
+  // less than the margin is only looked up again.
+  constexpr double kMargin = 1e-6;
+  const int c[3] = {cx, cy, cz};
+  double t_end = std::numeric_limits<double>::infinity();
+  for (int a = 0; a < 3; ++a) {
+    if (du[a] > 0 && c[a] < cells_[a] - 1) {
+      t_end = std::min(t_end, ((c[a] + 1) * kCell - kMargin - ou[a]) / du[a]);
+    } else if (du[a] < 0 && c[a] > 0) {
+      t_end = std::min(t_end, (c[a] * kCell + kMargin - ou[a]) / du[a]);
+    }
+  }
+  return t_end;
+}
+
+bool VolumeRenderer::shared_reads_agree(double ux, double uy, double uz) const {
+  const AxisRead x = axis_read(ux, 0), y = axis_read(uy, 1), z = axis_read(uz, 2);
+  const float a = sample(ux, uy, uz), b = trilinear(x, y, z);
+  const Vec3 g = gradient(ux, uy, uz), h = gradient_shared(ux, uy, uz, x, y, z);
+  const auto same = [](double p, double q) { return std::memcmp(&p, &q, sizeof p) == 0; };
+  return std::memcmp(&a, &b, sizeof a) == 0 && same(g.x, h.x) && same(g.y, h.y) && same(g.z, h.z);
+}
+
 VolumeTrace VolumeRenderer::trace(const Camera& camera, int x, int y) const {
   VolumeTrace out;
   const Vec3 d = camera.pixel_ray(x, y);
@@ -333,10 +401,13 @@ VolumeTrace VolumeRenderer::trace(const Camera& camera, int x, int y) const {
   bool have_depth = false;
   bool have_front = false;  // front_bin holds the value bin of sample k - 1
   int front_bin = 0;
+  // The samples before t_cell_end lie in the non-empty macro cell last looked up, so they need
+  // no look-up: the cell test is made where a sample may have crossed into another cell.
+  double t_cell_end = -std::numeric_limits<double>::infinity();
   while (k <= k_end) {
     const double t = t_of(k);
     const double ux = ou[0] + t * du[0], uy = ou[1] + t * du[1], uz = ou[2] + t * du[2];
-    if (skipping) {
+    if (skipping && !(t < t_cell_end)) {
       const int cx = std::clamp(static_cast<int>(std::floor(ux)) >> kCellShift, 0, cells_[0] - 1);
       const int cy = std::clamp(static_cast<int>(std::floor(uy)) >> kCellShift, 0, cells_[1] - 1);
       const int cz = std::clamp(static_cast<int>(std::floor(uz)) >> kCellShift, 0, cells_[2] - 1);
@@ -357,6 +428,7 @@ VolumeTrace VolumeRenderer::trace(const Camera& camera, int x, int y) const {
         have_front = false;
         continue;
       }
+      t_cell_end = cell_end(cx, cy, cz, ou, du);
     }
     // The segment from sample k - 1 to sample k; after a skip (or at the first sample) the
     // front value is read again at t_{k-1}, exactly as the plain march computed it.
@@ -364,7 +436,8 @@ VolumeTrace VolumeRenderer::trace(const Camera& camera, int x, int y) const {
       front_bin = bin_of(value_at(k - 1));
       ++samples;
     }
-    const int back_bin = bin_of(sample(ux, uy, uz));
+    const AxisRead rx = axis_read(ux, 0), ry = axis_read(uy, 1), rz = axis_read(uz, 2);
+    const int back_bin = bin_of(trilinear(rx, ry, rz));
     ++samples;
     const SegmentTable::Entry& e = table.row(front_bin)[back_bin];
     front_bin = back_bin;
@@ -373,7 +446,7 @@ VolumeTrace VolumeRenderer::trace(const Camera& camera, int x, int y) const {
     if (e.a <= 0) continue;
     float sr = e.r, sg = e.g, sb = e.b, sa = e.a;
     if (shading || ramp) {
-      const Vec3 g = gradient(ux, uy, uz);
+      const Vec3 g = gradient_shared(ux, uy, uz, rx, ry, rz);
       const double gm = length(g);
       if (ramp) {
         // Boundary emphasis: opacity (and, premultiplied, color) scaled by the gradient ramp.

@@ -84,6 +84,10 @@ class VolumeRenderer final : public ModelRenderer {
   }
   // Fraction of macro cells that skipping jumps over (for logs and benchmarks).
   double empty_cell_fraction() const;
+  // For tests, the march's fast path against its plain twin: whether the trilinear sample and
+  // the gradient at (ux, uy, uz), in voxel index units, are bit for bit the same read the
+  // shared way (AxisRead) as read by sample() and gradient().
+  bool shared_reads_agree(double ux, double uy, double uz) const;
 
  private:
   // The lowest and highest value bin that a segment ending in a macro cell can meet.
@@ -102,6 +106,23 @@ class VolumeRenderer final : public ModelRenderer {
   [[gnu::always_inline]] inline float sample(double ux, double uy, double uz) const;
   // Gradient in world units (value per world unit), by central differences one voxel apart.
   [[gnu::always_inline]] inline Vec3 gradient(double ux, double uy, double uz) const;
+  // The march's fast path, the same values as sample() and gradient() (tests compare them):
+  // one axis of a trilinear read (the lower corner's offset into voxels_, the fraction), so
+  // that a sample's reads on each axis are made once and the gradient's six neighbours share
+  // the other two axes' reads with the sample at their center.
+  struct AxisRead {
+    int64_t offset;
+    float f;
+  };
+  [[gnu::always_inline]] inline AxisRead axis_read(double u, int a) const;
+  [[gnu::always_inline]] inline float trilinear(const AxisRead& x, const AxisRead& y,
+                                                const AxisRead& z) const;
+  [[gnu::always_inline]] inline Vec3 gradient_shared(double ux, double uy, double uz,
+                                                     const AxisRead& x, const AxisRead& y,
+                                                     const AxisRead& z) const;
+  // The ray parameter t before which the ray ou + t * du (voxel index units) stays in macro
+  // cell (cx, cy, cz), with a margin against rounding.
+  double cell_end(int cx, int cy, int cz, const double (&ou)[3], const double (&du)[3]) const;
   std::shared_ptr<const std::vector<CellBins>> scan_cell_bins() const;
   void build_macro_cells();
 

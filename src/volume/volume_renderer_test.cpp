@@ -281,6 +281,43 @@ TEST(VolumeRenderer, SkippingChangesNothing) {
   expect_skipping_exact(data, tf, 0.5, inside, false);
 }
 
+// The march reads each sample's axes once and shares them with the gradient's six neighbours:
+// the same floats and doubles as the plain sample() and gradient(), inside the volume, on its
+// edges (clamped reads) and outside it, on a cube and on a grid with a one-voxel axis.
+TEST(VolumeRenderer, SharedReadsMatchThePlainReads) {
+  auto flat = std::make_shared<VolumeData>();
+  flat->grid.dims[0] = 9;
+  flat->grid.dims[1] = 1;
+  flat->grid.dims[2] = 5;
+  flat->grid.values.resize(45);
+  for (size_t i = 0; i < flat->grid.values.size(); ++i)
+    flat->grid.values[i] = static_cast<float>((i * 37) % 11) / 10.0f;
+  const TransferFunction tf = TransferFunction::preset("builtin").value();
+  for (std::shared_ptr<const VolumeData> data :
+       {std::make_shared<const VolumeData>(make_builtin_volume_data(24)),
+        std::shared_ptr<const VolumeData>(flat)}) {
+    auto r = VolumeRenderer::create(data, tf, VolumeSettings{}).value();
+    uint32_t h = 99;
+    int disagree = 0;
+    for (int i = 0; i < 20000; ++i) {
+      double u[3];
+      for (int a = 0; a < 3; ++a) {
+        h = h * 1664525u + 1013904223u;
+        // From two voxels before the grid to two past it.
+        u[a] = -2.0 + (data->grid.dims[a] + 4.0) * ((h >> 8) / 16777216.0);
+      }
+      disagree += !r->shared_reads_agree(u[0], u[1], u[2]);
+    }
+    // Exactly on voxel centers and cell corners too.
+    for (int z = -1; z <= data->grid.dims[2]; ++z)
+      for (int x = -1; x <= data->grid.dims[0]; ++x) {
+        disagree += !r->shared_reads_agree(x + 0.5, 0.5, z + 0.5);
+        disagree += !r->shared_reads_agree(x, 0.0, z);
+      }
+    EXPECT_EQ(disagree, 0);
+  }
+}
+
 TEST(VolumeRenderer, SkippingChangesNothingOnNoise) {
   // Many small islands of non-zero opacity: the hardest case for the cell walk.
   auto d = std::make_shared<VolumeData>();
