@@ -83,6 +83,20 @@ Camera reference_camera() {
   return look_at({0, 0, 5}, {0, 0, 0}, {0, 1, 0}, kFocal, kSize, kSize);
 }
 
+// Two extractions of one frame are the same, bit for bit: classes, reasons, colours, estimates,
+// possible hits and depths (as doubles, so memcmp).
+void expect_same_extraction(const Extraction& got, const Extraction& want,
+                            const std::string& what) {
+  EXPECT_EQ(got.cls, want.cls) << what;
+  EXPECT_EQ(got.reason, want.reason) << what;
+  EXPECT_EQ(got.color.pixels, want.color.pixels) << what;
+  EXPECT_EQ(got.has_estimate, want.has_estimate) << what;
+  EXPECT_EQ(got.possible_hits, want.possible_hits) << what;
+  ASSERT_EQ(got.depth.size(), want.depth.size()) << what;
+  EXPECT_EQ(std::memcmp(got.depth.data(), want.depth.data(), got.depth.size() * sizeof(double)), 0)
+      << what;
+}
+
 // The reference a decoder would hold after an I-frame of this view of the scene.
 Reference make_reference(const PlaneScene& scene, const Camera& cam) {
   const WalkParams p = params();
@@ -241,15 +255,7 @@ TEST(SyntheticReference, ThreadsAndTraversalNeverChangeTheResult) {
     for (const int threads : {1, 2, 5}) {
       Extraction got;
       extract(ref, params(), cam, threads, &got, traversal);
-      EXPECT_EQ(got.cls, want.cls) << threads;
-      EXPECT_EQ(got.reason, want.reason) << threads;
-      EXPECT_EQ(got.color.pixels, want.color.pixels) << threads;
-      EXPECT_EQ(got.has_estimate, want.has_estimate) << threads;
-      EXPECT_EQ(got.possible_hits, want.possible_hits) << threads;
-      ASSERT_EQ(got.depth.size(), want.depth.size());
-      EXPECT_EQ(std::memcmp(got.depth.data(), want.depth.data(), got.depth.size() * sizeof(double)),
-                0)
-          << threads;
+      expect_same_extraction(got, want, std::to_string(threads) + " threads");
     }
 }
 
@@ -413,11 +419,7 @@ TEST(SyntheticReference, AnInjectedRunnerGetsEveryBandOnceAndChangesNothing) {
   Extraction got;
   extract(ref, params(), cam, RowRunner(backwards), &got);
   EXPECT_EQ(tasks, (kSize + kRowBand - 1) / kRowBand);
-  EXPECT_EQ(got.cls, want.cls);
-  EXPECT_EQ(got.color.pixels, want.color.pixels);
-  EXPECT_EQ(got.possible_hits, want.possible_hits);
-  ASSERT_EQ(got.depth.size(), want.depth.size());
-  EXPECT_EQ(std::memcmp(got.depth.data(), want.depth.data(), got.depth.size() * sizeof(double)), 0);
+  expect_same_extraction(got, want, "tasks run backwards");
 
   std::vector<int> rows(37, 0);  // not a multiple of the band
   parallel_rows(37, RowRunner(backwards), [&](int y0, int y1) {
@@ -469,15 +471,7 @@ TEST(SyntheticReference, ThePoolsRowsGiveThePlainWalksBits) {
     for (int pass = 0; pass < 3; ++pass) {  // the same pool, pass after pass
       Extraction got;
       extract(ref, params(), cam, RowRunner(pool.runner()), &got);
-      EXPECT_EQ(got.cls, want.cls) << threads;
-      EXPECT_EQ(got.reason, want.reason) << threads;
-      EXPECT_EQ(got.color.pixels, want.color.pixels) << threads;
-      EXPECT_EQ(got.has_estimate, want.has_estimate) << threads;
-      EXPECT_EQ(got.possible_hits, want.possible_hits) << threads;
-      ASSERT_EQ(got.depth.size(), want.depth.size());
-      EXPECT_EQ(std::memcmp(got.depth.data(), want.depth.data(), got.depth.size() * sizeof(double)),
-                0)
-          << threads;
+      expect_same_extraction(got, want, std::to_string(threads) + " threads");
     }
   }
 }

@@ -101,31 +101,7 @@ h.run('web_browser_e2e', 140000, async () => {
     // event itself, before any frame can answer it. It must be on the canvas within that event,
     // look like the exact frame it moved away from (a broken warp, a blank or misplaced image
     // would not), and differ from it (the view did move).
-    const quick = await page.evaluate(({ x, y }) => {
-      const c = document.getElementById('view');
-      const ctx2 = c.getContext('2d');
-      const before = ctx2.getImageData(0, 0, c.width, c.height).data.slice();
-      const previewsBefore = window.ibrac.state().quickPreviews;
-      const ev = (type, px) => c.dispatchEvent(new PointerEvent(type, {
-        pointerId: 41, pointerType: 'touch', clientX: px, clientY: y, bubbles: true, button: 0, buttons: 1 }));
-      ev('pointerdown', x);
-      ev('pointermove', x + 6);
-      const after = ctx2.getImageData(0, 0, c.width, c.height).data;
-      const st = window.ibrac.state();
-      ev('pointerup', x + 6);
-      let se = 0, changed = 0, sum = 0, sum2 = 0;
-      for (let i = 0; i < after.length; i += 4) {
-        for (let k = 0; k < 3; ++k) se += (after[i + k] - before[i + k]) ** 2;
-        if (after[i] !== before[i] || after[i + 1] !== before[i + 1] || after[i + 2] !== before[i + 2]) ++changed;
-        const l = 0.299 * after[i] + 0.587 * after[i + 1] + 0.114 * after[i + 2];
-        sum += l;
-        sum2 += l * l;
-      }
-      const n = after.length / 4;
-      return { drawn: st.drawn, badge: st.badge, quickPreviews: st.quickPreviews - previewsBefore,
-               psnr: 10 * Math.log10(255 * 255 / (se / (3 * n))), changed: changed / n,
-               variance: sum2 / n - (sum / n) ** 2 };
-    }, { x: cx, y: cy });
+    const quick = await h.quickPreviewStep(page, 41);
     console.log(`quick preview: ${quick.psnr.toFixed(1)} dB against the frame before, ${(100 * quick.changed).toFixed(0)}% of the pixels changed`);
     assert.strictEqual(quick.quickPreviews, 1, 'one quick preview for the step');
     assert.strictEqual(quick.drawn, 'preview', 'the preview is on the canvas within the input event');

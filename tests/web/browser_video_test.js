@@ -93,29 +93,7 @@ h.run('web_browser_video_' + codec, 140000, async () => {
     // The quick preview (src/decoder/quick_preview.h), as on the IBRAC transport: a one-finger
     // step is drawn within its input event from the preview reference reduced 4 times, looks
     // like the frame it moved from, and differs from it.
-    const quick = await page.evaluate(() => {
-      const c = document.getElementById('view');
-      const r = c.getBoundingClientRect();
-      const x = r.left + r.width / 2, y = r.top + r.height / 2;
-      const ctx2 = c.getContext('2d');
-      const before = ctx2.getImageData(0, 0, c.width, c.height).data.slice();
-      const previewsBefore = window.ibrac.state().quickPreviews;
-      const ev = (type, px) => c.dispatchEvent(new PointerEvent(type, {
-        pointerId: 43, pointerType: 'touch', clientX: px, clientY: y, bubbles: true, button: 0, buttons: 1 }));
-      ev('pointerdown', x);
-      ev('pointermove', x + 6);
-      const after = ctx2.getImageData(0, 0, c.width, c.height).data;
-      const st = window.ibrac.state();
-      ev('pointerup', x + 6);
-      let se = 0, changed = 0;
-      for (let i = 0; i < after.length; i += 4) {
-        for (let k = 0; k < 3; ++k) se += (after[i + k] - before[i + k]) ** 2;
-        if (after[i] !== before[i] || after[i + 1] !== before[i + 1] || after[i + 2] !== before[i + 2]) ++changed;
-      }
-      const n = after.length / 4;
-      return { drawn: st.drawn, quickPreviews: st.quickPreviews - previewsBefore,
-               psnr: 10 * Math.log10(255 * 255 / (se / (3 * n))), changed: changed / n };
-    });
+    const quick = await h.quickPreviewStep(page, 43);
     console.log(`quick preview: ${quick.psnr.toFixed(1)} dB against the frame before, ${(100 * quick.changed).toFixed(0)}% of the pixels changed`);
     assert.strictEqual(quick.quickPreviews, 1, 'one quick preview for the step');
     assert.strictEqual(quick.drawn, 'preview', 'the preview is on the canvas within the input event');

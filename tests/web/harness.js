@@ -161,6 +161,41 @@ function fnv1a64(bytes) {
 
 function sleep(ms) { return new Promise((r) => setTimeout(r, ms)); }
 
+// The page's quick preview (src/decoder/quick_preview.h), from the user's side: a one-finger
+// step of 6 pixels at the canvas' centre, dispatched as pointer events, and what the canvas
+// holds within that same input event, before any frame can answer it: the page's state (drawn,
+// badge, quick previews made for the step), the PSNR against the frame it moved from, the share
+// of pixels changed and the luminance variance (a blank canvas has none).
+function quickPreviewStep(page, pointerId) {
+  return page.evaluate((id) => {
+    const c = document.getElementById('view');
+    const r = c.getBoundingClientRect();
+    const x = r.left + r.width / 2, y = r.top + r.height / 2;
+    const ctx2 = c.getContext('2d');
+    const before = ctx2.getImageData(0, 0, c.width, c.height).data.slice();
+    const previewsBefore = window.ibrac.state().quickPreviews;
+    const ev = (type, px) => c.dispatchEvent(new PointerEvent(type, {
+      pointerId: id, pointerType: 'touch', clientX: px, clientY: y, bubbles: true, button: 0, buttons: 1 }));
+    ev('pointerdown', x);
+    ev('pointermove', x + 6);
+    const after = ctx2.getImageData(0, 0, c.width, c.height).data;
+    const st = window.ibrac.state();
+    ev('pointerup', x + 6);
+    let se = 0, changed = 0, sum = 0, sum2 = 0;
+    for (let i = 0; i < after.length; i += 4) {
+      for (let k = 0; k < 3; ++k) se += (after[i + k] - before[i + k]) ** 2;
+      if (after[i] !== before[i] || after[i + 1] !== before[i + 1] || after[i + 2] !== before[i + 2]) ++changed;
+      const l = 0.299 * after[i] + 0.587 * after[i + 1] + 0.114 * after[i + 2];
+      sum += l;
+      sum2 += l * l;
+    }
+    const n = after.length / 4;
+    return { drawn: st.drawn, badge: st.badge, quickPreviews: st.quickPreviews - previewsBefore,
+             psnr: 10 * Math.log10(255 * 255 / (se / (3 * n))), changed: changed / n,
+             variance: sum2 / n - (sum / n) ** 2 };
+  }, pointerId);
+}
+
 // How every browser test and benchmark starts Debian's Chromium: headless, no GPU, nothing
 // fetched from the network behind the test's back. `more` adds to or overrides the options
 // (viewport, deviceScaleFactor, args).
@@ -171,4 +206,4 @@ function chromiumOptions(more = {}) {
 }
 
 module.exports = { args, run, startServer, webRequire, loadDecoder, waitFor, sleep, readPng, fnv1a64,
-                   CHROMIUM_FLAGS, chromiumOptions };
+                   quickPreviewStep, CHROMIUM_FLAGS, chromiumOptions };
