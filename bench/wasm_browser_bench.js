@@ -10,8 +10,14 @@
 // module, ibrac_decoder.js; more: ibrac_decoder_mt.js with WebAssembly threads, which needs the
 // cross-origin isolation this server's COOP/COEP headers give). A count given twice runs twice
 // (interleave them: 1,2,1,2), and is reported once per run.
+// --pipeline: also the page's own path of every frame, with the product's files (decoder_worker.js
+// driven by worker_decoder.js's IbracWorkerDecoder, as app.js uses them, R_I on the first
+// --threads count), each stage timed on the page with performance.now: the worker's decode (its
+// decodeMs: the WebAssembly call, RGBA and hash included), the rest of the round trip (the record's
+// copy and transfer, the worker's copy of the RGBA out of WebAssembly memory, both messages), and
+// the draw (putImageData); and in the bench's worker, that RGBA copy alone.
 // Usage: node bench/wasm_browser_bench.js SITE_DIR STREAM.ibrac [--rounds N] [--scales 2,4]
-//        [--threads 1,2,4]
+//        [--threads 1,2,4] [--pipeline]
 'use strict';
 const fs = require('fs');
 const http = require('http');
@@ -19,7 +25,8 @@ const path = require('path');
 const h = require(path.join(__dirname, '..', 'tests', 'web', 'harness.js'));
 
 const PAGE = `<!doctype html><canvas id="c"></canvas>
-<script src="ibrac_decoder.js"></script><script src="decoder.js"></script>`;
+<script src="ibrac_decoder.js"></script><script src="decoder.js"></script>
+<script src="worker_decoder.js"></script>`;
 
 const WORKER = `importScripts('decoder.js');
 self.onmessage = async (ev) => {
@@ -30,7 +37,7 @@ self.onmessage = async (ev) => {
   const dec = await IbracFrameDecoder.create(IbracDecoder, mt
     ? { ibracWorkers: threads - 1, mainScriptUrlOrBlob: new URL('ibrac_decoder_mt.js', self.location.href).href }
     : {});
-  const out = { P: [], I: [], frames: [], threads: mt ? dec.setThreads(threads) : 1 };
+  const out = { P: [], I: [], take: [], frames: [], threads: mt ? dec.setThreads(threads) : 1 };
   for (let r = 0; r < rounds; ++r) {
     dec.setHeader(bytes.subarray(0, 80));
     for (let pos = 80; pos < bytes.length;) {
@@ -41,6 +48,12 @@ self.onmessage = async (ev) => {
       const f = dec.decode(rec);
       const ms = performance.now() - t0;
       if (out[f.type]) out[f.type].push(ms);
+      if (f.type === 'P') {
+        // decoder_worker.js's takeRgba: the frame copied out of WebAssembly memory to transfer.
+        const t1 = performance.now();
+        dec.rgba().slice();
+        out.take.push(performance.now() - t1);
+      }
       if (r > 0) continue;
       const reduced = {};
       if (f.storedSlot >= 0 && dec.reduced) for (const s of scales) reduced[s] = dec.reduced(f.storedSlot, s);
@@ -91,6 +104,9 @@ async function main() {
   const rounds = +opt('--rounds', '3');
   const scales = opt('--scales', '2,4').split(',').map(Number);
   const threadRuns = opt('--threads', '1').split(',').map(Number);
+  const pipelineAt = argv.indexOf('--pipeline');
+  const pipeline = pipelineAt >= 0;
+  if (pipeline) argv.splice(pipelineAt, 1);
   const [site, stream] = argv;
   if (!site || !stream) {
     console.error('usage: node bench/wasm_browser_bench.js SITE_DIR STREAM.ibrac [--rounds N] [--scales 2,4]');
@@ -104,7 +120,7 @@ async function main() {
     const page = await browser.newPage();
     await page.goto(`http://127.0.0.1:${server.address().port}/bench.html`);
     const bytes = [...fs.readFileSync(stream)];
-    const result = await page.evaluate(async ({ bytes, rounds, scales, threadRuns }) => {
+    const result = await page.evaluate(async ({ bytes, rounds, scales, threadRuns, pipeline }) => {
       const runs = [];
       for (const threads of threadRuns) {
         const stream = new Uint8Array(bytes).buffer;
@@ -164,14 +180,44 @@ async function main() {
         for (const s of scales)
           if (f.storedSlot >= 0) quick[s].addQuickReference(f.storedSlot, decoded.frames[k].reduced[s], f.camera);
       }
-      return { runs: runs.map((r) => ({ P: r.P, I: r.I, threads: r.threads })), times,
-               crossOriginIsolated: self.crossOriginIsolated };
-    }, { bytes, rounds, scales, threadRuns });
+      // The page's path, with the product's worker: decode, message back, draw.
+      const stages = { decode: [], messages: [], draw: [], total: [] };
+      if (pipeline) {
+        const wd = new IbracWorkerDecoder(new Worker('decoder_worker.js?threads=' + threadRuns[0]), null, 0);
+        for (let r = 0; r < rounds; ++r) {
+          wd.setHeader(header, { width: full.width, height: full.height });
+          for (const rec of recs) {
+            const t0 = performance.now();
+            const info = await wd.decode(rec);
+            const t1 = performance.now();
+            wd.draw(ctx);
+            const t2 = performance.now();
+            if (info.type !== 'P') continue;
+            stages.decode.push(info.decodeMs);
+            stages.messages.push(t1 - t0 - info.decodeMs);
+            stages.draw.push(t2 - t1);
+            stages.total.push(t2 - t0);
+          }
+        }
+        wd.worker.terminate();
+      }
+      return { runs: runs.map((r) => ({ P: r.P, I: r.I, take: r.take, threads: r.threads })), times,
+               stages, crossOriginIsolated: self.crossOriginIsolated };
+    }, { bytes, rounds, scales, threadRuns, pipeline });
     console.log(`${path.basename(stream)} in ${await browser.version()}, ${rounds} rounds in a Worker` +
                 (result.crossOriginIsolated ? ', cross-origin isolated' : ''));
     for (const run of result.runs) {
       console.log(`decode P-frames, ${run.threads} R_I thread(s): ${stats(run.P)}`);
       console.log(`decode I-frames, ${run.threads} R_I thread(s): ${stats(run.I)}`);
+      console.log(`  P-frame RGBA copied out of WebAssembly memory: ${stats(run.take)}`);
+    }
+    if (pipeline) {
+      const s = result.stages;
+      console.log(`page path of a P-frame (decoder_worker.js, ${threadRuns[0]} R_I thread(s)):`);
+      console.log(`  decode in the worker: ${stats(s.decode)}`);
+      console.log(`  copies and messages: ${stats(s.messages)}`);
+      console.log(`  draw (putImageData): ${stats(s.draw)}`);
+      console.log(`  decode() call to pixels on the canvas: ${stats(s.total)}`);
     }
     for (const s of scales.filter((x) => result.times[x].length))
       console.log(`quick preview, scale ${s}, drawn: ${stats(result.times[s])}`);

@@ -1,6 +1,7 @@
 #include "decoder/decoder.h"
 
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "decoder/intra_codec.h"
@@ -101,11 +102,17 @@ Status Decoder::decode_frame(std::span<const uint8_t> record, uint64_t offset, D
   }
   if (rc.failed()) return corrupt(where + ": residual payload is damaged or truncated");
   out->residual_pixels = static_cast<uint32_t>(pf.extraction.possible_hits.size());
-  out->color = pf.extraction.color;
+  // One copy of the frame at most: a frame kept as a reference gives its buffers to the spare
+  // reference and is copied out once; any other is swapped out, and the caller's previous
+  // frame's storage becomes the next extraction's (a caller that reuses its DecodedFrame, as
+  // every one here does, allocates nothing).
   if (fh.store) {
-    derive_reference(pf, fh.frame_number, fh.camera, params, &spare_);
+    out->color = pf.extraction.color;
+    derive_reference_taking(&pf, fh.frame_number, fh.camera, params, &spare_);
     store_spare(fh.store_slot);
     out->stored_slot = fh.store_slot;
+  } else {
+    std::swap(out->color, pf.extraction.color);
   }
   return Status::Ok();
 }

@@ -3,6 +3,7 @@
 #include "decoder/epipolar_walk.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <limits>
 
@@ -261,15 +262,19 @@ template <bool kFast>
 // upper bound read from the coarsest pyramid level that covers the box with 2x2 blocks.
 double max_inv_over(const Reference& ref, int x0, int x1, int y0, int y1) {
   const int span = std::max(x1 - x0, y1 - y0) + 1;
-  int level = 0;
-  while (level + 1 < kMaxInvLevels && (2 << level) < span) ++level;
+  // The smallest level whose 2x2 blocks cover the span, at most the coarsest.
+  const int level =
+      std::min(kMaxInvLevels - 1,
+               std::max(0, static_cast<int>(std::bit_width(static_cast<unsigned>(span - 1))) - 1));
   const int shift = level + 1;
   const int bx0 = x0 >> shift, bx1 = x1 >> shift, by0 = y0 >> shift, by1 = y1 >> shift;
   const std::vector<double>& m = ref.max_inv[static_cast<size_t>(level)];
   const int mw = ref.max_inv_width[static_cast<size_t>(level)];
   double best = 0;
-  for (int by = by0; by <= by1; ++by)
-    for (int bx = bx0; bx <= bx1; ++bx) best = std::max(best, m[static_cast<size_t>(by) * mw + bx]);
+  for (int by = by0; by <= by1; ++by) {
+    const double* row = m.data() + static_cast<size_t>(by) * mw;
+    for (int bx = bx0; bx <= bx1; ++bx) best = std::max(best, row[bx]);
+  }
   return best;
 }
 
@@ -413,6 +418,14 @@ struct InteriorSamples {
   static int clamp_finite(double v, double max) {
     return static_cast<int>(std::min(std::max(v, 0.0), max));
   }
+  // The same, truncated first and clamped as an integer (no branch): for v in (-1, 0) both give
+  // 0, below both give 0, at or past max both give max. The walk's coordinates are never NaN
+  // and far inside int's range: the major one is a center below 1e9, the minor one lies in the
+  // reference image, where 6.2's view constraints clip the segment.
+  static int clamp_major(double v, int max) {
+    const int t = static_cast<int>(v);  // |v| < 2^31: a center below 1e9, a pixel of the image
+    return t < 0 ? 0 : (t > max ? max : t);
+  }
 
   FastSample at(int64_t k) const {
     const double center = first_center + static_cast<double>(k - 1) * step;
@@ -426,6 +439,13 @@ struct InteriorSamples {
 // 6.4 as walk_samples' hierarchical traversal, on the interior samples above, reusing the
 // samples a failed skip computed, and with pixel coordinates kept apart (no division by the
 // width to recover them). kInlineFloor as floor_of's.
+//
+// Between two skip attempts the samples are walked in a loop of their own: the center stepped by
+// +-1 (exact: half-integers far below 2^52, so c1 + (k - 1) * step and the running sum are the
+// same double), the pixel index from two strides instead of a branch on the major axis, and the
+// translucent flags or-ed without a branch. Which runs are tried does not change a result: a
+// skip only passes over samples the pyramid proves in front and free of translucent pixels, and
+// leaves `prev` at the sample the plain walk would hold there (tested against walk_pixel).
 template <bool kInlineFloor>
 void walk_samples_fast(const Reference& ref, const WalkParams& p, const Segment& g,
                        WalkResult* res) {
@@ -433,22 +453,20 @@ void walk_samples_fast(const Reference& ref, const WalkParams& p, const Segment&
   const double* inv_depth = ref.inv_depth.data();
   const uint8_t* translucent_at = ref.translucent.data();
   const int rw = g.rw;
+  const int major_stride = g.x_major ? 1 : rw, minor_stride = g.x_major ? rw : 1;
   auto index_of = [&](const FastSample& f) {
-    return g.x_major ? f.minor * rw + f.major : f.major * rw + f.minor;
+    return f.major * major_stride + f.minor * minor_stride;
   };
   const int64_t last = g.interior + 1;
-  // Sample k >= 1; B (k = last) as Segment::sample computes it.
-  auto sample = [&](int64_t k) -> FastSample {
-    if (k < last) return in.at(k);
-    const int x = clamp_index(g.ub, g.rw), y = clamp_index(g.vb, g.rh);
-    return {1.0, g.rb, g.x_major ? x : y, g.x_major ? y : x};
-  };
-  auto exact = [&](const FastSample& f) { return Segment::Sample{f.s, f.r, index_of(f)}; };
+  // B (k = last) as Segment::sample computes it.
+  const int bx = clamp_index(g.ub, g.rw), by = clamp_index(g.vb, g.rh);
+  const FastSample end{1.0, g.rb, g.x_major ? bx : by, g.x_major ? by : bx};
+  auto sample = [&](int64_t k) -> FastSample { return k < last ? in.at(k) : end; };
 
   const Segment::Sample first = g.sample(0);
   Segment::Sample prev = first;
   double prev_inv = inv_depth[first.index];
-  bool translucent = translucent_at[first.index] != 0;
+  uint8_t translucent = translucent_at[first.index];
   if (first.r < prev_inv) {
     res->cls = PixelClass::kPossibleHit;
     res->reason = PossibleReason::kBehindAtStart;
@@ -456,37 +474,80 @@ void walk_samples_fast(const Reference& ref, const WalkParams& p, const Segment&
   }
   int64_t k = 1;
   int64_t run = 16, next_try = 1;
+  // First a segment of up to 32 samples whole: most walks at small steps are short and in front
+  // all the way (brainsmall's orbit: 72% of them, half over 9 samples or fewer, which the runs
+  // below never try), and one look-up settles those. When it fails, 8 samples are walked before
+  // trying again. (Whole segments up to 9, 16, 32 and 64 samples measured: 32 fewest
+  // instructions, docs/results.md.)
+  bool whole = last >= 2 && last <= 32;
   while (k <= last) {
-    const FastSample cur = sample(k);
-    if (k >= next_try && last - k >= 8) {
-      const int64_t k2 = std::min(last, k + run - 1);
-      const FastSample b = sample(k2);
-      const int major0 = std::min(cur.major, b.major), major1 = std::max(cur.major, b.major);
-      const int minor0 = std::min(cur.minor, b.minor), minor1 = std::max(cur.minor, b.minor);
+    if (whole || (k >= next_try && last - k >= 8)) {
+      const int64_t k2 = whole ? last : std::min(last, k + run - 1);
+      const FastSample a = in.at(k), b = sample(k2);
+      const int major0 = std::min(a.major, b.major), major1 = std::max(a.major, b.major);
+      const int minor0 = std::min(a.minor, b.minor), minor1 = std::max(a.minor, b.minor);
       const double bound = g.x_major ? max_inv_over(ref, major0, major1, minor0, minor1)
                                      : max_inv_over(ref, minor0, minor1, major0, major1);
-      if (std::min(cur.r, b.r) >= bound) {
-        prev = exact(b);
+      if (std::min(a.r, b.r) >= bound) {
+        prev = {b.s, b.r, index_of(b)};
         prev_inv = inv_depth[prev.index];
         k = k2 + 1;
         run = std::min<int64_t>(run * 2, 64);
         continue;
       }
+      whole = false;
       run = std::max<int64_t>(run / 2, 8);
       next_try = k + run;
     }
-    const int index = index_of(cur);
-    const double inv = inv_depth[index];
-    translucent = translucent || translucent_at[index] != 0;
-    if (cur.r < inv) {
-      finish_crossing<kInlineFloor>(ref, p, g, prev, prev_inv, {cur.s, cur.r, index}, inv, res);
+    // Plain samples up to the next attempt, or to B when no attempt is left. The loop carries
+    // only the center: the sample before the one that stops it is computed again afterwards (the
+    // same operations, the same values).
+    const int64_t stop = next_try > k && next_try <= last - 8 ? next_try : last + 1;
+    const int64_t interior_stop = std::min(stop, last);
+    const int64_t k0 = k;
+    double center = in.first_center + static_cast<double>(k - 1) * in.step;
+    const int major_last = static_cast<int>(in.major_max),
+              minor_last = static_cast<int>(in.minor_max);
+    bool crossed = false;
+    double s = 0, r = 0, inv = 0;
+    int index = 0;
+    for (; k < interior_stop; ++k, center += in.step) {
+      s = (center - in.major_a) / in.major_d;
+      r = in.ra + s * in.dr;
+      index = InteriorSamples::clamp_major(center, major_last) * major_stride +
+              InteriorSamples::clamp_major(in.minor_a + s * in.minor_d, minor_last) * minor_stride;
+      inv = inv_depth[index];
+      translucent |= translucent_at[index];
+      if (r < inv) {
+        crossed = true;
+        break;
+      }
+    }
+    if (k > k0) {
+      // The last sample the loop passed in front of (before the loop: prev as it was).
+      const FastSample f = in.at(k - 1);
+      prev = {f.s, f.r, index_of(f)};
+      prev_inv = inv_depth[prev.index];
+    }
+    if (crossed) {
+      finish_crossing<kInlineFloor>(ref, p, g, prev, prev_inv, {s, r, index}, inv, res);
       return;
     }
-    prev = {cur.s, cur.r, index};
-    prev_inv = inv;
-    ++k;
+    if (k == last && stop > last) {
+      const int end_index = index_of(end);
+      const double end_inv = inv_depth[end_index];
+      translucent |= translucent_at[end_index];
+      if (end.r < end_inv) {
+        finish_crossing<kInlineFloor>(ref, p, g, prev, prev_inv, {end.s, end.r, end_index}, end_inv,
+                                      res);
+        return;
+      }
+      prev = {end.s, end.r, end_index};
+      prev_inv = end_inv;
+      ++k;
+    }
   }
-  finish_in_front(p, g, prev.r, prev_inv, translucent, res);
+  finish_in_front(p, g, prev.r, prev_inv, translucent != 0, res);
 }
 
 // The new camera's rays, as Camera::pixel_ray computes them: (forward + right * a) + up * b,
@@ -598,7 +659,7 @@ void store(const WalkResult& r, size_t i, Extraction* out) {
   out->reason[i] = r.reason;
   out->color.pixels[i] = r.color;
   out->has_estimate[i] = r.has_estimate ? 1 : 0;
-  if (r.has_estimate) out->depth[i] = r.depth;
+  out->depth[i] = r.has_estimate ? r.depth : kInf;
 }
 
 // What the fast path's rows share.
@@ -714,14 +775,15 @@ void extract_with_kernel(SegmentKernel kernel, const Reference& ref, const WalkP
   const size_t n = static_cast<size_t>(w) * h;
   out->width = w;
   out->height = h;
-  out->cls.assign(n, PixelClass::kDefiniteMiss);
-  out->reason.assign(n, PossibleReason::kNone);
-  // assign(), not a new ColorImage: an Extraction reused frame after frame keeps its storage.
+  // Sized, not filled: every path below stores every pixel (store()), so an Extraction reused
+  // frame after frame keeps its storage and is written once a frame, not twice.
+  out->cls.resize(n);
+  out->reason.resize(n);
   out->color.width = w;
   out->color.height = h;
-  out->color.pixels.assign(n, params.background);
-  out->has_estimate.assign(n, 0);
-  out->depth.assign(n, kInf);
+  out->color.pixels.resize(n);
+  out->has_estimate.resize(n);
+  out->depth.resize(n);
   const ReferenceProjection proj(ref.camera);
   const FrameConstants fc(ref, proj, params, camera);
   // kHierarchical takes the fast path (same results; tested against the plain walk) unless the

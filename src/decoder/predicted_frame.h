@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <span>
+#include <utility>
 #include <vector>
 
 #include "decoder/bitstream.h"
@@ -87,6 +88,21 @@ inline void derive_reference(const PredictedFrame& f, uint32_t frame_number, con
   r->color = f.extraction.color;
   r->depth_code = f.depth_code;
   r->view_dependent = f.view_dependent;
+  finish_reference(params.bounds, params.background, params.depth_bits, r);
+}
+
+// derive_reference for a frame whose buffers are not needed afterwards (a decoder's scratch
+// frame): the colour, depth codes and view-dependent flags are swapped into *r instead of
+// copied, and *f gets *r's old storage, which the next prepare_predicted_frame overwrites. The
+// same reference as derive_reference's (tested); *f's extraction colour and depth codes are then
+// unspecified.
+inline void derive_reference_taking(PredictedFrame* f, uint32_t frame_number, const Camera& camera,
+                                    const WalkParams& params, Reference* r) {
+  r->frame_number = frame_number;
+  r->camera = camera;
+  std::swap(r->color, f->extraction.color);
+  std::swap(r->depth_code, f->depth_code);
+  std::swap(r->view_dependent, f->view_dependent);
   finish_reference(params.bounds, params.background, params.depth_bits, r);
 }
 

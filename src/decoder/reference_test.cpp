@@ -1,6 +1,8 @@
-// finish_reference's fast paths against their plain twins: the inverse depths from a table of
-// every code against code_to_inv_depth per pixel, the block-at-a-time pyramid against
-// build_max_pyramid_plain, bit for bit, on odd sizes, with reused storage and with NaNs.
+// finish_reference's fast paths against their plain twins (and derive_reference_taking, the
+// decoder's swap of a P-frame's buffers into its reference, against derive_reference's copy): the
+// inverse depths from a table of every code against code_to_inv_depth per pixel, the
+// block-at-a-time pyramid against build_max_pyramid_plain, bit for bit, on odd sizes, with reused
+// storage and with NaNs.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -9,6 +11,7 @@
 #include <random>
 #include <vector>
 
+#include "decoder/predicted_frame.h"
 #include "decoder/reference.h"
 
 namespace ibrac {
@@ -91,6 +94,37 @@ TEST(FinishReference, PyramidFoldsNaNsAndNegativesAsThePlainLoop) {
   for (double& v : r.inv_depth) v = odd[rng() % 6];
   build_max_pyramid(&r);
   expect_plain_pyramid(r);
+}
+
+bool same_reference(const Reference& a, const Reference& b) {
+  bool same = a.frame_number == b.frame_number && a.camera == b.camera &&
+              a.color.width == b.color.width && a.color.height == b.color.height &&
+              a.color.pixels == b.color.pixels && a.depth_code == b.depth_code &&
+              same_bits(a.inv_depth, b.inv_depth) && a.translucent == b.translucent &&
+              a.view_dependent == b.view_dependent && a.max_inv_width == b.max_inv_width &&
+              a.max_inv.size() == b.max_inv.size();
+  for (size_t l = 0; same && l < a.max_inv.size(); ++l)
+    same = same_bits(a.max_inv[l], b.max_inv[l]);
+  return same;
+}
+
+TEST(DeriveReference, TakingTheFramesBuffersEqualsCopyingThem) {
+  Reference ref = random_reference(93, 40, 12, 11);
+  finish_reference(kBounds, kBackground, 12, &ref);
+  const WalkParams params{kBounds, 0.05, kBackground, 12, 0};
+  const Camera moved = look_at({0.5, 0.1, 4}, {0, 0, 0}, {0, 1, 0}, 93, 93, 40);
+  for (bool view_dependent : {false, true}) {
+    PredictedFrame pf;
+    prepare_predicted_frame(ref, params, moved, true, RowRunner(1), &pf);
+    if (view_dependent) pf.view_dependent.assign(pf.depth_code.size(), 1);
+    Reference copied;
+    derive_reference(pf, 7, moved, params, &copied);
+    // Into a reference that holds another frame's storage, as the decoder's spare does.
+    Reference taken = random_reference(37, 23, 12, 12);
+    finish_reference(kBounds, kBackground, 12, &taken);
+    derive_reference_taking(&pf, 7, moved, params, &taken);
+    EXPECT_TRUE(same_reference(taken, copied)) << "view-dependent " << view_dependent;
+  }
 }
 
 }  // namespace
