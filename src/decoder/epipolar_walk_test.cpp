@@ -20,6 +20,7 @@
 
 #include "decoder/epipolar_walk.h"
 #include "decoder/row_pool.h"
+#include "decoder/synthetic_reference_test_util.h"
 
 namespace ibrac {
 namespace {
@@ -99,21 +100,12 @@ void expect_same_extraction(const Extraction& got, const Extraction& want,
 
 // The reference a decoder would hold after an I-frame of this view of the scene.
 Reference make_reference(const PlaneScene& scene, const Camera& cam) {
-  const WalkParams p = params();
-  Reference ref;
-  ref.camera = cam;
-  ref.color = ColorImage(kSize, kSize, kBackground);
-  ref.depth_code.assign(static_cast<size_t>(kSize) * kSize, 0);
-  const DepthMapping m = depth_mapping_for(cam, p.bounds, kDepthBits);
-  for (int y = 0; y < kSize; ++y)
-    for (int x = 0; x < kSize; ++x) {
-      const Hit h = scene.intersect(cam.position, cam.pixel_ray(x, y));
-      if (h.surface == kNothing) continue;
-      ref.color.at(x, y) = surface_color(h.point);
-      ref.depth_code[static_cast<size_t>(y) * kSize + x] = quantize_depth(m, h.t);
-    }
-  finish_reference(p.bounds, kBackground, kDepthBits, &ref);
-  return ref;
+  return testing::synthetic_reference(
+      cam, params(), [&](int x, int y) -> std::optional<testing::SurfaceSample> {
+        const Hit h = scene.intersect(cam.position, cam.pixel_ray(x, y));
+        if (h.surface == kNothing) return std::nullopt;
+        return testing::SurfaceSample{h.t, surface_color(h.point)};
+      });
 }
 
 // What each pixel of `cam` sees, and whether its 5x5 neighbourhood sees the same surface

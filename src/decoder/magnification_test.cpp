@@ -11,6 +11,7 @@
 #include "decoder/crc32.h"
 #include "decoder/multi_reference.h"
 #include "decoder/predicted_frame.h"
+#include "decoder/synthetic_reference_test_util.h"
 
 namespace ibrac {
 namespace {
@@ -30,22 +31,14 @@ Camera camera_at(double distance, double focal = kFocal) {
 }
 
 Reference plane_reference(const Camera& cam) {
-  Reference ref;
-  ref.camera = cam;
-  ref.color = ColorImage(kSize, kSize, kBackground);
-  ref.depth_code.assign(static_cast<size_t>(kSize) * kSize, 0);
-  const DepthMapping m = depth_mapping_for(cam, params(0).bounds, kDepthBits);
-  for (int y = 0; y < kSize; ++y)
-    for (int x = 0; x < kSize; ++x) {
-      const Vec3 d = cam.pixel_ray(x, y);
-      const double t = -cam.position.z / d.z;
-      const Vec3 p = cam.position + d * t;
-      if (std::fabs(p.x) > 1.5 || std::fabs(p.y) > 1.5) continue;
-      ref.color.at(x, y) = {static_cast<uint8_t>(100 + 50 * p.x), 90, 40};
-      ref.depth_code[static_cast<size_t>(y) * kSize + x] = quantize_depth(m, t);
-    }
-  finish_reference(params(0).bounds, kBackground, kDepthBits, &ref);
-  return ref;
+  return testing::synthetic_reference(
+      cam, params(0), [&](int x, int y) -> std::optional<testing::SurfaceSample> {
+        const Vec3 d = cam.pixel_ray(x, y);
+        const double t = -cam.position.z / d.z;
+        const Vec3 p = cam.position + d * t;
+        if (std::fabs(p.x) > 1.5 || std::fabs(p.y) > 1.5) return std::nullopt;
+        return testing::SurfaceSample{t, {static_cast<uint8_t>(100 + 50 * p.x), 90, 40}};
+      });
 }
 
 TEST(Magnification, LimitCodeRoundsToSixtyFourthsAndStaysInRange) {

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "decoder/multi_reference.h"
+#include "decoder/synthetic_reference_test_util.h"
 
 namespace ibrac {
 namespace {
@@ -45,23 +46,16 @@ Camera camera_at(double x) {
 }
 
 Reference make_reference(const Camera& cam, uint32_t number) {
-  const WalkParams p = params();
-  Reference ref;
+  Reference ref = testing::synthetic_reference(
+      cam, params(), [&](int x, int y) -> std::optional<testing::SurfaceSample> {
+        const Hit h = intersect(cam.position, cam.pixel_ray(x, y));
+        if (std::isinf(h.t)) return std::nullopt;
+        return testing::SurfaceSample{
+            h.t,
+            {static_cast<uint8_t>(128 + 100 * h.p.x), static_cast<uint8_t>(128 + 100 * h.p.y),
+             static_cast<uint8_t>(h.p.z > 0 ? 200 : 60)}};
+      });
   ref.frame_number = number;
-  ref.camera = cam;
-  ref.color = ColorImage(kSize, kSize, kBackground);
-  ref.depth_code.assign(static_cast<size_t>(kSize) * kSize, 0);
-  const DepthMapping m = depth_mapping_for(cam, p.bounds, kDepthBits);
-  for (int y = 0; y < kSize; ++y)
-    for (int x = 0; x < kSize; ++x) {
-      const Hit h = intersect(cam.position, cam.pixel_ray(x, y));
-      if (std::isinf(h.t)) continue;
-      ref.color.at(x, y) = {static_cast<uint8_t>(128 + 100 * h.p.x),
-                            static_cast<uint8_t>(128 + 100 * h.p.y),
-                            static_cast<uint8_t>(h.p.z > 0 ? 200 : 60)};
-      ref.depth_code[static_cast<size_t>(y) * kSize + x] = quantize_depth(m, h.t);
-    }
-  finish_reference(p.bounds, kBackground, kDepthBits, &ref);
   return ref;
 }
 

@@ -9,6 +9,7 @@
 
 #include "decoder/decoder.h"
 #include "decoder/quick_preview.h"
+#include "decoder/synthetic_reference_test_util.h"
 
 namespace ibrac {
 namespace {
@@ -28,30 +29,23 @@ Camera camera_at(double x) {
 // A near square (z = 0.5, |x|, |y| <= 0.5) over a far plane (z = -0.5, |x|, |y| <= 1.2), both
 // coloured by position, so that a misplaced pixel shows as a colour error.
 Reference make_reference(const Camera& cam) {
-  const WalkParams p = params();
-  Reference ref;
-  ref.camera = cam;
-  ref.color = ColorImage(kSize, kSize, kBackground);
-  ref.depth_code.assign(static_cast<size_t>(kSize) * kSize, 0);
-  const DepthMapping m = depth_mapping_for(cam, p.bounds, kDepthBits);
-  for (int y = 0; y < kSize; ++y)
-    for (int x = 0; x < kSize; ++x) {
-      const Vec3 d = cam.pixel_ray(x, y);
-      double best = INFINITY;
-      Vec3 at;
-      for (const auto& [z, half] : {std::pair{0.5, 0.5}, std::pair{-0.5, 1.2}}) {
-        const double t = (z - cam.position.z) / d.z;
-        const Vec3 q = cam.position + d * t;
-        if (t > 0 && t < best && std::fabs(q.x) <= half && std::fabs(q.y) <= half) best = t, at = q;
-      }
-      if (std::isinf(best)) continue;
-      ref.color.at(x, y) = {static_cast<uint8_t>(128 + 100 * at.x),
-                            static_cast<uint8_t>(128 + 100 * at.y),
-                            static_cast<uint8_t>(at.z > 0 ? 220 : 40)};
-      ref.depth_code[static_cast<size_t>(y) * kSize + x] = quantize_depth(m, best);
-    }
-  finish_reference(p.bounds, kBackground, kDepthBits, &ref);
-  return ref;
+  return testing::synthetic_reference(
+      cam, params(), [&](int x, int y) -> std::optional<testing::SurfaceSample> {
+        const Vec3 d = cam.pixel_ray(x, y);
+        double best = INFINITY;
+        Vec3 at;
+        for (const auto& [z, half] : {std::pair{0.5, 0.5}, std::pair{-0.5, 1.2}}) {
+          const double t = (z - cam.position.z) / d.z;
+          const Vec3 q = cam.position + d * t;
+          if (t > 0 && t < best && std::fabs(q.x) <= half && std::fabs(q.y) <= half)
+            best = t, at = q;
+        }
+        if (std::isinf(best)) return std::nullopt;
+        return testing::SurfaceSample{
+            best,
+            {static_cast<uint8_t>(128 + 100 * at.x), static_cast<uint8_t>(128 + 100 * at.y),
+             static_cast<uint8_t>(at.z > 0 ? 220 : 40)}};
+      });
 }
 
 TEST(QuickPreview, ReducedReferenceTakesTheNearestCodeAndTheMeanColour) {

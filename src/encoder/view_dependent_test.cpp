@@ -8,6 +8,7 @@
 #include "decoder/decoder.h"
 #include "decoder/multi_reference.h"
 #include "decoder/range_coder.h"
+#include "decoder/synthetic_reference_test_util.h"
 #include "decoder/view_dependent.h"
 #include "encoder/codec_test_util.h"
 #include "encoder/encoder.h"
@@ -34,27 +35,19 @@ Camera camera_at(double x) {
 // The plane z = 0 over |x|, |y| <= 1.2, colored by position; pixels over x in [0.1, 0.4] are
 // marked view-dependent when `mark`.
 Reference plane_reference(const Camera& cam, bool mark) {
-  const WalkParams p = params();
-  Reference ref;
-  ref.camera = cam;
-  ref.color = ColorImage(kSize, kSize, kBackground);
-  ref.depth_code.assign(static_cast<size_t>(kSize) * kSize, 0);
-  ref.view_dependent.assign(ref.depth_code.size(), 0);
-  const DepthMapping m = depth_mapping_for(cam, p.bounds, kDepthBits);
-  for (int y = 0; y < kSize; ++y)
-    for (int x = 0; x < kSize; ++x) {
-      const Vec3 d = cam.pixel_ray(x, y);
-      const double t = -cam.position.z / d.z;
-      const Vec3 q = cam.position + d * t;
-      if (std::fabs(q.x) > 1.2 || std::fabs(q.y) > 1.2) continue;
-      const size_t i = static_cast<size_t>(y) * kSize + x;
-      ref.color.pixels[i] = {static_cast<uint8_t>(128 + 90 * q.x),
-                             static_cast<uint8_t>(128 + 90 * q.y), 90};
-      ref.depth_code[i] = quantize_depth(m, t);
-      ref.view_dependent[i] = mark && q.x >= 0.1 && q.x <= 0.4;
-    }
-  finish_reference(p.bounds, kBackground, kDepthBits, &ref);
-  return ref;
+  return testing::synthetic_reference(
+      cam, params(),
+      [&](int x, int y) -> std::optional<testing::SurfaceSample> {
+        const Vec3 d = cam.pixel_ray(x, y);
+        const double t = -cam.position.z / d.z;
+        const Vec3 q = cam.position + d * t;
+        if (std::fabs(q.x) > 1.2 || std::fabs(q.y) > 1.2) return std::nullopt;
+        return testing::SurfaceSample{
+            t,
+            {static_cast<uint8_t>(128 + 90 * q.x), static_cast<uint8_t>(128 + 90 * q.y), 90},
+            mark && q.x >= 0.1 && q.x <= 0.4};
+      },
+      true);
 }
 
 Extraction extract_from(const Reference& ref, const Camera& cam) {
