@@ -1,6 +1,7 @@
 #include "server/background_references.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <exception>
 
 #include "encoder/encoder.h"
@@ -17,15 +18,33 @@ void BackgroundReferences::submit(const std::shared_ptr<FairScheduler::Lane>& la
 
 void BackgroundReferences::queue_band(const std::shared_ptr<FairScheduler::Lane>& lane,
                                       std::shared_ptr<Task> task) {
-  const bool speculative = task->ahead.load();
+  task->band_queued = std::chrono::steady_clock::now();
+  // The flag itself, not its value now: a reference ahead that becomes due while its band
+  // waits is needed from then on (fair_scheduler.h).
+  std::shared_ptr<const std::atomic<bool>> speculative(task, &task->ahead);
   scheduler_.submit(
-      lane, false, [this, lane, task = std::move(task)] { return band(lane, task); }, speculative);
+      lane, false, [this, lane, task = std::move(task)] { return band(lane, task); },
+      std::move(speculative));
 }
 
 void BackgroundReferences::finish(Task& task) {
   task.finished = std::chrono::steady_clock::now();
   task.done.store(true, std::memory_order_release);
   --in_flight_;
+}
+
+void BackgroundReferences::log_band(const std::shared_ptr<FairScheduler::Lane>& lane, const Task& t,
+                                    int y0, int y1) {
+  using Ms = std::chrono::duration<double, std::milli>;
+  const auto now = std::chrono::steady_clock::now();
+  char line[200];
+  std::snprintf(line, sizeof line,
+                "session %llu background: band rows %d-%d %s frame %u waited %.0f ms vtime %.0f "
+                "clock %.0f",
+                static_cast<unsigned long long>(t.session), y0, y1, t.ahead ? "ahead" : "due",
+                t.frame_number, Ms(now - t.band_queued).count(), scheduler_.virtual_time(lane),
+                scheduler_.clock());
+  log_(line);
 }
 
 double BackgroundReferences::band(const std::shared_ptr<FairScheduler::Lane>& lane,
@@ -44,6 +63,7 @@ double BackgroundReferences::band(const std::shared_ptr<FairScheduler::Lane>& la
   }
   const int rows = std::max(1, (h + kBands - 1) / kBands);
   const int y0 = t.next_row, y1 = std::min(h, y0 + rows);
+  if (log_) log_band(lane, t, y0, y1);
   bool rendered = false;
   try {
     arena_.execute([&] {

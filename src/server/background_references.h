@@ -22,8 +22,10 @@
 
 #include <atomic>
 #include <chrono>
+#include <functional>
 #include <memory>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "base/camera.h"
@@ -51,7 +53,8 @@ class BackgroundReferences {
     uint32_t frame_number = 0;  // the displayed frame that has `camera`: the reference's name
     WalkParams stream;
     // Rendered ahead of the motion (references_ahead.h), not for a due frame: speculative. The
-    // session clears it when the policy comes to want the reference; the next band is then not.
+    // session clears it when the policy comes to want the reference; from then on its bands,
+    // the one queued already too, are needed ones (the scheduler reads this at every pick).
     std::atomic<bool> ahead{false};
     std::atomic<bool> cancel{false};
     std::atomic<bool> done{false};       // set once `reference` is final (or the render gave up)
@@ -59,6 +62,8 @@ class BackgroundReferences {
     // For the log (serve --verbose): when the task was queued, and when its first band began
     // and its last ended (written before `done`; unset when it never ran).
     std::chrono::steady_clock::time_point submitted{}, started{}, finished{};
+    uint64_t session = 0;                                 // the session's id, for the log
+    std::chrono::steady_clock::time_point band_queued{};  // when the next band was queued
     // The render so far; only the band jobs, one at a time, touch these.
     ColorImage color;
     DepthImage depth;
@@ -68,8 +73,11 @@ class BackgroundReferences {
 
   // The bands run on `scheduler`'s threads, their R_M on `arena`; both must outlive the jobs
   // (the server shuts the scheduler down first).
-  BackgroundReferences(FairScheduler& scheduler, SharedArena& arena)
-      : scheduler_(scheduler), arena_(arena) {}
+  // With `log`, a line per band (serve --verbose): when it started, after how long in the
+  // queue, and the session's virtual time against the scheduler's clock.
+  BackgroundReferences(FairScheduler& scheduler, SharedArena& arena,
+                       std::function<void(const std::string&)> log = {})
+      : scheduler_(scheduler), arena_(arena), log_(std::move(log)) {}
   BackgroundReferences(const BackgroundReferences&) = delete;
   BackgroundReferences& operator=(const BackgroundReferences&) = delete;
 
@@ -85,9 +93,11 @@ class BackgroundReferences {
   // One band of `task`; returns its charge (render_charge.h).
   double band(const std::shared_ptr<FairScheduler::Lane>& lane, const std::shared_ptr<Task>& task);
   void finish(Task& task);
+  void log_band(const std::shared_ptr<FairScheduler::Lane>& lane, const Task& task, int y0, int y1);
 
   FairScheduler& scheduler_;
   SharedArena& arena_;
+  std::function<void(const std::string&)> log_;
   std::atomic<int> in_flight_{0};
 };
 

@@ -34,12 +34,18 @@ void FairScheduler::make_ready(Lane& lane) {
 
 void FairScheduler::submit(const std::shared_ptr<Lane>& lane, bool starting, Job job,
                            bool speculative) {
+  submit(lane, starting, std::move(job),
+         speculative ? std::make_shared<const std::atomic<bool>>(true) : nullptr);
+}
+
+void FairScheduler::submit(const std::shared_ptr<Lane>& lane, bool starting, Job job,
+                           std::shared_ptr<const std::atomic<bool>> speculative) {
   {
     std::lock_guard lock(mu_);
     if (stopping_) return;  // the job is destroyed outside the lock, at the end of this call
     const std::shared_ptr<Lane>& target = starting ? start_lane_ : lane;
     if (target->queue.empty() && target->running == 0) make_ready(*target);
-    target->queue.push_back({lane.get(), std::move(job), speculative});
+    target->queue.push_back({lane.get(), std::move(job), std::move(speculative)});
     if (!target->active) {
       target->active = true;
       active_.push_back(target);
@@ -51,6 +57,16 @@ void FairScheduler::submit(const std::shared_ptr<Lane>& lane, bool starting, Job
 void FairScheduler::charge(const std::shared_ptr<Lane>& lane, double cost) {
   std::lock_guard lock(mu_);
   if (cost > 0) lane->books().vtime += cost;
+}
+
+double FairScheduler::virtual_time(const std::shared_ptr<Lane>& lane) {
+  std::lock_guard lock(mu_);
+  return lane->books().vtime;
+}
+
+double FairScheduler::clock() {
+  std::lock_guard lock(mu_);
+  return vclock_;
 }
 
 int FairScheduler::cancel(const std::shared_ptr<Lane>& lane) {
@@ -95,7 +111,7 @@ bool FairScheduler::pick(std::shared_ptr<Lane>* lane, Entry* entry) {
     for (size_t i = 0; i < active_.size(); ++i) {
       Lane* l = active_[i].get();
       if (l->running >= l->max_running || l->queue.empty()) continue;
-      if (l->queue.front().speculative != speculative) continue;
+      if (l->queue.front().is_speculative() != speculative) continue;
       if (l->account && l->account->running > 0) continue;  // yields to the session's frame
       if (!best || before(l, best)) {
         best = l;

@@ -36,11 +36,16 @@
 // they take turns by work, half the session's each (had the frames gone first, or the turns
 // been by jobs, a busy session's bands would never have finished: measured, session 9). A
 // speculative job (a reference ahead of the motion) starts only when no
-// other job can: no reference ahead while another session's needed one waits.
+// other job can: no reference ahead while another session's needed one waits. Whether a job is
+// speculative is read at every pick, not when it was queued: a reference asked for ahead that
+// the session comes to need (the camera got there first) competes as a needed one from then on
+// (until session 10 its queued band stayed speculative, and on a busy server, where some other
+// job can always start, never ran: two of eight sessions never finished their references).
 //
 // Thread-safe; jobs run on the scheduler's threads, never inside a lock.
 #pragma once
 
+#include <atomic>
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
@@ -75,9 +80,17 @@ class FairScheduler {
   // first frame). Jobs of one lane run one at a time, in the order queued.
   // `speculative`: the job runs only when no other job of any lane can start.
   void submit(const std::shared_ptr<Lane>& lane, bool starting, Job job, bool speculative = false);
+  // The same, speculative while `*speculative` reads true (read at every pick; null: never).
+  void submit(const std::shared_ptr<Lane>& lane, bool starting, Job job,
+              std::shared_ptr<const std::atomic<bool>> speculative);
 
   // Adds `cost` to what `lane` has used, as if one of its jobs had cost that much more.
   void charge(const std::shared_ptr<Lane>& lane, double cost);
+
+  // For the log: the virtual time `lane`'s jobs are picked by (a background lane's is its
+  // session's), and the scheduler's clock, where idle lanes come back.
+  double virtual_time(const std::shared_ptr<Lane>& lane);
+  double clock();
 
   // Drops the jobs `lane` has queued (in its own lane or the start lane) that have not started:
   // a session that has closed wastes no render on a client that is gone. Returns how many.
@@ -91,7 +104,10 @@ class FairScheduler {
   struct Entry {
     Lane* owner;
     Job job;
-    bool speculative = false;
+    std::shared_ptr<const std::atomic<bool>> speculative;  // null: never
+    bool is_speculative() const {
+      return speculative && speculative->load(std::memory_order_relaxed);
+    }
   };
   // The start lane's weight: its virtual time advances by cost / weight.
   static constexpr int kBusySessionsPerStartShare = 3;

@@ -224,6 +224,42 @@ TEST(FairScheduler, SpeculativeJobWaitsForEveryOtherJob) {
   EXPECT_EQ(order.back(), "ahead");
 }
 
+// A speculative job whose flag clears while it waits (a reference ahead of the motion that the
+// camera came to need) competes as a needed job from then on: here it was queued first, so it
+// runs first, not after the busy session's ten jobs.
+TEST(FairScheduler, SpeculativeJobThatBecomesNeededRunsInTurn) {
+  FairScheduler s(1);
+  auto gate = hold(s);
+  std::vector<std::string> order;  // written by the jobs, on the one thread
+  std::promise<void> done;
+  auto ahead = std::make_shared<std::atomic<bool>>(true);
+  s.submit(
+      s.add_lane(), false,
+      [&] {
+        order.push_back("needed");
+        return 1.0;
+      },
+      ahead);
+  auto busy = s.add_lane();
+  std::function<void()> next = [&] {
+    s.submit(busy, false, [&] {
+      order.push_back("busy");
+      if (order.size() < 11)
+        next();
+      else
+        done.set_value();
+      return 1.0;
+    });
+  };
+  next();
+  ahead->store(false);
+  gate->set_value();
+  done.get_future().wait();
+  s.shutdown();
+  ASSERT_EQ(order.size(), 11u);
+  EXPECT_EQ(order.front(), "needed");
+}
+
 TEST(FairScheduler, IdleLaneBanksNoCredit) {
   std::atomic<int> now{0};  // jobs run, advanced by the jobs on the scheduler's one thread
   FairScheduler s(1);

@@ -106,7 +106,10 @@ struct Server {
                     : static_cast<int>(std::max(2u, std::thread::hardware_concurrency()))),
         arena(o.codec.threads) {
     if (o.background_references)
-      backgrounds = std::make_unique<BackgroundReferences>(workers, arena);
+      backgrounds = std::make_unique<BackgroundReferences>(
+          workers, arena,
+          o.log ? [this](const std::string& line) { log(line); }
+                : std::function<void(const std::string&)>());
   }
 
   void log(const std::string& line) const {
@@ -764,6 +767,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     task->frame_number = frame_number;
     task->stream = stream_->walk_params();
     task->ahead = ahead;
+    task->session = id_;
     background_ = task;
     if (server_.opts.log)
       server_.log("session " + std::to_string(id_) + " background: submit " +
