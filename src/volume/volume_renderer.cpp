@@ -9,6 +9,10 @@
 #include <limits>
 #include <sstream>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include "base/check.h"
 
 namespace ibrac {
@@ -32,6 +36,20 @@ constexpr float kShadeGradient = 0.015f;
 inline int bin_of(float v) {
   const int i = static_cast<int>(v * static_cast<float>(kBins - 1) + 0.5f);
   return std::clamp(i, 0, kBins - 1);
+}
+
+// std::clamp(v, 0.0, hi), the same value for every v (NaN and -0.0 too): std::max(v, 0.0)
+// then std::min(.., hi), which the compiler left as two compares and branches (a fifth of
+// R_M's instructions in the march's axis reads, callgrind, session 10). MAXSD returns its
+// second operand unless the first is greater, MINSD unless the first is less: exactly
+// std::max's `v < 0 ? 0 : v` and std::min's `hi < m ? hi : m`.
+inline double clamp_to_index_range(double v, double hi) {
+#if defined(__SSE2__)
+  const __m128d m = _mm_max_sd(_mm_setzero_pd(), _mm_set_sd(v));
+  return _mm_cvtsd_f64(_mm_min_sd(_mm_set_sd(hi), m));
+#else
+  return std::clamp(v, 0.0, hi);
+#endif
 }
 
 inline uint8_t to_byte(float v) {
@@ -110,6 +128,7 @@ StatusOr<std::shared_ptr<const VolumeRenderer>> VolumeRenderer::create_sharing(
   for (int a = 0; a < 3; ++a) {
     r->next_[a] = g.dims[a] > 1 ? r->stride_[a] : 0;
     r->last_cell_index_[a] = std::max(g.dims[a] - 2, 0);
+    r->index_hi_[a] = static_cast<double>(g.dims[a] - 1);
   }
   // World box: dims * spacing, scaled so that the largest side is 2, centered at the origin.
   double extent[3], largest = 0;
@@ -263,35 +282,67 @@ inline Vec3 VolumeRenderer::gradient(double ux, double uy, double uz) const {
 
 inline VolumeRenderer::AxisRead VolumeRenderer::axis_read(double u, int a) const {
   // As sample() computes each axis: the voxel centers sit at index + 0.5, the edge is held.
-  const double c = std::clamp(u - 0.5, 0.0, static_cast<double>(n_[a] - 1));
+  const double c = clamp_to_index_range(u - 0.5, index_hi_[a]);
   const int i = std::min(static_cast<int>(c), last_cell_index_[a]);
   return {i * stride_[a], static_cast<float>(c - i)};
 }
 
-inline float VolumeRenderer::trilinear(const AxisRead& x, const AxisRead& y,
-                                       const AxisRead& z) const {
-  // sample()'s lerps, in its order.
+inline VolumeRenderer::RowLerps VolumeRenderer::row_lerps(const AxisRead& x, const AxisRead& y,
+                                                          const AxisRead& z) const {
+  // sample()'s lerps along x, in its order.
   const float* v = voxels_ + x.offset + y.offset + z.offset;
   const int64_t dx = next_[0], dy = next_[1], dz = next_[2];
-  const float c00 = v[0] + (v[dx] - v[0]) * x.f;
-  const float c10 = v[dy] + (v[dy + dx] - v[dy]) * x.f;
-  const float c01 = v[dz] + (v[dz + dx] - v[dz]) * x.f;
-  const float c11 = v[dz + dy] + (v[dz + dy + dx] - v[dz + dy]) * x.f;
-  const float c0 = c00 + (c10 - c00) * y.f;
-  const float c1 = c01 + (c11 - c01) * y.f;
-  return c0 + (c1 - c0) * z.f;
+  return {v[0] + (v[dx] - v[0]) * x.f, v[dy] + (v[dy + dx] - v[dy]) * x.f,
+          v[dz] + (v[dz + dx] - v[dz]) * x.f, v[dz + dy] + (v[dz + dy + dx] - v[dz + dy]) * x.f};
+}
+
+inline float VolumeRenderer::yz_lerps(const RowLerps& r, float fy, float fz) {
+  // sample()'s lerps along y, then z.
+  const float c0 = r.c00 + (r.c10 - r.c00) * fy;
+  const float c1 = r.c01 + (r.c11 - r.c01) * fy;
+  return c0 + (c1 - c0) * fz;
+}
+
+inline float VolumeRenderer::trilinear(const AxisRead& x, const AxisRead& y,
+                                       const AxisRead& z) const {
+  return yz_lerps(row_lerps(x, y, z), y.f, z.f);
 }
 
 inline Vec3 VolumeRenderer::gradient_shared(double ux, double uy, double uz, const AxisRead& x,
-                                            const AxisRead& y, const AxisRead& z) const {
+                                            const AxisRead& y, const AxisRead& z,
+                                            const RowLerps& center) const {
   // gradient()'s six samples: each moves one axis by a voxel, the other two are (x, y, z).
   const AxisRead xp = axis_read(ux + 1, 0), xm = axis_read(ux - 1, 0);
   const AxisRead yp = axis_read(uy + 1, 1), ym = axis_read(uy - 1, 1);
   const AxisRead zp = axis_read(uz + 1, 2), zm = axis_read(uz - 1, 2);
+  const int64_t dy = next_[1], dz = next_[2];
+  float ty_p, ty_m, tz_p, tz_m;
+  if (yp.offset == y.offset + dy && ym.offset == y.offset - dy && zp.offset == z.offset + dz &&
+      zm.offset == z.offset - dz) {
+    // Inside the clamped edges, the four y and z neighbours read rows along x one voxel from the
+    // center's: eight of their sixteen x-lerps are the center's own (the same voxels, the same
+    // fraction x.f, so the same floats), and only the eight rows outside it are read.
+    const float* v = voxels_ + x.offset + y.offset + z.offset;
+    const int64_t dx = next_[0];
+    const float f = x.f;
+    const float ym0 = lerp_row(v - dy, dx, f), ym1 = lerp_row(v + dz - dy, dx, f);
+    const float yp0 = lerp_row(v + 2 * dy, dx, f), yp1 = lerp_row(v + 2 * dy + dz, dx, f);
+    const float zm0 = lerp_row(v - dz, dx, f), zm1 = lerp_row(v + dy - dz, dx, f);
+    const float zp0 = lerp_row(v + 2 * dz, dx, f), zp1 = lerp_row(v + 2 * dz + dy, dx, f);
+    ty_p = yz_lerps({center.c10, yp0, center.c11, yp1}, yp.f, z.f);
+    ty_m = yz_lerps({ym0, center.c00, ym1, center.c01}, ym.f, z.f);
+    tz_p = yz_lerps({center.c01, center.c11, zp0, zp1}, y.f, zp.f);
+    tz_m = yz_lerps({zm0, zm1, center.c00, center.c10}, y.f, zm.f);
+  } else {
+    ty_p = trilinear(x, yp, z);
+    ty_m = trilinear(x, ym, z);
+    tz_p = trilinear(x, y, zp);
+    tz_m = trilinear(x, y, zm);
+  }
   const double gu[3] = {
       0.5 * (trilinear(xp, y, z) - trilinear(xm, y, z)),
-      0.5 * (trilinear(x, yp, z) - trilinear(x, ym, z)),
-      0.5 * (trilinear(x, y, zp) - trilinear(x, y, zm)),
+      0.5 * (ty_p - ty_m),
+      0.5 * (tz_p - tz_m),
   };
   double gw[3];
   for (int w = 0; w < 3; ++w) {
@@ -322,8 +373,9 @@ double VolumeRenderer::cell_end(int cx, int cy, int cz, const double (&ou)[3],
 
 bool VolumeRenderer::shared_reads_agree(double ux, double uy, double uz) const {
   const AxisRead x = axis_read(ux, 0), y = axis_read(uy, 1), z = axis_read(uz, 2);
-  const float a = sample(ux, uy, uz), b = trilinear(x, y, z);
-  const Vec3 g = gradient(ux, uy, uz), h = gradient_shared(ux, uy, uz, x, y, z);
+  const RowLerps center = row_lerps(x, y, z);
+  const float a = sample(ux, uy, uz), b = yz_lerps(center, y.f, z.f);
+  const Vec3 g = gradient(ux, uy, uz), h = gradient_shared(ux, uy, uz, x, y, z, center);
   const auto same = [](double p, double q) { return std::memcmp(&p, &q, sizeof p) == 0; };
   return std::memcmp(&a, &b, sizeof a) == 0 && same(g.x, h.x) && same(g.y, h.y) && same(g.z, h.z);
 }
@@ -408,9 +460,11 @@ VolumeTrace VolumeRenderer::trace(const Camera& camera, int x, int y) const {
     const double t = t_of(k);
     const double ux = ou[0] + t * du[0], uy = ou[1] + t * du[1], uz = ou[2] + t * du[2];
     if (skipping && !(t < t_cell_end)) {
-      const int cx = std::clamp(static_cast<int>(std::floor(ux)) >> kCellShift, 0, cells_[0] - 1);
-      const int cy = std::clamp(static_cast<int>(std::floor(uy)) >> kCellShift, 0, cells_[1] - 1);
-      const int cz = std::clamp(static_cast<int>(std::floor(uz)) >> kCellShift, 0, cells_[2] - 1);
+      // Truncation, not floor: they differ only below 0, where both shift to a negative cell
+      // that the clamp makes 0.
+      const int cx = std::clamp(static_cast<int>(ux) >> kCellShift, 0, cells_[0] - 1);
+      const int cy = std::clamp(static_cast<int>(uy) >> kCellShift, 0, cells_[1] - 1);
+      const int cz = std::clamp(static_cast<int>(uz) >> kCellShift, 0, cells_[2] - 1);
       if (empty_[(static_cast<size_t>(cz) * cells_[1] + cy) * cells_[0] + cx]) {
         // Leave the cell: the samples strictly before floor(t_exit / dt) are inside it (with
         // a whole step to spare), so they can be skipped; that sample itself is looked up.
@@ -437,7 +491,8 @@ VolumeTrace VolumeRenderer::trace(const Camera& camera, int x, int y) const {
       ++samples;
     }
     const AxisRead rx = axis_read(ux, 0), ry = axis_read(uy, 1), rz = axis_read(uz, 2);
-    const int back_bin = bin_of(trilinear(rx, ry, rz));
+    const RowLerps center = row_lerps(rx, ry, rz);
+    const int back_bin = bin_of(yz_lerps(center, ry.f, rz.f));
     ++samples;
     const SegmentTable::Entry& e = table.row(front_bin)[back_bin];
     front_bin = back_bin;
@@ -446,7 +501,7 @@ VolumeTrace VolumeRenderer::trace(const Camera& camera, int x, int y) const {
     if (e.a <= 0) continue;
     float sr = e.r, sg = e.g, sb = e.b, sa = e.a;
     if (shading || ramp) {
-      const Vec3 g = gradient_shared(ux, uy, uz, rx, ry, rz);
+      const Vec3 g = gradient_shared(ux, uy, uz, rx, ry, rz, center);
       const double gm = length(g);
       if (ramp) {
         // Boundary emphasis: opacity (and, premultiplied, color) scaled by the gradient ramp.

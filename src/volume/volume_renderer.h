@@ -115,11 +115,24 @@ class VolumeRenderer final : public ModelRenderer {
     float f;
   };
   [[gnu::always_inline]] inline AxisRead axis_read(double u, int a) const;
+  // A trilinear read's four lerps along x (rows y0/y1, z0/z1), then its lerps along y and z.
+  struct RowLerps {
+    float c00, c10, c01, c11;
+  };
+  [[gnu::always_inline]] inline RowLerps row_lerps(const AxisRead& x, const AxisRead& y,
+                                                   const AxisRead& z) const;
+  [[gnu::always_inline]] static inline float yz_lerps(const RowLerps& r, float fy, float fz);
+  // One lerp along x of the row at `v`: v[0] to v[dx] by f.
+  [[gnu::always_inline]] static inline float lerp_row(const float* v, int64_t dx, float f) {
+    return v[0] + (v[dx] - v[0]) * f;
+  }
   [[gnu::always_inline]] inline float trilinear(const AxisRead& x, const AxisRead& y,
                                                 const AxisRead& z) const;
+  // `center`: row_lerps(x, y, z), which the y and z neighbours share where no axis is clamped.
   [[gnu::always_inline]] inline Vec3 gradient_shared(double ux, double uy, double uz,
                                                      const AxisRead& x, const AxisRead& y,
-                                                     const AxisRead& z) const;
+                                                     const AxisRead& z,
+                                                     const RowLerps& center) const;
   // The ray parameter t before which the ray ou + t * du (voxel index units) stays in macro
   // cell (cx, cy, cz), with a margin against rounding.
   double cell_end(int cx, int cy, int cz, const double (&ou)[3], const double (&du)[3]) const;
@@ -137,6 +150,7 @@ class VolumeRenderer final : public ModelRenderer {
   int64_t stride_[3] = {0, 0, 0};       // index step per axis
   int64_t next_[3] = {0, 0, 0};         // stride, or 0 on a one-voxel axis
   int last_cell_index_[3] = {0, 0, 0};  // largest lower corner of a trilinear cell
+  double index_hi_[3] = {0, 0, 0};      // n_ - 1, the largest index a read is clamped to
   // World axis w shows volume axis axis_[w], mirrored when flip_[w]; scale_[w] voxels per unit.
   int axis_[3] = {0, 1, 2};
   bool flip_[3] = {false, false, false};
