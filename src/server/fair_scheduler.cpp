@@ -59,6 +59,19 @@ void FairScheduler::charge(const std::shared_ptr<Lane>& lane, double cost) {
   if (cost > 0) lane->books().vtime += cost;
 }
 
+bool FairScheduler::others_waiting(const std::shared_ptr<Lane>& lane) {
+  std::lock_guard lock(mu_);
+  const Lane* books = &lane->books();
+  for (const auto& l : active_) {
+    for (const Entry& e : l->queue) {
+      // A speculative job is no demand; a start-lane job is its session's.
+      const Lane& of = l == start_lane_ ? e.owner->books() : l->books();
+      if (&of != books && !e.is_speculative()) return true;
+    }
+  }
+  return false;
+}
+
 double FairScheduler::virtual_time(const std::shared_ptr<Lane>& lane) {
   std::lock_guard lock(mu_);
   return lane->books().vtime;

@@ -87,6 +87,11 @@ class FairScheduler {
   // Adds `cost` to what `lane` has used, as if one of its jobs had cost that much more.
   void charge(const std::shared_ptr<Lane>& lane, double cost);
 
+  // Whether a job of another session than `lane`'s (its own and background lanes are one
+  // session), or a new session's first frame, is queued and has not started, speculative ones
+  // aside: then no core is spare.
+  bool others_waiting(const std::shared_ptr<Lane>& lane);
+
   // For the log: the virtual time `lane`'s jobs are picked by (a background lane's is its
   // session's), and the scheduler's clock, where idle lanes come back.
   double virtual_time(const std::shared_ptr<Lane>& lane);

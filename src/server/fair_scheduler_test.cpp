@@ -260,6 +260,28 @@ TEST(FairScheduler, SpeculativeJobThatBecomesNeededRunsInTurn) {
   EXPECT_EQ(order.front(), "needed");
 }
 
+// others_waiting: another session's queued job counts, the session's own (frames or bands), a
+// speculative one and a running one do not.
+TEST(FairScheduler, OthersWaitingCountsOtherSessionsQueuedJobs) {
+  FairScheduler s(1);
+  auto session = s.add_lane();
+  auto bands = s.add_background_lane(session);
+  auto other = s.add_lane();
+  EXPECT_FALSE(s.others_waiting(session));
+  auto gate = hold(s);  // the one thread is busy: what is submitted now waits
+  s.submit(bands, false, [] { return 1.0; });
+  s.submit(session, false, [] { return 1.0; });
+  EXPECT_FALSE(s.others_waiting(session));
+  s.submit(
+      other, false, [] { return 1.0; }, true);
+  EXPECT_FALSE(s.others_waiting(session));
+  EXPECT_TRUE(s.others_waiting(other));
+  s.submit(other, false, [] { return 1.0; });
+  EXPECT_TRUE(s.others_waiting(session));
+  gate->set_value();
+  s.shutdown();
+}
+
 TEST(FairScheduler, IdleLaneBanksNoCredit) {
   std::atomic<int> now{0};  // jobs run, advanced by the jobs on the scheduler's one thread
   FairScheduler s(1);

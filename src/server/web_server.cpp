@@ -713,11 +713,20 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       }
     }
     bool due = false;
-    StatusOr<SessionFrame> frame = stream_->encode_deferring(camera, kDeferredResidualLimit, &due);
+    // A reference in the background needs a spare core: while another session's job waits for
+    // a worker, its bands would come out of this session's own share (fair_scheduler.h), and
+    // the P-frames from the old reference meanwhile cost up to 0.65 of the render each
+    // (render_charge.h), so a due reference is rendered for the frame itself, as with
+    // --background-references off (session 10: eight clients, docs/results.md).
+    const bool busy = server_.workers.others_waiting(lane_);
+    StatusOr<SessionFrame> frame =
+        busy ? stream_->encode(camera)
+             : stream_->encode_deferring(camera, kDeferredResidualLimit, &due);
     if (!frame.ok()) return frame;
     if (frame->stats.type == FrameType::kIntra) {
       if (o.log)
-        server_.log("session " + std::to_string(id_) + " background: foreground reference, " +
+        server_.log("session " + std::to_string(id_) + " background: foreground reference" +
+                    (busy ? " (others wait), " : ", ") +
                     (background_ ? "one pending" : "none pending"));
       drop_background();  // the frame is a new reference already
       return frame;
