@@ -193,71 +193,58 @@ TEST(FairScheduler, BackgroundBandYieldsToItsSessionsFrame) {
   s.shutdown();
 }
 
-// A speculative job (a reference rendered ahead of the motion) starts only when no other job
-// can: here after all ten jobs of a busy session, queued after it one by one.
-TEST(FairScheduler, SpeculativeJobWaitsForEveryOtherJob) {
+// On one thread: a job queued first with the speculative flag `ahead` (a reference rendered
+// ahead of the motion), then a busy session that queues its ten jobs one after another; with
+// `needed`, the flag clears before the thread is free (the camera came to need the reference).
+// The order the eleven jobs ran in.
+std::vector<std::string> speculative_then_busy(bool needed) {
   FairScheduler s(1);
   auto gate = hold(s);
   std::vector<std::string> order;  // written by the jobs, on the one thread
   std::promise<void> done;
-  s.submit(
-      s.add_lane(), false,
-      [&] {
-        order.push_back("ahead");
-        done.set_value();
-        return 1.0;
-      },
-      true);
-  auto busy = s.add_lane();
-  std::function<void()> next = [&] {
-    s.submit(busy, false, [&] {
-      order.push_back("busy");
-      if (order.size() < 10) next();
-      return 1.0;
-    });
+  const auto ran = [&](const char* name) {
+    order.push_back(name);
+    if (order.size() == 11) done.set_value();
   };
-  next();
-  gate->set_value();
-  done.get_future().wait();
-  s.shutdown();
-  ASSERT_EQ(order.size(), 11u);
-  EXPECT_EQ(order.back(), "ahead");
-}
-
-// A speculative job whose flag clears while it waits (a reference ahead of the motion that the
-// camera came to need) competes as a needed job from then on: here it was queued first, so it
-// runs first, not after the busy session's ten jobs.
-TEST(FairScheduler, SpeculativeJobThatBecomesNeededRunsInTurn) {
-  FairScheduler s(1);
-  auto gate = hold(s);
-  std::vector<std::string> order;  // written by the jobs, on the one thread
-  std::promise<void> done;
   auto ahead = std::make_shared<std::atomic<bool>>(true);
   s.submit(
       s.add_lane(), false,
       [&] {
-        order.push_back("needed");
+        ran("ahead");
         return 1.0;
       },
       ahead);
   auto busy = s.add_lane();
+  int busy_jobs = 0;
   std::function<void()> next = [&] {
     s.submit(busy, false, [&] {
-      order.push_back("busy");
-      if (order.size() < 11)
-        next();
-      else
-        done.set_value();
+      ran("busy");
+      if (++busy_jobs < 10) next();
       return 1.0;
     });
   };
   next();
-  ahead->store(false);
+  if (needed) ahead->store(false);
   gate->set_value();
   done.get_future().wait();
   s.shutdown();
+  return order;
+}
+
+// A speculative job starts only when no other job can: here after all ten jobs of a busy
+// session, queued after it one by one.
+TEST(FairScheduler, SpeculativeJobWaitsForEveryOtherJob) {
+  const std::vector<std::string> order = speculative_then_busy(false);
   ASSERT_EQ(order.size(), 11u);
-  EXPECT_EQ(order.front(), "needed");
+  EXPECT_EQ(order.back(), "ahead");
+}
+
+// Whether a job is speculative is read when the scheduler picks: one whose flag cleared while
+// it waited competes as a needed job, and here, queued first, it runs first.
+TEST(FairScheduler, SpeculativeJobThatBecomesNeededRunsInTurn) {
+  const std::vector<std::string> order = speculative_then_busy(true);
+  ASSERT_EQ(order.size(), 11u);
+  EXPECT_EQ(order.front(), "ahead");
 }
 
 // others_waiting: another session's queued job counts, the session's own (frames or bands), a
