@@ -54,3 +54,9 @@ add_executable(ibrac_depth_coder_bench depth_coder_bench.cpp)
 target_link_libraries(ibrac_depth_coder_bench PRIVATE ibrac_scene ibrac_encoder CLI11::CLI11)
 target_include_directories(ibrac_depth_coder_bench PRIVATE ${PROJECT_SOURCE_DIR})
 set_target_properties(ibrac_depth_coder_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+
+# Where a derived frame of builtin:mesh is wrong, by region (docs/results.md, "builtin:mesh's
+# zoom at 36 dB").
+add_executable(ibrac_zoom_error zoom/zoom_error.cpp)
+target_link_libraries(ibrac_zoom_error PRIVATE ibrac_scene ibrac_imageio)
+set_target_properties(ibrac_zoom_error PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

@@ -173,6 +173,27 @@ void add_scene_options(CLI::App* app, SceneCli* s) {
                    "center)"))
       ->type_name("N")
       ->group(quality_group);
+  app->add_option("--pixel-filter", s->pixel_filter,
+                  wrap_help("Meshes, with --spp above 1: where a pixel's rays lie, 'box' (inside "
+                            "the pixel) or 'tent' (over its 2x2 neighbourhood, denser at its "
+                            "center: a little softer, and derived frames warp its edges with "
+                            "less error). Default: box"))
+      ->type_name("box|tent")
+      ->group(quality_group);
+  app->add_option_function<double>(
+         "--silhouette-margin", [s](double v) { s->silhouette_margin = v; },
+         wrap_help("Meshes: a pixel that shows nothing but lies within PIXELS (0..4) of a "
+                   "surface gets that surface's depth in the references, so that derived frames "
+                   "do not prove a miss just outside an anti-aliased outline; 0 is off. "
+                   "Default: 0"))
+      ->type_name("PIXELS")
+      ->group(quality_group);
+  app->add_flag("--mark-silhouettes", s->mark_silhouettes,
+                wrap_help("Meshes: mark outlines in each reference (pixels whose rays see two "
+                          "surfaces or nothing, and those --silhouette-margin gave a depth) like "
+                          "view-dependent pixels, so that derived frames render them instead of "
+                          "warping them (docs/bitstream.md 6.8). Default: off"))
+      ->group(quality_group);
   app->add_option(
          "--view-dependent", s->view_dependent,
          wrap_help("Meshes: mark in each reference the pixels whose view-dependent light (specular "
@@ -362,6 +383,18 @@ StatusOr<SceneOptions> scene_options_from_cli(const SceneCli& s) {
                               " rays per pixel, got " + std::to_string(*s.spp));
     options.render.mesh.samples_per_pixel = *s.spp;
   }
+  if (s.pixel_filter == "tent") {
+    options.render.mesh.pixel_filter = PixelFilter::kTent;
+  } else if (!s.pixel_filter.empty() && s.pixel_filter != "box") {
+    return invalid_argument("--pixel-filter: expected box or tent, got '" + s.pixel_filter + "'");
+  }
+  if (s.silhouette_margin) {
+    if (!(*s.silhouette_margin >= 0 && *s.silhouette_margin <= kMaxSilhouetteMargin))
+      return invalid_argument("--silhouette-margin: must be 0..4 pixels, got " +
+                              fmt(*s.silhouette_margin));
+    options.render.mesh.silhouette_margin = *s.silhouette_margin;
+  }
+  options.render.mesh.mark_silhouettes = s.mark_silhouettes;
   if (s.view_dependent == "off") {
     options.render.mesh.view_dependent_threshold = 0;
   } else if (!s.view_dependent.empty()) {

@@ -30,10 +30,13 @@ struct SceneCli {
   std::string size = "512x512";
   std::string quality = "high";
   // Individual knobs on top of the --quality preset; unset means "as the preset says".
-  std::optional<double> step;  // --sample-step, volume ray step in voxels
-  std::optional<int> ao;       // --ao, ambient-occlusion rays per pixel (meshes)
-  std::optional<int> bounces;  // --bounces, mirror reflection depth (meshes)
-  std::optional<int> spp;      // --spp, anti-aliasing rays per pixel (meshes)
+  std::optional<double> step;               // --sample-step, volume ray step in voxels
+  std::optional<int> ao;                    // --ao, ambient-occlusion rays per pixel (meshes)
+  std::optional<int> bounces;               // --bounces, mirror reflection depth (meshes)
+  std::optional<int> spp;                   // --spp, anti-aliasing rays per pixel (meshes)
+  std::string pixel_filter;                 // --pixel-filter box|tent (meshes); empty: box
+  std::optional<double> silhouette_margin;  // --silhouette-margin PIXELS (meshes)
+  bool mark_silhouettes = false;            // --mark-silhouettes (meshes)
   std::string view_dependent;  // --view-dependent THRESHOLD|off (meshes); empty: the default
   std::optional<bool> shadows;
   std::optional<bool> shading;

@@ -12,6 +12,7 @@
 #include <limits>
 #include <numbers>
 #include <sstream>
+#include <utility>
 
 #include "base/check.h"
 #include "mesh/mesh_scene.h"
@@ -138,6 +139,10 @@ class EmbreeMeshRenderer final : public ModelRenderer,
 
   // render_pixel() with the hits outside `clip` skipped (ClippedMeshRenderer).
   RenderSample render_clipped(const Camera& camera, int x, int y, const ClipRegion& clip) const;
+  // A pixel none of whose rays met a surface: the background, with the depth of the nearest
+  // surface a ray `silhouette_margin` pixels away meets, if any (MeshSettings).
+  RenderSample silhouette_margin_sample(const Camera& camera, int x, int y,
+                                        const ClipRegion& clip) const;
   // One ray of pixel (x, y): its linear radiance and view depth if it hits. `index` is the
   // ray's number in the pixel, which seeds its ambient-occlusion pattern.
   struct SubSample {
@@ -216,6 +221,8 @@ Status EmbreeMeshRenderer::init(MeshScene scene, const MeshSettings& settings) {
   settings_.max_bounces = std::clamp(settings_.max_bounces, 0, kMaxBounces);
   settings_.ao_samples = std::clamp(settings_.ao_samples, 0, 4096);
   settings_.samples_per_pixel = std::clamp(settings_.samples_per_pixel, 1, kMaxSamplesPerPixel);
+  if (!(settings_.silhouette_margin >= 0)) settings_.silhouette_margin = 0;  // also NaN
+  settings_.silhouette_margin = std::min(settings_.silhouette_margin, kMaxSilhouetteMargin);
   IBRAC_RETURN_IF_ERROR(build_arrays(scene));
   ground_begin_ = std::min(scene.ground_begin, scene.ground_end);
   ground_end_ = scene.ground_end;
@@ -581,39 +588,75 @@ Vec3 EmbreeMeshRenderer::shade(const Vec3& o, const Vec3& d, const Hit& hit, int
   return color;
 }
 
+// Where sample i of n lies in pixel (x, y), in image coordinates: a Hammersley set (i / n
+// across, the radical inverse of i down, each offset by half a cell) inside the pixel for the
+// box filter; for the tent filter the same set warped through the tent's inverse distribution,
+// so that the samples spread over the pixel's 2x2 neighbourhood, denser at its center.
+std::pair<double, double> sample_place(const MeshSettings& settings, int x, int y, int i) {
+  const int n = settings.samples_per_pixel;
+  const double u = (i + 0.5) / n;
+  double v = radical_inverse2(static_cast<uint32_t>(i)) + 0.5 / n;
+  if (v >= 1) v -= 1;
+  if (settings.pixel_filter == PixelFilter::kBox) return {x + u, y + v};
+  const auto tent = [](double q) {
+    return q < 0.5 ? std::sqrt(2 * q) - 1 : 1 - std::sqrt(2 * (1 - q));
+  };
+  return {x + 0.5 + tent(u), y + 0.5 + tent(v)};
+}
+
 RenderSample EmbreeMeshRenderer::render_clipped(const Camera& camera, int x, int y,
                                                 const ClipRegion& clip) const {
   if (settings_.samples_per_pixel <= 1) {
     // One ray through the pixel's center: the renderer as it always was, bit for bit.
     const SubSample s = trace_sample(camera, camera.pixel_ray(x, y), x, y, 0, clip);
-    if (!s.hit) return {background_, kBackgroundDepth};
+    if (!s.hit) return silhouette_margin_sample(camera, x, y, clip);
     return {encode_color(s.radiance), static_cast<float>(s.t), s.view_dependent};
   }
-  // Anti-aliasing: n rays at fixed places inside the pixel (a Hammersley set: i / n across,
-  // the radical inverse of i down, each offset by half a cell), their radiance averaged in
-  // linear light in sample order, so the result is the same on every thread. The depth is the
+  // Anti-aliasing: n rays at fixed places (sample_place), their radiance averaged in linear
+  // light in sample order, so the result is the same on every thread. The depth is the
   // nearest sample's: a pixel on a silhouette warps with the surface in front.
   const int n = settings_.samples_per_pixel;
   Vec3 sum(0, 0, 0);
   int hits = 0;
   bool view_dependent = false;  // any sample's: a warp would get that part of the pixel wrong
-  double nearest = std::numeric_limits<double>::infinity();
+  double nearest = std::numeric_limits<double>::infinity(), farthest = 0;
   for (int i = 0; i < n; ++i) {
-    const double u = (i + 0.5) / n;
-    const double v = radical_inverse2(static_cast<uint32_t>(i)) + 0.5 / n;
-    const Vec3 d = camera.ray_direction(x + u, y + (v < 1 ? v : v - 1));
+    const auto [px, py] = sample_place(settings_, x, y, i);
+    const Vec3 d = camera.ray_direction(px, py);
     const SubSample s = trace_sample(camera, d, x, y, i, clip);
     if (s.hit) {
       ++hits;
       view_dependent = view_dependent || s.view_dependent;
       nearest = std::min(nearest, s.t);
+      farthest = std::max(farthest, s.t);
       sum = sum + s.radiance;
     } else {
       sum = sum + background_linear_;
     }
   }
-  if (hits == 0) return {background_, kBackgroundDepth};
+  if (hits == 0) return silhouette_margin_sample(camera, x, y, clip);
+  if (settings_.mark_silhouettes &&
+      (hits < n || farthest - nearest > kSilhouetteDepthSpread * nearest))
+    view_dependent = true;
   return {encode_color(sum * (1.0 / n)), static_cast<float>(nearest), view_dependent};
+}
+
+RenderSample EmbreeMeshRenderer::silhouette_margin_sample(const Camera& camera, int x, int y,
+                                                          const ClipRegion& clip) const {
+  const double m = settings_.silhouette_margin;
+  if (!(m > 0)) return {background_, kBackgroundDepth};
+  // Eight rays at `m` pixels from the center, across, down and diagonally; only their nearest
+  // surface is wanted, so each later ray stops at the nearest found.
+  const double offsets[8][2] = {{m, 0}, {-m, 0}, {0, m},  {0, -m},
+                                {m, m}, {-m, m}, {m, -m}, {-m, -m}};
+  double t = std::numeric_limits<double>::infinity();
+  for (const auto& o : offsets) {
+    const Hit h =
+        intersect(camera.position, camera.ray_direction(x + 0.5 + o[0], y + 0.5 + o[1]), t, clip);
+    if (h.found) t = std::min(t, h.t);
+  }
+  if (!std::isfinite(t)) return {background_, kBackgroundDepth};
+  return {background_, static_cast<float>(t), settings_.mark_silhouettes};
 }
 
 EmbreeMeshRenderer::SubSample EmbreeMeshRenderer::trace_sample(const Camera& camera, const Vec3& d,
@@ -657,7 +700,10 @@ std::string EmbreeMeshRenderer::describe() const {
   if (settings_.ao_samples > 0) s << " (radius " << settings_.ao_radius << ")";
   if (settings_.headlight) s << ", headlight";
   if (settings_.samples_per_pixel > 1)
-    s << ", " << settings_.samples_per_pixel << " samples per pixel";
+    s << ", " << settings_.samples_per_pixel << " samples per pixel"
+      << (settings_.pixel_filter == PixelFilter::kTent ? " (tent)" : "");
+  if (settings_.silhouette_margin > 0) s << ", silhouette margin " << settings_.silhouette_margin;
+  if (settings_.mark_silhouettes) s << ", outlines marked";
   if (settings_.view_dependent_threshold > 0)
     s << ", view-dependent above " << settings_.view_dependent_threshold;
   return s.str();

@@ -373,6 +373,83 @@ TEST(MeshRenderer, SupersamplingAveragesAnEdgePixelInLinearLight) {
   EXPECT_NE(r4->describe().find("4 samples per pixel"), std::string::npos) << r4->describe();
 }
 
+// A quad whose right edge is seen at image column `edge_column` of row-centered cameras
+// (64x16, focal 50, the quad 5 in front): the outlines of the tests below.
+struct EdgeScene {
+  MeshScene scene;
+  Camera camera;
+};
+EdgeScene edge_scene(double edge_column) {
+  const int w = 64, h = 16;
+  const double focal = 50, z = 5;
+  EdgeScene e;
+  append_quad(&e.scene.mesh, Vec3(-40, -40, -z),
+              Vec3(40 + (edge_column - 0.5 * w) * z / focal, 0, 0), Vec3(0, 80, 0));
+  e.camera = look_at(Vec3(0, 0, 0), Vec3(0, 0, -1), Vec3(0, 1, 0), focal, w, h);
+  return e;
+}
+
+TEST(MeshRenderer, TentFilterSpreadsRaysBeyondThePixel) {
+  // The edge 0.05 pixel into column 32: its box rays (x + 0.125 ..) all miss, the tent's
+  // first (x + 0.5 - 0.5) meets the quad.
+  const EdgeScene e = edge_scene(32.05);
+  MeshSettings box = plain_settings(), tent = plain_settings();
+  box.samples_per_pixel = tent.samples_per_pixel = 4;
+  tent.pixel_filter = PixelFilter::kTent;
+  auto rb = must(make_mesh_renderer(e.scene, box));
+  auto rt = must(make_mesh_renderer(e.scene, tent));
+  ASSERT_TRUE(rb && rt);
+  const int y = 8;
+  const Rgb8 bg = rb->background();
+  EXPECT_EQ(rb->render_pixel(e.camera, 32, y).color, bg);
+  const RenderSample t32 = rt->render_pixel(e.camera, 32, y);
+  EXPECT_NE(t32.color, bg);
+  EXPECT_NEAR(t32.depth, 5, 1e-4);
+  EXPECT_EQ(rt->render_pixel(e.camera, 34, y).color, bg);
+  // The same on every call and in a pixel list as in a frame.
+  ColorImage frame;
+  render_frame(*rt, e.camera, &frame, nullptr);
+  const uint32_t index[] = {static_cast<uint32_t>(y * 64 + 32)};
+  RenderSample listed[1];
+  render_pixels(*rt, e.camera, index, listed);
+  EXPECT_EQ(listed[0].color, frame.at(32, y));
+  EXPECT_EQ(listed[0].color, t32.color);
+  EXPECT_NE(rt->describe().find("(tent)"), std::string::npos) << rt->describe();
+}
+
+TEST(MeshRenderer, SilhouetteMarginAndMarksAroundAnOutline) {
+  const EdgeScene e = edge_scene(32.5);  // column 32 half covered
+  MeshSettings plain = plain_settings(), margin = plain_settings();
+  plain.samples_per_pixel = margin.samples_per_pixel = 4;
+  margin.silhouette_margin = 1.5;
+  MeshSettings marked = margin;
+  marked.mark_silhouettes = true;
+  auto rp = must(make_mesh_renderer(e.scene, plain));
+  auto rm = must(make_mesh_renderer(e.scene, margin));
+  auto rk = must(make_mesh_renderer(e.scene, marked));
+  ASSERT_TRUE(rp && rm && rk);
+  const int y = 8;
+  const Rgb8 bg = rp->background();
+  EXPECT_EQ(rp->render_pixel(e.camera, 33, y).depth, kBackgroundDepth);
+  // Column 33's ray 1.5 pixels left (x 32.0) meets the quad: the background's color, the
+  // quad's depth; column 40 is farther than the margin from it.
+  const RenderSample m33 = rm->render_pixel(e.camera, 33, y);
+  EXPECT_EQ(m33.color, bg);
+  EXPECT_NEAR(m33.depth, 5, 1e-4);
+  EXPECT_FALSE(m33.view_dependent);
+  EXPECT_EQ(rm->render_pixel(e.camera, 40, y).depth, kBackgroundDepth);
+  // Colors never change with the margin or the marks.
+  for (int x : {20, 31, 32, 33, 40}) {
+    EXPECT_EQ(rp->render_pixel(e.camera, x, y).color, rm->render_pixel(e.camera, x, y).color) << x;
+    EXPECT_EQ(rp->render_pixel(e.camera, x, y).color, rk->render_pixel(e.camera, x, y).color) << x;
+  }
+  // Marked: the mixed pixel (32) and the margin's (33), not the inside (20, 31) nor beyond (40).
+  EXPECT_TRUE(rk->render_pixel(e.camera, 32, y).view_dependent);
+  EXPECT_TRUE(rk->render_pixel(e.camera, 33, y).view_dependent);
+  for (int x : {20, 31, 40}) EXPECT_FALSE(rk->render_pixel(e.camera, x, y).view_dependent) << x;
+  EXPECT_FALSE(rm->render_pixel(e.camera, 32, y).view_dependent);
+}
+
 }  // namespace
 }  // namespace ibrac
 
