@@ -1,8 +1,10 @@
 // Where a derived frame of builtin:mesh is wrong: its squared error against R_M's full render,
 // split by what the pixel shows (docs/results.md, "builtin:mesh's zoom at 36 dB"):
 //
-//   ibrac_zoom_error --size 512x512 --path zoom --frames 120 --frame F --spp 4 (continued:)
-//       --derived DIR/frame_FFFF.png [--labels labels.png] [--diff diff.png]
+//   ibrac_zoom_error --size 512x512 --path zoom --frames 120 --frame F --spp 4
+//       [--pixel-filter tent] --derived DIR/frame_FFFF.png [--labels L.png] [--diff D.png]
+//
+// (the derived frame from `ibrac decode STREAM -o DIR/`; the options those of the encode).
 //
 // The regions, each pixel in the first that holds: silhouette (a 4-neighbour's depth differs
 // by more than 2%, or one neighbour shows nothing), chrome (the chrome sphere), floor image (a
@@ -36,6 +38,7 @@ constexpr uint16_t kChromeMaterial = 4, kGroundA = 0, kGroundB = 1;  // builtin_
 
 struct Args {
   int width = 512, height = 512, frames = 120, frame = 1, spp = 4;
+  bool tent = false;  // --pixel-filter tent
   std::string path = "zoom", derived, labels, diff;
 };
 
@@ -52,6 +55,9 @@ bool parse(int argc, char** argv, Args* a) {
       a->frame = std::atoi(v.c_str());
     } else if (k == "--spp") {
       a->spp = std::atoi(v.c_str());
+    } else if (k == "--pixel-filter") {
+      if (v != "box" && v != "tent") return false;
+      a->tent = v == "tent";
     } else if (k == "--derived") {
       a->derived = v;
     } else if (k == "--labels") {
@@ -91,6 +97,7 @@ int run(const Args& a) {
   spec.frames = a.frames;
   MeshSettings settings = settings_for_quality(Quality::kHigh).mesh;
   settings.samples_per_pixel = a.spp;
+  if (a.tent) settings.pixel_filter = PixelFilter::kTent;
   auto full_renderer = make_mesh_renderer(builtin_mesh_scene(), settings);
   IBRAC_CHECK(full_renderer.ok());
   auto cameras = make_camera_path(spec, (*full_renderer)->bounds(), a.width, a.height);
@@ -215,7 +222,7 @@ int main(int argc, char** argv) {
   if (!ibrac::parse(argc, argv, &a)) {
     std::fprintf(stderr,
                  "usage: ibrac_zoom_error --derived PNG [--size WxH] [--path zoom] [--frames N] "
-                 "[--frame F] [--spp N] [--labels PNG] [--diff PNG]\n");
+                 "[--frame F] [--spp N] [--pixel-filter box|tent] [--labels PNG] [--diff PNG]\n");
     return 2;
   }
   return ibrac::run(a);

@@ -389,12 +389,18 @@ EdgeScene edge_scene(double edge_column) {
   return e;
 }
 
+MeshSettings four_rays() {
+  MeshSettings s = plain_settings();
+  s.samples_per_pixel = 4;
+  return s;
+}
+
 TEST(MeshRenderer, TentFilterSpreadsRaysBeyondThePixel) {
   // The edge 0.05 pixel into column 32: its box rays (x + 0.125 ..) all miss, the tent's
   // first (x + 0.5 - 0.5) meets the quad.
   const EdgeScene e = edge_scene(32.05);
-  MeshSettings box = plain_settings(), tent = plain_settings();
-  box.samples_per_pixel = tent.samples_per_pixel = 4;
+  const MeshSettings box = four_rays();
+  MeshSettings tent = four_rays();
   tent.pixel_filter = PixelFilter::kTent;
   auto rb = must(make_mesh_renderer(e.scene, box));
   auto rt = must(make_mesh_renderer(e.scene, tent));
@@ -419,8 +425,8 @@ TEST(MeshRenderer, TentFilterSpreadsRaysBeyondThePixel) {
 
 TEST(MeshRenderer, SilhouetteMarginAndMarksAroundAnOutline) {
   const EdgeScene e = edge_scene(32.5);  // column 32 half covered
-  MeshSettings plain = plain_settings(), margin = plain_settings();
-  plain.samples_per_pixel = margin.samples_per_pixel = 4;
+  const MeshSettings plain = four_rays();
+  MeshSettings margin = four_rays();
   margin.silhouette_margin = 1.5;
   MeshSettings marked = margin;
   marked.mark_silhouettes = true;
