@@ -46,6 +46,16 @@ check "--references 2: decoder hashes equal encoder hashes" cmp -s "$tmp/two.enc
 check "--references 2: decode wrote 7 PNG files" test "$(ls "$tmp/two.frames"/frame_*.png | wc -l)" -eq 7
 "$ibrac" info "$tmp/two.ibrac" > "$tmp/two.info" 2>&1
 check "--references 2: info shows version 2, both references and the hidden ones" bash -c "grep -q 'version 2' '$tmp/two.info' && grep -qE '^ +1 +P .* 0\+3 ' '$tmp/two.info' && test \$(grep -c 'hidden reference' '$tmp/two.info') -eq 2"
+# The outline options of meshes (docs/results.md, "builtin:mesh's zoom at 36 dB"): the references
+# carry outline marks, and the decoder still gives the encoder's frames.
+"$ibrac" encode --scene builtin:mesh --quality fast --size 64x48 --path zoom --frames 5 --spp 4 \
+  --pixel-filter tent --silhouette-margin 0.75 --mark-silhouettes -o "$tmp/outline.ibrac" \
+  --hashes "$tmp/outline.enc" > /dev/null 2>&1
+check "outline options: encode exits 0" test $? -eq 0
+"$ibrac" decode "$tmp/outline.ibrac" -o "$tmp/outline.frames" --hashes "$tmp/outline.dec" > /dev/null 2>&1
+check "outline options: decoder hashes equal encoder hashes" cmp -s "$tmp/outline.enc" "$tmp/outline.dec"
+check "outline options: the references are marked" bash -c "'$ibrac' info '$tmp/outline.ibrac' | grep -q 'view-dependent'"
+check "outline options: a bad --pixel-filter is a usage error" test "$("$ibrac" encode --scene builtin:mesh --pixel-filter gauss -o "$tmp/x.ibrac" > /dev/null 2>&1; echo $?)" -eq 2
 "$ibrac" encode --scene builtin:volume --size 24x16 --frames 3 --near 2 --end-at-rest \
   --max-magnification 1.25 -o "$tmp/rest.ibrac" > /dev/null 2>&1
 "$ibrac" info "$tmp/rest.ibrac" > "$tmp/rest.info" 2>&1
