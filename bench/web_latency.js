@@ -131,6 +131,10 @@ h.run('web_latency', 30 * 60 * 1000, async () => {
   // p99 of 60 steps is the second worst. A step answered by an I-frame waited for a full render.
   console.log(`                            p99 ${f1(pct(lat, 0.99))} ms, max ${f1(Math.max(...lat))} ms; ` +
               `${I.length} of ${rows.length} steps waited for a full render`);
+  // Issue 10's latency target is for P-frames: their own tail, without the full renders (not a
+  // CSV column: the committed CSV's columns stay as they are).
+  console.log(`                            P-frames: p90 ${f1(pct(latP, 0.9))} ms, p99 ${f1(pct(latP, 0.99))} ms, ` +
+              `max ${f1(Math.max(...latP))} ms`);
   console.log(`server encode               P median ${f1(summary.encode_p_median_ms)} ms, I median ${f1(summary.encode_i_median_ms)} ms`);
   console.log(`decode in Chromium          P median ${f1(summary.decode_p_median_ms)} ms (${f1(summary.decode_p_fps)} fps), ` +
               `I median ${f1(summary.decode_i_median_ms)} ms; all frames ${f1(summary.decode_fps)} fps`);
