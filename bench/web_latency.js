@@ -136,6 +136,26 @@ h.run('web_latency', 30 * 60 * 1000, async () => {
   console.log(`                            P-frames: p90 ${f1(pct(latP, 0.9))} ms, p99 ${f1(pct(latP, 0.99))} ms, ` +
               `max ${f1(Math.max(...latP))} ms`);
   console.log(`server encode               P median ${f1(summary.encode_p_median_ms)} ms, I median ${f1(summary.encode_i_median_ms)} ms`);
+  // A P-frame's latency stage by stage (medians of the P-frames' own figures; not CSV columns).
+  // `at the page`: camera message sent -> its frame's message handed to the decoder (the
+  // server: encode_ms, which for a video transport is IBRAC's part, the codec's
+  // video_encode_ms after it, the server's own decode and hash; its queue; the socket). `in the
+  // page`: the rest, of which WebCodecs (the Worker's decode), the plane hash when the frame
+  // waited for it (a video frame is drawn before its hash since session 10), the draw, and the
+  // messages (the WebAssembly decoder's record parsing, Worker messages, the event loop).
+  const stage = (f) => f1(median(P.map(f).filter(Number.isFinite)));
+  const fin = (x) => (Number.isFinite(x) ? x : NaN);
+  const video = P.some((r) => Number.isFinite(r.codecMs));
+  const hashMs = (r) => r.decodeMs - r.codecMs;
+  const waited = (r) => (video ? r.codecMs + (r.drawnBeforeHash ? 0 : hashMs(r)) : r.decodeMs);
+  console.log(`P-frame stages (median)     at the page ${stage((r) => r.receivedMs)} ms: encode ${stage((r) => r.encodeMs)} ms` +
+              (video ? ` then the codec's ${stage((r) => fin(r.videoEncodeMs))} ms` : '') +
+              `, the rest ${stage((r) => r.receivedMs - r.encodeMs - (fin(r.videoEncodeMs) || 0))} ms`);
+  console.log(`                            in the page ${stage((r) => r.latencyMs - r.receivedMs)} ms: ` +
+              (video ? `WebCodecs ${stage((r) => r.codecMs)} ms, plane hash ${stage(hashMs)} ms ` +
+                       `(${P.filter((r) => r.drawnBeforeHash).length} of ${P.length} drawn before it), `
+                     : `decode ${stage((r) => r.decodeMs)} ms, `) +
+              `draw ${stage((r) => r.drawMs)} ms, messages ${stage((r) => r.latencyMs - r.receivedMs - waited(r) - r.drawMs)} ms`);
   console.log(`decode in Chromium          P median ${f1(summary.decode_p_median_ms)} ms (${f1(summary.decode_p_fps)} fps), ` +
               `I median ${f1(summary.decode_i_median_ms)} ms; all frames ${f1(summary.decode_fps)} fps`);
   console.log(`bytes per step              ${opts.transport} ${kb(summary.bytes_mean)} (${bpp(summary.bytes_mean).toFixed(3)} bpp; P median ${kb(summary.bytes_p_median)}, I median ${kb(summary.bytes_i_median)})`);

@@ -32,6 +32,8 @@
     pointers: new Map(),
     log: [],              // per decoded frame, for tests
     waiters: [],          // requestView() promises
+    blits: 0,             // draws on the canvas so far
+    picture: null,        // a video frame drawn before its hash came: {msg, blits, at}
     lastFrame: null,
     reconnectMs: 500,
     lastPanel: 0,
@@ -70,6 +72,7 @@
 
   function blit() {
     source().draw(ctx, st.imageData);
+    ++st.blits;
   }
 
   // What is on the canvas: 'preview' (the page's own R_I estimate), 'video' (a frame through
@@ -656,8 +659,11 @@
     // A hidden frame (bitstream.md 3.4, the decoder says so) is a reference, never shown.
     const current = !msg.hidden && (msg.id === null || msg.id >= st.lastSentId);
     let drawMs = null;
+    // A video frame drawn as its picture arrived (videoSource) and still on the canvas.
+    const early = st.picture && st.picture.msg === msg && st.picture.blits === st.blits ? st.picture : null;
+    st.picture = null;
     if (current) {
-      blit();
+      if (!early) blit();
       ++st.frameSeq;
       st.drawn = 'exact';
       st.drawnView = Orbit.copyView(msg.view);
@@ -665,7 +671,7 @@
       // A video record has no camera (docs/video-stream.md 4.1): its frame message has the eye.
       showCamera((info.camera && info.camera.position) || msg.eye, msg.view);
       overlay(null);
-      drawMs = performance.now() - t;
+      drawMs = early ? early.drawMs : performance.now() - t;
     } else if (msg.frame_type === 'I' && st.view && !msg.hidden) {
       drawPreview(st.view);  // a new reference: a better preview of where the user is now
     }
@@ -681,12 +687,16 @@
     };
     if (st.log.length < 100000) st.log.push(entry);
     if (current) {
-      const done = performance.now();
+      const done = early ? early.at : performance.now();
       st.waiters = st.waiters.filter((w) => {
         if (msg.id === null || msg.id < w.id) return true;
+        // The stages of the latency (bench/web_latency.js): the server's encode (its codec's
+        // part for a video transport), the message at the page, the decode (WebCodecs' part),
+        // the draw.
         w.resolve({ id: msg.id, frame: msg.frame, type: msg.frame_type, latencyMs: done - w.sent,
-                    decodeMs: info.decodeMs, drawMs, bytes: info.bytes, wireBytes: info.wireBytes,
-                    encodeMs: msg.encode_ms });
+                    decodeMs: info.decodeMs, codecMs: info.codecMs, drawMs, bytes: info.bytes,
+                    wireBytes: info.wireBytes, encodeMs: msg.encode_ms, videoEncodeMs: msg.video_encode_ms,
+                    receivedMs: info.receivedAt - w.sent, drawnBeforeHash: !!early });
         return false;
       });
     }
@@ -743,6 +753,14 @@
         console.warn('ibrac: ' + message + '; switching to the IBRAC stream');
         st.decodable = [];
         if (st.session) st.session.close();
+      };
+      // The picture is drawn as it arrives; onFrame checks its hash when it follows, 2-3 ms later.
+      st.video.onPicture = (msg) => {
+        if (msg.id !== null && msg.id < st.lastSentId) return;  // a newer view is asked for
+        const t = performance.now();
+        blit();
+        const at = performance.now();
+        st.picture = { msg, blits: st.blits, at, drawMs: at - t };
       };
     }
     return st.video;

@@ -165,6 +165,7 @@
 
     _onDecoded(msg, bytes, info, t0) {
       if (info.decodeMs === undefined) info.decodeMs = now() - t0;
+      info.receivedAt = t0;  // the message handed to the decoder (for the stages of a latency)
       info.bytes = bytes.length;
       info.wireBytes = bytes.length + msg.textBytes;
       info.hashOk = info.hash === msg.hash;

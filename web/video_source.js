@@ -29,6 +29,9 @@
       this.quickPreviews = 0;
       this.quickReady = true;    // previews are quick: the page draws them in the input event
       this.onFatal = null;       // (message): this browser cannot decode the stream at all
+      // (msg): a packet's picture is decoded, its hash not yet: the page may draw it now (it
+      // checks the hash when decode() resolves). Optional.
+      this.onPicture = null;
       worker.onmessage = (ev) => this._onWorker(ev.data);
     }
 
@@ -45,7 +48,7 @@
       return { width: this.width, height: this.height };
     }
 
-    decode(bytes) {
+    decode(bytes, msg) {
       const r = this.wasm.videoMessage(bytes);
       if (r.kind === 'exact') {
         // Lossless, decoded right here; it is the preview reference now.
@@ -60,7 +63,7 @@
         for (let i = Math.min(8, data.length - 1); i < data.length; ++i) data[i] ^= 0x5a;
       }
       this.worker.postMessage({ type: 'decode', token, data: data.buffer, key: r.key }, [data.buffer]);
-      return new Promise((resolve, reject) => this.waiting.set(token, { resolve, reject, record: r }));
+      return new Promise((resolve, reject) => this.waiting.set(token, { resolve, reject, record: r, msg }));
     }
 
     _onWorker(m) {
@@ -71,23 +74,30 @@
         if (m.type === 'error' && m.token === null && this.onFatal) this.onFatal(m.message);
         return;
       }
+      if (m.type === 'picture') {
+        // The newest picture from now on (packets are answered in order).
+        this._dropFrame();
+        this.frame = m.frame;
+        this.showing = 'video';
+        if (this.onPicture) this.onPicture(w.msg);
+        return;
+      }
       this.waiting.delete(m.token);
       if (m.type === 'error') return w.reject(new Error(m.message));
-      this._dropFrame();
-      this.frame = m.frame;
+      if (!this.frame) return w.reject(new Error('video decoder: a hash without its picture'));
       this.showing = 'video';
       const r = w.record;
       if (r.hasDepth) {
         // The preview reference: this picture's colour (as the browser converts it) with the
         // depth the server sent for it.
         try {
-          this.wasm.videoPicture(r.frame, this._rgbaOf(m.frame));
+          this.wasm.videoPicture(r.frame, this._rgbaOf(this.frame));
         } catch (e) {
           return w.reject(e);
         }
       }
       w.resolve({ frame: r.frame, type: 'P', kind: 'video', hash: m.hash, camera: r.camera, key: r.key,
-                  decodeMs: m.decodeMs, format: m.format });
+                  decodeMs: m.decodeMs, codecMs: m.codecMs, format: m.format });
     }
 
     _rgbaOf(frame) {

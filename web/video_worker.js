@@ -1,10 +1,13 @@
 // The video transports' decoder (docs/protocol.md section 2.1): WebCodecs' VideoDecoder in a Web
 // Worker, so that decoding never blocks the page. The page (web/video_source.js) posts each
-// codec packet; the worker answers every packet with either a decoded frame or an error:
+// codec packet; the worker answers every packet with either a decoded frame (its picture, then
+// its hash) or an error:
 //
 //   in:  {type: 'configure', codec, width, height}
 //        {type: 'decode', token, data (ArrayBuffer), key}
-//   out: {type: 'frame', token, frame (VideoFrame, transferred), hash, format, decodeMs}
+//   out: {type: 'picture', token, frame (VideoFrame, transferred)}   first, to be drawn
+//        {type: 'frame', token, hash, format, decodeMs, codecMs}   then the packet's answer
+//                                              (codecMs: decodeMs without the plane hash)
 //        {type: 'error', token, message}       the packet gave no frame; the decoder waits
 //                                              for the next key frame
 //
@@ -118,6 +121,7 @@
         }
         const p = pending.get(frame.timestamp);
         pending.delete(frame.timestamp);
+        if (p) p.codecMs = performance.now() - p.t0;  // WebCodecs' part of decodeMs
         outputChain = outputChain.then(() => deliver(frame, p));
       },
       error: (e) => {
@@ -142,16 +146,22 @@
                         optimizeForLatency: true });
   }
 
+  // The picture goes to the page as soon as it is decoded, so that the page draws it while this
+  // worker reads its planes back and hashes them (2-3 ms of a 512x512 frame); the hash follows
+  // in the packet's answer.
   async function deliver(frame, p) {
     if (!p) { frame.close(); return; }
     try {
+      const shown = frame.clone();
+      root.postMessage({ type: 'picture', token: p.token, frame: shown }, [shown]);
       const { planes } = await packedI420(frame);
       const hash = i420Hash(planes);
-      root.postMessage({ type: 'frame', token: p.token, frame, hash, format: frame.format,
-                         decodeMs: performance.now() - p.t0 }, [frame]);
+      root.postMessage({ type: 'frame', token: p.token, hash, format: frame.format,
+                         decodeMs: performance.now() - p.t0, codecMs: p.codecMs });
     } catch (e) {
-      frame.close();
       fail(p.token, 'video decoder: ' + e.message);
+    } finally {
+      frame.close();
     }
   }
 

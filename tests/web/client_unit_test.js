@@ -12,6 +12,7 @@ const IbracStats = require(path.join(web, 'stats.js'));
 const IbracSession = require(path.join(web, 'session.js'));
 const IbracTransport = require(path.join(web, 'transport.js'));
 const VideoWorker = require(path.join(web, 'video_worker.js'));
+const IbracVideoSource = require(path.join(web, 'video_source.js'));
 const TfEditor = require(path.join(web, 'tf_editor.js'));
 const IbracClip = require(path.join(web, 'clip_controls.js'));
 const IbracSliceView = require(path.join(web, 'slice_view.js'));
@@ -207,6 +208,41 @@ async function testAsyncSession() {
 // The transfer-function editor's composition (what a transfer_function message carries): the
 // window makes the outside transparent, the colors stretch over the window, and values never
 // decrease, so the server's strict check (protocol.md 4.3) accepts every composition.
+// The video source draws a packet's picture as soon as the worker sends it, before its hash:
+// onPicture gets the packet's message, draw() draws that picture, and decode() resolves with
+// the hash that follows. A picture replaced by a newer one is closed; an error after the
+// picture rejects.
+async function testVideoPictureFirst() {
+  const posted = [];
+  const worker = { postMessage: (m) => posted.push(m), onmessage: null };
+  const record = { kind: 'video', frame: 7, key: false, hasDepth: false, payload: new Uint8Array([1, 2, 3]) };
+  const wasm = { width: 4, height: 2, setVideoHeader() {}, videoMessage: () => ({ ...record, payload: new Uint8Array([1, 2, 3]) }) };
+  const src = new IbracVideoSource(wasm, worker, null);
+  const pictured = [];
+  src.onPicture = (msg) => pictured.push(msg);
+  const picture = (name) => ({ name, closed: false, close() { this.closed = true; } });
+  const msg1 = { id: 3 }, msg2 = { id: 4 };
+  const p1 = src.decode(new Uint8Array(1), msg1);
+  const token1 = posted[0].token;
+  const f1 = picture('first');
+  worker.onmessage({ data: { type: 'picture', token: token1, frame: f1 } });
+  assert.deepStrictEqual(pictured, [msg1], 'onPicture before the hash');
+  const drawn = [];
+  src.draw({ drawImage: (f) => drawn.push(f.name) }, null);
+  assert.deepStrictEqual(drawn, ['first']);
+  worker.onmessage({ data: { type: 'frame', token: token1, hash: 'abc', decodeMs: 3, codecMs: 1, format: 'I420' } });
+  const info = await p1;
+  assert.strictEqual(info.hash, 'abc');
+  assert.strictEqual(info.codecMs, 1);
+  assert.strictEqual(info.frame, 7);
+  const p2 = src.decode(new Uint8Array(1), msg2);
+  const f2 = picture('second');
+  worker.onmessage({ data: { type: 'picture', token: posted[1].token, frame: f2 } });
+  assert.ok(f1.closed && !f2.closed, 'the older picture is closed');
+  worker.onmessage({ data: { type: 'error', token: posted[1].token, message: 'no planes' } });
+  await assert.rejects(p2, /no planes/);
+}
+
 function testTfCompose() {
   const gray = [[0, 0, 0, 0, 0], [1, 1, 1, 1, 1]];
   const full = { curve: [[0, 0], [0.5, 0.4], [1, 0.8]], colors: gray, lo: 0, hi: 1 };
@@ -272,4 +308,5 @@ h.run('web_client_unit', 20000, async () => {
   testVideoHash();
   await testTransportChoice();
   await testAsyncSession();
+  await testVideoPictureFirst();
 });
