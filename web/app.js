@@ -690,9 +690,9 @@
       const done = early ? early.at : performance.now();
       st.waiters = st.waiters.filter((w) => {
         if (msg.id === null || msg.id < w.id) return true;
-        // The stages of the latency (bench/web_latency.js): the server's encode (its codec's
-        // part for a video transport), the message at the page, the decode (WebCodecs' part),
-        // the draw.
+        // The stages of the latency (bench/web_latency.js): the server's encode_ms and, for a
+        // video transport, its codec's video_encode_ms after it, the message at the page, the
+        // decode (WebCodecs' part), the draw.
         w.resolve({ id: msg.id, frame: msg.frame, type: msg.frame_type, latencyMs: done - w.sent,
                     decodeMs: info.decodeMs, codecMs: info.codecMs, drawMs, bytes: info.bytes,
                     wireBytes: info.wireBytes, encodeMs: msg.encode_ms, videoEncodeMs: msg.video_encode_ms,

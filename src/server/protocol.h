@@ -157,7 +157,7 @@ struct FrameInfo {
   bool key = false;              // video: the packet is a key frame
   double rendered_fraction = 0;  // pixels R_M ray-cast for this frame / frame pixels
   size_t depth_bytes = 0;        // video: bytes of the preview-depth record, 0 if none
-  double video_encode_ms = 0;    // video: the codec's part of encode_ms
+  double video_encode_ms = 0;    // video: the codec's time, after encode_ms (not in it)
   Vec3 eye;                      // video: the camera's exact position (its record has none)
 };
 std::string frame_message(const FrameInfo& frame);
