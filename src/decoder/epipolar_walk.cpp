@@ -73,22 +73,34 @@ Rgb8 interpolate_color(const Reference& ref, double u, double v, double surface_
   const double ax = fx - x0f, ay = fy - y0f;
   const int x0 = static_cast<int>(x0f), y0 = static_cast<int>(y0f);
   double sum_r = 0, sum_g = 0, sum_b = 0, sum_w = 0;
-  for (int j = 0; j < 2; ++j) {
-    const int yy = y0 + j;
-    if (yy < 0 || yy >= h) continue;
-    const double wy = j ? ay : 1.0 - ay;
-    for (int i = 0; i < 2; ++i) {
-      const int xx = x0 + i;
-      if (xx < 0 || xx >= w) continue;
-      const double wx = i ? ax : 1.0 - ax;
-      const size_t q = static_cast<size_t>(yy) * w + xx;
-      if (!depths_agree(ref.inv_depth[q], surface_inv, tolerance)) continue;
-      const double wt = wx * wy;
-      const Rgb8 c = ref.color.pixels[q];
-      sum_r += wt * c.r;
-      sum_g += wt * c.g;
-      sum_b += wt * c.b;
-      sum_w += wt;
+  auto add = [&](size_t q, double wt) {
+    if (!depths_agree(ref.inv_depth[q], surface_inv, tolerance)) return;
+    const Rgb8 c = ref.color.pixels[q];
+    sum_r += wt * c.r;
+    sum_g += wt * c.g;
+    sum_b += wt * c.b;
+    sum_w += wt;
+  };
+  if (x0 >= 0 && x0 < w - 1 && y0 >= 0 && y0 < h - 1) {
+    // All four neighbours inside (most crossings): the loop below without its bounds checks,
+    // the same neighbours in the same order with the same weights.
+    const size_t q = static_cast<size_t>(y0) * w + x0;
+    const double wy0 = 1.0 - ay, wx0 = 1.0 - ax;
+    add(q, wx0 * wy0);
+    add(q + 1, ax * wy0);
+    add(q + w, wx0 * ay);
+    add(q + w + 1, ax * ay);
+  } else {
+    for (int j = 0; j < 2; ++j) {
+      const int yy = y0 + j;
+      if (yy < 0 || yy >= h) continue;
+      const double wy = j ? ay : 1.0 - ay;
+      for (int i = 0; i < 2; ++i) {
+        const int xx = x0 + i;
+        if (xx < 0 || xx >= w) continue;
+        const double wx = i ? ax : 1.0 - ax;
+        add(static_cast<size_t>(yy) * w + xx, wx * wy);
+      }
     }
   }
   if (!(sum_w > 0)) return ref.color.pixels[static_cast<size_t>(fallback_index)];
@@ -458,12 +470,17 @@ void walk_samples_fast(const Reference& ref, const WalkParams& p, const Segment&
     return f.major * major_stride + f.minor * minor_stride;
   };
   const int64_t last = g.interior + 1;
-  // B (k = last) as Segment::sample computes it.
-  const int bx = clamp_index(g.ub, g.rw), by = clamp_index(g.vb, g.rh);
+  // B (k = last) and A (k = 0) as Segment::sample computes them, clamped without branches: every
+  // input is finite here, and for a finite v clamp_finite is clamp_index.
+  const double rw_max = g.rw - 1, rh_max = g.rh - 1;
+  const int bx = InteriorSamples::clamp_finite(g.ub, rw_max),
+            by = InteriorSamples::clamp_finite(g.vb, rh_max);
   const FastSample end{1.0, g.rb, g.x_major ? bx : by, g.x_major ? by : bx};
   auto sample = [&](int64_t k) -> FastSample { return k < last ? in.at(k) : end; };
 
-  const Segment::Sample first = g.sample(0);
+  const Segment::Sample first{0.0, g.ra,
+                              InteriorSamples::clamp_finite(g.va, rh_max) * rw +
+                                  InteriorSamples::clamp_finite(g.ua, rw_max)};
   Segment::Sample prev = first;
   double prev_inv = inv_depth[first.index];
   uint8_t translucent = translucent_at[first.index];
@@ -479,7 +496,7 @@ void walk_samples_fast(const Reference& ref, const WalkParams& p, const Segment&
   // below never try), and one look-up settles those. When it fails, 8 samples are walked before
   // trying again. (Whole segments up to 9, 16, 32 and 64 samples measured: 32 fewest
   // instructions, docs/results.md.)
-  bool whole = last >= 2 && last <= 32;
+  bool whole = last >= 4 && last <= 32;
   while (k <= last) {
     if (whole || (k >= next_try && last - k >= 8)) {
       const int64_t k2 = whole ? last : std::min(last, k + run - 1);
