@@ -9,6 +9,7 @@
 
 #include "base/check.h"
 #include "decoder/parallel_rows.h"
+#include "decoder/possible_hits.h"
 
 namespace ibrac {
 namespace {
@@ -829,10 +830,7 @@ void extract_with_kernel(SegmentKernel kernel, const Reference& ref, const WalkP
 #endif
     });
   }
-  out->possible_hits.clear();
-  for (size_t i = 0; i < n; ++i)
-    if (out->cls[i] == PixelClass::kPossibleHit)
-      out->possible_hits.push_back(static_cast<uint32_t>(i));
+  rebuild_possible_hits(out);
 }
 
 }  // namespace ibrac
