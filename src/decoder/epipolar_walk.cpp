@@ -422,9 +422,12 @@ struct InteriorSamples {
 
   static bool applies(const Segment& g) {
     const double reach = std::fabs(g.major_a) + std::fabs(g.major_d);
-    return std::isfinite(g.ua) && std::isfinite(g.va) && std::isfinite(g.ub) &&
-           std::isfinite(g.vb) && std::isfinite(g.ra) && std::isfinite(g.rb) &&
-           std::fabs(g.major_d) >= 1e-6 && reach < 1e9;
+    // The six end-point values all finite, with one comparison: x - x is +0 for a finite x and
+    // NaN for an infinite or NaN one, so the sum is 0 exactly when every x is finite (the build
+    // keeps IEEE semantics: no -ffast-math folds x - x).
+    const double finite = ((g.ua - g.ua) + (g.va - g.va)) + ((g.ub - g.ub) + (g.vb - g.vb)) +
+                          ((g.ra - g.ra) + (g.rb - g.rb));
+    return finite == 0 && std::fabs(g.major_d) >= 1e-6 && reach < 1e9;
   }
 
   // clamp_index for a finite v.
