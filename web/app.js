@@ -815,7 +815,9 @@
       frames: st.session ? st.session.frames : 0, previews: st.previews,
       quickPreviews: (st.ibrac ? st.ibrac.quickPreviews : 0) + (st.video ? st.video.quickPreviews : 0),
       decoderThread: st.session && st.session.decoder === st.ibrac && st.ibrac ? 'worker' : 'page',
-      decoderThreads: st.ibrac ? st.ibrac.threads : 1,
+      // R_I's threads in the decoder the page uses; 0 until that decoder has loaded (the Worker's
+      // is made once the page's own has loaded: until then a test must not read 1).
+      decoderThreads: st.ibrac ? st.ibrac.threads : st.decoder ? 1 : 0,
       hashMismatches: st.session ? st.session.hashMismatches : 0,
       stream: st.stream, pending: st.waiters.length, decodable: st.decodable.slice(),
       transport: st.stream ? st.stream.transport || 'ibrac' : null, badge: $('badge').textContent,
