@@ -32,4 +32,6 @@ add_executable(ibrac_volume_test
   volume_renderer_test.cpp
   volume_slice_test.cpp)
 target_link_libraries(ibrac_volume_test PRIVATE ibrac_volume ibrac_fileio TBB::tbb GTest::gtest_main)
+# The data sets of scripts/get-data, which the lane march's test also renders when they are there.
+target_compile_definitions(ibrac_volume_test PRIVATE IBRAC_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 gtest_discover_tests(ibrac_volume_test)

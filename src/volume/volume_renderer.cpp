@@ -14,6 +14,11 @@
 #endif
 
 #include "base/check.h"
+#include "volume/march_lanes.h"
+
+// The lanes' vectors are passed only to inlined functions: the calling convention that differs
+// with and without AVX never applies (march_lanes.h).
+#pragma GCC diagnostic ignored "-Wpsabi"
 
 namespace ibrac {
 
@@ -149,6 +154,9 @@ StatusOr<std::shared_ptr<const VolumeRenderer>> VolumeRenderer::create_sharing(
   r->step_world_ = settings.step_voxels * r->voxel_world_;
   r->clip_ = ClipRegion(settings.clip, r->box_);
 
+  r->kernel_ = r->march_kernel_available(MarchKernel::kLanesAvx2) ? MarchKernel::kLanesAvx2
+               : r->march_kernel_available(MarchKernel::kLanes)   ? MarchKernel::kLanes
+                                                                  : MarchKernel::kScalar;
   r->table_ = SegmentTable::shared(r->tf_, r->step_world_);
   r->cell_bins_ = std::move(cell_bins);
   r->build_macro_cells();
@@ -344,6 +352,10 @@ inline Vec3 VolumeRenderer::gradient_shared(double ux, double uy, double uz, con
       0.5 * (ty_p - ty_m),
       0.5 * (tz_p - tz_m),
   };
+  return world_gradient(gu);
+}
+
+inline Vec3 VolumeRenderer::world_gradient(const double (&gu)[3]) const {
   double gw[3];
   for (int w = 0; w < 3; ++w) {
     const double v = gu[axis_[w]] * scale_[w];
@@ -380,7 +392,58 @@ bool VolumeRenderer::shared_reads_agree(double ux, double uy, double uz) const {
   return std::memcmp(&a, &b, sizeof a) == 0 && same(g.x, h.x) && same(g.y, h.y) && same(g.z, h.z);
 }
 
+bool VolumeRenderer::march_kernel_available(MarchKernel k) const {
+  const int64_t voxels = int64_t{n_[0]} * n_[1] * n_[2];
+  switch (k) {
+    case MarchKernel::kScalar:
+      return true;
+    case MarchKernel::kLanes:
+      return voxels < (int64_t{1} << 31);
+    case MarchKernel::kLanesAvx2:
+#if defined(__x86_64__) && defined(__GNUC__)
+      return voxels < (int64_t{1} << 31) && __builtin_cpu_supports("avx2");
+#else
+      return false;
+#endif
+  }
+  return false;
+}
+
 VolumeTrace VolumeRenderer::trace(const Camera& camera, int x, int y) const {
+  return trace_with(kernel_, camera, x, y);
+}
+
+VolumeTrace VolumeRenderer::trace_with(MarchKernel kernel, const Camera& camera, int x,
+                                       int y) const {
+  IBRAC_CHECK(march_kernel_available(kernel));
+  switch (kernel) {
+    case MarchKernel::kScalar:
+      return march<false, false>(camera, x, y);
+    case MarchKernel::kLanes:
+      return n_[0] > 1 ? march<true, true>(camera, x, y) : march<true, false>(camera, x, y);
+    case MarchKernel::kLanesAvx2:
+      return march_lanes_avx2(camera, x, y);
+  }
+  return march<false, false>(camera, x, y);
+}
+
+// The lanes compiled for AVX2: flatten inlines the march and every read into this clone, so that
+// GCC's vector extensions become 256-bit instructions. "avx2" does not enable FMA (and
+// -ffp-contract=off forbids contraction anyway): the same IEEE operations in the same order.
+#if defined(__x86_64__) && defined(__GNUC__)
+[[gnu::target("avx2"), gnu::flatten]] VolumeTrace VolumeRenderer::march_lanes_avx2(
+    const Camera& camera, int x, int y) const {
+  return n_[0] > 1 ? march<true, true>(camera, x, y) : march<true, false>(camera, x, y);
+}
+#else
+VolumeTrace VolumeRenderer::march_lanes_avx2(const Camera& camera, int x, int y) const {
+  return n_[0] > 1 ? march<true, true>(camera, x, y) : march<true, false>(camera, x, y);
+}
+#endif
+
+template <bool kLanes, bool kUnitX>
+[[gnu::always_inline]] inline VolumeTrace VolumeRenderer::march(const Camera& camera, int x,
+                                                                int y) const {
   VolumeTrace out;
   const Vec3 d = camera.pixel_ray(x, y);
   const Vec3& o = camera.position;
@@ -442,9 +505,31 @@ VolumeTrace VolumeRenderer::trace(const Camera& camera, int x, int y) const {
   const float ramp_scale =
       ramp ? static_cast<float>(1.0 / (tf_.gradient_hi() - tf_.gradient_lo())) : 0.0f;
 
+  // The lanes' grid and ray: lane a is axis a, lane 3 unused.
+  using namespace march_lanes;
+  Grid lanes;
+  V4d ou4 = {}, du4 = {};
+  if constexpr (kLanes) {
+    lanes.voxels = voxels_;
+    lanes.dx = next_[0];
+    lanes.dy = next_[1];
+    lanes.dz = next_[2];
+    for (int a = 0; a < 3; ++a) {
+      lanes.hi[a] = index_hi_[a];
+      lanes.last[a] = last_cell_index_[a];
+      lanes.stride[a] = static_cast<int32_t>(stride_[a]);
+      lanes.next[a] = static_cast<int32_t>(next_[a]);
+      ou4[a] = ou[a];
+      du4[a] = du[a];
+    }
+  }
   const auto value_at = [&](int64_t i) {
     const double t = t_of(i);
-    return sample(ou[0] + t * du[0], ou[1] + t * du[1], ou[2] + t * du[2]);
+    if constexpr (kLanes) {
+      return lane_sample<kUnitX>(lanes, ou4 + t * du4).value;
+    } else {
+      return sample(ou[0] + t * du[0], ou[1] + t * du[1], ou[2] + t * du[2]);
+    }
   };
 
   const SegmentTable& table = *table_;
@@ -458,8 +543,23 @@ VolumeTrace VolumeRenderer::trace(const Camera& camera, int x, int y) const {
   double t_cell_end = -std::numeric_limits<double>::infinity();
   while (k <= k_end) {
     const double t = t_of(k);
-    const double ux = ou[0] + t * du[0], uy = ou[1] + t * du[1], uz = ou[2] + t * du[2];
+    // The lanes' position is taken out of its vector only where a scalar needs it (the cell
+    // look-up, the gradient at a clamped edge).
+    V4d u = {};
+    double ux = 0, uy = 0, uz = 0;
+    if constexpr (kLanes) {
+      u = ou4 + t * du4;
+    } else {
+      ux = ou[0] + t * du[0];
+      uy = ou[1] + t * du[1];
+      uz = ou[2] + t * du[2];
+    }
     if (skipping && !(t < t_cell_end)) {
+      if constexpr (kLanes) {
+        ux = u[0];
+        uy = u[1];
+        uz = u[2];
+      }
       // Truncation, not floor: they differ only below 0, where both shift to a negative cell
       // that the clamp makes 0.
       const int cx = std::clamp(static_cast<int>(ux) >> kCellShift, 0, cells_[0] - 1);
@@ -490,9 +590,20 @@ VolumeTrace VolumeRenderer::trace(const Camera& camera, int x, int y) const {
       front_bin = bin_of(value_at(k - 1));
       ++samples;
     }
-    const AxisRead rx = axis_read(ux, 0), ry = axis_read(uy, 1), rz = axis_read(uz, 2);
-    const RowLerps center = row_lerps(rx, ry, rz);
-    const int back_bin = bin_of(yz_lerps(center, ry.f, rz.f));
+    AxisRead rx, ry, rz;
+    RowLerps center;
+    LaneSample lane{};
+    int back_bin;
+    if constexpr (kLanes) {
+      lane = lane_sample<kUnitX>(lanes, u);
+      back_bin = bin_of(lane.value);
+    } else {
+      rx = axis_read(ux, 0);
+      ry = axis_read(uy, 1);
+      rz = axis_read(uz, 2);
+      center = row_lerps(rx, ry, rz);
+      back_bin = bin_of(yz_lerps(center, ry.f, rz.f));
+    }
     ++samples;
     const SegmentTable::Entry& e = table.row(front_bin)[back_bin];
     front_bin = back_bin;
@@ -501,7 +612,20 @@ VolumeTrace VolumeRenderer::trace(const Camera& camera, int x, int y) const {
     if (e.a <= 0) continue;
     float sr = e.r, sg = e.g, sb = e.b, sa = e.a;
     if (shading || ramp) {
-      const Vec3 g = gradient_shared(ux, uy, uz, rx, ry, rz, center);
+      Vec3 g;
+      if constexpr (kLanes) {
+        double gu[3];
+        if (gradient_units<kUnitX>(lanes, u, lane, gu)) {
+          g = world_gradient(gu);
+        } else {
+          const AxisRead lx{lane.r.offset[0], lane.r.f[0]}, ly{lane.r.offset[1], lane.r.f[1]},
+              lz{lane.r.offset[2], lane.r.f[2]};
+          g = gradient_shared(u[0], u[1], u[2], lx, ly, lz,
+                              {lane.rows[0], lane.rows[2], lane.rows[1], lane.rows[3]});
+        }
+      } else {
+        g = gradient_shared(ux, uy, uz, rx, ry, rz, center);
+      }
       const double gm = length(g);
       if (ramp) {
         // Boundary emphasis: opacity (and, premultiplied, color) scaled by the gradient ramp.

@@ -63,7 +63,18 @@ class VolumeRenderer final : public ModelRenderer {
   ClipSettings clip() const override { return settings_.clip; }
   StatusOr<std::shared_ptr<const ModelRenderer>> with_clip(const ClipSettings& clip) const override;
 
+  // How the march reads the volume: kScalar, the plain reads (the oracle); kLanes, the same
+  // reads in SIMD lanes (volume/march_lanes.h), as SSE2; kLanesAvx2, those compiled for AVX2,
+  // for the CPUs that have it. Every kernel gives the same bits (tests compare them).
+  enum class MarchKernel { kScalar, kLanes, kLanesAvx2 };
+  // Whether this CPU runs `k` and this renderer's grid allows it (the lanes' offsets are 32-bit:
+  // grids of fewer than 2^31 voxels).
+  bool march_kernel_available(MarchKernel k) const;
+  // The kernel trace() and render_pixel() use: the fastest available.
+  MarchKernel march_kernel() const { return kernel_; }
+
   VolumeTrace trace(const Camera& camera, int x, int y) const;
+  VolumeTrace trace_with(MarchKernel kernel, const Camera& camera, int x, int y) const;
   // World distance between samples along a ray.
   double step_world() const { return step_world_; }
   // World size of one voxel along the finest axis.
@@ -133,6 +144,13 @@ class VolumeRenderer final : public ModelRenderer {
                                                      const AxisRead& x, const AxisRead& y,
                                                      const AxisRead& z,
                                                      const RowLerps& center) const;
+  // trace() with the scalar reads or those in lanes (always inlined into its callers); kUnitX:
+  // the lanes load a row's two voxels at once (the x axis has more than one voxel).
+  template <bool kLanes, bool kUnitX>
+  VolumeTrace march(const Camera& camera, int x, int y) const;
+  VolumeTrace march_lanes_avx2(const Camera& camera, int x, int y) const;
+  // The gradient in world units from the one in voxel units (gu[a]: axis a of the volume).
+  [[gnu::always_inline]] inline Vec3 world_gradient(const double (&gu)[3]) const;
   // The ray parameter t before which the ray ou + t * du (voxel index units) stays in macro
   // cell (cx, cy, cz), with a margin against rounding.
   double cell_end(int cx, int cy, int cz, const double (&ou)[3], const double (&du)[3]) const;
@@ -151,6 +169,7 @@ class VolumeRenderer final : public ModelRenderer {
   int64_t next_[3] = {0, 0, 0};         // stride, or 0 on a one-voxel axis
   int last_cell_index_[3] = {0, 0, 0};  // largest lower corner of a trilinear cell
   double index_hi_[3] = {0, 0, 0};      // n_ - 1, the largest index a read is clamped to
+  MarchKernel kernel_ = MarchKernel::kScalar;
   // World axis w shows volume axis axis_[w], mirrored when flip_[w]; scale_[w] voxels per unit.
   int axis_[3] = {0, 1, 2};
   bool flip_[3] = {false, false, false};

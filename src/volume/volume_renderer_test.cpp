@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <memory>
 #include <numbers>
 #include <vector>
@@ -316,6 +317,89 @@ TEST(VolumeRenderer, SharedReadsMatchThePlainReads) {
       }
     EXPECT_EQ(disagree, 0);
   }
+}
+
+// Every pixel of `cam` through each march kernel this CPU runs against the scalar march (the
+// oracle): the traces that differ in any bit. `shown` counts the pixels with a depth.
+int lane_march_mismatches(const VolumeRenderer& r, const Camera& cam, int* shown) {
+  using K = VolumeRenderer::MarchKernel;
+  int differing = 0;
+  for (const K k : {K::kLanes, K::kLanesAvx2}) {
+    if (!r.march_kernel_available(k)) continue;
+    for (int y = 0; y < cam.height; ++y) {
+      for (int x = 0; x < cam.width; ++x) {
+        const VolumeTrace a = r.trace_with(K::kScalar, cam, x, y), b = r.trace_with(k, cam, x, y);
+        differing +=
+            !(same_bits(a.r, b.r) && same_bits(a.g, b.g) && same_bits(a.b, b.b) &&
+              same_bits(a.alpha, b.alpha) && same_bits(a.depth, b.depth) && a.samples == b.samples);
+        if (k == K::kLanes) *shown += a.depth != kBackgroundDepth;
+      }
+    }
+  }
+  return differing;
+}
+
+std::shared_ptr<const VolumeRenderer> as_volume(std::shared_ptr<const ModelRenderer> r) {
+  return std::dynamic_pointer_cast<const VolumeRenderer>(std::move(r));
+}
+
+// The SIMD lanes (volume/march_lanes.h) give the scalar march's bits: the built-in volume and
+// brainsmall.den (if this checkout has data/) from several sides, close up and from inside,
+// shaded and not, clipped, with a gradient ramp, and grids with a one-voxel axis (x or y), where
+// the lanes read a row's two voxels from one.
+TEST(VolumeRenderer, LaneMarchMatchesTheScalarMarch) {
+  auto builtin = as_volume(make_builtin_volume(VolumeSettings{}));
+  ASSERT_NE(builtin, nullptr);
+  if (builtin->march_kernel_available(VolumeRenderer::MarchKernel::kLanes)) {
+    EXPECT_NE(builtin->march_kernel(), VolumeRenderer::MarchKernel::kScalar);
+  }
+  int shown = 0;
+  for (const double azimuth : {0.3, 2.1, 4.0})
+    EXPECT_EQ(lane_march_mismatches(*builtin, orbit_camera(builtin->bounds(), 40, azimuth), &shown),
+              0)
+        << "azimuth " << azimuth;
+  const Camera close = look_at(Vec3(0.4, 0.3, 1.6), Vec3(0, 0, 0), Vec3(0, 1, 0), 60, 32, 32);
+  const Camera inside = look_at(Vec3(0.1, 0.2, 0.5), Vec3(0, 0, 0), Vec3(0, 1, 0), 20, 32, 32);
+  EXPECT_EQ(lane_march_mismatches(*builtin, close, &shown), 0);
+  EXPECT_EQ(lane_march_mismatches(*builtin, inside, &shown), 0);
+  EXPECT_GT(shown, 2000);  // the views really show the volume
+
+  VolumeSettings unshaded;
+  unshaded.shading = false;
+  unshaded.step_voxels = 0.37;
+  unshaded.clip.box = true;
+  unshaded.clip.box_lo = Vec3(0.1, 0.2, 0.0);
+  unshaded.clip.box_hi = Vec3(0.8, 1.0, 0.6);
+  auto clipped = as_volume(make_builtin_volume(unshaded));
+  EXPECT_EQ(lane_march_mismatches(*clipped, orbit_camera(clipped->bounds(), 32, 1.2), &shown), 0);
+  TransferFunction ramp = builtin->transfer_function();
+  ASSERT_TRUE(ramp.set_gradient_ramp(0.01, 0.2).ok());
+  auto ramped = builtin->with_transfer_function(ramp).value();
+  EXPECT_EQ(lane_march_mismatches(*ramped, orbit_camera(ramped->bounds(), 32, 5.0), &shown), 0);
+
+  const TransferFunction tf = TransferFunction::preset("builtin").value();
+  for (const int flat_axis : {0, 1}) {
+    auto d = std::make_shared<VolumeData>();
+    d->grid.dims[0] = flat_axis == 0 ? 1 : 9;
+    d->grid.dims[1] = flat_axis == 1 ? 1 : 7;
+    d->grid.dims[2] = 6;
+    d->grid.values.resize(static_cast<size_t>(d->grid.dims[0]) * d->grid.dims[1] * 6);
+    for (size_t i = 0; i < d->grid.values.size(); ++i)
+      d->grid.values[i] = static_cast<float>((i * 37) % 11) / 10.0f;
+    auto r = VolumeRenderer::create(d, tf, VolumeSettings{}).value();
+    EXPECT_EQ(lane_march_mismatches(*r, orbit_camera(r->bounds(), 24, 0.8), &shown), 0)
+        << "one voxel on axis " << flat_axis;
+  }
+
+  const std::string brain = std::string(IBRAC_TEST_DATA_DIR) + "/brainsmall.den";
+  if (!std::filesystem::exists(brain)) GTEST_SKIP() << "no " << brain << " (make get-data)";
+  auto bs = as_volume(load_volume_scene(brain, RawVolumeOptions{}, VolumeSettings{}).value());
+  ASSERT_NE(bs, nullptr);
+  const int before = shown;
+  for (const double azimuth : {0.0, 1.9, 3.5})
+    EXPECT_EQ(lane_march_mismatches(*bs, orbit_camera(bs->bounds(), 48, azimuth), &shown), 0)
+        << "brainsmall.den, azimuth " << azimuth;
+  EXPECT_GT(shown - before, 1000);
 }
 
 TEST(VolumeRenderer, SkippingChangesNothingOnNoise) {

@@ -1,0 +1,191 @@
+// The volume ray caster's trilinear reads in SIMD lanes (volume_renderer.cpp's march, kLanes):
+// the three axes of a sample's position at once, the x-lerps of the rows a read needs four or
+// eight at a time, and the gradient's six neighbours in three vector lerps.
+//
+// Every value is the one the scalar reads (VolumeRenderer's axis_read, row_lerps, yz_lerps and
+// gradient_shared) compute: the same IEEE operations on the same operands, lane by lane, in the
+// same order (a lerp is still a - b, times f, plus a; no FMA: the build forbids contraction and
+// neither SSE2 nor AVX2 has it). Only where a value is computed changes, and a few values are
+// computed twice in different lanes (the same floats). GCC's vector extensions, not intrinsics, so
+// that one source compiles to SSE2 by default and to AVX2 in the clone that the renderer chooses
+// at run time (VolumeRenderer::MarchKernel); VolumeRenderer.LaneMarchMatchesTheScalarMarch
+// checks the whole march bit for bit.
+//
+// Internal to src/volume; the offsets are 32-bit, so the renderer takes this path only for grids of
+// fewer than 2^31 voxels.
+#pragma once
+
+#include <cstdint>
+#include <cstring>
+
+// Every function here is inlined, so the vectors' calling convention (which differs with and
+// without AVX) never applies.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wpsabi"
+
+namespace ibrac::march_lanes {
+
+typedef double V4d __attribute__((vector_size(32)));
+typedef double V2d __attribute__((vector_size(16)));
+typedef float V4f __attribute__((vector_size(16)));
+typedef float V8f __attribute__((vector_size(32)));
+typedef float V2f __attribute__((vector_size(8)));
+typedef int32_t V4i __attribute__((vector_size(16)));
+
+// What the reads need of the grid: lane a is axis a (x, y, z), lane 3 is unused (all zero).
+struct Grid {
+  const float* voxels = nullptr;
+  int64_t dx = 0, dy = 0, dz = 0;  // VolumeRenderer::next_: the stride, or 0 on a one-voxel axis
+  V4d hi = {};                     // n - 1 per axis, the largest index a read is clamped to
+  V4i last = {};                   // the largest lower corner of a trilinear cell
+  V4i stride = {};                 // index step per axis
+  V4i next = {};                   // dx, dy, dz as lanes
+};
+
+// One axis read per lane (VolumeRenderer::AxisRead): the clamped lower corner's offset into the
+// voxels and the fraction.
+struct Reads {
+  V4i offset;
+  V4f f;
+};
+
+[[gnu::always_inline]] inline Reads axis_reads(const Grid& g, V4d u) {
+  // clamp_to_index_range's MAXSD(0, p) then MINSD(hi, m), lane by lane: `0 > p ? 0 : p` and
+  // `hi < m ? hi : m` are those instructions' definitions (NaN and -0 included).
+  const V4d p = u - 0.5;
+  const V4d zero = {};
+  const V4d m = zero > p ? zero : p;
+  const V4d c = g.hi < m ? g.hi : m;
+  // static_cast<int> truncates, as CVTTPD2DQ; std::min(i, last) is `last < i ? last : i`.
+  V4i i = __builtin_convertvector(c, V4i);
+  i = g.last < i ? g.last : i;
+  return {i * g.stride, __builtin_convertvector(c - __builtin_convertvector(i, V4d), V4f)};
+}
+
+[[gnu::always_inline]] inline const float* corner(const Grid& g, const Reads& r) {
+  // voxels_ + x.offset + y.offset + z.offset, as the scalar read adds them (64-bit).
+  return g.voxels + int64_t{r.offset[0]} + int64_t{r.offset[1]} + int64_t{r.offset[2]};
+}
+
+[[gnu::always_inline]] inline V8f broadcast8(float f) {
+  return V8f{} + f;
+}
+
+// Row k's pair (v[o[k]], v[o[k] + dx]); with kUnitX (dx == 1, the x axis has several voxels)
+// its 8 bytes, loaded at once, as the bits of a double.
+template <bool kUnitX>
+[[gnu::always_inline]] inline double row_pair(const float* v, int64_t o, int64_t dx) {
+  float p[2];
+  if constexpr (kUnitX) {
+    (void)dx;
+    std::memcpy(p, v + o, sizeof p);
+  } else {
+    p[0] = v[o];
+    p[1] = v[o + dx];
+  }
+  double bits;
+  std::memcpy(&bits, p, sizeof bits);
+  return bits;
+}
+
+// Rows at v + o[k], each lerped along x by f[k]: v[o] + (v[o + dx] - v[o]) * f, lane k.
+template <bool kUnitX>
+[[gnu::always_inline]] inline V4f lerp4(const float* v, int64_t dx, const int64_t (&o)[4], V4f f) {
+  const V4f a =
+      reinterpret_cast<V4f>(V2d{row_pair<kUnitX>(v, o[0], dx), row_pair<kUnitX>(v, o[1], dx)});
+  const V4f b =
+      reinterpret_cast<V4f>(V2d{row_pair<kUnitX>(v, o[2], dx), row_pair<kUnitX>(v, o[3], dx)});
+  const V4f lo = __builtin_shufflevector(a, b, 0, 2, 4, 6);
+  const V4f hi = __builtin_shufflevector(a, b, 1, 3, 5, 7);
+  return lo + (hi - lo) * f;
+}
+
+template <bool kUnitX>
+[[gnu::always_inline]] inline V8f lerp8(const float* v, int64_t dx, const int64_t (&o)[8], V8f f) {
+  // (Written out: GCC 12 at -O2 kept a loop over the rows, through the stack.)
+  const double p[8] = {row_pair<kUnitX>(v, o[0], dx), row_pair<kUnitX>(v, o[1], dx),
+                       row_pair<kUnitX>(v, o[2], dx), row_pair<kUnitX>(v, o[3], dx),
+                       row_pair<kUnitX>(v, o[4], dx), row_pair<kUnitX>(v, o[5], dx),
+                       row_pair<kUnitX>(v, o[6], dx), row_pair<kUnitX>(v, o[7], dx)};
+  // Rows 0, 1, 4, 5 in the low 128 bits and 2, 3, 6, 7 in the high, so that taking the even
+  // (odd) floats of each half, as SHUFPS does, gives the rows' first (second) voxels in order.
+  const V8f ab = reinterpret_cast<V8f>(V4d{p[0], p[1], p[4], p[5]});
+  const V8f cd = reinterpret_cast<V8f>(V4d{p[2], p[3], p[6], p[7]});
+  const V8f lo = __builtin_shufflevector(ab, cd, 0, 2, 8, 10, 4, 6, 12, 14);
+  const V8f hi = __builtin_shufflevector(ab, cd, 1, 3, 9, 11, 5, 7, 13, 15);
+  return lo + (hi - lo) * f;
+}
+
+// A sample's trilinear read (VolumeRenderer::trilinear on the axis reads of u): the reads, the
+// rows' x-lerps in the lanes c00, c01, c10, c11, and the value.
+struct LaneSample {
+  Reads r;
+  V4f rows;
+  float value;
+};
+
+template <bool kUnitX>
+[[gnu::always_inline]] inline LaneSample lane_sample(const Grid& g, V4d u) {
+  const Reads r = axis_reads(g, u);
+  const float* v = corner(g, r);
+  const int64_t o[4] = {0, g.dz, g.dy, g.dz + g.dy};
+  const V4f rows = lerp4<kUnitX>(v, g.dx, o, V4f{} + r.f[0]);
+  // yz_lerps: c0 = c00 + (c10 - c00) * fy and c1 = c01 + (c11 - c01) * fy in two lanes, then z.
+  const V2f lo = __builtin_shufflevector(rows, rows, 0, 1);
+  const V2f hi = __builtin_shufflevector(rows, rows, 2, 3);
+  const V2f c = lo + (hi - lo) * r.f[1];
+  return {r, rows, c[0] + (c[1] - c[0]) * r.f[2]};
+}
+
+// VolumeRenderer::gradient_shared's gradient in voxel units, gu[a] = 0.5 * (the sample one voxel
+// up axis a - the one down), where no axis is clamped (the rows it shares with the center are
+// one voxel away); false elsewhere, where the renderer reads the plain way.
+template <bool kUnitX>
+[[gnu::always_inline]] inline bool gradient_units(const Grid& g, V4d u, const LaneSample& s,
+                                                  double (&gu)[3]) {
+  const Reads& c = s.r;
+  const Reads p = axis_reads(g, u + 1.0), m = axis_reads(g, u - 1.0);
+  if (!(p.offset[1] == c.offset[1] + g.next[1] && m.offset[1] == c.offset[1] - g.next[1] &&
+        p.offset[2] == c.offset[2] + g.next[2] && m.offset[2] == c.offset[2] - g.next[2])) {
+    return false;
+  }
+  const float* v = corner(g, c);
+  const int64_t dx = g.dx, dy = g.dy, dz = g.dz;
+  // The y and z neighbours' lerps along y (gradient_shared's yz_lerps, first level), lanes
+  // ty_p.c0, ty_p.c1, ty_m.c0, ty_m.c1, tz_p.c0, tz_p.c1, tz_m.c0, tz_m.c1: a + (b - a) * f of
+  // rows lerped along x by the center's fraction (the center's own rows read again, the same
+  // floats).
+  const int64_t ra[8] = {dy, dz + dy, -dy, dz - dy, dz, 2 * dz, -dz, 0};
+  const int64_t rb[8] = {2 * dy, 2 * dy + dz, 0, dz, dz + dy, 2 * dz + dy, dy - dz, dy};
+  const V8f fx = broadcast8(c.f[0]);
+  const V8f a = lerp8<kUnitX>(v, dx, ra, fx), b = lerp8<kUnitX>(v, dx, rb, fx);
+  const V8f fy = {p.f[1], p.f[1], m.f[1], m.f[1], c.f[1], c.f[1], c.f[1], c.f[1]};
+  const V8f l1 = a + (b - a) * fy;
+  // The x neighbours' rows (trilinear(xp, y, z), trilinear(xm, y, z)), lanes xp.c00, xp.c01,
+  // xm.c00, xm.c01, then c10 and c11 of each, and their lerps along y.
+  const int64_t xp = int64_t{p.offset[0]} - c.offset[0], xm = int64_t{m.offset[0]} - c.offset[0];
+  const int64_t rx[8] = {xp, xp + dz, xm, xm + dz, xp + dy, xp + dz + dy, xm + dy, xm + dz + dy};
+  const V8f fxs = {p.f[0], p.f[0], m.f[0], m.f[0], p.f[0], p.f[0], m.f[0], m.f[0]};
+  const V8f x8 = lerp8<kUnitX>(v, dx, rx, fxs);
+  const V4f xlo = __builtin_shufflevector(x8, x8, 0, 1, 2, 3);
+  const V4f xhi = __builtin_shufflevector(x8, x8, 4, 5, 6, 7);
+  const V4f l2 = xlo + (xhi - xlo) * c.f[1];
+  // The lerps along z, lanes ty_p, ty_m, tz_p, tz_m, xp, xm (twice).
+  const V8f l2x = __builtin_shufflevector(l2, l2, 0, 1, 2, 3, 0, 1, 2, 3);
+  const V8f e = __builtin_shufflevector(l1, l2x, 0, 2, 4, 6, 8, 10, 8, 10);
+  const V8f o = __builtin_shufflevector(l1, l2x, 1, 3, 5, 7, 9, 11, 9, 11);
+  const V8f fz = {c.f[2], c.f[2], p.f[2], m.f[2], c.f[2], c.f[2], c.f[2], c.f[2]};
+  const V8f t = e + (o - e) * fz;
+  // 0.5 * (float difference), in double: x, y, z.
+  const V4f up = __builtin_shufflevector(t, t, 4, 0, 2, 4);
+  const V4f down = __builtin_shufflevector(t, t, 5, 1, 3, 5);
+  const V4d d = __builtin_convertvector(up - down, V4d) * 0.5;
+  gu[0] = d[0];
+  gu[1] = d[1];
+  gu[2] = d[2];
+  return true;
+}
+
+}  // namespace ibrac::march_lanes
+
+#pragma GCC diagnostic pop
