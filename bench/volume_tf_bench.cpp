@@ -9,6 +9,10 @@
 // harness): `segment_table/plain` builds every entry in one loop, `segment_table/all_rows` a
 // fresh table with every row asked for, `segment_table/create` one with none.
 //
+// The march, checkasm style: `march/scalar`, `march/lanes` and `march/lanes_avx2` trace every
+// pixel of the same 256 x 256 frame with each kernel (VolumeRenderer::MarchKernel; the same bits,
+// tested), one pixel after the other on this thread.
+//
 // One thread by default (IBRAC_THREADS=N to change), timed by CPU time, as in fm_bench.cpp.
 // Scenes: builtin:volume always; brainsmall.den and ch2.nii.gz when they are in the data folder
 // ($IBRAC_DATA, else the repository's data/).
@@ -101,6 +105,28 @@ void run(benchmark::State& state, const std::string& spec, Measure measure) {
   state.SetLabel(base->describe());
 }
 
+void run_march(benchmark::State& state, const std::string& spec,
+               VolumeRenderer::MarchKernel kernel) {
+  std::string error;
+  const VolumeRenderer* r = cached_volume(spec, &error);
+  if (!r) {
+    state.SkipWithError(error.c_str());
+    return;
+  }
+  if (!r->march_kernel_available(kernel)) {
+    state.SkipWithError("kernel not available on this CPU");
+    return;
+  }
+  const Camera camera = default_camera(r->bounds(), kWidth, kHeight);
+  for (auto _ : state) {
+    float sum = 0;
+    for (int y = 0; y < kHeight; ++y)
+      for (int x = 0; x < kWidth; ++x) sum += r->trace_with(kernel, camera, x, y).alpha;
+    benchmark::DoNotOptimize(sum);
+  }
+  state.SetLabel(r->describe());
+}
+
 enum class TableMeasure { kPlain, kAllRows, kCreate };
 
 void run_table(benchmark::State& state, TableMeasure measure) {
@@ -147,6 +173,15 @@ void register_all(int threads) {
                                              [spec, m](benchmark::State& s) { run(s, spec, m); });
       b->Unit(benchmark::kMillisecond);
       if (threads > 1) b->UseRealTime();
+    }
+    using K = VolumeRenderer::MarchKernel;
+    for (const auto& [kernel, name] :
+         {std::pair{K::kScalar, "march/scalar"}, std::pair{K::kLanes, "march/lanes"},
+          std::pair{K::kLanesAvx2, "march/lanes_avx2"}}) {
+      const K k = kernel;
+      benchmark::RegisterBenchmark((std::string(name) + "/" + shown).c_str(),
+                                   [spec, k](benchmark::State& s) { run_march(s, spec, k); })
+          ->Unit(benchmark::kMillisecond);
     }
   }
 }

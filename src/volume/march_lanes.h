@@ -40,7 +40,18 @@ struct Grid {
   V4i last = {};                   // the largest lower corner of a trilinear cell
   V4i stride = {};                 // index step per axis
   V4i next = {};                   // dx, dy, dz as lanes
+  // The rows the gradient's y and z neighbours read, from the center's lower corner
+  // (gradient_units; set by set_gradient_rows, once per ray rather than per sample).
+  int64_t grad_a[8] = {}, grad_b[8] = {};
 };
+
+inline void set_gradient_rows(Grid* g) {
+  const int64_t dy = g->dy, dz = g->dz;
+  const int64_t a[8] = {dy, dz + dy, -dy, dz - dy, dz, 2 * dz, -dz, 0};
+  const int64_t b[8] = {2 * dy, 2 * dy + dz, 0, dz, dz + dy, 2 * dz + dy, dy - dz, dy};
+  std::memcpy(g->grad_a, a, sizeof a);
+  std::memcpy(g->grad_b, b, sizeof b);
+}
 
 // One axis read per lane (VolumeRenderer::AxisRead): the clamped lower corner's offset into the
 // voxels and the fraction.
@@ -155,10 +166,10 @@ template <bool kUnitX>
   // ty_p.c0, ty_p.c1, ty_m.c0, ty_m.c1, tz_p.c0, tz_p.c1, tz_m.c0, tz_m.c1: a + (b - a) * f of
   // rows lerped along x by the center's fraction (the center's own rows read again, the same
   // floats).
-  const int64_t ra[8] = {dy, dz + dy, -dy, dz - dy, dz, 2 * dz, -dz, 0};
-  const int64_t rb[8] = {2 * dy, 2 * dy + dz, 0, dz, dz + dy, 2 * dz + dy, dy - dz, dy};
+  // Rows (set_gradient_rows): A {dy, dz + dy, -dy, dz - dy, dz, 2 dz, -dz, 0}, B {2 dy,
+  // 2 dy + dz, 0, dz, dz + dy, 2 dz + dy, dy - dz, dy}.
   const V8f fx = broadcast8(c.f[0]);
-  const V8f a = lerp8<kUnitX>(v, dx, ra, fx), b = lerp8<kUnitX>(v, dx, rb, fx);
+  const V8f a = lerp8<kUnitX>(v, dx, g.grad_a, fx), b = lerp8<kUnitX>(v, dx, g.grad_b, fx);
   const V8f fy = {p.f[1], p.f[1], m.f[1], m.f[1], c.f[1], c.f[1], c.f[1], c.f[1]};
   const V8f l1 = a + (b - a) * fy;
   // The x neighbours' rows (trilinear(xp, y, z), trilinear(xm, y, z)), lanes xp.c00, xp.c01,

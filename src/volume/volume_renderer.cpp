@@ -154,8 +154,10 @@ StatusOr<std::shared_ptr<const VolumeRenderer>> VolumeRenderer::create_sharing(
   r->step_world_ = settings.step_voxels * r->voxel_world_;
   r->clip_ = ClipRegion(settings.clip, r->box_);
 
+  // The SSE2 lanes are slower than the scalar march (bench/volume_tf_bench.cpp, march/*: 2.3x
+  // the time on builtin:volume, the vectors of four doubles split in two and the shuffles
+  // emulated), so only AVX2 takes the lanes.
   r->kernel_ = r->march_kernel_available(MarchKernel::kLanesAvx2) ? MarchKernel::kLanesAvx2
-               : r->march_kernel_available(MarchKernel::kLanes)   ? MarchKernel::kLanes
                                                                   : MarchKernel::kScalar;
   r->table_ = SegmentTable::shared(r->tf_, r->step_world_);
   r->cell_bins_ = std::move(cell_bins);
@@ -522,6 +524,7 @@ template <bool kLanes, bool kUnitX>
       ou4[a] = ou[a];
       du4[a] = du[a];
     }
+    set_gradient_rows(&lanes);
   }
   const auto value_at = [&](int64_t i) {
     const double t = t_of(i);

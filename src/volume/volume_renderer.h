@@ -63,14 +63,16 @@ class VolumeRenderer final : public ModelRenderer {
   ClipSettings clip() const override { return settings_.clip; }
   StatusOr<std::shared_ptr<const ModelRenderer>> with_clip(const ClipSettings& clip) const override;
 
-  // How the march reads the volume: kScalar, the plain reads (the oracle); kLanes, the same
-  // reads in SIMD lanes (volume/march_lanes.h), as SSE2; kLanesAvx2, those compiled for AVX2,
-  // for the CPUs that have it. Every kernel gives the same bits (tests compare them).
+  // How the march reads the volume: kScalar, the plain reads (the oracle); kLanesAvx2, the same
+  // reads in SIMD lanes (volume/march_lanes.h) compiled for AVX2, for the CPUs that have it;
+  // kLanes, the lanes' portable compile (SSE2 on x86-64), so that the test checks the lanes'
+  // logic on any CPU, but never chosen (slower than kScalar). Every kernel gives the same bits
+  // (tests compare them).
   enum class MarchKernel { kScalar, kLanes, kLanesAvx2 };
   // Whether this CPU runs `k` and this renderer's grid allows it (the lanes' offsets are 32-bit:
   // grids of fewer than 2^31 voxels).
   bool march_kernel_available(MarchKernel k) const;
-  // The kernel trace() and render_pixel() use: the fastest available.
+  // The kernel trace() and render_pixel() use: kLanesAvx2 where available, else kScalar.
   MarchKernel march_kernel() const { return kernel_; }
 
   VolumeTrace trace(const Camera& camera, int x, int y) const;

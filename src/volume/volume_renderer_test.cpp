@@ -350,8 +350,8 @@ std::shared_ptr<const VolumeRenderer> as_volume(std::shared_ptr<const ModelRende
 TEST(VolumeRenderer, LaneMarchMatchesTheScalarMarch) {
   auto builtin = as_volume(make_builtin_volume(VolumeSettings{}));
   ASSERT_NE(builtin, nullptr);
-  if (builtin->march_kernel_available(VolumeRenderer::MarchKernel::kLanes)) {
-    EXPECT_NE(builtin->march_kernel(), VolumeRenderer::MarchKernel::kScalar);
+  if (builtin->march_kernel_available(VolumeRenderer::MarchKernel::kLanesAvx2)) {
+    EXPECT_EQ(builtin->march_kernel(), VolumeRenderer::MarchKernel::kLanesAvx2);
   }
   int shown = 0;
   for (const double azimuth : {0.3, 2.1, 4.0})
