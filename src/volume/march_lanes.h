@@ -78,8 +78,12 @@ struct Reads {
   return g.voxels + int64_t{r.offset[0]} + int64_t{r.offset[1]} + int64_t{r.offset[2]};
 }
 
+// f in every lane (written out: `V8f{} + f` would be an addition, which turns -0 into +0).
+[[gnu::always_inline]] inline V4f broadcast4(float f) {
+  return V4f{f, f, f, f};
+}
 [[gnu::always_inline]] inline V8f broadcast8(float f) {
-  return V8f{} + f;
+  return V8f{f, f, f, f, f, f, f, f};
 }
 
 // Row k's pair (v[o[k]], v[o[k] + dx]); with kUnitX (dx == 1, the x axis has several voxels)
@@ -140,7 +144,7 @@ template <bool kUnitX>
   const Reads r = axis_reads(g, u);
   const float* v = corner(g, r);
   const int64_t o[4] = {0, g.dz, g.dy, g.dz + g.dy};
-  const V4f rows = lerp4<kUnitX>(v, g.dx, o, V4f{} + r.f[0]);
+  const V4f rows = lerp4<kUnitX>(v, g.dx, o, broadcast4(r.f[0]));
   // yz_lerps: c0 = c00 + (c10 - c00) * fy and c1 = c01 + (c11 - c01) * fy in two lanes, then z.
   const V2f lo = __builtin_shufflevector(rows, rows, 0, 1);
   const V2f hi = __builtin_shufflevector(rows, rows, 2, 3);
