@@ -36,6 +36,10 @@
       this.queue = [];   // [text message, binary] pairs not yet decoded
       this.busy = false; // an asynchronous decode is in flight
       this.keyframeRequested = null;  // id of the unanswered keyframe request
+      // Protocol 8, section 3.7: hashes that came after their frames, by frame number, until
+      // the frame's decode asks for them; and the decoded frame waiting for its hash.
+      this.hashes = new Map();
+      this.awaitingHash = null;  // {frame, resolve}
       socket.binaryType = 'arraybuffer';
       socket.onmessage = (ev) => this._onMessage(ev.data);
       socket.onclose = (ev) => this._call('close', ev);
@@ -110,6 +114,14 @@
       this.bytesIn += bytes.length;
       let msg = this.pending;
       this.pending = null;
+      if (!msg && this.hello && this.hello.frame_header === 'binary' && bytes.length >= 2 &&
+          bytes[1] === KIND_HASH) {
+        // Section 3.7: a frame's hash, after the frame. Not queued: the frame's decode may be
+        // waiting for it.
+        const hm = IbracSession.parseHashMessage(bytes);
+        if (hm.error) return this._protocolError('hash message: ' + hm.error, 'corrupt');
+        return this._onHash(hm.frame, hm.hash);
+      }
       if (!msg && this.hello && this.hello.frame_header === 'binary') {
         // Section 3.5: a frame in one binary message, its header first.
         const f = IbracSession.parseFrameHeader(bytes, this.stream || this.hello);
@@ -143,6 +155,7 @@
       try {
         if (msg.type === 'stream') {
           if (this.handlers.decoderFor) this.decoder = this.handlers.decoderFor(msg);
+          this.hashes.clear();  // frame numbers start again
           this.decoder.setHeader(bytes, msg);
           this.stream = msg;
           return this._call('stream', msg);
@@ -156,14 +169,42 @@
                              (e) => this._protocolError('decoder: ' + e.message, e.status || 'unknown'))
             .catch((e) => this._protocolError('page: ' + e.message));
         }
-        this._onDecoded(msg, bytes, result, t0);
+        return this._onDecoded(msg, bytes, result, t0);
       } catch (e) {
         this._protocolError('decoder: ' + e.message, e.status || 'unknown');
       }
       return undefined;
     }
 
+    // A frame whose header said its hash follows (section 3.7) waits for it here: a Promise,
+    // which keeps the frames after it in order, until _onHash brings it.
     _onDecoded(msg, bytes, info, t0) {
+      if (msg.hashFollows) {
+        const hash = this.hashes.get(msg.frame);
+        if (hash === undefined) {
+          return new Promise((resolve) => {
+            this.awaitingHash = { frame: msg.frame, resolve: (h) => { msg.hash = h; resolve(); } };
+          }).then(() => this._checked(msg, bytes, info, t0));
+        }
+        this.hashes.delete(msg.frame);
+        msg.hash = hash;
+      }
+      return this._checked(msg, bytes, info, t0);
+    }
+
+    _onHash(frame, hash) {
+      const w = this.awaitingHash;
+      if (w && w.frame === frame) {
+        this.awaitingHash = null;
+        return w.resolve(hash);
+      }
+      // Its frame is still being decoded (or never decodes: a lost frame). One per frame
+      // number, the newest few: a stream's frame numbers only grow.
+      this.hashes.set(frame, hash);
+      if (this.hashes.size > 16) this.hashes.delete(this.hashes.keys().next().value);
+    }
+
+    _checked(msg, bytes, info, t0) {
       if (info.decodeMs === undefined) info.decodeMs = now() - t0;
       info.receivedAt = t0;  // the message handed to the decoder (for the stages of a latency)
       info.bytes = bytes.length;
@@ -187,8 +228,19 @@
   }
 
   const KINDS = ['derived', 'exact', 'video'];
-  const FLAG_P = 1, FLAG_KEY = 2, FLAG_ID = 4, FLAG_EYE = 8;  // bit 4: reserved (version 6's hidden)
-  const HEADER_BYTES = 112, EYE_BYTES = 24;
+  const KIND_HASH = 3;  // section 3.7: a hash message, not a frame
+  // bit 4: reserved (version 6's hidden); bit 5: the hash follows (section 3.7)
+  const FLAG_P = 1, FLAG_KEY = 2, FLAG_ID = 4, FLAG_EYE = 8, FLAG_HASH_FOLLOWS = 32;
+  const HEADER_BYTES = 112, EYE_BYTES = 24, HASH_MESSAGE_BYTES = 16;
+  const hex32 = (v) => v.toString(16).padStart(8, '0');
+
+  // docs/protocol.md section 3.7: a hash message ({frame, hash}), or {error}.
+  IbracSession.parseHashMessage = function (bytes) {
+    if (bytes.length < HASH_MESSAGE_BYTES || bytes[0] < HASH_MESSAGE_BYTES || bytes[0] > bytes.length)
+      return { error: 'hash message of ' + bytes.length + ' bytes, header size ' + bytes[0] };
+    const d = new DataView(bytes.buffer, bytes.byteOffset, bytes.length);
+    return { frame: d.getUint32(4, true), hash: hex32(d.getUint32(12, true)) + hex32(d.getUint32(8, true)) };
+  };
   const ms = (v) => Math.round(v * 1000) / 1000;  // the JSON message's decimals
   const fraction = (v) => Math.round(v * 1e6) / 1e6;
 
@@ -203,7 +255,7 @@
     if (headerBytes < HEADER_BYTES + (hasEye ? EYE_BYTES : 0) || headerBytes > bytes.length)
       return { error: 'frame header size ' + headerBytes + ' does not fit its ' + bytes.length + '-byte message' };
     if (kind >= KINDS.length) return { error: 'frame header kind ' + kind + ' is unknown' };
-    const hex = (v) => v.toString(16).padStart(8, '0');
+    const hex = hex32;
     const pixels = size.width * size.height;
     const residualPixels = d.getUint32(24, true);
     const records = bytes.subarray(headerBytes);
@@ -233,6 +285,11 @@
       msg.key = (flags & FLAG_KEY) !== 0;
       msg.depth_bytes = d.getUint32(28, true);
       msg.video_encode_ms = ms(d.getFloat32(52, true));
+    }
+    // Section 3.7: the hash field is 0, the hash comes in its own message after the frame.
+    if (flags & FLAG_HASH_FOLLOWS) {
+      msg.hash = null;
+      msg.hashFollows = true;
     }
     if (hasEye) msg.eye = [d.getFloat64(112, true), d.getFloat64(120, true), d.getFloat64(128, true)];
     return { msg, records };

@@ -46,6 +46,9 @@
     if (decoders.length) query.push('decoders=' + decoders.join(','));
     // Frames with a binary header (protocol.md 3.5): a third of a small frame's bytes saved.
     query.push('frame_header=binary');
+    // Each frame's hash after the frame (protocol.md 3.7): the server sends the frame before
+    // it checks it, and the page compares the hash when it comes.
+    query.push('frame_hash=after');
     const token = new URLSearchParams(location.search || '').get('token');
     if (token) query.push('token=' + encodeURIComponent(token));
     return base + '?' + query.join('&');

@@ -170,19 +170,22 @@ StatusOr<VideoStreamFrame> VideoStreamEncoder::encode_built(const Camera& camera
     }
   }
 
+  // The decoder must see the packets in order: one whose check nobody asked for goes first.
+  if (pending_packet_) (void)finish_check();
   const bool key = key_frame || key_requested_;
   key_requested_ = false;
   const auto enc_start = Clock::now();
   IBRAC_ASSIGN_OR_RETURN(video::Packet packet, video_encoder_->encode(built.derived, key));
   out.video_encode_ms = ms_since(enc_start);
-  const auto dec_start = Clock::now();
-  StatusOr<video::I420Image> decoded = video_decoder_->decode(packet.data);
-  out.video_decode_ms = ms_since(dec_start);
-  if (!decoded.ok())
-    return Status(StatusCode::kInternal,
-                  "the native decoder refused our own packet: " + decoded.status().message());
-  out.hash = video::i420_hash(*decoded);
-  video::i420_to_rgb(*decoded, &out.shown);
+  if (deferred_check_) {
+    pending_packet_ = packet.data;
+    out.check_pending = true;
+  } else {
+    IBRAC_ASSIGN_OR_RETURN(Check check,
+                           decode_own(packet.data, config_.shown_rgb ? &out.shown : nullptr));
+    out.hash = check.hash;
+    out.video_decode_ms = check.decode_ms;
+  }
   out.key = packet.key;
 
   VideoRecord r;
@@ -194,6 +197,29 @@ StatusOr<VideoStreamFrame> VideoStreamEncoder::encode_built(const Camera& camera
   finish_stats(&out, header_.width, header_.height);
   ++next_frame_;
   return out;
+}
+
+StatusOr<VideoStreamEncoder::Check> VideoStreamEncoder::decode_own(
+    const std::vector<uint8_t>& packet, ColorImage* shown) {
+  const auto dec_start = Clock::now();
+  StatusOr<video::I420Image> decoded = video_decoder_->decode(packet);
+  Check check;
+  check.decode_ms = ms_since(dec_start);
+  if (!decoded.ok()) {
+    key_requested_ = true;  // our decoder is out of step now, and so is every client's
+    return Status(StatusCode::kInternal,
+                  "the native decoder refused our own packet: " + decoded.status().message());
+  }
+  check.hash = video::i420_hash(*decoded);
+  if (shown) video::i420_to_rgb(*decoded, shown);
+  return check;
+}
+
+StatusOr<VideoStreamEncoder::Check> VideoStreamEncoder::finish_check() {
+  if (!pending_packet_) return Status(StatusCode::kInternal, "no video frame awaits its check");
+  const std::vector<uint8_t> packet = std::move(*pending_packet_);
+  pending_packet_.reset();
+  return decode_own(packet, nullptr);
 }
 
 StatusOr<VideoStreamFrame> VideoStreamEncoder::encode_rest(const Camera& camera,

@@ -39,6 +39,11 @@ struct VideoStreamConfig {
   double preview_spacing = kDefaultPreviewSpacing;
   // dropped_bits -1: depth_bits - kDefaultPreviewKeptBits.
   PreviewDepthFormat preview_depth{kDefaultPreviewScale, -1};
+  // VideoStreamFrame::shown, the RGB of the native decode: what the CLI's PSNR and PNGs need.
+  // `serve` needs only the hash and leaves it out (the conversion cost 14 M instructions, about
+  // 2 ms, of every frame before its message could go; docs/results.md, "The server's critical
+  // path").
+  bool shown_rgb = true;
 };
 
 // docs/video-stream.md 4.2, the encoder's rule: the reduced depth codes of a reference's
@@ -64,7 +69,12 @@ struct VideoStreamFrame {
   // What a client checks: for a video frame i420_hash of the native decode of its packet, for
   // an exact frame frame_hash (base/hash.h) of its RGB8 pixels.
   uint64_t hash = 0;
-  ColorImage shown;  // i420_to_rgb of that decode (exact frames: the render): what PSNR sees
+  // The packet is not decoded yet (set_deferred_check): no hash, no `shown`, no
+  // video_decode_ms until finish_check().
+  bool check_pending = false;
+  // i420_to_rgb of that decode (exact frames: the render): what PSNR sees. Empty for a video
+  // frame without VideoStreamConfig::shown_rgb.
+  ColorImage shown;
   double video_encode_ms = 0, video_decode_ms = 0;
 };
 
@@ -108,6 +118,21 @@ class VideoStreamEncoder {
   // The next encode() sends a key frame (a client joined or reported a decode error).
   void request_key_frame() { key_requested_ = true; }
 
+  // The server's own decode of a packet after the packet has gone (docs/protocol.md 3.7): with
+  // `on`, encode() and encode_deferring_reference() return their video frame with
+  // `check_pending` and no hash, and finish_check() decodes its packet and gives the hash. The
+  // next frame does not need this frame's decoded picture (the codec holds its own), so only
+  // the order matters: a packet still pending is decoded first by the next encode, since the
+  // decoder must see every packet.
+  void set_deferred_check(bool on) { deferred_check_ = on; }
+  struct Check {
+    uint64_t hash = 0;  // i420_hash of the decoded planes
+    double decode_ms = 0;
+  };
+  // The pending packet's check; an error when there is none, or the native decoder refused it
+  // (then the next frame is a key frame).
+  StatusOr<Check> finish_check();
+
  private:
   VideoStreamEncoder() = default;
   // The frame IBRAC builds for `camera`: R_I and R_M as the Encoder decides, or the placed
@@ -115,6 +140,8 @@ class VideoStreamEncoder {
   StatusOr<EncodedFrame> build_frame(const Camera& camera);
   // The records of the frame IBRAC built for `camera`.
   StatusOr<VideoStreamFrame> encode_built(const Camera& camera, bool key_frame, EncodedFrame built);
+  // The native decode of `packet` as a client decodes it: its hash and, with shown_rgb, its RGB.
+  StatusOr<Check> decode_own(const std::vector<uint8_t>& packet, ColorImage* shown);
 
   std::shared_ptr<const ModelRenderer> renderer_;
   VideoStreamConfig config_;
@@ -129,6 +156,8 @@ class VideoStreamEncoder {
   double placed_rm_ms_ = 0;
   uint32_t next_frame_ = 0;
   bool key_requested_ = false;
+  bool deferred_check_ = false;
+  std::optional<std::vector<uint8_t>> pending_packet_;  // encoded, not yet decoded here
 };
 
 }  // namespace ibrac

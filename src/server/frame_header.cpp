@@ -48,6 +48,23 @@ bool client_wants_binary_frame_header(std::string_view target) {
   return v && *v == "binary";
 }
 
+bool client_wants_hash_after(std::string_view target) {
+  const std::optional<std::string_view> v = query_value(target, "frame_hash");
+  return v && *v == "after" && client_wants_binary_frame_header(target);
+}
+
+std::vector<uint8_t> binary_hash_message(uint32_t frame, const std::string& hash) {
+  std::vector<uint8_t> b;
+  b.reserve(kHashMessageBytes);
+  put_u8(b, kHashMessageBytes);
+  put_u8(b, kFrameKindHash);
+  put_u8(b, 0);  // flags
+  put_u8(b, 0);  // reserved
+  put_u32(b, frame);
+  put_u64(b, hash_value(hash));
+  return b;
+}
+
 std::vector<uint8_t> binary_frame_message(const FrameInfo& f, const std::vector<uint8_t>& records) {
   const bool eye = f.kind == FrameKind::kVideo;
   const uint8_t size = kFrameHeaderBytes + (eye ? kFrameHeaderEyeBytes : 0);
@@ -56,6 +73,7 @@ std::vector<uint8_t> binary_frame_message(const FrameInfo& f, const std::vector<
   if (f.key) flags |= kFrameHeaderFlagKey;
   if (f.id) flags |= kFrameHeaderFlagId;
   if (eye) flags |= kFrameHeaderFlagEye;
+  if (f.hash_follows) flags |= kFrameHeaderFlagHashFollows;
 
   std::vector<uint8_t> b;
   b.reserve(size + records.size());
@@ -67,7 +85,7 @@ std::vector<uint8_t> binary_frame_message(const FrameInfo& f, const std::vector<
   // Request ids are integers below 2^53 (section 1), exact in a binary64, which JavaScript
   // reads without a BigInt.
   put_f64(b, f.id ? static_cast<double>(*f.id) : 0.0);
-  put_u64(b, hash_value(f.hash));
+  put_u64(b, f.hash_follows ? 0 : hash_value(f.hash));
   put_u32(b, f.stats.residual_pixels);
   put_u32(b, clamp_u32(f.depth_bytes));
   put_f32(b, f.rendered_fraction);

@@ -40,12 +40,13 @@ class IbracStream final : public SessionStream {
       bool due = false;
       return encode_from_slots(camera, intra, config_.max_residual, false, &due);
     }
-    return to_session_frame(encoder_->encode(camera, intra));
+    return to_session_frame(encoder_->encode(camera, intra), true);
   }
   StatusOr<SessionFrame> encode_rest(const Camera& camera,
                                      const std::atomic<bool>* cancel) override {
     const uint8_t slot = several() ? slot_for(camera) : 0;
-    StatusOr<SessionFrame> frame = to_session_frame(encoder_->encode_rest(camera, cancel, slot));
+    StatusOr<SessionFrame> frame =
+        to_session_frame(encoder_->encode_rest(camera, cancel, slot), false);
     if (frame.ok()) intra_due_ = false;
     return frame;
   }
@@ -55,17 +56,24 @@ class IbracStream final : public SessionStream {
     intra_due_ = false;
     if (several()) return encode_from_slots(camera, intra, max_fraction, true, reference_due);
     return to_session_frame(
-        encoder_->encode_deferring_reference(camera, intra, max_fraction, reference_due));
+        encoder_->encode_deferring_reference(camera, intra, max_fraction, reference_due), true);
   }
   WalkParams walk_params() const override { return walk_params_of(encoder_->header()); }
   StatusOr<std::optional<SessionFrame>> adopt_reference(Reference reference, bool hidden) override {
     const uint8_t slot = several() ? slot_for(reference.camera) : 0;
     StatusOr<SessionFrame> f =
-        to_session_frame(encoder_->encode_reference(std::move(reference), slot, hidden));
+        to_session_frame(encoder_->encode_reference(std::move(reference), slot, hidden), false);
     if (!f.ok()) return f.status();
     return std::optional<SessionFrame>(std::move(*f));
   }
   void request_key_frame() override { intra_due_ = true; }
+  void defer_hashes(bool on) override { defer_hashes_ = on; }
+  StatusOr<std::string> finish_hash() override {
+    if (!pending_) return Status(StatusCode::kInternal, "no frame awaits its hash");
+    const uint64_t h = frame_hash(*pending_);
+    pending_.reset();
+    return hex64(h);
+  }
   std::vector<Camera> held_cameras() const override {
     std::vector<Camera> out;
     for (const Camera* c : held())
@@ -75,6 +83,8 @@ class IbracStream final : public SessionStream {
   std::unique_ptr<SessionStream> clone() const override {
     auto copy = std::make_unique<IbracStream>(std::make_unique<Encoder>(*encoder_), config_);
     copy->intra_due_ = intra_due_;
+    copy->defer_hashes_ = defer_hashes_;
+    copy->pending_ = pending_;
     return copy;
   }
 
@@ -94,7 +104,8 @@ class IbracStream final : public SessionStream {
   }
   StatusOr<SessionFrame> new_reference(const Camera& camera) {
     return to_session_frame(encoder_->encode_placed_reference(camera, encoder_->next_frame_number(),
-                                                              slot_for(camera), false));
+                                                              slot_for(camera), false),
+                            true);
   }
 
   // The reference policy over the held slots (reference_slots.h). `defer` (references in the
@@ -116,15 +127,22 @@ class IbracStream final : public SessionStream {
                                           std::max(max_fraction, 0.0)));
     if (!p) return new_reference(camera);
     *due = defer && (choice.new_reference_due || p->stats.residual_fraction > config_.max_residual);
-    return to_session_frame(std::move(*p));
+    return to_session_frame(std::move(*p), true);
   }
 
-  static StatusOr<SessionFrame> to_session_frame(StatusOr<EncodedFrame> frame) {
+  // The frame and its hash; a frame of encode() or encode_deferring() (`may_defer`) leaves the
+  // hash to finish_hash() when defer_hashes is on (a hidden reference never does: it is not
+  // the frame the client waits for).
+  StatusOr<SessionFrame> to_session_frame(StatusOr<EncodedFrame> frame, bool may_defer) {
     if (!frame.ok()) return frame.status();
     SessionFrame f;
     f.bytes = std::move(frame->record);
     f.stats = frame->stats;
-    f.hash = hex64(frame_hash(frame->derived));
+    f.hash_follows = may_defer && defer_hashes_ && !frame->stats.hidden;
+    if (f.hash_follows)
+      pending_ = std::move(frame->derived);
+    else
+      f.hash = hex64(frame_hash(frame->derived));
     const bool intra = f.stats.type == FrameType::kIntra;
     f.kind = f.stats.exact ? FrameKind::kExact : FrameKind::kDerived;
     f.key = intra;
@@ -136,6 +154,8 @@ class IbracStream final : public SessionStream {
   std::unique_ptr<Encoder> encoder_;
   EncoderConfig config_;
   bool intra_due_ = false;
+  bool defer_hashes_ = false;
+  std::optional<ColorImage> pending_;  // the frame whose hash follows (defer_hashes)
 };
 
 }  // namespace

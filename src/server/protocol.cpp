@@ -416,7 +416,7 @@ std::string scene_display_name(const std::string& name) {
 }
 
 std::string hello_message(const std::vector<SceneInfo>& scenes, int width, int height,
-                          bool binary_frame_header) {
+                          bool binary_frame_header, bool hash_after) {
   json list = json::array();
   for (const SceneInfo& s : scenes) {
     // Two files of one name in different folders keep their paths, so the menu tells them apart.
@@ -443,6 +443,7 @@ std::string hello_message(const std::vector<SceneInfo>& scenes, int width, int h
                    {"scenes", list},
                    {"tf_presets", presets},
                    {"frame_header", binary_frame_header ? "binary" : "json"},
+                   {"frame_hash", hash_after ? "after" : "header"},
                    {"max_message_bytes", kMaxClientMessageBytes}});
 }
 

@@ -22,7 +22,7 @@
 
 namespace ibrac::server {
 
-inline constexpr int kProtocolVersion = 7;
+inline constexpr int kProtocolVersion = 8;
 // Largest client message the server reads (section 4); a larger one closes the connection
 // with WebSocket close code 1009.
 inline constexpr size_t kMaxClientMessageBytes = 64 * 1024;
@@ -118,9 +118,10 @@ struct SceneInfo {
 // "ch2.nii.gz"); other names as they are.
 std::string scene_display_name(const std::string& name);
 // hello lists the transfer-function presets (name, description, points) for the page's editor,
-// and says whether frames come with the binary header (section 3.5) the client asked for.
+// and says whether frames come with the binary header (section 3.5) the client asked for, and
+// whether their hashes follow them (section 3.7).
 std::string hello_message(const std::vector<SceneInfo>& scenes, int width, int height,
-                          bool binary_frame_header = false);
+                          bool binary_frame_header = false, bool hash_after = false);
 
 struct StreamInfo {
   std::optional<int64_t> id;
@@ -150,8 +151,9 @@ std::string stream_message(const StreamInfo& info);
 enum class FrameKind { kDerived, kExact, kVideo };
 struct FrameInfo {
   std::optional<int64_t> id;
-  FrameStats stats;  // of the IBRAC build; bytes = the whole binary message
-  std::string hash;  // 16 hex digits (section 3.3)
+  FrameStats stats;           // of the IBRAC build; bytes = the whole binary message
+  std::string hash;           // 16 hex digits (section 3.3)
+  bool hash_follows = false;  // section 3.7: no hash here, a hash message follows
   OrbitView view;
   FrameKind kind = FrameKind::kDerived;
   bool key = false;              // video: the packet is a key frame

@@ -381,6 +381,36 @@ TEST(ServerMessages, BinaryFrameHeaderIsAskedForInTheQuery) {
   EXPECT_NE(hello_message({}, 8, 8).find(R"("frame_header":"json")"), std::string::npos);
 }
 
+// Section 3.7: hashes after their frames only for a client that asks, and only with binary
+// frame headers (the JSON `frame` message keeps its hash).
+TEST(ServerMessages, HashAfterTheFrameIsAskedForWithBinaryHeaders) {
+  EXPECT_FALSE(client_wants_hash_after("/ws?frame_header=binary"));
+  EXPECT_FALSE(client_wants_hash_after("/ws?frame_hash=after"));
+  EXPECT_FALSE(client_wants_hash_after("/ws?frame_header=binary&frame_hash=header"));
+  EXPECT_TRUE(client_wants_hash_after("/ws?decoders=av1&frame_header=binary&frame_hash=after"));
+  EXPECT_NE(hello_message({}, 8, 8, true, true).find(R"("frame_hash":"after")"), std::string::npos);
+  EXPECT_NE(hello_message({}, 8, 8, true).find(R"("frame_hash":"header")"), std::string::npos);
+}
+
+TEST(ServerMessages, FrameWhoseHashFollowsAndItsHashMessage) {
+  FrameInfo f;
+  f.stats.type = FrameType::kPredicted;
+  f.stats.frame = 9;
+  f.hash_follows = true;  // no hash yet: the field is 0 and the flag says why
+  const std::vector<uint8_t> m = binary_frame_message(f, {1, 2, 3});
+  ASSERT_EQ(m.size(), kFrameHeaderBytes + 3u);
+  EXPECT_EQ(m[2], kFrameHeaderFlagP | kFrameHeaderFlagHashFollows);
+  EXPECT_EQ(load_u32(&m[16]) | load_u32(&m[20]), 0u);
+  const std::vector<uint8_t> h = binary_hash_message(9, "0123456789abcdef");
+  ASSERT_EQ(h.size(), 16u);
+  EXPECT_EQ(h[0], 16);
+  EXPECT_EQ(h[1], kFrameKindHash);
+  EXPECT_EQ(h[2] | h[3], 0);
+  EXPECT_EQ(load_u32(&h[4]), 9u);
+  EXPECT_EQ(load_u32(&h[8]), 0x89abcdefu);
+  EXPECT_EQ(load_u32(&h[12]), 0x01234567u);
+}
+
 TEST(ServerMessages, HelloNamesTheProjectVersion) {
   const std::string s = hello_message({}, 64, 48);
   EXPECT_NE(s.find(std::string(R"("server":"ibrac )") + kIbracVersion + "\""), std::string::npos)
@@ -636,7 +666,7 @@ TEST(ServerMessages, StreamNamesItsClip) {
 
 TEST(ServerMessages, HelloListsTheTransferFunctionPresets) {
   const std::string s = hello_message({}, 64, 48);
-  EXPECT_NE(s.find(R"("protocol":7)"), std::string::npos) << s;
+  EXPECT_NE(s.find(R"("protocol":8)"), std::string::npos) << s;
   for (const std::string& name : TransferFunction::preset_names())
     EXPECT_NE(s.find("\"name\":\"" + name + "\""), std::string::npos) << name;
 }

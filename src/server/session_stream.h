@@ -37,6 +37,8 @@ struct SessionFrame {
   std::vector<uint8_t> bytes;  // the record(s), in stream order
   FrameStats stats;            // of the IBRAC build; stats.bytes = bytes.size()
   std::string hash;            // 16 hex digits: what a client that decodes `bytes` must get
+  // `hash` is empty and comes from finish_hash(), after `bytes` have gone (defer_hashes).
+  bool hash_follows = false;
   FrameKind kind = FrameKind::kDerived;
   bool key = false;  // video: the packet is a key frame
   double rendered_fraction = 0;
@@ -82,6 +84,14 @@ class SessionStream {
   // The next encode() starts a fresh decoding point (video: a key frame; IBRAC: an I-frame),
   // so that a client that failed to decode gets back in step.
   virtual void request_key_frame() = 0;
+  // docs/protocol.md 3.7: with `on`, encode() and encode_deferring() give their frame with
+  // `hash_follows` and no hash (IBRAC: the derived frame's hash; video: the server's own decode
+  // of the packet, and its hash), and finish_hash() computes it, once the frame's message is on
+  // its way. Other frames (rest frames, references adopted) carry their hash as before.
+  virtual void defer_hashes(bool on) = 0;
+  // The hash of the last frame given with `hash_follows`, 16 hex digits. Call it before the
+  // next encode.
+  virtual StatusOr<std::string> finish_hash() = 0;
   // IBRAC: the cameras of the references the client holds (references ahead of the motion
   // are planned against them); empty where references ahead are not used (video).
   virtual std::vector<Camera> held_cameras() const { return {}; }

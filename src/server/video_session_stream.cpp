@@ -63,6 +63,11 @@ class VideoStream final : public SessionStream {
     return std::optional<SessionFrame>();
   }
   void request_key_frame() override { encoder_->request_key_frame(); }
+  void defer_hashes(bool on) override { encoder_->set_deferred_check(on); }
+  StatusOr<std::string> finish_hash() override {
+    IBRAC_ASSIGN_OR_RETURN(VideoStreamEncoder::Check check, encoder_->finish_check());
+    return hex64(check.hash);
+  }
 
  private:
   static SessionFrame to_session_frame(VideoStreamFrame f, FrameKind kind) {
@@ -70,7 +75,8 @@ class VideoStream final : public SessionStream {
     for (const std::vector<uint8_t>& r : f.records)
       s.bytes.insert(s.bytes.end(), r.begin(), r.end());
     s.stats = f.stats;
-    s.hash = hex64(f.hash);
+    s.hash_follows = f.check_pending;
+    if (!s.hash_follows) s.hash = hex64(f.hash);
     s.kind = kind;
     s.key = f.key;
     s.rendered_fraction = f.rendered_fraction;
@@ -100,6 +106,7 @@ StatusOr<std::unique_ptr<SessionStream>> create_video_stream(
   c.video.max_bitrate = settings.max_bitrate;
   c.preview_depth.scale = settings.preview_scale;
   c.preview_spacing = settings.preview_spacing;
+  c.shown_rgb = false;  // only the hash of the server's own decode goes to the client
   IBRAC_ASSIGN_OR_RETURN(
       std::unique_ptr<VideoStreamEncoder> encoder,
       VideoStreamEncoder::create(std::move(renderer), width, height, std::move(c)));

@@ -86,7 +86,9 @@ class WsSession;
 struct Outgoing {
   enum Kind { kText, kBinary, kClose } kind = kText;
   std::string data;
-  bool ends_frame = false;  // the binary half of a frame (counts against the one-frame limit)
+  // A frame's last message, its binary half or the hash that follows it (section 3.7): counts
+  // against the one-frame limit.
+  bool ends_frame = false;
   websocket::close_reason reason;
   bool ends_slice = false;  // the binary half of a slice (one slice in the queue at a time)
 };
@@ -231,6 +233,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     ws_.read_message_max(kMaxClientMessageBytes);
     ws_.auto_fragment(false);
     binary_frame_header_ = client_wants_binary_frame_header(req.target());
+    hash_after_ = client_wants_hash_after(req.target());
     co_await ws_.async_accept(req, asio::redirect_error(asio::use_awaitable, ec));
     if (ec) co_return;
     open_ = true;
@@ -242,7 +245,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     server_.log("session " + std::to_string(id_) + " from " + peer_ + " opened, transport " +
                 transport_name(transport_));
     push(text(hello_message(server_.scene_infos, server_.opts.width, server_.opts.height,
-                            binary_frame_header_)));
+                            binary_frame_header_, hash_after_)));
     maybe_encode();
     arm_idle_timer();
 
@@ -512,7 +515,17 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       std::vector<Outgoing> out;
       double charge = 0;
       try {
-        self->server_.arena.execute([&] { out = self->encode_job(job, &charge); });
+        std::optional<uint32_t> hash_due;
+        self->server_.arena.execute([&] { out = self->encode_job(job, &charge, &hash_due); });
+        if (hash_due) {
+          // Section 3.7: the frame goes now; its hash (the server's own decode of a video
+          // packet, or the hash of the derived frame) is computed while it travels.
+          asio::post(self->strand_, [self, sent = std::move(out)]() mutable {
+            self->on_job_output(std::move(sent));
+          });
+          out.clear();
+          self->server_.arena.execute([&] { out = self->hash_job(job, *hash_due); });
+        }
       } catch (const std::exception& e) {
         out = {text(error_message(job.id, std::string("server error: ") + e.what()))};
       }
@@ -553,7 +566,27 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
 
   // Worker thread. Only one job per session runs at a time, so stream_ needs no lock.
   // `*charge` receives the job's render work (render_charge.h).
-  std::vector<Outgoing> encode_job(const Job& job, double* charge) {
+  // Section 3.7: the messages that follow a frame sent with `hash_follows`: its hash (and an
+  // error, should the server's own check have failed: hash 0 then, which no decode matches,
+  // so the client asks for a key frame, which the stream sends next).
+  std::vector<Outgoing> hash_job(const Job& job, uint32_t frame_number) {
+    std::vector<Outgoing> out;
+    StatusOr<std::string> hash = stream_->finish_hash();
+    if (!hash.ok()) {
+      out.push_back(text(error_message(job.id, hash.status().message())));
+      stream_->request_key_frame();
+    }
+    out.push_back(
+        binary(binary_hash_message(frame_number, hash.ok() ? *hash : std::string(16, '0')), true));
+    if (server_.opts.log && hash.ok())
+      server_.log("session " + std::to_string(id_) + " frame " + std::to_string(frame_number) +
+                  " hash " + *hash);
+    return out;
+  }
+
+  // `*hash_due`: the frame's hash follows it (section 3.7); hash_job makes its message.
+  std::vector<Outgoing> encode_job(const Job& job, double* charge,
+                                   std::optional<uint32_t>* hash_due) {
     const ServeOptions& o = server_.opts;
     const ServedScene& scene = o.scenes[static_cast<size_t>(job.scene)];
     // The unasked first frame of a session that starts as the others do: copied, not rendered.
@@ -620,6 +653,8 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       return out;
     }
     if (job.key) stream_->request_key_frame();
+    // A default start's frame goes into the first-frame cache whole, with its hash.
+    stream_->defer_hashes(hash_after_ && !default_start);
     StatusOr<SessionFrame> frame = job.rest ? rest_frame(*camera)
                                    : server_.backgrounds && !new_stream
                                        ? frame_with_background(job, *camera, &out, charge)
@@ -634,6 +669,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       return out;
     }
     push_frame(*frame, job.id, job.view, camera->position, &out);
+    if (frame->hash_follows) *hash_due = frame->stats.frame;
     if (default_start) first_frame_cache().put(*stream_, out);
     return out;
   }
@@ -649,6 +685,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     info.stats.bpp =
         8.0 * static_cast<double>(frame.bytes.size()) / (static_cast<double>(o.width) * o.height);
     info.hash = frame.hash;
+    info.hash_follows = frame.hash_follows;
     info.view = view;
     info.kind = frame.kind;
     info.key = frame.key;
@@ -657,8 +694,9 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     info.video_encode_ms = frame.video_encode_ms;
     info.eye = eye;
     if (binary_frame_header_) {
-      // Section 3.5: one binary message, the header then the records.
-      out->push_back(binary(binary_frame_message(info, frame.bytes), true));
+      // Section 3.5: one binary message, the header then the records. A frame whose hash
+      // follows ends with the hash message (section 3.7).
+      out->push_back(binary(binary_frame_message(info, frame.bytes), !frame.hash_follows));
     } else {
       out->push_back(text(frame_message(info)));
       out->push_back(binary(frame.bytes, true));
@@ -675,7 +713,8 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       std::snprintf(line, sizeof line,
                     "session %llu frame %u %s %s %zu bytes rendered %.3f encode %.1f ms hash %s",
                     static_cast<unsigned long long>(id_), st.frame, frame_type_name(st.type), kind,
-                    st.bytes, frame.rendered_fraction, st.encode_ms, frame.hash.c_str());
+                    st.bytes, frame.rendered_fraction, st.encode_ms,
+                    frame.hash_follows ? "follows" : frame.hash.c_str());
       server_.log(line);
     }
   }
@@ -842,6 +881,18 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
            same_view(job.view, server_.default_views[0]);
   }
 
+  // A job's messages that go before the job has ended (a frame whose hash follows).
+  void on_job_output(std::vector<Outgoing> out) {
+    if (!open_) return;
+    for (Outgoing& m : out) {
+      if (m.ends_frame) {
+        ++frames_unsent_;
+        started_ = true;
+      }
+      push(std::move(m));
+    }
+  }
+
   void on_job_done(std::vector<Outgoing> out) {
     encoding_ = false;
     rest_running_ = false;
@@ -913,6 +964,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   const std::string peer_;
   const Transport transport_;
   bool binary_frame_header_ = false;  // section 3.5, asked for in the request; set before accept
+  bool hash_after_ = false;           // section 3.7, likewise
   const std::shared_ptr<FairScheduler::Lane> lane_;        // this session's place in the scheduler
   const std::shared_ptr<FairScheduler::Lane> slice_lane_;  // its slice requests' (4.5)
   // Its references rendered in the background, on its account (fair_scheduler.h).

@@ -142,12 +142,12 @@ function testVideoHash() {
 
 async function testTransportChoice() {
   const url = (d) => IbracTransport.webSocketUrl({ protocol: 'http:', host: '127.0.0.1:8080' }, d);
-  assert.strictEqual(url([]), 'ws://127.0.0.1:8080/ws?frame_header=binary', 'no video: the IBRAC stream');
-  assert.strictEqual(url(['av1', 'h264']), 'ws://127.0.0.1:8080/ws?decoders=av1,h264&frame_header=binary');
+  assert.strictEqual(url([]), 'ws://127.0.0.1:8080/ws?frame_header=binary&frame_hash=after', 'no video: the IBRAC stream');
+  assert.strictEqual(url(['av1', 'h264']), 'ws://127.0.0.1:8080/ws?decoders=av1,h264&frame_header=binary&frame_hash=after');
   const withToken = (d) => IbracTransport.webSocketUrl(
     { protocol: 'http:', host: '10.0.0.5:8080', search: '?transport=av1&token=ab12' }, d);
-  assert.strictEqual(withToken([]), 'ws://10.0.0.5:8080/ws?frame_header=binary&token=ab12', 'the page\'s token goes along');
-  assert.strictEqual(withToken(['av1']), 'ws://10.0.0.5:8080/ws?decoders=av1&frame_header=binary&token=ab12');
+  assert.strictEqual(withToken([]), 'ws://10.0.0.5:8080/ws?frame_header=binary&frame_hash=after&token=ab12', 'the page\'s token goes along');
+  assert.strictEqual(withToken(['av1']), 'ws://10.0.0.5:8080/ws?decoders=av1&frame_header=binary&frame_hash=after&token=ab12');
   global.Worker = function () {};
   const fake = { isConfigSupported: async (c) => ({ supported: !c.codec.startsWith('vp09') }) };
   assert.deepStrictEqual(await IbracTransport.decodableCodecs(fake), ['av1', 'h264']);

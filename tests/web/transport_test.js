@@ -43,7 +43,8 @@ async function ibracTransport(server) {
   const s = await IbracSession.connect(WebSocket, server.wsUrl, dec, {
     frame: (msg, info) => frames.push({ msg, info }), error: (e) => errors.push(e),
   });
-  assert.strictEqual(s.hello.protocol, 7);
+  assert.strictEqual(s.hello.protocol, 8);
+  assert.strictEqual(s.hello.frame_hash, 'header', 'hashes in the frames unless asked');
   await h.waitFor(() => frames[0], 'first frame');
   assert.strictEqual(s.stream.transport, 'ibrac');
   assert.strictEqual(s.stream.codec, undefined);
@@ -249,6 +250,70 @@ async function binaryFrameHeader(server) {
   c.ws.close();
 }
 
+// Section 3.7 (protocol 8): a client that asks gets a P-frame's hash after the frame: the
+// header's flag and a zero hash field, then a 16-byte hash message of that frame number before
+// any later frame. The session checks it against its decode as before: the same frames and
+// hashes as a client whose headers carry them.
+async function hashAfterTheFrame(server) {
+  const open = async (query) => {
+    const frames = [], errors = [];
+    const dec = await h.loadDecoder(a.site);
+    const s = await IbracSession.connect(WebSocket, server.wsUrl + query, dec, {
+      frame: (msg, info) => frames.push({ msg, info }), error: (e) => errors.push(e),
+    });
+    await h.waitFor(() => frames[0], 'first frame ' + query);
+    return { s, frames, errors };
+  };
+  const inHeader = await open('?frame_header=binary');
+  const after = await open('?frame_header=binary&frame_hash=after');
+  assert.strictEqual(after.s.hello.frame_hash, 'after');
+  const def = after.s.stream.default_view;
+  for (let k = 1; k <= 3; ++k) {
+    const camera = { ...def, azimuth: def.azimuth + 3 * k, target: [...def.target] };
+    const ih = inHeader.s.sendCamera(camera), ia = after.s.sendCamera(camera);
+    const fh = await h.waitFor(() => inHeader.frames.find((f) => f.msg.id === ih), 'frame ' + k);
+    const fa = await h.waitFor(() => after.frames.find((f) => f.msg.id === ia), 'frame ' + k + ', hash after');
+    assert.strictEqual(fa.msg.frame_type, 'P');
+    assert.strictEqual(fa.msg.hashFollows, true, 'the header said the hash follows');
+    assert.strictEqual(fh.msg.hashFollows, undefined);
+    assert.strictEqual(fa.msg.hash, fh.msg.hash, 'the same hash, from its own message');
+    assert.ok(fa.info.hashOk && fh.info.hashOk, 'both decode to the server\'s hash');
+  }
+  assert.strictEqual(after.frames[0].msg.hashFollows, undefined, 'a session\'s first frame keeps its hash');
+  assert.deepStrictEqual(inHeader.errors.concat(after.errors), []);
+  inHeader.s.close();
+  after.s.close();
+
+  // A video transport, message by message: each frame whose hash follows is followed by its
+  // hash message, before the next frame.
+  const c = await rawClient(server.wsUrl + '?decoders=av1&frame_header=binary&frame_hash=after');
+  const isFrame = (m) => m instanceof Uint8Array && m.length >= 112 && m[1] !== 3;
+  await h.waitFor(() => c.msgs.find((m, i) => i > 2 && isFrame(m)), 'first video frame');
+  const st = streamOf(c);
+  for (let k = 1; k <= 3; ++k) {
+    const n = c.msgs.length;
+    c.send({ type: 'camera', id: 100 + k, ...st.default_view, azimuth: st.default_view.azimuth + 3 * k });
+    await h.waitFor(() => c.msgs.slice(n).find((m) => m instanceof Uint8Array && m[1] === 3), 'hash message ' + k);
+  }
+  const binaries = c.msgs.filter((m) => m instanceof Uint8Array).slice(1);  // after the sequence header
+  let followed = 0;
+  binaries.forEach((m, i) => {
+    if (m[1] === 3) return;
+    const f = IbracSession.parseFrameHeader(m, st).msg;
+    if (!f.hashFollows) return assert.match(f.hash, /^[0-9a-f]{16}$/);
+    ++followed;
+    const next = binaries[i + 1];
+    assert.ok(next && next[1] === 3, 'frame ' + f.frame + ': its hash message comes next');
+    const hm = IbracSession.parseHashMessage(next);
+    assert.strictEqual(hm.frame, f.frame);
+    assert.match(hm.hash, /^[0-9a-f]{16}$/);
+    assert.notStrictEqual(hm.hash, '0000000000000000');
+  });
+  assert.strictEqual(followed, 3, 'the three answers\' hashes followed them');
+  assert.match(IbracSession.parseHashMessage(new Uint8Array(10)).error, /10 bytes/);
+  c.ws.close();
+}
+
 async function offers(server, query, want) {
   const c = await rawClient(server.wsUrl + query);
   await h.waitFor(() => framesOf(c)[0], 'first frame for ' + query);
@@ -265,6 +330,7 @@ h.run('web_transport', 80000, async () => {
     await ibracTransport(server);
     await transferFunction(server);
     await binaryFrameHeader(server);
+    await hashAfterTheFrame(server);
     await offers(server, '?decoders=', 'ibrac');
     await offers(server, '?decoders=hevc', 'ibrac');
     await videoTransport(server);
