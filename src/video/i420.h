@@ -19,6 +19,9 @@ struct I420Image {
 };
 
 void rgb_to_i420(const ColorImage& rgb, I420Image* out);
+// The same planes, block by block with the edges' bounds tested everywhere: the oracle of
+// rgb_to_i420's fast path (video_test.cpp compares them byte for byte).
+void rgb_to_i420_plain(const ColorImage& rgb, I420Image* out);
 void i420_to_rgb(const I420Image& yuv, ColorImage* out);
 
 // FNV-1a 64 (base/hash.h) over Y, then U, then V, rows packed with no stride padding: what the

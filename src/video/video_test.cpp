@@ -81,6 +81,28 @@ TEST(I420, RoundTripIsCloseOnOddSizes) {
   EXPECT_GT(psnr_rgb(to_rgb(yuv), img), 30.0);
 }
 
+// The fast conversion against its plain twin, byte for byte: random pixels (the extremes of the
+// clamps included) on even, odd and one-pixel sizes.
+TEST(I420, FastConversionMatchesThePlainOne) {
+  uint32_t seed = 12345;
+  const auto next = [&seed] {
+    seed = seed * 1664525u + 1013904223u;
+    return static_cast<uint8_t>(seed >> 24);
+  };
+  for (const auto& [w, h] : {std::pair{1, 1}, {2, 2}, {1, 5}, {5, 1}, {7, 3}, {64, 48}, {65, 49}}) {
+    ColorImage img(w, h);
+    for (Rgb8& p : img.pixels) p = Rgb8{next(), next(), next()};
+    img.pixels[0] = Rgb8{255, 255, 255};
+    img.pixels.back() = Rgb8{0, 255, 0};
+    I420Image fast, plain;
+    rgb_to_i420(img, &fast);
+    rgb_to_i420_plain(img, &plain);
+    EXPECT_EQ(fast.y, plain.y) << w << "x" << h;
+    EXPECT_EQ(fast.u, plain.u) << w << "x" << h;
+    EXPECT_EQ(fast.v, plain.v) << w << "x" << h;
+  }
+}
+
 TEST(I420, HashIsFnvOverPackedPlanes) {
   I420Image yuv;
   rgb_to_i420(test_picture(5, 3, 0), &yuv);
