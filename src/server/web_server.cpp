@@ -564,11 +564,9 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     return r;
   }
 
-  // Worker thread. Only one job per session runs at a time, so stream_ needs no lock.
-  // `*charge` receives the job's render work (render_charge.h).
-  // Section 3.7: the messages that follow a frame sent with `hash_follows`: its hash (and an
-  // error, should the server's own check have failed: hash 0 then, which no decode matches,
-  // so the client asks for a key frame, which the stream sends next).
+  // Worker thread, after encode_job. Section 3.7: the messages that follow a frame sent with
+  // `hash_follows`: its hash (and an error, should the server's own check have failed: hash 0 then,
+  // which no decode matches, so the client asks for a key frame, which the stream sends next).
   std::vector<Outgoing> hash_job(const Job& job, uint32_t frame_number) {
     std::vector<Outgoing> out;
     StatusOr<std::string> hash = stream_->finish_hash();
@@ -584,7 +582,9 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     return out;
   }
 
-  // `*hash_due`: the frame's hash follows it (section 3.7); hash_job makes its message.
+  // Worker thread. Only one job per session runs at a time, so stream_ needs no lock.
+  // `*charge` receives the job's render work (render_charge.h); `*hash_due`, the number of the
+  // frame whose hash follows it (section 3.7), for hash_job.
   std::vector<Outgoing> encode_job(const Job& job, double* charge,
                                    std::optional<uint32_t>* hash_due) {
     const ServeOptions& o = server_.opts;
