@@ -5,11 +5,16 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 #include "base/check.h"
 #include "decoder/parallel_rows.h"
 #include "decoder/possible_hits.h"
+
+// GCC warns that a 32-byte vector passed by value changes the ABI outside AVX code; the lane
+// walk's helpers are always inlined into the AVX2 rows, so no such call exists.
+#pragma GCC diagnostic ignored "-Wpsabi"
 
 namespace ibrac {
 namespace {
@@ -695,6 +700,342 @@ struct FastFrame {
   Extraction* out;
 };
 
+#if defined(__GNUC__)
+#define IBRAC_HAS_LANE_WALK 1
+// R_I in lanes: the rest of 6.3 (finish_segment, InteriorSamples' constants and applies) for a
+// whole chunk four pixels at a time, then 6.4's interior samples of four pixels of the chunk in
+// lockstep, a lane that finishes its walk refilled at once with the chunk's next walking pixel.
+// Every lane does the scalar fast walk's IEEE operations in its order (branches as selects on
+// the same comparisons); what is left per pixel (the first sample, the whole-segment try, the
+// crossing, the end of 6.4) is the scalar code's. Which walks run in lanes changes no result
+// (tested against walk_pixel(kPlain) with every kernel, epipolar_walk_test.cpp).
+namespace lanes {
+
+using V4 = double __attribute__((vector_size(32)));
+using M4 = int64_t __attribute__((vector_size(32)));  // all ones where true
+using I4 = int32_t __attribute__((vector_size(16)));
+
+template <class V, class T>
+[[gnu::always_inline]] inline V vload(const T* p) {
+  V v;
+  std::memcpy(&v, p, sizeof(V));
+  return v;
+}
+template <class V, class T>
+[[gnu::always_inline]] inline void vstore(T* p, V v) {
+  std::memcpy(p, &v, sizeof(V));
+}
+[[gnu::always_inline]] inline V4 vsplat(double s) {
+  return V4{s, s, s, s};
+}
+[[gnu::always_inline]] inline V4 vselect(M4 m, V4 a, V4 b) {
+  return (V4)((m & (M4)a) | (~m & (M4)b));
+}
+// std::fabs: the sign bit cleared.
+[[gnu::always_inline]] inline V4 vabs(V4 v) {
+  return (V4)((M4)v & std::numeric_limits<int64_t>::max());
+}
+[[gnu::always_inline]] inline bool any_lane(M4 m) {
+  return (m[0] | m[1] | m[2] | m[3]) != 0;
+}
+
+// finish_segment and InteriorSamples for every pixel of a chunk; the lanes of `fast` are those
+// that walk and that InteriorSamples::applies to, the others take walk_lane.
+struct ChunkSegments {
+  alignas(64) double major_a[kLaneChunk], major_d[kLaneChunk];
+  alignas(64) double minor_a[kLaneChunk], minor_d[kLaneChunk];
+  alignas(64) double first_center[kLaneChunk], step[kLaneChunk], dr[kLaneChunk];
+  alignas(64) double interior[kLaneChunk];  // count_centers' result, exact in a double
+  alignas(64) int64_t x_major[kLaneChunk];  // all ones where |du| >= |dv|
+  alignas(64) int64_t fast[kLaneChunk];
+};
+
+[[gnu::always_inline]] inline void finish_segments(const SegmentLanes& l, int count,
+                                                   ChunkSegments* cs) {
+  const V4 zero = vsplat(0.0), one = vsplat(1.0), half = vsplat(0.5);
+  for (int i = 0; i < count; i += 4) {
+    const V4 ua = vload<V4>(l.ua + i), va = vload<V4>(l.va + i), ub = vload<V4>(l.ub + i),
+             vb = vload<V4>(l.vb + i), ra = vload<V4>(l.ra + i), rb = vload<V4>(l.rb + i),
+             du = vload<V4>(l.du + i), dv = vload<V4>(l.dv + i);
+    const M4 walks = vload<M4>(l.state + i) == static_cast<int64_t>(LaneState::kWalk);
+    // finish_segment: the major axis, its start and direction.
+    const M4 x_major = vabs(du) >= vabs(dv);
+    const V4 major_a = vselect(x_major, ua, va), major_d = vselect(x_major, du, dv);
+    // InteriorSamples::applies, the same expressions.
+    const V4 reach = vabs(major_a) + vabs(major_d);
+    const V4 finite = ((ua - ua) + (va - va)) + ((ub - ub) + (vb - vb)) + ((ra - ra) + (rb - rb));
+    const M4 fast =
+        walks & (finite == zero) & (vabs(major_d) >= vsplat(1e-6)) & (reach < vsplat(1e9));
+    const M4 forward = major_d > zero;
+    const V4 step = vselect(forward, one, -one);
+    // The first center (major_d is not 0 in a fast lane): floor(a + 0.5) + 0.5 forward,
+    // ceil(a - 0.5) - 0.5 backward.
+    const V4 up = major_a + half, down = major_a - half;
+    V4 fl, cl;
+    for (int j = 0; j < 4; ++j) {
+      fl[j] = std::floor(up[j]);
+      cl[j] = std::ceil(down[j]);
+    }
+    const V4 first = vselect(forward, fl + half, cl - half);
+    // count_centers: the estimate, then its two corrections checked in every lane; a lane that
+    // needs one (rare) counts again with the scalar code.
+    const V4 b = major_a + major_d;
+    const V4 est = (b - first) * step;
+    V4 ce;
+    for (int j = 0; j < 4; ++j) ce[j] = std::ceil(est[j]);
+    const V4 m = vselect(est > zero, ce, zero);
+    auto before = [&](V4 c) -> M4 { return (forward & (c < b)) | (~forward & (c > b)); };
+    const M4 fix =
+        fast & (((m > zero) & ~before(first + (m - one) * step)) | before(first + m * step));
+    vstore(cs->major_a + i, major_a);
+    vstore(cs->major_d + i, major_d);
+    vstore(cs->minor_a + i, vselect(x_major, va, ua));
+    vstore(cs->minor_d + i, vselect(x_major, dv, du));
+    vstore(cs->first_center + i, first);
+    vstore(cs->step + i, step);
+    vstore(cs->dr + i, rb - ra);
+    vstore(cs->interior + i, m);
+    vstore(cs->x_major + i, x_major);
+    vstore(cs->fast + i, fast);
+    if (any_lane(fix))
+      for (int j = 0; j < 4; ++j)
+        if (fix[j])
+          cs->interior[i + j] = static_cast<double>(count_centers<false>(first[j], step[j], b[j]));
+  }
+}
+
+// The fields of a Segment that the crossing (6.5) and the end of 6.4 read.
+inline Segment end_view(const SegmentLanes& l, int k) {
+  Segment g;
+  g.ta = l.ta[k];
+  g.tb = l.tb[k];
+  g.t1 = l.t1[k];
+  g.wa = l.wa[k];
+  g.wb = l.wb[k];
+  g.ua = l.ua[k];
+  g.va = l.va[k];
+  g.du = l.du[k];
+  g.dv = l.dv[k];
+  return g;
+}
+
+// The four lanes' walks: per lane the interior sample it is at, its segment's constants and the
+// last sample it passed in front of.
+struct Lanes {
+  alignas(32) double center[4], major_a[4], major_d[4], minor_a[4], minor_d[4], ra[4], dr[4];
+  alignas(32) double step[4], k[4], last[4];
+  alignas(32) double prev_s[4], prev_r[4], prev_inv[4];
+  alignas(16) int32_t prev_index[4], major_max[4], minor_max[4], major_stride[4], minor_stride[4];
+  int32_t translucent[4], pixel[4];
+};
+
+// The chunk's pixels whose walk goes to the lanes, in chunk order, with their first sample A.
+struct Queue {
+  int n = 0;
+  int pixel[kLaneChunk], first_index[kLaneChunk];
+  double first_inv[kLaneChunk];
+  uint8_t translucent[kLaneChunk];
+};
+
+// Walks the chunk: each pixel's result stored into `out` at row_start + its position.
+[[gnu::always_inline]] inline void walk_chunk(const FastFrame& f, const SegmentLanes& l, int count,
+                                              size_t row_start, ChunkSegments* cs, Queue* q) {
+  const Reference& ref = f.ref;
+  const WalkParams& p = f.params;
+  const double* inv_depth = ref.inv_depth.data();
+  const uint8_t* translucent_at = ref.translucent.data();
+  const int rw = ref.color.width, rh = ref.color.height;
+  const double rw_max = rw - 1, rh_max = rh - 1;
+  finish_segments(l, count, cs);
+  q->n = 0;
+  for (int k = 0; k < count; ++k) {
+    const size_t out_index = row_start + static_cast<size_t>(k);
+    WalkResult res;
+    res.color = p.background;
+    const int64_t last = static_cast<int64_t>(cs->interior[k]) + 1;
+    if (!cs->fast[k] || last > 32) {
+      // Not a fast lane, or a long walk, which the pyramid's runs walk faster.
+      store(walk_lane<false>(ref, p, l, k), out_index, f.out);
+      continue;
+    }
+    // walk_samples_fast up to its sample loop: A must be in front.
+    const bool x_major = cs->x_major[k] != 0;
+    const int first_index = InteriorSamples::clamp_finite(l.va[k], rh_max) * rw +
+                            InteriorSamples::clamp_finite(l.ua[k], rw_max);
+    const double first_inv = inv_depth[first_index];
+    const uint8_t first_translucent = translucent_at[first_index];
+    if (l.ra[k] < first_inv) {
+      res.cls = PixelClass::kPossibleHit;
+      res.reason = PossibleReason::kBehindAtStart;
+      store(res, out_index, f.out);
+      continue;
+    }
+    const int bx = InteriorSamples::clamp_finite(l.ub[k], rw_max),
+              by = InteriorSamples::clamp_finite(l.vb[k], rh_max);
+    const int end_index = by * rw + bx;
+    const double end_r = l.rb[k];
+    if (last >= 4) {
+      // The whole segment against the pyramid: sample 1 and B.
+      const double c = cs->first_center[k];
+      const double s = (c - cs->major_a[k]) / cs->major_d[k];
+      const double r = l.ra[k] + s * cs->dr[k];
+      const int major = InteriorSamples::clamp_finite(c, x_major ? rw_max : rh_max);
+      const int minor = InteriorSamples::clamp_finite(cs->minor_a[k] + s * cs->minor_d[k],
+                                                      x_major ? rh_max : rw_max);
+      const int end_major = x_major ? bx : by, end_minor = x_major ? by : bx;
+      const int major0 = std::min(major, end_major), major1 = std::max(major, end_major);
+      const int minor0 = std::min(minor, end_minor), minor1 = std::max(minor, end_minor);
+      const double bound = x_major ? max_inv_over(ref, major0, major1, minor0, minor1)
+                                   : max_inv_over(ref, minor0, minor1, major0, major1);
+      if (std::min(r, end_r) >= bound) {
+        finish_in_front(p, end_view(l, k), end_r, inv_depth[end_index], first_translucent != 0,
+                        &res);
+        store(res, out_index, f.out);
+        continue;
+      }
+    } else if (last == 1) {
+      // No interior sample: B after A.
+      const double end_inv = inv_depth[end_index];
+      const Segment g = end_view(l, k);
+      if (end_r < end_inv)
+        finish_crossing<false>(ref, p, g, {0.0, l.ra[k], first_index}, first_inv,
+                               {1.0, end_r, end_index}, end_inv, &res);
+      else
+        finish_in_front(p, g, end_r, end_inv, (first_translucent | translucent_at[end_index]) != 0,
+                        &res);
+      store(res, out_index, f.out);
+      continue;
+    }
+    const int n = q->n++;
+    q->pixel[n] = k;
+    q->first_index[n] = first_index;
+    q->first_inv[n] = first_inv;
+    q->translucent[n] = first_translucent;
+  }
+  if (q->n == 0) return;
+
+  // The queued walks, four at a time, from sample 1 on.
+  Lanes ln;
+  int next = 0, active = 0;
+  auto refill = [&](int j) {
+    if (next == q->n) {
+      // Parked: a sample that never crosses (r = +inf) nor ends (k never reaches -1), at
+      // pixel 0.
+      ln.center[j] = 0.5, ln.major_a[j] = 0, ln.major_d[j] = 1, ln.minor_a[j] = 0;
+      ln.minor_d[j] = 0, ln.ra[j] = kInf, ln.dr[j] = 0, ln.step[j] = 0, ln.k[j] = 0;
+      ln.last[j] = -1, ln.major_stride[j] = 0, ln.minor_stride[j] = 0, ln.major_max[j] = 0;
+      ln.minor_max[j] = 0, ln.pixel[j] = -1;
+      return;
+    }
+    const int e = next++;
+    const int k = q->pixel[e];
+    const bool x_major = cs->x_major[k] != 0;
+    ln.center[j] = cs->first_center[k];
+    ln.major_a[j] = cs->major_a[k];
+    ln.major_d[j] = cs->major_d[k];
+    ln.minor_a[j] = cs->minor_a[k];
+    ln.minor_d[j] = cs->minor_d[k];
+    ln.ra[j] = l.ra[k];
+    ln.dr[j] = cs->dr[k];
+    ln.step[j] = cs->step[k];
+    ln.k[j] = 1;
+    ln.last[j] = cs->interior[k] + 1;
+    ln.major_stride[j] = x_major ? 1 : rw;
+    ln.minor_stride[j] = x_major ? rw : 1;
+    ln.major_max[j] = x_major ? rw - 1 : rh - 1;
+    ln.minor_max[j] = x_major ? rh - 1 : rw - 1;
+    ln.prev_s[j] = 0.0;
+    ln.prev_r[j] = l.ra[k];
+    ln.prev_inv[j] = q->first_inv[e];
+    ln.prev_index[j] = q->first_index[e];
+    ln.translucent[j] = q->translucent[e];
+    ln.pixel[j] = k;
+    ++active;
+  };
+  for (int j = 0; j < 4; ++j) refill(j);
+  const I4 izero{0, 0, 0, 0};
+  const V4 one = vsplat(1.0);
+  while (active > 0) {
+    // One interior sample per lane: walk_samples_fast's loop body.
+    const V4 center = vload<V4>(ln.center);
+    const V4 s = (center - vload<V4>(ln.major_a)) / vload<V4>(ln.major_d);
+    const V4 r = vload<V4>(ln.ra) + s * vload<V4>(ln.dr);
+    const V4 minor = vload<V4>(ln.minor_a) + s * vload<V4>(ln.minor_d);
+    I4 major_i = __builtin_convertvector(center, I4), minor_i = __builtin_convertvector(minor, I4);
+    const I4 major_max = vload<I4>(ln.major_max), minor_max = vload<I4>(ln.minor_max);
+    major_i = major_i < izero ? izero : (major_i > major_max ? major_max : major_i);
+    minor_i = minor_i < izero ? izero : (minor_i > minor_max ? minor_max : minor_i);
+    const I4 index = major_i * vload<I4>(ln.major_stride) + minor_i * vload<I4>(ln.minor_stride);
+    const V4 inv{inv_depth[index[0]], inv_depth[index[1]], inv_depth[index[2]],
+                 inv_depth[index[3]]};
+    for (int j = 0; j < 4; ++j) ln.translucent[j] |= translucent_at[index[j]];
+    const M4 crossed = r < inv;
+    const V4 k1 = vload<V4>(ln.k) + one;
+    const M4 done = crossed | (k1 == vload<V4>(ln.last));
+    vstore(ln.center, center + vload<V4>(ln.step));
+    vstore(ln.k, k1);
+    if (!any_lane(done)) {
+      vstore(ln.prev_s, s);
+      vstore(ln.prev_r, r);
+      vstore(ln.prev_inv, inv);
+      vstore(ln.prev_index, index);
+      continue;
+    }
+    for (int j = 0; j < 4; ++j) {
+      if (!done[j]) {
+        ln.prev_s[j] = s[j];
+        ln.prev_r[j] = r[j];
+        ln.prev_inv[j] = inv[j];
+        ln.prev_index[j] = index[j];
+        continue;
+      }
+      const int k = ln.pixel[j];
+      const Segment g = end_view(l, k);
+      WalkResult res;
+      res.color = p.background;
+      const Segment::Sample cur{s[j], r[j], index[j]};
+      if (crossed[j]) {
+        finish_crossing<false>(ref, p, g, {ln.prev_s[j], ln.prev_r[j], ln.prev_index[j]},
+                               ln.prev_inv[j], cur, inv[j], &res);
+      } else {
+        // In front up to the last interior sample: then B.
+        const int bx = InteriorSamples::clamp_finite(l.ub[k], rw_max),
+                  by = InteriorSamples::clamp_finite(l.vb[k], rh_max);
+        const int end_index = by * rw + bx;
+        const double end_inv = inv_depth[end_index];
+        if (l.rb[k] < end_inv)
+          finish_crossing<false>(ref, p, g, cur, inv[j], {1.0, l.rb[k], end_index}, end_inv, &res);
+        else
+          finish_in_front(p, g, l.rb[k], end_inv,
+                          (ln.translucent[j] | translucent_at[end_index]) != 0, &res);
+      }
+      store(res, row_start + static_cast<size_t>(k), f.out);
+      --active;
+      refill(j);
+    }
+  }
+}
+
+}  // namespace lanes
+
+// Rows [y0, y1) of the fast path with the 4-lane set-up and the walk in lanes (the AVX2 rows).
+[[gnu::always_inline]] inline void fast_rows_in_lanes(const FastFrame& f, int y0, int y1) {
+  const int w = f.out->width;
+  SegmentLanes l;
+  lanes::ChunkSegments cs;
+  lanes::Queue q;
+  for (int y = y0; y < y1; ++y) {
+    const Vec3& row = f.rays.row[static_cast<size_t>(y)];
+    for (int x0 = 0; x0 < w; x0 += kLaneChunk) {
+      const int count = std::min(kLaneChunk, w - x0);
+      set_up_segments(SegmentKernel::kVec4, f.sc, f.rays.cx.data() + x0, f.rays.cy.data() + x0,
+                      f.rays.cz.data() + x0, row, count, &l);
+      lanes::walk_chunk(f, l, count, static_cast<size_t>(y) * w + x0, &cs, &q);
+    }
+  }
+}
+#endif
+
 // Rows [y0, y1) of the fast path: the set-up by f.kernel, then each pixel's walk.
 template <bool kInlineFloor>
 [[gnu::always_inline]] inline void fast_rows(const FastFrame& f, int y0, int y1) {
@@ -731,7 +1072,7 @@ template <bool kInlineFloor>
 // (and -ffp-contract=off forbids contraction anyway). Tested against the plain walk with every
 // kernel (epipolar_walk_test.cpp).
 [[gnu::target("avx2"), gnu::flatten]] void fast_rows_avx2(const FastFrame& f, int y0, int y1) {
-  fast_rows<false>(f, y0, y1);
+  fast_rows_in_lanes(f, y0, y1);
 }
 #endif
 
