@@ -748,16 +748,47 @@ struct ChunkSegments {
   alignas(64) double interior[kLaneChunk];  // count_centers' result, exact in a double
   alignas(64) int64_t x_major[kLaneChunk];  // all ones where |du| >= |dv|
   alignas(64) int64_t fast[kLaneChunk];
+  uint64_t walking, unseen;  // bit k: pixel k of the chunk walks, starts unseen (6.2)
 };
+static_assert(kLaneChunk <= 64, "a chunk's pixels are the bits of a uint64_t");
+
+// floor and ceil of |x| < 2^51 without a rounding instruction (the vector extensions have none):
+// (x + 1.5 * 2^52) - 1.5 * 2^52 is the integer nearest to x (the sum lies in [2^52, 2^53), where
+// the doubles are the integers), and floor is it, or it minus 1 where it is above x. The same
+// values as std::floor and std::ceil but for the sign of a zero result (+0 where those give
+// -0.0), which no use below sees: a first center adds or subtracts 0.5 to it, and a count is
+// taken only where it is at least 1. Every fast lane's value is below 2e9 + 1 (applies' reach).
+[[gnu::always_inline]] inline V4 nearest_lanes(V4 x) {
+  const V4 big = vsplat(0x1.8p52);
+  return (x + big) - big;
+}
+[[gnu::always_inline]] inline V4 floor_lanes(V4 x) {
+  const V4 n = nearest_lanes(x);
+  return vselect(n > x, n - vsplat(1.0), n);
+}
+[[gnu::always_inline]] inline V4 ceil_lanes(V4 x) {
+  const V4 n = nearest_lanes(x);
+  return vselect(n < x, n + vsplat(1.0), n);
+}
 
 [[gnu::always_inline]] inline void finish_segments(const SegmentLanes& l, int count,
                                                    ChunkSegments* cs) {
   const V4 zero = vsplat(0.0), one = vsplat(1.0), half = vsplat(0.5);
+  cs->walking = 0;
+  cs->unseen = 0;
   for (int i = 0; i < count; i += 4) {
+    const M4 state = vload<M4>(l.state + i);
+    const M4 walking = state == static_cast<int64_t>(LaneState::kWalk);
+    const M4 unseen = state == static_cast<int64_t>(LaneState::kUnseenStart);
+    cs->walking |= static_cast<uint64_t>((walking[0] & 1) | (walking[1] & 2) | (walking[2] & 4) |
+                                         (walking[3] & 8))
+                   << i;
+    cs->unseen |=
+        static_cast<uint64_t>((unseen[0] & 1) | (unseen[1] & 2) | (unseen[2] & 4) | (unseen[3] & 8))
+        << i;
     const V4 ua = vload<V4>(l.ua + i), va = vload<V4>(l.va + i), ub = vload<V4>(l.ub + i),
              vb = vload<V4>(l.vb + i), ra = vload<V4>(l.ra + i), rb = vload<V4>(l.rb + i),
              du = vload<V4>(l.du + i), dv = vload<V4>(l.dv + i);
-    const M4 walks = vload<M4>(l.state + i) == static_cast<int64_t>(LaneState::kWalk);
     // finish_segment: the major axis, its start and direction.
     const M4 x_major = vabs(du) >= vabs(dv);
     const V4 major_a = vselect(x_major, ua, va), major_d = vselect(x_major, du, dv);
@@ -765,25 +796,18 @@ struct ChunkSegments {
     const V4 reach = vabs(major_a) + vabs(major_d);
     const V4 finite = ((ua - ua) + (va - va)) + ((ub - ub) + (vb - vb)) + ((ra - ra) + (rb - rb));
     const M4 fast =
-        walks & (finite == zero) & (vabs(major_d) >= vsplat(1e-6)) & (reach < vsplat(1e9));
+        walking & (finite == zero) & (vabs(major_d) >= vsplat(1e-6)) & (reach < vsplat(1e9));
     const M4 forward = major_d > zero;
     const V4 step = vselect(forward, one, -one);
     // The first center (major_d is not 0 in a fast lane): floor(a + 0.5) + 0.5 forward,
     // ceil(a - 0.5) - 0.5 backward.
     const V4 up = major_a + half, down = major_a - half;
-    V4 fl, cl;
-    for (int j = 0; j < 4; ++j) {
-      fl[j] = std::floor(up[j]);
-      cl[j] = std::ceil(down[j]);
-    }
-    const V4 first = vselect(forward, fl + half, cl - half);
+    const V4 first = vselect(forward, floor_lanes(up) + half, ceil_lanes(down) - half);
     // count_centers: the estimate, then its two corrections checked in every lane; a lane that
     // needs one (rare) counts again with the scalar code.
     const V4 b = major_a + major_d;
     const V4 est = (b - first) * step;
-    V4 ce;
-    for (int j = 0; j < 4; ++j) ce[j] = std::ceil(est[j]);
-    const V4 m = vselect(est > zero, ce, zero);
+    const V4 m = vselect(est > zero, ceil_lanes(est), zero);
     auto before = [&](V4 c) -> M4 { return (forward & (c < b)) | (~forward & (c > b)); };
     const M4 fix =
         fast & (((m > zero) & ~before(first + (m - one) * step)) | before(first + m * step));
@@ -847,8 +871,23 @@ struct Queue {
   const int rw = ref.color.width, rh = ref.color.height;
   const double rw_max = rw - 1, rh_max = rh - 1;
   finish_segments(l, count, cs);
+  // Every pixel first as a miss (6.1's outcome without a hit: what walk_lane returns for
+  // kMissesBounds), then the unseen starts; the walks overwrite theirs.
+  Extraction& out = *f.out;
+  std::fill_n(out.cls.begin() + row_start, count, PixelClass::kDefiniteMiss);
+  std::fill_n(out.reason.begin() + row_start, count, PossibleReason::kNone);
+  std::fill_n(out.color.pixels.begin() + row_start, count, p.background);
+  std::fill_n(out.has_estimate.begin() + row_start, count, uint8_t{0});
+  std::fill_n(out.depth.begin() + row_start, count, kInf);
+  const uint64_t in_chunk = count == 64 ? ~uint64_t{0} : (uint64_t{1} << count) - 1;
+  for (uint64_t bits = cs->unseen & in_chunk; bits != 0; bits &= bits - 1) {
+    const size_t i = row_start + static_cast<size_t>(std::countr_zero(bits));
+    out.cls[i] = PixelClass::kPossibleHit;
+    out.reason[i] = PossibleReason::kUnseenStart;
+  }
   q->n = 0;
-  for (int k = 0; k < count; ++k) {
+  for (uint64_t bits = cs->walking & in_chunk; bits != 0; bits &= bits - 1) {
+    const int k = std::countr_zero(bits);
     const size_t out_index = row_start + static_cast<size_t>(k);
     WalkResult res;
     res.color = p.background;
