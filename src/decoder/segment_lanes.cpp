@@ -72,6 +72,13 @@ template <class V>
   if (a0 < 0) *lo = select<V>(~pos & ~neg, splat<V>(std::numeric_limits<double>::infinity()), *lo);
 }
 
+template <class V>
+[[gnu::always_inline]] inline bool any_lane(Mask<V> m) {
+  int64_t any = 0;
+  for (int i = 0; i < kLanes<V>; ++i) any |= m[i];
+  return any != 0;
+}
+
 // The constants are splatted once per call, before the loop: inside it the compiler would reload
 // and re-broadcast them after every store (the stores might alias them).
 template <class V>
@@ -116,6 +123,14 @@ template <class V>
       if (outside[axis]) miss |= flat;
     }
     const Mask<V> hits = ~miss & (lo <= hi);
+    using M = Mask<V>;
+    if (!any_lane<V>(hits)) {
+      // Every lane misses the bounds (most of a frame's background): 6.2 and 6.3 are not needed,
+      // and the other outputs are not read for a lane that does not walk.
+      const M none = hits;
+      std::memcpy(out->state + i, &none, sizeof(M));
+      continue;
+    }
     const V t0 = lo, t1 = hi;
 
     // 6.2: h1 = (d . row_x, d . row_y, d . row_w), each as vec3.h's dot: (x*x + y*y) + z*z.
@@ -148,7 +163,6 @@ template <class V>
     store(out->du + i, ub - ua);
     store(out->dv + i, vb - va);
     // LaneState per lane, from the masks (all ones or zero) without a branch.
-    using M = Mask<V>;
     const M walk = hits & ~unseen, unseen_start = hits & unseen;
     const M state = (walk & static_cast<int64_t>(LaneState::kWalk)) |
                     (unseen_start & static_cast<int64_t>(LaneState::kUnseenStart));
