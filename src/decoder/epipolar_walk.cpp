@@ -778,6 +778,8 @@ static_assert(kLaneChunk <= 64, "a chunk's pixels are the bits of a uint64_t");
   cs->unseen = 0;
   for (int i = 0; i < count; i += 4) {
     const M4 state = vload<M4>(l.state + i);
+    // Only the walking lanes' outputs are read (kMissesBounds is 0).
+    if (!any_lane(state)) continue;
     const M4 walking = state == static_cast<int64_t>(LaneState::kWalk);
     const M4 unseen = state == static_cast<int64_t>(LaneState::kUnseenStart);
     cs->walking |= static_cast<uint64_t>((walking[0] & 1) | (walking[1] & 2) | (walking[2] & 4) |
@@ -786,6 +788,7 @@ static_assert(kLaneChunk <= 64, "a chunk's pixels are the bits of a uint64_t");
     cs->unseen |=
         static_cast<uint64_t>((unseen[0] & 1) | (unseen[1] & 2) | (unseen[2] & 4) | (unseen[3] & 8))
         << i;
+    if (!any_lane(walking)) continue;
     const V4 ua = vload<V4>(l.ua + i), va = vload<V4>(l.va + i), ub = vload<V4>(l.ub + i),
              vb = vload<V4>(l.vb + i), ra = vload<V4>(l.ra + i), rb = vload<V4>(l.rb + i),
              du = vload<V4>(l.du + i), dv = vload<V4>(l.dv + i);
@@ -850,7 +853,8 @@ struct Lanes {
   alignas(32) double step[4], k[4], last[4];
   alignas(32) double prev_s[4], prev_r[4], prev_inv[4];
   alignas(16) int32_t prev_index[4], major_max[4], minor_max[4], major_stride[4], minor_stride[4];
-  int32_t translucent[4], pixel[4];
+  alignas(16) int32_t translucent[4];
+  int32_t pixel[4];
 };
 
 // The chunk's pixels whose walk goes to the lanes, in chunk order, with their first sample A.
@@ -1007,7 +1011,9 @@ struct Queue {
     const I4 index = major_i * vload<I4>(ln.major_stride) + minor_i * vload<I4>(ln.minor_stride);
     const V4 inv{inv_depth[index[0]], inv_depth[index[1]], inv_depth[index[2]],
                  inv_depth[index[3]]};
-    for (int j = 0; j < 4; ++j) ln.translucent[j] |= translucent_at[index[j]];
+    const I4 translucent{translucent_at[index[0]], translucent_at[index[1]],
+                         translucent_at[index[2]], translucent_at[index[3]]};
+    vstore(ln.translucent, vload<I4>(ln.translucent) | translucent);
     const M4 crossed = r < inv;
     const V4 k1 = vload<V4>(ln.k) + one;
     const M4 done = crossed | (k1 == vload<V4>(ln.last));
