@@ -831,6 +831,18 @@ static_assert(kLaneChunk <= 64, "a chunk's pixels are the bits of a uint64_t");
   }
 }
 
+// store() over a pixel stored as a miss: the colour, the estimate's flag and the depth only where
+// there is an estimate (otherwise they are the miss's: background, 0 and +inf).
+[[gnu::always_inline]] inline void store_walk(const WalkResult& r, size_t i, Extraction* out) {
+  out->cls[i] = r.cls;
+  out->reason[i] = r.reason;
+  if (r.has_estimate) {
+    out->color.pixels[i] = r.color;
+    out->has_estimate[i] = 1;
+    out->depth[i] = r.depth;
+  }
+}
+
 // The fields of a Segment that the crossing (6.5) and the end of 6.4 read.
 inline Segment end_view(const SegmentLanes& l, int k) {
   Segment g;
@@ -910,7 +922,7 @@ struct Queue {
     if (l.ra[k] < first_inv) {
       res.cls = PixelClass::kPossibleHit;
       res.reason = PossibleReason::kBehindAtStart;
-      store(res, out_index, f.out);
+      store_walk(res, out_index, f.out);
       continue;
     }
     const int bx = InteriorSamples::clamp_finite(l.ub[k], rw_max),
@@ -933,7 +945,7 @@ struct Queue {
       if (std::min(r, end_r) >= bound) {
         finish_in_front(p, end_view(l, k), end_r, inv_depth[end_index], first_translucent != 0,
                         &res);
-        store(res, out_index, f.out);
+        store_walk(res, out_index, f.out);
         continue;
       }
     } else if (last == 1) {
@@ -946,7 +958,7 @@ struct Queue {
       else
         finish_in_front(p, g, end_r, end_inv, (first_translucent | translucent_at[end_index]) != 0,
                         &res);
-      store(res, out_index, f.out);
+      store_walk(res, out_index, f.out);
       continue;
     }
     const int n = q->n++;
@@ -1054,7 +1066,7 @@ struct Queue {
           finish_in_front(p, g, l.rb[k], end_inv,
                           (ln.translucent[j] | translucent_at[end_index]) != 0, &res);
       }
-      store(res, row_start + static_cast<size_t>(k), f.out);
+      store_walk(res, row_start + static_cast<size_t>(k), f.out);
       --active;
       refill(j);
     }
