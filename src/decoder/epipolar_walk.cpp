@@ -749,6 +749,10 @@ struct ChunkSegments {
   alignas(64) int64_t x_major[kLaneChunk];  // all ones where |du| >= |dv|
   alignas(64) int64_t fast[kLaneChunk];
   uint64_t walking, unseen;  // bit k: pixel k of the chunk walks, starts unseen (6.2)
+  // A chunk of misses' colours and depths, copied as a block (a fill of 3-byte pixels and of
+  // doubles is a loop of single stores).
+  Rgb8 background[kLaneChunk];
+  double infinity[kLaneChunk];
 };
 static_assert(kLaneChunk <= 64, "a chunk's pixels are the bits of a uint64_t");
 
@@ -892,9 +896,9 @@ struct Queue {
   Extraction& out = *f.out;
   std::fill_n(out.cls.begin() + row_start, count, PixelClass::kDefiniteMiss);
   std::fill_n(out.reason.begin() + row_start, count, PossibleReason::kNone);
-  std::fill_n(out.color.pixels.begin() + row_start, count, p.background);
+  std::copy_n(cs->background, count, out.color.pixels.begin() + row_start);
   std::fill_n(out.has_estimate.begin() + row_start, count, uint8_t{0});
-  std::fill_n(out.depth.begin() + row_start, count, kInf);
+  std::copy_n(cs->infinity, count, out.depth.begin() + row_start);
   const uint64_t in_chunk = count == 64 ? ~uint64_t{0} : (uint64_t{1} << count) - 1;
   for (uint64_t bits = cs->unseen & in_chunk; bits != 0; bits &= bits - 1) {
     const size_t i = row_start + static_cast<size_t>(std::countr_zero(bits));
@@ -1080,6 +1084,8 @@ struct Queue {
   const int w = f.out->width;
   SegmentLanes l;
   lanes::ChunkSegments cs;
+  std::fill_n(cs.background, kLaneChunk, f.params.background);
+  std::fill_n(cs.infinity, kLaneChunk, kInf);
   lanes::Queue q;
   for (int y = y0; y < y1; ++y) {
     const Vec3& row = f.rays.row[static_cast<size_t>(y)];
