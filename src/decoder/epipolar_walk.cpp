@@ -912,8 +912,8 @@ struct Queue {
     WalkResult res;
     res.color = p.background;
     const int64_t last = static_cast<int64_t>(cs->interior[k]) + 1;
-    if (!cs->fast[k] || last > 32) {
-      // Not a fast lane, or a long walk, which the pyramid's runs walk faster.
+    if (!cs->fast[k]) {
+      // Not a fast lane: the scalar walk, which checks what the lanes need (finite inputs).
       store(walk_lane<false>(ref, p, l, k), out_index, f.out);
       continue;
     }
@@ -934,7 +934,11 @@ struct Queue {
     const int end_index = by * rw + bx;
     const double end_r = l.rb[k];
     if (last >= 4) {
-      // The whole segment against the pyramid: sample 1 and B.
+      // The whole segment against the pyramid: sample 1 and B. Walks of every length try it
+      // (the scalar walk only up to 32 samples): in lanes a failed try costs one look-up, a walk
+      // in front all the way skips every sample (bs20.ibrac's 20 frames 1,971.7 M instructions
+      // with the scalar walk's limit, 1,956.4 M without; builtin:volume at 30 degrees 265.0 M
+      // and 230.0 M).
       const double c = cs->first_center[k];
       const double s = (c - cs->major_a[k]) / cs->major_d[k];
       const double r = l.ra[k] + s * cs->dr[k];
