@@ -748,6 +748,12 @@ struct ChunkSegments {
   alignas(64) double interior[kLaneChunk];  // count_centers' result, exact in a double
   alignas(64) int64_t x_major[kLaneChunk];  // all ones where |du| >= |dv|
   alignas(64) int64_t fast[kLaneChunk];
+  // A fast lane's first sample A and last sample B (their reference pixels), and the pyramid's
+  // box over sample 1 and B with sample 1's r: the whole-segment try's inputs.
+  alignas(64) int32_t first_index[kLaneChunk], end_index[kLaneChunk];
+  alignas(64) int32_t box_x0[kLaneChunk], box_x1[kLaneChunk], box_y0[kLaneChunk],
+      box_y1[kLaneChunk];
+  alignas(64) double r1[kLaneChunk];
   uint64_t walking, unseen;  // bit k: pixel k of the chunk walks, starts unseen (6.2)
   // A chunk of misses' colours and depths, copied as a block (a fill of 3-byte pixels and of
   // doubles is a loop of single stores).
@@ -775,9 +781,22 @@ static_assert(kLaneChunk <= 64, "a chunk's pixels are the bits of a uint64_t");
   return vselect(n < x, n + vsplat(1.0), n);
 }
 
-[[gnu::always_inline]] inline void finish_segments(const SegmentLanes& l, int count,
+// InteriorSamples::clamp_finite, static_cast<int>(std::min(std::max(v, 0.0), max)), in lanes
+// (std::max as `v < 0 ? 0 : v`, std::min as `max < v ? max : v`); a lane that is not fast is
+// set to 0 first, so that no conversion sees a value outside int's range.
+[[gnu::always_inline]] inline I4 clamp_finite_lanes(M4 fast, V4 v, V4 max) {
+  const V4 zero = vsplat(0.0);
+  v = vselect(fast, v, zero);
+  v = vselect(v < zero, zero, v);
+  v = vselect(max < v, max, v);
+  return __builtin_convertvector(v, I4);
+}
+
+[[gnu::always_inline]] inline void finish_segments(const SegmentLanes& l, int count, int rw, int rh,
                                                    ChunkSegments* cs) {
   const V4 zero = vsplat(0.0), one = vsplat(1.0), half = vsplat(0.5);
+  const V4 rw_max = vsplat(rw - 1), rh_max = vsplat(rh - 1);
+  const I4 width{rw, rw, rw, rw};
   cs->walking = 0;
   cs->unseen = 0;
   for (int i = 0; i < count; i += 4) {
@@ -828,6 +847,23 @@ static_assert(kLaneChunk <= 64, "a chunk's pixels are the bits of a uint64_t");
     vstore(cs->interior + i, m);
     vstore(cs->x_major + i, x_major);
     vstore(cs->fast + i, fast);
+    // walk_samples_fast's A and B, and sample 1 (InteriorSamples::at(1)).
+    const I4 ax = clamp_finite_lanes(fast, ua, rw_max), ay = clamp_finite_lanes(fast, va, rh_max);
+    const I4 bx = clamp_finite_lanes(fast, ub, rw_max), by = clamp_finite_lanes(fast, vb, rh_max);
+    vstore(cs->first_index + i, ay * width + ax);
+    vstore(cs->end_index + i, by * width + bx);
+    const V4 minor_a = vselect(x_major, va, ua), minor_d = vselect(x_major, dv, du);
+    const V4 s1 = (first - major_a) / major_d;
+    vstore(cs->r1 + i, ra + s1 * (rb - ra));
+    const I4 major1 = clamp_finite_lanes(fast, first, vselect(x_major, rw_max, rh_max));
+    const I4 minor1 =
+        clamp_finite_lanes(fast, minor_a + s1 * minor_d, vselect(x_major, rh_max, rw_max));
+    const I4 xm = __builtin_convertvector(x_major, I4);  // all ones or 0, per lane
+    const I4 x1 = (xm & major1) | (~xm & minor1), y1 = (xm & minor1) | (~xm & major1);
+    vstore(cs->box_x0 + i, x1 < bx ? x1 : bx);
+    vstore(cs->box_x1 + i, x1 < bx ? bx : x1);
+    vstore(cs->box_y0 + i, y1 < by ? y1 : by);
+    vstore(cs->box_y1 + i, y1 < by ? by : y1);
     if (any_lane(fix))
       for (int j = 0; j < 4; ++j)
         if (fix[j])
@@ -890,7 +926,7 @@ struct Queue {
   const uint8_t* translucent_at = ref.translucent.data();
   const int rw = ref.color.width, rh = ref.color.height;
   const double rw_max = rw - 1, rh_max = rh - 1;
-  finish_segments(l, count, cs);
+  finish_segments(l, count, rw, rh, cs);
   // Every pixel first as a miss (6.1's outcome without a hit: what walk_lane returns for
   // kMissesBounds), then the unseen starts; the walks overwrite theirs.
   Extraction& out = *f.out;
@@ -918,9 +954,7 @@ struct Queue {
       continue;
     }
     // walk_samples_fast up to its sample loop: A must be in front.
-    const bool x_major = cs->x_major[k] != 0;
-    const int first_index = InteriorSamples::clamp_finite(l.va[k], rh_max) * rw +
-                            InteriorSamples::clamp_finite(l.ua[k], rw_max);
+    const int first_index = cs->first_index[k];
     const double first_inv = inv_depth[first_index];
     const uint8_t first_translucent = translucent_at[first_index];
     if (l.ra[k] < first_inv) {
@@ -929,9 +963,7 @@ struct Queue {
       store_walk(res, out_index, f.out);
       continue;
     }
-    const int bx = InteriorSamples::clamp_finite(l.ub[k], rw_max),
-              by = InteriorSamples::clamp_finite(l.vb[k], rh_max);
-    const int end_index = by * rw + bx;
+    const int end_index = cs->end_index[k];
     const double end_r = l.rb[k];
     if (last >= 4) {
       // The whole segment against the pyramid: sample 1 and B. Walks of every length try it
@@ -939,18 +971,9 @@ struct Queue {
       // in front all the way skips every sample (bs20.ibrac's 20 frames 1,971.7 M instructions
       // with the scalar walk's limit, 1,956.4 M without; builtin:volume at 30 degrees 265.0 M
       // and 230.0 M).
-      const double c = cs->first_center[k];
-      const double s = (c - cs->major_a[k]) / cs->major_d[k];
-      const double r = l.ra[k] + s * cs->dr[k];
-      const int major = InteriorSamples::clamp_finite(c, x_major ? rw_max : rh_max);
-      const int minor = InteriorSamples::clamp_finite(cs->minor_a[k] + s * cs->minor_d[k],
-                                                      x_major ? rh_max : rw_max);
-      const int end_major = x_major ? bx : by, end_minor = x_major ? by : bx;
-      const int major0 = std::min(major, end_major), major1 = std::max(major, end_major);
-      const int minor0 = std::min(minor, end_minor), minor1 = std::max(minor, end_minor);
-      const double bound = x_major ? max_inv_over(ref, major0, major1, minor0, minor1)
-                                   : max_inv_over(ref, minor0, minor1, major0, major1);
-      if (std::min(r, end_r) >= bound) {
+      const double bound =
+          max_inv_over(ref, cs->box_x0[k], cs->box_x1[k], cs->box_y0[k], cs->box_y1[k]);
+      if (std::min(cs->r1[k], end_r) >= bound) {
         finish_in_front(p, end_view(l, k), end_r, inv_depth[end_index], first_translucent != 0,
                         &res);
         store_walk(res, out_index, f.out);
