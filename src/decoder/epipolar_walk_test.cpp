@@ -375,6 +375,10 @@ TEST(SegmentLanes, FastExtractWithEveryKernelEqualsThePlainWalk) {
   const Reference refs[] = {random_reference(11),
                             make_reference({0.4, -0.4, 0.0}, reference_camera())};
   int compared = 0, crossings = 0;
+  // Every way a walk ends, counted over the pixels compared: the lane walk of the AVX2 rows
+  // (and the scalar walks) leave it by each of them, so each must have been compared (grazing
+  // exits are the rarest: one pixel per kernel here; Traversal.* has more on the built-in scenes).
+  int reasons[kPossibleReasonCount] = {};
   for (const Reference& ref : refs)
     for (const Camera& cam : kernel_cameras())
       for (const SegmentKernel kernel : kernels(true)) {
@@ -391,10 +395,16 @@ TEST(SegmentLanes, FastExtractWithEveryKernelEqualsThePlainWalk) {
             ASSERT_EQ(a.color, ex.color[i]);
             ASSERT_TRUE(same_bits(a.has_estimate ? a.depth : INFINITY, ex.depth[i]));
             crossings += a.has_estimate;
+            ++reasons[static_cast<int>(a.reason)];
             ++compared;
           }
       }
   EXPECT_GT(crossings, compared / 20);
+  for (const PossibleReason r :
+       {PossibleReason::kNone, PossibleReason::kBehindAtStart, PossibleReason::kDepthJump,
+        PossibleReason::kLeftReference, PossibleReason::kUnseenStart, PossibleReason::kGrazingExit,
+        PossibleReason::kTranslucent})
+    EXPECT_GT(reasons[static_cast<int>(r)], 0) << possible_reason_name(r);
 }
 
 TEST(SyntheticReference, AnInjectedRunnerGetsEveryBandOnceAndChangesNothing) {
