@@ -700,15 +700,16 @@ struct FastFrame {
   Extraction* out;
 };
 
-#if defined(__GNUC__)
-#define IBRAC_HAS_LANE_WALK 1
-// R_I in lanes: the rest of 6.3 (finish_segment, InteriorSamples' constants and applies) for a
-// whole chunk four pixels at a time, then 6.4's interior samples of four pixels of the chunk in
-// lockstep, a lane that finishes its walk refilled at once with the chunk's next walking pixel.
-// Every lane does the scalar fast walk's IEEE operations in its order (branches as selects on
-// the same comparisons); what is left per pixel (the first sample, the whole-segment try, the
-// crossing, the end of 6.4) is the scalar code's. Which walks run in lanes changes no result
-// (tested against walk_pixel(kPlain) with every kernel, epipolar_walk_test.cpp).
+#if defined(__x86_64__) && defined(__GNUC__)
+// R_I in lanes (the AVX2 rows): the rest of 6.3 (finish_segment, InteriorSamples' constants and
+// applies, A's and B's pixels, the whole-segment try's box) for a whole chunk four pixels at a
+// time, then 6.4's interior samples of four pixels of the chunk in lockstep, a lane that finishes
+// its walk refilled at once with the chunk's next walking pixel (neighbours' walks differ in
+// length: docs/results.md, "R_I in lanes"). Every lane does the scalar fast walk's IEEE
+// operations in its order (branches as selects on the same comparisons); what is left per pixel
+// (the first sample's test, the pyramid's look-up, the crossing, the end of 6.4) is the scalar
+// code's. Which walks run in lanes changes no result (tested against walk_pixel(kPlain) with
+// every kernel, epipolar_walk_test.cpp).
 namespace lanes {
 
 using V4 = double __attribute__((vector_size(32)));
