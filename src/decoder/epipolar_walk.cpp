@@ -736,8 +736,14 @@ template <class V, class T>
 [[gnu::always_inline]] inline V4 vabs(V4 v) {
   return (V4)((M4)v & std::numeric_limits<int64_t>::max());
 }
+// The two halves or-ed first: one vector or and two extractions instead of four.
 [[gnu::always_inline]] inline bool any_lane(M4 m) {
-  return (m[0] | m[1] | m[2] | m[3]) != 0;
+  using M2 = int64_t __attribute__((vector_size(16)));
+  M2 lo, hi;
+  std::memcpy(&lo, &m, sizeof(M2));
+  std::memcpy(&hi, reinterpret_cast<const char*>(&m) + sizeof(M2), sizeof(M2));
+  const M2 both = lo | hi;
+  return (both[0] | both[1]) != 0;
 }
 
 // finish_segment and InteriorSamples for every pixel of a chunk; the lanes of `fast` are those
@@ -926,7 +932,6 @@ struct Queue {
   const double* inv_depth = ref.inv_depth.data();
   const uint8_t* translucent_at = ref.translucent.data();
   const int rw = ref.color.width, rh = ref.color.height;
-  const double rw_max = rw - 1, rh_max = rh - 1;
   finish_segments(l, count, rw, rh, cs);
   // Every pixel first as a miss (6.1's outcome without a hit: what walk_lane returns for
   // kMissesBounds), then the unseen starts; the walks overwrite theirs.
@@ -1063,34 +1068,28 @@ struct Queue {
     const M4 done = crossed | (k1 == vload<V4>(ln.last));
     vstore(ln.center, center + vload<V4>(ln.step));
     vstore(ln.k, k1);
-    if (!any_lane(done)) {
-      vstore(ln.prev_s, s);
-      vstore(ln.prev_r, r);
-      vstore(ln.prev_inv, inv);
-      vstore(ln.prev_index, index);
-      continue;
-    }
+    // The previous samples the finished lanes' crossings need, before this step's replace them.
+    const V4 prev_s = vload<V4>(ln.prev_s), prev_r = vload<V4>(ln.prev_r),
+             prev_inv = vload<V4>(ln.prev_inv);
+    const I4 prev_index = vload<I4>(ln.prev_index);
+    vstore(ln.prev_s, s);
+    vstore(ln.prev_r, r);
+    vstore(ln.prev_inv, inv);
+    vstore(ln.prev_index, index);
+    if (!any_lane(done)) continue;
     for (int j = 0; j < 4; ++j) {
-      if (!done[j]) {
-        ln.prev_s[j] = s[j];
-        ln.prev_r[j] = r[j];
-        ln.prev_inv[j] = inv[j];
-        ln.prev_index[j] = index[j];
-        continue;
-      }
+      if (!done[j]) continue;
       const int k = ln.pixel[j];
       const Segment g = end_view(l, k);
       WalkResult res;
       res.color = p.background;
       const Segment::Sample cur{s[j], r[j], index[j]};
       if (crossed[j]) {
-        finish_crossing<false>(ref, p, g, {ln.prev_s[j], ln.prev_r[j], ln.prev_index[j]},
-                               ln.prev_inv[j], cur, inv[j], &res);
+        finish_crossing<false>(ref, p, g, {prev_s[j], prev_r[j], prev_index[j]}, prev_inv[j], cur,
+                               inv[j], &res);
       } else {
         // In front up to the last interior sample: then B.
-        const int bx = InteriorSamples::clamp_finite(l.ub[k], rw_max),
-                  by = InteriorSamples::clamp_finite(l.vb[k], rh_max);
-        const int end_index = by * rw + bx;
+        const int end_index = cs->end_index[k];
         const double end_inv = inv_depth[end_index];
         if (l.rb[k] < end_inv)
           finish_crossing<false>(ref, p, g, cur, inv[j], {1.0, l.rb[k], end_index}, end_inv, &res);
