@@ -4,8 +4,8 @@
 #include <cmath>
 #include <exception>
 #include <nlohmann/json.hpp>
-#include <numbers>
 
+#include "base/orbit_view.h"
 #include "base/text.h"
 #include "base/version.h"
 #include "encoder/frame_stats_writer.h"
@@ -17,7 +17,6 @@ namespace {
 
 using nlohmann::json;
 
-constexpr double kDegree = std::numbers::pi / 180.0;
 // Ids are integers a JavaScript number holds exactly.
 constexpr int64_t kMaxId = (int64_t{1} << 53) - 1;
 
@@ -321,10 +320,15 @@ Status check_view(const OrbitView& view, const Aabb& bounds) {
 }
 
 StatusOr<Camera> orbit_camera(const OrbitView& view, int width, int height) {
-  const double az = view.azimuth * kDegree, el = view.elevation * kDegree;
-  const Vec3 dir{std::cos(el) * std::sin(az), std::sin(el), std::cos(el) * std::cos(az)};
-  return make_camera(view.target + dir * view.distance, view.target, Vec3{0, 1, 0}, view.fov, width,
-                     height, "camera");
+  // base/orbit_view.h, not libm: the WebAssembly decoder computes the same camera bit for bit
+  // from the view the page sent, and runs R_I for it before the frame arrives (issue 10).
+  const Camera c = orbit_view_camera(view.azimuth, view.elevation, view.distance, view.target,
+                                     view.fov, width, height);
+  // make_camera's checks (finite, eye and target apart, fov in range, not looking along +y).
+  IBRAC_RETURN_IF_ERROR(
+      make_camera(c.position, view.target, Vec3{0, 1, 0}, view.fov, width, height, "camera")
+          .status());
+  return c;
 }
 
 Status parse_client_message(std::string_view text, ClientMessage* out) {
