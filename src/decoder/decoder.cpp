@@ -1,13 +1,17 @@
 #include "decoder/decoder.h"
 
+#include <algorithm>
+#include <cstring>
 #include <string>
 #include <utility>
 #include <vector>
 
+#include "base/view_change.h"
 #include "decoder/intra_codec.h"
 #include "decoder/predicted_frame.h"
 #include "decoder/quick_preview.h"
 #include "decoder/range_coder.h"
+#include "decoder/record_framing.h"
 #include "decoder/view_dependent.h"
 
 namespace ibrac {
@@ -22,6 +26,9 @@ Status Decoder::set_sequence_header(std::span<const uint8_t> bytes) {
         " is more pixels than this decoder's limit of " + std::to_string(options_.max_pixels));
   header_ = h;
   slots_.assign(static_cast<size_t>(h.max_references), std::nullopt);
+  slot_generation_.assign(static_cast<size_t>(h.max_references), 0);
+  for (KeptWalk& k : kept_) k.valid = false;
+  newest_slot_ = -1;
   return Status::Ok();
 }
 
@@ -40,6 +47,7 @@ Status Decoder::decode_frame(std::span<const uint8_t> record, uint64_t offset, D
   out->residual_pixels = 0;
   out->hidden = fh.hidden;
   out->stored_slot = -1;
+  out->predicted_walks = 0;
   // Section 5.5: the frame's color bound.
   const int near = fh.exact ? 0 : seq.near;
 
@@ -89,7 +97,23 @@ Status Decoder::decode_frame(std::span<const uint8_t> record, uint64_t offset, D
   // The frame's buffers are the previous frame's, reused: allocating and zeroing them anew cost
   // a third of a P-frame's decode in page faults and memset (docs/results.md, session 8).
   PredictedFrame& pf = scratch_;
-  prepare_predicted_frame(refs, params, fh.camera, fh.store, rows(), &pf);
+  // R_I (section 6.7): the walk against each reference, taken from predict() when it ran one for
+  // this camera and this reference, then combined: prepare_predicted_frame's steps, in its order.
+  if (more_walks_.size() < refs.size() - 1) more_walks_.resize(refs.size() - 1);
+  std::vector<const Extraction*> more;
+  for (size_t k = 0; k < refs.size(); ++k) {
+    Extraction* walk = k == 0 ? &pf.extraction : &more_walks_[k - 1];
+    if (k > 0) more.push_back(walk);
+    if (KeptWalk* kept = kept_walk(fh.camera, fh.references[k].slot)) {
+      std::swap(*walk, kept->walk);  // the kept walk's storage becomes the next one's
+      kept->valid = false;
+      ++out->predicted_walks;
+    } else {
+      extract_one(*refs[k], params, fh.camera, rows(), walk);
+    }
+  }
+  combine_extractions(more, params.tolerance, &pf.extraction);
+  finish_predicted_frame(params, fh.camera, fh.store, &pf);
   pf.view_dependent.clear();
   ResidualFrame rf = pf.residual_frame(seq.background);
   RangeDecoder rc(fh.payload.data(), fh.payload.size());
@@ -123,7 +147,95 @@ void Decoder::store_spare(int slot) {
     std::swap(*s, spare_);  // the dropped reference's storage is the next frame's
   else
     s.emplace(std::move(spare_));
+  slot_generation_[static_cast<size_t>(slot)] = ++generations_;
   newest_slot_ = slot;
+}
+
+namespace {
+
+// A double's bits (memcpy: emscripten's standard library has no std::bit_cast).
+uint64_t bits_of(double v) {
+  uint64_t b;
+  std::memcpy(&b, &v, sizeof b);
+  return b;
+}
+
+// Bit for bit, not by value: +0 and -0 (or two NaNs) are different cameras to R_I's rounding.
+bool same_bits(const Vec3& a, const Vec3& b) {
+  return bits_of(a.x) == bits_of(b.x) && bits_of(a.y) == bits_of(b.y) &&
+         bits_of(a.z) == bits_of(b.z);
+}
+
+bool same_bits(const Camera& a, const Camera& b) {
+  return a.width == b.width && a.height == b.height && same_bits(a.position, b.position) &&
+         same_bits(a.right, b.right) && same_bits(a.up, b.up) && same_bits(a.forward, b.forward) &&
+         bits_of(a.focal) == bits_of(b.focal);
+}
+
+}  // namespace
+
+Decoder::KeptWalk* Decoder::kept_walk(const Camera& camera, int slot) {
+  for (KeptWalk& k : kept_)
+    if (k.valid && k.slot == slot && k.generation == slot_generation_[static_cast<size_t>(slot)] &&
+        same_bits(k.camera, camera))
+      return &k;
+  return nullptr;
+}
+
+size_t Decoder::kept_walks() const {
+  size_t n = 0;
+  for (const KeptWalk& k : kept_) n += k.valid ? 1 : 0;
+  return n;
+}
+
+Status Decoder::predict(const Camera& camera, double max_angle) {
+  if (!header_) return invalid_argument("predict before the sequence header");
+  const SequenceHeader& seq = *header_;
+  if (camera.width != seq.width || camera.height != seq.height)
+    return invalid_argument("predict camera size differs from the stream's");
+  if (!framing::stream_camera_valid(camera))
+    return invalid_argument(
+        "predict camera is not finite with an orthonormal basis, positive focal and a position "
+        "within 1e12 of the origin");
+  ++predictions_;
+  // server/reference_slots.cpp choose_references with at most two per frame (protocol.md 5.3).
+  struct Held {
+    double degrees;
+    int slot;
+  };
+  std::vector<Held> near;
+  const Vec3 center = seq.bounds.center();
+  for (size_t s = 0; s < slots_.size(); ++s)
+    if (slots_[s])
+      near.push_back({view_change_degrees(slots_[s]->camera, camera, center), static_cast<int>(s)});
+  std::sort(near.begin(), near.end(), [](const Held& a, const Held& b) {
+    return a.degrees != b.degrees ? a.degrees < b.degrees : a.slot < b.slot;
+  });
+  constexpr size_t kMaxReferencesPerFrame = 2;
+  const WalkParams params = walk_params_of(seq);
+  for (size_t i = 0; i < near.size() && i < kMaxReferencesPerFrame; ++i) {
+    if (i > 0 && max_angle > 0 && near[i].degrees > max_angle) break;
+    const int slot = near[i].slot;
+    if (KeptWalk* kept = kept_walk(camera, slot)) {
+      kept->made = predictions_;  // asked for again: the newest, the last to give way
+      continue;
+    }
+    KeptWalk* k = nullptr;
+    for (KeptWalk& w : kept_)
+      if (!w.valid && !k) k = &w;
+    if (!k && kept_.size() < kMaxKeptWalks) k = &kept_.emplace_back();
+    if (!k)
+      k = &*std::min_element(kept_.begin(), kept_.end(),
+                             [](const KeptWalk& a, const KeptWalk& b) { return a.made < b.made; });
+    k->valid = false;
+    extract_one(*slots_[static_cast<size_t>(slot)], params, camera, rows(), &k->walk);
+    k->camera = camera;
+    k->slot = slot;
+    k->generation = slot_generation_[static_cast<size_t>(slot)];
+    k->made = predictions_;
+    k->valid = true;
+  }
+  return Status::Ok();
 }
 
 namespace {

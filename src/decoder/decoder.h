@@ -19,6 +19,7 @@
 #include "base/status.h"
 #include "decoder/bitstream.h"
 #include "decoder/epipolar_walk.h"
+#include "decoder/multi_reference.h"
 #include "decoder/predicted_frame.h"
 #include "decoder/reference.h"
 
@@ -35,6 +36,9 @@ struct DecodedFrame {
   // hash frames skip it; `color` still holds the decoded frame.
   bool hidden = false;
   int stored_slot = -1;  // the reference slot the frame was stored in; -1: not stored
+  // P-frames: how many of the references it names had their walk run ahead by
+  // Decoder::predict (the rest were walked by decode_frame). The frame is the same either way.
+  int predicted_walks = 0;
 };
 
 struct DecoderOptions {
@@ -99,6 +103,22 @@ class Decoder {
   // a camera of another size.
   Status preview(const Camera& camera, ColorImage* out) const;
 
+  // R_I ahead of the record (issue 10): walks `camera` now against the references the server
+  // will most likely name for it (docs/protocol.md 5.3, server/reference_slots.h: the held one
+  // nearest by view_change_degrees, ties to the lower slot, and the next nearest too when it
+  // lies within `max_angle`, at most two; max_angle <= 0: no limit), and keeps each walk keyed
+  // by the camera's bits, the slot, and which reference the slot held. decode_frame uses a kept
+  // walk only for a P-frame whose camera is bit for bit `camera` and that names that slot while
+  // it still holds that reference; any other frame walks as before, so what is decoded never
+  // depends on predictions (tested). Walks already kept are not run again; the walks asked for
+  // least recently give way to new ones (at most kMaxKeptWalks). Not part of the bitstream.
+  // Returns kOk (also when no reference is held: nothing to walk), or kInvalidArgument before
+  // the sequence header, for a camera of another size, or one no record could carry (section
+  // 3.3: finite, positive focal, orthonormal basis, within 10^12 of the origin).
+  Status predict(const Camera& camera, double max_angle);
+  static constexpr size_t kMaxKeptWalks = 4;
+  size_t kept_walks() const;
+
   // The reference held in `slot`, or null when the slot is empty or beyond the header's count.
   const Reference* reference(int slot) const {
     if (slot < 0 || static_cast<size_t>(slot) >= slots_.size() || !slots_[slot]) return nullptr;
@@ -112,9 +132,29 @@ class Decoder {
     return options_.runner ? RowRunner(options_.runner) : RowRunner(options_.threads);
   }
 
+  // A walk run by predict(): extract_one of the reference `generation` in `slot` for `camera`.
+  struct KeptWalk {
+    bool valid = false;
+    Camera camera;
+    int slot = -1;
+    uint64_t generation = 0;
+    uint64_t made = 0;  // predict()'s count when last asked for: the oldest gives way first
+    Extraction walk;
+  };
+  // The kept walk for `camera` against the reference now in `slot`, or null.
+  KeptWalk* kept_walk(const Camera& camera, int slot);
+
   DecoderOptions options_;
   std::optional<SequenceHeader> header_;
   std::vector<std::optional<Reference>> slots_;
+  // Which reference each slot holds: a number no other reference of this decoder had (frame
+  // numbers do not say it: a hidden reference has a displayed frame's number, 5.2 of
+  // protocol.md).
+  std::vector<uint64_t> slot_generation_;
+  uint64_t generations_ = 0;
+  uint64_t predictions_ = 0;
+  std::vector<KeptWalk> kept_;
+  std::vector<Extraction> more_walks_;  // decode_frame's walks of a frame's further references
   int newest_slot_ = -1;
   // Storage kept from frame to frame (no effect on what is decoded): the P-frame being decoded,
   // and a reference's worth of buffers that the next stored frame is decoded or derived into.

@@ -61,32 +61,43 @@ WalkResult combine_walks(std::span<const WalkResult> walks, double tolerance) {
   return out;
 }
 
+void extract_one(const Reference& ref, const WalkParams& params, const Camera& camera,
+                 const RowRunner& rows, Extraction* out) {
+  extract(ref, params, camera, rows, out);
+  apply_view_dependent(ref, camera, out);
+  apply_magnification_limit(ref, params, camera, out);
+}
+
+void combine_extractions(std::span<const Extraction* const> more, double tolerance,
+                         Extraction* first) {
+  if (more.empty()) return;
+  const size_t n = first->cls.size();
+  std::vector<WalkResult> walks(more.size() + 1);
+  for (size_t i = 0; i < n; ++i) {
+    walks[0] = walk_of(*first, i);
+    for (size_t k = 0; k < more.size(); ++k) walks[k + 1] = walk_of(*more[k], i);
+    const WalkResult r = combine_walks(walks, tolerance);
+    first->cls[i] = r.cls;
+    first->reason[i] = r.reason;
+    first->color.pixels[i] = r.color;
+    first->has_estimate[i] = r.has_estimate ? 1 : 0;
+    first->depth[i] = r.has_estimate ? r.depth : std::numeric_limits<double>::infinity();
+  }
+  rebuild_possible_hits(first);
+}
+
 void extract_multi(std::span<const Reference* const> refs, const WalkParams& params,
                    const Camera& camera, const RowRunner& rows, Extraction* out) {
   IBRAC_CHECK(!refs.empty());
-  extract(*refs[0], params, camera, rows, out);
-  apply_view_dependent(*refs[0], camera, out);
-  apply_magnification_limit(*refs[0], params, camera, out);
+  extract_one(*refs[0], params, camera, rows, out);
   if (refs.size() == 1) return;
   std::vector<Extraction> more(refs.size() - 1);
+  std::vector<const Extraction*> more_of(refs.size() - 1);
   for (size_t k = 1; k < refs.size(); ++k) {
-    extract(*refs[k], params, camera, rows, &more[k - 1]);
-    apply_view_dependent(*refs[k], camera, &more[k - 1]);
-    apply_magnification_limit(*refs[k], params, camera, &more[k - 1]);
+    extract_one(*refs[k], params, camera, rows, &more[k - 1]);
+    more_of[k - 1] = &more[k - 1];
   }
-  const size_t n = out->cls.size();
-  std::vector<WalkResult> walks(refs.size());
-  for (size_t i = 0; i < n; ++i) {
-    walks[0] = walk_of(*out, i);
-    for (size_t k = 1; k < refs.size(); ++k) walks[k] = walk_of(more[k - 1], i);
-    const WalkResult r = combine_walks(walks, params.tolerance);
-    out->cls[i] = r.cls;
-    out->reason[i] = r.reason;
-    out->color.pixels[i] = r.color;
-    out->has_estimate[i] = r.has_estimate ? 1 : 0;
-    out->depth[i] = r.has_estimate ? r.depth : std::numeric_limits<double>::infinity();
-  }
-  rebuild_possible_hits(out);
+  combine_extractions(more_of, params.tolerance, out);
 }
 
 }  // namespace ibrac

@@ -26,6 +26,19 @@ namespace ibrac {
 // contradicted, else the first possible hit's reason.
 WalkResult combine_walks(std::span<const WalkResult> walks, double tolerance);
 
+// Section 6.7's walk against one reference of a frame's list: extract(), then its
+// view-dependent pixels (view_dependent.h, 6.8) and its magnification limit (magnification.h,
+// 6.9). It depends on the reference, the header's parameters and the camera only, so a decoder
+// may run it before the frame's record arrives (Decoder::predict).
+void extract_one(const Reference& ref, const WalkParams& params, const Camera& camera,
+                 const RowRunner& rows, Extraction* out);
+
+// Combines extract_one's results by combine_walks: *first holds the walk against the list's
+// first reference and becomes the combination; `more` are the walks against the others, in the
+// list's order. No `more`: *first unchanged.
+void combine_extractions(std::span<const Extraction* const> more, double tolerance,
+                         Extraction* first);
+
 // extract() against every reference of `refs` (at least one), each followed by its
 // view-dependent pixels (view_dependent.h, section 6.8) and its magnification limit
 // (magnification.h, 6.9), combined per pixel by combine_walks. With one reference it is

@@ -44,11 +44,10 @@ struct PredictedFrame {
   }
 };
 
-// `refs` are the frame's references in the order the record names them (section 6.7).
-inline void prepare_predicted_frame(std::span<const Reference* const> refs,
-                                    const WalkParams& params, const Camera& camera, bool with_depth,
-                                    const RowRunner& rows, PredictedFrame* out) {
-  extract_multi(refs, params, camera, rows, &out->extraction);
+// The rest of prepare_predicted_frame once out->extraction holds R_I's result for `camera`
+// (extract_multi's, or the same combined from walks a decoder ran ahead: Decoder::predict).
+inline void finish_predicted_frame(const WalkParams& params, const Camera& camera, bool with_depth,
+                                   PredictedFrame* out) {
   const Extraction& ex = out->extraction;
   const size_t n = ex.cls.size();
   out->known.assign(n, 0);
@@ -66,6 +65,14 @@ inline void prepare_predicted_frame(std::span<const Reference* const> refs,
     else
       out->estimate_code[i] = q;
   }
+}
+
+// `refs` are the frame's references in the order the record names them (section 6.7).
+inline void prepare_predicted_frame(std::span<const Reference* const> refs,
+                                    const WalkParams& params, const Camera& camera, bool with_depth,
+                                    const RowRunner& rows, PredictedFrame* out) {
+  extract_multi(refs, params, camera, rows, &out->extraction);
+  finish_predicted_frame(params, camera, with_depth, out);
 }
 
 inline void prepare_predicted_frame(const Reference& ref, const WalkParams& params,

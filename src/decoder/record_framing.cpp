@@ -247,6 +247,11 @@ void put_camera(std::vector<uint8_t>& b, const Camera& c) {
   put_f64(b, c.focal);
 }
 
+bool stream_camera_valid(const Camera& c) {
+  return finite(c.position) && finite(c.right) && finite(c.up) && finite(c.forward) &&
+         std::isfinite(c.focal) && c.focal > 0 && orthonormal(c) && length(c.position) <= 1e12;
+}
+
 bool read_camera(ByteReader& r, int width, int height, Camera* out) {
   Camera c;
   c.width = width;
@@ -256,9 +261,7 @@ bool read_camera(ByteReader& r, int width, int height, Camera* out) {
   c.up = get_vec(r);
   c.forward = get_vec(r);
   c.focal = r.f64();
-  if (!r.ok() || !finite(c.position) || !finite(c.right) || !finite(c.up) || !finite(c.forward) ||
-      !std::isfinite(c.focal) || !(c.focal > 0) || !orthonormal(c) || length(c.position) > 1e12)
-    return false;
+  if (!r.ok() || !stream_camera_valid(c)) return false;
   *out = c;
   return true;
 }

@@ -103,6 +103,8 @@ std::vector<uint8_t> write_record(const RecordFields& fields, std::span<const ui
 // (finite, focal > 0, |position| <= 1e12, orthonormal basis); false if short or invalid.
 inline constexpr size_t kCameraSize = 104;
 void put_camera(std::vector<uint8_t>& b, const Camera& c);
+// 3.3's check alone: a camera a record may carry.
+bool stream_camera_valid(const Camera& c);
 bool read_camera(ByteReader& r, int width, int height, Camera* out);
 
 // The largest record a conforming encoder writes for this image size (section 7).
