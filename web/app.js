@@ -44,6 +44,7 @@
     previewWantedAt: null,  // when the first view still waiting for a preview was asked for
     previewMs: [],        // for each preview drawn: ms from the view's change to the canvas
     ibrac: null,          // the IBRAC transport's decoder in a Worker (IbracWorkerDecoder)
+    predict: true,        // the Worker runs R_I for each view sent while the server renders it
     errors: [],           // decoding errors the page recovered from
     quality: null,        // video transports: {max} of the CRF slider
     camera: null,         // the drawn frame's camera as the command line takes it
@@ -580,6 +581,9 @@
     if (Orbit.sameView(st.view, st.sentView)) return false;
     st.sentView = Orbit.copyView(st.view);
     st.lastSentId = st.session.sendCamera(st.view);
+    // The Worker walks the view's exact camera while the server renders it (issue 10).
+    if (st.predict && st.ibrac && st.session.decoder === st.ibrac && st.stream && !IbracTransport.isVideo(st.stream))
+      st.ibrac.predict(st.view, st.stream.max_angle, st.lastSentId);
     if (!Orbit.sameView(st.view, st.drawnView)) drawPreview(st.view);
     return true;
   }
@@ -656,6 +660,7 @@
     const t = performance.now();
     stats.add(t, info.wireBytes, frameClass(msg));
     st.lastFrame = msg;
+    if (st.ibrac && msg.id !== null) st.ibrac.answered(msg.id);
     // A hidden frame (bitstream.md 3.4, the decoder says so) is a reference, never shown.
     const current = !msg.hidden && (msg.id === null || msg.id >= st.lastSentId);
     let drawMs = null;
@@ -791,6 +796,8 @@
         : self.crossOriginIsolated ? Math.min(4, navigator.hardwareConcurrency || 1) : 1;
       st.ibrac = new IbracWorkerDecoder(new Worker('decoder_worker.js?threads=' + threads),
                                         scale > 0 ? new IbracFrameDecoder(st.decoder.m) : null, scale);
+      // ?predict=0: the Worker walks a frame only when its record has come (to compare).
+      st.predict = query.get('predict') !== '0';
     }
     const only = new URLSearchParams(location.search).get('transport');
     st.decodable = await IbracTransport.decodableCodecs(window.VideoDecoder, only);
@@ -819,6 +826,9 @@
       // is made once the page's own has loaded: until then a test must not read 1).
       decoderThreads: st.ibrac ? st.ibrac.threads : st.decoder ? 1 : 0,
       hashMismatches: st.session ? st.session.hashMismatches : 0,
+      // The Worker's walks run ahead (issue 10): asked, run, P-frames that found theirs (hits) or
+      // not (misses), walks used, each walk's ms.
+      predictions: st.ibrac ? { ...st.ibrac.predictions, ms: st.ibrac.predictions.ms.slice() } : null,
       stream: st.stream, pending: st.waiters.length, decodable: st.decodable.slice(),
       transport: st.stream ? st.stream.transport || 'ibrac' : null, badge: $('badge').textContent,
       camera: st.camera, copied: st.copied, residualText: $('s-residual').textContent,

@@ -93,7 +93,40 @@
         hidden: this.m._ibrac_frame_hidden(this.h) !== 0,
         storedSlot: this.m._ibrac_frame_stored_slot(this.h),  // -1: kept as no reference
         camera: this.camera(),
+        // P-frames: how many of its references' walks predict() had run (0: walked here).
+        predictedWalks: this.m._ibrac_frame_predicted_walks(this.h),
       };
+    }
+
+    // Issue 10: R_I now for an orbit view {azimuth, elevation, distance, target, fov}, against
+    // the references the server will most likely name (Decoder::predict; `maxAngle` is the
+    // stream message's max_angle), so that the frame for it decodes without walking them when it
+    // comes. The camera is the server's, bit for bit (src/base/orbit_view.h).
+    predict(view, maxAngle) {
+      const t = view.target;
+      const rc = this.m._ibrac_predict(this.h, view.azimuth, view.elevation, view.distance, t[0], t[1], t[2],
+                                       view.fov, maxAngle || 0);
+      if (rc !== 0) throw this._error(rc);
+    }
+
+    // predict() for a camera {position, right, up, forward, focal} of the stream's size.
+    predictCamera(cam, maxAngle) {
+      const p = cam.position, r = cam.right, u = cam.up, f = cam.forward;
+      const rc = this.m._ibrac_predict_camera(this.h, p[0], p[1], p[2], r[0], r[1], r[2], u[0], u[1], u[2],
+                                              f[0], f[1], f[2], cam.focal, maxAngle || 0);
+      if (rc !== 0) throw this._error(rc);
+    }
+
+    // The server's camera of an orbit view at a size, bit for bit (src/base/orbit_view.h).
+    orbitCamera(view, width, height) {
+      const t = view.target;
+      const rc = this.m._ibrac_orbit_camera(this.h, view.azimuth, view.elevation, view.distance, t[0], t[1], t[2],
+                                            view.fov, width, height);
+      if (rc !== 0) throw this._error(rc);
+      const c = [];
+      for (let i = 0; i < 13; ++i) c.push(this.m._ibrac_view_camera(this.h, i));
+      return { width, height, position: c.slice(0, 3), right: c.slice(3, 6), up: c.slice(6, 9),
+               forward: c.slice(9, 12), focal: c[12] };
     }
 
     // The exact camera of the last decoded frame, as base/camera.h has it.

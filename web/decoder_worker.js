@@ -5,15 +5,23 @@
 //   in:  {type: 'header', bytes (ArrayBuffer), previewScale}  a new stream; answered only on error
 //        {type: 'decode', token, bytes (ArrayBuffer)}
 //        {type: 'preview', token, camera}
+//        {type: 'predict', token, view, maxAngle}   R_I for a view ahead of its frame (issue 10)
 //   out: {type: 'ready', threads}                         the decoder loaded, R_I on `threads`
 //        {type: 'frame', token, info, rgba (ArrayBuffer, transferred), reduced}
 //        {type: 'preview', token, rgba}
+//        {type: 'predicted', token, ms}                       the walks are kept for the frame
 //        {type: 'error', token, message, status}           status: base/status.h's code name
 //
 // Messages are handled in arrival order, so a decode always sees the header before it. With a
 // previewScale, each frame that is stored as a reference comes with `reduced`: that reference
 // reduced previewScale times (IbracFrameDecoder.reduced, plus its slot), which the page's own
 // decoder warps for its quick previews (src/decoder/quick_preview.h) while this worker decodes.
+//
+// A predict (IbracFrameDecoder.predict, Decoder::predict) walks the view's exact camera (the
+// server's, src/base/orbit_view.h) against the references the server will most likely name, so
+// that when the frame's record comes only its residual and fill remain. The page sends one at
+// a time and only while no decode is queued here (web/worker_decoder.js), so a walk never
+// holds up a record that is already waiting.
 //
 // R_I's threads (issue 10): the worker's URL says how many, decoder_worker.js?threads=N. With
 // N > 1 on a cross-origin-isolated page (SharedArrayBuffer; the server sends COOP/COEP) it loads
@@ -81,6 +89,11 @@ self.onmessage = async (ev) => {
         transfer.push(reduced.rgb.buffer, reduced.codes.buffer);
       }
       self.postMessage({ type: 'frame', token: m.token, info, rgba, reduced }, transfer);
+    } else if (m.type === 'predict') {
+      if (headerError) throw headerError;
+      const t0 = performance.now();
+      dec.predict(m.view, m.maxAngle);
+      self.postMessage({ type: 'predicted', token: m.token, ms: performance.now() - t0 });
     } else if (m.type === 'preview') {
       dec.preview(m.camera);
       const rgba = takeRgba(dec);

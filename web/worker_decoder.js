@@ -7,6 +7,14 @@
 // draw() puts what was shown last on the canvas: the newest decoded frame, or the preview the
 // page chose with showPreview().
 //
+// predict(view, maxAngle, id) (issue 10): the worker runs R_I for the view the page just asked
+// the server for while the server renders it (Decoder::predict), so that the frame decodes
+// without its walks when it comes. One prediction at a time and only while no decode waits in
+// the worker (a walk in the way of a record that has arrived would delay it): the newest view
+// asked for is predicted when the worker is free, unless its frame has been answered meanwhile
+// (answered(id)). `predictions` counts what was asked, run, and the P-frames that found their
+// walks kept (hits) or not (misses).
+//
 // With `quick` (an IbracFrameDecoder on the page's thread), previews do not wait for the worker:
 // the worker sends every reference it stores reduced `previewScale` times, `quick` holds them,
 // and preview() warps the nearest one at once on this thread (src/decoder/quick_preview.h: a
@@ -34,6 +42,10 @@
       this.nextToken = 1;
       this.shown = null;         // the ImageData that draw() draws
       this.previewImage = null;  // the newest preview, until showPreview()
+      this.decoding = 0;         // decodes posted to the worker and not answered yet
+      this.predicting = false;   // a predict is in the worker
+      this.predictWanted = null; // {view, maxAngle, id}: the newest view to predict when free
+      this.predictions = { asked: 0, run: 0, hits: 0, misses: 0, walks: 0, ms: [] };
       worker.onmessage = (ev) => this._onWorker(ev.data);
     }
 
@@ -46,6 +58,7 @@
       this.previewImage = null;
       this.quickShown = false;
       this.quickReady = false;
+      this.predictWanted = null;
       if (this.quick) {
         try {
           this.quick.setHeader(bytes);
@@ -62,14 +75,57 @@
 
     decode(bytes) {
       const copy = bytes.slice();
+      ++this.decoding;
+      // The next prediction waits until the page has taken this frame (its answered(id)) and
+      // the session has posted the records queued behind it: a task later, not a microtask.
+      const done = () => {
+        --this.decoding;
+        setTimeout(() => this._predictNext(), 0);
+      };
       return this._ask({ type: 'decode', bytes: copy.buffer }, [copy.buffer]).then((m) => {
+        done();
         // A hidden frame (docs/bitstream.md 3.4) is a reference, never what the canvas shows.
         if (!m.info.hidden) {
           this.shown = this._image(m.rgba);
           this.quickShown = false;
         }
+        if (m.info.type === 'P' && this.predictions.asked > 0) {
+          if (m.info.predictedWalks > 0) ++this.predictions.hits; else ++this.predictions.misses;
+          this.predictions.walks += m.info.predictedWalks;
+        }
         if (m.reduced && this.quickReady) this.quick.addQuickReference(m.reduced.slot, m.reduced, m.info.camera);
         return m.info;
+      }, (e) => {
+        done();
+        throw e;
+      });
+    }
+
+    // R_I ahead for the view of camera request `id` ({azimuth, elevation, distance, target,
+    // fov}; maxAngle: the stream message's). Returns nothing; the walk runs when the worker is
+    // free, if it is still wanted then.
+    predict(view, maxAngle, id) {
+      ++this.predictions.asked;
+      this.predictWanted = { view: { ...view, target: [...view.target] }, maxAngle, id };
+      this._predictNext();
+    }
+
+    // A frame answering request `id` has come: a view asked for no later needs no prediction.
+    answered(id) {
+      if (this.predictWanted && id !== null && this.predictWanted.id <= id) this.predictWanted = null;
+    }
+
+    _predictNext() {
+      if (this.predicting || this.decoding > 0 || !this.predictWanted) return;
+      const w = this.predictWanted;
+      this.predictWanted = null;
+      this.predicting = true;
+      this._ask({ type: 'predict', view: w.view, maxAngle: w.maxAngle }).then((m) => {
+        ++this.predictions.run;
+        if (this.predictions.ms.length < 100000) this.predictions.ms.push(m.ms);
+      }, () => {}).then(() => {
+        this.predicting = false;
+        this._predictNext();
       });
     }
 

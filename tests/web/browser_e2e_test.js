@@ -93,6 +93,22 @@ h.run('web_browser_e2e', 140000, async () => {
     assert.strictEqual(state.decoderThread, 'worker', 'the IBRAC stream decodes in a Web Worker');
     assert.strictEqual(state.decoderThreads, 2, 'the Worker\'s R_I runs on 2 threads (ibrac_decoder_mt)');
     assert.strictEqual(state.hashMismatches, 0);
+
+    // Walks run ahead (issue 10): for each view sent, the Worker walks the camera it computes
+    // from the view (src/base/orbit_view.h) while the server renders; a P-frame finds its walk
+    // only if the record's camera is that camera bit for bit, so hits prove the page and the
+    // server compute the same camera. Steps that each wait for their frame leave the Worker
+    // free for every view.
+    const before = state.predictions;
+    for (let i = 1; i <= 6; ++i) {
+      const v = { ...state.view, azimuth: state.view.azimuth + 1.5 * i, target: [...state.view.target] };
+      await page.evaluate((view) => window.ibrac.requestView(view), v);
+    }
+    const after = (await page.evaluate(() => window.ibrac.state())).predictions;
+    const hits = after.hits - before.hits, misses = after.misses - before.misses;
+    console.log(`walks run ahead: ${after.run - before.run} of ${after.asked - before.asked} views, ` +
+                `${hits} P-frames found theirs, ${misses} did not`);
+    assert.ok(hits >= 1 && hits >= misses, 'P-frames decoded with the walks run ahead: ' + hits + ' hits, ' + misses + ' misses');
     const canvas = await page.evaluate(canvasHashInPage);
     assert.strictEqual(canvas.hash, canvas.serverHash, 'canvas pixels are the server\'s frame');
     assert.ok(canvas.variance > 20, 'canvas is not blank: luminance variance ' + canvas.variance);

@@ -34,6 +34,9 @@ function record(name, extra) {
   return { ...splitStream(fs.readFileSync(file)), expect };
 }
 
+// src/decoder/orbit_view_test.cpp's constant: the FNV-1a of 1000 orbit cameras' bits.
+const ORBIT_CAMERAS_HASH = 'c049b998b28d0ff0';
+
 h.run('web_wasm_decode', 60000, async () => {
   fs.mkdirSync(a.out, { recursive: true });
   const dec = await h.loadDecoder(a.site);
@@ -61,6 +64,56 @@ h.run('web_wasm_decode', 60000, async () => {
     assert.ok(types.includes('P'), name + ' has P-frames: ' + types.join(''));
     if (name === 'derived') assert.ok(types.lastIndexOf('I') > 0, 'derived has a later I-frame: ' + types.join(''));
     console.log(name + ': ' + s.records.length + ' frames ' + types.join('') + ' match the native decoder');
+  }
+
+  // Walks run ahead (Decoder::predict, issue 10): with the record's own camera predicted before
+  // it, every P-frame uses its kept walk; with a focal one ulp off, none does; the frames are
+  // the native decoder's either way.
+  for (const [name, s] of Object.entries(streams)) {
+    const plain = await h.loadDecoder(a.site);
+    plain.setHeader(s.header);
+    const cameras = s.records.map((r) => plain.decode(r).camera);
+    for (const guess of ['right', 'wrong']) {
+      const ahead = await h.loadDecoder(a.site);
+      ahead.setHeader(s.header);
+      let hits = 0, pFrames = 0;
+      s.records.forEach((r, i) => {
+        const cam = { ...cameras[i] };
+        if (guess === 'wrong') cam.focal *= 1 + Number.EPSILON;  // the next double up
+        ahead.predictCamera(cam, 0);
+        const f = ahead.decode(r);
+        assert.strictEqual(f.hash, s.expect[i].hash, name + ' frame ' + i + ' with a ' + guess + ' prediction');
+        if (f.type === 'P') {
+          ++pFrames;
+          if (f.predictedWalks > 0) ++hits;
+        }
+      });
+      assert.strictEqual(hits, guess === 'right' ? pFrames : 0, name + ': P-frames that used a ' + guess + ' walk');
+    }
+  }
+  console.log('walks run ahead: the same frames, used exactly when the camera is the record\'s');
+
+  // base/orbit_view.h in WebAssembly: the same bits as the native build (src/decoder/
+  // orbit_view_test.cpp, CameraBitsMatchTheWebAssemblyBuild, hashes the same 1000 views).
+  {
+    let hash = 14695981039346656037n;
+    const bits = new DataView(new ArrayBuffer(8));
+    const mix = (v) => {
+      bits.setFloat64(0, v, true);
+      for (let k = 0; k < 8; ++k) hash = ((hash ^ BigInt(bits.getUint8(k))) * 1099511628211n) & 0xffffffffffffffffn;
+    };
+    for (let i = 0; i < 1000; ++i) {
+      const view = { azimuth: (i * 7919 % 720001) / 100.0 - 3600.0, elevation: (i * 104729 % 17801) / 100.0 - 89.0,
+                     distance: 0.25 + (i * 31 % 1000) / 64.0,
+                     target: [(i % 7) / 8.0 - 0.375, (i % 5) / 4.0 - 0.5, (i % 3) / 2.0],
+                     fov: 5.0 + (i * 13 % 1151) / 10.0 };
+      const c = dec.orbitCamera(view, 512, 384);
+      for (const v of [c.position, c.right, c.up, c.forward]) v.forEach(mix);
+      mix(c.focal);
+    }
+    assert.strictEqual(hash.toString(16), ORBIT_CAMERAS_HASH, 'orbit cameras: WebAssembly vs native bits');
+    assert.throws(() => dec.orbitCamera({ azimuth: 0, elevation: 0, distance: NaN, target: [0, 0, 0], fov: 40 }, 8, 8),
+                  (e) => e.status === 'invalid_argument');
   }
 
   // Damage: a flipped payload byte fails the record's checksum; the next P-frame names its

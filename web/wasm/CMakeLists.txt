@@ -33,7 +33,8 @@ set(IBRAC_WASM_EXPORTS
   _ibrac_video_payload_size _ibrac_status_code_name _ibrac_frame_stored_slot _ibrac_reduce
   _ibrac_reduced_width _ibrac_reduced_height _ibrac_reduced_rgb _ibrac_reduced_codes
   _ibrac_quick_reference _ibrac_quick_preview _ibrac_quick_width _ibrac_quick_height
-  _ibrac_set_threads)
+  _ibrac_set_threads _ibrac_orbit_camera _ibrac_predict _ibrac_frame_predicted_walks
+  _ibrac_view_camera _ibrac_predict_camera)
 list(JOIN IBRAC_WASM_EXPORTS "," IBRAC_WASM_EXPORTS_CSV)
 target_compile_options(ibrac_decoder_wasm PRIVATE -O2)
 target_compile_options(ibrac_decoder PRIVATE -O2)

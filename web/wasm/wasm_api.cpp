@@ -28,8 +28,10 @@
 
 #include "base/check.h"
 #include "base/hash.h"
+#include "base/orbit_view.h"
 #include "decoder/decoder.h"
 #include "decoder/quick_preview.h"
+#include "decoder/record_framing.h"
 #include "decoder/row_pool.h"
 #include "decoder/video_stream.h"
 
@@ -77,6 +79,8 @@ struct WasmDecoder {
   std::vector<std::optional<ibrac::Reference>> quick;
   int quick_scale = 0;
   ibrac::ColorImage quick_image;
+  // The camera of the last ibrac_orbit_camera or ibrac_predict (base/orbit_view.h).
+  ibrac::Camera view_camera;
 };
 
 static_assert(sizeof(ibrac::Rgb8) == 3, "reduced colours are handed over as packed RGB");
@@ -586,6 +590,74 @@ EMSCRIPTEN_KEEPALIVE int ibrac_quick_width(WasmDecoder* d) {
 }
 EMSCRIPTEN_KEEPALIVE int ibrac_quick_height(WasmDecoder* d) {
   return d->quick_image.height;
+}
+
+// The camera of an orbit view (docs/protocol.md 4.2) as the server computes it, bit for bit
+// (base/orbit_view.h): read it with ibrac_view_camera. Returns kInvalidArgument for a size
+// outside 1..8192 or a camera no record could carry.
+EMSCRIPTEN_KEEPALIVE int ibrac_orbit_camera(WasmDecoder* d, double azimuth, double elevation,
+                                            double distance, double tx, double ty, double tz,
+                                            double fov, int width, int height) {
+  d->error.clear();
+  if (width < 1 || width > 8192 || height < 1 || height > 8192)
+    return fail(d, ibrac::invalid_argument("orbit camera: size outside 1..8192"));
+  d->view_camera =
+      ibrac::orbit_view_camera(azimuth, elevation, distance, {tx, ty, tz}, fov, width, height);
+  if (!ibrac::framing::stream_camera_valid(d->view_camera))
+    return fail(d, ibrac::invalid_argument("orbit camera: the view gives no valid camera"));
+  return 0;
+}
+
+// Issue 10: R_I for an orbit view now, before the server's frame for it arrives
+// (Decoder::predict against the references the server will most likely name; `max_angle`:
+// the stream message's). The camera is the server's for that view (ibrac_orbit_camera, also
+// left in ibrac_view_camera); the frame whose record carries it and names those references
+// then decodes without walking them. Returns kOk, or kInvalidArgument before an IBRAC
+// sequence header or for a view that gives no valid camera.
+EMSCRIPTEN_KEEPALIVE int ibrac_predict(WasmDecoder* d, double azimuth, double elevation,
+                                       double distance, double tx, double ty, double tz, double fov,
+                                       double max_angle) {
+  d->error.clear();
+  if (!d->decoder.has_header() || d->video)
+    return fail(d, ibrac::invalid_argument("predict before an IBRAC sequence header"));
+  const ibrac::SequenceHeader& h = d->decoder.header();
+  d->view_camera =
+      ibrac::orbit_view_camera(azimuth, elevation, distance, {tx, ty, tz}, fov, h.width, h.height);
+  const ibrac::Status s = d->decoder.predict(d->view_camera, max_angle);
+  if (!s.ok()) return fail(d, s);
+  return 0;
+}
+
+// ibrac_predict for a camera given as its 13 numbers (as ibrac_preview takes them).
+EMSCRIPTEN_KEEPALIVE int ibrac_predict_camera(WasmDecoder* d, double px, double py, double pz,
+                                              double rx, double ry, double rz, double ux, double uy,
+                                              double uz, double fx, double fy, double fz,
+                                              double focal, double max_angle) {
+  d->error.clear();
+  if (!d->decoder.has_header() || d->video)
+    return fail(d, ibrac::invalid_argument("predict before an IBRAC sequence header"));
+  const double numbers[13] = {px, py, pz, rx, ry, rz, ux, uy, uz, fx, fy, fz, focal};
+  ibrac::Camera c;
+  if (ibrac::Status s = quick_camera(*d, numbers, "predict", &c); !s.ok()) return fail(d, s);
+  const ibrac::Status s = d->decoder.predict(c, max_angle);
+  if (!s.ok()) return fail(d, s);
+  return 0;
+}
+
+// How many of the last decoded P-frame's references had their walk run ahead by ibrac_predict.
+EMSCRIPTEN_KEEPALIVE int ibrac_frame_predicted_walks(WasmDecoder* d) {
+  return d->frame.predicted_walks;
+}
+
+// The camera of the last ibrac_orbit_camera or ibrac_predict, numbered as ibrac_frame_camera.
+EMSCRIPTEN_KEEPALIVE double ibrac_view_camera(WasmDecoder* d, int i) {
+  const ibrac::Camera& c = d->view_camera;
+  const ibrac::Vec3* v[4] = {&c.position, &c.right, &c.up, &c.forward};
+  if (i >= 0 && i < 12) {
+    const ibrac::Vec3& e = *v[i / 3];
+    return i % 3 == 0 ? e.x : i % 3 == 1 ? e.y : e.z;
+  }
+  return i == 12 ? c.focal : 0.0;
 }
 
 // Camera of the last decoded frame: 0-2 position, 3-5 right, 6-8 up, 9-11 forward, 12 focal.
