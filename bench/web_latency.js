@@ -84,6 +84,7 @@ h.run('web_latency', 30 * 60 * 1000, async () => {
       longTasks: await page.evaluate(() => window.benchLongTasks),
       previewMs: await page.evaluate(() => window.ibrac.previewMs()),
       thread: (await page.evaluate(() => window.ibrac.state())).decoderThread,
+      predictions: (await page.evaluate(() => window.ibrac.state())).predictions,
     };
     const log = await page.evaluate(() => window.ibrac.log);
     // Hidden references answer no step, so the rows miss their bytes: count them here.
@@ -166,6 +167,10 @@ h.run('web_latency', 30 * 60 * 1000, async () => {
   console.log(`references in the background ${extraFigures.hidden} (hidden frames, protocol.md 3.3), ` +
               `${kb(summary.hidden_bytes_mean)} per step of the bytes above`);
   console.log(`decoder thread              ${extraFigures.thread} (page query: ${opts['page-query'] || 'none'})`);
+  // Issue 10: the Worker's walks run while the server renders (web/worker_decoder.js predict).
+  const pr = extraFigures.predictions;
+  if (pr) console.log(`walks run ahead             ${pr.run} of ${pr.asked} views asked, median ${f1(median(pr.ms))} ms; ` +
+                      `P-frames that found theirs ${pr.hits}, that did not ${pr.misses} (page query: predict=0 turns it off)`);
   console.log(`preview on the canvas       ${pv.length} drawn, median ${f1(median(pv))} ms after the view changed, p90 ${f1(pct(pv, 0.9))} ms`);
   console.log(`main-thread tasks > 50 ms   ${lt.length}, ${f1(lt.reduce((a, b) => a + b, 0))} ms in all, longest ${f1(Math.max(0, ...lt))} ms`);
 
