@@ -45,6 +45,7 @@
     previewMs: [],        // for each preview drawn: ms from the view's change to the canvas
     ibrac: null,          // the IBRAC transport's decoder in a Worker (IbracWorkerDecoder)
     predict: true,        // the Worker runs R_I for each view sent while the server renders it
+    pace: false,          // ?pace=1: the next camera message waits for the frame of the last
     errors: [],           // decoding errors the page recovered from
     quality: null,        // video transports: {max} of the CRF slider
     camera: null,         // the drawn frame's camera as the command line takes it
@@ -579,6 +580,9 @@
   function sendViewIfChanged() {
     if (!st.session || !st.view || st.awaitStreamId !== null) return false;
     if (Orbit.sameView(st.view, st.sentView)) return false;
+    // ?pace=1 (an experiment, docs/results.md "The client predicts while the server renders"):
+    // one camera request in flight, so the frame the server renders is the view the Worker walks.
+    if (st.pace && st.lastFrame && st.lastFrame.id !== null && st.lastFrame.id < st.lastSentId) return false;
     st.sentView = Orbit.copyView(st.view);
     st.lastSentId = st.session.sendCamera(st.view);
     // The Worker walks the view's exact camera while the server renders it (issue 10).
@@ -681,6 +685,7 @@
       drawPreview(st.view);  // a new reference: a better preview of where the user is now
     }
     showFrame(msg, info);
+    if (st.pace && current) sendViewIfChanged();  // the request it answered is no longer in flight
     // A video frame that differs from the server's means the decoder is out of step.
     if (!info.hashOk && IbracTransport.isVideo(st.stream)) IbracTransport.recover(st.session);
     const entry = {
@@ -798,6 +803,7 @@
                                         scale > 0 ? new IbracFrameDecoder(st.decoder.m) : null, scale);
       // ?predict=0: the Worker walks a frame only when its record has come (to compare).
       st.predict = query.get('predict') !== '0';
+      st.pace = query.get('pace') === '1';
     }
     const only = new URLSearchParams(location.search).get('transport');
     st.decodable = await IbracTransport.decodableCodecs(window.VideoDecoder, only);
