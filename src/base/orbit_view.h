@@ -25,27 +25,36 @@ struct SinCos {
 
 namespace orbit_view_detail {
 
-// fdlibm's kernels (k_sin.c, k_cos.c: minimax polynomials on |x| <= pi/4, error below 1 ulp),
-// used here on |x| <= pi/4 plus a rounding.
+// Taylor polynomials about 0 on |x| <= pi/4 (the coefficients 1/n!, each a correctly rounded
+// constant quotient: every factorial up to 18! is exact in a double). The first omitted term is
+// below 2^-62 of the result there, so the error is the evaluation's roundings: Horner's scheme
+// in z = x^2, the small terms first, the leading term added last (about 1 ulp).
 inline double kernel_sin(double x) {
-  constexpr double S1 = -1.66666666666666324348e-01, S2 = 8.33333333332248946124e-03,
-                   S3 = -1.98412698298579493134e-04, S4 = 2.75573137070700676789e-06,
-                   S5 = -2.50507602534068634195e-08, S6 = 1.58969099521155010221e-10;
   const double z = x * x;
-  const double v = z * x;
-  const double r = S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)));
-  return x + v * (S1 + z * r);
+  double p = 1.0 / 355687428096000.0;  // 1/17!
+  p = -1.0 / 1307674368000.0 + z * p;  // 1/15!
+  p = 1.0 / 6227020800.0 + z * p;      // 1/13!
+  p = -1.0 / 39916800.0 + z * p;       // 1/11!
+  p = 1.0 / 362880.0 + z * p;          // 1/9!
+  p = -1.0 / 5040.0 + z * p;           // 1/7!
+  p = 1.0 / 120.0 + z * p;             // 1/5!
+  p = -1.0 / 6.0 + z * p;              // 1/3!
+  return x + (x * z) * p;
 }
 
 inline double kernel_cos(double x) {
-  constexpr double C1 = 4.16666666666666019037e-02, C2 = -1.38888888888741095749e-03,
-                   C3 = 2.48015872894767294178e-05, C4 = -2.75573143513906633035e-07,
-                   C5 = 2.08757232129817482790e-09, C6 = -1.13596475577881948265e-11;
   const double z = x * x;
-  const double r = z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6)))));
-  const double hz = 0.5 * z;
-  const double w = 1.0 - hz;
-  return w + (((1.0 - w) - hz) + z * r);
+  double p = -1.0 / 6402373705728000.0;  // 1/18!
+  p = 1.0 / 20922789888000.0 + z * p;    // 1/16!
+  p = -1.0 / 87178291200.0 + z * p;      // 1/14!
+  p = 1.0 / 479001600.0 + z * p;         // 1/12!
+  p = -1.0 / 3628800.0 + z * p;          // 1/10!
+  p = 1.0 / 40320.0 + z * p;             // 1/8!
+  p = -1.0 / 720.0 + z * p;              // 1/6!
+  p = 1.0 / 24.0 + z * p;                // 1/4!
+  // 1 - z/2 + z^2 p: the half of z is exact, and 1 - z/2 is at least 0.69 here, so its
+  // rounding is the one the result has to carry anyway.
+  return (1.0 - 0.5 * z) + (z * z) * p;
 }
 
 }  // namespace orbit_view_detail

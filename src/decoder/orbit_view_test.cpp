@@ -120,7 +120,7 @@ TEST(OrbitView, CameraBitsMatchTheWebAssemblyBuild) {
   }
   // The same constant is in tests/web/wasm_decode_test.js: a change of orbit_view.h that
   // changes a camera changes both.
-  EXPECT_EQ(h, 0xc049b998b28d0ff0ull) << std::hex << h;
+  EXPECT_EQ(h, 0xe52625ff761bf955ull) << std::hex << h;
 }
 
 }  // namespace

@@ -35,7 +35,7 @@ function record(name, extra) {
 }
 
 // src/decoder/orbit_view_test.cpp's constant: the FNV-1a of 1000 orbit cameras' bits.
-const ORBIT_CAMERAS_HASH = 'c049b998b28d0ff0';
+const ORBIT_CAMERAS_HASH = 'e52625ff761bf955';
 
 h.run('web_wasm_decode', 60000, async () => {
   fs.mkdirSync(a.out, { recursive: true });
