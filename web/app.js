@@ -45,7 +45,8 @@
     previewMs: [],        // for each preview drawn: ms from the view's change to the canvas
     ibrac: null,          // the IBRAC transport's decoder in a Worker (IbracWorkerDecoder)
     predict: true,        // the Worker runs R_I for each view sent while the server renders it
-    pace: false,          // ?pace=1: the next camera message waits for the frame of the last
+    pace: true,           // one camera request in flight (?pace=0: a request per changed view)
+    lastSentAt: 0,        // performance.now() when the last camera request went
     errors: [],           // decoding errors the page recovered from
     quality: null,        // video transports: {max} of the CRF slider
     camera: null,         // the drawn frame's camera as the command line takes it
@@ -575,16 +576,29 @@
     if ((e.key === 'r' || e.key === 'R') && !e.ctrlKey && !e.metaKey && !e.altKey) resetView();
   });
 
+  // A paced request that no frame answers within this long (an error reply) stops holding back
+  // the next one.
+  const kPaceMaxWaitMs = 1000;
+
   // ---- the loop: send the newest view, preview it ----------------------------------------
 
   function sendViewIfChanged() {
     if (!st.session || !st.view || st.awaitStreamId !== null) return false;
     if (Orbit.sameView(st.view, st.sentView)) return false;
-    // ?pace=1 (an experiment, docs/results.md "The client predicts while the server renders"):
-    // one camera request in flight, so the frame the server renders is the view the Worker walks.
-    if (st.pace && st.lastFrame && st.lastFrame.id !== null && st.lastFrame.id < st.lastSentId) return false;
+    // Paced (the default; ?pace=0 turns it off; docs/results.md "The client predicts while the
+    // server renders"): one camera request in flight, so that the frame the server renders is
+    // the view the Worker walks, and a frame that comes answers the newest request and is drawn
+    // (unpaced, a drag's frames answer views the user has already left, and only previews
+    // show). The preview of the newest view is drawn meanwhile; its request goes when the frame
+    // in flight comes, or after kPaceMaxWaitMs should that answer never come (an error reply).
+    if (st.pace && st.lastFrame && st.lastFrame.id !== null && st.lastFrame.id < st.lastSentId &&
+        performance.now() - st.lastSentAt < kPaceMaxWaitMs) {
+      if (!Orbit.sameView(st.view, st.drawnView)) drawPreview(st.view);
+      return false;
+    }
     st.sentView = Orbit.copyView(st.view);
     st.lastSentId = st.session.sendCamera(st.view);
+    st.lastSentAt = performance.now();
     // The Worker walks the view's exact camera while the server renders it (issue 10).
     if (st.predict && st.ibrac && st.session.decoder === st.ibrac && st.stream && !IbracTransport.isVideo(st.stream))
       st.ibrac.predict(st.view, st.stream.max_angle, st.lastSentId);
@@ -795,6 +809,8 @@
     // module with WebAssembly threads; web/decoder_worker.js falls back to one elsewhere); by
     // default as many as the machine's cores, at most 4 (docs/results.md, "The browser keeps up").
     const query = new URLSearchParams(location.search);
+    // ?pace=0: a camera request for every changed view, not one in flight (to compare).
+    st.pace = query.get('pace') !== '0';
     if (typeof Worker !== 'undefined' && query.get('worker') !== '0') {
       const scale = query.has('preview_scale') ? Number(query.get('preview_scale')) : 4;
       const threads = query.has('threads') ? Number(query.get('threads'))
@@ -803,7 +819,6 @@
                                         scale > 0 ? new IbracFrameDecoder(st.decoder.m) : null, scale);
       // ?predict=0: the Worker walks a frame only when its record has come (to compare).
       st.predict = query.get('predict') !== '0';
-      st.pace = query.get('pace') === '1';
     }
     const only = new URLSearchParams(location.search).get('transport');
     st.decodable = await IbracTransport.decodableCodecs(window.VideoDecoder, only);
