@@ -47,6 +47,8 @@
     predict: true,        // the Worker runs R_I for each view sent while the server renders it
     pace: true,           // one camera request in flight (?pace=0: a request per changed view)
     lastSentAt: 0,        // performance.now() when the last camera request went
+    answeredId: 0,        // the newest request id a shown frame (or an error) has answered
+    paceOverdue: 0,       // paced requests sent with the one before still unanswered (after 1 s)
     errors: [],           // decoding errors the page recovered from
     quality: null,        // video transports: {max} of the CRF slider
     camera: null,         // the drawn frame's camera as the command line takes it
@@ -591,11 +593,12 @@
     // (unpaced, a drag's frames answer views the user has already left, and only previews
     // show). The preview of the newest view is drawn meanwhile; its request goes when the frame
     // in flight comes, or after kPaceMaxWaitMs should that answer never come (an error reply).
-    if (st.pace && st.lastFrame && st.lastFrame.id !== null && st.lastFrame.id < st.lastSentId &&
-        performance.now() - st.lastSentAt < kPaceMaxWaitMs) {
+    const inFlight = st.pace && st.lastSentId > st.answeredId;
+    if (inFlight && performance.now() - st.lastSentAt < kPaceMaxWaitMs) {
       if (!Orbit.sameView(st.view, st.drawnView)) drawPreview(st.view);
       return false;
     }
+    if (inFlight) ++st.paceOverdue;
     st.sentView = Orbit.copyView(st.view);
     st.lastSentId = st.session.sendCamera(st.view);
     st.lastSentAt = performance.now();
@@ -678,6 +681,7 @@
     const t = performance.now();
     stats.add(t, info.wireBytes, frameClass(msg));
     st.lastFrame = msg;
+    if (!msg.hidden && msg.id !== null) st.answeredId = Math.max(st.answeredId, msg.id);
     if (st.ibrac && msg.id !== null) st.ibrac.answered(msg.id);
     // A hidden frame (bitstream.md 3.4, the decoder says so) is a reference, never shown.
     const current = !msg.hidden && (msg.id === null || msg.id >= st.lastSentId);
@@ -728,6 +732,8 @@
 
   function onError(msg) {
     console.warn('ibrac:', msg.message);
+    // A request the server refused is answered too (pacing waits for no frame for it).
+    if (typeof msg.id === 'number') st.answeredId = Math.max(st.answeredId, msg.id);
     if (msg.local && msg.decoderStatus && st.session) {
       st.errors.push(msg.message);
       // Out of step: a video stream asks for a key frame, the IBRAC stream starts over.
@@ -746,6 +752,10 @@
     st.sentView = null;
     st.stream = null;
     st.awaitStreamId = null;
+    // A new session numbers its requests from 1 again.
+    st.lastSentId = 0;
+    st.answeredId = 0;
+    st.lastSentAt = 0;
     st.tf = null;
     st.clipScene = null;
     st.slicePending = {};
@@ -840,6 +850,7 @@
     damageNextPacket() { if (st.video) st.video.damageNext = true; },
     state: () => ({
       view: st.view && Orbit.copyView(st.view), drawn: st.drawn, lastSentId: st.lastSentId,
+      pace: st.pace, paceOverdue: st.paceOverdue,
       frames: st.session ? st.session.frames : 0, previews: st.previews,
       quickPreviews: (st.ibrac ? st.ibrac.quickPreviews : 0) + (st.video ? st.video.quickPreviews : 0),
       decoderThread: st.session && st.session.decoder === st.ibrac && st.ibrac ? 'worker' : 'page',

@@ -88,6 +88,14 @@ h.run('web_browser_e2e', 140000, async () => {
     // The server's COOP/COEP headers make the page cross-origin isolated (SharedArrayBuffer).
     assert.strictEqual(await page.evaluate(() => self.crossOriginIsolated), true, 'cross-origin isolated');
     assert.ok(log.some((f) => f.type === 'P'), 'P-frames decoded');
+    // One camera request in flight (the page's default): every frame the drags brought answers
+    // the newest request and is drawn, unless a request had to go with the one before it still
+    // unanswered after 1 s. (With a request per changed view most of a drag's frames are not.)
+    const notDrawn = log.filter((f) => !f.hidden && !f.drawn).length;
+    const paced = await page.evaluate(() => window.ibrac.state());
+    assert.strictEqual(paced.pace, true, 'the page paces its camera requests');
+    assert.ok(notDrawn <= paced.paceOverdue,
+              notDrawn + ' frames not drawn, ' + paced.paceOverdue + ' requests sent overdue');
     const state = await page.evaluate(() => window.ibrac.state());
     assert.strictEqual(state.drawn, 'exact', 'the view settled to the exact frame');
     assert.strictEqual(state.decoderThread, 'worker', 'the IBRAC stream decodes in a Web Worker');
