@@ -60,6 +60,14 @@ struct Reads {
   V4f f;
 };
 
+// Four int32 as four doubles (exact). Written out, lane by lane: GCC 12 makes
+// __builtin_convertvector(V4i -> V4d) two 128-bit conversions, a shuffle and an insert even
+// with AVX, but this one VCVTDQ2PD ymm.
+[[gnu::always_inline]] inline V4d to_doubles(V4i i) {
+  return V4d{static_cast<double>(i[0]), static_cast<double>(i[1]), static_cast<double>(i[2]),
+             static_cast<double>(i[3])};
+}
+
 [[gnu::always_inline]] inline Reads axis_reads(const Grid& g, V4d u) {
   // clamp_to_index_range's MAXSD(0, p) then MINSD(hi, m), lane by lane: `0 > p ? 0 : p` and
   // `hi < m ? hi : m` are those instructions' definitions (NaN and -0 included).
@@ -70,7 +78,7 @@ struct Reads {
   // static_cast<int> truncates, as CVTTPD2DQ; std::min(i, last) is `last < i ? last : i`.
   V4i i = __builtin_convertvector(c, V4i);
   i = g.last < i ? g.last : i;
-  return {i * g.stride, __builtin_convertvector(c - __builtin_convertvector(i, V4d), V4f)};
+  return {i * g.stride, __builtin_convertvector(c - to_doubles(i), V4f)};
 }
 
 [[gnu::always_inline]] inline const float* corner(const Grid& g, const Reads& r) {

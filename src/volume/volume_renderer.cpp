@@ -499,6 +499,18 @@ template <bool kLanes, bool kUnitX>
   }
   const Vec3 view = d * (-1.0 / dlen);
   const bool skipping = settings_.empty_space_skipping;
+  // The faces the ray leaves a macro cell by, fixed per ray: the axes it moves along, in axis
+  // order (the order the exit's minimum takes them in), and on each the upper face (c + 1) going
+  // up or the lower one (c + 0) going down; the same operands as testing du's sign per cell.
+  int exit_axis[3] = {}, exit_face[3] = {};
+  int exits = 0;
+  for (int a = 0; a < 3; ++a) {
+    if (du[a] > 0 || du[a] < 0) {
+      exit_axis[exits] = a;
+      exit_face[exits] = du[a] > 0 ? 1 : 0;
+      ++exits;
+    }
+  }
   const float depth_level = static_cast<float>(settings_.depth_opacity);
   const float stop_level = static_cast<float>(settings_.termination_opacity);
   const float ref_over_world = static_cast<float>(kTfReferenceLength);
@@ -511,6 +523,7 @@ template <bool kLanes, bool kUnitX>
   using namespace march_lanes;
   Grid lanes;
   V4d ou4 = {}, du4 = {};
+  V4i last_cell = {};  // the largest macro cell per axis, lane 3 zero
   if constexpr (kLanes) {
     lanes.voxels = voxels_;
     lanes.dx = next_[0];
@@ -521,6 +534,7 @@ template <bool kLanes, bool kUnitX>
       lanes.last[a] = last_cell_index_[a];
       lanes.stride[a] = static_cast<int32_t>(stride_[a]);
       lanes.next[a] = static_cast<int32_t>(next_[a]);
+      last_cell[a] = cells_[a] - 1;
       ou4[a] = ou[a];
       du4[a] = du[a];
     }
@@ -537,7 +551,7 @@ template <bool kLanes, bool kUnitX>
 
   const SegmentTable& table = *table_;
   float cr = 0, cg = 0, cb = 0, alpha = 0;
-  int samples = 0;
+  int samples = 0, cell_lookups = 0;
   bool have_depth = false;
   bool have_front = false;  // front_bin holds the value bin of sample k - 1
   int front_bin = 0;
@@ -558,27 +572,33 @@ template <bool kLanes, bool kUnitX>
       uz = ou[2] + t * du[2];
     }
     if (skipping && !(t < t_cell_end)) {
-      if constexpr (kLanes) {
-        ux = u[0];
-        uy = u[1];
-        uz = u[2];
-      }
+      ++cell_lookups;
       // Truncation, not floor: they differ only below 0, where both shift to a negative cell
       // that the clamp makes 0.
-      const int cx = std::clamp(static_cast<int>(ux) >> kCellShift, 0, cells_[0] - 1);
-      const int cy = std::clamp(static_cast<int>(uy) >> kCellShift, 0, cells_[1] - 1);
-      const int cz = std::clamp(static_cast<int>(uz) >> kCellShift, 0, cells_[2] - 1);
+      int cx, cy, cz;
+      if constexpr (kLanes) {
+        // The same in the lanes: CVTTPD2DQ truncates as static_cast<int> does, and
+        // std::clamp(i, 0, hi) is `hi < m ? hi : m` of `i < 0 ? 0 : i`.
+        const V4i i = __builtin_convertvector(u, V4i) >> kCellShift;
+        const V4i zero = {};
+        const V4i m = i < zero ? zero : i;
+        const V4i cell = last_cell < m ? last_cell : m;
+        cx = cell[0];
+        cy = cell[1];
+        cz = cell[2];
+      } else {
+        cx = std::clamp(static_cast<int>(ux) >> kCellShift, 0, cells_[0] - 1);
+        cy = std::clamp(static_cast<int>(uy) >> kCellShift, 0, cells_[1] - 1);
+        cz = std::clamp(static_cast<int>(uz) >> kCellShift, 0, cells_[2] - 1);
+      }
       if (empty_[(static_cast<size_t>(cz) * cells_[1] + cy) * cells_[0] + cx]) {
         // Leave the cell: the samples strictly before floor(t_exit / dt) are inside it (with
         // a whole step to spare), so they can be skipped; that sample itself is looked up.
         const int c[3] = {cx, cy, cz};
         double t_exit = std::numeric_limits<double>::infinity();
-        for (int a = 0; a < 3; ++a) {
-          if (du[a] > 0) {
-            t_exit = std::min(t_exit, ((c[a] + 1) * kCell - ou[a]) / du[a]);
-          } else if (du[a] < 0) {
-            t_exit = std::min(t_exit, (c[a] * kCell - ou[a]) / du[a]);
-          }
+        for (int j = 0; j < exits; ++j) {
+          const int a = exit_axis[j];
+          t_exit = std::min(t_exit, ((c[a] + exit_face[j]) * kCell - ou[a]) / du[a]);
         }
         const double kn = std::floor(t_exit / dt);
         k = kn > static_cast<double>(k + 1) ? static_cast<int64_t>(kn) : k + 1;
@@ -674,6 +694,7 @@ template <bool kLanes, bool kUnitX>
   out.b = cb;
   out.alpha = alpha;
   out.samples = samples;
+  out.cell_lookups = cell_lookups;
   return out;
 }
 

@@ -40,7 +40,8 @@ struct VolumeTrace {
   float r = 0, g = 0, b = 0;  // accumulated color, premultiplied by opacity, before background
   float alpha = 0;            // accumulated opacity
   float depth = kBackgroundDepth;
-  int samples = 0;  // samples evaluated (skipped ones not counted)
+  int samples = 0;       // samples evaluated (skipped ones not counted)
+  int cell_lookups = 0;  // macro cells looked up (empty-space skipping's work)
 };
 
 class VolumeRenderer final : public ModelRenderer {

@@ -282,6 +282,42 @@ TEST(VolumeRenderer, SkippingChangesNothing) {
   expect_skipping_exact(data, tf, 0.5, inside, false);
 }
 
+// An empty cell is left in one jump, whichever way the ray runs along each axis: on a grid the
+// transfer function makes wholly transparent, a ray looks up each cell it crosses (at most
+// 3 * cells - 2 of them) once or twice (the jump lands on the last sample before the exit, which
+// may still be inside), never once per sample: a wrong exit face would give the same pixels,
+// one sample at a time.
+TEST(VolumeRenderer, EmptyCellsAreLeftInOneLookUp) {
+  auto d = std::make_shared<VolumeData>();
+  const int n = 48;
+  d->grid.dims[0] = d->grid.dims[1] = d->grid.dims[2] = n;
+  d->grid.values.assign(static_cast<size_t>(n) * n * n, 0.0f);
+  const TransferFunction tf = TransferFunction::preset("builtin").value();
+  auto r = VolumeRenderer::create(d, tf, VolumeSettings{}).value();
+  ASSERT_EQ(r->empty_cell_fraction(), 1.0);
+  const int cells = n / 8, most = 2 * (3 * cells - 1);  // one cell of slack
+  int rays = 0, stepped = 0, worst = 0;
+  // From every side and from above and below: each axis crossed both ways.
+  const Vec3 eyes[] = {{2.5, 1.9, 2.2}, {-2.5, 1.9, 2.2}, {2.5, -1.9, -2.2}, {-2.5, -1.9, -2.2}};
+  for (const Vec3& eye : eyes) {
+    const Camera cam = look_at(eye, Vec3(0, 0, 0), Vec3(0, 1, 0), 30, 16, 16);
+    for (const auto kernel :
+         {VolumeRenderer::MarchKernel::kScalar, VolumeRenderer::MarchKernel::kLanes}) {
+      for (int y = 0; y < cam.height; ++y) {
+        for (int x = 0; x < cam.width; ++x) {
+          const VolumeTrace t = r->trace_with(kernel, cam, x, y);
+          rays += t.cell_lookups > 0;
+          stepped += t.cell_lookups > most;
+          worst = std::max(worst, t.cell_lookups);
+          EXPECT_EQ(t.alpha, 0.0f);
+        }
+      }
+    }
+  }
+  EXPECT_GT(rays, 1000);  // the views really cross the grid
+  EXPECT_EQ(stepped, 0) << "at most " << most << " look-ups a ray, one made " << worst;
+}
+
 // The march reads each sample's axes once and shares them with the gradient's six neighbours:
 // the same floats and doubles as the plain sample() and gradient(), inside the volume, on its
 // edges (clamped reads) and outside it, on a cube and on a grid with a one-voxel axis.
@@ -329,9 +365,9 @@ int lane_march_mismatches(const VolumeRenderer& r, const Camera& cam, int* shown
     for (int y = 0; y < cam.height; ++y) {
       for (int x = 0; x < cam.width; ++x) {
         const VolumeTrace a = r.trace_with(K::kScalar, cam, x, y), b = r.trace_with(k, cam, x, y);
-        differing +=
-            !(same_bits(a.r, b.r) && same_bits(a.g, b.g) && same_bits(a.b, b.b) &&
-              same_bits(a.alpha, b.alpha) && same_bits(a.depth, b.depth) && a.samples == b.samples);
+        differing += !(same_bits(a.r, b.r) && same_bits(a.g, b.g) && same_bits(a.b, b.b) &&
+                       same_bits(a.alpha, b.alpha) && same_bits(a.depth, b.depth) &&
+                       a.samples == b.samples && a.cell_lookups == b.cell_lookups);
         if (k == K::kLanes) *shown += a.depth != kBackgroundDepth;
       }
     }
