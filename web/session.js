@@ -36,10 +36,14 @@
       this.queue = [];   // [text message, binary] pairs not yet decoded
       this.busy = false; // an asynchronous decode is in flight
       this.keyframeRequested = null;  // id of the unanswered keyframe request
-      // Protocol 8, section 3.7: hashes that came after their frames, by frame number, until
-      // the frame's decode asks for them; and the decoded frame waiting for its hash.
+      // Protocol 8, section 3.7: hashes that came after their frames, until the frame's decode
+      // asks for them, and the decoded frame waiting for its hash. Keyed by the stream and the
+      // frame number (every stream numbers its frames from 0), the stream counted as messages
+      // arrive: a hash is read on arrival, while the frames before it may still wait to be
+      // decoded, its own stream's `stream` message among them.
       this.hashes = new Map();
-      this.awaitingHash = null;  // {frame, resolve}
+      this.awaitingHash = null;  // {key, resolve}
+      this.streamsArrived = 0;
       socket.binaryType = 'arraybuffer';
       socket.onmessage = (ev) => this._onMessage(ev.data);
       socket.onclose = (ev) => this._call('close', ev);
@@ -120,7 +124,7 @@
         // waiting for it.
         const hm = IbracSession.parseHashMessage(bytes);
         if (hm.error) return this._protocolError('hash message: ' + hm.error, 'corrupt');
-        return this._onHash(hm.frame, hm.hash);
+        return this._onHash(this.streamsArrived + ':' + hm.frame, hm.hash);
       }
       if (!msg && this.hello && this.hello.frame_header === 'binary') {
         // Section 3.5: a frame in one binary message, its header first.
@@ -133,6 +137,8 @@
       if (!msg) return this._protocolError('binary message without its text header');
       // A slice (protocol 5) is not part of the decoded stream: handed on as it arrives.
       if (msg.type === 'slice') return this._call('slice', msg, bytes);
+      if (msg.type === 'stream') ++this.streamsArrived;
+      msg.streamSeq = this.streamsArrived;
       // While an asynchronous decode is in flight, later messages wait for it (arrival order).
       this.queue.push([msg, bytes]);
       if (!this.busy) this._drain();
@@ -155,7 +161,6 @@
       try {
         if (msg.type === 'stream') {
           if (this.handlers.decoderFor) this.decoder = this.handlers.decoderFor(msg);
-          this.hashes.clear();  // frame numbers start again
           this.decoder.setHeader(bytes, msg);
           this.stream = msg;
           return this._call('stream', msg);
@@ -180,27 +185,29 @@
     // which keeps the frames after it in order, until _onHash brings it.
     _onDecoded(msg, bytes, info, t0) {
       if (msg.hashFollows) {
-        const hash = this.hashes.get(msg.frame);
+        const key = msg.streamSeq + ':' + msg.frame;
+        const hash = this.hashes.get(key);
         if (hash === undefined) {
           return new Promise((resolve) => {
-            this.awaitingHash = { frame: msg.frame, resolve: (h) => { msg.hash = h; resolve(); } };
+            this.awaitingHash = { key, resolve: (h) => { msg.hash = h; resolve(); } };
           }).then(() => this._checked(msg, bytes, info, t0));
         }
-        this.hashes.delete(msg.frame);
+        this.hashes.delete(key);
         msg.hash = hash;
       }
       return this._checked(msg, bytes, info, t0);
     }
 
-    _onHash(frame, hash) {
+    _onHash(key, hash) {
       const w = this.awaitingHash;
-      if (w && w.frame === frame) {
+      if (w && w.key === key) {
         this.awaitingHash = null;
         return w.resolve(hash);
       }
-      // Its frame is still being decoded (or never decodes: a lost frame). One per frame
-      // number, the newest few: a stream's frame numbers only grow.
-      this.hashes.set(frame, hash);
+      // Its frame is still waiting to be decoded (or never decodes: a lost frame). The newest
+      // few: the frames ahead of a hash in the queue are few (the server sends the next frame
+      // only once this one and its hash are in the socket).
+      this.hashes.set(key, hash);
       if (this.hashes.size > 16) this.hashes.delete(this.hashes.keys().next().value);
     }
 

@@ -25,6 +25,12 @@ async function pageWaitFor(page, take, arg, what) {
     if (v !== undefined) return v;
     await h.sleep(20);
   }
+  // What the page was at: the newest request and the last frames (which one never came).
+  const at = await page.evaluate(() => ({
+    lastSentId: window.ibrac.state().lastSentId, drawn: window.ibrac.state().drawn,
+    log: window.ibrac.log.slice(-6).map((f) => [f.id, f.type, f.kind, f.drawn ? 'drawn' : 'not drawn']),
+  }));
+  console.log('the page when the wait ended: ' + JSON.stringify(at));
   throw new Error('timed out waiting for ' + what);
 }
 

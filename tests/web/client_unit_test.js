@@ -212,6 +212,45 @@ async function testAsyncSession() {
 // onPicture gets the packet's message, draw() draws that picture, and decode() resolves with
 // the hash that follows. A picture replaced by a newer one is closed; an error after the
 // picture rejects.
+// Protocol 8, section 3.7: a hash that follows its frame is matched to that frame by stream and
+// frame number, read on arrival while the frames before it may still wait for their decodes:
+// two streams' frame 0 and their hashes, all arrived before the first decode ends, each get
+// their own hash (keyed by frame number alone, stream B's hash replaced stream A's and frame B
+// waited for a hash that had come).
+async function testHashAfterAcrossStreams() {
+  const socket = { send() {}, close() {} };
+  const resolvers = [];
+  const decoder = {
+    setHeader() {},
+    decode: (b) => new Promise((resolve) => resolvers.push({ resolve, n: b[0] })),
+  };
+  const got = [];
+  new IbracSession(socket, decoder, { frame: (msg, info) => got.push([msg.streamSeq, msg.hash, info.hashOk]) });
+  const text = (o) => socket.onmessage({ data: JSON.stringify(o) });
+  const bin = (bytes) => socket.onmessage({ data: new Uint8Array(bytes).buffer });
+  const frame = (marker) => {  // a derived I-frame 0 whose hash follows (flag bit 5), then its records
+    const b = new Uint8Array(113);
+    b[0] = 112; b[1] = 0; b[2] = 32; b[112] = marker;
+    return Array.from(b);
+  };
+  const hash = (lo) => { const b = new Uint8Array(16); b[0] = 16; b[1] = 3; b[8] = lo; return Array.from(b); };
+  text({ type: 'hello', protocol: 8, frame_header: 'binary', frame_hash: 'after', width: 4, height: 4 });
+  for (const [marker, lo] of [[1, 0xaa], [2, 0xbb]]) {
+    text({ type: 'stream', id: null, width: 4, height: 4 });
+    bin(new Array(80).fill(0));
+    bin(frame(marker));
+    bin(hash(lo));
+  }
+  const hex = (lo) => '00000000' + lo.toString(16).padStart(8, '0');
+  for (const [i, lo] of [[0, 0xaa], [1, 0xbb]]) {
+    await new Promise((r) => setImmediate(r));
+    assert.strictEqual(resolvers.length, i + 1, 'decodes in arrival order');
+    resolvers[i].resolve({ frame: 0, type: 'I', hash: hex(lo) });
+  }
+  await new Promise((r) => setImmediate(r));
+  assert.deepStrictEqual(got, [[1, hex(0xaa), true], [2, hex(0xbb), true]]);
+}
+
 async function testVideoPictureFirst() {
   const posted = [];
   const worker = { postMessage: (m) => posted.push(m), onmessage: null };
@@ -308,5 +347,6 @@ h.run('web_client_unit', 20000, async () => {
   testVideoHash();
   await testTransportChoice();
   await testAsyncSession();
+  await testHashAfterAcrossStreams();
   await testVideoPictureFirst();
 });
