@@ -883,7 +883,10 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
 
   // A job's messages that go before the job has ended (a frame whose hash follows).
   void on_job_output(std::vector<Outgoing> out) {
-    if (!open_) return;
+    if (open_) push_job_messages(std::move(out));
+  }
+
+  void push_job_messages(std::vector<Outgoing> out) {
     for (Outgoing& m : out) {
       if (m.ends_frame) {
         ++frames_unsent_;
@@ -898,13 +901,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     rest_running_ = false;
     last_exact_ = exact_sent_;  // exact_sent_ is the worker's; the job has ended
     if (!open_) return;
-    for (Outgoing& m : out) {
-      if (m.ends_frame) {
-        ++frames_unsent_;
-        started_ = true;
-      }
-      push(std::move(m));
-    }
+    push_job_messages(std::move(out));
     maybe_encode();
   }
 

@@ -180,19 +180,23 @@ async function transferFunction(server) {
   s.close();
 }
 
+// A session with the WebAssembly decoder on `query`'s address, its frames and errors collected,
+// once its first frame has come.
+async function openSession(server, query) {
+  const frames = [], errors = [];
+  const dec = await h.loadDecoder(a.site);
+  const s = await IbracSession.connect(WebSocket, server.wsUrl + query, dec, {
+    frame: (msg, info) => frames.push({ msg, info }), error: (e) => errors.push(e),
+  });
+  await h.waitFor(() => frames[0], 'first frame ' + query);
+  return { s, frames, errors };
+}
+
 // Section 3.5: a client that asks for binary frame headers gets the same frames as one that
 // reads the JSON `frame` messages, field for field, in one binary message each, with a header
 // of 112 bytes (136 with a video frame's eye) instead of about 300.
 async function binaryFrameHeader(server) {
-  const open = async (query) => {
-    const frames = [], errors = [];
-    const dec = await h.loadDecoder(a.site);
-    const s = await IbracSession.connect(WebSocket, server.wsUrl + query, dec, {
-      frame: (msg, info) => frames.push({ msg, info }), error: (e) => errors.push(e),
-    });
-    await h.waitFor(() => frames[0], 'first frame ' + query);
-    return { s, frames, errors };
-  };
+  const open = (query) => openSession(server, query);
   const json = await open(''), bin = await open('?frame_header=binary');
   assert.strictEqual(json.s.hello.frame_header, 'json');
   assert.strictEqual(bin.s.hello.frame_header, 'binary');
@@ -255,15 +259,7 @@ async function binaryFrameHeader(server) {
 // any later frame. The session checks it against its decode as before: the same frames and
 // hashes as a client whose headers carry them.
 async function hashAfterTheFrame(server) {
-  const open = async (query) => {
-    const frames = [], errors = [];
-    const dec = await h.loadDecoder(a.site);
-    const s = await IbracSession.connect(WebSocket, server.wsUrl + query, dec, {
-      frame: (msg, info) => frames.push({ msg, info }), error: (e) => errors.push(e),
-    });
-    await h.waitFor(() => frames[0], 'first frame ' + query);
-    return { s, frames, errors };
-  };
+  const open = (query) => openSession(server, query);
   const inHeader = await open('?frame_header=binary');
   const after = await open('?frame_header=binary&frame_hash=after');
   assert.strictEqual(after.s.hello.frame_hash, 'after');
