@@ -127,12 +127,16 @@ Tally decode_predicting(const Stream& s, Guess guess, const std::vector<DecodedF
         EXPECT_TRUE(dec.predict(nudged(cam), s.max_angle).ok());
         break;
       case Guess::kStale:
-        if (k + 1 < s.records.size()) EXPECT_TRUE(dec.predict(s.cameras[k + 1], s.max_angle).ok());
+        if (k + 1 < s.records.size()) {
+          EXPECT_TRUE(dec.predict(s.cameras[k + 1], s.max_angle).ok());
+        }
         break;
       case Guess::kAll:
         EXPECT_TRUE(dec.predict(nudged(cam), s.max_angle).ok());
         EXPECT_TRUE(dec.predict(cam, s.max_angle).ok());
-        if (k + 1 < s.records.size()) EXPECT_TRUE(dec.predict(s.cameras[k + 1], s.max_angle).ok());
+        if (k + 1 < s.records.size()) {
+          EXPECT_TRUE(dec.predict(s.cameras[k + 1], s.max_angle).ok());
+        }
         break;
     }
     EXPECT_LE(dec.kept_walks(), Decoder::kMaxKeptWalks);
