@@ -123,18 +123,21 @@
       const rc = this.m._ibrac_orbit_camera(this.h, view.azimuth, view.elevation, view.distance, t[0], t[1], t[2],
                                             view.fov, width, height);
       if (rc !== 0) throw this._error(rc);
+      return { width, height, ...this._camera(this.m._ibrac_view_camera) };
+    }
+
+    // A camera {position, right, up, forward, focal} read number by number with `get`
+    // (_ibrac_frame_camera or _ibrac_view_camera: 0-2 position, ..., 12 focal).
+    _camera(get) {
       const c = [];
-      for (let i = 0; i < 13; ++i) c.push(this.m._ibrac_view_camera(this.h, i));
-      return { width, height, position: c.slice(0, 3), right: c.slice(3, 6), up: c.slice(6, 9),
+      for (let i = 0; i < 13; ++i) c.push(get(this.h, i));
+      return { position: c.slice(0, 3), right: c.slice(3, 6), up: c.slice(6, 9),
                forward: c.slice(9, 12), focal: c[12] };
     }
 
     // The exact camera of the last decoded frame, as base/camera.h has it.
     camera() {
-      const c = [];
-      for (let i = 0; i < 13; ++i) c.push(this.m._ibrac_frame_camera(this.h, i));
-      return { position: c.slice(0, 3), right: c.slice(3, 6), up: c.slice(6, 9),
-               forward: c.slice(9, 12), focal: c[12] };
+      return this._camera(this.m._ibrac_frame_camera);
     }
 
     // R_I's immediate estimate for a camera {position, right, up, forward, focal}.

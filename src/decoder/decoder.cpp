@@ -6,12 +6,12 @@
 #include <utility>
 #include <vector>
 
-#include "base/view_change.h"
 #include "decoder/intra_codec.h"
 #include "decoder/predicted_frame.h"
 #include "decoder/quick_preview.h"
 #include "decoder/range_coder.h"
 #include "decoder/record_framing.h"
+#include "decoder/reference_choice.h"
 #include "decoder/view_dependent.h"
 
 namespace ibrac {
@@ -198,24 +198,14 @@ Status Decoder::predict(const Camera& camera, double max_angle) {
         "predict camera is not finite with an orthonormal basis, positive focal and a position "
         "within 1e12 of the origin");
   ++predictions_;
-  // server/reference_slots.cpp choose_references with at most two per frame (protocol.md 5.3).
-  struct Held {
-    double degrees;
-    int slot;
-  };
-  std::vector<Held> near;
-  const Vec3 center = seq.bounds.center();
+  // The references the server will name (protocol.md 5.3): its own rule, choose_references.
+  std::vector<const Camera*> held(slots_.size(), nullptr);
   for (size_t s = 0; s < slots_.size(); ++s)
-    if (slots_[s])
-      near.push_back({view_change_degrees(slots_[s]->camera, camera, center), static_cast<int>(s)});
-  std::sort(near.begin(), near.end(), [](const Held& a, const Held& b) {
-    return a.degrees != b.degrees ? a.degrees < b.degrees : a.slot < b.slot;
-  });
-  constexpr size_t kMaxReferencesPerFrame = 2;
+    if (slots_[s]) held[s] = &slots_[s]->camera;
+  const ReferenceChoice choice =
+      choose_references(held, camera, seq.bounds.center(), max_angle, kMaxServedReferencesPerFrame);
   const WalkParams params = walk_params_of(seq);
-  for (size_t i = 0; i < near.size() && i < kMaxReferencesPerFrame; ++i) {
-    if (i > 0 && max_angle > 0 && near[i].degrees > max_angle) break;
-    const int slot = near[i].slot;
+  for (const uint8_t slot : choice.slots) {
     if (KeptWalk* kept = kept_walk(camera, slot)) {
       kept->made = predictions_;  // asked for again: the newest, the last to give way
       continue;

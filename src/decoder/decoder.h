@@ -104,7 +104,7 @@ class Decoder {
   Status preview(const Camera& camera, ColorImage* out) const;
 
   // R_I ahead of the record (issue 10): walks `camera` now against the references the server
-  // will most likely name for it (docs/protocol.md 5.3, server/reference_slots.h: the held one
+  // will most likely name for it (docs/protocol.md 5.3, decoder/reference_choice.h: the held one
   // nearest by view_change_degrees, ties to the lower slot, and the next nearest too when it
   // lies within `max_angle`, at most two; max_angle <= 0: no limit), and keeps each walk keyed
   // by the camera's bits, the slot, and which reference the slot held. decode_frame uses a kept

@@ -17,10 +17,6 @@
 namespace ibrac::server {
 namespace {
 
-// P-frames name at most this many of the held references: each one R_I walks costs the
-// client's decoder a walk (in the browser that is the frame rate).
-constexpr int kMaxReferencesPerFrame = 2;
-
 class IbracStream final : public SessionStream {
  public:
   IbracStream(std::unique_ptr<Encoder> encoder, const EncoderConfig& config)
@@ -118,7 +114,7 @@ class IbracStream final : public SessionStream {
       return invalid_argument("camera size does not match the stream");
     const ReferenceChoice choice =
         choose_references(held(), camera, encoder_->header().bounds.center(), config_.max_angle,
-                          kMaxReferencesPerFrame);
+                          kMaxServedReferencesPerFrame);
     if (intra || choice.slots.empty() || (!defer && choice.new_reference_due))
       return new_reference(camera);
     IBRAC_ASSIGN_OR_RETURN(

@@ -239,6 +239,16 @@ ibrac::Status video_message(WasmDecoder* d, uint32_t n) {
   return ibrac::Status::Ok();
 }
 
+// A camera's 13 numbers: 0-2 position, 3-5 right, 6-8 up, 9-11 forward, 12 focal; 0 beyond.
+double camera_number(const ibrac::Camera& c, int i) {
+  const ibrac::Vec3* v[4] = {&c.position, &c.right, &c.up, &c.forward};
+  if (i >= 0 && i < 12) {
+    const ibrac::Vec3& e = *v[i / 3];
+    return i % 3 == 0 ? e.x : i % 3 == 1 ? e.y : e.z;
+  }
+  return i == 12 ? c.focal : 0.0;
+}
+
 }  // namespace
 
 extern "C" {
@@ -651,24 +661,12 @@ EMSCRIPTEN_KEEPALIVE int ibrac_frame_predicted_walks(WasmDecoder* d) {
 
 // The camera of the last ibrac_orbit_camera or ibrac_predict, numbered as ibrac_frame_camera.
 EMSCRIPTEN_KEEPALIVE double ibrac_view_camera(WasmDecoder* d, int i) {
-  const ibrac::Camera& c = d->view_camera;
-  const ibrac::Vec3* v[4] = {&c.position, &c.right, &c.up, &c.forward};
-  if (i >= 0 && i < 12) {
-    const ibrac::Vec3& e = *v[i / 3];
-    return i % 3 == 0 ? e.x : i % 3 == 1 ? e.y : e.z;
-  }
-  return i == 12 ? c.focal : 0.0;
+  return camera_number(d->view_camera, i);
 }
 
 // Camera of the last decoded frame: 0-2 position, 3-5 right, 6-8 up, 9-11 forward, 12 focal.
 EMSCRIPTEN_KEEPALIVE double ibrac_frame_camera(WasmDecoder* d, int i) {
-  const ibrac::Camera& c = d->frame.camera;
-  const ibrac::Vec3* v[4] = {&c.position, &c.right, &c.up, &c.forward};
-  if (i >= 0 && i < 12) {
-    const ibrac::Vec3& e = *v[i / 3];
-    return i % 3 == 0 ? e.x : i % 3 == 1 ? e.y : e.z;
-  }
-  return i == 12 ? c.focal : 0.0;
+  return camera_number(d->frame.camera, i);
 }
 
 }  // extern "C"
