@@ -4,13 +4,15 @@
 // target: 10 ns at 2 degrees, 512x512), the paper's a*sqrt(n) of Table 2, for the built-in
 // scenes at several camera steps from the reference. On a shared machine, count instructions
 // instead (docs/results.md): valgrind --tool=callgrind ibrac_ri_bench
-// --benchmark_filter='BM_Extract/0/2/1/1/' --benchmark_min_time=0.01, inclusive cost of extract.
+// --benchmark_filter='BM_Extract/0/2/1/1/2/' --benchmark_min_time=0.01, inclusive cost of
+// extract_with_kernel (the last number is the kernel; without it, every kernel runs).
 #include <benchmark/benchmark.h>
 
 #include <cmath>
 #include <map>
 
 #include "decoder/epipolar_walk.h"
+#include "decoder/segment_lanes.h"
 #include "encoder/encoder.h"
 #include "mesh/mesh_scene.h"
 #include "scene/camera_path.h"
@@ -49,9 +51,14 @@ void BM_Extract(benchmark::State& state) {
   const Setup& s = setup(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
   const Traversal t = state.range(2) ? Traversal::kHierarchical : Traversal::kPlain;
   const int threads = static_cast<int>(state.range(3));
+  const auto kernel = static_cast<SegmentKernel>(state.range(4));
+  if (!segment_kernel_available(kernel)) {
+    state.SkipWithError("kernel not available on this CPU");
+    return;
+  }
   Extraction ex;
   for (auto _ : state) {
-    extract(s.ref, s.params, s.cam, threads, &ex, t);
+    extract_with_kernel(kernel, s.ref, s.params, s.cam, threads, &ex, t);
     benchmark::DoNotOptimize(ex.color.pixels.data());
   }
   const double pixels = 512.0 * 512.0;
@@ -63,15 +70,30 @@ void BM_Extract(benchmark::State& state) {
   state.counters["per_pixel_core"] = benchmark::Counter(
       static_cast<double>(state.iterations()) * pixels / threads,
       benchmark::Counter::kIsRate | benchmark::Counter::kInvert, benchmark::Counter::kIs1000);
+  static const char* const kKernelNames[] = {" scalar", " vec2", " vec4", " vec4-generic"};
   state.SetLabel(std::string(state.range(0) == 0 ? "builtin:volume" : "builtin:mesh") +
-                 (t == Traversal::kPlain ? " plain" : " hierarchical"));
+                 (t == Traversal::kPlain ? " plain" : " hierarchical") +
+                 (t == Traversal::kPlain ? "" : kKernelNames[state.range(4)]));
 }
 
-// scene, degrees from the reference, traversal, threads
-BENCHMARK(BM_Extract)
-    ->ArgsProduct({{0, 1}, {2, 10, 30}, {0, 1}, {1, 2}})
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime();
+// scene, degrees from the reference, traversal, threads, kernel (a SegmentKernel: 0 scalar, 1
+// vec2, 2 vec4 = AVX2, 3 vec4-generic = WebAssembly SIMD128's code in SSE2; the plain walk has
+// none and runs once, under the best kernel's number). BM_Extract/0/2/1/1/ is every kernel.
+void extract_args(benchmark::internal::Benchmark* b) {
+  const int best = static_cast<int>(best_segment_kernel());
+  for (int scene : {0, 1})
+    for (int degrees : {2, 10, 30})
+      for (int traversal : {0, 1})
+        for (int threads : {1, 2}) {
+          if (traversal == 0) {
+            b->Args({scene, degrees, traversal, threads, best});
+            continue;
+          }
+          for (int kernel = 0; kernel <= static_cast<int>(SegmentKernel::kVec4Generic); ++kernel)
+            b->Args({scene, degrees, traversal, threads, kernel});
+        }
+}
+BENCHMARK(BM_Extract)->Apply(extract_args)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 

@@ -16,8 +16,10 @@
 // decodeMs: the WebAssembly call, RGBA and hash included), the rest of the round trip (the record's
 // copy and transfer, the worker's copy of the RGBA out of WebAssembly memory, both messages), and
 // the draw (putImageData); and in the bench's worker, that RGBA copy alone.
+// --hashes FILE: each run's frame hashes of its first round (one line a run: the thread count,
+// then the hashes in stream order), to compare with `ibrac decode --hashes` of the same stream.
 // Usage: node bench/wasm_browser_bench.js SITE_DIR STREAM.ibrac [--rounds N] [--scales 2,4]
-//        [--threads 1,2,4] [--pipeline]
+//        [--threads 1,2,4] [--pipeline] [--hashes FILE]
 'use strict';
 const fs = require('fs');
 const http = require('http');
@@ -37,7 +39,7 @@ self.onmessage = async (ev) => {
   const dec = await IbracFrameDecoder.create(IbracDecoder, mt
     ? { ibracWorkers: threads - 1, mainScriptUrlOrBlob: new URL('ibrac_decoder_mt.js', self.location.href).href }
     : {});
-  const out = { P: [], I: [], take: [], frames: [], threads: mt ? dec.setThreads(threads) : 1 };
+  const out = { P: [], I: [], take: [], frames: [], hashes: [], threads: mt ? dec.setThreads(threads) : 1 };
   for (let r = 0; r < rounds; ++r) {
     dec.setHeader(bytes.subarray(0, 80));
     for (let pos = 80; pos < bytes.length;) {
@@ -55,6 +57,7 @@ self.onmessage = async (ev) => {
         out.take.push(performance.now() - t1);
       }
       if (r > 0) continue;
+      out.hashes.push(f.hash);
       const reduced = {};
       if (f.storedSlot >= 0 && dec.reduced) for (const s of scales) reduced[s] = dec.reduced(f.storedSlot, s);
       out.frames.push({ camera: f.camera, storedSlot: f.storedSlot, reduced });
@@ -104,6 +107,7 @@ async function main() {
   const rounds = +opt('--rounds', '3');
   const scales = opt('--scales', '2,4').split(',').map(Number);
   const threadRuns = opt('--threads', '1').split(',').map(Number);
+  const hashFile = opt('--hashes', '');
   const pipelineAt = argv.indexOf('--pipeline');
   const pipeline = pipelineAt >= 0;
   if (pipeline) argv.splice(pipelineAt, 1);
@@ -201,7 +205,7 @@ async function main() {
         }
         wd.worker.terminate();
       }
-      return { runs: runs.map((r) => ({ P: r.P, I: r.I, take: r.take, threads: r.threads })), times,
+      return { runs: runs.map((r) => ({ P: r.P, I: r.I, take: r.take, threads: r.threads, hashes: r.hashes })), times,
                stages, crossOriginIsolated: self.crossOriginIsolated };
     }, { bytes, rounds, scales, threadRuns, pipeline });
     console.log(`${path.basename(stream)} in ${await browser.version()}, ${rounds} rounds in a Worker` +
@@ -211,6 +215,8 @@ async function main() {
       console.log(`decode I-frames, ${run.threads} R_I thread(s): ${stats(run.I)}`);
       console.log(`  P-frame RGBA copied out of WebAssembly memory: ${stats(run.take)}`);
     }
+    if (hashFile)
+      fs.writeFileSync(hashFile, result.runs.map((r) => [r.threads, ...r.hashes].join(' ') + '\n').join(''));
     if (pipeline) {
       const s = result.stages;
       console.log(`page path of a P-frame (decoder_worker.js, ${threadRuns[0]} R_I thread(s)):`);

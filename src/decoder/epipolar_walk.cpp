@@ -13,7 +13,7 @@
 #include "decoder/possible_hits.h"
 
 // GCC warns that a 32-byte vector passed by value changes the ABI outside AVX code; the lane
-// walk's helpers are always inlined into the AVX2 rows, so no such call exists.
+// walk's helpers are always inlined into the rows that use them, so no such call exists.
 #pragma GCC diagnostic ignored "-Wpsabi"
 
 namespace ibrac {
@@ -700,12 +700,12 @@ struct FastFrame {
   Extraction* out;
 };
 
-#if defined(__x86_64__) && defined(__GNUC__)
-// R_I in lanes (the AVX2 rows): the rest of 6.3 (finish_segment, InteriorSamples' constants and
-// applies, A's and B's pixels, the whole-segment try's box) for a whole chunk four pixels at a
-// time, then 6.4's interior samples of four pixels of the chunk in lockstep, a lane that finishes
-// its walk refilled at once with the chunk's next walking pixel (neighbours' walks differ in
-// length: docs/results.md, "R_I in lanes"). Every lane does the scalar fast walk's IEEE
+// R_I in lanes (kVec4: the AVX2 rows; kVec4Generic: the same code for the baseline instruction
+// set, which is WebAssembly SIMD128's kernel): the rest of 6.3 (finish_segment, InteriorSamples'
+// constants and applies, A's and B's pixels, the whole-segment try's box) for a whole chunk four
+// pixels at a time, then 6.4's interior samples of four pixels of the chunk in lockstep, a lane
+// that finishes its walk refilled at once with the chunk's next walking pixel (neighbours' walks
+// differ in length: docs/results.md, "R_I in lanes"). Every lane does the scalar fast walk's IEEE
 // operations in its order (branches as selects on the same comparisons); what is left per pixel
 // (the first sample's test, the pyramid's look-up, the crossing, the end of 6.4) is the scalar
 // code's. Which walks run in lanes changes no result (tested against walk_pixel(kPlain) with
@@ -788,17 +788,42 @@ static_assert(kLaneChunk <= 64, "a chunk's pixels are the bits of a uint64_t");
   return vselect(n < x, n + vsplat(1.0), n);
 }
 
+// How the lanes turn a double into an int32, for pixel coordinates far inside int's range (each
+// use says why). kConvert: __builtin_convertvector, truncation (cvttpd2dq in the AVX2 rows).
+// kFloorBits, the generic rows': floor(x) read from the bits of x + 1.5 * 2^52 with vector adds,
+// a compare and a shuffle, exact for |x| < 2^51. Emscripten's Clang 14 splits a SIMD128
+// conversion of doubles into one guarded scalar conversion per lane (a branch each) unless
+// nontrapping-fptoint is on, and that changes every scalar conversion of the file (an
+// out-of-range cast saturates instead of giving INT_MIN as x86-64 does); kFloorBits took 8% off
+// bs20.ibrac's WebAssembly decode (docs/results.md, "R_I's lanes in WebAssembly SIMD128").
+// Every use clamps the result to [0, max], where floor and truncation agree.
+enum class ToInt { kConvert, kFloorBits };
+template <ToInt kToInt>
+[[gnu::always_inline]] inline I4 to_int_lanes(V4 x) {
+  if constexpr (kToInt == ToInt::kConvert) {
+    return __builtin_convertvector(x, I4);
+  } else {
+    const V4 big = vsplat(0x1.8p52);
+    const V4 y = x + big;                      // 1.5 * 2^52 + n, n the integer nearest to x
+    const M4 above = (y - big) > x;            // n > x: floor(x) is n - 1 (all ones is -1)
+    const M4 bits = (M4)y + above;             // the low 32 bits: floor(x) in two's complement
+    return __builtin_convertvector(bits, I4);  // int64 to int32 keeps the low 32 bits
+  }
+}
+
 // InteriorSamples::clamp_finite, static_cast<int>(std::min(std::max(v, 0.0), max)), in lanes
 // (std::max as `v < 0 ? 0 : v`, std::min as `max < v ? max : v`); a lane that is not fast is
 // set to 0 first, so that no conversion sees a value outside int's range.
+template <ToInt kToInt>
 [[gnu::always_inline]] inline I4 clamp_finite_lanes(M4 fast, V4 v, V4 max) {
   const V4 zero = vsplat(0.0);
   v = vselect(fast, v, zero);
   v = vselect(v < zero, zero, v);
   v = vselect(max < v, max, v);
-  return __builtin_convertvector(v, I4);
+  return to_int_lanes<kToInt>(v);
 }
 
+template <ToInt kToInt>
 [[gnu::always_inline]] inline void finish_segments(const SegmentLanes& l, int count, int rw, int rh,
                                                    ChunkSegments* cs) {
   const V4 zero = vsplat(0.0), one = vsplat(1.0), half = vsplat(0.5);
@@ -855,16 +880,18 @@ static_assert(kLaneChunk <= 64, "a chunk's pixels are the bits of a uint64_t");
     vstore(cs->x_major + i, x_major);
     vstore(cs->fast + i, fast);
     // walk_samples_fast's A and B, and sample 1 (InteriorSamples::at(1)).
-    const I4 ax = clamp_finite_lanes(fast, ua, rw_max), ay = clamp_finite_lanes(fast, va, rh_max);
-    const I4 bx = clamp_finite_lanes(fast, ub, rw_max), by = clamp_finite_lanes(fast, vb, rh_max);
+    const I4 ax = clamp_finite_lanes<kToInt>(fast, ua, rw_max),
+             ay = clamp_finite_lanes<kToInt>(fast, va, rh_max);
+    const I4 bx = clamp_finite_lanes<kToInt>(fast, ub, rw_max),
+             by = clamp_finite_lanes<kToInt>(fast, vb, rh_max);
     vstore(cs->first_index + i, ay * width + ax);
     vstore(cs->end_index + i, by * width + bx);
     const V4 minor_a = vselect(x_major, va, ua), minor_d = vselect(x_major, dv, du);
     const V4 s1 = (first - major_a) / major_d;
     vstore(cs->r1 + i, ra + s1 * (rb - ra));
-    const I4 major1 = clamp_finite_lanes(fast, first, vselect(x_major, rw_max, rh_max));
+    const I4 major1 = clamp_finite_lanes<kToInt>(fast, first, vselect(x_major, rw_max, rh_max));
     const I4 minor1 =
-        clamp_finite_lanes(fast, minor_a + s1 * minor_d, vselect(x_major, rh_max, rw_max));
+        clamp_finite_lanes<kToInt>(fast, minor_a + s1 * minor_d, vselect(x_major, rh_max, rw_max));
     const I4 xm = __builtin_convertvector(x_major, I4);  // all ones or 0, per lane
     const I4 x1 = (xm & major1) | (~xm & minor1), y1 = (xm & minor1) | (~xm & major1);
     vstore(cs->box_x0 + i, x1 < bx ? x1 : bx);
@@ -925,6 +952,7 @@ struct Queue {
 };
 
 // Walks the chunk: each pixel's result stored into `out` at row_start + its position.
+template <ToInt kToInt>
 [[gnu::always_inline]] inline void walk_chunk(const FastFrame& f, const SegmentLanes& l, int count,
                                               size_t row_start, ChunkSegments* cs, Queue* q) {
   const Reference& ref = f.ref;
@@ -932,7 +960,7 @@ struct Queue {
   const double* inv_depth = ref.inv_depth.data();
   const uint8_t* translucent_at = ref.translucent.data();
   const int rw = ref.color.width, rh = ref.color.height;
-  finish_segments(l, count, rw, rh, cs);
+  finish_segments<kToInt>(l, count, rw, rh, cs);
   // Every pixel first as a miss (6.1's outcome without a hit: what walk_lane returns for
   // kMissesBounds), then the unseen starts; the walks overwrite theirs.
   Extraction& out = *f.out;
@@ -1053,7 +1081,9 @@ struct Queue {
     const V4 s = (center - vload<V4>(ln.major_a)) / vload<V4>(ln.major_d);
     const V4 r = vload<V4>(ln.ra) + s * vload<V4>(ln.dr);
     const V4 minor = vload<V4>(ln.minor_a) + s * vload<V4>(ln.minor_d);
-    I4 major_i = __builtin_convertvector(center, I4), minor_i = __builtin_convertvector(minor, I4);
+    // Converted, then clamped: floor and truncation give the same clamped pixel (they differ only
+    // in (-1, 0) and below, which both clamp to 0).
+    I4 major_i = to_int_lanes<kToInt>(center), minor_i = to_int_lanes<kToInt>(minor);
     const I4 major_max = vload<I4>(ln.major_max), minor_max = vload<I4>(ln.minor_max);
     major_i = major_i < izero ? izero : (major_i > major_max ? major_max : major_i);
     minor_i = minor_i < izero ? izero : (minor_i > minor_max ? minor_max : minor_i);
@@ -1106,7 +1136,9 @@ struct Queue {
 
 }  // namespace lanes
 
-// Rows [y0, y1) of the fast path with the 4-lane set-up and the walk in lanes (the AVX2 rows).
+// Rows [y0, y1) of the fast path with the 4-lane set-up of f.kernel (kVec4 or kVec4Generic) and
+// the walk in lanes.
+template <lanes::ToInt kToInt>
 [[gnu::always_inline]] inline void fast_rows_in_lanes(const FastFrame& f, int y0, int y1) {
   const int w = f.out->width;
   SegmentLanes l;
@@ -1118,13 +1150,12 @@ struct Queue {
     const Vec3& row = f.rays.row[static_cast<size_t>(y)];
     for (int x0 = 0; x0 < w; x0 += kLaneChunk) {
       const int count = std::min(kLaneChunk, w - x0);
-      set_up_segments(SegmentKernel::kVec4, f.sc, f.rays.cx.data() + x0, f.rays.cy.data() + x0,
+      set_up_segments(f.kernel, f.sc, f.rays.cx.data() + x0, f.rays.cy.data() + x0,
                       f.rays.cz.data() + x0, row, count, &l);
-      lanes::walk_chunk(f, l, count, static_cast<size_t>(y) * w + x0, &cs, &q);
+      lanes::walk_chunk<kToInt>(f, l, count, static_cast<size_t>(y) * w + x0, &cs, &q);
     }
   }
 }
-#endif
 
 // Rows [y0, y1) of the fast path: the set-up by f.kernel, then each pixel's walk.
 template <bool kInlineFloor>
@@ -1162,9 +1193,19 @@ template <bool kInlineFloor>
 // (and -ffp-contract=off forbids contraction anyway). Tested against the plain walk with every
 // kernel (epipolar_walk_test.cpp).
 [[gnu::target("avx2"), gnu::flatten]] void fast_rows_avx2(const FastFrame& f, int y0, int y1) {
-  fast_rows_in_lanes(f, y0, y1);
+  fast_rows_in_lanes<lanes::ToInt::kConvert>(f, y0, y1);
 }
 #endif
+
+// The same rows without a target attribute (kVec4Generic): each 32-byte vector operation becomes
+// two 16-byte ones, SSE2's on x86-64 and SIMD128's f64x2 in WebAssembly (web/wasm builds with
+// -msimd128), and doubles become pixel coordinates by lanes::ToInt::kFloorBits (adds, a compare
+// and a shuffle, no conversion instruction). Selects are bitwise and/or, or f64x2.pmin/pmax where
+// Clang sees `b < a ? b : a` (the same choice, NaNs and signed zeros included); neither target has
+// FMA (WebAssembly's relaxed madd needs -mrelaxed-simd; -ffp-contract=off forbids contraction).
+[[gnu::flatten]] void fast_rows_generic(const FastFrame& f, int y0, int y1) {
+  fast_rows_in_lanes<lanes::ToInt::kFloorBits>(f, y0, y1);
+}
 
 }  // namespace
 
@@ -1256,6 +1297,7 @@ void extract_with_kernel(SegmentKernel kernel, const Reference& ref, const WalkP
 #ifdef IBRAC_HAS_AVX2_WALK
       if (kernel == SegmentKernel::kVec4) return fast_rows_avx2(f, y0, y1);
 #endif
+      if (kernel == SegmentKernel::kVec4Generic) return fast_rows_generic(f, y0, y1);
 #ifdef __wasm__
       // WebAssembly has a floor instruction (f64.floor): std::floor is one, no libm call.
       fast_rows<false>(f, y0, y1);

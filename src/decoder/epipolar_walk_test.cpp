@@ -286,11 +286,13 @@ TEST(SyntheticReference, FastExtractEqualsThePlainWalkPixelForPixel) {
 }
 
 // The lane kernels available here, the plain-compiled 2-lane one first; kScalar (no lanes) too
-// where asked.
+// where asked. kVec4Generic is WebAssembly SIMD128's kernel compiled for x86-64's baseline: the
+// browser's lanes code, tested here.
 std::vector<SegmentKernel> kernels(bool with_scalar = false) {
   std::vector<SegmentKernel> k;
   if (with_scalar) k.push_back(SegmentKernel::kScalar);
-  for (const SegmentKernel c : {SegmentKernel::kVec2, SegmentKernel::kVec4})
+  for (const SegmentKernel c :
+       {SegmentKernel::kVec2, SegmentKernel::kVec4, SegmentKernel::kVec4Generic})
     if (segment_kernel_available(c)) k.push_back(c);
   return k;
 }

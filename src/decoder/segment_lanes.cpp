@@ -23,11 +23,15 @@ using Mask = decltype(V{} < V{});  // all ones where true, per lane
 template <class V>
 constexpr int kLanes = sizeof(V) / sizeof(double);
 
+// Written out per width, not as a loop over v[i]: Clang (WebAssembly) kept such a loop, through
+// memory, inside the kernel's loop.
 template <class V>
 [[gnu::always_inline]] inline V splat(double s) {
-  V v;
-  for (int i = 0; i < kLanes<V>; ++i) v[i] = s;
-  return v;
+  static_assert(kLanes<V> == 2 || kLanes<V> == 4);
+  if constexpr (kLanes<V> == 2)
+    return V{s, s};
+  else
+    return V{s, s, s, s};
 }
 
 template <class V>
@@ -74,9 +78,10 @@ template <class V>
 
 template <class V>
 [[gnu::always_inline]] inline bool any_lane(Mask<V> m) {
-  int64_t any = 0;
-  for (int i = 0; i < kLanes<V>; ++i) any |= m[i];
-  return any != 0;
+  if constexpr (kLanes<V> == 2)
+    return (m[0] | m[1]) != 0;
+  else
+    return ((m[0] | m[1]) | (m[2] | m[3])) != 0;
 }
 
 // The constants are splatted once per call, before the loop: inside it the compiler would reload
@@ -175,6 +180,13 @@ void set_up_vec2(const SegmentConstants& c, const double* dx, const double* dy, 
   set_up_lanes<V2>(c, dx, dy, dz, row, count, out);
 }
 
+// 4 lanes for the baseline instruction set (kVec4Generic): the compiler splits each 32-byte
+// operation into two 16-byte ones, the same IEEE operations lane for lane.
+void set_up_vec4_generic(const SegmentConstants& c, const double* dx, const double* dy,
+                         const double* dz, const Vec3& row, int count, SegmentLanes* out) {
+  set_up_lanes<V4>(c, dx, dy, dz, row, count, out);
+}
+
 #if defined(__x86_64__) && defined(__GNUC__)
 #define IBRAC_HAS_AVX2_CLONE 1
 // AVX2 only: not "fma" (and not avx512f, which implies it), so that no contraction is possible
@@ -192,6 +204,7 @@ bool segment_kernel_available(SegmentKernel k) {
   switch (k) {
     case SegmentKernel::kScalar:
     case SegmentKernel::kVec2:
+    case SegmentKernel::kVec4Generic:
       return true;
     case SegmentKernel::kVec4:
 #ifdef IBRAC_HAS_AVX2_CLONE
@@ -204,11 +217,15 @@ bool segment_kernel_available(SegmentKernel k) {
 }
 
 SegmentKernel best_segment_kernel() {
-  // Under WebAssembly the 2-lane kernel made a brainsmall P-frame slower in node (docs/results.md,
-  // "R_I fast path"), so it keeps the scalar set-up there.
+  // x86-64 without AVX2 takes the set-up in 2 lanes and the scalar walk (measured faster there
+  // than the 4-lane walk in SSE2 pairs: docs/results.md, "R_I's lanes in WebAssembly SIMD128").
+  // WebAssembly with SIMD128 walks in 4 lanes, as pairs of f64x2 (same section); built without
+  // it, the scalar set-up (2 lanes of scalar code measured slower: "R_I fast path").
 #if defined(__x86_64__)
   static const SegmentKernel best =
       segment_kernel_available(SegmentKernel::kVec4) ? SegmentKernel::kVec4 : SegmentKernel::kVec2;
+#elif defined(__wasm_simd128__)
+  static const SegmentKernel best = SegmentKernel::kVec4Generic;
 #else
   static const SegmentKernel best = SegmentKernel::kScalar;
 #endif
@@ -221,7 +238,8 @@ void set_up_segments(SegmentKernel kernel, const SegmentConstants& c, const doub
 #ifdef IBRAC_HAS_AVX2_CLONE
   if (kernel == SegmentKernel::kVec4) return set_up_vec4(c, dx, dy, dz, row, count, out);
 #endif
-  (void)kernel;
+  if (kernel == SegmentKernel::kVec4Generic)
+    return set_up_vec4_generic(c, dx, dy, dz, row, count, out);
   set_up_vec2(c, dx, dy, dz, row, count, out);
 }
 

@@ -13,7 +13,8 @@
 // The kernels use the compilers' vector extensions (GCC and Clang), no intrinsics header, so the
 // decoder still builds with the standard library alone: 2 lanes map to SSE2 (x86-64's baseline)
 // and to WebAssembly SIMD128 under -msimd128; 4 lanes to AVX2, compiled as a target clone and
-// chosen at run time on x86-64.
+// chosen at run time on x86-64, or, the same source compiled for the baseline (kVec4Generic), to
+// pairs of SSE2 or SIMD128 operations.
 #pragma once
 
 #include <cstdint>
@@ -28,12 +29,18 @@ namespace ibrac {
 // and the dispatch cost nothing per pixel.
 inline constexpr int kLaneChunk = 64;
 
+// Which code runs R_I's fast path (epipolar_walk.cpp's extract_with_kernel). The kernels differ
+// in speed only: every one gives the plain walk's bits (epipolar_walk_test.cpp iterates them all).
 enum class SegmentKernel : uint8_t {
-  kScalar,  // no lanes: the scalar set-up per pixel (WebAssembly, where 2 lanes measured slower)
-  kVec2,    // 2 lanes: SSE2, WebAssembly SIMD128 (or plain scalar code where neither exists)
-  kVec4,    // 4 lanes: AVX2 (x86-64 only, when the CPU has it)
+  kScalar,  // no lanes: the scalar set-up and walk per pixel (WebAssembly built without SIMD)
+  kVec2,    // the set-up in 2 lanes (SSE2, SIMD128, or plain scalar code), the scalar walk
+  kVec4,    // R_I in 4 lanes (the set-up and the walk of epipolar_walk.cpp's lanes::), compiled
+            // for AVX2: x86-64 only, when the CPU has it
+  // The same 4-lane source compiled without a target attribute: two SSE2 operations per vector
+  // op on x86-64, two f64x2 ones in WebAssembly under -msimd128 (the browser's kernel). Natively
+  // it is the twin that lets the kernel tests run, on x86-64, exactly the code the browser runs.
+  kVec4Generic,
 };
-
 // Is the kernel usable on this machine and build?
 bool segment_kernel_available(SegmentKernel k);
 // The fastest available kernel.

@@ -249,8 +249,8 @@ TEST(Traversal, FastExtractEqualsThePlainWalkPixelForPixel) {
         const Camera cam =
             orbit_camera(b.center(), dist * b.radius(), deg, dist > 2 ? 96 : 93, 80, 100);
         // Every set-up kernel of segment_lanes.h that this machine has.
-        for (const SegmentKernel kernel :
-             {SegmentKernel::kScalar, SegmentKernel::kVec2, SegmentKernel::kVec4}) {
+        for (const SegmentKernel kernel : {SegmentKernel::kScalar, SegmentKernel::kVec2,
+                                           SegmentKernel::kVec4, SegmentKernel::kVec4Generic}) {
           if (!segment_kernel_available(kernel)) continue;
           Extraction ex;
           extract_with_kernel(kernel, ref, params, cam, 2, &ex, Traversal::kHierarchical);

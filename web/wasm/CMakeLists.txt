@@ -10,6 +10,15 @@
 # falls back to the plain build elsewhere. The pool's Workers are started with the module
 # (PTHREAD_POOL_SIZE from the factory's `ibracWorkers` option), so that starting the RowPool's
 # threads never waits for the event loop of the thread that decodes.
+#
+# Both builds use WebAssembly SIMD128 (-msimd128): R_I's fast path runs the 4-lane walk of
+# decoder/epipolar_walk.cpp (SegmentKernel::kVec4Generic) as pairs of f64x2 operations, the same
+# IEEE operations as the scalar walk (the code is tested natively, compiled for SSE2, against the
+# plain walk). There is no second build without SIMD: every current browser has it (Chromium
+# 91, Firefox 89, Safari 16.4), and a fallback would double the nested build (four modules
+# instead of two). In a browser without it the module fails to compile and the worker reports
+# "decoder failed to load" (web/decoder_worker.js).
+set(IBRAC_WASM_SIMD -msimd128)
 add_executable(ibrac_decoder_wasm wasm_api.cpp)
 target_link_libraries(ibrac_decoder_wasm PRIVATE ibrac_decoder)
 set_target_properties(ibrac_decoder_wasm PROPERTIES OUTPUT_NAME ibrac_decoder SUFFIX ".js")
@@ -19,7 +28,7 @@ get_target_property(decoder_dir ibrac_decoder SOURCE_DIR)
 list(TRANSFORM decoder_sources PREPEND ${decoder_dir}/)
 add_library(ibrac_decoder_mt STATIC ${decoder_sources})
 target_link_libraries(ibrac_decoder_mt PUBLIC ibrac_base)
-target_compile_options(ibrac_decoder_mt PRIVATE -O2 -pthread)
+target_compile_options(ibrac_decoder_mt PRIVATE -O2 ${IBRAC_WASM_SIMD} -pthread)
 add_executable(ibrac_decoder_mt_wasm wasm_api.cpp)
 target_link_libraries(ibrac_decoder_mt_wasm PRIVATE ibrac_decoder_mt)
 set_target_properties(ibrac_decoder_mt_wasm PROPERTIES OUTPUT_NAME ibrac_decoder_mt SUFFIX ".js")
@@ -36,10 +45,11 @@ set(IBRAC_WASM_EXPORTS
   _ibrac_set_threads _ibrac_orbit_camera _ibrac_predict _ibrac_frame_predicted_walks
   _ibrac_view_camera _ibrac_predict_camera)
 list(JOIN IBRAC_WASM_EXPORTS "," IBRAC_WASM_EXPORTS_CSV)
-target_compile_options(ibrac_decoder_wasm PRIVATE -O2)
-target_compile_options(ibrac_decoder PRIVATE -O2)
+target_compile_options(ibrac_decoder_wasm PRIVATE -O2 ${IBRAC_WASM_SIMD})
+target_compile_options(ibrac_decoder PRIVATE -O2 ${IBRAC_WASM_SIMD})
 set(IBRAC_WASM_LINK
   -O2
+  ${IBRAC_WASM_SIMD}
   -sMODULARIZE=1
   -sEXPORT_NAME=IbracDecoder
   -sALLOW_MEMORY_GROWTH=1
@@ -47,6 +57,6 @@ set(IBRAC_WASM_LINK
   -sEXPORTED_FUNCTIONS=[${IBRAC_WASM_EXPORTS_CSV}]
   -sEXPORTED_RUNTIME_METHODS=[UTF8ToString])
 target_link_options(ibrac_decoder_wasm PRIVATE ${IBRAC_WASM_LINK})
-target_compile_options(ibrac_decoder_mt_wasm PRIVATE -O2 -pthread)
+target_compile_options(ibrac_decoder_mt_wasm PRIVATE -O2 ${IBRAC_WASM_SIMD} -pthread)
 target_link_options(ibrac_decoder_mt_wasm PRIVATE ${IBRAC_WASM_LINK} -pthread
   -sPTHREAD_POOL_SIZE=Module.ibracWorkers)
