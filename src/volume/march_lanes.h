@@ -1,6 +1,7 @@
 // The volume ray caster's trilinear reads in SIMD lanes (volume_renderer.cpp's march, kLanes):
 // the three axes of a sample's position at once, the x-lerps of the rows a read needs four or
-// eight at a time, and the gradient's six neighbours in three vector lerps.
+// eight at a time, and the gradient's six neighbours in three vector lerps; the march's samples
+// four at a time along the ray (SampleBatch), and the macro-cell walk's exits (CellWalk).
 //
 // Every value is the one the scalar reads (VolumeRenderer's axis_read, row_lerps, yz_lerps and
 // gradient_shared) compute: the same IEEE operations on the same operands, lane by lane, in the
@@ -31,6 +32,7 @@ typedef float V4f __attribute__((vector_size(16)));
 typedef float V8f __attribute__((vector_size(32)));
 typedef float V2f __attribute__((vector_size(8)));
 typedef int32_t V4i __attribute__((vector_size(16)));
+typedef int64_t V4l __attribute__((vector_size(32)));
 
 // What the reads need of the grid: lane a is axis a (x, y, z), lane 3 is unused (all zero).
 struct Grid {
@@ -158,6 +160,165 @@ template <bool kUnitX>
   const V2f hi = __builtin_shufflevector(rows, rows, 2, 3);
   const V2f c = lo + (hi - lo) * r.f[1];
   return {r, rows, c[0] + (c[1] - c[0]) * r.f[2]};
+}
+
+// Four consecutive samples of one ray, k0 .. k0 + 3, read axis by axis (lane j: sample k0 + j), so
+// that every operation of four samples' reads is one vertical vector operation and no lane is
+// idle: what lane_sample gives for each of them (the position ou + (k * dt) * du as the march
+// takes it, then axis_reads, the rows' x-lerps, the y and z lerps) and the value's bin. The march
+// asks for the samples one at a time and takes them from the batch; samples past the ray's end or
+// skipped over are read (clamped, so always inside the grid) and never used.
+struct SampleBatch {
+  V4i offset[3];           // axis a's Reads::offset, lane j for sample k0 + j
+  V4f f[3];                // axis a's Reads::f
+  V4f c00, c01, c10, c11;  // LaneSample::rows, lane j for sample k0 + j
+  V4f value;
+  V4i bin;  // VolumeRenderer's bin_of(value): the value scaled to [0, top_bin], truncated, clamped
+};
+
+// What a batch needs of the ray and the grid, each axis's scalar in all four lanes (set once per
+// ray by batch_ray rather than broadcast in every batch).
+struct BatchRay {
+  V4d ou[3], du[3];  // the ray in voxel index units: ou + t * du
+  V4d hi[3];         // Grid::hi
+  V4i last[3];       // Grid::last
+  V4i stride[3];     // Grid::stride
+};
+
+inline BatchRay batch_ray(const Grid& g, const double (&ou)[3], const double (&du)[3]) {
+  BatchRay r;
+  for (int a = 0; a < 3; ++a) {
+    r.ou[a] = V4d{ou[a], ou[a], ou[a], ou[a]};
+    r.du[a] = V4d{du[a], du[a], du[a], du[a]};
+    r.hi[a] = V4d{g.hi[a], g.hi[a], g.hi[a], g.hi[a]};
+    r.last[a] = V4i{g.last[a], g.last[a], g.last[a], g.last[a]};
+    r.stride[a] = V4i{g.stride[a], g.stride[a], g.stride[a], g.stride[a]};
+  }
+  return r;
+}
+
+// axis_reads' operations for axis a of four samples (u: their positions on that axis).
+[[gnu::always_inline]] inline void axis_reads4(const BatchRay& r, int a, V4d u, V4i* offset,
+                                               V4f* f) {
+  const V4d p = u - 0.5;
+  const V4d zero = {};
+  const V4d m = zero > p ? zero : p;
+  const V4d c = r.hi[a] < m ? r.hi[a] : m;
+  V4i i = __builtin_convertvector(c, V4i);
+  i = r.last[a] < i ? r.last[a] : i;
+  *offset = i * r.stride[a];
+  *f = __builtin_convertvector(c - to_doubles(i), V4f);
+}
+
+template <bool kUnitX>
+[[gnu::always_inline]] inline void sample_batch(const Grid& g, const BatchRay& r, int64_t k0,
+                                                double dt, int32_t top_bin, SampleBatch* out) {
+  SampleBatch& b = *out;  // written in place: a returned batch was copied (26 instructions)
+  // The march's t_of(k) = double(k) * dt, then ou + t * du on each axis. double(k0) + j is
+  // double(k0 + j) exactly (the march keeps k below 1e15 < 2^53), so t is the march's t.
+  const double k = static_cast<double>(k0);
+  const V4d t = (V4d{k, k, k, k} + V4d{0, 1, 2, 3}) * dt;
+  for (int a = 0; a < 3; ++a) axis_reads4(r, a, r.ou[a] + t * r.du[a], &b.offset[a], &b.f[a]);
+  // The lower corners' offsets: the grid has fewer than 2^31 voxels, so the 32-bit sum is the
+  // scalar read's 64-bit one.
+  const V4i base = b.offset[0] + b.offset[1] + b.offset[2];
+  const int64_t o0 = base[0], o1 = base[1], o2 = base[2], o3 = base[3];
+  const int64_t dy = g.dy, dz = g.dz;
+  // Rows y0 (c00 in lanes 0-3, c01 in 4-7: z0, z1) and y1 (c10, c11), lerped along x.
+  const int64_t r0[8] = {o0, o1, o2, o3, o0 + dz, o1 + dz, o2 + dz, o3 + dz};
+  const int64_t r1[8] = {o0 + dy,      o1 + dy,      o2 + dy,      o3 + dy,
+                         o0 + dz + dy, o1 + dz + dy, o2 + dz + dy, o3 + dz + dy};
+  const V8f fx = __builtin_shufflevector(b.f[0], b.f[0], 0, 1, 2, 3, 0, 1, 2, 3);
+  const V8f y0 = lerp8<kUnitX>(g.voxels, g.dx, r0, fx);
+  const V8f y1 = lerp8<kUnitX>(g.voxels, g.dx, r1, fx);
+  b.c00 = __builtin_shufflevector(y0, y0, 0, 1, 2, 3);
+  b.c01 = __builtin_shufflevector(y0, y0, 4, 5, 6, 7);
+  b.c10 = __builtin_shufflevector(y1, y1, 0, 1, 2, 3);
+  b.c11 = __builtin_shufflevector(y1, y1, 4, 5, 6, 7);
+  // yz_lerps: c0 = c00 + (c10 - c00) * fy, c1 = c01 + (c11 - c01) * fy, then along z.
+  const V8f fy = __builtin_shufflevector(b.f[1], b.f[1], 0, 1, 2, 3, 0, 1, 2, 3);
+  const V8f c = y0 + (y1 - y0) * fy;
+  const V4f c0 = __builtin_shufflevector(c, c, 0, 1, 2, 3);
+  const V4f c1 = __builtin_shufflevector(c, c, 4, 5, 6, 7);
+  b.value = c0 + (c1 - c0) * b.f[2];
+  // bin_of: static_cast<int>(v * top + 0.5f) truncates as CVTTPS2DQ does; std::clamp(i, 0, top)
+  // is `i < 0 ? 0 : (top < i ? top : i)`.
+  const float top = static_cast<float>(top_bin);
+  const V4i i = __builtin_convertvector(b.value * top + 0.5f, V4i);
+  const V4i zero = {};
+  const V4i hi = {top_bin, top_bin, top_bin, top_bin};
+  const V4i m = i < zero ? zero : i;
+  b.bin = hi < m ? hi : m;
+}
+
+// Sample k0 + j of the batch as lane_sample gives it (lane 3, the unused axis, is zero there too).
+[[gnu::always_inline]] inline LaneSample batch_sample(const SampleBatch& b, int j) {
+  LaneSample s;
+  s.r.offset = V4i{b.offset[0][j], b.offset[1][j], b.offset[2][j], 0};
+  s.r.f = V4f{b.f[0][j], b.f[1][j], b.f[2][j], 0.0f};
+  s.rows = V4f{b.c00[j], b.c01[j], b.c10[j], b.c11[j]};
+  s.value = b.value[j];
+  return s;
+}
+
+// The macro-cell walk's ray parameters in the lanes (lane a: axis a, lane 3 closed): where the ray
+// leaves a cell, for the empty-cell skip and for VolumeRenderer::cell_end, each axis's division
+// in one vector division. Per axis the operands are the scalar walk's; the scalar takes the
+// minimum over the axes in axis order and this one over lanes 0, 1, 2, which gives the same
+// value (the candidates are never NaN: an axis the ray does not move along is left out; only the
+// sign of a zero could differ, and t is only compared).
+struct CellWalk {
+  V4d ou = {}, du = {};  // the ray in voxel index units
+  V4i face = {};         // 1 where the ray moves up the axis (it leaves by the upper face), else 0
+  V4d margin = {};       // cell_end's margin: -kMargin moving up, +kMargin moving down
+  V4l up = {}, down = {};  // du > 0, du < 0 (all ones or zero), lanes 0-2; lane 3 zero
+  V4i last_cell = {};      // the largest macro cell per axis
+  int cell_size = 0;       // voxels per cell along each axis
+};
+
+inline CellWalk cell_walk(V4d ou, V4d du, V4i last_cell, int cell_size, double margin) {
+  CellWalk w;
+  w.ou = ou;
+  w.du = du;
+  w.last_cell = last_cell;
+  w.cell_size = cell_size;
+  for (int a = 0; a < 3; ++a) {
+    w.up[a] = du[a] > 0 ? -1 : 0;
+    w.down[a] = du[a] < 0 ? -1 : 0;
+    w.face[a] = du[a] > 0 ? 1 : 0;
+    w.margin[a] = du[a] > 0 ? -margin : margin;
+  }
+  return w;
+}
+
+// std::min(std::min(inf, v0), v1), v2) as the scalar walk takes it, `x < m ? x : m`.
+[[gnu::always_inline]] inline double min3(V4d v) {
+  double m = v[0];
+  m = v[1] < m ? v[1] : m;
+  m = v[2] < m ? v[2] : m;
+  return m;
+}
+
+// The empty-cell skip's t_exit: min over the axes the ray moves along of
+// ((c + face) * kCell - ou) / du.
+[[gnu::always_inline]] inline double cell_exit(const CellWalk& w, V4i cell) {
+  const V4d t = (to_doubles((cell + w.face) * w.cell_size) - w.ou) / w.du;
+  const double inf = __builtin_inf();
+  const V4d none = {inf, inf, inf, inf};
+  return min3((w.up | w.down) ? t : none);
+}
+
+// VolumeRenderer::cell_end: min over the axes where the cell has a next one in the ray's direction
+// of ((c + 1) * kCell - kMargin - ou) / du moving up, (c * kCell + kMargin - ou) / du moving
+// down (x - kMargin is x + -kMargin, exactly).
+[[gnu::always_inline]] inline double cell_end(const CellWalk& w, V4i cell) {
+  const V4i zero = {};
+  const V4l open = (w.up & __builtin_convertvector(cell < w.last_cell, V4l)) |
+                   (w.down & __builtin_convertvector(cell > zero, V4l));
+  const V4d t = ((to_doubles((cell + w.face) * w.cell_size) + w.margin) - w.ou) / w.du;
+  const double inf = __builtin_inf();
+  const V4d none = {inf, inf, inf, inf};
+  return min3(open ? t : none);
 }
 
 // VolumeRenderer::gradient_shared's gradient in voxel units, gu[a] = 0.5 * (the sample one voxel

@@ -53,6 +53,15 @@ class SegmentTable {
     return build_row(front);
   }
 
+  // row() for a caller that looks rows up in a loop: the slots' address read once (an acquire
+  // load makes the compiler read rows_ again after every look-up otherwise).
+  using RowSlots = const std::atomic<Entry*>*;
+  RowSlots row_slots() const { return rows_.get(); }
+  const Entry* row(RowSlots slots, int front) const {
+    if (const Entry* built = slots[front].load(std::memory_order_acquire)) return built;
+    return build_row(front);
+  }
+
   // The whole table the plain way, [front * kBins + back], every entry in one loop: the
   // construction the renderer used before the table was lazy, kept as the oracle.
   std::vector<Entry> build_plain() const;

@@ -57,6 +57,9 @@ inline double clamp_to_index_range(double v, double hi) {
 #endif
 }
 
+// cell_end()'s margin against rounding (there).
+constexpr double kCellEndMargin = 1e-6;
+
 inline uint8_t to_byte(float v) {
   const float c = std::clamp(v, 0.0f, 1.0f);
   return static_cast<uint8_t>(c * 255.0f + 0.5f);
@@ -369,17 +372,16 @@ inline Vec3 VolumeRenderer::world_gradient(const double (&gu)[3]) const {
 double VolumeRenderer::cell_end(int cx, int cy, int cz, const double (&ou)[3],
                                 const double (&du)[3]) const {
   // On each axis the cell's index range, [c * kCell, (c + 1) * kCell) (open-ended at the
-  // volume's first and last cells, where the index is clamped), less kMargin: the rounding of
-  // ou + t * du is some 1e-13 index units, and a sample that stops short of the boundary by
-  // less than the margin is only looked up again.
-  constexpr double kMargin = 1e-6;
+  // volume's first and last cells, where the index is clamped), less kCellEndMargin: the rounding
+  // of ou + t * du is some 1e-13 index units, and a sample that stops short of the boundary by less
+  // than the margin is only looked up again.
   const int c[3] = {cx, cy, cz};
   double t_end = std::numeric_limits<double>::infinity();
   for (int a = 0; a < 3; ++a) {
     if (du[a] > 0 && c[a] < cells_[a] - 1) {
-      t_end = std::min(t_end, ((c[a] + 1) * kCell - kMargin - ou[a]) / du[a]);
+      t_end = std::min(t_end, ((c[a] + 1) * kCell - kCellEndMargin - ou[a]) / du[a]);
     } else if (du[a] < 0 && c[a] > 0) {
-      t_end = std::min(t_end, (c[a] * kCell + kMargin - ou[a]) / du[a]);
+      t_end = std::min(t_end, (c[a] * kCell + kCellEndMargin - ou[a]) / du[a]);
     }
   }
   return t_end;
@@ -542,11 +544,26 @@ template <bool kLanes, bool kUnitX>
   }
   const auto value_at = [&](int64_t i) {
     const double t = t_of(i);
-    if constexpr (kLanes) {
-      return lane_sample<kUnitX>(lanes, ou4 + t * du4).value;
-    } else {
-      return sample(ou[0] + t * du[0], ou[1] + t * du[1], ou[2] + t * du[2]);
+    return sample(ou[0] + t * du[0], ou[1] + t * du[1], ou[2] + t * du[2]);
+  };
+  // The lanes read samples four at a time, k .. k + 3 of this ray (march_lanes.h SampleBatch); a
+  // sample's reads depend on its k alone, so the batch serves whichever of them the march asks
+  // for next, across cell look-ups and short skips. batch_k starts far enough below the first
+  // sample (the front re-read asks for k - 1) that the first request misses.
+  SampleBatch batch;
+  BatchRay batch_ray_lanes;
+  CellWalk walk;
+  if constexpr (kLanes) {
+    batch_ray_lanes = batch_ray(lanes, ou, du);
+    walk = cell_walk(ou4, du4, last_cell, kCell, kCellEndMargin);
+  }
+  int64_t batch_k = k - 8;
+  const auto batch_lane = [&](int64_t i) {
+    if (static_cast<uint64_t>(i - batch_k) >= 4) {  // i outside [batch_k, batch_k + 4)
+      sample_batch<kUnitX>(lanes, batch_ray_lanes, i, dt, kBins - 1, &batch);
+      batch_k = i;
     }
+    return static_cast<int>(i - batch_k);
   };
 
   const SegmentTable& table = *table_;
@@ -559,6 +576,27 @@ template <bool kLanes, bool kUnitX>
   // no look-up: the cell test is made where a sample may have crossed into another cell.
   double t_cell_end = -std::numeric_limits<double>::infinity();
   while (k <= k_end) {
+    if constexpr (kLanes) {
+      // Most samples in non-empty cells add nothing (e.a <= 0: about seven in eight of the
+      // server's possible hits on builtin:volume). This loop takes them with only what they
+      // need: the cell test, the batch's bin and the table entry; where a sample needs more (a
+      // look-up, or it adds something) it stops, and the body below takes that sample the whole
+      // way, from its cell test on, as for every sample before.
+      if (have_front) {
+        // The body's look-up test, `skipping && !(t < t_cell_end)`, for finite t.
+        const double t_stop = skipping ? t_cell_end : std::numeric_limits<double>::infinity();
+        const SegmentTable::RowSlots rows = table.row_slots();
+        while (k <= k_end) {
+          if (!(t_of(k) < t_stop)) break;
+          const int b = batch.bin[batch_lane(k)];
+          if (!(table.row(rows, front_bin)[b].a <= 0)) break;
+          ++samples;
+          front_bin = b;
+          ++k;
+        }
+        if (k > k_end) break;
+      }
+    }
     const double t = t_of(k);
     // The lanes' position is taken out of its vector only where a scalar needs it (the cell
     // look-up, the gradient at a clamped edge).
@@ -576,13 +614,14 @@ template <bool kLanes, bool kUnitX>
       // Truncation, not floor: they differ only below 0, where both shift to a negative cell
       // that the clamp makes 0.
       int cx, cy, cz;
+      V4i cell = {};
       if constexpr (kLanes) {
         // The same in the lanes: CVTTPD2DQ truncates as static_cast<int> does, and
         // std::clamp(i, 0, hi) is `hi < m ? hi : m` of `i < 0 ? 0 : i`.
         const V4i i = __builtin_convertvector(u, V4i) >> kCellShift;
         const V4i zero = {};
         const V4i m = i < zero ? zero : i;
-        const V4i cell = last_cell < m ? last_cell : m;
+        cell = last_cell < m ? last_cell : m;
         cx = cell[0];
         cy = cell[1];
         cz = cell[2];
@@ -594,32 +633,45 @@ template <bool kLanes, bool kUnitX>
       if (empty_[(static_cast<size_t>(cz) * cells_[1] + cy) * cells_[0] + cx]) {
         // Leave the cell: the samples strictly before floor(t_exit / dt) are inside it (with
         // a whole step to spare), so they can be skipped; that sample itself is looked up.
-        const int c[3] = {cx, cy, cz};
         double t_exit = std::numeric_limits<double>::infinity();
-        for (int j = 0; j < exits; ++j) {
-          const int a = exit_axis[j];
-          t_exit = std::min(t_exit, ((c[a] + exit_face[j]) * kCell - ou[a]) / du[a]);
+        if constexpr (kLanes) {
+          t_exit = march_lanes::cell_exit(walk, cell);
+        } else {
+          const int c[3] = {cx, cy, cz};
+          for (int j = 0; j < exits; ++j) {
+            const int a = exit_axis[j];
+            t_exit = std::min(t_exit, ((c[a] + exit_face[j]) * kCell - ou[a]) / du[a]);
+          }
         }
         const double kn = std::floor(t_exit / dt);
         k = kn > static_cast<double>(k + 1) ? static_cast<int64_t>(kn) : k + 1;
         have_front = false;
         continue;
       }
-      t_cell_end = cell_end(cx, cy, cz, ou, du);
+      if constexpr (kLanes) {
+        t_cell_end = march_lanes::cell_end(walk, cell);
+      } else {
+        t_cell_end = cell_end(cx, cy, cz, ou, du);
+      }
     }
     // The segment from sample k - 1 to sample k; after a skip (or at the first sample) the
     // front value is read again at t_{k-1}, exactly as the plain march computed it.
     if (!have_front) {
-      front_bin = bin_of(value_at(k - 1));
+      if constexpr (kLanes) {
+        const int j = batch_lane(k - 1);
+        front_bin = batch.bin[j];
+      } else {
+        front_bin = bin_of(value_at(k - 1));
+      }
       ++samples;
     }
     AxisRead rx, ry, rz;
     RowLerps center;
-    LaneSample lane{};
+    int lane_j = 0;  // the sample's lane in the batch
     int back_bin;
     if constexpr (kLanes) {
-      lane = lane_sample<kUnitX>(lanes, u);
-      back_bin = bin_of(lane.value);
+      lane_j = batch_lane(k);
+      back_bin = batch.bin[lane_j];
     } else {
       rx = axis_read(ux, 0);
       ry = axis_read(uy, 1);
@@ -638,6 +690,7 @@ template <bool kLanes, bool kUnitX>
       Vec3 g;
       if constexpr (kLanes) {
         double gu[3];
+        const LaneSample lane = batch_sample(batch, lane_j);
         if (gradient_units<kUnitX>(lanes, u, lane, gu)) {
           g = world_gradient(gu);
         } else {
