@@ -396,6 +396,74 @@ bool VolumeRenderer::shared_reads_agree(double ux, double uy, double uz) const {
   return std::memcmp(&a, &b, sizeof a) == 0 && same(g.x, h.x) && same(g.y, h.y) && same(g.z, h.z);
 }
 
+namespace {
+bool same_bits(float a, float b) {
+  return std::memcmp(&a, &b, sizeof a) == 0;
+}
+}  // namespace
+
+bool VolumeRenderer::batch_reads_agree(const double (&ou)[3], const double (&du)[3], int64_t k0,
+                                       double dt) const {
+  using namespace march_lanes;
+  if (!march_kernel_available(MarchKernel::kLanes)) return true;
+  // The lanes' grid and ray as march() sets them up.
+  Grid g;
+  g.voxels = voxels_;
+  g.dx = next_[0];
+  g.dy = next_[1];
+  g.dz = next_[2];
+  V4d ou4 = {}, du4 = {};
+  for (int a = 0; a < 3; ++a) {
+    g.hi[a] = index_hi_[a];
+    g.last[a] = last_cell_index_[a];
+    g.stride[a] = static_cast<int32_t>(stride_[a]);
+    g.next[a] = static_cast<int32_t>(next_[a]);
+    ou4[a] = ou[a];
+    du4[a] = du[a];
+  }
+  SampleBatch b;
+  if (n_[0] > 1) {
+    sample_batch<true>(g, batch_ray(g, ou, du), k0, dt, kBins - 1, &b);
+  } else {
+    sample_batch<false>(g, batch_ray(g, ou, du), k0, dt, kBins - 1, &b);
+  }
+  bool agree = true;
+  for (int j = 0; j < 4; ++j) {
+    const double t = static_cast<double>(k0 + j) * dt;
+    const float v = sample(ou[0] + t * du[0], ou[1] + t * du[1], ou[2] + t * du[2]);
+    const LaneSample s =
+        n_[0] > 1 ? lane_sample<true>(g, ou4 + t * du4) : lane_sample<false>(g, ou4 + t * du4);
+    const LaneSample l = batch_sample(b, j);
+    agree =
+        agree && same_bits(v, b.value[j]) && bin_of(v) == b.bin[j] && same_bits(s.value, l.value);
+    for (int a = 0; a < 4; ++a) {
+      agree = agree && s.r.offset[a] == l.r.offset[a] && same_bits(s.r.f[a], l.r.f[a]) &&
+              same_bits(s.rows[a], l.rows[a]);
+    }
+  }
+  return agree;
+}
+
+bool VolumeRenderer::cell_walk_agrees(const double (&ou)[3], const double (&du)[3], int cx, int cy,
+                                      int cz) const {
+  using namespace march_lanes;
+  // The scalar walk's t_exit, as march() takes it, and cell_end().
+  const int c[3] = {cx, cy, cz};
+  double t_exit = std::numeric_limits<double>::infinity();
+  for (int a = 0; a < 3; ++a) {
+    if (du[a] > 0 || du[a] < 0) {
+      t_exit = std::min(t_exit, ((c[a] + (du[a] > 0 ? 1 : 0)) * kCell - ou[a]) / du[a]);
+    }
+  }
+  const double t_end = cell_end(cx, cy, cz, ou, du);
+  const V4d ou4 = {ou[0], ou[1], ou[2], 0}, du4 = {du[0], du[1], du[2], 0};
+  const V4i last_cell = {cells_[0] - 1, cells_[1] - 1, cells_[2] - 1, 0};
+  const CellWalk w = cell_walk(ou4, du4, last_cell, kCell, kCellEndMargin);
+  const V4i cell = {cx, cy, cz, 0};
+  // Compared as values: only the sign of a zero may differ, and the march only compares t.
+  return march_lanes::cell_exit(w, cell) == t_exit && march_lanes::cell_end(w, cell) == t_end;
+}
+
 bool VolumeRenderer::march_kernel_available(MarchKernel k) const {
   const int64_t voxels = int64_t{n_[0]} * n_[1] * n_[2];
   switch (k) {

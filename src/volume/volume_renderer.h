@@ -102,6 +102,14 @@ class VolumeRenderer final : public ModelRenderer {
   // the gradient at (ux, uy, uz), in voxel index units, are bit for bit the same read the
   // shared way (AxisRead) as read by sample() and gradient().
   bool shared_reads_agree(double ux, double uy, double uz) const;
+  // For tests, the lanes march's batch and cell walk (march_lanes.h) against their plain twins,
+  // on the ray ou + t * du in voxel index units: whether samples k0 .. k0 + 3 (t = k * dt) read
+  // in one SampleBatch give sample()'s values and bins and lane_sample()'s reads bit for bit, and
+  // whether the walk's t_exit and cell end for macro cell (cx, cy, cz) are the scalar walk's.
+  bool batch_reads_agree(const double (&ou)[3], const double (&du)[3], int64_t k0, double dt) const;
+  bool cell_walk_agrees(const double (&ou)[3], const double (&du)[3], int cx, int cy, int cz) const;
+  // Macro cells per axis (for those tests).
+  int macro_cells(int axis) const { return cells_[axis]; }
 
  private:
   // The lowest and highest value bin that a segment ending in a macro cell can meet.

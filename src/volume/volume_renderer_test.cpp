@@ -438,6 +438,53 @@ TEST(VolumeRenderer, LaneMarchMatchesTheScalarMarch) {
   EXPECT_GT(shown - before, 1000);
 }
 
+// The lanes march's four-sample batch and its cell walk against their plain twins (the scalar
+// reads and walk) on random rays: clamped edges, axes the ray does not move along, every cell.
+TEST(VolumeRenderer, BatchAndCellWalkMatchTheirPlainTwins) {
+  std::vector<std::shared_ptr<const VolumeRenderer>> renderers;
+  renderers.push_back(as_volume(make_builtin_volume(VolumeSettings{})));
+  const TransferFunction tf = TransferFunction::preset("builtin").value();
+  for (const int flat_axis : {0, 1}) {
+    auto d = std::make_shared<VolumeData>();
+    d->grid.dims[0] = flat_axis == 0 ? 1 : 19;
+    d->grid.dims[1] = flat_axis == 1 ? 1 : 17;
+    d->grid.dims[2] = 11;
+    d->grid.values.resize(static_cast<size_t>(d->grid.dims[0]) * d->grid.dims[1] * 11);
+    for (size_t i = 0; i < d->grid.values.size(); ++i)
+      d->grid.values[i] = static_cast<float>((i * 37) % 11) / 10.0f;
+    renderers.push_back(VolumeRenderer::create(d, tf, VolumeSettings{}).value());
+  }
+  uint32_t h = 2024;
+  const auto next = [&h] {
+    h = h * 1664525u + 1013904223u;
+    return (h >> 8) / 16777216.0;  // [0, 1)
+  };
+  for (const auto& r : renderers) {
+    ASSERT_NE(r, nullptr);
+    const VolumeGrid& g = r->data().grid;
+    int batch_disagree = 0, walk_disagree = 0;
+    for (int i = 0; i < 4000; ++i) {
+      double ou[3], du[3];
+      for (int a = 0; a < 3; ++a) {
+        ou[a] = -6.0 + (g.dims[a] + 12.0) * next();
+        du[a] = next() < 0.2 ? 0.0 : -2.0 + 4.0 * next();
+      }
+      const double dt = 0.05 + 0.6 * next();
+      const int64_t k0 = static_cast<int64_t>(next() * 300.0) - 20;
+      batch_disagree += !r->batch_reads_agree(ou, du, k0, dt);
+      int c[3];
+      for (int a = 0; a < 3; ++a) {
+        const int n = r->macro_cells(a);
+        const double p = next();
+        c[a] = p < 0.15 ? 0 : p > 0.85 ? n - 1 : std::min(n - 1, static_cast<int>(p * n));
+      }
+      walk_disagree += !r->cell_walk_agrees(ou, du, c[0], c[1], c[2]);
+    }
+    EXPECT_EQ(batch_disagree, 0) << r->describe();
+    EXPECT_EQ(walk_disagree, 0) << r->describe();
+  }
+}
+
 TEST(VolumeRenderer, SkippingChangesNothingOnNoise) {
   // Many small islands of non-zero opacity: the hardest case for the cell walk.
   auto d = std::make_shared<VolumeData>();
