@@ -16,7 +16,8 @@ if(NOT EMSCRIPTEN)
   add_executable(ibrac_decoder_test crc32_test.cpp range_decoder_test.cpp epipolar_walk_test.cpp
                                    preview_fill_test.cpp multi_reference_test.cpp
                                    magnification_test.cpp reference_test.cpp
-                                   quick_preview_test.cpp orbit_view_test.cpp)
+                                   quick_preview_test.cpp orbit_view_test.cpp
+                                   predicted_frame_test.cpp)
   target_link_libraries(ibrac_decoder_test PRIVATE ibrac_decoder GTest::gtest_main)
   gtest_discover_tests(ibrac_decoder_test DISCOVERY_TIMEOUT 60)
 endif()

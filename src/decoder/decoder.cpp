@@ -113,13 +113,15 @@ Status Decoder::decode_frame(std::span<const uint8_t> record, uint64_t offset, D
     }
   }
   combine_extractions(more, params.tolerance, &pf.extraction);
-  finish_predicted_frame(params, fh.camera, fh.store, &pf);
+  finish_predicted_frame(params, fh.camera, fh.store, rows(), &pf);
   pf.view_dependent.clear();
   ResidualFrame rf = pf.residual_frame(seq.background);
   RangeDecoder rc(fh.payload.data(), fh.payload.size());
   if (!code_residual(rc, rf, pf.extraction.possible_hits, {}, {}, near))
     return corrupt(where + ": residual payload is damaged or truncated");
-  if (fh.view_dependent) {
+  // A frame not kept has no depth codes (all 0 in finish_predicted_frame_plain's terms), for
+  // which the flags are 0 and no bit is read: its flags are skipped, as they change nothing.
+  if (fh.view_dependent && fh.store) {
     pf.view_dependent.assign(n, 0);
     code_residual_view_flags(rc, seq.width, pf.extraction.possible_hits, pf.depth_code.data(),
                              pf.view_dependent.data());

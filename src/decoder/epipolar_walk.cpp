@@ -1282,12 +1282,15 @@ void extract_with_kernel(SegmentKernel kernel, const Reference& ref, const WalkP
   // kHierarchical takes the fast path (same results; tested against the plain walk) unless the
   // frame is the reference's own view (6.0).
   const bool fast = traversal == Traversal::kHierarchical && !fc.same_camera;
+  // The list of possible hits is gathered by the rows' own calls (rebuild_possible_hits' list).
+  PossibleHitBands hits(h);
   if (!fast) {
     parallel_rows(h, rows, [&](int y0, int y1) {
       for (int y = y0; y < y1; ++y)
         for (int x = 0; x < w; ++x)
           store(walk(ref, proj, params, fc, camera, x, y, traversal),
                 static_cast<size_t>(y) * w + x, out);
+      hits.collect(out->cls.data(), w, y0, y1);
     });
   } else {
     const FrameRays rays(camera);
@@ -1295,18 +1298,21 @@ void extract_with_kernel(SegmentKernel kernel, const Reference& ref, const WalkP
     const FastFrame f{ref, params, proj, fc, rays, sc, kernel, out};
     parallel_rows(h, rows, [&](int y0, int y1) {
 #ifdef IBRAC_HAS_AVX2_WALK
-      if (kernel == SegmentKernel::kVec4) return fast_rows_avx2(f, y0, y1);
+      if (kernel == SegmentKernel::kVec4)
+        fast_rows_avx2(f, y0, y1);
+      else
 #endif
       if (kernel == SegmentKernel::kVec4Generic) return fast_rows_generic(f, y0, y1);
 #ifdef __wasm__
-      // WebAssembly has a floor instruction (f64.floor): std::floor is one, no libm call.
-      fast_rows<false>(f, y0, y1);
+        // WebAssembly has a floor instruction (f64.floor): std::floor is one, no libm call.
+        fast_rows<false>(f, y0, y1);
 #else
-      fast_rows<true>(f, y0, y1);
+        fast_rows<true>(f, y0, y1);
 #endif
+      hits.collect(out->cls.data(), w, y0, y1);
     });
   }
-  rebuild_possible_hits(out);
+  hits.gather(&out->possible_hits);
 }
 
 }  // namespace ibrac

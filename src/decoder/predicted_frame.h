@@ -4,7 +4,9 @@
 // residual models see identical inputs (paper Eqs. 4-6: I_D = I_E u I_R).
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
+#include <cstring>
 #include <span>
 #include <utility>
 #include <vector>
@@ -13,6 +15,7 @@
 #include "decoder/depth_mapping.h"
 #include "decoder/epipolar_walk.h"
 #include "decoder/multi_reference.h"
+#include "decoder/parallel_rows.h"
 #include "decoder/reference.h"
 #include "decoder/residual_codec.h"
 
@@ -45,9 +48,10 @@ struct PredictedFrame {
 };
 
 // The rest of prepare_predicted_frame once out->extraction holds R_I's result for `camera`
-// (extract_multi's, or the same combined from walks a decoder ran ahead: Decoder::predict).
-inline void finish_predicted_frame(const WalkParams& params, const Camera& camera, bool with_depth,
-                                   PredictedFrame* out) {
+// (extract_multi's, or the same combined from walks a decoder ran ahead: Decoder::predict): the
+// plain definition, one array at a time (the twin finish_predicted_frame is tested against).
+inline void finish_predicted_frame_plain(const WalkParams& params, const Camera& camera,
+                                         bool with_depth, PredictedFrame* out) {
   const Extraction& ex = out->extraction;
   const size_t n = ex.cls.size();
   out->known.assign(n, 0);
@@ -67,12 +71,75 @@ inline void finish_predicted_frame(const WalkParams& params, const Camera& camer
   }
 }
 
+// known[i] = cls[i] != kPossibleHit for i in [begin, end), eight pixels a word at a time: a byte
+// of word ^ 0x02..02 is zero exactly where its class is kPossibleHit, and ((x & 0x7f) + 0x7f) | x
+// has bit 7 set exactly where byte x is not zero (no carry leaves a byte). A pixel at a time the
+// loop was nine instructions a pixel, the compiler leaving it scalar.
+inline void known_of_classes(const PixelClass* cls, size_t begin, size_t end, uint8_t* known) {
+  static_assert(sizeof(PixelClass) == 1);
+  constexpr uint64_t kLow7 = 0x7f7f7f7f7f7f7f7full, kHigh = 0x8080808080808080ull;
+  constexpr uint64_t kPossible = 0x0202020202020202ull;
+  static_assert(static_cast<uint8_t>(PixelClass::kPossibleHit) == 2);
+  size_t i = begin;
+  for (; i + 8 <= end; i += 8) {
+    uint64_t word;
+    std::memcpy(&word, cls + i, sizeof word);
+    const uint64_t x = word ^ kPossible;
+    const uint64_t k = ((((x & kLow7) + kLow7) | x) & kHigh) >> 7;
+    std::memcpy(known + i, &k, sizeof k);
+  }
+  for (; i < end; ++i) known[i] = cls[i] != PixelClass::kPossibleHit;
+}
+
+// finish_predicted_frame_plain's result with its rows split over `rows` as R_I's are (each
+// pixel's three values depend on that pixel alone), each band's rows passed over while they are
+// in its thread's cache, the arrays sized rather than filled first. The plain one ran on the
+// decoding thread: a twentieth of a P-frame's instructions, serial. Without depth (a frame not
+// kept as a reference) depth_code and estimate_code are sized but not written: nothing reads
+// them then (residual_frame() names no depth codes, and only a kept frame's view-dependent flags
+// are decoded), and zeroing their 4 bytes a pixel was most of this function's time.
+inline void finish_predicted_frame(const WalkParams& params, const Camera& camera, bool with_depth,
+                                   const RowRunner& rows, PredictedFrame* out) {
+  const Extraction& ex = out->extraction;
+  const size_t n = ex.cls.size();
+  out->known.resize(n);
+  out->with_depth = with_depth;
+  out->mapping = depth_mapping_for(camera, params.bounds, params.depth_bits);
+  out->depth_code.resize(n);
+  out->estimate_code.resize(n);
+  const DepthMapping& m = out->mapping;
+  const PixelClass* cls = ex.cls.data();
+  const uint8_t* has_estimate = ex.has_estimate.data();
+  const double* depth = ex.depth.data();
+  uint8_t* known = out->known.data();
+  uint16_t* depth_code = out->depth_code.data();
+  uint16_t* estimate_code = out->estimate_code.data();
+  const size_t w = static_cast<size_t>(ex.width);
+  parallel_rows(ex.height, rows, [&](int y0, int y1) {
+    const size_t begin = static_cast<size_t>(y0) * w, end = static_cast<size_t>(y1) * w;
+    // Branch-free loops and fills first (the compiler vectorizes them), then the few pixels
+    // with an estimate, as the plain definition does.
+    known_of_classes(cls, begin, end, known);
+    if (!with_depth) return;
+    std::fill(depth_code + begin, depth_code + end, uint16_t{0});
+    std::fill(estimate_code + begin, estimate_code + end, uint16_t{0});
+    for (size_t i = begin; i < end; ++i) {
+      if (!has_estimate[i]) continue;
+      const uint16_t q = quantize_depth(m, depth[i]);
+      if (cls[i] == PixelClass::kDefiniteHit)
+        depth_code[i] = q;
+      else
+        estimate_code[i] = q;
+    }
+  });
+}
+
 // `refs` are the frame's references in the order the record names them (section 6.7).
 inline void prepare_predicted_frame(std::span<const Reference* const> refs,
                                     const WalkParams& params, const Camera& camera, bool with_depth,
                                     const RowRunner& rows, PredictedFrame* out) {
   extract_multi(refs, params, camera, rows, &out->extraction);
-  finish_predicted_frame(params, camera, with_depth, out);
+  finish_predicted_frame(params, camera, with_depth, rows, out);
 }
 
 inline void prepare_predicted_frame(const Reference& ref, const WalkParams& params,

@@ -7,7 +7,9 @@
 #include <thread>
 
 #include "base/hash.h"
+#include "decoder/bitstream.h"
 #include "decoder/decoder.h"
+#include "decoder/row_pool.h"
 #include "encoder/codec_test_util.h"
 #include "encoder/encoder.h"
 #include "render/shared_arena.h"
@@ -130,6 +132,41 @@ TEST(SharedArena, RowsOnTheArenaGiveTheSameStreamAsPlainThreads) {
     other.join();
     EXPECT_TRUE(a == want) << scene;
     EXPECT_TRUE(b == want) << scene;
+  }
+}
+
+// The decoder's own split (docs/bitstream.md section 9): one stream, with frames kept as
+// references, decoded on 1, 2 and 3 plain threads and as a pool's tasks, gives the same frames.
+TEST(DecoderThreads, EveryThreadCountAndAPoolDecodeTheSameFrames) {
+  for (const char* scene : {"mesh", "volume"}) {
+    const std::vector<uint8_t> stream =
+        encode_stream(testing::coarse_builtin(scene), EncoderConfig{}, nullptr);
+    StreamIndex index;
+    ASSERT_TRUE(index_stream(stream, &index).ok()) << scene;
+    RowPool pool(2);
+    std::vector<std::vector<DecodedFrame>> decoded;
+    for (const DecoderOptions& options :
+         {DecoderOptions{1}, DecoderOptions{2}, DecoderOptions{3},
+          DecoderOptions{0, kDefaultMaxDecodePixels, pool.runner()}}) {
+      Decoder dec(options);
+      ASSERT_TRUE(dec.set_sequence_header(stream).ok()) << scene;
+      std::vector<DecodedFrame>& frames = decoded.emplace_back();
+      for (const RecordSpan& r : index.frames) {
+        ASSERT_TRUE(dec.decode_frame(r.bytes, r.offset, &frames.emplace_back()).ok()) << scene;
+      }
+    }
+    int stored_predicted = 0;
+    for (const DecodedFrame& f : decoded[0])
+      stored_predicted += f.type == FrameType::kPredicted && f.stored_slot >= 0;
+    EXPECT_GE(stored_predicted, 2) << scene;  // the derived references' path is covered
+    for (size_t k = 1; k < decoded.size(); ++k) {
+      ASSERT_EQ(decoded[k].size(), decoded[0].size());
+      for (size_t i = 0; i < decoded[0].size(); ++i) {
+        EXPECT_TRUE(decoded[k][i].color.pixels == decoded[0][i].color.pixels)
+            << scene << ", decoder " << k << ", frame " << i;
+        EXPECT_EQ(decoded[k][i].residual_pixels, decoded[0][i].residual_pixels);
+      }
+    }
   }
 }
 
