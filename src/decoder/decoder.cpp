@@ -74,7 +74,7 @@ Status Decoder::decode_frame(std::span<const uint8_t> record, uint64_t offset, D
     if (rc.failed()) return corrupt(where + ": I-frame payload is damaged or truncated");
     out->color = ref.color;
     if (fh.store) {
-      finish_reference(seq.bounds, seq.background, seq.depth_bits, &ref);
+      finish_reference(seq.bounds, seq.background, seq.depth_bits, &ref, rows());
       store_spare(fh.store_slot);
       out->stored_slot = fh.store_slot;
     }
@@ -134,7 +134,7 @@ Status Decoder::decode_frame(std::span<const uint8_t> record, uint64_t offset, D
   // every one here does, allocates nothing).
   if (fh.store) {
     out->color = pf.extraction.color;
-    derive_reference_taking(&pf, fh.frame_number, fh.camera, params, &spare_);
+    derive_reference_taking(&pf, fh.frame_number, fh.camera, params, &spare_, rows());
     store_spare(fh.store_slot);
     out->stored_slot = fh.store_slot;
   } else {

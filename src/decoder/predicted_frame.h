@@ -169,15 +169,16 @@ inline void derive_reference(const PredictedFrame& f, uint32_t frame_number, con
 // frame): the colour, depth codes and view-dependent flags are swapped into *r instead of
 // copied, and *f gets *r's old storage, which the next prepare_predicted_frame overwrites. The
 // same reference as derive_reference's (tested); *f's extraction colour and depth codes are then
-// unspecified.
+// unspecified. The reference is finished on `rows` (finish_reference's twin that splits rows).
 inline void derive_reference_taking(PredictedFrame* f, uint32_t frame_number, const Camera& camera,
-                                    const WalkParams& params, Reference* r) {
+                                    const WalkParams& params, Reference* r,
+                                    const RowRunner& rows = RowRunner(1)) {
   r->frame_number = frame_number;
   r->camera = camera;
   std::swap(r->color, f->extraction.color);
   std::swap(r->depth_code, f->depth_code);
   std::swap(r->view_dependent, f->view_dependent);
-  finish_reference(params.bounds, params.background, params.depth_bits, r);
+  finish_reference(params.bounds, params.background, params.depth_bits, r, rows);
 }
 
 inline Reference reference_from_predicted(const PredictedFrame& f, uint32_t frame_number,

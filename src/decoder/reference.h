@@ -9,6 +9,7 @@
 #include "base/camera.h"
 #include "base/image.h"
 #include "decoder/depth_mapping.h"
+#include "decoder/parallel_rows.h"
 
 namespace ibrac {
 
@@ -61,18 +62,18 @@ inline void build_max_pyramid_plain(Reference* ref) {
   }
 }
 
-// One level of build_max_pyramid into *dst (resized; its storage is reused): `at(i)` is the
-// source value at index i of a w x h level. Each block folds its (up to) four values in the
-// order the plain loop visits them (its row above, left to right, then its row below) with the
-// plain loop's `v > m`, so the result is the plain one's bit for bit, even for NaNs.
+// Block rows [by0, by1) of one level of build_max_pyramid into dst (the level's nw x nh
+// values): `at(i)` is the source value at index i of a w x h level. Each block folds its (up to)
+// four values in the order the plain loop visits them (its row above, left to right, then its
+// row below) with the plain loop's `v > m`, so the result is the plain one's bit for bit, even
+// for NaNs. Block row `by` reads source rows 2 by and 2 by + 1 only.
 template <class At>
-void max_of_blocks(int w, int h, At at, std::vector<double>* dst) {
-  const int nw = (w + 1) / 2, nh = (h + 1) / 2, full = w / 2;
-  dst->resize(static_cast<size_t>(nw) * nh);
+void max_of_block_rows(int w, int h, At at, int by0, int by1, double* dst) {
+  const int nw = (w + 1) / 2, full = w / 2;
   const auto fold = [](double m, double v) { return v > m ? v : m; };
-  for (int by = 0; by < nh; ++by) {
+  for (int by = by0; by < by1; ++by) {
     const size_t r0 = static_cast<size_t>(2 * by) * w, r1 = r0 + w;
-    double* d = dst->data() + static_cast<size_t>(by) * nw;
+    double* d = dst + static_cast<size_t>(by) * nw;
     if (2 * by + 1 < h) {
       for (int bx = 0; bx < full; ++bx) {
         const size_t x = 2 * static_cast<size_t>(bx);
@@ -87,6 +88,14 @@ void max_of_blocks(int w, int h, At at, std::vector<double>* dst) {
       if (full < nw) d[full] = fold(0.0, at(r0 + w - 1));
     }
   }
+}
+
+// One whole level into *dst (resized; its storage is reused).
+template <class At>
+void max_of_blocks(int w, int h, At at, std::vector<double>* dst) {
+  const int nw = (w + 1) / 2, nh = (h + 1) / 2;
+  dst->resize(static_cast<size_t>(nw) * nh);
+  max_of_block_rows(w, h, at, 0, nh, dst->data());
 }
 
 // build_max_pyramid_plain's result, a block at a time, in the levels' existing storage.
@@ -136,6 +145,79 @@ inline void finish_reference(const Aabb& bounds, const Rgb8& background, int dep
   for (size_t i = 0; i < n; ++i)
     ref->translucent[i] = ref->depth_code[i] == 0 && ref->color.pixels[i] != background;
   build_max_pyramid(ref);
+}
+
+// finish_reference's result with its rows split over `rows` (a decoder's I-frames and the
+// P-frames it keeps; serial, this was 11 M instructions a 512 x 512 frame). A band of kRowBand
+// rows fills its inverse depths and translucent flags, then the blocks of the first
+// kBandLevels pyramid levels that lie within it: band starts are multiples of kRowBand, so each
+// of those levels' block rows reads only rows the same band has just written. The rest of the
+// pyramid (a 64th of the frame and less) follows on the calling thread. The same values as
+// finish_reference's, bit for bit: the same function of each pixel, the same fold per block.
+inline constexpr int kBandLevels = 3;  // 2^kBandLevels rows: a band's height
+static_assert(kRowBand % (1 << kBandLevels) == 0 && kBandLevels <= kMaxInvLevels);
+
+inline void finish_reference(const Aabb& bounds, const Rgb8& background, int depth_bits,
+                             Reference* ref, const RowRunner& rows) {
+  const DepthMapping m = depth_mapping_for(ref->camera, bounds, depth_bits);
+  const int w = ref->color.width, h = ref->color.height;
+  const size_t n = ref->depth_code.size();
+  ref->inv_depth.resize(n);
+  ref->translucent.resize(n);
+  const size_t codes = static_cast<size_t>(m.max_code) + 1;
+  std::vector<double> table;
+  if (n > codes) {
+    table.resize(codes);
+    for (size_t c = 0; c < codes; ++c) table[c] = code_to_inv_depth(m, static_cast<uint16_t>(c));
+  }
+  ref->max_inv.resize(kMaxInvLevels);
+  ref->max_inv_width.resize(kMaxInvLevels);
+  int lw[kMaxInvLevels + 1], lh[kMaxInvLevels + 1];  // level L's source size
+  lw[0] = w;
+  lh[0] = h;
+  for (int level = 0; level < kMaxInvLevels; ++level) {
+    lw[level + 1] = (lw[level] + 1) / 2;
+    lh[level + 1] = (lh[level] + 1) / 2;
+    ref->max_inv[static_cast<size_t>(level)].resize(static_cast<size_t>(lw[level + 1]) *
+                                                    lh[level + 1]);
+    ref->max_inv_width[static_cast<size_t>(level)] = lw[level + 1];
+  }
+  const uint16_t* code = ref->depth_code.data();
+  const Rgb8* color = ref->color.pixels.data();
+  double* inv = ref->inv_depth.data();
+  uint8_t* translucent = ref->translucent.data();
+  parallel_rows(h, rows, [&](int y0, int y1) {
+    const size_t begin = static_cast<size_t>(y0) * w, end = static_cast<size_t>(y1) * w;
+    if (!table.empty()) {
+      for (size_t i = begin; i < end; ++i)
+        inv[i] = code[i] < codes ? table[code[i]] : code_to_inv_depth(m, code[i]);
+    } else {
+      for (size_t i = begin; i < end; ++i) inv[i] = code_to_inv_depth(m, code[i]);
+    }
+    for (size_t i = begin; i < end; ++i) translucent[i] = code[i] == 0 && color[i] != background;
+    int sy0 = y0, sy1 = y1;  // the band's rows of the level's source
+    for (int level = 0; level < kBandLevels; ++level) {
+      const int by0 = sy0 / 2, by1 = (sy1 + 1) / 2;
+      double* dst = ref->max_inv[static_cast<size_t>(level)].data();
+      if (level == 0) {
+        max_of_block_rows(
+            w, h, [&](size_t i) { return translucent[i] ? kTranslucentMark : inv[i]; }, by0, by1,
+            dst);
+      } else {
+        const double* src = ref->max_inv[static_cast<size_t>(level) - 1].data();
+        max_of_block_rows(
+            lw[level], lh[level], [src](size_t i) { return src[i]; }, by0, by1, dst);
+      }
+      sy0 = by0;
+      sy1 = by1;
+    }
+  });
+  for (int level = kBandLevels; level < kMaxInvLevels; ++level) {
+    const double* src = ref->max_inv[static_cast<size_t>(level) - 1].data();
+    max_of_blocks(
+        lw[level], lh[level], [src](size_t i) { return src[i]; },
+        &ref->max_inv[static_cast<size_t>(level)]);
+  }
 }
 
 }  // namespace ibrac

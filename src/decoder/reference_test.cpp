@@ -9,16 +9,21 @@
 #include <cstring>
 #include <limits>
 #include <random>
+#include <string>
+#include <utility>
 #include <vector>
 
 #include "decoder/predicted_frame.h"
 #include "decoder/reference.h"
+#include "decoder/row_pool.h"
 
 namespace ibrac {
 namespace {
 
 const Rgb8 kBackground{10, 20, 30};
 const Aabb kBounds{{-1, -1, -1}, {1, 1, 1}};
+
+bool same_reference(const Reference& a, const Reference& b);
 
 Reference random_reference(int w, int h, int depth_bits, uint32_t seed) {
   std::mt19937 rng(seed);
@@ -81,6 +86,40 @@ TEST(FinishReference, ReusedStorageGivesWhatAFreshReferenceGives) {
   EXPECT_EQ(reused.max_inv_width, fresh.max_inv_width);
   for (size_t l = 0; l < fresh.max_inv.size(); ++l)
     EXPECT_TRUE(same_bits(reused.max_inv[l], fresh.max_inv[l])) << "level " << l;
+}
+
+// finish_reference split over rows (the decoder's, for I-frames and kept P-frames) against the
+// one-thread finish_reference, which the test above holds to the plain definitions: sizes with
+// a partial last band, with and without the table of codes, into fresh and reused storage.
+TEST(FinishReference, SplitOverRowsEqualsTheOneThreadFinish) {
+  RowPool pool(3);
+  const std::vector<std::pair<std::string, RowRunner>> runners = {
+      {"1 thread", RowRunner(1)},
+      {"2 threads", RowRunner(2)},
+      {"5 threads", RowRunner(5)},
+      {"a pool of 3", RowRunner(pool.runner())}};
+  const int sizes[][2] = {{1, 1}, {3, 2}, {37, 23}, {64, 64}, {93, 40}, {130, 67}, {200, 129}};
+  for (int depth_bits : {8, 12}) {
+    for (const auto& s : sizes) {
+      Reference want = random_reference(s[0], s[1], depth_bits, s[0] * 7 + s[1]);
+      Reference base = want;
+      finish_reference(kBounds, kBackground, depth_bits, &want);
+      for (const auto& [name, rows] : runners) {
+        SCOPED_TRACE(testing::Message()
+                     << s[0] << "x" << s[1] << ", " << depth_bits << " bits, " << name);
+        Reference fresh = base;
+        finish_reference(kBounds, kBackground, depth_bits, &fresh, rows);
+        EXPECT_TRUE(same_reference(fresh, want));
+        Reference reused = random_reference(150, 90, 12, 9);
+        finish_reference(kBounds, kBackground, 12, &reused);
+        reused.camera = base.camera;
+        reused.color = base.color;
+        reused.depth_code = base.depth_code;
+        finish_reference(kBounds, kBackground, depth_bits, &reused, rows);
+        EXPECT_TRUE(same_reference(reused, want));
+      }
+    }
+  }
 }
 
 TEST(FinishReference, PyramidFoldsNaNsAndNegativesAsThePlainLoop) {
