@@ -12,12 +12,12 @@
 
 namespace ibrac {
 
-// Appends to *out the index of every possible hit among cls[begin, end), in scan order.
-// Eight classes at a time first: kPossibleHit (2) has bit 1 set, so a word of eight classes
-// without any bit 1 holds none (most words: a P-frame has 1-10% possible hits) and is passed
-// with one test; a word with one is scanned class by class, as before.
-inline void append_possible_hits(const PixelClass* cls, size_t begin, size_t end,
-                                 std::vector<uint32_t>* out) {
+// fn(i) for every possible hit i among cls[begin, end), in scan order. Eight classes at a time
+// first: kPossibleHit (2) has bit 1 set, so a word of eight classes without any bit 1 holds none
+// (most words: a P-frame has 1-10% possible hits) and is passed with one test; a word with one
+// is scanned class by class.
+template <class Fn>
+void for_each_possible_hit(const PixelClass* cls, size_t begin, size_t end, Fn&& fn) {
   static_assert(static_cast<uint8_t>(PixelClass::kPossibleHit) == 2);
   size_t i = begin;
   for (; i + 8 <= end; i += 8) {
@@ -25,10 +25,17 @@ inline void append_possible_hits(const PixelClass* cls, size_t begin, size_t end
     std::memcpy(&word, cls + i, sizeof word);
     if ((word & 0x0202020202020202ull) == 0) continue;
     for (size_t j = i; j < i + 8; ++j)
-      if (cls[j] == PixelClass::kPossibleHit) out->push_back(static_cast<uint32_t>(j));
+      if (cls[j] == PixelClass::kPossibleHit) fn(j);
   }
   for (; i < end; ++i)
-    if (cls[i] == PixelClass::kPossibleHit) out->push_back(static_cast<uint32_t>(i));
+    if (cls[i] == PixelClass::kPossibleHit) fn(i);
+}
+
+// Appends to *out the index of every possible hit among cls[begin, end), in scan order.
+inline void append_possible_hits(const PixelClass* cls, size_t begin, size_t end,
+                                 std::vector<uint32_t>* out) {
+  for_each_possible_hit(cls, begin, end,
+                        [out](size_t i) { out->push_back(static_cast<uint32_t>(i)); });
 }
 
 // Rebuilds ex->possible_hits from ex->cls: every possible hit's index, in scan order (the plain

@@ -16,6 +16,7 @@
 #include "decoder/epipolar_walk.h"
 #include "decoder/multi_reference.h"
 #include "decoder/parallel_rows.h"
+#include "decoder/possible_hits.h"
 #include "decoder/reference.h"
 #include "decoder/residual_codec.h"
 
@@ -26,6 +27,9 @@ struct PredictedFrame {
   std::vector<uint8_t> known;
   std::vector<uint16_t> depth_code;     // derived depth codes (only when with_depth)
   std::vector<uint16_t> estimate_code;  // quantized R_I estimate at possible hits
+  // At each possible hit, which neighbours the residual will know when it reaches the pixel
+  // (ResidualFrame::known_neighbours); unspecified elsewhere.
+  std::vector<uint8_t> known_neighbours;
   bool with_depth = false;
   DepthMapping mapping;
   // The derived reference's view-dependent plane (section 5.6): flags of possible hits, 0
@@ -43,6 +47,7 @@ struct PredictedFrame {
     f.estimate_depth_code = &estimate_code;
     f.depth_code = with_depth ? &depth_code : nullptr;
     f.max_depth_code = mapping.max_code;
+    f.known_neighbours = &known_neighbours;
     return f;
   }
 };
@@ -60,6 +65,13 @@ inline void finish_predicted_frame_plain(const WalkParams& params, const Camera&
   out->mapping = depth_mapping_for(camera, params.bounds, params.depth_bits);
   out->depth_code.assign(n, 0);
   out->estimate_code.assign(n, 0);
+  out->known_neighbours.assign(n, 0);
+  const int w = ex.width, h = ex.height;
+  for (size_t i = 0; i < n; ++i)
+    if (ex.cls[i] == PixelClass::kPossibleHit)
+      out->known_neighbours[i] =
+          known_neighbour_mask(w, h, static_cast<int>(i % w), static_cast<int>(i / w),
+                               [&](size_t q) { return out->known[q] != 0; });
   if (!with_depth) return;
   for (size_t i = 0; i < n; ++i) {
     if (!ex.has_estimate[i]) continue;
@@ -74,8 +86,11 @@ inline void finish_predicted_frame_plain(const WalkParams& params, const Camera&
 // known[i] = cls[i] != kPossibleHit for i in [begin, end), eight pixels a word at a time: a byte
 // of word ^ 0x02..02 is zero exactly where its class is kPossibleHit, and ((x & 0x7f) + 0x7f) | x
 // has bit 7 set exactly where byte x is not zero (no carry leaves a byte). A pixel at a time the
-// loop was nine instructions a pixel, the compiler leaving it scalar.
-inline void known_of_classes(const PixelClass* cls, size_t begin, size_t end, uint8_t* known) {
+// loop was nine instructions a pixel, the compiler leaving it scalar. on_possible_hit(i) is
+// called for each possible hit, in scan order, from the same pass (for_each_possible_hit's).
+template <class OnPossibleHit>
+void known_of_classes(const PixelClass* cls, size_t begin, size_t end, uint8_t* known,
+                      OnPossibleHit&& on_possible_hit) {
   static_assert(sizeof(PixelClass) == 1);
   constexpr uint64_t kLow7 = 0x7f7f7f7f7f7f7f7full, kHigh = 0x8080808080808080ull;
   constexpr uint64_t kPossible = 0x0202020202020202ull;
@@ -87,8 +102,18 @@ inline void known_of_classes(const PixelClass* cls, size_t begin, size_t end, ui
     const uint64_t x = word ^ kPossible;
     const uint64_t k = ((((x & kLow7) + kLow7) | x) & kHigh) >> 7;
     std::memcpy(known + i, &k, sizeof k);
+    if ((word & kPossible) == 0) continue;  // no possible hit among the eight
+    for (size_t j = i; j < i + 8; ++j)
+      if (cls[j] == PixelClass::kPossibleHit) on_possible_hit(j);
   }
-  for (; i < end; ++i) known[i] = cls[i] != PixelClass::kPossibleHit;
+  for (; i < end; ++i) {
+    known[i] = cls[i] != PixelClass::kPossibleHit;
+    if (cls[i] == PixelClass::kPossibleHit) on_possible_hit(i);
+  }
+}
+
+inline void known_of_classes(const PixelClass* cls, size_t begin, size_t end, uint8_t* known) {
+  known_of_classes(cls, begin, end, known, [](size_t) {});
 }
 
 // finish_predicted_frame_plain's result with its rows split over `rows` as R_I's are (each
@@ -107,6 +132,7 @@ inline void finish_predicted_frame(const WalkParams& params, const Camera& camer
   out->mapping = depth_mapping_for(camera, params.bounds, params.depth_bits);
   out->depth_code.resize(n);
   out->estimate_code.resize(n);
+  out->known_neighbours.resize(n);
   const DepthMapping& m = out->mapping;
   const PixelClass* cls = ex.cls.data();
   const uint8_t* has_estimate = ex.has_estimate.data();
@@ -114,13 +140,32 @@ inline void finish_predicted_frame(const WalkParams& params, const Camera& camer
   uint8_t* known = out->known.data();
   uint16_t* depth_code = out->depth_code.data();
   uint16_t* estimate_code = out->estimate_code.data();
+  uint8_t* known_neighbours = out->known_neighbours.data();
+  const int width = ex.width, height = ex.height;
   const size_t w = static_cast<size_t>(ex.width);
   parallel_rows(ex.height, rows, [&](int y0, int y1) {
     const size_t begin = static_cast<size_t>(y0) * w, end = static_cast<size_t>(y1) * w;
-    // Branch-free loops and fills first (the compiler vectorizes them), then the few pixels
-    // with an estimate, as the plain definition does.
-    known_of_classes(cls, begin, end, known);
+    // `known` a word at a time, with the neighbour bits of the possible hits met on the way,
+    // from the classes, not `known`: a neighbour in the next band may not be known yet.
+    const auto known_at_start = [cls](size_t q) { return cls[q] != PixelClass::kPossibleHit; };
+    for (int y = y0; y < y1; ++y) {
+      const size_t row = static_cast<size_t>(y) * w;
+      const bool inner_row = y > 0 && y + 1 < height;
+      known_of_classes(cls, row, row + w, known, [&](size_t i) {
+        const int x = static_cast<int>(i - row);
+        if (inner_row && x > 0 && x + 1 < width) {
+          // Inside the frame: the causal four, and the later four known from the start.
+          known_neighbours[i] = static_cast<uint8_t>(0x0fu | unsigned{known_at_start(i + 1)} << 4 |
+                                                     unsigned{known_at_start(i + w - 1)} << 5 |
+                                                     unsigned{known_at_start(i + w)} << 6 |
+                                                     unsigned{known_at_start(i + w + 1)} << 7);
+        } else {
+          known_neighbours[i] = known_neighbour_mask(width, height, x, y, known_at_start);
+        }
+      });
+    }
     if (!with_depth) return;
+    // Fills (memset), then the pixels with an estimate, as the plain definition does.
     std::fill(depth_code + begin, depth_code + end, uint16_t{0});
     std::fill(estimate_code + begin, estimate_code + end, uint16_t{0});
     for (size_t i = begin; i < end; ++i) {

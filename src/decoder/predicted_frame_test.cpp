@@ -71,6 +71,10 @@ void expect_same_finish(const PredictedFrame& got, const PredictedFrame& want,
   EXPECT_EQ(std::memcmp(&got.mapping, &want.mapping, sizeof got.mapping), 0) << what;
   ASSERT_EQ(got.depth_code.size(), want.depth_code.size()) << what;
   ASSERT_EQ(got.estimate_code.size(), want.estimate_code.size()) << what;
+  // The neighbour bits are specified at possible hits only.
+  ASSERT_EQ(got.known_neighbours.size(), want.known_neighbours.size()) << what;
+  for (const uint32_t i : want.extraction.possible_hits)
+    ASSERT_EQ(got.known_neighbours[i], want.known_neighbours[i]) << what << ", pixel " << i;
   // Without depth the codes are unspecified (nothing reads them); with depth, the plain ones.
   if (!want.with_depth) return;
   EXPECT_EQ(got.depth_code, want.depth_code) << what;
@@ -109,6 +113,7 @@ TEST(FinishPredictedFrame, EveryRunnerGivesThePlainDefinitionsArrays) {
         reused.known.assign(70000, 9);
         reused.depth_code.assign(70000, 7);
         reused.estimate_code.assign(70000, 7);
+        reused.known_neighbours.assign(70000, 0xff);
         reused.extraction = base.extraction;
         finish_predicted_frame(params, moved, with_depth, rows, &reused);
         expect_same_finish(reused, want, what + ", reused storage");

@@ -13,6 +13,7 @@
 #pragma once
 
 #include <algorithm>
+#include <cstddef>
 #include <cstdint>
 #include <cstdlib>
 #include <memory>
@@ -49,7 +50,34 @@ struct ResidualFrame {
   const std::vector<uint16_t>* estimate_depth_code;  // quantized estimate where has_estimate
   std::vector<uint16_t>* depth_code;                 // null when depth is not coded
   uint32_t max_depth_code = 65535;
+  // If set, at each residual pixel: bit k set when neighbour kNeighbourOrder[k] is known by the
+  // time the pixel is coded (known_neighbour_mask), which residual_neighbours then reads
+  // instead of testing bounds and `known` for each neighbour. Only for a frame whose residual
+  // pixels are exactly its unknown pixels, in scan order (a P-frame's possible hits).
+  const std::vector<uint8_t>* known_neighbours = nullptr;
 };
+
+// A residual pixel's 8-neighbourhood in the order W, N, NW, NE, E, SW, S, SE: the causal ones
+// first, so the palette prefers them.
+inline constexpr int kNeighbourOrder[8][2] = {{-1, 0}, {0, -1}, {-1, -1}, {1, -1},
+                                              {1, 0},  {-1, 1}, {0, 1},   {1, 1}};
+inline constexpr int kCausalNeighbours = 4;
+
+// known_neighbours' bits for pixel (x, y) of a w x h frame whose residual pixels are exactly its
+// unknown ones, coded in scan order: a causal neighbour inside the frame is known when (x, y) is
+// coded (known from the start, or coded before it), a later one only if known from the start
+// (`known_at_start(q)`, q its index).
+template <class KnownAtStart>
+uint8_t known_neighbour_mask(int w, int h, int x, int y, KnownAtStart known_at_start) {
+  uint8_t mask = 0;
+  for (int k = 0; k < 8; ++k) {
+    const int xx = x + kNeighbourOrder[k][0], yy = y + kNeighbourOrder[k][1];
+    if (xx < 0 || yy < 0 || xx >= w || yy >= h) continue;
+    if (k < kCausalNeighbours || known_at_start(static_cast<size_t>(yy) * w + xx))
+      mask = static_cast<uint8_t>(mask | (1u << k));
+  }
+  return mask;
+}
 
 inline int median_of(int* v, int n) {
   std::sort(v, v + n);
@@ -65,35 +93,49 @@ struct ResidualNeighbours {
   int depth_neighbours[9], nd = 0;
 };
 
-// Known neighbours in the order W, N, NW, NE, E, SW, S, SE: the causal ones first, so the
-// palette prefers them.
+// One known neighbour q into nb.
+inline void add_residual_neighbour(const ResidualFrame& f, size_t q, ResidualNeighbours& nb) {
+  const Rgb8 cq = (*f.color)[q];
+  nb.rs[nb.n] = cq.r;
+  nb.gs[nb.n] = cq.g;
+  nb.bs[nb.n] = cq.b;
+  ++nb.n;
+  bool seen = false;
+  for (int j = 0; j < nb.palette_size; ++j) seen = seen || nb.palette[j] == cq;
+  if (!seen && nb.palette_size < 4) nb.palette[nb.palette_size++] = cq;
+  if (f.depth_code) {
+    const uint16_t dq = (*f.depth_code)[q];
+    if (dq == 0)
+      ++nb.bg_neighbours;
+    else
+      nb.depth_neighbours[nb.nd++] = dq;
+  }
+}
+
+// Known neighbours in kNeighbourOrder. With f.known_neighbours, from pixel i's bits (the same
+// neighbours, tested in parallel before the residual: predicted_frame.h); else each one's
+// bounds and `known` are tested here (the plain twin, and any frame without the bits).
 inline ResidualNeighbours residual_neighbours(const ResidualFrame& f, int x, int y) {
-  static constexpr int kOrder[8][2] = {{-1, 0}, {0, -1}, {-1, -1}, {1, -1},
-                                       {1, 0},  {-1, 1}, {0, 1},   {1, 1}};
   const int w = f.width, h = f.height;
-  const std::vector<Rgb8>& color = *f.color;
-  const std::vector<uint8_t>& known = *f.known;
   ResidualNeighbours nb;
-  for (const auto& o : kOrder) {
+  if (f.known_neighbours) {
+    const size_t i = static_cast<size_t>(y) * w + x;
+    const unsigned mask = (*f.known_neighbours)[i];
+    for (int k = 0; k < 8; ++k) {
+      if (!((mask >> k) & 1u)) continue;
+      const ptrdiff_t q = static_cast<ptrdiff_t>(i) + kNeighbourOrder[k][0] +
+                          static_cast<ptrdiff_t>(kNeighbourOrder[k][1]) * w;
+      add_residual_neighbour(f, static_cast<size_t>(q), nb);
+    }
+    return nb;
+  }
+  const std::vector<uint8_t>& known = *f.known;
+  for (const auto& o : kNeighbourOrder) {
     const int xx = x + o[0], yy = y + o[1];
     if (xx < 0 || yy < 0 || xx >= w || yy >= h) continue;
     const size_t q = static_cast<size_t>(yy) * w + xx;
     if (!known[q]) continue;
-    const Rgb8 cq = color[q];
-    nb.rs[nb.n] = cq.r;
-    nb.gs[nb.n] = cq.g;
-    nb.bs[nb.n] = cq.b;
-    ++nb.n;
-    bool seen = false;
-    for (int j = 0; j < nb.palette_size; ++j) seen = seen || nb.palette[j] == cq;
-    if (!seen && nb.palette_size < 4) nb.palette[nb.palette_size++] = cq;
-    if (f.depth_code) {
-      const uint16_t dq = (*f.depth_code)[q];
-      if (dq == 0)
-        ++nb.bg_neighbours;
-      else
-        nb.depth_neighbours[nb.nd++] = dq;
-    }
+    add_residual_neighbour(f, q, nb);
   }
   return nb;
 }
