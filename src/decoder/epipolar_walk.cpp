@@ -1296,19 +1296,20 @@ void extract_with_kernel(SegmentKernel kernel, const Reference& ref, const WalkP
     const FrameRays rays(camera);
     const SegmentConstants sc = segment_constants(ref, proj, params, fc);
     const FastFrame f{ref, params, proj, fc, rays, sc, kernel, out};
-    parallel_rows(h, rows, [&](int y0, int y1) {
+    const auto classify = [&](int y0, int y1) {
 #ifdef IBRAC_HAS_AVX2_WALK
-      if (kernel == SegmentKernel::kVec4)
-        fast_rows_avx2(f, y0, y1);
-      else
+      if (kernel == SegmentKernel::kVec4) return fast_rows_avx2(f, y0, y1);
 #endif
       if (kernel == SegmentKernel::kVec4Generic) return fast_rows_generic(f, y0, y1);
 #ifdef __wasm__
-        // WebAssembly has a floor instruction (f64.floor): std::floor is one, no libm call.
-        fast_rows<false>(f, y0, y1);
+      // WebAssembly has a floor instruction (f64.floor): std::floor is one, no libm call.
+      fast_rows<false>(f, y0, y1);
 #else
-        fast_rows<true>(f, y0, y1);
+      fast_rows<true>(f, y0, y1);
 #endif
+    };
+    parallel_rows(h, rows, [&](int y0, int y1) {
+      classify(y0, y1);
       hits.collect(out->cls.data(), w, y0, y1);
     });
   }

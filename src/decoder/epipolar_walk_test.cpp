@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "decoder/epipolar_walk.h"
+#include "decoder/possible_hits.h"
 #include "decoder/row_pool.h"
 #include "decoder/synthetic_reference_test_util.h"
 
@@ -376,7 +377,7 @@ TEST(SegmentLanes, EveryKernelEqualsThePlainSetUpLaneForLane) {
 TEST(SegmentLanes, FastExtractWithEveryKernelEqualsThePlainWalk) {
   const Reference refs[] = {random_reference(11),
                             make_reference({0.4, -0.4, 0.0}, reference_camera())};
-  int compared = 0, crossings = 0;
+  int compared = 0, crossings = 0, listed_hits = 0;
   // Every way a walk ends, counted over the pixels compared: the lane walk of the AVX2 rows
   // (and the scalar walks) leave it by each of them, so each must have been compared (grazing
   // exits are the rarest: one pixel per kernel here; Traversal.* has more on the built-in scenes).
@@ -387,6 +388,11 @@ TEST(SegmentLanes, FastExtractWithEveryKernelEqualsThePlainWalk) {
         const ReferenceProjection proj(ref.camera);
         Extraction ex;
         extract_with_kernel(kernel, ref, params(), cam, 2, &ex);
+        // The list of possible hits, gathered in the rows' calls, is the plain rebuild's.
+        Extraction listed = ex;
+        rebuild_possible_hits(&listed);
+        ASSERT_EQ(ex.possible_hits, listed.possible_hits) << static_cast<int>(kernel);
+        listed_hits += static_cast<int>(ex.possible_hits.size());
         for (int y = 0; y < cam.height; ++y)
           for (int x = 0; x < cam.width; ++x) {
             const size_t i = static_cast<size_t>(y) * cam.width + x;
@@ -402,6 +408,7 @@ TEST(SegmentLanes, FastExtractWithEveryKernelEqualsThePlainWalk) {
           }
       }
   EXPECT_GT(crossings, compared / 20);
+  EXPECT_GT(listed_hits, compared / 100);
   for (const PossibleReason r :
        {PossibleReason::kNone, PossibleReason::kBehindAtStart, PossibleReason::kDepthJump,
         PossibleReason::kLeftReference, PossibleReason::kUnseenStart, PossibleReason::kGrazingExit,
