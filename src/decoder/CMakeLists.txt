@@ -2,7 +2,7 @@
 # Standard library only (it links nothing but ibrac_base); web/wasm compiles the same sources
 # with emscripten.
 add_library(ibrac_decoder STATIC bitstream.cpp record_framing.cpp video_stream.cpp decoder.cpp
-  epipolar_walk.cpp segment_lanes.cpp multi_reference.cpp view_dependent.cpp
+  epipolar_walk.cpp walk_lanes.cpp segment_lanes.cpp multi_reference.cpp view_dependent.cpp
   magnification.cpp quick_preview.cpp row_pool.cpp reference_choice.cpp)
 target_link_libraries(ibrac_decoder PUBLIC ibrac_base)
 if(NOT EMSCRIPTEN)
