@@ -1,5 +1,5 @@
 // The lane kernels of segment_lanes.h. Every line mirrors a line of the scalar set-up in
-// epipolar_walk.cpp (setup_segment, clip_linear) and of clip_ray_to_box (base/vec3.h); the
+// walk_plain.h (setup_segment, clip_linear) and of clip_ray_to_box (base/vec3.h); the
 // comments name which, and say how each branch became a select.
 #include "decoder/segment_lanes.h"
 

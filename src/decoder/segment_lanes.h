@@ -34,7 +34,7 @@ inline constexpr int kLaneChunk = 64;
 enum class SegmentKernel : uint8_t {
   kScalar,  // no lanes: the scalar set-up and walk per pixel (WebAssembly built without SIMD)
   kVec2,    // the set-up in 2 lanes (SSE2, SIMD128, or plain scalar code), the scalar walk
-  kVec4,    // R_I in 4 lanes (the set-up and the walk of epipolar_walk.cpp's lanes::), compiled
+  kVec4,    // R_I in 4 lanes (the set-up and the walk of walk_lanes.cpp's lanes::), compiled
             // for AVX2: x86-64 only, when the CPU has it
   // The same 4-lane source compiled without a target attribute: two SSE2 operations per vector
   // op on x86-64, two f64x2 ones in WebAssembly under -msimd128 (the browser's kernel). Natively

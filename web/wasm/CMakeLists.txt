@@ -12,7 +12,7 @@
 # threads never waits for the event loop of the thread that decodes.
 #
 # Both builds use WebAssembly SIMD128 (-msimd128): R_I's fast path runs the 4-lane walk of
-# decoder/epipolar_walk.cpp (SegmentKernel::kVec4Generic) as pairs of f64x2 operations, the same
+# decoder/walk_lanes.cpp (SegmentKernel::kVec4Generic) as pairs of f64x2 operations, the same
 # IEEE operations as the scalar walk (the code is tested natively, compiled for SSE2, against the
 # plain walk). There is no second build without SIMD: every current browser has it (Chromium
 # 91, Firefox 89, Safari 16.4), and a fallback would double the nested build (four modules
