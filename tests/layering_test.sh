@@ -42,7 +42,8 @@ for layer in "${!allowed[@]}"; do
   done < <(grep -rnH --include='*.h' --include='*.cpp' -E '^[[:space:]]*#include[[:space:]]*"' "$dir" | sed -E 's/^([^:]+):[0-9]+:/\1:/')
 done
 
-# The decoder side: standard headers only among its <...> includes.
+# The decoder side: standard headers only among its <...> includes (its tests and test-only
+# headers aside, as above).
 std_re='^(algorithm|array|atomic|bit|cassert|cmath|cstddef|cstdint|cstdio|cstdlib|cstring|functional|limits|map|memory|numeric|optional|span|sstream|string|string_view|thread|tuple|type_traits|utility|vector|mutex|condition_variable|chrono|iosfwd|ostream)$'
 while IFS= read -r line; do
   file="${line%%:*}"
@@ -51,7 +52,7 @@ while IFS= read -r line; do
     echo "layering: ${file#$root/} includes <$inc>, but the decoder side builds with the C++ standard library alone"
     fail=1
   fi
-done < <(grep -rnH --include='*.h' --include='*.cpp' -E '^[[:space:]]*#include[[:space:]]*<' "$root/src/base" "$root/src/decoder" 2>/dev/null | grep -v '_test.cpp:' | sed -E 's/^([^:]+):[0-9]+:/\1:/')
+done < <(grep -rnH --include='*.h' --include='*.cpp' -E '^[[:space:]]*#include[[:space:]]*<' "$root/src/base" "$root/src/decoder" 2>/dev/null | grep -vE '(_test\.cpp|test_util\.h):' | sed -E 's/^([^:]+):[0-9]+:/\1:/')
 
 if [ $fail -eq 0 ]; then echo "layering: every include respects the layers"; fi
 exit $fail

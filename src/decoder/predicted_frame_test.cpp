@@ -14,6 +14,7 @@
 #include "decoder/predicted_frame.h"
 #include "decoder/reference.h"
 #include "decoder/row_pool.h"
+#include "decoder/synthetic_reference_test_util.h"
 
 namespace ibrac {
 namespace {
@@ -21,22 +22,8 @@ namespace {
 const Rgb8 kBackground{10, 20, 30};
 const Aabb kBounds{{-1, -1, -1}, {1, 1, 1}};
 
-// A reference of random depths (a third background, some translucent), so that R_I for a moved
-// camera gives every class, with and without estimates.
 Reference random_reference(int w, int h, uint32_t seed) {
-  std::mt19937 rng(seed);
-  Reference r;
-  r.camera = look_at({0.3, 0.2, 4}, {0, 0, 0}, {0, 1, 0}, w, w, h);
-  r.color = ColorImage(w, h, kBackground);
-  r.depth_code.resize(static_cast<size_t>(w) * h);
-  for (size_t i = 0; i < r.depth_code.size(); ++i) {
-    const uint32_t k = rng() % 6;
-    r.depth_code[i] = k < 2 ? 0 : static_cast<uint16_t>(1500 + rng() % 1000 + (i % 97) * 8);
-    if (k == 1) r.color.pixels[i] = Rgb8{1, 2, 3};
-    if (k > 1) r.color.pixels[i] = Rgb8{static_cast<uint8_t>(rng()), 80, 90};
-  }
-  finish_reference(kBounds, kBackground, 12, &r);
-  return r;
+  return testing::random_depth_reference(w, h, seed, kBackground);
 }
 
 // The runners a decoder may be given: plain threads, and a pool's tasks.

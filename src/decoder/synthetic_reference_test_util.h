@@ -3,7 +3,9 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <optional>
+#include <random>
 
 #include "base/camera.h"
 #include "base/image.h"
@@ -46,6 +48,31 @@ Reference synthetic_reference(const Camera& cam, const WalkParams& params, See&&
     }
   finish_reference(params.bounds, params.background, params.depth_bits, &ref);
   return ref;
+}
+
+// A w x h reference of random depth codes in bounds [-1, 1]^3 (12 bits, background `background`):
+// a third of the pixels background, a sixth of those marked translucent by their colour
+// (1, 2, 3), so that R_I for a moved camera gives every class, with and without estimates. The
+// colours of the surfaces are random in red (`red_levels` of them, 60 apart: few levels give the
+// residual's neighbours equal values, many give them all different; 0: any byte).
+inline Reference random_depth_reference(int w, int h, uint32_t seed, Rgb8 background,
+                                        int red_levels = 0) {
+  std::mt19937 rng(seed);
+  Reference r;
+  r.camera = look_at({0.3, 0.2, 4}, {0, 0, 0}, {0, 1, 0}, w, w, h);
+  r.color = ColorImage(w, h, background);
+  r.depth_code.resize(static_cast<size_t>(w) * h);
+  for (size_t i = 0; i < r.depth_code.size(); ++i) {
+    const uint32_t k = rng() % 6;
+    r.depth_code[i] = k < 2 ? 0 : static_cast<uint16_t>(1500 + rng() % 1000 + (i % 97) * 8);
+    if (k == 1) r.color.pixels[i] = Rgb8{1, 2, 3};
+    if (k > 1) {
+      const uint32_t red = red_levels > 0 ? rng() % static_cast<uint32_t>(red_levels) * 60 : rng();
+      r.color.pixels[i] = Rgb8{static_cast<uint8_t>(red), 80, 90};
+    }
+  }
+  finish_reference(Aabb{{-1, -1, -1}, {1, 1, 1}}, background, 12, &r);
+  return r;
 }
 
 }  // namespace ibrac::testing

@@ -10,6 +10,7 @@
 #include "decoder/predicted_frame.h"
 #include "decoder/range_coder.h"
 #include "decoder/residual_codec.h"
+#include "decoder/synthetic_reference_test_util.h"
 #include "encoder/range_encoder.h"
 
 namespace ibrac {
@@ -19,19 +20,7 @@ const Rgb8 kBackground{10, 20, 30};
 const Aabb kBounds{{-1, -1, -1}, {1, 1, 1}};
 
 Reference random_reference(int w, int h, uint32_t seed) {
-  std::mt19937 rng(seed);
-  Reference r;
-  r.camera = look_at({0.3, 0.2, 4}, {0, 0, 0}, {0, 1, 0}, w, w, h);
-  r.color = ColorImage(w, h, kBackground);
-  r.depth_code.resize(static_cast<size_t>(w) * h);
-  for (size_t i = 0; i < r.depth_code.size(); ++i) {
-    const uint32_t k = rng() % 6;
-    r.depth_code[i] = k < 2 ? 0 : static_cast<uint16_t>(1500 + rng() % 1000 + (i % 97) * 8);
-    if (k == 1) r.color.pixels[i] = Rgb8{1, 2, 3};
-    if (k > 1) r.color.pixels[i] = Rgb8{static_cast<uint8_t>(rng() % 4 * 60), 80, 90};
-  }
-  finish_reference(kBounds, kBackground, 12, &r);
-  return r;
+  return testing::random_depth_reference(w, h, seed, kBackground, 4);
 }
 
 struct Coded {
@@ -82,7 +71,7 @@ TEST(ResidualNeighbours, TheParallelBitsCodeAndDecodeAsThePlainTests) {
         if (with_depth) true_depth[k] = static_cast<uint16_t>(rng() % 3 ? 1 + rng() % 4000 : 0);
       }
       for (const int near : {0, 2}) {
-        SCOPED_TRACE(testing::Message()
+        SCOPED_TRACE(::testing::Message()
                      << s[0] << "x" << s[1] << (with_depth ? " depth" : "") << " near " << near);
         const Coded plain = code(pf, false, truth, true_depth, near, nullptr);
         const Coded bits = code(pf, true, truth, true_depth, near, nullptr);
@@ -90,7 +79,9 @@ TEST(ResidualNeighbours, TheParallelBitsCodeAndDecodeAsThePlainTests) {
         EXPECT_TRUE(bits.color == plain.color);
         const Coded decoded = code(pf, true, {}, {}, near, &plain.bytes);
         EXPECT_TRUE(decoded.color == plain.color);
-        if (with_depth) EXPECT_EQ(decoded.depth, plain.depth);
+        if (with_depth) {
+          EXPECT_EQ(decoded.depth, plain.depth);
+        }
       }
     }
   }
