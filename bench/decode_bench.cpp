@@ -3,7 +3,7 @@
 // round and prints the median decode time of the I- and P-frames. No PNG, no hashing, so that
 // `perf record` or callgrind on this binary see the decoder only.
 //
-//   ibrac_decode_bench STREAM [--rounds N] [--threads T]
+//   ibrac_decode_bench STREAM [--rounds N] [--threads T] [--plain-threads]
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
@@ -11,11 +11,13 @@
 #include <cstdio>
 #include <fstream>
 #include <iterator>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "decoder/bitstream.h"
 #include "decoder/decoder.h"
+#include "decoder/row_pool.h"
 
 namespace {
 
@@ -38,10 +40,14 @@ int main(int argc, char** argv) {
   CLI::App app{"The decoder alone on a .ibrac stream: median decode ms of its I- and P-frames."};
   std::string input;
   int rounds = 3, threads = 1;
+  bool plain_threads = false;
   app.add_option("stream", input, "The .ibrac stream")->required();
   app.add_option("--rounds", rounds, "Times the whole stream is decoded")
       ->check(CLI::Range(1, 1000));
   app.add_option("--threads", threads, "R_I threads (0: all cores)")->check(CLI::Range(0, 256));
+  app.add_flag("--plain-threads", plain_threads,
+               "Start and join R_I's threads in every pass instead of keeping them for the "
+               "stream, as `ibrac decode` does (to compare)");
   CLI11_PARSE(app, argc, argv);
 
   std::ifstream in(input, std::ios::binary);
@@ -57,7 +63,10 @@ int main(int argc, char** argv) {
   }
   std::vector<double> intra, predicted;
   for (int round = 0; round < rounds; ++round) {
-    Decoder decoder(DecoderOptions{threads});
+    const std::unique_ptr<RowPool> pool = plain_threads ? nullptr : make_decode_pool(threads);
+    DecoderOptions options{threads};
+    if (pool) options.runner = pool->runner();
+    Decoder decoder(options);
     if (Status s = decoder.set_sequence_header(file); !s.ok()) {
       std::fprintf(stderr, "ibrac_decode_bench: %s: %s\n", input.c_str(), s.message().c_str());
       return 1;

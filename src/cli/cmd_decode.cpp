@@ -16,6 +16,7 @@
 #include "cli/cli_video.h"
 #include "cli/command.h"
 #include "decoder/decoder.h"
+#include "decoder/row_pool.h"
 #include "decoder/video_stream.h"
 #include "encoder/frame_stats_writer.h"
 #include "imageio/png.h"
@@ -54,7 +55,11 @@ Status run_decode(const DecodeCli& cli, int* exit_code) {
     stats.open(cli.stats);
     if (!stats) return io_error(cli.stats + ": cannot open for writing");
   }
-  Decoder decoder(DecoderOptions{cli.threads});
+  // R_I's threads started once for the whole stream (declared first: outlives the decoder).
+  const std::unique_ptr<RowPool> pool = make_decode_pool(cli.threads);
+  DecoderOptions options{cli.threads};
+  if (pool) options.runner = pool->runner();
+  Decoder decoder(options);
   IBRAC_RETURN_IF_ERROR(decoder.set_sequence_header(file).with_context(cli.input));
   size_t damaged = index.damage.size(), written = 0;
   for (const Status& s : index.damage)

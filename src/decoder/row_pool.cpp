@@ -63,4 +63,10 @@ void RowPool::work() {
   }
 }
 
+std::unique_ptr<RowPool> make_decode_pool(int threads) {
+  if (threads <= 0) threads = static_cast<int>(std::thread::hardware_concurrency());
+  if (threads <= 1) return nullptr;
+  return std::make_unique<RowPool>(threads);
+}
+
 }  // namespace ibrac

@@ -16,6 +16,7 @@
 #include <condition_variable>
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <mutex>
 #include <thread>
 #include <vector>
@@ -59,5 +60,12 @@ class RowPool {
   std::atomic<int> next_{0};  // the next task to claim
   std::vector<std::thread> workers_;
 };
+
+// The pool a native decode of `threads` R_I threads (0: all cores) keeps for its whole run, or
+// null where one thread runs everything. parallel_rows on plain threads starts and joins its
+// threads on every pass; with three passes a P-frame (R_I, the predicted frame's finish, the
+// reference's) that cost about a tenth of a two-thread decode of brainsmall.den (docs/results.md,
+// "The decoder's threads kept"). The caller keeps the pool alive while the decoder runs.
+std::unique_ptr<RowPool> make_decode_pool(int threads);
 
 }  // namespace ibrac
