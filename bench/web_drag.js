@@ -62,8 +62,9 @@ h.run('web_drag', 3 * 60 * 1000, async () => {
     fs.rmSync(profile, { recursive: true, force: true });
     await server.stop();
   }
-  const drawn = log.filter((f) => f.drawn && f.type === 'P' && Number.isFinite(f.latencyMs));
-  const P = log.filter((f) => f.type === 'P');
+  // A video frame that came with a reference rendered ahead (rendered 1) waited for a full render.
+  const P = log.filter((f) => f.type === 'P' && !(f.rendered >= 1));
+  const drawn = P.filter((f) => f.drawn && Number.isFinite(f.latencyMs));
   const lat = drawn.map((f) => f.latencyMs);
   console.log(`\n${opts.scene} ${opts.size}: ${opts.moves} moves every ${opts.every} ms, ${log.length} frames ` +
               `(${P.length} P, ${log.length - P.length} I), page query: ${opts['page-query'] || 'none'}`);

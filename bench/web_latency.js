@@ -100,7 +100,10 @@ h.run('web_latency', 30 * 60 * 1000, async () => {
     await server.stop();
   }
 
-  const P = rows.filter((r) => r.type === 'P'), I = rows.filter((r) => r.type === 'I');
+  // A step waited for a full render when its answer is an I-frame or, in a video transport, a
+  // frame that came with a reference rendered ahead of the drag (rendered_fraction 1).
+  const full = (r) => r.type === 'I' || r.rendered >= 1;
+  const P = rows.filter((r) => !full(r)), I = rows.filter(full);
   const lat = rows.map((r) => r.latencyMs);
   const latP = P.map((r) => r.latencyMs);
   const decP = P.map((r) => r.decodeMs), decI = I.map((r) => r.decodeMs);
@@ -137,6 +140,10 @@ h.run('web_latency', 30 * 60 * 1000, async () => {
   console.log(`                            P-frames: p90 ${f1(pct(latP, 0.9))} ms, p99 ${f1(pct(latP, 0.99))} ms, ` +
               `max ${f1(Math.max(...latP))} ms`);
   console.log(`server encode               P median ${f1(summary.encode_p_median_ms)} ms, I median ${f1(summary.encode_i_median_ms)} ms`);
+  // What R_M ray-cast for the P-frames (their possible hits): the load-independent part of it.
+  const pct2 = (x) => (Number.isFinite(x) ? (100 * x).toFixed(2) + '%' : '-');
+  console.log(`P-frames ray-cast           median ${pct2(median(P.map((r) => r.rendered)))} of the pixels, ` +
+              `mean ${pct2(mean(P.map((r) => r.rendered)))}`);
   // A P-frame's latency stage by stage (medians of the P-frames' own figures; not CSV columns).
   // `at the page`: camera message sent -> its frame's message handed to the decoder (the
   // server: encode_ms, which for a video transport is IBRAC's part, the codec's

@@ -724,7 +724,8 @@
         w.resolve({ id: msg.id, frame: msg.frame, type: msg.frame_type, latencyMs: done - w.sent,
                     decodeMs: info.decodeMs, codecMs: info.codecMs, drawMs, bytes: info.bytes,
                     wireBytes: info.wireBytes, encodeMs: msg.encode_ms, videoEncodeMs: msg.video_encode_ms,
-                    receivedMs: info.receivedAt - w.sent, drawnBeforeHash: !!early });
+                    receivedMs: info.receivedAt - w.sent, drawnBeforeHash: !!early,
+                    rendered: msg.rendered_fraction });
         return false;
       });
     }

@@ -305,11 +305,17 @@ const bool registered = register_command(
            ->check(in_words(CLI::IsMember({"on", "off", "auto"})))
            ->group(video);
        sub->add_option("--references-ahead", cli->references_ahead,
-                       wrap_help("With background references, the ibrac transport: on: the next "
-                                 "reference is rendered ahead of the drag (where the camera's "
-                                 "recent motion goes, --max-angle beyond it) before the camera "
-                                 "needs it, and replaced when the motion turns; off: it is "
-                                 "rendered for the camera whose frame wants one. Default: on"))
+                       wrap_help("on: new references are rendered ahead of a drag, where the "
+                                 "camera's recent motion goes. With background references, the "
+                                 "ibrac transport: the next one before the camera needs it "
+                                 "(--max-angle beyond it), replaced when the motion turns. "
+                                 "Without them, the video transports: the frame that needs one "
+                                 "still waits for it, but it is rendered half of --max-angle "
+                                 "ahead once the camera is half of --max-angle from the last, so "
+                                 "every frame lies within half of --max-angle of its reference "
+                                 "(fewer pixels ray-cast, better frames, as many full renders). "
+                                 "off: a reference is rendered for the camera whose frame wants "
+                                 "one. Default: on"))
            ->type_name("on|off")
            ->check(in_words(CLI::IsMember({"on", "off"})))
            ->group(video);

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <utility>
 
 #include "base/check.h"
 #include "decoder/intra_codec.h"
@@ -33,9 +34,11 @@ void finish_stats(size_t record_bytes, int width, int height, Clock::time_point 
 // reference, depth codes and, if R_M marked any, view-dependent flags: 5.6) through the
 // residual coder (bitstream.md 5.4). `raw` receives the rendered colors, RGB8 in scan order,
 // for the benchmark's baselines. `*flagged` says whether the payload ends with the plane.
+// `frame_depth` (a frame not kept whose depth is asked for, pf prepared with depth): R_M's
+// depth codes go into pf.depth_code without being coded.
 std::vector<uint8_t> render_and_code_residual(const ModelRenderer& renderer, const Camera& camera,
-                                              const Rgb8& background, bool store, int near,
-                                              PredictedFrame& pf, FrameStats* st,
+                                              const Rgb8& background, bool store, bool frame_depth,
+                                              int near, PredictedFrame& pf, FrameStats* st,
                                               std::vector<uint8_t>* raw, bool* flagged) {
   const std::vector<uint32_t>& residual = pf.extraction.possible_hits;
   const auto rm_start = Clock::now();
@@ -55,8 +58,13 @@ std::vector<uint8_t> render_and_code_residual(const ModelRenderer& renderer, con
     if (store) true_depth[k] = quantize_depth(pf.mapping, samples[k].depth);
   }
   ResidualFrame rf = pf.residual_frame(background);
+  // A frame not kept codes no depth (bitstream.md 5.4), even when its depth was asked for.
+  if (!store) rf.depth_code = nullptr;
   RangeEncoder rc;
   (void)code_residual(rc, rf, residual, true_color, true_depth, near);
+  if (frame_depth)
+    for (size_t k = 0; k < residual.size(); ++k)
+      pf.depth_code[residual[k]] = quantize_depth(pf.mapping, samples[k].depth);
   *flagged = store && std::any_of(samples.begin(), samples.end(),
                                   [](const RenderSample& s) { return s.view_dependent; });
   if (*flagged) {
@@ -300,7 +308,10 @@ bool Encoder::intra_due(const Camera& camera, bool force_intra) const {
 StatusOr<EncodedFrame> Encoder::encode(const Camera& camera, bool force_intra) {
   if (camera.width != header_.width || camera.height != header_.height)
     return invalid_argument("camera size does not match the stream");
-  if (intra_due(camera, force_intra)) return encode_intra(camera);
+  if (intra_due(camera, force_intra)) {
+    frame_depth_requested_ = false;  // an I-frame's depth is its reference's
+    return encode_intra(camera);
+  }
   return encode_from_reference(camera, config_.max_residual);
 }
 
@@ -327,8 +338,9 @@ StatusOr<EncodedFrame> Encoder::encode_from_reference(const Camera& camera, doub
   PredictedFrame pf;
   const RowRunner rows =
       config_.ri_runner ? RowRunner(config_.ri_runner) : RowRunner(config_.threads);
-  prepare_predicted_frame(*slots_[0], walk_params_of(header_), camera, config_.derived_references,
-                          rows, &pf);
+  const bool frame_depth = std::exchange(frame_depth_requested_, false);
+  prepare_predicted_frame(*slots_[0], walk_params_of(header_), camera,
+                          config_.derived_references || frame_depth, rows, &pf);
   const double ri_ms = ms_since(ri_start);
   const double fraction =
       static_cast<double>(pf.extraction.possible_hits.size()) / static_cast<double>(n);
@@ -339,7 +351,8 @@ StatusOr<EncodedFrame> Encoder::encode_from_reference(const Camera& camera, doub
     return intra;
   }
   const uint8_t slot0[1] = {0};
-  StatusOr<EncodedFrame> out = encode_predicted(camera, pf, start, next_frame_, slot0);
+  StatusOr<EncodedFrame> out = encode_predicted(camera, pf, start, next_frame_, slot0, frame_depth);
+  if (out.ok() && frame_depth) out->depth_code = std::move(pf.depth_code);
   if (out.ok()) {
     out->stats.ri_ms = ri_ms;
     ++frames_since_intra_;
@@ -392,7 +405,7 @@ StatusOr<std::optional<EncodedFrame>> Encoder::encode_predicted_within(
 StatusOr<EncodedFrame> Encoder::encode_predicted(const Camera& camera, PredictedFrame& pf,
                                                  std::chrono::steady_clock::time_point start,
                                                  uint32_t frame_number,
-                                                 std::span<const uint8_t> slots) {
+                                                 std::span<const uint8_t> slots, bool frame_depth) {
   const bool store = config_.derived_references;
   const std::vector<uint32_t>& residual = pf.extraction.possible_hits;
   EncodedFrame out;
@@ -402,8 +415,8 @@ StatusOr<EncodedFrame> Encoder::encode_predicted(const Camera& camera, Predicted
   for (uint32_t i : residual) ++st.reasons[static_cast<size_t>(pf.extraction.reason[i])];
   bool flagged = false;
   const std::vector<uint8_t> payload =
-      render_and_code_residual(*renderer_, camera, header_.background, store, header_.near, pf, &st,
-                               &last_raw_residual_, &flagged);
+      render_and_code_residual(*renderer_, camera, header_.background, store, frame_depth && !store,
+                               header_.near, pf, &st, &last_raw_residual_, &flagged);
 
   FrameHeader fh;
   fh.type = FrameType::kPredicted;

@@ -77,6 +77,10 @@ struct EncodedFrame {
   std::vector<uint8_t> record;  // one frame record (bitstream.md section 3)
   FrameStats stats;
   ColorImage derived;  // the frame as every decoder will show it
+  // The frame's own depth codes (4.1, for its camera), after Encoder::request_frame_depth():
+  // R_I's estimates where it proved a hit, R_M's depth where it ray-cast, 0 for misses. Empty
+  // otherwise. The video transports send them as a preview depth (video_stream_encoder.h).
+  std::vector<uint16_t> depth_code;
 };
 
 // The bounds a stream carries for a renderer: its own, grown by kBoundsPadding of the diagonal,
@@ -128,6 +132,11 @@ class Encoder {
   // from, without coding it (a .ibrac stream could not name such a reference; a video stream
   // never carries references). `frame_number` names the frame that shows this camera.
   Status take_reference(const Camera& camera, uint32_t frame_number);
+  // The next P-frame from slot 0 (encode()'s) also gives its depth codes in
+  // EncodedFrame::depth_code: a video server that rendered its reference ahead of the camera
+  // (take_reference for a view no frame shows) still owes its client a preview depth for a
+  // frame it does show.
+  void request_frame_depth() { frame_depth_requested_ = true; }
 
   // A server that renders new references off its critical path (docs/architecture.md,
   // "References in the background"): the next frame as a P-frame from the current reference
@@ -196,9 +205,12 @@ class Encoder {
   bool intra_due(const Camera& camera, bool force_intra) const;
   // The P-frame of `pf` (R_I's result for `camera` from the references in `slots`): R_M on its
   // possible hits, the residual coder, the record; `start` is when encode() began.
+  // `frame_depth`: pf was prepared with depth, and R_M's depth of the possible hits is written
+  // into pf.depth_code too (request_frame_depth()).
   StatusOr<EncodedFrame> encode_predicted(const Camera& camera, PredictedFrame& pf,
                                           std::chrono::steady_clock::time_point start,
-                                          uint32_t frame_number, std::span<const uint8_t> slots);
+                                          uint32_t frame_number, std::span<const uint8_t> slots,
+                                          bool frame_depth = false);
 
   std::shared_ptr<const ModelRenderer> renderer_;
   SequenceHeader header_;
@@ -206,6 +218,7 @@ class Encoder {
   std::array<std::optional<Reference>, kMaxReferences> slots_;  // the decoder's, 4.3
   uint32_t next_frame_ = 0;
   uint32_t frames_since_intra_ = 0;
+  bool frame_depth_requested_ = false;
   std::vector<uint8_t> last_raw_residual_;
 };
 

@@ -2,6 +2,8 @@
 // that renders a reference before the frames it serves.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "encoder/codec_test_util.h"
 #include "encoder/encoder.h"
 #include "encoder/references_ahead.h"
@@ -64,6 +66,82 @@ TEST(ReferencesAhead, PlacedReferenceIsShownExactlyAndCarriesTheDepth) {
       EXPECT_LT(frame->rendered_fraction, 0.5) << f;
     }
   }
+}
+
+// Encoder::request_frame_depth: the next P-frame's own depth codes are what the same frame kept
+// as a derived reference would hold (R_I's estimates where it proved a hit, R_M's depth where it
+// ray-cast), and only that frame gives them.
+TEST(ReferencesAhead, RequestedFrameDepthIsTheDerivedReferencesDepth) {
+  auto renderer = make_builtin_volume(testing::fast_settings().volume);
+  const auto cams = orbit(*renderer, 3, 4.0);
+  EncoderConfig derived;
+  derived.derived_references = true;
+  derived.max_residual = 1.0;
+  EncoderConfig plain = derived;
+  plain.derived_references = false;
+  auto a = std::move(Encoder::create(renderer, 64, 48, derived).value());
+  auto b = std::move(Encoder::create(renderer, 64, 48, plain).value());
+  ASSERT_TRUE(a->encode(cams[0]).ok());
+  ASSERT_TRUE(b->encode(cams[0]).ok());
+  b->request_frame_depth();
+  StatusOr<EncodedFrame> fa = a->encode(cams[1]);
+  StatusOr<EncodedFrame> fb = b->encode(cams[1]);
+  ASSERT_TRUE(fa.ok() && fb.ok());
+  ASSERT_EQ(fb->stats.type, FrameType::kPredicted);
+  EXPECT_GT(fb->stats.residual_pixels, 0u);  // R_M's depth is part of it
+  EXPECT_TRUE(fa->depth_code.empty());       // not asked for
+  ASSERT_TRUE(a->reference().has_value());
+  EXPECT_EQ(fb->depth_code, a->reference()->depth_code);
+  EXPECT_TRUE(
+      std::any_of(fb->depth_code.begin(), fb->depth_code.end(), [](uint16_t c) { return c != 0; }));
+  EXPECT_EQ(fb->derived.pixels, fa->derived.pixels);
+  StatusOr<EncodedFrame> next = b->encode(cams[2]);
+  ASSERT_TRUE(next.ok());
+  EXPECT_TRUE(next->depth_code.empty());  // one frame only
+  // Asking changes nothing in the record: the same as an encoder that was not asked.
+  auto c = std::move(Encoder::create(renderer, 64, 48, plain).value());
+  ASSERT_TRUE(c->encode(cams[0]).ok());
+  StatusOr<EncodedFrame> fc = c->encode(cams[1]);
+  ASSERT_TRUE(fc.ok());
+  EXPECT_EQ(fc->record, fb->record);
+}
+
+// serve without references in the background (VideoStreamEncoder::place_reference_ahead): the
+// reference rendered for a view ahead predicts the frame after it, which carries the render's
+// cost and its own depth for the preview; the frame that reaches the reference's camera shows
+// the reference as it is.
+TEST(ReferencesAhead, ReferencePlacedAheadPredictsTheNextFramesAndGivesTheirDepth) {
+  auto renderer = make_builtin_mesh(testing::fast_settings().mesh);
+  const auto cams = orbit(*renderer, 4, 2.0);
+  VideoStreamConfig config;
+  config.ibrac.max_angle = 20;
+  config.ibrac.max_residual = 1.0;
+  config.preview_spacing = 1.0;             // depth whenever the preview is a degree away
+  config.video.codec = video::Codec::kVp9;  // the quickest encoder here
+  auto enc = std::move(VideoStreamEncoder::create(renderer, 64, 48, config).value());
+  StatusOr<VideoStreamFrame> f0 = enc->encode(cams[0]);
+  ASSERT_TRUE(f0.ok());
+  EXPECT_TRUE(f0->preview_depth);
+  ASSERT_TRUE(enc->place_reference_ahead(cams[3]).ok());
+  ASSERT_TRUE(enc->reference_camera().has_value());
+  EXPECT_TRUE(*enc->reference_camera() == cams[3]);
+  StatusOr<VideoStreamFrame> f1 = enc->encode(cams[1]);
+  ASSERT_TRUE(f1.ok());
+  EXPECT_EQ(f1->stats.type, FrameType::kPredicted);
+  EXPECT_FALSE(f1->key);
+  EXPECT_EQ(f1->rendered_fraction, 1.0);
+  EXPECT_GT(f1->stats.rm_ms, 0.0);
+  EXPECT_TRUE(f1->preview_depth);  // the frame's own depth: no frame shows the reference's camera
+  StatusOr<VideoStreamFrame> f2 = enc->encode(cams[2]);
+  ASSERT_TRUE(f2.ok());
+  EXPECT_LT(f2->rendered_fraction, 0.5);
+  EXPECT_FALSE(f2->preview_depth);  // no new reference, no depth asked for
+  StatusOr<VideoStreamFrame> f3 = enc->encode(cams[3]);
+  ASSERT_TRUE(f3.ok());
+  EXPECT_TRUE(f3->preview_depth);  // shows the reference's camera: the reference's own depth
+  ColorImage full;
+  render_frame(*renderer, cams[3], &full, nullptr);
+  EXPECT_EQ(f3->built.pixels, full.pixels);
 }
 
 }  // namespace

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <utility>
 
 #include "base/hash.h"
 #include "decoder/intra_codec.h"
@@ -105,6 +106,21 @@ Status VideoStreamEncoder::place_reference(const Camera& camera, uint32_t frame_
   return Status::Ok();
 }
 
+Status VideoStreamEncoder::place_reference_ahead(const Camera& camera) {
+  const auto start = Clock::now();
+  placed_frame_.reset();
+  IBRAC_RETURN_IF_ERROR(ibrac_->take_reference(camera, next_frame_));
+  ibrac_->request_frame_depth();
+  ahead_render_ms_ = ms_since(start);
+  return Status::Ok();
+}
+
+std::optional<Camera> VideoStreamEncoder::reference_camera() const {
+  const std::optional<Reference>& ref = ibrac_->reference();
+  if (!ref) return std::nullopt;
+  return ref->camera;
+}
+
 StatusOr<EncodedFrame> VideoStreamEncoder::build_frame(const Camera& camera) {
   const std::optional<Reference>& ref = ibrac_->reference();
   const bool shows_placed = placed_frame_ && *placed_frame_ == next_frame_;
@@ -123,7 +139,15 @@ StatusOr<EncodedFrame> VideoStreamEncoder::build_frame(const Camera& camera) {
 
 StatusOr<VideoStreamFrame> VideoStreamEncoder::encode(const Camera& camera, bool key_frame) {
   IBRAC_ASSIGN_OR_RETURN(EncodedFrame built, build_frame(camera));
-  return encode_built(camera, key_frame, std::move(built));
+  const std::optional<double> ahead_ms = std::exchange(ahead_render_ms_, std::nullopt);
+  if (ahead_ms) {
+    built.stats.rm_ms += *ahead_ms;
+    built.stats.encode_ms += *ahead_ms;
+  }
+  StatusOr<VideoStreamFrame> out = encode_built(camera, key_frame, std::move(built));
+  // R_M rendered a whole frame for it (and its possible hits): the field is a fraction.
+  if (out.ok() && ahead_ms) out->rendered_fraction = 1.0;
+  return out;
 }
 
 StatusOr<VideoStreamFrame> VideoStreamEncoder::encode_deferring_reference(const Camera& camera,
@@ -151,23 +175,29 @@ StatusOr<VideoStreamFrame> VideoStreamEncoder::encode_built(const Camera& camera
   const bool new_reference =
       ref && (!last_reference_ || last_reference_->first != ref->frame_number ||
               !(last_reference_->second == ref->camera));
-  if (new_reference && ref->camera == camera) {
-    last_reference_ = std::make_pair(ref->frame_number, ref->camera);
-    const double away = preview_camera_ ? view_change_degrees(*preview_camera_, ref->camera,
+  const auto send_preview_depth = [&](const std::vector<uint16_t>& codes) {
+    const double away = preview_camera_ ? view_change_degrees(*preview_camera_, camera,
                                                               ibrac_->header().bounds.center())
                                         : 1e9;
-    if (away > config_.preview_spacing) {
-      VideoRecord r;
-      r.type = VideoRecordType::kPreviewDepth;
-      r.frame_number = next_frame_;
-      r.camera = ref->camera;
-      r.depth_format = config_.preview_depth;
-      out.records.push_back(
-          write_video_record(r, encode_preview_depth(header_, r.depth_format, ref->depth_code)));
-      out.preview_depth = true;
-      out.preview_depth_bytes = out.records.back().size();
-      preview_camera_ = ref->camera;
-    }
+    if (!(away > config_.preview_spacing)) return;
+    VideoRecord r;
+    r.type = VideoRecordType::kPreviewDepth;
+    r.frame_number = next_frame_;
+    r.camera = camera;
+    r.depth_format = config_.preview_depth;
+    out.records.push_back(
+        write_video_record(r, encode_preview_depth(header_, r.depth_format, codes)));
+    out.preview_depth = true;
+    out.preview_depth_bytes = out.records.back().size();
+    preview_camera_ = camera;
+  };
+  if (new_reference && ref->camera == camera) {
+    last_reference_ = std::make_pair(ref->frame_number, ref->camera);
+    send_preview_depth(ref->depth_code);
+  } else if (!built.depth_code.empty()) {
+    // A reference placed ahead (place_reference_ahead): no frame shows its camera, so the
+    // client's preview gets this frame's own depth, paired with its picture as always.
+    send_preview_depth(built.depth_code);
   }
 
   // The decoder must see the packets in order: one whose check nobody asked for goes first.

@@ -110,6 +110,17 @@ class VideoStreamEncoder {
   // well as forwards), and that frame itself shows the reference as it is. Only the server sees
   // references in a video stream, so their order is free; the packets stay in display order.
   Status place_reference(const Camera& camera, uint32_t frame_number);
+  // `serve` without references in the background (on 2 cores a render beside the P-frames slows
+  // them): when a drag needs a new reference, the server renders it for a view AHEAD of the
+  // camera, where the drag goes (server/references_ahead.h), rather than for the camera itself.
+  // The next frame is predicted from it, and so are the ones after as the camera passes it: the
+  // frames lie on both sides of their reference, as with place_reference on a known path. The
+  // next frame carries the render's cost (rendered_fraction 1, the render in rm_ms and
+  // encode_ms) and, since no frame shows the reference's camera, its own depth as the client's
+  // preview depth (Encoder::request_frame_depth) when the preview reference is far from it.
+  Status place_reference_ahead(const Camera& camera);
+  // The camera of the reference the next frames are predicted from, if there is one.
+  std::optional<Camera> reference_camera() const;
   // At rest: R_M's full render as an `exact` record (lossless). The video encoder, the video
   // decoder and IBRAC's reference are untouched; it becomes the client's preview reference.
   // Gives up with StatusCode::kCancelled, changing nothing, once `cancel` becomes true.
@@ -154,6 +165,7 @@ class VideoStreamEncoder {
   std::optional<std::pair<uint32_t, Camera>> last_reference_;
   std::optional<uint32_t> placed_frame_;  // the frame a placed reference shows (not yet shown)
   double placed_rm_ms_ = 0;
+  std::optional<double> ahead_render_ms_;  // place_reference_ahead's render, for the next frame
   uint32_t next_frame_ = 0;
   bool key_requested_ = false;
   bool deferred_check_ = false;

@@ -24,11 +24,12 @@ inline constexpr double kRiPixelCharge = 0.05;
 inline constexpr double kVideoPixelCharge = 0.02;
 
 // `frame` of a `width` x `height` stream: its R_M pixels (a P-frame's weighted as possible
-// hits), R_I's for a P-frame, the codec's for a video frame.
+// hits), R_I's for a P-frame, the codec's for a video frame. A P-frame that came with a full
+// render (a reference placed ahead, rendered_fraction 1) is charged as the render.
 inline double frame_charge(const SessionFrame& frame, int width, int height) {
   const double pixels = static_cast<double>(width) * static_cast<double>(height);
   double charge = frame.rendered_fraction * pixels;
-  if (frame.stats.type == FrameType::kPredicted)
+  if (frame.stats.type == FrameType::kPredicted && frame.rendered_fraction < 1)
     charge = kPossibleHitCharge * charge + kRiPixelCharge * pixels;
   if (frame.kind == FrameKind::kVideo) charge += kVideoPixelCharge * pixels;
   return charge;

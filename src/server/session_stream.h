@@ -95,6 +95,14 @@ class SessionStream {
   // IBRAC: the cameras of the references the client holds (references ahead of the motion
   // are planned against them); empty where references ahead are not used (video).
   virtual std::vector<Camera> held_cameras() const { return {}; }
+  // The video transports without references in the background (web_server.cpp,
+  // frame_in_foreground): the camera of the reference the next frames are predicted from, and
+  // a reference rendered for a view ahead of the drag that they are predicted from instead
+  // (VideoStreamEncoder::place_reference_ahead). None and an error elsewhere.
+  virtual std::optional<Camera> reference_camera() const { return std::nullopt; }
+  virtual Status place_reference_ahead(const Camera&) {
+    return Status(StatusCode::kInternal, "this transport places no references ahead");
+  }
   // A stream in exactly this one's state, which then encodes the same bytes for the same
   // cameras (the encoder is deterministic, bitstream.md section 9); null when the transport's
   // state cannot be copied (a video codec's). What first_frame_cache.h is built on.

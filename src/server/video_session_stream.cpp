@@ -62,6 +62,10 @@ class VideoStream final : public SessionStream {
     IBRAC_RETURN_IF_ERROR(encoder_->adopt_reference(std::move(reference)));
     return std::optional<SessionFrame>();
   }
+  std::optional<Camera> reference_camera() const override { return encoder_->reference_camera(); }
+  Status place_reference_ahead(const Camera& camera) override {
+    return encoder_->place_reference_ahead(camera);
+  }
   void request_key_frame() override { encoder_->request_key_frame(); }
   void defer_hashes(bool on) override { encoder_->set_deferred_check(on); }
   StatusOr<std::string> finish_hash() override {

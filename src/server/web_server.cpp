@@ -39,6 +39,7 @@
 #include <malloc.h>
 #endif
 
+#include "base/view_change.h"
 #include "render/shared_arena.h"
 #include "server/access.h"
 #include "server/background_references.h"
@@ -658,7 +659,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     StatusOr<SessionFrame> frame = job.rest ? rest_frame(*camera)
                                    : server_.backgrounds && !new_stream
                                        ? frame_with_background(job, *camera, &out, charge)
-                                       : stream_->encode(*camera);
+                                       : frame_in_foreground(job, *camera, new_stream);
     if (frame.ok()) *charge += frame_charge(*frame, o.width, o.height);
     if (!frame.ok() && frame.status().code() == StatusCode::kCancelled) {
       if (o.log) server_.log("session " + std::to_string(id_) + ": rest frame cancelled");
@@ -775,6 +776,34 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     if (due && background_) background_->ahead = false;
     if (due && !background_) start_background(camera, job.view, frame->stats.frame, false);
     return frame;
+  }
+
+  // Without references in the background: the frame that needs a new reference waits for its
+  // full render. A video transport renders it for a view ahead of a steady drag
+  // (references_ahead.h, kForegroundDueFraction), and the frame is predicted from it.
+  StatusOr<SessionFrame> frame_in_foreground(const Job& job, const Camera& camera,
+                                             bool new_stream) {
+    const ServeOptions& o = server_.opts;
+    motion_.add(job.view);
+    const double max_angle = o.codec.max_angle;
+    const std::optional<Camera> ref = new_stream || !o.references_ahead || !(max_angle > 0)
+                                          ? std::nullopt
+                                          : stream_->reference_camera();
+    if (!ref) return stream_->encode(camera);
+    const Vec3 center = stream_->bounds().center();
+    const double away = view_change_degrees(*ref, camera, center);
+    if (!(away > kForegroundDueFraction * max_angle)) return stream_->encode(camera);
+    const std::optional<OrbitView> v = motion_.ahead(kForegroundReachFraction * max_angle);
+    if (!v) return stream_->encode(camera);
+    StatusOr<Camera> ahead = orbit_camera(*v, o.width, o.height);
+    // Only a camera moving away from its reference: one coming back is served by it.
+    if (!ahead.ok() || !(view_change_degrees(*ref, *ahead, center) > away))
+      return stream_->encode(camera);
+    IBRAC_RETURN_IF_ERROR(stream_->place_reference_ahead(*ahead));
+    if (o.log)
+      server_.log("session " + std::to_string(id_) + " reference ahead: rendered " +
+                  std::to_string(kForegroundReachFraction * max_angle) + " degrees ahead");
+    return stream_->encode(camera);
   }
 
   // References ahead of the motion (server/references_ahead.h): after each P-frame of a drag,

@@ -60,9 +60,10 @@ struct ServeOptions {
   // (--background-references; docs/architecture.md); off: the frame that needs a new reference
   // waits for its full render, as before.
   bool background_references = true;
-  // With background references, the next reference is rendered ahead of the camera's recent
-  // motion, before the reference policy needs it (--references-ahead; server/references_ahead.h);
-  // off: it is rendered for the camera whose frame wanted it, as in protocol version 7.
+  // References rendered ahead of the camera's recent motion (--references-ahead;
+  // server/references_ahead.h): with background references, the next one before the reference
+  // policy needs it; without them, a video transport's due reference half of --max-angle ahead
+  // (kForegroundDueFraction). Off: rendered for the camera whose frame wanted one.
   bool references_ahead = true;
   // Called once the socket listens, with the URL to open ("http://127.0.0.1:8080/").
   std::function<void(const std::string& url)> on_listening;

@@ -1,0 +1,110 @@
+// The video transports without references in the background (issue 10, server/references_ahead.h
+// kForegroundDueFraction, VideoStreamEncoder::place_reference_ahead): during a steady drag the
+// frame that needs a new reference waits for it as before, but the server renders it for a view
+// half of --max-angle AHEAD of the camera, once the camera is half of --max-angle from the
+// current one. So the full renders come as P-frames from the new reference (rendered_fraction 1,
+// frame_type P), the first one after half of --max-angle instead of after all of it, one each
+// --max-angle after that, and the client's preview still gets depth (the frame's own) once it is
+// --preview-spacing from the last. With --references-ahead off, the reference is rendered for
+// the camera: an I-frame, first beyond --max-angle. Records are checked by the WebAssembly
+// decoder (node has no WebCodecs; the browser tests decode the packets and check every hash).
+'use strict';
+const assert = require('assert');
+const h = require('./harness');
+
+const a = h.args();
+const WebSocket = h.webRequire(a.web, 'ws');
+const W = 64, H = 64;
+const STEP = 2;  // degrees per step
+const MAX_ANGLE = 20;
+
+function rawClient(url) {
+  return new Promise((resolve, reject) => {
+    const ws = new WebSocket(url);
+    ws.binaryType = 'arraybuffer';
+    const c = { ws, msgs: [], send: (o) => ws.send(JSON.stringify(o)) };
+    ws.on('message', (data, isBinary) => {
+      c.msgs.push(isBinary ? new Uint8Array(data) : JSON.parse(data.toString()));
+    });
+    ws.on('open', () => resolve(c));
+    ws.on('error', reject);
+  });
+}
+
+const framesOf = (c) => {
+  const out = [];
+  for (let i = 0; i + 1 < c.msgs.length; ++i)
+    if (c.msgs[i].type === 'frame') out.push([c.msgs[i], c.msgs[i + 1]]);
+  return out;
+};
+
+// A drag of `steps` steps to the right, each waiting for its answer; the answers' [msg, bytes].
+async function drag(server, steps) {
+  const dec = await h.loadDecoder(a.site);
+  const c = await rawClient(server.wsUrl + '?decoders=av1');
+  await h.waitFor(() => framesOf(c)[0], 'first frame');
+  const st = c.msgs.find((m) => m.type === 'stream');
+  assert.strictEqual(st.transport, 'av1');
+  dec.setVideoHeader(c.msgs[c.msgs.indexOf(st) + 1], st.tolerance);
+  const def = st.default_view;
+  const answers = [];
+  for (let i = 1; i <= steps; ++i) {
+    const id = 100 + i;
+    c.send({ type: 'camera', ...def, azimuth: def.azimuth + STEP * i, target: [...def.target], id });
+    const f = await h.waitFor(() => framesOf(c).find(([m]) => m.id === id), 'answer ' + id);
+    const r = dec.videoMessage(f[1]);
+    assert.strictEqual(r.kind, 'video');
+    assert.strictEqual(r.hasDepth, f[0].depth_bytes > 0, 'the depth record is where the message says');
+    answers.push({ az: STEP * i, msg: f[0] });
+  }
+  c.ws.close();
+  return answers;
+}
+
+const full = (x) => x.msg.rendered_fraction >= 1;
+const text = (answers) => answers.map((x) => x.az + ':' + x.msg.frame_type +
+                                      (full(x) ? '!' : '') + (x.msg.depth_bytes ? 'd' : '')).join(' ');
+
+async function withServer(ahead, body) {
+  const server = await h.startServer(a.ibrac, [
+    '--size', W + 'x' + H, '--quality', 'fast', '--rest-ms', '0', '--transport', 'av1',
+    '--background-references', 'off', '--references-ahead', ahead, '--max-angle', String(MAX_ANGLE),
+    '--max-residual', '1']);
+  try {
+    await body(server);
+  } finally {
+    assert.strictEqual(await server.stop(), 0);
+  }
+}
+
+h.run('video_references_ahead', 80000, async () => {
+  await withServer('on', async (server) => {
+    const r = await drag(server, 25);  // 50 degrees
+    const renders = r.filter(full);
+    assert.ok(r.every((x) => x.msg.frame_type === 'P'), 'no I-frame after the first: ' + text(r));
+    assert.ok(renders.length >= 2, 'full renders placed ahead: ' + text(r));
+    assert.ok(renders[0].az > MAX_ANGLE / 2 && renders[0].az <= MAX_ANGLE / 2 + STEP,
+              'the first just beyond half of --max-angle: ' + text(r));
+    for (let k = 1; k < renders.length; ++k) {
+      const gap = renders[k].az - renders[k - 1].az;
+      assert.ok(gap >= MAX_ANGLE && gap <= MAX_ANGLE + STEP, 'one each --max-angle: ' + text(r));
+    }
+    // The preview depth: the first frame's reference at 0, then, once the camera is more than
+    // --preview-spacing (20) from the last, the next new reference's (here the frame that shows
+    // the camera of the one placed ahead; on a drag that strays from the line, the frame's own).
+    const depth = r.filter((x) => x.msg.depth_bytes > 0);
+    assert.ok(depth.length >= 2, 'depth for the preview as the drag goes on: ' + text(r));
+    depth.forEach((x, k) => {
+      const gap = x.az - (k ? depth[k - 1].az : 0);
+      assert.ok(gap > 20 && gap <= 20 + 2 * STEP, 'depth once the preview is 20 degrees away: ' + text(r));
+    });
+    assert.ok(r.filter((x) => !full(x)).every((x) => x.msg.rendered_fraction < 0.5),
+              'the frames between ray-cast their possible hits only: ' + text(r));
+  });
+  await withServer('off', async (server) => {
+    const r = await drag(server, 15);  // 30 degrees
+    const renders = r.filter(full);
+    assert.ok(renders.length >= 1 && renders.every((x) => x.msg.frame_type === 'I'), text(r));
+    assert.ok(renders[0].az > MAX_ANGLE, 'off: the reference for the camera, beyond --max-angle: ' + text(r));
+  });
+});
