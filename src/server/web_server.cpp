@@ -31,6 +31,7 @@
 #include <deque>
 #include <exception>
 #include <filesystem>
+#include <limits>
 #include <mutex>
 #include <system_error>
 #include <thread>
@@ -659,7 +660,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     StatusOr<SessionFrame> frame = job.rest ? rest_frame(*camera)
                                    : server_.backgrounds && !new_stream
                                        ? frame_with_background(job, *camera, &out, charge)
-                                       : frame_in_foreground(job, *camera, new_stream);
+                                       : frame_in_foreground(job, *camera, new_stream, &out);
     if (frame.ok()) *charge += frame_charge(*frame, o.width, o.height);
     if (!frame.ok() && frame.status().code() == StatusCode::kCancelled) {
       if (o.log) server_.log("session " + std::to_string(id_) + ": rest frame cancelled");
@@ -703,6 +704,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       out->push_back(binary(frame.bytes, true));
     }
     last_frame_id_ = id;
+    if (!frame.hidden) last_shown_frame_ = info.stats.frame;
     exact_sent_ = frame.kind == FrameKind::kExact && !frame.hidden;
     if (o.log) {
       const FrameStats& st = info.stats;
@@ -779,31 +781,49 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   }
 
   // Without references in the background: the frame that needs a new reference waits for its
-  // full render. A video transport renders it for a view ahead of a steady drag
-  // (references_ahead.h, kForegroundDueFraction), and the frame is predicted from it.
-  StatusOr<SessionFrame> frame_in_foreground(const Job& job, const Camera& camera,
-                                             bool new_stream) {
+  // full render, which is rendered for a view ahead of a steady drag (references_ahead.h,
+  // kForegroundDueFraction), and the frame is predicted from it. IBRAC: the reference goes to
+  // the client first as a hidden I-frame (bitstream.md 3.4), as a background one does.
+  StatusOr<SessionFrame> frame_in_foreground(const Job& job, const Camera& camera, bool new_stream,
+                                             std::vector<Outgoing>* out) {
     const ServeOptions& o = server_.opts;
     motion_.add(job.view);
     const double max_angle = o.codec.max_angle;
-    const std::optional<Camera> ref = new_stream || !o.references_ahead || !(max_angle > 0)
-                                          ? std::nullopt
-                                          : stream_->reference_camera();
-    if (!ref) return stream_->encode(camera);
+    if (new_stream || !o.references_ahead || !(max_angle > 0)) return stream_->encode(camera);
+    // The references a frame may be predicted from: the client's (IBRAC), the server's (video).
+    std::vector<Camera> held = stream_->held_cameras();
+    if (const std::optional<Camera> c = stream_->reference_camera()) held.push_back(*c);
+    if (held.empty()) return stream_->encode(camera);
     const Vec3 center = stream_->bounds().center();
-    const double away = view_change_degrees(*ref, camera, center);
+    const auto nearest = [&](const Camera& to) {
+      double d = std::numeric_limits<double>::infinity();
+      for (const Camera& c : held) d = std::min(d, view_change_degrees(c, to, center));
+      return d;
+    };
+    const double away = nearest(camera);
     if (!(away > kForegroundDueFraction * max_angle)) return stream_->encode(camera);
     const std::optional<OrbitView> v = motion_.ahead(kForegroundReachFraction * max_angle);
     if (!v) return stream_->encode(camera);
     StatusOr<Camera> ahead = orbit_camera(*v, o.width, o.height);
-    // Only a camera moving away from its reference: one coming back is served by it.
-    if (!ahead.ok() || !(view_change_degrees(*ref, *ahead, center) > away))
-      return stream_->encode(camera);
-    IBRAC_RETURN_IF_ERROR(stream_->place_reference_ahead(*ahead));
+    // Only a camera moving away from the references: one coming back is served by them.
+    if (!ahead.ok() || !(nearest(*ahead) > away)) return stream_->encode(camera);
+    if (transport_ == Transport::kIbrac) {
+      if (!stream_renderer_) return stream_->encode(camera);
+      Reference r =
+          render_reference(*stream_renderer_, *ahead, stream_->walk_params(), last_shown_frame_);
+      StatusOr<std::optional<SessionFrame>> hidden = stream_->adopt_reference(std::move(r), true);
+      if (!hidden.ok()) return hidden.status();
+      if (hidden->has_value()) push_frame(**hidden, last_frame_id_, *v, ahead->position, out);
+    } else {
+      IBRAC_RETURN_IF_ERROR(stream_->place_reference_ahead(*ahead));
+    }
     if (o.log)
       server_.log("session " + std::to_string(id_) + " reference ahead: rendered " +
                   std::to_string(kForegroundReachFraction * max_angle) + " degrees ahead");
-    return stream_->encode(camera);
+    StatusOr<SessionFrame> frame = stream_->encode(camera);
+    // It waited for a full render: it says so, and is charged so (render_charge.h).
+    if (frame.ok()) frame->rendered_fraction = 1.0;
+    return frame;
   }
 
   // References ahead of the motion (server/references_ahead.h): after each P-frame of a drag,
@@ -1028,6 +1048,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   std::shared_ptr<const ModelRenderer> stream_renderer_;  // what stream_ renders
   bool exact_sent_ = false;
   std::optional<int64_t> last_frame_id_;  // the id of the newest frame sent
+  uint32_t last_shown_frame_ = 0;         // the number of the newest displayed frame sent
   // The reference being rendered in the background for this stream, if any.
   std::shared_ptr<BackgroundReferences::Task> background_;
   MotionHistory motion_;  // the views of the recent frames, for references ahead

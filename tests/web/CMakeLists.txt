@@ -33,9 +33,9 @@ add_test(NAME web_reference_reuse
 # References rendered ahead of the motion (issue 10, server/references_ahead.h).
 add_test(NAME web_references_ahead
   COMMAND ${IBRAC_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/references_ahead_test.js ${web_args})
-# The video transports' references ahead without spare cores (issue 10, references_ahead.h).
-add_test(NAME web_video_references_ahead
-  COMMAND ${IBRAC_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/video_references_ahead_test.js ${web_args})
+# References ahead without background references (issue 10, references_ahead.h).
+add_test(NAME web_foreground_references_ahead
+  COMMAND ${IBRAC_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/foreground_references_ahead_test.js ${web_args})
 # The access token (docs/security.md): refused and accepted upgrades and file requests.
 add_test(NAME web_access
   COMMAND ${IBRAC_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/access_test.js ${web_args})
@@ -50,7 +50,7 @@ add_test(NAME web_browser_e2e
           --out ${web_out}/browser_e2e)
 set_tests_properties(web_client_unit web_wasm_decode web_wasm_vectors web_two_clients web_bad_input
   web_transport web_background_reference web_reference_reuse web_references_ahead
-  web_video_references_ahead web_access web_limits PROPERTIES TIMEOUT 90)
+  web_foreground_references_ahead web_access web_limits PROPERTIES TIMEOUT 90)
 # Each phase waits until every client has a frame: minutes on a busy machine under ASan.
 set_tests_properties(web_load PROPERTIES TIMEOUT 180)
 foreach(codec av1 vp9 h264)

@@ -108,7 +108,9 @@ h.run('background_reference', 80000, async () => {
   } finally {
     assert.strictEqual(await on.stop(), 0);
   }
-  const off = await h.startServer(a.ibrac, [...common, '--background-references', 'off']);
+  // Off, the plain rule (foreground_references_ahead_test.js renders them ahead in the foreground).
+  const off = await h.startServer(a.ibrac, [...common, '--background-references', 'off',
+                                            '--references-ahead', 'off']);
   try {
     const r = await drag(off, '', 1, 8);
     assert.ok(r.answers.some((f) => f.msg.frame_type === 'I'), 'off: a camera waits for a full render');

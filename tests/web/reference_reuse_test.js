@@ -1,8 +1,8 @@
 // Reference reuse and P-frames from two references in `serve` (issue 9, server/reference_slots.h):
 // a drag forth and back, each camera waiting for its answer, with references in the foreground
 // (--background-references off) and no rest frames, so the frames are the policy's alone.
-// Forward 0..30 degrees in steps of 6 makes one new reference (at 24, beyond --max-angle 20
-// of the first); on the way back, with --references 2, the client still holds the first, so
+// Forward 0..30 degrees in steps of 6 makes one new reference (rendered ahead at 12, half of
+// --max-angle from the first: references_ahead.h kForegroundDueFraction); on the way back, with --references 2, the client still holds the first, so
 // no step waits for a full render, and the steps between the two references name both (the
 // record's reference_count, bitstream.md 3.1). With --references 1 the way back renders anew.
 // Every frame decodes to the server's hash. No timing is asserted.
@@ -36,14 +36,18 @@ async function drag(server) {
   for (const az of [...FORTH, ...BACK]) {
     const id = s.sendCamera({ ...def, azimuth: def.azimuth + az, target: [...def.target] });
     const f = await h.waitFor(() => frames.find((x) => x.msg.id === id && !x.info.hidden), 'answer ' + id);
-    answers.push({ az, type: f.msg.frame_type, references: f.info.references });
+    // A step waited for a full render when its answer is an I-frame or a P-frame from a
+    // reference rendered ahead for it (a hidden I-frame before it, rendered_fraction 1).
+    answers.push({ az, type: f.msg.frame_type, references: f.info.references,
+                   waited: f.msg.frame_type === 'I' || f.msg.rendered_fraction >= 1 });
   }
   s.close();
   assert.ok(frames.every((f) => f.info.hashOk), 'every frame decodes to the server\'s hash');
   return answers;
 }
 
-const text = (answers) => answers.map((x) => x.az + ':' + x.type + (x.type === 'P' ? x.references : '')).join(' ');
+const text = (answers) => answers.map((x) => x.az + ':' + x.type + (x.type === 'P' ? x.references : '') +
+                                      (x.waited ? '!' : '')).join(' ');
 
 h.run('reference_reuse', 60000, async () => {
   const common = ['--size', W + 'x' + H, '--quality', 'fast', '--rest-ms', '0', '--transport', 'ibrac',
@@ -52,8 +56,8 @@ h.run('reference_reuse', 60000, async () => {
   try {
     const r = await drag(two);
     const forth = r.slice(0, FORTH.length), back = r.slice(FORTH.length);
-    assert.strictEqual(forth.filter((x) => x.type === 'I').length, 1, '--references 2, forth: one new reference: ' + text(r));
-    assert.ok(back.every((x) => x.type === 'P'), '--references 2, back: the first reference reused: ' + text(r));
+    assert.strictEqual(forth.filter((x) => x.waited).length, 1, '--references 2, forth: one new reference: ' + text(r));
+    assert.ok(back.every((x) => !x.waited), '--references 2, back: the first reference reused: ' + text(r));
     assert.ok(back.some((x) => x.references === 2), '--references 2: P-frames from both references: ' + text(r));
     assert.ok(r.every((x) => x.type === 'I' || x.references <= 2));
   } finally {
@@ -62,7 +66,7 @@ h.run('reference_reuse', 60000, async () => {
   const one = await h.startServer(a.ibrac, [...common, '--references', '1']);
   try {
     const r = await drag(one);
-    assert.ok(r.slice(FORTH.length).some((x) => x.type === 'I'), '--references 1, back: a new reference: ' + text(r));
+    assert.ok(r.slice(FORTH.length).some((x) => x.waited), '--references 1, back: a new reference: ' + text(r));
     assert.ok(r.every((x) => x.type === 'I' || x.references === 1), text(r));
   } finally {
     assert.strictEqual(await one.stop(), 0);

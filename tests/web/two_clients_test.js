@@ -64,8 +64,9 @@ h.run('web_two_clients', 80000, async () => {
     assert.strictEqual(c.s.hashMismatches, 0);
     const types = c.frames.map((f) => f.msg.frame_type).join('');
     assert.ok(types.includes('P'), 'P-frames were sent: ' + types);
-    // Frame numbers are each session's own, counting from 0 without gaps.
-    c.frames.forEach((f, i) => assert.strictEqual(f.msg.frame, i));
+    // Frame numbers are each session's own, the displayed frames counting from 0 without gaps
+    // (a hidden reference, bitstream.md 3.4, is a name outside display order).
+    c.frames.filter((f) => !f.info.hidden).forEach((f, i) => assert.strictEqual(f.msg.frame, i));
   }
 
   // A burst: 25 cameras at once. The answers' ids increase, the last id is answered, every
@@ -75,7 +76,8 @@ h.run('web_two_clients', 80000, async () => {
   for (let i = 0; i < 25; ++i) last = c1.s.sendCamera({ ...def, azimuth: 60 + i, target: [...def.target] });
   const final = await h.waitFor(() => c1.frames.find((f) => f.msg.id === last), 'burst answer');
   checkCamera(final, { ...def, azimuth: 60 + 24, target: [...def.target] });
-  const burst = c1.frames.slice(before);
+  // (the answers: a hidden reference rendered ahead keeps the id of the frame before it)
+  const burst = c1.frames.slice(before).filter((f) => !f.info.hidden);
   for (let i = 1; i < burst.length; ++i) assert.ok(burst[i].msg.id > burst[i - 1].msg.id);
   assert.ok(burst.every((f) => f.info.hashOk));
   console.log('burst of 25 camera messages answered by ' + burst.length + ' frames');

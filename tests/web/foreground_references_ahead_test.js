@@ -1,15 +1,18 @@
-// The video transports without references in the background (issue 10, server/references_ahead.h
-// kForegroundDueFraction, VideoStreamEncoder::place_reference_ahead): during a steady drag the
+// Without references in the background (issue 10, server/references_ahead.h
+// kForegroundDueFraction; VideoStreamEncoder::place_reference_ahead): during a steady drag the
 // frame that needs a new reference waits for it as before, but the server renders it for a view
 // half of --max-angle AHEAD of the camera, once the camera is half of --max-angle from the
 // current one. So the full renders come as P-frames from the new reference (rendered_fraction 1,
 // frame_type P), the first one after half of --max-angle instead of after all of it, one each
 // --max-angle after that, and the client's preview still gets depth (the frame's own) once it is
 // --preview-spacing from the last. With --references-ahead off, the reference is rendered for
-// the camera: an I-frame, first beyond --max-angle. Records are checked by the WebAssembly
+// the camera: an I-frame, first beyond --max-angle. Video records are checked by the WebAssembly
 // decoder (node has no WebCodecs; the browser tests decode the packets and check every hash).
+// The IBRAC transport the same way, its reference ahead a hidden I-frame just before the P-frame
+// that names it, every frame decoded to the server's hash.
 'use strict';
 const assert = require('assert');
+const path = require('path');
 const h = require('./harness');
 
 const a = h.args();
@@ -61,13 +64,44 @@ async function drag(server, steps) {
   return answers;
 }
 
+// The same drag over the IBRAC transport, decoded by the WebAssembly decoder: the answers, and
+// every frame (hidden ones too) with the names of the references it is predicted from.
+async function ibracDrag(server, steps) {
+  const IbracSession = require(path.join(a.site, 'session.js'));
+  const wasm = await h.loadDecoder(a.site);
+  const frames = [];
+  const dec = {
+    setHeader: (b, m) => wasm.setHeader(b, m),
+    decode: (b, m) => {
+      const info = wasm.decode(b, m);
+      const v = new DataView(b.buffer, b.byteOffset, b.byteLength);
+      info.slot = b[6];
+      info.number = v.getUint32(8, true);
+      info.names = [];
+      for (let k = 0; k < b[7]; ++k) info.names.push([b[120 + 5 * k], v.getUint32(121 + 5 * k, true)]);
+      return info;
+    },
+  };
+  const s = await IbracSession.connect(WebSocket, server.wsUrl, dec, { frame: (msg, info) => frames.push({ msg, info }) });
+  await h.waitFor(() => frames[0], 'first frame');
+  const def = s.stream.default_view;
+  const answers = [];
+  for (let i = 1; i <= steps; ++i) {
+    const id = s.sendCamera({ ...def, azimuth: def.azimuth + STEP * i, target: [...def.target] });
+    const f = await h.waitFor(() => frames.find((g) => g.msg.id === id && !g.info.hidden), 'answer ' + id);
+    answers.push({ az: STEP * i, msg: f.msg, info: f.info });
+  }
+  s.close();
+  return { answers, frames };
+}
+
 const full = (x) => x.msg.rendered_fraction >= 1;
 const text = (answers) => answers.map((x) => x.az + ':' + x.msg.frame_type +
                                       (full(x) ? '!' : '') + (x.msg.depth_bytes ? 'd' : '')).join(' ');
 
-async function withServer(ahead, body) {
+async function withServer(ahead, body, transport = 'av1') {
   const server = await h.startServer(a.ibrac, [
-    '--size', W + 'x' + H, '--quality', 'fast', '--rest-ms', '0', '--transport', 'av1',
+    '--size', W + 'x' + H, '--quality', 'fast', '--rest-ms', '0', '--transport', transport,
     '--background-references', 'off', '--references-ahead', ahead, '--max-angle', String(MAX_ANGLE),
     '--max-residual', '1']);
   try {
@@ -77,7 +111,7 @@ async function withServer(ahead, body) {
   }
 }
 
-h.run('video_references_ahead', 80000, async () => {
+h.run('foreground_references_ahead', 80000, async () => {
   await withServer('on', async (server) => {
     const r = await drag(server, 25);  // 50 degrees
     const renders = r.filter(full);
@@ -101,6 +135,23 @@ h.run('video_references_ahead', 80000, async () => {
     assert.ok(r.filter((x) => !full(x)).every((x) => x.msg.rendered_fraction < 0.5),
               'the frames between ray-cast their possible hits only: ' + text(r));
   });
+  await withServer('on', async (server) => {
+    const { answers: r, frames } = await ibracDrag(server, 25);
+    assert.ok(frames.every((f) => f.info.hashOk), 'every frame decodes to the server\'s hash');
+    assert.ok(r.every((x) => x.msg.frame_type === 'P'), 'IBRAC: no I-frame answers a step: ' + text(r));
+    const renders = r.filter(full);
+    assert.ok(renders.length >= 2 && renders[0].az > MAX_ANGLE / 2 && renders[0].az <= MAX_ANGLE / 2 + STEP,
+              'IBRAC: references ahead from half of --max-angle: ' + text(r));
+    for (const x of renders) {
+      const at = frames.findIndex((f) => f.msg === x.msg);
+      const hidden = frames[at - 1];
+      assert.ok(hidden && hidden.info.hidden && hidden.msg.frame_type === 'I', 'a hidden reference just before it');
+      assert.ok(hidden.msg.view.azimuth - x.msg.view.azimuth > STEP, 'ahead of the camera it comes with');
+      assert.ok(x.info.names.some(([slot, n]) => slot === hidden.info.slot && n === hidden.info.number),
+                'the P-frame names it: ' + JSON.stringify(x.info.names));
+    }
+    assert.ok(frames.filter((f) => f.info.hidden).length === renders.length, 'one hidden reference each');
+  }, 'ibrac');
   await withServer('off', async (server) => {
     const r = await drag(server, 15);  // 30 degrees
     const renders = r.filter(full);
