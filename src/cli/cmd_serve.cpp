@@ -309,7 +309,7 @@ const bool registered = register_command(
                                  "camera's recent motion goes. With background references, the "
                                  "ibrac transport: the next one before the camera needs it "
                                  "(--max-angle beyond it), replaced when the motion turns. "
-                                 "Without them, the video transports: the frame that needs one "
+                                 "Without them: the frame that needs one "
                                  "still waits for it, but it is rendered half of --max-angle "
                                  "ahead once the camera is half of --max-angle from the last, so "
                                  "every frame lies within half of --max-angle of its reference "

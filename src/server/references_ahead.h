@@ -53,8 +53,8 @@ AheadAction ahead_action(std::span<const Camera* const> held, const Camera* in_f
 inline constexpr double kAheadLeadFraction = 0.5;
 inline constexpr double kAheadReachFraction = 1.0;
 
-// Without references in the background (2 cores), the video transports (web_server.cpp,
-// frame_in_foreground): once a steadily moving camera is half of --max-angle from its reference
+// Without references in the background (2 cores; web_server.cpp, frame_in_foreground): once a
+// steadily moving camera is half of --max-angle from the nearest reference
 // and moving away from it, the next reference is rendered half of --max-angle ahead of it (the
 // frame waits for it as for any new reference). A drag then gets one full render each
 // --max-angle, as with the reference rendered for the camera, but every frame lies within half
