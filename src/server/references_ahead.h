@@ -54,9 +54,9 @@ inline constexpr double kAheadLeadFraction = 0.5;
 inline constexpr double kAheadReachFraction = 1.0;
 
 // Without references in the background (2 cores; web_server.cpp, frame_in_foreground): once a
-// steadily moving camera is half of --max-angle from the nearest reference
-// and moving away from it, the next reference is rendered half of --max-angle ahead of it (the
-// frame waits for it as for any new reference). A drag then gets one full render each
+// steadily moving camera is half of --max-angle from the nearest reference and moving away from
+// it, the next reference is rendered half of --max-angle ahead of it (the frame waits for it as
+// for any new reference). A drag then gets one full render each
 // --max-angle, as with the reference rendered for the camera, but every frame lies within half
 // of --max-angle of its reference instead of up to all of it: fewer possible hits for R_M, less
 // of R_I's resampling error (docs/results.md, "References ahead without spare cores").
