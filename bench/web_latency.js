@@ -11,6 +11,7 @@
 //        [--steps 40] [--step 2] [--quality high] [--csv bench/results/web_latency.csv]
 //        [--transport ibrac|av1|vp9|h264] [--rest-ms 0] [--extra "--derived-references"]
 //        [--page-query worker=0]   (the page's address query: worker=0 decodes on the page's thread)
+//        [--server-log FILE]   (serve's stderr; with --extra -v its log of every frame)
 //        [--path forth-back]   (the first half of the steps turns one way, the second half back
 //                               to the start: a path that returns, for reference reuse)
 // --transport (default ibrac, the figures before protocol 2) is serve's; a video transport's
@@ -98,6 +99,9 @@ h.run('web_latency', 30 * 60 * 1000, async () => {
     await context.close();
     fs.rmSync(profile, { recursive: true, force: true });
     await server.stop();
+    // --server-log FILE (with --extra -v): serve's log of every frame, e.g. each P-frame's
+    // references (encoder/second_reference.h).
+    if (opts['server-log']) fs.writeFileSync(opts['server-log'], server.stderr());
   }
 
   // A step waited for a full render when its answer is an I-frame or, in a video transport, a

@@ -131,6 +131,19 @@ inline void add_codec_options(CLI::App* app, EncoderConfig* c, CodecUse use) {
         return {};
       })
       ->group(group);
+  app->add_option_function<std::string>(
+         "--second-reference",
+         [c](const std::string& word) { parse_second_reference(word, &c->second_reference); },
+         wrap_help("When a P-frame that could be predicted from two references lists the "
+                   "second, which server and client each walk on every pixel: always; never; "
+                   "pays: when the R_M and bytes (5 ms a kB) it saves on the first walk's "
+                   "possible hits outweigh those two walks, as measured on the stream's earlier "
+                   "frames (so two runs may differ). "
+                   "Default: " +
+                   std::string(second_reference_name(c->second_reference))))
+      ->type_name("always|never|pays")
+      ->check(in_words(CLI::IsMember({"always", "never", "pays"})))
+      ->group(group);
   app->add_flag(
          "--derived-references", c->derived_references,
          wrap_help("Keep each derived frame as the reference for the next (its residual then also "

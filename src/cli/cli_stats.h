@@ -14,6 +14,7 @@ inline StatsLine encode_stats_line(const FrameStats& s, double rendered_fraction
   StatsLine line;
   write_frame_stats(s, rendered_fraction, line);
   write_reason_counts(s, line);
+  write_reference_stats(s, line);
   if (with_psnr) write_psnr(psnr_db, full_render_ms, line);
   return line;
 }

@@ -337,8 +337,9 @@ const bool registered = register_command(
        // The codec options of `ibrac encode`; here they are each session's start values (the page
        // changes the tolerance).
        add_codec_options(sub, &cli->codec, CodecUse::kInteractive);
-       for (const char* name : {"--tolerance", "--max-residual", "--max-angle", "--iframe-interval",
-                                "--depth-bits", "--near", "--derived-references"})
+       for (const char* name :
+            {"--tolerance", "--max-residual", "--max-angle", "--iframe-interval", "--depth-bits",
+             "--near", "--second-reference", "--derived-references"})
          sub->get_option(name)->group("Codec (each session's start values)");
        return [cli] {
          if (Status s = check_serve_cli(*cli); !s.ok()) return report(s, kExitUsage);

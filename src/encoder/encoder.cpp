@@ -386,20 +386,76 @@ StatusOr<std::optional<EncodedFrame>> Encoder::encode_predicted_within(
   }
   const auto start = Clock::now();
   PredictedFrame pf;
-  const RowRunner rows =
-      config_.ri_runner ? RowRunner(config_.ri_runner) : RowRunner(config_.threads);
-  prepare_predicted_frame(refs, walk_params_of(header_), camera, config_.derived_references, rows,
-                          &pf);
+  FrameStats walks;
+  const std::span<const uint8_t> listed = walk_listed_references(camera, refs, slots, &pf, &walks);
   const double ri_ms = ms_since(start);
   const size_t n = static_cast<size_t>(header_.width) * header_.height;
   if (static_cast<double>(pf.extraction.possible_hits.size()) >
       max_fraction * static_cast<double>(n))
     return std::optional<EncodedFrame>();
   IBRAC_ASSIGN_OR_RETURN(EncodedFrame out,
-                         encode_predicted(camera, pf, start, frame_number, slots));
-  out.stats.ri_ms = ri_ms;
+                         encode_predicted(camera, pf, start, frame_number, listed));
+  FrameStats& st = out.stats;
+  st.ri_ms = ri_ms;
+  st.references = walks.references;
+  st.offered_references = walks.offered_references;
+  st.reference_degrees = walks.reference_degrees;
+  st.reference_walk_ms = walks.reference_walk_ms;
+  st.first_possible_hits = walks.first_possible_hits;
+  second_costs_.observe_render(st.rm_ms, st.bytes, st.residual_pixels);
   next_frame_ = frame_number + 1;
   return std::optional<EncodedFrame>(std::move(out));
+}
+
+std::span<const uint8_t> Encoder::walk_listed_references(const Camera& camera,
+                                                         std::span<const Reference* const> refs,
+                                                         std::span<const uint8_t> slots,
+                                                         PredictedFrame* pf, FrameStats* st) {
+  const RowRunner rows =
+      config_.ri_runner ? RowRunner(config_.ri_runner) : RowRunner(config_.threads);
+  const WalkParams params = walk_params_of(header_);
+  const bool with_depth = config_.derived_references;
+  const Vec3 center = header_.bounds.center();
+  st->offered_references = static_cast<uint8_t>(slots.size());
+  for (size_t k = 0; k < std::min<size_t>(slots.size(), st->reference_degrees.size()); ++k)
+    st->reference_degrees[k] = view_change_degrees(refs[k]->camera, camera, center);
+  // The first walk, then the others only if the policy lists them (kAlways: every one offered;
+  // else at most the second). The combination is extract_multi's, so the frame is the one
+  // prepare_predicted_frame makes from the listed references.
+  const auto t0 = Clock::now();
+  extract_one(*refs[0], params, camera, rows, &pf->extraction);
+  SecondReferenceInputs in;
+  in.first_walk_ms = ms_since(t0);
+  in.first_possible_hits = static_cast<uint32_t>(pf->extraction.possible_hits.size());
+  st->reference_walk_ms[0] = in.first_walk_ms;
+  st->first_possible_hits = in.first_possible_hits;
+  size_t listed = 1;
+  if (slots.size() > 1) {
+    in.first_degrees = st->reference_degrees[0];
+    in.second_degrees = st->reference_degrees[1];
+    const SecondReference policy = config_.second_reference;
+    if (policy == SecondReference::kAlways) {
+      listed = slots.size();
+    } else if (policy == SecondReference::kWhenItPays && second_reference_pays(in, second_costs_)) {
+      listed = 2;
+    }
+  }
+  if (listed > 1) {
+    if (more_walks_.size() < listed - 1) more_walks_.resize(listed - 1);
+    std::vector<const Extraction*> more;
+    const auto t1 = Clock::now();
+    for (size_t k = 1; k < listed; ++k) {
+      extract_one(*refs[k], params, camera, rows, &more_walks_[k - 1]);
+      if (k == 1) st->reference_walk_ms[1] = ms_since(t1);
+      more.push_back(&more_walks_[k - 1]);
+    }
+    combine_extractions(more, params.tolerance, &pf->extraction);
+    second_costs_.observe_second(in, st->reference_walk_ms[1],
+                                 static_cast<uint32_t>(pf->extraction.possible_hits.size()));
+  }
+  st->references = static_cast<uint8_t>(listed);
+  finish_predicted_frame(params, camera, with_depth, rows, pf);
+  return slots.first(listed);
 }
 
 StatusOr<EncodedFrame> Encoder::encode_predicted(const Camera& camera, PredictedFrame& pf,

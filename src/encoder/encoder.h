@@ -19,6 +19,7 @@
 #include "decoder/bitstream.h"
 #include "decoder/epipolar_walk.h"
 #include "decoder/reference.h"
+#include "encoder/second_reference.h"
 #include "render/model_renderer.h"
 
 namespace ibrac {
@@ -56,6 +57,9 @@ struct EncoderConfig {
   // The header's reference slots (bitstream.md 2): 2 for encode_placed_reference() and
   // encode_predicted_from() with two references (references_ahead.h, two_reference_order).
   int max_references = 1;
+  // Whether a P-frame offered two references (encode_predicted_from/_within) lists the second:
+  // second_reference.h. The stream is valid either way.
+  SecondReference second_reference = SecondReference::kAlways;
 };
 
 struct FrameStats {
@@ -71,6 +75,13 @@ struct FrameStats {
   // Possible hits by reason (epipolar_walk.h), indexed by PossibleReason; P-frames only.
   std::array<uint32_t, kPossibleReasonCount> reasons{};
   uint32_t reason_count(PossibleReason r) const { return reasons[static_cast<size_t>(r)]; }
+  // P-frames offered several references (encode_predicted_from/_within): how many it lists,
+  // how many were offered, the view change from each offered one and the walk of each listed
+  // one (ms; the rest of ri_ms is the combination), and the possible hits the first walk left.
+  uint8_t references = 0, offered_references = 0;
+  std::array<double, 2> reference_degrees{};
+  std::array<double, 2> reference_walk_ms{};
+  uint32_t first_possible_hits = 0;
 };
 
 struct EncodedFrame {
@@ -212,6 +223,14 @@ class Encoder {
                                           uint32_t frame_number, std::span<const uint8_t> slots,
                                           bool frame_depth = false);
 
+  // R_I for `camera` into *pf from the offered `refs` (those of `slots`, nearest first), the
+  // second listed only as config.second_reference says (second_reference.h); the listed
+  // slots (a prefix of `slots`) and the walks' stats into *st.
+  std::span<const uint8_t> walk_listed_references(const Camera& camera,
+                                                  std::span<const Reference* const> refs,
+                                                  std::span<const uint8_t> slots,
+                                                  PredictedFrame* pf, FrameStats* st);
+
   std::shared_ptr<const ModelRenderer> renderer_;
   SequenceHeader header_;
   EncoderConfig config_;
@@ -220,6 +239,8 @@ class Encoder {
   uint32_t frames_since_intra_ = 0;
   bool frame_depth_requested_ = false;
   std::vector<uint8_t> last_raw_residual_;
+  SecondReferenceCosts second_costs_;   // this stream's measured costs (second_reference.h)
+  std::vector<Extraction> more_walks_;  // the walks of the further references, kept for storage
 };
 
 }  // namespace ibrac

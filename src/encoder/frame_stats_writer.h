@@ -66,6 +66,21 @@ void write_reason_counts(const FrameStats& s, Sink& out) {
     out.add_uint(possible_reason_name(static_cast<PossibleReason>(r)), s.reasons[r]);
 }
 
+// A P-frame offered several references (FrameStats::offered_references): how many it lists,
+// the view change from the first two offered and the walk of each listed one, and the possible
+// hits its first walk left (less residual_pixels: what the second settled). Nothing for others.
+template <class Sink>
+void write_reference_stats(const FrameStats& s, Sink& out) {
+  if (s.offered_references < 2) return;
+  out.add_uint("references", s.references);
+  out.add_uint("offered_references", s.offered_references);
+  out.add_real("first_degrees", s.reference_degrees[0], kMsDecimals);
+  out.add_real("second_degrees", s.reference_degrees[1], kMsDecimals);
+  out.add_real("first_walk_ms", s.reference_walk_ms[0], kMsDecimals);
+  out.add_real("second_walk_ms", s.reference_walk_ms[1], kMsDecimals);
+  out.add_uint("first_possible_hits", s.first_possible_hits);
+}
+
 // The derived frame against a full render (encode --psnr). JSON has no infinity: an exact
 // frame (an I-frame) reports null.
 template <class Sink>

@@ -4,8 +4,9 @@
 //
 // With several reference slots (EncoderConfig::max_references > 1, `serve --references`) the
 // stream keeps that many references, as the client's decoder does, and predicts each P-frame
-// from the nearest of them (and a second within --max-angle), reusing a reference when the
-// camera comes back near it (reference_slots.h). With one slot it is the Encoder's own
+// from the nearest of them (and a second within --max-angle, which the Encoder lists as
+// --second-reference says: encoder/second_reference.h), reusing a reference when the camera
+// comes back near it (reference_slots.h). With one slot it is the Encoder's own
 // reference policy on slot 0.
 #include <algorithm>
 

@@ -5,9 +5,10 @@
 // same ones the client's decoder holds in the same slots (every reference reaches the client as
 // an I-frame before a P-frame names it). For each camera, choose_references
 // (decoder/reference_choice.h, where the client's decoder applies the same rule) names the
-// nearest held references within --max-angle; a new reference is due only when even the nearest
-// is beyond it, so a camera that comes back near a reference the client still holds reuses it
-// instead of a full render; a new reference goes into an empty slot, else replaces the one
+// nearest held references within --max-angle (the Encoder may then leave the second out:
+// --second-reference, encoder/second_reference.h); a new reference is due only when even the
+// nearest is beyond it, so a camera that comes back near a reference the client still holds reuses
+// it instead of a full render; a new reference goes into an empty slot, else replaces the one
 // farthest from its camera.
 #pragma once
 

@@ -718,7 +718,19 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
                     static_cast<unsigned long long>(id_), st.frame, frame_type_name(st.type), kind,
                     st.bytes, frame.rendered_fraction, st.encode_ms,
                     frame.hash_follows ? "follows" : frame.hash.c_str());
-      server_.log(line);
+      std::string text = line;
+      if (st.offered_references > 1) {
+        // The second reference's policy (encoder/second_reference.h), for the benchmarks.
+        char refs[200];
+        std::snprintf(refs, sizeof refs,
+                      " references %u of %u degrees %.2f %.2f walks %.2f %.2f ms first possible "
+                      "%u ri %.2f rm %.2f ms",
+                      st.references, st.offered_references, st.reference_degrees[0],
+                      st.reference_degrees[1], st.reference_walk_ms[0], st.reference_walk_ms[1],
+                      st.first_possible_hits, st.ri_ms, st.rm_ms);
+        text += refs;
+      }
+      server_.log(text);
     }
   }
 
