@@ -48,10 +48,17 @@ inline CLI::Validator within(double lo, double hi) {
       "");
 }
 
+// serve's --second-reference: with the references rendered half of --max-angle ahead, about half
+// a drag's P-frames are offered two; listing the second only when it pays lowered the server's
+// P-frame encode and the page's decode on all three scenes, for 5-8% more bytes a step
+// (web_latency, docs/results.md). encode keeps `always`: there it cost 11-13% more bytes.
+inline constexpr SecondReference kInteractiveSecondReference = SecondReference::kWhenItPays;
+
 inline void add_codec_options(CLI::App* app, EncoderConfig* c, CodecUse use) {
   if (use == CodecUse::kInteractive) {
     c->max_angle = kInteractiveMaxAngle;
     c->near = kInteractiveNear;
+    c->second_reference = kInteractiveSecondReference;
   }
   const char* group = "Codec (the image-based renderer and the reference policy)";
   app->add_option(
