@@ -416,6 +416,92 @@ TEST(SegmentLanes, FastExtractWithEveryKernelEqualsThePlainWalk) {
     EXPECT_GT(reasons[static_cast<int>(r)], 0) << possible_reason_name(r);
 }
 
+// Long segments (the camera 10 to 30 degrees from the reference, frames of 200 pixels: walks of
+// up to a few hundred samples), where the fast walks skip with skip_in_front's descents and the
+// lanes leave and re-enter their loop: every kernel against the plain walk, pixel for pixel. The
+// reference: spheres in front of a back plane that covers part of the view, with a translucent
+// patch (colour without depth) beside them, so that long walks pass close in front of surfaces,
+// over translucent pixels, and cross surfaces after long stretches in front.
+TEST(SegmentLanes, LongSegmentsWithEveryKernelEqualThePlainWalk) {
+  WalkParams p = params();
+  p.bounds = Aabb{{-1.5, -1.5, -1.5}, {1.5, 1.5, 1.5}};  // deep: long segments
+  struct Sphere {
+    Vec3 c;
+    double r;
+  };
+  const Sphere spheres[] = {{{-0.5, 0.3, 0.1}, 0.35},
+                            {{0.4, -0.2, 0.0}, 0.4},
+                            {{0.1, 0.6, -0.2}, 0.2},
+                            {{0.9, 0.7, 0.2}, 0.15}};
+  const Camera ref_cam = look_at({0, 0, 5}, {0, 0, 0}, {0, 1, 0}, 256, 256, 256);
+  Reference ref = testing::synthetic_reference(
+      ref_cam, p, [&](int x, int y) -> std::optional<testing::SurfaceSample> {
+        const Vec3 o = ref_cam.position, d = ref_cam.pixel_ray(x, y);
+        double best = INFINITY;
+        for (const Sphere& s : spheres) {
+          const Vec3 oc = o - s.c;
+          const double a = dot(d, d), b = dot(oc, d), c = dot(oc, oc) - s.r * s.r;
+          const double disc = b * b - a * c;
+          if (disc >= 0) best = std::min(best, (-b - std::sqrt(disc)) / a);
+        }
+        const double t_plane = (-0.4 - o.z) / d.z;  // the back plane z = -0.4 over x < 0.6
+        if (t_plane > 0 && (o + d * t_plane).x < 0.6) best = std::min(best, t_plane);
+        if (!(best < INFINITY)) return std::nullopt;
+        return testing::SurfaceSample{best, surface_color(o + d * best)};
+      });
+  // The translucent patch: colour, no depth, on background pixels of the right part.
+  for (int y = 150; y < 190; ++y)
+    for (int x = 200; x < 240; ++x) {
+      const size_t i = static_cast<size_t>(y) * 256 + x;
+      if (ref.depth_code[i] == 0) ref.color.pixels[i] = {200, 40, 40};
+    }
+  finish_reference(p.bounds, kBackground, kDepthBits, &ref);
+  const ReferenceProjection proj(ref.camera);
+  int compared = 0, long_walks = 0, crossings = 0;
+  int reasons[kPossibleReasonCount] = {};
+  for (const double degrees : {10.0, 20.0, 30.0, -25.0})
+    for (const double distance : {5.0, 4.0}) {
+      const double a = degrees * 3.14159265358979 / 180;
+      const Camera cam =
+          look_at({distance * std::sin(a), 0.3 * (distance - 4), distance * std::cos(a)}, {0, 0, 0},
+                  {0, 1, 0}, 200, 200, 197);
+      std::vector<WalkResult> plain(static_cast<size_t>(cam.width) * cam.height);
+      for (int y = 0; y < cam.height; ++y)
+        for (int x = 0; x < cam.width; ++x) {
+          plain[static_cast<size_t>(y) * cam.width + x] =
+              walk_pixel(ref, proj, p, cam, x, y, Traversal::kPlain);
+          SegmentLanes g;
+          if (plain_segment_setup(ref, p, cam, x, y, &g, 0) == LaneState::kWalk &&
+              std::max(std::fabs(g.du[0]), std::fabs(g.dv[0])) > 64)
+            ++long_walks;
+        }
+      for (const SegmentKernel kernel : kernels(true)) {
+        Extraction ex;
+        extract_with_kernel(kernel, ref, p, cam, 2, &ex);
+        for (size_t i = 0; i < plain.size(); ++i) {
+          const WalkResult& w = plain[i];
+          const std::string where = std::to_string(degrees) + " deg, kernel " +
+                                    std::to_string(static_cast<int>(kernel)) + ", pixel " +
+                                    std::to_string(i);
+          ASSERT_EQ(w.cls, ex.cls[i]) << where;
+          ASSERT_EQ(w.reason, ex.reason[i]) << where;
+          ASSERT_EQ(w.has_estimate, ex.has_estimate[i] != 0) << where;
+          ASSERT_EQ(w.color, ex.color[i]) << where;
+          ASSERT_TRUE(same_bits(w.has_estimate ? w.depth : INFINITY, ex.depth[i])) << where;
+          crossings += w.has_estimate;
+          ++reasons[static_cast<int>(w.reason)];
+          ++compared;
+        }
+      }
+    }
+  // Long walks, crossings and every end of a walk in front were compared.
+  EXPECT_GT(long_walks, 8 * 200 * 197 / 8);  // 58,575 (of 315,200) longer than 64 pixels
+  EXPECT_GT(crossings, compared / 10);
+  for (const PossibleReason r :
+       {PossibleReason::kNone, PossibleReason::kDepthJump, PossibleReason::kTranslucent})
+    EXPECT_GT(reasons[static_cast<int>(r)], 0) << possible_reason_name(r);
+}
+
 TEST(SyntheticReference, AnInjectedRunnerGetsEveryBandOnceAndChangesNothing) {
   const Reference ref = make_reference({0.4, -0.4, 0.0}, reference_camera());
   const Camera cam = look_at({2.5, 0.2, 5}, {0.3, 0, 0}, {0, 1, 0}, kFocal, kSize, kSize);
