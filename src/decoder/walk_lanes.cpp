@@ -262,6 +262,10 @@ struct Lanes {
   alignas(16) int32_t translucent[4];
   // The run's blocks: all ones where the major axis steps forward, and the block strides.
   alignas(16) int32_t forward[4], block_major_stride[4], block_minor_stride[4];
+  // 1 / major_d and the margins that make the run's test a bound without a division; all ones
+  // where the last step passed a run: prev_* are then to be computed from prev_center.
+  alignas(32) double inv_major_d[4], r_margin[4], minor_margin[4], prev_center[4];
+  alignas(16) int32_t prev_lazy[4];
   int32_t pixel[4];
 };
 
@@ -308,6 +312,8 @@ template <ToInt kToInt, bool kRuns>
       ln.last[j] = -1, ln.major_stride[j] = 0, ln.minor_stride[j] = 0, ln.major_max[j] = 0;
       ln.minor_max[j] = 0, ln.pixel[j] = -1;
       ln.forward[j] = 0, ln.block_major_stride[j] = 0, ln.block_minor_stride[j] = 0;
+      ln.inv_major_d[j] = 1, ln.r_margin[j] = 0, ln.minor_margin[j] = 0, ln.prev_lazy[j] = 0;
+      ln.prev_center[j] = 0;
       return;
     }
     const int e = next++;
@@ -331,6 +337,13 @@ template <ToInt kToInt, bool kRuns>
       ln.forward[j] = cs->step[k] > 0 ? -1 : 0;
       ln.block_major_stride[j] = x_major ? 1 : run_width;
       ln.block_minor_stride[j] = x_major ? run_width : 1;
+      ln.inv_major_d[j] = 1.0 / ln.major_d[j];
+      ln.r_margin[j] = 1e-12 * (std::fabs(ln.ra[j]) + std::fabs(ln.dr[j]));
+      ln.minor_margin[j] = 1e-12 * (std::fabs(ln.minor_a[j]) + std::fabs(ln.minor_d[j]));
+    }
+    if constexpr (kRuns) {
+      ln.prev_lazy[j] = 0;
+      ln.prev_center[j] = 0;
     }
     ln.prev_s[j] = 0.0;
     ln.prev_r[j] = l.ra[k];
@@ -368,8 +381,7 @@ template <ToInt kToInt, bool kRuns>
     // plus k2 - k steps (exact: half-integers far below 2^52), then the same operations.
     const V4 k = vload<V4>(ln.k), last = vload<V4>(ln.last), step = vload<V4>(ln.step);
     M4 pass{0, 0, 0, 0};
-    V4 k2 = k, center2 = center, s2 = s, r2 = r;
-    I4 index2 = index;
+    V4 k2 = k, center2 = center, r2 = r;
     if constexpr (kRuns) {
       const I4 mask{kRunMask, kRunMask, kRunMask, kRunMask};
       const I4 forward = vload<I4>(ln.forward);
@@ -378,17 +390,25 @@ template <ToInt kToInt, bool kRuns>
       const V4 k_last = last - one;
       k2 = vselect(k_last < k2, k_last, k2);
       center2 = center + (k2 - k) * step;
-      s2 = (center2 - vload<V4>(ln.major_a)) / vload<V4>(ln.major_d);
-      r2 = vload<V4>(ln.ra) + s2 * vload<V4>(ln.dr);
-      const V4 minor2 = vload<V4>(ln.minor_a) + s2 * vload<V4>(ln.minor_d);
-      I4 major2_i = to_int_lanes<kToInt>(center2), minor2_i = to_int_lanes<kToInt>(minor2);
+      // The end's s from the reciprocal (no second division a step): within a few units of
+      // 2^-53 of the exact s, so its r less r_margin (1e-12 of |ra| + |dr|, s in [0, 1]) is below
+      // the exact r, and its minor coordinate +-minor_margin brackets the exact one (pixels are a
+      // monotone function of it). A passed run's end sample is computed exactly when needed.
+      const V4 s2a = (center2 - vload<V4>(ln.major_a)) * vload<V4>(ln.inv_major_d);
+      r2 = vload<V4>(ln.ra) + s2a * vload<V4>(ln.dr) - vload<V4>(ln.r_margin);
+      const V4 minor2 = vload<V4>(ln.minor_a) + s2a * vload<V4>(ln.minor_d);
+      const V4 minor_margin = vload<V4>(ln.minor_margin);
+      I4 major2_i = to_int_lanes<kToInt>(center2);
+      I4 minor2_lo = to_int_lanes<kToInt>(minor2 - minor_margin),
+         minor2_hi = to_int_lanes<kToInt>(minor2 + minor_margin);
       major2_i = major2_i < izero ? izero : (major2_i > major_max ? major_max : major2_i);
-      minor2_i = minor2_i < izero ? izero : (minor2_i > minor_max ? minor_max : minor2_i);
-      index2 = major2_i * vload<I4>(ln.major_stride) + minor2_i * vload<I4>(ln.minor_stride);
+      minor2_lo = minor2_lo < izero ? izero : (minor2_lo > minor_max ? minor_max : minor2_lo);
+      minor2_hi = minor2_hi < izero ? izero : (minor2_hi > minor_max ? minor_max : minor2_hi);
       const I4 major_b0 = (major_i < major2_i ? major_i : major2_i) >> kRunShift,
                major_b1 = (major_i < major2_i ? major2_i : major_i) >> kRunShift;
-      const I4 minor_b0 = (minor_i < minor2_i ? minor_i : minor2_i) >> kRunShift,
-               minor_b1 = (minor_i < minor2_i ? minor2_i : minor_i) >> kRunShift;
+      const I4 minor_lo = minor_i < minor2_lo ? minor_i : minor2_lo,
+               minor_hi = minor_i < minor2_hi ? minor2_hi : minor_i;
+      const I4 minor_b0 = minor_lo >> kRunShift, minor_b1 = minor_hi >> kRunShift;
       const I4 block_major = major_b0 * vload<I4>(ln.block_major_stride);
       const I4 block0 = block_major + minor_b0 * vload<I4>(ln.block_minor_stride),
                block1 = block_major + minor_b1 * vload<I4>(ln.block_minor_stride);
@@ -408,11 +428,19 @@ template <ToInt kToInt, bool kRuns>
     // The previous samples the finished lanes' crossings need, before this step's replace them.
     const V4 prev_s = vload<V4>(ln.prev_s), prev_r = vload<V4>(ln.prev_r);
     const I4 prev_index = vload<I4>(ln.prev_index);
-    const V4 new_s = vselect(pass, s2, s), new_r = vselect(pass, r2, r);
-    const I4 new_index = (pass_i & index2) | (~pass_i & index);
-    vstore(ln.prev_s, new_s);
-    vstore(ln.prev_r, new_r);
-    vstore(ln.prev_index, new_index);
+    I4 prev_lazy = izero;
+    V4 prev_center = vsplat(0.0);
+    if constexpr (kRuns) {
+      prev_lazy = vload<I4>(ln.prev_lazy);
+      prev_center = vload<V4>(ln.prev_center);
+    }
+    vstore(ln.prev_s, s);
+    vstore(ln.prev_r, r);
+    vstore(ln.prev_index, index);
+    if constexpr (kRuns) {
+      vstore(ln.prev_lazy, pass_i);
+      vstore(ln.prev_center, center2);
+    }
     if (!any_lane(done)) continue;
     for (int j = 0; j < 4; ++j) {
       if (!done[j]) continue;
@@ -420,14 +448,28 @@ template <ToInt kToInt, bool kRuns>
       const Segment g = end_view(l, k);
       WalkResult res;
       res.color = p.background;
+      // The exact sample at a center (InteriorSamples::at's operations; its clamps give the
+      // lanes' pixel, as above).
+      auto exact = [&](double c) -> Segment::Sample {
+        const double es = (c - ln.major_a[j]) / ln.major_d[j];
+        const double er = ln.ra[j] + es * ln.dr[j];
+        const double em = ln.minor_a[j] + es * ln.minor_d[j];
+        return {es, er,
+                InteriorSamples::clamp_major(c, ln.major_max[j]) * ln.major_stride[j] +
+                    InteriorSamples::clamp_major(em, ln.minor_max[j]) * ln.minor_stride[j]};
+      };
       if (crossed[j]) {
-        finish_crossing<false>(ref, p, g, {prev_s[j], prev_r[j], prev_index[j]},
-                               inv_depth[prev_index[j]], {s[j], r[j], index[j]}, inv[j], &res);
+        const Segment::Sample before = prev_lazy[j]
+                                           ? exact(prev_center[j])
+                                           : Segment::Sample{prev_s[j], prev_r[j], prev_index[j]};
+        finish_crossing<false>(ref, p, g, before, inv_depth[before.index], {s[j], r[j], index[j]},
+                               inv[j], &res);
       } else {
         // In front up to the last interior sample: then B.
         const int end_index = cs->end_index[k];
         const double end_inv = inv_depth[end_index];
-        const Segment::Sample cur{new_s[j], new_r[j], new_index[j]};
+        const Segment::Sample cur =
+            pass[j] ? exact(center2[j]) : Segment::Sample{s[j], r[j], index[j]};
         if (l.rb[k] < end_inv)
           finish_crossing<false>(ref, p, g, cur, inv_depth[cur.index], {1.0, l.rb[k], end_index},
                                  end_inv, &res);
