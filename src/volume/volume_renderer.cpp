@@ -60,6 +60,21 @@ inline double clamp_to_index_range(double v, double hi) {
 // cell_end()'s margin against rounding (there).
 constexpr double kCellEndMargin = 1e-6;
 
+// How far beyond a macro cell, in voxels, the reads of the segments it lets the march skip reach:
+// what scan_cell_bins() takes the value range over. A skipped segment's end sample lies in the
+// cell, [c * kCell, (c + 1) * kCell) on each axis, or rounding (some 1e-12 index units) past the
+// face it leaves by; its read, at floor(u - 0.5) and one up, meets voxels c * kCell - 1 ..
+// (c + 1) * kCell. Its front sample lies at most s = step_voxels index units away on every axis
+// (the step is measured in voxels of the finest axis), plus rounding, so its read meets voxels
+// from floor(c * kCell - s - 0.5 - rounding) >= c * kCell - floor(s + 0.5) - 1 up to
+// floor((c + 1) * kCell + s - 0.5 + rounding) + 1 <= (c + 1) * kCell + floor(s + 0.5): a margin
+// of floor(s + 0.5) + 1 voxels either side (the 1e-6 keeps a step just short of a whole number
+// and a half on the safe side). At the default step 0.5 this is 2, where session 12's
+// ceil(s) + 2 = 3 left about a sixth fewer samples to skip on builtin:volume.
+int cell_margin(double step_voxels) {
+  return static_cast<int>(std::floor(step_voxels + 0.5 + 1e-6)) + 1;
+}
+
 inline uint8_t to_byte(float v) {
   const float c = std::clamp(v, 0.0f, 1.0f);
   return static_cast<uint8_t>(c * 255.0f + 0.5f);
@@ -196,10 +211,7 @@ std::shared_ptr<const std::vector<VolumeRenderer::CellBins>> VolumeRenderer::sca
     const {
   auto bins = std::make_shared<std::vector<CellBins>>(static_cast<size_t>(cells_[0]) * cells_[1] *
                                                       cells_[2]);
-  // A segment ending in the cell starts at most one step away (at most step_voxels index
-  // units on every axis, the step being measured in voxels of the finest axis); trilinear
-  // reads one voxel further. The margin covers both, plus one voxel for rounding.
-  const int margin = static_cast<int>(std::ceil(settings_.step_voxels)) + 2;
+  const int margin = cell_margin(settings_.step_voxels);
   tbb::parallel_for(
       tbb::blocked_range3d<int>(0, cells_[2], 0, cells_[1], 0, cells_[0]),
       [&](const tbb::blocked_range3d<int>& br) {
@@ -699,8 +711,10 @@ template <bool kLanes, bool kUnitX>
         cz = std::clamp(static_cast<int>(uz) >> kCellShift, 0, cells_[2] - 1);
       }
       if (empty_[(static_cast<size_t>(cz) * cells_[1] + cy) * cells_[0] + cx]) {
-        // Leave the cell: the samples strictly before floor(t_exit / dt) are inside it (with
-        // a whole step to spare), so they can be skipped; that sample itself is looked up.
+        // Leave the cell: the samples up to kn = floor(t_exit / dt) lie in it, or at most
+        // rounding (some 1e-12 index units) past its exit face, where a trilinear read still
+        // reads the voxels one inside the face does; cell_margin() covers their segments, so
+        // they are skipped and the first sample past kn is looked up.
         double t_exit = std::numeric_limits<double>::infinity();
         if constexpr (kLanes) {
           t_exit = march_lanes::cell_exit(walk, cell);
@@ -712,7 +726,7 @@ template <bool kLanes, bool kUnitX>
           }
         }
         const double kn = std::floor(t_exit / dt);
-        k = kn > static_cast<double>(k + 1) ? static_cast<int64_t>(kn) : k + 1;
+        k = kn >= static_cast<double>(k + 1) ? static_cast<int64_t>(kn) + 1 : k + 1;
         have_front = false;
         continue;
       }

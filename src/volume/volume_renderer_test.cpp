@@ -284,9 +284,9 @@ TEST(VolumeRenderer, SkippingChangesNothing) {
 
 // An empty cell is left in one jump, whichever way the ray runs along each axis: on a grid the
 // transfer function makes wholly transparent, a ray looks up each cell it crosses (at most
-// 3 * cells - 2 of them) once or twice (the jump lands on the last sample before the exit, which
-// may still be inside), never once per sample: a wrong exit face would give the same pixels,
-// one sample at a time.
+// 3 * cells - 2 of them) once (the jump lands on the first sample past the exit), never once per
+// sample: a wrong exit face would give the same pixels, one sample at a time, and a landing on
+// the last sample before the exit (session 12's) looks most cells up twice.
 TEST(VolumeRenderer, EmptyCellsAreLeftInOneLookUp) {
   auto d = std::make_shared<VolumeData>();
   const int n = 48;
@@ -295,7 +295,7 @@ TEST(VolumeRenderer, EmptyCellsAreLeftInOneLookUp) {
   const TransferFunction tf = TransferFunction::preset("builtin").value();
   auto r = VolumeRenderer::create(d, tf, VolumeSettings{}).value();
   ASSERT_EQ(r->empty_cell_fraction(), 1.0);
-  const int cells = n / 8, most = 2 * (3 * cells - 1);  // one cell of slack
+  const int cells = n / 8, most = 3 * cells - 1;  // one cell of slack
   int rays = 0, stepped = 0, worst = 0;
   // From every side and from above and below: each axis crossed both ways.
   const Vec3 eyes[] = {{2.5, 1.9, 2.2}, {-2.5, 1.9, 2.2}, {2.5, -1.9, -2.2}, {-2.5, -1.9, -2.2}};
@@ -507,6 +507,73 @@ TEST(VolumeRenderer, SkippingChangesNothingOnNoise) {
   for (const double step : {0.5, 2.5}) {
     expect_skipping_exact(data, tf, step, orbit_camera(r->bounds(), 40, 1.1));
   }
+}
+
+// The cell margin (how far past a macro cell the value range is taken) and the empty-cell
+// skip's landing are exact, not merely generous: with a transfer function opaque from the second
+// value bin up, a segment adds something wherever either sample reads a bright voxel with any
+// weight that survives the quantization, so a cell whose range missed a voxel that a skipped
+// segment reads, or a skip one sample too far, shows. Sparse bright voxels, rays from every side
+// grazing them, several steps (s + 0.5 a whole number or not), the scalar march and the lanes.
+TEST(VolumeRenderer, SkippingIsExactNextToFaintReads) {
+  auto d = std::make_shared<VolumeData>();
+  const int n = 48;
+  d->grid.dims[0] = d->grid.dims[1] = d->grid.dims[2] = n;
+  d->grid.values.assign(static_cast<size_t>(n) * n * n, 0.0f);
+  uint32_t h = 777;
+  for (int i = 0; i < 24; ++i) {
+    int c[3];
+    for (int& v : c) {
+      h = h * 1664525u + 1013904223u;
+      v = static_cast<int>((h >> 8) % n);
+    }
+    d->grid.values[(static_cast<size_t>(c[2]) * n + c[1]) * n + c[0]] = 1.0f;
+  }
+  auto tf = TransferFunction::from_points("faint", {{0.0, 0, 0, 0, 0},
+                                                    {0.0045, 0, 0, 0, 0},
+                                                    {0.006, 0.8, 0.6, 0.3, 0.9},
+                                                    {1.0, 0.8, 0.6, 0.3, 0.9}})
+                .value();
+  auto data = std::shared_ptr<const VolumeData>(d);
+  using K = VolumeRenderer::MarchKernel;
+  int64_t shown = 0;
+  for (const double step : {0.37, 0.5, 1.0, 1.5, 2.5}) {
+    VolumeSettings on;
+    on.step_voxels = step;
+    on.shading = false;
+    on.termination_opacity = 1.0;
+    VolumeSettings off = on;
+    off.empty_space_skipping = false;
+    auto a = VolumeRenderer::create(data, tf, on).value();
+    auto b = VolumeRenderer::create(data, tf, off).value();
+    ASSERT_GT(a->empty_cell_fraction(), 0.3) << "step " << step;
+    int differing = 0;
+    // Orbits, and views down the axes (rays nearly along an axis move a whole step on it).
+    std::vector<Camera> cams;
+    for (const double azimuth : {0.2, 1.4, 2.9, 4.4}) {
+      cams.push_back(orbit_camera(a->bounds(), 48, azimuth + step));
+    }
+    for (const Vec3& eye : {Vec3(0.05, 0.03, 3.1), Vec3(-3.1, 0.02, 0.04), Vec3(0.03, 3.1, 0.05)}) {
+      cams.push_back(look_at(eye, Vec3(0, 0, 0),
+                             std::abs(eye.y) > 1 ? Vec3(0, 0, 1) : Vec3(0, 1, 0), 110, 96, 96));
+    }
+    for (const Camera& cam : cams) {
+      for (const K k : {K::kScalar, K::kLanes, K::kLanesAvx2}) {
+        if (!a->march_kernel_available(k)) continue;
+        for (int y = 0; y < cam.height; ++y) {
+          for (int x = 0; x < cam.width; ++x) {
+            const VolumeTrace ta = a->trace_with(k, cam, x, y), tb = b->trace_with(k, cam, x, y);
+            differing +=
+                !(same_bits(ta.r, tb.r) && same_bits(ta.g, tb.g) && same_bits(ta.b, tb.b) &&
+                  same_bits(ta.alpha, tb.alpha) && same_bits(ta.depth, tb.depth));
+            shown += tb.alpha > 0;
+          }
+        }
+      }
+    }
+    EXPECT_EQ(differing, 0) << "step " << step;
+  }
+  EXPECT_GT(shown, 2000) << "the rays must meet the bright voxels";
 }
 
 TEST(VolumeRenderer, RejectsBadSettingsAndGrids) {
