@@ -295,7 +295,7 @@ TEST(VolumeRenderer, EmptyCellsAreLeftInOneLookUp) {
   const TransferFunction tf = TransferFunction::preset("builtin").value();
   auto r = VolumeRenderer::create(d, tf, VolumeSettings{}).value();
   ASSERT_EQ(r->empty_cell_fraction(), 1.0);
-  const int cells = n / 8, most = 3 * cells - 1;  // one cell of slack
+  const int cells = r->macro_cells(0), most = 3 * cells - 1;  // one cell of slack
   int rays = 0, stepped = 0, worst = 0;
   // From every side and from above and below: each axis crossed both ways.
   const Vec3 eyes[] = {{2.5, 1.9, 2.2}, {-2.5, 1.9, 2.2}, {2.5, -1.9, -2.2}, {-2.5, -1.9, -2.2}};
