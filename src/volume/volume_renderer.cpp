@@ -1,5 +1,6 @@
 #include "volume/volume_renderer.h"
 
+#include <tbb/blocked_range.h>
 #include <tbb/blocked_range3d.h>
 #include <tbb/parallel_for.h>
 
@@ -207,7 +208,8 @@ double VolumeRenderer::sample_alpha(double a) const {
   return 1.0 - std::pow(1.0 - a, step_world_ / kTfReferenceLength);
 }
 
-std::shared_ptr<const std::vector<VolumeRenderer::CellBins>> VolumeRenderer::scan_cell_bins()
+// Each cell's range read voxel by voxel: the plain twin of scan_cell_bins (a test compares them).
+std::shared_ptr<const std::vector<VolumeRenderer::CellBins>> VolumeRenderer::scan_cell_bins_plain()
     const {
   auto bins = std::make_shared<std::vector<CellBins>>(static_cast<size_t>(cells_[0]) * cells_[1] *
                                                       cells_[2]);
@@ -243,6 +245,93 @@ std::shared_ptr<const std::vector<VolumeRenderer::CellBins>> VolumeRenderer::sca
         }
       });
   return bins;
+}
+
+// The same minimum and maximum over each cell's box as scan_cell_bins_plain, taken one axis at a
+// time: over x for every row of voxels, then over y of those, then over z. With 4^3 cells and a
+// margin of 2, a voxel is read twice instead of eight times (ch2.nii.gz's scan was the largest
+// part of its first frame). min and max are exact, so the grouping changes no value but the sign
+// of a zero, which bin_of maps to the same bin.
+std::shared_ptr<const std::vector<VolumeRenderer::CellBins>> VolumeRenderer::scan_cell_bins()
+    const {
+  const int margin = cell_margin(settings_.step_voxels);
+  const int cx_n = cells_[0], cy_n = cells_[1], cz_n = cells_[2];
+  const int ny = n_[1], nz = n_[2];
+  // The voxel range [lo, hi] of cell c on axis a, as scan_cell_bins_plain takes it.
+  const auto range = [&](int a, int c, int* lo, int* hi) {
+    *lo = std::max(0, c * kCell - margin);
+    *hi = std::min(n_[a] - 1, (c + 1) * kCell - 1 + margin);
+  };
+  struct MinMax {
+    float lo = 1, hi = 0;  // scan_cell_bins_plain's starting values
+  };
+  const auto take = [](MinMax* m, const MinMax& v) {
+    m->lo = std::min(m->lo, v.lo);
+    m->hi = std::max(m->hi, v.hi);
+  };
+  // Over x: rows[(z * ny + y) * cx_n + cx].
+  std::vector<MinMax> rows(static_cast<size_t>(nz) * ny * cx_n);
+  tbb::parallel_for(tbb::blocked_range<int>(0, nz), [&](const tbb::blocked_range<int>& br) {
+    for (int z = br.begin(); z != br.end(); ++z) {
+      for (int y = 0; y < ny; ++y) {
+        const float* row = voxels_ + z * stride_[2] + y * stride_[1];
+        MinMax* out = &rows[(static_cast<size_t>(z) * ny + y) * cx_n];
+        for (int cx = 0; cx < cx_n; ++cx) {
+          int lo, hi;
+          range(0, cx, &lo, &hi);
+          MinMax m;
+          for (int x = lo; x <= hi; ++x) take(&m, {row[x], row[x]});
+          out[cx] = m;
+        }
+      }
+    }
+  });
+  // Over y: planes[(z * cy_n + cy) * cx_n + cx].
+  std::vector<MinMax> planes(static_cast<size_t>(nz) * cy_n * cx_n);
+  tbb::parallel_for(tbb::blocked_range<int>(0, nz), [&](const tbb::blocked_range<int>& br) {
+    for (int z = br.begin(); z != br.end(); ++z) {
+      for (int cy = 0; cy < cy_n; ++cy) {
+        int lo, hi;
+        range(1, cy, &lo, &hi);
+        MinMax* out = &planes[(static_cast<size_t>(z) * cy_n + cy) * cx_n];
+        for (int y = lo; y <= hi; ++y) {
+          const MinMax* in = &rows[(static_cast<size_t>(z) * ny + y) * cx_n];
+          for (int cx = 0; cx < cx_n; ++cx) take(&out[cx], in[cx]);
+        }
+      }
+    }
+  });
+  // Over z, and the bins as scan_cell_bins_plain gives them.
+  auto bins = std::make_shared<std::vector<CellBins>>(static_cast<size_t>(cz_n) * cy_n * cx_n);
+  tbb::parallel_for(tbb::blocked_range<int>(0, cz_n), [&](const tbb::blocked_range<int>& br) {
+    std::vector<MinMax> cell(cx_n);
+    for (int cz = br.begin(); cz != br.end(); ++cz) {
+      int lo, hi;
+      range(2, cz, &lo, &hi);
+      for (int cy = 0; cy < cy_n; ++cy) {
+        std::fill(cell.begin(), cell.end(), MinMax{});
+        for (int z = lo; z <= hi; ++z) {
+          const MinMax* in = &planes[(static_cast<size_t>(z) * cy_n + cy) * cx_n];
+          for (int cx = 0; cx < cx_n; ++cx) take(&cell[cx], in[cx]);
+        }
+        for (int cx = 0; cx < cx_n; ++cx) {
+          const size_t idx = (static_cast<size_t>(cz) * cy_n + cy) * cx_n + cx;
+          (*bins)[idx].lo = static_cast<uint8_t>(std::max(0, bin_of(cell[cx].lo) - 1));
+          (*bins)[idx].hi = static_cast<uint8_t>(std::min(kBins - 1, bin_of(cell[cx].hi) + 1));
+        }
+      }
+    }
+  });
+  return bins;
+}
+
+bool VolumeRenderer::cell_scan_agrees() const {
+  const auto a = scan_cell_bins(), b = scan_cell_bins_plain();
+  if (a->size() != b->size()) return false;
+  for (size_t i = 0; i < a->size(); ++i) {
+    if ((*a)[i].lo != (*b)[i].lo || (*a)[i].hi != (*b)[i].hi) return false;
+  }
+  return true;
 }
 
 void VolumeRenderer::build_macro_cells() {

@@ -108,6 +108,9 @@ class VolumeRenderer final : public ModelRenderer {
   // whether the walk's t_exit and cell end for macro cell (cx, cy, cz) are the scalar walk's.
   bool batch_reads_agree(const double (&ou)[3], const double (&du)[3], int64_t k0, double dt) const;
   bool cell_walk_agrees(const double (&ou)[3], const double (&du)[3], int cx, int cy, int cz) const;
+  // For tests: whether the cells' value bins taken one axis at a time are those of the plain
+  // scan, cell by cell.
+  bool cell_scan_agrees() const;
   // Macro cells per axis (for those tests).
   int macro_cells(int axis) const { return cells_[axis]; }
 
@@ -165,7 +168,9 @@ class VolumeRenderer final : public ModelRenderer {
   // The ray parameter t before which the ray ou + t * du (voxel index units) stays in macro
   // cell (cx, cy, cz), with a margin against rounding.
   double cell_end(int cx, int cy, int cz, const double (&ou)[3], const double (&du)[3]) const;
+  // The cells' value bins: one axis at a time, and its plain twin, each cell's box voxel by voxel.
   std::shared_ptr<const std::vector<CellBins>> scan_cell_bins() const;
+  std::shared_ptr<const std::vector<CellBins>> scan_cell_bins_plain() const;
   void build_macro_cells();
 
   std::shared_ptr<const VolumeData> data_;

@@ -576,6 +576,40 @@ TEST(VolumeRenderer, SkippingIsExactNextToFaintReads) {
   EXPECT_GT(shown, 2000) << "the rays must meet the bright voxels";
 }
 
+// The macro cells' value bins taken one axis at a time are the plain scan's, cell by cell: on
+// grids whose sides are and are not whole cells, with a one-voxel axis, at steps that give
+// margins from 1 to 17 voxels.
+TEST(VolumeRenderer, CellScanMatchesThePlainScan) {
+  const TransferFunction tf = TransferFunction::preset("builtin").value();
+  const int dims[][3] = {{37, 41, 23}, {1, 9, 6}, {16, 16, 16}, {5, 1, 30}};
+  int grids = 0;
+  for (const auto& dim : dims) {
+    auto d = std::make_shared<VolumeData>();
+    for (int a = 0; a < 3; ++a) d->grid.dims[a] = dim[a];
+    d->grid.values.resize(static_cast<size_t>(dim[0]) * dim[1] * dim[2]);
+    uint32_t h = 99u + static_cast<uint32_t>(dim[0]);
+    // A flat 0.3 with a few spikes of any value, so that cells' ranges differ.
+    for (float& v : d->grid.values) {
+      h = h * 1664525u + 1013904223u;
+      const bool spike = (h >> 8) % 64 == 0;
+      h = h * 1664525u + 1013904223u;
+      v = spike ? static_cast<float>(h >> 8) / 16777216.0f : 0.3f;
+    }
+    auto data = std::shared_ptr<const VolumeData>(d);
+    for (const double step : {0.37, 0.5, 1.5, 2.5, 16.0}) {
+      VolumeSettings s;
+      s.step_voxels = step;
+      auto r = VolumeRenderer::create(data, tf, s).value();
+      EXPECT_TRUE(r->cell_scan_agrees())
+          << dim[0] << "x" << dim[1] << "x" << dim[2] << ", step " << step;
+      ++grids;
+    }
+  }
+  auto builtin = as_volume(make_builtin_volume(VolumeSettings{}));
+  EXPECT_TRUE(builtin->cell_scan_agrees());
+  EXPECT_EQ(grids, 20);
+}
+
 TEST(VolumeRenderer, RejectsBadSettingsAndGrids) {
   VolumeSettings s;
   s.step_voxels = 0;
