@@ -248,10 +248,11 @@ std::shared_ptr<const std::vector<VolumeRenderer::CellBins>> VolumeRenderer::sca
 }
 
 // The same minimum and maximum over each cell's box as scan_cell_bins_plain, taken one axis at a
-// time: over x for every row of voxels, then over y of those, then over z. With 4^3 cells and a
-// margin of 2, a voxel is read twice instead of eight times (ch2.nii.gz's scan was the largest
-// part of its first frame). min and max are exact, so the grouping changes no value but the sign
-// of a zero, which bin_of maps to the same bin.
+// time: over x for every row of voxels, then over y of those, then over z. With 8^3 cells and a
+// margin of 2 the plain scan reads each voxel 3.4 times, this one 1.5 times, then combines far
+// fewer partial ranges, at the price of two passing arrays (on ch2.nii.gz 7 and 1 MB). min and
+// max are exact, so the grouping changes no value but the sign of a zero, which bin_of maps to the
+// same bin (and both ignore NaN voxels alike: std::min keeps its first operand).
 std::shared_ptr<const std::vector<VolumeRenderer::CellBins>> VolumeRenderer::scan_cell_bins()
     const {
   const int margin = cell_margin(settings_.step_voxels);

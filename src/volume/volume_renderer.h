@@ -198,11 +198,11 @@ class VolumeRenderer final : public ModelRenderer {
   // Macro cells of kCell^3 voxels; empty_[c] != 0 when the pre-integrated table is zero for
   // every segment whose end sample lies in the cell (its start lies within one step of it).
   // The cells' value ranges are the transfer function's business only through empty_, so they
-  // are shared with the renderers made by with_transfer_function and with_clip. 4^3 voxels: on
-  // serve's builtin:volume P-frames R_M takes 2.3% fewer instructions than with 8^3 cells (more
-  // empty cells near the surfaces outweigh the look-ups; 2^3 takes 7.7% more), on brainsmall.den
-  // 8.2% fewer.
-  static constexpr int kCellShift = 2;
+  // are shared with the renderers made by with_transfer_function and with_clip. 8^3 voxels: 4^3
+  // took 2.3% fewer instructions for serve's builtin:volume P-frames but more time in alternated
+  // runs (docs/results.md, session 13; probably its look-ups, each with a division the march
+  // waits for, and their branches).
+  static constexpr int kCellShift = 3;
   static constexpr int kCell = 1 << kCellShift;
   int cells_[3] = {0, 0, 0};
   std::shared_ptr<const std::vector<CellBins>> cell_bins_;
