@@ -24,12 +24,11 @@ namespace {
 // constants and applies, A's and B's pixels, the whole-segment try's box) for a whole chunk four
 // pixels at a time, then 6.4's interior samples of four pixels of the chunk in lockstep, a lane
 // that finishes its walk refilled at once with the chunk's next walking pixel (neighbours' walks
-// differ in length: docs/results.md, "R_I in lanes"); in a long walk (more than kRunsFrom interior
-// samples) a step passes a whole run of samples that the pyramid proves in front (walk_queue).
-// Every lane does the scalar fast walk's IEEE operations in its order (branches as selects on the
-// same comparisons); what is left per pixel (the first sample's test, the whole-segment try, the
-// crossing, the end of 6.4) is the scalar code's. Which walks run in lanes changes no result
-// (tested against walk_pixel(kPlain) with every kernel, epipolar_walk_test.cpp).
+// differ in length: docs/results.md, "R_I in lanes"). Every lane does the scalar fast walk's IEEE
+// operations in its order (branches as selects on the same comparisons); what is left per pixel
+// (the first sample's test, the pyramid's look-up, the crossing, the end of 6.4) is the scalar
+// code's. Which walks run in lanes changes no result (tested against walk_pixel(kPlain) with
+// every kernel, epipolar_walk_test.cpp).
 namespace lanes {
 
 using V4 = double __attribute__((vector_size(32)));
@@ -257,237 +256,24 @@ inline Segment end_view(const SegmentLanes& l, int k) {
 struct Lanes {
   alignas(32) double center[4], major_a[4], major_d[4], minor_a[4], minor_d[4], ra[4], dr[4];
   alignas(32) double step[4], k[4], last[4];
-  alignas(32) double prev_s[4], prev_r[4];
+  alignas(32) double prev_s[4], prev_r[4], prev_inv[4];
   alignas(16) int32_t prev_index[4], major_max[4], minor_max[4], major_stride[4], minor_stride[4];
   alignas(16) int32_t translucent[4];
-  // The run's blocks: all ones where the major axis steps forward, and the block strides.
-  alignas(16) int32_t forward[4], block_major_stride[4], block_minor_stride[4];
-  // 1 / major_d and the margins that make the run's test a bound without a division; all ones
-  // where the last step passed a run: prev_* are then to be computed from prev_center.
-  alignas(32) double inv_major_d[4], r_margin[4], minor_margin[4], prev_center[4];
-  alignas(16) int32_t prev_lazy[4];
   int32_t pixel[4];
 };
-
-// The lanes' runs: blocks of level kRunLevel, 2^kRunShift pixels square (tuned by instruction
-// counts, docs/results.md "R_I's long segments").
-inline constexpr int kRunLevel = 2;
-inline constexpr int kRunShift = kRunLevel + 1;
-inline constexpr int kRunMask = (1 << kRunShift) - 1;
-inline constexpr int64_t kRunsFrom = 16;
 
 // The chunk's pixels whose walk goes to the lanes, in chunk order, with their first sample A.
 struct Queue {
   int n = 0;
   int pixel[kLaneChunk], first_index[kLaneChunk];
+  double first_inv[kLaneChunk];
   uint8_t translucent[kLaneChunk];
 };
-
-// The queued walks of one chunk, four at a time, from sample 1 on; with kRuns (the walks of more
-// than kRunsFrom interior samples) a step passes a whole run of samples where the pyramid proves
-// it in front, without (the short walks, where a run's look-ups cost more than they save) it
-// walks one sample.
-template <ToInt kToInt, bool kRuns>
-[[gnu::always_inline]] inline void walk_queue(const FastFrame& f, const SegmentLanes& l,
-                                              size_t row_start, const ChunkSegments& cs_ref,
-                                              const Queue& queue) {
-  if (queue.n == 0) return;
-  const ChunkSegments* cs = &cs_ref;
-  const Queue* q = &queue;
-  const Reference& ref = f.ref;
-  const WalkParams& p = f.params;
-  const double* inv_depth = ref.inv_depth.data();
-  const uint8_t* translucent_at = ref.translucent.data();
-  const int rw = ref.color.width, rh = ref.color.height;
-  const double* run_max = ref.max_inv[kRunLevel].data();
-  const int run_width = ref.max_inv_width[kRunLevel];
-  Lanes ln;
-  int next = 0, active = 0;
-  auto refill = [&](int j) {
-    if (next == q->n) {
-      // Parked: a sample that never crosses (r = +inf) nor ends (k never reaches -1), at
-      // pixel 0.
-      ln.center[j] = 0.5, ln.major_a[j] = 0, ln.major_d[j] = 1, ln.minor_a[j] = 0;
-      ln.minor_d[j] = 0, ln.ra[j] = kInf, ln.dr[j] = 0, ln.step[j] = 0, ln.k[j] = 0;
-      ln.last[j] = -1, ln.major_stride[j] = 0, ln.minor_stride[j] = 0, ln.major_max[j] = 0;
-      ln.minor_max[j] = 0, ln.pixel[j] = -1;
-      ln.forward[j] = 0, ln.block_major_stride[j] = 0, ln.block_minor_stride[j] = 0;
-      ln.inv_major_d[j] = 1, ln.r_margin[j] = 0, ln.minor_margin[j] = 0, ln.prev_lazy[j] = 0;
-      ln.prev_center[j] = 0;
-      return;
-    }
-    const int e = next++;
-    const int k = q->pixel[e];
-    const bool x_major = cs->x_major[k] != 0;
-    ln.center[j] = cs->first_center[k];
-    ln.major_a[j] = cs->major_a[k];
-    ln.major_d[j] = cs->major_d[k];
-    ln.minor_a[j] = cs->minor_a[k];
-    ln.minor_d[j] = cs->minor_d[k];
-    ln.ra[j] = l.ra[k];
-    ln.dr[j] = cs->dr[k];
-    ln.step[j] = cs->step[k];
-    ln.k[j] = 1;
-    ln.last[j] = cs->interior[k] + 1;
-    ln.major_stride[j] = x_major ? 1 : rw;
-    ln.minor_stride[j] = x_major ? rw : 1;
-    ln.major_max[j] = x_major ? rw - 1 : rh - 1;
-    ln.minor_max[j] = x_major ? rh - 1 : rw - 1;
-    if constexpr (kRuns) {
-      ln.forward[j] = cs->step[k] > 0 ? -1 : 0;
-      ln.block_major_stride[j] = x_major ? 1 : run_width;
-      ln.block_minor_stride[j] = x_major ? run_width : 1;
-      ln.inv_major_d[j] = 1.0 / ln.major_d[j];
-      ln.r_margin[j] = 1e-12 * (std::fabs(ln.ra[j]) + std::fabs(ln.dr[j]));
-      ln.minor_margin[j] = 1e-12 * (std::fabs(ln.minor_a[j]) + std::fabs(ln.minor_d[j]));
-    }
-    if constexpr (kRuns) {
-      ln.prev_lazy[j] = 0;
-      ln.prev_center[j] = 0;
-    }
-    ln.prev_s[j] = 0.0;
-    ln.prev_r[j] = l.ra[k];
-    ln.prev_index[j] = q->first_index[e];
-    ln.translucent[j] = q->translucent[e];
-    ln.pixel[j] = k;
-    ++active;
-  };
-  for (int j = 0; j < 4; ++j) refill(j);
-  const I4 izero{0, 0, 0, 0};
-  const V4 one = vsplat(1.0);
-  while (active > 0) {
-    // One interior sample per lane: walk_samples_fast's loop body.
-    const V4 center = vload<V4>(ln.center);
-    const V4 s = (center - vload<V4>(ln.major_a)) / vload<V4>(ln.major_d);
-    const V4 r = vload<V4>(ln.ra) + s * vload<V4>(ln.dr);
-    const V4 minor = vload<V4>(ln.minor_a) + s * vload<V4>(ln.minor_d);
-    // Converted, then clamped: floor and truncation give the same clamped pixel (they differ only
-    // in (-1, 0) and below, which both clamp to 0).
-    I4 major_i = to_int_lanes<kToInt>(center), minor_i = to_int_lanes<kToInt>(minor);
-    const I4 major_max = vload<I4>(ln.major_max), minor_max = vload<I4>(ln.minor_max);
-    major_i = major_i < izero ? izero : (major_i > major_max ? major_max : major_i);
-    minor_i = minor_i < izero ? izero : (minor_i > minor_max ? minor_max : minor_i);
-    const I4 index = major_i * vload<I4>(ln.major_stride) + minor_i * vload<I4>(ln.minor_stride);
-    const V4 inv{inv_depth[index[0]], inv_depth[index[1]], inv_depth[index[2]],
-                 inv_depth[index[3]]};
-    const I4 translucent{translucent_at[index[0]], translucent_at[index[1]],
-                         translucent_at[index[2]], translucent_at[index[3]]};
-    vstore(ln.translucent, vload<I4>(ln.translucent) | translucent);
-    // The run from this sample to the last one whose major pixel lies in its block of pyramid
-    // level kRunLevel, passed at once where the pyramid proves it in front: its ends' r against
-    // the largest inverse depth of the (one or two) blocks its ends' pixels touch (r and both
-    // pixel coordinates are monotone in k; a block with a translucent pixel is +inf, so a run
-    // passed holds none). Sample k2, its end, is InteriorSamples::at(k2): its center is this one
-    // plus k2 - k steps (exact: half-integers far below 2^52), then the same operations.
-    const V4 k = vload<V4>(ln.k), last = vload<V4>(ln.last), step = vload<V4>(ln.step);
-    M4 pass{0, 0, 0, 0};
-    V4 k2 = k, center2 = center, r2 = r;
-    if constexpr (kRuns) {
-      const I4 mask{kRunMask, kRunMask, kRunMask, kRunMask};
-      const I4 forward = vload<I4>(ln.forward);
-      const I4 to_edge = (forward & ((major_i | mask) - major_i)) | (~forward & (major_i & mask));
-      k2 = k + __builtin_convertvector(to_edge, V4);
-      const V4 k_last = last - one;
-      k2 = vselect(k_last < k2, k_last, k2);
-      center2 = center + (k2 - k) * step;
-      // The end's s from the reciprocal (no second division a step): within a few units of
-      // 2^-53 of the exact s, so its r less r_margin (1e-12 of |ra| + |dr|, s in [0, 1]) is below
-      // the exact r, and its minor coordinate +-minor_margin brackets the exact one (pixels are a
-      // monotone function of it). A passed run's end sample is computed exactly when needed.
-      const V4 s2a = (center2 - vload<V4>(ln.major_a)) * vload<V4>(ln.inv_major_d);
-      r2 = vload<V4>(ln.ra) + s2a * vload<V4>(ln.dr) - vload<V4>(ln.r_margin);
-      const V4 minor2 = vload<V4>(ln.minor_a) + s2a * vload<V4>(ln.minor_d);
-      const V4 minor_margin = vload<V4>(ln.minor_margin);
-      I4 major2_i = to_int_lanes<kToInt>(center2);
-      I4 minor2_lo = to_int_lanes<kToInt>(minor2 - minor_margin),
-         minor2_hi = to_int_lanes<kToInt>(minor2 + minor_margin);
-      major2_i = major2_i < izero ? izero : (major2_i > major_max ? major_max : major2_i);
-      minor2_lo = minor2_lo < izero ? izero : (minor2_lo > minor_max ? minor_max : minor2_lo);
-      minor2_hi = minor2_hi < izero ? izero : (minor2_hi > minor_max ? minor_max : minor2_hi);
-      const I4 major_b0 = (major_i < major2_i ? major_i : major2_i) >> kRunShift,
-               major_b1 = (major_i < major2_i ? major2_i : major_i) >> kRunShift;
-      const I4 minor_lo = minor_i < minor2_lo ? minor_i : minor2_lo,
-               minor_hi = minor_i < minor2_hi ? minor2_hi : minor_i;
-      const I4 minor_b0 = minor_lo >> kRunShift, minor_b1 = minor_hi >> kRunShift;
-      const I4 block_major = major_b0 * vload<I4>(ln.block_major_stride);
-      const I4 block0 = block_major + minor_b0 * vload<I4>(ln.block_minor_stride),
-               block1 = block_major + minor_b1 * vload<I4>(ln.block_minor_stride);
-      const V4 max0{run_max[block0[0]], run_max[block0[1]], run_max[block0[2]], run_max[block0[3]]};
-      const V4 max1{run_max[block1[0]], run_max[block1[1]], run_max[block1[2]], run_max[block1[3]]};
-      const V4 bound = vselect(max0 < max1, max1, max0);
-      const V4 r_min = vselect(r2 < r, r2, r);
-      const I4 one_block = (major_b0 == major_b1) & (minor_b1 - minor_b0 <= I4{1, 1, 1, 1});
-      pass = (k < k2) & (r_min >= bound) & __builtin_convertvector(one_block, M4);
-    }
-    const I4 pass_i = __builtin_convertvector(pass, I4);
-    const M4 crossed = ~pass & (r < inv);
-    const V4 k1 = vselect(pass, k2, k) + one;
-    const M4 done = crossed | (k1 == last);
-    vstore(ln.center, vselect(pass, center2, center) + step);
-    vstore(ln.k, k1);
-    // The previous samples the finished lanes' crossings need, before this step's replace them.
-    const V4 prev_s = vload<V4>(ln.prev_s), prev_r = vload<V4>(ln.prev_r);
-    const I4 prev_index = vload<I4>(ln.prev_index);
-    I4 prev_lazy = izero;
-    V4 prev_center = vsplat(0.0);
-    if constexpr (kRuns) {
-      prev_lazy = vload<I4>(ln.prev_lazy);
-      prev_center = vload<V4>(ln.prev_center);
-    }
-    vstore(ln.prev_s, s);
-    vstore(ln.prev_r, r);
-    vstore(ln.prev_index, index);
-    if constexpr (kRuns) {
-      vstore(ln.prev_lazy, pass_i);
-      vstore(ln.prev_center, center2);
-    }
-    if (!any_lane(done)) continue;
-    for (int j = 0; j < 4; ++j) {
-      if (!done[j]) continue;
-      const int k = ln.pixel[j];
-      const Segment g = end_view(l, k);
-      WalkResult res;
-      res.color = p.background;
-      // The exact sample at a center (InteriorSamples::at's operations; its clamps give the
-      // lanes' pixel, as above).
-      auto exact = [&](double c) -> Segment::Sample {
-        const double es = (c - ln.major_a[j]) / ln.major_d[j];
-        const double er = ln.ra[j] + es * ln.dr[j];
-        const double em = ln.minor_a[j] + es * ln.minor_d[j];
-        return {es, er,
-                InteriorSamples::clamp_major(c, ln.major_max[j]) * ln.major_stride[j] +
-                    InteriorSamples::clamp_major(em, ln.minor_max[j]) * ln.minor_stride[j]};
-      };
-      if (crossed[j]) {
-        const Segment::Sample before = prev_lazy[j]
-                                           ? exact(prev_center[j])
-                                           : Segment::Sample{prev_s[j], prev_r[j], prev_index[j]};
-        finish_crossing<false>(ref, p, g, before, inv_depth[before.index], {s[j], r[j], index[j]},
-                               inv[j], &res);
-      } else {
-        // In front up to the last interior sample: then B.
-        const int end_index = cs->end_index[k];
-        const double end_inv = inv_depth[end_index];
-        const Segment::Sample cur =
-            pass[j] ? exact(center2[j]) : Segment::Sample{s[j], r[j], index[j]};
-        if (l.rb[k] < end_inv)
-          finish_crossing<false>(ref, p, g, cur, inv_depth[cur.index], {1.0, l.rb[k], end_index},
-                                 end_inv, &res);
-        else
-          finish_in_front(p, g, l.rb[k], end_inv,
-                          (ln.translucent[j] | translucent_at[end_index]) != 0, &res);
-      }
-      store_walk(res, row_start + static_cast<size_t>(k), f.out);
-      --active;
-      refill(j);
-    }
-  }
-}
 
 // Walks the chunk: each pixel's result stored into `out` at row_start + its position.
 template <ToInt kToInt>
 [[gnu::always_inline]] inline void walk_chunk(const FastFrame& f, const SegmentLanes& l, int count,
-                                              size_t row_start, ChunkSegments* cs, Queue q[2]) {
+                                              size_t row_start, ChunkSegments* cs, Queue* q) {
   const Reference& ref = f.ref;
   const WalkParams& p = f.params;
   const double* inv_depth = ref.inv_depth.data();
@@ -508,8 +294,7 @@ template <ToInt kToInt>
     out.cls[i] = PixelClass::kPossibleHit;
     out.reason[i] = PossibleReason::kUnseenStart;
   }
-  q[0].n = 0;
-  q[1].n = 0;
+  q->n = 0;
   for (uint64_t bits = cs->walking & in_chunk; bits != 0; bits &= bits - 1) {
     const int k = std::countr_zero(bits);
     const size_t out_index = row_start + static_cast<size_t>(k);
@@ -560,14 +345,112 @@ template <ToInt kToInt>
       store_walk(res, out_index, f.out);
       continue;
     }
-    Queue& to = q[last - 1 >= kRunsFrom ? 1 : 0];
-    const int n = to.n++;
-    to.pixel[n] = k;
-    to.first_index[n] = first_index;
-    to.translucent[n] = first_translucent;
+    const int n = q->n++;
+    q->pixel[n] = k;
+    q->first_index[n] = first_index;
+    q->first_inv[n] = first_inv;
+    q->translucent[n] = first_translucent;
   }
-  walk_queue<kToInt, false>(f, l, row_start, *cs, q[0]);
-  walk_queue<kToInt, true>(f, l, row_start, *cs, q[1]);
+  if (q->n == 0) return;
+
+  // The queued walks, four at a time, from sample 1 on.
+  Lanes ln;
+  int next = 0, active = 0;
+  auto refill = [&](int j) {
+    if (next == q->n) {
+      // Parked: a sample that never crosses (r = +inf) nor ends (k never reaches -1), at
+      // pixel 0.
+      ln.center[j] = 0.5, ln.major_a[j] = 0, ln.major_d[j] = 1, ln.minor_a[j] = 0;
+      ln.minor_d[j] = 0, ln.ra[j] = kInf, ln.dr[j] = 0, ln.step[j] = 0, ln.k[j] = 0;
+      ln.last[j] = -1, ln.major_stride[j] = 0, ln.minor_stride[j] = 0, ln.major_max[j] = 0;
+      ln.minor_max[j] = 0, ln.pixel[j] = -1;
+      return;
+    }
+    const int e = next++;
+    const int k = q->pixel[e];
+    const bool x_major = cs->x_major[k] != 0;
+    ln.center[j] = cs->first_center[k];
+    ln.major_a[j] = cs->major_a[k];
+    ln.major_d[j] = cs->major_d[k];
+    ln.minor_a[j] = cs->minor_a[k];
+    ln.minor_d[j] = cs->minor_d[k];
+    ln.ra[j] = l.ra[k];
+    ln.dr[j] = cs->dr[k];
+    ln.step[j] = cs->step[k];
+    ln.k[j] = 1;
+    ln.last[j] = cs->interior[k] + 1;
+    ln.major_stride[j] = x_major ? 1 : rw;
+    ln.minor_stride[j] = x_major ? rw : 1;
+    ln.major_max[j] = x_major ? rw - 1 : rh - 1;
+    ln.minor_max[j] = x_major ? rh - 1 : rw - 1;
+    ln.prev_s[j] = 0.0;
+    ln.prev_r[j] = l.ra[k];
+    ln.prev_inv[j] = q->first_inv[e];
+    ln.prev_index[j] = q->first_index[e];
+    ln.translucent[j] = q->translucent[e];
+    ln.pixel[j] = k;
+    ++active;
+  };
+  for (int j = 0; j < 4; ++j) refill(j);
+  const I4 izero{0, 0, 0, 0};
+  const V4 one = vsplat(1.0);
+  while (active > 0) {
+    // One interior sample per lane: walk_samples_fast's loop body.
+    const V4 center = vload<V4>(ln.center);
+    const V4 s = (center - vload<V4>(ln.major_a)) / vload<V4>(ln.major_d);
+    const V4 r = vload<V4>(ln.ra) + s * vload<V4>(ln.dr);
+    const V4 minor = vload<V4>(ln.minor_a) + s * vload<V4>(ln.minor_d);
+    // Converted, then clamped: floor and truncation give the same clamped pixel (they differ only
+    // in (-1, 0) and below, which both clamp to 0).
+    I4 major_i = to_int_lanes<kToInt>(center), minor_i = to_int_lanes<kToInt>(minor);
+    const I4 major_max = vload<I4>(ln.major_max), minor_max = vload<I4>(ln.minor_max);
+    major_i = major_i < izero ? izero : (major_i > major_max ? major_max : major_i);
+    minor_i = minor_i < izero ? izero : (minor_i > minor_max ? minor_max : minor_i);
+    const I4 index = major_i * vload<I4>(ln.major_stride) + minor_i * vload<I4>(ln.minor_stride);
+    const V4 inv{inv_depth[index[0]], inv_depth[index[1]], inv_depth[index[2]],
+                 inv_depth[index[3]]};
+    const I4 translucent{translucent_at[index[0]], translucent_at[index[1]],
+                         translucent_at[index[2]], translucent_at[index[3]]};
+    vstore(ln.translucent, vload<I4>(ln.translucent) | translucent);
+    const M4 crossed = r < inv;
+    const V4 k1 = vload<V4>(ln.k) + one;
+    const M4 done = crossed | (k1 == vload<V4>(ln.last));
+    vstore(ln.center, center + vload<V4>(ln.step));
+    vstore(ln.k, k1);
+    // The previous samples the finished lanes' crossings need, before this step's replace them.
+    const V4 prev_s = vload<V4>(ln.prev_s), prev_r = vload<V4>(ln.prev_r),
+             prev_inv = vload<V4>(ln.prev_inv);
+    const I4 prev_index = vload<I4>(ln.prev_index);
+    vstore(ln.prev_s, s);
+    vstore(ln.prev_r, r);
+    vstore(ln.prev_inv, inv);
+    vstore(ln.prev_index, index);
+    if (!any_lane(done)) continue;
+    for (int j = 0; j < 4; ++j) {
+      if (!done[j]) continue;
+      const int k = ln.pixel[j];
+      const Segment g = end_view(l, k);
+      WalkResult res;
+      res.color = p.background;
+      const Segment::Sample cur{s[j], r[j], index[j]};
+      if (crossed[j]) {
+        finish_crossing<false>(ref, p, g, {prev_s[j], prev_r[j], prev_index[j]}, prev_inv[j], cur,
+                               inv[j], &res);
+      } else {
+        // In front up to the last interior sample: then B.
+        const int end_index = cs->end_index[k];
+        const double end_inv = inv_depth[end_index];
+        if (l.rb[k] < end_inv)
+          finish_crossing<false>(ref, p, g, cur, inv[j], {1.0, l.rb[k], end_index}, end_inv, &res);
+        else
+          finish_in_front(p, g, l.rb[k], end_inv,
+                          (ln.translucent[j] | translucent_at[end_index]) != 0, &res);
+      }
+      store_walk(res, row_start + static_cast<size_t>(k), f.out);
+      --active;
+      refill(j);
+    }
+  }
 }
 
 }  // namespace lanes
@@ -581,14 +464,14 @@ template <lanes::ToInt kToInt>
   lanes::ChunkSegments cs;
   std::fill_n(cs.background, kLaneChunk, f.params.background);
   std::fill_n(cs.infinity, kLaneChunk, kInf);
-  lanes::Queue q[2];
+  lanes::Queue q;
   for (int y = y0; y < y1; ++y) {
     const Vec3& row = f.rays.row[static_cast<size_t>(y)];
     for (int x0 = 0; x0 < w; x0 += kLaneChunk) {
       const int count = std::min(kLaneChunk, w - x0);
       set_up_segments(f.kernel, f.sc, f.rays.cx.data() + x0, f.rays.cy.data() + x0,
                       f.rays.cz.data() + x0, row, count, &l);
-      lanes::walk_chunk<kToInt>(f, l, count, static_cast<size_t>(y) * w + x0, &cs, q);
+      lanes::walk_chunk<kToInt>(f, l, count, static_cast<size_t>(y) * w + x0, &cs, &q);
     }
   }
 }
