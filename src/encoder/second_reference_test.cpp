@@ -9,6 +9,7 @@
 #include "encoder/codec_test_util.h"
 #include "encoder/encoder.h"
 #include "encoder/references_ahead.h"
+#include "encoder/two_reference_stream_test_util.h"
 #include "scene/camera_path.h"
 
 namespace ibrac {
@@ -110,12 +111,7 @@ TEST(SecondReference, EstimatesFollowTheSession) {
 
 // Encoded with two references around each window (as `ibrac encode --references 2`), under
 // `policy`; frames in stream order.
-struct PolicyStream {
-  std::vector<uint8_t> file;
-  std::vector<size_t> offsets;
-  std::vector<EncodedFrame> frames;
-  std::vector<CodingStep> steps;
-};
+using PolicyStream = testing::TwoReferenceStream;
 
 PolicyStream encode_with(SecondReference policy, int frames) {
   auto renderer = make_builtin_mesh(testing::fast_settings().mesh);
@@ -127,23 +123,7 @@ PolicyStream encode_with(SecondReference policy, int frames) {
   cfg.max_references = 2;
   cfg.second_reference = policy;
   auto enc = std::move(Encoder::create(renderer, 64, 48, cfg).value());
-  const Vec3 c = enc->header().bounds.center();
-  PolicyStream s;
-  s.file = enc->sequence_header();
-  s.steps = two_reference_order(cams, c, place_references_around(cams, c, 7.6));
-  for (const CodingStep& st : s.steps) {
-    const uint32_t n = static_cast<uint32_t>(st.frame);
-    StatusOr<EncodedFrame> f =
-        st.kind == CodingStep::Kind::kPredicted
-            ? enc->encode_predicted_from(cams[st.frame], n, st.slots)
-            : enc->encode_placed_reference(cams[st.frame], n, st.slot,
-                                           st.kind == CodingStep::Kind::kHiddenReference);
-    EXPECT_TRUE(f.ok()) << f.status().message();
-    s.offsets.push_back(s.file.size());
-    s.file.insert(s.file.end(), f->record.begin(), f->record.end());
-    s.frames.push_back(std::move(*f));
-  }
-  return s;
+  return testing::code_two_reference_stream(*enc, cams, 7.6);
 }
 
 // Decodes `s`, checking every frame against the encoder's; the references each record names.

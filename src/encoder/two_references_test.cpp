@@ -11,6 +11,7 @@
 #include "encoder/codec_test_util.h"
 #include "encoder/encoder.h"
 #include "encoder/references_ahead.h"
+#include "encoder/two_reference_stream_test_util.h"
 #include "scene/camera_path.h"
 
 namespace ibrac {
@@ -54,11 +55,7 @@ TEST(TwoReferences, PlacesReferencesAroundWindowsAndOrdersTheStream) {
   EXPECT_EQ(place_references_around({cams[0]}, c, 3.0), (std::vector<size_t>{0}));
 }
 
-struct Stream {
-  std::vector<uint8_t> file;
-  std::vector<uint64_t> offsets;
-  std::vector<EncodedFrame> frames;  // in stream order
-};
+using Stream = testing::TwoReferenceStream;
 
 Stream encode_two_references(int frames) {
   auto renderer = make_builtin_mesh(testing::fast_settings().mesh);
@@ -66,22 +63,7 @@ Stream encode_two_references(int frames) {
   EncoderConfig cfg;
   cfg.max_references = 2;
   auto enc = std::move(Encoder::create(renderer, kW, kH, cfg).value());
-  const Vec3 c = enc->header().bounds.center();
-  Stream s;
-  s.file = enc->sequence_header();
-  for (const CodingStep& st : two_reference_order(cams, c, place_references_around(cams, c, 4.6))) {
-    const uint32_t n = static_cast<uint32_t>(st.frame);
-    StatusOr<EncodedFrame> f =
-        st.kind == CodingStep::Kind::kPredicted
-            ? enc->encode_predicted_from(cams[st.frame], n, st.slots)
-            : enc->encode_placed_reference(cams[st.frame], n, st.slot,
-                                           st.kind == CodingStep::Kind::kHiddenReference);
-    EXPECT_TRUE(f.ok()) << f.status().message();
-    s.offsets.push_back(s.file.size());
-    s.file.insert(s.file.end(), f->record.begin(), f->record.end());
-    s.frames.push_back(std::move(*f));
-  }
-  return s;
+  return testing::code_two_reference_stream(*enc, cams, 4.6);
 }
 
 TEST(TwoReferences, DecoderShowsTheEncodersFramesAndHidesTheReferencesAhead) {

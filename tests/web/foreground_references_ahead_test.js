@@ -21,31 +21,11 @@ const W = 64, H = 64;
 const STEP = 2;  // degrees per step
 const MAX_ANGLE = 20;
 
-function rawClient(url) {
-  return new Promise((resolve, reject) => {
-    const ws = new WebSocket(url);
-    ws.binaryType = 'arraybuffer';
-    const c = { ws, msgs: [], send: (o) => ws.send(JSON.stringify(o)) };
-    ws.on('message', (data, isBinary) => {
-      c.msgs.push(isBinary ? new Uint8Array(data) : JSON.parse(data.toString()));
-    });
-    ws.on('open', () => resolve(c));
-    ws.on('error', reject);
-  });
-}
-
-const framesOf = (c) => {
-  const out = [];
-  for (let i = 0; i + 1 < c.msgs.length; ++i)
-    if (c.msgs[i].type === 'frame') out.push([c.msgs[i], c.msgs[i + 1]]);
-  return out;
-};
-
 // A drag of `steps` steps to the right, each waiting for its answer; the answers' [msg, bytes].
 async function drag(server, steps) {
   const dec = await h.loadDecoder(a.site);
-  const c = await rawClient(server.wsUrl + '?decoders=av1');
-  await h.waitFor(() => framesOf(c)[0], 'first frame');
+  const c = await h.rawClient(WebSocket, server.wsUrl + '?decoders=av1');
+  await h.waitFor(() => h.framesOf(c)[0], 'first frame');
   const st = c.msgs.find((m) => m.type === 'stream');
   assert.strictEqual(st.transport, 'av1');
   dec.setVideoHeader(c.msgs[c.msgs.indexOf(st) + 1], st.tolerance);
@@ -54,7 +34,7 @@ async function drag(server, steps) {
   for (let i = 1; i <= steps; ++i) {
     const id = 100 + i;
     c.send({ type: 'camera', ...def, azimuth: def.azimuth + STEP * i, target: [...def.target], id });
-    const f = await h.waitFor(() => framesOf(c).find(([m]) => m.id === id), 'answer ' + id);
+    const f = await h.waitFor(() => h.framesOf(c).find(([m]) => m.id === id), 'answer ' + id);
     const r = dec.videoMessage(f[1]);
     assert.strictEqual(r.kind, 'video');
     assert.strictEqual(r.hasDepth, f[0].depth_bytes > 0, 'the depth record is where the message says');
@@ -68,20 +48,8 @@ async function drag(server, steps) {
 // every frame (hidden ones too) with the names of the references it is predicted from.
 async function ibracDrag(server, steps) {
   const IbracSession = require(path.join(a.site, 'session.js'));
-  const wasm = await h.loadDecoder(a.site);
   const frames = [];
-  const dec = {
-    setHeader: (b, m) => wasm.setHeader(b, m),
-    decode: (b, m) => {
-      const info = wasm.decode(b, m);
-      const v = new DataView(b.buffer, b.byteOffset, b.byteLength);
-      info.slot = b[6];
-      info.number = v.getUint32(8, true);
-      info.names = [];
-      for (let k = 0; k < b[7]; ++k) info.names.push([b[120 + 5 * k], v.getUint32(121 + 5 * k, true)]);
-      return info;
-    },
-  };
+  const dec = h.namingDecoder(await h.loadDecoder(a.site));
   const s = await IbracSession.connect(WebSocket, server.wsUrl, dec, { frame: (msg, info) => frames.push({ msg, info }) });
   await h.waitFor(() => frames[0], 'first frame');
   const def = s.stream.default_view;

@@ -89,6 +89,47 @@ async function loadDecoder(siteDir) {
   return IbracFrameDecoder.create(factory, { wasmBinary });
 }
 
+// The WebAssembly decoder as IbracSession's `dec`, each P- or I-frame's info with its record's
+// slot, frame number and the (slot, number) names of the references it is predicted from
+// (docs/bitstream.md 3.1), for the tests of which references the server names.
+function namingDecoder(wasm) {
+  return {
+    setHeader: (b, m) => wasm.setHeader(b, m),
+    decode: (b, m) => {
+      const info = wasm.decode(b, m);
+      const v = new DataView(b.buffer, b.byteOffset, b.byteLength);
+      info.slot = b[6];
+      info.number = v.getUint32(8, true);
+      info.names = [];
+      for (let k = 0; k < b[7]; ++k) info.names.push([b[120 + 5 * k], v.getUint32(121 + 5 * k, true)]);
+      return info;
+    },
+  };
+}
+
+// A raw WebSocket client of `url` (the `ws` package's WebSocket): every text message parsed,
+// every binary message kept, in order, in c.msgs; c.send(object) sends one as JSON.
+function rawClient(WebSocket, url) {
+  return new Promise((resolve, reject) => {
+    const ws = new WebSocket(url);
+    ws.binaryType = 'arraybuffer';
+    const c = { ws, msgs: [], send: (o) => ws.send(JSON.stringify(o)) };
+    ws.on('message', (data, isBinary) => {
+      c.msgs.push(isBinary ? new Uint8Array(data) : JSON.parse(data.toString()));
+    });
+    ws.on('open', () => resolve(c));
+    ws.on('error', reject);
+  });
+}
+
+// The [text, binary] pairs of the frames a rawClient received so far (JSON frame headers).
+function framesOf(c) {
+  const out = [];
+  for (let i = 0; i + 1 < c.msgs.length; ++i)
+    if (c.msgs[i].type === 'frame') out.push([c.msgs[i], c.msgs[i + 1]]);
+  return out;
+}
+
 // Resolves with the next value `take()` returns that is not undefined, polling every 10 ms.
 function waitFor(take, what, ms = 20000) {
   return new Promise((resolve, reject) => {
@@ -205,5 +246,5 @@ function chromiumOptions(more = {}) {
   return Object.assign({ executablePath: '/usr/bin/chromium', headless: true, args: CHROMIUM_FLAGS }, more);
 }
 
-module.exports = { args, run, startServer, webRequire, loadDecoder, waitFor, sleep, readPng, fnv1a64,
-                   quickPreviewStep, CHROMIUM_FLAGS, chromiumOptions };
+module.exports = { args, run, startServer, webRequire, loadDecoder, namingDecoder, rawClient, framesOf,
+                   waitFor, sleep, readPng, fnv1a64, quickPreviewStep, CHROMIUM_FLAGS, chromiumOptions };

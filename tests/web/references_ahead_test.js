@@ -19,20 +19,7 @@ const STEP = 2;  // degrees per step; --max-angle 20
 
 async function connect(server) {
   const frames = [];
-  const wasm = await h.loadDecoder(a.site);
-  const dec = {
-    setHeader: (b, m) => wasm.setHeader(b, m),
-    decode: (b, m) => {
-      const info = wasm.decode(b, m);
-      // The record's slot, number and reference names (bitstream.md 3.1).
-      const v = new DataView(b.buffer, b.byteOffset, b.byteLength);
-      info.slot = b[6];
-      info.number = v.getUint32(8, true);
-      info.names = [];
-      for (let k = 0; k < b[7]; ++k) info.names.push([b[120 + 5 * k], v.getUint32(121 + 5 * k, true)]);
-      return info;
-    },
-  };
+  const dec = h.namingDecoder(await h.loadDecoder(a.site));
   const s = await IbracSession.connect(WebSocket, server.wsUrl, dec, { frame: (msg, info) => frames.push({ msg, info }) });
   await h.waitFor(() => frames[0], 'first frame');
   return { s, frames, def: s.stream.default_view };

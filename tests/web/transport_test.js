@@ -13,27 +13,8 @@ const WebSocket = h.webRequire(a.web, 'ws');
 const IbracSession = require(path.join(a.site, 'session.js'));
 const W = 64, H = 64;
 
-// A raw client: every text message parsed, every binary message kept, in order.
-function rawClient(url) {
-  return new Promise((resolve, reject) => {
-    const ws = new WebSocket(url);
-    ws.binaryType = 'arraybuffer';
-    const c = { ws, msgs: [], send: (o) => ws.send(JSON.stringify(o)) };
-    ws.on('message', (data, isBinary) => {
-      c.msgs.push(isBinary ? new Uint8Array(data) : JSON.parse(data.toString()));
-    });
-    ws.on('open', () => resolve(c));
-    ws.on('error', reject);
-  });
-}
-
-// The [text, binary] pairs of the frames received so far.
-const framesOf = (c) => {
-  const out = [];
-  for (let i = 0; i + 1 < c.msgs.length; ++i)
-    if (c.msgs[i].type === 'frame') out.push([c.msgs[i], c.msgs[i + 1]]);
-  return out;
-};
+const rawClient = (url) => h.rawClient(WebSocket, url);
+const framesOf = h.framesOf;
 const streamOf = (c) => c.msgs.find((m) => m.type === 'stream');
 
 async function ibracTransport(server) {
