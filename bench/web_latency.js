@@ -180,8 +180,15 @@ h.run('web_latency', 30 * 60 * 1000, async () => {
   console.log(`decoder thread              ${extraFigures.thread} (page query: ${opts['page-query'] || 'none'})`);
   // Issue 10: the Worker's walks run while the server renders (web/worker_decoder.js predict).
   const pr = extraFigures.predictions;
-  if (pr) console.log(`walks run ahead             ${pr.run} of ${pr.asked} views asked, median ${f1(median(pr.ms))} ms; ` +
-                      `P-frames that found theirs ${pr.hits}, that did not ${pr.misses} (page query: predict=0 turns it off)`);
+  if (pr) {
+    console.log(`walks run ahead             ${pr.run} of ${pr.asked} views asked, median ${f1(median(pr.ms))} ms; ` +
+                `P-frames that found theirs ${pr.hits}, that did not ${pr.misses} (page query: predict=0 turns it off)`);
+    // Decoder::predict walks the second reference only while the server names it.
+    if (pr.walksRun !== undefined) {
+      console.log(`                            ${pr.walksRun} references walked for them, ${pr.walks} of those walks ` +
+                  `used by their frames`);
+    }
+  }
   console.log(`preview on the canvas       ${pv.length} drawn, median ${f1(median(pv))} ms after the view changed, p90 ${f1(pct(pv, 0.9))} ms`);
   console.log(`main-thread tasks > 50 ms   ${lt.length}, ${f1(lt.reduce((a, b) => a + b, 0))} ms in all, longest ${f1(Math.max(0, ...lt))} ms`);
 

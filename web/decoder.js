@@ -109,6 +109,11 @@
       if (rc !== 0) throw this._error(rc);
     }
 
+    // The walks predict() has run so far (each reference it walked for a view counts one).
+    walksRunAhead() {
+      return this.m._ibrac_walks_run_ahead(this.h);
+    }
+
     // predict() for a camera {position, right, up, forward, focal} of the stream's size.
     predictCamera(cam, maxAngle) {
       const p = cam.position, r = cam.right, u = cam.up, f = cam.forward;

@@ -9,7 +9,8 @@
 //   out: {type: 'ready', threads}                         the decoder loaded, R_I on `threads`
 //        {type: 'frame', token, info, rgba (ArrayBuffer, transferred), reduced}
 //        {type: 'preview', token, rgba}
-//        {type: 'predicted', token, ms}                       the walks are kept for the frame
+//        {type: 'predicted', token, ms, walksRun}             the walks are kept for the frame
+//                                                             (walksRun: all predicts' walks so far)
 //        {type: 'error', token, message, status}           status: base/status.h's code name
 //
 // Messages are handled in arrival order, so a decode always sees the header before it. With a
@@ -93,7 +94,7 @@ self.onmessage = async (ev) => {
       if (headerError) throw headerError;
       const t0 = performance.now();
       dec.predict(m.view, m.maxAngle);
-      self.postMessage({ type: 'predicted', token: m.token, ms: performance.now() - t0 });
+      self.postMessage({ type: 'predicted', token: m.token, ms: performance.now() - t0, walksRun: dec.walksRunAhead() });
     } else if (m.type === 'preview') {
       dec.preview(m.camera);
       const rgba = takeRgba(dec);

@@ -13,7 +13,8 @@
 // the worker (a walk in the way of a record that has arrived would delay it): the newest view
 // asked for is predicted when the worker is free, unless its frame has been answered meanwhile
 // (answered(id)). `predictions` counts what was asked, run, and the P-frames that found their
-// walks kept (hits) or not (misses).
+// walks kept (hits) or not (misses); `walks` the kept walks the frames used, `walksRun` the
+// walks the predictions ran (one or two a view: Decoder::predict).
 //
 // With `quick` (an IbracFrameDecoder on the page's thread), previews do not wait for the worker:
 // the worker sends every reference it stores reduced `previewScale` times, `quick` holds them,
@@ -45,7 +46,7 @@
       this.decoding = 0;         // decodes posted to the worker and not answered yet
       this.predicting = false;   // a predict is in the worker
       this.predictWanted = null; // {view, maxAngle, id}: the newest view to predict when free
-      this.predictions = { asked: 0, run: 0, hits: 0, misses: 0, walks: 0, ms: [] };
+      this.predictions = { asked: 0, run: 0, hits: 0, misses: 0, walks: 0, walksRun: 0, ms: [] };
       worker.onmessage = (ev) => this._onWorker(ev.data);
     }
 
@@ -122,6 +123,7 @@
       this.predicting = true;
       this._ask({ type: 'predict', view: w.view, maxAngle: w.maxAngle }).then((m) => {
         ++this.predictions.run;
+        this.predictions.walksRun = m.walksRun;
         if (this.predictions.ms.length < 100000) this.predictions.ms.push(m.ms);
       }, () => {}).then(() => {
         this.predicting = false;

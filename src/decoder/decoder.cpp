@@ -28,6 +28,7 @@ Status Decoder::set_sequence_header(std::span<const uint8_t> bytes) {
   slots_.assign(static_cast<size_t>(h.max_references), std::nullopt);
   slot_generation_.assign(static_cast<size_t>(h.max_references), 0);
   for (KeptWalk& k : kept_) k.valid = false;
+  walk_second_ahead_ = true;
   newest_slot_ = -1;
   return Status::Ok();
 }
@@ -93,6 +94,15 @@ Status Decoder::decode_frame(std::span<const uint8_t> record, uint64_t offset, D
           " (a lost or damaged reference)");
     refs.push_back(&*slot);
   }
+  // predict()'s second walk: did the server name both references when it could have?
+  if (predict_max_angle_ >= 0) {
+    std::vector<const Camera*> held(slots_.size(), nullptr);
+    for (size_t s = 0; s < slots_.size(); ++s)
+      if (slots_[s]) held[s] = &slots_[s]->camera;
+    const ReferenceChoice offered = choose_references(
+        held, fh.camera, seq.bounds.center(), predict_max_angle_, kMaxServedReferencesPerFrame);
+    if (offered.slots.size() >= 2) walk_second_ahead_ = fh.references.size() >= 2;
+  }
   const WalkParams params = walk_params_of(seq);
   // The frame's buffers are the previous frame's, reused: allocating and zeroing them anew cost
   // a third of a P-frame's decode in page faults and memset (docs/results.md, session 8).
@@ -151,6 +161,7 @@ void Decoder::store_spare(int slot) {
     s.emplace(std::move(spare_));
   slot_generation_[static_cast<size_t>(slot)] = ++generations_;
   newest_slot_ = slot;
+  walk_second_ahead_ = true;  // a new pair: predict() walks both again (see predict)
 }
 
 namespace {
@@ -200,6 +211,7 @@ Status Decoder::predict(const Camera& camera, double max_angle) {
         "predict camera is not finite with an orthonormal basis, positive focal and a position "
         "within 1e12 of the origin");
   ++predictions_;
+  predict_max_angle_ = max_angle;
   // The references the server will name (protocol.md 5.3): its own rule, choose_references.
   std::vector<const Camera*> held(slots_.size(), nullptr);
   for (size_t s = 0; s < slots_.size(); ++s)
@@ -207,7 +219,9 @@ Status Decoder::predict(const Camera& camera, double max_angle) {
   const ReferenceChoice choice =
       choose_references(held, camera, seq.bounds.center(), max_angle, kMaxServedReferencesPerFrame);
   const WalkParams params = walk_params_of(seq);
-  for (const uint8_t slot : choice.slots) {
+  const size_t walks = std::min(choice.slots.size(), walk_second_ahead_ ? size_t{2} : size_t{1});
+  for (size_t i = 0; i < walks; ++i) {
+    const uint8_t slot = choice.slots[i];
     if (KeptWalk* kept = kept_walk(camera, slot)) {
       kept->made = predictions_;  // asked for again: the newest, the last to give way
       continue;
@@ -226,6 +240,7 @@ Status Decoder::predict(const Camera& camera, double max_angle) {
     k->generation = slot_generation_[static_cast<size_t>(slot)];
     k->made = predictions_;
     k->valid = true;
+    ++walks_run_ahead_;
   }
   return Status::Ok();
 }

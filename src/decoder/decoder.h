@@ -115,9 +115,24 @@ class Decoder {
   // Returns kOk (also when no reference is held: nothing to walk), or kInvalidArgument before
   // the sequence header, for a camera of another size, or one no record could carry (section
   // 3.3: finite, positive focal, orthonormal basis, within 10^12 of the origin).
+  //
+  // The second of the two is walked only while the server names it: serve lists a second
+  // reference only when it pays (encoder/second_reference.h), on a minority of the P-frames
+  // offered two, and a walk the record does not use is a whole walk wasted (on a machine shared
+  // with the server, taken from the server's frame). So after a P-frame that could have named
+  // two of the held references (the same rule, with the last predict()'s max_angle) and named
+  // one, predict() walks only the nearest until a P-frame names two again or a new reference
+  // is stored (the pair changes; the first frames near a new reference are the ones that most
+  // often name both). A second walk not run ahead is run by decode_frame when its record names
+  // it: the frame is the same either way.
   Status predict(const Camera& camera, double max_angle);
   static constexpr size_t kMaxKeptWalks = 4;
   size_t kept_walks() const;
+  // Walks predict() has run since the decoder was made (for the page's figures: against the
+  // walks the frames used, DecodedFrame::predicted_walks, it gives the walks run in vain).
+  uint64_t walks_run_ahead() const { return walks_run_ahead_; }
+  // Whether predict() now walks the second reference it could (see above).
+  bool walks_second_ahead() const { return walk_second_ahead_; }
 
   // The reference held in `slot`, or null when the slot is empty or beyond the header's count.
   const Reference* reference(int slot) const {
@@ -153,6 +168,11 @@ class Decoder {
   std::vector<uint64_t> slot_generation_;
   uint64_t generations_ = 0;
   uint64_t predictions_ = 0;
+  uint64_t walks_run_ahead_ = 0;
+  // predict()'s second walk (see predict): the last max_angle it was given (< 0: never
+  // called, nothing learned), and whether the server named both the last time it could.
+  double predict_max_angle_ = -1;
+  bool walk_second_ahead_ = true;
   std::vector<KeptWalk> kept_;
   std::vector<Extraction> more_walks_;  // decode_frame's walks of a frame's further references
   int newest_slot_ = -1;

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "decoder/decoder.h"
+#include "decoder/reference_choice.h"
 #include "encoder/codec_test_util.h"
 #include "encoder/encoder.h"
 #include "encoder/references_ahead.h"
@@ -193,6 +194,63 @@ TEST(Prediction, DerivedReferencesSameFramesWithRightWrongAndStalePredictions) {
   // Every frame replaces the reference: a walk run a record early is always stale.
   EXPECT_EQ(decode_predicting(s, Guess::kStale, plain).walks_used, 0);
   EXPECT_EQ(decode_predicting(s, Guess::kAll, plain).frames_predicted, p_frames);
+}
+
+// The second walk ahead follows the server (Decoder::predict): after a P-frame that names one
+// of the two references it could have named, predict() walks the nearest only, until a P-frame
+// names two again or a reference is stored. The frames are the plain decode's throughout.
+TEST(Prediction, WalksTheSecondAheadOnlyWhileTheServerNamesIt) {
+  auto renderer = make_builtin_mesh(testing::fast_settings().mesh);
+  const auto cams = orbit(*renderer, 9, 2.0);
+  EncoderConfig cfg;
+  cfg.max_references = 2;
+  auto enc = std::move(Encoder::create(renderer, kW, kH, cfg).value());
+  const Vec3 center = enc->header().bounds.center();
+  Stream s;
+  s.header = enc->sequence_header();
+  // Slot 0 at the first camera, slot 1 at the last; P-frames in between name the nearest, or
+  // both, as `both` says; a new reference in slot 0 before the last two.
+  const std::vector<int> both = {1, 0, 0, 1, 0, -1, 0};  // -1: the new reference
+  add(&s, enc->encode_placed_reference(cams[0], 0, 0, false), cams[0]);
+  add(&s, enc->encode_placed_reference(cams[8], 8, 1, true), cams[8]);
+  std::vector<const Camera*> held = {&cams[0], &cams[8]};
+  for (size_t k = 0; k < both.size(); ++k) {
+    const uint32_t n = static_cast<uint32_t>(k + 1);
+    if (both[k] < 0) {
+      add(&s, enc->encode_placed_reference(cams[n], n, 0, false), cams[n]);
+      held[0] = &cams[n];
+      continue;
+    }
+    const ReferenceChoice c = choose_references(held, cams[n], center, 0, 2);
+    ASSERT_EQ(c.slots.size(), 2u);
+    const std::vector<uint8_t> slots(c.slots.begin(), c.slots.begin() + (both[k] ? 2 : 1));
+    add(&s, enc->encode_predicted_from(cams[n], n, slots), cams[n]);
+  }
+  const std::vector<DecodedFrame> plain = decode_plainly(s);
+
+  Decoder dec;
+  ASSERT_TRUE(dec.set_sequence_header(s.header).ok());
+  uint64_t offset = s.header.size();
+  for (size_t k = 0; k < s.records.size(); ++k) {
+    const std::string where = "record " + std::to_string(k);
+    const bool second = dec.walks_second_ahead();
+    const uint64_t run = dec.walks_run_ahead();
+    ASSERT_TRUE(dec.predict(s.cameras[k], 0).ok());
+    if (k >= 2) {  // both slots held: the nearest, and the second only while it is named
+      EXPECT_EQ(dec.walks_run_ahead() - run, second ? 2u : 1u) << where;
+    }
+    DecodedFrame f;
+    ASSERT_TRUE(dec.decode_frame(s.records[k], offset, &f).ok()) << where;
+    offset += s.records[k].size();
+    EXPECT_EQ(f.color.pixels, plain[k].color.pixels) << where;
+    if (k >= 2) {
+      const int b = both[k - 2];
+      EXPECT_EQ(dec.walks_second_ahead(), b != 0) << where;  // stored (-1) or named both (1)
+      if (b >= 0) {
+        EXPECT_EQ(f.predicted_walks, second ? 1 + b : 1) << where;  // else walked here
+      }
+    }
+  }
 }
 
 TEST(Prediction, RefusesWhatNoRecordCarries) {

@@ -654,6 +654,11 @@ EMSCRIPTEN_KEEPALIVE int ibrac_predict_camera(WasmDecoder* d, double px, double 
   return 0;
 }
 
+// How many walks ibrac_predict has run since the decoder was made (Decoder::walks_run_ahead).
+EMSCRIPTEN_KEEPALIVE double ibrac_walks_run_ahead(WasmDecoder* d) {
+  return static_cast<double>(d->decoder.walks_run_ahead());
+}
+
 // How many of the last decoded P-frame's references had their walk run ahead by ibrac_predict.
 EMSCRIPTEN_KEEPALIVE int ibrac_frame_predicted_walks(WasmDecoder* d) {
   return d->frame.predicted_walks;
