@@ -184,7 +184,7 @@ h.run('web_latency', 30 * 60 * 1000, async () => {
     console.log(`walks run ahead             ${pr.run} of ${pr.asked} views asked, median ${f1(median(pr.ms))} ms; ` +
                 `P-frames that found theirs ${pr.hits}, that did not ${pr.misses} (page query: predict=0 turns it off)`);
     // Decoder::predict walks the second reference only while the server names it.
-    if (pr.walksRun !== undefined) {
+    if (pr.walksRun !== undefined && pr.run > 0) {
       console.log(`                            ${pr.walksRun} references walked for them, ${pr.walks} of those walks ` +
                   `used by their frames`);
     }
