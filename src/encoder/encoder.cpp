@@ -12,6 +12,7 @@
 #include "decoder/predicted_frame.h"
 #include "decoder/view_dependent.h"
 #include "encoder/range_encoder.h"
+#include "encoder/uncoded_frame.h"
 
 namespace ibrac {
 namespace {
@@ -35,11 +36,13 @@ void finish_stats(size_t record_bytes, int width, int height, Clock::time_point 
 // residual coder (bitstream.md 5.4). `raw` receives the rendered colors, RGB8 in scan order,
 // for the benchmark's baselines. `*flagged` says whether the payload ends with the plane.
 // `frame_depth` (a frame not kept whose depth is asked for, pf prepared with depth): R_M's
-// depth codes go into pf.depth_code without being coded.
+// depth codes go into pf.depth_code without being coded. Without `code` (near 0) the frame gets
+// what coding would give it and the payload is empty (uncoded_frame.h).
 std::vector<uint8_t> render_and_code_residual(const ModelRenderer& renderer, const Camera& camera,
                                               const Rgb8& background, bool store, bool frame_depth,
-                                              int near, PredictedFrame& pf, FrameStats* st,
-                                              std::vector<uint8_t>* raw, bool* flagged) {
+                                              int near, bool code, PredictedFrame& pf,
+                                              FrameStats* st, std::vector<uint8_t>* raw,
+                                              bool* flagged) {
   const std::vector<uint32_t>& residual = pf.extraction.possible_hits;
   const auto rm_start = Clock::now();
   std::vector<RenderSample> samples(residual.size());
@@ -61,7 +64,10 @@ std::vector<uint8_t> render_and_code_residual(const ModelRenderer& renderer, con
   // A frame not kept codes no depth (bitstream.md 5.4), even when its depth was asked for.
   if (!store) rf.depth_code = nullptr;
   RangeEncoder rc;
-  (void)code_residual(rc, rf, residual, true_color, true_depth, near);
+  if (code)
+    (void)code_residual(rc, rf, residual, true_color, true_depth, near);
+  else
+    fill_residual_uncoded(rf, residual, true_color, true_depth);
   if (frame_depth)
     for (size_t k = 0; k < residual.size(); ++k)
       pf.depth_code[residual[k]] = quantize_depth(pf.mapping, samples[k].depth);
@@ -71,10 +77,13 @@ std::vector<uint8_t> render_and_code_residual(const ModelRenderer& renderer, con
     pf.view_dependent.assign(pf.depth_code.size(), 0);
     for (size_t k = 0; k < residual.size(); ++k)
       pf.view_dependent[residual[k]] = samples[k].view_dependent ? 1 : 0;
-    code_residual_view_flags(rc, rf.width, residual, pf.depth_code.data(),
-                             pf.view_dependent.data());
+    if (code)
+      code_residual_view_flags(rc, rf.width, residual, pf.depth_code.data(),
+                               pf.view_dependent.data());
+    else
+      settle_residual_view_flags(residual, pf.depth_code.data(), pf.view_dependent.data());
   }
-  std::vector<uint8_t> payload = rc.finish();
+  std::vector<uint8_t> payload = code ? rc.finish() : std::vector<uint8_t>();
   st->entropy_ms = ms_since(ec_start);
   return payload;
 }
@@ -145,6 +154,8 @@ Status check_encoder_config(int width, int height, const EncoderConfig& config) 
   if (!(config.max_magnification == 0 ||
         (config.max_magnification >= 1 && config.max_magnification <= kMaxMagnification)))
     return invalid_argument("--max-magnification must be 0 or in [1, 3.98]");
+  if (!config.code_records && config.near != 0)
+    return invalid_argument("frames without records need near 0");
   return Status::Ok();
 }
 
@@ -227,19 +238,25 @@ EncodedFrame Encoder::code_intra_frame(Reference ref, Clock::time_point start, d
   ref.frame_number = frame_number;
 
   const auto ec_start = Clock::now();
-  RangeEncoder rc;
-  std::vector<uint16_t> codes = ref.depth_code;
   const int near = exact ? 0 : header_.near;
-  // Coding turns `ref.color` into the reconstruction (within +-near, bitstream.md 5.5): the
-  // decoder's reference, so it is ours too, with its translucent pixels found again (4.1).
-  (void)code_intra(rc, w, h, (1u << header_.depth_bits) - 1u, codes.data(), ref.color.pixels.data(),
-                   near);
   // The plane of 5.6 when R_M marked a pixel (a reference handed in may have none, or one of
   // another size: encode_reference checks it).
   const bool flagged = any_view_dependent(ref);
-  if (flagged) code_view_flags(rc, w, h, codes.data(), ref.view_dependent.data());
-  if (near > 0) finish_reference(header_.bounds, header_.background, header_.depth_bits, &ref);
-  const std::vector<uint8_t> payload = rc.finish();
+  std::vector<uint8_t> payload;
+  if (config_.code_records) {
+    RangeEncoder rc;
+    std::vector<uint16_t> codes = ref.depth_code;
+    // Coding turns `ref.color` into the reconstruction (within +-near, bitstream.md 5.5): the
+    // decoder's reference, so it is ours too, with its translucent pixels found again (4.1).
+    (void)code_intra(rc, w, h, (1u << header_.depth_bits) - 1u, codes.data(),
+                     ref.color.pixels.data(), near);
+    if (flagged) code_view_flags(rc, w, h, codes.data(), ref.view_dependent.data());
+    if (near > 0) finish_reference(header_.bounds, header_.background, header_.depth_bits, &ref);
+    payload = rc.finish();
+  } else if (flagged) {
+    // near 0: code_intra leaves the colors and codes as they are; only the plane settles.
+    settle_view_flags(n, ref.depth_code.data(), ref.view_dependent.data());
+  }
   st.entropy_ms = ms_since(ec_start);
 
   FrameHeader fh;
@@ -251,7 +268,7 @@ EncodedFrame Encoder::code_intra_frame(Reference ref, Clock::time_point start, d
   fh.store_slot = slot;
   fh.frame_number = frame_number;
   fh.camera = ref.camera;
-  out.record = write_frame_record(fh, payload);
+  if (config_.code_records) out.record = write_frame_record(fh, payload);
   out.derived = ref.color;
   slots_[slot] = std::move(ref);
   frames_since_intra_ = 0;
@@ -470,9 +487,9 @@ StatusOr<EncodedFrame> Encoder::encode_predicted(const Camera& camera, Predicted
   st.type = FrameType::kPredicted;
   for (uint32_t i : residual) ++st.reasons[static_cast<size_t>(pf.extraction.reason[i])];
   bool flagged = false;
-  const std::vector<uint8_t> payload =
-      render_and_code_residual(*renderer_, camera, header_.background, store, frame_depth && !store,
-                               header_.near, pf, &st, &last_raw_residual_, &flagged);
+  const std::vector<uint8_t> payload = render_and_code_residual(
+      *renderer_, camera, header_.background, store, frame_depth && !store, header_.near,
+      config_.code_records, pf, &st, &last_raw_residual_, &flagged);
 
   FrameHeader fh;
   fh.type = FrameType::kPredicted;
@@ -482,7 +499,7 @@ StatusOr<EncodedFrame> Encoder::encode_predicted(const Camera& camera, Predicted
   fh.frame_number = frame_number;
   fh.camera = camera;
   for (uint8_t s : slots) fh.references.push_back({s, slots_[s]->frame_number});
-  out.record = write_frame_record(fh, payload);
+  if (config_.code_records) out.record = write_frame_record(fh, payload);
   out.derived = pf.extraction.color;
   if (store)
     slots_[0] = reference_from_predicted(pf, frame_number, camera, walk_params_of(header_));

@@ -60,6 +60,11 @@ struct EncoderConfig {
   // Whether a P-frame offered two references (encode_predicted_from/_within) lists the second:
   // second_reference.h. The stream is valid either way.
   SecondReference second_reference = SecondReference::kAlways;
+  // false: the records are not written (EncodedFrame::record stays empty, stats.bytes 0) and
+  // nothing is entropy-coded; the derived frames, the references and the depth are those of
+  // coding, bit for bit (uncoded_frame.h). For the video transports, which send the frames IBRAC
+  // builds through a video codec and never the records; needs near 0.
+  bool code_records = true;
 };
 
 struct FrameStats {
@@ -85,7 +90,8 @@ struct FrameStats {
 };
 
 struct EncodedFrame {
-  std::vector<uint8_t> record;  // one frame record (bitstream.md section 3)
+  std::vector<uint8_t>
+      record;  // one frame record (bitstream.md section 3); none without code_records
   FrameStats stats;
   ColorImage derived;  // the frame as every decoder will show it
   // The frame's own depth codes (4.1, for its camera), after Encoder::request_frame_depth():
