@@ -1,5 +1,9 @@
 #include "video/i420.h"
 
+#include <immintrin.h>
+
+#include <cstring>
+
 #include "base/hash.h"
 
 namespace ibrac::video {
@@ -60,9 +64,102 @@ void rgb_to_i420_plain(const ColorImage& rgb, I420Image* out) {
     for (int cx = 0; cx < out->chroma_width(); ++cx) chroma_block(rgb, cx, cy, out);
 }
 
-// Two rows at a time: each whole 2x2 block's four pixels read once for its luma and its chroma,
-// with no bounds tests; the blocks of an odd edge as the plain twin does them.
-void rgb_to_i420(const ColorImage& rgb, I420Image* out) {
+namespace {
+
+// The whole 2x2 blocks cx0 .. cx1 - 1 of the row pair r0, r1: each block's four pixels read once
+// for its luma and its chroma, with no bounds tests.
+void blocks_scalar(const Rgb8* r0, const Rgb8* r1, uint8_t* y0, uint8_t* y1, uint8_t* u, uint8_t* v,
+                   int cx0, int cx1) {
+  for (int cx = cx0; cx < cx1; ++cx) {
+    const Rgb8 a = r0[2 * cx], b = r0[2 * cx + 1], c = r1[2 * cx], d = r1[2 * cx + 1];
+    y0[2 * cx] = luma(a);
+    y0[2 * cx + 1] = luma(b);
+    y1[2 * cx] = luma(c);
+    y1[2 * cx + 1] = luma(d);
+    put_chroma(a.r + b.r + c.r + d.r, a.g + b.g + c.g + d.g, a.b + b.b + c.b + d.b, 4, &u[cx],
+               &v[cx]);
+  }
+}
+
+static_assert(sizeof(Rgb8) == 3, "the AVX2 kernel reads pixels as packed RGB bytes");
+
+// Byte `o`, o + 3, o + 6, o + 9 of each lane (one channel of 4 pixels) as 32-bit lanes.
+[[gnu::target("avx2")]] inline __m256i pick_channel(__m256i split, int o) {
+  const __m128i m =
+      _mm_setr_epi8(static_cast<char>(o), -1, -1, -1, static_cast<char>(o + 3), -1, -1, -1,
+                    static_cast<char>(o + 6), -1, -1, -1, static_cast<char>(o + 9), -1, -1, -1);
+  return _mm256_shuffle_epi8(split, _mm256_broadcastsi128_si256(m));
+}
+
+// The R, G and B of the 8 pixels at p (24 bytes; 32 are read) as 32-bit lanes, in order.
+[[gnu::target("avx2")]] inline void load_8_pixels(const Rgb8* p, __m256i* r, __m256i* g,
+                                                  __m256i* b) {
+  const __m256i raw = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p));
+  // Bytes 0-15 to the low lane, 12-27 to the high one: pixels 0-3 and 4-7 each start a lane.
+  const __m256i split = _mm256_permutevar8x32_epi32(raw, _mm256_setr_epi32(0, 1, 2, 3, 3, 4, 5, 6));
+  *r = pick_channel(split, 0);
+  *g = pick_channel(split, 1);
+  *b = pick_channel(split, 2);
+}
+
+// luma() of 8 pixels, as 32-bit lanes.
+[[gnu::target("avx2")]] inline __m256i luma_8(__m256i r, __m256i g, __m256i b) {
+  __m256i s = _mm256_mullo_epi32(r, _mm256_set1_epi32(kYr));
+  s = _mm256_add_epi32(s, _mm256_mullo_epi32(g, _mm256_set1_epi32(kYg)));
+  s = _mm256_add_epi32(s, _mm256_mullo_epi32(b, _mm256_set1_epi32(kYb)));
+  s = _mm256_srai_epi32(_mm256_add_epi32(s, _mm256_set1_epi32(32768)), 16);
+  return _mm256_add_epi32(s, _mm256_set1_epi32(16));
+}
+
+// 8 lanes of 0..255 (luma cannot leave it) to 8 bytes at out.
+[[gnu::target("avx2")]] inline void store_8_bytes(__m256i v, uint8_t* out) {
+  const __m128i w = _mm_packus_epi32(_mm256_castsi256_si128(v), _mm256_extracti128_si256(v, 1));
+  _mm_storel_epi64(reinterpret_cast<__m128i*>(out), _mm_packus_epi16(w, w));
+}
+
+// put_chroma(n = 4) of lanes 0, 1, 4, 5 of the sums (what hadd leaves there), into 4 bytes.
+[[gnu::target("avx2")]] inline void store_chroma_4(__m256i sr, __m256i sg, __m256i sb, int cr,
+                                                   int cg, int cb, uint8_t* out) {
+  __m256i s = _mm256_mullo_epi32(sr, _mm256_set1_epi32(cr));
+  s = _mm256_add_epi32(s, _mm256_mullo_epi32(sg, _mm256_set1_epi32(cg)));
+  s = _mm256_add_epi32(s, _mm256_mullo_epi32(sb, _mm256_set1_epi32(cb)));
+  s = _mm256_srai_epi32(_mm256_add_epi32(s, _mm256_set1_epi32(1 << 17)), 18);
+  s = _mm256_add_epi32(s, _mm256_set1_epi32(128));
+  // Lanes 0, 1 and 4, 5 to 0..3, clamped to 0..255 by the saturating packs.
+  s = _mm256_permutevar8x32_epi32(s, _mm256_setr_epi32(0, 1, 4, 5, 0, 1, 4, 5));
+  const __m128i w = _mm_packs_epi32(_mm256_castsi256_si128(s), _mm256_castsi256_si128(s));
+  const uint32_t four = static_cast<uint32_t>(_mm_cvtsi128_si32(_mm_packus_epi16(w, w)));
+  std::memcpy(out, &four, 4);
+}
+
+// blocks_scalar of 4 blocks at a time (8 pixels of each row) while 32 bytes can be read from
+// the second row; returns the first block it left to blocks_scalar.
+[[gnu::target("avx2")]] int blocks_avx2(const Rgb8* r0, const Rgb8* r1, uint8_t* y0, uint8_t* y1,
+                                        uint8_t* u, uint8_t* v, int w) {
+  int cx = 0;
+  // Pixels 2cx .. 2cx + 7 and the 8 bytes after them (32 bytes from pixel 2cx) in the row.
+  for (; 2 * cx + 11 <= w; cx += 4) {
+    __m256i ra, ga, ba, rb, gb, bb;
+    load_8_pixels(r0 + 2 * cx, &ra, &ga, &ba);
+    load_8_pixels(r1 + 2 * cx, &rb, &gb, &bb);
+    store_8_bytes(luma_8(ra, ga, ba), y0 + 2 * cx);
+    store_8_bytes(luma_8(rb, gb, bb), y1 + 2 * cx);
+    // Column sums, then pairs: hadd leaves blocks 0, 1 in lanes 0, 1 and 2, 3 in lanes 4, 5.
+    __m256i sr = _mm256_add_epi32(ra, rb), sg = _mm256_add_epi32(ga, gb);
+    __m256i sb = _mm256_add_epi32(ba, bb);
+    sr = _mm256_hadd_epi32(sr, sr);
+    sg = _mm256_hadd_epi32(sg, sg);
+    sb = _mm256_hadd_epi32(sb, sb);
+    store_chroma_4(sr, sg, sb, kCbR, kCbG, kCbB, u + cx);
+    store_chroma_4(sr, sg, sb, kCrR, kCrG, kCrB, v + cx);
+  }
+  return cx;
+}
+
+// Two rows at a time, the whole blocks by `kernel` (which returns the first block it left)
+// then blocks_scalar; the blocks of an odd edge as the plain twin does them.
+template <class Kernel>
+void rgb_to_i420_with(const ColorImage& rgb, I420Image* out, Kernel kernel) {
   const int w = rgb.width, h = rgb.height;
   size_planes(w, h, out);
   const int cw = out->chroma_width();
@@ -73,15 +170,8 @@ void rgb_to_i420(const ColorImage& rgb, I420Image* out) {
     uint8_t* y1 = y0 + w;
     uint8_t* u = out->u.data() + static_cast<size_t>(cy) * cw;
     uint8_t* v = out->v.data() + static_cast<size_t>(cy) * cw;
-    for (int cx = 0; cx < w / 2; ++cx) {
-      const Rgb8 a = r0[2 * cx], b = r0[2 * cx + 1], c = r1[2 * cx], d = r1[2 * cx + 1];
-      y0[2 * cx] = luma(a);
-      y0[2 * cx + 1] = luma(b);
-      y1[2 * cx] = luma(c);
-      y1[2 * cx + 1] = luma(d);
-      put_chroma(a.r + b.r + c.r + d.r, a.g + b.g + c.g + d.g, a.b + b.b + c.b + d.b, 4, &u[cx],
-                 &v[cx]);
-    }
+    const int done = kernel(r0, r1, y0, y1, u, v, w);
+    blocks_scalar(r0, r1, y0, y1, u, v, done, w / 2);
     if (w % 2) {
       y0[w - 1] = luma(r0[w - 1]);
       y1[w - 1] = luma(r1[w - 1]);
@@ -93,6 +183,26 @@ void rgb_to_i420(const ColorImage& rgb, I420Image* out) {
     for (int x = 0; x < w; ++x) out->y[last + x] = luma(rgb.pixels[last + x]);
     for (int cx = 0; cx < cw; ++cx) chroma_block(rgb, cx, h / 2, out);
   }
+}
+
+int no_kernel(const Rgb8*, const Rgb8*, uint8_t*, uint8_t*, uint8_t*, uint8_t*, int) {
+  return 0;
+}
+
+}  // namespace
+
+void rgb_to_i420_scalar(const ColorImage& rgb, I420Image* out) {
+  rgb_to_i420_with(rgb, out, no_kernel);
+}
+
+bool rgb_to_i420_avx2(const ColorImage& rgb, I420Image* out) {
+  if (!__builtin_cpu_supports("avx2")) return false;
+  rgb_to_i420_with(rgb, out, blocks_avx2);
+  return true;
+}
+
+void rgb_to_i420(const ColorImage& rgb, I420Image* out) {
+  if (!rgb_to_i420_avx2(rgb, out)) rgb_to_i420_scalar(rgb, out);
 }
 
 void i420_to_rgb(const I420Image& yuv, ColorImage* out) {

@@ -18,10 +18,15 @@ struct I420Image {
   int chroma_height() const { return (height + 1) / 2; }
 };
 
+// The AVX2 kernel where the CPU has it, else the scalar one: the same bytes.
 void rgb_to_i420(const ColorImage& rgb, I420Image* out);
 // The same planes, block by block with the edges' bounds tested everywhere: the oracle of
-// rgb_to_i420's fast path (video_test.cpp compares them byte for byte).
+// rgb_to_i420's fast paths (video_test.cpp compares them byte for byte).
 void rgb_to_i420_plain(const ColorImage& rgb, I420Image* out);
+// The fast paths themselves: two rows at a time, each 2x2 block read once; the AVX2 one does
+// 4 blocks at a time and returns false, writing nothing, on a CPU without AVX2.
+void rgb_to_i420_scalar(const ColorImage& rgb, I420Image* out);
+bool rgb_to_i420_avx2(const ColorImage& rgb, I420Image* out);
 void i420_to_rgb(const I420Image& yuv, ColorImage* out);
 
 // FNV-1a 64 (base/hash.h) over Y, then U, then V, rows packed with no stride padding: what the

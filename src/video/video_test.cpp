@@ -81,25 +81,47 @@ TEST(I420, RoundTripIsCloseOnOddSizes) {
   EXPECT_GT(psnr_rgb(to_rgb(yuv), img), 30.0);
 }
 
-// The fast conversion against its plain twin, byte for byte: random pixels (the extremes of the
-// clamps included) on even, odd and one-pixel sizes.
+// The fast conversions against their plain twin, byte for byte: random pixels (the extremes of
+// the clamps included) on even, odd and one-pixel sizes, and widths around the AVX2 kernel's
+// steps (4 blocks, and the 32 bytes it reads).
 TEST(I420, FastConversionMatchesThePlainOne) {
   uint32_t seed = 12345;
   const auto next = [&seed] {
     seed = seed * 1664525u + 1013904223u;
     return static_cast<uint8_t>(seed >> 24);
   };
-  for (const auto& [w, h] : {std::pair{1, 1}, {2, 2}, {1, 5}, {5, 1}, {7, 3}, {64, 48}, {65, 49}}) {
+  for (const auto& [w, h] : {std::pair{1, 1},
+                             {2, 2},
+                             {1, 5},
+                             {5, 1},
+                             {7, 3},
+                             {10, 2},
+                             {11, 3},
+                             {12, 4},
+                             {13, 2},
+                             {19, 5},
+                             {21, 2},
+                             {64, 48},
+                             {65, 49},
+                             {512, 6}}) {
     ColorImage img(w, h);
     for (Rgb8& p : img.pixels) p = Rgb8{next(), next(), next()};
     img.pixels[0] = Rgb8{255, 255, 255};
     img.pixels.back() = Rgb8{0, 255, 0};
-    I420Image fast, plain;
-    rgb_to_i420(img, &fast);
+    // Extreme blocks where the kernel works: chroma at both ends of the clamps.
+    if (w >= 4 && h >= 2)
+      for (int x = 0; x < 4; ++x)
+        for (int y = 0; y < 2; ++y) img.at(x, y) = x < 2 ? Rgb8{255, 0, 255} : Rgb8{0, 255, 0};
+    I420Image plain, scalar, avx2, chosen;
     rgb_to_i420_plain(img, &plain);
-    EXPECT_EQ(fast.y, plain.y) << w << "x" << h;
-    EXPECT_EQ(fast.u, plain.u) << w << "x" << h;
-    EXPECT_EQ(fast.v, plain.v) << w << "x" << h;
+    rgb_to_i420_scalar(img, &scalar);
+    rgb_to_i420(img, &chosen);
+    const bool has_avx2 = rgb_to_i420_avx2(img, &avx2);
+    for (const I420Image* fast : {&scalar, &chosen, has_avx2 ? &avx2 : &scalar}) {
+      EXPECT_EQ(fast->y, plain.y) << w << "x" << h;
+      EXPECT_EQ(fast->u, plain.u) << w << "x" << h;
+      EXPECT_EQ(fast->v, plain.v) << w << "x" << h;
+    }
   }
 }
 
