@@ -120,6 +120,12 @@ StatusOr<std::unique_ptr<VideoEncoder>> VideoEncoder::create(const VideoEncoderC
       av_dict_set(&opts, "usage", "realtime", 0);
       av_dict_set(&opts, "cpu-used", "8", 0);
       av_dict_set(&opts, "lag-in-frames", "0", 0);
+      // The rate costs of coefficients, modes and motion vectors updated once a tile (these
+      // frames are one tile: once a frame) rather than every superblock: on brainsmall.den that
+      // was 55% of libaom's instructions for the same bytes and PSNR (docs/results.md, "The
+      // video path without IBRAC records").
+      av_dict_set(&opts, "aom-params",
+                  "coeff-cost-upd-freq=2:mode-cost-upd-freq=2:mv-cost-upd-freq=2", 0);
       break;
     case Codec::kVp9:
       av_dict_set(&opts, "deadline", "realtime", 0);

@@ -1,9 +1,9 @@
 // VideoEncoder: the server's video codec through libavcodec, in the low-delay mode interactive
 // streaming needs: one frame in, exactly one packet out at once, no B-frames, no look-ahead,
 // a key frame exactly when asked (../shared/TOOLCHAIN.md says which encoders do that here):
-// AV1 libaom-av1 (realtime, cpu-used 8), VP9 libvpx-vp9 (realtime, cpu-used 8, row-mt),
-// H.264 libx264 (veryfast, zerolatency, High profile). The pictures are converted with
-// rgb_to_i420 and tagged BT.709 limited range (docs/video-stream.md section 6).
+// AV1 libaom-av1 (realtime, cpu-used 8, rate costs once a tile), VP9 libvpx-vp9 (realtime,
+// cpu-used 8, row-mt), H.264 libx264 (veryfast, zerolatency, High profile). The pictures are
+// converted with rgb_to_i420 and tagged BT.709 limited range (docs/video-stream.md section 6).
 #pragma once
 
 #include <cstdint>
