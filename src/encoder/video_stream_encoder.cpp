@@ -70,9 +70,9 @@ StatusOr<std::unique_ptr<VideoStreamEncoder>> VideoStreamEncoder::create(
   // The IBRAC frames built here feed the video codec and never leave the server: near-lossless
   // coding (bitstream.md 5.5) would only add the codec's loss to its own.
   config.ibrac.near = 0;
-  // Nor do their records: nothing reads them, so nothing is entropy-coded (0.6 ms of a
-  // brainsmall P-frame, a whole I-frame's coding for a reference; docs/results.md, "The video
-  // path without IBRAC records"). The frames are the same bit for bit (uncoded_frame.h).
+  // Nor do their records: nothing reads them, so nothing is entropy-coded (0.3-0.6 ms of a
+  // brainsmall P-frame, 15 ms of an I-frame; docs/results.md, "The video path without IBRAC
+  // records"). The frames are the same bit for bit (uncoded_frame.h).
   config.ibrac.code_records = false;
   IBRAC_ASSIGN_OR_RETURN(e->ibrac_, Encoder::create(renderer, width, height, config.ibrac));
   config.video.width = width;
