@@ -1,8 +1,11 @@
 #include "video/i420.h"
 
-#include <immintrin.h>
-
 #include <cstring>
+
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <immintrin.h>
+#define IBRAC_I420_AVX2 1
+#endif
 
 #include "base/hash.h"
 
@@ -81,6 +84,7 @@ void blocks_scalar(const Rgb8* r0, const Rgb8* r1, uint8_t* y0, uint8_t* y1, uin
   }
 }
 
+#ifdef IBRAC_I420_AVX2
 static_assert(sizeof(Rgb8) == 3, "the AVX2 kernel reads pixels as packed RGB bytes");
 
 // Byte `o`, o + 3, o + 6, o + 9 of each lane (one channel of 4 pixels) as 32-bit lanes.
@@ -156,6 +160,8 @@ static_assert(sizeof(Rgb8) == 3, "the AVX2 kernel reads pixels as packed RGB byt
   return cx;
 }
 
+#endif  // IBRAC_I420_AVX2
+
 // Two rows at a time, the whole blocks by `kernel` (which returns the first block it left)
 // then blocks_scalar; the blocks of an odd edge as the plain twin does them.
 template <class Kernel>
@@ -196,9 +202,15 @@ void rgb_to_i420_scalar(const ColorImage& rgb, I420Image* out) {
 }
 
 bool rgb_to_i420_avx2(const ColorImage& rgb, I420Image* out) {
+#ifdef IBRAC_I420_AVX2
   if (!__builtin_cpu_supports("avx2")) return false;
   rgb_to_i420_with(rgb, out, blocks_avx2);
   return true;
+#else
+  (void)rgb;
+  (void)out;
+  return false;  // not an x86-64 build: the scalar kernel
+#endif
 }
 
 void rgb_to_i420(const ColorImage& rgb, I420Image* out) {

@@ -24,7 +24,8 @@ void rgb_to_i420(const ColorImage& rgb, I420Image* out);
 // rgb_to_i420's fast paths (video_test.cpp compares them byte for byte).
 void rgb_to_i420_plain(const ColorImage& rgb, I420Image* out);
 // The fast paths themselves: two rows at a time, each 2x2 block read once; the AVX2 one does
-// 4 blocks at a time and returns false, writing nothing, on a CPU without AVX2.
+// 4 blocks at a time and returns false, writing nothing, on a CPU without AVX2 (or in a build
+// for another architecture than x86-64).
 void rgb_to_i420_scalar(const ColorImage& rgb, I420Image* out);
 bool rgb_to_i420_avx2(const ColorImage& rgb, I420Image* out);
 void i420_to_rgb(const I420Image& yuv, ColorImage* out);
