@@ -22,6 +22,7 @@
 #include "decoder/possible_hits.h"
 #include "decoder/row_pool.h"
 #include "decoder/synthetic_reference_test_util.h"
+#include "decoder/walk_plain.h"
 
 namespace ibrac {
 namespace {
@@ -332,6 +333,43 @@ std::vector<Camera> kernel_cameras() {
 
 bool same_bits(double a, double b) {
   return std::memcmp(&a, &b, sizeof(double)) == 0;
+}
+
+// The pyramid's bound without loops (max_inv_over_2x2) against the plain loop over the level's
+// blocks, for boxes of every span from 1 to 80 pixels (every level, the coarsest's loop
+// included) at every alignment, the other side's span near it (boxes that straddle blocks on
+// both axes), over a reference of random depths everywhere (so that neighbouring blocks differ)
+// with a few translucent pixels (+inf blocks).
+TEST(SegmentLanes, PyramidBoundEqualsThePlainLoop) {
+  constexpr int w = 96, h = 80;
+  std::mt19937 rng(3);
+  Reference ref;
+  ref.camera = look_at({0, 0, 5}, {0, 0, 0}, {0, 1, 0}, kFocal, w, h);
+  ref.color = ColorImage(w, h, kBackground);
+  ref.depth_code.resize(static_cast<size_t>(w) * h);
+  for (size_t i = 0; i < ref.depth_code.size(); ++i) {
+    const bool translucent = rng() % 500 == 0;  // colour without depth
+    ref.depth_code[i] =
+        translucent ? 0 : static_cast<uint16_t>(1 + rng() % ((1u << kDepthBits) - 1));
+    if (translucent) ref.color.pixels[i] = Rgb8{1, 2, 3};
+  }
+  finish_reference(params().bounds, kBackground, kDepthBits, &ref);
+  int compared = 0, differ = 0;
+  for (int span_x = 1; span_x <= 80; ++span_x)
+    for (int trial = 0; trial < 60; ++trial) {
+      const int span_y = std::clamp(span_x + static_cast<int>(rng() % 9) - 4, 1, h);
+      const int x0 = static_cast<int>(rng() % static_cast<uint32_t>(w - span_x + 1));
+      const int y0 = static_cast<int>(rng() % static_cast<uint32_t>(h - span_y + 1));
+      const int x1 = x0 + span_x - 1, y1 = y0 + span_y - 1;
+      const double bound = walk_internal::max_inv_over(ref, x0, x1, y0, y1);
+      ASSERT_TRUE(same_bits(walk_internal::max_inv_over_2x2(ref, x0, x1, y0, y1), bound))
+          << x0 << ".." << x1 << " x " << y0 << ".." << y1;
+      // Blocks differ: the bound of the box's last pixel alone is often below the box's.
+      differ += walk_internal::max_inv_over(ref, x1, x1, y1, y1) < bound;
+      ++compared;
+    }
+  EXPECT_EQ(compared, 80 * 60);
+  EXPECT_GT(differ, compared / 4);
 }
 
 // checkasm style: every lane of every kernel against the plain set-up of its pixel, for chunks

@@ -55,14 +55,18 @@ template <class V, class T>
 [[gnu::always_inline]] inline V4 vabs(V4 v) {
   return (V4)((M4)v & std::numeric_limits<int64_t>::max());
 }
-// The two halves or-ed first: one vector or and two extractions instead of four.
-[[gnu::always_inline]] inline bool any_lane(M4 m) {
+// The or of the four lanes, as an unsigned integer: the two halves or-ed first, one vector or
+// and two extractions instead of four.
+[[gnu::always_inline]] inline uint64_t or_lanes(M4 m) {
   using M2 = int64_t __attribute__((vector_size(16)));
   M2 lo, hi;
   std::memcpy(&lo, &m, sizeof(M2));
   std::memcpy(&hi, reinterpret_cast<const char*>(&m) + sizeof(M2), sizeof(M2));
   const M2 both = lo | hi;
-  return (both[0] | both[1]) != 0;
+  return static_cast<uint64_t>(both[0] | both[1]);
+}
+[[gnu::always_inline]] inline bool any_lane(M4 m) {
+  return or_lanes(m) != 0;
 }
 
 // finish_segment and InteriorSamples for every pixel of a chunk; the lanes of `fast` are those
@@ -156,12 +160,21 @@ template <ToInt kToInt>
     if (!any_lane(state)) continue;
     const M4 walking = state == static_cast<int64_t>(LaneState::kWalk);
     const M4 unseen = state == static_cast<int64_t>(LaneState::kUnseenStart);
-    cs->walking |= static_cast<uint64_t>((walking[0] & 1) | (walking[1] & 2) | (walking[2] & 4) |
-                                         (walking[3] & 8))
-                   << i;
-    cs->unseen |=
-        static_cast<uint64_t>((unseen[0] & 1) | (unseen[1] & 2) | (unseen[2] & 4) | (unseen[3] & 8))
-        << i;
+    if constexpr (kToInt == ToInt::kConvert) {
+      // Both masks' bits at once in the AVX2 rows: walking lane j gives bit j, unseen lane j bit
+      // 4 + j, or-ed over the lanes as any_lane does (fewer instructions at 2 and 10 degrees;
+      // in the generic rows, compiled for SSE2, this came out 0.4% more at 2 degrees).
+      const uint64_t bits = or_lanes((walking & M4{1, 2, 4, 8}) | (unseen & M4{16, 32, 64, 128}));
+      cs->walking |= (bits & 15) << i;
+      cs->unseen |= (bits >> 4) << i;
+    } else {
+      cs->walking |= static_cast<uint64_t>((walking[0] & 1) | (walking[1] & 2) | (walking[2] & 4) |
+                                           (walking[3] & 8))
+                     << i;
+      cs->unseen |= static_cast<uint64_t>((unseen[0] & 1) | (unseen[1] & 2) | (unseen[2] & 4) |
+                                          (unseen[3] & 8))
+                    << i;
+    }
     if (!any_lane(walking)) continue;
     const V4 ua = vload<V4>(l.ua + i), va = vload<V4>(l.va + i), ub = vload<V4>(l.ub + i),
              vb = vload<V4>(l.vb + i), ra = vload<V4>(l.ra + i), rb = vload<V4>(l.rb + i),
@@ -324,8 +337,12 @@ template <ToInt kToInt>
       // in front all the way skips every sample (bs20.ibrac's 20 frames 1,971.7 M instructions
       // with the scalar walk's limit, 1,956.4 M without; builtin:volume at 30 degrees 265.0 M
       // and 230.0 M).
-      const double bound =
-          max_inv_over(ref, cs->box_x0[k], cs->box_x1[k], cs->box_y0[k], cs->box_y1[k]);
+      // The AVX2 rows read the bound without the loops (fewer instructions at 2 and 10 degrees
+      // on both scenes); the generic rows keep the loop (with max_inv_over_2x2 they came out
+      // 0.2-0.3% more instructions at 10 degrees).
+      const int x0 = cs->box_x0[k], x1 = cs->box_x1[k], y0 = cs->box_y0[k], y1 = cs->box_y1[k];
+      const double bound = kToInt == ToInt::kConvert ? max_inv_over_2x2(ref, x0, x1, y0, y1)
+                                                     : max_inv_over(ref, x0, x1, y0, y1);
       if (std::min(cs->r1[k], end_r) >= bound) {
         finish_in_front(p, end_view(l, k), end_r, inv_depth[end_index], first_translucent != 0,
                         &res);

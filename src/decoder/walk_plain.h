@@ -299,6 +299,28 @@ inline double max_inv_over(const Reference& ref, int x0, int x1, int y0, int y1)
   return best;
 }
 
+// max_inv_over without its loops where the level is not clamped to the coarsest (spans up to 32
+// pixels): there the span is at most a block's side, so the box touches at most two blocks per
+// axis, and the four reads of blocks (bx0, by0) to (bx1, by1), repeated where bx1 == bx0 or
+// by1 == by0, give the loop's maximum (a maximum of non-negative values, in any order; tested
+// against max_inv_over). For the lane rows' whole-segment try: 49 instructions a look-up against
+// the loop's 65 in the AVX2 rows (docs/results.md, "R_I's fixed cost per pixel"). The scalar
+// walk keeps the loop: given this in its place, it stopped inlining the look-up (+3%).
+[[gnu::always_inline]] inline double max_inv_over_2x2(const Reference& ref, int x0, int x1, int y0,
+                                                      int y1) {
+  const int span = std::max(x1 - x0, y1 - y0) + 1;
+  const int level =
+      std::max(0, static_cast<int>(std::bit_width(static_cast<unsigned>(span - 1))) - 1);
+  if (level > kMaxInvLevels - 1) return max_inv_over(ref, x0, x1, y0, y1);
+  const int shift = level + 1;
+  const int bx0 = x0 >> shift, bx1 = x1 >> shift, by0 = y0 >> shift, by1 = y1 >> shift;
+  const double* m = ref.max_inv[static_cast<size_t>(level)].data();
+  const size_t mw = static_cast<size_t>(ref.max_inv_width[static_cast<size_t>(level)]);
+  const double* row0 = m + static_cast<size_t>(by0) * mw;
+  const double* row1 = m + static_cast<size_t>(by1) * mw;
+  return std::max(std::max(std::max(0.0, row0[bx0]), row0[bx1]), std::max(row1[bx0], row1[bx1]));
+}
+
 // 6.4, end: in front all the way. A definite miss needs the ray to leave the bounds inside the
 // reference image and clearly in front of what the last sample's pixel shows: the last sample is
 // an exact point, the reference a pixel-center sample, and on a surface seen at a grazing angle
