@@ -47,4 +47,18 @@ inline std::shared_ptr<const ModelRenderer> must(StatusOr<std::shared_ptr<const 
   return r.value();
 }
 
+// A red sphere over a mirror floor (a checker quad, the scene's ground): the reflection is
+// view-dependent, so references mark pixels (bitstream.md 5.6, 6.8) once MeshSettings ask for
+// marks and a bounce.
+inline MeshScene mirror_sphere_scene() {
+  MeshScene scene;
+  scene.mesh.materials = {Material{{0.3, 0.3, 0.3}, 0.0, 10, 0.8},
+                          Material{{0.8, 0.2, 0.1}, 0.0, 10, 0.0}};
+  append_checker_quad(&scene.mesh, Vec3(-2, 0, 2), Vec3(4, 0, 0), Vec3(0, 0, -4), 2, 2, 0, 0);
+  append_uv_sphere(&scene.mesh, Vec3(0, 0.6, 0), 0.5, 24, 1);
+  scene.ground_begin = 0;
+  scene.ground_end = 4;
+  return scene;
+}
+
 }  // namespace ibrac::testing

@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -42,16 +43,23 @@ void add(Stream* s, StatusOr<EncodedFrame> f, const Camera& camera) {
   s->cameras.push_back(camera);
 }
 
+// An encoder of builtin:mesh with two reference slots, `s` given its header.
+std::unique_ptr<Encoder> two_slot_encoder(const std::shared_ptr<const ModelRenderer>& renderer,
+                                          Stream* s) {
+  EncoderConfig cfg;
+  cfg.max_references = 2;
+  auto enc = std::move(Encoder::create(renderer, kW, kH, cfg).value());
+  s->header = enc->sequence_header();
+  return enc;
+}
+
 // Two references per P-frame and hidden references ahead (I0 H3 P1(01) P2(10) P3(1) H6 ...).
 Stream two_reference_stream() {
   auto renderer = make_builtin_mesh(testing::fast_settings().mesh);
   const auto cams = orbit(*renderer, 8, 3.0);
-  EncoderConfig cfg;
-  cfg.max_references = 2;
-  auto enc = std::move(Encoder::create(renderer, kW, kH, cfg).value());
-  const Vec3 c = enc->header().bounds.center();
   Stream s;
-  s.header = enc->sequence_header();
+  auto enc = two_slot_encoder(renderer, &s);
+  const Vec3 c = enc->header().bounds.center();
   s.max_angle = 0;  // predict() walks both nearest, as the order names both
   for (const CodingStep& st : two_reference_order(cams, c, place_references_around(cams, c, 4.6))) {
     const uint32_t n = static_cast<uint32_t>(st.frame);
@@ -202,12 +210,9 @@ TEST(Prediction, DerivedReferencesSameFramesWithRightWrongAndStalePredictions) {
 TEST(Prediction, WalksTheSecondAheadOnlyWhileTheServerNamesIt) {
   auto renderer = make_builtin_mesh(testing::fast_settings().mesh);
   const auto cams = orbit(*renderer, 9, 2.0);
-  EncoderConfig cfg;
-  cfg.max_references = 2;
-  auto enc = std::move(Encoder::create(renderer, kW, kH, cfg).value());
-  const Vec3 center = enc->header().bounds.center();
   Stream s;
-  s.header = enc->sequence_header();
+  auto enc = two_slot_encoder(renderer, &s);
+  const Vec3 center = enc->header().bounds.center();
   // Slot 0 at the first camera, slot 1 at the last; P-frames in between name the nearest, or
   // both, as `both` says; a new reference in slot 0 before the last two.
   const std::vector<int> both = {1, 0, 0, 1, 0, -1, 0};  // -1: the new reference

@@ -93,13 +93,7 @@ TEST(UncodedFrame, BuiltinScenesAsCoded) {
 // A red sphere over a mirror (view_dependent_test.cpp's scene): marked pixels, so the planes
 // of 5.6 of I-frames and of derived references are settled as their coders settle them.
 TEST(UncodedFrame, MarkedPixelsAsCoded) {
-  MeshScene scene;
-  scene.mesh.materials = {Material{{0.3, 0.3, 0.3}, 0.0, 10, 0.8},
-                          Material{{0.8, 0.2, 0.1}, 0.0, 10, 0.0}};
-  append_checker_quad(&scene.mesh, Vec3(-2, 0, 2), Vec3(4, 0, 0), Vec3(0, 0, -4), 2, 2, 0, 0);
-  append_uv_sphere(&scene.mesh, Vec3(0, 0.6, 0), 0.5, 24, 1);
-  scene.ground_begin = 0;
-  scene.ground_end = 4;
+  MeshScene scene = testing::mirror_sphere_scene();
   MeshSettings ms = testing::fast_settings().mesh;
   ms.max_bounces = 1;
   ms.view_dependent_threshold = 0.05;

@@ -136,13 +136,7 @@ TEST(ViewDependent, PlanesRoundTrip) {
 // with derived references (whose planes come from the residual). Without marks, fewer pixels
 // are rendered.
 TEST(ViewDependent, MirrorSceneStreamsDecodeAsEncoded) {
-  MeshScene scene;
-  scene.mesh.materials = {Material{{0.3, 0.3, 0.3}, 0.0, 10, 0.8},
-                          Material{{0.8, 0.2, 0.1}, 0.0, 10, 0.0}};
-  append_checker_quad(&scene.mesh, Vec3(-2, 0, 2), Vec3(4, 0, 0), Vec3(0, 0, -4), 2, 2, 0, 0);
-  append_uv_sphere(&scene.mesh, Vec3(0, 0.6, 0), 0.5, 24, 1);
-  scene.ground_begin = 0;
-  scene.ground_end = 4;
+  MeshScene scene = testing::mirror_sphere_scene();
   for (bool derived : {false, true}) {
     size_t possible[2] = {0, 0};
     for (int marked = 0; marked < 2; ++marked) {
