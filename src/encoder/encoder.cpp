@@ -453,8 +453,11 @@ std::span<const uint8_t> Encoder::walk_listed_references(const Camera& camera,
     const SecondReference policy = config_.second_reference;
     if (policy == SecondReference::kAlways) {
       listed = slots.size();
-    } else if (policy == SecondReference::kWhenItPays && second_reference_pays(in, second_costs_)) {
-      listed = 2;
+    } else if (policy == SecondReference::kWhenItPays) {
+      if (second_reference_pays(in, second_costs_))
+        listed = 2;
+      else
+        second_costs_.observe_declined();
     }
   }
   if (listed > 1) {

@@ -69,7 +69,14 @@ void SecondReferenceCosts::observe_second(const SecondReferenceInputs& in, doubl
   }
   const double shaped =
       in.first_walk_ms * walk_cost_shape(in.second_degrees) / walk_cost_shape(in.first_degrees);
-  if (shaped > 0 && walk_ms > 0) follow(walk_ms / shaped, &walk_scale_);
+  if (shaped > 0 && walk_ms > 0) {
+    const double scale = walk_ms / shaped;
+    if (walk_scale_ >= 0 && scale < walk_scale_)
+      walk_scale_ = scale;  // see the header: a faster walk is taken whole
+    else
+      follow(scale, &walk_scale_);
+  }
+  declined_in_a_row_ = 0;
 }
 
 double second_walk_estimate_ms(const SecondReferenceInputs& in, const SecondReferenceCosts& costs) {
@@ -85,7 +92,8 @@ double second_saving_estimate_ms(const SecondReferenceInputs& in,
 }
 
 bool second_reference_pays(const SecondReferenceInputs& in, const SecondReferenceCosts& costs) {
-  if (costs.rm_ms_per_hit() < 0 || costs.settled_share() < 0) return true;
+  if (costs.rm_ms_per_hit() < 0 || costs.settled_share() < 0 || costs.due_for_measurement())
+    return true;
   return second_saving_estimate_ms(in, costs) >
          (1.0 + kClientWalkWeight) * second_walk_estimate_ms(in, costs);
 }

@@ -47,7 +47,16 @@ class SecondReferenceCosts {
   void observe_render(double rm_ms, size_t bytes, uint32_t possible_hits);
   // A listed second: its walk took `walk_ms` at `degrees`, against the first's `first_walk_ms`
   // at `first_degrees`; of the first's `first_possible_hits`, `left` remained possible hits.
+  // A walk measured faster than the estimate is taken whole: other work on the machine only
+  // ever lengthens a measured time, so the lower one is the likelier truth (one walk slowed
+  // 100 times by descheduling must not switch the second off for the session).
   void observe_second(const SecondReferenceInputs& in, double walk_ms, uint32_t left);
+  // An offered second the rule left out (nothing measured about it).
+  void observe_declined() { ++declined_in_a_row_; }
+  // Left out kRemeasureAfter times in a row: its costs are measured again (the rule lists it
+  // once), since only a listed second is measured and estimates can go stale.
+  bool due_for_measurement() const { return declined_in_a_row_ >= kRemeasureAfter; }
+  static constexpr int kRemeasureAfter = 16;
 
   double rm_ms_per_hit() const { return rm_ms_per_hit_; }
   // A P-frame's bytes per possible hit (the record's header counted in: the conservative side).
@@ -63,6 +72,7 @@ class SecondReferenceCosts {
   double bytes_per_hit_ = -1;
   double settled_share_ = -1;
   double walk_scale_ = -1;
+  int declined_in_a_row_ = 0;
 };
 
 // How much a client's walk of a reference weighs against the server's: natively the same walk
@@ -79,7 +89,8 @@ inline constexpr double kByteWeightMs = 0.005;
 // share of the first's possible hits it settles, exceeds its estimated cost, its walk (the
 // first's time scaled by walk_cost_shape and walk_scale) on the server plus kClientWalkWeight
 // of it on the client.
-// Unmeasured R_M cost or share: true (the second is listed and measured).
+// Unmeasured R_M cost or share, or due_for_measurement(): true (the second is listed and
+// measured).
 bool second_reference_pays(const SecondReferenceInputs& in, const SecondReferenceCosts& costs);
 
 // The estimated cost and saving of the rule, in ms (for the stats and the tests).

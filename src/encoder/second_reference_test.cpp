@@ -109,6 +109,33 @@ TEST(SecondReference, EstimatesFollowTheSession) {
   EXPECT_NEAR(c.settled_share(), 0.5 * 0.7, 1e-12);
 }
 
+// The latch h54 found under load (docs/results.md): one second walk slowed by descheduling made
+// walk_scale so large that the second was never listed, hence never measured again.
+TEST(SecondReference, ASlowedWalkDoesNotSwitchTheSecondOffForGood) {
+  // 300 us of R_M a hit, half of them settled: 150 ms saved against 2 x 57 ms of walks.
+  SecondReferenceCosts c = measured(300.0, 0.5);
+  SecondReferenceInputs in{2, 10, 39, 1000};
+  EXPECT_TRUE(second_reference_pays(in, c));
+  c.observe_second(in, 100 * 57, 500);  // descheduled: 100 times the shape's walk
+  EXPECT_NEAR(c.walk_scale(), 1 + 0.3 * 99, 1e-9);
+  EXPECT_FALSE(second_reference_pays(in, c));
+  // Left out, it is measured again after kRemeasureAfter offers in a row, and a normal walk
+  // then brings the estimate back at once.
+  for (int k = 1; k < SecondReferenceCosts::kRemeasureAfter; ++k) {
+    c.observe_declined();
+    EXPECT_FALSE(second_reference_pays(in, c)) << k;
+  }
+  c.observe_declined();
+  EXPECT_TRUE(second_reference_pays(in, c));
+  c.observe_second(in, 57, 500);
+  EXPECT_NEAR(c.walk_scale(), 1.0, 1e-12);
+  EXPECT_FALSE(c.due_for_measurement());
+  EXPECT_TRUE(second_reference_pays(in, c));  // listed again on its merits
+  // A slower walk still moves the estimate only part of the way.
+  c.observe_second(in, 2 * 57, 500);
+  EXPECT_NEAR(c.walk_scale(), 1.3, 1e-12);
+}
+
 // Encoded with two references around each window (as `ibrac encode --references 2`), under
 // `policy`; frames in stream order.
 using PolicyStream = testing::TwoReferenceStream;
