@@ -73,6 +73,18 @@ function startServer(ibrac, extra, opts = {}) {
   });
 }
 
+// Runs `body` and, should it throw, prints the log of `server` (started with -v) first: what a
+// test that failed once under load needs to be read afterwards (each frame's type, references
+// and times, docs/protocol.md 5.2).
+async function withServerLog(server, body) {
+  try {
+    return await body();
+  } catch (e) {
+    console.error('ibrac serve -v log:\n' + server.stderr());
+    throw e;
+  }
+}
+
 // The npm packages live in web/node_modules (scripts/setup runs `npm ci` there).
 function webRequire(webDir, name) {
   const p = path.join(webDir, 'node_modules', name);
@@ -246,5 +258,5 @@ function chromiumOptions(more = {}) {
   return Object.assign({ executablePath: '/usr/bin/chromium', headless: true, args: CHROMIUM_FLAGS }, more);
 }
 
-module.exports = { args, run, startServer, webRequire, loadDecoder, namingDecoder, rawClient, framesOf,
+module.exports = { args, run, startServer, withServerLog, webRequire, loadDecoder, namingDecoder, rawClient, framesOf,
                    waitFor, sleep, readPng, fnv1a64, quickPreviewStep, CHROMIUM_FLAGS, chromiumOptions };

@@ -1,11 +1,18 @@
 // Reference reuse and P-frames from two references in `serve` (issue 9, server/reference_slots.h):
 // a drag forth and back, each camera waiting for its answer, with references in the foreground
 // (--background-references off) and no rest frames, so the frames are the policy's alone.
-// Forward 0..30 degrees in steps of 6 makes one new reference (rendered ahead at 12, half of
-// --max-angle from the first: references_ahead.h kForegroundDueFraction); on the way back, with --references 2, the client still holds the first, so
-// no step waits for a full render, and the steps between the two references name both (the
-// record's reference_count, bitstream.md 3.1). With --references 1 the way back renders anew.
-// Every frame decodes to the server's hash. No timing is asserted.
+// Forward 0..30 degrees in steps of 6 makes one new reference (rendered ahead at 22 when the
+// camera is at 12, half of --max-angle from the first: references_ahead.h
+// kForegroundDueFraction); on the way back, with --references 2, the client still holds the
+// first, so no step waits for a full render, and the steps within --max-angle of both references
+// (18, 12, 6) name both (the record's reference_count, bitstream.md 3.1). With --references 1 the
+// way back renders anew. Every frame decodes to the server's hash. No timing is asserted, and
+// nothing asserted depends on timing: each camera waits for its answer (no camera replaces
+// another), and the second reference is listed `always`. serve's default, `pays`, decides from
+// the walk and render times it measures (encoder/second_reference.h): under load (ctest -j2, a
+// CPU hog) one second walk slowed by another process (24 ms against 0.2) left the second
+// unlisted on every later frame, and this test failed (second_reference_test.cpp tests that
+// rule; foreground_references_ahead_test.js runs it). On failure the server's -v log is printed.
 'use strict';
 const assert = require('assert');
 const path = require('path');
@@ -51,23 +58,31 @@ const text = (answers) => answers.map((x) => x.az + ':' + x.type + (x.type === '
 
 h.run('reference_reuse', 60000, async () => {
   const common = ['--size', W + 'x' + H, '--quality', 'fast', '--rest-ms', '0', '--transport', 'ibrac',
-                  '--background-references', 'off', '--max-angle', '20', '--max-residual', '1'];
+                  '--background-references', 'off', '--max-angle', '20', '--max-residual', '1',
+                  '--second-reference', 'always', '-v'];
   const two = await h.startServer(a.ibrac, [...common, '--references', '2']);
   try {
-    const r = await drag(two);
-    const forth = r.slice(0, FORTH.length), back = r.slice(FORTH.length);
-    assert.strictEqual(forth.filter((x) => x.waited).length, 1, '--references 2, forth: one new reference: ' + text(r));
-    assert.ok(back.every((x) => !x.waited), '--references 2, back: the first reference reused: ' + text(r));
-    assert.ok(back.some((x) => x.references === 2), '--references 2: P-frames from both references: ' + text(r));
-    assert.ok(r.every((x) => x.type === 'I' || x.references <= 2));
+    await h.withServerLog(two, async () => {
+      const r = await drag(two);
+      const forth = r.slice(0, FORTH.length), back = r.slice(FORTH.length);
+      assert.strictEqual(forth.filter((x) => x.waited).length, 1, '--references 2, forth: one new reference: ' + text(r));
+      assert.ok(back.every((x) => !x.waited && x.type === 'P'), '--references 2, back: the first reference reused: ' + text(r));
+      // 24 and 0 lie beyond --max-angle of the reference at 0 or of the one at 22; 18, 12
+      // and 6 within it of both.
+      assert.deepStrictEqual(back.map((x) => x.references), [1, 2, 2, 2, 1],
+                             '--references 2, back: P-frames from both references where both serve: ' + text(r));
+      assert.ok(r.every((x) => x.type === 'I' || x.references <= 2));
+    });
   } finally {
     assert.strictEqual(await two.stop(), 0);
   }
   const one = await h.startServer(a.ibrac, [...common, '--references', '1']);
   try {
-    const r = await drag(one);
-    assert.ok(r.slice(FORTH.length).some((x) => x.waited), '--references 1, back: a new reference: ' + text(r));
-    assert.ok(r.every((x) => x.type === 'I' || x.references === 1), text(r));
+    await h.withServerLog(one, async () => {
+      const r = await drag(one);
+      assert.ok(r.slice(FORTH.length).some((x) => x.waited), '--references 1, back: a new reference: ' + text(r));
+      assert.ok(r.every((x) => x.type === 'I' || x.references === 1), text(r));
+    });
   } finally {
     assert.strictEqual(await one.stop(), 0);
   }
