@@ -94,7 +94,7 @@ function checkBackground({ frames, answers }, what) {
 }
 
 h.run('background_reference', 80000, async () => {
-  const common = ['--size', W + 'x' + H, '--quality', 'fast', '--rest-ms', '0', '--transport', 'ibrac'];
+  const common = ['--size', W + 'x' + H, '--quality', 'fast', '--rest-ms', '0', '--transport', 'ibrac', '-v'];
   // (The default, auto, is off on fewer than 4 hardware threads: server_test checks the rule.)
   // References ahead of the motion (references_ahead_test.js) have a camera of no displayed
   // frame; this checks the plain rule.

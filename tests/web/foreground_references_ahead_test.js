@@ -71,7 +71,7 @@ async function withServer(ahead, body, transport = 'av1') {
   const server = await h.startServer(a.ibrac, [
     '--size', W + 'x' + H, '--quality', 'fast', '--rest-ms', '0', '--transport', transport,
     '--background-references', 'off', '--references-ahead', ahead, '--max-angle', String(MAX_ANGLE),
-    '--max-residual', '1']);
+    '--max-residual', '1', '-v']);
   try {
     await body(server);
   } finally {

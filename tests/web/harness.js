@@ -28,6 +28,7 @@ process.on('exit', killChildren);
 // Fails the test if it has not finished within `ms`.
 function timeLimit(ms, name) {
   const t = setTimeout(() => {
+    printVerboseLogs();
     console.error(name + ': FAILED: time limit of ' + ms / 1000 + ' s exceeded');
     killChildren();
     process.exit(1);
@@ -35,17 +36,31 @@ function timeLimit(ms, name) {
   return () => clearTimeout(t);
 }
 
+// The logs of the servers started with -v (each frame's type, references and times), printed
+// when the test fails: what a failure seen once under load needs to be read afterwards.
+const verboseLogs = [];
+function printVerboseLogs() {
+  for (const l of verboseLogs) console.error('ibrac serve -v (server ' + l.n + ') log:\n' + l.text());
+}
+
 // Runs `main` and exits 0 on success, 1 with the error on failure.
 function run(name, ms, main) {
   const done = timeLimit(ms, name);
   main().then(
     () => { done(); console.log(name + ': passed'); killChildren(); process.exit(0); },
-    (e) => { done(); console.error(name + ': FAILED: ' + (e && e.stack ? e.stack : e)); killChildren(); process.exit(1); });
+    (e) => {
+      done();
+      printVerboseLogs();
+      console.error(name + ': FAILED: ' + (e && e.stack ? e.stack : e));
+      killChildren();
+      process.exit(1);
+    });
 }
 
 // Starts `ibrac serve --port 0 ...extra` on 127.0.0.1 (or opts.bind) and resolves with {url,
 // wsUrl, token, proc, stop(), stderr()} once it prints its address; url and wsUrl lead to
-// 127.0.0.1 and carry no token (token: the one printed, if any).
+// 127.0.0.1 and carry no token (token: the one printed, if any). With -v in `extra`, its log is
+// printed should the test fail.
 function startServer(ibrac, extra, opts = {}) {
   return new Promise((resolve, reject) => {
     const proc = spawn(ibrac, ['serve', '--bind', opts.bind || '127.0.0.1', '--port', '0', ...extra],
@@ -53,6 +68,7 @@ function startServer(ibrac, extra, opts = {}) {
     children.add(proc);
     let out = '', err = '';
     proc.stderr.on('data', (d) => { err += d; });
+    if (extra.includes('-v')) verboseLogs.push({ n: verboseLogs.length + 1, text: () => err });
     proc.stdout.on('data', (d) => {
       out += d;
       const m = /serving http:\/\/[^\s/]+:(\d+)\/(?:\?token=([^\s]+))? /.exec(out);
@@ -71,18 +87,6 @@ function startServer(ibrac, extra, opts = {}) {
     });
     proc.once('exit', (code) => reject(new Error('ibrac serve exited with ' + code + ' before listening: ' + err)));
   });
-}
-
-// Runs `body` and, should it throw, prints the log of `server` (started with -v) first: what a
-// test that failed once under load needs to be read afterwards (each frame's type, references
-// and times, docs/protocol.md 5.2).
-async function withServerLog(server, body) {
-  try {
-    return await body();
-  } catch (e) {
-    console.error('ibrac serve -v log:\n' + server.stderr());
-    throw e;
-  }
 }
 
 // The npm packages live in web/node_modules (scripts/setup runs `npm ci` there).
@@ -258,5 +262,5 @@ function chromiumOptions(more = {}) {
   return Object.assign({ executablePath: '/usr/bin/chromium', headless: true, args: CHROMIUM_FLAGS }, more);
 }
 
-module.exports = { args, run, startServer, withServerLog, webRequire, loadDecoder, namingDecoder, rawClient, framesOf,
+module.exports = { args, run, startServer, webRequire, loadDecoder, namingDecoder, rawClient, framesOf,
                    waitFor, sleep, readPng, fnv1a64, quickPreviewStep, CHROMIUM_FLAGS, chromiumOptions };

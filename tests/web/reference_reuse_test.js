@@ -62,27 +62,23 @@ h.run('reference_reuse', 60000, async () => {
                   '--second-reference', 'always', '-v'];
   const two = await h.startServer(a.ibrac, [...common, '--references', '2']);
   try {
-    await h.withServerLog(two, async () => {
-      const r = await drag(two);
-      const forth = r.slice(0, FORTH.length), back = r.slice(FORTH.length);
-      assert.strictEqual(forth.filter((x) => x.waited).length, 1, '--references 2, forth: one new reference: ' + text(r));
-      assert.ok(back.every((x) => !x.waited && x.type === 'P'), '--references 2, back: the first reference reused: ' + text(r));
-      // 24 and 0 lie beyond --max-angle of the reference at 0 or of the one at 22; 18, 12
-      // and 6 within it of both.
-      assert.deepStrictEqual(back.map((x) => x.references), [1, 2, 2, 2, 1],
-                             '--references 2, back: P-frames from both references where both serve: ' + text(r));
-      assert.ok(r.every((x) => x.type === 'I' || x.references <= 2));
-    });
+    const r = await drag(two);
+    const forth = r.slice(0, FORTH.length), back = r.slice(FORTH.length);
+    assert.strictEqual(forth.filter((x) => x.waited).length, 1, '--references 2, forth: one new reference: ' + text(r));
+    assert.ok(back.every((x) => !x.waited && x.type === 'P'), '--references 2, back: the first reference reused: ' + text(r));
+    // 24 and 0 lie beyond --max-angle of the reference at 0 or of the one at 22; 18, 12 and 6
+    // within it of both.
+    assert.deepStrictEqual(back.map((x) => x.references), [1, 2, 2, 2, 1],
+                           '--references 2, back: P-frames from both references where both serve: ' + text(r));
+    assert.ok(r.every((x) => x.type === 'I' || x.references <= 2));
   } finally {
     assert.strictEqual(await two.stop(), 0);
   }
   const one = await h.startServer(a.ibrac, [...common, '--references', '1']);
   try {
-    await h.withServerLog(one, async () => {
-      const r = await drag(one);
-      assert.ok(r.slice(FORTH.length).some((x) => x.waited), '--references 1, back: a new reference: ' + text(r));
-      assert.ok(r.every((x) => x.type === 'I' || x.references === 1), text(r));
-    });
+    const r = await drag(one);
+    assert.ok(r.slice(FORTH.length).some((x) => x.waited), '--references 1, back: a new reference: ' + text(r));
+    assert.ok(r.every((x) => x.type === 'I' || x.references === 1), text(r));
   } finally {
     assert.strictEqual(await one.stop(), 0);
   }

@@ -35,7 +35,7 @@ h.run('references_ahead', 80000, async () => {
   const server = await h.startServer(a.ibrac, [
     '--size', W + 'x' + H, '--quality', 'fast', '--rest-ms', '0', '--transport', 'ibrac',
     '--background-references', 'on', '--references-ahead', 'on', '--references', '4',
-    '--max-angle', '20', '--max-residual', '1']);
+    '--max-angle', '20', '--max-residual', '1', '-v']);
   try {
     const c = await connect(server);
     const answers = [];

@@ -41,7 +41,7 @@ function checkCamera(frame, view) {
 
 h.run('web_two_clients', 80000, async () => {
   const server = await h.startServer(a.ibrac, ['--size', W + 'x' + H, '--quality', 'fast',
-                                              '--scene', 'builtin:volume', '--scene', 'builtin:mesh']);
+                                              '--scene', 'builtin:volume', '--scene', 'builtin:mesh', '-v']);
   const c1 = await client(server), c2 = await client(server);
   // Each gets its own first I-frame for the default view.
   await h.waitFor(() => (c1.frames.length && c2.frames.length) || undefined, 'first frames');
