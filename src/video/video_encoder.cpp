@@ -123,7 +123,9 @@ StatusOr<std::unique_ptr<VideoEncoder>> VideoEncoder::create(const VideoEncoderC
       // The rate costs of coefficients, modes and motion vectors updated once a tile (these
       // frames are one tile: once a frame) rather than every superblock: on brainsmall.den that
       // was 55% of libaom's instructions for the same bytes and PSNR (docs/results.md, "The
-      // video path without IBRAC records").
+      // video path without IBRAC records"). Quantization matrices (enable-qm) stay off: at the
+      // default crf's PSNR they cost builtin:mesh more bytes, and no crf with the qm-min/qm-max
+      // tried beats crf 32 on every scene (docs/results.md, "AV1 quantization matrices").
       av_dict_set(&opts, "aom-params",
                   "coeff-cost-upd-freq=2:mode-cost-upd-freq=2:mv-cost-upd-freq=2", 0);
       break;
