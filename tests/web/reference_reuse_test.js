@@ -11,8 +11,9 @@
 // another), and the second reference is listed `always`. serve's default, `pays`, decides from
 // the walk and render times it measures (encoder/second_reference.h): under load (ctest -j2, a
 // CPU hog) one second walk slowed by another process (24 ms against 0.2) left the second
-// unlisted on every later frame, and this test failed (second_reference_test.cpp tests that
-// rule; foreground_references_ahead_test.js runs it). On failure the server's -v log is printed.
+// unlisted on every later frame (since fixed: a second left out 16 times in a row is measured
+// again), and this test failed; second_reference_test.cpp tests that rule and
+// foreground_references_ahead_test.js runs it. On failure the server's -v log is printed.
 'use strict';
 const assert = require('assert');
 const path = require('path');
