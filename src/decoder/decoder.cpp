@@ -96,12 +96,8 @@ Status Decoder::decode_frame(std::span<const uint8_t> record, uint64_t offset, D
   }
   // predict()'s second walk: did the server name both references when it could have?
   if (predict_max_angle_ >= 0) {
-    std::vector<const Camera*> held(slots_.size(), nullptr);
-    for (size_t s = 0; s < slots_.size(); ++s)
-      if (slots_[s]) held[s] = &slots_[s]->camera;
-    const ReferenceChoice offered = choose_references(
-        held, fh.camera, seq.bounds.center(), predict_max_angle_, kMaxServedReferencesPerFrame);
-    if (offered.slots.size() >= 2) walk_second_ahead_ = fh.references.size() >= 2;
+    if (served_references(fh.camera, predict_max_angle_).slots.size() >= 2)
+      walk_second_ahead_ = fh.references.size() >= 2;
   }
   const WalkParams params = walk_params_of(seq);
   // The frame's buffers are the previous frame's, reused: allocating and zeroing them anew cost
@@ -201,6 +197,14 @@ size_t Decoder::kept_walks() const {
   return n;
 }
 
+ReferenceChoice Decoder::served_references(const Camera& camera, double max_angle) const {
+  std::vector<const Camera*> held(slots_.size(), nullptr);
+  for (size_t s = 0; s < slots_.size(); ++s)
+    if (slots_[s]) held[s] = &slots_[s]->camera;
+  return choose_references(held, camera, header_->bounds.center(), max_angle,
+                           kMaxServedReferencesPerFrame);
+}
+
 Status Decoder::predict(const Camera& camera, double max_angle) {
   if (!header_) return invalid_argument("predict before the sequence header");
   const SequenceHeader& seq = *header_;
@@ -212,12 +216,7 @@ Status Decoder::predict(const Camera& camera, double max_angle) {
         "within 1e12 of the origin");
   ++predictions_;
   predict_max_angle_ = max_angle;
-  // The references the server will name (protocol.md 5.3): its own rule, choose_references.
-  std::vector<const Camera*> held(slots_.size(), nullptr);
-  for (size_t s = 0; s < slots_.size(); ++s)
-    if (slots_[s]) held[s] = &slots_[s]->camera;
-  const ReferenceChoice choice =
-      choose_references(held, camera, seq.bounds.center(), max_angle, kMaxServedReferencesPerFrame);
+  const ReferenceChoice choice = served_references(camera, max_angle);
   const WalkParams params = walk_params_of(seq);
   const size_t walks = std::min(choice.slots.size(), walk_second_ahead_ ? size_t{2} : size_t{1});
   for (size_t i = 0; i < walks; ++i) {

@@ -22,6 +22,7 @@
 #include "decoder/multi_reference.h"
 #include "decoder/predicted_frame.h"
 #include "decoder/reference.h"
+#include "decoder/reference_choice.h"
 
 namespace ibrac {
 
@@ -141,6 +142,9 @@ class Decoder {
   }
 
  private:
+  // The held references the server's rule offers for `camera` (protocol.md 5.3,
+  // choose_references): what predict() walks, and what decode_frame compares a record with.
+  ReferenceChoice served_references(const Camera& camera, double max_angle) const;
   // Makes spare_ the reference of `slot`; the reference it held becomes spare_.
   void store_spare(int slot);
   RowRunner rows() const {
