@@ -12,6 +12,7 @@
 //        [--transport ibrac|av1|vp9|h264] [--rest-ms 0] [--extra "--derived-references"]
 //        [--page-query worker=0]   (the page's address query: worker=0 decodes on the page's thread)
 //        [--server-log FILE]   (serve's stderr; with --extra -v its log of every frame)
+//        [--steps-json FILE]   (each step's stages, each decoded frame, each walk ahead)
 //        [--path forth-back]   (the first half of the steps turns one way, the second half back
 //                               to the start: a path that returns, for reference reuse)
 // --transport (default ibrac, the figures before protocol 2) is serve's; a video transport's
@@ -88,6 +89,12 @@ h.run('web_latency', 30 * 60 * 1000, async () => {
       predictions: (await page.evaluate(() => window.ibrac.state())).predictions,
     };
     const log = await page.evaluate(() => window.ibrac.log);
+    // --steps-json FILE: every step's stages, every frame the page decoded (hidden ones too)
+    // and every walk ahead, on the page's clock (bench/web_tail.js reads it).
+    if (opts['steps-json']) {
+      fs.writeFileSync(opts['steps-json'], JSON.stringify({ scene: opts.scene, transport: opts.transport,
+                                                            steps: rows, frames: log, predictions: extraFigures.predictions }));
+    }
     // Hidden references answer no step, so the rows miss their bytes: count them here.
     const hidden = log.filter((f) => f.hidden);
     extraFigures.hidden = hidden.length;
@@ -186,7 +193,7 @@ h.run('web_latency', 30 * 60 * 1000, async () => {
     // Decoder::predict walks the second reference only while the server names it.
     if (pr.walksRun !== undefined && pr.run > 0) {
       console.log(`                            ${pr.walksRun} references walked for them, ${pr.walks} of those walks ` +
-                  `used by their frames`);
+                  `used by their frames` + (pr.seconds !== undefined ? `; ${pr.seconds} views asked for a second walk` : ''));
     }
   }
   console.log(`preview on the canvas       ${pv.length} drawn, median ${f1(median(pv))} ms after the view changed, p90 ${f1(pct(pv, 0.9))} ms`);

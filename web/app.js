@@ -711,7 +711,8 @@
       hashOk: info.hashOk, bytes: info.bytes, wireBytes: info.wireBytes, decodeMs: info.decodeMs, latencyMs: info.latencyMs,
       drawn: current, hidden: !!msg.hidden, encodeMs: msg.encode_ms, residual: msg.residual_fraction,
       kind: msg.kind, key: !!msg.key, rendered: msg.rendered_fraction, depthBytes: msg.depth_bytes || 0,
-      format: info.format,
+      format: info.format, arrivedAt: msg.arrivedAt, predictedWalks: info.predictedWalks,
+      worker: info.worker || null,
     };
     if (st.log.length < 100000) st.log.push(entry);
     if (current) {
@@ -725,7 +726,12 @@
                     decodeMs: info.decodeMs, codecMs: info.codecMs, drawMs, bytes: info.bytes,
                     wireBytes: info.wireBytes, encodeMs: msg.encode_ms, videoEncodeMs: msg.video_encode_ms,
                     receivedMs: info.receivedAt - w.sent, drawnBeforeHash: !!early,
-                    rendered: msg.rendered_fraction });
+                    rendered: msg.rendered_fraction,
+                    // The IBRAC Worker's stages (bench/web_latency.js --steps-json), from `sent`.
+                    sentAt: w.sent, arrivedMs: msg.arrivedAt - w.sent, predictedWalks: info.predictedWalks,
+                    worker: info.worker && { posted: info.worker.posted - w.sent, started: info.worker.started - w.sent,
+                                             replied: info.worker.replied - w.sent,
+                                             behindPredict: info.worker.behindPredict } });
         return false;
       });
     }
@@ -826,8 +832,11 @@
       const scale = query.has('preview_scale') ? Number(query.get('preview_scale')) : 4;
       const threads = query.has('threads') ? Number(query.get('threads'))
         : self.crossOriginIsolated ? Math.min(4, navigator.hardwareConcurrency || 1) : 1;
+      // ?second_ahead=always|never: the walk ahead's second reference (web/worker_decoder.js
+      // predict; by default only while it likely ends before the frame's record comes).
       st.ibrac = new IbracWorkerDecoder(new Worker('decoder_worker.js?threads=' + threads),
-                                        scale > 0 ? new IbracFrameDecoder(st.decoder.m) : null, scale);
+                                        scale > 0 ? new IbracFrameDecoder(st.decoder.m) : null, scale,
+                                        { secondAhead: query.get('second_ahead') || 'auto' });
       // ?predict=0: the Worker walks a frame only when its record has come (to compare).
       st.predict = query.get('predict') !== '0';
     }

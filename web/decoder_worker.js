@@ -9,8 +9,9 @@
 //   out: {type: 'ready', threads}                         the decoder loaded, R_I on `threads`
 //        {type: 'frame', token, info, rgba (ArrayBuffer, transferred), reduced}
 //        {type: 'preview', token, rgba}
-//        {type: 'predicted', token, ms, walksRun}             the walks are kept for the frame
-//                                                             (walksRun: all predicts' walks so far)
+//        {type: 'predicted', token, ms, walksRun, startedAt}  the walks are kept for the frame
+//                                                             (walksRun: all predicts' walks so far;
+//                                                             startedAt: timeOrigin + now at its start)
 //        {type: 'error', token, message, status}           status: base/status.h's code name
 //
 // Messages are handled in arrival order, so a decode always sees the header before it. With a
@@ -81,6 +82,9 @@ self.onmessage = async (ev) => {
       const t0 = performance.now();
       const info = dec.decode(new Uint8Array(m.bytes));
       info.decodeMs = performance.now() - t0;
+      // When the decode started, on the clock every context shares (timeOrigin + now): the
+      // page tells how long the record waited here (bench/web_latency.js --steps-json).
+      info.workerStartedAt = performance.timeOrigin + t0;
       const rgba = takeRgba(dec);
       const transfer = [rgba];
       let reduced = null;
@@ -94,7 +98,8 @@ self.onmessage = async (ev) => {
       if (headerError) throw headerError;
       const t0 = performance.now();
       dec.predict(m.view, m.maxAngle);
-      self.postMessage({ type: 'predicted', token: m.token, ms: performance.now() - t0, walksRun: dec.walksRunAhead() });
+      self.postMessage({ type: 'predicted', token: m.token, ms: performance.now() - t0, walksRun: dec.walksRunAhead(),
+                         startedAt: performance.timeOrigin + t0 });
     } else if (m.type === 'preview') {
       dec.preview(m.camera);
       const rgba = takeRgba(dec);

@@ -114,6 +114,7 @@
           default: return;  // unknown types are for newer clients (section 3)
         }
       }
+      const arrivedAt = now();  // the binary message at the page (a latency's stages)
       let bytes = new Uint8Array(data);
       this.bytesIn += bytes.length;
       let msg = this.pending;
@@ -139,6 +140,7 @@
       if (msg.type === 'slice') return this._call('slice', msg, bytes);
       if (msg.type === 'stream') ++this.streamsArrived;
       msg.streamSeq = this.streamsArrived;
+      msg.arrivedAt = arrivedAt;
       // While an asynchronous decode is in flight, later messages wait for it (arrival order).
       this.queue.push([msg, bytes]);
       if (!this.busy) this._drain();

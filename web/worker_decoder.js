@@ -12,9 +12,11 @@
 // without its walks when it comes. One prediction at a time and only while no decode waits in
 // the worker (a walk in the way of a record that has arrived would delay it): the newest view
 // asked for is predicted when the worker is free, unless its frame has been answered meanwhile
-// (answered(id)). `predictions` counts what was asked, run, and the P-frames that found their
-// walks kept (hits) or not (misses); `walks` the kept walks the frames used, `walksRun` the
-// walks the predictions ran (one or two a view: Decoder::predict).
+// (answered(id)); the second reference's walk is a step of its own, run only while it likely
+// ends before the frame's record (see predict). `predictions` counts what was asked, run, and
+// the P-frames that found their walks kept (hits) or not (misses); `walks` the kept walks the
+// frames used, `walksRun` the walks the predictions ran (one or two a view: Decoder::predict),
+// `seconds` the views whose second step ran.
 //
 // With `quick` (an IbracFrameDecoder on the page's thread), previews do not wait for the worker:
 // the worker sends every reference it stores reduced `previewScale` times, `quick` holds them,
@@ -26,9 +28,21 @@
   else root.IbracWorkerDecoder = factory();
 })(typeof self !== 'undefined' ? self : this, function () {
   'use strict';
+  // The worker's times come as timeOrigin + now (decoder_worker.js): on this context's clock.
+  const timeOrigin = () => performance.timeOrigin;
+  // predict()'s first step: a max_angle within which no second reference lies (a reference
+  // this near the view would be walked too: the same bits either way). <= 0 would mean no limit.
+  const kNearestOnly = 1e-9;
+  const kArrivals = 8;
+  const median = (v) => {
+    const s = [...v].sort((a, b) => a - b);
+    const m = s.length >> 1;
+    return s.length % 2 ? s[m] : 0.5 * (s[m - 1] + s[m]);
+  };
 
   class IbracWorkerDecoder {
-    constructor(worker, quick, previewScale) {
+    // options: {secondAhead: 'auto' | 'always' | 'never'} (predict()), now (the clock, for tests).
+    constructor(worker, quick, previewScale, options) {
       this.worker = worker;
       this.quick = quick || null;
       this.previewScale = previewScale || 0;
@@ -45,8 +59,14 @@
       this.previewImage = null;  // the newest preview, until showPreview()
       this.decoding = 0;         // decodes posted to the worker and not answered yet
       this.predicting = false;   // a predict is in the worker
-      this.predictWanted = null; // {view, maxAngle, id}: the newest view to predict when free
-      this.predictions = { asked: 0, run: 0, hits: 0, misses: 0, walks: 0, walksRun: 0, ms: [] };
+      this.predictWanted = null; // {view, maxAngle, id, askedAt, step}: the next walk ahead when free
+      this.secondAhead = (options && options.secondAhead) || 'auto';  // predict()'s second step
+      this.now = (options && options.now) || (() => performance.now());  // a test's clock
+      this.answeredId = 0;       // the newest request a frame has answered (answered())
+      this.lastAsked = null;     // the newest view predicted, until its record comes
+      this.arrivals = [];        // ms from request to record, the last kArrivals P-frames
+      // seconds: the views whose second step ran; log: every step (bench/web_latency.js).
+      this.predictions = { asked: 0, run: 0, seconds: 0, hits: 0, misses: 0, walks: 0, walksRun: 0, ms: [], log: [] };
       worker.onmessage = (ev) => this._onWorker(ev.data);
     }
 
@@ -74,9 +94,13 @@
       return { width: this.width, height: this.height };
     }
 
-    decode(bytes) {
+    decode(bytes, msg) {
+      this._recordArrived(msg);
       const copy = bytes.slice();
       ++this.decoding;
+      // A latency's stages (bench/web_latency.js --steps-json): when the record went to the
+      // worker, whether a walk ahead held the worker then, when its answer came.
+      const posted = this.now(), behindPredict = this.predicting;
       // The next prediction waits until the page has taken this frame (its answered(id)) and
       // the session has posted the records queued behind it: a task later, not a microtask.
       const done = () => {
@@ -95,6 +119,7 @@
           this.predictions.walks += m.info.predictedWalks;
         }
         if (m.reduced && this.quickReady) this.quick.addQuickReference(m.reduced.slot, m.reduced, m.info.camera);
+        m.info.worker = { posted, behindPredict, started: m.info.workerStartedAt - timeOrigin(), replied: this.now() };
         return m.info;
       }, (e) => {
         done();
@@ -105,15 +130,46 @@
     // R_I ahead for the view of camera request `id` ({azimuth, elevation, distance, target,
     // fov}; maxAngle: the stream message's). Returns nothing; the walk runs when the worker is
     // free, if it is still wanted then.
+    //
+    // In two steps (docs/results.md, "The IBRAC transport's P-frame tail"): first the nearest
+    // reference alone (a max_angle no second reference lies within), then, as a second message,
+    // the view with its own max_angle, which walks the second reference when Decoder::predict's
+    // rule wants it (the first is kept and not walked again). The second step runs only while
+    // it pays: the frame still unanswered, no record in the worker, and the walk likely over
+    // before the frame's record comes (time since the request + the first walk's time, against
+    // the median of the last kArrivals P-frames' records after their requests). A walk cannot be
+    // stopped once the worker runs it, and a second walk that outlasts the server's frame holds
+    // that frame's decode behind it; when the record names the second, its decode walks it.
+    // secondAhead: 'auto' (that rule), 'always' (both steps whenever the first ends with the
+    // view still wanted, the page's behaviour before) or 'never' (the first step only).
     predict(view, maxAngle, id) {
       ++this.predictions.asked;
-      this.predictWanted = { view: { ...view, target: [...view.target] }, maxAngle, id };
+      this.predictWanted = { view: { ...view, target: [...view.target] }, maxAngle, id, askedAt: this.now(), step: 1 };
       this._predictNext();
     }
 
     // A frame answering request `id` has come: a view asked for no later needs no prediction.
     answered(id) {
-      if (this.predictWanted && id !== null && this.predictWanted.id <= id) this.predictWanted = null;
+      if (id === null) return;
+      this.answeredId = Math.max(this.answeredId, id);
+      if (this.predictWanted && this.predictWanted.id <= id) this.predictWanted = null;
+    }
+
+    // The P-frame record answering the newest predicted view: how long after its request it
+    // came (the second step's estimate of when a record comes).
+    _recordArrived(msg) {
+      const w = this.lastAsked;
+      if (!msg || msg.frame_type !== 'P' || !w || msg.id !== w.id) return;
+      this.lastAsked = null;
+      this.arrivals.push((msg.arrivedAt !== undefined ? msg.arrivedAt : this.now()) - w.askedAt);
+      if (this.arrivals.length > kArrivals) this.arrivals.shift();
+    }
+
+    // Whether the second step of view `w` runs now, its first walk having taken `firstMs`.
+    _secondPays(w, firstMs) {
+      if (this.secondAhead === 'never' || this.decoding > 0 || w.id <= this.answeredId) return false;
+      if (this.secondAhead === 'always' || this.arrivals.length === 0) return true;
+      return this.now() - w.askedAt + firstMs <= median(this.arrivals);
     }
 
     _predictNext() {
@@ -121,10 +177,22 @@
       const w = this.predictWanted;
       this.predictWanted = null;
       this.predicting = true;
-      this._ask({ type: 'predict', view: w.view, maxAngle: w.maxAngle }).then((m) => {
-        ++this.predictions.run;
+      if (w.step === 1) this.lastAsked = w;
+      const posted = this.now();
+      const maxAngle = w.step === 1 ? kNearestOnly : w.maxAngle;
+      this._ask({ type: 'predict', view: w.view, maxAngle }).then((m) => {
+        const walks = m.walksRun - this.predictions.walksRun;
         this.predictions.walksRun = m.walksRun;
-        if (this.predictions.ms.length < 100000) this.predictions.ms.push(m.ms);
+        if (w.step === 1) ++this.predictions.run;
+        if (w.step === 2) ++this.predictions.seconds;
+        if (this.predictions.log.length < 100000) {
+          // One figure a view: its steps' times summed.
+          if (w.step === 1) this.predictions.ms.push(m.ms); else this.predictions.ms[this.predictions.ms.length - 1] += m.ms;
+          this.predictions.log.push({ id: w.id, step: w.step, posted, started: m.startedAt - timeOrigin(), ms: m.ms,
+                                      replied: this.now(), walks });
+        }
+        // The second step, unless a newer view is wanted (it goes first) or it does not pay.
+        if (w.step === 1 && !this.predictWanted && this._secondPays(w, m.ms)) this.predictWanted = { ...w, step: 2 };
       }, () => {}).then(() => {
         this.predicting = false;
         this._predictNext();

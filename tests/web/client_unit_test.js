@@ -16,6 +16,7 @@ const IbracVideoSource = require(path.join(web, 'video_source.js'));
 const TfEditor = require(path.join(web, 'tf_editor.js'));
 const IbracClip = require(path.join(web, 'clip_controls.js'));
 const IbracSliceView = require(path.join(web, 'slice_view.js'));
+const IbracWorkerDecoder = require(path.join(web, 'worker_decoder.js'));
 
 const near = (a, b, eps, what) => assert.ok(Math.abs(a - b) <= eps, what + ': ' + a + ' vs ' + b);
 
@@ -337,6 +338,105 @@ function testClipCompose() {
   assert.strictEqual(IbracClip.valuesOf({ box: null, plane: [0.6, 0, 0.8, 0] }).plane, 'view');
 }
 
+// The walk ahead in two steps (web/worker_decoder.js predict): the nearest reference first, the
+// second only while it likely ends before the frame's record comes. A fake Worker that the test
+// answers by hand, and a clock the test sets.
+async function testWalkAheadSecondStep() {
+  const tick = () => new Promise((r) => setTimeout(r, 2));
+  const make = (secondAhead) => {
+    const posted = [];
+    const worker = { postMessage: (m) => posted.push(m), onmessage: null };
+    const clock = { t: 0 };
+    const dec = new IbracWorkerDecoder(worker, null, 0, { secondAhead, now: () => clock.t });
+    dec.setHeader(new Uint8Array(80), { width: 8, height: 8 });
+    const reply = (m, data) => worker.onmessage({ data: { token: m.token, ...data } });
+    const predicts = () => posted.filter((m) => m.type === 'predict');
+    return { dec, posted, clock, reply, predicts };
+  };
+  const view = (az) => ({ azimuth: az, elevation: 0, distance: 3, target: [0, 0, 0], fov: 40 });
+  let walksRun = 0;
+  const walked = (f, m, ms) => f.reply(m, { type: 'predicted', ms, walksRun: ++walksRun, startedAt: 0 });
+  // A P-frame record for request `id` at the clock's time, decoded at once.
+  const record = async (f, id) => {
+    const p = f.dec.decode(new Uint8Array(4), { frame_type: 'P', id, arrivedAt: f.clock.t });
+    const m = f.posted[f.posted.length - 1];
+    assert.strictEqual(m.type, 'decode');
+    f.reply(m, { type: 'frame', info: { type: 'P', hidden: true, predictedWalks: 1 } });
+    await p;
+    f.dec.answered(id);
+    await tick();
+  };
+
+  const f = make('auto');
+  f.dec.predict(view(2), 20, 1);
+  assert.strictEqual(f.predicts().length, 1, 'the first step goes at once');
+  assert.ok(f.predicts()[0].maxAngle > 0 && f.predicts()[0].maxAngle < 1e-6, 'the first step walks the nearest alone');
+  f.clock.t = 30;
+  walked(f, f.predicts()[0], 30);
+  await tick();
+  // No record has come yet: nothing known of when records come, the second step runs.
+  assert.strictEqual(f.predicts().length, 2, 'the second step without a record time known');
+  assert.strictEqual(f.predicts()[1].maxAngle, 20, 'the second step with the stream\'s max_angle');
+  f.clock.t = 60;
+  walked(f, f.predicts()[1], 30);
+  f.clock.t = 50;  // the record came 50 ms after its request
+  await record(f, 1);
+
+  // A walk of 35 ms over at 35 ms: another 35 would end at 70, after a record due at 50.
+  f.clock.t = 100;
+  f.dec.predict(view(4), 20, 2);
+  assert.strictEqual(f.predicts().length, 3);
+  f.clock.t = 135;
+  walked(f, f.predicts()[2], 35);
+  await tick();
+  assert.strictEqual(f.predicts().length, 3, 'no second step that would outlast the record');
+  f.clock.t = 150;
+  await record(f, 2);
+
+  // A walk of 10 ms: the second (to 20 ms) ends before the record due at 50.
+  f.clock.t = 200;
+  f.dec.predict(view(6), 20, 3);
+  f.clock.t = 210;
+  walked(f, f.predicts()[3], 10);
+  await tick();
+  assert.strictEqual(f.predicts().length, 5, 'the second step that ends in time runs');
+  assert.strictEqual(f.predicts()[4].maxAngle, 20);
+  walked(f, f.predicts()[4], 10);
+  f.clock.t = 250;
+  await record(f, 3);
+
+  // A record that has come during the first step: no second step, whatever its time.
+  f.clock.t = 300;
+  f.dec.predict(view(8), 20, 4);
+  f.clock.t = 305;
+  const p = f.dec.decode(new Uint8Array(4), { frame_type: 'P', id: 4, arrivedAt: 305 });
+  walked(f, f.predicts()[5], 5);
+  await tick();
+  assert.strictEqual(f.predicts().length, 6, 'no second step while a record waits in the worker');
+  f.reply(f.posted[f.posted.length - 1], { type: 'frame', info: { type: 'P', hidden: true, predictedWalks: 1 } });
+  await p;
+  assert.strictEqual(f.dec.predictions.run, 4);
+  assert.strictEqual(f.dec.predictions.seconds, 2);
+
+  // 'always': the second step whenever the view is still wanted; 'never': the first alone.
+  for (const [mode, steps] of [['always', 2], ['never', 1]]) {
+    const g = make(mode);
+    g.clock.t = 0;
+    g.dec.predict(view(2), 20, 1);
+    g.clock.t = 20;
+    await record(g, 1);  // a record time known: 20 ms, shorter than any second step
+    walked(g, g.predicts()[0], 30);  // the first view's walk, over after its record came
+    await tick();
+    assert.strictEqual(g.predicts().length, 1, mode + ': no second step for a view answered');
+    g.clock.t = 100;
+    g.dec.predict(view(4), 20, 2);
+    g.clock.t = 140;
+    walked(g, g.predicts()[g.predicts().length - 1], 40);
+    await tick();
+    assert.strictEqual(g.predicts().filter((m) => m.view.azimuth === 4).length, steps, mode);
+  }
+}
+
 h.run('web_client_unit', 20000, async () => {
   testTfCompose();
   testClipCompose();
@@ -349,4 +449,5 @@ h.run('web_client_unit', 20000, async () => {
   await testAsyncSession();
   await testHashAfterAcrossStreams();
   await testVideoPictureFirst();
+  await testWalkAheadSecondStep();
 });
