@@ -117,6 +117,10 @@ StatusOr<server::ServeOptions> serve_options(const ServeCli& cli) {
   options.codec.max_references = cli.references;
   options.background_references = server::background_references_enabled(
       cli.background_references, std::thread::hardware_concurrency());
+  options.idle_references = server::idle_references_enabled(cli.background_references,
+                                                            std::thread::hardware_concurrency());
+  options.idle_references_ibrac = server::idle_references_enabled(
+      cli.background_references, std::thread::hardware_concurrency(), true);
   options.references_ahead = cli.references_ahead == "on";
   return options;
 }
@@ -295,14 +299,19 @@ const bool registered = register_command(
                        wrap_help("on: a new reference is rendered beside the P-frames, which go "
                                  "on from the current one until it is ready, so no frame of a "
                                  "drag waits for a full render; off: the frame that needs it "
-                                 "waits; auto: on from " +
+                                 "waits; idle: the next reference ahead of a drag is rendered "
+                                 "beforehand in the cores' idle time, at the lowest OS priority "
+                                 "and never while a frame is encoded, and the frame that needs "
+                                 "it renders only what is left (with spare time, nothing); "
+                                 "auto: on from " +
                                  std::to_string(server::kBackgroundReferencesMinThreads) +
                                  " hardware threads (this machine has " +
                                  std::to_string(std::thread::hardware_concurrency()) +
-                                 "), off below, where the render has no spare core and slows "
+                                 "), below: idle for the video transports, off for ibrac, "
+                                 "where a render at normal priority has no spare core and slows "
                                  "the P-frames beside it (docs/results.md). Default: auto"))
-           ->type_name("on|off|auto")
-           ->check(in_words(CLI::IsMember({"on", "off", "auto"})))
+           ->type_name("on|off|idle|auto")
+           ->check(in_words(CLI::IsMember({"on", "off", "idle", "auto"})))
            ->group(video);
        sub->add_option("--references-ahead", cli->references_ahead,
                        wrap_help("on: new references are rendered ahead of a drag, where the "

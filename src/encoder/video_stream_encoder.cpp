@@ -116,6 +116,17 @@ Status VideoStreamEncoder::place_reference_ahead(const Camera& camera) {
   IBRAC_RETURN_IF_ERROR(ibrac_->take_reference(camera, next_frame_));
   ibrac_->request_frame_depth();
   ahead_render_ms_ = ms_since(start);
+  ahead_rendered_fraction_ = 1;
+  return Status::Ok();
+}
+
+Status VideoStreamEncoder::place_reference_ahead(Reference rendered, double rendered_fraction,
+                                                 double render_ms) {
+  placed_frame_.reset();
+  IBRAC_RETURN_IF_ERROR(ibrac_->adopt_reference(std::move(rendered)));
+  ibrac_->request_frame_depth();
+  ahead_render_ms_ = render_ms;
+  ahead_rendered_fraction_ = std::clamp(rendered_fraction, 0.0, 1.0);
   return Status::Ok();
 }
 
@@ -149,8 +160,10 @@ StatusOr<VideoStreamFrame> VideoStreamEncoder::encode(const Camera& camera, bool
     built.stats.encode_ms += *ahead_ms;
   }
   StatusOr<VideoStreamFrame> out = encode_built(camera, key_frame, std::move(built));
-  // R_M rendered a whole frame for it (and its possible hits): the field is a fraction.
-  if (out.ok() && ahead_ms) out->rendered_fraction = 1.0;
+  // R_M rendered a whole frame for it (or what the idle cores left of one) and its possible
+  // hits: the field is a fraction.
+  if (out.ok() && ahead_ms)
+    out->rendered_fraction = std::min(1.0, out->rendered_fraction + ahead_rendered_fraction_);
   return out;
 }
 

@@ -119,6 +119,11 @@ class VideoStreamEncoder {
   // encode_ms) and, since no frame shows the reference's camera, its own depth as the client's
   // preview depth (Encoder::request_frame_depth) when the preview reference is far from it.
   Status place_reference_ahead(const Camera& camera);
+  // The same with the reference rendered elsewhere (render_reference with ibrac_walk_params(),
+  // e.g. partly in the server's idle time: server/idle_references.h), of which the caller
+  // rendered `rendered_fraction` of the pixels just now in `render_ms`: the next frame carries
+  // that part (its rendered_fraction grows by it, as the whole render's makes it 1).
+  Status place_reference_ahead(Reference rendered, double rendered_fraction, double render_ms);
   // The camera of the reference the next frames are predicted from, if there is one.
   std::optional<Camera> reference_camera() const;
   // At rest: R_M's full render as an `exact` record (lossless). The video encoder, the video
@@ -166,6 +171,7 @@ class VideoStreamEncoder {
   std::optional<uint32_t> placed_frame_;  // the frame a placed reference shows (not yet shown)
   double placed_rm_ms_ = 0;
   std::optional<double> ahead_render_ms_;  // place_reference_ahead's render, for the next frame
+  double ahead_rendered_fraction_ = 1;     // and the fraction of the pixels it rendered
   uint32_t next_frame_ = 0;
   bool key_requested_ = false;
   bool deferred_check_ = false;

@@ -35,19 +35,24 @@ bool render_frame(const ModelRenderer& renderer, const Camera& camera, ColorImag
 bool render_rows(const ModelRenderer& renderer, const Camera& camera, int y0, int y1,
                  ColorImage* color, DepthImage* depth, std::vector<uint8_t>* view_dependent,
                  const std::atomic<bool>* cancel) {
-  const int w = camera.width;
   tbb::parallel_for(tbb::blocked_range<int>(y0, y1, 1), [&](const tbb::blocked_range<int>& r) {
     for (int y = r.begin(); y != r.end(); ++y) {
       if (cancel && cancel->load(std::memory_order_relaxed)) return;
-      for (int x = 0; x < w; ++x) {
-        const RenderSample s = renderer.render_pixel(camera, x, y);
-        if (color) color->at(x, y) = s.color;
-        if (depth) depth->at(x, y) = s.depth;
-        if (view_dependent) (*view_dependent)[static_cast<size_t>(y) * w + x] = s.view_dependent;
-      }
+      render_row(renderer, camera, y, color, depth, view_dependent);
     }
   });
   return !(cancel && cancel->load());
+}
+
+void render_row(const ModelRenderer& renderer, const Camera& camera, int y, ColorImage* color,
+                DepthImage* depth, std::vector<uint8_t>* view_dependent) {
+  const int w = camera.width;
+  for (int x = 0; x < w; ++x) {
+    const RenderSample s = renderer.render_pixel(camera, x, y);
+    if (color) color->at(x, y) = s.color;
+    if (depth) depth->at(x, y) = s.depth;
+    if (view_dependent) (*view_dependent)[static_cast<size_t>(y) * w + x] = s.view_dependent;
+  }
 }
 
 }  // namespace ibrac

@@ -70,4 +70,9 @@ bool render_rows(const ModelRenderer& renderer, const Camera& camera, int y0, in
                  ColorImage* color, DepthImage* depth, std::vector<uint8_t>* view_dependent,
                  const std::atomic<bool>* cancel = nullptr);
 
+// Row y of what render_frame gives, on the calling thread alone (no TBB): for threads that
+// must not take work from the shared arena, such as server/idle_references.h's.
+void render_row(const ModelRenderer& renderer, const Camera& camera, int y, ColorImage* color,
+                DepthImage* depth, std::vector<uint8_t>* view_dependent);
+
 }  // namespace ibrac

@@ -60,4 +60,23 @@ AheadAction ahead_action(std::span<const Camera* const> held, const Camera* in_f
   return in_flight ? AheadAction::kReplace : AheadAction::kStart;
 }
 
+std::optional<OrbitView> idle_reference_view(const MotionHistory& motion,
+                                             std::span<const Camera> held, const Vec3& center,
+                                             double max_angle, int width, int height) {
+  if (!(max_angle > 0)) return std::nullopt;
+  const double step = kIdleSearchStepFraction * max_angle;
+  const int steps = static_cast<int>(std::lround(kIdleSearchFraction / kIdleSearchStepFraction));
+  for (int k = 1; k <= steps; ++k) {
+    const std::optional<OrbitView> v = motion.ahead(k * step);
+    if (!v) return std::nullopt;
+    const StatusOr<Camera> c = orbit_camera(*v, width, height);
+    if (!c.ok()) return std::nullopt;
+    bool covered = false;
+    for (const Camera& h : held)
+      if (view_change_degrees(h, *c, center) < max_angle) covered = true;
+    if (!covered) return v;
+  }
+  return std::nullopt;
+}
+
 }  // namespace ibrac::server

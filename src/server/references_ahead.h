@@ -63,4 +63,22 @@ inline constexpr double kAheadReachFraction = 1.0;
 inline constexpr double kForegroundDueFraction = 0.5;
 inline constexpr double kForegroundReachFraction = 0.5;
 
+// References on the idle cores (`--background-references idle`, server/idle_references.h): the
+// reference the foreground rule above will want is rendered before it is due, in the cores'
+// idle time. Where it will be placed: the first view along the recent motion, in steps of
+// kIdleSearchStepFraction of --max-angle up to kIdleSearchFraction of it, that no held reference
+// covers within --max-angle (on a steady drag the view --max-angle past the newest reference,
+// where the foreground rule puts it); none when the camera is not moving or the held ones
+// cover the whole way. `held` holds the cameras of the references the frames may use.
+inline constexpr double kIdleSearchStepFraction = 0.05;
+inline constexpr double kIdleSearchFraction = 2.0;
+std::optional<OrbitView> idle_reference_view(const MotionHistory& motion,
+                                             std::span<const Camera> held, const Vec3& center,
+                                             double max_angle, int width, int height);
+// When the foreground rule wants its reference, the idle one is used if its camera lies within
+// this fraction of --max-angle of the camera the rule chose (the drag went where it was
+// predicted), else dropped; a planned idle reference that moves further than this from the one
+// in flight (the motion turned) replaces it.
+inline constexpr double kIdleMatchFraction = 0.25;
+
 }  // namespace ibrac::server

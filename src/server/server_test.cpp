@@ -891,5 +891,51 @@ TEST(ReferencesAhead, StartsWhenTheProbeLeavesTheHeldReferencesAndDropsWhenMotio
   EXPECT_EQ(ahead_action(held, nullptr, &p60, center, 0), AheadAction::kNothing);
 }
 
+// --background-references idle: the reference ahead goes where the foreground rule will put
+// it, the first view along the motion that no held reference covers within --max-angle.
+TEST(ReferencesAhead, IdleReferenceGoesWhereNoHeldReferenceCovers) {
+  const Vec3 center;
+  const auto camera_of = [](double azimuth) {
+    return orbit_camera(view_at(azimuth), 16, 16).value();
+  };
+  const auto azimuth_of = [&](const std::vector<Camera>& held, MotionHistory m) {
+    const std::optional<OrbitView> v = idle_reference_view(m, held, center, 20, 16, 16);
+    return v ? v->azimuth : -1000.0;
+  };
+  MotionHistory steady;
+  for (double az : {0.0, 2.0, 4.0, 6.0}) steady.add(view_at(az));
+  // The held reference at 0: the view 20 degrees of turn from it (in steps of 1 degree).
+  const double from_zero = azimuth_of({camera_of(0)}, steady);
+  const double turn = view_change_degrees(camera_of(0), camera_of(from_zero), center);
+  EXPECT_GE(turn, 20);
+  EXPECT_LT(view_change_degrees(camera_of(0), camera_of(from_zero - 1), center), 20);
+  EXPECT_GT(from_zero, 6);
+  // Held references ahead push it on; beyond twice --max-angle ahead it is not looked for.
+  EXPECT_GT(azimuth_of({camera_of(0), camera_of(from_zero)}, steady), from_zero + 6);
+  EXPECT_EQ(azimuth_of({camera_of(0), camera_of(24), camera_of(44)}, steady), -1000.0);
+  // Not moving, or --max-angle off: none.
+  MotionHistory still;
+  still.add(view_at(6));
+  still.add(view_at(6));
+  EXPECT_EQ(azimuth_of({camera_of(0)}, still), -1000.0);
+  EXPECT_FALSE(idle_reference_view(steady, std::vector<Camera>{camera_of(0)}, center, 0, 16, 16));
+  // Moving the other way: ahead on that side.
+  MotionHistory back;
+  for (double az : {6.0, 4.0, 2.0, 0.0}) back.add(view_at(az));
+  EXPECT_LT(azimuth_of({camera_of(0)}, back), 0);
+}
+
+TEST(ServeOptions, IdleReferencesForVideoOnTwoCoresByDefault) {
+  EXPECT_TRUE(idle_references_enabled("idle", 64));
+  EXPECT_TRUE(idle_references_enabled("auto", 2));
+  EXPECT_TRUE(idle_references_enabled("auto", 3));
+  EXPECT_FALSE(idle_references_enabled("auto", 4));
+  EXPECT_FALSE(idle_references_enabled("on", 2));
+  EXPECT_FALSE(idle_references_enabled("off", 2));
+  // The ibrac transport's only when asked for.
+  EXPECT_TRUE(idle_references_enabled("idle", 2, true));
+  EXPECT_FALSE(idle_references_enabled("auto", 2, true));
+}
+
 }  // namespace
 }  // namespace ibrac::server

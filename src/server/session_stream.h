@@ -103,6 +103,12 @@ class SessionStream {
   virtual Status place_reference_ahead(const Camera&) {
     return Status(StatusCode::kInternal, "this transport places no references ahead");
   }
+  // The same with the reference rendered elsewhere (server/idle_references.h), of which
+  // `rendered_fraction` was rendered just now, in `render_ms`, for the next frame.
+  virtual Status place_reference_ahead(Reference, double /*rendered_fraction*/,
+                                       double /*render_ms*/) {
+    return Status(StatusCode::kInternal, "this transport places no references ahead");
+  }
   // A stream in exactly this one's state, which then encodes the same bytes for the same
   // cameras (the encoder is deterministic, bitstream.md section 9); null when the transport's
   // state cannot be copied (a video codec's). What first_frame_cache.h is built on.

@@ -66,6 +66,10 @@ class VideoStream final : public SessionStream {
   Status place_reference_ahead(const Camera& camera) override {
     return encoder_->place_reference_ahead(camera);
   }
+  Status place_reference_ahead(Reference rendered, double rendered_fraction,
+                               double render_ms) override {
+    return encoder_->place_reference_ahead(std::move(rendered), rendered_fraction, render_ms);
+  }
   void request_key_frame() override { encoder_->request_key_frame(); }
   void defer_hashes(bool on) override { encoder_->set_deferred_check(on); }
   StatusOr<std::string> finish_hash() override {

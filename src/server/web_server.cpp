@@ -47,6 +47,7 @@
 #include "server/fair_scheduler.h"
 #include "server/first_frame_cache.h"
 #include "server/frame_header.h"
+#include "server/idle_references.h"
 #include "server/protocol.h"
 #include "server/references_ahead.h"
 #include "server/render_charge.h"
@@ -114,6 +115,9 @@ struct Server {
           workers, arena,
           o.log ? [this](const std::string& line) { log(line); }
                 : std::function<void(const std::string&)>());
+    else if (o.idle_references && o.references_ahead)
+      idle = std::make_unique<IdleReferences>(
+          static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
   }
 
   void log(const std::string& line) const {
@@ -128,6 +132,9 @@ struct Server {
   std::vector<std::vector<double>> histograms;
   std::vector<Transport> transports;  // the allowed video transports this build streams
   asio::io_context ioc{1};
+  // The references ahead rendered on the idle cores (--background-references idle); null
+  // otherwise. Before `workers`, whose jobs use it: it is destroyed after their threads end.
+  std::unique_ptr<IdleReferences> idle;
   FairScheduler workers;
   // R_I and R_M of every session run on this one arena: at most its concurrency (all cores)
   // threads do work, however many workers encode at once (docs/architecture.md, "Threads").
@@ -202,6 +209,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     // back, so after a load the server's RSS would stay near its peak (measured: bench-load,
     // docs/results.md). Give it back when a session ends, which is rare.
     if (background_) background_->cancel = true;
+    if (idle_) IdleReferences::cancel(*idle_);
     stream_.reset();
 #ifdef __GLIBC__
     malloc_trim(0);
@@ -514,6 +522,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     // Until its first frame, the session's job waits in the start lane that all new sessions
     // share (fair_scheduler.h).
     server_.workers.submit(lane_, !started_, [self = shared_from_this(), job] {
+      const IdleReferences::Busy busy(self->server_.idle.get());  // no idle rows beside it
       std::vector<Outgoing> out;
       double charge = 0;
       try {
@@ -662,6 +671,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
                                        ? frame_with_background(job, *camera, &out, charge)
                                        : frame_in_foreground(job, *camera, new_stream, &out);
     if (frame.ok()) *charge += frame_charge(*frame, o.width, o.height);
+    if (frame.ok() && !job.rest) plan_idle_reference();
     if (!frame.ok() && frame.status().code() == StatusCode::kCancelled) {
       if (o.log) server_.log("session " + std::to_string(id_) + ": rest frame cancelled");
       return out;  // the newer request is served next; the rest timer re-arms once it is sent
@@ -819,23 +829,120 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     StatusOr<Camera> ahead = orbit_camera(*v, o.width, o.height);
     // Only a camera moving away from the references: one coming back is served by them.
     if (!ahead.ok() || !(nearest(*ahead) > away)) return stream_->encode(camera);
+    // The reference the idle cores rendered (most of) for about this view, if any.
+    std::optional<IdleReferences::Taken> idle = take_idle(*ahead, center, max_angle);
+    const OrbitView& ref_view = idle ? idle_view_ : *v;
+    double waited = 1.0;  // the fraction of a full render this frame waits for
     if (transport_ == Transport::kIbrac) {
       if (!stream_renderer_) return stream_->encode(camera);
-      Reference r =
-          render_reference(*stream_renderer_, *ahead, stream_->walk_params(), last_shown_frame_);
+      Reference r = idle ? std::move(idle->reference)
+                         : render_reference(*stream_renderer_, *ahead, stream_->walk_params(),
+                                            last_shown_frame_);
+      if (idle) waited = idle->foreground_fraction;
+      const Vec3 eye = r.camera.position;
       StatusOr<std::optional<SessionFrame>> hidden = stream_->adopt_reference(std::move(r), true);
       if (!hidden.ok()) return hidden.status();
-      if (hidden->has_value()) push_frame(**hidden, last_frame_id_, *v, ahead->position, out);
+      if (hidden->has_value()) push_frame(**hidden, last_frame_id_, ref_view, eye, out);
+    } else if (idle) {
+      waited = idle->foreground_fraction;
+      IBRAC_RETURN_IF_ERROR(
+          stream_->place_reference_ahead(std::move(idle->reference), waited, idle->render_ms));
     } else {
       IBRAC_RETURN_IF_ERROR(stream_->place_reference_ahead(*ahead));
     }
-    if (o.log)
-      server_.log("session " + std::to_string(id_) + " reference ahead: rendered " +
-                  std::to_string(kForegroundReachFraction * max_angle) + " degrees ahead");
     StatusOr<SessionFrame> frame = stream_->encode(camera);
-    // It waited for a full render: it says so, and is charged so (render_charge.h).
-    if (frame.ok()) frame->rendered_fraction = 1.0;
+    if (o.log && frame.ok()) {
+      char line[200];
+      std::snprintf(line, sizeof line, "session %llu frame %u reference ahead: %.1f degrees ahead",
+                    static_cast<unsigned long long>(id_), frame->stats.frame,
+                    kForegroundReachFraction * max_angle);
+      server_.log(line + (idle ? ", " + std::to_string(idle->foreground_rows) + " of " +
+                                     std::to_string(o.height) + " rows rendered now" +
+                                     ", the rest on the idle cores"
+                               : std::string(", rendered now")));
+    }
+    // It waited for a full render, or the part of one the idle cores left: it says so, and is
+    // charged so (render_charge.h). A video frame's fraction says so already.
+    if (frame.ok() && transport_ == Transport::kIbrac)
+      frame->rendered_fraction = std::min(1.0, frame->rendered_fraction + waited);
     return frame;
+  }
+
+  // --background-references idle (server/idle_references.h): the idle render, if one is in
+  // flight for a camera within kIdleMatchFraction of --max-angle of `wanted`, finished now
+  // (what the idle cores left of it) and taken; else none, and one in flight is dropped.
+  std::optional<IdleReferences::Taken> take_idle(const Camera& wanted, const Vec3& center,
+                                                 double max_angle) {
+    if (!idle_) return std::nullopt;
+    std::shared_ptr<IdleReferences::Task> task = std::move(idle_);
+    if (task->renderer != stream_renderer_ ||
+        view_change_degrees(task->camera, wanted, center) > kIdleMatchFraction * max_angle) {
+      log_idle("dropped at the due frame", *task);
+      IdleReferences::cancel(*task);
+      return std::nullopt;
+    }
+    log_idle("taken", *task);
+    IdleReferences::Taken taken = IdleReferences::take(*task, server_.arena, last_shown_frame_);
+    idle_view_ = task->view;
+    return taken;
+  }
+
+  // After each frame without references in the background: the reference ahead the foreground
+  // rule will want next is rendered on the idle cores, where the motion goes
+  // (idle_reference_view); a render in flight for a view the motion no longer goes to is
+  // replaced.
+  void plan_idle_reference() {
+    const ServeOptions& o = server_.opts;
+    const double max_angle = o.codec.max_angle;
+    if (!idle_references() || !stream_ || !stream_renderer_ || !(max_angle > 0)) return;
+    std::vector<Camera> held = stream_->held_cameras();
+    if (const std::optional<Camera> c = stream_->reference_camera()) held.push_back(*c);
+    if (held.empty()) return;
+    const Vec3 center = stream_->bounds().center();
+    const std::optional<OrbitView> v =
+        idle_reference_view(motion_, held, center, max_angle, o.width, o.height);
+    if (!v) return;  // not moving, or the held references cover the way: keep what runs
+    StatusOr<Camera> camera = orbit_camera(*v, o.width, o.height);
+    if (!camera.ok()) return;
+    if (idle_ && idle_->renderer == stream_renderer_ &&
+        view_change_degrees(idle_->camera, *camera, center) <= kIdleMatchFraction * max_angle)
+      return;
+    drop_idle();
+    idle_ = std::make_shared<IdleReferences::Task>(stream_renderer_, *camera, *v,
+                                                   stream_->walk_params());
+    idle_number_ = ++idle_tasks_;
+    if (o.log) {
+      const std::string name =
+          "session " + std::to_string(id_) + " idle reference " + std::to_string(idle_number_);
+      server_.log(name + ": submitted");
+      idle_->on_done = [&server = server_, name] { server.log(name + ": all rows done"); };
+    }
+    server_.idle->submit(idle_);
+  }
+
+  void drop_idle() {
+    if (!idle_) return;
+    log_idle("dropped", *idle_);
+    IdleReferences::cancel(*idle_);
+    idle_.reset();
+  }
+
+  // Whether this session's references ahead are rendered on the idle cores: the ibrac
+  // transport's only with `--background-references idle` (ServeOptions::idle_references_ibrac).
+  bool idle_references() const {
+    return server_.idle && (transport_ != Transport::kIbrac || server_.opts.idle_references_ibrac);
+  }
+
+  // serve --verbose: what became of an idle render, and how far it got.
+  void log_idle(const char* what, const IdleReferences::Task& t) const {
+    if (!server_.opts.log) return;
+    using Ms = std::chrono::duration<double, std::milli>;
+    char line[200];
+    std::snprintf(line, sizeof line,
+                  "session %llu idle reference %u: %s, %d of %d rows done, age %.0f ms",
+                  static_cast<unsigned long long>(id_), idle_number_, what, t.rows_done(), t.rows(),
+                  Ms(std::chrono::steady_clock::now() - t.submitted).count());
+    server_.log(line);
   }
 
   // References ahead of the motion (server/references_ahead.h): after each P-frame of a drag,
@@ -923,6 +1030,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   }
 
   void drop_background() {
+    drop_idle();
     if (!background_) return;
     log_background("dropped", *background_);
     background_->cancel = true;
@@ -1063,6 +1171,10 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   uint32_t last_shown_frame_ = 0;         // the number of the newest displayed frame sent
   // The reference being rendered in the background for this stream, if any.
   std::shared_ptr<BackgroundReferences::Task> background_;
+  // The reference ahead being rendered on the idle cores for this stream, if any.
+  std::shared_ptr<IdleReferences::Task> idle_;
+  OrbitView idle_view_{};                      // the view of the idle render take_idle() took last
+  uint32_t idle_tasks_ = 0, idle_number_ = 0;  // idle renders submitted; idle_'s number (the log)
   MotionHistory motion_;  // the views of the recent frames, for references ahead
 };
 

@@ -60,6 +60,13 @@ struct ServeOptions {
   // (--background-references; docs/architecture.md); off: the frame that needs a new reference
   // waits for its full render, as before.
   bool background_references = true;
+  // Without them: the references ahead of a drag rendered on the cores' idle time beforehand
+  // (--background-references idle; server/idle_references.h), the frame that needs one
+  // finishing only what is left of it: for the video transports, and for the ibrac transport
+  // too with idle_references_ibrac (where, on 2 cores, it was measured slower: docs/results.md,
+  // "References on the idle cores").
+  bool idle_references = false;
+  bool idle_references_ibrac = false;
   // References rendered ahead of the camera's recent motion (--references-ahead;
   // server/references_ahead.h): with background references, the next one before the reference
   // policy needs it; without them, a video transport's due reference half of --max-angle ahead
@@ -75,10 +82,18 @@ struct ServeOptions {
 // has no spare core and slows every P-frame beside it (docs/results.md, session 6: 0 of 60
 // steps waited, but the median went from 114 to 139-179 ms and the bytes up 21%).
 inline constexpr unsigned kBackgroundReferencesMinThreads = 4;
-// "on", "off", or "auto" (on from kBackgroundReferencesMinThreads `hardware_threads`).
+// "on", "off", "idle" or "auto" (on from kBackgroundReferencesMinThreads `hardware_threads`).
 inline bool background_references_enabled(std::string_view mode, unsigned hardware_threads) {
   if (mode == "auto") return hardware_threads >= kBackgroundReferencesMinThreads;
   return mode == "on";
+}
+// "idle", or "auto" below kBackgroundReferencesMinThreads `hardware_threads`: the video
+// transports' references ahead rendered on the idle cores (docs/results.md, "References on the
+// idle cores"); the ibrac transport's only with "idle" (ibrac_too).
+inline bool idle_references_enabled(std::string_view mode, unsigned hardware_threads,
+                                    bool ibrac_too = false) {
+  if (mode == "auto") return !ibrac_too && hardware_threads < kBackgroundReferencesMinThreads;
+  return mode == "idle";
 }
 
 // The checks of serve() that need no scene: --port, --max-sessions, --bind, and a --web-root

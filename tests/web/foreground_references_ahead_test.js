@@ -10,6 +10,10 @@
 // decoder (node has no WebCodecs; the browser tests decode the packets and check every hash).
 // The IBRAC transport the same way, its reference ahead a hidden I-frame just before the P-frame
 // that names it, every frame decoded to the server's hash.
+// With --background-references idle (what auto gives on 2 cores) the same references come at
+// the same steps, rendered beforehand on the idle cores (server/idle_references.h): given the
+// idle time (the drag waits, after each answer, for serve -v to say its idle renders are done),
+// no step waits for a full render, and every frame is still at the server's hash.
 'use strict';
 const assert = require('assert');
 const path = require('path');
@@ -21,8 +25,9 @@ const W = 64, H = 64;
 const STEP = 2;  // degrees per step
 const MAX_ANGLE = 20;
 
-// A drag of `steps` steps to the right, each waiting for its answer; the answers' [msg, bytes].
-async function drag(server, steps) {
+// A drag of `steps` steps to the right, each waiting for its answer (then for `settle()`, if
+// given); the answers' [msg, bytes].
+async function drag(server, steps, settle) {
   const dec = await h.loadDecoder(a.site);
   const c = await h.rawClient(WebSocket, server.wsUrl + '?decoders=av1');
   await h.waitFor(() => h.framesOf(c)[0], 'first frame');
@@ -39,6 +44,7 @@ async function drag(server, steps) {
     assert.strictEqual(r.kind, 'video');
     assert.strictEqual(r.hasDepth, f[0].depth_bytes > 0, 'the depth record is where the message says');
     answers.push({ az: STEP * i, msg: f[0] });
+    if (settle) await settle();
   }
   c.ws.close();
   return answers;
@@ -46,7 +52,7 @@ async function drag(server, steps) {
 
 // The same drag over the IBRAC transport, decoded by the WebAssembly decoder: the answers, and
 // every frame (hidden ones too) with the names of the references it is predicted from.
-async function ibracDrag(server, steps) {
+async function ibracDrag(server, steps, settle) {
   const IbracSession = require(path.join(a.site, 'session.js'));
   const frames = [];
   const dec = h.namingDecoder(await h.loadDecoder(a.site));
@@ -58,6 +64,7 @@ async function ibracDrag(server, steps) {
     const id = s.sendCamera({ ...def, azimuth: def.azimuth + STEP * i, target: [...def.target] });
     const f = await h.waitFor(() => frames.find((g) => g.msg.id === id && !g.info.hidden), 'answer ' + id);
     answers.push({ az: STEP * i, msg: f.msg, info: f.info });
+    if (settle) await settle();
   }
   s.close();
   return { answers, frames };
@@ -67,10 +74,10 @@ const full = (x) => x.msg.rendered_fraction >= 1;
 const text = (answers) => answers.map((x) => x.az + ':' + x.msg.frame_type +
                                       (full(x) ? '!' : '') + (x.msg.depth_bytes ? 'd' : '')).join(' ');
 
-async function withServer(ahead, body, transport = 'av1') {
+async function withServer(ahead, body, transport = 'av1', mode = 'off') {
   const server = await h.startServer(a.ibrac, [
     '--size', W + 'x' + H, '--quality', 'fast', '--rest-ms', '0', '--transport', transport,
-    '--background-references', 'off', '--references-ahead', ahead, '--max-angle', String(MAX_ANGLE),
+    '--background-references', mode, '--references-ahead', ahead, '--max-angle', String(MAX_ANGLE),
     '--max-residual', '1', '-v']);
   try {
     await body(server);
@@ -79,7 +86,37 @@ async function withServer(ahead, body, transport = 'av1') {
   }
 }
 
-h.run('foreground_references_ahead', 80000, async () => {
+// serve -v's idle renders: every one submitted is done or dropped.
+function idleSettled(server) {
+  const log = server.stderr();
+  const ids = (what) => new Set([...log.matchAll(new RegExp('idle reference (\\d+): ' + what, 'g'))].map((m) => m[1]));
+  const submitted = ids('submitted'), done = ids('all rows done'), dropped = ids('dropped');
+  return [...submitted].every((n) => done.has(n) || dropped.has(n));
+}
+// serve -v's references ahead: {frame number: rows rendered when it was due} (null: all).
+function referencesAhead(server) {
+  const out = {};
+  for (const m of server.stderr().matchAll(/frame (\d+) reference ahead: [\d.]+ degrees ahead, (?:(\d+) of \d+ rows|rendered now)/g))
+    out[m[1]] = m[2] === undefined ? null : Number(m[2]);
+  return out;
+}
+
+// The idle drag: the references ahead at the steps the foreground rule puts them (as with
+// --background-references off above), each rendered whole by the idle cores before it was due.
+function checkIdleDrag(server, r, label) {
+  const settle = referencesAhead(server);
+  const at = Object.keys(settle).map(Number);
+  assert.ok(at.length >= 2, label + ': references ahead: ' + JSON.stringify(settle));
+  const az = at.map((n) => r.find((x) => x.msg.frame === n)).map((x) => x && x.az);
+  assert.ok(az[0] > MAX_ANGLE / 2 && az[0] <= MAX_ANGLE / 2 + STEP, label + ': the first as without: ' + az);
+  for (let k = 1; k < az.length; ++k)
+    assert.ok(az[k] - az[k - 1] >= MAX_ANGLE && az[k] - az[k - 1] <= MAX_ANGLE + STEP, label + ': one each --max-angle: ' + az);
+  assert.ok(at.every((n) => settle[n] === 0), label + ': rendered on the idle cores beforehand: ' + JSON.stringify(settle));
+  assert.ok(r.every((x) => x.msg.frame_type === 'P' && x.msg.rendered_fraction < 0.5),
+            label + ': no step waits for a full render: ' + text(r));
+}
+
+h.run('foreground_references_ahead', 150000, async () => {
   await withServer('on', async (server) => {
     const r = await drag(server, 25);  // 50 degrees
     const renders = r.filter(full);
@@ -120,6 +157,17 @@ h.run('foreground_references_ahead', 80000, async () => {
     }
     assert.ok(frames.filter((f) => f.info.hidden).length === renders.length, 'one hidden reference each');
   }, 'ibrac');
+  await withServer('on', async (server) => {
+    const r = await drag(server, 25, () => h.waitFor(() => idleSettled(server) || undefined, 'idle renders', 60000));
+    checkIdleDrag(server, r, 'av1, idle');
+  }, 'av1', 'idle');
+  await withServer('on', async (server) => {
+    const { answers: r, frames } = await ibracDrag(server, 25, () => h.waitFor(() => idleSettled(server) || undefined, 'idle renders', 60000));
+    assert.ok(frames.every((f) => f.info.hashOk), 'idle: every frame decodes to the server\'s hash');
+    checkIdleDrag(server, r, 'ibrac, idle');
+    assert.strictEqual(frames.filter((f) => f.info.hidden).length, Object.keys(referencesAhead(server)).length,
+                       'idle: one hidden reference each');
+  }, 'ibrac', 'idle');
   await withServer('off', async (server) => {
     const r = await drag(server, 15);  // 30 degrees
     const renders = r.filter(full);
