@@ -12,6 +12,7 @@
 #include <map>
 
 #include "decoder/epipolar_walk.h"
+#include "decoder/multi_reference.h"
 #include "decoder/segment_lanes.h"
 #include "encoder/encoder.h"
 #include "mesh/mesh_scene.h"
@@ -94,6 +95,41 @@ void extract_args(benchmark::internal::Benchmark* b) {
         }
 }
 BENCHMARK(BM_Extract)->Apply(extract_args)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// Two references (section 6.7, as `ibrac encode --references 2` and serve's second reference):
+// the camera `degrees` past the first reference (setup's) and as far before a second one, at
+// 2 * degrees, with the best kernel. extract_multi walks each reference from scratch, 6.1's
+// clip to the bounds (the same for both) included: the case for sharing that part.
+void BM_ExtractMulti(benchmark::State& state) {
+  const int scene = static_cast<int>(state.range(0)), degrees = static_cast<int>(state.range(1));
+  const int threads = static_cast<int>(state.range(2));
+  const Setup& s = setup(scene, degrees);
+  const Setup& far = setup(scene, 2 * degrees);
+  // far.cam is the path's frame 2 * degrees: its reference is rendered here once.
+  static std::map<std::pair<int, int>, Reference> second;
+  auto it = second.find({scene, degrees});
+  if (it == second.end()) {
+    RenderSettings rs = settings_for_quality(Quality::kFast);
+    auto r = scene == 0 ? make_builtin_volume(rs.volume) : make_builtin_mesh(rs.mesh);
+    it = second.emplace(std::make_pair(scene, degrees), render_reference(*r, far.cam, s.params, 1))
+             .first;
+  }
+  const Reference* refs[] = {&s.ref, &it->second};
+  Extraction ex;
+  for (auto _ : state) {
+    extract_multi(refs, s.params, s.cam, threads, &ex);
+    benchmark::DoNotOptimize(ex.color.pixels.data());
+  }
+  state.counters["per_pixel"] = benchmark::Counter(
+      static_cast<double>(state.iterations()) * 512.0 * 512.0,
+      benchmark::Counter::kIsRate | benchmark::Counter::kInvert, benchmark::Counter::kIs1000);
+  state.SetLabel(std::string(scene == 0 ? "builtin:volume" : "builtin:mesh") + ", 2 references");
+}
+// scene, degrees from the first reference (the second is as far the other way), threads.
+BENCHMARK(BM_ExtractMulti)
+    ->ArgsProduct({{0, 1}, {2, 10}, {1, 2}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 }  // namespace
 

@@ -68,20 +68,70 @@ void extract_one(const Reference& ref, const WalkParams& params, const Camera& c
   apply_magnification_limit(ref, params, camera, out);
 }
 
-void combine_extractions(std::span<const Extraction* const> more, double tolerance,
-                         Extraction* first) {
+namespace {
+
+// combine_walks' result written over pixel i of *first.
+void combine_pixel(std::span<const Extraction* const> more, double tolerance, size_t i,
+                   std::vector<WalkResult>* walks, Extraction* first) {
+  (*walks)[0] = walk_of(*first, i);
+  for (size_t k = 0; k < more.size(); ++k) (*walks)[k + 1] = walk_of(*more[k], i);
+  const WalkResult r = combine_walks(*walks, tolerance);
+  first->cls[i] = r.cls;
+  first->reason[i] = r.reason;
+  first->color.pixels[i] = r.color;
+  first->has_estimate[i] = r.has_estimate ? 1 : 0;
+  first->depth[i] = r.has_estimate ? r.depth : std::numeric_limits<double>::infinity();
+}
+
+// Is combine_walks({a's walk, b's walk}) a's walk itself (section 6.7 with two references)? A
+// first miss stands unless the second walk is a hit; a first hit when the second is a possible
+// hit or a hit at an agreeing depth; a first possible hit when the second is one too and brings
+// no estimate the first lacks (combine_walks takes the first estimate and the first reason).
+bool first_stands(const Extraction& a, const Extraction& b, size_t i, double tolerance) {
+  const PixelClass second = b.cls[i];
+  switch (a.cls[i]) {
+    case PixelClass::kDefiniteMiss:
+      return second != PixelClass::kDefiniteHit;
+    case PixelClass::kDefiniteHit:
+      return second == PixelClass::kPossibleHit ||
+             (second == PixelClass::kDefiniteHit &&
+              agree(inverse_of(a.depth[i]), inverse_of(b.depth[i]), tolerance));
+    case PixelClass::kPossibleHit:
+      return second == PixelClass::kPossibleHit &&
+             (a.has_estimate[i] != 0 || b.has_estimate[i] == 0);
+  }
+  return false;
+}
+
+}  // namespace
+
+void combine_extractions_plain(std::span<const Extraction* const> more, double tolerance,
+                               Extraction* first) {
   if (more.empty()) return;
   const size_t n = first->cls.size();
   std::vector<WalkResult> walks(more.size() + 1);
+  for (size_t i = 0; i < n; ++i) combine_pixel(more, tolerance, i, &walks, first);
+  rebuild_possible_hits(first);
+}
+
+void combine_extractions(std::span<const Extraction* const> more, double tolerance,
+                         Extraction* first) {
+  if (more.size() != 1) return combine_extractions_plain(more, tolerance, first);
+  // Two references (the server's second, `--references 2`): most pixels keep the first walk's
+  // result (both miss, both hit the same surface, the second cannot see), which is then only
+  // the write-back's normal form, as combine_pixel would store it.
+  const Extraction& second = *more[0];
+  const size_t n = first->cls.size();
+  std::vector<WalkResult> walks(2);
   for (size_t i = 0; i < n; ++i) {
-    walks[0] = walk_of(*first, i);
-    for (size_t k = 0; k < more.size(); ++k) walks[k + 1] = walk_of(*more[k], i);
-    const WalkResult r = combine_walks(walks, tolerance);
-    first->cls[i] = r.cls;
-    first->reason[i] = r.reason;
-    first->color.pixels[i] = r.color;
-    first->has_estimate[i] = r.has_estimate ? 1 : 0;
-    first->depth[i] = r.has_estimate ? r.depth : std::numeric_limits<double>::infinity();
+    if (!first_stands(*first, second, i, tolerance)) {
+      combine_pixel(more, tolerance, i, &walks, first);
+      continue;
+    }
+    if (first->has_estimate[i] == 0)
+      first->depth[i] = std::numeric_limits<double>::infinity();
+    else
+      first->has_estimate[i] = 1;
   }
   rebuild_possible_hits(first);
 }

@@ -38,6 +38,11 @@ void extract_one(const Reference& ref, const WalkParams& params, const Camera& c
 // list's order. No `more`: *first unchanged.
 void combine_extractions(std::span<const Extraction* const> more, double tolerance,
                          Extraction* first);
+// The same, combine_walks called for every pixel: the oracle of combine_extractions, whose
+// two-reference path calls it only where the first walk's result does not stand (tested bit for
+// bit, multi_reference_test.cpp).
+void combine_extractions_plain(std::span<const Extraction* const> more, double tolerance,
+                               Extraction* first);
 
 // extract() against every reference of `refs` (at least one), each followed by its
 // view-dependent pixels (view_dependent.h, section 6.8) and its magnification limit

@@ -6,6 +6,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
+#include <random>
 #include <vector>
 
 #include "decoder/multi_reference.h"
@@ -225,6 +227,50 @@ TEST(ExtractMulti, ReferencesOnEitherSideCoverEachOthersDisocclusions) {
   }
   EXPECT_GT(hits, static_cast<size_t>(kSize * kSize / 5));
   EXPECT_LT(wrong * 20, hits);
+}
+
+// combine_extractions' two-reference path (the first walk kept where it stands) against the plain
+// loop of combine_walks, bit for bit: every pair of classes, depths that agree, nearly agree and
+// differ, estimates or none, and a first walk whose depth without an estimate is not yet +inf
+// (the write-back's normal form).
+Extraction random_extraction(std::mt19937* rng, size_t n) {
+  Extraction ex;
+  ex.width = static_cast<int>(n);
+  ex.height = 1;
+  ex.color.width = ex.width;
+  ex.color.height = 1;
+  const double depths[] = {3.0, 3.0, 3.1, 3.15, 3.16, 6.0, INFINITY, 0.0};
+  for (size_t i = 0; i < n; ++i) {
+    const auto cls = static_cast<PixelClass>((*rng)() % 3);
+    ex.cls.push_back(cls);
+    ex.reason.push_back(cls == PixelClass::kPossibleHit
+                            ? static_cast<PossibleReason>(1 + (*rng)() % 9)
+                            : PossibleReason::kNone);
+    const bool estimate = cls == PixelClass::kDefiniteHit || (*rng)() % 2;
+    ex.has_estimate.push_back(estimate ? static_cast<uint8_t>(1 + (*rng)() % 2) : 0);
+    ex.depth.push_back(estimate || (*rng)() % 2 ? depths[(*rng)() % 8] : INFINITY);
+    ex.color.pixels.push_back({static_cast<uint8_t>((*rng)()), static_cast<uint8_t>((*rng)()), 7});
+  }
+  return ex;
+}
+
+TEST(CombineExtractions, TwoReferencesEqualThePlainLoopBitForBit) {
+  std::mt19937 rng(10);
+  for (int round = 0; round < 20; ++round) {
+    Extraction first = random_extraction(&rng, 512);
+    const Extraction second = random_extraction(&rng, 512);
+    Extraction plain = first;
+    const Extraction* more[] = {&second};
+    combine_extractions(more, kTolerance, &first);
+    combine_extractions_plain(more, kTolerance, &plain);
+    EXPECT_EQ(first.cls, plain.cls);
+    EXPECT_EQ(first.reason, plain.reason);
+    EXPECT_EQ(first.color.pixels, plain.color.pixels);
+    EXPECT_EQ(first.has_estimate, plain.has_estimate);
+    ASSERT_EQ(first.depth.size(), plain.depth.size());
+    EXPECT_EQ(std::memcmp(first.depth.data(), plain.depth.data(), first.depth.size() * 8), 0);
+    EXPECT_EQ(first.possible_hits, plain.possible_hits);
+  }
 }
 
 }  // namespace
