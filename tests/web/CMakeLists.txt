@@ -51,8 +51,9 @@ add_test(NAME web_browser_e2e
 set_tests_properties(web_client_unit web_wasm_decode web_wasm_vectors web_two_clients web_bad_input
   web_transport web_background_reference web_reference_reuse web_references_ahead
   web_access web_limits PROPERTIES TIMEOUT 90)
-# Five drags, two of which wait for the idle cores between steps.
-set_tests_properties(web_foreground_references_ahead PROPERTIES TIMEOUT 180)
+# Five drags, two of which wait for the idle cores between steps: on a machine whose every core
+# is busy (ctest -j2 under ASan) a SCHED_IDLE thread still gets a small share, so the waits end, late.
+set_tests_properties(web_foreground_references_ahead PROPERTIES TIMEOUT 420)
 # Each phase waits until every client has a frame: minutes on a busy machine under ASan.
 set_tests_properties(web_load PROPERTIES TIMEOUT 180)
 foreach(codec av1 vp9 h264)

@@ -116,7 +116,7 @@ function checkIdleDrag(server, r, label) {
             label + ': no step waits for a full render: ' + text(r));
 }
 
-h.run('foreground_references_ahead', 150000, async () => {
+h.run('foreground_references_ahead', 400000, async () => {
   await withServer('on', async (server) => {
     const r = await drag(server, 25);  // 50 degrees
     const renders = r.filter(full);
@@ -158,11 +158,11 @@ h.run('foreground_references_ahead', 150000, async () => {
     assert.ok(frames.filter((f) => f.info.hidden).length === renders.length, 'one hidden reference each');
   }, 'ibrac');
   await withServer('on', async (server) => {
-    const r = await drag(server, 25, () => h.waitFor(() => idleSettled(server) || undefined, 'idle renders', 60000));
+    const r = await drag(server, 25, () => h.waitFor(() => idleSettled(server) || undefined, 'idle renders', 120000));
     checkIdleDrag(server, r, 'av1, idle');
   }, 'av1', 'idle');
   await withServer('on', async (server) => {
-    const { answers: r, frames } = await ibracDrag(server, 25, () => h.waitFor(() => idleSettled(server) || undefined, 'idle renders', 60000));
+    const { answers: r, frames } = await ibracDrag(server, 25, () => h.waitFor(() => idleSettled(server) || undefined, 'idle renders', 120000));
     assert.ok(frames.every((f) => f.info.hashOk), 'idle: every frame decodes to the server\'s hash');
     checkIdleDrag(server, r, 'ibrac, idle');
     assert.strictEqual(frames.filter((f) => f.info.hidden).length, Object.keys(referencesAhead(server)).length,
