@@ -45,6 +45,11 @@ class ModelRenderer {
   virtual std::string describe() const = 0;
   // The clip this renderer applies (render/clip.h).
   virtual ClipSettings clip() const = 0;
+  // Builds now what render_pixel() would build on first use under a lock (a volume's
+  // pre-integrated table rows): threads of the OS's idle class render rows too
+  // (server/idle_references.h), and one preempted while it held such a lock would stall every
+  // thread of a frame that needs the same row, for as long as the machine is busy.
+  virtual void build_lazy_state() const {}
   // The same model with `clip` instead (fails when check_clip() does): the data, and what the
   // renderer built from it where it can, are shared, not loaded or copied again.
   virtual StatusOr<std::shared_ptr<const ModelRenderer>> with_clip(

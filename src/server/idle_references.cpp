@@ -20,6 +20,11 @@ namespace ibrac::server {
 
 namespace {
 
+// Set on the idle threads: tasks they drop last are set aside (IdleReferences::new_task).
+thread_local bool t_idle_thread = false;
+// Tasks set aside by idle threads, of every IdleReferences; a lock-free stack.
+std::atomic<IdleReferences::Task*> g_set_aside{nullptr};
+
 // The calling thread runs only when nothing else wants the core: Linux's SCHED_IDLE (a waking
 // thread of any other class preempts it at once), else nice 19. False when only nice was set.
 bool lower_this_threads_priority() {
@@ -55,6 +60,28 @@ IdleReferences::Task::Task(std::shared_ptr<const ModelRenderer> r, const Camera&
   for (int y = 0; y < c.height; ++y) row_done_[static_cast<size_t>(y)].store(0);
 }
 
+std::shared_ptr<IdleReferences::Task> IdleReferences::new_task(
+    std::shared_ptr<const ModelRenderer> renderer, const Camera& camera, const OrbitView& view,
+    const WalkParams& stream) {
+  return std::shared_ptr<Task>(new Task(std::move(renderer), camera, view, stream), &release);
+}
+
+void IdleReferences::release(Task* task) {
+  if (!t_idle_thread) {
+    delete task;
+    return;
+  }
+  task->retired_next_ = g_set_aside.load(std::memory_order_relaxed);
+  while (!g_set_aside.compare_exchange_weak(task->retired_next_, task, std::memory_order_release,
+                                            std::memory_order_relaxed)) {
+  }
+}
+
+void IdleReferences::free_set_aside() {
+  for (Task* t = g_set_aside.exchange(nullptr, std::memory_order_acquire); t;)
+    delete std::exchange(t, t->retired_next_);
+}
+
 IdleReferences::IdleReferences(int threads) {
   for (int i = 0; i < threads; ++i) threads_.emplace_back([this] { run(); });
 }
@@ -67,9 +94,13 @@ IdleReferences::~IdleReferences() {
   submissions_.notify_all();
   for (std::thread& t : threads_) t.join();
   for (Incoming* n = incoming_.exchange(nullptr); n;) delete std::exchange(n, n->next);
+  queue_.clear();
+  free_set_aside();
 }
 
 void IdleReferences::submit(std::shared_ptr<Task> task) {
+  free_set_aside();
+  task->renderer->build_lazy_state();
   task->submitted = std::chrono::steady_clock::now();
   auto* node = new Incoming{std::move(task), incoming_.load(std::memory_order_relaxed)};
   while (!incoming_.compare_exchange_weak(node->next, node, std::memory_order_release,
@@ -94,6 +125,7 @@ void IdleReferences::drain_incoming() {
 }
 
 void IdleReferences::run() {
+  t_idle_thread = true;
   if (!lower_this_threads_priority()) idle_priority_ = false;
   for (;;) {
     // Read before looking for work: a submit after the look changes it, so the wait below
@@ -129,6 +161,7 @@ void IdleReferences::run() {
 }
 
 IdleReferences::Taken IdleReferences::take(Task& task, SharedArena& arena, uint32_t frame_number) {
+  free_set_aside();
   const auto start = std::chrono::steady_clock::now();
   const int w = task.camera.width, h = task.rows();
   // From here on no idle thread starts a row; one may still be writing the row it has.

@@ -48,6 +48,7 @@ class IdleReferences {
  public:
   struct Task {
     // Sizes the images for `camera`. The renderer must be the stream's (kept alive here).
+    // Made by new_task(), not directly.
     Task(std::shared_ptr<const ModelRenderer> renderer, const Camera& camera, const OrbitView& view,
          const WalkParams& stream);
 
@@ -56,8 +57,9 @@ class IdleReferences {
     const OrbitView view;  // the view `camera` was made from, for the frame message
     const WalkParams stream;
     std::chrono::steady_clock::time_point submitted{};
-    // Called by the idle thread that finishes the last row (serve --verbose logs it; the tests
-    // wait for it). Set before submit(); it must not need the session, which may be gone.
+    // Called by the idle thread that finishes the last row (serve --verbose logs it, the tests
+    // wait for that line: the one lock an idle thread takes, stderr's, and only with -v). Set
+    // before submit(); it must not need the session, which may be gone.
     std::function<void()> on_done;
 
     // Rows the idle threads have finished, for the log and the tests.
@@ -74,7 +76,16 @@ class IdleReferences {
     ColorImage color_;
     DepthImage depth_;
     std::vector<uint8_t> view_dependent_;
+    Task* retired_next_ = nullptr;  // see new_task()
   };
+
+  // A task for submit(). Its last owner may be an idle thread (the queue, or the row it is on);
+  // such a thread never frees it: its buffers are megabytes, whose free would take an allocator
+  // lock that a frame's threads may need, on a thread that may then not run again for seconds.
+  // It is set aside instead, and freed by the next submit() or take(), or ~IdleReferences.
+  static std::shared_ptr<Task> new_task(std::shared_ptr<const ModelRenderer> renderer,
+                                        const Camera& camera, const OrbitView& view,
+                                        const WalkParams& stream);
 
   // What take() gives: the reference, and the rows the caller rendered (their fraction of the
   // reference's, and the time take() took).
@@ -92,7 +103,8 @@ class IdleReferences {
   IdleReferences(const IdleReferences&) = delete;
   IdleReferences& operator=(const IdleReferences&) = delete;
 
-  // Queues `task`'s rows for the idle threads.
+  // Queues `task`'s rows for the idle threads, first building what its renderer would build
+  // lazily under a lock (ModelRenderer::build_lazy_state: no idle thread may hold one).
   void submit(std::shared_ptr<Task> task);
   // No more rows of `task` start (the session dropped it).
   static void cancel(Task& task);
@@ -136,6 +148,9 @@ class IdleReferences {
   void run();
   // Moves the incoming tasks, oldest first, to the back of queue_ (mu_ held).
   void drain_incoming();
+  // new_task()'s deleter, and the freeing of what idle threads set aside.
+  static void release(Task* task);
+  static void free_set_aside();
 
   std::atomic<Incoming*> incoming_{nullptr};
   std::atomic<uint32_t> submissions_{0};  // bumped after each submit; the idle threads wait on it

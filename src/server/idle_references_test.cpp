@@ -66,23 +66,45 @@ TEST(IdleReferences, TakenReferenceIsTheFullRenderWhoeverRenderedItsRows) {
     IdleReferences idle(2);
 
     // The idle threads rendered every row: take() renders none.
-    auto all = std::make_shared<IdleReferences::Task>(f.renderer, f.camera, f.view, f.params);
+    auto all = IdleReferences::new_task(f.renderer, f.camera, f.view, f.params);
     idle.submit(all);
     wait_for_rows(*all, all->rows());
     IdleReferences::Taken taken = IdleReferences::take(*all, arena, 7);
     EXPECT_EQ(taken.foreground_rows, 0);
     EXPECT_EQ(taken.foreground_fraction, 0);
     expect_same_reference(taken.reference, want);
-
-    // Taken while the idle threads are at it: some rows theirs, the rest the caller's.
-    auto some = std::make_shared<IdleReferences::Task>(f.renderer, f.camera, f.view, f.params);
-    idle.submit(some);
-    wait_for_rows(*some, 1);
-    taken = IdleReferences::take(*some, arena, 7);
-    EXPECT_LT(taken.foreground_rows, some->rows());
-    EXPECT_EQ(taken.foreground_fraction, static_cast<double>(taken.foreground_rows) / some->rows());
-    expect_same_reference(taken.reference, want);
   }
+}
+
+TEST(IdleReferences, TakenMidwayTheCallerRendersTheRowsLeft) {
+  // Large enough that the idle threads are still at it when take() comes.
+  const Fixture f = fixture("builtin:volume", 512, 384, 30);
+  const Reference want = render_reference(*f.renderer, f.camera, f.params, 7);
+  SharedArena arena(2);
+  IdleReferences idle(2);
+  auto some = IdleReferences::new_task(f.renderer, f.camera, f.view, f.params);
+  idle.submit(some);
+  wait_for_rows(*some, 1);
+  const IdleReferences::Taken taken = IdleReferences::take(*some, arena, 7);
+  EXPECT_GT(taken.foreground_rows, 0);
+  EXPECT_LT(taken.foreground_rows, some->rows());
+  EXPECT_EQ(taken.foreground_fraction, static_cast<double>(taken.foreground_rows) / some->rows());
+  expect_same_reference(taken.reference, want);
+}
+
+// While a frame is encoded (an IdleReferences::Busy lives) no row starts; after it, they do.
+TEST(IdleReferences, NoRowStartsWhileAFrameEncodes) {
+  const Fixture f = fixture("builtin:mesh", 64, 48, 0);
+  IdleReferences idle(2);
+  auto task = IdleReferences::new_task(f.renderer, f.camera, f.view, f.params);
+  {
+    const IdleReferences::Busy frame(&idle);
+    const IdleReferences::Busy another(&idle);
+    idle.submit(task);
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    EXPECT_EQ(task->rows_done(), 0);
+  }
+  wait_for_rows(*task, task->rows());
 }
 
 TEST(IdleReferences, WithoutIdleThreadsOrCancelledTakeRendersTheRest) {
@@ -91,7 +113,7 @@ TEST(IdleReferences, WithoutIdleThreadsOrCancelledTakeRendersTheRest) {
   SharedArena arena(2);
   {
     IdleReferences idle(0);  // no idle time at all: the caller renders every row
-    auto task = std::make_shared<IdleReferences::Task>(f.renderer, f.camera, f.view, f.params);
+    auto task = IdleReferences::new_task(f.renderer, f.camera, f.view, f.params);
     idle.submit(task);
     IdleReferences::Taken taken = IdleReferences::take(*task, arena, 3);
     EXPECT_EQ(taken.foreground_rows, task->rows());
@@ -101,31 +123,29 @@ TEST(IdleReferences, WithoutIdleThreadsOrCancelledTakeRendersTheRest) {
   }
   // A cancelled task gets no more rows; taking it anyway still gives the whole reference.
   IdleReferences idle(2);
-  auto task = std::make_shared<IdleReferences::Task>(f.renderer, f.camera, f.view, f.params);
+  auto task = IdleReferences::new_task(f.renderer, f.camera, f.view, f.params);
   IdleReferences::cancel(*task);
   idle.submit(task);
-  auto other = std::make_shared<IdleReferences::Task>(f.renderer, f.camera, f.view, f.params);
+  auto other = IdleReferences::new_task(f.renderer, f.camera, f.view, f.params);
   idle.submit(other);
   wait_for_rows(*other, other->rows());  // the queue went past the cancelled one
   EXPECT_EQ(task->rows_done(), 0);
   expect_same_reference(IdleReferences::take(*task, arena, 3).reference, want);
 }
 
+// The destructor ends the threads after the rows in progress, however many are left.
 TEST(IdleReferences, StopsWithTasksLeft) {
-  const Fixture f = fixture("builtin:mesh", 128, 96, 10);
-  auto idle = std::make_unique<IdleReferences>(2);
+  const Fixture f = fixture("builtin:volume", 512, 384, 10);
+  auto idle = std::make_unique<IdleReferences>(1);
   std::vector<std::shared_ptr<IdleReferences::Task>> tasks;
   for (int i = 0; i < 4; ++i) {
-    tasks.push_back(std::make_shared<IdleReferences::Task>(f.renderer, f.camera, f.view, f.params));
+    tasks.push_back(IdleReferences::new_task(f.renderer, f.camera, f.view, f.params));
     idle->submit(tasks.back());
   }
-  idle.reset();  // joins the threads: a row in progress ends, no other starts
-  const int done =
-      tasks[0]->rows_done() + tasks[1]->rows_done() + tasks[2]->rows_done() + tasks[3]->rows_done();
-  std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  EXPECT_EQ(
-      tasks[0]->rows_done() + tasks[1]->rows_done() + tasks[2]->rows_done() + tasks[3]->rows_done(),
-      done);
+  idle.reset();
+  int done = 0, rows = 0;
+  for (const auto& t : tasks) done += t->rows_done(), rows += t->rows();
+  EXPECT_LT(done, rows);
 }
 
 }  // namespace

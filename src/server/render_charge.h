@@ -25,12 +25,16 @@ inline constexpr double kVideoPixelCharge = 0.02;
 
 // `frame` of a `width` x `height` stream: its R_M pixels (a P-frame's weighted as possible
 // hits), R_I's for a P-frame, the codec's for a video frame. A P-frame that came with a full
-// render (a reference placed ahead, rendered_fraction 1) is charged as the render.
+// render (a reference placed ahead, rendered_fraction 1) is charged as the render; one that
+// came with part of one (reference_fraction: the rows the idle cores left) as those rows and
+// its own possible hits.
 inline double frame_charge(const SessionFrame& frame, int width, int height) {
   const double pixels = static_cast<double>(width) * static_cast<double>(height);
   double charge = frame.rendered_fraction * pixels;
-  if (frame.stats.type == FrameType::kPredicted && frame.rendered_fraction < 1)
-    charge = kPossibleHitCharge * charge + kRiPixelCharge * pixels;
+  if (frame.stats.type == FrameType::kPredicted && frame.rendered_fraction < 1) {
+    const double reference = frame.reference_fraction * pixels;
+    charge = reference + kPossibleHitCharge * (charge - reference) + kRiPixelCharge * pixels;
+  }
   if (frame.kind == FrameKind::kVideo) charge += kVideoPixelCharge * pixels;
   return charge;
 }

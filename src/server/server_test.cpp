@@ -18,6 +18,7 @@
 #include "server/frame_header.h"
 #include "server/protocol.h"
 #include "server/reference_slots.h"
+#include "server/render_charge.h"
 #include "server/references_ahead.h"
 #include "server/session_stream.h"
 #include "server/slice_protocol.h"
@@ -935,6 +936,23 @@ TEST(ServeOptions, IdleReferencesForVideoOnTwoCoresByDefault) {
   // The ibrac transport's only when asked for.
   EXPECT_TRUE(idle_references_enabled("idle", 2, true));
   EXPECT_FALSE(idle_references_enabled("auto", 2, true));
+}
+
+// A P-frame that came with part of a reference (the rows the idle cores left) pays for those
+// rows as a render does, and for its own possible hits as any P-frame; with all of it, as the
+// render alone, as before.
+TEST(RenderCharge, PartOfAReferenceIsChargedAsItsRows) {
+  SessionFrame p;
+  p.stats.type = FrameType::kPredicted;
+  p.rendered_fraction = 0.02;
+  const double own = frame_charge(p, 100, 100);
+  EXPECT_DOUBLE_EQ(own, kPossibleHitCharge * 200 + kRiPixelCharge * 10000);
+  p.rendered_fraction = 0.52;
+  p.reference_fraction = 0.5;
+  EXPECT_DOUBLE_EQ(frame_charge(p, 100, 100), 5000 + own);
+  p.rendered_fraction = 1;
+  p.reference_fraction = 1;
+  EXPECT_DOUBLE_EQ(frame_charge(p, 100, 100), 10000);
 }
 
 }  // namespace

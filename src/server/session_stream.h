@@ -42,6 +42,10 @@ struct SessionFrame {
   FrameKind kind = FrameKind::kDerived;
   bool key = false;  // video: the packet is a key frame
   double rendered_fraction = 0;
+  // Of rendered_fraction, the rows of a reference placed ahead rendered for this frame (1: the
+  // whole reference; less: what the idle cores left of it, server/idle_references.h); charged
+  // as a full render's pixels, the rest as the P-frame's own (render_charge.h).
+  double reference_fraction = 0;
   size_t depth_bytes = 0;
   double video_encode_ms = 0;
   // IBRAC: the record is `hidden` (bitstream.md 3.4), a reference rendered in the background for

@@ -619,6 +619,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
                             job.clip != stream_clip_;
     if (new_stream) {
       drop_background();  // its reference is of the old stream
+      drop_idle();
       motion_.clear();
       EncoderConfig config = o.codec;
       config.tolerance = job.tolerance;
@@ -831,6 +832,8 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     if (!ahead.ok() || !(nearest(*ahead) > away)) return stream_->encode(camera);
     // The reference the idle cores rendered (most of) for about this view, if any.
     std::optional<IdleReferences::Taken> idle = take_idle(*ahead, center, max_angle);
+    const double ahead_degrees =
+        view_change_degrees(idle ? idle->reference.camera : *ahead, camera, center);
     const OrbitView& ref_view = idle ? idle_view_ : *v;
     double waited = 1.0;  // the fraction of a full render this frame waits for
     if (transport_ == Transport::kIbrac) {
@@ -854,17 +857,18 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     if (o.log && frame.ok()) {
       char line[200];
       std::snprintf(line, sizeof line, "session %llu frame %u reference ahead: %.1f degrees ahead",
-                    static_cast<unsigned long long>(id_), frame->stats.frame,
-                    kForegroundReachFraction * max_angle);
+                    static_cast<unsigned long long>(id_), frame->stats.frame, ahead_degrees);
       server_.log(line + (idle ? ", " + std::to_string(idle->foreground_rows) + " of " +
                                      std::to_string(o.height) + " rows rendered now" +
                                      ", the rest on the idle cores"
                                : std::string(", rendered now")));
     }
-    // It waited for a full render, or the part of one the idle cores left: it says so, and is
-    // charged so (render_charge.h). A video frame's fraction says so already.
+    // It waited for a full render, or the part of one the idle cores left: it says so (a video
+    // frame's fraction says so already), and is charged for those rows as for a render
+    // (render_charge.h).
     if (frame.ok() && transport_ == Transport::kIbrac)
       frame->rendered_fraction = std::min(1.0, frame->rendered_fraction + waited);
+    if (frame.ok()) frame->reference_fraction = waited;
     return frame;
   }
 
@@ -908,8 +912,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
         view_change_degrees(idle_->camera, *camera, center) <= kIdleMatchFraction * max_angle)
       return;
     drop_idle();
-    idle_ = std::make_shared<IdleReferences::Task>(stream_renderer_, *camera, *v,
-                                                   stream_->walk_params());
+    idle_ = IdleReferences::new_task(stream_renderer_, *camera, *v, stream_->walk_params());
     idle_number_ = ++idle_tasks_;
     if (o.log) {
       const std::string name =
@@ -1030,7 +1033,6 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   }
 
   void drop_background() {
-    drop_idle();
     if (!background_) return;
     log_background("dropped", *background_);
     background_->cancel = true;

@@ -149,6 +149,11 @@ const SegmentTable::Entry* SegmentTable::build_row(int front) const {
   return out;
 }
 
+void SegmentTable::build_all_rows() const {
+  for (int front = 0; front < kBins; ++front)
+    if (!rows_[front].load(std::memory_order_acquire)) (void)build_row(front);
+}
+
 int SegmentTable::rows_built() const {
   int n = 0;
   for (int i = 0; i < kBins; ++i) n += rows_[i].load(std::memory_order_acquire) != nullptr;

@@ -67,6 +67,8 @@ class SegmentTable {
   std::vector<Entry> build_plain() const;
   // Rows built so far (for tests and benchmarks).
   int rows_built() const;
+  // Builds every row not built yet (1 MiB in all): what ModelRenderer::build_lazy_state asks.
+  void build_all_rows() const;
 
   // Extinction per world unit at the kFine values (zero where the transfer function is
   // transparent: empty-space skipping asks which values can add anything).

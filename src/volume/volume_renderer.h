@@ -62,6 +62,9 @@ class VolumeRenderer final : public ModelRenderer {
   RenderSample render_pixel(const Camera& camera, int x, int y) const override;
   std::string describe() const override;
   ClipSettings clip() const override { return settings_.clip; }
+  void build_lazy_state() const override {
+    if (table_) table_->build_all_rows();
+  }
   StatusOr<std::shared_ptr<const ModelRenderer>> with_clip(const ClipSettings& clip) const override;
 
   // How the march reads the volume: kScalar, the plain reads (the oracle); kLanesAvx2, the same

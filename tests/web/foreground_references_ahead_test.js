@@ -10,8 +10,8 @@
 // decoder (node has no WebCodecs; the browser tests decode the packets and check every hash).
 // The IBRAC transport the same way, its reference ahead a hidden I-frame just before the P-frame
 // that names it, every frame decoded to the server's hash.
-// With --background-references idle (what auto gives on 2 cores) the same references come at
-// the same steps, rendered beforehand on the idle cores (server/idle_references.h): given the
+// With --background-references idle (what auto gives the video transports on 2 cores) the
+// references come at the same steps (each within a step of the same view), rendered beforehand on the idle cores (server/idle_references.h): given the
 // idle time (the drag waits, after each answer, for serve -v to say its idle renders are done),
 // no step waits for a full render, and every frame is still at the server's hash.
 'use strict';
