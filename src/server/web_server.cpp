@@ -462,10 +462,11 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
 
   // The session will send no more frames: a job of it that has not started is dropped, so a
   // client that vanished or was closed for garbage before its first frame costs no render.
-  // (A job already running finishes; on_job_done then finds the session closed.)
+  // (A job already running finishes; on_job_done then finds the session closed.) The render in
+  // the background or on the idle cores is left to ~WsSession, which cancels it: the running
+  // job may be taking or replacing it, and this runs on the strand, beside that job.
   void drop_queued_job() {
     server_.workers.cancel(slice_lane_);
-    drop_background();
     server_.workers.cancel(background_lane_);
     if (!encoding_) return;
     if (server_.workers.cancel(lane_) > 0)
