@@ -143,7 +143,8 @@ h.run('web_latency', 30 * 60 * 1000, async () => {
   console.log(`\n${opts.scene} ${opts.size} quality ${opts.quality} ${summary.extra}: ${steps} steps of ${stepDeg} deg, ` +
               `${P.length} P-frames, ${I.length} I-frames`);
   console.log(`camera -> frame on canvas   median ${f1(summary.latency_median_ms)} ms (P-frames ${f1(summary.latency_p_median_ms)} ms), p90 ${f1(summary.latency_p90_ms)} ms`);
-  // p99 of 60 steps is the second worst. A step answered by an I-frame waited for a full render.
+  // p99 of 55-60 steps (pct: the element at floor(0.99 n)) is the worst of them. A step answered
+  // by an I-frame waited for a full render.
   console.log(`                            p99 ${f1(pct(lat, 0.99))} ms, max ${f1(Math.max(...lat))} ms; ` +
               `${I.length} of ${rows.length} steps waited for a full render`);
   // Issue 10's latency target is for P-frames: their own tail, without the full renders (not a
