@@ -166,20 +166,33 @@ IdleReferences::Taken IdleReferences::take(Task& task, SharedArena& arena, uint3
   const int w = task.camera.width, h = task.rows();
   // From here on no idle thread starts a row; one may still be writing the row it has.
   const int started = std::min(h, task.next_row_.exchange(h));
-  ColorImage color(w, h);
-  DepthImage depth(w, h, kBackgroundDepth);
-  std::vector<uint8_t> view_dependent(static_cast<size_t>(w) * h, 0);
   std::vector<int> left;
-  for (int y = 0; y < h; ++y) {
-    if (y < started && task.row_done_[static_cast<size_t>(y)].load(std::memory_order_acquire)) {
-      const size_t width = static_cast<size_t>(w);
+  for (int y = 0; y < h; ++y)
+    if (!(y < started && task.row_done_[static_cast<size_t>(y)].load(std::memory_order_acquire)))
+      left.push_back(y);
+  ColorImage color;
+  DepthImage depth;
+  std::vector<uint8_t> view_dependent;
+  if (left.empty()) {
+    // Every row written (and seen so, above): no idle thread writes the images again.
+    color = std::move(task.color_);
+    depth = std::move(task.depth_);
+    view_dependent = std::move(task.view_dependent_);
+  } else {
+    // Rows an idle thread may still be writing are rendered anew, into images of our own.
+    color = ColorImage(w, h);
+    depth = DepthImage(w, h, kBackgroundDepth);
+    view_dependent.assign(static_cast<size_t>(w) * h, 0);
+    const size_t width = static_cast<size_t>(w);
+    for (int y = 0, k = 0; y < h; ++y) {
+      if (k < static_cast<int>(left.size()) && left[static_cast<size_t>(k)] == y) {
+        ++k;
+        continue;
+      }
       copy_row(task.color_.pixels, width, y, &color.pixels);
       copy_row(task.depth_.pixels, width, y, &depth.pixels);
       copy_row(task.view_dependent_, width, y, &view_dependent);
-    } else
-      left.push_back(y);
-  }
-  if (!left.empty()) {
+    }
     arena.execute([&] {
       tbb::parallel_for(
           tbb::blocked_range<size_t>(0, left.size(), 1), [&](const tbb::blocked_range<size_t>& r) {
@@ -189,6 +202,7 @@ IdleReferences::Taken IdleReferences::take(Task& task, SharedArena& arena, uint3
     });
   }
   Taken out;
+  out.view = task.view;
   out.foreground_rows = static_cast<int>(left.size());
   out.foreground_fraction = static_cast<double>(left.size()) / h;
   out.reference = reference_from_render(task.camera, std::move(color), depth,

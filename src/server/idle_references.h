@@ -91,6 +91,7 @@ class IdleReferences {
   // reference's, and the time take() took).
   struct Taken {
     Reference reference;
+    OrbitView view;  // the task's
     int foreground_rows = 0;
     double foreground_fraction = 0;
     double render_ms = 0;

@@ -814,9 +814,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     motion_.add(job.view);
     const double max_angle = o.codec.max_angle;
     if (new_stream || !o.references_ahead || !(max_angle > 0)) return stream_->encode(camera);
-    // The references a frame may be predicted from: the client's (IBRAC), the server's (video).
-    std::vector<Camera> held = stream_->held_cameras();
-    if (const std::optional<Camera> c = stream_->reference_camera()) held.push_back(*c);
+    const std::vector<Camera> held = predicting_cameras();
     if (held.empty()) return stream_->encode(camera);
     const Vec3 center = stream_->bounds().center();
     const auto nearest = [&](const Camera& to) {
@@ -835,7 +833,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     std::optional<IdleReferences::Taken> idle = take_idle(*ahead, center, max_angle);
     const double ahead_degrees =
         view_change_degrees(idle ? idle->reference.camera : *ahead, camera, center);
-    const OrbitView& ref_view = idle ? idle_view_ : *v;
+    const OrbitView& ref_view = idle ? idle->view : *v;
     double waited = 1.0;  // the fraction of a full render this frame waits for
     if (transport_ == Transport::kIbrac) {
       if (!stream_renderer_) return stream_->encode(camera);
@@ -880,16 +878,27 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
                                                  double max_angle) {
     if (!idle_) return std::nullopt;
     std::shared_ptr<IdleReferences::Task> task = std::move(idle_);
-    if (task->renderer != stream_renderer_ ||
-        view_change_degrees(task->camera, wanted, center) > kIdleMatchFraction * max_angle) {
+    if (!idle_serves(*task, wanted, center, max_angle)) {
       log_idle("dropped at the due frame", *task);
       IdleReferences::cancel(*task);
       return std::nullopt;
     }
     log_idle("taken", *task);
-    IdleReferences::Taken taken = IdleReferences::take(*task, server_.arena, last_shown_frame_);
-    idle_view_ = task->view;
-    return taken;
+    return IdleReferences::take(*task, server_.arena, last_shown_frame_);
+  }
+
+  // The references a frame may be predicted from: the client's (IBRAC), the server's (video).
+  std::vector<Camera> predicting_cameras() const {
+    std::vector<Camera> held = stream_->held_cameras();
+    if (const std::optional<Camera> c = stream_->reference_camera()) held.push_back(*c);
+    return held;
+  }
+
+  // Whether the idle render `task` is of this stream and about `camera` (kIdleMatchFraction).
+  bool idle_serves(const IdleReferences::Task& task, const Camera& camera, const Vec3& center,
+                   double max_angle) const {
+    return task.renderer == stream_renderer_ &&
+           view_change_degrees(task.camera, camera, center) <= kIdleMatchFraction * max_angle;
   }
 
   // After each frame without references in the background: the reference ahead the foreground
@@ -900,8 +909,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     const ServeOptions& o = server_.opts;
     const double max_angle = o.codec.max_angle;
     if (!idle_references() || !stream_ || !stream_renderer_ || !(max_angle > 0)) return;
-    std::vector<Camera> held = stream_->held_cameras();
-    if (const std::optional<Camera> c = stream_->reference_camera()) held.push_back(*c);
+    const std::vector<Camera> held = predicting_cameras();
     if (held.empty()) return;
     const Vec3 center = stream_->bounds().center();
     const std::optional<OrbitView> v =
@@ -909,9 +917,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     if (!v) return;  // not moving, or the held references cover the way: keep what runs
     StatusOr<Camera> camera = orbit_camera(*v, o.width, o.height);
     if (!camera.ok()) return;
-    if (idle_ && idle_->renderer == stream_renderer_ &&
-        view_change_degrees(idle_->camera, *camera, center) <= kIdleMatchFraction * max_angle)
-      return;
+    if (idle_ && idle_serves(*idle_, *camera, center, max_angle)) return;
     drop_idle();
     idle_ = IdleReferences::new_task(stream_renderer_, *camera, *v, stream_->walk_params());
     idle_number_ = ++idle_tasks_;
@@ -1176,7 +1182,6 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   std::shared_ptr<BackgroundReferences::Task> background_;
   // The reference ahead being rendered on the idle cores for this stream, if any.
   std::shared_ptr<IdleReferences::Task> idle_;
-  OrbitView idle_view_{};                      // the view of the idle render take_idle() took last
   uint32_t idle_tasks_ = 0, idle_number_ = 0;  // idle renders submitted; idle_'s number (the log)
   MotionHistory motion_;  // the views of the recent frames, for references ahead
 };
